@@ -1,0 +1,157 @@
+//! Mobile line against a fixed point, line or plane (twelve input
+//! constraints).
+
+use nalgebra::Point3;
+use std::f64::consts::FRAC_PI_2;
+
+use super::{
+    angle_residual, parallel_alternatives, parallel_residual, product, side_residual, sides,
+    Alternatives, Constraint, Relation, Sense,
+};
+use crate::fundamental::{Fundamental, Rotational, Translational};
+use crate::geometry::{Element, Line, Plane};
+
+fn rot_alts(v: Vec<Rotational>) -> Vec<Vec<Fundamental>> {
+    v.into_iter().map(|r| vec![Fundamental::R(r)]).collect()
+}
+
+fn one_rot(r: Rotational) -> Vec<Vec<Fundamental>> {
+    vec![vec![Fundamental::R(r)]]
+}
+
+/// Fixed point on mobile line: `d(Lm, Pf, 0)`.
+pub fn line_point_coincident(lm: &Line, pf: &Point3<f64>) -> Alternatives {
+    line_point_distance(lm, pf, 0.0)
+}
+
+/// Line–point distance `d`: `d(Lm, Pf, d)`.
+pub fn line_point_distance(lm: &Line, pf: &Point3<f64>, d: f64) -> Alternatives {
+    vec![vec![Fundamental::T(Translational::LinePoint {
+        lm: *lm,
+        pf: *pf,
+        r: d,
+    })]]
+}
+
+/// Line–line coincidence: `d(Pm, Lf, 0)` with `Pm ∈ Lm`, and `a(dLm, ±dLf, 0)`.
+pub fn line_line_coincident(lm: &Line, lf: &Line, sense: Sense) -> Alternatives {
+    line_line_distance(lm, lf, 0.0, sense)
+}
+
+/// Line–line distance `d` (parallel at distance `d`): `d(Pm, Lf, d)` with
+/// `Pm ∈ Lm`, and `a(dLm, ±dLf, 0)`.
+pub fn line_line_distance(lm: &Line, lf: &Line, d: f64, sense: Sense) -> Alternatives {
+    let t = vec![vec![Fundamental::T(Translational::PointLine {
+        pm: lm.point,
+        lf: *lf,
+        r: d,
+    })]];
+    product(vec![t, rot_alts(parallel_alternatives(lm.dir, lf.dir, sense))])
+}
+
+/// Line–line parallel: `a(dLm, ±dLf, 0)`.
+pub fn line_line_parallel(lm: &Line, lf: &Line, sense: Sense) -> Alternatives {
+    rot_alts(parallel_alternatives(lm.dir, lf.dir, sense))
+}
+
+/// Line–line perpendicular: `a(dLm, dLf, π/2)`.
+pub fn line_line_perpendicular(lm: &Line, lf: &Line) -> Alternatives {
+    line_line_angle(lm, lf, FRAC_PI_2)
+}
+
+/// Line–line angle `α`: `a(dLm, dLf, α)`.
+pub fn line_line_angle(lm: &Line, lf: &Line, alpha: f64) -> Alternatives {
+    one_rot(Rotational::new(lm.dir, lf.dir, alpha))
+}
+
+/// Line in plane: `d(Pm, Πf, 0)` with `Pm ∈ Lm`, and `a(dLm, nΠf, π/2)`.
+pub fn line_plane_coincident(lm: &Line, pf: &Plane) -> Alternatives {
+    vec![vec![
+        Fundamental::T(Translational::PointPlane {
+            pm: lm.point,
+            pf: *pf,
+        }),
+        Fundamental::R(Rotational::new(lm.dir, pf.normal, FRAC_PI_2)),
+    ]]
+}
+
+/// Line–plane distance `d` (parallel at distance `d`): the line's point on
+/// the plane offset by `±d`, and `a(dLm, nΠf, π/2)`.
+pub fn line_plane_distance(lm: &Line, pf: &Plane, c: &Constraint) -> Alternatives {
+    sides(c.side, c.value)
+        .into_iter()
+        .map(|off| {
+            vec![
+                Fundamental::T(Translational::PointPlane {
+                    pm: lm.point,
+                    pf: pf.offset(off),
+                }),
+                Fundamental::R(Rotational::new(lm.dir, pf.normal, FRAC_PI_2)),
+            ]
+        })
+        .collect()
+}
+
+/// Line parallel to plane: `a(dLm, nΠf, π/2)`.
+pub fn line_plane_parallel(lm: &Line, pf: &Plane) -> Alternatives {
+    line_plane_angle(lm, pf, FRAC_PI_2)
+}
+
+/// Line perpendicular to plane: `a(dLm, ±nΠf, 0)`.
+pub fn line_plane_perpendicular(lm: &Line, pf: &Plane, sense: Sense) -> Alternatives {
+    rot_alts(parallel_alternatives(lm.dir, pf.normal, sense))
+}
+
+/// Line–plane angle `α` between the line direction and the plane normal:
+/// `a(dLm, nΠf, α)`.
+pub fn line_plane_angle(lm: &Line, pf: &Plane, alpha: f64) -> Alternatives {
+    one_rot(Rotational::new(lm.dir, pf.normal, alpha))
+}
+
+pub(super) fn decompose(c: &Constraint, lm: &Line, fixed: &Element) -> Alternatives {
+    use Relation::*;
+    match (fixed, c.relation) {
+        (Element::Point(pf), Coincident) => line_point_coincident(lm, pf),
+        (Element::Point(pf), _) => line_point_distance(lm, pf, c.value),
+        (Element::Line(lf), Coincident) => line_line_coincident(lm, lf, c.sense),
+        (Element::Line(lf), Distance) => line_line_distance(lm, lf, c.value, c.sense),
+        (Element::Line(lf), Parallel) => line_line_parallel(lm, lf, c.sense),
+        (Element::Line(lf), Perpendicular) => line_line_perpendicular(lm, lf),
+        (Element::Line(lf), Angle) => line_line_angle(lm, lf, c.value),
+        (Element::Plane(pf), Coincident) => line_plane_coincident(lm, pf),
+        (Element::Plane(pf), Distance) => line_plane_distance(lm, pf, c),
+        (Element::Plane(pf), Parallel) => line_plane_parallel(lm, pf),
+        (Element::Plane(pf), Perpendicular) => line_plane_perpendicular(lm, pf, c.sense),
+        (Element::Plane(pf), Angle) => line_plane_angle(lm, pf, c.value),
+    }
+}
+
+/// Residual of a mobile line already placed in the world.
+pub(super) fn residual(c: &Constraint, l: &Line, fixed: &Element) -> f64 {
+    use Relation::*;
+    let d = if c.relation == Coincident { 0.0 } else { c.value };
+    let dir = l.dir.into_inner();
+    match fixed {
+        Element::Point(pf) => (l.distance_to(pf) - d).abs(),
+        Element::Line(lf) => {
+            let df = lf.dir.into_inner();
+            match c.relation {
+                Coincident | Distance => parallel_residual(&dir, &df, c.sense)
+                    .max((lf.distance_to(&l.point) - d).abs()),
+                Parallel => parallel_residual(&dir, &df, c.sense),
+                Perpendicular => angle_residual(&dir, &df, FRAC_PI_2),
+                Angle => angle_residual(&dir, &df, c.value),
+            }
+        }
+        Element::Plane(pf) => {
+            let n = pf.normal.into_inner();
+            match c.relation {
+                Coincident | Distance => angle_residual(&dir, &n, FRAC_PI_2)
+                    .max(side_residual(pf.signed_distance(&l.point), d, c.side)),
+                Parallel => angle_residual(&dir, &n, FRAC_PI_2),
+                Perpendicular => parallel_residual(&dir, &n, c.sense),
+                Angle => angle_residual(&dir, &n, c.value),
+            }
+        }
+    }
+}

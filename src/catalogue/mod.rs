@@ -1,0 +1,360 @@
+//! The input constraints (the paper's "thirty"): relation × mobile element ×
+//! fixed element, their decomposition into fundamental constraints, and their
+//! residual at a pose.
+//!
+//! The table, by mobile element (one file each):
+//!
+//! | mobile \ fixed | point | line | plane |
+//! |---|---|---|---|
+//! | point ([`point`]) | coincident, distance | coincident, distance | coincident, distance |
+//! | line ([`line`])  | coincident, distance | coincident, distance, ∥, ⊥, ∡ | coincident, distance, ∥, ⊥, ∡ |
+//! | plane ([`plane`]) | coincident, distance | coincident, distance, ∥, ⊥, ∡ | coincident, distance, ∥, ⊥, ∡ |
+//!
+//! Functions are named `mobile_fixed_relation`, e.g. [`line::line_plane_angle`].
+//!
+//! Conventions:
+//! - *Angle* is the angle in [0, π] between the elements' characteristic
+//!   vectors: a line's direction, a plane's normal. So a line–plane angle of
+//!   π/2 means the line is parallel to the plane.
+//! - *Distance* between line–line, line–plane, plane–line and plane–plane
+//!   means "parallel, at that distance".
+//! - [`Sense`] pins or opens the sense of a parallel-type relation (parallel,
+//!   coincident and distance between line/plane pairs, line–plane and
+//!   plane–line perpendicular). [`Side`] pins or opens the side of a distance
+//!   to a plane (point–plane, line–plane, plane–plane distance: the mobile
+//!   element on the side the fixed normal points to is `positive`;
+//!   plane–point and plane–line distance: the fixed element on the side the
+//!   mobile normal points to).
+
+pub mod line;
+pub mod plane;
+pub mod point;
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::fundamental::{Fundamental, Rotational};
+use crate::geometry::{angle_between, Dir, Element, ElementKind};
+use nalgebra::{Isometry3, Vector3};
+
+/// A relation between a mobile and a fixed element.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Relation {
+    /// Coincident / contained (∈, ∋).
+    Coincident,
+    /// Distance `value` (metres); between line/plane pairs: parallel at that distance.
+    Distance,
+    /// Parallel (∥).
+    Parallel,
+    /// Perpendicular (⊥).
+    Perpendicular,
+    /// Angle `value` (radians, [0, π]) between characteristic vectors (∡).
+    Angle,
+}
+
+impl std::fmt::Display for Relation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Relation::Coincident => "coincident",
+            Relation::Distance => "distance",
+            Relation::Parallel => "parallel",
+            Relation::Perpendicular => "perpendicular",
+            Relation::Angle => "angle",
+        })
+    }
+}
+
+/// The sense of a parallel-type relation between two vectors.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Sense {
+    /// Either sense: the solver branches over both.
+    #[default]
+    Either,
+    /// The mobile vector points the same way as the fixed one.
+    Aligned,
+    /// The mobile vector points against the fixed one.
+    Opposed,
+}
+
+/// The side of a distance to a plane.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Side {
+    /// Either side: the solver branches over both.
+    #[default]
+    Either,
+    /// On the side the plane's normal points to.
+    Positive,
+    /// On the other side.
+    Negative,
+}
+
+/// One input constraint between mobile element `mobile` and fixed element
+/// `fixed` (indices into the problem's element lists).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Constraint {
+    /// The relation.
+    pub relation: Relation,
+    /// Index of the mobile element.
+    pub mobile: usize,
+    /// Index of the fixed element.
+    pub fixed: usize,
+    /// Distance (metres) or angle (radians); ignored by the other relations.
+    pub value: f64,
+    /// Sense, where the relation leaves it open.
+    pub sense: Sense,
+    /// Side, for distances to planes.
+    pub side: Side,
+}
+
+impl Constraint {
+    /// A constraint with default sense and side.
+    pub fn new(relation: Relation, mobile: usize, fixed: usize, value: f64) -> Self {
+        Constraint {
+            relation,
+            mobile,
+            fixed,
+            value,
+            sense: Sense::Either,
+            side: Side::Either,
+        }
+    }
+}
+
+/// Why an input constraint is not valid.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum ConstraintError {
+    /// The relation does not apply to this pair of element kinds (for example
+    /// "parallel" between two points). Fix: use one of the relations the
+    /// catalogue lists for the pair.
+    #[error("constraint {index}: relation '{relation}' does not apply to mobile {mobile} and fixed {fixed}")]
+    Unsupported {
+        /// Index of the constraint.
+        index: usize,
+        /// The relation.
+        relation: Relation,
+        /// Mobile element kind.
+        mobile: ElementKind,
+        /// Fixed element kind.
+        fixed: ElementKind,
+    },
+    /// The value is NaN, infinite, a negative distance or an angle outside
+    /// [0, π]. Fix: give a value in range.
+    #[error("constraint {index}: value {value} is out of range for '{relation}' ({range})")]
+    BadValue {
+        /// Index of the constraint.
+        index: usize,
+        /// The relation.
+        relation: Relation,
+        /// The value given.
+        value: f64,
+        /// The valid range.
+        range: &'static str,
+    },
+    /// `sense` or `side` was pinned on a relation that has no such choice.
+    /// Fix: leave it as `either`.
+    #[error("constraint {index}: '{field}' does not apply to '{relation}' between mobile {mobile} and fixed {fixed}")]
+    ChoiceNotApplicable {
+        /// Index of the constraint.
+        index: usize,
+        /// `sense` or `side`.
+        field: &'static str,
+        /// The relation.
+        relation: Relation,
+        /// Mobile element kind.
+        mobile: ElementKind,
+        /// Fixed element kind.
+        fixed: ElementKind,
+    },
+    /// An element index is out of range. Fix: refer to an existing element.
+    #[error("constraint {index}: {which} element index {element} does not exist ({count} elements)")]
+    UnknownElement {
+        /// Index of the constraint.
+        index: usize,
+        /// `mobile` or `fixed`.
+        which: &'static str,
+        /// The index given.
+        element: usize,
+        /// How many elements there are.
+        count: usize,
+    },
+}
+
+/// The alternatives an input constraint decomposes into: each alternative
+/// is a conjunction of fundamental constraints; the alternatives are a
+/// disjunction (one branch each).
+pub type Alternatives = Vec<Vec<Fundamental>>;
+
+/// Whether `relation` between these element kinds is one of the thirty.
+pub fn is_supported(relation: Relation, mobile: ElementKind, fixed: ElementKind) -> bool {
+    use ElementKind::*;
+    use Relation::*;
+    match (mobile, fixed) {
+        (Point, _) | (_, Point) => matches!(relation, Coincident | Distance),
+        _ => true,
+    }
+}
+
+fn uses_sense(relation: Relation, mobile: ElementKind, fixed: ElementKind) -> bool {
+    use ElementKind::*;
+    use Relation::*;
+    match (mobile, fixed) {
+        (Line, Line) | (Plane, Plane) => matches!(relation, Coincident | Distance | Parallel),
+        (Line, Plane) | (Plane, Line) => relation == Perpendicular,
+        _ => false,
+    }
+}
+
+fn uses_side(relation: Relation, mobile: ElementKind, fixed: ElementKind) -> bool {
+    use ElementKind::*;
+    relation == Relation::Distance
+        && matches!(
+            (mobile, fixed),
+            (Point, Plane) | (Line, Plane) | (Plane, Plane) | (Plane, Point) | (Plane, Line)
+        )
+}
+
+/// Checks `c` (the constraint at `index`) against its elements.
+pub fn validate(
+    index: usize,
+    c: &Constraint,
+    mobile: &Element,
+    fixed: &Element,
+) -> Result<(), ConstraintError> {
+    let (mk, fk) = (mobile.kind(), fixed.kind());
+    if !is_supported(c.relation, mk, fk) {
+        return Err(ConstraintError::Unsupported {
+            index,
+            relation: c.relation,
+            mobile: mk,
+            fixed: fk,
+        });
+    }
+    let bad = |range| ConstraintError::BadValue {
+        index,
+        relation: c.relation,
+        value: c.value,
+        range,
+    };
+    match c.relation {
+        Relation::Distance if !(c.value.is_finite() && c.value >= 0.0) => {
+            return Err(bad("finite, ≥ 0 metres"))
+        }
+        Relation::Angle
+            if !(c.value.is_finite() && (0.0..=std::f64::consts::PI).contains(&c.value)) =>
+        {
+            return Err(bad("[0, π] radians"))
+        }
+        _ => {}
+    }
+    let not_applicable = |field| ConstraintError::ChoiceNotApplicable {
+        index,
+        field,
+        relation: c.relation,
+        mobile: mk,
+        fixed: fk,
+    };
+    if c.sense != Sense::Either && !uses_sense(c.relation, mk, fk) {
+        return Err(not_applicable("sense"));
+    }
+    if c.side != Side::Either && !uses_side(c.relation, mk, fk) {
+        return Err(not_applicable("side"));
+    }
+    Ok(())
+}
+
+/// Decomposes a validated constraint into its alternatives of fundamental
+/// constraints (paper §2.1).
+pub fn decompose(c: &Constraint, mobile: &Element, fixed: &Element) -> Alternatives {
+    match (mobile, fixed) {
+        (Element::Point(m), f) => point::decompose(c, m, f),
+        (Element::Line(m), f) => line::decompose(c, m, f),
+        (Element::Plane(m), f) => plane::decompose(c, m, f),
+    }
+}
+
+/// The residual of a validated constraint at `pose` (metres for the
+/// translational part, radians for the angular part; the larger of the two).
+/// Zero when the constraint holds. Computed from the definition, not from
+/// the decomposition, so it checks the solver independently.
+pub fn residual(c: &Constraint, mobile: &Element, fixed: &Element, pose: &Isometry3<f64>) -> f64 {
+    let m = mobile.transformed(pose);
+    match (&m, fixed) {
+        (Element::Point(p), f) => point::residual(c, p, f),
+        (Element::Line(l), f) => line::residual(c, l, f),
+        (Element::Plane(p), f) => plane::residual(c, p, f),
+    }
+}
+
+/// The senses allowed: +1 aligned, −1 opposed.
+pub(crate) fn senses(sense: Sense) -> &'static [f64] {
+    match sense {
+        Sense::Either => &[1.0, -1.0],
+        Sense::Aligned => &[1.0],
+        Sense::Opposed => &[-1.0],
+    }
+}
+
+/// The signed offsets allowed for a distance `d` on a side.
+pub(crate) fn sides(side: Side, d: f64) -> Vec<f64> {
+    if d < crate::tol::LINEAR_EPS {
+        return vec![0.0];
+    }
+    match side {
+        Side::Either => vec![d, -d],
+        Side::Positive => vec![d],
+        Side::Negative => vec![-d],
+    }
+}
+
+/// `a(um, ±uf, 0)` for each allowed sense.
+pub(crate) fn parallel_alternatives(um: Dir, uf: Dir, sense: Sense) -> Vec<Rotational> {
+    senses(sense)
+        .iter()
+        .map(|&s| Rotational::new(um, if s > 0.0 { uf } else { -uf }, 0.0))
+        .collect()
+}
+
+/// Residual of "vectors parallel with this sense" (radians).
+pub(crate) fn parallel_residual(a: &Vector3<f64>, b: &Vector3<f64>, sense: Sense) -> f64 {
+    let th = angle_between(a, b);
+    match sense {
+        Sense::Aligned => th,
+        Sense::Opposed => std::f64::consts::PI - th,
+        Sense::Either => th.min(std::f64::consts::PI - th),
+    }
+}
+
+/// Residual of a signed distance `s` that should be `d` on `side` (metres).
+pub(crate) fn side_residual(s: f64, d: f64, side: Side) -> f64 {
+    match side {
+        Side::Positive => (s - d).abs(),
+        Side::Negative => (s + d).abs(),
+        Side::Either => (s.abs() - d).abs(),
+    }
+}
+
+/// Residual of an angle constraint between two vectors (radians).
+pub(crate) fn angle_residual(a: &Vector3<f64>, b: &Vector3<f64>, alpha: f64) -> f64 {
+    (angle_between(a, b) - alpha).abs()
+}
+
+/// Cartesian product of per-part alternatives.
+pub(crate) fn product(parts: Vec<Vec<Vec<Fundamental>>>) -> Alternatives {
+    let mut out: Alternatives = vec![vec![]];
+    for alts in parts {
+        let mut next = Vec::with_capacity(out.len() * alts.len());
+        for prefix in &out {
+            for a in &alts {
+                let mut v = prefix.clone();
+                v.extend_from_slice(a);
+                next.push(v);
+            }
+        }
+        out = next;
+    }
+    out
+}

@@ -1,0 +1,239 @@
+//! The fundamental constraints of the PMF method (paper §2.1): five
+//! translational and one rotational, and the translational locus each one
+//! defines for a fixed rotation.
+//!
+//! A pose is `(R, t)`: a mobile point `p` is at `R p + t` in the world frame.
+
+use nalgebra::{Point3, Rotation3, Vector3};
+
+use crate::geometry::{Dir, Line, Plane};
+
+/// The input constraints (indices into the problem's constraint list) a
+/// fundamental constraint was derived from. Sorted, without duplicates.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Sources(Vec<usize>);
+
+impl Sources {
+    /// Derived from input constraint `i` alone.
+    pub fn one(i: usize) -> Self {
+        Sources(vec![i])
+    }
+
+    /// The union of two provenances.
+    pub fn union(&self, other: &Sources) -> Sources {
+        let mut v = self.0.clone();
+        v.extend_from_slice(&other.0);
+        v.sort_unstable();
+        v.dedup();
+        Sources(v)
+    }
+
+    /// The indices, ascending.
+    pub fn indices(&self) -> &[usize] {
+        &self.0
+    }
+}
+
+/// A pure translational fundamental constraint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Translational {
+    /// `d(Pm, Pf, r)`: the mobile point is at distance `r` from the fixed point.
+    PointPoint {
+        /// Mobile point (mobile frame).
+        pm: Point3<f64>,
+        /// Fixed point (world frame).
+        pf: Point3<f64>,
+        /// Distance (metres, ≥ 0).
+        r: f64,
+    },
+    /// `d(Pm, Lf, r)`: the mobile point is at distance `r` from the fixed line.
+    PointLine {
+        /// Mobile point (mobile frame).
+        pm: Point3<f64>,
+        /// Fixed line (world frame).
+        lf: Line,
+        /// Distance (metres, ≥ 0).
+        r: f64,
+    },
+    /// `d(Pm, Πf, 0)`: the mobile point lies on the fixed plane.
+    PointPlane {
+        /// Mobile point (mobile frame).
+        pm: Point3<f64>,
+        /// Fixed plane (world frame).
+        pf: Plane,
+    },
+    /// `d(Lm, Pf, r)`: the fixed point is at distance `r` from the mobile line.
+    LinePoint {
+        /// Mobile line (mobile frame).
+        lm: Line,
+        /// Fixed point (world frame).
+        pf: Point3<f64>,
+        /// Distance (metres, ≥ 0).
+        r: f64,
+    },
+    /// `d(Πm, Pf, 0)`: the fixed point lies on the mobile plane.
+    PlanePoint {
+        /// Mobile plane (mobile frame).
+        pm: Plane,
+        /// Fixed point (world frame).
+        pf: Point3<f64>,
+    },
+}
+
+/// The rotational fundamental constraint `a(um, uf, α)`: `(R um)·uf = cos α`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rotational {
+    /// Mobile vector (mobile frame).
+    pub um: Dir,
+    /// Fixed vector (world frame).
+    pub uf: Dir,
+    /// Angle (radians, in [0, π]).
+    pub alpha: f64,
+}
+
+impl Rotational {
+    /// The constraint, normalised so that an angle of π becomes a parallelism
+    /// (α = 0) with the fixed vector reversed.
+    pub fn new(um: Dir, uf: Dir, alpha: f64) -> Self {
+        if (alpha - std::f64::consts::PI).abs() < crate::tol::ANGULAR_EPS {
+            Rotational { um, uf: -uf, alpha: 0.0 }
+        } else {
+            Rotational { um, uf, alpha }
+        }
+    }
+
+    /// True when this is a parallelism (α = 0).
+    pub fn is_parallel(&self) -> bool {
+        self.alpha.abs() < crate::tol::ANGULAR_EPS
+    }
+
+    /// Signed residual `(R um)·uf − cos α` (dimensionless).
+    pub fn residual(&self, r: &Rotation3<f64>) -> f64 {
+        (r * self.um).dot(&self.uf) - self.alpha.cos()
+    }
+}
+
+/// A fundamental constraint with the input constraints it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tagged<T> {
+    /// The constraint.
+    pub c: T,
+    /// Where it came from.
+    pub src: Sources,
+}
+
+/// One fundamental constraint of either kind.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Fundamental {
+    /// Translational.
+    T(Translational),
+    /// Rotational.
+    R(Rotational),
+}
+
+/// The locus of the translation `t` that one translational constraint allows
+/// for a fixed rotation (world frame, metres).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Locus {
+    /// `n·t = c`.
+    Plane {
+        /// Unit normal.
+        n: Vector3<f64>,
+        /// Offset.
+        c: f64,
+    },
+    /// `t = p + s d`.
+    Line {
+        /// A point.
+        p: Vector3<f64>,
+        /// Unit direction.
+        d: Vector3<f64>,
+    },
+    /// `t = p`.
+    Point {
+        /// The point.
+        p: Vector3<f64>,
+    },
+    /// `|t − c| = r`.
+    Sphere {
+        /// Centre.
+        c: Vector3<f64>,
+        /// Radius (> 0).
+        r: f64,
+    },
+    /// `dist(t, axis) = r`.
+    Cylinder {
+        /// A point on the axis.
+        a: Vector3<f64>,
+        /// Unit axis direction.
+        d: Vector3<f64>,
+        /// Radius (> 0).
+        r: f64,
+    },
+}
+
+impl Translational {
+    /// The locus of `t` for rotation `rot`.
+    pub fn locus(&self, rot: &Rotation3<f64>) -> Locus {
+        let eps = crate::tol::LINEAR_EPS;
+        match *self {
+            Translational::PointPoint { pm, pf, r } => {
+                let c = pf.coords - rot * pm.coords;
+                if r < eps {
+                    Locus::Point { p: c }
+                } else {
+                    Locus::Sphere { c, r }
+                }
+            }
+            Translational::PointLine { pm, lf, r } => {
+                let a = lf.point.coords - rot * pm.coords;
+                if r < eps {
+                    Locus::Line {
+                        p: a,
+                        d: lf.dir.into_inner(),
+                    }
+                } else {
+                    Locus::Cylinder {
+                        a,
+                        d: lf.dir.into_inner(),
+                        r,
+                    }
+                }
+            }
+            Translational::PointPlane { pm, pf } => {
+                let n = pf.normal.into_inner();
+                Locus::Plane {
+                    n,
+                    c: n.dot(&(pf.point.coords - rot * pm.coords)),
+                }
+            }
+            Translational::LinePoint { lm, pf, r } => {
+                let a = pf.coords - rot * lm.point.coords;
+                let d = rot * lm.dir.into_inner();
+                if r < eps {
+                    Locus::Line { p: a, d }
+                } else {
+                    Locus::Cylinder { a, d, r }
+                }
+            }
+            Translational::PlanePoint { pm, pf } => {
+                let n = rot * pm.normal.into_inner();
+                Locus::Plane {
+                    n,
+                    c: n.dot(&(pf.coords - rot * pm.point.coords)),
+                }
+            }
+        }
+    }
+
+    /// Short human-readable name, as in the paper's notation.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Translational::PointPoint { .. } => "d(Pm,Pf,r)",
+            Translational::PointLine { .. } => "d(Pm,Lf,r)",
+            Translational::PointPlane { .. } => "d(Pm,Πf,0)",
+            Translational::LinePoint { .. } => "d(Lm,Pf,r)",
+            Translational::PlanePoint { .. } => "d(Πm,Pf,0)",
+        }
+    }
+}

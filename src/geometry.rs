@@ -1,0 +1,274 @@
+//! Geometric elements: points, lines and planes on nalgebra.
+//!
+//! Mobile elements are expressed in the mobile object's frame, fixed elements
+//! in the world frame. Lengths are metres.
+
+use nalgebra::{Isometry3, Point3, Rotation3, Unit, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::tol;
+
+/// A unit direction or normal vector.
+pub type Dir = Unit<Vector3<f64>>;
+
+/// Why an element could not be built.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum GeometryError {
+    /// A coordinate was NaN or infinite. Fix: send finite numbers.
+    #[error("{what} has a non-finite component ({value:?})")]
+    NonFinite {
+        /// Which quantity.
+        what: &'static str,
+        /// The offending vector.
+        value: [f64; 3],
+    },
+    /// A direction or normal had (near) zero length and cannot be normalised.
+    /// Fix: give a non-zero vector.
+    #[error("{what} has zero length (norm {norm:e})")]
+    ZeroVector {
+        /// Which quantity.
+        what: &'static str,
+        /// Its norm.
+        norm: f64,
+    },
+}
+
+/// Normalises `v`, rejecting NaN, infinite and zero vectors.
+pub fn unit(what: &'static str, v: Vector3<f64>) -> Result<Dir, GeometryError> {
+    finite(what, &v)?;
+    let n2 = v.norm_squared();
+    if n2 < tol::ZERO_NORM_SQ {
+        return Err(GeometryError::ZeroVector {
+            what,
+            norm: n2.sqrt(),
+        });
+    }
+    Ok(Unit::new_normalize(v))
+}
+
+/// Checks that every component of `v` is finite.
+pub fn finite(what: &'static str, v: &Vector3<f64>) -> Result<(), GeometryError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(GeometryError::NonFinite {
+            what,
+            value: [v.x, v.y, v.z],
+        })
+    }
+}
+
+/// A line: a point on it and its unit direction (the direction's sense
+/// matters for angle constraints).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Line {
+    /// A point on the line (metres).
+    pub point: Point3<f64>,
+    /// Unit direction.
+    pub dir: Dir,
+}
+
+/// A plane: a point on it and its unit normal (the normal's sense matters
+/// for angles and signed distances).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Plane {
+    /// A point on the plane (metres).
+    pub point: Point3<f64>,
+    /// Unit normal.
+    pub normal: Dir,
+}
+
+impl Line {
+    /// Builds a line, rejecting non-finite points and zero directions.
+    pub fn new(point: Point3<f64>, dir: Vector3<f64>) -> Result<Self, GeometryError> {
+        finite("line point", &point.coords)?;
+        Ok(Line {
+            point,
+            dir: unit("line direction", dir)?,
+        })
+    }
+
+    /// Distance (metres) from `p` to the line.
+    pub fn distance_to(&self, p: &Point3<f64>) -> f64 {
+        (p - self.point).cross(&self.dir).norm()
+    }
+
+    /// The line moved by `iso`.
+    pub fn transformed(&self, iso: &Isometry3<f64>) -> Line {
+        Line {
+            point: iso * self.point,
+            dir: iso.rotation * self.dir,
+        }
+    }
+}
+
+impl Plane {
+    /// Builds a plane, rejecting non-finite points and zero normals.
+    pub fn new(point: Point3<f64>, normal: Vector3<f64>) -> Result<Self, GeometryError> {
+        finite("plane point", &point.coords)?;
+        Ok(Plane {
+            point,
+            normal: unit("plane normal", normal)?,
+        })
+    }
+
+    /// Signed distance (metres) from the plane to `p`, positive on the side
+    /// the normal points to.
+    pub fn signed_distance(&self, p: &Point3<f64>) -> f64 {
+        (p - self.point).dot(&self.normal)
+    }
+
+    /// The same plane shifted by `offset` metres along its normal.
+    pub fn offset(&self, offset: f64) -> Plane {
+        Plane {
+            point: self.point + self.normal.into_inner() * offset,
+            normal: self.normal,
+        }
+    }
+
+    /// The plane moved by `iso`.
+    pub fn transformed(&self, iso: &Isometry3<f64>) -> Plane {
+        Plane {
+            point: iso * self.point,
+            normal: iso.rotation * self.normal,
+        }
+    }
+}
+
+/// The kind of a geometric element.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ElementKind {
+    /// A point.
+    Point,
+    /// A line.
+    Line,
+    /// A plane.
+    Plane,
+}
+
+impl std::fmt::Display for ElementKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ElementKind::Point => "point",
+            ElementKind::Line => "line",
+            ElementKind::Plane => "plane",
+        })
+    }
+}
+
+/// A point, line or plane.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Element {
+    /// A point (metres).
+    Point(Point3<f64>),
+    /// A line.
+    Line(Line),
+    /// A plane.
+    Plane(Plane),
+}
+
+impl Element {
+    /// Its kind.
+    pub fn kind(&self) -> ElementKind {
+        match self {
+            Element::Point(_) => ElementKind::Point,
+            Element::Line(_) => ElementKind::Line,
+            Element::Plane(_) => ElementKind::Plane,
+        }
+    }
+
+    /// The element moved by `iso`.
+    pub fn transformed(&self, iso: &Isometry3<f64>) -> Element {
+        match self {
+            Element::Point(p) => Element::Point(iso * p),
+            Element::Line(l) => Element::Line(l.transformed(iso)),
+            Element::Plane(p) => Element::Plane(p.transformed(iso)),
+        }
+    }
+}
+
+/// The angle (radians, in [0, π]) between two vectors, well conditioned
+/// near 0 and π.
+pub fn angle_between(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    a.cross(b).norm().atan2(a.dot(b))
+}
+
+/// A unit vector perpendicular to `v`.
+pub fn any_perpendicular(v: &Dir) -> Dir {
+    let a = if v.x.abs() < 0.6 {
+        Vector3::x()
+    } else if v.y.abs() < 0.6 {
+        Vector3::y()
+    } else {
+        Vector3::z()
+    };
+    Unit::new_normalize(v.cross(&a))
+}
+
+/// The rotation of least angle taking `from` to `to` (a half turn about a
+/// perpendicular axis when they are opposite).
+pub fn rotation_between(from: &Dir, to: &Dir) -> Rotation3<f64> {
+    match Rotation3::rotation_between(from, to) {
+        Some(r) if r.matrix().iter().all(|x| x.is_finite()) => r,
+        _ => {
+            if from.dot(to) > 0.0 {
+                Rotation3::identity()
+            } else {
+                Rotation3::from_axis_angle(&any_perpendicular(from), std::f64::consts::PI)
+            }
+        }
+    }
+}
+
+/// Rotation by `angle` radians about `axis`.
+pub fn rot(axis: &Dir, angle: f64) -> Rotation3<f64> {
+    Rotation3::from_axis_angle(axis, angle)
+}
+
+/// Converts a rotation matrix to a unit quaternion.
+pub fn quat(r: &Rotation3<f64>) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_rotation_matrix(r)
+}
+
+/// Two unit vectors `e1`, `e2` completing `n` to a right-handed orthonormal
+/// frame (`e1 × e2 = n`).
+pub fn plane_basis(n: &Dir) -> (Vector3<f64>, Vector3<f64>) {
+    let e1 = any_perpendicular(n).into_inner();
+    let e2 = n.cross(&e1);
+    (e1, e2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zero_and_nan_directions_are_rejected() {
+        assert!(matches!(
+            Line::new(Point3::origin(), Vector3::zeros()),
+            Err(GeometryError::ZeroVector { .. })
+        ));
+        assert!(matches!(
+            Plane::new(Point3::new(f64::NAN, 0.0, 0.0), Vector3::z()),
+            Err(GeometryError::NonFinite { .. })
+        ));
+    }
+
+    #[test]
+    fn rotation_between_opposite_vectors_is_a_half_turn() {
+        let a = Vector3::z_axis();
+        let b = -Vector3::z_axis();
+        let r = rotation_between(&a, &b);
+        assert!((r * a.into_inner() - b.into_inner()).norm() < 1e-12);
+    }
+
+    #[test]
+    fn angle_between_is_accurate_near_zero() {
+        let a = Vector3::new(1.0, 0.0, 0.0);
+        let b = Vector3::new(1.0, 1e-12, 0.0);
+        assert!((angle_between(&a, &b) - 1e-12).abs() < 1e-20);
+    }
+}

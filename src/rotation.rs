@@ -1,0 +1,623 @@
+//! Rotational synthesis (paper §2.3, DESIGN.md 3.5a): the rotational
+//! subspace that a set of `a(um, uf, α)` constraints allows.
+//!
+//! Families, by degrees of freedom:
+//! - [`RotFamily::Free`] (3): no rotational constraint.
+//! - [`RotFamily::Cone`] (2): one angle, `R = Rot(v, φ)·Rα·Rot(u, ψ)`.
+//! - [`RotFamily::Axis`] (1): `R = Rot(axis, θ)·R0` (after a parallelism,
+//!   or two angles sharing a vector).
+//! - [`RotFamily::TwoAngle`] (1): two angles, parameter φ of the first, ψ
+//!   from the second on one of its two branches, valid on angular intervals.
+//! - [`RotFamily::Fixed`] (0): one rotation.
+
+use arrayvec::ArrayVec;
+use nalgebra::{Matrix3, Rotation3, Vector3};
+use std::f64::consts::{PI, TAU};
+
+use crate::fundamental::{Rotational, Sources, Tagged};
+use crate::geometry::{angle_between, any_perpendicular, rot, rotation_between, Dir};
+use crate::tol::{ANGULAR_EPS, CONSISTENCY_EPS, ROOT_SAMPLES, ROOT_WIDTH};
+
+/// Free parameters of a solution (rotational first, then translational).
+pub type Params = ArrayVec<f64, 6>;
+
+/// Valid angular intervals of a 1-DOF family parameter, radians, each
+/// `(lo, hi)` with `lo < hi`, inside `[−π, π + 2π)`.
+pub type Intervals = ArrayVec<(f64, f64), 8>;
+
+/// A rotational solution subspace.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RotFamily {
+    /// Any rotation; parameters: rotation vector (axis × angle, radians).
+    Free,
+    /// A single rotation.
+    Fixed(Rotation3<f64>),
+    /// `R = Rot(axis, θ)·r0`, θ ∈ [−π, π).
+    Axis {
+        /// Rotation at θ = 0.
+        r0: Rotation3<f64>,
+        /// Axis (world frame).
+        axis: Dir,
+    },
+    /// `R = Rot(v, φ)·Rα·Rot(u, ψ)`: `R u` at angle α from `v`.
+    Cone {
+        /// Mobile vector.
+        u: Dir,
+        /// Fixed vector.
+        v: Dir,
+        /// `Rα`, taking `u` to a vector at angle α from `v`.
+        ralpha: Rotation3<f64>,
+    },
+    /// Two angles `a(u1, v1, α1)`, `a(u2, v2, α2)`: parameter φ of the
+    /// first's cone, ψ from the second on branch `sign`.
+    TwoAngle {
+        /// First constraint (its cone is parameterised by φ).
+        first: Rotational,
+        /// Second constraint (solved for ψ).
+        second: Rotational,
+        /// `Rα` of the first.
+        ralpha: Rotation3<f64>,
+        /// Which of the two ψ solutions: +1 or −1.
+        sign: f64,
+        /// Where φ is valid.
+        intervals: Intervals,
+    },
+}
+
+fn cross_matrix(k: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -k.z, k.y, k.z, 0.0, -k.x, -k.y, k.x, 0.0)
+}
+
+/// Coefficients of `(Rot(k, θ) w)·z = A cos θ + B sin θ + C`.
+fn turn_coefficients(k: &Dir, w: &Vector3<f64>, z: &Vector3<f64>) -> (f64, f64, f64) {
+    let kw = k.dot(w);
+    let kz = k.dot(z);
+    (w.dot(z) - kw * kz, k.cross(w).dot(z), kw * kz)
+}
+
+/// The θ with `A cos θ + B sin θ + C = target`: `None` if `A = B = 0`
+/// (the caller decides redundancy), otherwise 0 to 2 values.
+fn solve_turn(a: f64, b: f64, c: f64, target: f64) -> Option<ArrayVec<f64, 2>> {
+    let rho = a.hypot(b);
+    if rho < ANGULAR_EPS {
+        return None;
+    }
+    let mut out = ArrayVec::new();
+    let x = (target - c) / rho;
+    if x.abs() > 1.0 + ANGULAR_EPS {
+        return Some(out);
+    }
+    let th0 = b.atan2(a);
+    let d = x.clamp(-1.0, 1.0).acos();
+    out.push(th0 + d);
+    if d > ANGULAR_EPS {
+        out.push(th0 - d);
+    }
+    Some(out)
+}
+
+/// Signed angle of `Q` about `u` (Q assumed a rotation about `u`).
+fn angle_about(q: &Rotation3<f64>, u: &Dir) -> f64 {
+    let e = any_perpendicular(u).into_inner();
+    let qe = q * e;
+    e.cross(&qe).dot(u).atan2(e.dot(&qe))
+}
+
+/// `Rα` for a cone: takes `u` to a vector at angle `alpha` from `v`.
+pub fn cone_base(u: &Dir, v: &Dir, alpha: f64) -> Rotation3<f64> {
+    rot(&any_perpendicular(v), alpha) * rotation_between(u, v)
+}
+
+/// Unit vectors `w` with `w·a = ca` and `w·b = cb` (`a ∦ b`): 0, 1 or 2.
+pub fn unit_vectors_with_dots(a: &Dir, ca: f64, b: &Dir, cb: f64) -> ArrayVec<Dir, 2> {
+    let mut out = ArrayVec::new();
+    let ab = a.dot(b);
+    let det = 1.0 - ab * ab;
+    if det < ANGULAR_EPS * ANGULAR_EPS {
+        return out;
+    }
+    let x = (ca - cb * ab) / det;
+    let y = (cb - ca * ab) / det;
+    let base = a.into_inner() * x + b.into_inner() * y;
+    let rest = 1.0 - base.norm_squared();
+    let n = a.cross(b).normalize();
+    if rest < -ANGULAR_EPS {
+        return out;
+    }
+    let h = rest.max(0.0).sqrt();
+    out.push(Dir::new_normalize(base + n * h));
+    if h > ANGULAR_EPS {
+        out.push(Dir::new_normalize(base - n * h));
+    }
+    out
+}
+
+impl RotFamily {
+    /// Degrees of freedom.
+    pub fn dof(&self) -> usize {
+        match self {
+            RotFamily::Free => 3,
+            RotFamily::Cone { .. } => 2,
+            RotFamily::Axis { .. } | RotFamily::TwoAngle { .. } => 1,
+            RotFamily::Fixed(_) => 0,
+        }
+    }
+
+    /// The rotation for parameters `p` (its first `dof()` entries are used);
+    /// `None` outside the valid intervals.
+    pub fn instance(&self, p: &[f64]) -> Option<Rotation3<f64>> {
+        match self {
+            RotFamily::Free => Some(Rotation3::new(Vector3::new(p[0], p[1], p[2]))),
+            RotFamily::Fixed(r) => Some(*r),
+            RotFamily::Axis { r0, axis } => Some(rot(axis, p[0]) * r0),
+            RotFamily::Cone { u, v, ralpha } => Some(rot(v, p[0]) * ralpha * rot(u, p[1])),
+            RotFamily::TwoAngle { .. } => self.two_angle_at(p[0]),
+        }
+    }
+
+    fn two_angle_at(&self, phi: f64) -> Option<Rotation3<f64>> {
+        let RotFamily::TwoAngle {
+            first,
+            second,
+            ralpha,
+            sign,
+            ..
+        } = self
+        else {
+            return None;
+        };
+        let m = rot(&first.uf, phi) * ralpha;
+        let z = m.inverse() * second.uf.into_inner();
+        let (a, b, c) = turn_coefficients(&first.um, &second.um.into_inner(), &z);
+        let rho = a.hypot(b);
+        if rho < ANGULAR_EPS {
+            return None;
+        }
+        let x = (second.alpha.cos() - c) / rho;
+        if x.abs() > 1.0 + 1e-12 {
+            return None;
+        }
+        let psi = b.atan2(a) + sign * x.clamp(-1.0, 1.0).acos();
+        Some(m * rot(&first.um, psi))
+    }
+
+    /// Discriminant of the second constraint at φ (≥ 0 where valid).
+    fn two_angle_discriminant(first: &Rotational, second: &Rotational, ralpha: &Rotation3<f64>, phi: f64) -> f64 {
+        let m = rot(&first.uf, phi) * ralpha;
+        let z = m.inverse() * second.uf.into_inner();
+        let (a, b, c) = turn_coefficients(&first.um, &second.um.into_inner(), &z);
+        a * a + b * b - (second.alpha.cos() - c).powi(2)
+    }
+
+    /// The nearest rotation of the family to `target` (geodesic distance),
+    /// with its parameters. `hint` (previous parameters) warm-starts the
+    /// 1-DOF numerical searches.
+    pub fn project(&self, target: &Rotation3<f64>, hint: Option<&[f64]>) -> Option<(Params, Rotation3<f64>)> {
+        let mut p = Params::new();
+        match self {
+            RotFamily::Free => {
+                let v = target.scaled_axis();
+                p.extend([v.x, v.y, v.z]);
+                Some((p, *target))
+            }
+            RotFamily::Fixed(r) => Some((p, *r)),
+            RotFamily::Axis { r0, axis } => {
+                let m = (r0 * target.inverse()).into_inner();
+                let k = axis.into_inner();
+                let a = m.trace() - k.dot(&(m * k));
+                let b = (cross_matrix(&k) * m).trace();
+                let th = b.atan2(a);
+                p.push(th);
+                Some((p, rot(axis, th) * r0))
+            }
+            RotFamily::Cone { u, v, ralpha } => {
+                let x = target * u.into_inner();
+                let xv = x.dot(v);
+                let perp = x - v.into_inner() * xv;
+                let e = if perp.norm() < ANGULAR_EPS {
+                    any_perpendicular(v).into_inner()
+                } else {
+                    perp.normalize()
+                };
+                let a0 = ralpha * u.into_inner();
+                let alpha = angle_between(&a0, v);
+                let w = Dir::new_normalize(v.into_inner() * alpha.cos() + e * alpha.sin());
+                let r = rotation_between(&Dir::new_normalize(x), &w) * target;
+                // Recover the parameters.
+                let a0p = a0 - v.into_inner() * a0.dot(v);
+                let wp = w.into_inner() - v.into_inner() * w.dot(v);
+                let phi = a0p.cross(&wp).dot(v).atan2(a0p.dot(&wp));
+                let q = ralpha.inverse() * rot(v, -phi) * r;
+                let psi = angle_about(&q, u);
+                p.extend([phi, psi]);
+                Some((p, rot(v, phi) * ralpha * rot(u, psi)))
+            }
+            RotFamily::TwoAngle { intervals, .. } => {
+                let score = |phi: f64| {
+                    self.two_angle_at(phi)
+                        .map(|r| (r.inverse() * target).matrix().trace())
+                        .unwrap_or(f64::NEG_INFINITY)
+                };
+                let mut best = (f64::NEG_INFINITY, 0.0);
+                if let Some(h) = hint.and_then(|h| h.first()) {
+                    best = (score(*h), *h);
+                }
+                let coarse = 32;
+                let mut brackets: ArrayVec<(f64, f64), 8> = ArrayVec::new();
+                for &(lo, hi) in intervals.iter() {
+                    let step = (hi - lo) / coarse as f64;
+                    let mut local = (f64::NEG_INFINITY, lo);
+                    for i in 0..=coarse {
+                        let phi = lo + step * i as f64;
+                        let s = score(phi);
+                        if s > local.0 {
+                            local = (s, phi);
+                        }
+                    }
+                    let _ = brackets.try_push(((local.1 - step).max(lo), (local.1 + step).min(hi)));
+                    if local.0 > best.0 {
+                        best = local;
+                    }
+                }
+                // Refine around the best coarse sample (and the hint).
+                let (mut lo, mut hi) = brackets
+                    .iter()
+                    .copied()
+                    .find(|(lo, hi)| *lo <= best.1 && best.1 <= *hi)
+                    .unwrap_or((best.1 - 0.1, best.1 + 0.1));
+                let g = 0.5 * (5f64.sqrt() - 1.0);
+                for _ in 0..80 {
+                    let m1 = hi - g * (hi - lo);
+                    let m2 = lo + g * (hi - lo);
+                    if score(m1) > score(m2) {
+                        hi = m2;
+                    } else {
+                        lo = m1;
+                    }
+                }
+                let phi = 0.5 * (lo + hi);
+                let phi = if score(phi) >= best.0 { phi } else { best.1 };
+                let r = self.two_angle_at(phi)?;
+                p.push(phi);
+                Some((p, r))
+            }
+        }
+    }
+
+    /// A short description: kind, axes and intervals.
+    pub fn describe(&self) -> String {
+        let v = |d: &Dir| format!("[{:.4}, {:.4}, {:.4}]", d.x, d.y, d.z);
+        match self {
+            RotFamily::Free => "free rotation (3 DOF)".into(),
+            RotFamily::Fixed(r) => {
+                let q = crate::geometry::quat(r);
+                format!(
+                    "fixed rotation q = [x {:.6}, y {:.6}, z {:.6}, w {:.6}]",
+                    q.i, q.j, q.k, q.w
+                )
+            }
+            RotFamily::Axis { axis, .. } => {
+                format!("rotation about world axis {} (1 DOF, θ ∈ [−π, π))", v(axis))
+            }
+            RotFamily::Cone { u, v: f, ralpha } => {
+                let a = angle_between(&(ralpha * u.into_inner()), f);
+                format!(
+                    "mobile vector {} on a cone of half-angle {:.6} rad about world {} (2 DOF: φ about the axis, ψ about the vector)",
+                    v(u),
+                    a,
+                    v(f)
+                )
+            }
+            RotFamily::TwoAngle { first, second, sign, intervals, .. } => {
+                let iv: Vec<String> = intervals.iter().map(|(a, b)| format!("[{a:.4}, {b:.4}]")).collect();
+                format!(
+                    "two angles: mobile {} at {:.4} rad from world {}, mobile {} at {:.4} rad from world {}; branch {:+}; φ valid on {}",
+                    v(&first.um), first.alpha, v(&first.uf), v(&second.um), second.alpha, v(&second.uf), sign, iv.join(" ∪ ")
+                )
+            }
+        }
+    }
+}
+
+/// A rotational family and what built it.
+#[derive(Debug, Clone)]
+pub struct Candidate {
+    /// The family.
+    pub family: RotFamily,
+    /// Rotational constraints found redundant on the way (input indices).
+    pub redundant: Vec<usize>,
+}
+
+/// Result of rotational synthesis for one branch.
+#[derive(Debug, Clone, Default)]
+pub struct RotSynthesis {
+    /// Rotational subspaces that satisfy every rotational constraint.
+    pub candidates: Vec<Candidate>,
+    /// When there are none: the input constraints in conflict and why.
+    pub conflict: Option<(Sources, String)>,
+}
+
+/// Valid intervals of a [`RotFamily::TwoAngle`] parameter.
+fn two_angle_intervals(first: &Rotational, second: &Rotational, ralpha: &Rotation3<f64>) -> Intervals {
+    let f = |phi: f64| RotFamily::two_angle_discriminant(first, second, ralpha, phi);
+    let n = ROOT_SAMPLES;
+    let samples: Vec<f64> = (0..n).map(|i| f(-PI + TAU * i as f64 / n as f64)).collect();
+    let mut out = Intervals::new();
+    if samples.iter().all(|&d| d >= 0.0) {
+        out.push((-PI, PI));
+        return out;
+    }
+    // Start the scan at a negative sample so no interval wraps.
+    let start = samples.iter().position(|&d| d < 0.0).unwrap_or(0);
+    let at = |k: usize| -PI + TAU * (start + k) as f64 / n as f64;
+    let mut open: Option<f64> = None;
+    for k in 0..n {
+        let (a, b) = (at(k), at(k + 1));
+        let (fa, fb) = (f(a), f(b));
+        if fa < 0.0 && fb >= 0.0 {
+            open = Some(bisect(&f, a, b));
+        } else if fa >= 0.0 && fb < 0.0 {
+            if let Some(lo) = open.take() {
+                let _ = out.try_push((lo, bisect(&f, a, b)));
+            }
+        }
+    }
+    out
+}
+
+/// A root of `f` in `[a, b]` where `f(a)` and `f(b)` have opposite signs.
+pub fn bisect(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
+    let fa0 = f(a);
+    for _ in 0..200 {
+        if (b - a).abs() < ROOT_WIDTH {
+            break;
+        }
+        let m = 0.5 * (a + b);
+        if (f(m) < 0.0) == (fa0 < 0.0) {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    0.5 * (a + b)
+}
+
+/// Roots of `f` on `[lo, hi]` by sampling and bisection.
+pub fn roots_on(f: &impl Fn(f64) -> f64, lo: f64, hi: f64, samples: usize) -> Vec<f64> {
+    let mut out = Vec::new();
+    let step = (hi - lo) / samples as f64;
+    let mut a = lo;
+    let mut fa = f(a);
+    for i in 1..=samples {
+        let b = lo + step * i as f64;
+        let fb = f(b);
+        if fa == 0.0 {
+            out.push(a);
+        } else if (fa < 0.0) != (fb < 0.0) && fb != 0.0 {
+            out.push(bisect(f, a, b));
+        }
+        a = b;
+        fa = fb;
+    }
+    if fa == 0.0 {
+        out.push(a);
+    }
+    out
+}
+
+/// The rotational subspaces allowed by `cs`.
+pub fn synthesize(cs: &[Tagged<Rotational>]) -> RotSynthesis {
+    let mut order: Vec<&Tagged<Rotational>> = cs.iter().collect();
+    // Parallelisms first: they give the simplest family.
+    order.sort_by_key(|c| !c.c.is_parallel());
+    let Some(first) = order.first() else {
+        return RotSynthesis {
+            candidates: vec![Candidate {
+                family: RotFamily::Free,
+                redundant: vec![],
+            }],
+            conflict: None,
+        };
+    };
+    let f0 = first.c;
+    let initial = if f0.is_parallel() {
+        RotFamily::Axis {
+            r0: rotation_between(&f0.um, &f0.uf),
+            axis: f0.uf,
+        }
+    } else {
+        RotFamily::Cone {
+            u: f0.um,
+            v: f0.uf,
+            ralpha: cone_base(&f0.um, &f0.uf, f0.alpha),
+        }
+    };
+    let mut cands = vec![Candidate {
+        family: initial,
+        redundant: vec![],
+    }];
+    let mut used = first.src.clone();
+    for c in order.iter().skip(1) {
+        used = used.union(&c.src);
+        let mut next = Vec::new();
+        for cand in &cands {
+            for fam in apply(&cand.family, &f0, &c.c) {
+                let mut redundant = cand.redundant.clone();
+                if fam.as_ref() == Some(&cand.family) {
+                    redundant.extend_from_slice(c.src.indices());
+                }
+                if let Some(family) = fam {
+                    next.push(Candidate { family, redundant });
+                }
+            }
+        }
+        if next.is_empty() {
+            return RotSynthesis {
+                candidates: vec![],
+                conflict: Some((
+                    used,
+                    "the rotational constraints admit no common rotation".into(),
+                )),
+            };
+        }
+        cands = next;
+    }
+    RotSynthesis {
+        candidates: cands,
+        conflict: None,
+    }
+}
+
+/// Restricts `fam` by `c`. Each entry is a resulting family (`Some`); an
+/// empty list means incompatible. Returning `fam` itself unchanged means
+/// `c` was redundant.
+fn apply(fam: &RotFamily, f0: &Rotational, c: &Rotational) -> Vec<Option<RotFamily>> {
+    let keep_if = |ok: bool| if ok { vec![Some(fam.clone())] } else { vec![] };
+    match fam {
+        RotFamily::Free => unreachable_free(c),
+        RotFamily::Fixed(r) => {
+            keep_if((angle_between(&(r * c.um.into_inner()), &c.uf) - c.alpha).abs() < CONSISTENCY_EPS)
+        }
+        RotFamily::Axis { r0, axis } => {
+            let w = r0 * c.um.into_inner();
+            let (a, b, cc) = turn_coefficients(axis, &w, &c.uf.into_inner());
+            match solve_turn(a, b, cc, c.alpha.cos()) {
+                None => keep_if((cc - c.alpha.cos()).abs() < ANGULAR_EPS),
+                Some(ths) => ths
+                    .into_iter()
+                    .map(|th| Some(RotFamily::Fixed(rot(axis, th) * r0)))
+                    .collect(),
+            }
+        }
+        RotFamily::Cone { u, v, .. } => {
+            let su = u.dot(&c.um);
+            let sv = v.dot(&c.uf);
+            let u_par = u.cross(&c.um).norm() < ANGULAR_EPS;
+            let v_par = v.cross(&c.uf).norm() < ANGULAR_EPS;
+            let ca = c.alpha.cos();
+            if u_par && v_par {
+                // Same pair of vectors: combination already compared them.
+                return keep_if((f0.alpha.cos() - ca * su.signum() * sv.signum()).abs() < ANGULAR_EPS);
+            }
+            if u_par {
+                // Both constrain R u: R u on two cones about world vectors.
+                unit_vectors_with_dots(v, f0.alpha.cos(), &c.uf, ca * su.signum())
+                    .into_iter()
+                    .map(|w| {
+                        Some(RotFamily::Axis {
+                            r0: rotation_between(u, &w),
+                            axis: w,
+                        })
+                    })
+                    .collect()
+            } else if v_par {
+                // Both constrain Rᵀ v: on two cones about mobile vectors.
+                unit_vectors_with_dots(u, f0.alpha.cos(), &c.um, ca * sv.signum())
+                    .into_iter()
+                    .map(|m| {
+                        Some(RotFamily::Axis {
+                            r0: rotation_between(&m, v),
+                            axis: *v,
+                        })
+                    })
+                    .collect()
+            } else {
+                let ralpha = cone_base(&f0.um, &f0.uf, f0.alpha);
+                let intervals = two_angle_intervals(f0, c, &ralpha);
+                if intervals.is_empty() {
+                    return vec![];
+                }
+                [1.0, -1.0]
+                    .into_iter()
+                    .map(|sign| {
+                        Some(RotFamily::TwoAngle {
+                            first: *f0,
+                            second: *c,
+                            ralpha,
+                            sign,
+                            intervals: intervals.clone(),
+                        })
+                    })
+                    .collect()
+            }
+        }
+        RotFamily::TwoAngle { intervals, .. } => {
+            let f = |phi: f64| {
+                fam.instance(&[phi])
+                    .map(|r| (r * c.um.into_inner()).dot(&c.uf) - c.alpha.cos())
+                    .unwrap_or(f64::NAN)
+            };
+            let mut out = Vec::new();
+            let mut max_abs: f64 = 0.0;
+            for &(lo, hi) in intervals {
+                for i in 0..=64 {
+                    let v = f(lo + (hi - lo) * i as f64 / 64.0);
+                    if v.is_finite() {
+                        max_abs = max_abs.max(v.abs());
+                    }
+                }
+                for phi in roots_on(&f, lo, hi, ROOT_SAMPLES) {
+                    if let Some(r) = fam.instance(&[phi]) {
+                        out.push(Some(RotFamily::Fixed(r)));
+                    }
+                }
+            }
+            if max_abs < ANGULAR_EPS {
+                return vec![Some(fam.clone())];
+            }
+            out
+        }
+    }
+}
+
+fn unreachable_free(_c: &Rotational) -> Vec<Option<RotFamily>> {
+    // synthesize() never starts from Free when there are constraints.
+    vec![]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Unit;
+
+    fn tag(c: Rotational) -> Tagged<Rotational> {
+        Tagged { c, src: Sources::one(0) }
+    }
+
+    #[test]
+    fn two_parallelisms_with_matching_angles_fix_the_rotation() {
+        let r = Rotation3::new(Vector3::new(0.3, -0.4, 1.1));
+        let (a, b) = (Vector3::x_axis(), Unit::new_normalize(Vector3::new(0.2, 1.0, 0.3)));
+        let cs = [
+            tag(Rotational::new(a, Unit::new_normalize(r * a.into_inner()), 0.0)),
+            tag(Rotational::new(b, Unit::new_normalize(r * b.into_inner()), 0.0)),
+        ];
+        let s = synthesize(&cs);
+        assert_eq!(s.candidates.len(), 1);
+        let RotFamily::Fixed(got) = s.candidates[0].family else { panic!() };
+        assert!((got.inverse() * r).angle() < 1e-12);
+    }
+
+    #[test]
+    fn two_parallelisms_with_different_angles_are_incompatible() {
+        let cs = [
+            tag(Rotational::new(Vector3::x_axis(), Vector3::x_axis(), 0.0)),
+            tag(Rotational::new(Vector3::y_axis(), Unit::new_normalize(Vector3::new(1.0, 1.0, 0.0)), 0.0)),
+        ];
+        let s = synthesize(&cs);
+        assert!(s.candidates.is_empty());
+        assert!(s.conflict.is_some());
+    }
+
+    #[test]
+    fn cone_projection_lands_on_the_cone() {
+        let u = Unit::new_normalize(Vector3::new(1.0, 2.0, 0.5));
+        let v = Unit::new_normalize(Vector3::new(-0.3, 0.2, 1.0));
+        let fam = RotFamily::Cone { u, v, ralpha: cone_base(&u, &v, 0.7) };
+        let target = Rotation3::new(Vector3::new(0.5, 0.1, -0.2));
+        let (p, r) = fam.project(&target, None).unwrap();
+        assert!((angle_between(&(r * u.into_inner()), &v) - 0.7).abs() < 1e-12);
+        let again = fam.instance(&p).unwrap();
+        assert!((again.inverse() * r).angle() < 1e-10);
+    }
+}

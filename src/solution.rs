@@ -1,0 +1,176 @@
+//! Solutions: a rotational family and, for each rotation, one piece of the
+//! translational intersection. Built on demand from free parameters.
+
+use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion};
+use serde::Serialize;
+
+use crate::fundamental::Translational;
+use crate::rotation::{Params, RotFamily};
+use crate::translation::{intersect, LocusKind, TransLocus};
+
+/// Status of a solve or of one solution.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Finitely many poses, no redundancy.
+    WellConstrained,
+    /// A continuous family of poses (DOF > 0).
+    UnderConstrained,
+    /// Finitely many poses, and some input constraints were redundant.
+    Redundant,
+    /// No pose satisfies the constraints.
+    Incompatible,
+    /// The rewriting rules could not separate rotation from translation (or
+    /// the translational intersection has no closed form): nothing is
+    /// claimed about these constraints.
+    NotDecoupled,
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Status::WellConstrained => "well-constrained",
+            Status::UnderConstrained => "under-constrained",
+            Status::Redundant => "redundant",
+            Status::Incompatible => "incompatible",
+            Status::NotDecoupled => "not-decoupled",
+        })
+    }
+}
+
+/// A free parameter of a solution.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ParamInfo {
+    /// Name.
+    pub name: &'static str,
+    /// Unit: `rad` or `m`.
+    pub unit: &'static str,
+    /// Valid ranges (several for angular intervals); unbounded is ±inf.
+    pub ranges: Vec<(f64, f64)>,
+}
+
+/// One solution: a pose (DOF 0) or a subspace of poses.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    /// Rotational part.
+    pub rotation: RotFamily,
+    /// The branch's translational constraints after combination.
+    pub(crate) trans: Vec<Translational>,
+    /// Which piece of the translational intersection.
+    pub component: usize,
+    /// Translational DOF (generic).
+    pub trans_dof: usize,
+    /// Kind of the translational locus (generic).
+    pub locus_kind: LocusKind,
+    /// Input constraints found redundant in this solution's branch.
+    pub redundant: Vec<usize>,
+    /// The representative pose: the subspace's pose nearest to the reference
+    /// (or to the identity when none was given).
+    pub representative: Isometry3<f64>,
+    /// Parameters of the representative.
+    pub representative_params: Params,
+    /// Largest residual of any input constraint at the representative
+    /// (metres or radians).
+    pub residual: f64,
+    /// Notes on how the solution was found.
+    pub notes: Vec<String>,
+}
+
+impl Solution {
+    /// Total degrees of freedom.
+    pub fn dof(&self) -> usize {
+        self.rotation.dof() + self.trans_dof
+    }
+
+    /// Well- or under-constrained (or redundant).
+    pub fn status(&self) -> Status {
+        match (self.dof(), self.redundant.is_empty()) {
+            (0, true) => Status::WellConstrained,
+            (0, false) => Status::Redundant,
+            _ => Status::UnderConstrained,
+        }
+    }
+
+    fn piece_at(&self, r: &Rotation3<f64>) -> Option<TransLocus> {
+        let pieces = intersect(self.trans.iter().map(|t| t.locus(r))).ok()?;
+        let piece = *pieces.get(self.component)?;
+        (piece.dof() == self.trans_dof).then_some(piece)
+    }
+
+    /// The pose for free parameters `p` (rotational ones first, then
+    /// translational; `p.len()` must equal [`Self::dof`]). `None` outside
+    /// the valid region.
+    pub fn instance(&self, p: &[f64]) -> Option<Isometry3<f64>> {
+        if p.len() != self.dof() || p.iter().any(|x| !x.is_finite()) {
+            return None;
+        }
+        let rd = self.rotation.dof();
+        let r = self.rotation.instance(&p[..rd])?;
+        let piece = self.piece_at(&r)?;
+        Some(pose(&r, &piece.at(&p[rd..])))
+    }
+
+    /// The nearest pose of the subspace to `target`: rotation projected
+    /// first, then the translation for that rotation. `hint` (previous
+    /// parameters) warm-starts numerical searches. No heap allocation.
+    pub fn project(&self, target: &Isometry3<f64>, hint: Option<&[f64]>) -> Option<(Params, Isometry3<f64>)> {
+        let rt = target.rotation.to_rotation_matrix();
+        let (mut p, r) = self.rotation.project(&rt, hint)?;
+        let piece = self.piece_at(&r)?;
+        let (pt, t) = piece.project(&target.translation.vector);
+        p.try_extend_from_slice(&pt).ok()?;
+        Some((p, pose(&r, &t)))
+    }
+
+    /// The translational locus at the representative's rotation.
+    pub fn locus_at_representative(&self) -> Option<TransLocus> {
+        self.piece_at(&self.representative.rotation.to_rotation_matrix())
+    }
+
+    /// The free parameters with units and valid ranges.
+    pub fn params(&self) -> Vec<ParamInfo> {
+        use std::f64::consts::PI;
+        let inf = f64::INFINITY;
+        let ang = |name| ParamInfo { name, unit: "rad", ranges: vec![(-PI, PI)] };
+        let len = |name| ParamInfo { name, unit: "m", ranges: vec![(-inf, inf)] };
+        let mut v = match &self.rotation {
+            RotFamily::Free => vec![ang("rx"), ang("ry"), ang("rz")],
+            RotFamily::Fixed(_) => vec![],
+            RotFamily::Axis { .. } => vec![ang("theta")],
+            RotFamily::Cone { .. } => vec![ang("phi"), ang("psi")],
+            RotFamily::TwoAngle { intervals, .. } => vec![ParamInfo {
+                name: "phi",
+                unit: "rad",
+                ranges: intervals.to_vec(),
+            }],
+        };
+        v.extend(match self.locus_kind {
+            LocusKind::Free => vec![len("x"), len("y"), len("z")],
+            LocusKind::Plane => vec![len("u"), len("v")],
+            LocusKind::Line => vec![len("s")],
+            LocusKind::Point => vec![],
+            LocusKind::Sphere => vec![
+                ParamInfo { name: "polar", unit: "rad", ranges: vec![(0.0, PI)] },
+                ang("azimuth"),
+            ],
+            LocusKind::Cylinder => vec![len("s"), ang("phi_t")],
+            LocusKind::Circle | LocusKind::Ellipse => vec![ang("phi_t")],
+        });
+        v
+    }
+
+    /// A readable description of the rotational and translational parts.
+    pub fn describe(&self) -> (String, String) {
+        let t = match self.locus_at_representative() {
+            Some(l) if self.rotation.dof() == 0 => l.describe(),
+            Some(l) => format!("{} (at the representative rotation: {})", self.locus_kind, l.describe()),
+            None => format!("{}", self.locus_kind),
+        };
+        (self.rotation.describe(), t)
+    }
+}
+
+/// The pose `(R, t)` as an isometry.
+pub fn pose(r: &Rotation3<f64>, t: &nalgebra::Vector3<f64>) -> Isometry3<f64> {
+    Isometry3::from_parts(Translation3::from(*t), UnitQuaternion::from_rotation_matrix(r))
+}

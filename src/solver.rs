@@ -1,0 +1,562 @@
+//! The PMF solver: decompose, combine, synthesise (paper §2), then verify
+//! every returned pose against every input constraint.
+
+use nalgebra::{Isometry3, Rotation3};
+use serde::Serialize;
+use std::f64::consts::PI;
+use thiserror::Error;
+
+use crate::catalogue::{self, Constraint, ConstraintError};
+use crate::combine::{combine, Branch, Combined};
+use crate::fundamental::{Fundamental, Sources, Tagged, Translational};
+use crate::geometry::Element;
+use crate::rotation::{synthesize, Params, RotFamily};
+use crate::solution::{Solution, Status};
+use crate::tol::{LINEAR_EPS, MAX_BRANCH_TRANSLATIONAL, RESIDUAL_TOL, ROOT_SAMPLES};
+use crate::translation::{intersect, TransFail};
+
+/// Most branches the decomposition may open (product of every input
+/// constraint's alternatives). Beyond it the solve is refused.
+pub const MAX_BRANCHES: usize = 4096;
+
+/// Most input constraints in one problem.
+pub const MAX_CONSTRAINTS: usize = 64;
+
+/// A positioning problem: one mobile object, fixed elements, constraints.
+#[derive(Debug, Clone, Default)]
+pub struct Problem {
+    /// Mobile elements, in the mobile object's frame.
+    pub mobile: Vec<Element>,
+    /// Fixed elements, in the world frame.
+    pub fixed: Vec<Element>,
+    /// Input constraints.
+    pub constraints: Vec<Constraint>,
+}
+
+/// Why a problem could not be solved at all.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum SolveError {
+    /// An input constraint is invalid. Fix: see the inner error.
+    #[error(transparent)]
+    Constraint(#[from] ConstraintError),
+    /// No constraints were given. Fix: give at least one.
+    #[error("the problem has no constraints")]
+    Empty,
+    /// Too many constraints. Fix: split the task.
+    #[error("{count} constraints exceed the limit of {limit}")]
+    TooManyConstraints {
+        /// Given.
+        count: usize,
+        /// Limit ([`MAX_CONSTRAINTS`]).
+        limit: usize,
+    },
+    /// The sense/side alternatives open too many branches. Fix: pin
+    /// `sense` or `side` on some constraints.
+    #[error("the constraints open {count} branches, more than the limit of {limit}; pin 'sense' or 'side' on some of them")]
+    TooManyBranches {
+        /// Branches that would be opened.
+        count: usize,
+        /// Limit ([`MAX_BRANCHES`]).
+        limit: usize,
+    },
+}
+
+/// A branch without solutions, and why.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Diagnosis {
+    /// `incompatible` or `not_decoupled`.
+    pub status: Status,
+    /// Input constraints involved (indices).
+    pub constraints: Vec<usize>,
+    /// What happened.
+    pub reason: String,
+}
+
+/// The answer to a problem.
+#[derive(Debug, Clone)]
+pub struct SolveReport {
+    /// Overall status.
+    pub status: Status,
+    /// Every solution found, deduplicated.
+    pub solutions: Vec<Solution>,
+    /// Branches without solutions.
+    pub diagnoses: Vec<Diagnosis>,
+    /// True when no branch was left undecided (`not_decoupled`): then the
+    /// solutions are all the solutions.
+    pub complete: bool,
+    /// When there is no solution: the input constraints in conflict.
+    pub conflicting: Vec<usize>,
+    /// Input constraints found redundant in some solution.
+    pub redundant: Vec<usize>,
+}
+
+impl SolveReport {
+    /// Largest DOF among the solutions.
+    pub fn dof(&self) -> usize {
+        self.solutions.iter().map(Solution::dof).max().unwrap_or(0)
+    }
+}
+
+/// Options of a solve.
+#[derive(Debug, Clone, Default)]
+pub struct SolveOptions {
+    /// Each solution's representative is its pose nearest to this one
+    /// (default: the identity).
+    pub reference: Option<Isometry3<f64>>,
+}
+
+/// Validates the problem's indices and constraints.
+pub fn validate(problem: &Problem) -> Result<(), SolveError> {
+    if problem.constraints.is_empty() {
+        return Err(SolveError::Empty);
+    }
+    if problem.constraints.len() > MAX_CONSTRAINTS {
+        return Err(SolveError::TooManyConstraints {
+            count: problem.constraints.len(),
+            limit: MAX_CONSTRAINTS,
+        });
+    }
+    for (i, c) in problem.constraints.iter().enumerate() {
+        let m = problem.mobile.get(c.mobile).ok_or(ConstraintError::UnknownElement {
+            index: i,
+            which: "mobile",
+            element: c.mobile,
+            count: problem.mobile.len(),
+        })?;
+        let f = problem.fixed.get(c.fixed).ok_or(ConstraintError::UnknownElement {
+            index: i,
+            which: "fixed",
+            element: c.fixed,
+            count: problem.fixed.len(),
+        })?;
+        catalogue::validate(i, c, m, f)?;
+    }
+    Ok(())
+}
+
+/// Largest residual of any input constraint at `pose`.
+pub fn max_residual(problem: &Problem, pose: &Isometry3<f64>) -> f64 {
+    problem
+        .constraints
+        .iter()
+        .map(|c| catalogue::residual(c, &problem.mobile[c.mobile], &problem.fixed[c.fixed], pose))
+        .fold(0.0, f64::max)
+}
+
+/// Solves `problem` with default options.
+pub fn solve(problem: &Problem) -> Result<SolveReport, SolveError> {
+    solve_with(problem, &SolveOptions::default())
+}
+
+/// Solves `problem`.
+pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport, SolveError> {
+    validate(problem)?;
+    let alts: Vec<_> = problem
+        .constraints
+        .iter()
+        .map(|c| catalogue::decompose(c, &problem.mobile[c.mobile], &problem.fixed[c.fixed]))
+        .collect();
+    let count = alts.iter().try_fold(1usize, |acc, a| acc.checked_mul(a.len()).filter(|&n| n <= MAX_BRANCHES));
+    let Some(count) = count else {
+        return Err(SolveError::TooManyBranches {
+            count: alts.iter().map(|a| a.len()).fold(1usize, |a, b| a.saturating_mul(b)),
+            limit: MAX_BRANCHES,
+        });
+    };
+    let reference = opts.reference.unwrap_or_else(Isometry3::identity);
+    let mut solutions: Vec<Solution> = Vec::new();
+    let mut diagnoses: Vec<Diagnosis> = Vec::new();
+    for k in 0..count {
+        // The k-th combination of alternatives (mixed radix).
+        let mut branch = Branch::default();
+        let mut rest = k;
+        for (i, a) in alts.iter().enumerate() {
+            let pick = &a[rest % a.len()];
+            rest /= a.len();
+            for f in pick {
+                match f {
+                    Fundamental::T(t) => branch.trans.push(Tagged { c: *t, src: Sources::one(i) }),
+                    Fundamental::R(r) => branch.rot.push(Tagged { c: *r, src: Sources::one(i) }),
+                }
+            }
+        }
+        for combined in combine(branch) {
+            match combined {
+                Combined::Incompatible { conflict, reason } => diagnoses.push(Diagnosis {
+                    status: Status::Incompatible,
+                    constraints: conflict.indices().to_vec(),
+                    reason,
+                }),
+                Combined::Alive(b) => synthesize_branch(problem, &b, &reference, &mut solutions, &mut diagnoses),
+            }
+        }
+    }
+    Ok(finish(solutions, diagnoses))
+}
+
+fn finish(mut solutions: Vec<Solution>, mut diagnoses: Vec<Diagnosis>) -> SolveReport {
+    dedupe(&mut solutions);
+    diagnoses.sort_by(|a, b| (a.status as u8, &a.constraints, &a.reason).cmp(&(b.status as u8, &b.constraints, &b.reason)));
+    diagnoses.dedup();
+    let complete = !diagnoses.iter().any(|d| d.status == Status::NotDecoupled);
+    let mut redundant: Vec<usize> = solutions.iter().flat_map(|s| s.redundant.iter().copied()).collect();
+    redundant.sort_unstable();
+    redundant.dedup();
+    let status = if solutions.is_empty() {
+        if complete {
+            Status::Incompatible
+        } else {
+            Status::NotDecoupled
+        }
+    } else if solutions.iter().all(|s| s.dof() == 0) {
+        if redundant.is_empty() {
+            Status::WellConstrained
+        } else {
+            Status::Redundant
+        }
+    } else {
+        Status::UnderConstrained
+    };
+    let mut conflicting = Vec::new();
+    if solutions.is_empty() {
+        for d in diagnoses.iter().filter(|d| d.status == Status::Incompatible) {
+            conflicting.extend_from_slice(&d.constraints);
+        }
+        conflicting.sort_unstable();
+        conflicting.dedup();
+    }
+    SolveReport {
+        status,
+        solutions,
+        diagnoses,
+        complete,
+        conflicting,
+        redundant,
+    }
+}
+
+/// Removes solutions that describe the same poses.
+fn dedupe(sols: &mut Vec<Solution>) {
+    let mut out: Vec<Solution> = Vec::with_capacity(sols.len());
+    for s in sols.drain(..) {
+        let dup = out.iter().any(|o| {
+            o.dof() == s.dof()
+                && same_pose(&o.representative, &s.representative)
+                && (s.dof() == 0 || o.project(&s.representative, None).is_some_and(|(_, p)| same_pose(&p, &s.representative)))
+                && (s.dof() == 0 || s.project(&o.representative, None).is_some_and(|(_, p)| same_pose(&p, &o.representative)))
+        });
+        if !dup {
+            out.push(s);
+        }
+    }
+    *sols = out;
+}
+
+fn same_pose(a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
+    (a.translation.vector - b.translation.vector).norm() < 1e3 * LINEAR_EPS && a.rotation.angle_to(&b.rotation) < 1e3 * LINEAR_EPS
+}
+
+/// Deterministic, well-spread sample parameters for a rotational family.
+fn family_samples(fam: &RotFamily) -> Vec<Params> {
+    let golden = 0.618_033_988_749_894_9_f64;
+    (1..=24)
+        .map(|i| {
+            let u = |k: usize| ((i * (2 * k + 1)) as f64 * golden).fract();
+            let mut p = Params::new();
+            match fam {
+                RotFamily::Free => {
+                    // A rotation vector of length < π in a spread direction.
+                    let v = nalgebra::Vector3::new(u(0) - 0.5, u(1) - 0.5, u(2) - 0.5);
+                    let v = v.normalize() * (PI * u(3)).min(3.0);
+                    p.extend([v.x, v.y, v.z]);
+                }
+                RotFamily::Fixed(_) => {}
+                RotFamily::Axis { .. } => p.push(-PI + 2.0 * PI * u(0)),
+                RotFamily::Cone { .. } => p.extend([-PI + 2.0 * PI * u(0), -PI + 2.0 * PI * u(1)]),
+                RotFamily::TwoAngle { intervals, .. } => {
+                    let (lo, hi) = intervals[i % intervals.len()];
+                    p.push(lo + (hi - lo) * (0.05 + 0.9 * u(0)));
+                }
+            }
+            p
+        })
+        .collect()
+}
+
+fn trans_sources(b: &Branch, which: usize) -> Sources {
+    b.trans.get(which).map(|t| t.src.clone()).unwrap_or_default()
+}
+
+fn rot_sources(b: &Branch) -> Sources {
+    b.rot.iter().fold(Sources::default(), |s, r| s.union(&r.src))
+}
+
+/// Synthesises the solutions of one combined branch.
+fn synthesize_branch(problem: &Problem, b: &Branch, reference: &Isometry3<f64>, out: &mut Vec<Solution>, diag: &mut Vec<Diagnosis>) {
+    if b.trans.len() > MAX_BRANCH_TRANSLATIONAL {
+        diag.push(Diagnosis {
+            status: Status::NotDecoupled,
+            constraints: b.trans.iter().fold(Sources::default(), |s, t| s.union(&t.src)).indices().to_vec(),
+            reason: format!("more than {MAX_BRANCH_TRANSLATIONAL} translational constraints remain in one branch"),
+        });
+        return;
+    }
+    let rs = synthesize(&b.rot);
+    if let Some((conflict, reason)) = rs.conflict {
+        diag.push(Diagnosis { status: Status::Incompatible, constraints: conflict.indices().to_vec(), reason });
+        return;
+    }
+    let trans: Vec<Translational> = b.trans.iter().map(|t| t.c).collect();
+    for cand in rs.candidates {
+        let mut redundant = b.redundant.clone();
+        redundant.extend_from_slice(&cand.redundant);
+        redundant.sort_unstable();
+        redundant.dedup();
+        let fam = cand.family;
+        if fam.dof() == 0 {
+            fixed_rotation(problem, b, &trans, fam, redundant, vec![], reference, out, diag);
+            continue;
+        }
+        // Find the generic structure of the translational intersection.
+        let mut structure = None;
+        let mut failure = None;
+        for p in family_samples(&fam) {
+            let Some(r) = fam.instance(&p) else { continue };
+            match intersect(trans.iter().map(|t| t.locus(&r))) {
+                Ok(pieces) => {
+                    structure = Some(pieces);
+                    break;
+                }
+                Err(TransFail::Empty) => continue,
+                Err(e) => {
+                    failure = Some(e);
+                    break;
+                }
+            }
+        }
+        match (structure, failure) {
+            (Some(pieces), _) => {
+                for (component, piece) in pieces.iter().enumerate() {
+                    let mut sol = Solution {
+                        rotation: fam.clone(),
+                        trans: trans.clone(),
+                        component,
+                        trans_dof: piece.dof(),
+                        locus_kind: piece.kind(),
+                        redundant: redundant.clone(),
+                        representative: Isometry3::identity(),
+                        representative_params: Params::new(),
+                        residual: f64::INFINITY,
+                        notes: b.log.clone(),
+                    };
+                    if let Some((p, pose)) = sol.project(reference, None).or_else(|| any_instance(&sol)) {
+                        sol.representative = pose;
+                        sol.representative_params = p;
+                    }
+                    accept(problem, sol, out, diag);
+                }
+            }
+            (None, Some(TransFail::Inconsistent { which, .. })) if fam.dof() == 1 => {
+                // A condition on the one rotational parameter: find its roots.
+                let roots = excess_roots(&fam, &trans, which);
+                if roots.is_empty() {
+                    diag.push(Diagnosis {
+                        status: Status::NotDecoupled,
+                        constraints: trans_sources(b, which).union(&rot_sources(b)).indices().to_vec(),
+                        reason: "a translational condition on the rotation has no root found by 1-D search".into(),
+                    });
+                }
+                for r in roots {
+                    let note = "rotation found by 1-D root finding along the rotational family (a root where the condition touches zero without crossing can be missed)".to_string();
+                    fixed_rotation(problem, b, &trans, RotFamily::Fixed(r), redundant.clone(), vec![note], reference, out, diag);
+                }
+            }
+            (None, Some(e)) => {
+                let which = match e {
+                    TransFail::Inconsistent { which, .. } | TransFail::Unsupported { which } => Some(which),
+                    _ => None,
+                };
+                let reason = match e {
+                    TransFail::Inconsistent { .. } => "the translational constraints impose a condition on the rotation that the rewriting rules did not make explicit",
+                    TransFail::Unsupported { .. } => "the translational loci intersect in a curve without closed form",
+                    _ => "too many translational constraints",
+                };
+                let src = which.map(|w| trans_sources(b, w)).unwrap_or_default().union(&rot_sources(b));
+                diag.push(Diagnosis { status: Status::NotDecoupled, constraints: src.indices().to_vec(), reason: reason.into() });
+            }
+            (None, None) => diag.push(Diagnosis {
+                status: Status::NotDecoupled,
+                constraints: rot_sources(b).indices().to_vec(),
+                reason: "no sampled rotation of the family admits a translation".into(),
+            }),
+        }
+    }
+}
+
+fn any_instance(sol: &Solution) -> Option<(Params, Isometry3<f64>)> {
+    let n = sol.dof();
+    for k in 0..64 {
+        let mut p = Params::new();
+        for i in 0..n {
+            p.push(((k * 7 + i * 3) as f64 * 0.618_033_988_749_895).fract() * 2.0 - 1.0);
+        }
+        if let Some(x) = sol.instance(&p) {
+            return Some((p, x));
+        }
+    }
+    None
+}
+
+#[allow(clippy::too_many_arguments)]
+fn fixed_rotation(
+    problem: &Problem,
+    b: &Branch,
+    trans: &[Translational],
+    fam: RotFamily,
+    redundant: Vec<usize>,
+    notes: Vec<String>,
+    reference: &Isometry3<f64>,
+    out: &mut Vec<Solution>,
+    diag: &mut Vec<Diagnosis>,
+) {
+    let RotFamily::Fixed(r) = fam else { return };
+    match intersect(trans.iter().map(|t| t.locus(&r))) {
+        Ok(pieces) => {
+            for (component, piece) in pieces.iter().enumerate() {
+                let mut sol = Solution {
+                    rotation: RotFamily::Fixed(r),
+                    trans: trans.to_vec(),
+                    component,
+                    trans_dof: piece.dof(),
+                    locus_kind: piece.kind(),
+                    redundant: redundant.clone(),
+                    representative: Isometry3::identity(),
+                    representative_params: Params::new(),
+                    residual: f64::INFINITY,
+                    notes: b.log.iter().cloned().chain(notes.iter().cloned()).collect(),
+                };
+                if let Some((p, pose)) = sol.project(reference, None) {
+                    sol.representative = pose;
+                    sol.representative_params = p;
+                }
+                accept(problem, sol, out, diag);
+            }
+        }
+        Err(TransFail::Empty) => diag.push(Diagnosis {
+            status: Status::Incompatible,
+            constraints: b.trans.iter().fold(rot_sources(b), |s, t| s.union(&t.src)).indices().to_vec(),
+            reason: "for the rotation these constraints fix, the translational loci do not meet".into(),
+        }),
+        Err(TransFail::Inconsistent { which, .. }) => diag.push(Diagnosis {
+            status: Status::Incompatible,
+            constraints: trans_sources(b, which).union(&rot_sources(b)).indices().to_vec(),
+            reason: "for the rotation these constraints fix, a translational constraint cannot hold".into(),
+        }),
+        Err(TransFail::Unsupported { which }) => diag.push(Diagnosis {
+            status: Status::NotDecoupled,
+            constraints: trans_sources(b, which).indices().to_vec(),
+            reason: "the translational loci intersect in a curve without closed form".into(),
+        }),
+        Err(TransFail::TooMany) => diag.push(Diagnosis {
+            status: Status::NotDecoupled,
+            constraints: vec![],
+            reason: "too many translational constraints".into(),
+        }),
+    }
+}
+
+/// Verifies a solution before returning it: the representative and sampled
+/// instances must satisfy every input constraint.
+fn accept(problem: &Problem, mut sol: Solution, out: &mut Vec<Solution>, diag: &mut Vec<Diagnosis>) {
+    let res = max_residual(problem, &sol.representative);
+    sol.residual = res;
+    let mut worst = res;
+    if sol.dof() > 0 {
+        for k in 0..4 {
+            let mut p = sol.representative_params.clone();
+            for (i, x) in p.iter_mut().enumerate() {
+                *x += 0.1 * (1.0 + k as f64) * (if (i + k) % 2 == 0 { 1.0 } else { -0.7 });
+            }
+            if let Some(x) = sol.instance(&p) {
+                worst = worst.max(max_residual(problem, &x));
+            }
+        }
+    }
+    if worst.is_finite() && worst <= RESIDUAL_TOL {
+        out.push(sol);
+    } else {
+        diag.push(Diagnosis {
+            status: Status::NotDecoupled,
+            constraints: (0..problem.constraints.len()).collect(),
+            reason: format!("a candidate solution failed verification (residual {worst:e}); withheld rather than returned wrong"),
+        });
+    }
+}
+
+/// Roots, along a 1-DOF rotational family, of the residual of translational
+/// locus `which` (the condition the rotation must meet).
+fn excess_roots(fam: &RotFamily, trans: &[Translational], which: usize) -> Vec<Rotation3<f64>> {
+    let ranges: Vec<(f64, f64)> = match fam {
+        RotFamily::Axis { .. } => vec![(-PI, PI)],
+        RotFamily::TwoAngle { intervals, .. } => intervals.to_vec(),
+        _ => return vec![],
+    };
+    // Signed residual, or None where it is not defined (another failure).
+    let g = |th: f64| -> Option<f64> {
+        let r = fam.instance(&[th])?;
+        match intersect(trans.iter().map(|t| t.locus(&r))) {
+            Ok(_) => Some(0.0),
+            Err(TransFail::Inconsistent { residual, which: w }) if w == which => Some(residual),
+            _ => None,
+        }
+    };
+    let mut out = Vec::new();
+    for (lo, hi) in ranges {
+        let n = ROOT_SAMPLES;
+        let step = (hi - lo) / n as f64;
+        let mut a = lo;
+        let mut ga = g(a);
+        for i in 1..=n {
+            let bnd = lo + step * i as f64;
+            let gb = g(bnd);
+            if let (Some(x), Some(y)) = (ga, gb) {
+                if x == 0.0 {
+                    if let Some(r) = fam.instance(&[a]) {
+                        out.push(r);
+                    }
+                } else if (x < 0.0) != (y < 0.0) && y != 0.0 {
+                    let (mut l, mut h, fl) = (a, bnd, x);
+                    let mut ok = true;
+                    for _ in 0..200 {
+                        if h - l < crate::tol::ROOT_WIDTH {
+                            break;
+                        }
+                        let m = 0.5 * (l + h);
+                        match g(m) {
+                            Some(v) if v == 0.0 => {
+                                l = m;
+                                h = m;
+                                break;
+                            }
+                            Some(v) if (v < 0.0) == (fl < 0.0) => l = m,
+                            Some(_) => h = m,
+                            None => {
+                                ok = false;
+                                break;
+                            }
+                        }
+                    }
+                    if ok {
+                        if let Some(r) = fam.instance(&[0.5 * (l + h)]) {
+                            out.push(r);
+                        }
+                    }
+                }
+            }
+            a = bnd;
+            ga = gb;
+        }
+    }
+    out
+}

@@ -1,0 +1,37 @@
+//! Named tolerances used across the solver.
+//!
+//! Lengths are in metres and angles in radians. Every algorithm that needs a
+//! threshold takes it from here (or from an `_eps` argument), never from a
+//! bare literal.
+
+/// Two lengths closer than this (metres) are treated as equal; a length below
+/// it is treated as zero (coincident points, zero distances).
+pub const LINEAR_EPS: f64 = 1e-9;
+
+/// Two directions whose angle is below this (radians) are treated as
+/// parallel; an angle within it of π/2 is treated as perpendicular.
+pub const ANGULAR_EPS: f64 = 1e-9;
+
+/// Largest residual (metres or radians) a returned pose may have on any input
+/// constraint. Solutions are verified against it before they are returned.
+pub const RESIDUAL_TOL: f64 = 1e-9;
+
+/// Squared norm below which a vector is treated as zero when normalising.
+pub const ZERO_NORM_SQ: f64 = 1e-24;
+
+/// Number of samples used to bracket roots of one-variable functions on a
+/// full turn (2π) before bisection.
+pub const ROOT_SAMPLES: usize = 256;
+
+/// Bisection stops when the bracket is narrower than this (radians).
+pub const ROOT_WIDTH: f64 = 1e-14;
+
+/// Threshold (radians or metres) for deciding that a derived condition
+/// holds (a redundancy) rather than fails (an incompatibility), where the
+/// quantity compared comes out of a closed-form solve and carries its
+/// rounding.
+pub const CONSISTENCY_EPS: f64 = 1e-8;
+
+/// Most translational constraints one branch may carry (the translational
+/// intersection runs on fixed-size storage, without heap allocation).
+pub const MAX_BRANCH_TRANSLATIONAL: usize = 16;

@@ -1,0 +1,645 @@
+//! Translational synthesis: for one fixed rotation, intersect the loci of
+//! the translation `t` (planes, lines, points, spheres, cylinders) in
+//! closed form where it exists, and by 1-D root finding along a circle or
+//! ellipse where it does not. No heap allocation: everything lives in
+//! fixed-size arrays (see [`crate::tol::MAX_BRANCH_TRANSLATIONAL`]).
+
+use arrayvec::ArrayVec;
+use nalgebra::{Matrix3, Vector3};
+use std::f64::consts::{PI, TAU};
+
+use crate::fundamental::Locus;
+use crate::geometry::plane_basis;
+use crate::tol::{ANGULAR_EPS, CONSISTENCY_EPS, LINEAR_EPS, ROOT_SAMPLES};
+use nalgebra::Unit;
+
+type V = Vector3<f64>;
+
+/// The set of translations allowed for one rotation: one connected piece.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TransLocus {
+    /// Any translation (3 DOF): parameters x, y, z (metres).
+    Free,
+    /// `o + u e1 + v e2` (2 DOF).
+    Plane {
+        /// Origin.
+        o: V,
+        /// In-plane unit vectors.
+        e1: V,
+        /// Second in-plane unit vector.
+        e2: V,
+    },
+    /// `o + s d` (1 DOF).
+    Line {
+        /// Origin.
+        o: V,
+        /// Unit direction.
+        d: V,
+    },
+    /// A single translation.
+    Point(V),
+    /// `|t − c| = r` (2 DOF): polar angle θ from world z, azimuth φ.
+    Sphere {
+        /// Centre.
+        c: V,
+        /// Radius.
+        r: f64,
+    },
+    /// `a + s d + r (cos φ e1 + sin φ e2)` (2 DOF).
+    Cylinder {
+        /// Axis point.
+        a: V,
+        /// Axis direction.
+        d: V,
+        /// Radius.
+        r: f64,
+        /// Radial unit vectors.
+        e1: V,
+        /// Second radial unit vector.
+        e2: V,
+    },
+    /// `c + r (cos φ e1 + sin φ e2)` (1 DOF).
+    Circle {
+        /// Centre.
+        c: V,
+        /// Radius.
+        r: f64,
+        /// In-plane unit vectors.
+        e1: V,
+        /// Second in-plane unit vector.
+        e2: V,
+    },
+    /// `c + a cos φ e1 + b sin φ e2` (1 DOF).
+    Ellipse {
+        /// Centre.
+        c: V,
+        /// Semi-axis along `e1`.
+        a: f64,
+        /// Semi-axis along `e2`.
+        b: f64,
+        /// Major-axis unit vector.
+        e1: V,
+        /// Minor-axis unit vector.
+        e2: V,
+    },
+}
+
+/// The kind of a [`TransLocus`], for reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LocusKind {
+    /// Any translation.
+    Free,
+    /// A plane.
+    Plane,
+    /// A line.
+    Line,
+    /// A point.
+    Point,
+    /// A sphere.
+    Sphere,
+    /// A cylinder.
+    Cylinder,
+    /// A circle.
+    Circle,
+    /// An ellipse.
+    Ellipse,
+}
+
+impl std::fmt::Display for LocusKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let s = serde_json::to_value(self).ok();
+        f.write_str(s.as_ref().and_then(|v| v.as_str()).unwrap_or("?"))
+    }
+}
+
+/// Why the intersection has no piece.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TransFail {
+    /// Empty for this rotation (an inequality failed: a sphere misses a
+    /// plane, …); other rotations of a family may work.
+    Empty,
+    /// More equations than unknowns and they disagree by `residual`: a
+    /// condition on the rotation. `which` is the index of the offending
+    /// locus.
+    Inconsistent {
+        /// Signed residual (metres).
+        residual: f64,
+        /// Index of the locus.
+        which: usize,
+    },
+    /// The intersection has no closed form here (for example two cylinders
+    /// with skew axes): reported, never guessed.
+    Unsupported {
+        /// Index of the locus.
+        which: usize,
+    },
+    /// More translational constraints than the fixed-size storage holds.
+    TooMany,
+}
+
+/// Pieces of an intersection (discrete components: two points, two lines…).
+pub type Pieces = ArrayVec<TransLocus, 8>;
+
+#[derive(Clone, Copy)]
+struct Lin {
+    n: V,
+    c: f64,
+    which: usize,
+}
+
+#[derive(Clone, Copy)]
+enum Quad {
+    Sphere { c: V, r: f64 },
+    Cylinder { a: V, d: V, r: f64 },
+}
+
+#[derive(Clone, Copy)]
+struct QuadAt {
+    q: Quad,
+    which: usize,
+}
+
+impl Quad {
+    /// Signed distance of `t` from the surface (metres).
+    fn residual(&self, t: &V) -> f64 {
+        match self {
+            Quad::Sphere { c, r } => (t - c).norm() - r,
+            Quad::Cylinder { a, d, r } => (t - a).cross(d).norm() - r,
+        }
+    }
+
+    /// `a s² + b s + c` for `t = o + s u`: the squared form.
+    fn on_line(&self, o: &V, u: &V) -> (f64, f64, f64) {
+        match self {
+            Quad::Sphere { c, r } => {
+                let w = o - c;
+                (u.dot(u), 2.0 * u.dot(&w), w.dot(&w) - r * r)
+            }
+            Quad::Cylinder { a, d, r } => {
+                let w = (o - a).cross(d);
+                let v = u.cross(d);
+                (v.dot(&v), 2.0 * v.dot(&w), w.dot(&w) - r * r)
+            }
+        }
+    }
+}
+
+fn unit(v: V) -> V {
+    Unit::new_normalize(v).into_inner()
+}
+
+fn push<T, const N: usize>(v: &mut ArrayVec<T, N>, x: T) -> Result<(), TransFail> {
+    v.try_push(x).map_err(|_| TransFail::TooMany)
+}
+
+/// Intersects the loci (each with its index, used in failures).
+pub fn intersect(loci: impl Iterator<Item = Locus>) -> Result<Pieces, TransFail> {
+    let mut lin: ArrayVec<Lin, 64> = ArrayVec::new();
+    let mut quads: ArrayVec<QuadAt, 16> = ArrayVec::new();
+    for (which, l) in loci.enumerate() {
+        match l {
+            Locus::Plane { n, c } => push(&mut lin, Lin { n, c, which })?,
+            Locus::Line { p, d } => {
+                let (e1, e2) = plane_basis(&Unit::new_unchecked(d));
+                push(&mut lin, Lin { n: e1, c: e1.dot(&p), which })?;
+                push(&mut lin, Lin { n: e2, c: e2.dot(&p), which })?;
+            }
+            Locus::Point { p } => {
+                for k in 0..3 {
+                    let n = V::ith(k, 1.0);
+                    push(&mut lin, Lin { n, c: p[k], which })?;
+                }
+            }
+            Locus::Sphere { c, r } => push(&mut quads, QuadAt { q: Quad::Sphere { c, r }, which })?,
+            Locus::Cylinder { a, d, r } => {
+                push(&mut quads, QuadAt { q: Quad::Cylinder { a, d, r }, which })?
+            }
+        }
+    }
+    // Differences of spheres, and of cylinders with parallel axes, are
+    // linear: keep the first of each and replace the others by planes.
+    let mut kept: ArrayVec<QuadAt, 16> = ArrayVec::new();
+    for qa in quads.iter() {
+        let mut replaced = false;
+        for k in kept.iter() {
+            match (k.q, qa.q) {
+                (Quad::Sphere { c: c0, r: r0 }, Quad::Sphere { c, r }) => {
+                    let w = c - c0;
+                    let nw = w.norm();
+                    if nw < LINEAR_EPS {
+                        if (r - r0).abs() > LINEAR_EPS {
+                            return Err(TransFail::Inconsistent { residual: r - r0, which: qa.which });
+                        }
+                    } else {
+                        let rhs = 0.5 * (r0 * r0 - r * r + c.norm_squared() - c0.norm_squared());
+                        push(&mut lin, Lin { n: w / nw, c: rhs / nw, which: qa.which })?;
+                    }
+                    replaced = true;
+                }
+                (Quad::Cylinder { a: a0, d: d0, r: r0 }, Quad::Cylinder { a, d, r })
+                    if d.cross(&d0).norm() < ANGULAR_EPS =>
+                {
+                    let p0 = a0 - d0 * a0.dot(&d0);
+                    let p1 = a - d0 * a.dot(&d0);
+                    let w = p1 - p0;
+                    let nw = w.norm();
+                    if nw < LINEAR_EPS {
+                        if (r - r0).abs() > LINEAR_EPS {
+                            return Err(TransFail::Inconsistent { residual: r - r0, which: qa.which });
+                        }
+                    } else {
+                        let rhs = 0.5 * (r0 * r0 - r * r + p1.norm_squared() - p0.norm_squared());
+                        push(&mut lin, Lin { n: w / nw, c: rhs / nw, which: qa.which })?;
+                    }
+                    replaced = true;
+                }
+                _ => {}
+            }
+            if replaced {
+                break;
+            }
+        }
+        if !replaced {
+            push(&mut kept, *qa)?;
+        }
+    }
+    let affine = reduce_linear(&lin)?;
+    intersect_affine(affine, &kept)
+}
+
+enum Affine {
+    All,
+    Plane { o: V, m: V },
+    Line { o: V, d: V },
+    Point(V),
+}
+
+/// Solves the linear equations, reporting the first that disagrees.
+fn reduce_linear(lin: &[Lin]) -> Result<Affine, TransFail> {
+    let mut q: ArrayVec<V, 3> = ArrayVec::new();
+    let mut basis: ArrayVec<Lin, 3> = ArrayVec::new();
+    let mut excess: ArrayVec<Lin, 64> = ArrayVec::new();
+    for l in lin {
+        let mut r = l.n;
+        for b in &q {
+            r -= b * b.dot(&r);
+        }
+        if r.norm() > 1e-7 && q.len() < 3 {
+            q.push(r.normalize());
+            basis.push(*l);
+        } else {
+            excess.push(*l);
+        }
+    }
+    // Minimum-norm solution of the basis equations.
+    let k = basis.len();
+    let t0 = match k {
+        0 => V::zeros(),
+        _ => {
+            let mut g = Matrix3::identity();
+            let mut rhs = V::zeros();
+            for i in 0..k {
+                rhs[i] = basis[i].c;
+                for j in 0..k {
+                    g[(i, j)] = basis[i].n.dot(&basis[j].n);
+                }
+            }
+            let y = g.try_inverse().map(|gi| gi * rhs).unwrap_or_else(V::zeros);
+            let mut t = V::zeros();
+            for i in 0..k {
+                t += basis[i].n * y[i];
+            }
+            t
+        }
+    };
+    for l in &excess {
+        let res = l.n.dot(&t0) - l.c;
+        if res.abs() > CONSISTENCY_EPS {
+            return Err(TransFail::Inconsistent { residual: res, which: l.which });
+        }
+    }
+    Ok(match k {
+        0 => Affine::All,
+        1 => Affine::Plane { o: t0, m: q[0] },
+        2 => Affine::Line { o: t0, d: unit(q[0].cross(&q[1])) },
+        _ => Affine::Point(t0),
+    })
+}
+
+fn check_point(t: V, quads: &[QuadAt]) -> Result<V, TransFail> {
+    for qa in quads {
+        let res = qa.q.residual(&t);
+        if res.abs() > CONSISTENCY_EPS {
+            return Err(TransFail::Inconsistent { residual: res, which: qa.which });
+        }
+    }
+    Ok(t)
+}
+
+/// Points `o + s u` on the line that lie on `qa`, then checked on the rest.
+fn line_pieces(o: V, u: V, quads: &[QuadAt]) -> Result<Pieces, TransFail> {
+    let mut out = Pieces::new();
+    let Some((first, rest)) = quads.split_first() else {
+        out.push(TransLocus::Line { o, d: u });
+        return Ok(out);
+    };
+    let (a, b, c) = first.q.on_line(&o, &u);
+    if a < ANGULAR_EPS * ANGULAR_EPS {
+        // Line parallel to the cylinder axis: inside it or not.
+        let res = first.q.residual(&o);
+        if res.abs() > CONSISTENCY_EPS {
+            return Err(TransFail::Inconsistent { residual: res, which: first.which });
+        }
+        return line_pieces(o, u, rest);
+    }
+    let disc = b * b - 4.0 * a * c;
+    let scale = b * b + (4.0 * a * c).abs();
+    if disc < -1e-12 * scale.max(1e-18) {
+        return Err(TransFail::Empty);
+    }
+    let sq = disc.max(0.0).sqrt();
+    let mut roots: ArrayVec<f64, 2> = ArrayVec::new();
+    // Numerically stable quadratic roots.
+    let qq = -0.5 * (b + b.signum() * sq);
+    if qq.abs() > 0.0 {
+        roots.push(qq / a);
+        roots.push(c / qq);
+    } else {
+        roots.push(0.0);
+    }
+    roots.sort_by(f64::total_cmp);
+    if roots.len() == 2 && (roots[1] - roots[0]).abs() < LINEAR_EPS {
+        roots.pop();
+    }
+    let mut last_err = TransFail::Empty;
+    for s in roots {
+        // Polish on the signed residual (one Newton step on the quadratic).
+        let f = a * s * s + b * s + c;
+        let df = 2.0 * a * s + b;
+        let s = if df.abs() > 1e-12 { s - f / df } else { s };
+        match check_point(o + u * s, rest) {
+            Ok(p) => out.push(TransLocus::Point(p)),
+            Err(e) => last_err = e,
+        }
+    }
+    if out.is_empty() {
+        Err(last_err)
+    } else {
+        Ok(out)
+    }
+}
+
+/// Points of a closed curve `curve(φ)` that lie on the first quadric,
+/// checked on the rest; the curve itself if the quadric contains it.
+fn curve_pieces(
+    curve: TransLocus,
+    quads: &[QuadAt],
+) -> Result<Pieces, TransFail> {
+    let mut out = Pieces::new();
+    let Some((first, rest)) = quads.split_first() else {
+        out.push(curve);
+        return Ok(out);
+    };
+    let at = |phi: f64| curve.at(&[phi]);
+    let f = |phi: f64| first.q.residual(&at(phi));
+    let n = ROOT_SAMPLES;
+    let mut max_abs: f64 = 0.0;
+    for i in 0..n {
+        max_abs = max_abs.max(f(TAU * i as f64 / n as f64).abs());
+    }
+    if max_abs < CONSISTENCY_EPS {
+        return curve_pieces(curve, rest);
+    }
+    let mut roots: ArrayVec<f64, 8> = ArrayVec::new();
+    let mut a = -PI;
+    let mut fa = f(a);
+    for i in 1..=n {
+        let b = -PI + TAU * i as f64 / n as f64;
+        let fb = f(b);
+        if (fa < 0.0) != (fb < 0.0) {
+            let r = crate::rotation::bisect(&f, a, b);
+            let _ = roots.try_push(r);
+        } else if fa.abs() < CONSISTENCY_EPS && i > 1 {
+            // A touching (double) root at a sample.
+            let _ = roots.try_push(a);
+        }
+        a = b;
+        fa = fb;
+    }
+    let mut last_err = TransFail::Empty;
+    for phi in roots {
+        match check_point(at(phi), rest) {
+            Ok(p) => {
+                if !out.iter().any(|x| matches!(x, TransLocus::Point(q) if (q - p).norm() < LINEAR_EPS)) {
+                    let _ = out.try_push(TransLocus::Point(p));
+                }
+            }
+            Err(e) => last_err = e,
+        }
+    }
+    if out.is_empty() {
+        Err(last_err)
+    } else {
+        Ok(out)
+    }
+}
+
+fn intersect_affine(aff: Affine, quads: &[QuadAt]) -> Result<Pieces, TransFail> {
+    let mut out = Pieces::new();
+    match aff {
+        Affine::Point(t) => {
+            out.push(TransLocus::Point(check_point(t, quads)?));
+            Ok(out)
+        }
+        Affine::Line { o, d } => line_pieces(o, d, quads),
+        Affine::Plane { o, m } => {
+            let (e1, e2) = plane_basis(&Unit::new_unchecked(m));
+            let Some((first, rest)) = quads.split_first() else {
+                out.push(TransLocus::Plane { o, e1, e2 });
+                return Ok(out);
+            };
+            match first.q {
+                Quad::Sphere { c, r } => {
+                    let h = (c - o).dot(&m);
+                    let rho2 = r * r - h * h;
+                    let centre = c - m * h;
+                    if rho2 < -2.0 * r * CONSISTENCY_EPS {
+                        return Err(TransFail::Empty);
+                    }
+                    if rho2 <= 2.0 * r * LINEAR_EPS {
+                        out.push(TransLocus::Point(check_point(centre, rest)?));
+                        return Ok(out);
+                    }
+                    curve_pieces(TransLocus::Circle { c: centre, r: rho2.sqrt(), e1, e2 }, rest)
+                }
+                Quad::Cylinder { a, d, r } => {
+                    let dm = d.dot(&m);
+                    if dm.abs() < ANGULAR_EPS {
+                        // Axis parallel to the plane: 0, 1 or 2 lines.
+                        let h = (a - o).dot(&m);
+                        let w2 = r * r - h * h;
+                        if w2 < -2.0 * r * CONSISTENCY_EPS {
+                            return Err(TransFail::Empty);
+                        }
+                        let base = a - m * h;
+                        let side = unit(m.cross(&d));
+                        let w = w2.max(0.0).sqrt();
+                        let offs: &[f64] = if w <= LINEAR_EPS { &[0.0] } else { &[-1.0, 1.0] };
+                        let mut last_err = TransFail::Empty;
+                        for s in offs {
+                            match line_pieces(base + side * (w * s), d, rest) {
+                                Ok(p) => {
+                                    for x in p {
+                                        let _ = out.try_push(x);
+                                    }
+                                }
+                                Err(e) => last_err = e,
+                            }
+                        }
+                        return if out.is_empty() { Err(last_err) } else { Ok(out) };
+                    }
+                    // Ellipse: centre where the axis meets the plane.
+                    let s = (o - a).dot(&m) / dm;
+                    let centre = a + d * s;
+                    let minor = unit(m.cross(&d));
+                    let major = unit(m.cross(&minor));
+                    curve_pieces(
+                        TransLocus::Ellipse { c: centre, a: r / dm.abs(), b: r, e1: major, e2: minor },
+                        rest,
+                    )
+                }
+            }
+        }
+        Affine::All => match quads {
+            [] => {
+                out.push(TransLocus::Free);
+                Ok(out)
+            }
+            [q] => {
+                out.push(match q.q {
+                    Quad::Sphere { c, r } => TransLocus::Sphere { c, r },
+                    Quad::Cylinder { a, d, r } => {
+                        let (e1, e2) = plane_basis(&Unit::new_unchecked(d));
+                        TransLocus::Cylinder { a, d, r, e1, e2 }
+                    }
+                });
+                Ok(out)
+            }
+            [_, second, ..] => {
+                // A sphere with cylinders, or cylinders with skew axes:
+                // a space curve without closed form.
+                Err(TransFail::Unsupported { which: second.which })
+            }
+        },
+    }
+}
+
+impl TransLocus {
+    /// Degrees of freedom.
+    pub fn dof(&self) -> usize {
+        match self {
+            TransLocus::Free => 3,
+            TransLocus::Plane { .. } | TransLocus::Sphere { .. } | TransLocus::Cylinder { .. } => 2,
+            TransLocus::Line { .. } | TransLocus::Circle { .. } | TransLocus::Ellipse { .. } => 1,
+            TransLocus::Point(_) => 0,
+        }
+    }
+
+    /// Its kind.
+    pub fn kind(&self) -> LocusKind {
+        match self {
+            TransLocus::Free => LocusKind::Free,
+            TransLocus::Plane { .. } => LocusKind::Plane,
+            TransLocus::Line { .. } => LocusKind::Line,
+            TransLocus::Point(_) => LocusKind::Point,
+            TransLocus::Sphere { .. } => LocusKind::Sphere,
+            TransLocus::Cylinder { .. } => LocusKind::Cylinder,
+            TransLocus::Circle { .. } => LocusKind::Circle,
+            TransLocus::Ellipse { .. } => LocusKind::Ellipse,
+        }
+    }
+
+    /// The translation for parameters `p` (first `dof()` entries).
+    pub fn at(&self, p: &[f64]) -> V {
+        match *self {
+            TransLocus::Free => V::new(p[0], p[1], p[2]),
+            TransLocus::Plane { o, e1, e2 } => o + e1 * p[0] + e2 * p[1],
+            TransLocus::Line { o, d } => o + d * p[0],
+            TransLocus::Point(t) => t,
+            TransLocus::Sphere { c, r } => {
+                let (st, ct) = p[0].sin_cos();
+                let (sf, cf) = p[1].sin_cos();
+                c + V::new(st * cf, st * sf, ct) * r
+            }
+            TransLocus::Cylinder { a, d, r, e1, e2 } => {
+                a + d * p[0] + (e1 * p[1].cos() + e2 * p[1].sin()) * r
+            }
+            TransLocus::Circle { c, r, e1, e2 } => c + (e1 * p[0].cos() + e2 * p[0].sin()) * r,
+            TransLocus::Ellipse { c, a, b, e1, e2 } => c + e1 * (a * p[0].cos()) + e2 * (b * p[0].sin()),
+        }
+    }
+
+    /// The nearest translation of the piece to `t`, with its parameters.
+    pub fn project(&self, t: &V) -> (ArrayVec<f64, 3>, V) {
+        let mut p = ArrayVec::new();
+        match *self {
+            TransLocus::Free => p.extend([t.x, t.y, t.z]),
+            TransLocus::Plane { o, e1, e2 } => p.extend([(t - o).dot(&e1), (t - o).dot(&e2)]),
+            TransLocus::Line { o, d } => p.push((t - o).dot(&d)),
+            TransLocus::Point(_) => {}
+            TransLocus::Sphere { c, .. } => {
+                let w = t - c;
+                let w = if w.norm() < LINEAR_EPS { V::z() } else { w.normalize() };
+                p.extend([w.z.clamp(-1.0, 1.0).acos(), w.y.atan2(w.x)]);
+            }
+            TransLocus::Cylinder { a, d, e1, e2, .. } => {
+                let w = t - a;
+                let s = w.dot(&d);
+                let rad = w - d * s;
+                p.extend([s, rad.dot(&e2).atan2(rad.dot(&e1))]);
+            }
+            TransLocus::Circle { c, e1, e2, .. } => {
+                let w = t - c;
+                p.push(w.dot(&e2).atan2(w.dot(&e1)));
+            }
+            TransLocus::Ellipse { c, a, b, e1, e2 } => {
+                let w = t - c;
+                let (x, y) = (w.dot(&e1), w.dot(&e2));
+                let mut phi = (y / b).atan2(x / a);
+                // Newton on d/dφ |e(φ) − w|² = 0.
+                for _ in 0..30 {
+                    let (s, co) = phi.sin_cos();
+                    let g = (a * co - x) * (-a * s) + (b * s - y) * (b * co);
+                    let h = a * a * s * s - (a * co - x) * a * co + b * b * co * co - (b * s - y) * b * s;
+                    if h.abs() < 1e-300 {
+                        break;
+                    }
+                    let step = g / h;
+                    phi -= step.clamp(-0.5, 0.5);
+                    if step.abs() < 1e-15 {
+                        break;
+                    }
+                }
+                p.push(phi);
+            }
+        }
+        let at = self.at(&p);
+        (p, at)
+    }
+
+    /// A short description with the locus parameters (world frame, metres).
+    pub fn describe(&self) -> String {
+        let v = |x: &V| format!("[{:.6}, {:.6}, {:.6}]", x.x, x.y, x.z);
+        match self {
+            TransLocus::Free => "free translation (3 DOF)".into(),
+            TransLocus::Plane { o, e1, e2 } => format!("plane through {} with normal {}", v(o), v(&e1.cross(e2))),
+            TransLocus::Line { o, d } => format!("line through {} along {}", v(o), v(d)),
+            TransLocus::Point(t) => format!("point {}", v(t)),
+            TransLocus::Sphere { c, r } => format!("sphere centre {} radius {r:.6}", v(c)),
+            TransLocus::Cylinder { a, d, r, .. } => format!("cylinder axis through {} along {} radius {r:.6}", v(a), v(d)),
+            TransLocus::Circle { c, r, e1, e2 } => format!("circle centre {} normal {} radius {r:.6}", v(c), v(&e1.cross(e2))),
+            TransLocus::Ellipse { c, a, b, e1, e2 } => format!("ellipse centre {} semi-axes {a:.6} along {} and {b:.6} along {}", v(c), v(e1), v(e2)),
+        }
+    }
+}
