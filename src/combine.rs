@@ -254,6 +254,13 @@ fn pinned_rule(p: &Point3<f64>, a: &Point3<f64>, b: &Translational) -> Rule {
                     incompatible("pinned point: distance to the other fixed point cannot match")
                 };
             }
+            if *r < LINEAR_EPS {
+                return if (dm - df).abs() < LINEAR_EPS {
+                    sub(vec![Rotational::new(dir(v), dir(w), 0.0)], "two pinned points: the segments coincide")
+                } else {
+                    incompatible("two point coincidences between segments of different lengths")
+                };
+            }
             let c = (dm * dm + df * df - r * r) / (2.0 * dm * df);
             match angle_from_cos(dir(v), dir(w), c) {
                 Some(rc) => sub(vec![rc], "pinned point + point distance: implicit angle"),

@@ -272,3 +272,10 @@ mod tests {
         assert!((angle_between(&a, &b) - 1e-12).abs() < 1e-20);
     }
 }
+
+/// The angle (radians) of the rotation between two orientations, accurate
+/// near zero (unlike `acos` of the trace).
+pub fn rotation_distance(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) -> f64 {
+    let q = a.inverse() * b;
+    2.0 * q.imag().norm().atan2(q.scalar().abs())
+}

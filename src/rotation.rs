@@ -238,45 +238,30 @@ impl RotFamily {
                         .map(|r| (r.inverse() * target).matrix().trace())
                         .unwrap_or(f64::NEG_INFINITY)
                 };
-                let mut best = (f64::NEG_INFINITY, 0.0);
-                if let Some(h) = hint.and_then(|h| h.first()) {
-                    best = (score(*h), *h);
-                }
-                let coarse = 32;
-                let mut brackets: ArrayVec<(f64, f64), 8> = ArrayVec::new();
+                let full = intervals.len() == 1 && intervals[0].1 - intervals[0].0 >= TAU - 1e-12;
+                let coarse = 64;
+                let mut best = (f64::NEG_INFINITY, 0.0, 0.0, (0.0, 0.0));
                 for &(lo, hi) in intervals.iter() {
                     let step = (hi - lo) / coarse as f64;
-                    let mut local = (f64::NEG_INFINITY, lo);
                     for i in 0..=coarse {
                         let phi = lo + step * i as f64;
                         let s = score(phi);
-                        if s > local.0 {
-                            local = (s, phi);
+                        if s > best.0 {
+                            best = (s, phi, step, (lo, hi));
                         }
                     }
-                    let _ = brackets.try_push(((local.1 - step).max(lo), (local.1 + step).min(hi)));
-                    if local.0 > best.0 {
-                        best = local;
+                }
+                if let Some(&h) = hint.and_then(|h| h.first()) {
+                    let s = score(h);
+                    if s >= best.0 {
+                        best = (s, h, best.2.min(0.05), best.3);
                     }
                 }
-                // Refine around the best coarse sample (and the hint).
-                let (mut lo, mut hi) = brackets
-                    .iter()
-                    .copied()
-                    .find(|(lo, hi)| *lo <= best.1 && best.1 <= *hi)
-                    .unwrap_or((best.1 - 0.1, best.1 + 0.1));
-                let g = 0.5 * (5f64.sqrt() - 1.0);
-                for _ in 0..80 {
-                    let m1 = hi - g * (hi - lo);
-                    let m2 = lo + g * (hi - lo);
-                    if score(m1) > score(m2) {
-                        hi = m2;
-                    } else {
-                        lo = m1;
-                    }
+                if !best.0.is_finite() {
+                    return None;
                 }
-                let phi = 0.5 * (lo + hi);
-                let phi = if score(phi) >= best.0 { phi } else { best.1 };
+                let (lo, hi) = if full { (f64::NEG_INFINITY, f64::INFINITY) } else { best.3 };
+                let phi = refine_max(&score, best.1, best.2, lo, hi);
                 let r = self.two_angle_at(phi)?;
                 p.push(phi);
                 Some((p, r))
@@ -363,6 +348,43 @@ fn two_angle_intervals(first: &Rotational, second: &Rotational, ralpha: &Rotatio
         }
     }
     out
+}
+
+/// Refines a maximum of `f` near `x0` (bracket `x0 ± half`, clamped to
+/// `[lo, hi]`): golden section, then Newton steps on the numerical
+/// derivative for full precision. Returns the best point seen.
+pub fn refine_max(f: &impl Fn(f64) -> f64, x0: f64, half: f64, lo: f64, hi: f64) -> f64 {
+    let (mut a, mut b) = ((x0 - half).max(lo), (x0 + half).min(hi));
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..60 {
+        let m1 = b - g * (b - a);
+        let m2 = a + g * (b - a);
+        if f(m1) > f(m2) {
+            b = m2;
+        } else {
+            a = m1;
+        }
+    }
+    let mut x = 0.5 * (a + b);
+    let h = 1e-5;
+    for _ in 0..4 {
+        let (fp, f0, fm) = (f(x + h), f(x), f(x - h));
+        let d1 = (fp - fm) / (2.0 * h);
+        let d2 = (fp - 2.0 * f0 + fm) / (h * h);
+        if !(d2 < 0.0) || !d1.is_finite() {
+            break;
+        }
+        let nx = (x - d1 / d2).clamp(lo, hi);
+        if f(nx) < f0 {
+            break;
+        }
+        x = nx;
+    }
+    if f(x) >= f(x0) {
+        x
+    } else {
+        x0
+    }
 }
 
 /// A root of `f` in `[a, b]` where `f(a)` and `f(b)` have opposite signs.
@@ -477,6 +499,22 @@ fn apply(fam: &RotFamily, f0: &Rotational, c: &Rotational) -> Vec<Option<RotFami
         RotFamily::Free => unreachable_free(c),
         RotFamily::Fixed(r) => {
             keep_if((angle_between(&(r * c.um.into_inner()), &c.uf) - c.alpha).abs() < CONSISTENCY_EPS)
+        }
+        RotFamily::Axis { r0, axis } if c.is_parallel() => {
+            // R u = v exactly: well conditioned, unlike acos near 1.
+            let w = r0 * c.um.into_inner();
+            let v = c.uf.into_inner();
+            let k = axis.into_inner();
+            if (w.dot(&k) - v.dot(&k)).abs() > CONSISTENCY_EPS {
+                return vec![];
+            }
+            let wp = w - k * w.dot(&k);
+            let vp = v - k * v.dot(&k);
+            if wp.norm() < ANGULAR_EPS {
+                return keep_if(vp.norm() < CONSISTENCY_EPS);
+            }
+            let th = wp.cross(&vp).dot(&k).atan2(wp.dot(&vp));
+            vec![Some(RotFamily::Fixed(rot(axis, th) * r0))]
         }
         RotFamily::Axis { r0, axis } => {
             let w = r0 * c.um.into_inner();
@@ -595,7 +633,7 @@ mod tests {
         let s = synthesize(&cs);
         assert_eq!(s.candidates.len(), 1);
         let RotFamily::Fixed(got) = s.candidates[0].family else { panic!() };
-        assert!((got.inverse() * r).angle() < 1e-12);
+        assert!((got.matrix() - r.matrix()).norm() < 1e-12);
     }
 
     #[test]
@@ -618,6 +656,6 @@ mod tests {
         let (p, r) = fam.project(&target, None).unwrap();
         assert!((angle_between(&(r * u.into_inner()), &v) - 0.7).abs() < 1e-12);
         let again = fam.instance(&p).unwrap();
-        assert!((again.inverse() * r).angle() < 1e-10);
+        assert!((again.matrix() - r.matrix()).norm() < 1e-10);
     }
 }

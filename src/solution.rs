@@ -115,11 +115,56 @@ impl Solution {
     /// parameters) warm-starts numerical searches. No heap allocation.
     pub fn project(&self, target: &Isometry3<f64>, hint: Option<&[f64]>) -> Option<(Params, Isometry3<f64>)> {
         let rt = target.rotation.to_rotation_matrix();
-        let (mut p, r) = self.rotation.project(&rt, hint)?;
-        let piece = self.piece_at(&r)?;
+        let (mut p, r, piece) = match self.rotation.project(&rt, hint) {
+            Some((p, r)) => match self.piece_at(&r) {
+                Some(piece) => (p, r, piece),
+                None => self.project_valid_rotation(&rt)?,
+            },
+            None => self.project_valid_rotation(&rt)?,
+        };
         let (pt, t) = piece.project(&target.translation.vector);
         p.try_extend_from_slice(&pt).ok()?;
         Some((p, pose(&r, &t)))
+    }
+
+    /// For 1-DOF rotational families whose nearest rotation has no
+    /// translation: the nearest rotation among those that have one
+    /// (sampling and golden-section refinement on the valid samples).
+    fn project_valid_rotation(&self, rt: &Rotation3<f64>) -> Option<(Params, Rotation3<f64>, TransLocus)> {
+        use std::f64::consts::PI;
+        let mut ranges: arrayvec::ArrayVec<(f64, f64), 8> = arrayvec::ArrayVec::new();
+        match &self.rotation {
+            RotFamily::Axis { .. } => ranges.push((-PI, PI)),
+            RotFamily::TwoAngle { intervals, .. } => ranges.try_extend_from_slice(intervals).ok()?,
+            _ => return None,
+        }
+        let score = |phi: f64| -> f64 {
+            match self.rotation.instance(&[phi]) {
+                Some(r) if self.piece_at(&r).is_some() => (r.inverse() * rt).matrix().trace(),
+                _ => f64::NEG_INFINITY,
+            }
+        };
+        let n = crate::tol::ROOT_SAMPLES;
+        let mut best = (f64::NEG_INFINITY, 0.0, 0.0);
+        for (lo, hi) in ranges {
+            let step = (hi - lo) / n as f64;
+            for i in 0..=n {
+                let phi = lo + step * i as f64;
+                let sc = score(phi);
+                if sc > best.0 {
+                    best = (sc, phi, step);
+                }
+            }
+        }
+        if !best.0.is_finite() {
+            return None;
+        }
+        let phi = crate::rotation::refine_max(&score, best.1, best.2, f64::NEG_INFINITY, f64::INFINITY);
+        let r = self.rotation.instance(&[phi])?;
+        let piece = self.piece_at(&r)?;
+        let mut p = Params::new();
+        p.push(phi);
+        Some((p, r, piece))
     }
 
     /// The translational locus at the representative's rotation.

@@ -12,8 +12,9 @@ use crate::fundamental::{Fundamental, Sources, Tagged, Translational};
 use crate::geometry::Element;
 use crate::rotation::{synthesize, Params, RotFamily};
 use crate::solution::{Solution, Status};
-use crate::tol::{LINEAR_EPS, MAX_BRANCH_TRANSLATIONAL, RESIDUAL_TOL, ROOT_SAMPLES};
-use crate::translation::{intersect, TransFail};
+use crate::tol::{CONSISTENCY_EPS, LINEAR_EPS, MAX_BRANCH_TRANSLATIONAL, RESIDUAL_TOL, ROOT_SAMPLES};
+use crate::translation::{excess_residuals, intersect, TransFail};
+use arrayvec::ArrayVec;
 
 /// Most branches the decomposition may open (product of every input
 /// constraint's alternatives). Beyond it the solve is refused.
@@ -254,7 +255,7 @@ fn dedupe(sols: &mut Vec<Solution>) {
 }
 
 fn same_pose(a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
-    (a.translation.vector - b.translation.vector).norm() < 1e3 * LINEAR_EPS && a.rotation.angle_to(&b.rotation) < 1e3 * LINEAR_EPS
+    (a.translation.vector - b.translation.vector).norm() < 1e3 * LINEAR_EPS && crate::geometry::rotation_distance(&a.rotation, &b.rotation) < 1e3 * LINEAR_EPS
 }
 
 /// Deterministic, well-spread sample parameters for a rotational family.
@@ -359,7 +360,7 @@ fn synthesize_branch(problem: &Problem, b: &Branch, reference: &Isometry3<f64>, 
             }
             (None, Some(TransFail::Inconsistent { which, .. })) if fam.dof() == 1 => {
                 // A condition on the one rotational parameter: find its roots.
-                let roots = excess_roots(&fam, &trans, which);
+                let roots = excess_roots(&fam, &trans);
                 if roots.is_empty() {
                     diag.push(Diagnosis {
                         status: Status::NotDecoupled,
@@ -494,68 +495,69 @@ fn accept(problem: &Problem, mut sol: Solution, out: &mut Vec<Solution>, diag: &
     }
 }
 
-/// Roots, along a 1-DOF rotational family, of the residual of translational
-/// locus `which` (the condition the rotation must meet).
-fn excess_roots(fam: &RotFamily, trans: &[Translational], which: usize) -> Vec<Rotation3<f64>> {
+/// Rotations, along a 1-DOF rotational family, where the translational
+/// equations left over vanish together: local minima of their norm found by
+/// sampling, refined by golden section and then Gauss–Newton.
+fn excess_roots(fam: &RotFamily, trans: &[Translational]) -> Vec<Rotation3<f64>> {
     let ranges: Vec<(f64, f64)> = match fam {
         RotFamily::Axis { .. } => vec![(-PI, PI)],
         RotFamily::TwoAngle { intervals, .. } => intervals.to_vec(),
         _ => return vec![],
     };
-    // Signed residual, or None where it is not defined (another failure).
-    let g = |th: f64| -> Option<f64> {
+    let e = |th: f64| -> Option<ArrayVec<f64, 80>> {
         let r = fam.instance(&[th])?;
-        match intersect(trans.iter().map(|t| t.locus(&r))) {
-            Ok(_) => Some(0.0),
-            Err(TransFail::Inconsistent { residual, which: w }) if w == which => Some(residual),
-            _ => None,
-        }
+        excess_residuals(trans.iter().map(|t| t.locus(&r)))
     };
-    let mut out = Vec::new();
+    let norm = |th: f64| e(th).map(|v| v.iter().map(|x| x * x).sum::<f64>().sqrt()).unwrap_or(f64::INFINITY);
+    let mut out: Vec<Rotation3<f64>> = Vec::new();
     for (lo, hi) in ranges {
         let n = ROOT_SAMPLES;
         let step = (hi - lo) / n as f64;
-        let mut a = lo;
-        let mut ga = g(a);
-        for i in 1..=n {
-            let bnd = lo + step * i as f64;
-            let gb = g(bnd);
-            if let (Some(x), Some(y)) = (ga, gb) {
-                if x == 0.0 {
-                    if let Some(r) = fam.instance(&[a]) {
+        let vals: Vec<f64> = (0..=n).map(|i| norm(lo + step * i as f64)).collect();
+        for i in 0..=n {
+            let left = if i == 0 { f64::INFINITY } else { vals[i - 1] };
+            let right = if i == n { f64::INFINITY } else { vals[i + 1] };
+            if !(vals[i] <= left && vals[i] <= right && vals[i].is_finite()) {
+                continue;
+            }
+            // Golden section on the norm around the sample.
+            let (mut a, mut b) = ((lo + step * (i as f64 - 1.0)).max(lo), (lo + step * (i as f64 + 1.0)).min(hi));
+            let g = 0.5 * (5f64.sqrt() - 1.0);
+            for _ in 0..60 {
+                let m1 = b - g * (b - a);
+                let m2 = a + g * (b - a);
+                if norm(m1) < norm(m2) {
+                    b = m2;
+                } else {
+                    a = m1;
+                }
+            }
+            // Gauss–Newton on the residual vector.
+            let mut th = 0.5 * (a + b);
+            for _ in 0..30 {
+                let (Some(e0), Some(ep), Some(em)) = (e(th), e(th + 1e-7), e(th - 1e-7)) else { break };
+                let (mut jj, mut je) = (0.0, 0.0);
+                for k in 0..e0.len().min(ep.len()).min(em.len()) {
+                    let j = (ep[k] - em[k]) / 2e-7;
+                    jj += j * j;
+                    je += j * e0[k];
+                }
+                if jj < 1e-300 {
+                    break;
+                }
+                let d = je / jj;
+                th -= d.clamp(-step, step);
+                if d.abs() < 1e-16 {
+                    break;
+                }
+            }
+            if norm(th) < CONSISTENCY_EPS {
+                if let Some(r) = fam.instance(&[th]) {
+                    if !out.iter().any(|o| (o.matrix() - r.matrix()).norm() < 1e-9) {
                         out.push(r);
-                    }
-                } else if (x < 0.0) != (y < 0.0) && y != 0.0 {
-                    let (mut l, mut h, fl) = (a, bnd, x);
-                    let mut ok = true;
-                    for _ in 0..200 {
-                        if h - l < crate::tol::ROOT_WIDTH {
-                            break;
-                        }
-                        let m = 0.5 * (l + h);
-                        match g(m) {
-                            Some(v) if v == 0.0 => {
-                                l = m;
-                                h = m;
-                                break;
-                            }
-                            Some(v) if (v < 0.0) == (fl < 0.0) => l = m,
-                            Some(_) => h = m,
-                            None => {
-                                ok = false;
-                                break;
-                            }
-                        }
-                    }
-                    if ok {
-                        if let Some(r) = fam.instance(&[0.5 * (l + h)]) {
-                            out.push(r);
-                        }
                     }
                 }
             }
-            a = bnd;
-            ga = gb;
         }
     }
     out

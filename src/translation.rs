@@ -193,8 +193,34 @@ fn push<T, const N: usize>(v: &mut ArrayVec<T, N>, x: T) -> Result<(), TransFail
     v.try_push(x).map_err(|_| TransFail::TooMany)
 }
 
+type Collected = (ArrayVec<Lin, 64>, ArrayVec<QuadAt, 16>);
+
 /// Intersects the loci (each with its index, used in failures).
 pub fn intersect(loci: impl Iterator<Item = Locus>) -> Result<Pieces, TransFail> {
+    let (lin, kept) = collect(loci)?;
+    let affine = reduce_linear(&lin)?;
+    intersect_affine(affine, &kept)
+}
+
+/// Residuals (metres) of the equations left over once the others fix what
+/// they can of the translation: zero exactly where the rotation is right.
+/// `None` when nothing is left over.
+pub fn excess_residuals(loci: impl Iterator<Item = Locus>) -> Option<ArrayVec<f64, 80>> {
+    let (lin, quads) = collect(loci).ok()?;
+    let b = basis_solve(&lin);
+    let mut out = ArrayVec::new();
+    for l in &b.excess {
+        out.push(l.n.dot(&b.t0) - l.c);
+    }
+    if b.k == 3 {
+        for qa in &quads {
+            out.push(qa.q.residual(&b.t0));
+        }
+    }
+    (!out.is_empty()).then_some(out)
+}
+
+fn collect(loci: impl Iterator<Item = Locus>) -> Result<Collected, TransFail> {
     let mut lin: ArrayVec<Lin, 64> = ArrayVec::new();
     let mut quads: ArrayVec<QuadAt, 16> = ArrayVec::new();
     for (which, l) in loci.enumerate() {
@@ -264,8 +290,7 @@ pub fn intersect(loci: impl Iterator<Item = Locus>) -> Result<Pieces, TransFail>
             push(&mut kept, *qa)?;
         }
     }
-    let affine = reduce_linear(&lin)?;
-    intersect_affine(affine, &kept)
+    Ok((lin, kept))
 }
 
 enum Affine {
@@ -275,8 +300,32 @@ enum Affine {
     Point(V),
 }
 
+struct Basis {
+    k: usize,
+    t0: V,
+    q: ArrayVec<V, 3>,
+    excess: ArrayVec<Lin, 64>,
+}
+
 /// Solves the linear equations, reporting the first that disagrees.
 fn reduce_linear(lin: &[Lin]) -> Result<Affine, TransFail> {
+    let Basis { k, t0, q, excess } = basis_solve(lin);
+    for l in &excess {
+        let res = l.n.dot(&t0) - l.c;
+        if res.abs() > CONSISTENCY_EPS {
+            return Err(TransFail::Inconsistent { residual: res, which: l.which });
+        }
+    }
+    Ok(match k {
+        0 => Affine::All,
+        1 => Affine::Plane { o: t0, m: q[0] },
+        2 => Affine::Line { o: t0, d: unit(q[0].cross(&q[1])) },
+        _ => Affine::Point(t0),
+    })
+}
+
+/// Picks independent equations in order and solves them (minimum norm).
+fn basis_solve(lin: &[Lin]) -> Basis {
     let mut q: ArrayVec<V, 3> = ArrayVec::new();
     let mut basis: ArrayVec<Lin, 3> = ArrayVec::new();
     let mut excess: ArrayVec<Lin, 64> = ArrayVec::new();
@@ -313,18 +362,7 @@ fn reduce_linear(lin: &[Lin]) -> Result<Affine, TransFail> {
             t
         }
     };
-    for l in &excess {
-        let res = l.n.dot(&t0) - l.c;
-        if res.abs() > CONSISTENCY_EPS {
-            return Err(TransFail::Inconsistent { residual: res, which: l.which });
-        }
-    }
-    Ok(match k {
-        0 => Affine::All,
-        1 => Affine::Plane { o: t0, m: q[0] },
-        2 => Affine::Line { o: t0, d: unit(q[0].cross(&q[1])) },
-        _ => Affine::Point(t0),
-    })
+    Basis { k, t0, q, excess }
 }
 
 fn check_point(t: V, quads: &[QuadAt]) -> Result<V, TransFail> {
