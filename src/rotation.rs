@@ -404,25 +404,54 @@ pub fn bisect(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
     0.5 * (a + b)
 }
 
-/// Roots of `f` on `[lo, hi]` by sampling and bisection.
-pub fn roots_on(f: &impl Fn(f64) -> f64, lo: f64, hi: f64, samples: usize) -> Vec<f64> {
-    let mut out = Vec::new();
+/// Most roots [`roots_on`] reports.
+pub const MAX_ROOTS: usize = 16;
+
+/// Roots of `f` on `[lo, hi]`: sign changes between samples (bisection),
+/// and local minima of `|f|` that reach zero (touching or close pairs of
+/// roots, refined by golden section then Newton). No heap allocation.
+pub fn roots_on(f: &impl Fn(f64) -> f64, lo: f64, hi: f64, samples: usize) -> ArrayVec<f64, MAX_ROOTS> {
+    let mut out: ArrayVec<f64, MAX_ROOTS> = ArrayVec::new();
     let step = (hi - lo) / samples as f64;
-    let mut a = lo;
-    let mut fa = f(a);
-    for i in 1..=samples {
-        let b = lo + step * i as f64;
-        let fb = f(b);
-        if fa == 0.0 {
-            out.push(a);
-        } else if (fa < 0.0) != (fb < 0.0) && fb != 0.0 {
-            out.push(bisect(f, a, b));
+    let x = |i: usize| lo + step * i as f64;
+    let push = |v: f64, out: &mut ArrayVec<f64, MAX_ROOTS>| {
+        if !out.iter().any(|o| (o - v).abs() < 1e-9) {
+            let _ = out.try_push(v);
         }
-        a = b;
-        fa = fb;
-    }
-    if fa == 0.0 {
-        out.push(a);
+    };
+    let (mut fp, mut fc) = (f64::NAN, f(x(0)));
+    for i in 0..=samples {
+        let fnx = if i < samples { f(x(i + 1)) } else { f64::NAN };
+        if fc == 0.0 {
+            push(x(i), &mut out);
+        } else if fc.is_finite() && fnx.is_finite() && (fc < 0.0) != (fnx < 0.0) && fnx != 0.0 {
+            push(bisect(f, x(i), x(i + 1)), &mut out);
+        }
+        // A local minimum of |f| without a sign change around it.
+        if i > 0 && i < samples && fp.is_finite() && fc.is_finite() && fnx.is_finite() {
+            let (a, m, b) = (fp.abs(), fc.abs(), fnx.abs());
+            if m <= a && m <= b && (fp < 0.0) == (fnx < 0.0) && (fp < 0.0) == (fc < 0.0) {
+                let g = |t: f64| -f(t).abs();
+                let mut t = refine_max(&g, x(i), step, lo, hi);
+                for _ in 0..40 {
+                    let h = 1e-7;
+                    let d = (f(t + h) - f(t - h)) / (2.0 * h);
+                    if !d.is_finite() || d.abs() < 1e-14 {
+                        break;
+                    }
+                    let nt = t - f(t) / d;
+                    if !(lo..=hi).contains(&nt) || f(nt).abs() >= f(t).abs() {
+                        break;
+                    }
+                    t = nt;
+                }
+                if f(t).abs() < CONSISTENCY_EPS * 1e-1 {
+                    push(t, &mut out);
+                }
+            }
+        }
+        fp = fc;
+        fc = fnx;
     }
     out
 }

@@ -449,22 +449,7 @@ fn curve_pieces(
     if max_abs < CONSISTENCY_EPS {
         return curve_pieces(curve, rest);
     }
-    let mut roots: ArrayVec<f64, 8> = ArrayVec::new();
-    let mut a = -PI;
-    let mut fa = f(a);
-    for i in 1..=n {
-        let b = -PI + TAU * i as f64 / n as f64;
-        let fb = f(b);
-        if (fa < 0.0) != (fb < 0.0) {
-            let r = crate::rotation::bisect(&f, a, b);
-            let _ = roots.try_push(r);
-        } else if fa.abs() < CONSISTENCY_EPS && i > 1 {
-            // A touching (double) root at a sample.
-            let _ = roots.try_push(a);
-        }
-        a = b;
-        fa = fb;
-    }
+    let roots = crate::rotation::roots_on(&f, -PI, PI, n);
     let mut last_err = TransFail::Empty;
     for phi in roots {
         match check_point(at(phi), rest) {
