@@ -431,21 +431,16 @@ pub fn roots_on(f: &impl Fn(f64) -> f64, lo: f64, hi: f64, samples: usize) -> Ar
         if i > 0 && i < samples && fp.is_finite() && fc.is_finite() && fnx.is_finite() {
             let (a, m, b) = (fp.abs(), fc.abs(), fnx.abs());
             if m <= a && m <= b && (fp < 0.0) == (fnx < 0.0) && (fp < 0.0) == (fc < 0.0) {
-                let g = |t: f64| -f(t).abs();
-                let mut t = refine_max(&g, x(i), step, lo, hi);
-                for _ in 0..40 {
-                    let h = 1e-7;
-                    let d = (f(t + h) - f(t - h)) / (2.0 * h);
-                    if !d.is_finite() || d.abs() < 1e-14 {
-                        break;
-                    }
-                    let nt = t - f(t) / d;
-                    if !(lo..=hi).contains(&nt) || f(nt).abs() >= f(t).abs() {
-                        break;
-                    }
-                    t = nt;
-                }
-                if f(t).abs() < CONSISTENCY_EPS * 1e-1 {
+                // Extremum of f towards zero: above zero means two close
+                // roots, at zero a touching one.
+                let sgn = if fc < 0.0 { -1.0 } else { 1.0 };
+                let h = |t: f64| -sgn * f(t);
+                let t = refine_max(&h, x(i), step, lo.max(x(i) - step), hi.min(x(i) + step));
+                let ht = h(t);
+                if ht > 0.0 {
+                    push(bisect(f, x(i - 1).max(lo), t), &mut out);
+                    push(bisect(f, t, x(i + 1).min(hi)), &mut out);
+                } else if ht > -CONSISTENCY_EPS * 1e-1 {
                     push(t, &mut out);
                 }
             }

@@ -478,6 +478,16 @@ fn intersect_affine(aff: Affine, quads: &[QuadAt]) -> Result<Pieces, TransFail> 
         Affine::Line { o, d } => line_pieces(o, d, quads),
         Affine::Plane { o, m } => {
             let (e1, e2) = plane_basis(&Unit::new_unchecked(m));
+            // Closed forms first: a cylinder whose axis is parallel to the
+            // plane gives lines, then a sphere gives a circle.
+            let rank = |q: &QuadAt| match q.q {
+                Quad::Cylinder { d, .. } if d.dot(&m).abs() < ANGULAR_EPS => 0,
+                Quad::Sphere { .. } => 1,
+                Quad::Cylinder { .. } => 2,
+            };
+            let mut sorted: ArrayVec<QuadAt, 16> = quads.iter().copied().collect();
+            sorted.sort_by_key(rank);
+            let quads = &sorted[..];
             let Some((first, rest)) = quads.split_first() else {
                 out.push(TransLocus::Plane { o, e1, e2 });
                 return Ok(out);
