@@ -97,6 +97,24 @@ impl Solution {
         (piece.dof() == self.trans_dof).then_some(piece)
     }
 
+    /// The piece at `r` nearest to translation `t`. Where the rotation
+    /// varies, the number and order of discrete pieces (points on a curve)
+    /// can change with it, so a subspace is projected onto the nearest one;
+    /// a fixed rotation keeps its own piece.
+    fn nearest_piece_at(&self, r: &Rotation3<f64>, t: &nalgebra::Vector3<f64>) -> Option<TransLocus> {
+        if self.rotation.dof() == 0 {
+            return self.piece_at(r);
+        }
+        let pieces = intersect(self.trans.iter().map(|x| x.locus(r))).ok()?;
+        pieces
+            .iter()
+            .filter(|p| p.dof() == self.trans_dof)
+            .map(|p| (p.project(t).1 - t).norm_squared())
+            .zip(pieces.iter().filter(|p| p.dof() == self.trans_dof))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, p)| *p)
+    }
+
     /// The pose for free parameters `p` (rotational ones first, then
     /// translational; `p.len()` must equal [`Self::dof`]). `None` outside
     /// the valid region.
@@ -115,12 +133,13 @@ impl Solution {
     /// parameters) warm-starts numerical searches. No heap allocation.
     pub fn project(&self, target: &Isometry3<f64>, hint: Option<&[f64]>) -> Option<(Params, Isometry3<f64>)> {
         let rt = target.rotation.to_rotation_matrix();
+        let tt = target.translation.vector;
         let (mut p, r, piece) = match self.rotation.project(&rt, hint) {
-            Some((p, r)) => match self.piece_at(&r) {
+            Some((p, r)) => match self.nearest_piece_at(&r, &tt) {
                 Some(piece) => (p, r, piece),
-                None => self.project_valid_rotation(&rt)?,
+                None => self.project_valid_rotation(&rt, &tt)?,
             },
-            None => self.project_valid_rotation(&rt)?,
+            None => self.project_valid_rotation(&rt, &tt)?,
         };
         let (pt, t) = piece.project(&target.translation.vector);
         p.try_extend_from_slice(&pt).ok()?;
@@ -130,7 +149,7 @@ impl Solution {
     /// For 1-DOF rotational families whose nearest rotation has no
     /// translation: the nearest rotation among those that have one
     /// (sampling and golden-section refinement on the valid samples).
-    fn project_valid_rotation(&self, rt: &Rotation3<f64>) -> Option<(Params, Rotation3<f64>, TransLocus)> {
+    fn project_valid_rotation(&self, rt: &Rotation3<f64>, tt: &nalgebra::Vector3<f64>) -> Option<(Params, Rotation3<f64>, TransLocus)> {
         use std::f64::consts::PI;
         let mut ranges: arrayvec::ArrayVec<(f64, f64), 8> = arrayvec::ArrayVec::new();
         match &self.rotation {
@@ -140,7 +159,7 @@ impl Solution {
         }
         let score = |phi: f64| -> f64 {
             match self.rotation.instance(&[phi]) {
-                Some(r) if self.piece_at(&r).is_some() => (r.inverse() * rt).matrix().trace(),
+                Some(r) if self.nearest_piece_at(&r, tt).is_some() => (r.inverse() * rt).matrix().trace(),
                 _ => f64::NEG_INFINITY,
             }
         };
@@ -161,7 +180,7 @@ impl Solution {
         }
         let phi = crate::rotation::refine_max(&score, best.1, best.2, f64::NEG_INFINITY, f64::INFINITY);
         let r = self.rotation.instance(&[phi])?;
-        let piece = self.piece_at(&r)?;
+        let piece = self.nearest_piece_at(&r, tt)?;
         let mut p = Params::new();
         p.push(phi);
         Some((p, r, piece))

@@ -320,18 +320,23 @@ fn synthesize_branch(problem: &Problem, b: &Branch, reference: &Isometry3<f64>, 
             continue;
         }
         // Find the generic structure of the translational intersection.
-        let mut structure = None;
+        // The number of discrete pieces can vary with the rotation: keep
+        // the sample with the most.
+        let mut structure: Option<crate::translation::Pieces> = None;
         let mut failure = None;
         for p in family_samples(&fam) {
             let Some(r) = fam.instance(&p) else { continue };
             match intersect(trans.iter().map(|t| t.locus(&r))) {
                 Ok(pieces) => {
-                    structure = Some(pieces);
-                    break;
+                    if structure.as_ref().is_none_or(|s| pieces.len() > s.len()) {
+                        structure = Some(pieces);
+                    }
                 }
                 Err(TransFail::Empty) => continue,
                 Err(e) => {
-                    failure = Some(e);
+                    if structure.is_none() {
+                        failure = Some(e);
+                    }
                     break;
                 }
             }

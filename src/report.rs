@@ -1,0 +1,163 @@
+//! A readable and serialisable view of a solve, for the CLI and the node.
+
+use serde::Serialize;
+use std::fmt::Write;
+
+use crate::solution::{ParamInfo, Status};
+use crate::solver::{Diagnosis, SolveReport};
+use crate::task::{Compiled, PoseSpec};
+use crate::translation::LocusKind;
+
+/// One solution, for output.
+#[derive(Debug, Clone, Serialize)]
+pub struct SolutionOut {
+    /// Index in the report.
+    pub index: usize,
+    /// Well- / under-constrained / redundant.
+    pub status: Status,
+    /// Degrees of freedom.
+    pub dof: usize,
+    /// Representative pose of the mobile frame in the world.
+    pub pose: PoseSpec,
+    /// Largest input-constraint residual at the representative (m or rad).
+    pub residual: f64,
+    /// Rotational part.
+    pub rotation: String,
+    /// Translational part.
+    pub translation: String,
+    /// Kind of the translational locus.
+    pub locus: LocusKind,
+    /// Free parameters.
+    pub params: Vec<ParamInfo>,
+    /// Parameters of the representative pose.
+    pub representative_params: Vec<f64>,
+    /// Input constraints found redundant.
+    pub redundant: Vec<usize>,
+    /// How it was found.
+    pub notes: Vec<String>,
+}
+
+/// A whole solve, for output.
+#[derive(Debug, Clone, Serialize)]
+pub struct ReportOut {
+    /// Task name.
+    pub task: String,
+    /// Overall status.
+    pub status: Status,
+    /// True when every branch was decided.
+    pub complete: bool,
+    /// Largest DOF among the solutions.
+    pub dof: usize,
+    /// Conflicting input constraints (indices) when there is no solution.
+    pub conflicting: Vec<usize>,
+    /// The same, described by element ids.
+    pub conflicting_described: Vec<String>,
+    /// Redundant input constraints (indices).
+    pub redundant: Vec<usize>,
+    /// The solutions.
+    pub solutions: Vec<SolutionOut>,
+    /// Branches without solution.
+    pub diagnoses: Vec<Diagnosis>,
+}
+
+impl ReportOut {
+    /// Builds the output view.
+    pub fn new(name: &str, c: &Compiled, r: &SolveReport) -> Self {
+        let describe = |i: usize| {
+            let k = &c.problem.constraints[i];
+            format!("#{i} {} {} – {}", k.relation, c.mobile_ids[k.mobile], c.fixed_ids[k.fixed])
+        };
+        ReportOut {
+            task: name.to_string(),
+            status: r.status,
+            complete: r.complete,
+            dof: r.dof(),
+            conflicting: r.conflicting.clone(),
+            conflicting_described: r.conflicting.iter().map(|&i| describe(i)).collect(),
+            redundant: r.redundant.clone(),
+            solutions: r
+                .solutions
+                .iter()
+                .enumerate()
+                .map(|(index, s)| {
+                    let (rotation, translation) = s.describe();
+                    SolutionOut {
+                        index,
+                        status: s.status(),
+                        dof: s.dof(),
+                        pose: PoseSpec::from_isometry(&s.representative),
+                        residual: s.residual,
+                        rotation,
+                        translation,
+                        locus: s.locus_kind,
+                        params: s.params(),
+                        representative_params: s.representative_params.to_vec(),
+                        redundant: s.redundant.clone(),
+                        notes: s.notes.clone(),
+                    }
+                })
+                .collect(),
+            diagnoses: r.diagnoses.clone(),
+        }
+    }
+
+    /// A table for people.
+    pub fn table(&self) -> String {
+        let mut o = String::new();
+        let _ = writeln!(o, "task: {}", self.task);
+        let _ = writeln!(
+            o,
+            "status: {}   solutions: {}   max DOF: {}   complete: {}",
+            self.status,
+            self.solutions.len(),
+            self.dof,
+            if self.complete { "yes" } else { "no (some branches not decoupled)" }
+        );
+        if !self.conflicting.is_empty() {
+            let _ = writeln!(o, "conflicting constraints: {}", self.conflicting_described.join("; "));
+        }
+        if !self.redundant.is_empty() {
+            let _ = writeln!(o, "redundant constraints: {:?}", self.redundant);
+        }
+        if !self.solutions.is_empty() {
+            let _ = writeln!(
+                o,
+                "\n{:>3}  {:<17} {:>3}  {:>30}  {:>40}  {:>9}",
+                "#", "status", "DOF", "position x y z (m)", "orientation x y z w", "residual"
+            );
+        }
+        for s in &self.solutions {
+            let p = s.pose.position;
+            let q = s.pose.orientation;
+            let _ = writeln!(
+                o,
+                "{:>3}  {:<17} {:>3}  {:>9.5} {:>9.5} {:>9.5}  {:>9.6} {:>9.6} {:>9.6} {:>9.6}  {:>9.1e}",
+                s.index,
+                s.status.to_string(),
+                s.dof,
+                p[0],
+                p[1],
+                p[2],
+                q[0],
+                q[1],
+                q[2],
+                q[3],
+                s.residual
+            );
+            if s.dof > 0 {
+                let _ = writeln!(o, "       rotation:    {}", s.rotation);
+                let _ = writeln!(o, "       translation: {}", s.translation);
+                let ps: Vec<String> = s
+                    .params
+                    .iter()
+                    .map(|p| format!("{} [{}]", p.name, p.unit))
+                    .collect();
+                let _ = writeln!(o, "       parameters:  {}", ps.join(", "));
+            }
+        }
+        for d in &self.diagnoses {
+            let _ = writeln!(o, "branch {}: constraints {:?}: {}", d.status, d.constraints, d.reason);
+        }
+        o
+    }
+}

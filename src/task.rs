@@ -1,0 +1,355 @@
+//! The task file format (YAML, serde): named objects, their elements and
+//! the constraints between them. Shared by the `pmf` CLI and the node.
+//!
+//! ```yaml
+//! name: painting
+//! mobile:
+//!   name: nozzle
+//!   elements:
+//!     - { id: nozzle_plane, kind: plane, point: [0, 0, 0], normal: [0, 0, 1] }
+//! fixed:
+//!   - name: wall
+//!     pose: { position: [1.0, 0, 0], orientation: [0, 0, 0, 1] }   # x y z w
+//!     elements:
+//!       - { id: wall_plane, kind: plane, point: [0, 0, 0], normal: [-1, 0, 0] }
+//! constraints:
+//!   - { relation: distance, mobile: nozzle_plane, fixed: wall_plane, value: 0.2, side: positive, sense: opposed }
+//! reference: { position: [0.5, 0, 0.5], orientation: [0, 0, 0, 1] }
+//! ```
+//!
+//! Units: metres and radians. `sense` is `either` (default), `aligned` or
+//! `opposed`; `side` is `either` (default), `positive` or `negative`.
+
+use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::path::Path;
+use thiserror::Error;
+
+use crate::catalogue::{Constraint, Relation, Sense, Side};
+use crate::geometry::{Element, ElementKind, GeometryError, Line, Plane};
+use crate::solver::{Problem, SolveError};
+
+/// A pose: position (metres) and orientation quaternion `[x, y, z, w]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseSpec {
+    /// Position (metres).
+    #[serde(default)]
+    pub position: [f64; 3],
+    /// Orientation quaternion `[x, y, z, w]` (must be unit length).
+    #[serde(default = "identity_quat")]
+    pub orientation: [f64; 4],
+}
+
+fn identity_quat() -> [f64; 4] {
+    [0.0, 0.0, 0.0, 1.0]
+}
+
+impl Default for PoseSpec {
+    fn default() -> Self {
+        PoseSpec {
+            position: [0.0; 3],
+            orientation: identity_quat(),
+        }
+    }
+}
+
+/// Tolerance on the norm of a quaternion given as unit (|‖q‖ − 1|).
+pub const QUATERNION_NORM_TOL: f64 = 1e-6;
+
+impl PoseSpec {
+    /// The pose as an isometry; rejects NaN and non-unit quaternions.
+    pub fn to_isometry(&self) -> Result<Isometry3<f64>, String> {
+        let [x, y, z, w] = self.orientation;
+        if !self.position.iter().chain(self.orientation.iter()).all(|v| v.is_finite()) {
+            return Err("pose has a non-finite component".into());
+        }
+        let q = Quaternion::new(w, x, y, z);
+        let n = q.norm();
+        if (n - 1.0).abs() > QUATERNION_NORM_TOL {
+            return Err(format!("orientation quaternion has norm {n}, not 1"));
+        }
+        Ok(Isometry3::from_parts(
+            Translation3::new(self.position[0], self.position[1], self.position[2]),
+            UnitQuaternion::new_normalize(q),
+        ))
+    }
+
+    /// From an isometry.
+    pub fn from_isometry(x: &Isometry3<f64>) -> Self {
+        let q = x.rotation.quaternion();
+        PoseSpec {
+            position: [x.translation.x, x.translation.y, x.translation.z],
+            orientation: [q.i, q.j, q.k, q.w],
+        }
+    }
+}
+
+/// One element of an object, in that object's frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ElementSpec {
+    /// Unique id across the task.
+    pub id: String,
+    /// `point`, `line` or `plane`.
+    pub kind: ElementKind,
+    /// Position (metres): the point, a point on the line, a point on the plane.
+    pub point: [f64; 3],
+    /// Line direction (need not be unit; must be non-zero).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub direction: Option<[f64; 3]>,
+    /// Plane normal (need not be unit; must be non-zero).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal: Option<[f64; 3]>,
+}
+
+/// An object: a name, a pose in the world (fixed objects) and elements.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectSpec {
+    /// Object name.
+    pub name: String,
+    /// Pose of the object frame in the world (fixed objects; ignored for
+    /// the mobile object).
+    #[serde(default)]
+    pub pose: PoseSpec,
+    /// Elements in the object's frame.
+    pub elements: Vec<ElementSpec>,
+}
+
+/// One constraint, by element ids.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstraintSpec {
+    /// The relation.
+    pub relation: Relation,
+    /// Mobile element id.
+    pub mobile: String,
+    /// Fixed element id.
+    pub fixed: String,
+    /// Distance (metres) or angle (radians).
+    #[serde(default)]
+    pub value: f64,
+    /// Sense, for parallel-type relations.
+    #[serde(default)]
+    pub sense: Sense,
+    /// Side, for distances to planes.
+    #[serde(default)]
+    pub side: Side,
+}
+
+/// A whole task.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Task {
+    /// Task name.
+    #[serde(default)]
+    pub name: String,
+    /// Free text.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub description: String,
+    /// The mobile object.
+    pub mobile: ObjectSpec,
+    /// The fixed objects.
+    pub fixed: Vec<ObjectSpec>,
+    /// The constraints.
+    pub constraints: Vec<ConstraintSpec>,
+    /// Optional reference pose of the mobile frame: each solution's
+    /// representative is its pose nearest to it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference: Option<PoseSpec>,
+}
+
+/// A task error, naming where it is.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum TaskError {
+    /// The file could not be read.
+    #[error("{file}: cannot read: {message}")]
+    Io {
+        /// File.
+        file: String,
+        /// OS message.
+        message: String,
+    },
+    /// The YAML does not parse into a task.
+    #[error("{file}: {message}")]
+    Parse {
+        /// File.
+        file: String,
+        /// Parser message (with line and column).
+        message: String,
+    },
+    /// An entry is invalid.
+    #[error("{file}: {entry}: field '{field}': {message}")]
+    Invalid {
+        /// File (or "request").
+        file: String,
+        /// Entry, e.g. `constraints[2]`.
+        entry: String,
+        /// Field name.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// A task turned into a problem, with the ids for reporting.
+#[derive(Debug, Clone)]
+pub struct Compiled {
+    /// The problem (fixed elements in the world frame).
+    pub problem: Problem,
+    /// Reference pose, if any.
+    pub reference: Option<Isometry3<f64>>,
+    /// Mobile element ids, by index.
+    pub mobile_ids: Vec<String>,
+    /// Fixed element ids, by index.
+    pub fixed_ids: Vec<String>,
+    /// Object name of each fixed element.
+    pub fixed_objects: Vec<String>,
+}
+
+impl Task {
+    /// Reads and parses a task file.
+    pub fn load(path: &Path) -> Result<Task, TaskError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| TaskError::Io {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
+        Task::parse(&text, &file)
+    }
+
+    /// Parses task YAML; `file` names the source in errors.
+    pub fn parse(text: &str, file: &str) -> Result<Task, TaskError> {
+        serde_yaml::from_str(text).map_err(|e| TaskError::Parse {
+            file: file.to_string(),
+            message: e.to_string(),
+        })
+    }
+
+    /// Validates the task and builds the problem. `file` names the source
+    /// in errors.
+    pub fn compile(&self, file: &str) -> Result<Compiled, TaskError> {
+        let invalid = |entry: String, field: &str, message: String| TaskError::Invalid {
+            file: file.to_string(),
+            entry,
+            field: field.to_string(),
+            message,
+        };
+        let mut seen: HashMap<&str, String> = HashMap::new();
+        let mut mobile = Vec::new();
+        let mut mobile_ids = Vec::new();
+        for (i, e) in self.mobile.elements.iter().enumerate() {
+            let entry = format!("mobile.elements[{i}] ('{}')", e.id);
+            if let Some(prev) = seen.insert(&e.id, entry.clone()) {
+                return Err(invalid(entry, "id", format!("duplicate id, first used at {prev}")));
+            }
+            mobile.push(element(e).map_err(|(f, m)| invalid(entry.clone(), f, m))?);
+            mobile_ids.push(e.id.clone());
+        }
+        let mut fixed = Vec::new();
+        let mut fixed_ids = Vec::new();
+        let mut fixed_objects = Vec::new();
+        for (k, o) in self.fixed.iter().enumerate() {
+            let pose = o
+                .pose
+                .to_isometry()
+                .map_err(|m| invalid(format!("fixed[{k}] ('{}')", o.name), "pose", m))?;
+            for (i, e) in o.elements.iter().enumerate() {
+                let entry = format!("fixed[{k}].elements[{i}] ('{}')", e.id);
+                if let Some(prev) = seen.insert(&e.id, entry.clone()) {
+                    return Err(invalid(entry, "id", format!("duplicate id, first used at {prev}")));
+                }
+                let el = element(e).map_err(|(f, m)| invalid(entry.clone(), f, m))?;
+                fixed.push(el.transformed(&pose));
+                fixed_ids.push(e.id.clone());
+                fixed_objects.push(o.name.clone());
+            }
+        }
+        let mut constraints = Vec::new();
+        for (i, c) in self.constraints.iter().enumerate() {
+            let entry = format!("constraints[{i}]");
+            let mi = mobile_ids.iter().position(|id| *id == c.mobile).ok_or_else(|| {
+                let hint = if fixed_ids.contains(&c.mobile) { " (it is a fixed element)" } else { "" };
+                invalid(entry.clone(), "mobile", format!("unknown mobile element id '{}'{hint}", c.mobile))
+            })?;
+            let fi = fixed_ids.iter().position(|id| *id == c.fixed).ok_or_else(|| {
+                let hint = if mobile_ids.contains(&c.fixed) { " (it is a mobile element)" } else { "" };
+                invalid(entry.clone(), "fixed", format!("unknown fixed element id '{}'{hint}", c.fixed))
+            })?;
+            let con = Constraint {
+                relation: c.relation,
+                mobile: mi,
+                fixed: fi,
+                value: c.value,
+                sense: c.sense,
+                side: c.side,
+            };
+            crate::catalogue::validate(i, &con, &mobile[mi], &fixed[fi]).map_err(|e| {
+                let field = match &e {
+                    crate::catalogue::ConstraintError::Unsupported { .. } => "relation",
+                    crate::catalogue::ConstraintError::BadValue { .. } => "value",
+                    crate::catalogue::ConstraintError::ChoiceNotApplicable { field, .. } => field,
+                    _ => "constraint",
+                };
+                invalid(entry.clone(), field, e.to_string())
+            })?;
+            constraints.push(con);
+        }
+        if constraints.is_empty() {
+            return Err(invalid("constraints".into(), "constraints", SolveError::Empty.to_string()));
+        }
+        let reference = self
+            .reference
+            .map(|r| r.to_isometry())
+            .transpose()
+            .map_err(|m| invalid("reference".into(), "reference", m))?;
+        Ok(Compiled {
+            problem: Problem {
+                mobile,
+                fixed,
+                constraints,
+            },
+            reference,
+            mobile_ids,
+            fixed_ids,
+            fixed_objects,
+        })
+    }
+}
+
+fn vec3(v: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(v[0], v[1], v[2])
+}
+
+fn element(e: &ElementSpec) -> Result<Element, (&'static str, String)> {
+    let p = Point3::from(vec3(e.point));
+    let geo = |field: &'static str| move |g: GeometryError| (field, g.to_string());
+    if !p.coords.iter().all(|x| x.is_finite()) {
+        return Err(("point", "non-finite coordinate".into()));
+    }
+    match e.kind {
+        ElementKind::Point => {
+            if e.direction.is_some() || e.normal.is_some() {
+                return Err(("kind", "a point has no direction or normal".into()));
+            }
+            Ok(Element::Point(p))
+        }
+        ElementKind::Line => {
+            let d = e.direction.ok_or(("direction", "a line needs a direction".to_string()))?;
+            if e.normal.is_some() {
+                return Err(("normal", "a line has a direction, not a normal".into()));
+            }
+            Line::new(p, vec3(d)).map(Element::Line).map_err(geo("direction"))
+        }
+        ElementKind::Plane => {
+            let n = e.normal.ok_or(("normal", "a plane needs a normal".to_string()))?;
+            if e.direction.is_some() {
+                return Err(("direction", "a plane has a normal, not a direction".into()));
+            }
+            Plane::new(p, vec3(n)).map(Element::Plane).map_err(geo("normal"))
+        }
+    }
+}
