@@ -34,7 +34,7 @@ pub struct Branch {
     /// Input constraints found redundant (removed) in this branch.
     pub redundant: Vec<usize>,
     /// How the rewriting went, for the report.
-    pub log: Vec<String>,
+    pub log: Vec<&'static str>,
 }
 
 /// What happened to a branch in combination.
@@ -490,14 +490,17 @@ pub fn combine(start: Branch) -> Vec<Combined> {
             'pairs: for i in 0..b.trans.len() {
                 for j in i + 1..b.trans.len() {
                     let r = rule(&b.trans[i].c, &b.trans[j].c);
+                    if matches!(r, Rule::None) {
+                        continue;
+                    }
                     let src = b.trans[i].src.union(&b.trans[j].src);
                     match r {
                         Rule::None => continue,
                         Rule::Redundant(k, why) => {
                             let idx = if k == 0 { i } else { j };
                             let removed = b.trans.remove(idx);
-                            b.redundant.extend_from_slice(removed.src.indices());
-                            b.log.push(format!("redundant: {why}"));
+                            b.redundant.extend(removed.src.indices());
+                            b.log.push(why);
                         }
                         Rule::Incompatible(reason) => {
                             out.push(Combined::Incompatible {
@@ -514,7 +517,7 @@ pub fn combine(start: Branch) -> Vec<Combined> {
                             if remove[0] {
                                 base.trans.remove(i);
                             }
-                            base.log.push(format!("substituted: {why}"));
+                            base.log.push(why);
                             let mut alts = alts.into_iter();
                             let first = alts.next();
                             for (t, r) in alts {
@@ -547,11 +550,11 @@ pub fn combine(start: Branch) -> Vec<Combined> {
 fn push_all(b: &mut Branch, t: Vec<Translational>, r: Vec<Rotational>, src: &Sources) {
     b.trans.extend(t.into_iter().map(|c| Tagged {
         c,
-        src: src.clone(),
+        src: *src,
     }));
     b.rot.extend(r.into_iter().map(|c| Tagged {
         c,
-        src: src.clone(),
+        src: *src,
     }));
 }
 
@@ -581,9 +584,8 @@ fn combine_rotational(mut b: Branch) -> Result<Branch, (Sources, String)> {
                 let ay = if flips { PI - y.alpha } else { y.alpha };
                 if (ay - x.alpha).abs() < ANGULAR_EPS {
                     let r = b.rot.remove(j);
-                    b.redundant.extend_from_slice(r.src.indices());
-                    b.log
-                        .push("redundant: the same angle between the same vectors".into());
+                    b.redundant.extend(r.src.indices());
+                    b.log.push("redundant: the same angle between the same vectors");
                     continue;
                 }
                 return Err((
@@ -635,7 +637,7 @@ mod tests {
             point_plane([0.1, 0.0, 0.0], pp([0.0, 0.0, 0.3], SIGMA), 1),
         ]);
         match &out[..] {
-            [Combined::Incompatible { conflict, .. }] => assert_eq!(conflict.indices(), &[0, 1]),
+            [Combined::Incompatible { conflict, .. }] => assert_eq!(conflict.indices(), vec![0, 1]),
             other => panic!("{other:?}"),
         }
     }
@@ -693,7 +695,7 @@ mod tests {
                 assert_eq!(r, 0.0);
                 assert!(lf.dir.cross(&Vector3::x()).norm() < 1e-12);
                 assert!(lf.distance_to(&Point3::new(7.0, 0.5, 0.0)) < 1e-12);
-                assert_eq!(src.indices(), &[0, 1]);
+                assert_eq!(src.indices(), vec![0, 1]);
             }
             ref other => panic!("{other:?}"),
         }
@@ -725,7 +727,7 @@ mod tests {
             point_point([0.1, 0.0, 0.0], [0.2, 0.0, 0.0], 0.0, 1),
         ]);
         match &out[..] {
-            [Combined::Incompatible { conflict, .. }] => assert_eq!(conflict.indices(), &[0, 1]),
+            [Combined::Incompatible { conflict, .. }] => assert_eq!(conflict.indices(), vec![0, 1]),
             other => panic!("{other:?}"),
         }
     }

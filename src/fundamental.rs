@@ -9,28 +9,25 @@ use nalgebra::{Point3, Rotation3, Vector3};
 use crate::geometry::{Dir, Line, Plane};
 
 /// The input constraints (indices into the problem's constraint list) a
-/// fundamental constraint was derived from. Sorted, without duplicates.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
-pub struct Sources(Vec<usize>);
+/// fundamental constraint was derived from: a bit set (a problem has at
+/// most [`crate::solver::MAX_CONSTRAINTS`] = 64 constraints).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Sources(u64);
 
 impl Sources {
-    /// Derived from input constraint `i` alone.
+    /// Derived from input constraint `i` alone (`i < 64`).
     pub fn one(i: usize) -> Self {
-        Sources(vec![i])
+        Sources(1u64.checked_shl(i as u32).unwrap_or(0))
     }
 
     /// The union of two provenances.
     pub fn union(&self, other: &Sources) -> Sources {
-        let mut v = self.0.clone();
-        v.extend_from_slice(&other.0);
-        v.sort_unstable();
-        v.dedup();
-        Sources(v)
+        Sources(self.0 | other.0)
     }
 
     /// The indices, ascending.
-    pub fn indices(&self) -> &[usize] {
-        &self.0
+    pub fn indices(&self) -> Vec<usize> {
+        (0..64).filter(|i| self.0 >> i & 1 == 1).collect()
     }
 }
 

@@ -34,7 +34,7 @@ pub struct SolutionOut {
     /// Input constraints found redundant.
     pub redundant: Vec<usize>,
     /// How it was found.
-    pub notes: Vec<String>,
+    pub notes: Vec<&'static str>,
 }
 
 /// A whole solve, for output.

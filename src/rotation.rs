@@ -482,7 +482,7 @@ pub fn synthesize(cs: &[Tagged<Rotational>]) -> RotSynthesis {
         family: initial,
         redundant: vec![],
     }];
-    let mut used = first.src.clone();
+    let mut used = first.src;
     for c in order.iter().skip(1) {
         used = used.union(&c.src);
         let mut next = Vec::new();
@@ -490,7 +490,7 @@ pub fn synthesize(cs: &[Tagged<Rotational>]) -> RotSynthesis {
             for fam in apply(&cand.family, &f0, &c.c) {
                 let mut redundant = cand.redundant.clone();
                 if fam.as_ref() == Some(&cand.family) {
-                    redundant.extend_from_slice(c.src.indices());
+                    redundant.extend(c.src.indices());
                 }
                 if let Some(family) = fam {
                     next.push(Candidate { family, redundant });

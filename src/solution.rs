@@ -55,7 +55,7 @@ pub struct Solution {
     /// Rotational part.
     pub rotation: RotFamily,
     /// The branch's translational constraints after combination.
-    pub(crate) trans: Vec<Translational>,
+    pub(crate) trans: std::sync::Arc<[Translational]>,
     /// Which piece of the translational intersection.
     pub component: usize,
     /// Translational DOF (generic).
@@ -73,7 +73,7 @@ pub struct Solution {
     /// (metres or radians).
     pub residual: f64,
     /// Notes on how the solution was found.
-    pub notes: Vec<String>,
+    pub notes: Vec<&'static str>,
 }
 
 impl Solution {

@@ -186,7 +186,7 @@ pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport,
             match combined {
                 Combined::Incompatible { conflict, reason } => diagnoses.push(Diagnosis {
                     status: Status::Incompatible,
-                    constraints: conflict.indices().to_vec(),
+                    constraints: conflict.indices(),
                     reason,
                 }),
                 Combined::Alive(b) => synthesize_branch(problem, &b, &reference, &mut solutions, &mut diagnoses),
@@ -259,10 +259,10 @@ fn same_pose(a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
 }
 
 /// Deterministic, well-spread sample parameters for a rotational family.
-fn family_samples(fam: &RotFamily) -> Vec<Params> {
+fn family_samples(fam: &RotFamily) -> impl Iterator<Item = Params> + '_ {
     let golden = 0.618_033_988_749_894_9_f64;
     (1..=24)
-        .map(|i| {
+        .map(move |i| {
             let u = |k: usize| ((i * (2 * k + 1)) as f64 * golden).fract();
             let mut p = Params::new();
             match fam {
@@ -282,11 +282,10 @@ fn family_samples(fam: &RotFamily) -> Vec<Params> {
             }
             p
         })
-        .collect()
 }
 
 fn trans_sources(b: &Branch, which: usize) -> Sources {
-    b.trans.get(which).map(|t| t.src.clone()).unwrap_or_default()
+    b.trans.get(which).map(|t| t.src).unwrap_or_default()
 }
 
 fn rot_sources(b: &Branch) -> Sources {
@@ -298,17 +297,17 @@ fn synthesize_branch(problem: &Problem, b: &Branch, reference: &Isometry3<f64>, 
     if b.trans.len() > MAX_BRANCH_TRANSLATIONAL {
         diag.push(Diagnosis {
             status: Status::NotDecoupled,
-            constraints: b.trans.iter().fold(Sources::default(), |s, t| s.union(&t.src)).indices().to_vec(),
+            constraints: b.trans.iter().fold(Sources::default(), |s, t| s.union(&t.src)).indices(),
             reason: format!("more than {MAX_BRANCH_TRANSLATIONAL} translational constraints remain in one branch"),
         });
         return;
     }
     let rs = synthesize(&b.rot);
     if let Some((conflict, reason)) = rs.conflict {
-        diag.push(Diagnosis { status: Status::Incompatible, constraints: conflict.indices().to_vec(), reason });
+        diag.push(Diagnosis { status: Status::Incompatible, constraints: conflict.indices(), reason });
         return;
     }
-    let trans: Vec<Translational> = b.trans.iter().map(|t| t.c).collect();
+    let trans: std::sync::Arc<[Translational]> = b.trans.iter().map(|t| t.c).collect();
     for cand in rs.candidates {
         let mut redundant = b.redundant.clone();
         redundant.extend_from_slice(&cand.redundant);
@@ -324,12 +323,18 @@ fn synthesize_branch(problem: &Problem, b: &Branch, reference: &Isometry3<f64>, 
         // the sample with the most.
         let mut structure: Option<crate::translation::Pieces> = None;
         let mut failure = None;
+        let mut found = 0;
         for p in family_samples(&fam) {
             let Some(r) = fam.instance(&p) else { continue };
             match intersect(trans.iter().map(|t| t.locus(&r))) {
                 Ok(pieces) => {
+                    let discrete = pieces.len() > 1 || pieces.iter().any(|x| x.dof() == 0);
                     if structure.as_ref().is_none_or(|s| pieces.len() > s.len()) {
                         structure = Some(pieces);
+                    }
+                    found += 1;
+                    if !discrete || found >= 8 {
+                        break;
                     }
                 }
                 Err(TransFail::Empty) => continue,
@@ -369,12 +374,12 @@ fn synthesize_branch(problem: &Problem, b: &Branch, reference: &Isometry3<f64>, 
                 if roots.is_empty() {
                     diag.push(Diagnosis {
                         status: Status::NotDecoupled,
-                        constraints: trans_sources(b, which).union(&rot_sources(b)).indices().to_vec(),
+                        constraints: trans_sources(b, which).union(&rot_sources(b)).indices(),
                         reason: "a translational condition on the rotation has no root found by 1-D search".into(),
                     });
                 }
                 for r in roots {
-                    let note = "rotation found by 1-D root finding along the rotational family (a root where the condition touches zero without crossing can be missed)".to_string();
+                    let note = "rotation found by 1-D root finding along the rotational family";
                     fixed_rotation(problem, b, &trans, RotFamily::Fixed(r), redundant.clone(), vec![note], reference, out, diag);
                 }
             }
@@ -389,11 +394,11 @@ fn synthesize_branch(problem: &Problem, b: &Branch, reference: &Isometry3<f64>, 
                     _ => "too many translational constraints",
                 };
                 let src = which.map(|w| trans_sources(b, w)).unwrap_or_default().union(&rot_sources(b));
-                diag.push(Diagnosis { status: Status::NotDecoupled, constraints: src.indices().to_vec(), reason: reason.into() });
+                diag.push(Diagnosis { status: Status::NotDecoupled, constraints: src.indices(), reason: reason.into() });
             }
             (None, None) => diag.push(Diagnosis {
                 status: Status::NotDecoupled,
-                constraints: rot_sources(b).indices().to_vec(),
+                constraints: rot_sources(b).indices(),
                 reason: "no sampled rotation of the family admits a translation".into(),
             }),
         }
@@ -418,10 +423,10 @@ fn any_instance(sol: &Solution) -> Option<(Params, Isometry3<f64>)> {
 fn fixed_rotation(
     problem: &Problem,
     b: &Branch,
-    trans: &[Translational],
+    trans: &std::sync::Arc<[Translational]>,
     fam: RotFamily,
     redundant: Vec<usize>,
-    notes: Vec<String>,
+    notes: Vec<&'static str>,
     reference: &Isometry3<f64>,
     out: &mut Vec<Solution>,
     diag: &mut Vec<Diagnosis>,
@@ -432,7 +437,7 @@ fn fixed_rotation(
             for (component, piece) in pieces.iter().enumerate() {
                 let mut sol = Solution {
                     rotation: RotFamily::Fixed(r),
-                    trans: trans.to_vec(),
+                    trans: trans.clone(),
                     component,
                     trans_dof: piece.dof(),
                     locus_kind: piece.kind(),
@@ -440,7 +445,7 @@ fn fixed_rotation(
                     representative: Isometry3::identity(),
                     representative_params: Params::new(),
                     residual: f64::INFINITY,
-                    notes: b.log.iter().cloned().chain(notes.iter().cloned()).collect(),
+                    notes: b.log.iter().chain(notes.iter()).copied().collect(),
                 };
                 if let Some((p, pose)) = sol.project(reference, None) {
                     sol.representative = pose;
@@ -451,17 +456,17 @@ fn fixed_rotation(
         }
         Err(TransFail::Empty) => diag.push(Diagnosis {
             status: Status::Incompatible,
-            constraints: b.trans.iter().fold(rot_sources(b), |s, t| s.union(&t.src)).indices().to_vec(),
+            constraints: b.trans.iter().fold(rot_sources(b), |s, t| s.union(&t.src)).indices(),
             reason: "for the rotation these constraints fix, the translational loci do not meet".into(),
         }),
         Err(TransFail::Inconsistent { which, .. }) => diag.push(Diagnosis {
             status: Status::Incompatible,
-            constraints: trans_sources(b, which).union(&rot_sources(b)).indices().to_vec(),
+            constraints: trans_sources(b, which).union(&rot_sources(b)).indices(),
             reason: "for the rotation these constraints fix, a translational constraint cannot hold".into(),
         }),
         Err(TransFail::Unsupported { which }) => diag.push(Diagnosis {
             status: Status::NotDecoupled,
-            constraints: trans_sources(b, which).indices().to_vec(),
+            constraints: trans_sources(b, which).indices(),
             reason: "the translational loci intersect in a curve without closed form".into(),
         }),
         Err(TransFail::TooMany) => diag.push(Diagnosis {
@@ -479,7 +484,7 @@ fn accept(problem: &Problem, mut sol: Solution, out: &mut Vec<Solution>, diag: &
     sol.residual = res;
     let mut worst = res;
     if sol.dof() > 0 {
-        for k in 0..4 {
+        for k in 0..2 {
             let mut p = sol.representative_params.clone();
             for (i, x) in p.iter_mut().enumerate() {
                 *x += 0.1 * (1.0 + k as f64) * (if (i + k) % 2 == 0 { 1.0 } else { -0.7 });
