@@ -193,11 +193,11 @@ fn push<T, const N: usize>(v: &mut ArrayVec<T, N>, x: T) -> Result<(), TransFail
     v.try_push(x).map_err(|_| TransFail::TooMany)
 }
 
-type Collected = (ArrayVec<Lin, 64>, ArrayVec<QuadAt, 16>);
-
 /// Intersects the loci (each with its index, used in failures).
 pub fn intersect(loci: impl Iterator<Item = Locus>) -> Result<Pieces, TransFail> {
-    let (lin, kept) = collect(loci)?;
+    let mut lin = ArrayVec::new();
+    let mut kept = ArrayVec::new();
+    collect(loci, &mut lin, &mut kept)?;
     let affine = reduce_linear(&lin)?;
     intersect_affine(affine, &kept)
 }
@@ -206,10 +206,12 @@ pub fn intersect(loci: impl Iterator<Item = Locus>) -> Result<Pieces, TransFail>
 /// they can of the translation: zero exactly where the rotation is right.
 /// `None` when nothing is left over.
 pub fn excess_residuals(loci: impl Iterator<Item = Locus>) -> Option<ArrayVec<f64, 80>> {
-    let (lin, quads) = collect(loci).ok()?;
+    let mut lin = ArrayVec::new();
+    let mut quads = ArrayVec::new();
+    collect(loci, &mut lin, &mut quads).ok()?;
     let b = basis_solve(&lin);
     let mut out = ArrayVec::new();
-    for l in &b.excess {
+    for l in b.excess(&lin) {
         out.push(l.n.dot(&b.t0) - l.c);
     }
     if b.k == 3 {
@@ -220,21 +222,24 @@ pub fn excess_residuals(loci: impl Iterator<Item = Locus>) -> Option<ArrayVec<f6
     (!out.is_empty()).then_some(out)
 }
 
-fn collect(loci: impl Iterator<Item = Locus>) -> Result<Collected, TransFail> {
-    let mut lin: ArrayVec<Lin, 64> = ArrayVec::new();
+fn collect(
+    loci: impl Iterator<Item = Locus>,
+    lin: &mut ArrayVec<Lin, 64>,
+    kept: &mut ArrayVec<QuadAt, 16>,
+) -> Result<(), TransFail> {
     let mut quads: ArrayVec<QuadAt, 16> = ArrayVec::new();
     for (which, l) in loci.enumerate() {
         match l {
-            Locus::Plane { n, c } => push(&mut lin, Lin { n, c, which })?,
+            Locus::Plane { n, c } => push(lin, Lin { n, c, which })?,
             Locus::Line { p, d } => {
                 let (e1, e2) = plane_basis(&Unit::new_unchecked(d));
-                push(&mut lin, Lin { n: e1, c: e1.dot(&p), which })?;
-                push(&mut lin, Lin { n: e2, c: e2.dot(&p), which })?;
+                push(lin, Lin { n: e1, c: e1.dot(&p), which })?;
+                push(lin, Lin { n: e2, c: e2.dot(&p), which })?;
             }
             Locus::Point { p } => {
                 for k in 0..3 {
                     let n = V::ith(k, 1.0);
-                    push(&mut lin, Lin { n, c: p[k], which })?;
+                    push(lin, Lin { n, c: p[k], which })?;
                 }
             }
             Locus::Sphere { c, r } => push(&mut quads, QuadAt { q: Quad::Sphere { c, r }, which })?,
@@ -245,7 +250,6 @@ fn collect(loci: impl Iterator<Item = Locus>) -> Result<Collected, TransFail> {
     }
     // Differences of spheres, and of cylinders with parallel axes, are
     // linear: keep the first of each and replace the others by planes.
-    let mut kept: ArrayVec<QuadAt, 16> = ArrayVec::new();
     for qa in quads.iter() {
         let mut replaced = false;
         for k in kept.iter() {
@@ -259,7 +263,7 @@ fn collect(loci: impl Iterator<Item = Locus>) -> Result<Collected, TransFail> {
                         }
                     } else {
                         let rhs = 0.5 * (r0 * r0 - r * r + c.norm_squared() - c0.norm_squared());
-                        push(&mut lin, Lin { n: w / nw, c: rhs / nw, which: qa.which })?;
+                        push(lin, Lin { n: w / nw, c: rhs / nw, which: qa.which })?;
                     }
                     replaced = true;
                 }
@@ -276,7 +280,7 @@ fn collect(loci: impl Iterator<Item = Locus>) -> Result<Collected, TransFail> {
                         }
                     } else {
                         let rhs = 0.5 * (r0 * r0 - r * r + p1.norm_squared() - p0.norm_squared());
-                        push(&mut lin, Lin { n: w / nw, c: rhs / nw, which: qa.which })?;
+                        push(lin, Lin { n: w / nw, c: rhs / nw, which: qa.which })?;
                     }
                     replaced = true;
                 }
@@ -287,10 +291,10 @@ fn collect(loci: impl Iterator<Item = Locus>) -> Result<Collected, TransFail> {
             }
         }
         if !replaced {
-            push(&mut kept, *qa)?;
+            push(kept, *qa)?;
         }
     }
-    Ok((lin, kept))
+    Ok(())
 }
 
 enum Affine {
@@ -303,14 +307,22 @@ enum Affine {
 struct Basis {
     k: usize,
     t0: V,
-    q: ArrayVec<V, 3>,
-    excess: ArrayVec<Lin, 64>,
+    q: [V; 3],
+    chosen: [usize; 3],
+}
+
+impl Basis {
+    /// The equations not in the basis.
+    fn excess<'a>(&'a self, lin: &'a [Lin]) -> impl Iterator<Item = &'a Lin> + 'a {
+        lin.iter().enumerate().filter(|(i, _)| !self.chosen[..self.k].contains(i)).map(|(_, l)| l)
+    }
 }
 
 /// Solves the linear equations, reporting the first that disagrees.
 fn reduce_linear(lin: &[Lin]) -> Result<Affine, TransFail> {
-    let Basis { k, t0, q, excess } = basis_solve(lin);
-    for l in &excess {
+    let b = basis_solve(lin);
+    let (k, t0, q) = (b.k, b.t0, b.q);
+    for l in b.excess(lin) {
         let res = l.n.dot(&t0) - l.c;
         if res.abs() > CONSISTENCY_EPS {
             return Err(TransFail::Inconsistent { residual: res, which: l.which });
@@ -326,43 +338,43 @@ fn reduce_linear(lin: &[Lin]) -> Result<Affine, TransFail> {
 
 /// Picks independent equations in order and solves them (minimum norm).
 fn basis_solve(lin: &[Lin]) -> Basis {
-    let mut q: ArrayVec<V, 3> = ArrayVec::new();
-    let mut basis: ArrayVec<Lin, 3> = ArrayVec::new();
-    let mut excess: ArrayVec<Lin, 64> = ArrayVec::new();
-    for l in lin {
+    let mut q = [V::zeros(); 3];
+    let mut chosen = [usize::MAX; 3];
+    let mut k = 0;
+    for (i, l) in lin.iter().enumerate() {
+        if k == 3 {
+            break;
+        }
         let mut r = l.n;
-        for b in &q {
+        for b in &q[..k] {
             r -= b * b.dot(&r);
         }
-        if r.norm() > 1e-7 && q.len() < 3 {
-            q.push(r.normalize());
-            basis.push(*l);
-        } else {
-            excess.push(*l);
+        if r.norm() > 1e-7 {
+            q[k] = r.normalize();
+            chosen[k] = i;
+            k += 1;
         }
     }
     // Minimum-norm solution of the basis equations.
-    let k = basis.len();
-    let t0 = match k {
-        0 => V::zeros(),
-        _ => {
-            let mut g = Matrix3::identity();
-            let mut rhs = V::zeros();
-            for i in 0..k {
-                rhs[i] = basis[i].c;
-                for j in 0..k {
-                    g[(i, j)] = basis[i].n.dot(&basis[j].n);
-                }
+    let t0 = if k == 0 {
+        V::zeros()
+    } else {
+        let mut g = Matrix3::identity();
+        let mut rhs = V::zeros();
+        for i in 0..k {
+            rhs[i] = lin[chosen[i]].c;
+            for j in 0..k {
+                g[(i, j)] = lin[chosen[i]].n.dot(&lin[chosen[j]].n);
             }
-            let y = g.try_inverse().map(|gi| gi * rhs).unwrap_or_else(V::zeros);
-            let mut t = V::zeros();
-            for i in 0..k {
-                t += basis[i].n * y[i];
-            }
-            t
         }
+        let y = g.try_inverse().map(|gi| gi * rhs).unwrap_or_else(V::zeros);
+        let mut t = V::zeros();
+        for i in 0..k {
+            t += lin[chosen[i]].n * y[i];
+        }
+        t
     };
-    Basis { k, t0, q, excess }
+    Basis { k, t0, q, chosen }
 }
 
 fn check_point(t: V, quads: &[QuadAt]) -> Result<V, TransFail> {
