@@ -10,7 +10,9 @@ use pmf::task::Task;
 use std::path::Path;
 
 fn problem(name: &str) -> Problem {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/tasks").join(name);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("config/tasks")
+        .join(name);
     Task::load(&path).unwrap().compile(name).unwrap().problem
 }
 
@@ -22,14 +24,27 @@ fn benches(c: &mut Criterion) {
     let mut single = problem("assembly_d.yaml");
     single.constraints.truncate(1);
     let thirty_two = problem("thirty_two.yaml");
-    c.bench_function("solve/one_constraint (plane-plane coincidence)", |b| b.iter(|| solve(black_box(&single)).unwrap()));
-    c.bench_function("solve/thirty_two_solutions", |b| b.iter(|| solve(black_box(&thirty_two)).unwrap()));
-    c.bench_function("solve/painting", |b| b.iter(|| solve(black_box(&painting)).unwrap()));
+    c.bench_function("solve/one_constraint (plane-plane coincidence)", |b| {
+        b.iter(|| solve(black_box(&single)).unwrap())
+    });
+    c.bench_function("solve/thirty_two_solutions", |b| {
+        b.iter(|| solve(black_box(&thirty_two)).unwrap())
+    });
+    c.bench_function("solve/painting", |b| {
+        b.iter(|| solve(black_box(&painting)).unwrap())
+    });
     let sol = solve(&painting).unwrap().solutions.remove(0);
-    let master = Isometry3::from_parts(Translation3::new(0.55, 0.3, -0.4), UnitQuaternion::from_euler_angles(0.3, 1.2, -0.2));
-    c.bench_function("project/painting_subspace", |b| b.iter(|| sol.project(black_box(&master), None).unwrap()));
+    let master = Isometry3::from_parts(
+        Translation3::new(0.55, 0.3, -0.4),
+        UnitQuaternion::from_euler_angles(0.3, 1.2, -0.2),
+    );
+    c.bench_function("project/painting_subspace", |b| {
+        b.iter(|| sol.project(black_box(&master), None).unwrap())
+    });
     // Baseline in the same run: the cost of composing two isometries.
-    c.bench_function("baseline/isometry_compose", |b| b.iter(|| black_box(master) * black_box(master)));
+    c.bench_function("baseline/isometry_compose", |b| {
+        b.iter(|| black_box(master) * black_box(master))
+    });
     let _ = one;
 }
 

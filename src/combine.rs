@@ -101,7 +101,10 @@ fn angles_from_sin(u: Dir, v: Dir, s: f64) -> Option<Vec<Rotational>> {
     if (th - FRAC_PI_2).abs() < ANGULAR_EPS {
         Some(vec![Rotational::new(u, v, FRAC_PI_2)])
     } else {
-        Some(vec![Rotational::new(u, v, th), Rotational::new(u, v, PI - th)])
+        Some(vec![
+            Rotational::new(u, v, th),
+            Rotational::new(u, v, PI - th),
+        ])
     }
 }
 
@@ -180,24 +183,36 @@ fn same_point_rule(a: &Translational, b: &Translational) -> Rule {
                 )
             }
         }
-        (PointPlane { pm, pf: s }, PointPlane { pf: p, .. }) => {
-            match plane_plane_line(s, p) {
-                Some(l) => Rule::Substitute {
-                    remove: [true, true],
-                    alts: vec![(vec![PointLine { pm: *pm, lf: l, r: 0.0 }], vec![])],
-                    why: "one point on two planes: on their line",
-                },
-                None if s.signed_distance(&p.point).abs() < LINEAR_EPS => {
-                    Rule::Redundant(1, "one point on the same plane twice")
-                }
-                None => Rule::Incompatible("one mobile point on two parallel planes".into()),
+        (PointPlane { pm, pf: s }, PointPlane { pf: p, .. }) => match plane_plane_line(s, p) {
+            Some(l) => Rule::Substitute {
+                remove: [true, true],
+                alts: vec![(
+                    vec![PointLine {
+                        pm: *pm,
+                        lf: l,
+                        r: 0.0,
+                    }],
+                    vec![],
+                )],
+                why: "one point on two planes: on their line",
+            },
+            None if s.signed_distance(&p.point).abs() < LINEAR_EPS => {
+                Rule::Redundant(1, "one point on the same plane twice")
             }
-        }
+            None => Rule::Incompatible("one mobile point on two parallel planes".into()),
+        },
         (PointLine { pm, lf, r }, PointPlane { pf, .. }) if *r < LINEAR_EPS => {
             match line_plane_point(lf, pf) {
                 Some(x) => Rule::Substitute {
                     remove: [true, true],
-                    alts: vec![(vec![PointPoint { pm: *pm, pf: x, r: 0.0 }], vec![])],
+                    alts: vec![(
+                        vec![PointPoint {
+                            pm: *pm,
+                            pf: x,
+                            r: 0.0,
+                        }],
+                        vec![],
+                    )],
                     why: "one point on a line and a plane: at their intersection",
                 },
                 None if pf.signed_distance(&lf.point).abs() < LINEAR_EPS => {
@@ -221,7 +236,14 @@ fn same_point_rule(a: &Translational, b: &Translational) -> Rule {
                 match line_line_intersection(l1, l2) {
                     Some(x) => Rule::Substitute {
                         remove: [true, true],
-                        alts: vec![(vec![PointPoint { pm: *pm, pf: x, r: 0.0 }], vec![])],
+                        alts: vec![(
+                            vec![PointPoint {
+                                pm: *pm,
+                                pf: x,
+                                r: 0.0,
+                            }],
+                            vec![],
+                        )],
                         why: "one point on two lines: at their intersection",
                     },
                     None => Rule::Incompatible("one mobile point on two skew lines".into()),
@@ -256,7 +278,10 @@ fn pinned_rule(p: &Point3<f64>, a: &Point3<f64>, b: &Translational) -> Rule {
             }
             if *r < LINEAR_EPS {
                 return if (dm - df).abs() < LINEAR_EPS {
-                    sub(vec![Rotational::new(dir(v), dir(w), 0.0)], "two pinned points: the segments coincide")
+                    sub(
+                        vec![Rotational::new(dir(v), dir(w), 0.0)],
+                        "two pinned points: the segments coincide",
+                    )
                 } else {
                     incompatible("two point coincidences between segments of different lengths")
                 };
@@ -307,7 +332,10 @@ fn pinned_rule(p: &Point3<f64>, a: &Point3<f64>, b: &Translational) -> Rule {
                 };
             }
             match angle_from_cos(pm.normal, dir(w), h / w.norm()) {
-                Some(rc) => sub(vec![rc], "pinned point + plane through point: implicit angle"),
+                Some(rc) => sub(
+                    vec![rc],
+                    "pinned point + plane through point: implicit angle",
+                ),
                 None => incompatible("mobile plane cannot reach the fixed point"),
             }
         }
@@ -368,11 +396,21 @@ fn pair_rule(a: &Translational, b: &Translational) -> Rule {
             }
         }
         // Two fixed points on one mobile line.
-        (LinePoint { lm: l1, pf: a, r: r1 }, LinePoint { lm: l2, pf: b, r: r2 })
-            if *r1 < LINEAR_EPS
-                && *r2 < LINEAR_EPS
-                && parallel(&l1.dir, &l2.dir)
-                && l1.distance_to(&l2.point) < LINEAR_EPS =>
+        (
+            LinePoint {
+                lm: l1,
+                pf: a,
+                r: r1,
+            },
+            LinePoint {
+                lm: l2,
+                pf: b,
+                r: r2,
+            },
+        ) if *r1 < LINEAR_EPS
+            && *r2 < LINEAR_EPS
+            && parallel(&l1.dir, &l2.dir)
+            && l1.distance_to(&l2.point) < LINEAR_EPS =>
         {
             let w = b - a;
             if w.norm() < LINEAR_EPS {
@@ -389,11 +427,21 @@ fn pair_rule(a: &Translational, b: &Translational) -> Rule {
             }
         }
         // Two mobile points on one fixed line.
-        (PointLine { pm: p, lf: l1, r: r1 }, PointLine { pm: q, lf: l2, r: r2 })
-            if *r1 < LINEAR_EPS
-                && *r2 < LINEAR_EPS
-                && parallel(&l1.dir, &l2.dir)
-                && l1.distance_to(&l2.point) < LINEAR_EPS =>
+        (
+            PointLine {
+                pm: p,
+                lf: l1,
+                r: r1,
+            },
+            PointLine {
+                pm: q,
+                lf: l2,
+                r: r2,
+            },
+        ) if *r1 < LINEAR_EPS
+            && *r2 < LINEAR_EPS
+            && parallel(&l1.dir, &l2.dir)
+            && l1.distance_to(&l2.point) < LINEAR_EPS =>
         {
             let u = dir(q - p);
             Rule::Substitute {
@@ -548,14 +596,9 @@ pub fn combine(start: Branch) -> Vec<Combined> {
 }
 
 fn push_all(b: &mut Branch, t: Vec<Translational>, r: Vec<Rotational>, src: &Sources) {
-    b.trans.extend(t.into_iter().map(|c| Tagged {
-        c,
-        src: *src,
-    }));
-    b.rot.extend(r.into_iter().map(|c| Tagged {
-        c,
-        src: *src,
-    }));
+    b.trans
+        .extend(t.into_iter().map(|c| Tagged { c, src: *src }));
+    b.rot.extend(r.into_iter().map(|c| Tagged { c, src: *src }));
 }
 
 fn all_sources(b: &Branch) -> Sources {
@@ -585,7 +628,8 @@ fn combine_rotational(mut b: Branch) -> Result<Branch, (Sources, String)> {
                 if (ay - x.alpha).abs() < ANGULAR_EPS {
                     let r = b.rot.remove(j);
                     b.redundant.extend(r.src.indices());
-                    b.log.push("redundant: the same angle between the same vectors");
+                    b.log
+                        .push("redundant: the same angle between the same vectors");
                     continue;
                 }
                 return Err((
@@ -611,17 +655,23 @@ mod tests {
 
     fn point_plane(pm: [f64; 3], pf: Plane, src: usize) -> Tagged<Translational> {
         Tagged {
-            c: Translational::PointPlane { pm: Point3::from(pm), pf },
+            c: Translational::PointPlane {
+                pm: Point3::from(pm),
+                pf,
+            },
             src: Sources::one(src),
         }
     }
 
     fn run(trans: Vec<Tagged<Translational>>) -> Vec<Combined> {
-        combine(Branch { trans, ..Branch::default() })
+        combine(Branch {
+            trans,
+            ..Branch::default()
+        })
     }
 
     fn alive(v: &[Combined]) -> &Branch {
-        match &v[..] {
+        match v {
             [Combined::Alive(b)] => b,
             other => panic!("expected one live branch, got {other:?}"),
         }
@@ -691,7 +741,10 @@ mod tests {
         ]);
         let b = alive(&out);
         match b.trans[..] {
-            [Tagged { c: Translational::PointLine { lf, r, .. }, ref src }] => {
+            [Tagged {
+                c: Translational::PointLine { lf, r, .. },
+                ref src,
+            }] => {
                 assert_eq!(r, 0.0);
                 assert!(lf.dir.cross(&Vector3::x()).norm() < 1e-12);
                 assert!(lf.distance_to(&Point3::new(7.0, 0.5, 0.0)) < 1e-12);
@@ -715,7 +768,11 @@ mod tests {
 
     fn point_point(pm: [f64; 3], pf: [f64; 3], r: f64, src: usize) -> Tagged<Translational> {
         Tagged {
-            c: Translational::PointPoint { pm: Point3::from(pm), pf: Point3::from(pf), r },
+            c: Translational::PointPoint {
+                pm: Point3::from(pm),
+                pf: Point3::from(pf),
+                r,
+            },
             src: Sources::one(src),
         }
     }

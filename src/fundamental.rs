@@ -93,7 +93,11 @@ impl Rotational {
     /// (α = 0) with the fixed vector reversed.
     pub fn new(um: Dir, uf: Dir, alpha: f64) -> Self {
         if (alpha - std::f64::consts::PI).abs() < crate::tol::ANGULAR_EPS {
-            Rotational { um, uf: -uf, alpha: 0.0 }
+            Rotational {
+                um,
+                uf: -uf,
+                alpha: 0.0,
+            }
         } else {
             Rotational { um, uf, alpha }
         }

@@ -241,6 +241,13 @@ pub fn plane_basis(n: &Dir) -> (Vector3<f64>, Vector3<f64>) {
     (e1, e2)
 }
 
+/// The angle (radians) of the rotation between two orientations, accurate
+/// near zero (unlike `acos` of the trace).
+pub fn rotation_distance(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) -> f64 {
+    let q = a.inverse() * b;
+    2.0 * q.imag().norm().atan2(q.scalar().abs())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -271,11 +278,4 @@ mod tests {
         let b = Vector3::new(1.0, 1e-12, 0.0);
         assert!((angle_between(&a, &b) - 1e-12).abs() < 1e-20);
     }
-}
-
-/// The angle (radians) of the rotation between two orientations, accurate
-/// near zero (unlike `acos` of the trace).
-pub fn rotation_distance(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) -> f64 {
-    let q = a.inverse() * b;
-    2.0 * q.imag().norm().atan2(q.scalar().abs())
 }

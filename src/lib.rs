@@ -14,10 +14,10 @@ pub mod combine;
 pub mod fundamental;
 pub mod geometry;
 pub mod rotation;
-pub mod tol;
-pub mod translation;
 pub mod solution;
 pub mod solver;
+pub mod tol;
+pub mod translation;
 
 pub use catalogue::{Constraint, Relation, Sense, Side};
 pub use geometry::{Element, ElementKind, Line, Plane};

@@ -65,7 +65,10 @@ impl ReportOut {
     pub fn new(name: &str, c: &Compiled, r: &SolveReport) -> Self {
         let describe = |i: usize| {
             let k = &c.problem.constraints[i];
-            format!("#{i} {} {} – {}", k.relation, c.mobile_ids[k.mobile], c.fixed_ids[k.fixed])
+            format!(
+                "#{i} {} {} – {}",
+                k.relation, c.mobile_ids[k.mobile], c.fixed_ids[k.fixed]
+            )
         };
         ReportOut {
             task: name.to_string(),
@@ -111,10 +114,18 @@ impl ReportOut {
             self.status,
             self.solutions.len(),
             self.dof,
-            if self.complete { "yes" } else { "no (some branches not decoupled)" }
+            if self.complete {
+                "yes"
+            } else {
+                "no (some branches not decoupled)"
+            }
         );
         if !self.conflicting.is_empty() {
-            let _ = writeln!(o, "conflicting constraints: {}", self.conflicting_described.join("; "));
+            let _ = writeln!(
+                o,
+                "conflicting constraints: {}",
+                self.conflicting_described.join("; ")
+            );
         }
         if !self.redundant.is_empty() {
             let _ = writeln!(o, "redundant constraints: {:?}", self.redundant);
@@ -156,7 +167,11 @@ impl ReportOut {
             }
         }
         for d in &self.diagnoses {
-            let _ = writeln!(o, "branch {}: constraints {:?}: {}", d.status, d.constraints, d.reason);
+            let _ = writeln!(
+                o,
+                "branch {}: constraints {:?}: {}",
+                d.status, d.constraints, d.reason
+            );
         }
         o
     }

@@ -27,6 +27,7 @@ pub type Intervals = ArrayVec<(f64, f64), 8>;
 
 /// A rotational solution subspace.
 #[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)] // kept inline: project() must not allocate
 pub enum RotFamily {
     /// Any rotation; parameters: rotation vector (axis × angle, radians).
     Free,
@@ -182,7 +183,12 @@ impl RotFamily {
     }
 
     /// Discriminant of the second constraint at φ (≥ 0 where valid).
-    fn two_angle_discriminant(first: &Rotational, second: &Rotational, ralpha: &Rotation3<f64>, phi: f64) -> f64 {
+    fn two_angle_discriminant(
+        first: &Rotational,
+        second: &Rotational,
+        ralpha: &Rotation3<f64>,
+        phi: f64,
+    ) -> f64 {
         let m = rot(&first.uf, phi) * ralpha;
         let z = m.inverse() * second.uf.into_inner();
         let (a, b, c) = turn_coefficients(&first.um, &second.um.into_inner(), &z);
@@ -192,7 +198,11 @@ impl RotFamily {
     /// The nearest rotation of the family to `target` (geodesic distance),
     /// with its parameters. `hint` (previous parameters) warm-starts the
     /// 1-DOF numerical searches.
-    pub fn project(&self, target: &Rotation3<f64>, hint: Option<&[f64]>) -> Option<(Params, Rotation3<f64>)> {
+    pub fn project(
+        &self,
+        target: &Rotation3<f64>,
+        hint: Option<&[f64]>,
+    ) -> Option<(Params, Rotation3<f64>)> {
         let mut p = Params::new();
         match self {
             RotFamily::Free => {
@@ -260,7 +270,11 @@ impl RotFamily {
                 if !best.0.is_finite() {
                     return None;
                 }
-                let (lo, hi) = if full { (f64::NEG_INFINITY, f64::INFINITY) } else { best.3 };
+                let (lo, hi) = if full {
+                    (f64::NEG_INFINITY, f64::INFINITY)
+                } else {
+                    best.3
+                };
                 let phi = refine_max(&score, best.1, best.2, lo, hi);
                 let r = self.two_angle_at(phi)?;
                 p.push(phi);
@@ -293,8 +307,17 @@ impl RotFamily {
                     v(f)
                 )
             }
-            RotFamily::TwoAngle { first, second, sign, intervals, .. } => {
-                let iv: Vec<String> = intervals.iter().map(|(a, b)| format!("[{a:.4}, {b:.4}]")).collect();
+            RotFamily::TwoAngle {
+                first,
+                second,
+                sign,
+                intervals,
+                ..
+            } => {
+                let iv: Vec<String> = intervals
+                    .iter()
+                    .map(|(a, b)| format!("[{a:.4}, {b:.4}]"))
+                    .collect();
                 format!(
                     "two angles: mobile {} at {:.4} rad from world {}, mobile {} at {:.4} rad from world {}; branch {:+}; φ valid on {}",
                     v(&first.um), first.alpha, v(&first.uf), v(&second.um), second.alpha, v(&second.uf), sign, iv.join(" ∪ ")
@@ -323,7 +346,11 @@ pub struct RotSynthesis {
 }
 
 /// Valid intervals of a [`RotFamily::TwoAngle`] parameter.
-fn two_angle_intervals(first: &Rotational, second: &Rotational, ralpha: &Rotation3<f64>) -> Intervals {
+fn two_angle_intervals(
+    first: &Rotational,
+    second: &Rotational,
+    ralpha: &Rotation3<f64>,
+) -> Intervals {
     let f = |phi: f64| RotFamily::two_angle_discriminant(first, second, ralpha, phi);
     let n = ROOT_SAMPLES;
     let samples: Vec<f64> = (0..n).map(|i| f(-PI + TAU * i as f64 / n as f64)).collect();
@@ -371,7 +398,7 @@ pub fn refine_max(f: &impl Fn(f64) -> f64, x0: f64, half: f64, lo: f64, hi: f64)
         let (fp, f0, fm) = (f(x + h), f(x), f(x - h));
         let d1 = (fp - fm) / (2.0 * h);
         let d2 = (fp - 2.0 * f0 + fm) / (h * h);
-        if !(d2 < 0.0) || !d1.is_finite() {
+        if d2.is_nan() || d2 >= 0.0 || !d1.is_finite() {
             break;
         }
         let nx = (x - d1 / d2).clamp(lo, hi);
@@ -410,7 +437,12 @@ pub const MAX_ROOTS: usize = 16;
 /// Roots of `f` on `[lo, hi]`: sign changes between samples (bisection),
 /// and local minima of `|f|` that reach zero (touching or close pairs of
 /// roots, refined by golden section then Newton). No heap allocation.
-pub fn roots_on(f: &impl Fn(f64) -> f64, lo: f64, hi: f64, samples: usize) -> ArrayVec<f64, MAX_ROOTS> {
+pub fn roots_on(
+    f: &impl Fn(f64) -> f64,
+    lo: f64,
+    hi: f64,
+    samples: usize,
+) -> ArrayVec<f64, MAX_ROOTS> {
     let mut out: ArrayVec<f64, MAX_ROOTS> = ArrayVec::new();
     let step = (hi - lo) / samples as f64;
     let x = |i: usize| lo + step * i as f64;
@@ -521,9 +553,9 @@ fn apply(fam: &RotFamily, f0: &Rotational, c: &Rotational) -> Vec<Option<RotFami
     let keep_if = |ok: bool| if ok { vec![Some(fam.clone())] } else { vec![] };
     match fam {
         RotFamily::Free => unreachable_free(c),
-        RotFamily::Fixed(r) => {
-            keep_if((angle_between(&(r * c.um.into_inner()), &c.uf) - c.alpha).abs() < CONSISTENCY_EPS)
-        }
+        RotFamily::Fixed(r) => keep_if(
+            (angle_between(&(r * c.um.into_inner()), &c.uf) - c.alpha).abs() < CONSISTENCY_EPS,
+        ),
         RotFamily::Axis { r0, axis } if c.is_parallel() => {
             // R u = v exactly: well conditioned, unlike acos near 1.
             let w = r0 * c.um.into_inner();
@@ -559,7 +591,9 @@ fn apply(fam: &RotFamily, f0: &Rotational, c: &Rotational) -> Vec<Option<RotFami
             let ca = c.alpha.cos();
             if u_par && v_par {
                 // Same pair of vectors: combination already compared them.
-                return keep_if((f0.alpha.cos() - ca * su.signum() * sv.signum()).abs() < ANGULAR_EPS);
+                return keep_if(
+                    (f0.alpha.cos() - ca * su.signum() * sv.signum()).abs() < ANGULAR_EPS,
+                );
             }
             if u_par {
                 // Both constrain R u: R u on two cones about world vectors.
@@ -643,20 +677,36 @@ mod tests {
     use nalgebra::Unit;
 
     fn tag(c: Rotational) -> Tagged<Rotational> {
-        Tagged { c, src: Sources::one(0) }
+        Tagged {
+            c,
+            src: Sources::one(0),
+        }
     }
 
     #[test]
     fn two_parallelisms_with_matching_angles_fix_the_rotation() {
         let r = Rotation3::new(Vector3::new(0.3, -0.4, 1.1));
-        let (a, b) = (Vector3::x_axis(), Unit::new_normalize(Vector3::new(0.2, 1.0, 0.3)));
+        let (a, b) = (
+            Vector3::x_axis(),
+            Unit::new_normalize(Vector3::new(0.2, 1.0, 0.3)),
+        );
         let cs = [
-            tag(Rotational::new(a, Unit::new_normalize(r * a.into_inner()), 0.0)),
-            tag(Rotational::new(b, Unit::new_normalize(r * b.into_inner()), 0.0)),
+            tag(Rotational::new(
+                a,
+                Unit::new_normalize(r * a.into_inner()),
+                0.0,
+            )),
+            tag(Rotational::new(
+                b,
+                Unit::new_normalize(r * b.into_inner()),
+                0.0,
+            )),
         ];
         let s = synthesize(&cs);
         assert_eq!(s.candidates.len(), 1);
-        let RotFamily::Fixed(got) = s.candidates[0].family else { panic!() };
+        let RotFamily::Fixed(got) = s.candidates[0].family else {
+            panic!()
+        };
         assert!((got.matrix() - r.matrix()).norm() < 1e-12);
     }
 
@@ -664,7 +714,11 @@ mod tests {
     fn two_parallelisms_with_different_angles_are_incompatible() {
         let cs = [
             tag(Rotational::new(Vector3::x_axis(), Vector3::x_axis(), 0.0)),
-            tag(Rotational::new(Vector3::y_axis(), Unit::new_normalize(Vector3::new(1.0, 1.0, 0.0)), 0.0)),
+            tag(Rotational::new(
+                Vector3::y_axis(),
+                Unit::new_normalize(Vector3::new(1.0, 1.0, 0.0)),
+                0.0,
+            )),
         ];
         let s = synthesize(&cs);
         assert!(s.candidates.is_empty());
@@ -675,7 +729,11 @@ mod tests {
     fn cone_projection_lands_on_the_cone() {
         let u = Unit::new_normalize(Vector3::new(1.0, 2.0, 0.5));
         let v = Unit::new_normalize(Vector3::new(-0.3, 0.2, 1.0));
-        let fam = RotFamily::Cone { u, v, ralpha: cone_base(&u, &v, 0.7) };
+        let fam = RotFamily::Cone {
+            u,
+            v,
+            ralpha: cone_base(&u, &v, 0.7),
+        };
         let target = Rotation3::new(Vector3::new(0.5, 0.1, -0.2));
         let (p, r) = fam.project(&target, None).unwrap();
         assert!((angle_between(&(r * u.into_inner()), &v) - 0.7).abs() < 1e-12);

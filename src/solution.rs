@@ -101,7 +101,11 @@ impl Solution {
     /// varies, the number and order of discrete pieces (points on a curve)
     /// can change with it, so a subspace is projected onto the nearest one;
     /// a fixed rotation keeps its own piece.
-    fn nearest_piece_at(&self, r: &Rotation3<f64>, t: &nalgebra::Vector3<f64>) -> Option<TransLocus> {
+    fn nearest_piece_at(
+        &self,
+        r: &Rotation3<f64>,
+        t: &nalgebra::Vector3<f64>,
+    ) -> Option<TransLocus> {
         if self.rotation.dof() == 0 {
             return self.piece_at(r);
         }
@@ -131,7 +135,11 @@ impl Solution {
     /// The nearest pose of the subspace to `target`: rotation projected
     /// first, then the translation for that rotation. `hint` (previous
     /// parameters) warm-starts numerical searches. No heap allocation.
-    pub fn project(&self, target: &Isometry3<f64>, hint: Option<&[f64]>) -> Option<(Params, Isometry3<f64>)> {
+    pub fn project(
+        &self,
+        target: &Isometry3<f64>,
+        hint: Option<&[f64]>,
+    ) -> Option<(Params, Isometry3<f64>)> {
         let rt = target.rotation.to_rotation_matrix();
         let tt = target.translation.vector;
         let (mut p, r, piece) = match self.rotation.project(&rt, hint) {
@@ -149,17 +157,25 @@ impl Solution {
     /// For 1-DOF rotational families whose nearest rotation has no
     /// translation: the nearest rotation among those that have one
     /// (sampling and golden-section refinement on the valid samples).
-    fn project_valid_rotation(&self, rt: &Rotation3<f64>, tt: &nalgebra::Vector3<f64>) -> Option<(Params, Rotation3<f64>, TransLocus)> {
+    fn project_valid_rotation(
+        &self,
+        rt: &Rotation3<f64>,
+        tt: &nalgebra::Vector3<f64>,
+    ) -> Option<(Params, Rotation3<f64>, TransLocus)> {
         use std::f64::consts::PI;
         let mut ranges: arrayvec::ArrayVec<(f64, f64), 8> = arrayvec::ArrayVec::new();
         match &self.rotation {
             RotFamily::Axis { .. } => ranges.push((-PI, PI)),
-            RotFamily::TwoAngle { intervals, .. } => ranges.try_extend_from_slice(intervals).ok()?,
+            RotFamily::TwoAngle { intervals, .. } => {
+                ranges.try_extend_from_slice(intervals).ok()?
+            }
             _ => return None,
         }
         let score = |phi: f64| -> f64 {
             match self.rotation.instance(&[phi]) {
-                Some(r) if self.nearest_piece_at(&r, tt).is_some() => (r.inverse() * rt).matrix().trace(),
+                Some(r) if self.nearest_piece_at(&r, tt).is_some() => {
+                    (r.inverse() * rt).matrix().trace()
+                }
                 _ => f64::NEG_INFINITY,
             }
         };
@@ -178,7 +194,8 @@ impl Solution {
         if !best.0.is_finite() {
             return None;
         }
-        let phi = crate::rotation::refine_max(&score, best.1, best.2, f64::NEG_INFINITY, f64::INFINITY);
+        let phi =
+            crate::rotation::refine_max(&score, best.1, best.2, f64::NEG_INFINITY, f64::INFINITY);
         let r = self.rotation.instance(&[phi])?;
         let piece = self.nearest_piece_at(&r, tt)?;
         let mut p = Params::new();
@@ -195,8 +212,16 @@ impl Solution {
     pub fn params(&self) -> Vec<ParamInfo> {
         use std::f64::consts::PI;
         let inf = f64::INFINITY;
-        let ang = |name| ParamInfo { name, unit: "rad", ranges: vec![(-PI, PI)] };
-        let len = |name| ParamInfo { name, unit: "m", ranges: vec![(-inf, inf)] };
+        let ang = |name| ParamInfo {
+            name,
+            unit: "rad",
+            ranges: vec![(-PI, PI)],
+        };
+        let len = |name| ParamInfo {
+            name,
+            unit: "m",
+            ranges: vec![(-inf, inf)],
+        };
         let mut v = match &self.rotation {
             RotFamily::Free => vec![ang("rx"), ang("ry"), ang("rz")],
             RotFamily::Fixed(_) => vec![],
@@ -214,7 +239,11 @@ impl Solution {
             LocusKind::Line => vec![len("s")],
             LocusKind::Point => vec![],
             LocusKind::Sphere => vec![
-                ParamInfo { name: "polar", unit: "rad", ranges: vec![(0.0, PI)] },
+                ParamInfo {
+                    name: "polar",
+                    unit: "rad",
+                    ranges: vec![(0.0, PI)],
+                },
                 ang("azimuth"),
             ],
             LocusKind::Cylinder => vec![len("s"), ang("phi_t")],
@@ -227,7 +256,11 @@ impl Solution {
     pub fn describe(&self) -> (String, String) {
         let t = match self.locus_at_representative() {
             Some(l) if self.rotation.dof() == 0 => l.describe(),
-            Some(l) => format!("{} (at the representative rotation: {})", self.locus_kind, l.describe()),
+            Some(l) => format!(
+                "{} (at the representative rotation: {})",
+                self.locus_kind,
+                l.describe()
+            ),
             None => format!("{}", self.locus_kind),
         };
         (self.rotation.describe(), t)
@@ -236,5 +269,8 @@ impl Solution {
 
 /// The pose `(R, t)` as an isometry.
 pub fn pose(r: &Rotation3<f64>, t: &nalgebra::Vector3<f64>) -> Isometry3<f64> {
-    Isometry3::from_parts(Translation3::from(*t), UnitQuaternion::from_rotation_matrix(r))
+    Isometry3::from_parts(
+        Translation3::from(*t),
+        UnitQuaternion::from_rotation_matrix(r),
+    )
 }

@@ -12,7 +12,9 @@ use crate::fundamental::{Fundamental, Sources, Tagged, Translational};
 use crate::geometry::Element;
 use crate::rotation::{synthesize, Params, RotFamily};
 use crate::solution::{Solution, Status};
-use crate::tol::{CONSISTENCY_EPS, LINEAR_EPS, MAX_BRANCH_TRANSLATIONAL, RESIDUAL_TOL, ROOT_SAMPLES};
+use crate::tol::{
+    CONSISTENCY_EPS, LINEAR_EPS, MAX_BRANCH_TRANSLATIONAL, RESIDUAL_TOL, ROOT_SAMPLES,
+};
 use crate::translation::{excess_residuals, intersect, TransFail};
 use arrayvec::ArrayVec;
 
@@ -119,18 +121,24 @@ pub fn validate(problem: &Problem) -> Result<(), SolveError> {
         });
     }
     for (i, c) in problem.constraints.iter().enumerate() {
-        let m = problem.mobile.get(c.mobile).ok_or(ConstraintError::UnknownElement {
-            index: i,
-            which: "mobile",
-            element: c.mobile,
-            count: problem.mobile.len(),
-        })?;
-        let f = problem.fixed.get(c.fixed).ok_or(ConstraintError::UnknownElement {
-            index: i,
-            which: "fixed",
-            element: c.fixed,
-            count: problem.fixed.len(),
-        })?;
+        let m = problem
+            .mobile
+            .get(c.mobile)
+            .ok_or(ConstraintError::UnknownElement {
+                index: i,
+                which: "mobile",
+                element: c.mobile,
+                count: problem.mobile.len(),
+            })?;
+        let f = problem
+            .fixed
+            .get(c.fixed)
+            .ok_or(ConstraintError::UnknownElement {
+                index: i,
+                which: "fixed",
+                element: c.fixed,
+                count: problem.fixed.len(),
+            })?;
         catalogue::validate(i, c, m, f)?;
     }
     Ok(())
@@ -158,10 +166,15 @@ pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport,
         .iter()
         .map(|c| catalogue::decompose(c, &problem.mobile[c.mobile], &problem.fixed[c.fixed]))
         .collect();
-    let count = alts.iter().try_fold(1usize, |acc, a| acc.checked_mul(a.len()).filter(|&n| n <= MAX_BRANCHES));
+    let count = alts.iter().try_fold(1usize, |acc, a| {
+        acc.checked_mul(a.len()).filter(|&n| n <= MAX_BRANCHES)
+    });
     let Some(count) = count else {
         return Err(SolveError::TooManyBranches {
-            count: alts.iter().map(|a| a.len()).fold(1usize, |a, b| a.saturating_mul(b)),
+            count: alts
+                .iter()
+                .map(|a| a.len())
+                .fold(1usize, |a, b| a.saturating_mul(b)),
             limit: MAX_BRANCHES,
         });
     };
@@ -177,8 +190,14 @@ pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport,
             rest /= a.len();
             for f in pick {
                 match f {
-                    Fundamental::T(t) => branch.trans.push(Tagged { c: *t, src: Sources::one(i) }),
-                    Fundamental::R(r) => branch.rot.push(Tagged { c: *r, src: Sources::one(i) }),
+                    Fundamental::T(t) => branch.trans.push(Tagged {
+                        c: *t,
+                        src: Sources::one(i),
+                    }),
+                    Fundamental::R(r) => branch.rot.push(Tagged {
+                        c: *r,
+                        src: Sources::one(i),
+                    }),
                 }
             }
         }
@@ -189,7 +208,9 @@ pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport,
                     constraints: conflict.indices(),
                     reason,
                 }),
-                Combined::Alive(b) => synthesize_branch(problem, &b, &reference, &mut solutions, &mut diagnoses),
+                Combined::Alive(b) => {
+                    synthesize_branch(problem, &b, &reference, &mut solutions, &mut diagnoses)
+                }
             }
         }
     }
@@ -198,10 +219,19 @@ pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport,
 
 fn finish(mut solutions: Vec<Solution>, mut diagnoses: Vec<Diagnosis>) -> SolveReport {
     dedupe(&mut solutions);
-    diagnoses.sort_by(|a, b| (a.status as u8, &a.constraints, &a.reason).cmp(&(b.status as u8, &b.constraints, &b.reason)));
+    diagnoses.sort_by(|a, b| {
+        (a.status as u8, &a.constraints, &a.reason).cmp(&(
+            b.status as u8,
+            &b.constraints,
+            &b.reason,
+        ))
+    });
     diagnoses.dedup();
     let complete = !diagnoses.iter().any(|d| d.status == Status::NotDecoupled);
-    let mut redundant: Vec<usize> = solutions.iter().flat_map(|s| s.redundant.iter().copied()).collect();
+    let mut redundant: Vec<usize> = solutions
+        .iter()
+        .flat_map(|s| s.redundant.iter().copied())
+        .collect();
     redundant.sort_unstable();
     redundant.dedup();
     let status = if solutions.is_empty() {
@@ -221,7 +251,10 @@ fn finish(mut solutions: Vec<Solution>, mut diagnoses: Vec<Diagnosis>) -> SolveR
     };
     let mut conflicting = Vec::new();
     if solutions.is_empty() {
-        for d in diagnoses.iter().filter(|d| d.status == Status::Incompatible) {
+        for d in diagnoses
+            .iter()
+            .filter(|d| d.status == Status::Incompatible)
+        {
             conflicting.extend_from_slice(&d.constraints);
         }
         conflicting.sort_unstable();
@@ -244,8 +277,12 @@ fn dedupe(sols: &mut Vec<Solution>) {
         let dup = out.iter().any(|o| {
             o.dof() == s.dof()
                 && same_pose(&o.representative, &s.representative)
-                && (s.dof() == 0 || o.project(&s.representative, None).is_some_and(|(_, p)| same_pose(&p, &s.representative)))
-                && (s.dof() == 0 || s.project(&o.representative, None).is_some_and(|(_, p)| same_pose(&p, &o.representative)))
+                && (s.dof() == 0
+                    || o.project(&s.representative, None)
+                        .is_some_and(|(_, p)| same_pose(&p, &s.representative)))
+                && (s.dof() == 0
+                    || s.project(&o.representative, None)
+                        .is_some_and(|(_, p)| same_pose(&p, &o.representative)))
         });
         if !dup {
             out.push(s);
@@ -255,33 +292,33 @@ fn dedupe(sols: &mut Vec<Solution>) {
 }
 
 fn same_pose(a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
-    (a.translation.vector - b.translation.vector).norm() < 1e3 * LINEAR_EPS && crate::geometry::rotation_distance(&a.rotation, &b.rotation) < 1e3 * LINEAR_EPS
+    (a.translation.vector - b.translation.vector).norm() < 1e3 * LINEAR_EPS
+        && crate::geometry::rotation_distance(&a.rotation, &b.rotation) < 1e3 * LINEAR_EPS
 }
 
 /// Deterministic, well-spread sample parameters for a rotational family.
 fn family_samples(fam: &RotFamily) -> impl Iterator<Item = Params> + '_ {
     let golden = 0.618_033_988_749_894_9_f64;
-    (1..=24)
-        .map(move |i| {
-            let u = |k: usize| ((i * (2 * k + 1)) as f64 * golden).fract();
-            let mut p = Params::new();
-            match fam {
-                RotFamily::Free => {
-                    // A rotation vector of length < π in a spread direction.
-                    let v = nalgebra::Vector3::new(u(0) - 0.5, u(1) - 0.5, u(2) - 0.5);
-                    let v = v.normalize() * (PI * u(3)).min(3.0);
-                    p.extend([v.x, v.y, v.z]);
-                }
-                RotFamily::Fixed(_) => {}
-                RotFamily::Axis { .. } => p.push(-PI + 2.0 * PI * u(0)),
-                RotFamily::Cone { .. } => p.extend([-PI + 2.0 * PI * u(0), -PI + 2.0 * PI * u(1)]),
-                RotFamily::TwoAngle { intervals, .. } => {
-                    let (lo, hi) = intervals[i % intervals.len()];
-                    p.push(lo + (hi - lo) * (0.05 + 0.9 * u(0)));
-                }
+    (1..=24).map(move |i| {
+        let u = |k: usize| ((i * (2 * k + 1)) as f64 * golden).fract();
+        let mut p = Params::new();
+        match fam {
+            RotFamily::Free => {
+                // A rotation vector of length < π in a spread direction.
+                let v = nalgebra::Vector3::new(u(0) - 0.5, u(1) - 0.5, u(2) - 0.5);
+                let v = v.normalize() * (PI * u(3)).min(3.0);
+                p.extend([v.x, v.y, v.z]);
             }
-            p
-        })
+            RotFamily::Fixed(_) => {}
+            RotFamily::Axis { .. } => p.push(-PI + 2.0 * PI * u(0)),
+            RotFamily::Cone { .. } => p.extend([-PI + 2.0 * PI * u(0), -PI + 2.0 * PI * u(1)]),
+            RotFamily::TwoAngle { intervals, .. } => {
+                let (lo, hi) = intervals[i % intervals.len()];
+                p.push(lo + (hi - lo) * (0.05 + 0.9 * u(0)));
+            }
+        }
+        p
+    })
 }
 
 fn trans_sources(b: &Branch, which: usize) -> Sources {
@@ -289,11 +326,19 @@ fn trans_sources(b: &Branch, which: usize) -> Sources {
 }
 
 fn rot_sources(b: &Branch) -> Sources {
-    b.rot.iter().fold(Sources::default(), |s, r| s.union(&r.src))
+    b.rot
+        .iter()
+        .fold(Sources::default(), |s, r| s.union(&r.src))
 }
 
 /// Synthesises the solutions of one combined branch.
-fn synthesize_branch(problem: &Problem, b: &Branch, reference: &Isometry3<f64>, out: &mut Vec<Solution>, diag: &mut Vec<Diagnosis>) {
+fn synthesize_branch(
+    problem: &Problem,
+    b: &Branch,
+    reference: &Isometry3<f64>,
+    out: &mut Vec<Solution>,
+    diag: &mut Vec<Diagnosis>,
+) {
     if b.trans.len() > MAX_BRANCH_TRANSLATIONAL {
         diag.push(Diagnosis {
             status: Status::NotDecoupled,
@@ -304,7 +349,11 @@ fn synthesize_branch(problem: &Problem, b: &Branch, reference: &Isometry3<f64>, 
     }
     let rs = synthesize(&b.rot);
     if let Some((conflict, reason)) = rs.conflict {
-        diag.push(Diagnosis { status: Status::Incompatible, constraints: conflict.indices(), reason });
+        diag.push(Diagnosis {
+            status: Status::Incompatible,
+            constraints: conflict.indices(),
+            reason,
+        });
         return;
     }
     let trans: std::sync::Arc<[Translational]> = b.trans.iter().map(|t| t.c).collect();
@@ -315,7 +364,17 @@ fn synthesize_branch(problem: &Problem, b: &Branch, reference: &Isometry3<f64>, 
         redundant.dedup();
         let fam = cand.family;
         if fam.dof() == 0 {
-            fixed_rotation(problem, b, &trans, fam, redundant, vec![], reference, out, diag);
+            fixed_rotation(
+                problem,
+                b,
+                &trans,
+                fam,
+                redundant,
+                vec![],
+                reference,
+                out,
+                diag,
+            );
             continue;
         }
         // Find the generic structure of the translational intersection.
@@ -361,7 +420,9 @@ fn synthesize_branch(problem: &Problem, b: &Branch, reference: &Isometry3<f64>, 
                         residual: f64::INFINITY,
                         notes: b.log.clone(),
                     };
-                    if let Some((p, pose)) = sol.project(reference, None).or_else(|| any_instance(&sol)) {
+                    if let Some((p, pose)) =
+                        sol.project(reference, None).or_else(|| any_instance(&sol))
+                    {
                         sol.representative = pose;
                         sol.representative_params = p;
                     }
@@ -380,12 +441,24 @@ fn synthesize_branch(problem: &Problem, b: &Branch, reference: &Isometry3<f64>, 
                 }
                 for r in roots {
                     let note = "rotation found by 1-D root finding along the rotational family";
-                    fixed_rotation(problem, b, &trans, RotFamily::Fixed(r), redundant.clone(), vec![note], reference, out, diag);
+                    fixed_rotation(
+                        problem,
+                        b,
+                        &trans,
+                        RotFamily::Fixed(r),
+                        redundant.clone(),
+                        vec![note],
+                        reference,
+                        out,
+                        diag,
+                    );
                 }
             }
             (None, Some(e)) => {
                 let which = match e {
-                    TransFail::Inconsistent { which, .. } | TransFail::Unsupported { which } => Some(which),
+                    TransFail::Inconsistent { which, .. } | TransFail::Unsupported { which } => {
+                        Some(which)
+                    }
                     _ => None,
                 };
                 let reason = match e {
@@ -393,8 +466,15 @@ fn synthesize_branch(problem: &Problem, b: &Branch, reference: &Isometry3<f64>, 
                     TransFail::Unsupported { .. } => "the translational loci intersect in a curve without closed form",
                     _ => "too many translational constraints",
                 };
-                let src = which.map(|w| trans_sources(b, w)).unwrap_or_default().union(&rot_sources(b));
-                diag.push(Diagnosis { status: Status::NotDecoupled, constraints: src.indices(), reason: reason.into() });
+                let src = which
+                    .map(|w| trans_sources(b, w))
+                    .unwrap_or_default()
+                    .union(&rot_sources(b));
+                diag.push(Diagnosis {
+                    status: Status::NotDecoupled,
+                    constraints: src.indices(),
+                    reason: reason.into(),
+                });
             }
             (None, None) => diag.push(Diagnosis {
                 status: Status::NotDecoupled,
@@ -447,22 +527,29 @@ fn fixed_rotation(
                     residual: f64::INFINITY,
                     notes: b.log.iter().chain(notes.iter()).copied().collect(),
                 };
-                if let Some((p, pose)) = sol.project(reference, None) {
-                    sol.representative = pose;
-                    sol.representative_params = p;
-                }
+                // The rotation is fixed: project onto this piece directly.
+                let (pt, t) = piece.project(&reference.translation.vector);
+                sol.representative = crate::solution::pose(&r, &t);
+                sol.representative_params = pt.iter().copied().collect();
                 accept(problem, sol, out, diag);
             }
         }
         Err(TransFail::Empty) => diag.push(Diagnosis {
             status: Status::Incompatible,
-            constraints: b.trans.iter().fold(rot_sources(b), |s, t| s.union(&t.src)).indices(),
-            reason: "for the rotation these constraints fix, the translational loci do not meet".into(),
+            constraints: b
+                .trans
+                .iter()
+                .fold(rot_sources(b), |s, t| s.union(&t.src))
+                .indices(),
+            reason: "for the rotation these constraints fix, the translational loci do not meet"
+                .into(),
         }),
         Err(TransFail::Inconsistent { which, .. }) => diag.push(Diagnosis {
             status: Status::Incompatible,
             constraints: trans_sources(b, which).union(&rot_sources(b)).indices(),
-            reason: "for the rotation these constraints fix, a translational constraint cannot hold".into(),
+            reason:
+                "for the rotation these constraints fix, a translational constraint cannot hold"
+                    .into(),
         }),
         Err(TransFail::Unsupported { which }) => diag.push(Diagnosis {
             status: Status::NotDecoupled,
@@ -479,7 +566,12 @@ fn fixed_rotation(
 
 /// Verifies a solution before returning it: the representative and sampled
 /// instances must satisfy every input constraint.
-fn accept(problem: &Problem, mut sol: Solution, out: &mut Vec<Solution>, diag: &mut Vec<Diagnosis>) {
+fn accept(
+    problem: &Problem,
+    mut sol: Solution,
+    out: &mut Vec<Solution>,
+    diag: &mut Vec<Diagnosis>,
+) {
     let res = max_residual(problem, &sol.representative);
     sol.residual = res;
     let mut worst = res;
@@ -518,7 +610,11 @@ fn excess_roots(fam: &RotFamily, trans: &[Translational]) -> Vec<Rotation3<f64>>
         let r = fam.instance(&[th])?;
         excess_residuals(trans.iter().map(|t| t.locus(&r)))
     };
-    let norm = |th: f64| e(th).map(|v| v.iter().map(|x| x * x).sum::<f64>().sqrt()).unwrap_or(f64::INFINITY);
+    let norm = |th: f64| {
+        e(th)
+            .map(|v| v.iter().map(|x| x * x).sum::<f64>().sqrt())
+            .unwrap_or(f64::INFINITY)
+    };
     let mut out: Vec<Rotation3<f64>> = Vec::new();
     for (lo, hi) in ranges {
         let n = ROOT_SAMPLES;
@@ -531,7 +627,10 @@ fn excess_roots(fam: &RotFamily, trans: &[Translational]) -> Vec<Rotation3<f64>>
                 continue;
             }
             // Golden section on the norm around the sample.
-            let (mut a, mut b) = ((lo + step * (i as f64 - 1.0)).max(lo), (lo + step * (i as f64 + 1.0)).min(hi));
+            let (mut a, mut b) = (
+                (lo + step * (i as f64 - 1.0)).max(lo),
+                (lo + step * (i as f64 + 1.0)).min(hi),
+            );
             let g = 0.5 * (5f64.sqrt() - 1.0);
             for _ in 0..60 {
                 let m1 = b - g * (b - a);
@@ -545,7 +644,9 @@ fn excess_roots(fam: &RotFamily, trans: &[Translational]) -> Vec<Rotation3<f64>>
             // Gauss–Newton on the residual vector.
             let mut th = 0.5 * (a + b);
             for _ in 0..30 {
-                let (Some(e0), Some(ep), Some(em)) = (e(th), e(th + 1e-7), e(th - 1e-7)) else { break };
+                let (Some(e0), Some(ep), Some(em)) = (e(th), e(th + 1e-7), e(th - 1e-7)) else {
+                    break;
+                };
                 let (mut jj, mut je) = (0.0, 0.0);
                 for k in 0..e0.len().min(ep.len()).min(em.len()) {
                     let j = (ep[k] - em[k]) / 2e-7;

@@ -62,7 +62,12 @@ impl PoseSpec {
     /// The pose as an isometry; rejects NaN and non-unit quaternions.
     pub fn to_isometry(&self) -> Result<Isometry3<f64>, String> {
         let [x, y, z, w] = self.orientation;
-        if !self.position.iter().chain(self.orientation.iter()).all(|v| v.is_finite()) {
+        if !self
+            .position
+            .iter()
+            .chain(self.orientation.iter())
+            .all(|v| v.is_finite())
+        {
             return Err("pose has a non-finite component".into());
         }
         let q = Quaternion::new(w, x, y, z);
@@ -244,7 +249,11 @@ impl Task {
         for (i, e) in self.mobile.elements.iter().enumerate() {
             let entry = format!("mobile.elements[{i}] ('{}')", e.id);
             if let Some(prev) = seen.insert(&e.id, entry.clone()) {
-                return Err(invalid(entry, "id", format!("duplicate id, first used at {prev}")));
+                return Err(invalid(
+                    entry,
+                    "id",
+                    format!("duplicate id, first used at {prev}"),
+                ));
             }
             mobile.push(element(e).map_err(|(f, m)| invalid(entry.clone(), f, m))?);
             mobile_ids.push(e.id.clone());
@@ -260,7 +269,11 @@ impl Task {
             for (i, e) in o.elements.iter().enumerate() {
                 let entry = format!("fixed[{k}].elements[{i}] ('{}')", e.id);
                 if let Some(prev) = seen.insert(&e.id, entry.clone()) {
-                    return Err(invalid(entry, "id", format!("duplicate id, first used at {prev}")));
+                    return Err(invalid(
+                        entry,
+                        "id",
+                        format!("duplicate id, first used at {prev}"),
+                    ));
                 }
                 let el = element(e).map_err(|(f, m)| invalid(entry.clone(), f, m))?;
                 fixed.push(el.transformed(&pose));
@@ -271,14 +284,36 @@ impl Task {
         let mut constraints = Vec::new();
         for (i, c) in self.constraints.iter().enumerate() {
             let entry = format!("constraints[{i}]");
-            let mi = mobile_ids.iter().position(|id| *id == c.mobile).ok_or_else(|| {
-                let hint = if fixed_ids.contains(&c.mobile) { " (it is a fixed element)" } else { "" };
-                invalid(entry.clone(), "mobile", format!("unknown mobile element id '{}'{hint}", c.mobile))
-            })?;
-            let fi = fixed_ids.iter().position(|id| *id == c.fixed).ok_or_else(|| {
-                let hint = if mobile_ids.contains(&c.fixed) { " (it is a mobile element)" } else { "" };
-                invalid(entry.clone(), "fixed", format!("unknown fixed element id '{}'{hint}", c.fixed))
-            })?;
+            let mi = mobile_ids
+                .iter()
+                .position(|id| *id == c.mobile)
+                .ok_or_else(|| {
+                    let hint = if fixed_ids.contains(&c.mobile) {
+                        " (it is a fixed element)"
+                    } else {
+                        ""
+                    };
+                    invalid(
+                        entry.clone(),
+                        "mobile",
+                        format!("unknown mobile element id '{}'{hint}", c.mobile),
+                    )
+                })?;
+            let fi = fixed_ids
+                .iter()
+                .position(|id| *id == c.fixed)
+                .ok_or_else(|| {
+                    let hint = if mobile_ids.contains(&c.fixed) {
+                        " (it is a mobile element)"
+                    } else {
+                        ""
+                    };
+                    invalid(
+                        entry.clone(),
+                        "fixed",
+                        format!("unknown fixed element id '{}'{hint}", c.fixed),
+                    )
+                })?;
             let con = Constraint {
                 relation: c.relation,
                 mobile: mi,
@@ -299,7 +334,11 @@ impl Task {
             constraints.push(con);
         }
         if constraints.is_empty() {
-            return Err(invalid("constraints".into(), "constraints", SolveError::Empty.to_string()));
+            return Err(invalid(
+                "constraints".into(),
+                "constraints",
+                SolveError::Empty.to_string(),
+            ));
         }
         let reference = self
             .reference
@@ -338,18 +377,26 @@ fn element(e: &ElementSpec) -> Result<Element, (&'static str, String)> {
             Ok(Element::Point(p))
         }
         ElementKind::Line => {
-            let d = e.direction.ok_or(("direction", "a line needs a direction".to_string()))?;
+            let d = e
+                .direction
+                .ok_or(("direction", "a line needs a direction".to_string()))?;
             if e.normal.is_some() {
                 return Err(("normal", "a line has a direction, not a normal".into()));
             }
-            Line::new(p, vec3(d)).map(Element::Line).map_err(geo("direction"))
+            Line::new(p, vec3(d))
+                .map(Element::Line)
+                .map_err(geo("direction"))
         }
         ElementKind::Plane => {
-            let n = e.normal.ok_or(("normal", "a plane needs a normal".to_string()))?;
+            let n = e
+                .normal
+                .ok_or(("normal", "a plane needs a normal".to_string()))?;
             if e.direction.is_some() {
                 return Err(("direction", "a plane has a normal, not a direction".into()));
             }
-            Plane::new(p, vec3(n)).map(Element::Plane).map_err(geo("normal"))
+            Plane::new(p, vec3(n))
+                .map(Element::Plane)
+                .map_err(geo("normal"))
         }
     }
 }

@@ -233,8 +233,22 @@ fn collect(
             Locus::Plane { n, c } => push(lin, Lin { n, c, which })?,
             Locus::Line { p, d } => {
                 let (e1, e2) = plane_basis(&Unit::new_unchecked(d));
-                push(lin, Lin { n: e1, c: e1.dot(&p), which })?;
-                push(lin, Lin { n: e2, c: e2.dot(&p), which })?;
+                push(
+                    lin,
+                    Lin {
+                        n: e1,
+                        c: e1.dot(&p),
+                        which,
+                    },
+                )?;
+                push(
+                    lin,
+                    Lin {
+                        n: e2,
+                        c: e2.dot(&p),
+                        which,
+                    },
+                )?;
             }
             Locus::Point { p } => {
                 for k in 0..3 {
@@ -242,10 +256,20 @@ fn collect(
                     push(lin, Lin { n, c: p[k], which })?;
                 }
             }
-            Locus::Sphere { c, r } => push(&mut quads, QuadAt { q: Quad::Sphere { c, r }, which })?,
-            Locus::Cylinder { a, d, r } => {
-                push(&mut quads, QuadAt { q: Quad::Cylinder { a, d, r }, which })?
-            }
+            Locus::Sphere { c, r } => push(
+                &mut quads,
+                QuadAt {
+                    q: Quad::Sphere { c, r },
+                    which,
+                },
+            )?,
+            Locus::Cylinder { a, d, r } => push(
+                &mut quads,
+                QuadAt {
+                    q: Quad::Cylinder { a, d, r },
+                    which,
+                },
+            )?,
         }
     }
     // Differences of spheres, and of cylinders with parallel axes, are
@@ -259,28 +283,53 @@ fn collect(
                     let nw = w.norm();
                     if nw < LINEAR_EPS {
                         if (r - r0).abs() > LINEAR_EPS {
-                            return Err(TransFail::Inconsistent { residual: r - r0, which: qa.which });
+                            return Err(TransFail::Inconsistent {
+                                residual: r - r0,
+                                which: qa.which,
+                            });
                         }
                     } else {
                         let rhs = 0.5 * (r0 * r0 - r * r + c.norm_squared() - c0.norm_squared());
-                        push(lin, Lin { n: w / nw, c: rhs / nw, which: qa.which })?;
+                        push(
+                            lin,
+                            Lin {
+                                n: w / nw,
+                                c: rhs / nw,
+                                which: qa.which,
+                            },
+                        )?;
                     }
                     replaced = true;
                 }
-                (Quad::Cylinder { a: a0, d: d0, r: r0 }, Quad::Cylinder { a, d, r })
-                    if d.cross(&d0).norm() < ANGULAR_EPS =>
-                {
+                (
+                    Quad::Cylinder {
+                        a: a0,
+                        d: d0,
+                        r: r0,
+                    },
+                    Quad::Cylinder { a, d, r },
+                ) if d.cross(&d0).norm() < ANGULAR_EPS => {
                     let p0 = a0 - d0 * a0.dot(&d0);
                     let p1 = a - d0 * a.dot(&d0);
                     let w = p1 - p0;
                     let nw = w.norm();
                     if nw < LINEAR_EPS {
                         if (r - r0).abs() > LINEAR_EPS {
-                            return Err(TransFail::Inconsistent { residual: r - r0, which: qa.which });
+                            return Err(TransFail::Inconsistent {
+                                residual: r - r0,
+                                which: qa.which,
+                            });
                         }
                     } else {
                         let rhs = 0.5 * (r0 * r0 - r * r + p1.norm_squared() - p0.norm_squared());
-                        push(lin, Lin { n: w / nw, c: rhs / nw, which: qa.which })?;
+                        push(
+                            lin,
+                            Lin {
+                                n: w / nw,
+                                c: rhs / nw,
+                                which: qa.which,
+                            },
+                        )?;
                     }
                     replaced = true;
                 }
@@ -314,7 +363,10 @@ struct Basis {
 impl Basis {
     /// The equations not in the basis.
     fn excess<'a>(&'a self, lin: &'a [Lin]) -> impl Iterator<Item = &'a Lin> + 'a {
-        lin.iter().enumerate().filter(|(i, _)| !self.chosen[..self.k].contains(i)).map(|(_, l)| l)
+        lin.iter()
+            .enumerate()
+            .filter(|(i, _)| !self.chosen[..self.k].contains(i))
+            .map(|(_, l)| l)
     }
 }
 
@@ -325,13 +377,19 @@ fn reduce_linear(lin: &[Lin]) -> Result<Affine, TransFail> {
     for l in b.excess(lin) {
         let res = l.n.dot(&t0) - l.c;
         if res.abs() > CONSISTENCY_EPS {
-            return Err(TransFail::Inconsistent { residual: res, which: l.which });
+            return Err(TransFail::Inconsistent {
+                residual: res,
+                which: l.which,
+            });
         }
     }
     Ok(match k {
         0 => Affine::All,
         1 => Affine::Plane { o: t0, m: q[0] },
-        2 => Affine::Line { o: t0, d: unit(q[0].cross(&q[1])) },
+        2 => Affine::Line {
+            o: t0,
+            d: unit(q[0].cross(&q[1])),
+        },
         _ => Affine::Point(t0),
     })
 }
@@ -381,7 +439,10 @@ fn check_point(t: V, quads: &[QuadAt]) -> Result<V, TransFail> {
     for qa in quads {
         let res = qa.q.residual(&t);
         if res.abs() > CONSISTENCY_EPS {
-            return Err(TransFail::Inconsistent { residual: res, which: qa.which });
+            return Err(TransFail::Inconsistent {
+                residual: res,
+                which: qa.which,
+            });
         }
     }
     Ok(t)
@@ -399,7 +460,10 @@ fn line_pieces(o: V, u: V, quads: &[QuadAt]) -> Result<Pieces, TransFail> {
         // Line parallel to the cylinder axis: inside it or not.
         let res = first.q.residual(&o);
         if res.abs() > CONSISTENCY_EPS {
-            return Err(TransFail::Inconsistent { residual: res, which: first.which });
+            return Err(TransFail::Inconsistent {
+                residual: res,
+                which: first.which,
+            });
         }
         return line_pieces(o, u, rest);
     }
@@ -442,10 +506,7 @@ fn line_pieces(o: V, u: V, quads: &[QuadAt]) -> Result<Pieces, TransFail> {
 
 /// Points of a closed curve `curve(φ)` that lie on the first quadric,
 /// checked on the rest; the curve itself if the quadric contains it.
-fn curve_pieces(
-    curve: TransLocus,
-    quads: &[QuadAt],
-) -> Result<Pieces, TransFail> {
+fn curve_pieces(curve: TransLocus, quads: &[QuadAt]) -> Result<Pieces, TransFail> {
     let mut out = Pieces::new();
     let Some((first, rest)) = quads.split_first() else {
         out.push(curve);
@@ -466,7 +527,10 @@ fn curve_pieces(
     for phi in roots {
         match check_point(at(phi), rest) {
             Ok(p) => {
-                if !out.iter().any(|x| matches!(x, TransLocus::Point(q) if (q - p).norm() < LINEAR_EPS)) {
+                if !out
+                    .iter()
+                    .any(|x| matches!(x, TransLocus::Point(q) if (q - p).norm() < LINEAR_EPS))
+                {
                     let _ = out.try_push(TransLocus::Point(p));
                 }
             }
@@ -516,7 +580,15 @@ fn intersect_affine(aff: Affine, quads: &[QuadAt]) -> Result<Pieces, TransFail> 
                         out.push(TransLocus::Point(check_point(centre, rest)?));
                         return Ok(out);
                     }
-                    curve_pieces(TransLocus::Circle { c: centre, r: rho2.sqrt(), e1, e2 }, rest)
+                    curve_pieces(
+                        TransLocus::Circle {
+                            c: centre,
+                            r: rho2.sqrt(),
+                            e1,
+                            e2,
+                        },
+                        rest,
+                    )
                 }
                 Quad::Cylinder { a, d, r } => {
                     let dm = d.dot(&m);
@@ -530,7 +602,11 @@ fn intersect_affine(aff: Affine, quads: &[QuadAt]) -> Result<Pieces, TransFail> 
                         let base = a - m * h;
                         let side = unit(m.cross(&d));
                         let w = w2.max(0.0).sqrt();
-                        let offs: &[f64] = if w <= LINEAR_EPS { &[0.0] } else { &[-1.0, 1.0] };
+                        let offs: &[f64] = if w <= LINEAR_EPS {
+                            &[0.0]
+                        } else {
+                            &[-1.0, 1.0]
+                        };
                         let mut last_err = TransFail::Empty;
                         for s in offs {
                             match line_pieces(base + side * (w * s), d, rest) {
@@ -542,7 +618,11 @@ fn intersect_affine(aff: Affine, quads: &[QuadAt]) -> Result<Pieces, TransFail> 
                                 Err(e) => last_err = e,
                             }
                         }
-                        return if out.is_empty() { Err(last_err) } else { Ok(out) };
+                        return if out.is_empty() {
+                            Err(last_err)
+                        } else {
+                            Ok(out)
+                        };
                     }
                     // Ellipse: centre where the axis meets the plane.
                     let s = (o - a).dot(&m) / dm;
@@ -550,7 +630,13 @@ fn intersect_affine(aff: Affine, quads: &[QuadAt]) -> Result<Pieces, TransFail> 
                     let minor = unit(m.cross(&d));
                     let major = unit(m.cross(&minor));
                     curve_pieces(
-                        TransLocus::Ellipse { c: centre, a: r / dm.abs(), b: r, e1: major, e2: minor },
+                        TransLocus::Ellipse {
+                            c: centre,
+                            a: r / dm.abs(),
+                            b: r,
+                            e1: major,
+                            e2: minor,
+                        },
                         rest,
                     )
                 }
@@ -574,7 +660,9 @@ fn intersect_affine(aff: Affine, quads: &[QuadAt]) -> Result<Pieces, TransFail> 
             [_, second, ..] => {
                 // A sphere with cylinders, or cylinders with skew axes:
                 // a space curve without closed form.
-                Err(TransFail::Unsupported { which: second.which })
+                Err(TransFail::Unsupported {
+                    which: second.which,
+                })
             }
         },
     }
@@ -621,7 +709,9 @@ impl TransLocus {
                 a + d * p[0] + (e1 * p[1].cos() + e2 * p[1].sin()) * r
             }
             TransLocus::Circle { c, r, e1, e2 } => c + (e1 * p[0].cos() + e2 * p[0].sin()) * r,
-            TransLocus::Ellipse { c, a, b, e1, e2 } => c + e1 * (a * p[0].cos()) + e2 * (b * p[0].sin()),
+            TransLocus::Ellipse { c, a, b, e1, e2 } => {
+                c + e1 * (a * p[0].cos()) + e2 * (b * p[0].sin())
+            }
         }
     }
 
@@ -635,7 +725,11 @@ impl TransLocus {
             TransLocus::Point(_) => {}
             TransLocus::Sphere { c, .. } => {
                 let w = t - c;
-                let w = if w.norm() < LINEAR_EPS { V::z() } else { w.normalize() };
+                let w = if w.norm() < LINEAR_EPS {
+                    V::z()
+                } else {
+                    w.normalize()
+                };
                 p.extend([w.z.clamp(-1.0, 1.0).acos(), w.y.atan2(w.x)]);
             }
             TransLocus::Cylinder { a, d, e1, e2, .. } => {
@@ -656,7 +750,8 @@ impl TransLocus {
                 for _ in 0..30 {
                     let (s, co) = phi.sin_cos();
                     let g = (a * co - x) * (-a * s) + (b * s - y) * (b * co);
-                    let h = a * a * s * s - (a * co - x) * a * co + b * b * co * co - (b * s - y) * b * s;
+                    let h = a * a * s * s - (a * co - x) * a * co + b * b * co * co
+                        - (b * s - y) * b * s;
                     if h.abs() < 1e-300 {
                         break;
                     }
@@ -678,13 +773,28 @@ impl TransLocus {
         let v = |x: &V| format!("[{:.6}, {:.6}, {:.6}]", x.x, x.y, x.z);
         match self {
             TransLocus::Free => "free translation (3 DOF)".into(),
-            TransLocus::Plane { o, e1, e2 } => format!("plane through {} with normal {}", v(o), v(&e1.cross(e2))),
+            TransLocus::Plane { o, e1, e2 } => {
+                format!("plane through {} with normal {}", v(o), v(&e1.cross(e2)))
+            }
             TransLocus::Line { o, d } => format!("line through {} along {}", v(o), v(d)),
             TransLocus::Point(t) => format!("point {}", v(t)),
             TransLocus::Sphere { c, r } => format!("sphere centre {} radius {r:.6}", v(c)),
-            TransLocus::Cylinder { a, d, r, .. } => format!("cylinder axis through {} along {} radius {r:.6}", v(a), v(d)),
-            TransLocus::Circle { c, r, e1, e2 } => format!("circle centre {} normal {} radius {r:.6}", v(c), v(&e1.cross(e2))),
-            TransLocus::Ellipse { c, a, b, e1, e2 } => format!("ellipse centre {} semi-axes {a:.6} along {} and {b:.6} along {}", v(c), v(e1), v(e2)),
+            TransLocus::Cylinder { a, d, r, .. } => format!(
+                "cylinder axis through {} along {} radius {r:.6}",
+                v(a),
+                v(d)
+            ),
+            TransLocus::Circle { c, r, e1, e2 } => format!(
+                "circle centre {} normal {} radius {r:.6}",
+                v(c),
+                v(&e1.cross(e2))
+            ),
+            TransLocus::Ellipse { c, a, b, e1, e2 } => format!(
+                "ellipse centre {} semi-axes {a:.6} along {} and {b:.6} along {}",
+                v(c),
+                v(e1),
+                v(e2)
+            ),
         }
     }
 }

@@ -35,7 +35,10 @@ fn check(pb: &Problem, x: &Isometry3<f64>, tally: &mut Tally, r: &mut Rng8) -> R
     for (k, s) in rep.solutions.iter().enumerate() {
         let res = max_residual(pb, &s.representative);
         if res > RESIDUAL {
-            return Err(format!("solution {k} representative residual {res:e}: {:?}", s.describe()));
+            return Err(format!(
+                "solution {k} representative residual {res:e}: {:?}",
+                s.describe()
+            ));
         }
         if s.dof() > 0 {
             let infos = s.params();
@@ -44,7 +47,10 @@ fn check(pb: &Problem, x: &Isometry3<f64>, tally: &mut Tally, r: &mut Rng8) -> R
                     .iter()
                     .map(|i| {
                         let (lo, hi) = i.ranges[r.gen_range(0..i.ranges.len())];
-                        let (lo, hi) = (if lo.is_finite() { lo } else { -2.0 }, if hi.is_finite() { hi } else { 2.0 });
+                        let (lo, hi) = (
+                            if lo.is_finite() { lo } else { -2.0 },
+                            if hi.is_finite() { hi } else { 2.0 },
+                        );
                         if hi <= lo {
                             return lo;
                         }
@@ -55,7 +61,10 @@ fn check(pb: &Problem, x: &Isometry3<f64>, tally: &mut Tally, r: &mut Rng8) -> R
                     tally.instances += 1;
                     let res = max_residual(pb, &y);
                     if res > RESIDUAL {
-                        return Err(format!("solution {k} instance {p:?} residual {res:e}: {:?}", s.describe()));
+                        return Err(format!(
+                            "solution {k} instance {p:?} residual {res:e}: {:?}",
+                            s.describe()
+                        ));
                     }
                 }
             }
@@ -66,7 +75,8 @@ fn check(pb: &Problem, x: &Isometry3<f64>, tally: &mut Tally, r: &mut Rng8) -> R
         if s.dof() == 0 {
             same_pose(&s.representative, x, POSE_TOL)
         } else {
-            s.project(x, None).is_some_and(|(_, y)| same_pose(&y, x, POSE_TOL))
+            s.project(x, None)
+                .is_some_and(|(_, y)| same_pose(&y, x, POSE_TOL))
         }
     });
     match hit {
@@ -110,7 +120,11 @@ fn check(pb: &Problem, x: &Isometry3<f64>, tally: &mut Tally, r: &mut Rng8) -> R
     }
 }
 
-fn build(r: &mut Rng8, specs: &[(Relation, ElementKind, ElementKind)], share: bool) -> (Problem, Isometry3<f64>) {
+fn build(
+    r: &mut Rng8,
+    specs: &[(Relation, ElementKind, ElementKind)],
+    share: bool,
+) -> (Problem, Isometry3<f64>) {
     let x = pose(r);
     let mut pb = Problem::default();
     for &(rel, mk, fk) in specs {
@@ -136,7 +150,11 @@ fn build(r: &mut Rng8, specs: &[(Relation, ElementKind, ElementKind)], share: bo
 }
 
 fn runner(cases: u32) -> TestRunner {
-    let cfg = Config { cases, failure_persistence: None, ..Config::default() };
+    let cfg = Config {
+        cases,
+        failure_persistence: None,
+        ..Config::default()
+    };
     TestRunner::new_with_rng(cfg, TestRng::from_seed(RngAlgorithm::ChaCha, &[7; 32]))
 }
 
@@ -149,11 +167,16 @@ fn each_of_the_thirty_constraints_alone() {
         for seed in 0..12u64 {
             let mut r = rng(1000 * i as u64 + seed);
             let (pb, x) = build(&mut r, &[*spec], false);
-            check(&pb, &x, &mut tally, &mut r).unwrap_or_else(|e| panic!("{spec:?} seed {seed}: {e}"));
+            check(&pb, &x, &mut tally, &mut r)
+                .unwrap_or_else(|e| panic!("{spec:?} seed {seed}: {e}"));
         }
     }
     println!("single constraints: {tally:?}");
-    assert_eq!(tally.not_decoupled + tally.partial, 0, "a single constraint must always be solved");
+    assert_eq!(
+        tally.not_decoupled + tally.partial,
+        0,
+        "a single constraint must always be solved"
+    );
     assert_eq!(tally.contained, tally.cases);
 }
 
@@ -168,14 +191,19 @@ fn random_sets_of_two_to_six() {
         let specs: Vec<_> = (0..n).map(|_| cat[r.gen_range(0..cat.len())]).collect();
         let (pb, x) = build(&mut r, &specs, true);
         if let Err(e) = check(&pb, &x, &mut tally.borrow_mut(), &mut r) {
-            failures.borrow_mut().push(format!("seed {seed} n {n} {specs:?}: {e}"));
+            failures
+                .borrow_mut()
+                .push(format!("seed {seed} n {n} {specs:?}: {e}"));
         }
         Ok(())
     });
     res.unwrap();
     let (tally, failures) = (tally.into_inner(), failures.into_inner());
     let share = tally.not_decoupled as f64 / tally.cases as f64;
-    println!("random sets: {tally:?}; not-decoupled share {:.1} %", 100.0 * share);
+    println!(
+        "random sets: {tally:?}; not-decoupled share {:.1} %",
+        100.0 * share
+    );
     for f in failures.iter().take(10) {
         println!("FAILURE {f}");
     }
@@ -200,9 +228,18 @@ fn replay() {
     let rep = solve(&pb).unwrap();
     println!("{:?} {:?}", rep.status, rep.diagnoses);
     for s in &rep.solutions {
-        println!("{:?} dof {} rep {:?}", s.describe(), s.dof(), s.representative);
+        println!(
+            "{:?} dof {} rep {:?}",
+            s.describe(),
+            s.dof(),
+            s.representative
+        );
         if let Some((p, y)) = s.project(&x, None) {
-            println!("  project(X*) params {p:?} dt {:e} dR {:e}", (y.translation.vector - x.translation.vector).norm(), y.rotation.angle_to(&x.rotation));
+            println!(
+                "  project(X*) params {p:?} dt {:e} dR {:e}",
+                (y.translation.vector - x.translation.vector).norm(),
+                y.rotation.angle_to(&x.rotation)
+            );
         }
     }
     let mut t = Tally::default();
@@ -211,5 +248,8 @@ fn replay() {
 
 /// Number of random cases: `PMF_ORACLE_CASES` or the default.
 fn cases_from_env(default: u32) -> u32 {
-    std::env::var("PMF_ORACLE_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+    std::env::var("PMF_ORACLE_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
 }

@@ -10,10 +10,18 @@ use pmf::Status;
 use std::path::Path;
 
 fn load(name: &str) -> (Task, pmf::task::Compiled, pmf::SolveReport) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/tasks").join(name);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("config/tasks")
+        .join(name);
     let task = Task::load(&path).unwrap();
     let c = task.compile(name).unwrap();
-    let r = solve_with(&c.problem, &SolveOptions { reference: c.reference }).unwrap();
+    let r = solve_with(
+        &c.problem,
+        &SolveOptions {
+            reference: c.reference,
+        },
+    )
+    .unwrap();
     for s in &r.solutions {
         assert!(common::max_residual(&c.problem, &s.representative) < 1e-9);
     }
@@ -21,11 +29,16 @@ fn load(name: &str) -> (Task, pmf::task::Compiled, pmf::SolveReport) {
 }
 
 fn pose_xyz_yaw(x: f64, y: f64, z: f64, yaw: f64) -> Isometry3<f64> {
-    Isometry3::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_euler_angles(0.0, 0.0, yaw))
+    Isometry3::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_euler_angles(0.0, 0.0, yaw),
+    )
 }
 
 fn has_pose(r: &pmf::SolveReport, x: &Isometry3<f64>) -> bool {
-    r.solutions.iter().any(|s| common::same_pose(&s.representative, x, 1e-9))
+    r.solutions
+        .iter()
+        .any(|s| common::same_pose(&s.representative, x, 1e-9))
 }
 
 /// Base at (0.5, −0.15, 0.7); corner at base (0.4 + dv, 0.01 + dh, 0.1).
@@ -41,7 +54,10 @@ fn assembly_sequence_a_to_d_gives_the_expected_poses() {
         let (_, _, r) = load(file);
         let (x, y, z) = (0.5 + 0.4 + dv, -0.15 + 0.01 + dh, 0.7 + 0.1);
         assert!(r.complete);
-        assert!(r.solutions.iter().all(|s| s.dof() == 0), "{file}: fully constrained");
+        assert!(
+            r.solutions.iter().all(|s| s.dof() == 0),
+            "{file}: fully constrained"
+        );
         if alpha > 0.0 {
             // The cover turned by ±α about the base's top-face normal.
             assert_eq!(r.status, Status::WellConstrained, "{file}");
@@ -90,7 +106,10 @@ fn painting_task_has_three_dof_in_the_wall_plane() {
     assert!((nozzle - Vector3::x()).norm() < 1e-12);
     assert!(common::max_residual(&c.problem, &p) < 1e-12);
     // Translations in the plane and rotations about its normal stay inside.
-    let moved = Isometry3::from_parts(Translation3::new(0.0, 0.7, -0.2), UnitQuaternion::from_euler_angles(0.9, 0.0, 0.0)) * p;
+    let moved = Isometry3::from_parts(
+        Translation3::new(0.0, 0.7, -0.2),
+        UnitQuaternion::from_euler_angles(0.9, 0.0, 0.0),
+    ) * p;
     let (_, q) = s.project(&moved, None).unwrap();
     assert!(common::same_pose(&q, &moved, 1e-12));
 }
@@ -103,7 +122,11 @@ fn thirty_two_distinct_solutions_each_checked() {
     for (i, a) in r.solutions.iter().enumerate() {
         assert!(common::max_residual(&c.problem, &a.representative) < 1e-9);
         for b in &r.solutions[i + 1..] {
-            assert!(!common::same_pose(&a.representative, &b.representative, 1e-6));
+            assert!(!common::same_pose(
+                &a.representative,
+                &b.representative,
+                1e-6
+            ));
         }
     }
 }
@@ -118,19 +141,46 @@ fn incompatible_point_pairs_name_both_constraints() {
 
 #[test]
 fn task_errors_name_file_entry_and_field() {
-    let base = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("config/tasks/painting.yaml")).unwrap();
+    let base = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("config/tasks/painting.yaml"),
+    )
+    .unwrap();
     let bad_id = base.replace("fixed: wall_plane", "fixed: wal_plane");
-    let e = Task::parse(&bad_id, "p.yaml").unwrap().compile("p.yaml").unwrap_err();
-    assert!(matches!(&e, TaskError::Invalid { file, entry, field, .. } if file == "p.yaml" && entry == "constraints[0]" && field == "fixed"), "{e}");
+    let e = Task::parse(&bad_id, "p.yaml")
+        .unwrap()
+        .compile("p.yaml")
+        .unwrap_err();
+    assert!(
+        matches!(&e, TaskError::Invalid { file, entry, field, .. } if file == "p.yaml" && entry == "constraints[0]" && field == "fixed"),
+        "{e}"
+    );
     let zero = base.replace("normal: [-1, 0, 0]", "normal: [0, 0, 0]");
-    let e = Task::parse(&zero, "p.yaml").unwrap().compile("p.yaml").unwrap_err();
-    assert!(matches!(&e, TaskError::Invalid { field, .. } if field == "normal"), "{e}");
+    let e = Task::parse(&zero, "p.yaml")
+        .unwrap()
+        .compile("p.yaml")
+        .unwrap_err();
+    assert!(
+        matches!(&e, TaskError::Invalid { field, .. } if field == "normal"),
+        "{e}"
+    );
     let parallel_points = "mobile: {name: m, elements: [{id: a, kind: point, point: [0,0,0]}]}\nfixed: [{name: f, elements: [{id: b, kind: point, point: [0,0,0]}]}]\nconstraints: [{relation: parallel, mobile: a, fixed: b}]\n";
-    let e = Task::parse(parallel_points, "q.yaml").unwrap().compile("q.yaml").unwrap_err();
-    assert!(matches!(&e, TaskError::Invalid { field, .. } if field == "relation"), "{e}");
+    let e = Task::parse(parallel_points, "q.yaml")
+        .unwrap()
+        .compile("q.yaml")
+        .unwrap_err();
+    assert!(
+        matches!(&e, TaskError::Invalid { field, .. } if field == "relation"),
+        "{e}"
+    );
     let nan = base.replace("value: 0.2", "value: .nan");
-    let e = Task::parse(&nan, "p.yaml").unwrap().compile("p.yaml").unwrap_err();
-    assert!(matches!(&e, TaskError::Invalid { field, .. } if field == "value"), "{e}");
+    let e = Task::parse(&nan, "p.yaml")
+        .unwrap()
+        .compile("p.yaml")
+        .unwrap_err();
+    assert!(
+        matches!(&e, TaskError::Invalid { field, .. } if field == "value"),
+        "{e}"
+    );
     let e = Task::parse("mobile: [", "r.yaml").unwrap_err();
     assert!(matches!(&e, TaskError::Parse { file, .. } if file == "r.yaml"));
 }
@@ -146,7 +196,10 @@ fn cli_prints_json_with_every_solution() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["status"], "well_constrained");
     assert_eq!(v["solutions"].as_array().unwrap().len(), 32);
-    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_pmf")).args(["solve", "/nonexistent.yaml"]).output().unwrap();
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_pmf"))
+        .args(["solve", "/nonexistent.yaml"])
+        .output()
+        .unwrap();
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("/nonexistent.yaml"));
 }

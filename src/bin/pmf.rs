@@ -50,7 +50,11 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             };
-            let name = if t.name.is_empty() { file.clone() } else { t.name.clone() };
+            let name = if t.name.is_empty() {
+                file.clone()
+            } else {
+                t.name.clone()
+            };
             let out = ReportOut::new(&name, &compiled, &report);
             if json {
                 match serde_json::to_string_pretty(&out) {

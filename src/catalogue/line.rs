@@ -46,7 +46,10 @@ pub fn line_line_distance(lm: &Line, lf: &Line, d: f64, sense: Sense) -> Alterna
         lf: *lf,
         r: d,
     })]];
-    product(vec![t, rot_alts(parallel_alternatives(lm.dir, lf.dir, sense))])
+    product(vec![
+        t,
+        rot_alts(parallel_alternatives(lm.dir, lf.dir, sense)),
+    ])
 }
 
 /// Line–line parallel: `a(dLm, ±dLf, 0)`.
@@ -129,15 +132,20 @@ pub(super) fn decompose(c: &Constraint, lm: &Line, fixed: &Element) -> Alternati
 /// Residual of a mobile line already placed in the world.
 pub(super) fn residual(c: &Constraint, l: &Line, fixed: &Element) -> f64 {
     use Relation::*;
-    let d = if c.relation == Coincident { 0.0 } else { c.value };
+    let d = if c.relation == Coincident {
+        0.0
+    } else {
+        c.value
+    };
     let dir = l.dir.into_inner();
     match fixed {
         Element::Point(pf) => (l.distance_to(pf) - d).abs(),
         Element::Line(lf) => {
             let df = lf.dir.into_inner();
             match c.relation {
-                Coincident | Distance => parallel_residual(&dir, &df, c.sense)
-                    .max((lf.distance_to(&l.point) - d).abs()),
+                Coincident | Distance => {
+                    parallel_residual(&dir, &df, c.sense).max((lf.distance_to(&l.point) - d).abs())
+                }
                 Parallel => parallel_residual(&dir, &df, c.sense),
                 Perpendicular => angle_residual(&dir, &df, FRAC_PI_2),
                 Angle => angle_residual(&dir, &df, c.value),
@@ -146,8 +154,11 @@ pub(super) fn residual(c: &Constraint, l: &Line, fixed: &Element) -> f64 {
         Element::Plane(pf) => {
             let n = pf.normal.into_inner();
             match c.relation {
-                Coincident | Distance => angle_residual(&dir, &n, FRAC_PI_2)
-                    .max(side_residual(pf.signed_distance(&l.point), d, c.side)),
+                Coincident | Distance => angle_residual(&dir, &n, FRAC_PI_2).max(side_residual(
+                    pf.signed_distance(&l.point),
+                    d,
+                    c.side,
+                )),
                 Parallel => angle_residual(&dir, &n, FRAC_PI_2),
                 Perpendicular => parallel_residual(&dir, &n, c.sense),
                 Angle => angle_residual(&dir, &n, c.value),

@@ -170,7 +170,9 @@ pub enum ConstraintError {
         fixed: ElementKind,
     },
     /// An element index is out of range. Fix: refer to an existing element.
-    #[error("constraint {index}: {which} element index {element} does not exist ({count} elements)")]
+    #[error(
+        "constraint {index}: {which} element index {element} does not exist ({count} elements)"
+    )]
     UnknownElement {
         /// Index of the constraint.
         index: usize,

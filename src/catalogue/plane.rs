@@ -17,7 +17,10 @@ fn rot_alts(v: Vec<Rotational>) -> Vec<Vec<Fundamental>> {
 
 /// Fixed point on mobile plane: `d(Πm, Pf, 0)`.
 pub fn plane_point_coincident(pm: &Plane, pf: &Point3<f64>) -> Alternatives {
-    vec![vec![Fundamental::T(Translational::PlanePoint { pm: *pm, pf: *pf })]]
+    vec![vec![Fundamental::T(Translational::PlanePoint {
+        pm: *pm,
+        pf: *pf,
+    })]]
 }
 
 /// Plane–point distance `d`: the fixed point on the mobile plane offset by
@@ -63,7 +66,9 @@ pub fn plane_line_perpendicular(pm: &Plane, lf: &Line, sense: Sense) -> Alternat
 
 /// Plane–line angle `α` between the plane normal and the line direction.
 pub fn plane_line_angle(pm: &Plane, lf: &Line, alpha: f64) -> Alternatives {
-    vec![vec![Fundamental::R(Rotational::new(pm.normal, lf.dir, alpha))]]
+    vec![vec![Fundamental::R(Rotational::new(
+        pm.normal, lf.dir, alpha,
+    ))]]
 }
 
 /// Plane–plane coincidence: `d(Pm, Πf, 0)` with `Pm ∈ Πm`, and
@@ -134,15 +139,22 @@ pub(super) fn decompose(c: &Constraint, pm: &Plane, fixed: &Element) -> Alternat
 /// Residual of a mobile plane already placed in the world.
 pub(super) fn residual(c: &Constraint, p: &Plane, fixed: &Element) -> f64 {
     use Relation::*;
-    let d = if c.relation == Coincident { 0.0 } else { c.value };
+    let d = if c.relation == Coincident {
+        0.0
+    } else {
+        c.value
+    };
     let n = p.normal.into_inner();
     match fixed {
         Element::Point(pf) => side_residual(p.signed_distance(pf), d, c.side),
         Element::Line(lf) => {
             let df = lf.dir.into_inner();
             match c.relation {
-                Coincident | Distance => angle_residual(&n, &df, FRAC_PI_2)
-                    .max(side_residual(p.signed_distance(&lf.point), d, c.side)),
+                Coincident | Distance => angle_residual(&n, &df, FRAC_PI_2).max(side_residual(
+                    p.signed_distance(&lf.point),
+                    d,
+                    c.side,
+                )),
                 Parallel => angle_residual(&n, &df, FRAC_PI_2),
                 Perpendicular => parallel_residual(&n, &df, c.sense),
                 Angle => angle_residual(&n, &df, c.value),
@@ -151,8 +163,11 @@ pub(super) fn residual(c: &Constraint, p: &Plane, fixed: &Element) -> f64 {
         Element::Plane(pf) => {
             let nf = pf.normal.into_inner();
             match c.relation {
-                Coincident | Distance => parallel_residual(&n, &nf, c.sense)
-                    .max(side_residual(pf.signed_distance(&p.point), d, c.side)),
+                Coincident | Distance => parallel_residual(&n, &nf, c.sense).max(side_residual(
+                    pf.signed_distance(&p.point),
+                    d,
+                    c.side,
+                )),
                 Parallel => parallel_residual(&n, &nf, c.sense),
                 Perpendicular => angle_residual(&n, &nf, FRAC_PI_2),
                 Angle => angle_residual(&n, &nf, c.value),

@@ -2,7 +2,7 @@
 
 use nalgebra::Point3;
 
-use super::{sides, side_residual, Alternatives, Constraint, Relation};
+use super::{side_residual, sides, Alternatives, Constraint, Relation};
 use crate::fundamental::{Fundamental, Translational};
 use crate::geometry::{Element, Line, Plane};
 

@@ -121,7 +121,10 @@ pub fn make_satisfied(
     let parallel_type = has_dir
         && match (mk, fk) {
             (Line, Line) | (Plane, Plane) => {
-                matches!(rel, Relation::Coincident | Relation::Distance | Relation::Parallel)
+                matches!(
+                    rel,
+                    Relation::Coincident | Relation::Distance | Relation::Parallel
+                )
             }
             _ => rel == Relation::Perpendicular,
         };
@@ -146,7 +149,9 @@ pub fn make_satisfied(
             }
             (Line, _) | (Plane, _) => {
                 // Put a point of the mobile element on the fixed one.
-                let (Element::Line(_) | Element::Plane(_)) = f else { unreachable!() };
+                let (Element::Line(_) | Element::Plane(_)) = f else {
+                    unreachable!()
+                };
                 with_point(&f, mp)
             }
         };
@@ -170,7 +175,10 @@ pub fn make_satisfied(
         Sense::Either
     };
     let sided = rel == Relation::Distance
-        && matches!((mk, fk), (Point, Plane) | (Line, Plane) | (Plane, Plane) | (Plane, Point) | (Plane, Line));
+        && matches!(
+            (mk, fk),
+            (Point, Plane) | (Line, Plane) | (Plane, Plane) | (Plane, Point) | (Plane, Line)
+        );
     let side = if sided && r.gen_bool(0.5) {
         let s = signed_side(&mw, &f);
         if s >= 0.0 {
@@ -207,7 +215,9 @@ fn signed_side(mw: &Element, f: &Element) -> f64 {
 fn distance(mw: &Element, f: &Element) -> f64 {
     match (mw, f) {
         (Element::Point(p), Element::Point(q)) => (p - q).norm(),
-        (Element::Point(p), Element::Line(l)) | (Element::Line(l), Element::Point(p)) => line_dist(l, p),
+        (Element::Point(p), Element::Line(l)) | (Element::Line(l), Element::Point(p)) => {
+            line_dist(l, p)
+        }
         (Element::Point(p), Element::Plane(pl)) | (Element::Plane(pl), Element::Point(p)) => {
             (p - pl.point).dot(&pl.normal).abs()
         }
@@ -230,7 +240,11 @@ pub fn residual(pb: &Problem, c: &Constraint, x: &Isometry3<f64>) -> f64 {
         Sense::Opposed => PI - th,
         Sense::Either => th.min(PI - th),
     };
-    let d = if c.relation == Coincident { 0.0 } else { c.value };
+    let d = if c.relation == Coincident {
+        0.0
+    } else {
+        c.value
+    };
     let sided = |s: f64| match c.side {
         Side::Positive => (s - d).abs(),
         Side::Negative => (s + d).abs(),
@@ -245,7 +259,11 @@ pub fn residual(pb: &Problem, c: &Constraint, x: &Isometry3<f64>) -> f64 {
     match c.relation {
         Coincident | Distance if !has_dir => lin,
         Coincident | Distance => {
-            let ang = if same_kind { par } else { (th - FRAC_PI_2).abs() };
+            let ang = if same_kind {
+                par
+            } else {
+                (th - FRAC_PI_2).abs()
+            };
             ang.max(lin)
         }
         Parallel => {
@@ -267,7 +285,10 @@ pub fn residual(pb: &Problem, c: &Constraint, x: &Isometry3<f64>) -> f64 {
 }
 
 pub fn max_residual(pb: &Problem, x: &Isometry3<f64>) -> f64 {
-    pb.constraints.iter().map(|c| residual(pb, c, x)).fold(0.0, f64::max)
+    pb.constraints
+        .iter()
+        .map(|c| residual(pb, c, x))
+        .fold(0.0, f64::max)
 }
 
 /// Smooth equations g(x) = 0 of one constraint at pose x, for the
@@ -281,7 +302,11 @@ fn equations(pb: &Problem, c: &Constraint, x: &Isometry3<f64>, at: &Isometry3<f6
     let mp = point_of(&mw);
     let same_kind = mw.kind() == f.kind();
     let has_dir = mw.kind() != ElementKind::Point && f.kind() != ElementKind::Point;
-    let d = if c.relation == Coincident { 0.0 } else { c.value };
+    let d = if c.relation == Coincident {
+        0.0
+    } else {
+        c.value
+    };
     let cross = |a: &Vector3<f64>, b: &Vector3<f64>| {
         let v = a.cross(b);
         vec![v.x, v.y, v.z]
@@ -354,8 +379,14 @@ pub fn jacobian_dof(pb: &Problem, x: &Isometry3<f64>) -> usize {
     let eval = |dx: &[f64; 6]| -> Vec<f64> {
         let dt = Vector3::new(dx[0], dx[1], dx[2]);
         let dr = UnitQuaternion::from_scaled_axis(Vector3::new(dx[3], dx[4], dx[5]));
-        let y = Isometry3::from_parts(Translation3::from(x.translation.vector + dt), dr * x.rotation);
-        pb.constraints.iter().flat_map(|c| equations(pb, c, &y, x)).collect()
+        let y = Isometry3::from_parts(
+            Translation3::from(x.translation.vector + dt),
+            dr * x.rotation,
+        );
+        pb.constraints
+            .iter()
+            .flat_map(|c| equations(pb, c, &y, x))
+            .collect()
     };
     let g0 = eval(&[0.0; 6]);
     let mut j = DMatrix::zeros(g0.len(), 6);
@@ -377,5 +408,7 @@ pub fn jacobian_dof(pb: &Problem, x: &Isometry3<f64>) -> usize {
 
 pub fn same_pose(a: &Isometry3<f64>, b: &Isometry3<f64>, tol: f64) -> bool {
     (a.translation.vector - b.translation.vector).norm() < tol
-        && (a.rotation.to_rotation_matrix().matrix() - b.rotation.to_rotation_matrix().matrix()).norm() < tol
+        && (a.rotation.to_rotation_matrix().matrix() - b.rotation.to_rotation_matrix().matrix())
+            .norm()
+            < tol
 }
