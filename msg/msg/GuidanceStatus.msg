@@ -1,0 +1,22 @@
+# Status of the guidance loop, published at a low rate.
+uint8 IDLE=0
+uint8 GUIDING=1
+uint8 STALE_INPUT=2
+uint8 DISABLED=3
+uint8 INCOMPATIBLE=4
+
+std_msgs/Header header
+uint8 state
+string state_text
+string task_name
+uint32 branch
+uint32 dof
+# Distance of the master from the subspace: translation (m) and rotation (rad).
+float64 distance
+float64 angle
+# Loop period statistics since the last status (s), overruns and counters since start.
+float64 period_mean
+float64 period_max
+uint64 overruns
+uint64 ticks
+uint64 dropped_inputs
