@@ -25,3 +25,6 @@ pub use solution::{Solution, Status};
 pub use solver::{solve, solve_with, Problem, SolveError, SolveOptions, SolveReport};
 pub mod report;
 pub mod task;
+pub mod guidance;
+#[cfg(feature = "node")]
+pub mod node;

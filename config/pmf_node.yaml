@@ -1,0 +1,52 @@
+# Parameters of pmf_node (ROS 2 parameters file layout). Every parameter is
+# declared as a ROS parameter (list/get/set with `ros2 param` or rclpy);
+# values are validated at start-up and on every set. `pmf_node
+# --params-table` prints this table with types and ranges.
+pmf_node:
+  ros__parameters:
+    # string: task (YAML, CLI format) made active at start-up; "" = none.
+    task_file: "config/tasks/painting.yaml"
+    # string: frame id of the task (world) frame in published headers.
+    frame_id: "world"
+    # string: geometry_msgs/PoseStamped of the master device (master base frame).
+    master_pose_topic: "master_pose"
+    # string: geometry_msgs/PoseStamped of fixed objects; header.frame_id = object id.
+    fixed_pose_topic: "fixed_object_poses"
+    # string: geometry_msgs/PoseStamped, projected target pose of the slave tool.
+    target_pose_topic: "target_pose"
+    # string: geometry_msgs/WrenchStamped, guidance wrench in the master frame.
+    wrench_topic: "guidance_wrench"
+    # string: pmf_msgs/GuidanceStatus.
+    status_topic: "guidance_status"
+    # string: visualization_msgs/MarkerArray of the active subspace (reserved).
+    marker_topic: "subspace_markers"
+    # double, Hz, [1, 10000], start-up only: guidance loop rate.
+    loop_rate_hz: 1000.0
+    # double, Hz, [0.1, 1000], start-up only: status and /diagnostics rate.
+    status_rate_hz: 20.0
+    # double, s, [0.001, 10]: master pose older than this is stale.
+    master_timeout_s: 0.1
+    # double, s, [0, 10]: ramp-down time of the wrench once stale.
+    watchdog_ramp_s: 0.2
+    # double, N/m, [0, 1e5]: translational stiffness toward the subspace.
+    stiffness_linear: 200.0
+    # double, N·m/rad, [0, 1e3]: rotational stiffness.
+    stiffness_angular: 2.0
+    # double, N·s/m, [0, 1e4]: translational damping (on the error rate).
+    damping_linear: 5.0
+    # double, N·m·s/rad, [0, 100]: rotational damping.
+    damping_angular: 0.05
+    # double, N, [0, 1000]: force saturation.
+    max_force: 10.0
+    # double, N·m, [0, 100]: torque saturation.
+    max_torque: 1.0
+    # double, [1e-3, 1e3]: master-to-task motion scale.
+    motion_scale: 1.0
+    # double[7], m and quaternion x y z w: master base frame in the task frame.
+    master_to_task: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+    # double[7], m and quaternion x y z w: mobile object frame in the tool frame (grasp).
+    tool_to_mobile: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+    # bool, start-up only: high-rate streams best effort depth 5 (false: reliable depth 100).
+    sensor_data_qos: true
+    # bool: guidance enabled at start-up (also the enable_guidance service).
+    guidance_enabled: true

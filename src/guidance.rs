@@ -1,0 +1,226 @@
+//! The guidance law (paper §3.2): a pure step function, called at the loop
+//! rate, that projects the master pose onto the active subspace and
+//! computes a spring–damper wrench pulling the operator back into it. No
+//! ROS, no heap allocation in [`step`].
+//!
+//! Frames: the *task* frame is the world frame of the task. The master pose
+//! (master base frame) is mapped to the task frame by `master_to_task` with
+//! a motion scale; it is read as the pose of the slave tool. The mobile
+//! object frame is `tool · tool_to_mobile`.
+
+use nalgebra::{Isometry3, Translation3, Vector3};
+
+use crate::rotation::Params;
+use crate::solution::Solution;
+
+/// Gains, limits and frames of the guidance law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GuidanceParams {
+    /// Translational stiffness (N/m).
+    pub stiffness_linear: f64,
+    /// Rotational stiffness (N·m/rad).
+    pub stiffness_angular: f64,
+    /// Translational damping on the error rate (N·s/m).
+    pub damping_linear: f64,
+    /// Rotational damping on the error rate (N·m·s/rad).
+    pub damping_angular: f64,
+    /// Force saturation (N).
+    pub max_force: f64,
+    /// Torque saturation (N·m).
+    pub max_torque: f64,
+    /// Master pose older than this (s) is stale.
+    pub master_timeout: f64,
+    /// Ramp-down time of the wrench once stale (s).
+    pub watchdog_ramp: f64,
+    /// Pose of the master base frame in the task frame.
+    pub master_to_task: Isometry3<f64>,
+    /// Master motion scale.
+    pub motion_scale: f64,
+    /// Pose of the mobile object frame in the tool frame.
+    pub tool_to_mobile: Isometry3<f64>,
+}
+
+impl Default for GuidanceParams {
+    fn default() -> Self {
+        GuidanceParams {
+            stiffness_linear: 200.0,
+            stiffness_angular: 2.0,
+            damping_linear: 5.0,
+            damping_angular: 0.05,
+            max_force: 10.0,
+            max_torque: 1.0,
+            master_timeout: 0.1,
+            watchdog_ramp: 0.2,
+            master_to_task: Isometry3::identity(),
+            motion_scale: 1.0,
+            tool_to_mobile: Isometry3::identity(),
+        }
+    }
+}
+
+/// State of the guidance, as in `pmf_msgs/GuidanceStatus`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum State {
+    /// No task, or no master pose yet.
+    Idle,
+    /// Projecting and pulling.
+    Guiding,
+    /// The master pose is stale: the target is held, the wrench ramps down.
+    StaleInput,
+    /// Guidance disabled: zero wrench.
+    Disabled,
+    /// The active task has no solution: zero wrench.
+    Incompatible,
+}
+
+impl State {
+    /// Wire code.
+    pub fn code(self) -> u8 {
+        match self {
+            State::Idle => 0,
+            State::Guiding => 1,
+            State::StaleInput => 2,
+            State::Disabled => 3,
+            State::Incompatible => 4,
+        }
+    }
+
+    /// Name.
+    pub fn text(self) -> &'static str {
+        match self {
+            State::Idle => "idle",
+            State::Guiding => "guiding",
+            State::StaleInput => "stale_input",
+            State::Disabled => "disabled",
+            State::Incompatible => "incompatible",
+        }
+    }
+}
+
+/// What the step knows this tick.
+#[derive(Debug, Clone, Copy)]
+pub struct Input<'a> {
+    /// Latest master pose in the master base frame, if any.
+    pub master: Option<&'a Isometry3<f64>>,
+    /// Its age (s).
+    pub age: f64,
+    /// The active subspace (the chosen solution), if any.
+    pub subspace: Option<&'a Solution>,
+    /// A task is active but has no solution.
+    pub incompatible: bool,
+    /// Guidance enabled.
+    pub enabled: bool,
+    /// Time since the previous tick (s).
+    pub dt: f64,
+}
+
+/// What the step remembers between ticks (warm start, ramp, last outputs).
+#[derive(Debug, Clone, Default)]
+pub struct Memory {
+    hint: Option<Params>,
+    last_target: Option<Isometry3<f64>>,
+    last_error: Option<(Vector3<f64>, Vector3<f64>)>,
+    last_wrench: (Vector3<f64>, Vector3<f64>),
+    stale_for: f64,
+}
+
+impl Memory {
+    /// Forgets the warm start (after a task change).
+    pub fn reset(&mut self) {
+        *self = Memory::default();
+    }
+}
+
+/// One tick's result.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Output {
+    /// State.
+    pub state: State,
+    /// Target pose of the slave tool in the task frame, when there is one.
+    pub target: Option<Isometry3<f64>>,
+    /// Force on the master, master base frame (N).
+    pub force: Vector3<f64>,
+    /// Torque on the master, master base frame (N·m).
+    pub torque: Vector3<f64>,
+    /// Translational distance of the master from the subspace (m).
+    pub distance: f64,
+    /// Rotational distance (rad).
+    pub angle: f64,
+}
+
+/// The master pose mapped to the task frame (scaled translation).
+pub fn map_master(x: &Isometry3<f64>, p: &GuidanceParams) -> Isometry3<f64> {
+    let scaled = Isometry3::from_parts(Translation3::from(x.translation.vector * p.motion_scale), x.rotation);
+    p.master_to_task * scaled
+}
+
+fn saturate(v: Vector3<f64>, max: f64) -> Vector3<f64> {
+    let n = v.norm();
+    if n > max && n > 0.0 {
+        v * (max / n)
+    } else {
+        v
+    }
+}
+
+/// One guidance tick.
+pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
+    let zero = Vector3::zeros();
+    let idle = |state, target| Output { state, target, force: zero, torque: zero, distance: 0.0, angle: 0.0 };
+    if input.incompatible {
+        mem.reset();
+        return idle(State::Incompatible, None);
+    }
+    let Some(sub) = input.subspace else {
+        mem.reset();
+        return idle(State::Idle, None);
+    };
+    if !input.enabled {
+        mem.last_error = None;
+        mem.last_wrench = (zero, zero);
+        return idle(State::Disabled, mem.last_target);
+    }
+    let Some(master) = input.master else {
+        return idle(State::Idle, None);
+    };
+    if input.age > p.master_timeout {
+        // Stale: hold the target, ramp the last wrench down to zero.
+        mem.stale_for += input.dt.max(0.0);
+        let k = if p.watchdog_ramp > 0.0 { (1.0 - mem.stale_for / p.watchdog_ramp).clamp(0.0, 1.0) } else { 0.0 };
+        mem.last_error = None;
+        return Output {
+            state: State::StaleInput,
+            target: mem.last_target,
+            force: mem.last_wrench.0 * k,
+            torque: mem.last_wrench.1 * k,
+            distance: 0.0,
+            angle: 0.0,
+        };
+    }
+    mem.stale_for = 0.0;
+    let tool = map_master(master, p);
+    let mobile = tool * p.tool_to_mobile;
+    let Some((params, projected)) = sub.project(&mobile, mem.hint.as_deref()) else {
+        // No valid pose of the subspace near this one: hold, no pull.
+        return idle(State::Guiding, mem.last_target);
+    };
+    mem.hint = Some(params);
+    let target = projected * p.tool_to_mobile.inverse();
+    mem.last_target = Some(target);
+    // Errors in the task frame: translation, and the rotation vector taking
+    // the master orientation to the target's.
+    let e_t = target.translation.vector - tool.translation.vector;
+    let e_r = (target.rotation * tool.rotation.inverse()).scaled_axis();
+    let (de_t, de_r) = match mem.last_error {
+        Some((lt, lr)) if input.dt > 0.0 => ((e_t - lt) / input.dt, (e_r - lr) / input.dt),
+        _ => (zero, zero),
+    };
+    mem.last_error = Some((e_t, e_r));
+    let f = saturate(e_t * p.stiffness_linear + de_t * p.damping_linear, p.max_force);
+    let t = saturate(e_r * p.stiffness_angular + de_r * p.damping_angular, p.max_torque);
+    // Into the master base frame.
+    let back = p.master_to_task.rotation.inverse();
+    let (force, torque) = (back * f, back * t);
+    mem.last_wrench = (force, torque);
+    Output { state: State::Guiding, target: Some(target), force, torque, distance: e_t.norm(), angle: e_r.norm() }
+}

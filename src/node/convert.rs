@@ -1,0 +1,267 @@
+//! Wire ↔ core conversion, in one place. Incoming messages are checked
+//! field by field; every error names the offending field as a path into
+//! the request (`task.fixed_elements[3].direction`).
+
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+
+use super::wire;
+use crate::catalogue::{Relation, Sense, Side};
+use crate::geometry::ElementKind;
+use crate::solution::{Solution, Status};
+use crate::task::{Compiled, ConstraintSpec, ElementSpec, ObjectSpec, PoseSpec, Task, TaskError, QUATERNION_NORM_TOL};
+
+/// Most elements (mobile + fixed) one request may carry.
+pub const MAX_ELEMENTS: usize = 256;
+/// Most fixed objects one request may carry.
+pub const MAX_OBJECTS: usize = 64;
+
+/// A rejected request: the field path and what is wrong.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldError {
+    /// Path of the field, e.g. `task.constraints[2].mobile_element`.
+    pub field: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl std::fmt::Display for FieldError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.field, self.message)
+    }
+}
+
+fn err(field: impl Into<String>, message: impl Into<String>) -> FieldError {
+    FieldError {
+        field: field.into(),
+        message: message.into(),
+    }
+}
+
+fn finite3(field: &str, v: [f64; 3]) -> Result<[f64; 3], FieldError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(v)
+    } else {
+        Err(err(field, format!("non-finite value {v:?}")))
+    }
+}
+
+/// A wire pose as an isometry: finite, unit quaternion (within
+/// [`QUATERNION_NORM_TOL`]).
+pub fn pose_from_wire(field: &str, p: &wire::Pose) -> Result<Isometry3<f64>, FieldError> {
+    let t = finite3(&format!("{field}.position"), [p.position.x, p.position.y, p.position.z])?;
+    let o = &p.orientation;
+    let q = [o.x, o.y, o.z, o.w];
+    if !q.iter().all(|x| x.is_finite()) {
+        return Err(err(format!("{field}.orientation"), format!("non-finite value {q:?}")));
+    }
+    let quat = Quaternion::new(o.w, o.x, o.y, o.z);
+    let n = quat.norm();
+    if (n - 1.0).abs() > QUATERNION_NORM_TOL {
+        return Err(err(format!("{field}.orientation"), format!("quaternion norm {n} is not 1")));
+    }
+    Ok(Isometry3::from_parts(Translation3::new(t[0], t[1], t[2]), UnitQuaternion::new_normalize(quat)))
+}
+
+/// An isometry as a wire pose.
+pub fn pose_to_wire(x: &Isometry3<f64>) -> wire::Pose {
+    let q = x.rotation.quaternion();
+    wire::Pose {
+        position: wire::Point { x: x.translation.x, y: x.translation.y, z: x.translation.z },
+        orientation: wire::Quaternion { x: q.i, y: q.j, z: q.k, w: q.w },
+    }
+}
+
+fn spec_pose(x: &Isometry3<f64>) -> PoseSpec {
+    PoseSpec::from_isometry(x)
+}
+
+fn element(field: &str, e: &wire::Element) -> Result<ElementSpec, FieldError> {
+    if e.id.is_empty() {
+        return Err(err(format!("{field}.id"), "empty id"));
+    }
+    let kind = match e.kind {
+        0 => ElementKind::Point,
+        1 => ElementKind::Line,
+        2 => ElementKind::Plane,
+        k => return Err(err(format!("{field}.kind"), format!("unknown kind {k} (0 point, 1 line, 2 plane)"))),
+    };
+    let point = finite3(&format!("{field}.position"), [e.position.x, e.position.y, e.position.z])?;
+    let d = [e.direction.x, e.direction.y, e.direction.z];
+    let (direction, normal) = match kind {
+        ElementKind::Point => (None, None),
+        _ => {
+            let d = finite3(&format!("{field}.direction"), d)?;
+            let n2: f64 = d.iter().map(|x| x * x).sum();
+            if n2 < crate::tol::ZERO_NORM_SQ {
+                return Err(err(format!("{field}.direction"), "zero-length direction/normal"));
+            }
+            if kind == ElementKind::Line {
+                (Some(d), None)
+            } else {
+                (None, Some(d))
+            }
+        }
+    };
+    Ok(ElementSpec { id: e.id.clone(), kind, point, direction, normal })
+}
+
+/// Converts and compiles a wire task. Every error names a field of the
+/// request.
+pub fn task_from_wire(t: &wire::Task) -> Result<(Task, Compiled), FieldError> {
+    let n_el = t.mobile_elements.len() + t.fixed_elements.len();
+    if n_el > MAX_ELEMENTS {
+        return Err(err("task.fixed_elements", format!("{n_el} elements exceed the limit of {MAX_ELEMENTS}")));
+    }
+    if t.fixed_objects.len() > MAX_OBJECTS {
+        return Err(err("task.fixed_objects", format!("{} objects exceed the limit of {MAX_OBJECTS}", t.fixed_objects.len())));
+    }
+    if t.constraints.len() > crate::solver::MAX_CONSTRAINTS {
+        return Err(err(
+            "task.constraints",
+            format!("{} constraints exceed the limit of {}", t.constraints.len(), crate::solver::MAX_CONSTRAINTS),
+        ));
+    }
+    if t.constraints.is_empty() {
+        return Err(err("task.constraints", "the task has no constraints"));
+    }
+    let mut ids = std::collections::HashSet::new();
+    let mut mobile = Vec::new();
+    for (i, e) in t.mobile_elements.iter().enumerate() {
+        let f = format!("task.mobile_elements[{i}]");
+        if !ids.insert(e.id.as_str()) {
+            return Err(err(format!("{f}.id"), format!("duplicate element id '{}'", e.id)));
+        }
+        mobile.push(element(&f, e)?);
+    }
+    let mut objects: Vec<ObjectSpec> = Vec::new();
+    for (k, o) in t.fixed_objects.iter().enumerate() {
+        let f = format!("task.fixed_objects[{k}]");
+        if objects.iter().any(|x| x.name == o.id) {
+            return Err(err(format!("{f}.id"), format!("duplicate object id '{}'", o.id)));
+        }
+        let pose = pose_from_wire(&format!("{f}.pose"), &o.pose)?;
+        objects.push(ObjectSpec { name: o.id.clone(), pose: spec_pose(&pose), elements: vec![] });
+    }
+    for (i, e) in t.fixed_elements.iter().enumerate() {
+        let f = format!("task.fixed_elements[{i}]");
+        if !ids.insert(e.id.as_str()) {
+            return Err(err(format!("{f}.id"), format!("duplicate element id '{}'", e.id)));
+        }
+        let spec = element(&f, e)?;
+        let k = if e.object_id.is_empty() && objects.len() <= 1 {
+            if objects.is_empty() {
+                objects.push(ObjectSpec { name: "world".into(), pose: PoseSpec::default(), elements: vec![] });
+            }
+            0
+        } else {
+            objects.iter().position(|o| o.name == e.object_id).ok_or_else(|| {
+                err(format!("{f}.object_id"), format!("unknown fixed object '{}'", e.object_id))
+            })?
+        };
+        objects[k].elements.push(spec);
+    }
+    let mut constraints = Vec::new();
+    for (i, c) in t.constraints.iter().enumerate() {
+        let f = format!("task.constraints[{i}]");
+        let relation = match c.relation {
+            0 => Relation::Coincident,
+            1 => Relation::Distance,
+            2 => Relation::Parallel,
+            3 => Relation::Perpendicular,
+            4 => Relation::Angle,
+            r => return Err(err(format!("{f}.relation"), format!("unknown relation {r} (0..4)"))),
+        };
+        let sense = match c.sense {
+            0 => Sense::Either,
+            1 => Sense::Aligned,
+            2 => Sense::Opposed,
+            s => return Err(err(format!("{f}.sense"), format!("unknown sense {s} (0..2)"))),
+        };
+        let side = match c.side {
+            0 => Side::Either,
+            1 => Side::Positive,
+            2 => Side::Negative,
+            s => return Err(err(format!("{f}.side"), format!("unknown side {s} (0..2)"))),
+        };
+        if !mobile.iter().any(|e| e.id == c.mobile_element) {
+            return Err(err(format!("{f}.mobile_element"), format!("unknown mobile element id '{}'", c.mobile_element)));
+        }
+        if !t.fixed_elements.iter().any(|e| e.id == c.fixed_element) {
+            return Err(err(format!("{f}.fixed_element"), format!("unknown fixed element id '{}'", c.fixed_element)));
+        }
+        if !c.value.is_finite() {
+            return Err(err(format!("{f}.value"), format!("non-finite value {}", c.value)));
+        }
+        constraints.push(ConstraintSpec {
+            relation,
+            mobile: c.mobile_element.clone(),
+            fixed: c.fixed_element.clone(),
+            value: c.value,
+            sense,
+            side,
+        });
+    }
+    let reference = if t.has_reference {
+        Some(spec_pose(&pose_from_wire("task.reference", &t.reference)?))
+    } else {
+        None
+    };
+    let task = Task {
+        name: t.name.clone(),
+        description: String::new(),
+        mobile: ObjectSpec { name: t.mobile_object.clone(), pose: PoseSpec::default(), elements: mobile },
+        fixed: objects,
+        constraints,
+        reference,
+    };
+    let compiled = task.compile("request").map_err(|e| match e {
+        TaskError::Invalid { entry, field, message, .. } => {
+            // Entries in constraint order map one to one.
+            let path = if entry.starts_with("constraints[") {
+                format!("task.{entry}.{field}")
+            } else {
+                format!("task ({entry}).{field}")
+            };
+            err(path, message)
+        }
+        other => err("task", other.to_string()),
+    })?;
+    Ok((task, compiled))
+}
+
+/// Wire code of a status.
+pub fn status_code(s: Status) -> u8 {
+    match s {
+        Status::WellConstrained => 0,
+        Status::UnderConstrained => 1,
+        Status::Redundant => 2,
+        Status::Incompatible => 3,
+        Status::NotDecoupled => 4,
+    }
+}
+
+/// A solution as a wire message.
+pub fn solution_to_wire(s: &Solution) -> wire::Solution {
+    let (rotation, translation) = s.describe();
+    wire::Solution {
+        status: status_code(s.status()),
+        dof: s.dof() as u32,
+        pose: pose_to_wire(&s.representative),
+        rotation,
+        translation,
+        locus: s.locus_kind.to_string(),
+        parameters: s
+            .params()
+            .into_iter()
+            .map(|p| wire::FreeParameter {
+                name: p.name.to_string(),
+                unit: p.unit.to_string(),
+                lower: p.ranges.iter().map(|r| r.0).collect(),
+                upper: p.ranges.iter().map(|r| r.1).collect(),
+            })
+            .collect(),
+        representative_parameters: s.representative_params.to_vec(),
+        residual: s.residual,
+        redundant: s.redundant.iter().map(|&i| i as u32).collect(),
+    }
+}

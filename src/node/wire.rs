@@ -1,0 +1,228 @@
+//! Wire types: serde mirrors of the ROS 2 messages the node speaks. Field
+//! order matches the `.msg` files exactly (CDR is positional); constants
+//! are not on the wire. Each mirror records its ROS type and fields so a
+//! test can compare it against `msg/` (see `tests/msg_mirrors.rs`).
+
+use ros2_client::Message;
+use serde::{Deserialize, Serialize};
+
+/// The ROS name and field list of a mirrored message.
+pub trait RosFields {
+    /// `package/Type`.
+    const ROS_TYPE: &'static str;
+    /// `(field name, ROS field type)` in wire order.
+    const FIELDS: &'static [(&'static str, &'static str)];
+}
+
+macro_rules! ros_message {
+    ($(#[$m:meta])* $name:ident = $ros:literal { $($(#[$fm:meta])* $field:ident : $ty:ty = $rty:literal),* $(,)? }) => {
+        $(#[$m])*
+        #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+        pub struct $name { $($(#[$fm])* #[doc = concat!("`", $rty, " ", stringify!($field), "`")] pub $field: $ty),* }
+        impl Message for $name {}
+        impl RosFields for $name {
+            const ROS_TYPE: &'static str = $ros;
+            const FIELDS: &'static [(&'static str, &'static str)] = &[$((stringify!($field), $rty)),*];
+        }
+    };
+}
+
+ros_message! {
+    /// `builtin_interfaces/Time`.
+    Time = "builtin_interfaces/Time" { sec: i32 = "int32", nanosec: u32 = "uint32" }
+}
+ros_message! {
+    /// `std_msgs/Header`.
+    Header = "std_msgs/Header" { stamp: Time = "builtin_interfaces/Time", frame_id: String = "string" }
+}
+ros_message! {
+    /// `geometry_msgs/Point` (metres).
+    Point = "geometry_msgs/Point" { x: f64 = "float64", y: f64 = "float64", z: f64 = "float64" }
+}
+ros_message! {
+    /// `geometry_msgs/Vector3`.
+    Vector3 = "geometry_msgs/Vector3" { x: f64 = "float64", y: f64 = "float64", z: f64 = "float64" }
+}
+ros_message! {
+    /// `geometry_msgs/Quaternion`.
+    Quaternion = "geometry_msgs/Quaternion" { x: f64 = "float64", y: f64 = "float64", z: f64 = "float64", w: f64 = "float64" }
+}
+ros_message! {
+    /// `geometry_msgs/Pose`.
+    Pose = "geometry_msgs/Pose" { position: Point = "geometry_msgs/Point", orientation: Quaternion = "geometry_msgs/Quaternion" }
+}
+ros_message! {
+    /// `geometry_msgs/PoseStamped`.
+    PoseStamped = "geometry_msgs/PoseStamped" { header: Header = "std_msgs/Header", pose: Pose = "geometry_msgs/Pose" }
+}
+ros_message! {
+    /// `geometry_msgs/Wrench` (N, N·m).
+    Wrench = "geometry_msgs/Wrench" { force: Vector3 = "geometry_msgs/Vector3", torque: Vector3 = "geometry_msgs/Vector3" }
+}
+ros_message! {
+    /// `geometry_msgs/WrenchStamped`.
+    WrenchStamped = "geometry_msgs/WrenchStamped" { header: Header = "std_msgs/Header", wrench: Wrench = "geometry_msgs/Wrench" }
+}
+ros_message! {
+    /// `pmf_msgs/Element`.
+    Element = "pmf_msgs/Element" {
+        id: String = "string",
+        object_id: String = "string",
+        kind: u8 = "uint8",
+        position: Point = "geometry_msgs/Point",
+        direction: Vector3 = "geometry_msgs/Vector3",
+    }
+}
+ros_message! {
+    /// `pmf_msgs/FixedObject`.
+    FixedObject = "pmf_msgs/FixedObject" { id: String = "string", pose: Pose = "geometry_msgs/Pose" }
+}
+ros_message! {
+    /// `pmf_msgs/Constraint`.
+    Constraint = "pmf_msgs/Constraint" {
+        relation: u8 = "uint8",
+        mobile_element: String = "string",
+        fixed_element: String = "string",
+        value: f64 = "float64",
+        sense: u8 = "uint8",
+        side: u8 = "uint8",
+    }
+}
+ros_message! {
+    /// `pmf_msgs/Task`.
+    Task = "pmf_msgs/Task" {
+        name: String = "string",
+        mobile_object: String = "string",
+        mobile_elements: Vec<Element> = "pmf_msgs/Element[]",
+        fixed_objects: Vec<FixedObject> = "pmf_msgs/FixedObject[]",
+        fixed_elements: Vec<Element> = "pmf_msgs/Element[]",
+        constraints: Vec<Constraint> = "pmf_msgs/Constraint[]",
+        has_reference: bool = "bool",
+        reference: Pose = "geometry_msgs/Pose",
+    }
+}
+ros_message! {
+    /// `pmf_msgs/FreeParameter`.
+    FreeParameter = "pmf_msgs/FreeParameter" {
+        name: String = "string",
+        unit: String = "string",
+        lower: Vec<f64> = "float64[]",
+        upper: Vec<f64> = "float64[]",
+    }
+}
+ros_message! {
+    /// `pmf_msgs/Solution`.
+    Solution = "pmf_msgs/Solution" {
+        status: u8 = "uint8",
+        dof: u32 = "uint32",
+        pose: Pose = "geometry_msgs/Pose",
+        rotation: String = "string",
+        translation: String = "string",
+        locus: String = "string",
+        parameters: Vec<FreeParameter> = "pmf_msgs/FreeParameter[]",
+        representative_parameters: Vec<f64> = "float64[]",
+        residual: f64 = "float64",
+        redundant: Vec<u32> = "uint32[]",
+    }
+}
+ros_message! {
+    /// `pmf_msgs/GuidanceStatus`.
+    GuidanceStatus = "pmf_msgs/GuidanceStatus" {
+        header: Header = "std_msgs/Header",
+        state: u8 = "uint8",
+        state_text: String = "string",
+        task_name: String = "string",
+        branch: u32 = "uint32",
+        dof: u32 = "uint32",
+        distance: f64 = "float64",
+        angle: f64 = "float64",
+        period_mean: f64 = "float64",
+        period_max: f64 = "float64",
+        overruns: u64 = "uint64",
+        ticks: u64 = "uint64",
+        dropped_inputs: u64 = "uint64",
+    }
+}
+ros_message! {
+    /// `pmf_msgs/Solve` request.
+    SolveRequest = "pmf_msgs/Solve_Request" { task: Task = "pmf_msgs/Task" }
+}
+ros_message! {
+    /// `pmf_msgs/Solve` response.
+    SolveResponse = "pmf_msgs/Solve_Response" {
+        code: u8 = "uint8",
+        message: String = "string",
+        status: u8 = "uint8",
+        complete: bool = "bool",
+        dof: u32 = "uint32",
+        solutions: Vec<Solution> = "pmf_msgs/Solution[]",
+        conflicting: Vec<u32> = "uint32[]",
+        diagnoses: Vec<String> = "string[]",
+    }
+}
+ros_message! {
+    /// `pmf_msgs/SetTask` request.
+    SetTaskRequest = "pmf_msgs/SetTask_Request" {
+        task: Task = "pmf_msgs/Task",
+        selection: u8 = "uint8",
+        branch_index: u32 = "uint32",
+    }
+}
+ros_message! {
+    /// `pmf_msgs/SetTask` response.
+    SetTaskResponse = "pmf_msgs/SetTask_Response" {
+        code: u8 = "uint8",
+        message: String = "string",
+        branch: u32 = "uint32",
+        solution_count: u32 = "uint32",
+        solution: Solution = "pmf_msgs/Solution",
+    }
+}
+ros_message! {
+    /// `std_srvs/Trigger` request (an empty message carries one byte).
+    TriggerRequest = "std_srvs/Trigger_Request" { structure_needs_at_least_one_member: u8 = "uint8" }
+}
+ros_message! {
+    /// `std_srvs/Trigger` response.
+    TriggerResponse = "std_srvs/Trigger_Response" { success: bool = "bool", message: String = "string" }
+}
+ros_message! {
+    /// `std_srvs/SetBool` request.
+    SetBoolRequest = "std_srvs/SetBool_Request" { data: bool = "bool" }
+}
+ros_message! {
+    /// `std_srvs/SetBool` response.
+    SetBoolResponse = "std_srvs/SetBool_Response" { success: bool = "bool", message: String = "string" }
+}
+ros_message! {
+    /// `diagnostic_msgs/KeyValue`.
+    KeyValue = "diagnostic_msgs/KeyValue" { key: String = "string", value: String = "string" }
+}
+ros_message! {
+    /// `diagnostic_msgs/DiagnosticStatus`.
+    DiagnosticStatus = "diagnostic_msgs/DiagnosticStatus" {
+        level: u8 = "byte",
+        name: String = "string",
+        message: String = "string",
+        hardware_id: String = "string",
+        values: Vec<KeyValue> = "diagnostic_msgs/KeyValue[]",
+    }
+}
+ros_message! {
+    /// `diagnostic_msgs/DiagnosticArray`.
+    DiagnosticArray = "diagnostic_msgs/DiagnosticArray" {
+        header: Header = "std_msgs/Header",
+        status: Vec<DiagnosticStatus> = "diagnostic_msgs/DiagnosticStatus[]",
+    }
+}
+
+/// Every mirror, for the field-order test: `(ROS type, fields)`.
+pub fn all_mirrors() -> Vec<(&'static str, &'static [(&'static str, &'static str)])> {
+    macro_rules! list { ($($t:ty),*) => { vec![$((<$t>::ROS_TYPE, <$t>::FIELDS)),*] } }
+    list!(
+        Time, Header, Point, Vector3, Quaternion, Pose, PoseStamped, Wrench, WrenchStamped, Element, FixedObject,
+        Constraint, Task, FreeParameter, Solution, GuidanceStatus, SolveRequest, SolveResponse, SetTaskRequest,
+        SetTaskResponse, TriggerRequest, TriggerResponse, SetBoolRequest, SetBoolResponse, KeyValue,
+        DiagnosticStatus, DiagnosticArray
+    )
+}
