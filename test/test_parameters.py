@@ -1,0 +1,39 @@
+"""Parameters: listed, read and validated through the standard parameter services."""
+import pytest
+from conftest import call
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
+
+EXPECTED = {"task_file", "loop_rate_hz", "stiffness_linear", "max_force", "master_timeout_s", "guidance_enabled"}
+
+
+@pytest.fixture(scope="module")
+def param_clients(ros, pmf_node):
+    c = {
+        "list": ros.create_client(ListParameters, "/pmf_node/list_parameters"),
+        "get": ros.create_client(GetParameters, "/pmf_node/get_parameters"),
+        "set": ros.create_client(SetParameters, "/pmf_node/set_parameters"),
+    }
+    for name, cl in c.items():
+        assert cl.wait_for_service(timeout_sec=20.0), f"{name}:\n{pmf_node.output()}"
+    return c
+
+
+def test_parameters_are_listed_and_read(ros, param_clients):
+    r = call(ros, param_clients["list"], ListParameters.Request())
+    assert EXPECTED <= set(r.result.names), r.result.names
+    g = call(ros, param_clients["get"], GetParameters.Request(names=["loop_rate_hz", "task_file", "max_force"]))
+    assert g.values[0].type == ParameterType.PARAMETER_DOUBLE and g.values[0].double_value == 1000.0
+    assert g.values[1].string_value == "config/tasks/painting.yaml"
+    assert g.values[2].double_value == 10.0
+
+
+def test_invalid_values_are_refused_with_the_parameter_named(ros, param_clients):
+    bad = Parameter(name="max_force", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=-1.0))
+    r = call(ros, param_clients["set"], SetParameters.Request(parameters=[bad]))
+    assert not r.results[0].successful and "max_force" in r.results[0].reason
+    good = Parameter(name="max_force", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=8.0))
+    r = call(ros, param_clients["set"], SetParameters.Request(parameters=[good]))
+    assert r.results[0].successful, r.results[0].reason
+    g = call(ros, param_clients["get"], GetParameters.Request(names=["max_force"]))
+    assert g.values[0].double_value == 8.0
