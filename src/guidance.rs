@@ -150,7 +150,10 @@ pub struct Output {
 
 /// The master pose mapped to the task frame (scaled translation).
 pub fn map_master(x: &Isometry3<f64>, p: &GuidanceParams) -> Isometry3<f64> {
-    let scaled = Isometry3::from_parts(Translation3::from(x.translation.vector * p.motion_scale), x.rotation);
+    let scaled = Isometry3::from_parts(
+        Translation3::from(x.translation.vector * p.motion_scale),
+        x.rotation,
+    );
     p.master_to_task * scaled
 }
 
@@ -166,7 +169,14 @@ fn saturate(v: Vector3<f64>, max: f64) -> Vector3<f64> {
 /// One guidance tick.
 pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
     let zero = Vector3::zeros();
-    let idle = |state, target| Output { state, target, force: zero, torque: zero, distance: 0.0, angle: 0.0 };
+    let idle = |state, target| Output {
+        state,
+        target,
+        force: zero,
+        torque: zero,
+        distance: 0.0,
+        angle: 0.0,
+    };
     if input.incompatible {
         mem.reset();
         return idle(State::Incompatible, None);
@@ -186,7 +196,11 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
     if input.age > p.master_timeout {
         // Stale: hold the target, ramp the last wrench down to zero.
         mem.stale_for += input.dt.max(0.0);
-        let k = if p.watchdog_ramp > 0.0 { (1.0 - mem.stale_for / p.watchdog_ramp).clamp(0.0, 1.0) } else { 0.0 };
+        let k = if p.watchdog_ramp > 0.0 {
+            (1.0 - mem.stale_for / p.watchdog_ramp).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         mem.last_error = None;
         return Output {
             state: State::StaleInput,
@@ -216,11 +230,24 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
         _ => (zero, zero),
     };
     mem.last_error = Some((e_t, e_r));
-    let f = saturate(e_t * p.stiffness_linear + de_t * p.damping_linear, p.max_force);
-    let t = saturate(e_r * p.stiffness_angular + de_r * p.damping_angular, p.max_torque);
+    let f = saturate(
+        e_t * p.stiffness_linear + de_t * p.damping_linear,
+        p.max_force,
+    );
+    let t = saturate(
+        e_r * p.stiffness_angular + de_r * p.damping_angular,
+        p.max_torque,
+    );
     // Into the master base frame.
     let back = p.master_to_task.rotation.inverse();
     let (force, torque) = (back * f, back * t);
     mem.last_wrench = (force, torque);
-    Output { state: State::Guiding, target: Some(target), force, torque, distance: e_t.norm(), angle: e_r.norm() }
+    Output {
+        state: State::Guiding,
+        target: Some(target),
+        force,
+        torque,
+        distance: e_t.norm(),
+        angle: e_r.norm(),
+    }
 }

@@ -23,8 +23,8 @@ pub use catalogue::{Constraint, Relation, Sense, Side};
 pub use geometry::{Element, ElementKind, Line, Plane};
 pub use solution::{Solution, Status};
 pub use solver::{solve, solve_with, Problem, SolveError, SolveOptions, SolveReport};
-pub mod report;
-pub mod task;
 pub mod guidance;
 #[cfg(feature = "node")]
 pub mod node;
+pub mod report;
+pub mod task;

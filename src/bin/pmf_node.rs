@@ -5,7 +5,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "pmf_node", version, about = "PMF relational positioning ROS 2 node")]
+#[command(
+    name = "pmf_node",
+    version,
+    about = "PMF relational positioning ROS 2 node"
+)]
 struct Cli {
     /// ROS parameters file (`pmf_node: ros__parameters: …`).
     #[arg(long, default_value = "config/pmf_node.yaml")]
@@ -24,10 +28,15 @@ fn main() -> ExitCode {
         print!("{}", pmf::node::params::markdown_table());
         return ExitCode::SUCCESS;
     }
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info,rustdds=warn,ros2_client=warn"))
-        .target(env_logger::Target::Stdout)
-        .init();
-    let opts = pmf::node::RunOptions { node_name: cli.name, params_file: Some(cli.params_file) };
+    env_logger::Builder::from_env(
+        env_logger::Env::default().default_filter_or("info,rustdds=warn,ros2_client=warn"),
+    )
+    .target(env_logger::Target::Stdout)
+    .init();
+    let opts = pmf::node::RunOptions {
+        node_name: cli.name,
+        params_file: Some(cli.params_file),
+    };
     match pmf::node::run(opts) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -8,7 +8,10 @@ use super::wire;
 use crate::catalogue::{Relation, Sense, Side};
 use crate::geometry::ElementKind;
 use crate::solution::{Solution, Status};
-use crate::task::{Compiled, ConstraintSpec, ElementSpec, ObjectSpec, PoseSpec, Task, TaskError, QUATERNION_NORM_TOL};
+use crate::task::{
+    Compiled, ConstraintSpec, ElementSpec, ObjectSpec, PoseSpec, Task, TaskError,
+    QUATERNION_NORM_TOL,
+};
 
 /// Most elements (mobile + fixed) one request may carry.
 pub const MAX_ELEMENTS: usize = 256;
@@ -48,26 +51,47 @@ fn finite3(field: &str, v: [f64; 3]) -> Result<[f64; 3], FieldError> {
 /// A wire pose as an isometry: finite, unit quaternion (within
 /// [`QUATERNION_NORM_TOL`]).
 pub fn pose_from_wire(field: &str, p: &wire::Pose) -> Result<Isometry3<f64>, FieldError> {
-    let t = finite3(&format!("{field}.position"), [p.position.x, p.position.y, p.position.z])?;
+    let t = finite3(
+        &format!("{field}.position"),
+        [p.position.x, p.position.y, p.position.z],
+    )?;
     let o = &p.orientation;
     let q = [o.x, o.y, o.z, o.w];
     if !q.iter().all(|x| x.is_finite()) {
-        return Err(err(format!("{field}.orientation"), format!("non-finite value {q:?}")));
+        return Err(err(
+            format!("{field}.orientation"),
+            format!("non-finite value {q:?}"),
+        ));
     }
     let quat = Quaternion::new(o.w, o.x, o.y, o.z);
     let n = quat.norm();
     if (n - 1.0).abs() > QUATERNION_NORM_TOL {
-        return Err(err(format!("{field}.orientation"), format!("quaternion norm {n} is not 1")));
+        return Err(err(
+            format!("{field}.orientation"),
+            format!("quaternion norm {n} is not 1"),
+        ));
     }
-    Ok(Isometry3::from_parts(Translation3::new(t[0], t[1], t[2]), UnitQuaternion::new_normalize(quat)))
+    Ok(Isometry3::from_parts(
+        Translation3::new(t[0], t[1], t[2]),
+        UnitQuaternion::new_normalize(quat),
+    ))
 }
 
 /// An isometry as a wire pose.
 pub fn pose_to_wire(x: &Isometry3<f64>) -> wire::Pose {
     let q = x.rotation.quaternion();
     wire::Pose {
-        position: wire::Point { x: x.translation.x, y: x.translation.y, z: x.translation.z },
-        orientation: wire::Quaternion { x: q.i, y: q.j, z: q.k, w: q.w },
+        position: wire::Point {
+            x: x.translation.x,
+            y: x.translation.y,
+            z: x.translation.z,
+        },
+        orientation: wire::Quaternion {
+            x: q.i,
+            y: q.j,
+            z: q.k,
+            w: q.w,
+        },
     }
 }
 
@@ -83,9 +107,17 @@ fn element(field: &str, e: &wire::Element) -> Result<ElementSpec, FieldError> {
         0 => ElementKind::Point,
         1 => ElementKind::Line,
         2 => ElementKind::Plane,
-        k => return Err(err(format!("{field}.kind"), format!("unknown kind {k} (0 point, 1 line, 2 plane)"))),
+        k => {
+            return Err(err(
+                format!("{field}.kind"),
+                format!("unknown kind {k} (0 point, 1 line, 2 plane)"),
+            ))
+        }
     };
-    let point = finite3(&format!("{field}.position"), [e.position.x, e.position.y, e.position.z])?;
+    let point = finite3(
+        &format!("{field}.position"),
+        [e.position.x, e.position.y, e.position.z],
+    )?;
     let d = [e.direction.x, e.direction.y, e.direction.z];
     let (direction, normal) = match kind {
         ElementKind::Point => (None, None),
@@ -93,7 +125,10 @@ fn element(field: &str, e: &wire::Element) -> Result<ElementSpec, FieldError> {
             let d = finite3(&format!("{field}.direction"), d)?;
             let n2: f64 = d.iter().map(|x| x * x).sum();
             if n2 < crate::tol::ZERO_NORM_SQ {
-                return Err(err(format!("{field}.direction"), "zero-length direction/normal"));
+                return Err(err(
+                    format!("{field}.direction"),
+                    "zero-length direction/normal",
+                ));
             }
             if kind == ElementKind::Line {
                 (Some(d), None)
@@ -102,7 +137,13 @@ fn element(field: &str, e: &wire::Element) -> Result<ElementSpec, FieldError> {
             }
         }
     };
-    Ok(ElementSpec { id: e.id.clone(), kind, point, direction, normal })
+    Ok(ElementSpec {
+        id: e.id.clone(),
+        kind,
+        point,
+        direction,
+        normal,
+    })
 }
 
 /// Converts and compiles a wire task. Every error names a field of the
@@ -110,15 +151,28 @@ fn element(field: &str, e: &wire::Element) -> Result<ElementSpec, FieldError> {
 pub fn task_from_wire(t: &wire::Task) -> Result<(Task, Compiled), FieldError> {
     let n_el = t.mobile_elements.len() + t.fixed_elements.len();
     if n_el > MAX_ELEMENTS {
-        return Err(err("task.fixed_elements", format!("{n_el} elements exceed the limit of {MAX_ELEMENTS}")));
+        return Err(err(
+            "task.fixed_elements",
+            format!("{n_el} elements exceed the limit of {MAX_ELEMENTS}"),
+        ));
     }
     if t.fixed_objects.len() > MAX_OBJECTS {
-        return Err(err("task.fixed_objects", format!("{} objects exceed the limit of {MAX_OBJECTS}", t.fixed_objects.len())));
+        return Err(err(
+            "task.fixed_objects",
+            format!(
+                "{} objects exceed the limit of {MAX_OBJECTS}",
+                t.fixed_objects.len()
+            ),
+        ));
     }
     if t.constraints.len() > crate::solver::MAX_CONSTRAINTS {
         return Err(err(
             "task.constraints",
-            format!("{} constraints exceed the limit of {}", t.constraints.len(), crate::solver::MAX_CONSTRAINTS),
+            format!(
+                "{} constraints exceed the limit of {}",
+                t.constraints.len(),
+                crate::solver::MAX_CONSTRAINTS
+            ),
         ));
     }
     if t.constraints.is_empty() {
@@ -129,7 +183,10 @@ pub fn task_from_wire(t: &wire::Task) -> Result<(Task, Compiled), FieldError> {
     for (i, e) in t.mobile_elements.iter().enumerate() {
         let f = format!("task.mobile_elements[{i}]");
         if !ids.insert(e.id.as_str()) {
-            return Err(err(format!("{f}.id"), format!("duplicate element id '{}'", e.id)));
+            return Err(err(
+                format!("{f}.id"),
+                format!("duplicate element id '{}'", e.id),
+            ));
         }
         mobile.push(element(&f, e)?);
     }
@@ -137,26 +194,46 @@ pub fn task_from_wire(t: &wire::Task) -> Result<(Task, Compiled), FieldError> {
     for (k, o) in t.fixed_objects.iter().enumerate() {
         let f = format!("task.fixed_objects[{k}]");
         if objects.iter().any(|x| x.name == o.id) {
-            return Err(err(format!("{f}.id"), format!("duplicate object id '{}'", o.id)));
+            return Err(err(
+                format!("{f}.id"),
+                format!("duplicate object id '{}'", o.id),
+            ));
         }
         let pose = pose_from_wire(&format!("{f}.pose"), &o.pose)?;
-        objects.push(ObjectSpec { name: o.id.clone(), pose: spec_pose(&pose), elements: vec![] });
+        objects.push(ObjectSpec {
+            name: o.id.clone(),
+            pose: spec_pose(&pose),
+            elements: vec![],
+        });
     }
     for (i, e) in t.fixed_elements.iter().enumerate() {
         let f = format!("task.fixed_elements[{i}]");
         if !ids.insert(e.id.as_str()) {
-            return Err(err(format!("{f}.id"), format!("duplicate element id '{}'", e.id)));
+            return Err(err(
+                format!("{f}.id"),
+                format!("duplicate element id '{}'", e.id),
+            ));
         }
         let spec = element(&f, e)?;
         let k = if e.object_id.is_empty() && objects.len() <= 1 {
             if objects.is_empty() {
-                objects.push(ObjectSpec { name: "world".into(), pose: PoseSpec::default(), elements: vec![] });
+                objects.push(ObjectSpec {
+                    name: "world".into(),
+                    pose: PoseSpec::default(),
+                    elements: vec![],
+                });
             }
             0
         } else {
-            objects.iter().position(|o| o.name == e.object_id).ok_or_else(|| {
-                err(format!("{f}.object_id"), format!("unknown fixed object '{}'", e.object_id))
-            })?
+            objects
+                .iter()
+                .position(|o| o.name == e.object_id)
+                .ok_or_else(|| {
+                    err(
+                        format!("{f}.object_id"),
+                        format!("unknown fixed object '{}'", e.object_id),
+                    )
+                })?
         };
         objects[k].elements.push(spec);
     }
@@ -169,13 +246,23 @@ pub fn task_from_wire(t: &wire::Task) -> Result<(Task, Compiled), FieldError> {
             2 => Relation::Parallel,
             3 => Relation::Perpendicular,
             4 => Relation::Angle,
-            r => return Err(err(format!("{f}.relation"), format!("unknown relation {r} (0..4)"))),
+            r => {
+                return Err(err(
+                    format!("{f}.relation"),
+                    format!("unknown relation {r} (0..4)"),
+                ))
+            }
         };
         let sense = match c.sense {
             0 => Sense::Either,
             1 => Sense::Aligned,
             2 => Sense::Opposed,
-            s => return Err(err(format!("{f}.sense"), format!("unknown sense {s} (0..2)"))),
+            s => {
+                return Err(err(
+                    format!("{f}.sense"),
+                    format!("unknown sense {s} (0..2)"),
+                ))
+            }
         };
         let side = match c.side {
             0 => Side::Either,
@@ -184,13 +271,22 @@ pub fn task_from_wire(t: &wire::Task) -> Result<(Task, Compiled), FieldError> {
             s => return Err(err(format!("{f}.side"), format!("unknown side {s} (0..2)"))),
         };
         if !mobile.iter().any(|e| e.id == c.mobile_element) {
-            return Err(err(format!("{f}.mobile_element"), format!("unknown mobile element id '{}'", c.mobile_element)));
+            return Err(err(
+                format!("{f}.mobile_element"),
+                format!("unknown mobile element id '{}'", c.mobile_element),
+            ));
         }
         if !t.fixed_elements.iter().any(|e| e.id == c.fixed_element) {
-            return Err(err(format!("{f}.fixed_element"), format!("unknown fixed element id '{}'", c.fixed_element)));
+            return Err(err(
+                format!("{f}.fixed_element"),
+                format!("unknown fixed element id '{}'", c.fixed_element),
+            ));
         }
         if !c.value.is_finite() {
-            return Err(err(format!("{f}.value"), format!("non-finite value {}", c.value)));
+            return Err(err(
+                format!("{f}.value"),
+                format!("non-finite value {}", c.value),
+            ));
         }
         constraints.push(ConstraintSpec {
             relation,
@@ -209,13 +305,22 @@ pub fn task_from_wire(t: &wire::Task) -> Result<(Task, Compiled), FieldError> {
     let task = Task {
         name: t.name.clone(),
         description: String::new(),
-        mobile: ObjectSpec { name: t.mobile_object.clone(), pose: PoseSpec::default(), elements: mobile },
+        mobile: ObjectSpec {
+            name: t.mobile_object.clone(),
+            pose: PoseSpec::default(),
+            elements: mobile,
+        },
         fixed: objects,
         constraints,
         reference,
     };
     let compiled = task.compile("request").map_err(|e| match e {
-        TaskError::Invalid { entry, field, message, .. } => {
+        TaskError::Invalid {
+            entry,
+            field,
+            message,
+            ..
+        } => {
             // Entries in constraint order map one to one.
             let path = if entry.starts_with("constraints[") {
                 format!("task.{entry}.{field}")

@@ -27,8 +27,13 @@ pub struct GuidanceIo {
 }
 
 fn now_stamp() -> wire::Time {
-    let d = SystemTime::now().duration_since(UNIX_EPOCH).unwrap_or_default();
-    wire::Time { sec: d.as_secs() as i32, nanosec: d.subsec_nanos() }
+    let d = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .unwrap_or_default();
+    wire::Time {
+        sec: d.as_secs() as i32,
+        nanosec: d.subsec_nanos(),
+    }
 }
 
 impl GuidanceIo {
@@ -36,24 +41,54 @@ impl GuidanceIo {
     pub fn create(node: &mut Node, values: &params::Values, sensor: bool) -> Result<Self, String> {
         let mk = |node: &mut Node, key: &str, pkg: &str, ty: &str, q: &ros2_client::QosProfile| {
             let name = params::str_of(values, key);
-            node.create_topic(&Name::parse(&name).map_err(|e| format!("{key} '{name}': {e:?}"))?, MessageTypeName::new(pkg, ty), q)
-                .map_err(|e| format!("{key}: {e:?}"))
+            node.create_topic(
+                &Name::parse(&name).map_err(|e| format!("{key} '{name}': {e:?}"))?,
+                MessageTypeName::new(pkg, ty),
+                q,
+            )
+            .map_err(|e| format!("{key}: {e:?}"))
         };
         let sq = stream_qos(sensor);
         let rq = reliable_qos();
-        let t_target = mk(node, "target_pose_topic", "geometry_msgs", "PoseStamped", &sq)?;
+        let t_target = mk(
+            node,
+            "target_pose_topic",
+            "geometry_msgs",
+            "PoseStamped",
+            &sq,
+        )?;
         let t_wrench = mk(node, "wrench_topic", "geometry_msgs", "WrenchStamped", &sq)?;
         let t_status = mk(node, "status_topic", "pmf_msgs", "GuidanceStatus", &rq)?;
-        let t_fixed = mk(node, "fixed_pose_topic", "geometry_msgs", "PoseStamped", &rq)?;
+        let t_fixed = mk(
+            node,
+            "fixed_pose_topic",
+            "geometry_msgs",
+            "PoseStamped",
+            &rq,
+        )?;
         let t_diag = node
-            .create_topic(&Name::parse("/diagnostics").map_err(|e| format!("{e:?}"))?, MessageTypeName::new("diagnostic_msgs", "DiagnosticArray"), &rq)
+            .create_topic(
+                &Name::parse("/diagnostics").map_err(|e| format!("{e:?}"))?,
+                MessageTypeName::new("diagnostic_msgs", "DiagnosticArray"),
+                &rq,
+            )
             .map_err(|e| format!("diagnostics: {e:?}"))?;
         Ok(GuidanceIo {
-            target: node.create_publisher(&t_target, Some(sq.clone())).map_err(|e| format!("target publisher: {e:?}"))?,
-            wrench: node.create_publisher(&t_wrench, Some(sq)).map_err(|e| format!("wrench publisher: {e:?}"))?,
-            status: node.create_publisher(&t_status, Some(rq.clone())).map_err(|e| format!("status publisher: {e:?}"))?,
-            diagnostics: node.create_publisher(&t_diag, Some(rq.clone())).map_err(|e| format!("diagnostics publisher: {e:?}"))?,
-            fixed_sub: node.create_subscription(&t_fixed, Some(rq)).map_err(|e| format!("fixed pose subscription: {e:?}"))?,
+            target: node
+                .create_publisher(&t_target, Some(sq.clone()))
+                .map_err(|e| format!("target publisher: {e:?}"))?,
+            wrench: node
+                .create_publisher(&t_wrench, Some(sq))
+                .map_err(|e| format!("wrench publisher: {e:?}"))?,
+            status: node
+                .create_publisher(&t_status, Some(rq.clone()))
+                .map_err(|e| format!("status publisher: {e:?}"))?,
+            diagnostics: node
+                .create_publisher(&t_diag, Some(rq.clone()))
+                .map_err(|e| format!("diagnostics publisher: {e:?}"))?,
+            fixed_sub: node
+                .create_subscription(&t_fixed, Some(rq))
+                .map_err(|e| format!("fixed pose subscription: {e:?}"))?,
             loop_rate: params::f64_of(values, "loop_rate_hz"),
             status_rate: params::f64_of(values, "status_rate_hz"),
             frame_id: params::str_of(values, "frame_id"),
@@ -62,7 +97,16 @@ impl GuidanceIo {
 
     /// Starts the fixed-pose task and the loop thread.
     pub fn start(self, shared: Arc<Mutex<Shared>>, log: Arc<Logger>, _node: Arc<Node>) {
-        let GuidanceIo { target, wrench, status, diagnostics, fixed_sub, loop_rate, status_rate, frame_id } = self;
+        let GuidanceIo {
+            target,
+            wrench,
+            status,
+            diagnostics,
+            fixed_sub,
+            loop_rate,
+            status_rate,
+            frame_id,
+        } = self;
         {
             let shared = shared.clone();
             let log = log.clone();
@@ -79,9 +123,20 @@ impl GuidanceIo {
                 }
             });
         }
-        let spawned = std::thread::Builder::new().name("pmf_guidance".into()).spawn(move || {
-            guidance_loop(&shared, &target, &wrench, &status, &diagnostics, loop_rate, status_rate, &frame_id)
-        });
+        let spawned = std::thread::Builder::new()
+            .name("pmf_guidance".into())
+            .spawn(move || {
+                guidance_loop(
+                    &shared,
+                    &target,
+                    &wrench,
+                    &status,
+                    &diagnostics,
+                    loop_rate,
+                    status_rate,
+                    &frame_id,
+                )
+            });
         if let Err(e) = spawned {
             log.warn(&format!("guidance loop thread not started: {e}"));
         }
@@ -90,7 +145,10 @@ impl GuidanceIo {
 
 /// Applies a fixed-object pose: re-solves the active task, keeping the
 /// branch nearest to the current target.
-pub fn move_fixed_object(shared: &Mutex<Shared>, msg: &wire::PoseStamped) -> Result<Option<String>, String> {
+pub fn move_fixed_object(
+    shared: &Mutex<Shared>,
+    msg: &wire::PoseStamped,
+) -> Result<Option<String>, String> {
     let object = msg.header.frame_id.clone();
     let pose = pose_from_wire("fixed_object_poses.pose", &msg.pose).map_err(|e| {
         lock(shared).dropped_inputs += 1;
@@ -98,21 +156,38 @@ pub fn move_fixed_object(shared: &Mutex<Shared>, msg: &wire::PoseStamped) -> Res
     })?;
     let snapshot = {
         let st = lock(shared);
-        let Some(a) = st.active.as_ref() else { return Ok(None) };
-        (a.task.clone(), a.report.solutions.get(a.branch).map(|s| s.representative), a.branch, a.generation)
+        let Some(a) = st.active.as_ref() else {
+            return Ok(None);
+        };
+        (
+            a.task.clone(),
+            a.report.solutions.get(a.branch).map(|s| s.representative),
+            a.branch,
+            a.generation,
+        )
     };
     let (mut task, previous, _branch, generation) = snapshot;
     let Some(k) = task.fixed.iter().position(|o| o.name == object) else {
         lock(shared).dropped_inputs += 1;
-        return Err(format!("fixed object pose for unknown object '{object}' (header.frame_id) ignored"));
+        return Err(format!(
+            "fixed object pose for unknown object '{object}' (header.frame_id) ignored"
+        ));
     };
     let new_pose = crate::task::PoseSpec::from_isometry(&pose);
     if task.fixed[k].pose == new_pose {
         return Ok(None);
     }
     task.fixed[k].pose = new_pose;
-    let compiled = task.compile("fixed pose update").map_err(|e| e.to_string())?;
-    let report = solve_with(&compiled.problem, &SolveOptions { reference: compiled.reference }).map_err(|e| e.to_string())?;
+    let compiled = task
+        .compile("fixed pose update")
+        .map_err(|e| e.to_string())?;
+    let report = solve_with(
+        &compiled.problem,
+        &SolveOptions {
+            reference: compiled.reference,
+        },
+    )
+    .map_err(|e| e.to_string())?;
     let mut st = lock(shared);
     // The task may have been replaced meanwhile.
     if st.active.as_ref().map(|a| a.generation) != Some(generation) {
@@ -122,13 +197,27 @@ pub fn move_fixed_object(shared: &Mutex<Shared>, msg: &wire::PoseStamped) -> Res
     let generation = st.generation;
     let msg = if report.solutions.is_empty() {
         st.inactive_reason = format!("after '{object}' moved the task is {}", report.status);
-        format!("fixed object '{object}' moved: task now {}; guidance stopped", report.status)
+        format!(
+            "fixed object '{object}' moved: task now {}; guidance stopped",
+            report.status
+        )
     } else {
         st.inactive_reason.clear();
-        format!("fixed object '{object}' moved: task re-solved, {} solution(s)", report.solutions.len())
+        format!(
+            "fixed object '{object}' moved: task re-solved, {} solution(s)",
+            report.solutions.len()
+        )
     };
-    let branch = previous.map(|p| super::nearest_branch(&report, &p)).unwrap_or(0);
-    st.active = Some(super::Active { task, compiled, report, branch, generation });
+    let branch = previous
+        .map(|p| super::nearest_branch(&report, &p))
+        .unwrap_or(0);
+    st.active = Some(super::Active {
+        task,
+        compiled,
+        report,
+        branch,
+        generation,
+    });
     Ok(Some(msg))
 }
 
@@ -197,36 +286,77 @@ fn guidance_loop(
                 }
             }
             let (master, age, stamp) = match &st.master {
-                Some((x, t, s)) => (Some(*x), woke.saturating_duration_since(*t).as_secs_f64(), s.clone()),
+                Some((x, t, s)) => (
+                    Some(*x),
+                    woke.saturating_duration_since(*t).as_secs_f64(),
+                    s.clone(),
+                ),
                 None => (None, f64::INFINITY, wire::Time::default()),
             };
             if master.is_some() {
                 last_stamp = stamp;
             }
-            (master, age, st.guidance_enabled, guidance_params(&st.params), st.inactive_reason.clone(), st.dropped_inputs)
+            (
+                master,
+                age,
+                st.guidance_enabled,
+                guidance_params(&st.params),
+                st.inactive_reason.clone(),
+                st.dropped_inputs,
+            )
         };
         let out = step(
-            &Input { master: master.as_ref(), age, subspace: subspace.as_ref(), incompatible, enabled, dt },
+            &Input {
+                master: master.as_ref(),
+                age,
+                subspace: subspace.as_ref(),
+                incompatible,
+                enabled,
+                dt,
+            },
             &gp,
             &mut mem,
         );
-        let header = wire::Header { stamp: last_stamp.clone(), frame_id: frame_id.to_string() };
+        let header = wire::Header {
+            stamp: last_stamp.clone(),
+            frame_id: frame_id.to_string(),
+        };
         if let (Some(t), State::Guiding | State::StaleInput) = (out.target, out.state) {
-            let _ = target_pub.publish(wire::PoseStamped { header: header.clone(), pose: pose_to_wire(&t) });
+            let _ = target_pub.publish(wire::PoseStamped {
+                header: header.clone(),
+                pose: pose_to_wire(&t),
+            });
         }
         if out.state != State::Idle || ticks % status_every == 0 {
-            let v = |x: nalgebra::Vector3<f64>| wire::Vector3 { x: x.x, y: x.y, z: x.z };
+            let v = |x: nalgebra::Vector3<f64>| wire::Vector3 {
+                x: x.x,
+                y: x.y,
+                z: x.z,
+            };
             let _ = wrench_pub.publish(wire::WrenchStamped {
-                header: wire::Header { stamp: last_stamp.clone(), frame_id: "master".into() },
-                wrench: wire::Wrench { force: v(out.force), torque: v(out.torque) },
+                header: wire::Header {
+                    stamp: last_stamp.clone(),
+                    frame_id: "master".into(),
+                },
+                wrench: wire::Wrench {
+                    force: v(out.force),
+                    torque: v(out.torque),
+                },
             });
         }
         if ticks % status_every == 0 {
             let mean = if n > 0 { sum / n as f64 } else { 0.0 };
-            let text = if reason.is_empty() || out.state == State::Guiding { out.state.text().to_string() } else { format!("{}: {reason}", out.state.text()) };
+            let text = if reason.is_empty() || out.state == State::Guiding {
+                out.state.text().to_string()
+            } else {
+                format!("{}: {reason}", out.state.text())
+            };
             let dof = subspace.as_ref().map(|s| s.dof() as u32).unwrap_or(0);
             let _ = status_pub.publish(wire::GuidanceStatus {
-                header: wire::Header { stamp: now_stamp(), frame_id: frame_id.to_string() },
+                header: wire::Header {
+                    stamp: now_stamp(),
+                    frame_id: frame_id.to_string(),
+                },
                 state: out.state.code(),
                 state_text: text.clone(),
                 task_name: task_name.clone(),
@@ -245,9 +375,15 @@ fn guidance_loop(
                 State::StaleInput => 1,
                 State::Incompatible => 2,
             };
-            let kv = |k: &str, v: String| wire::KeyValue { key: k.into(), value: v };
+            let kv = |k: &str, v: String| wire::KeyValue {
+                key: k.into(),
+                value: v,
+            };
             let _ = diag_pub.publish(wire::DiagnosticArray {
-                header: wire::Header { stamp: now_stamp(), frame_id: String::new() },
+                header: wire::Header {
+                    stamp: now_stamp(),
+                    frame_id: String::new(),
+                },
                 status: vec![wire::DiagnosticStatus {
                     level,
                     name: "pmf_node: guidance".into(),

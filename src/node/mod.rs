@@ -12,12 +12,12 @@ pub mod wire;
 
 use futures::StreamExt;
 use nalgebra::Isometry3;
-use ros2_client::{
-    rosout, Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue, QosProfile, ServiceMapping,
-    ServiceTypeName,
-};
-use ros2_client::ros2::LogLevel;
 use ros2_client::qos::{Durability, History, WhenFull};
+use ros2_client::ros2::LogLevel;
+use ros2_client::{
+    rosout, Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue,
+    QosProfile, ServiceMapping, ServiceTypeName,
+};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -98,7 +98,9 @@ pub fn lock(s: &Mutex<Shared>) -> std::sync::MutexGuard<'_, Shared> {
 
 /// Solves a wire task: the response of `solve`, and the compiled task and
 /// report when it converted.
-pub fn handle_solve(req: &wire::SolveRequest) -> (wire::SolveResponse, Option<(Task, Compiled, SolveReport)>) {
+pub fn handle_solve(
+    req: &wire::SolveRequest,
+) -> (wire::SolveResponse, Option<(Task, Compiled, SolveReport)>) {
     let (task, compiled) = match task_from_wire(&req.task) {
         Ok(x) => x,
         Err(e) => {
@@ -113,11 +115,20 @@ pub fn handle_solve(req: &wire::SolveRequest) -> (wire::SolveResponse, Option<(T
             )
         }
     };
-    let report = match solve_with(&compiled.problem, &SolveOptions { reference: compiled.reference }) {
+    let report = match solve_with(
+        &compiled.problem,
+        &SolveOptions {
+            reference: compiled.reference,
+        },
+    ) {
         Ok(r) => r,
         Err(e) => {
             return (
-                wire::SolveResponse { code: code::INVALID_REQUEST, message: format!("task: {e}"), ..Default::default() },
+                wire::SolveResponse {
+                    code: code::INVALID_REQUEST,
+                    message: format!("task: {e}"),
+                    ..Default::default()
+                },
                 None,
             )
         }
@@ -129,7 +140,10 @@ pub fn handle_solve(req: &wire::SolveRequest) -> (wire::SolveResponse, Option<(T
     };
     let describe = |i: &usize| {
         let c = &compiled.problem.constraints[*i];
-        format!("#{i} {} {}–{}", c.relation, compiled.mobile_ids[c.mobile], compiled.fixed_ids[c.fixed])
+        format!(
+            "#{i} {} {}–{}",
+            c.relation, compiled.mobile_ids[c.mobile], compiled.fixed_ids[c.fixed]
+        )
     };
     let message = match code {
         code::OK => format!(
@@ -137,13 +151,23 @@ pub fn handle_solve(req: &wire::SolveRequest) -> (wire::SolveResponse, Option<(T
             report.status,
             report.solutions.len(),
             report.dof(),
-            if report.complete { "" } else { "; some branches not decoupled" }
+            if report.complete {
+                ""
+            } else {
+                "; some branches not decoupled"
+            }
         ),
         code::INCOMPATIBLE => format!(
             "incompatible: conflicting constraints {}",
-            report.conflicting.iter().map(describe).collect::<Vec<_>>().join(", ")
+            report
+                .conflicting
+                .iter()
+                .map(describe)
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
-        _ => "not decoupled: the rewriting rules cannot separate rotation from translation".to_string(),
+        _ => "not decoupled: the rewriting rules cannot separate rotation from translation"
+            .to_string(),
     };
     let resp = wire::SolveResponse {
         code,
@@ -156,7 +180,12 @@ pub fn handle_solve(req: &wire::SolveRequest) -> (wire::SolveResponse, Option<(T
         diagnoses: report
             .diagnoses
             .iter()
-            .map(|d| format!("{}: constraints {:?}: {}", d.status, d.constraints, d.reason))
+            .map(|d| {
+                format!(
+                    "{}: constraints {:?}: {}",
+                    d.status, d.constraints, d.reason
+                )
+            })
             .collect(),
     };
     (resp, Some((task, compiled, report)))
@@ -177,8 +206,12 @@ pub mod selection {
 pub fn nearest_branch(report: &SolveReport, x: &Isometry3<f64>) -> usize {
     let mut best = (f64::INFINITY, 0);
     for (i, s) in report.solutions.iter().enumerate() {
-        let y = s.project(x, None).map(|(_, y)| y).unwrap_or(s.representative);
-        let d = (y.translation.vector - x.translation.vector).norm() + y.rotation.angle_to(&x.rotation);
+        let y = s
+            .project(x, None)
+            .map(|(_, y)| y)
+            .unwrap_or(s.representative);
+        let d =
+            (y.translation.vector - x.translation.vector).norm() + y.rotation.angle_to(&x.rotation);
         if d < best.0 {
             best = (d, i);
         }
@@ -189,18 +222,37 @@ pub fn nearest_branch(report: &SolveReport, x: &Isometry3<f64>) -> usize {
 /// Handles `set_task`: on success the task becomes active; an incompatible
 /// or undecided task stops guidance (never half-replaces the previous one);
 /// an invalid request leaves everything as it was.
-pub fn handle_set_task(shared: &Mutex<Shared>, req: &wire::SetTaskRequest) -> wire::SetTaskResponse {
-    let (sr, solved) = handle_solve(&wire::SolveRequest { task: req.task.clone() });
+pub fn handle_set_task(
+    shared: &Mutex<Shared>,
+    req: &wire::SetTaskRequest,
+) -> wire::SetTaskResponse {
+    let (sr, solved) = handle_solve(&wire::SolveRequest {
+        task: req.task.clone(),
+    });
     let Some((task, compiled, report)) = solved else {
-        return wire::SetTaskResponse { code: sr.code, message: sr.message, ..Default::default() };
+        return wire::SetTaskResponse {
+            code: sr.code,
+            message: sr.message,
+            ..Default::default()
+        };
     };
     let mut st = lock(shared);
     st.generation += 1;
     let generation = st.generation;
     if report.solutions.is_empty() {
         st.inactive_reason = sr.message.clone();
-        st.active = Some(Active { task, compiled, report, branch: 0, generation });
-        return wire::SetTaskResponse { code: sr.code, message: format!("guidance stopped: {}", sr.message), ..Default::default() };
+        st.active = Some(Active {
+            task,
+            compiled,
+            report,
+            branch: 0,
+            generation,
+        });
+        return wire::SetTaskResponse {
+            code: sr.code,
+            message: format!("guidance stopped: {}", sr.message),
+            ..Default::default()
+        };
     }
     let n = report.solutions.len();
     let branch = match req.selection {
@@ -209,7 +261,10 @@ pub fn handle_set_task(shared: &Mutex<Shared>, req: &wire::SetTaskRequest) -> wi
                 st.generation -= 1;
                 return wire::SetTaskResponse {
                     code: code::INVALID_REQUEST,
-                    message: format!("branch_index: {} out of range ({n} solutions)", req.branch_index),
+                    message: format!(
+                        "branch_index: {} out of range ({n} solutions)",
+                        req.branch_index
+                    ),
                     solution_count: n as u32,
                     ..Default::default()
                 };
@@ -249,11 +304,20 @@ pub fn handle_set_task(shared: &Mutex<Shared>, req: &wire::SetTaskRequest) -> wi
     };
     let solution = solution_to_wire(&report.solutions[branch]);
     let name = task.name.clone();
-    st.active = Some(Active { task, compiled, report, branch, generation });
+    st.active = Some(Active {
+        task,
+        compiled,
+        report,
+        branch,
+        generation,
+    });
     st.inactive_reason.clear();
     wire::SetTaskResponse {
         code: code::OK,
-        message: format!("task '{name}' active on branch {branch} of {n} ({} DOF)", solution.dof),
+        message: format!(
+            "task '{name}' active on branch {branch} of {n} ({} DOF)",
+            solution.dof
+        ),
         branch: branch as u32,
         solution_count: n as u32,
         solution,
@@ -292,7 +356,10 @@ pub fn domain_id() -> Result<u16, String> {
 
 /// True when `ROS_AUTOMATIC_DISCOVERY_RANGE` asks for loopback only.
 pub fn localhost_only() -> bool {
-    matches!(std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE").as_deref(), Ok("LOCALHOST") | Ok("OFF"))
+    matches!(
+        std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE").as_deref(),
+        Ok("LOCALHOST") | Ok("OFF")
+    )
 }
 
 fn reliable_qos() -> QosProfile {
@@ -350,7 +417,11 @@ fn load_task_file(shared: &Mutex<Shared>, path: &str) -> Result<String, String> 
     let wire_task = task_to_wire(&t).map_err(|e| format!("{path}: {e}"))?;
     let resp = handle_set_task(
         shared,
-        &wire::SetTaskRequest { task: wire_task, selection: selection::NEAREST_REFERENCE.min(if t.reference.is_some() { 1 } else { 0 }), branch_index: 0 },
+        &wire::SetTaskRequest {
+            task: wire_task,
+            selection: selection::NEAREST_REFERENCE.min(if t.reference.is_some() { 1 } else { 0 }),
+            branch_index: 0,
+        },
     );
     if resp.code == code::OK {
         Ok(format!("task_file {path}: {}", resp.message))
@@ -369,23 +440,41 @@ pub fn task_to_wire(t: &Task) -> Result<wire::Task, String> {
             crate::geometry::ElementKind::Line => 1,
             crate::geometry::ElementKind::Plane => 2,
         },
-        position: wire::Point { x: e.point[0], y: e.point[1], z: e.point[2] },
+        position: wire::Point {
+            x: e.point[0],
+            y: e.point[1],
+            z: e.point[2],
+        },
         direction: {
             let d = e.direction.or(e.normal).unwrap_or([0.0; 3]);
-            wire::Vector3 { x: d[0], y: d[1], z: d[2] }
+            wire::Vector3 {
+                x: d[0],
+                y: d[1],
+                z: d[2],
+            }
         },
     };
-    let pose = |p: &crate::task::PoseSpec| -> Result<wire::Pose, String> { Ok(convert::pose_to_wire(&p.to_isometry()?)) };
+    let pose = |p: &crate::task::PoseSpec| -> Result<wire::Pose, String> {
+        Ok(convert::pose_to_wire(&p.to_isometry()?))
+    };
     let mut fixed_objects = Vec::new();
     let mut fixed_elements = Vec::new();
     for o in &t.fixed {
-        fixed_objects.push(wire::FixedObject { id: o.name.clone(), pose: pose(&o.pose)? });
+        fixed_objects.push(wire::FixedObject {
+            id: o.name.clone(),
+            pose: pose(&o.pose)?,
+        });
         fixed_elements.extend(o.elements.iter().map(|e| el(e, &o.name)));
     }
     Ok(wire::Task {
         name: t.name.clone(),
         mobile_object: t.mobile.name.clone(),
-        mobile_elements: t.mobile.elements.iter().map(|e| el(e, &t.mobile.name)).collect(),
+        mobile_elements: t
+            .mobile
+            .elements
+            .iter()
+            .map(|e| el(e, &t.mobile.name))
+            .collect(),
         fixed_objects,
         fixed_elements,
         constraints: t
@@ -429,15 +518,22 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
     if localhost_only() {
         builder = builder.with_only_networks([std::net::IpAddr::from([127, 0, 0, 1])]);
     }
-    let dp = builder.build().map_err(|e| format!("DDS participant: {e:?}"))?;
-    let context = Context::from_domain_participant(dp).map_err(|e| format!("ROS context: {e:?}"))?;
-    let mut options = NodeOptions::new().enable_rosout(true).start_parameter_services(true);
+    let dp = builder
+        .build()
+        .map_err(|e| format!("DDS participant: {e:?}"))?;
+    let context =
+        Context::from_domain_participant(dp).map_err(|e| format!("ROS context: {e:?}"))?;
+    let mut options = NodeOptions::new()
+        .enable_rosout(true)
+        .start_parameter_services(true);
     for (name, value) in &values {
         options = options.declare_parameter(name, value.clone());
     }
     let set_shared = shared.clone();
     options = options
-        .parameter_validator(Box::new(|name: &str, value: &ParameterValue| params::validate(name, value)))
+        .parameter_validator(Box::new(|name: &str, value: &ParameterValue| {
+            params::validate(name, value)
+        }))
         .parameter_set_action(Box::new(move |name: &str, value: &ParameterValue| {
             let mut st = lock(&set_shared);
             st.params.insert(name.to_string(), value.clone());
@@ -447,8 +543,13 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
             Ok(())
         }));
     let node_name = NodeName::new("/", &opts.node_name).map_err(|e| format!("node name: {e:?}"))?;
-    let mut node = context.new_node(node_name, options).map_err(|e| format!("node: {e:?}"))?;
-    let private = |base: &str| Name::parse(&format!("/{}/{base}", opts.node_name)).map_err(|e| format!("name {base}: {e:?}"));
+    let mut node = context
+        .new_node(node_name, options)
+        .map_err(|e| format!("node: {e:?}"))?;
+    let private = |base: &str| {
+        Name::parse(&format!("/{}/{base}", opts.node_name))
+            .map_err(|e| format!("name {base}: {e:?}"))
+    };
     let srv_qos = reliable_qos();
     let solve_srv = node
         .create_server::<wire::SolveRequest, wire::SolveResponse>(
@@ -495,7 +596,13 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
         )
         .map_err(|e| format!("topic {name}: {e:?}"))
     };
-    let master_topic = topic(&mut node, &params::str_of(&values, "master_pose_topic"), "geometry_msgs", "PoseStamped", &stream_qos(sensor))?;
+    let master_topic = topic(
+        &mut node,
+        &params::str_of(&values, "master_pose_topic"),
+        "geometry_msgs",
+        "PoseStamped",
+        &stream_qos(sensor),
+    )?;
     let master_sub = node
         .create_subscription::<wire::PoseStamped>(&master_topic, Some(stream_qos(sensor)))
         .map_err(|e| format!("master subscription: {e:?}"))?;
@@ -531,7 +638,13 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
                     Ok((id, req)) => {
                         let t0 = Instant::now();
                         let (resp, _) = handle_solve(&req);
-                        log.info(&format!("solve '{}': code {} in {:.1} µs: {}", req.task.name, resp.code, t0.elapsed().as_secs_f64() * 1e6, resp.message));
+                        log.info(&format!(
+                            "solve '{}': code {} in {:.1} µs: {}",
+                            req.task.name,
+                            resp.code,
+                            t0.elapsed().as_secs_f64() * 1e6,
+                            resp.message
+                        ));
                         if let Err(e) = solve_srv.async_send_response(id, resp).await {
                             log.warn(&format!("solve: response not sent: {e:?}"));
                         }
@@ -551,7 +664,10 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
                 match r {
                     Ok((id, req)) => {
                         let resp = handle_set_task(&shared, &req);
-                        log.info(&format!("set_task '{}': code {}: {}", req.task.name, resp.code, resp.message));
+                        log.info(&format!(
+                            "set_task '{}': code {}: {}",
+                            req.task.name, resp.code, resp.message
+                        ));
                         if let Err(e) = set_srv.async_send_response(id, resp).await {
                             log.warn(&format!("set_task: response not sent: {e:?}"));
                         }
@@ -575,9 +691,22 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
                         st.inactive_reason = "task cleared".into();
                         st.active.take().is_some()
                     };
-                    let message = if had { "task cleared" } else { "no task was active" }.to_string();
+                    let message = if had {
+                        "task cleared"
+                    } else {
+                        "no task was active"
+                    }
+                    .to_string();
                     log.info(&format!("clear_task: {message}"));
-                    let _ = clear_srv.async_send_response(id, wire::TriggerResponse { success: true, message }).await;
+                    let _ = clear_srv
+                        .async_send_response(
+                            id,
+                            wire::TriggerResponse {
+                                success: true,
+                                message,
+                            },
+                        )
+                        .await;
                 }
             }
         });
@@ -592,10 +721,20 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
             while let Some(r) = s.next().await {
                 if let Ok((id, req)) = r {
                     lock(&shared).guidance_enabled = req.data;
-                    let _ = node.set_parameter("guidance_enabled", ParameterValue::Boolean(req.data));
-                    let message = format!("guidance {}", if req.data { "enabled" } else { "disabled" });
+                    let _ =
+                        node.set_parameter("guidance_enabled", ParameterValue::Boolean(req.data));
+                    let message =
+                        format!("guidance {}", if req.data { "enabled" } else { "disabled" });
                     log.info(&format!("enable_guidance: {message}"));
-                    let _ = enable_srv.async_send_response(id, wire::SetBoolResponse { success: true, message }).await;
+                    let _ = enable_srv
+                        .async_send_response(
+                            id,
+                            wire::SetBoolResponse {
+                                success: true,
+                                message,
+                            },
+                        )
+                        .await;
                 }
             }
         });
@@ -627,7 +766,8 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
     io.start(shared.clone(), log.clone(), node.clone());
 
     // Stop on SIGINT or SIGTERM.
-    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).map_err(|e| e.to_string())?;
+    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+        .map_err(|e| e.to_string())?;
     tokio::select! {
         _ = tokio::signal::ctrl_c() => log.info("SIGINT: shutting down"),
         _ = term.recv() => log.info("SIGTERM: shutting down"),

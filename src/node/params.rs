@@ -23,12 +23,34 @@ pub struct ParamDef {
     pub dynamic: bool,
 }
 
-fn d(name: &'static str, v: f64, unit: &'static str, lo: f64, hi: f64, dynamic: bool, doc: &'static str) -> ParamDef {
-    ParamDef { name, default: ParameterValue::Double(v), unit, range: Some((lo, hi)), doc, dynamic }
+fn d(
+    name: &'static str,
+    v: f64,
+    unit: &'static str,
+    lo: f64,
+    hi: f64,
+    dynamic: bool,
+    doc: &'static str,
+) -> ParamDef {
+    ParamDef {
+        name,
+        default: ParameterValue::Double(v),
+        unit,
+        range: Some((lo, hi)),
+        doc,
+        dynamic,
+    }
 }
 
 fn s(name: &'static str, v: &str, doc: &'static str) -> ParamDef {
-    ParamDef { name, default: ParameterValue::String(v.into()), unit: "", range: None, doc, dynamic: false }
+    ParamDef {
+        name,
+        default: ParameterValue::String(v.into()),
+        unit: "",
+        range: None,
+        doc,
+        dynamic: false,
+    }
 }
 
 /// Every parameter.
@@ -109,23 +131,39 @@ pub fn validate(name: &str, value: &ParameterValue) -> Result<(), String> {
         return Err(format!("unknown parameter '{name}'"));
     };
     let value = match (value, &def.default) {
-        (ParameterValue::Integer(i), ParameterValue::Double(_)) => ParameterValue::Double(*i as f64),
+        (ParameterValue::Integer(i), ParameterValue::Double(_)) => {
+            ParameterValue::Double(*i as f64)
+        }
         (v, _) => v.clone(),
     };
     if std::mem::discriminant(&value) != std::mem::discriminant(&def.default) {
-        return Err(format!("parameter '{name}' must be a {}, got a {}", kind_name(&def.default), kind_name(&value)));
+        return Err(format!(
+            "parameter '{name}' must be a {}, got a {}",
+            kind_name(&def.default),
+            kind_name(&value)
+        ));
     }
     match (&value, def.range) {
         (ParameterValue::Double(x), Some((lo, hi))) if !(x.is_finite() && *x >= lo && *x <= hi) => {
-            Err(format!("parameter '{name}' = {x} is out of range [{lo}, {hi}] {}", def.unit))
+            Err(format!(
+                "parameter '{name}' = {x} is out of range [{lo}, {hi}] {}",
+                def.unit
+            ))
         }
-        (ParameterValue::DoubleArray(v), Some((lo, _))) if v.len() != lo as usize || v.iter().any(|x| !x.is_finite()) => {
-            Err(format!("parameter '{name}' must be {} finite numbers, got {v:?}", lo as usize))
+        (ParameterValue::DoubleArray(v), Some((lo, _)))
+            if v.len() != lo as usize || v.iter().any(|x| !x.is_finite()) =>
+        {
+            Err(format!(
+                "parameter '{name}' must be {} finite numbers, got {v:?}",
+                lo as usize
+            ))
         }
         (ParameterValue::DoubleArray(v), Some(_)) => {
             let n = (v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6]).sqrt();
             if (n - 1.0).abs() > crate::task::QUATERNION_NORM_TOL {
-                Err(format!("parameter '{name}': quaternion (elements 3..7) has norm {n}, not 1"))
+                Err(format!(
+                    "parameter '{name}': quaternion (elements 3..7) has norm {n}, not 1"
+                ))
             } else {
                 Ok(())
             }
@@ -139,7 +177,10 @@ pub type Values = BTreeMap<String, ParameterValue>;
 
 /// The defaults.
 pub fn defaults() -> Values {
-    definitions().into_iter().map(|d| (d.name.to_string(), d.default)).collect()
+    definitions()
+        .into_iter()
+        .map(|d| (d.name.to_string(), d.default))
+        .collect()
 }
 
 fn from_yaml(v: &serde_yaml::Value) -> Option<ParameterValue> {
@@ -149,7 +190,9 @@ fn from_yaml(v: &serde_yaml::Value) -> Option<ParameterValue> {
         Y::Number(n) if n.is_i64() => ParameterValue::Integer(n.as_i64()?),
         Y::Number(n) => ParameterValue::Double(n.as_f64()?),
         Y::String(s) => ParameterValue::String(s.clone()),
-        Y::Sequence(seq) => ParameterValue::DoubleArray(seq.iter().map(|x| x.as_f64()).collect::<Option<Vec<_>>>()?),
+        Y::Sequence(seq) => {
+            ParameterValue::DoubleArray(seq.iter().map(|x| x.as_f64()).collect::<Option<Vec<_>>>()?)
+        }
         _ => return None,
     })
 }
@@ -158,21 +201,38 @@ fn from_yaml(v: &serde_yaml::Value) -> Option<ParameterValue> {
 /// defaults, validating each value.
 pub fn load(path: &std::path::Path, node_name: &str) -> Result<Values, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let doc: serde_yaml::Value = serde_yaml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let doc: serde_yaml::Value =
+        serde_yaml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
     let section = doc
         .get(node_name)
         .or_else(|| doc.get(format!("/{node_name}")))
         .or_else(|| doc.get("/**"))
         .and_then(|n| n.get("ros__parameters"))
-        .ok_or_else(|| format!("{}: no '{node_name}: ros__parameters:' section", path.display()))?;
-    let map = section.as_mapping().ok_or_else(|| format!("{}: ros__parameters is not a mapping", path.display()))?;
+        .ok_or_else(|| {
+            format!(
+                "{}: no '{node_name}: ros__parameters:' section",
+                path.display()
+            )
+        })?;
+    let map = section
+        .as_mapping()
+        .ok_or_else(|| format!("{}: ros__parameters is not a mapping", path.display()))?;
     let mut values = defaults();
     for (k, v) in map {
-        let name = k.as_str().ok_or_else(|| format!("{}: parameter name is not a string", path.display()))?;
-        let pv = from_yaml(v).ok_or_else(|| format!("{}: parameter '{name}' has an unsupported value", path.display()))?;
+        let name = k
+            .as_str()
+            .ok_or_else(|| format!("{}: parameter name is not a string", path.display()))?;
+        let pv = from_yaml(v).ok_or_else(|| {
+            format!(
+                "{}: parameter '{name}' has an unsupported value",
+                path.display()
+            )
+        })?;
         validate(name, &pv).map_err(|e| format!("{}: {e}", path.display()))?;
         let pv = match (&pv, values.get(name)) {
-            (ParameterValue::Integer(i), Some(ParameterValue::Double(_))) => ParameterValue::Double(*i as f64),
+            (ParameterValue::Integer(i), Some(ParameterValue::Double(_))) => {
+                ParameterValue::Double(*i as f64)
+            }
             _ => pv,
         };
         values.insert(name.to_string(), pv);
@@ -182,7 +242,9 @@ pub fn load(path: &std::path::Path, node_name: &str) -> Result<Values, String> {
 
 /// A markdown table of every parameter, for the README.
 pub fn markdown_table() -> String {
-    let mut o = String::from("| parameter | type | default | unit | range | meaning |\n|---|---|---|---|---|---|\n");
+    let mut o = String::from(
+        "| parameter | type | default | unit | range | meaning |\n|---|---|---|---|---|---|\n",
+    );
     for d in definitions() {
         let default = match &d.default {
             ParameterValue::Double(x) => format!("{x}"),
@@ -238,7 +300,9 @@ pub fn pose_of(v: &Values, name: &str) -> nalgebra::Isometry3<f64> {
     match v.get(name) {
         Some(ParameterValue::DoubleArray(a)) if a.len() == 7 => nalgebra::Isometry3::from_parts(
             nalgebra::Translation3::new(a[0], a[1], a[2]),
-            nalgebra::UnitQuaternion::new_normalize(nalgebra::Quaternion::new(a[6], a[3], a[4], a[5])),
+            nalgebra::UnitQuaternion::new_normalize(nalgebra::Quaternion::new(
+                a[6], a[3], a[4], a[5],
+            )),
         ),
         _ => nalgebra::Isometry3::identity(),
     }

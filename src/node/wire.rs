@@ -220,9 +220,32 @@ ros_message! {
 pub fn all_mirrors() -> Vec<(&'static str, &'static [(&'static str, &'static str)])> {
     macro_rules! list { ($($t:ty),*) => { vec![$((<$t>::ROS_TYPE, <$t>::FIELDS)),*] } }
     list!(
-        Time, Header, Point, Vector3, Quaternion, Pose, PoseStamped, Wrench, WrenchStamped, Element, FixedObject,
-        Constraint, Task, FreeParameter, Solution, GuidanceStatus, SolveRequest, SolveResponse, SetTaskRequest,
-        SetTaskResponse, TriggerRequest, TriggerResponse, SetBoolRequest, SetBoolResponse, KeyValue,
-        DiagnosticStatus, DiagnosticArray
+        Time,
+        Header,
+        Point,
+        Vector3,
+        Quaternion,
+        Pose,
+        PoseStamped,
+        Wrench,
+        WrenchStamped,
+        Element,
+        FixedObject,
+        Constraint,
+        Task,
+        FreeParameter,
+        Solution,
+        GuidanceStatus,
+        SolveRequest,
+        SolveResponse,
+        SetTaskRequest,
+        SetTaskResponse,
+        TriggerRequest,
+        TriggerResponse,
+        SetBoolRequest,
+        SetBoolResponse,
+        KeyValue,
+        DiagnosticStatus,
+        DiagnosticArray
     )
 }
