@@ -262,9 +262,25 @@ impl RotFamily {
                     }
                 }
                 if let Some(&h) = hint.and_then(|h| h.first()) {
-                    let s = score(h);
-                    if s >= best.0 {
-                        best = (s, h, best.2.min(0.05), best.3);
+                    // Warm start: track the local optimum from the previous
+                    // parameter (continuous, no jump to another local
+                    // optimum), within the interval that holds it.
+                    if let Some(&(lo, hi)) = intervals.iter().find(|(lo, hi)| *lo - 1e-9 <= h && h <= *hi + 1e-9) {
+                        // At an interval end the discriminant may round below
+                        // zero: step inside.
+                        let mut h = h.clamp(lo, hi);
+                        let mut inset = 1e-12;
+                        while !score(h).is_finite() && inset < 1e-4 {
+                            h = h.clamp(lo + inset, hi - inset);
+                            inset *= 10.0;
+                        }
+                        if score(h).is_finite() {
+                            let (lo, hi) = if full { (f64::NEG_INFINITY, f64::INFINITY) } else { (lo, hi) };
+                            let phi = refine_max(&score, h, 0.2, lo, hi);
+                            let r = self.two_angle_at(phi)?;
+                            p.push(phi);
+                            return Some((p, r));
+                        }
                     }
                 }
                 if !best.0.is_finite() {
