@@ -6,7 +6,8 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
-step() { printf '\n== setup: %s\n' "$*"; }
+T0=$(date +%s)
+step() { printf '\n== setup: %s  (t = %ss)\n' "$*" "$(( $(date +%s) - T0 ))"; }
 hash_of() { cat "$@" | sha256sum | cut -d' ' -f1; }
 
 PY="${PMF_PYTHON:-python3}"
@@ -57,4 +58,4 @@ fi
 step "cargo build --release"
 cargo build --release --locked --bins 2>&1 | tail -3
 echo
-echo "setup done"
+echo "setup done in $(( $(date +%s) - T0 )) s"

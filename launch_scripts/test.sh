@@ -7,7 +7,7 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 start=$(date +%s)
 bash launch_scripts/setup.sh
-step() { printf '\n== test: %s\n' "$*"; }
+step() { printf '\n== test: %s  (t = %ss)\n' "$*" "$(( $(date +%s) - start ))"; }
 step "cargo fmt --check"
 cargo fmt --all -- --check
 step "cargo clippy --all-targets -- -D warnings"

@@ -112,6 +112,10 @@ pub struct Input<'a> {
     pub enabled: bool,
     /// Time since the previous tick (s).
     pub dt: f64,
+    /// Time of the master sample (s, any fixed origin: its header stamp,
+    /// or its arrival). The error rate is taken between samples, not
+    /// between ticks, so irregular arrival does not spike the damping.
+    pub sample_time: f64,
 }
 
 /// What the step remembers between ticks (warm start, ramp, last outputs).
@@ -119,7 +123,8 @@ pub struct Input<'a> {
 pub struct Memory {
     hint: Option<Params>,
     last_target: Option<Isometry3<f64>>,
-    last_error: Option<(Vector3<f64>, Vector3<f64>)>,
+    last_error: Option<(Vector3<f64>, Vector3<f64>, f64)>,
+    last_rate: (Vector3<f64>, Vector3<f64>),
     last_wrench: (Vector3<f64>, Vector3<f64>),
     stale_for: f64,
 }
@@ -147,6 +152,9 @@ pub struct Output {
     /// Rotational distance (rad).
     pub angle: f64,
 }
+
+/// Samples closer than this (s) are not differentiated.
+pub const MIN_SAMPLE_INTERVAL: f64 = 1e-4;
 
 /// The master pose mapped to the task frame (scaled translation).
 pub fn map_master(x: &Isometry3<f64>, p: &GuidanceParams) -> Isometry3<f64> {
@@ -187,6 +195,7 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
     };
     if !input.enabled {
         mem.last_error = None;
+        mem.last_rate = (zero, zero);
         mem.last_wrench = (zero, zero);
         return idle(State::Disabled, mem.last_target);
     }
@@ -202,6 +211,7 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
             0.0
         };
         mem.last_error = None;
+        mem.last_rate = (zero, zero);
         return Output {
             state: State::StaleInput,
             target: mem.last_target,
@@ -226,10 +236,22 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
     let e_t = target.translation.vector - tool.translation.vector;
     let e_r = (target.rotation * tool.rotation.inverse()).scaled_axis();
     let (de_t, de_r) = match mem.last_error {
-        Some((lt, lr)) if input.dt > 0.0 => ((e_t - lt) / input.dt, (e_r - lr) / input.dt),
-        _ => (zero, zero),
+        // A new sample: rate over the time between samples.
+        Some((lt, lr, ls)) if input.sample_time > ls + MIN_SAMPLE_INTERVAL => {
+            let h = input.sample_time - ls;
+            ((e_t - lt) / h, (e_r - lr) / h)
+        }
+        // The same sample again (or one too close): keep the last rate.
+        Some((_, _, _)) => mem.last_rate,
+        None => (zero, zero),
     };
-    mem.last_error = Some((e_t, e_r));
+    if mem
+        .last_error
+        .is_none_or(|(_, _, ls)| input.sample_time > ls + MIN_SAMPLE_INTERVAL)
+    {
+        mem.last_error = Some((e_t, e_r, input.sample_time));
+    }
+    mem.last_rate = (de_t, de_r);
     let f = saturate(
         e_t * p.stiffness_linear + de_t * p.damping_linear,
         p.max_force,

@@ -265,7 +265,10 @@ impl RotFamily {
                     // Warm start: track the local optimum from the previous
                     // parameter (continuous, no jump to another local
                     // optimum), within the interval that holds it.
-                    if let Some(&(lo, hi)) = intervals.iter().find(|(lo, hi)| *lo - 1e-9 <= h && h <= *hi + 1e-9) {
+                    if let Some(&(lo, hi)) = intervals
+                        .iter()
+                        .find(|(lo, hi)| *lo - 1e-9 <= h && h <= *hi + 1e-9)
+                    {
                         // At an interval end the discriminant may round below
                         // zero: step inside.
                         let mut h = h.clamp(lo, hi);
@@ -275,7 +278,11 @@ impl RotFamily {
                             inset *= 10.0;
                         }
                         if score(h).is_finite() {
-                            let (lo, hi) = if full { (f64::NEG_INFINITY, f64::INFINITY) } else { (lo, hi) };
+                            let (lo, hi) = if full {
+                                (f64::NEG_INFINITY, f64::INFINITY)
+                            } else {
+                                (lo, hi)
+                            };
                             let phi = refine_max(&score, h, 0.2, lo, hi);
                             let r = self.two_angle_at(phi)?;
                             p.push(phi);

@@ -8,16 +8,31 @@ use pmf::Solution;
 
 fn painting() -> Solution {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("config/tasks/painting.yaml");
-    let p = Task::load(&path).unwrap().compile("painting").unwrap().problem;
+    let p = Task::load(&path)
+        .unwrap()
+        .compile("painting")
+        .unwrap()
+        .problem;
     solve(&p).unwrap().solutions.remove(0)
 }
 
 fn input<'a>(m: &'a Isometry3<f64>, s: &'a Solution) -> Input<'a> {
-    Input { master: Some(m), age: 0.0, subspace: Some(s), incompatible: false, enabled: true, dt: 0.001 }
+    Input {
+        master: Some(m),
+        age: 0.0,
+        subspace: Some(s),
+        incompatible: false,
+        enabled: true,
+        dt: 0.001,
+        sample_time: 0.0,
+    }
 }
 
 fn master(x: f64, y: f64, z: f64, r: f64, p: f64, yaw: f64) -> Isometry3<f64> {
-    Isometry3::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_euler_angles(r, p, yaw))
+    Isometry3::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_euler_angles(r, p, yaw),
+    )
 }
 
 #[test]
@@ -32,33 +47,66 @@ fn off_plane_tilted_master_projects_onto_the_painting_subspace() {
     let out = step(&input(&m, &s), &gp, &mut mem);
     assert_eq!(out.state, State::Guiding);
     let t = out.target.unwrap();
-    assert!((t.translation.x - 0.8).abs() < 1e-12, "at p = 0.2 m from the wall");
-    assert!((t.translation.y - 0.3).abs() < 1e-12 && (t.translation.z - 0.4).abs() < 1e-12, "in-plane position kept");
+    assert!(
+        (t.translation.x - 0.8).abs() < 1e-12,
+        "at p = 0.2 m from the wall"
+    );
+    assert!(
+        (t.translation.y - 0.3).abs() < 1e-12 && (t.translation.z - 0.4).abs() < 1e-12,
+        "in-plane position kept"
+    );
     let nozzle = t.rotation * Vector3::z();
-    assert!((nozzle - Vector3::x()).norm() < 1e-12, "nozzle normal to the wall");
+    assert!(
+        (nozzle - Vector3::x()).norm() < 1e-12,
+        "nozzle normal to the wall"
+    );
     // Rotation about the wall normal kept: the target is the master turned
     // by the least rotation that brings the nozzle normal to the wall (no
     // added twist about the nozzle).
-    let swing = UnitQuaternion::rotation_between(&(m.rotation * Vector3::z()), &Vector3::x()).unwrap();
-    assert!((t.rotation.to_rotation_matrix().matrix() - (swing * m.rotation).to_rotation_matrix().matrix()).norm() < 1e-9);
+    let swing =
+        UnitQuaternion::rotation_between(&(m.rotation * Vector3::z()), &Vector3::x()).unwrap();
+    assert!(
+        (t.rotation.to_rotation_matrix().matrix()
+            - (swing * m.rotation).to_rotation_matrix().matrix())
+        .norm()
+            < 1e-9
+    );
     // Spring toward the subspace with the configured stiffness (first tick:
     // no damping term), in the master frame (identity mapping here).
     let e = t.translation.vector - m.translation.vector;
-    assert!((out.force - e * gp.stiffness_linear).norm() < 1e-9 || out.force.norm() <= gp.max_force + 1e-12);
-    assert!(out.force.dot(&Vector3::x()) > 0.0, "pulls toward the wall plane");
+    assert!(
+        (out.force - e * gp.stiffness_linear).norm() < 1e-9
+            || out.force.norm() <= gp.max_force + 1e-12
+    );
+    assert!(
+        out.force.dot(&Vector3::x()) > 0.0,
+        "pulls toward the wall plane"
+    );
     assert!(out.force.norm() <= gp.max_force + 1e-12 && out.torque.norm() <= gp.max_torque + 1e-12);
 }
 
 #[test]
 fn wrench_is_the_spring_below_saturation_and_saturates_above() {
     let s = painting();
-    let gp = GuidanceParams { max_force: 1e6, max_torque: 1e6, ..Default::default() };
+    let gp = GuidanceParams {
+        max_force: 1e6,
+        max_torque: 1e6,
+        ..Default::default()
+    };
     let mut mem = Memory::default();
     let m = master(0.79, 0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_2, 0.0);
     let out = step(&input(&m, &s), &gp, &mut mem);
-    assert!((out.force - Vector3::new(0.01 * gp.stiffness_linear, 0.0, 0.0)).norm() < 1e-9, "{:?}", out.force);
+    assert!(
+        (out.force - Vector3::new(0.01 * gp.stiffness_linear, 0.0, 0.0)).norm() < 1e-9,
+        "{:?}",
+        out.force
+    );
     assert!(out.torque.norm() < 1e-9);
-    let tight = GuidanceParams { max_force: 0.5, max_torque: 0.1, ..Default::default() };
+    let tight = GuidanceParams {
+        max_force: 0.5,
+        max_torque: 0.1,
+        ..Default::default()
+    };
     let mut mem = Memory::default();
     let far = master(0.2, 0.0, 0.0, 0.7, 0.3, 0.2);
     let out = step(&input(&far, &s), &tight, &mut mem);
@@ -68,22 +116,48 @@ fn wrench_is_the_spring_below_saturation_and_saturates_above() {
 #[test]
 fn damping_acts_on_the_error_rate_only() {
     let s = painting();
-    let gp = GuidanceParams { stiffness_linear: 0.0, damping_linear: 10.0, max_force: 1e6, ..Default::default() };
+    let gp = GuidanceParams {
+        stiffness_linear: 0.0,
+        damping_linear: 10.0,
+        max_force: 1e6,
+        ..Default::default()
+    };
     let mut mem = Memory::default();
     let q = std::f64::consts::FRAC_PI_2;
+    let at = |m: &Isometry3<f64>, t: f64, mem: &mut Memory| {
+        step(
+            &Input {
+                sample_time: t,
+                ..input(m, &s)
+            },
+            &gp,
+            mem,
+        )
+    };
     // Moving along the plane: no error change, no damping force.
-    step(&input(&master(0.8, 0.0, 0.0, 0.0, q, 0.0), &s), &gp, &mut mem);
-    let out = step(&input(&master(0.8, 0.01, 0.0, 0.0, q, 0.0), &s), &gp, &mut mem);
+    at(&master(0.8, 0.0, 0.0, 0.0, q, 0.0), 0.0, &mut mem);
+    let out = at(&master(0.8, 0.01, 0.0, 0.0, q, 0.0), 0.001, &mut mem);
     assert!(out.force.norm() < 1e-9);
     // Moving away from the plane at 1 m/s: damping pulls back with 10 N.
-    let out = step(&input(&master(0.799, 0.01, 0.0, 0.0, q, 0.0), &s), &gp, &mut mem);
+    let away = master(0.799, 0.01, 0.0, 0.0, q, 0.0);
+    let out = at(&away, 0.002, &mut mem);
+    assert!((out.force.x - 10.0).abs() < 1e-6, "{:?}", out.force);
+    // The same sample on the next tick keeps the rate (no spike, no drop).
+    let out = at(&away, 0.002, &mut mem);
+    assert!((out.force.x - 10.0).abs() < 1e-6, "{:?}", out.force);
+    // A late sample: the rate is over the 5 ms between samples, not 1 ms.
+    let out = at(&master(0.794, 0.01, 0.0, 0.0, q, 0.0), 0.007, &mut mem);
     assert!((out.force.x - 10.0).abs() < 1e-6, "{:?}", out.force);
 }
 
 #[test]
 fn watchdog_ramps_the_wrench_to_zero_and_holds_the_target() {
     let s = painting();
-    let gp = GuidanceParams { master_timeout: 0.1, watchdog_ramp: 0.2, ..Default::default() };
+    let gp = GuidanceParams {
+        master_timeout: 0.1,
+        watchdog_ramp: 0.2,
+        ..Default::default()
+    };
     let mut mem = Memory::default();
     let m = master(0.78, 0.1, 0.0, 0.0, std::f64::consts::FRAC_PI_2, 0.0);
     let live = step(&input(&m, &s), &gp, &mut mem);
@@ -91,7 +165,10 @@ fn watchdog_ramps_the_wrench_to_zero_and_holds_the_target() {
     assert!(f0 > 0.0);
     let mut last = f0;
     for k in 1..=250 {
-        let inp = Input { age: 0.1 + 0.001 * k as f64, ..input(&m, &s) };
+        let inp = Input {
+            age: 0.1 + 0.001 * k as f64,
+            ..input(&m, &s)
+        };
         let out = step(&inp, &gp, &mut mem);
         assert_eq!(out.state, State::StaleInput);
         assert_eq!(out.target, live.target, "target held");
@@ -112,13 +189,37 @@ fn disabled_idle_and_incompatible_give_zero_wrench() {
     let gp = GuidanceParams::default();
     let mut mem = Memory::default();
     let m = master(0.5, 0.0, 0.0, 0.3, 0.2, 0.1);
-    let off = step(&Input { enabled: false, ..input(&m, &s) }, &gp, &mut mem);
+    let off = step(
+        &Input {
+            enabled: false,
+            ..input(&m, &s)
+        },
+        &gp,
+        &mut mem,
+    );
     assert_eq!(off.state, State::Disabled);
-    assert_eq!((off.force, off.torque), (Vector3::zeros(), Vector3::zeros()));
-    let idle = step(&Input { subspace: None, ..input(&m, &s) }, &gp, &mut mem);
+    assert_eq!(
+        (off.force, off.torque),
+        (Vector3::zeros(), Vector3::zeros())
+    );
+    let idle = step(
+        &Input {
+            subspace: None,
+            ..input(&m, &s)
+        },
+        &gp,
+        &mut mem,
+    );
     assert_eq!(idle.state, State::Idle);
     assert_eq!(idle.force, Vector3::zeros());
-    let inc = step(&Input { incompatible: true, ..input(&m, &s) }, &gp, &mut mem);
+    let inc = step(
+        &Input {
+            incompatible: true,
+            ..input(&m, &s)
+        },
+        &gp,
+        &mut mem,
+    );
     assert_eq!(inc.state, State::Incompatible);
     assert_eq!(inc.force, Vector3::zeros());
 }
@@ -135,10 +236,15 @@ fn sweep_is_continuous(s: &Solution, path: impl Fn(f64) -> Isometry3<f64>, bound
         let out = step(&input(&m, s), &gp, &mut mem);
         let t = out.target.expect("a target on every tick");
         if let Some(p) = prev {
-            let d = (t.translation.vector - p.translation.vector).norm() + t.rotation.angle_to(&p.rotation);
+            let d = (t.translation.vector - p.translation.vector).norm()
+                + t.rotation.angle_to(&p.rotation);
             if d > bound {
                 if jumps < 3 {
-                    println!("jump {d} at u = {} ({:?})", i as f64 / n as f64, s.describe().0);
+                    println!(
+                        "jump {d} at u = {} ({:?})",
+                        i as f64 / n as f64,
+                        s.describe().0
+                    );
                 }
                 jumps += 1;
             }
@@ -158,7 +264,14 @@ fn painting_sweep_is_continuous() {
             // and traces a wobbly loop; per tick the master moves ≤ 1.3 mm
             // and ≤ 3 mrad.
             let a = std::f64::consts::TAU * u;
-            master(0.6 + 0.1 * (5.0 * a).sin(), 0.5 * a.cos(), 0.5 * a.sin(), 0.3 * a.sin(), 1.3, 0.8 * (2.0 * a).sin())
+            master(
+                0.6 + 0.1 * (5.0 * a).sin(),
+                0.5 * a.cos(),
+                0.5 * a.sin(),
+                0.3 * a.sin(),
+                1.3,
+                0.8 * (2.0 * a).sin(),
+            )
         },
         0.01,
     );
@@ -173,12 +286,18 @@ mobile: { name: m, elements: [ { id: l, kind: line, point: [0,0,0], direction: [
 fixed: [ { name: f, elements: [ { id: n, kind: plane, point: [0,0,0], normal: [0,0,1] }, { id: w, kind: plane, point: [0,0,0], normal: [1,0,0] } ] } ]
 constraints: [ { relation: angle, mobile: l, fixed: n, value: 0.4 }, { relation: angle, mobile: q, fixed: w, value: 0.2 } ]
 "#;
-    let p = Task::parse(text, "t").unwrap().compile("t").unwrap().problem;
+    let p = Task::parse(text, "t")
+        .unwrap()
+        .compile("t")
+        .unwrap()
+        .problem;
     let rep = solve(&p).unwrap();
     assert!(!rep.solutions.is_empty());
     for s in &rep.solutions {
         assert_eq!(s.rotation.dof(), 1, "{:?}", s.describe());
-        assert!(matches!(&s.rotation, pmf::rotation::RotFamily::TwoAngle { intervals, .. } if intervals.len() == 2));
+        assert!(
+            matches!(&s.rotation, pmf::rotation::RotFamily::TwoAngle { intervals, .. } if intervals.len() == 2)
+        );
         // A full turn of the master about z (1.6 mrad per tick) drives φ into
         // the interval ends: the warm-started target tracks its local
         // optimum on its branch and never flips to the other interval (φ
@@ -186,6 +305,10 @@ constraints: [ { relation: angle, mobile: l, fixed: n, value: 0.4 }, { relation:
         // optimum folds away (twice per turn here) the target moves fast,
         // up to 0.40 rad in one tick, hence the bound of 0.45 rad rather
         // than a small multiple of the master step.
-        sweep_is_continuous(s, |u| master(0.1, 0.2, 0.3, 0.4, 0.2, std::f64::consts::TAU * u), 0.45);
+        sweep_is_continuous(
+            s,
+            |u| master(0.1, 0.2, 0.3, 0.4, 0.2, std::f64::consts::TAU * u),
+            0.45,
+        );
     }
 }

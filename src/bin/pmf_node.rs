@@ -29,7 +29,7 @@ fn main() -> ExitCode {
         return ExitCode::SUCCESS;
     }
     env_logger::Builder::from_env(
-        env_logger::Env::default().default_filter_or("info,rustdds=warn,ros2_client=warn"),
+        env_logger::Env::default().default_filter_or("info,rustdds=error,ros2_client=warn"),
     )
     .target(env_logger::Target::Stdout)
     .init();

@@ -41,12 +41,8 @@ impl GuidanceIo {
     pub fn create(node: &mut Node, values: &params::Values, sensor: bool) -> Result<Self, String> {
         let mk = |node: &mut Node, key: &str, pkg: &str, ty: &str, q: &ros2_client::QosProfile| {
             let name = params::str_of(values, key);
-            node.create_topic(
-                &Name::parse(&name).map_err(|e| format!("{key} '{name}': {e:?}"))?,
-                MessageTypeName::new(pkg, ty),
-                q,
-            )
-            .map_err(|e| format!("{key}: {e:?}"))
+            node.create_topic(&super::topic_name(&name)?, MessageTypeName::new(pkg, ty), q)
+                .map_err(|e| format!("{key}: {e:?}"))
         };
         let sq = stream_qos(sensor);
         let rq = reliable_qos();
@@ -245,6 +241,8 @@ fn guidance_loop(
     let (mut ticks, mut overruns) = (0u64, 0u64);
     let (mut sum, mut max, mut n) = (0.0f64, 0.0f64, 0u64);
     let mut last_stamp = wire::Time::default();
+    let epoch = Instant::now();
+    let mut sample_time;
     loop {
         let now = Instant::now();
         if next > now {
@@ -285,13 +283,20 @@ fn guidance_loop(
                     }
                 }
             }
-            let (master, age, stamp) = match &st.master {
+            let (master, age, stamp, arrival) = match &st.master {
                 Some((x, t, s)) => (
                     Some(*x),
                     woke.saturating_duration_since(*t).as_secs_f64(),
                     s.clone(),
+                    t.saturating_duration_since(epoch).as_secs_f64(),
                 ),
-                None => (None, f64::INFINITY, wire::Time::default()),
+                None => (None, f64::INFINITY, wire::Time::default(), 0.0),
+            };
+            // The sample time: its header stamp when set, else its arrival.
+            sample_time = if stamp.sec != 0 || stamp.nanosec != 0 {
+                stamp.sec as f64 + 1e-9 * stamp.nanosec as f64
+            } else {
+                arrival
             };
             if master.is_some() {
                 last_stamp = stamp;
@@ -313,6 +318,7 @@ fn guidance_loop(
                 incompatible,
                 enabled,
                 dt,
+                sample_time,
             },
             &gp,
             &mut mem,

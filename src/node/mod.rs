@@ -384,6 +384,17 @@ pub fn stream_qos(sensor_data: bool) -> QosProfile {
     }
 }
 
+/// A topic name from a parameter: relative names resolve in the root
+/// namespace (the node's).
+pub fn topic_name(name: &str) -> Result<Name, String> {
+    let full = if name.starts_with('/') {
+        name.to_string()
+    } else {
+        format!("/{name}")
+    };
+    Name::parse(&full).map_err(|e| format!("topic name '{name}': {e:?}"))
+}
+
 /// Start-up options of the node.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
@@ -589,12 +600,8 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
         .map_err(|e| format!("enable_guidance service: {e:?}"))?;
     let sensor = params::bool_of(&values, "sensor_data_qos");
     let topic = |node: &mut Node, name: &str, pkg: &str, ty: &str, qos: &QosProfile| {
-        node.create_topic(
-            &Name::parse(name).map_err(|e| format!("topic {name}: {e:?}"))?,
-            MessageTypeName::new(pkg, ty),
-            qos,
-        )
-        .map_err(|e| format!("topic {name}: {e:?}"))
+        node.create_topic(&topic_name(name)?, MessageTypeName::new(pkg, ty), qos)
+            .map_err(|e| format!("topic {name}: {e:?}"))
     };
     let master_topic = topic(
         &mut node,
@@ -615,10 +622,11 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
             log::error!("spinner stopped: {e:?}");
         }
     });
+    let n = &opts.node_name;
     log.info(&format!(
-        "pmf_node up: domain {domain}{}, services /{0}/solve, /{0}/set_task, /{0}/clear_task, /{0}/enable_guidance",
+        "pmf_node up: domain {domain}{}, services /{n}/solve, /{n}/set_task, /{n}/clear_task, /{n}/enable_guidance",
         if localhost_only() { " (localhost only)" } else { "" },
-    ).replace("{0}", &opts.node_name));
+    ));
 
     let task_file = params::str_of(&values, "task_file");
     if !task_file.is_empty() {
@@ -772,8 +780,6 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
         _ = tokio::signal::ctrl_c() => log.info("SIGINT: shutting down"),
         _ = term.recv() => log.info("SIGTERM: shutting down"),
     }
-    node.stop_spinner();
-    tokio::time::sleep(Duration::from_millis(50)).await;
     Ok(())
 }
 
