@@ -203,6 +203,11 @@ impl Solution {
         Some((p, r, piece))
     }
 
+    /// The translational locus (this solution's piece) at rotation `r`.
+    pub fn locus_at(&self, r: &Rotation3<f64>) -> Option<TransLocus> {
+        self.piece_at(r)
+    }
+
     /// The translational locus at the representative's rotation.
     pub fn locus_at_representative(&self) -> Option<TransLocus> {
         self.piece_at(&self.representative.rotation.to_rotation_matrix())

@@ -228,3 +228,21 @@ def test_guidance_can_be_disabled_and_enabled(ros, op):
         forces = [w.wrench.force.x for _, w in op.wrenches]
     assert GuidanceStatus.GUIDING in states, states
     assert any(f > 0 for f in forces)
+
+
+def test_markers_show_the_painting_plane(ros, op):
+    from visualization_msgs.msg import Marker, MarkerArray
+    got = []
+    sub = op.node.create_subscription(MarkerArray, "subspace_markers", lambda m: got.append(m), 10)
+    op.stream(1.2, wobbly)
+    t0 = time.monotonic()
+    while not got and time.monotonic() - t0 < 3:
+        time.sleep(0.05)
+    op.node.destroy_subscription(sub)
+    assert got, "no MarkerArray received"
+    ms = got[-1].markers
+    plane = [m for m in ms if m.ns == "locus" and m.type == Marker.CUBE]
+    assert plane, [(m.ns, m.type) for m in ms]
+    R, t = pose_to_rt(plane[0].pose)
+    assert abs(t[0] - 0.8) < 1e-9 and abs(abs(R[0, 2]) - 1.0) < 1e-9, "plane x = 0.8, normal along x"
+    assert any(m.ns == "fixed" for m in ms) and any(m.ns == "target" for m in ms)

@@ -96,7 +96,7 @@ fn rust_mirrors_match_the_interface_definitions() {
         let want = parse_fields(&text, pkg);
         let got: Vec<(String, String)> = fields
             .iter()
-            .map(|(n, t)| (t.to_string(), n.to_string()))
+            .map(|(n, t)| (t.to_string(), n.trim_start_matches("r#").to_string()))
             .collect();
         let got = if got
             == [(

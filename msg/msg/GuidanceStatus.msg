@@ -14,9 +14,11 @@ uint32 dof
 # Distance of the master from the subspace: translation (m) and rotation (rad).
 float64 distance
 float64 angle
-# Loop period statistics since the last status (s), overruns and counters since start.
+# Loop period (s): mean and max since the last status; p50 and p99 since start.
 float64 period_mean
 float64 period_max
+float64 period_p50
+float64 period_p99
 uint64 overruns
 uint64 ticks
 uint64 dropped_inputs

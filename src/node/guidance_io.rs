@@ -3,7 +3,6 @@
 //! loop thread that calls [`crate::guidance::step`].
 
 use futures::StreamExt;
-use nalgebra::Isometry3;
 use ros2_client::{MessageTypeName, Name, Node, Publisher, Subscription};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
@@ -20,6 +19,7 @@ pub struct GuidanceIo {
     wrench: Publisher<wire::WrenchStamped>,
     status: Publisher<wire::GuidanceStatus>,
     diagnostics: Publisher<wire::DiagnosticArray>,
+    markers: Publisher<wire::MarkerArray>,
     fixed_sub: Subscription<wire::PoseStamped>,
     loop_rate: f64,
     status_rate: f64,
@@ -55,6 +55,13 @@ impl GuidanceIo {
         )?;
         let t_wrench = mk(node, "wrench_topic", "geometry_msgs", "WrenchStamped", &sq)?;
         let t_status = mk(node, "status_topic", "pmf_msgs", "GuidanceStatus", &rq)?;
+        let t_markers = mk(
+            node,
+            "marker_topic",
+            "visualization_msgs",
+            "MarkerArray",
+            &rq,
+        )?;
         let t_fixed = mk(
             node,
             "fixed_pose_topic",
@@ -82,6 +89,9 @@ impl GuidanceIo {
             diagnostics: node
                 .create_publisher(&t_diag, Some(rq.clone()))
                 .map_err(|e| format!("diagnostics publisher: {e:?}"))?,
+            markers: node
+                .create_publisher(&t_markers, Some(rq.clone()))
+                .map_err(|e| format!("marker publisher: {e:?}"))?,
             fixed_sub: node
                 .create_subscription(&t_fixed, Some(rq))
                 .map_err(|e| format!("fixed pose subscription: {e:?}"))?,
@@ -98,11 +108,19 @@ impl GuidanceIo {
             wrench,
             status,
             diagnostics,
+            markers,
             fixed_sub,
             loop_rate,
             status_rate,
             frame_id,
         } = self;
+        let pubs = LoopPubs {
+            target,
+            wrench,
+            status,
+            diagnostics,
+            markers,
+        };
         {
             let shared = shared.clone();
             let log = log.clone();
@@ -121,18 +139,7 @@ impl GuidanceIo {
         }
         let spawned = std::thread::Builder::new()
             .name("pmf_guidance".into())
-            .spawn(move || {
-                guidance_loop(
-                    &shared,
-                    &target,
-                    &wrench,
-                    &status,
-                    &diagnostics,
-                    loop_rate,
-                    status_rate,
-                    &frame_id,
-                )
-            });
+            .spawn(move || guidance_loop(&shared, &pubs, loop_rate, status_rate, &frame_id));
         if let Err(e) = spawned {
             log.warn(&format!("guidance loop thread not started: {e}"));
         }
@@ -217,32 +224,106 @@ pub fn move_fixed_object(
     Ok(Some(msg))
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The loop's publishers.
+struct LoopPubs {
+    target: Publisher<wire::PoseStamped>,
+    wrench: Publisher<wire::WrenchStamped>,
+    status: Publisher<wire::GuidanceStatus>,
+    diagnostics: Publisher<wire::DiagnosticArray>,
+    markers: Publisher<wire::MarkerArray>,
+}
+
+/// Loop period statistics: a fixed histogram (10 µs bins up to 50 ms), so
+/// recording allocates nothing.
+pub struct PeriodStats {
+    bins: Box<[u32; PeriodStats::BINS]>,
+    count: u64,
+    /// Since the last window reset: sum, max, count.
+    window: (f64, f64, u64),
+}
+
+impl PeriodStats {
+    const BINS: usize = 5000;
+    const WIDTH: f64 = 10e-6;
+
+    /// Empty.
+    pub fn new() -> Self {
+        PeriodStats {
+            bins: Box::new([0; Self::BINS]),
+            count: 0,
+            window: (0.0, 0.0, 0),
+        }
+    }
+
+    /// Records one period (s).
+    pub fn record(&mut self, dt: f64) {
+        let i = ((dt / Self::WIDTH) as usize).min(Self::BINS - 1);
+        self.bins[i] += 1;
+        self.count += 1;
+        self.window.0 += dt;
+        self.window.1 = self.window.1.max(dt);
+        self.window.2 += 1;
+    }
+
+    /// The q-quantile since start (s), to the bin width.
+    pub fn quantile(&self, q: f64) -> f64 {
+        let want = (q * self.count as f64).ceil() as u64;
+        let mut acc = 0u64;
+        for (i, &b) in self.bins.iter().enumerate() {
+            acc += b as u64;
+            if acc >= want.max(1) {
+                return (i as f64 + 0.5) * Self::WIDTH;
+            }
+        }
+        0.0
+    }
+
+    /// Mean and max of the window, then resets the window.
+    pub fn take_window(&mut self) -> (f64, f64) {
+        let (sum, max, n) = self.window;
+        self.window = (0.0, 0.0, 0);
+        (if n > 0 { sum / n as f64 } else { 0.0 }, max)
+    }
+}
+
+impl Default for PeriodStats {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// What the loop keeps of the active task, refreshed when it changes.
+#[derive(Default)]
+struct ActiveCopy {
+    generation: u64,
+    subspace: Option<Solution>,
+    incompatible: bool,
+    task_name: String,
+    branch: u32,
+    fixed: Vec<crate::geometry::Element>,
+}
+
 fn guidance_loop(
     shared: &Mutex<Shared>,
-    target_pub: &Publisher<wire::PoseStamped>,
-    wrench_pub: &Publisher<wire::WrenchStamped>,
-    status_pub: &Publisher<wire::GuidanceStatus>,
-    diag_pub: &Publisher<wire::DiagnosticArray>,
+    pubs: &LoopPubs,
     loop_rate: f64,
     status_rate: f64,
     frame_id: &str,
 ) {
     let period = Duration::from_secs_f64(1.0 / loop_rate);
     let status_every = ((loop_rate / status_rate).round() as u64).max(1);
+    let marker_every = (loop_rate.round() as u64).max(1);
     let mut mem = Memory::default();
-    let mut generation = u64::MAX;
-    let mut subspace: Option<Solution> = None;
-    let mut incompatible = false;
-    let mut task_name = String::new();
-    let mut branch = 0u32;
+    let mut act = ActiveCopy {
+        generation: u64::MAX,
+        ..Default::default()
+    };
+    let mut stats = PeriodStats::new();
     let mut next = Instant::now() + period;
     let mut last = Instant::now();
     let (mut ticks, mut overruns) = (0u64, 0u64);
-    let (mut sum, mut max, mut n) = (0.0f64, 0.0f64, 0u64);
     let mut last_stamp = wire::Time::default();
     let epoch = Instant::now();
-    let mut sample_time;
     loop {
         let now = Instant::now();
         if next > now {
@@ -258,52 +339,51 @@ fn guidance_loop(
             next += period;
         }
         ticks += 1;
-        sum += dt;
-        max = max.max(dt);
-        n += 1;
+        stats.record(dt);
         // Copy what the step needs under the lock; clone the subspace only
         // when the task changed.
-        let (master, age, enabled, gp, reason, dropped) = {
+        let mut changed = false;
+        let (master, age, sample_time, enabled, gp, reason, dropped) = {
             let st = lock(shared);
-            if st.generation != generation {
-                generation = st.generation;
+            if st.generation != act.generation {
+                changed = true;
                 mem.reset();
-                match &st.active {
-                    Some(a) => {
-                        subspace = a.report.solutions.get(a.branch).cloned();
-                        incompatible = subspace.is_none();
-                        task_name = a.task.name.clone();
-                        branch = a.branch as u32;
-                    }
-                    None => {
-                        subspace = None;
-                        incompatible = false;
-                        task_name.clear();
-                        branch = 0;
-                    }
+                act = match &st.active {
+                    Some(a) => ActiveCopy {
+                        generation: st.generation,
+                        subspace: a.report.solutions.get(a.branch).cloned(),
+                        incompatible: a.report.solutions.is_empty(),
+                        task_name: a.task.name.clone(),
+                        branch: a.branch as u32,
+                        fixed: a.compiled.problem.fixed.clone(),
+                    },
+                    None => ActiveCopy {
+                        generation: st.generation,
+                        ..Default::default()
+                    },
+                };
+            }
+            let (master, age, sample_time) = match &st.master {
+                Some((x, t, stamp)) => {
+                    last_stamp = stamp.clone();
+                    // The sample time: its header stamp when set, else its arrival.
+                    let sample = if stamp.sec != 0 || stamp.nanosec != 0 {
+                        stamp.sec as f64 + 1e-9 * stamp.nanosec as f64
+                    } else {
+                        t.saturating_duration_since(epoch).as_secs_f64()
+                    };
+                    (
+                        Some(*x),
+                        woke.saturating_duration_since(*t).as_secs_f64(),
+                        sample,
+                    )
                 }
-            }
-            let (master, age, stamp, arrival) = match &st.master {
-                Some((x, t, s)) => (
-                    Some(*x),
-                    woke.saturating_duration_since(*t).as_secs_f64(),
-                    s.clone(),
-                    t.saturating_duration_since(epoch).as_secs_f64(),
-                ),
-                None => (None, f64::INFINITY, wire::Time::default(), 0.0),
+                None => (None, f64::INFINITY, 0.0),
             };
-            // The sample time: its header stamp when set, else its arrival.
-            sample_time = if stamp.sec != 0 || stamp.nanosec != 0 {
-                stamp.sec as f64 + 1e-9 * stamp.nanosec as f64
-            } else {
-                arrival
-            };
-            if master.is_some() {
-                last_stamp = stamp;
-            }
             (
                 master,
                 age,
+                sample_time,
                 st.guidance_enabled,
                 guidance_params(&st.params),
                 st.inactive_reason.clone(),
@@ -314,8 +394,8 @@ fn guidance_loop(
             &Input {
                 master: master.as_ref(),
                 age,
-                subspace: subspace.as_ref(),
-                incompatible,
+                subspace: act.subspace.as_ref(),
+                incompatible: act.incompatible,
                 enabled,
                 dt,
                 sample_time,
@@ -328,7 +408,7 @@ fn guidance_loop(
             frame_id: frame_id.to_string(),
         };
         if let (Some(t), State::Guiding | State::StaleInput) = (out.target, out.state) {
-            let _ = target_pub.publish(wire::PoseStamped {
+            let _ = pubs.target.publish(wire::PoseStamped {
                 header: header.clone(),
                 pose: pose_to_wire(&t),
             });
@@ -339,7 +419,7 @@ fn guidance_loop(
                 y: x.y,
                 z: x.z,
             };
-            let _ = wrench_pub.publish(wire::WrenchStamped {
+            let _ = pubs.wrench.publish(wire::WrenchStamped {
                 header: wire::Header {
                     stamp: last_stamp.clone(),
                     frame_id: "master".into(),
@@ -350,28 +430,43 @@ fn guidance_loop(
                 },
             });
         }
+        if changed || ticks % marker_every == 0 {
+            let h = wire::Header {
+                stamp: now_stamp(),
+                frame_id: frame_id.to_string(),
+            };
+            let _ = pubs.markers.publish(super::markers::subspace_markers(
+                &h,
+                act.subspace.as_ref(),
+                out.target.as_ref(),
+                &act.fixed,
+            ));
+        }
         if ticks % status_every == 0 {
-            let mean = if n > 0 { sum / n as f64 } else { 0.0 };
+            let (mean, max) = stats.take_window();
+            let (p50, p99) = (stats.quantile(0.5), stats.quantile(0.99));
             let text = if reason.is_empty() || out.state == State::Guiding {
                 out.state.text().to_string()
             } else {
                 format!("{}: {reason}", out.state.text())
             };
-            let dof = subspace.as_ref().map(|s| s.dof() as u32).unwrap_or(0);
-            let _ = status_pub.publish(wire::GuidanceStatus {
+            let dof = act.subspace.as_ref().map(|s| s.dof() as u32).unwrap_or(0);
+            let _ = pubs.status.publish(wire::GuidanceStatus {
                 header: wire::Header {
                     stamp: now_stamp(),
                     frame_id: frame_id.to_string(),
                 },
                 state: out.state.code(),
                 state_text: text.clone(),
-                task_name: task_name.clone(),
-                branch,
+                task_name: act.task_name.clone(),
+                branch: act.branch,
                 dof,
                 distance: out.distance,
                 angle: out.angle,
                 period_mean: mean,
                 period_max: max,
+                period_p50: p50,
+                period_p99: p99,
                 overruns,
                 ticks,
                 dropped_inputs: dropped,
@@ -385,7 +480,7 @@ fn guidance_loop(
                 key: k.into(),
                 value: v,
             };
-            let _ = diag_pub.publish(wire::DiagnosticArray {
+            let _ = pubs.diagnostics.publish(wire::DiagnosticArray {
                 header: wire::Header {
                     stamp: now_stamp(),
                     frame_id: String::new(),
@@ -396,19 +491,17 @@ fn guidance_loop(
                     message: text,
                     hardware_id: "pmf".into(),
                     values: vec![
-                        kv("task", task_name.clone()),
+                        kv("task", act.task_name.clone()),
                         kv("dof", dof.to_string()),
                         kv("period_mean_s", format!("{mean:.6}")),
                         kv("period_max_s", format!("{max:.6}")),
+                        kv("period_p99_s", format!("{p99:.6}")),
                         kv("overruns", overruns.to_string()),
                         kv("ticks", ticks.to_string()),
+                        kv("dropped_inputs", dropped.to_string()),
                     ],
                 }],
             });
-            sum = 0.0;
-            max = 0.0;
-            n = 0;
         }
-        let _ = Isometry3::<f64>::identity;
     }
 }

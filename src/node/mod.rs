@@ -7,6 +7,7 @@
 //! naming the field, and the node keeps serving.
 
 pub mod convert;
+pub mod markers;
 pub mod params;
 pub mod wire;
 

@@ -138,6 +138,8 @@ ros_message! {
         angle: f64 = "float64",
         period_mean: f64 = "float64",
         period_max: f64 = "float64",
+        period_p50: f64 = "float64",
+        period_p99: f64 = "float64",
         overruns: u64 = "uint64",
         ticks: u64 = "uint64",
         dropped_inputs: u64 = "uint64",
@@ -216,6 +218,59 @@ ros_message! {
     }
 }
 
+ros_message! {
+    /// `builtin_interfaces/Duration`.
+    Duration = "builtin_interfaces/Duration" { sec: i32 = "int32", nanosec: u32 = "uint32" }
+}
+ros_message! {
+    /// `std_msgs/ColorRGBA`.
+    ColorRGBA = "std_msgs/ColorRGBA" { r: f32 = "float32", g: f32 = "float32", b: f32 = "float32", a: f32 = "float32" }
+}
+ros_message! {
+    /// `sensor_msgs/CompressedImage`.
+    CompressedImage = "sensor_msgs/CompressedImage" {
+        header: Header = "std_msgs/Header",
+        format: String = "string",
+        data: Vec<u8> = "uint8[]",
+    }
+}
+ros_message! {
+    /// `visualization_msgs/UVCoordinate`.
+    UVCoordinate = "visualization_msgs/UVCoordinate" { u: f32 = "float32", v: f32 = "float32" }
+}
+ros_message! {
+    /// `visualization_msgs/MeshFile`.
+    MeshFile = "visualization_msgs/MeshFile" { filename: String = "string", data: Vec<u8> = "uint8[]" }
+}
+ros_message! {
+    /// `visualization_msgs/Marker` (Jazzy).
+    Marker = "visualization_msgs/Marker" {
+        header: Header = "std_msgs/Header",
+        ns: String = "string",
+        id: i32 = "int32",
+        r#type: i32 = "int32",
+        action: i32 = "int32",
+        pose: Pose = "geometry_msgs/Pose",
+        scale: Vector3 = "geometry_msgs/Vector3",
+        color: ColorRGBA = "std_msgs/ColorRGBA",
+        lifetime: Duration = "builtin_interfaces/Duration",
+        frame_locked: bool = "bool",
+        points: Vec<Point> = "geometry_msgs/Point[]",
+        colors: Vec<ColorRGBA> = "std_msgs/ColorRGBA[]",
+        texture_resource: String = "string",
+        texture: CompressedImage = "sensor_msgs/CompressedImage",
+        uv_coordinates: Vec<UVCoordinate> = "visualization_msgs/UVCoordinate[]",
+        text: String = "string",
+        mesh_resource: String = "string",
+        mesh_file: MeshFile = "visualization_msgs/MeshFile",
+        mesh_use_embedded_materials: bool = "bool",
+    }
+}
+ros_message! {
+    /// `visualization_msgs/MarkerArray`.
+    MarkerArray = "visualization_msgs/MarkerArray" { markers: Vec<Marker> = "visualization_msgs/Marker[]" }
+}
+
 /// Every mirror, for the field-order test: `(ROS type, fields)`.
 pub fn all_mirrors() -> Vec<(&'static str, &'static [(&'static str, &'static str)])> {
     macro_rules! list { ($($t:ty),*) => { vec![$((<$t>::ROS_TYPE, <$t>::FIELDS)),*] } }
@@ -246,6 +301,13 @@ pub fn all_mirrors() -> Vec<(&'static str, &'static [(&'static str, &'static str
         SetBoolResponse,
         KeyValue,
         DiagnosticStatus,
-        DiagnosticArray
+        DiagnosticArray,
+        Duration,
+        ColorRGBA,
+        CompressedImage,
+        UVCoordinate,
+        MeshFile,
+        Marker,
+        MarkerArray
     )
 }
