@@ -8,7 +8,10 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use super::convert::{pose_from_wire, pose_to_wire};
-use super::{guidance_params, lock, params, reliable_qos, stream_qos, wire, Logger, Shared};
+use super::{
+    guidance_params, lock, loop_reliable_qos, params, reliable_qos, stream_qos, wire, Logger,
+    Shared,
+};
 use crate::guidance::{step, Input, Memory, State};
 use crate::solution::Solution;
 use crate::solver::{solve_with, SolveOptions};
@@ -46,6 +49,7 @@ impl GuidanceIo {
         };
         let sq = stream_qos(sensor);
         let rq = reliable_qos();
+        let lq = loop_reliable_qos();
         let t_target = mk(
             node,
             "target_pose_topic",
@@ -84,13 +88,13 @@ impl GuidanceIo {
                 .create_publisher(&t_wrench, Some(sq))
                 .map_err(|e| format!("wrench publisher: {e:?}"))?,
             status: node
-                .create_publisher(&t_status, Some(rq.clone()))
+                .create_publisher(&t_status, Some(lq.clone()))
                 .map_err(|e| format!("status publisher: {e:?}"))?,
             diagnostics: node
-                .create_publisher(&t_diag, Some(rq.clone()))
+                .create_publisher(&t_diag, Some(lq.clone()))
                 .map_err(|e| format!("diagnostics publisher: {e:?}"))?,
             markers: node
-                .create_publisher(&t_markers, Some(rq.clone()))
+                .create_publisher(&t_markers, Some(lq.clone()))
                 .map_err(|e| format!("marker publisher: {e:?}"))?,
             fixed_sub: node
                 .create_subscription(&t_fixed, Some(rq))
@@ -303,6 +307,22 @@ struct ActiveCopy {
     fixed: Vec<crate::geometry::Element>,
 }
 
+/// Asks for real-time scheduling (SCHED_FIFO) for the calling thread, so
+/// service work and client load do not starve the loop. Needs CAP_SYS_NICE
+/// (root); otherwise the loop runs at normal priority.
+fn realtime_priority() -> Result<(), String> {
+    let param = libc::sched_param { sched_priority: 50 };
+    // SAFETY: plain syscall on the current thread with a valid parameter.
+    let rc = unsafe { libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_FIFO, &param) };
+    if rc == 0 {
+        Ok(())
+    } else {
+        Err(format!(
+            "SCHED_FIFO not granted (error {rc}); the loop runs at normal priority"
+        ))
+    }
+}
+
 fn guidance_loop(
     shared: &Mutex<Shared>,
     pubs: &LoopPubs,
@@ -310,6 +330,10 @@ fn guidance_loop(
     status_rate: f64,
     frame_id: &str,
 ) {
+    match realtime_priority() {
+        Ok(()) => log::info!("guidance loop at {loop_rate} Hz with SCHED_FIFO priority 50"),
+        Err(e) => log::warn!("guidance loop at {loop_rate} Hz: {e}"),
+    }
     let period = Duration::from_secs_f64(1.0 / loop_rate);
     let status_every = ((loop_rate / status_rate).round() as u64).max(1);
     let marker_every = (loop_rate.round() as u64).max(1);
@@ -319,6 +343,7 @@ fn guidance_loop(
         ..Default::default()
     };
     let mut stats = PeriodStats::new();
+    let mut was_guiding = false;
     let mut next = Instant::now() + period;
     let mut last = Instant::now();
     let (mut ticks, mut overruns) = (0u64, 0u64);
@@ -403,6 +428,12 @@ fn guidance_loop(
             &gp,
             &mut mem,
         );
+        // Period statistics cover the current guiding stretch.
+        if out.state == State::Guiding && !was_guiding {
+            stats = PeriodStats::new();
+            overruns = 0;
+        }
+        was_guiding = out.state == State::Guiding;
         let header = wire::Header {
             stamp: last_stamp.clone(),
             frame_id: frame_id.to_string(),

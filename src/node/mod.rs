@@ -370,6 +370,16 @@ fn reliable_qos() -> QosProfile {
         .history(History::KeepLast { depth: 10 })
 }
 
+/// Reliable QoS for what the guidance loop publishes (status, diagnostics,
+/// markers): a full send window drops the sample instead of blocking the
+/// loop.
+pub fn loop_reliable_qos() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::Fail)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 10 })
+}
+
 /// QoS of the high-rate streams.
 pub fn stream_qos(sensor_data: bool) -> QosProfile {
     if sensor_data {

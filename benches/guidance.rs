@@ -1,0 +1,55 @@
+//! The guidance step function per tick (target: ≤ 2 µs for the paper's
+//! tasks), with `project()` alone as the baseline in the same run.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use pmf::guidance::{step, GuidanceParams, Input, Memory};
+use pmf::solver::solve;
+use pmf::task::Task;
+
+fn solution(name: &str) -> pmf::Solution {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("config/tasks")
+        .join(name);
+    let p = Task::load(&path).unwrap().compile(name).unwrap().problem;
+    solve(&p).unwrap().solutions.remove(0)
+}
+
+fn benches(c: &mut Criterion) {
+    let gp = GuidanceParams::default();
+    for name in ["painting.yaml", "assembly_a.yaml"] {
+        let s = solution(name);
+        let mut mem = Memory::default();
+        let mut k = 0u64;
+        c.bench_function(&format!("guidance/step/{name}"), |b| {
+            b.iter(|| {
+                k += 1;
+                let t = k as f64 * 1e-3;
+                let m = Isometry3::from_parts(
+                    Translation3::new(0.6 + 0.05 * (7.0 * t).sin(), 0.2 * (2.0 * t).cos(), 0.3),
+                    UnitQuaternion::from_euler_angles(0.1 * t.sin(), 1.4, 0.0),
+                );
+                let inp = Input {
+                    master: Some(&m),
+                    age: 0.0,
+                    subspace: Some(&s),
+                    incompatible: false,
+                    enabled: true,
+                    dt: 1e-3,
+                    sample_time: t,
+                };
+                black_box(step(black_box(&inp), &gp, &mut mem))
+            })
+        });
+        let m = Isometry3::from_parts(
+            Translation3::new(0.6, 0.2, 0.3),
+            UnitQuaternion::from_euler_angles(0.1, 1.4, 0.0),
+        );
+        c.bench_function(&format!("guidance/baseline_project/{name}"), |b| {
+            b.iter(|| black_box(s.project(black_box(&m), None)))
+        });
+    }
+}
+
+criterion_group!(guidance, benches);
+criterion_main!(guidance);

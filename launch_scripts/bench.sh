@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Benchmarks (report figures, assert nothing): criterion benches of the
+# solver and the guidance step, then the end-to-end guidance benchmark
+# (loop rate/jitter at 1 kHz and 5 kHz, master → target latency vs a
+# pure-Python rclpy echo baseline) inside a private network namespace.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+bash launch_scripts/setup.sh
+cargo bench --locked --bench solver --bench guidance -- --warm-up-time 1 --measurement-time 3
+launch_scripts/netns.sh bash -c '. launch_scripts/env.sh && python test/bench_guidance.py'
