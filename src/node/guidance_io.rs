@@ -296,6 +296,17 @@ impl Default for PeriodStats {
     }
 }
 
+/// What the loop last read of the shared state.
+#[derive(Default)]
+struct Snapshot {
+    /// Master pose, arrival, stamp (sec, nanosec) and sample time.
+    master: Option<(nalgebra::Isometry3<f64>, Instant, i32, u32, f64)>,
+    enabled: bool,
+    gp: crate::guidance::GuidanceParams,
+    reason: String,
+    dropped: u64,
+}
+
 /// What the loop keeps of the active task, refreshed when it changes.
 #[derive(Default)]
 struct ActiveCopy {
@@ -344,6 +355,10 @@ fn guidance_loop(
     };
     let mut stats = PeriodStats::new();
     let mut was_guiding = false;
+    let mut snap = Snapshot {
+        gp: guidance_params(&lock(shared).params),
+        ..Default::default()
+    };
     let mut next = Instant::now() + period;
     let mut last = Instant::now();
     let (mut ticks, mut overruns) = (0u64, 0u64);
@@ -367,9 +382,11 @@ fn guidance_loop(
         stats.record(dt);
         // Copy what the step needs under the lock; clone the subspace only
         // when the task changed.
+        // Refresh the snapshot of the shared state without ever waiting for
+        // the lock (a preempted holder must not stall a real-time tick):
+        // when it is busy, this tick uses the previous snapshot.
         let mut changed = false;
-        let (master, age, sample_time, enabled, gp, reason, dropped) = {
-            let st = lock(shared);
+        if let Ok(st) = shared.try_lock() {
             if st.generation != act.generation {
                 changed = true;
                 mem.reset();
@@ -387,34 +404,39 @@ fn guidance_loop(
                         ..Default::default()
                     },
                 };
+                snap.reason = st.inactive_reason.clone();
             }
-            let (master, age, sample_time) = match &st.master {
-                Some((x, t, stamp)) => {
-                    last_stamp = stamp.clone();
-                    // The sample time: its header stamp when set, else its arrival.
-                    let sample = if stamp.sec != 0 || stamp.nanosec != 0 {
-                        stamp.sec as f64 + 1e-9 * stamp.nanosec as f64
-                    } else {
-                        t.saturating_duration_since(epoch).as_secs_f64()
-                    };
-                    (
-                        Some(*x),
-                        woke.saturating_duration_since(*t).as_secs_f64(),
-                        sample,
-                    )
+            snap.master = st.master.as_ref().map(|(x, t, stamp)| {
+                // The sample time: its header stamp when set, else its arrival.
+                let sample = if stamp.sec != 0 || stamp.nanosec != 0 {
+                    stamp.sec as f64 + 1e-9 * stamp.nanosec as f64
+                } else {
+                    t.saturating_duration_since(epoch).as_secs_f64()
+                };
+                (*x, *t, stamp.sec, stamp.nanosec, sample)
+            });
+            snap.enabled = st.guidance_enabled;
+            snap.dropped = st.dropped_inputs;
+            if ticks % status_every == 0 {
+                snap.gp = guidance_params(&st.params);
+                if snap.reason != st.inactive_reason {
+                    snap.reason = st.inactive_reason.clone();
                 }
-                None => (None, f64::INFINITY, 0.0),
-            };
-            (
-                master,
-                age,
-                sample_time,
-                st.guidance_enabled,
-                guidance_params(&st.params),
-                st.inactive_reason.clone(),
-                st.dropped_inputs,
-            )
+            }
+        }
+        let (master, age, sample_time) = match snap.master {
+            Some((x, arrived, sec, nanosec, sample)) => {
+                last_stamp = wire::Time { sec, nanosec };
+                (
+                    Some(x),
+                    woke.saturating_duration_since(arrived).as_secs_f64(),
+                    sample,
+                )
+            }
+            None => (None, f64::INFINITY, 0.0),
         };
+        let (enabled, gp, dropped) = (snap.enabled, snap.gp, snap.dropped);
+        let reason = &snap.reason;
         let out = step(
             &Input {
                 master: master.as_ref(),
