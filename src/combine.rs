@@ -42,6 +42,12 @@ pub struct Branch {
 pub enum Combined {
     /// The branch survived, reduced.
     Alive(Branch),
+    /// The rewriting did not finish within [`MAX_COMBINATION_ROUNDS`]:
+    /// nothing is claimed about this branch.
+    Undecided {
+        /// Input constraints of the branch.
+        constraints: Sources,
+    },
     /// The branch has no solution.
     Incompatible {
         /// Input constraints in conflict.
@@ -523,14 +529,13 @@ fn flip(r: Rule) -> Rule {
 pub fn combine(start: Branch) -> Vec<Combined> {
     let mut out = Vec::new();
     let mut work = vec![start];
-    let mut steps = 0usize;
     'branches: while let Some(mut b) = work.pop() {
+        let mut steps = 0usize;
         loop {
             steps += 1;
             if steps > MAX_COMBINATION_ROUNDS {
-                out.push(Combined::Incompatible {
-                    conflict: all_sources(&b),
-                    reason: format!("combination exceeded {MAX_COMBINATION_ROUNDS} steps"),
+                out.push(Combined::Undecided {
+                    constraints: all_sources(&b),
                 });
                 continue 'branches;
             }

@@ -45,7 +45,9 @@ pub fn unit(what: &'static str, v: Vector3<f64>) -> Result<Dir, GeometryError> {
             norm: n2.sqrt(),
         });
     }
-    Ok(Unit::new_normalize(v))
+    // Scale first so that huge components (1e300) do not overflow the norm.
+    let scaled = v / v.amax();
+    Ok(Unit::new_normalize(scaled))
 }
 
 /// Checks that every component of `v` is finite.
@@ -262,6 +264,14 @@ mod tests {
             Plane::new(Point3::new(f64::NAN, 0.0, 0.0), Vector3::z()),
             Err(GeometryError::NonFinite { .. })
         ));
+    }
+
+    #[test]
+    fn huge_directions_normalise_without_overflow() {
+        // Regression (found by tests/fuzz.rs): 1e300 overflowed the norm and
+        // gave a zero "unit" vector.
+        let l = Line::new(Point3::origin(), Vector3::new(1e300, 0.0, 0.0)).unwrap();
+        assert!((l.dir.into_inner() - Vector3::x()).norm() < 1e-15);
     }
 
     #[test]

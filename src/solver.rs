@@ -208,6 +208,14 @@ pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport,
                     constraints: conflict.indices(),
                     reason,
                 }),
+                Combined::Undecided { constraints } => diagnoses.push(Diagnosis {
+                    status: Status::NotDecoupled,
+                    constraints: constraints.indices(),
+                    reason: format!(
+                        "combination did not finish within {} rewriting steps",
+                        crate::combine::MAX_COMBINATION_ROUNDS
+                    ),
+                }),
                 Combined::Alive(b) => {
                     synthesize_branch(problem, &b, &reference, &mut solutions, &mut diagnoses)
                 }
@@ -586,7 +594,19 @@ fn accept(
             }
         }
     }
-    if worst.is_finite() && worst <= RESIDUAL_TOL {
+    let finite = sol
+        .representative
+        .translation
+        .vector
+        .iter()
+        .all(|x| x.is_finite())
+        && sol
+            .representative
+            .rotation
+            .coords
+            .iter()
+            .all(|x| x.is_finite());
+    if finite && worst.is_finite() && worst <= RESIDUAL_TOL {
         out.push(sol);
     } else {
         diag.push(Diagnosis {
