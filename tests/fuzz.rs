@@ -193,7 +193,7 @@ fn check(t: &Task, tally: &mut Tally) -> Result<(), TestCaseError> {
         ),
         Isometry3::from_parts(
             Translation3::from(Vector3::new(0.1, 0.2, 0.3)),
-            UnitQuaternion::from_euler_angles(0.0, 3.14159, 0.0),
+            UnitQuaternion::from_euler_angles(0.0, std::f64::consts::PI - 1e-6, 0.0),
         ),
     ];
     for s in &rep.solutions {
