@@ -10,6 +10,8 @@ pmf_node:
     frame_id: "world"
     # string: geometry_msgs/PoseStamped of the master device (master base frame).
     master_pose_topic: "master_pose"
+    # string: expected header.frame_id of master poses (others dropped and counted); "" = any.
+    master_frame_id: ""
     # string: geometry_msgs/PoseStamped of fixed objects; header.frame_id = object id.
     fixed_pose_topic: "fixed_object_poses"
     # string: geometry_msgs/PoseStamped, projected target pose of the slave tool.

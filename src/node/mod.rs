@@ -768,7 +768,19 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
             while let Some(r) = s.next().await {
                 let Ok((msg, _)) = r else { continue };
                 let mut st = lock(&shared);
-                match pose_from_wire("master_pose.pose", &msg.pose) {
+                let expected = params::str_of(&st.params, "master_frame_id");
+                let checked = if !expected.is_empty() && msg.header.frame_id != expected {
+                    Err(convert::FieldError {
+                        field: "master_pose.header.frame_id".into(),
+                        message: format!(
+                            "'{}' is not the master frame '{expected}'",
+                            msg.header.frame_id
+                        ),
+                    })
+                } else {
+                    pose_from_wire("master_pose.pose", &msg.pose)
+                };
+                match checked {
                     Ok(x) => st.master = Some((x, Instant::now(), msg.header.stamp)),
                     Err(e) => {
                         st.dropped_inputs += 1;

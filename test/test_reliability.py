@@ -1,0 +1,326 @@
+"""Reliability through ROS: bad messages and requests, load, faults. After
+each, the node must still answer correct requests. Figures measured here are
+printed and written to test/out/reliability.json (reports, not asserts,
+except the stated bounds)."""
+import json
+import math
+import os
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+from conftest import call
+from geometry_msgs.msg import PoseStamped
+from pmf_helpers import ROOT, NodeProcess, load_yaml, pose_to_rt, residuals, task_msg
+from pmf_msgs.msg import GuidanceStatus
+from pmf_msgs.srv import SetTask, Solve
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from test_guidance import Operator, wobbly
+
+FIGURES = {}
+# A tick may be late, never starved: the node's own largest loop period
+# (GuidanceStatus.period_max, per status window) must stay below this under
+# solve load. Jitter itself is reported, not asserted: on this 2-core VM,
+# gaps of 10–80 ms were seen with and without load, with the loop body
+# itself under 0.1 ms (the whole VM is descheduled), so the bound is set to
+# catch starvation by service work, not scheduling noise.
+MAX_TICK_GAP_S = 0.25
+
+
+def record(key, value):
+    FIGURES[key] = value
+    out = os.path.join(ROOT, "test", "out", "reliability.json")
+    os.makedirs(os.path.dirname(out), exist_ok=True)
+    json.dump(FIGURES, open(out, "w"), indent=2)
+    print(f"{key}: {value}")
+
+
+@pytest.fixture(scope="module")
+def op(ros, pmf_node):
+    o = Operator()
+    t0 = time.monotonic()
+    while o.node.count_subscribers("/master_pose") == 0 or o.node.count_publishers("/target_pose") == 0:
+        assert time.monotonic() - t0 < 20, pmf_node.output()
+        time.sleep(0.05)
+    yield o
+    o.close()
+
+
+@pytest.fixture(scope="module")
+def solve_client(ros, pmf_node):
+    c = ros.create_client(Solve, "/pmf_node/solve")
+    assert c.wait_for_service(timeout_sec=20)
+    return c
+
+
+def still_serving(ros, solve_client):
+    r = call(ros, solve_client, Solve.Request(task=task_msg(load_yaml("assembly_d.yaml"))))
+    assert r.code == Solve.Response.OK and len(r.solutions) == 1
+
+
+def publish_raw(op, pos, quat, frame="master", n=50):
+    for _ in range(n):
+        m = PoseStamped()
+        m.header.frame_id = frame
+        m.header.stamp = op.node.get_clock().now().to_msg()
+        m.pose.position.x, m.pose.position.y, m.pose.position.z = pos
+        (m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w) = quat
+        op.pub.publish(m)
+        time.sleep(0.001)
+
+
+def test_nan_and_non_unit_master_poses_are_dropped_counted_and_held(ros, op, solve_client, pmf_node):
+    op.stream(0.5, wobbly)
+    before = op.last_status().dropped_inputs
+    op.clear()
+    publish_raw(op, (float("nan"), 0.0, 0.0), (0.0, 0.7071068, 0.0, 0.7071068))
+    publish_raw(op, (0.6, 0.0, 0.3), (0.0, 2.0, 0.0, 1.0))
+    publish_raw(op, (0.6, 0.0, 0.3), (0.0, 0.0, 0.0, 0.0))
+    publish_raw(op, (float("inf"), 0.0, 0.3), (0.0, 0.0, 0.0, 1.0))
+    time.sleep(0.5)
+    s = op.last_status()
+    assert s.dropped_inputs >= before + 150, (before, s.dropped_inputs)
+    assert s.state == GuidanceStatus.STALE_INPUT, s.state_text
+    with op.lock:
+        held = [t.pose for _, t in op.targets[-20:]]
+        forces = [w.wrench.force for _, w in op.wrenches[-10:]]
+    assert held and all(h == held[0] for h in held), "the last good target is held"
+    R, t = pose_to_rt(held[0])
+    assert max(residuals(load_yaml("painting.yaml"), R, t)) < 1e-9
+    assert forces and all(f.x == 0.0 and f.y == 0.0 and f.z == 0.0 for f in forces), "wrench ramped to zero"
+    assert pmf_node.alive()
+    still_serving(ros, solve_client)
+
+
+def set_param(ros, name, value):
+    c = ros.create_client(SetParameters, "/pmf_node/set_parameters")
+    assert c.wait_for_service(timeout_sec=10)
+    p = Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))
+    r = call(ros, c, SetParameters.Request(parameters=[p]))
+    assert r.results[0].successful, r.results[0].reason
+
+
+def test_master_poses_in_the_wrong_frame_are_dropped(ros, op, solve_client):
+    set_param(ros, "master_frame_id", "master")
+    try:
+        op.stream(0.3, wobbly)
+        before = op.last_status().dropped_inputs
+        publish_raw(op, (0.6, 0.0, 0.3), (0.0, 0.7071068, 0.0, 0.7071068), frame="camera", n=100)
+        time.sleep(0.4)
+        s = op.last_status()
+        assert s.dropped_inputs >= before + 100
+        assert s.state == GuidanceStatus.STALE_INPUT
+    finally:
+        set_param(ros, "master_frame_id", "")
+    still_serving(ros, solve_client)
+
+
+def test_fixed_pose_for_an_unknown_object_is_ignored_and_counted(ros, op, solve_client):
+    op.stream(0.3, wobbly)
+    before = op.last_status().dropped_inputs
+    m = PoseStamped()
+    m.header.frame_id = "no_such_object"
+    m.pose.position.x = 5.0
+    m.pose.orientation.w = 1.0
+    op.fixed_pub.publish(m)
+    time.sleep(0.3)
+    op.clear()
+    op.stream(0.5, wobbly)
+    with op.lock:
+        xs = [t.pose.position.x for _, t in op.targets[-50:]]
+    assert xs and all(abs(x - 0.8) < 1e-9 for x in xs), "targets unchanged"
+    assert op.last_status().dropped_inputs >= before + 1
+    still_serving(ros, solve_client)
+
+
+def test_incompatible_set_task_while_guiding_stops_guidance_cleanly(ros, op, solve_client):
+    st = ros.create_client(SetTask, "/pmf_node/set_task")
+    assert st.wait_for_service(timeout_sec=10)
+    op.stream(0.3, wobbly)
+    r = call(ros, st, SetTask.Request(task=task_msg(load_yaml("incompatible.yaml"))))
+    assert r.code == SetTask.Response.INCOMPATIBLE and "guidance stopped" in r.message
+    op.clear()
+    op.stream(0.5, wobbly)
+    s = op.wait_status(GuidanceStatus.INCOMPATIBLE)
+    assert s.state == GuidanceStatus.INCOMPATIBLE and "incompatible" in s.state_text
+    with op.lock:
+        forces = [w.wrench.force for _, w in op.wrenches[-50:]]
+        n_targets = len(op.targets)
+    assert forces and all(f.x == 0 and f.y == 0 and f.z == 0 for f in forces)
+    assert n_targets == 0, "no target from an incompatible task"
+    # An invalid request leaves the state as it was (still incompatible).
+    bad = task_msg(load_yaml("painting.yaml"))
+    bad.constraints[0].relation = 9
+    r = call(ros, st, SetTask.Request(task=bad))
+    assert r.code == SetTask.Response.INVALID_REQUEST
+    # A good task brings guidance back.
+    r = call(ros, st, SetTask.Request(task=task_msg(load_yaml("painting.yaml"))))
+    assert r.code == SetTask.Response.OK
+    op.clear()
+    op.stream(0.5, wobbly)
+    with op.lock:
+        states = [m.state for _, m in op.statuses]
+    assert GuidanceStatus.GUIDING in states
+
+
+def test_huge_requests_are_refused_with_the_limit_named(ros, solve_client):
+    t = task_msg(load_yaml("painting.yaml"))
+    t.constraints = [t.constraints[0]] * 300
+    r = call(ros, solve_client, Solve.Request(task=t))
+    assert r.code == Solve.Response.INVALID_REQUEST and "task.constraints" in r.message and "64" in r.message
+    t = task_msg(load_yaml("painting.yaml"))
+    e = t.fixed_elements[0]
+    for i in range(2000):
+        t.fixed_elements.append(type(e)(id=f"x{i}", object_id=e.object_id, kind=e.kind, position=e.position,
+                                        direction=e.direction))
+    r = call(ros, solve_client, Solve.Request(task=t))
+    assert r.code == Solve.Response.INVALID_REQUEST and "256" in r.message
+    # Too many branches: 13 either/either plane–plane distances.
+    y = load_yaml("painting.yaml")
+    y["constraints"] = y["constraints"] * 7
+    for c in y["constraints"]:
+        c["sense"] = "either"
+        c["side"] = "either"
+    r = call(ros, solve_client, Solve.Request(task=task_msg(y)))
+    assert r.code == Solve.Response.INVALID_REQUEST and "branches" in r.message
+    still_serving(ros, solve_client)
+
+
+LOAD_CLIENT = r'''
+import sys, time, json, rclpy
+sys.path.insert(0, "test")
+from pmf_helpers import load_yaml, task_msg
+from pmf_msgs.srv import Solve
+rclpy.init()
+n = rclpy.create_node("load_client_" + sys.argv[1])
+c = n.create_client(Solve, "/pmf_node/solve")
+c.wait_for_service(timeout_sec=20)
+req = Solve.Request(task=task_msg(load_yaml("thirty_two.yaml")))
+lat, t_end, bad = [], time.monotonic() + float(sys.argv[2]), 0
+while time.monotonic() < t_end:
+    t0 = time.monotonic()
+    f = c.call_async(req)
+    rclpy.spin_until_future_complete(n, f, timeout_sec=5)
+    if f.done() and f.result().code == 0 and len(f.result().solutions) == 32:
+        lat.append(time.monotonic() - t0)
+    else:
+        bad += 1
+print(json.dumps({"ok": len(lat), "bad": bad, "lat": lat}))
+'''
+
+
+def loop_figures(statuses):
+    ms = [m for _, m in statuses if m.state == GuidanceStatus.GUIDING]
+    if not ms:
+        return None
+    last = ms[-1]
+    return {"period_p50_us": round(last.period_p50 * 1e6, 1), "period_p99_us": round(last.period_p99 * 1e6, 1),
+            "period_max_us": round(max(m.period_max for m in ms) * 1e6, 1), "overruns": last.overruns,
+            "ticks": last.ticks}
+
+
+def test_loop_keeps_its_rate_under_solve_load(ros, op):
+    seconds = 5.0
+    # Without load.
+    op.clear()
+    op.stream(seconds, wobbly)
+    with op.lock:
+        quiet = loop_figures(list(op.statuses))
+    # With load: two client processes calling solve as fast as they can.
+    env = dict(os.environ)
+    procs = [subprocess.Popen([sys.executable, "-c", LOAD_CLIENT, str(i), str(seconds)], cwd=ROOT,
+                              stdout=subprocess.PIPE, env=env) for i in range(2)]
+    time.sleep(1.0)  # let them discover the service
+    op.clear()
+    op.stream(seconds, wobbly)
+    outs = [json.loads(p.communicate(timeout=60)[0].decode().strip().splitlines()[-1]) for p in procs]
+    with op.lock:
+        loaded = loop_figures(list(op.statuses))
+        gaps = [m.period_max for _, m in op.statuses]
+    lat = sorted(x for o in outs for x in o["lat"])
+    ok = sum(o["ok"] for o in outs)
+    record("load", {
+        "solve_clients": 2, "seconds": seconds, "solves_ok": ok, "solves_failed": sum(o["bad"] for o in outs),
+        "solve_throughput_per_s": round(ok / seconds, 1),
+        "solve_latency_p50_ms": round(1e3 * float(np.percentile(lat, 50)), 2) if lat else None,
+        "solve_latency_p99_ms": round(1e3 * float(np.percentile(lat, 99)), 2) if lat else None,
+        "loop_without_load": quiet, "loop_with_load": loaded,
+    })
+    assert ok > 0 and sum(o["bad"] for o in outs) == 0
+    assert gaps and max(gaps) < MAX_TICK_GAP_S, f"a tick gap of {max(gaps)} s under load"
+
+
+def test_master_publisher_dies_and_comes_back(ros, op):
+    op.stream(0.3, wobbly)
+    # The operator's publisher goes away entirely.
+    op.node.destroy_publisher(op.pub)
+    s = op.wait_status(GuidanceStatus.STALE_INPUT)
+    assert s.state == GuidanceStatus.STALE_INPUT
+    from rclpy.qos import qos_profile_sensor_data
+    op.pub = op.node.create_publisher(PoseStamped, "master_pose", qos_profile_sensor_data)
+    time.sleep(0.5)
+    op.clear()
+    op.stream(0.7, wobbly)
+    with op.lock:
+        states = [m.state for _, m in op.statuses]
+    assert GuidanceStatus.GUIDING in states
+
+
+def test_fixed_pose_stream_stopping_keeps_the_last_pose(ros, op):
+    m = PoseStamped()
+    m.header.frame_id = "wall"
+    m.pose.position.x = 1.05
+    m.pose.orientation.w = 1.0
+    for _ in range(20):
+        op.fixed_pub.publish(m)
+        time.sleep(0.01)
+    time.sleep(1.0)  # the stream has stopped
+    op.clear()
+    op.stream(0.5, wobbly)
+    with op.lock:
+        xs = [t.pose.position.x for _, t in op.targets[-50:]]
+    assert xs and all(abs(x - 0.85) < 1e-9 for x in xs)
+    m.pose.position.x = 1.0
+    op.fixed_pub.publish(m)
+    time.sleep(0.3)
+
+
+def test_client_disappearing_mid_request(ros, solve_client):
+    code = ("import sys, rclpy; sys.path.insert(0, 'test'); from pmf_helpers import load_yaml, task_msg; "
+            "from pmf_msgs.srv import Solve; rclpy.init(); n = rclpy.create_node('vanishing'); "
+            "c = n.create_client(Solve, '/pmf_node/solve'); c.wait_for_service(timeout_sec=20); "
+            "c.call_async(Solve.Request(task=task_msg(load_yaml('thirty_two.yaml')))); "
+            "import os; os._exit(0)")
+    for _ in range(3):
+        subprocess.run([sys.executable, "-c", code], cwd=ROOT, timeout=60)
+    still_serving(ros, solve_client)
+
+
+def test_sigterm_mid_guidance_and_restart_with_the_same_task_file(ros):
+    """A second node of its own: killed with SIGTERM while guiding, then
+    restarted with the same task_file: it comes back guiding."""
+    node = NodeProcess(name="pmf_restart")
+    o = Operator()
+    try:
+        for attempt in range(2):
+            t0 = time.monotonic()
+            while o.node.count_publishers("/target_pose") < 2 and time.monotonic() - t0 < 20:
+                time.sleep(0.05)
+            o.clear()
+            o.stream(0.8, wobbly)
+            with o.lock:
+                tasks = {m.task_name for _, m in o.statuses if m.state == GuidanceStatus.GUIDING}
+            assert "painting" in tasks, f"attempt {attempt}: {tasks}\n{node.output()[-2000:]}"
+            rc = node.stop()
+            assert rc == 0, f"SIGTERM exit code {rc}"
+            assert "SIGTERM: shutting down" in open(node.log_path).read()
+            if attempt == 0:
+                node = NodeProcess(name="pmf_restart")
+    finally:
+        o.close()
+        if node.alive():
+            node.stop()
