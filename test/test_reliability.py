@@ -141,25 +141,29 @@ def test_incompatible_set_task_while_guiding_stops_guidance_cleanly(ros, op, sol
     st = ros.create_client(SetTask, "/pmf_node/set_task")
     assert st.wait_for_service(timeout_sec=10)
     op.stream(0.3, wobbly)
-    r = call(ros, st, SetTask.Request(task=task_msg(load_yaml("incompatible.yaml"))))
-    assert r.code == SetTask.Response.INCOMPATIBLE and "guidance stopped" in r.message
-    op.clear()
-    op.stream(0.5, wobbly)
-    s = op.wait_status(GuidanceStatus.INCOMPATIBLE)
-    assert s.state == GuidanceStatus.INCOMPATIBLE and "incompatible" in s.state_text
-    with op.lock:
-        forces = [w.wrench.force for _, w in op.wrenches[-50:]]
-        n_targets = len(op.targets)
-    assert forces and all(f.x == 0 and f.y == 0 and f.z == 0 for f in forces)
-    assert n_targets == 0, "no target from an incompatible task"
-    # An invalid request leaves the state as it was (still incompatible).
-    bad = task_msg(load_yaml("painting.yaml"))
-    bad.constraints[0].relation = 9
-    r = call(ros, st, SetTask.Request(task=bad))
-    assert r.code == SetTask.Response.INVALID_REQUEST
-    # A good task brings guidance back.
-    r = call(ros, st, SetTask.Request(task=task_msg(load_yaml("painting.yaml"))))
-    assert r.code == SetTask.Response.OK
+    try:
+        r = call(ros, st, SetTask.Request(task=task_msg(load_yaml("incompatible.yaml"))))
+        assert r.code == SetTask.Response.INCOMPATIBLE and "guidance stopped" in r.message
+        time.sleep(0.3)  # let targets already in flight arrive
+        op.clear()
+        op.stream(0.5, wobbly)
+        s = op.wait_status(GuidanceStatus.INCOMPATIBLE)
+        assert s.state == GuidanceStatus.INCOMPATIBLE and "incompatible" in s.state_text
+        with op.lock:
+            forces = [w.wrench.force for _, w in op.wrenches[-50:]]
+            n_targets = len(op.targets)
+        assert forces and all(f.x == 0 and f.y == 0 and f.z == 0 for f in forces)
+        assert n_targets == 0, "no target from an incompatible task"
+        # An invalid request leaves the state as it was (still incompatible).
+        bad = task_msg(load_yaml("painting.yaml"))
+        bad.constraints[0].relation = 9
+        r = call(ros, st, SetTask.Request(task=bad))
+        assert r.code == SetTask.Response.INVALID_REQUEST
+        assert op.wait_status(GuidanceStatus.INCOMPATIBLE).state == GuidanceStatus.INCOMPATIBLE
+    finally:
+        # A good task brings guidance back.
+        r = call(ros, st, SetTask.Request(task=task_msg(load_yaml("painting.yaml"))))
+        assert r.code == SetTask.Response.OK
     op.clear()
     op.stream(0.5, wobbly)
     with op.lock:
@@ -255,13 +259,15 @@ def test_loop_keeps_its_rate_under_solve_load(ros, op):
 
 
 def test_master_publisher_dies_and_comes_back(ros, op):
+    from rclpy.qos import qos_profile_sensor_data
     op.stream(0.3, wobbly)
     # The operator's publisher goes away entirely.
     op.node.destroy_publisher(op.pub)
-    s = op.wait_status(GuidanceStatus.STALE_INPUT)
-    assert s.state == GuidanceStatus.STALE_INPUT
-    from rclpy.qos import qos_profile_sensor_data
-    op.pub = op.node.create_publisher(PoseStamped, "master_pose", qos_profile_sensor_data)
+    try:
+        s = op.wait_status(GuidanceStatus.STALE_INPUT)
+        assert s.state == GuidanceStatus.STALE_INPUT
+    finally:
+        op.pub = op.node.create_publisher(PoseStamped, "master_pose", qos_profile_sensor_data)
     time.sleep(0.5)
     op.clear()
     op.stream(0.7, wobbly)
