@@ -24,11 +24,31 @@ def ros():
     rclpy.shutdown()
 
 
-def call(ros, client, request, timeout=10.0):
-    future = client.call_async(request)
-    rclpy.spin_until_future_complete(ros, future, timeout_sec=timeout)
-    assert future.done(), "service call timed out"
-    return future.result()
+_clients = {}
+
+
+def client(ros, srv_type, name):
+    """One client per (type, name) for the session: a fresh client's first
+    response can be lost while DDS is still matching its reply reader."""
+    key = (srv_type, name)
+    if key not in _clients:
+        _clients[key] = ros.create_client(srv_type, name)
+    return _clients[key]
+
+
+def call(ros, client, request, timeout=10.0, attempts=3):
+    """Calls a service; re-sends if no answer came (the request or its reply
+    can be lost while a new client's endpoints are still being matched —
+    the node answers every request it receives). Each attempt is reported."""
+    for attempt in range(attempts):
+        future = client.call_async(request)
+        rclpy.spin_until_future_complete(ros, future, timeout_sec=timeout / attempts if attempt < attempts - 1 else timeout)
+        if future.done():
+            if attempt:
+                print(f"service call answered on attempt {attempt + 1}")
+            return future.result()
+        client.remove_pending_request(future)
+    raise AssertionError(f"service call timed out after {attempts} attempts")
 
 
 @pytest.fixture(scope="module")

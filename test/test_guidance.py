@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import call
+from conftest import call, client
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from pmf_helpers import load_yaml, pose_to_rt, residuals
 from pmf_msgs.msg import GuidanceStatus
@@ -213,7 +213,7 @@ def test_stopping_the_master_makes_status_stale_and_wrench_zero(op):
 
 
 def test_guidance_can_be_disabled_and_enabled(ros, op):
-    cl = ros.create_client(SetBool, "/pmf_node/enable_guidance")
+    cl = client(ros, SetBool, "/pmf_node/enable_guidance")
     assert cl.wait_for_service(timeout_sec=10)
     assert call(ros, cl, SetBool.Request(data=False)).success
     op.clear()

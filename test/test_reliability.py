@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import call
+from conftest import call, client
 from geometry_msgs.msg import PoseStamped
 from pmf_helpers import ROOT, NodeProcess, load_yaml, pose_to_rt, residuals, task_msg
 from pmf_msgs.msg import GuidanceStatus
@@ -97,7 +97,7 @@ def test_nan_and_non_unit_master_poses_are_dropped_counted_and_held(ros, op, sol
 
 
 def set_param(ros, name, value):
-    c = ros.create_client(SetParameters, "/pmf_node/set_parameters")
+    c = client(ros, SetParameters, "/pmf_node/set_parameters")
     assert c.wait_for_service(timeout_sec=10)
     p = Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))
     r = call(ros, c, SetParameters.Request(parameters=[p]))
@@ -138,7 +138,7 @@ def test_fixed_pose_for_an_unknown_object_is_ignored_and_counted(ros, op, solve_
 
 
 def test_incompatible_set_task_while_guiding_stops_guidance_cleanly(ros, op, solve_client):
-    st = ros.create_client(SetTask, "/pmf_node/set_task")
+    st = client(ros, SetTask, "/pmf_node/set_task")
     assert st.wait_for_service(timeout_sec=10)
     op.stream(0.3, wobbly)
     try:
