@@ -416,18 +416,8 @@ fn synthesize_branch(
         match (structure, failure) {
             (Some(pieces), _) => {
                 for (component, piece) in pieces.iter().enumerate() {
-                    let mut sol = Solution {
-                        rotation: fam.clone(),
-                        trans: trans.clone(),
-                        component,
-                        trans_dof: piece.dof(),
-                        locus_kind: piece.kind(),
-                        redundant: redundant.clone(),
-                        representative: Isometry3::identity(),
-                        representative_params: Params::new(),
-                        residual: f64::INFINITY,
-                        notes: b.log.clone(),
-                    };
+                    let mut sol =
+                        unverified(&fam, &trans, component, piece, &redundant, b.log.clone());
                     if let Some((p, pose)) =
                         sol.project(reference, None).or_else(|| any_instance(&sol))
                     {
@@ -493,6 +483,30 @@ fn synthesize_branch(
     }
 }
 
+/// A solution on `piece` of the family, before its representative is
+/// chosen and it is verified ([`accept`]).
+fn unverified(
+    fam: &RotFamily,
+    trans: &std::sync::Arc<[Translational]>,
+    component: usize,
+    piece: &crate::translation::TransLocus,
+    redundant: &[usize],
+    notes: Vec<&'static str>,
+) -> Solution {
+    Solution {
+        rotation: fam.clone(),
+        trans: trans.clone(),
+        component,
+        trans_dof: piece.dof(),
+        locus_kind: piece.kind(),
+        redundant: redundant.to_vec(),
+        representative: Isometry3::identity(),
+        representative_params: Params::new(),
+        residual: f64::INFINITY,
+        notes,
+    }
+}
+
 fn any_instance(sol: &Solution) -> Option<(Params, Isometry3<f64>)> {
     let n = sol.dof();
     for k in 0..64 {
@@ -523,18 +537,8 @@ fn fixed_rotation(
     match intersect(trans.iter().map(|t| t.locus(&r))) {
         Ok(pieces) => {
             for (component, piece) in pieces.iter().enumerate() {
-                let mut sol = Solution {
-                    rotation: RotFamily::Fixed(r),
-                    trans: trans.clone(),
-                    component,
-                    trans_dof: piece.dof(),
-                    locus_kind: piece.kind(),
-                    redundant: redundant.clone(),
-                    representative: Isometry3::identity(),
-                    representative_params: Params::new(),
-                    residual: f64::INFINITY,
-                    notes: b.log.iter().chain(notes.iter()).copied().collect(),
-                };
+                let notes = b.log.iter().chain(notes.iter()).copied().collect();
+                let mut sol = unverified(&fam, trans, component, piece, &redundant, notes);
                 // The rotation is fixed: project onto this piece directly.
                 let (pt, t) = piece.project(&reference.translation.vector);
                 sol.representative = crate::solution::pose(&r, &t);

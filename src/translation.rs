@@ -222,6 +222,36 @@ pub fn excess_residuals(loci: impl Iterator<Item = Locus>) -> Option<ArrayVec<f6
     (!out.is_empty()).then_some(out)
 }
 
+/// The plane `|t − p0|² − r0² = |t − p1|² − r1²` (both surfaces through
+/// `t`), or `None` when the centres coincide and the radii agree (the same
+/// surface twice).
+fn difference_plane(
+    p0: V,
+    r0: f64,
+    p1: V,
+    r1: f64,
+    which: usize,
+) -> Result<Option<Lin>, TransFail> {
+    let w = p1 - p0;
+    let nw = w.norm();
+    if nw < LINEAR_EPS {
+        return if (r1 - r0).abs() > LINEAR_EPS {
+            Err(TransFail::Inconsistent {
+                residual: r1 - r0,
+                which,
+            })
+        } else {
+            Ok(None)
+        };
+    }
+    let rhs = 0.5 * (r0 * r0 - r1 * r1 + p1.norm_squared() - p0.norm_squared());
+    Ok(Some(Lin {
+        n: w / nw,
+        c: rhs / nw,
+        which,
+    }))
+}
+
 fn collect(
     loci: impl Iterator<Item = Locus>,
     lin: &mut ArrayVec<Lin, 64>,
@@ -277,30 +307,10 @@ fn collect(
     for qa in quads.iter() {
         let mut replaced = false;
         for k in kept.iter() {
-            match (k.q, qa.q) {
-                (Quad::Sphere { c: c0, r: r0 }, Quad::Sphere { c, r }) => {
-                    let w = c - c0;
-                    let nw = w.norm();
-                    if nw < LINEAR_EPS {
-                        if (r - r0).abs() > LINEAR_EPS {
-                            return Err(TransFail::Inconsistent {
-                                residual: r - r0,
-                                which: qa.which,
-                            });
-                        }
-                    } else {
-                        let rhs = 0.5 * (r0 * r0 - r * r + c.norm_squared() - c0.norm_squared());
-                        push(
-                            lin,
-                            Lin {
-                                n: w / nw,
-                                c: rhs / nw,
-                                which: qa.which,
-                            },
-                        )?;
-                    }
-                    replaced = true;
-                }
+            // Centres (projected on the plane normal to the axes, for
+            // cylinders) and radii of a pair whose difference is linear.
+            let pair = match (k.q, qa.q) {
+                (Quad::Sphere { c: c0, r: r0 }, Quad::Sphere { c, r }) => Some((c0, r0, c, r)),
                 (
                     Quad::Cylinder {
                         a: a0,
@@ -309,33 +319,15 @@ fn collect(
                     },
                     Quad::Cylinder { a, d, r },
                 ) if d.cross(&d0).norm() < ANGULAR_EPS => {
-                    let p0 = a0 - d0 * a0.dot(&d0);
-                    let p1 = a - d0 * a.dot(&d0);
-                    let w = p1 - p0;
-                    let nw = w.norm();
-                    if nw < LINEAR_EPS {
-                        if (r - r0).abs() > LINEAR_EPS {
-                            return Err(TransFail::Inconsistent {
-                                residual: r - r0,
-                                which: qa.which,
-                            });
-                        }
-                    } else {
-                        let rhs = 0.5 * (r0 * r0 - r * r + p1.norm_squared() - p0.norm_squared());
-                        push(
-                            lin,
-                            Lin {
-                                n: w / nw,
-                                c: rhs / nw,
-                                which: qa.which,
-                            },
-                        )?;
-                    }
-                    replaced = true;
+                    Some((a0 - d0 * a0.dot(&d0), r0, a - d0 * a.dot(&d0), r))
                 }
-                _ => {}
-            }
-            if replaced {
+                _ => None,
+            };
+            if let Some((p0, r0, p1, r1)) = pair {
+                if let Some(l) = difference_plane(p0, r0, p1, r1, qa.which)? {
+                    push(lin, l)?;
+                }
+                replaced = true;
                 break;
             }
         }
