@@ -10,6 +10,7 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 bash launch_scripts/setup.sh
 echo "== run: pmf_node (Ctrl-C or SIGTERM to stop)"
+export ROS_DISTRO=jazzy
 if [ "${PMF_NETWORK:-netns}" = host ]; then
   exec ./target/release/pmf_node "$@"
 fi
