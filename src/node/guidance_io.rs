@@ -105,8 +105,18 @@ impl GuidanceIo {
         })
     }
 
-    /// Starts the fixed-pose task and the loop thread.
-    pub fn start(self, shared: Arc<Mutex<Shared>>, log: Arc<Logger>, _node: Arc<Node>) {
+    /// Starts the fixed-pose task and the loop thread. Returns the
+    /// fixed-pose task and the loop thread, which ends when
+    /// `stop` is set.
+    pub fn start(
+        self,
+        shared: Arc<Mutex<Shared>>,
+        log: Arc<Logger>,
+        stop: Arc<std::sync::atomic::AtomicBool>,
+    ) -> (
+        Option<tokio::task::JoinHandle<()>>,
+        Option<std::thread::JoinHandle<()>>,
+    ) {
         let GuidanceIo {
             target,
             wrench,
@@ -125,10 +135,11 @@ impl GuidanceIo {
             diagnostics,
             markers,
         };
+        let fixed_task;
         {
             let shared = shared.clone();
             let log = log.clone();
-            tokio::spawn(async move {
+            fixed_task = Some(tokio::spawn(async move {
                 let mut s = Box::pin(fixed_sub.async_stream());
                 while let Some(r) = s.next().await {
                     let Ok((msg, _)) = r else { continue };
@@ -139,13 +150,17 @@ impl GuidanceIo {
                         Err(text) => log.warn(&text),
                     }
                 }
-            });
+            }));
         }
         let spawned = std::thread::Builder::new()
             .name("pmf_guidance".into())
-            .spawn(move || guidance_loop(&shared, &pubs, loop_rate, status_rate, &frame_id));
-        if let Err(e) = spawned {
-            log.warn(&format!("guidance loop thread not started: {e}"));
+            .spawn(move || guidance_loop(&shared, &pubs, loop_rate, status_rate, &frame_id, &stop));
+        match spawned {
+            Ok(t) => (fixed_task, Some(t)),
+            Err(e) => {
+                log.warn(&format!("guidance loop thread not started: {e}"));
+                (fixed_task, None)
+            }
         }
     }
 }
@@ -340,6 +355,7 @@ fn guidance_loop(
     loop_rate: f64,
     status_rate: f64,
     frame_id: &str,
+    stop: &std::sync::atomic::AtomicBool,
 ) {
     match realtime_priority() {
         Ok(()) => log::info!("guidance loop at {loop_rate} Hz with SCHED_FIFO priority 50"),
@@ -364,7 +380,7 @@ fn guidance_loop(
     let (mut ticks, mut overruns) = (0u64, 0u64);
     let mut last_stamp = wire::Time::default();
     let epoch = Instant::now();
-    loop {
+    while !stop.load(std::sync::atomic::Ordering::Relaxed) {
         let now = Instant::now();
         if next > now {
             std::thread::sleep(next - now);

@@ -628,7 +628,8 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
     let spinner = node.spinner().map_err(|e| format!("spinner: {e:?}"))?;
     let node = Arc::new(node);
     let log = Arc::new(Logger { node: node.clone() });
-    tokio::spawn(async move {
+    let mut tasks: Vec<tokio::task::JoinHandle<()>> = Vec::new();
+    let spin_task = tokio::spawn(async move {
         if let Err(e) = spinner.spin().await {
             log::error!("spinner stopped: {e:?}");
         }
@@ -650,7 +651,7 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
     // solve
     {
         let log = log.clone();
-        tokio::spawn(async move {
+        tasks.push(tokio::spawn(async move {
             let mut s = Box::pin(solve_srv.receive_request_stream());
             while let Some(r) = s.next().await {
                 match r {
@@ -671,13 +672,13 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
                     Err(e) => log.warn(&format!("solve: bad request: {e:?}")),
                 }
             }
-        });
+        }));
     }
     // set_task
     {
         let log = log.clone();
         let shared = shared.clone();
-        tokio::spawn(async move {
+        tasks.push(tokio::spawn(async move {
             let mut s = Box::pin(set_srv.receive_request_stream());
             while let Some(r) = s.next().await {
                 match r {
@@ -694,13 +695,13 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
                     Err(e) => log.warn(&format!("set_task: bad request: {e:?}")),
                 }
             }
-        });
+        }));
     }
     // clear_task
     {
         let log = log.clone();
         let shared = shared.clone();
-        tokio::spawn(async move {
+        tasks.push(tokio::spawn(async move {
             let mut s = Box::pin(clear_srv.receive_request_stream());
             while let Some(r) = s.next().await {
                 if let Ok((id, _)) = r {
@@ -728,14 +729,14 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
                         .await;
                 }
             }
-        });
+        }));
     }
     // enable_guidance
     {
         let log = log.clone();
         let shared = shared.clone();
         let node = node.clone();
-        tokio::spawn(async move {
+        tasks.push(tokio::spawn(async move {
             let mut s = Box::pin(enable_srv.receive_request_stream());
             while let Some(r) = s.next().await {
                 if let Ok((id, req)) = r {
@@ -756,13 +757,13 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
                         .await;
                 }
             }
-        });
+        }));
     }
     // master pose: store the latest valid one.
     {
         let shared = shared.clone();
         let log = log.clone();
-        tokio::spawn(async move {
+        tasks.push(tokio::spawn(async move {
             let mut s = Box::pin(master_sub.async_stream());
             let mut warned = Instant::now() - Duration::from_secs(10);
             while let Some(r) = s.next().await {
@@ -792,9 +793,11 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
                     }
                 }
             }
-        });
+        }));
     }
-    io.start(shared.clone(), log.clone(), node.clone());
+    let stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let (fixed_task, loop_thread) = io.start(shared.clone(), log.clone(), stop.clone());
+    tasks.extend(fixed_task);
 
     // Stop on SIGINT or SIGTERM.
     let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
@@ -803,6 +806,22 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
         _ = tokio::signal::ctrl_c() => log.info("SIGINT: shutting down"),
         _ = term.recv() => log.info("SIGTERM: shutting down"),
     }
+    // Orderly stop: the loop thread and the tasks drop their DDS entities
+    // while the participant still runs, then the spinner stops.
+    stop.store(true, std::sync::atomic::Ordering::SeqCst);
+    if let Some(t) = loop_thread {
+        let _ = tokio::task::spawn_blocking(move || t.join()).await;
+    }
+    for t in &tasks {
+        t.abort();
+    }
+    for t in tasks {
+        let _ = t.await;
+    }
+    // Dropping the last node handle tells the spinner to stop.
+    drop(log);
+    drop(node);
+    let _ = tokio::time::timeout(Duration::from_secs(1), spin_task).await;
     Ok(())
 }
 
