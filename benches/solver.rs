@@ -18,9 +18,6 @@ fn problem(name: &str) -> Problem {
 
 fn benches(c: &mut Criterion) {
     let painting = problem("painting.yaml");
-    let mut one = painting.clone();
-    // One point–plane coincidence, one solution family.
-    one.constraints[0].relation = pmf::Relation::Coincident;
     let mut single = problem("assembly_d.yaml");
     single.constraints.truncate(1);
     let thirty_two = problem("thirty_two.yaml");
@@ -45,7 +42,6 @@ fn benches(c: &mut Criterion) {
     c.bench_function("baseline/isometry_compose", |b| {
         b.iter(|| black_box(master) * black_box(master))
     });
-    let _ = one;
 }
 
 criterion_group!(solver, benches);

@@ -575,7 +575,8 @@ pub fn synthesize(cs: &[Tagged<Rotational>]) -> RotSynthesis {
 fn apply(fam: &RotFamily, f0: &Rotational, c: &Rotational) -> Vec<Option<RotFamily>> {
     let keep_if = |ok: bool| if ok { vec![Some(fam.clone())] } else { vec![] };
     match fam {
-        RotFamily::Free => unreachable_free(c),
+        // synthesize() never starts from Free when there are constraints.
+        RotFamily::Free => vec![],
         RotFamily::Fixed(r) => keep_if(
             (angle_between(&(r * c.um.into_inner()), &c.uf) - c.alpha).abs() < CONSISTENCY_EPS,
         ),
@@ -687,11 +688,6 @@ fn apply(fam: &RotFamily, f0: &Rotational, c: &Rotational) -> Vec<Option<RotFami
             out
         }
     }
-}
-
-fn unreachable_free(_c: &Rotational) -> Vec<Option<RotFamily>> {
-    // synthesize() never starts from Free when there are constraints.
-    vec![]
 }
 
 #[cfg(test)]

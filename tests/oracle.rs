@@ -11,7 +11,6 @@ use nalgebra::Isometry3;
 use pmf::{solve, Constraint, ElementKind, Problem, Relation, Status};
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use rand::Rng;
-use std::f64::consts::PI;
 
 const RESIDUAL: f64 = 1e-9;
 const POSE_TOL: f64 = 1e-6;
@@ -208,7 +207,6 @@ fn random_sets_of_two_to_six() {
         println!("FAILURE {f}");
     }
     assert!(failures.is_empty(), "{} failures", failures.len());
-    let _ = PI;
 }
 
 /// Replays one random set: `PMF_SEED=… PMF_N=… cargo test --test oracle replay -- --ignored --nocapture`.

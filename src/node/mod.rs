@@ -441,7 +441,11 @@ fn load_task_file(shared: &Mutex<Shared>, path: &str) -> Result<String, String> 
         shared,
         &wire::SetTaskRequest {
             task: wire_task,
-            selection: selection::NEAREST_REFERENCE.min(if t.reference.is_some() { 1 } else { 0 }),
+            selection: if t.reference.is_some() {
+                selection::NEAREST_REFERENCE
+            } else {
+                selection::NEAREST_CURRENT
+            },
             branch_index: 0,
         },
     );

@@ -299,7 +299,6 @@ fn equations(pb: &Problem, c: &Constraint, x: &Isometry3<f64>, at: &Isometry3<f6
     let m0 = pb.mobile[c.mobile].transformed(at);
     let f = pb.fixed[c.fixed];
     let (md, fd) = (dir_of(&mw), dir_of(&f));
-    let mp = point_of(&mw);
     let same_kind = mw.kind() == f.kind();
     let has_dir = mw.kind() != ElementKind::Point && f.kind() != ElementKind::Point;
     let d = if c.relation == Coincident {
@@ -368,7 +367,6 @@ fn equations(pb: &Problem, c: &Constraint, x: &Isometry3<f64>, at: &Isometry3<f6
             eq.push(s - s0.signum() * d);
         }
     }
-    let _ = mp;
     eq
 }
 
