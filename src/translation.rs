@@ -199,7 +199,9 @@ pub fn intersect(loci: impl Iterator<Item = Locus>) -> Result<Pieces, TransFail>
     let mut kept = ArrayVec::new();
     collect(loci, &mut lin, &mut kept)?;
     let affine = reduce_linear(&lin)?;
-    intersect_affine(affine, &kept)
+    let mut out = Pieces::new();
+    intersect_affine(affine, &kept, &mut out)?;
+    Ok(out)
 }
 
 /// Residuals (metres) of the equations left over once the others fix what
@@ -441,11 +443,10 @@ fn check_point(t: V, quads: &[QuadAt]) -> Result<V, TransFail> {
 }
 
 /// Points `o + s u` on the line that lie on `qa`, then checked on the rest.
-fn line_pieces(o: V, u: V, quads: &[QuadAt]) -> Result<Pieces, TransFail> {
-    let mut out = Pieces::new();
+fn line_pieces(o: V, u: V, quads: &[QuadAt], out: &mut Pieces) -> Result<(), TransFail> {
+    let start = out.len();
     let Some((first, rest)) = quads.split_first() else {
-        out.push(TransLocus::Line { o, d: u });
-        return Ok(out);
+        return push(out, TransLocus::Line { o, d: u });
     };
     let (a, b, c) = first.q.on_line(&o, &u);
     if a < ANGULAR_EPS * ANGULAR_EPS {
@@ -457,7 +458,7 @@ fn line_pieces(o: V, u: V, quads: &[QuadAt]) -> Result<Pieces, TransFail> {
                 which: first.which,
             });
         }
-        return line_pieces(o, u, rest);
+        return line_pieces(o, u, rest, out);
     }
     let disc = b * b - 4.0 * a * c;
     let scale = b * b + (4.0 * a * c).abs();
@@ -485,24 +486,23 @@ fn line_pieces(o: V, u: V, quads: &[QuadAt]) -> Result<Pieces, TransFail> {
         let df = 2.0 * a * s + b;
         let s = if df.abs() > 1e-12 { s - f / df } else { s };
         match check_point(o + u * s, rest) {
-            Ok(p) => out.push(TransLocus::Point(p)),
+            Ok(p) => push(out, TransLocus::Point(p))?,
             Err(e) => last_err = e,
         }
     }
-    if out.is_empty() {
+    if out.len() == start {
         Err(last_err)
     } else {
-        Ok(out)
+        Ok(())
     }
 }
 
 /// Points of a closed curve `curve(φ)` that lie on the first quadric,
 /// checked on the rest; the curve itself if the quadric contains it.
-fn curve_pieces(curve: TransLocus, quads: &[QuadAt]) -> Result<Pieces, TransFail> {
-    let mut out = Pieces::new();
+fn curve_pieces(curve: TransLocus, quads: &[QuadAt], out: &mut Pieces) -> Result<(), TransFail> {
+    let start = out.len();
     let Some((first, rest)) = quads.split_first() else {
-        out.push(curve);
-        return Ok(out);
+        return push(out, curve);
     };
     let at = |phi: f64| curve.at(&[phi]);
     let f = |phi: f64| first.q.residual(&at(phi));
@@ -512,7 +512,7 @@ fn curve_pieces(curve: TransLocus, quads: &[QuadAt]) -> Result<Pieces, TransFail
         max_abs = max_abs.max(f(TAU * i as f64 / n as f64).abs());
     }
     if max_abs < CONSISTENCY_EPS {
-        return curve_pieces(curve, rest);
+        return curve_pieces(curve, rest, out);
     }
     let roots = crate::rotation::roots_on(&f, -PI, PI, n);
     let mut last_err = TransFail::Empty;
@@ -529,21 +529,18 @@ fn curve_pieces(curve: TransLocus, quads: &[QuadAt]) -> Result<Pieces, TransFail
             Err(e) => last_err = e,
         }
     }
-    if out.is_empty() {
+    if out.len() == start {
         Err(last_err)
     } else {
-        Ok(out)
+        Ok(())
     }
 }
 
-fn intersect_affine(aff: Affine, quads: &[QuadAt]) -> Result<Pieces, TransFail> {
-    let mut out = Pieces::new();
+fn intersect_affine(aff: Affine, quads: &[QuadAt], out: &mut Pieces) -> Result<(), TransFail> {
+    let start = out.len();
     match aff {
-        Affine::Point(t) => {
-            out.push(TransLocus::Point(check_point(t, quads)?));
-            Ok(out)
-        }
-        Affine::Line { o, d } => line_pieces(o, d, quads),
+        Affine::Point(t) => push(out, TransLocus::Point(check_point(t, quads)?)),
+        Affine::Line { o, d } => line_pieces(o, d, quads, out),
         Affine::Plane { o, m } => {
             let (e1, e2) = plane_basis(&Unit::new_unchecked(m));
             // Closed forms first: a cylinder whose axis is parallel to the
@@ -557,8 +554,7 @@ fn intersect_affine(aff: Affine, quads: &[QuadAt]) -> Result<Pieces, TransFail> 
             sorted.sort_by_key(rank);
             let quads = &sorted[..];
             let Some((first, rest)) = quads.split_first() else {
-                out.push(TransLocus::Plane { o, e1, e2 });
-                return Ok(out);
+                return push(out, TransLocus::Plane { o, e1, e2 });
             };
             match first.q {
                 Quad::Sphere { c, r } => {
@@ -569,8 +565,7 @@ fn intersect_affine(aff: Affine, quads: &[QuadAt]) -> Result<Pieces, TransFail> 
                         return Err(TransFail::Empty);
                     }
                     if rho2 <= 2.0 * r * LINEAR_EPS {
-                        out.push(TransLocus::Point(check_point(centre, rest)?));
-                        return Ok(out);
+                        return push(out, TransLocus::Point(check_point(centre, rest)?));
                     }
                     curve_pieces(
                         TransLocus::Circle {
@@ -580,6 +575,7 @@ fn intersect_affine(aff: Affine, quads: &[QuadAt]) -> Result<Pieces, TransFail> 
                             e2,
                         },
                         rest,
+                        out,
                     )
                 }
                 Quad::Cylinder { a, d, r } => {
@@ -601,19 +597,14 @@ fn intersect_affine(aff: Affine, quads: &[QuadAt]) -> Result<Pieces, TransFail> 
                         };
                         let mut last_err = TransFail::Empty;
                         for s in offs {
-                            match line_pieces(base + side * (w * s), d, rest) {
-                                Ok(p) => {
-                                    for x in p {
-                                        let _ = out.try_push(x);
-                                    }
-                                }
-                                Err(e) => last_err = e,
+                            if let Err(e) = line_pieces(base + side * (w * s), d, rest, out) {
+                                last_err = e;
                             }
                         }
-                        return if out.is_empty() {
+                        return if out.len() == start {
                             Err(last_err)
                         } else {
-                            Ok(out)
+                            Ok(())
                         };
                     }
                     // Ellipse: centre where the axis meets the plane.
@@ -630,25 +621,23 @@ fn intersect_affine(aff: Affine, quads: &[QuadAt]) -> Result<Pieces, TransFail> 
                             e2: minor,
                         },
                         rest,
+                        out,
                     )
                 }
             }
         }
         Affine::All => match quads {
-            [] => {
-                out.push(TransLocus::Free);
-                Ok(out)
-            }
-            [q] => {
-                out.push(match q.q {
+            [] => push(out, TransLocus::Free),
+            [q] => push(
+                out,
+                match q.q {
                     Quad::Sphere { c, r } => TransLocus::Sphere { c, r },
                     Quad::Cylinder { a, d, r } => {
                         let (e1, e2) = plane_basis(&Unit::new_unchecked(d));
                         TransLocus::Cylinder { a, d, r, e1, e2 }
                     }
-                });
-                Ok(out)
-            }
+                },
+            ),
             [_, second, ..] => {
                 // A sphere with cylinders, or cylinders with skew axes:
                 // a space curve without closed form.
