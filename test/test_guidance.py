@@ -94,9 +94,16 @@ class Operator:
                 time.sleep(delay)
         return n
 
-    def last_status(self):
-        with self.lock:
-            return self.statuses[-1][1] if self.statuses else None
+    def last_status(self, timeout=5.0):
+        """The latest status, waiting for the first one if none came yet."""
+        t0 = time.monotonic()
+        while True:
+            with self.lock:
+                if self.statuses:
+                    return self.statuses[-1][1]
+            if time.monotonic() - t0 > timeout:
+                return None
+            time.sleep(0.01)
 
     def wait_status(self, state, timeout=3.0):
         t0 = time.monotonic()
@@ -121,6 +128,7 @@ def op(ros, pmf_node):
     while o.node.count_subscribers("master_pose") == 0 or o.node.count_publishers("target_pose") == 0:
         assert time.monotonic() - t0 < 20, pmf_node.output()
         time.sleep(0.05)
+    assert o.last_status(timeout=20) is not None, "no guidance status received"
     yield o
     o.close()
 

@@ -46,6 +46,7 @@ def op(ros, pmf_node):
     while o.node.count_subscribers("/master_pose") == 0 or o.node.count_publishers("/target_pose") == 0:
         assert time.monotonic() - t0 < 20, pmf_node.output()
         time.sleep(0.05)
+    assert o.last_status(timeout=20) is not None, "no guidance status received"
     yield o
     o.close()
 
