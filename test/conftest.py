@@ -59,3 +59,14 @@ def pmf_node():
     yield proc
     rc = proc.stop()
     assert rc == 0, f"pmf_node exited with {rc}:\n{proc.output()[-3000:]}"
+
+
+@pytest.fixture(scope="module")
+def op(ros, pmf_node):
+    """An rclpy operator connected to the module's node."""
+    from pmf_operator import Operator
+
+    o = Operator()
+    o.wait_ready(pmf_node.output)
+    yield o
+    o.close()

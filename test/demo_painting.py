@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from pmf_helpers import ROOT, NodeProcess, load_yaml, pose_to_rt, residuals  # noqa: E402
-from test_guidance import NOZZLE_DOWN_X, Operator, axis_quat, matched, quat_mul  # noqa: E402
+from pmf_operator import NOZZLE_DOWN_X, Operator, axis_quat, matched, quat_mul  # noqa: E402
 
 SECONDS = float(os.environ.get("PMF_DEMO_SECONDS", "6"))
 
@@ -34,11 +34,7 @@ def main():
     time.sleep(0.5)
     rclpy.init()
     op = Operator()
-    t0 = time.monotonic()
-    while op.node.count_subscribers("/master_pose") == 0 or op.node.count_publishers("/target_pose") == 0:
-        if time.monotonic() - t0 > 20:
-            raise RuntimeError("pmf_node streams not matched:\n" + node.output())
-        time.sleep(0.05)
+    op.wait_ready(node.output)
     op.stream(0.3, wobbly)
     op.clear()
     op.sent.clear()

@@ -1,157 +1,16 @@
 """Guidance through ROS: master poses at 1 kHz in, target poses and wrenches
 out, checked geometrically; fixed object moves; stale input; enable/disable."""
-import math
-import threading
 import time
 
 import numpy as np
-import pytest
 from conftest import call, client
-from geometry_msgs.msg import PoseStamped, WrenchStamped
+from geometry_msgs.msg import PoseStamped
 from pmf_helpers import load_yaml, pose_to_rt, residuals
 from pmf_msgs.msg import GuidanceStatus
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from pmf_operator import matched, wobbly
 from std_srvs.srv import SetBool
 
 PAINT = load_yaml("painting.yaml")
-NOZZLE_DOWN_X = (0.0, math.sin(math.pi / 4), 0.0, math.cos(math.pi / 4))  # tool z along world +x
-
-
-def quat_mul(a, b):
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return (aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz)
-
-
-def axis_quat(axis, angle):
-    s = math.sin(angle / 2)
-    return (axis[0] * s, axis[1] * s, axis[2] * s, math.cos(angle / 2))
-
-
-class Operator:
-    """An rclpy 'operator': publishes master poses, records what comes back."""
-
-    def __init__(self):
-        self.node = Node("pmf_test_operator")
-        self.pub = self.node.create_publisher(PoseStamped, "master_pose", qos_profile_sensor_data)
-        self.fixed_pub = self.node.create_publisher(PoseStamped, "fixed_object_poses",
-                                                    QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
-        self.lock = threading.Lock()
-        self.sent = {}
-        self.targets, self.wrenches, self.statuses = [], [], []
-        self.node.create_subscription(PoseStamped, "target_pose", lambda m: self._rec(self.targets, m),
-                                      qos_profile_sensor_data)
-        self.node.create_subscription(WrenchStamped, "guidance_wrench", lambda m: self._rec(self.wrenches, m),
-                                      qos_profile_sensor_data)
-        self.node.create_subscription(GuidanceStatus, "guidance_status", lambda m: self._rec(self.statuses, m), 10)
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(self.node)
-        self.running = True
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
-
-    def _spin(self):
-        while self.running:
-            self.executor.spin_once(timeout_sec=0.01)
-
-    def _rec(self, lst, m):
-        with self.lock:
-            lst.append((time.monotonic(), m))
-
-    def clear(self):
-        with self.lock:
-            self.targets.clear()
-            self.wrenches.clear()
-            self.statuses.clear()
-
-    def stream(self, seconds, pose_fn, rate=1000.0):
-        """Publishes pose_fn(t) at `rate` for `seconds`; returns the count."""
-        period = 1.0 / rate
-        t0 = time.monotonic()
-        n = 0
-        nxt = t0
-        while True:
-            now = time.monotonic()
-            if now - t0 >= seconds:
-                break
-            pos, quat = pose_fn(now - t0)
-            m = PoseStamped()
-            m.header.frame_id = "master"
-            stamp = self.node.get_clock().now().to_msg()
-            m.header.stamp = stamp
-            m.pose.position.x, m.pose.position.y, m.pose.position.z = pos
-            (m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w) = quat
-            with self.lock:
-                self.sent[(stamp.sec, stamp.nanosec)] = (np.array(pos), quat)
-            self.pub.publish(m)
-            n += 1
-            nxt += period
-            delay = nxt - time.monotonic()
-            if delay > 0:
-                time.sleep(delay)
-        return n
-
-    def last_status(self, timeout=5.0):
-        """The latest status, waiting for the first one if none came yet."""
-        t0 = time.monotonic()
-        while True:
-            with self.lock:
-                if self.statuses:
-                    return self.statuses[-1][1]
-            if time.monotonic() - t0 > timeout:
-                return None
-            time.sleep(0.01)
-
-    def wait_status(self, state, timeout=3.0):
-        t0 = time.monotonic()
-        while time.monotonic() - t0 < timeout:
-            s = self.last_status()
-            if s is not None and s.state == state:
-                return s
-            time.sleep(0.01)
-        return self.last_status()
-
-    def close(self):
-        self.running = False
-        self.thread.join()
-        self.node.destroy_node()
-
-
-@pytest.fixture(scope="module")
-def op(ros, pmf_node):
-    o = Operator()
-    # Wait until the node's streams are matched.
-    t0 = time.monotonic()
-    while o.node.count_subscribers("master_pose") == 0 or o.node.count_publishers("target_pose") == 0:
-        assert time.monotonic() - t0 < 20, pmf_node.output()
-        time.sleep(0.05)
-    assert o.last_status(timeout=20) is not None, "no guidance status received"
-    yield o
-    o.close()
-
-
-def wobbly(t):
-    """A wobbly curve off the wall: the nozzle 0.15–0.25 m short of x = 0.8,
-    tilted, tracing a loop."""
-    pos = (0.6 + 0.05 * math.sin(7 * t), 0.2 * math.cos(2 * t), 0.3 + 0.2 * math.sin(2 * t))
-    tilt = axis_quat((0.0, 0.6, 0.8), 0.3 * math.sin(3 * t))
-    return pos, quat_mul(tilt, NOZZLE_DOWN_X)
-
-
-def matched(op, msgs):
-    """(master sample, output) for the first output computed from each
-    master sample (later ones with the same stamp are held / stale ticks)."""
-    out, seen = [], set()
-    with op.lock:
-        for _, m in msgs:
-            key = (m.header.stamp.sec, m.header.stamp.nanosec)
-            if key in op.sent and key not in seen:
-                seen.add(key)
-                out.append((op.sent[key], m))
-    return out
 
 
 def test_targets_satisfy_the_task_and_wrenches_pull_back(op):
@@ -232,10 +91,8 @@ def test_guidance_can_be_disabled_and_enabled(ros, op):
         ws = [w for _, w in op.wrenches[-50:]]
     assert ws and all(w.wrench.force.x == 0.0 for w in ws)
     assert call(ros, cl, SetBool.Request(data=True)).success
-    op.clear()
-    op.stream(0.5, wobbly)
+    states = op.states_while_streaming(0.5, wobbly)
     with op.lock:
-        states = [m.state for _, m in op.statuses]
         forces = [w.wrench.force.x for _, w in op.wrenches]
     assert GuidanceStatus.GUIDING in states, states
     assert any(f > 0 for f in forces)

@@ -3,11 +3,9 @@ each, the node must still answer correct requests. Figures measured here are
 printed and written to test/out/reliability.json (reports, not asserts,
 except the stated bounds)."""
 import json
-import math
 import os
 import subprocess
 import sys
-import threading
 import time
 
 import numpy as np
@@ -19,7 +17,7 @@ from pmf_msgs.msg import GuidanceStatus
 from pmf_msgs.srv import SetTask, Solve
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
-from test_guidance import Operator, wobbly
+from pmf_operator import Operator, wobbly
 
 FIGURES = {}
 # A tick may be late, never starved: the node's own largest loop period
@@ -37,18 +35,6 @@ def record(key, value):
     os.makedirs(os.path.dirname(out), exist_ok=True)
     json.dump(FIGURES, open(out, "w"), indent=2)
     print(f"{key}: {value}")
-
-
-@pytest.fixture(scope="module")
-def op(ros, pmf_node):
-    o = Operator()
-    t0 = time.monotonic()
-    while o.node.count_subscribers("/master_pose") == 0 or o.node.count_publishers("/target_pose") == 0:
-        assert time.monotonic() - t0 < 20, pmf_node.output()
-        time.sleep(0.05)
-    assert o.last_status(timeout=20) is not None, "no guidance status received"
-    yield o
-    o.close()
 
 
 @pytest.fixture(scope="module")
@@ -165,11 +151,7 @@ def test_incompatible_set_task_while_guiding_stops_guidance_cleanly(ros, op, sol
         # A good task brings guidance back.
         r = call(ros, st, SetTask.Request(task=task_msg(load_yaml("painting.yaml"))))
         assert r.code == SetTask.Response.OK
-    op.clear()
-    op.stream(0.5, wobbly)
-    with op.lock:
-        states = [m.state for _, m in op.statuses]
-    assert GuidanceStatus.GUIDING in states
+    assert GuidanceStatus.GUIDING in op.states_while_streaming(0.5, wobbly)
 
 
 def test_huge_requests_are_refused_with_the_limit_named(ros, solve_client):
@@ -270,11 +252,7 @@ def test_master_publisher_dies_and_comes_back(ros, op):
     finally:
         op.pub = op.node.create_publisher(PoseStamped, "master_pose", qos_profile_sensor_data)
     time.sleep(0.5)
-    op.clear()
-    op.stream(0.7, wobbly)
-    with op.lock:
-        states = [m.state for _, m in op.statuses]
-    assert GuidanceStatus.GUIDING in states
+    assert GuidanceStatus.GUIDING in op.states_while_streaming(0.7, wobbly)
 
 
 def test_fixed_pose_stream_stopping_keeps_the_last_pose(ros, op):

@@ -43,9 +43,7 @@ impl GuidanceIo {
     /// Creates the topics.
     pub fn create(node: &mut Node, values: &params::Values, sensor: bool) -> Result<Self, String> {
         let mk = |node: &mut Node, key: &str, pkg: &str, ty: &str, q: &ros2_client::QosProfile| {
-            let name = params::str_of(values, key);
-            node.create_topic(&super::topic_name(&name)?, MessageTypeName::new(pkg, ty), q)
-                .map_err(|e| format!("{key}: {e:?}"))
+            super::topic_from_param(node, values, key, pkg, ty, q)
         };
         let sq = stream_qos(sensor);
         let rq = reliable_qos();

@@ -406,6 +406,46 @@ pub fn topic_name(name: &str) -> Result<Name, String> {
     Name::parse(&full).map_err(|e| format!("topic name '{name}': {e:?}"))
 }
 
+/// The topic named by parameter `key` (see [`topic_name`]).
+pub fn topic_from_param(
+    node: &mut Node,
+    values: &Values,
+    key: &str,
+    package: &str,
+    type_name: &str,
+    qos: &QosProfile,
+) -> Result<rustdds::Topic, String> {
+    let name = params::str_of(values, key);
+    node.create_topic(
+        &topic_name(&name)?,
+        MessageTypeName::new(package, type_name),
+        qos,
+    )
+    .map_err(|e| format!("{key} '{name}': {e:?}"))
+}
+
+/// A reliable service server of type `package/type_name` at `name`.
+fn server<Req, Resp>(
+    node: &mut Node,
+    name: &Name,
+    package: &str,
+    type_name: &str,
+) -> Result<ros2_client::Server<Req, Resp>, String>
+where
+    Req: ros2_client::Message + Clone + 'static,
+    Resp: ros2_client::Message + 'static,
+{
+    let qos = reliable_qos();
+    node.create_server::<Req, Resp>(
+        ServiceMapping::Enhanced,
+        name,
+        &ServiceTypeName::new(package, type_name),
+        qos.clone(),
+        qos,
+    )
+    .map_err(|e| format!("{type_name} service {name:?}: {e:?}"))
+}
+
 /// Start-up options of the node.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
@@ -576,51 +616,35 @@ async fn serve(opts: RunOptions, values: Values, shared: Arc<Mutex<Shared>>) -> 
         Name::parse(&format!("/{}/{base}", opts.node_name))
             .map_err(|e| format!("name {base}: {e:?}"))
     };
-    let srv_qos = reliable_qos();
-    let solve_srv = node
-        .create_server::<wire::SolveRequest, wire::SolveResponse>(
-            ServiceMapping::Enhanced,
-            &private("solve")?,
-            &ServiceTypeName::new("pmf_msgs", "Solve"),
-            srv_qos.clone(),
-            srv_qos.clone(),
-        )
-        .map_err(|e| format!("solve service: {e:?}"))?;
-    let set_srv = node
-        .create_server::<wire::SetTaskRequest, wire::SetTaskResponse>(
-            ServiceMapping::Enhanced,
-            &private("set_task")?,
-            &ServiceTypeName::new("pmf_msgs", "SetTask"),
-            srv_qos.clone(),
-            srv_qos.clone(),
-        )
-        .map_err(|e| format!("set_task service: {e:?}"))?;
-    let clear_srv = node
-        .create_server::<wire::TriggerRequest, wire::TriggerResponse>(
-            ServiceMapping::Enhanced,
-            &private("clear_task")?,
-            &ServiceTypeName::new("std_srvs", "Trigger"),
-            srv_qos.clone(),
-            srv_qos.clone(),
-        )
-        .map_err(|e| format!("clear_task service: {e:?}"))?;
-    let enable_srv = node
-        .create_server::<wire::SetBoolRequest, wire::SetBoolResponse>(
-            ServiceMapping::Enhanced,
-            &private("enable_guidance")?,
-            &ServiceTypeName::new("std_srvs", "SetBool"),
-            srv_qos.clone(),
-            srv_qos,
-        )
-        .map_err(|e| format!("enable_guidance service: {e:?}"))?;
-    let sensor = params::bool_of(&values, "sensor_data_qos");
-    let topic = |node: &mut Node, name: &str, pkg: &str, ty: &str, qos: &QosProfile| {
-        node.create_topic(&topic_name(name)?, MessageTypeName::new(pkg, ty), qos)
-            .map_err(|e| format!("topic {name}: {e:?}"))
-    };
-    let master_topic = topic(
+    let solve_srv = server::<wire::SolveRequest, wire::SolveResponse>(
         &mut node,
-        &params::str_of(&values, "master_pose_topic"),
+        &private("solve")?,
+        "pmf_msgs",
+        "Solve",
+    )?;
+    let set_srv = server::<wire::SetTaskRequest, wire::SetTaskResponse>(
+        &mut node,
+        &private("set_task")?,
+        "pmf_msgs",
+        "SetTask",
+    )?;
+    let clear_srv = server::<wire::TriggerRequest, wire::TriggerResponse>(
+        &mut node,
+        &private("clear_task")?,
+        "std_srvs",
+        "Trigger",
+    )?;
+    let enable_srv = server::<wire::SetBoolRequest, wire::SetBoolResponse>(
+        &mut node,
+        &private("enable_guidance")?,
+        "std_srvs",
+        "SetBool",
+    )?;
+    let sensor = params::bool_of(&values, "sensor_data_qos");
+    let master_topic = topic_from_param(
+        &mut node,
+        &values,
+        "master_pose_topic",
         "geometry_msgs",
         "PoseStamped",
         &stream_qos(sensor),
