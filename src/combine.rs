@@ -12,6 +12,7 @@
 //! translational round terminates; it is also bounded by
 //! [`MAX_COMBINATION_ROUNDS`].
 
+use arrayvec::ArrayVec;
 use nalgebra::{Point3, Unit, Vector3};
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -71,10 +72,52 @@ enum Rule {
         /// Which of the pair to remove (true = remove).
         remove: [bool; 2],
         /// Alternatives: translational and rotational additions.
-        alts: Vec<(Vec<Translational>, Vec<Rotational>)>,
+        alts: Additions,
         /// The rule's name.
         why: &'static str,
     },
+}
+
+/// One alternative of a substitution: at most one new constraint of each
+/// kind (every rule adds one translational or one rotational constraint).
+#[derive(Debug, Clone, Copy)]
+struct Addition {
+    trans: Option<Translational>,
+    rot: Option<Rotational>,
+}
+
+/// The alternatives of a substitution (at most two: a sense or an angle
+/// and its supplement).
+type Additions = ArrayVec<Addition, 2>;
+
+/// Up to two rotational constraints.
+type Rots = ArrayVec<Rotational, 2>;
+
+/// Both constraints of the pair replaced by one translational constraint.
+fn replace_both(t: Translational, why: &'static str) -> Rule {
+    Rule::Substitute {
+        remove: [true, true],
+        alts: Additions::from_iter([Addition {
+            trans: Some(t),
+            rot: None,
+        }]),
+        why,
+    }
+}
+
+/// The second constraint of the pair replaced by rotational alternatives.
+fn implied(rots: impl IntoIterator<Item = Rotational>, why: &'static str) -> Rule {
+    Rule::Substitute {
+        remove: [false, true],
+        alts: rots
+            .into_iter()
+            .map(|r| Addition {
+                trans: None,
+                rot: Some(r),
+            })
+            .collect(),
+        why,
+    }
 }
 
 fn same_point(a: &Point3<f64>, b: &Point3<f64>) -> bool {
@@ -99,18 +142,18 @@ fn angle_from_cos(u: Dir, v: Dir, c: f64) -> Option<Rotational> {
 }
 
 /// `a(u, v, θ)` where `sin θ = s` (θ and π − θ: two alternatives unless θ = π/2).
-fn angles_from_sin(u: Dir, v: Dir, s: f64) -> Option<Vec<Rotational>> {
+fn angles_from_sin(u: Dir, v: Dir, s: f64) -> Option<Rots> {
     if s > 1.0 + ANGULAR_EPS {
         return None;
     }
     let th = s.clamp(0.0, 1.0).asin();
     if (th - FRAC_PI_2).abs() < ANGULAR_EPS {
-        Some(vec![Rotational::new(u, v, FRAC_PI_2)])
+        Some(Rots::from_iter([Rotational::new(u, v, FRAC_PI_2)]))
     } else {
-        Some(vec![
+        Some(Rots::from_iter([
             Rotational::new(u, v, th),
             Rotational::new(u, v, PI - th),
-        ])
+        ]))
     }
 }
 
@@ -190,18 +233,14 @@ fn same_point_rule(a: &Translational, b: &Translational) -> Rule {
             }
         }
         (PointPlane { pm, pf: s }, PointPlane { pf: p, .. }) => match plane_plane_line(s, p) {
-            Some(l) => Rule::Substitute {
-                remove: [true, true],
-                alts: vec![(
-                    vec![PointLine {
-                        pm: *pm,
+            Some(l) => replace_both(
+PointLine {
+pm: *pm,
                         lf: l,
                         r: 0.0,
-                    }],
-                    vec![],
-                )],
-                why: "one point on two planes: on their line",
-            },
+},
+"one point on two planes: on their line",
+),
             None if s.signed_distance(&p.point).abs() < LINEAR_EPS => {
                 Rule::Redundant(1, "one point on the same plane twice")
             }
@@ -209,18 +248,14 @@ fn same_point_rule(a: &Translational, b: &Translational) -> Rule {
         },
         (PointLine { pm, lf, r }, PointPlane { pf, .. }) if *r < LINEAR_EPS => {
             match line_plane_point(lf, pf) {
-                Some(x) => Rule::Substitute {
-                    remove: [true, true],
-                    alts: vec![(
-                        vec![PointPoint {
-                            pm: *pm,
+                Some(x) => replace_both(
+PointPoint {
+pm: *pm,
                             pf: x,
                             r: 0.0,
-                        }],
-                        vec![],
-                    )],
-                    why: "one point on a line and a plane: at their intersection",
-                },
+},
+"one point on a line and a plane: at their intersection",
+),
                 None if pf.signed_distance(&lf.point).abs() < LINEAR_EPS => {
                     Rule::Redundant(1, "point on a line that lies in the plane")
                 }
@@ -240,18 +275,14 @@ fn same_point_rule(a: &Translational, b: &Translational) -> Rule {
                 }
             } else {
                 match line_line_intersection(l1, l2) {
-                    Some(x) => Rule::Substitute {
-                        remove: [true, true],
-                        alts: vec![(
-                            vec![PointPoint {
-                                pm: *pm,
+                    Some(x) => replace_both(
+PointPoint {
+pm: *pm,
                                 pf: x,
                                 r: 0.0,
-                            }],
-                            vec![],
-                        )],
-                        why: "one point on two lines: at their intersection",
-                    },
+},
+"one point on two lines: at their intersection",
+),
                     None => Rule::Incompatible("one mobile point on two skew lines".into()),
                 }
             }
@@ -265,11 +296,7 @@ fn same_point_rule(a: &Translational, b: &Translational) -> Rule {
 /// the rotated vector from `p`.
 fn pinned_rule(p: &Point3<f64>, a: &Point3<f64>, b: &Translational) -> Rule {
     use Translational::*;
-    let sub = |alts: Vec<Rotational>, why| Rule::Substitute {
-        remove: [false, true],
-        alts: alts.into_iter().map(|r| (vec![], vec![r])).collect(),
-        why,
-    };
+    let sub = |alts, why| implied(alts, why);
     let incompatible = |why: &str| Rule::Incompatible(why.to_string());
     match b {
         PointPoint { pm: q, pf: bf, r } => {
@@ -285,7 +312,7 @@ fn pinned_rule(p: &Point3<f64>, a: &Point3<f64>, b: &Translational) -> Rule {
             if *r < LINEAR_EPS {
                 return if (dm - df).abs() < LINEAR_EPS {
                     sub(
-                        vec![Rotational::new(dir(v), dir(w), 0.0)],
+                        Rots::from_iter([Rotational::new(dir(v), dir(w), 0.0)]),
                         "two pinned points: the segments coincide",
                     )
                 } else {
@@ -294,7 +321,7 @@ fn pinned_rule(p: &Point3<f64>, a: &Point3<f64>, b: &Translational) -> Rule {
             }
             let c = (dm * dm + df * df - r * r) / (2.0 * dm * df);
             match angle_from_cos(dir(v), dir(w), c) {
-                Some(rc) => sub(vec![rc], "pinned point + point distance: implicit angle"),
+                Some(rc) => sub(Rots::from_iter([rc]), "pinned point + point distance: implicit angle"),
                 None => incompatible("pinned point: segment lengths cannot match"),
             }
         }
@@ -302,7 +329,7 @@ fn pinned_rule(p: &Point3<f64>, a: &Point3<f64>, b: &Translational) -> Rule {
             let v = q - p;
             let h = -pf.signed_distance(a);
             match angle_from_cos(dir(v), pf.normal, h / v.norm()) {
-                Some(rc) => sub(vec![rc], "pinned point + point on plane: implicit angle"),
+                Some(rc) => sub(Rots::from_iter([rc]), "pinned point + point on plane: implicit angle"),
                 None => incompatible("pinned point too far from the plane"),
             }
         }
@@ -339,7 +366,7 @@ fn pinned_rule(p: &Point3<f64>, a: &Point3<f64>, b: &Translational) -> Rule {
             }
             match angle_from_cos(pm.normal, dir(w), h / w.norm()) {
                 Some(rc) => sub(
-                    vec![rc],
+                    Rots::from_iter([rc]),
                     "pinned point + plane through point: implicit angle",
                 ),
                 None => incompatible("mobile plane cannot reach the fixed point"),
@@ -363,11 +390,7 @@ fn pair_rule(a: &Translational, b: &Translational) -> Rule {
             let v = q - p;
             let dm = v.norm();
             match angle_from_cos(dir(v), n, df / dm) {
-                Some(rc) => Rule::Substitute {
-                    remove: [false, true],
-                    alts: vec![(vec![], vec![rc])],
-                    why: "two points on parallel planes: implicit angle acos(df/dm)",
-                },
+                Some(rc) => implied([rc], "two points on parallel planes: implicit angle acos(df/dm)"),
                 None => Rule::Incompatible(format!(
                     "points {dm} m apart cannot lie on parallel planes {} m apart",
                     df.abs()
@@ -390,11 +413,7 @@ fn pair_rule(a: &Translational, b: &Translational) -> Rule {
                 };
             }
             match angle_from_cos(n, dir(w), dm / df) {
-                Some(rc) => Rule::Substitute {
-                    remove: [false, true],
-                    alts: vec![(vec![], vec![rc])],
-                    why: "two fixed points on parallel mobile planes: implicit angle",
-                },
+                Some(rc) => implied([rc], "two fixed points on parallel mobile planes: implicit angle"),
                 None => Rule::Incompatible(format!(
                     "fixed points {df} m apart cannot lie on mobile planes {} m apart",
                     dm.abs()
@@ -423,14 +442,7 @@ fn pair_rule(a: &Translational, b: &Translational) -> Rule {
                 return Rule::Redundant(1, "the same fixed point on the same mobile line twice");
             }
             let u = dir(w);
-            Rule::Substitute {
-                remove: [false, true],
-                alts: vec![
-                    (vec![], vec![Rotational::new(l1.dir, u, 0.0)]),
-                    (vec![], vec![Rotational::new(l1.dir, -u, 0.0)]),
-                ],
-                why: "two fixed points on one mobile line: the line is along them",
-            }
+            implied([Rotational::new(l1.dir, u, 0.0), Rotational::new(l1.dir, -u, 0.0)], "two fixed points on one mobile line: the line is along them")
         }
         // Two mobile points on one fixed line.
         (
@@ -450,14 +462,7 @@ fn pair_rule(a: &Translational, b: &Translational) -> Rule {
             && l1.distance_to(&l2.point) < LINEAR_EPS =>
         {
             let u = dir(q - p);
-            Rule::Substitute {
-                remove: [false, true],
-                alts: vec![
-                    (vec![], vec![Rotational::new(u, l1.dir, 0.0)]),
-                    (vec![], vec![Rotational::new(u, -l1.dir, 0.0)]),
-                ],
-                why: "two mobile points on one fixed line: their segment is along it",
-            }
+            implied([Rotational::new(u, l1.dir, 0.0), Rotational::new(u, -l1.dir, 0.0)], "two mobile points on one fixed line: their segment is along it")
         }
         // A point on a line parallel to a plane, another point on the plane.
         (PointLine { pm: p, lf, r }, PointPlane { pm: q, pf })
@@ -466,11 +471,7 @@ fn pair_rule(a: &Translational, b: &Translational) -> Rule {
             let h = pf.signed_distance(&lf.point);
             let v = q - p;
             match angle_from_cos(dir(v), pf.normal, -h / v.norm()) {
-                Some(rc) => Rule::Substitute {
-                    remove: [false, true],
-                    alts: vec![(vec![], vec![rc])],
-                    why: "point on a line parallel to a plane + point on the plane",
-                },
+                Some(rc) => implied([rc], "point on a line parallel to a plane + point on the plane"),
                 None => Rule::Incompatible("points too close for line and plane apart".into()),
             }
         }
@@ -525,11 +526,13 @@ fn flip(r: Rule) -> Rule {
 }
 
 /// Combines the translational constraints of `start` (and then checks
-/// rotational pairs), returning every surviving branch and every dead one.
-pub fn combine(start: Branch) -> Vec<Combined> {
-    let mut out = Vec::new();
-    let mut work = vec![start];
-    'branches: while let Some(mut b) = work.pop() {
+/// rotational pairs), appending every surviving branch and every dead one
+/// to `out`.
+pub fn combine(start: Branch, out: &mut Vec<Combined>) {
+    // Branches split off by substitutions with several alternatives.
+    let mut work: Vec<Branch> = Vec::new();
+    let mut next = Some(start);
+    'branches: while let Some(mut b) = next.take().or_else(|| work.pop()) {
         let mut steps = 0usize;
         loop {
             steps += 1;
@@ -543,9 +546,6 @@ pub fn combine(start: Branch) -> Vec<Combined> {
             'pairs: for i in 0..b.trans.len() {
                 for j in i + 1..b.trans.len() {
                     let r = rule(&b.trans[i].c, &b.trans[j].c);
-                    if matches!(r, Rule::None) {
-                        continue;
-                    }
                     let src = b.trans[i].src.union(&b.trans[j].src);
                     match r {
                         Rule::None => continue,
@@ -563,25 +563,23 @@ pub fn combine(start: Branch) -> Vec<Combined> {
                             continue 'branches;
                         }
                         Rule::Substitute { remove, alts, why } => {
-                            let mut base = b.clone();
                             if remove[1] {
-                                base.trans.remove(j);
+                                b.trans.remove(j);
                             }
                             if remove[0] {
-                                base.trans.remove(i);
+                                b.trans.remove(i);
                             }
-                            base.log.push(why);
-                            let mut alts = alts.into_iter();
-                            let first = alts.next();
-                            for (t, r) in alts {
-                                let mut nb = base.clone();
-                                push_all(&mut nb, t, r, &src);
+                            b.log.push(why);
+                            // The first alternative continues in `b`; the
+                            // others are copies of it before the addition.
+                            for add in alts.iter().skip(1) {
+                                let mut nb = b.clone();
+                                push_addition(&mut nb, add, &src);
                                 work.push(nb);
                             }
-                            if let Some((t, r)) = first {
-                                push_all(&mut base, t, r, &src);
+                            if let Some(add) = alts.first() {
+                                push_addition(&mut b, add, &src);
                             }
-                            b = base;
                         }
                     }
                     applied = true;
@@ -597,13 +595,15 @@ pub fn combine(start: Branch) -> Vec<Combined> {
             Err((conflict, reason)) => out.push(Combined::Incompatible { conflict, reason }),
         }
     }
-    out
 }
 
-fn push_all(b: &mut Branch, t: Vec<Translational>, r: Vec<Rotational>, src: &Sources) {
-    b.trans
-        .extend(t.into_iter().map(|c| Tagged { c, src: *src }));
-    b.rot.extend(r.into_iter().map(|c| Tagged { c, src: *src }));
+fn push_addition(b: &mut Branch, add: &Addition, src: &Sources) {
+    if let Some(c) = add.trans {
+        b.trans.push(Tagged { c, src: *src });
+    }
+    if let Some(c) = add.rot {
+        b.rot.push(Tagged { c, src: *src });
+    }
 }
 
 fn all_sources(b: &Branch) -> Sources {
@@ -669,10 +669,15 @@ mod tests {
     }
 
     fn run(trans: Vec<Tagged<Translational>>) -> Vec<Combined> {
-        combine(Branch {
-            trans,
-            ..Branch::default()
-        })
+        let mut out = Vec::new();
+        combine(
+            Branch {
+                trans,
+                ..Branch::default()
+            },
+            &mut out,
+        );
+        out
     }
 
     fn alive(v: &[Combined]) -> &Branch {

@@ -508,10 +508,12 @@ pub fn roots_on(
 
 /// The rotational subspaces allowed by `cs`.
 pub fn synthesize(cs: &[Tagged<Rotational>]) -> RotSynthesis {
-    let mut order: Vec<&Tagged<Rotational>> = cs.iter().collect();
     // Parallelisms first: they give the simplest family.
-    order.sort_by_key(|c| !c.c.is_parallel());
-    let Some(first) = order.first() else {
+    let mut ordered = cs
+        .iter()
+        .filter(|c| c.c.is_parallel())
+        .chain(cs.iter().filter(|c| !c.c.is_parallel()));
+    let Some(first) = ordered.next() else {
         return RotSynthesis {
             candidates: vec![Candidate {
                 family: RotFamily::Free,
@@ -537,19 +539,20 @@ pub fn synthesize(cs: &[Tagged<Rotational>]) -> RotSynthesis {
         family: initial,
         redundant: vec![],
     }];
+    let mut next = Vec::new();
+    let mut fams = Vec::new();
     let mut used = first.src;
-    for c in order.iter().skip(1) {
+    for c in ordered {
         used = used.union(&c.src);
-        let mut next = Vec::new();
+        next.clear();
         for cand in &cands {
-            for fam in apply(&cand.family, &f0, &c.c) {
+            apply(&cand.family, &f0, &c.c, &mut fams);
+            for family in fams.drain(..) {
                 let mut redundant = cand.redundant.clone();
-                if fam.as_ref() == Some(&cand.family) {
+                if family == cand.family {
                     redundant.extend(c.src.indices());
                 }
-                if let Some(family) = fam {
-                    next.push(Candidate { family, redundant });
-                }
+                next.push(Candidate { family, redundant });
             }
         }
         if next.is_empty() {
@@ -561,7 +564,7 @@ pub fn synthesize(cs: &[Tagged<Rotational>]) -> RotSynthesis {
                 )),
             };
         }
-        cands = next;
+        std::mem::swap(&mut cands, &mut next);
     }
     RotSynthesis {
         candidates: cands,
@@ -569,14 +572,17 @@ pub fn synthesize(cs: &[Tagged<Rotational>]) -> RotSynthesis {
     }
 }
 
-/// Restricts `fam` by `c`. Each entry is a resulting family (`Some`); an
-/// empty list means incompatible. Returning `fam` itself unchanged means
-/// `c` was redundant.
-fn apply(fam: &RotFamily, f0: &Rotational, c: &Rotational) -> Vec<Option<RotFamily>> {
-    let keep_if = |ok: bool| if ok { vec![Some(fam.clone())] } else { vec![] };
+/// Restricts `fam` by `c`, appending the resulting families to `out`:
+/// none means incompatible; `fam` itself unchanged means `c` was redundant.
+fn apply(fam: &RotFamily, f0: &Rotational, c: &Rotational, out: &mut Vec<RotFamily>) {
+    let mut keep_if = |ok: bool| {
+        if ok {
+            out.push(fam.clone())
+        }
+    };
     match fam {
         // synthesize() never starts from Free when there are constraints.
-        RotFamily::Free => vec![],
+        RotFamily::Free => {}
         RotFamily::Fixed(r) => keep_if(
             (angle_between(&(r * c.um.into_inner()), &c.uf) - c.alpha).abs() < CONSISTENCY_EPS,
         ),
@@ -586,7 +592,7 @@ fn apply(fam: &RotFamily, f0: &Rotational, c: &Rotational) -> Vec<Option<RotFami
             let v = c.uf.into_inner();
             let k = axis.into_inner();
             if (w.dot(&k) - v.dot(&k)).abs() > CONSISTENCY_EPS {
-                return vec![];
+                return;
             }
             let wp = w - k * w.dot(&k);
             let vp = v - k * v.dot(&k);
@@ -594,17 +600,16 @@ fn apply(fam: &RotFamily, f0: &Rotational, c: &Rotational) -> Vec<Option<RotFami
                 return keep_if(vp.norm() < CONSISTENCY_EPS);
             }
             let th = wp.cross(&vp).dot(&k).atan2(wp.dot(&vp));
-            vec![Some(RotFamily::Fixed(rot(axis, th) * r0))]
+            out.push(RotFamily::Fixed(rot(axis, th) * r0));
         }
         RotFamily::Axis { r0, axis } => {
             let w = r0 * c.um.into_inner();
             let (a, b, cc) = turn_coefficients(axis, &w, &c.uf.into_inner());
             match solve_turn(a, b, cc, c.alpha.cos()) {
                 None => keep_if((cc - c.alpha.cos()).abs() < ANGULAR_EPS),
-                Some(ths) => ths
-                    .into_iter()
-                    .map(|th| Some(RotFamily::Fixed(rot(axis, th) * r0)))
-                    .collect(),
+                Some(ths) => {
+                    out.extend(ths.into_iter().map(|th| RotFamily::Fixed(rot(axis, th) * r0)))
+                }
             }
         }
         RotFamily::Cone { u, v, .. } => {
@@ -621,44 +626,37 @@ fn apply(fam: &RotFamily, f0: &Rotational, c: &Rotational) -> Vec<Option<RotFami
             }
             if u_par {
                 // Both constrain R u: R u on two cones about world vectors.
-                unit_vectors_with_dots(v, f0.alpha.cos(), &c.uf, ca * su.signum())
-                    .into_iter()
-                    .map(|w| {
-                        Some(RotFamily::Axis {
+                out.extend(
+                    unit_vectors_with_dots(v, f0.alpha.cos(), &c.uf, ca * su.signum())
+                        .into_iter()
+                        .map(|w| RotFamily::Axis {
                             r0: rotation_between(u, &w),
                             axis: w,
-                        })
-                    })
-                    .collect()
+                        }),
+                );
             } else if v_par {
                 // Both constrain Rᵀ v: on two cones about mobile vectors.
-                unit_vectors_with_dots(u, f0.alpha.cos(), &c.um, ca * sv.signum())
-                    .into_iter()
-                    .map(|m| {
-                        Some(RotFamily::Axis {
+                out.extend(
+                    unit_vectors_with_dots(u, f0.alpha.cos(), &c.um, ca * sv.signum())
+                        .into_iter()
+                        .map(|m| RotFamily::Axis {
                             r0: rotation_between(&m, v),
                             axis: *v,
-                        })
-                    })
-                    .collect()
+                        }),
+                );
             } else {
                 let ralpha = cone_base(&f0.um, &f0.uf, f0.alpha);
                 let intervals = two_angle_intervals(f0, c, &ralpha);
                 if intervals.is_empty() {
-                    return vec![];
+                    return;
                 }
-                [1.0, -1.0]
-                    .into_iter()
-                    .map(|sign| {
-                        Some(RotFamily::TwoAngle {
-                            first: *f0,
-                            second: *c,
-                            ralpha,
-                            sign,
-                            intervals: intervals.clone(),
-                        })
-                    })
-                    .collect()
+                out.extend([1.0, -1.0].into_iter().map(|sign| RotFamily::TwoAngle {
+                    first: *f0,
+                    second: *c,
+                    ralpha,
+                    sign,
+                    intervals: intervals.clone(),
+                }));
             }
         }
         RotFamily::TwoAngle { intervals, .. } => {
@@ -667,7 +665,7 @@ fn apply(fam: &RotFamily, f0: &Rotational, c: &Rotational) -> Vec<Option<RotFami
                     .map(|r| (r * c.um.into_inner()).dot(&c.uf) - c.alpha.cos())
                     .unwrap_or(f64::NAN)
             };
-            let mut out = Vec::new();
+            let start = out.len();
             let mut max_abs: f64 = 0.0;
             for &(lo, hi) in intervals {
                 for i in 0..=64 {
@@ -678,14 +676,15 @@ fn apply(fam: &RotFamily, f0: &Rotational, c: &Rotational) -> Vec<Option<RotFami
                 }
                 for phi in roots_on(&f, lo, hi, ROOT_SAMPLES) {
                     if let Some(r) = fam.instance(&[phi]) {
-                        out.push(Some(RotFamily::Fixed(r)));
+                        out.push(RotFamily::Fixed(r));
                     }
                 }
             }
             if max_abs < ANGULAR_EPS {
-                return vec![Some(fam.clone())];
+                // The family satisfies `c` throughout: redundant.
+                out.truncate(start);
+                out.push(fam.clone());
             }
-            out
         }
     }
 }

@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use crate::fundamental::Translational;
 use crate::rotation::{Params, RotFamily};
-use crate::translation::{intersect, LocusKind, TransLocus};
+use crate::translation::{intersect_into, LocusKind, Pieces, TransLocus};
 
 /// Status of a solve or of one solution.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -92,7 +92,8 @@ impl Solution {
     }
 
     fn piece_at(&self, r: &Rotation3<f64>) -> Option<TransLocus> {
-        let pieces = intersect(self.trans.iter().map(|t| t.locus(r))).ok()?;
+        let mut pieces = Pieces::new();
+        intersect_into(self.trans.iter().map(|t| t.locus(r)), &mut pieces).ok()?;
         let piece = *pieces.get(self.component)?;
         (piece.dof() == self.trans_dof).then_some(piece)
     }
@@ -109,7 +110,8 @@ impl Solution {
         if self.rotation.dof() == 0 {
             return self.piece_at(r);
         }
-        let pieces = intersect(self.trans.iter().map(|x| x.locus(r))).ok()?;
+        let mut pieces = Pieces::new();
+        intersect_into(self.trans.iter().map(|x| x.locus(r)), &mut pieces).ok()?;
         pieces
             .iter()
             .filter(|p| p.dof() == self.trans_dof)

@@ -181,6 +181,7 @@ pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport,
     let reference = opts.reference.unwrap_or_else(Isometry3::identity);
     let mut solutions: Vec<Solution> = Vec::new();
     let mut diagnoses: Vec<Diagnosis> = Vec::new();
+    let mut combined_branches: Vec<Combined> = Vec::new();
     for k in 0..count {
         // The k-th combination of alternatives (mixed radix).
         let mut branch = Branch::default();
@@ -201,7 +202,8 @@ pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport,
                 }
             }
         }
-        for combined in combine(branch) {
+        combine(branch, &mut combined_branches);
+        for combined in combined_branches.drain(..) {
             match combined {
                 Combined::Incompatible { conflict, reason } => diagnoses.push(Diagnosis {
                     status: Status::Incompatible,

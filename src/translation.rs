@@ -5,7 +5,7 @@
 //! fixed-size arrays (see [`crate::tol::MAX_BRANCH_TRANSLATIONAL`]).
 
 use arrayvec::ArrayVec;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use std::f64::consts::{PI, TAU};
 
 use crate::fundamental::Locus;
@@ -195,13 +195,23 @@ fn push<T, const N: usize>(v: &mut ArrayVec<T, N>, x: T) -> Result<(), TransFail
 
 /// Intersects the loci (each with its index, used in failures).
 pub fn intersect(loci: impl Iterator<Item = Locus>) -> Result<Pieces, TransFail> {
+    let mut out = Pieces::new();
+    intersect_into(loci, &mut out)?;
+    Ok(out)
+}
+
+/// [`intersect`], writing the pieces into `out` (cleared first): no copy
+/// of the piece array.
+pub fn intersect_into(
+    loci: impl Iterator<Item = Locus>,
+    out: &mut Pieces,
+) -> Result<(), TransFail> {
+    out.clear();
     let mut lin = ArrayVec::new();
     let mut kept = ArrayVec::new();
     collect(loci, &mut lin, &mut kept)?;
     let affine = reduce_linear(&lin)?;
-    let mut out = Pieces::new();
-    intersect_affine(affine, &kept, &mut out)?;
-    Ok(out)
+    intersect_affine(affine, &kept, out)
 }
 
 /// Residuals (metres) of the equations left over once the others fix what
@@ -388,44 +398,44 @@ fn reduce_linear(lin: &[Lin]) -> Result<Affine, TransFail> {
     })
 }
 
-/// Picks independent equations in order and solves them (minimum norm).
+/// Picks independent equations in order and solves them (minimum norm):
+/// modified Gram–Schmidt on the normals, then forward substitution, so
+/// `t0` lies in the span of the chosen normals.
 fn basis_solve(lin: &[Lin]) -> Basis {
     let mut q = [V::zeros(); 3];
     let mut chosen = [usize::MAX; 3];
+    // Row k: the chosen normal k in the orthonormal basis (lower triangular).
+    let mut coef = [[0.0; 3]; 3];
     let mut k = 0;
     for (i, l) in lin.iter().enumerate() {
         if k == 3 {
             break;
         }
         let mut r = l.n;
-        for b in &q[..k] {
-            r -= b * b.dot(&r);
+        let mut row = [0.0; 3];
+        for (j, b) in q[..k].iter().enumerate() {
+            row[j] = b.dot(&r);
+            r -= b * row[j];
         }
-        if r.norm() > 1e-7 {
-            q[k] = r.normalize();
+        let norm = r.norm();
+        if norm > 1e-7 {
+            row[k] = norm;
+            q[k] = r / norm;
+            coef[k] = row;
             chosen[k] = i;
             k += 1;
         }
     }
-    // Minimum-norm solution of the basis equations.
-    let t0 = if k == 0 {
-        V::zeros()
-    } else {
-        let mut g = Matrix3::identity();
-        let mut rhs = V::zeros();
-        for i in 0..k {
-            rhs[i] = lin[chosen[i]].c;
-            for j in 0..k {
-                g[(i, j)] = lin[chosen[i]].n.dot(&lin[chosen[j]].n);
-            }
+    let mut y = [0.0; 3];
+    let mut t0 = V::zeros();
+    for i in 0..k {
+        let mut rhs = lin[chosen[i]].c;
+        for j in 0..i {
+            rhs -= coef[i][j] * y[j];
         }
-        let y = g.try_inverse().map(|gi| gi * rhs).unwrap_or_else(V::zeros);
-        let mut t = V::zeros();
-        for i in 0..k {
-            t += lin[chosen[i]].n * y[i];
-        }
-        t
-    };
+        y[i] = rhs / coef[i][i];
+        t0 += q[i] * y[i];
+    }
     Basis { k, t0, q, chosen }
 }
 

@@ -4,19 +4,19 @@
 use nalgebra::Point3;
 use std::f64::consts::FRAC_PI_2;
 
-use super::{
+use super::{alt, one, 
     angle_residual, parallel_alternatives, parallel_residual, product, side_residual, sides,
     Alternatives, Constraint, Relation, Sense,
 };
 use crate::fundamental::{Fundamental, Rotational, Translational};
 use crate::geometry::{Element, Line, Plane};
 
-fn rot_alts(v: Vec<Rotational>) -> Vec<Vec<Fundamental>> {
-    v.into_iter().map(|r| vec![Fundamental::R(r)]).collect()
+fn rot_alts(v: impl IntoIterator<Item = Rotational>) -> Alternatives {
+    v.into_iter().map(|r| alt([Fundamental::R(r)])).collect()
 }
 
-fn one_rot(r: Rotational) -> Vec<Vec<Fundamental>> {
-    vec![vec![Fundamental::R(r)]]
+fn one_rot(r: Rotational) -> Alternatives {
+    one([Fundamental::R(r)])
 }
 
 /// Fixed point on mobile line: `d(Lm, Pf, 0)`.
@@ -26,11 +26,11 @@ pub fn line_point_coincident(lm: &Line, pf: &Point3<f64>) -> Alternatives {
 
 /// Line–point distance `d`: `d(Lm, Pf, d)`.
 pub fn line_point_distance(lm: &Line, pf: &Point3<f64>, d: f64) -> Alternatives {
-    vec![vec![Fundamental::T(Translational::LinePoint {
+    one([Fundamental::T(Translational::LinePoint {
         lm: *lm,
         pf: *pf,
         r: d,
-    })]]
+    })])
 }
 
 /// Line–line coincidence: `d(Pm, Lf, 0)` with `Pm ∈ Lm`, and `a(dLm, ±dLf, 0)`.
@@ -41,15 +41,12 @@ pub fn line_line_coincident(lm: &Line, lf: &Line, sense: Sense) -> Alternatives 
 /// Line–line distance `d` (parallel at distance `d`): `d(Pm, Lf, d)` with
 /// `Pm ∈ Lm`, and `a(dLm, ±dLf, 0)`.
 pub fn line_line_distance(lm: &Line, lf: &Line, d: f64, sense: Sense) -> Alternatives {
-    let t = vec![vec![Fundamental::T(Translational::PointLine {
+    let t = one([Fundamental::T(Translational::PointLine {
         pm: lm.point,
         lf: *lf,
         r: d,
-    })]];
-    product(vec![
-        t,
-        rot_alts(parallel_alternatives(lm.dir, lf.dir, sense)),
-    ])
+    })]);
+    product(t, rot_alts(parallel_alternatives(lm.dir, lf.dir, sense)))
 }
 
 /// Line–line parallel: `a(dLm, ±dLf, 0)`.
@@ -69,13 +66,13 @@ pub fn line_line_angle(lm: &Line, lf: &Line, alpha: f64) -> Alternatives {
 
 /// Line in plane: `d(Pm, Πf, 0)` with `Pm ∈ Lm`, and `a(dLm, nΠf, π/2)`.
 pub fn line_plane_coincident(lm: &Line, pf: &Plane) -> Alternatives {
-    vec![vec![
+    one([
         Fundamental::T(Translational::PointPlane {
             pm: lm.point,
             pf: *pf,
         }),
         Fundamental::R(Rotational::new(lm.dir, pf.normal, FRAC_PI_2)),
-    ]]
+    ])
 }
 
 /// Line–plane distance `d` (parallel at distance `d`): the line's point on
@@ -84,13 +81,13 @@ pub fn line_plane_distance(lm: &Line, pf: &Plane, c: &Constraint) -> Alternative
     sides(c.side, c.value)
         .into_iter()
         .map(|off| {
-            vec![
+            alt([
                 Fundamental::T(Translational::PointPlane {
                     pm: lm.point,
                     pf: pf.offset(off),
                 }),
                 Fundamental::R(Rotational::new(lm.dir, pf.normal, FRAC_PI_2)),
-            ]
+            ])
         })
         .collect()
 }

@@ -35,6 +35,7 @@ use thiserror::Error;
 
 use crate::fundamental::{Fundamental, Rotational};
 use crate::geometry::{angle_between, Dir, Element, ElementKind};
+use arrayvec::ArrayVec;
 use nalgebra::{Isometry3, Vector3};
 
 /// A relation between a mobile and a fixed element.
@@ -185,10 +186,23 @@ pub enum ConstraintError {
     },
 }
 
-/// The alternatives an input constraint decomposes into: each alternative
-/// is a conjunction of fundamental constraints; the alternatives are a
-/// disjunction (one branch each).
-pub type Alternatives = Vec<Vec<Fundamental>>;
+/// One alternative of an input constraint: a conjunction of fundamental
+/// constraints (at most one translational and one rotational).
+pub type Alternative = ArrayVec<Fundamental, 2>;
+
+/// The alternatives an input constraint decomposes into: a disjunction (one
+/// branch each), at most four (two senses × two sides).
+pub type Alternatives = ArrayVec<Alternative, 4>;
+
+/// An alternative of these fundamental constraints.
+pub(crate) fn alt(fs: impl IntoIterator<Item = Fundamental>) -> Alternative {
+    fs.into_iter().collect()
+}
+
+/// A single alternative.
+pub(crate) fn one(fs: impl IntoIterator<Item = Fundamental>) -> Alternatives {
+    Alternatives::from_iter([alt(fs)])
+}
 
 /// Whether `relation` between these element kinds is one of the thirty.
 pub fn is_supported(relation: Relation, mobile: ElementKind, fixed: ElementKind) -> bool {
@@ -301,23 +315,29 @@ pub(crate) fn senses(sense: Sense) -> &'static [f64] {
 }
 
 /// The signed offsets allowed for a distance `d` on a side.
-pub(crate) fn sides(side: Side, d: f64) -> Vec<f64> {
+pub(crate) fn sides(side: Side, d: f64) -> ArrayVec<f64, 2> {
+    let mut out = ArrayVec::new();
     if d < crate::tol::LINEAR_EPS {
-        return vec![0.0];
+        out.push(0.0);
+        return out;
     }
     match side {
-        Side::Either => vec![d, -d],
-        Side::Positive => vec![d],
-        Side::Negative => vec![-d],
+        Side::Either => out.extend([d, -d]),
+        Side::Positive => out.push(d),
+        Side::Negative => out.push(-d),
     }
+    out
 }
 
 /// `a(um, ±uf, 0)` for each allowed sense.
-pub(crate) fn parallel_alternatives(um: Dir, uf: Dir, sense: Sense) -> Vec<Rotational> {
+pub(crate) fn parallel_alternatives(
+    um: Dir,
+    uf: Dir,
+    sense: Sense,
+) -> impl Iterator<Item = Rotational> {
     senses(sense)
         .iter()
-        .map(|&s| Rotational::new(um, if s > 0.0 { uf } else { -uf }, 0.0))
-        .collect()
+        .map(move |&s| Rotational::new(um, if s > 0.0 { uf } else { -uf }, 0.0))
 }
 
 /// Residual of "vectors parallel with this sense" (radians).
@@ -344,19 +364,13 @@ pub(crate) fn angle_residual(a: &Vector3<f64>, b: &Vector3<f64>, alpha: f64) -> 
     (angle_between(a, b) - alpha).abs()
 }
 
-/// Cartesian product of per-part alternatives.
-pub(crate) fn product(parts: Vec<Vec<Vec<Fundamental>>>) -> Alternatives {
-    let mut out: Alternatives = vec![vec![]];
-    for alts in parts {
-        let mut next = Vec::with_capacity(out.len() * alts.len());
-        for prefix in &out {
-            for a in &alts {
-                let mut v = prefix.clone();
-                v.extend_from_slice(a);
-                next.push(v);
-            }
+/// Cartesian product of two parts' alternatives (at most four in all).
+pub(crate) fn product(a: Alternatives, b: Alternatives) -> Alternatives {
+    let mut out = Alternatives::new();
+    for x in &a {
+        for y in &b {
+            out.push(x.iter().chain(y.iter()).copied().collect());
         }
-        out = next;
     }
     out
 }

@@ -4,23 +4,23 @@
 use nalgebra::Point3;
 use std::f64::consts::FRAC_PI_2;
 
-use super::{
+use super::{alt, one, 
     angle_residual, parallel_alternatives, parallel_residual, product, side_residual, sides,
     Alternatives, Constraint, Relation, Sense, Side,
 };
 use crate::fundamental::{Fundamental, Rotational, Translational};
 use crate::geometry::{Element, Line, Plane};
 
-fn rot_alts(v: Vec<Rotational>) -> Vec<Vec<Fundamental>> {
-    v.into_iter().map(|r| vec![Fundamental::R(r)]).collect()
+fn rot_alts(v: impl IntoIterator<Item = Rotational>) -> Alternatives {
+    v.into_iter().map(|r| alt([Fundamental::R(r)])).collect()
 }
 
 /// Fixed point on mobile plane: `d(Πm, Pf, 0)`.
 pub fn plane_point_coincident(pm: &Plane, pf: &Point3<f64>) -> Alternatives {
-    vec![vec![Fundamental::T(Translational::PlanePoint {
+    one([Fundamental::T(Translational::PlanePoint {
         pm: *pm,
         pf: *pf,
-    })]]
+    })])
 }
 
 /// Plane–point distance `d`: the fixed point on the mobile plane offset by
@@ -29,10 +29,10 @@ pub fn plane_point_distance(pm: &Plane, pf: &Point3<f64>, d: f64, side: Side) ->
     sides(side, d)
         .into_iter()
         .map(|off| {
-            vec![Fundamental::T(Translational::PlanePoint {
+            alt([Fundamental::T(Translational::PlanePoint {
                 pm: pm.offset(off),
                 pf: *pf,
-            })]
+            })])
         })
         .collect()
 }
@@ -46,12 +46,9 @@ pub fn plane_line_coincident(pm: &Plane, lf: &Line) -> Alternatives {
 /// Plane–line distance `d` (parallel at distance `d`).
 pub fn plane_line_distance(pm: &Plane, lf: &Line, d: f64, side: Side) -> Alternatives {
     let t = plane_point_distance(pm, &lf.point, d, side);
-    product(vec![
-        t,
-        vec![vec![Fundamental::R(Rotational::new(
+    product(t, one([Fundamental::R(Rotational::new(
             pm.normal, lf.dir, FRAC_PI_2,
-        ))]],
-    ])
+        ))]))
 }
 
 /// Plane parallel to line: `a(nΠm, dLf, π/2)`.
@@ -66,9 +63,9 @@ pub fn plane_line_perpendicular(pm: &Plane, lf: &Line, sense: Sense) -> Alternat
 
 /// Plane–line angle `α` between the plane normal and the line direction.
 pub fn plane_line_angle(pm: &Plane, lf: &Line, alpha: f64) -> Alternatives {
-    vec![vec![Fundamental::R(Rotational::new(
+    one([Fundamental::R(Rotational::new(
         pm.normal, lf.dir, alpha,
-    ))]]
+    ))])
 }
 
 /// Plane–plane coincidence: `d(Pm, Πf, 0)` with `Pm ∈ Πm`, and
@@ -89,16 +86,13 @@ pub fn plane_plane_distance(
     let t = sides(side, d)
         .into_iter()
         .map(|off| {
-            vec![Fundamental::T(Translational::PointPlane {
+            alt([Fundamental::T(Translational::PointPlane {
                 pm: pm.point,
                 pf: pf.offset(off),
-            })]
+            })])
         })
         .collect();
-    product(vec![
-        t,
-        rot_alts(parallel_alternatives(pm.normal, pf.normal, sense)),
-    ])
+    product(t, rot_alts(parallel_alternatives(pm.normal, pf.normal, sense)))
 }
 
 /// Plane–plane parallel: `a(nΠm, ±nΠf, 0)`.
@@ -113,9 +107,9 @@ pub fn plane_plane_perpendicular(pm: &Plane, pf: &Plane) -> Alternatives {
 
 /// Plane–plane angle `α` between the normals: `a(nΠm, nΠf, α)`.
 pub fn plane_plane_angle(pm: &Plane, pf: &Plane, alpha: f64) -> Alternatives {
-    vec![vec![Fundamental::R(Rotational::new(
+    one([Fundamental::R(Rotational::new(
         pm.normal, pf.normal, alpha,
-    ))]]
+    ))])
 }
 
 pub(super) fn decompose(c: &Constraint, pm: &Plane, fixed: &Element) -> Alternatives {

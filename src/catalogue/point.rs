@@ -2,7 +2,7 @@
 
 use nalgebra::Point3;
 
-use super::{side_residual, sides, Alternatives, Constraint, Relation};
+use super::{alt, one, side_residual, sides, Alternatives, Constraint, Relation};
 use crate::fundamental::{Fundamental, Translational};
 use crate::geometry::{Element, Line, Plane};
 
@@ -13,11 +13,11 @@ pub fn point_point_coincident(pm: &Point3<f64>, pf: &Point3<f64>) -> Alternative
 
 /// Point–point distance `d`: `d(Pm, Pf, d)`.
 pub fn point_point_distance(pm: &Point3<f64>, pf: &Point3<f64>, d: f64) -> Alternatives {
-    vec![vec![Fundamental::T(Translational::PointPoint {
+    one([Fundamental::T(Translational::PointPoint {
         pm: *pm,
         pf: *pf,
         r: d,
-    })]]
+    })])
 }
 
 /// Point on line: `d(Pm, Lf, 0)`.
@@ -27,19 +27,19 @@ pub fn point_line_coincident(pm: &Point3<f64>, lf: &Line) -> Alternatives {
 
 /// Point–line distance `d`: `d(Pm, Lf, d)`.
 pub fn point_line_distance(pm: &Point3<f64>, lf: &Line, d: f64) -> Alternatives {
-    vec![vec![Fundamental::T(Translational::PointLine {
+    one([Fundamental::T(Translational::PointLine {
         pm: *pm,
         lf: *lf,
         r: d,
-    })]]
+    })])
 }
 
 /// Point on plane: `d(Pm, Πf, 0)`.
 pub fn point_plane_coincident(pm: &Point3<f64>, pf: &Plane) -> Alternatives {
-    vec![vec![Fundamental::T(Translational::PointPlane {
+    one([Fundamental::T(Translational::PointPlane {
         pm: *pm,
         pf: *pf,
-    })]]
+    })])
 }
 
 /// Point–plane distance `d`: coincidence with the fixed plane offset by
@@ -48,10 +48,10 @@ pub fn point_plane_distance(pm: &Point3<f64>, pf: &Plane, c: &Constraint) -> Alt
     sides(c.side, c.value)
         .into_iter()
         .map(|off| {
-            vec![Fundamental::T(Translational::PointPlane {
+            alt([Fundamental::T(Translational::PointPlane {
                 pm: *pm,
                 pf: pf.offset(off),
-            })]
+            })])
         })
         .collect()
 }
