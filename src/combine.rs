@@ -13,6 +13,7 @@
 //! [`MAX_COMBINATION_ROUNDS`].
 
 use arrayvec::ArrayVec;
+use smallvec::SmallVec;
 use nalgebra::{Point3, Unit, Vector3};
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -25,17 +26,31 @@ use crate::tol::{ANGULAR_EPS, LINEAR_EPS};
 /// most n steps).
 pub const MAX_COMBINATION_ROUNDS: usize = 10_000;
 
-/// The fundamental constraints of one branch.
+/// The rewriting rules applied in a branch (their names), for the report.
+pub type Log = SmallVec<[&'static str; 4]>;
+
+/// The fundamental constraints of one branch (stored inline while small:
+/// a branch is built and rewritten without heap allocation).
 #[derive(Debug, Clone, Default)]
 pub struct Branch {
     /// Translational constraints.
-    pub trans: Vec<Tagged<Translational>>,
+    pub trans: SmallVec<[Tagged<Translational>; 4]>,
     /// Rotational constraints.
-    pub rot: Vec<Tagged<Rotational>>,
+    pub rot: SmallVec<[Tagged<Rotational>; 4]>,
     /// Input constraints found redundant (removed) in this branch.
-    pub redundant: Vec<usize>,
+    pub redundant: SmallVec<[usize; 4]>,
     /// How the rewriting went, for the report.
-    pub log: Vec<&'static str>,
+    pub log: Log,
+}
+
+impl Branch {
+    /// Empties the branch, keeping its storage.
+    pub fn clear(&mut self) {
+        self.trans.clear();
+        self.rot.clear();
+        self.redundant.clear();
+        self.log.clear();
+    }
 }
 
 /// What happened to a branch in combination.
@@ -525,75 +540,104 @@ fn flip(r: Rule) -> Rule {
     }
 }
 
-/// Combines the translational constraints of `start` (and then checks
-/// rotational pairs), appending every surviving branch and every dead one
-/// to `out`.
-pub fn combine(start: Branch, out: &mut Vec<Combined>) {
-    // Branches split off by substitutions with several alternatives.
-    let mut work: Vec<Branch> = Vec::new();
-    let mut next = Some(start);
-    'branches: while let Some(mut b) = next.take().or_else(|| work.pop()) {
-        let mut steps = 0usize;
-        loop {
-            steps += 1;
-            if steps > MAX_COMBINATION_ROUNDS {
-                out.push(Combined::Undecided {
-                    constraints: all_sources(&b),
-                });
-                continue 'branches;
-            }
-            let mut applied = false;
-            'pairs: for i in 0..b.trans.len() {
-                for j in i + 1..b.trans.len() {
-                    let r = rule(&b.trans[i].c, &b.trans[j].c);
-                    let src = b.trans[i].src.union(&b.trans[j].src);
-                    match r {
-                        Rule::None => continue,
-                        Rule::Redundant(k, why) => {
-                            let idx = if k == 0 { i } else { j };
-                            let removed = b.trans.remove(idx);
-                            b.redundant.extend(removed.src.indices());
-                            b.log.push(why);
+/// What combination concluded about a branch it rewrote in place.
+#[derive(Debug, Clone)]
+pub enum Outcome {
+    /// The branch survived, reduced.
+    Alive,
+    /// The rewriting did not finish within [`MAX_COMBINATION_ROUNDS`].
+    Undecided {
+        /// Input constraints of the branch.
+        constraints: Sources,
+    },
+    /// The branch has no solution.
+    Incompatible {
+        /// Input constraints in conflict.
+        conflict: Sources,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// Combines the translational constraints of `b` in place (and then checks
+/// rotational pairs). A substitution with several alternatives continues
+/// with the first in `b` and pushes a copy for each other onto `split`,
+/// for the caller to combine in turn.
+pub fn combine_in_place(b: &mut Branch, split: &mut Vec<Branch>) -> Outcome {
+    let mut steps = 0usize;
+    loop {
+        steps += 1;
+        if steps > MAX_COMBINATION_ROUNDS {
+            return Outcome::Undecided {
+                constraints: all_sources(b),
+            };
+        }
+        let mut applied = false;
+        'pairs: for i in 0..b.trans.len() {
+            for j in i + 1..b.trans.len() {
+                let r = rule(&b.trans[i].c, &b.trans[j].c);
+                let src = b.trans[i].src.union(&b.trans[j].src);
+                match r {
+                    Rule::None => continue,
+                    Rule::Redundant(k, why) => {
+                        let idx = if k == 0 { i } else { j };
+                        let removed = b.trans.remove(idx);
+                        b.redundant.extend(removed.src.iter());
+                        b.log.push(why);
+                    }
+                    Rule::Incompatible(reason) => {
+                        return Outcome::Incompatible {
+                            conflict: src,
+                            reason,
+                        };
+                    }
+                    Rule::Substitute { remove, alts, why } => {
+                        if remove[1] {
+                            b.trans.remove(j);
                         }
-                        Rule::Incompatible(reason) => {
-                            out.push(Combined::Incompatible {
-                                conflict: src,
-                                reason,
-                            });
-                            continue 'branches;
+                        if remove[0] {
+                            b.trans.remove(i);
                         }
-                        Rule::Substitute { remove, alts, why } => {
-                            if remove[1] {
-                                b.trans.remove(j);
-                            }
-                            if remove[0] {
-                                b.trans.remove(i);
-                            }
-                            b.log.push(why);
-                            // The first alternative continues in `b`; the
-                            // others are copies of it before the addition.
-                            for add in alts.iter().skip(1) {
-                                let mut nb = b.clone();
-                                push_addition(&mut nb, add, &src);
-                                work.push(nb);
-                            }
-                            if let Some(add) = alts.first() {
-                                push_addition(&mut b, add, &src);
-                            }
+                        b.log.push(why);
+                        // The first alternative continues in `b`; the others
+                        // are copies of it before the addition.
+                        for add in alts.iter().skip(1) {
+                            let mut nb = b.clone();
+                            push_addition(&mut nb, add, &src);
+                            split.push(nb);
+                        }
+                        if let Some(add) = alts.first() {
+                            push_addition(b, add, &src);
                         }
                     }
-                    applied = true;
-                    break 'pairs;
                 }
-            }
-            if !applied {
-                break;
+                applied = true;
+                break 'pairs;
             }
         }
-        match combine_rotational(b) {
-            Ok(b) => out.push(Combined::Alive(b)),
-            Err((conflict, reason)) => out.push(Combined::Incompatible { conflict, reason }),
+        if !applied {
+            break;
         }
+    }
+    match combine_rotational(b) {
+        Ok(()) => Outcome::Alive,
+        Err((conflict, reason)) => Outcome::Incompatible { conflict, reason },
+    }
+}
+
+/// Combines `start` and every branch split off from it, appending each
+/// result to `out`.
+pub fn combine(start: Branch, out: &mut Vec<Combined>) {
+    let mut split: Vec<Branch> = Vec::new();
+    let mut next = Some(start);
+    while let Some(mut b) = next.take().or_else(|| split.pop()) {
+        out.push(match combine_in_place(&mut b, &mut split) {
+            Outcome::Alive => Combined::Alive(b),
+            Outcome::Undecided { constraints } => Combined::Undecided { constraints },
+            Outcome::Incompatible { conflict, reason } => {
+                Combined::Incompatible { conflict, reason }
+            }
+        });
     }
 }
 
@@ -619,7 +663,7 @@ fn all_sources(b: &Branch) -> Sources {
 
 /// Rotational pairs on the same (or opposite) pair of vectors: equal angles
 /// are redundant, different ones incompatible.
-fn combine_rotational(mut b: Branch) -> Result<Branch, (Sources, String)> {
+fn combine_rotational(b: &mut Branch) -> Result<(), (Sources, String)> {
     let mut i = 0;
     while i < b.rot.len() {
         let mut j = i + 1;
@@ -632,7 +676,7 @@ fn combine_rotational(mut b: Branch) -> Result<Branch, (Sources, String)> {
                 let ay = if flips { PI - y.alpha } else { y.alpha };
                 if (ay - x.alpha).abs() < ANGULAR_EPS {
                     let r = b.rot.remove(j);
-                    b.redundant.extend(r.src.indices());
+                    b.redundant.extend(r.src.iter());
                     b.log
                         .push("redundant: the same angle between the same vectors");
                     continue;
@@ -646,7 +690,7 @@ fn combine_rotational(mut b: Branch) -> Result<Branch, (Sources, String)> {
         }
         i += 1;
     }
-    Ok(b)
+    Ok(())
 }
 
 #[cfg(test)]
@@ -672,7 +716,7 @@ mod tests {
         let mut out = Vec::new();
         combine(
             Branch {
-                trans,
+                trans: trans.into(),
                 ..Branch::default()
             },
             &mut out,
@@ -739,7 +783,7 @@ mod tests {
         let b = alive(&out);
         assert_eq!(b.trans.len(), 1);
         assert!(b.rot.is_empty());
-        assert_eq!(b.redundant, vec![1]);
+        assert_eq!(&b.redundant[..], &[1]);
     }
 
     #[test]

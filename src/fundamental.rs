@@ -27,7 +27,13 @@ impl Sources {
 
     /// The indices, ascending.
     pub fn indices(&self) -> Vec<usize> {
-        (0..64).filter(|i| self.0 >> i & 1 == 1).collect()
+        self.iter().collect()
+    }
+
+    /// The indices, ascending, without allocating.
+    pub fn iter(&self) -> impl Iterator<Item = usize> {
+        let bits = self.0;
+        (0..64).filter(move |i| bits >> i & 1 == 1)
     }
 }
 

@@ -190,6 +190,22 @@ impl Element {
             Element::Plane(p) => Element::Plane(p.transformed(iso)),
         }
     }
+
+    /// The element moved by the pose `(r, t)`: a point `p` goes to `r p + t`.
+    pub fn moved(&self, r: &Rotation3<f64>, t: &Vector3<f64>) -> Element {
+        let point = |p: &Point3<f64>| Point3::from(r * p.coords + t);
+        match self {
+            Element::Point(p) => Element::Point(point(p)),
+            Element::Line(l) => Element::Line(Line {
+                point: point(&l.point),
+                dir: Unit::new_unchecked(r * l.dir.into_inner()),
+            }),
+            Element::Plane(p) => Element::Plane(Plane {
+                point: point(&p.point),
+                normal: Unit::new_unchecked(r * p.normal.into_inner()),
+            }),
+        }
+    }
 }
 
 /// The angle (radians, in [0, π]) between two vectors, well conditioned

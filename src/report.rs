@@ -96,7 +96,7 @@ impl ReportOut {
                         params: s.params(),
                         representative_params: s.representative_params.to_vec(),
                         redundant: s.redundant.clone(),
-                        notes: s.notes.clone(),
+                        notes: s.notes.to_vec(),
                     }
                 })
                 .collect(),

@@ -1,7 +1,7 @@
 //! Solutions: a rotational family and, for each rotation, one piece of the
 //! translational intersection. Built on demand from free parameters.
 
-use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::Serialize;
 
 use crate::fundamental::Translational;
@@ -73,7 +73,7 @@ pub struct Solution {
     /// (metres or radians).
     pub residual: f64,
     /// Notes on how the solution was found.
-    pub notes: Vec<&'static str>,
+    pub notes: crate::combine::Log,
 }
 
 impl Solution {
@@ -125,13 +125,18 @@ impl Solution {
     /// translational; `p.len()` must equal [`Self::dof`]). `None` outside
     /// the valid region.
     pub fn instance(&self, p: &[f64]) -> Option<Isometry3<f64>> {
+        self.instance_parts(p).map(|(r, t)| pose(&r, &t))
+    }
+
+    /// [`Self::instance`] as the pair `(R, t)`.
+    pub fn instance_parts(&self, p: &[f64]) -> Option<(Rotation3<f64>, Vector3<f64>)> {
         if p.len() != self.dof() || p.iter().any(|x| !x.is_finite()) {
             return None;
         }
         let rd = self.rotation.dof();
         let r = self.rotation.instance(&p[..rd])?;
         let piece = self.piece_at(&r)?;
-        Some(pose(&r, &piece.at(&p[rd..])))
+        Some((r, piece.at(&p[rd..])))
     }
 
     /// The nearest pose of the subspace to `target`: rotation projected

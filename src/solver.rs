@@ -1,13 +1,13 @@
 //! The PMF solver: decompose, combine, synthesise (paper §2), then verify
 //! every returned pose against every input constraint.
 
-use nalgebra::{Isometry3, Rotation3};
+use nalgebra::{Isometry3, Rotation3, Vector3};
 use serde::Serialize;
 use std::f64::consts::PI;
 use thiserror::Error;
 
 use crate::catalogue::{self, Constraint, ConstraintError};
-use crate::combine::{combine, Branch, Combined};
+use crate::combine::{combine_in_place, Branch, Log, Outcome};
 use crate::fundamental::{Fundamental, Sources, Tagged, Translational};
 use crate::geometry::Element;
 use crate::rotation::{synthesize, Params, RotFamily};
@@ -15,7 +15,7 @@ use crate::solution::{Solution, Status};
 use crate::tol::{
     CONSISTENCY_EPS, LINEAR_EPS, MAX_BRANCH_TRANSLATIONAL, RESIDUAL_TOL, ROOT_SAMPLES,
 };
-use crate::translation::{excess_residuals, intersect, TransFail};
+use crate::translation::{excess_residuals, intersect_into, Pieces, TransFail};
 use arrayvec::ArrayVec;
 
 /// Most branches the decomposition may open (product of every input
@@ -146,10 +146,21 @@ pub fn validate(problem: &Problem) -> Result<(), SolveError> {
 
 /// Largest residual of any input constraint at `pose`.
 pub fn max_residual(problem: &Problem, pose: &Isometry3<f64>) -> f64 {
+    max_residual_at(
+        problem,
+        &pose.rotation.to_rotation_matrix(),
+        &pose.translation.vector,
+    )
+}
+
+/// [`max_residual`] at the pose `(r, t)`.
+pub fn max_residual_at(problem: &Problem, r: &Rotation3<f64>, t: &Vector3<f64>) -> f64 {
     problem
         .constraints
         .iter()
-        .map(|c| catalogue::residual(c, &problem.mobile[c.mobile], &problem.fixed[c.fixed], pose))
+        .map(|c| {
+            catalogue::residual_at(c, &problem.mobile[c.mobile], &problem.fixed[c.fixed], r, t)
+        })
         .fold(0.0, f64::max)
 }
 
@@ -179,12 +190,13 @@ pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport,
         });
     };
     let reference = opts.reference.unwrap_or_else(Isometry3::identity);
-    let mut solutions: Vec<Solution> = Vec::new();
+    let mut solutions: Vec<Solution> = Vec::with_capacity(2 * count.min(64));
     let mut diagnoses: Vec<Diagnosis> = Vec::new();
-    let mut combined_branches: Vec<Combined> = Vec::new();
+    let mut branch = Branch::default();
+    let mut split: Vec<Branch> = Vec::new();
     for k in 0..count {
         // The k-th combination of alternatives (mixed radix).
-        let mut branch = Branch::default();
+        branch.clear();
         let mut rest = k;
         for (i, a) in alts.iter().enumerate() {
             let pick = &a[rest % a.len()];
@@ -202,29 +214,41 @@ pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport,
                 }
             }
         }
-        combine(branch, &mut combined_branches);
-        for combined in combined_branches.drain(..) {
-            match combined {
-                Combined::Incompatible { conflict, reason } => diagnoses.push(Diagnosis {
-                    status: Status::Incompatible,
-                    constraints: conflict.indices(),
-                    reason,
-                }),
-                Combined::Undecided { constraints } => diagnoses.push(Diagnosis {
-                    status: Status::NotDecoupled,
-                    constraints: constraints.indices(),
-                    reason: format!(
-                        "combination did not finish within {} rewriting steps",
-                        crate::combine::MAX_COMBINATION_ROUNDS
-                    ),
-                }),
-                Combined::Alive(b) => {
-                    synthesize_branch(problem, &b, &reference, &mut solutions, &mut diagnoses)
-                }
-            }
+        let outcome = combine_in_place(&mut branch, &mut split);
+        conclude(problem, outcome, &branch, &reference, &mut solutions, &mut diagnoses);
+        while let Some(mut b) = split.pop() {
+            let outcome = combine_in_place(&mut b, &mut split);
+            conclude(problem, outcome, &b, &reference, &mut solutions, &mut diagnoses);
         }
     }
     Ok(finish(solutions, diagnoses))
+}
+
+/// Acts on what combination concluded about branch `b`.
+fn conclude(
+    problem: &Problem,
+    outcome: Outcome,
+    b: &Branch,
+    reference: &Isometry3<f64>,
+    solutions: &mut Vec<Solution>,
+    diagnoses: &mut Vec<Diagnosis>,
+) {
+    match outcome {
+        Outcome::Incompatible { conflict, reason } => diagnoses.push(Diagnosis {
+            status: Status::Incompatible,
+            constraints: conflict.indices(),
+            reason,
+        }),
+        Outcome::Undecided { constraints } => diagnoses.push(Diagnosis {
+            status: Status::NotDecoupled,
+            constraints: constraints.indices(),
+            reason: format!(
+                "combination did not finish within {} rewriting steps",
+                crate::combine::MAX_COMBINATION_ROUNDS
+            ),
+        }),
+        Outcome::Alive => synthesize_branch(problem, b, reference, solutions, diagnoses),
+    }
 }
 
 fn finish(mut solutions: Vec<Solution>, mut diagnoses: Vec<Diagnosis>) -> SolveReport {
@@ -280,25 +304,29 @@ fn finish(mut solutions: Vec<Solution>, mut diagnoses: Vec<Diagnosis>) -> SolveR
     }
 }
 
-/// Removes solutions that describe the same poses.
+/// Removes solutions that describe the same poses (in place: the kept
+/// ones are not copied).
 fn dedupe(sols: &mut Vec<Solution>) {
-    let mut out: Vec<Solution> = Vec::with_capacity(sols.len());
-    for s in sols.drain(..) {
-        let dup = out.iter().any(|o| {
-            o.dof() == s.dof()
-                && same_pose(&o.representative, &s.representative)
-                && (s.dof() == 0
-                    || o.project(&s.representative, None)
-                        .is_some_and(|(_, p)| same_pose(&p, &s.representative)))
-                && (s.dof() == 0
-                    || s.project(&o.representative, None)
-                        .is_some_and(|(_, p)| same_pose(&p, &o.representative)))
-        });
-        if !dup {
-            out.push(s);
-        }
+    let same = |o: &Solution, s: &Solution| {
+        o.dof() == s.dof()
+            && same_pose(&o.representative, &s.representative)
+            && (s.dof() == 0
+                || o.project(&s.representative, None)
+                    .is_some_and(|(_, p)| same_pose(&p, &s.representative)))
+            && (s.dof() == 0
+                || s.project(&o.representative, None)
+                    .is_some_and(|(_, p)| same_pose(&p, &o.representative)))
+    };
+    let mut keep: Vec<bool> = Vec::with_capacity(sols.len());
+    for i in 0..sols.len() {
+        let dup = (0..i).any(|j| keep[j] && same(&sols[j], &sols[i]));
+        keep.push(!dup);
     }
-    *sols = out;
+    if keep.iter().all(|&k| k) {
+        return;
+    }
+    let mut k = keep.iter();
+    sols.retain(|_| *k.next().unwrap_or(&true));
 }
 
 fn same_pose(a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
@@ -368,7 +396,7 @@ fn synthesize_branch(
     }
     let trans: std::sync::Arc<[Translational]> = b.trans.iter().map(|t| t.c).collect();
     for cand in rs.candidates {
-        let mut redundant = b.redundant.clone();
+        let mut redundant: Vec<usize> = b.redundant.to_vec();
         redundant.extend_from_slice(&cand.redundant);
         redundant.sort_unstable();
         redundant.dedup();
@@ -379,8 +407,8 @@ fn synthesize_branch(
                 b,
                 &trans,
                 fam,
-                redundant,
-                vec![],
+                &redundant,
+                None,
                 reference,
                 out,
                 diag,
@@ -390,16 +418,20 @@ fn synthesize_branch(
         // Find the generic structure of the translational intersection.
         // The number of discrete pieces can vary with the rotation: keep
         // the sample with the most.
-        let mut structure: Option<crate::translation::Pieces> = None;
+        // Two buffers: the best intersection so far and the current one.
+        let mut bufs = [Pieces::new(), Pieces::new()];
+        let mut best: Option<usize> = None;
         let mut failure = None;
         let mut found = 0;
         for p in family_samples(&fam) {
             let Some(r) = fam.instance(&p) else { continue };
-            match intersect(trans.iter().map(|t| t.locus(&r))) {
-                Ok(pieces) => {
+            let cur = best.map_or(0, |b| 1 - b);
+            match intersect_into(trans.iter().map(|t| t.locus(&r)), &mut bufs[cur]) {
+                Ok(()) => {
+                    let pieces = &bufs[cur];
                     let discrete = pieces.len() > 1 || pieces.iter().any(|x| x.dof() == 0);
-                    if structure.as_ref().is_none_or(|s| pieces.len() > s.len()) {
-                        structure = Some(pieces);
+                    if best.is_none_or(|b| pieces.len() > bufs[b].len()) {
+                        best = Some(cur);
                     }
                     found += 1;
                     if !discrete || found >= 8 {
@@ -408,14 +440,14 @@ fn synthesize_branch(
                 }
                 Err(TransFail::Empty) => continue,
                 Err(e) => {
-                    if structure.is_none() {
+                    if best.is_none() {
                         failure = Some(e);
                     }
                     break;
                 }
             }
         }
-        match (structure, failure) {
+        match (best.map(|b| &bufs[b]), failure) {
             (Some(pieces), _) => {
                 for (component, piece) in pieces.iter().enumerate() {
                     let mut sol =
@@ -446,8 +478,8 @@ fn synthesize_branch(
                         b,
                         &trans,
                         RotFamily::Fixed(r),
-                        redundant.clone(),
-                        vec![note],
+                        &redundant,
+                        Some(note),
                         reference,
                         out,
                         diag,
@@ -493,7 +525,7 @@ fn unverified(
     component: usize,
     piece: &crate::translation::TransLocus,
     redundant: &[usize],
-    notes: Vec<&'static str>,
+    notes: Log,
 ) -> Solution {
     Solution {
         rotation: fam.clone(),
@@ -529,18 +561,19 @@ fn fixed_rotation(
     b: &Branch,
     trans: &std::sync::Arc<[Translational]>,
     fam: RotFamily,
-    redundant: Vec<usize>,
-    notes: Vec<&'static str>,
+    redundant: &[usize],
+    note: Option<&'static str>,
     reference: &Isometry3<f64>,
     out: &mut Vec<Solution>,
     diag: &mut Vec<Diagnosis>,
 ) {
     let RotFamily::Fixed(r) = fam else { return };
-    match intersect(trans.iter().map(|t| t.locus(&r))) {
-        Ok(pieces) => {
+    let mut pieces = Pieces::new();
+    match intersect_into(trans.iter().map(|t| t.locus(&r)), &mut pieces) {
+        Ok(()) => {
             for (component, piece) in pieces.iter().enumerate() {
-                let notes = b.log.iter().chain(notes.iter()).copied().collect();
-                let mut sol = unverified(&fam, trans, component, piece, &redundant, notes);
+                let notes = b.log.iter().copied().chain(note).collect();
+                let mut sol = unverified(&fam, trans, component, piece, redundant, notes);
                 // The rotation is fixed: project onto this piece directly.
                 let (pt, t) = piece.project(&reference.translation.vector);
                 sol.representative = crate::solution::pose(&r, &t);
@@ -595,8 +628,8 @@ fn accept(
             for (i, x) in p.iter_mut().enumerate() {
                 *x += 0.1 * (1.0 + k as f64) * (if (i + k) % 2 == 0 { 1.0 } else { -0.7 });
             }
-            if let Some(x) = sol.instance(&p) {
-                worst = worst.max(max_residual(problem, &x));
+            if let Some((r, t)) = sol.instance_parts(&p) {
+                worst = worst.max(max_residual_at(problem, &r, &t));
             }
         }
     }

@@ -560,9 +560,14 @@ fn intersect_affine(aff: Affine, quads: &[QuadAt], out: &mut Pieces) -> Result<(
                 Quad::Sphere { .. } => 1,
                 Quad::Cylinder { .. } => 2,
             };
-            let mut sorted: ArrayVec<QuadAt, 16> = quads.iter().copied().collect();
-            sorted.sort_by_key(rank);
-            let quads = &sorted[..];
+            let mut sorted: ArrayVec<QuadAt, 16> = ArrayVec::new();
+            let quads = if quads.len() > 1 {
+                sorted.extend(quads.iter().copied());
+                sorted.sort_by_key(rank);
+                &sorted[..]
+            } else {
+                quads
+            };
             let Some((first, rest)) = quads.split_first() else {
                 return push(out, TransLocus::Plane { o, e1, e2 });
             };

@@ -36,7 +36,7 @@ use thiserror::Error;
 use crate::fundamental::{Fundamental, Rotational};
 use crate::geometry::{angle_between, Dir, Element, ElementKind};
 use arrayvec::ArrayVec;
-use nalgebra::{Isometry3, Vector3};
+use nalgebra::{Isometry3, Rotation3, Vector3};
 
 /// A relation between a mobile and a fixed element.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -297,7 +297,24 @@ pub fn decompose(c: &Constraint, mobile: &Element, fixed: &Element) -> Alternati
 /// Zero when the constraint holds. Computed from the definition, not from
 /// the decomposition, so it checks the solver independently.
 pub fn residual(c: &Constraint, mobile: &Element, fixed: &Element, pose: &Isometry3<f64>) -> f64 {
-    let m = mobile.transformed(pose);
+    residual_at(
+        c,
+        mobile,
+        fixed,
+        &pose.rotation.to_rotation_matrix(),
+        &pose.translation.vector,
+    )
+}
+
+/// [`residual`] at the pose `(r, t)`.
+pub fn residual_at(
+    c: &Constraint,
+    mobile: &Element,
+    fixed: &Element,
+    r: &Rotation3<f64>,
+    t: &Vector3<f64>,
+) -> f64 {
+    let m = mobile.moved(r, t);
     match (&m, fixed) {
         (Element::Point(p), f) => point::residual(c, p, f),
         (Element::Line(l), f) => line::residual(c, l, f),
