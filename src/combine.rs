@@ -57,7 +57,7 @@ impl Branch {
 #[derive(Debug, Clone)]
 pub enum Combined {
     /// The branch survived, reduced.
-    Alive(Branch),
+    Alive(Box<Branch>),
     /// The rewriting did not finish within [`MAX_COMBINATION_ROUNDS`]:
     /// nothing is claimed about this branch.
     Undecided {
@@ -74,6 +74,7 @@ pub enum Combined {
 }
 
 /// The outcome of one pairwise rule.
+#[allow(clippy::large_enum_variant)] // returned by value, without allocation, on the hot path
 enum Rule {
     /// Nothing to rewrite.
     None,
@@ -632,7 +633,7 @@ pub fn combine(start: Branch, out: &mut Vec<Combined>) {
     let mut next = Some(start);
     while let Some(mut b) = next.take().or_else(|| split.pop()) {
         out.push(match combine_in_place(&mut b, &mut split) {
-            Outcome::Alive => Combined::Alive(b),
+            Outcome::Alive => Combined::Alive(Box::new(b)),
             Outcome::Undecided { constraints } => Combined::Undecided { constraints },
             Outcome::Incompatible { conflict, reason } => {
                 Combined::Incompatible { conflict, reason }

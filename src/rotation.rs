@@ -508,19 +508,40 @@ pub fn roots_on(
 
 /// The rotational subspaces allowed by `cs`.
 pub fn synthesize(cs: &[Tagged<Rotational>]) -> RotSynthesis {
+    let mut candidates = Vec::new();
+    let conflict = synthesize_into(cs, &mut candidates, &mut SynthBuffers::default());
+    RotSynthesis {
+        candidates,
+        conflict,
+    }
+}
+
+/// Storage [`synthesize_into`] reuses from one call to the next.
+#[derive(Debug, Default)]
+pub struct SynthBuffers {
+    next: Vec<Candidate>,
+    fams: Vec<RotFamily>,
+}
+
+/// [`synthesize`] into `out` (cleared first), reusing `buf`: returns the
+/// conflict when there is no candidate.
+pub fn synthesize_into(
+    cs: &[Tagged<Rotational>],
+    out: &mut Vec<Candidate>,
+    buf: &mut SynthBuffers,
+) -> Option<(Sources, String)> {
+    out.clear();
     // Parallelisms first: they give the simplest family.
     let mut ordered = cs
         .iter()
         .filter(|c| c.c.is_parallel())
         .chain(cs.iter().filter(|c| !c.c.is_parallel()));
     let Some(first) = ordered.next() else {
-        return RotSynthesis {
-            candidates: vec![Candidate {
-                family: RotFamily::Free,
-                redundant: vec![],
-            }],
-            conflict: None,
-        };
+        out.push(Candidate {
+            family: RotFamily::Free,
+            redundant: vec![],
+        });
+        return None;
     };
     let f0 = first.c;
     let initial = if f0.is_parallel() {
@@ -535,41 +556,33 @@ pub fn synthesize(cs: &[Tagged<Rotational>]) -> RotSynthesis {
             ralpha: cone_base(&f0.um, &f0.uf, f0.alpha),
         }
     };
-    let mut cands = vec![Candidate {
+    out.push(Candidate {
         family: initial,
         redundant: vec![],
-    }];
-    let mut next = Vec::new();
-    let mut fams = Vec::new();
+    });
     let mut used = first.src;
     for c in ordered {
         used = used.union(&c.src);
-        next.clear();
-        for cand in &cands {
-            apply(&cand.family, &f0, &c.c, &mut fams);
-            for family in fams.drain(..) {
+        buf.next.clear();
+        for cand in out.iter() {
+            apply(&cand.family, &f0, &c.c, &mut buf.fams);
+            for family in buf.fams.drain(..) {
                 let mut redundant = cand.redundant.clone();
                 if family == cand.family {
-                    redundant.extend(c.src.indices());
+                    redundant.extend(c.src.iter());
                 }
-                next.push(Candidate { family, redundant });
+                buf.next.push(Candidate { family, redundant });
             }
         }
-        if next.is_empty() {
-            return RotSynthesis {
-                candidates: vec![],
-                conflict: Some((
-                    used,
-                    "the rotational constraints admit no common rotation".into(),
-                )),
-            };
+        std::mem::swap(out, &mut buf.next);
+        if out.is_empty() {
+            return Some((
+                used,
+                "the rotational constraints admit no common rotation".into(),
+            ));
         }
-        std::mem::swap(&mut cands, &mut next);
     }
-    RotSynthesis {
-        candidates: cands,
-        conflict: None,
-    }
+    None
 }
 
 /// Restricts `fam` by `c`, appending the resulting families to `out`:

@@ -10,7 +10,7 @@ use crate::catalogue::{self, Constraint, ConstraintError};
 use crate::combine::{combine_in_place, Branch, Log, Outcome};
 use crate::fundamental::{Fundamental, Sources, Tagged, Translational};
 use crate::geometry::Element;
-use crate::rotation::{synthesize, Params, RotFamily};
+use crate::rotation::{synthesize_into, Candidate, Params, RotFamily, SynthBuffers};
 use crate::solution::{Solution, Status};
 use crate::tol::{
     CONSISTENCY_EPS, LINEAR_EPS, MAX_BRANCH_TRANSLATIONAL, RESIDUAL_TOL, ROOT_SAMPLES,
@@ -194,6 +194,7 @@ pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport,
     let mut diagnoses: Vec<Diagnosis> = Vec::new();
     let mut branch = Branch::default();
     let mut split: Vec<Branch> = Vec::new();
+    let mut ws = Workspace::default();
     for k in 0..count {
         // The k-th combination of alternatives (mixed radix).
         branch.clear();
@@ -215,13 +216,20 @@ pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport,
             }
         }
         let outcome = combine_in_place(&mut branch, &mut split);
-        conclude(problem, outcome, &branch, &reference, &mut solutions, &mut diagnoses);
+        conclude(problem, outcome, &branch, &reference, &mut ws, &mut solutions, &mut diagnoses);
         while let Some(mut b) = split.pop() {
             let outcome = combine_in_place(&mut b, &mut split);
-            conclude(problem, outcome, &b, &reference, &mut solutions, &mut diagnoses);
+            conclude(problem, outcome, &b, &reference, &mut ws, &mut solutions, &mut diagnoses);
         }
     }
     Ok(finish(solutions, diagnoses))
+}
+
+/// Storage reused from one branch to the next.
+#[derive(Debug, Default)]
+struct Workspace {
+    cands: Vec<Candidate>,
+    synth: SynthBuffers,
 }
 
 /// Acts on what combination concluded about branch `b`.
@@ -230,6 +238,7 @@ fn conclude(
     outcome: Outcome,
     b: &Branch,
     reference: &Isometry3<f64>,
+    ws: &mut Workspace,
     solutions: &mut Vec<Solution>,
     diagnoses: &mut Vec<Diagnosis>,
 ) {
@@ -247,7 +256,7 @@ fn conclude(
                 crate::combine::MAX_COMBINATION_ROUNDS
             ),
         }),
-        Outcome::Alive => synthesize_branch(problem, b, reference, solutions, diagnoses),
+        Outcome::Alive => synthesize_branch(problem, b, reference, ws, solutions, diagnoses),
     }
 }
 
@@ -374,6 +383,7 @@ fn synthesize_branch(
     problem: &Problem,
     b: &Branch,
     reference: &Isometry3<f64>,
+    ws: &mut Workspace,
     out: &mut Vec<Solution>,
     diag: &mut Vec<Diagnosis>,
 ) {
@@ -385,17 +395,18 @@ fn synthesize_branch(
         });
         return;
     }
-    let rs = synthesize(&b.rot);
-    if let Some((conflict, reason)) = rs.conflict {
+    let mut cands = std::mem::take(&mut ws.cands);
+    if let Some((conflict, reason)) = synthesize_into(&b.rot, &mut cands, &mut ws.synth) {
         diag.push(Diagnosis {
             status: Status::Incompatible,
             constraints: conflict.indices(),
             reason,
         });
+        ws.cands = cands;
         return;
     }
     let trans: std::sync::Arc<[Translational]> = b.trans.iter().map(|t| t.c).collect();
-    for cand in rs.candidates {
+    for cand in cands.drain(..) {
         let mut redundant: Vec<usize> = b.redundant.to_vec();
         redundant.extend_from_slice(&cand.redundant);
         redundant.sort_unstable();
@@ -515,6 +526,7 @@ fn synthesize_branch(
             }),
         }
     }
+    ws.cands = cands;
 }
 
 /// A solution on `piece` of the family, before its representative is
