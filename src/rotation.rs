@@ -13,6 +13,7 @@
 use arrayvec::ArrayVec;
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use std::f64::consts::{PI, TAU};
+use std::sync::Arc;
 
 use crate::fundamental::{Rotational, Sources, Tagged};
 use crate::geometry::{angle_between, any_perpendicular, rot, rotation_between, Dir};
@@ -27,7 +28,6 @@ pub type Intervals = ArrayVec<(f64, f64), 8>;
 
 /// A rotational solution subspace.
 #[derive(Debug, Clone, PartialEq)]
-#[allow(clippy::large_enum_variant)] // kept inline: project() must not allocate
 pub enum RotFamily {
     /// Any rotation; parameters: rotation vector (axis × angle, radians).
     Free,
@@ -50,20 +50,40 @@ pub enum RotFamily {
         ralpha: Rotation3<f64>,
     },
     /// Two angles `a(u1, v1, α1)`, `a(u2, v2, α2)`: parameter φ of the
-    /// first's cone, ψ from the second on branch `sign`.
-    TwoAngle {
-        /// First constraint (its cone is parameterised by φ).
-        first: Rotational,
-        /// Second constraint (solved for ψ).
-        second: Rotational,
-        /// `Rα` of the first.
-        ralpha: Rotation3<f64>,
-        /// Which of the two ψ solutions: +1 or −1.
-        sign: f64,
-        /// Where φ is valid.
-        intervals: Intervals,
-    },
+    /// first's cone, ψ from the second on branch `sign` (shared: the
+    /// largest family, it is not copied with the solutions that hold it).
+    TwoAngle(Arc<TwoAngle>),
 }
+
+/// A [`RotFamily::TwoAngle`] family.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TwoAngle {
+    /// First constraint (its cone is parameterised by φ).
+    pub first: Rotational,
+    /// Second constraint (solved for ψ).
+    pub second: Rotational,
+    /// `Rα` of the first.
+    pub ralpha: Rotation3<f64>,
+    /// Which of the two ψ solutions: +1 or −1.
+    pub sign: f64,
+    /// Where φ is valid.
+    pub intervals: Intervals,
+}
+
+impl RotFamily {
+    /// The valid intervals of a 1-DOF family's parameter (`None` for the
+    /// other families).
+    pub fn intervals(&self) -> Option<&[(f64, f64)]> {
+        match self {
+            RotFamily::Axis { .. } => Some(&FULL_TURN),
+            RotFamily::TwoAngle(t) => Some(&t.intervals),
+            _ => None,
+        }
+    }
+}
+
+/// The whole parameter range of an axis family.
+const FULL_TURN: [(f64, f64); 1] = [(-PI, PI)];
 
 fn cross_matrix(k: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -k.z, k.y, k.z, 0.0, -k.x, -k.y, k.x, 0.0)
@@ -139,7 +159,7 @@ impl RotFamily {
         match self {
             RotFamily::Free => 3,
             RotFamily::Cone { .. } => 2,
-            RotFamily::Axis { .. } | RotFamily::TwoAngle { .. } => 1,
+            RotFamily::Axis { .. } | RotFamily::TwoAngle(_) => 1,
             RotFamily::Fixed(_) => 0,
         }
     }
@@ -152,21 +172,21 @@ impl RotFamily {
             RotFamily::Fixed(r) => Some(*r),
             RotFamily::Axis { r0, axis } => Some(rot(axis, p[0]) * r0),
             RotFamily::Cone { u, v, ralpha } => Some(rot(v, p[0]) * ralpha * rot(u, p[1])),
-            RotFamily::TwoAngle { .. } => self.two_angle_at(p[0]),
+            RotFamily::TwoAngle(_) => self.two_angle_at(p[0]),
         }
     }
 
     fn two_angle_at(&self, phi: f64) -> Option<Rotation3<f64>> {
-        let RotFamily::TwoAngle {
+        let RotFamily::TwoAngle(two) = self else {
+            return None;
+        };
+        let TwoAngle {
             first,
             second,
             ralpha,
             sign,
             ..
-        } = self
-        else {
-            return None;
-        };
+        } = &**two;
         let m = rot(&first.uf, phi) * ralpha;
         let z = m.inverse() * second.uf.into_inner();
         let (a, b, c) = turn_coefficients(&first.um, &second.um.into_inner(), &z);
@@ -242,7 +262,8 @@ impl RotFamily {
                 p.extend([phi, psi]);
                 Some((p, rot(v, phi) * ralpha * rot(u, psi)))
             }
-            RotFamily::TwoAngle { intervals, .. } => {
+            RotFamily::TwoAngle(two) => {
+                let intervals = &two.intervals;
                 let score = |phi: f64| {
                     self.two_angle_at(phi)
                         .map(|r| (r.inverse() * target).matrix().trace())
@@ -330,13 +351,14 @@ impl RotFamily {
                     v(f)
                 )
             }
-            RotFamily::TwoAngle {
-                first,
-                second,
-                sign,
-                intervals,
-                ..
-            } => {
+            RotFamily::TwoAngle(two) => {
+                let TwoAngle {
+                    first,
+                    second,
+                    sign,
+                    intervals,
+                    ..
+                } = &**two;
                 let iv: Vec<String> = intervals
                     .iter()
                     .map(|(a, b)| format!("[{a:.4}, {b:.4}]"))
@@ -663,16 +685,19 @@ fn apply(fam: &RotFamily, f0: &Rotational, c: &Rotational, out: &mut Vec<RotFami
                 if intervals.is_empty() {
                     return;
                 }
-                out.extend([1.0, -1.0].into_iter().map(|sign| RotFamily::TwoAngle {
-                    first: *f0,
-                    second: *c,
-                    ralpha,
-                    sign,
-                    intervals: intervals.clone(),
+                out.extend([1.0, -1.0].into_iter().map(|sign| {
+                    RotFamily::TwoAngle(Arc::new(TwoAngle {
+                        first: *f0,
+                        second: *c,
+                        ralpha,
+                        sign,
+                        intervals: intervals.clone(),
+                    }))
                 }));
             }
         }
-        RotFamily::TwoAngle { intervals, .. } => {
+        RotFamily::TwoAngle(two) => {
+            let intervals = &two.intervals;
             let f = |phi: f64| {
                 fam.instance(&[phi])
                     .map(|r| (r * c.um.into_inner()).dot(&c.uf) - c.alpha.cos())

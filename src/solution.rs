@@ -169,15 +169,7 @@ impl Solution {
         rt: &Rotation3<f64>,
         tt: &nalgebra::Vector3<f64>,
     ) -> Option<(Params, Rotation3<f64>, TransLocus)> {
-        use std::f64::consts::PI;
-        let mut ranges: arrayvec::ArrayVec<(f64, f64), 8> = arrayvec::ArrayVec::new();
-        match &self.rotation {
-            RotFamily::Axis { .. } => ranges.push((-PI, PI)),
-            RotFamily::TwoAngle { intervals, .. } => {
-                ranges.try_extend_from_slice(intervals).ok()?
-            }
-            _ => return None,
-        }
+        let ranges = self.rotation.intervals()?;
         let score = |phi: f64| -> f64 {
             match self.rotation.instance(&[phi]) {
                 Some(r) if self.nearest_piece_at(&r, tt).is_some() => {
@@ -188,7 +180,7 @@ impl Solution {
         };
         let n = crate::tol::ROOT_SAMPLES;
         let mut best = (f64::NEG_INFINITY, 0.0, 0.0);
-        for (lo, hi) in ranges {
+        for &(lo, hi) in ranges {
             let step = (hi - lo) / n as f64;
             for i in 0..=n {
                 let phi = lo + step * i as f64;
@@ -239,10 +231,10 @@ impl Solution {
             RotFamily::Fixed(_) => vec![],
             RotFamily::Axis { .. } => vec![ang("theta")],
             RotFamily::Cone { .. } => vec![ang("phi"), ang("psi")],
-            RotFamily::TwoAngle { intervals, .. } => vec![ParamInfo {
+            RotFamily::TwoAngle(two) => vec![ParamInfo {
                 name: "phi",
                 unit: "rad",
-                ranges: intervals.to_vec(),
+                ranges: two.intervals.to_vec(),
             }],
         };
         v.extend(match self.locus_kind {

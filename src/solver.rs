@@ -359,7 +359,8 @@ fn family_samples(fam: &RotFamily) -> impl Iterator<Item = Params> + '_ {
             RotFamily::Fixed(_) => {}
             RotFamily::Axis { .. } => p.push(-PI + 2.0 * PI * u(0)),
             RotFamily::Cone { .. } => p.extend([-PI + 2.0 * PI * u(0), -PI + 2.0 * PI * u(1)]),
-            RotFamily::TwoAngle { intervals, .. } => {
+            RotFamily::TwoAngle(two) => {
+                let intervals = &two.intervals;
                 let (lo, hi) = intervals[i % intervals.len()];
                 p.push(lo + (hi - lo) * (0.05 + 0.9 * u(0)));
             }
@@ -672,10 +673,8 @@ fn accept(
 /// equations left over vanish together: local minima of their norm found by
 /// sampling, refined by golden section and then Gauss–Newton.
 fn excess_roots(fam: &RotFamily, trans: &[Translational]) -> Vec<Rotation3<f64>> {
-    let ranges: Vec<(f64, f64)> = match fam {
-        RotFamily::Axis { .. } => vec![(-PI, PI)],
-        RotFamily::TwoAngle { intervals, .. } => intervals.to_vec(),
-        _ => return vec![],
+    let Some(ranges) = fam.intervals() else {
+        return vec![];
     };
     let e = |th: f64| -> Option<ArrayVec<f64, 80>> {
         let r = fam.instance(&[th])?;
@@ -687,7 +686,7 @@ fn excess_roots(fam: &RotFamily, trans: &[Translational]) -> Vec<Rotation3<f64>>
             .unwrap_or(f64::INFINITY)
     };
     let mut out: Vec<Rotation3<f64>> = Vec::new();
-    for (lo, hi) in ranges {
+    for &(lo, hi) in ranges {
         let n = ROOT_SAMPLES;
         let step = (hi - lo) / n as f64;
         let vals: Vec<f64> = (0..=n).map(|i| norm(lo + step * i as f64)).collect();

@@ -296,7 +296,7 @@ constraints: [ { relation: angle, mobile: l, fixed: n, value: 0.4 }, { relation:
     for s in &rep.solutions {
         assert_eq!(s.rotation.dof(), 1, "{:?}", s.describe());
         assert!(
-            matches!(&s.rotation, pmf::rotation::RotFamily::TwoAngle { intervals, .. } if intervals.len() == 2)
+            matches!(&s.rotation, pmf::rotation::RotFamily::TwoAngle(two) if two.intervals.len() == 2)
         );
         // A full turn of the master about z (1.6 mrad per tick) drives φ into
         // the interval ends: the warm-started target tracks its local
