@@ -13,8 +13,8 @@
 //! [`MAX_COMBINATION_ROUNDS`].
 
 use arrayvec::ArrayVec;
-use smallvec::SmallVec;
 use nalgebra::{Point3, Unit, Vector3};
+use smallvec::SmallVec;
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use crate::fundamental::{Rotational, Sources, Tagged, Translational};
@@ -250,13 +250,13 @@ fn same_point_rule(a: &Translational, b: &Translational) -> Rule {
         }
         (PointPlane { pm, pf: s }, PointPlane { pf: p, .. }) => match plane_plane_line(s, p) {
             Some(l) => replace_both(
-PointLine {
-pm: *pm,
-                        lf: l,
-                        r: 0.0,
-},
-"one point on two planes: on their line",
-),
+                PointLine {
+                    pm: *pm,
+                    lf: l,
+                    r: 0.0,
+                },
+                "one point on two planes: on their line",
+            ),
             None if s.signed_distance(&p.point).abs() < LINEAR_EPS => {
                 Rule::Redundant(1, "one point on the same plane twice")
             }
@@ -265,13 +265,13 @@ pm: *pm,
         (PointLine { pm, lf, r }, PointPlane { pf, .. }) if *r < LINEAR_EPS => {
             match line_plane_point(lf, pf) {
                 Some(x) => replace_both(
-PointPoint {
-pm: *pm,
-                            pf: x,
-                            r: 0.0,
-},
-"one point on a line and a plane: at their intersection",
-),
+                    PointPoint {
+                        pm: *pm,
+                        pf: x,
+                        r: 0.0,
+                    },
+                    "one point on a line and a plane: at their intersection",
+                ),
                 None if pf.signed_distance(&lf.point).abs() < LINEAR_EPS => {
                     Rule::Redundant(1, "point on a line that lies in the plane")
                 }
@@ -292,13 +292,13 @@ pm: *pm,
             } else {
                 match line_line_intersection(l1, l2) {
                     Some(x) => replace_both(
-PointPoint {
-pm: *pm,
-                                pf: x,
-                                r: 0.0,
-},
-"one point on two lines: at their intersection",
-),
+                        PointPoint {
+                            pm: *pm,
+                            pf: x,
+                            r: 0.0,
+                        },
+                        "one point on two lines: at their intersection",
+                    ),
                     None => Rule::Incompatible("one mobile point on two skew lines".into()),
                 }
             }
@@ -337,7 +337,10 @@ fn pinned_rule(p: &Point3<f64>, a: &Point3<f64>, b: &Translational) -> Rule {
             }
             let c = (dm * dm + df * df - r * r) / (2.0 * dm * df);
             match angle_from_cos(dir(v), dir(w), c) {
-                Some(rc) => sub(Rots::from_iter([rc]), "pinned point + point distance: implicit angle"),
+                Some(rc) => sub(
+                    Rots::from_iter([rc]),
+                    "pinned point + point distance: implicit angle",
+                ),
                 None => incompatible("pinned point: segment lengths cannot match"),
             }
         }
@@ -345,7 +348,10 @@ fn pinned_rule(p: &Point3<f64>, a: &Point3<f64>, b: &Translational) -> Rule {
             let v = q - p;
             let h = -pf.signed_distance(a);
             match angle_from_cos(dir(v), pf.normal, h / v.norm()) {
-                Some(rc) => sub(Rots::from_iter([rc]), "pinned point + point on plane: implicit angle"),
+                Some(rc) => sub(
+                    Rots::from_iter([rc]),
+                    "pinned point + point on plane: implicit angle",
+                ),
                 None => incompatible("pinned point too far from the plane"),
             }
         }
@@ -406,7 +412,10 @@ fn pair_rule(a: &Translational, b: &Translational) -> Rule {
             let v = q - p;
             let dm = v.norm();
             match angle_from_cos(dir(v), n, df / dm) {
-                Some(rc) => implied([rc], "two points on parallel planes: implicit angle acos(df/dm)"),
+                Some(rc) => implied(
+                    [rc],
+                    "two points on parallel planes: implicit angle acos(df/dm)",
+                ),
                 None => Rule::Incompatible(format!(
                     "points {dm} m apart cannot lie on parallel planes {} m apart",
                     df.abs()
@@ -429,7 +438,10 @@ fn pair_rule(a: &Translational, b: &Translational) -> Rule {
                 };
             }
             match angle_from_cos(n, dir(w), dm / df) {
-                Some(rc) => implied([rc], "two fixed points on parallel mobile planes: implicit angle"),
+                Some(rc) => implied(
+                    [rc],
+                    "two fixed points on parallel mobile planes: implicit angle",
+                ),
                 None => Rule::Incompatible(format!(
                     "fixed points {df} m apart cannot lie on mobile planes {} m apart",
                     dm.abs()
@@ -458,7 +470,13 @@ fn pair_rule(a: &Translational, b: &Translational) -> Rule {
                 return Rule::Redundant(1, "the same fixed point on the same mobile line twice");
             }
             let u = dir(w);
-            implied([Rotational::new(l1.dir, u, 0.0), Rotational::new(l1.dir, -u, 0.0)], "two fixed points on one mobile line: the line is along them")
+            implied(
+                [
+                    Rotational::new(l1.dir, u, 0.0),
+                    Rotational::new(l1.dir, -u, 0.0),
+                ],
+                "two fixed points on one mobile line: the line is along them",
+            )
         }
         // Two mobile points on one fixed line.
         (
@@ -478,7 +496,13 @@ fn pair_rule(a: &Translational, b: &Translational) -> Rule {
             && l1.distance_to(&l2.point) < LINEAR_EPS =>
         {
             let u = dir(q - p);
-            implied([Rotational::new(u, l1.dir, 0.0), Rotational::new(u, -l1.dir, 0.0)], "two mobile points on one fixed line: their segment is along it")
+            implied(
+                [
+                    Rotational::new(u, l1.dir, 0.0),
+                    Rotational::new(u, -l1.dir, 0.0),
+                ],
+                "two mobile points on one fixed line: their segment is along it",
+            )
         }
         // A point on a line parallel to a plane, another point on the plane.
         (PointLine { pm: p, lf, r }, PointPlane { pm: q, pf })
@@ -487,7 +511,10 @@ fn pair_rule(a: &Translational, b: &Translational) -> Rule {
             let h = pf.signed_distance(&lf.point);
             let v = q - p;
             match angle_from_cos(dir(v), pf.normal, -h / v.norm()) {
-                Some(rc) => implied([rc], "point on a line parallel to a plane + point on the plane"),
+                Some(rc) => implied(
+                    [rc],
+                    "point on a line parallel to a plane + point on the plane",
+                ),
                 None => Rule::Incompatible("points too close for line and plane apart".into()),
             }
         }

@@ -129,15 +129,6 @@ pub struct Tagged<T> {
     pub src: Sources,
 }
 
-/// One fundamental constraint of either kind.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Fundamental {
-    /// Translational.
-    T(Translational),
-    /// Rotational.
-    R(Rotational),
-}
-
 /// The locus of the translation `t` that one translational constraint allows
 /// for a fixed rotation (world frame, metres).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -642,9 +642,10 @@ fn apply(fam: &RotFamily, f0: &Rotational, c: &Rotational, out: &mut Vec<RotFami
             let (a, b, cc) = turn_coefficients(axis, &w, &c.uf.into_inner());
             match solve_turn(a, b, cc, c.alpha.cos()) {
                 None => keep_if((cc - c.alpha.cos()).abs() < ANGULAR_EPS),
-                Some(ths) => {
-                    out.extend(ths.into_iter().map(|th| RotFamily::Fixed(rot(axis, th) * r0)))
-                }
+                Some(ths) => out.extend(
+                    ths.into_iter()
+                        .map(|th| RotFamily::Fixed(rot(axis, th) * r0)),
+                ),
             }
         }
         RotFamily::Cone { u, v, .. } => {

@@ -8,7 +8,7 @@ use thiserror::Error;
 
 use crate::catalogue::{self, Constraint, ConstraintError};
 use crate::combine::{combine_in_place, Branch, Log, Outcome};
-use crate::fundamental::{Fundamental, Sources, Tagged, Translational};
+use crate::fundamental::{Sources, Tagged, Translational};
 use crate::geometry::Element;
 use crate::rotation::{synthesize_into, Candidate, Params, RotFamily, SynthBuffers};
 use crate::solution::{Solution, Status};
@@ -200,26 +200,37 @@ pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport,
         branch.clear();
         let mut rest = k;
         for (i, a) in alts.iter().enumerate() {
-            let pick = &a[rest % a.len()];
+            let (t, r) = a.get(rest % a.len());
             rest /= a.len();
-            for f in pick {
-                match f {
-                    Fundamental::T(t) => branch.trans.push(Tagged {
-                        c: *t,
-                        src: Sources::one(i),
-                    }),
-                    Fundamental::R(r) => branch.rot.push(Tagged {
-                        c: *r,
-                        src: Sources::one(i),
-                    }),
-                }
+            let src = Sources::one(i);
+            if let Some(c) = t {
+                branch.trans.push(Tagged { c, src });
+            }
+            if let Some(c) = r {
+                branch.rot.push(Tagged { c, src });
             }
         }
         let outcome = combine_in_place(&mut branch, &mut split);
-        conclude(problem, outcome, &branch, &reference, &mut ws, &mut solutions, &mut diagnoses);
+        conclude(
+            problem,
+            outcome,
+            &branch,
+            &reference,
+            &mut ws,
+            &mut solutions,
+            &mut diagnoses,
+        );
         while let Some(mut b) = split.pop() {
             let outcome = combine_in_place(&mut b, &mut split);
-            conclude(problem, outcome, &b, &reference, &mut ws, &mut solutions, &mut diagnoses);
+            conclude(
+                problem,
+                outcome,
+                &b,
+                &reference,
+                &mut ws,
+                &mut solutions,
+                &mut diagnoses,
+            );
         }
     }
     Ok(finish(solutions, diagnoses))
@@ -415,15 +426,7 @@ fn synthesize_branch(
         let fam = cand.family;
         if fam.dof() == 0 {
             fixed_rotation(
-                problem,
-                b,
-                &trans,
-                fam,
-                &redundant,
-                None,
-                reference,
-                out,
-                diag,
+                problem, b, &trans, fam, &redundant, None, reference, out, diag,
             );
             continue;
         }

@@ -4,20 +4,12 @@
 use nalgebra::Point3;
 use std::f64::consts::FRAC_PI_2;
 
-use super::{alt, one, 
-    angle_residual, parallel_alternatives, parallel_residual, product, side_residual, sides,
-    Alternatives, Constraint, Relation, Sense,
+use super::{
+    angle_residual, parallel_alternatives, parallel_residual, product, r_alts, side_residual,
+    sides, t_alts, Alternatives, Constraint, Relation, Sense,
 };
-use crate::fundamental::{Fundamental, Rotational, Translational};
+use crate::fundamental::{Rotational, Translational};
 use crate::geometry::{Element, Line, Plane};
-
-fn rot_alts(v: impl IntoIterator<Item = Rotational>) -> Alternatives {
-    v.into_iter().map(|r| alt([Fundamental::R(r)])).collect()
-}
-
-fn one_rot(r: Rotational) -> Alternatives {
-    one([Fundamental::R(r)])
-}
 
 /// Fixed point on mobile line: `d(Lm, Pf, 0)`.
 pub fn line_point_coincident(lm: &Line, pf: &Point3<f64>) -> Alternatives {
@@ -26,11 +18,11 @@ pub fn line_point_coincident(lm: &Line, pf: &Point3<f64>) -> Alternatives {
 
 /// Line–point distance `d`: `d(Lm, Pf, d)`.
 pub fn line_point_distance(lm: &Line, pf: &Point3<f64>, d: f64) -> Alternatives {
-    one([Fundamental::T(Translational::LinePoint {
+    t_alts([Translational::LinePoint {
         lm: *lm,
         pf: *pf,
         r: d,
-    })])
+    }])
 }
 
 /// Line–line coincidence: `d(Pm, Lf, 0)` with `Pm ∈ Lm`, and `a(dLm, ±dLf, 0)`.
@@ -41,17 +33,17 @@ pub fn line_line_coincident(lm: &Line, lf: &Line, sense: Sense) -> Alternatives 
 /// Line–line distance `d` (parallel at distance `d`): `d(Pm, Lf, d)` with
 /// `Pm ∈ Lm`, and `a(dLm, ±dLf, 0)`.
 pub fn line_line_distance(lm: &Line, lf: &Line, d: f64, sense: Sense) -> Alternatives {
-    let t = one([Fundamental::T(Translational::PointLine {
+    let t = t_alts([Translational::PointLine {
         pm: lm.point,
         lf: *lf,
         r: d,
-    })]);
-    product(t, rot_alts(parallel_alternatives(lm.dir, lf.dir, sense)))
+    }]);
+    product(t, r_alts(parallel_alternatives(lm.dir, lf.dir, sense)))
 }
 
 /// Line–line parallel: `a(dLm, ±dLf, 0)`.
 pub fn line_line_parallel(lm: &Line, lf: &Line, sense: Sense) -> Alternatives {
-    rot_alts(parallel_alternatives(lm.dir, lf.dir, sense))
+    r_alts(parallel_alternatives(lm.dir, lf.dir, sense))
 }
 
 /// Line–line perpendicular: `a(dLm, dLf, π/2)`.
@@ -61,35 +53,34 @@ pub fn line_line_perpendicular(lm: &Line, lf: &Line) -> Alternatives {
 
 /// Line–line angle `α`: `a(dLm, dLf, α)`.
 pub fn line_line_angle(lm: &Line, lf: &Line, alpha: f64) -> Alternatives {
-    one_rot(Rotational::new(lm.dir, lf.dir, alpha))
+    r_alts([Rotational::new(lm.dir, lf.dir, alpha)])
 }
 
 /// Line in plane: `d(Pm, Πf, 0)` with `Pm ∈ Lm`, and `a(dLm, nΠf, π/2)`.
 pub fn line_plane_coincident(lm: &Line, pf: &Plane) -> Alternatives {
-    one([
-        Fundamental::T(Translational::PointPlane {
+    product(
+        t_alts([Translational::PointPlane {
             pm: lm.point,
             pf: *pf,
-        }),
-        Fundamental::R(Rotational::new(lm.dir, pf.normal, FRAC_PI_2)),
-    ])
+        }]),
+        r_alts([Rotational::new(lm.dir, pf.normal, FRAC_PI_2)]),
+    )
 }
 
 /// Line–plane distance `d` (parallel at distance `d`): the line's point on
 /// the plane offset by `±d`, and `a(dLm, nΠf, π/2)`.
 pub fn line_plane_distance(lm: &Line, pf: &Plane, c: &Constraint) -> Alternatives {
-    sides(c.side, c.value)
-        .into_iter()
-        .map(|off| {
-            alt([
-                Fundamental::T(Translational::PointPlane {
+    product(
+        t_alts(
+            sides(c.side, c.value)
+                .into_iter()
+                .map(|off| Translational::PointPlane {
                     pm: lm.point,
                     pf: pf.offset(off),
                 }),
-                Fundamental::R(Rotational::new(lm.dir, pf.normal, FRAC_PI_2)),
-            ])
-        })
-        .collect()
+        ),
+        r_alts([Rotational::new(lm.dir, pf.normal, FRAC_PI_2)]),
+    )
 }
 
 /// Line parallel to plane: `a(dLm, nΠf, π/2)`.
@@ -99,13 +90,13 @@ pub fn line_plane_parallel(lm: &Line, pf: &Plane) -> Alternatives {
 
 /// Line perpendicular to plane: `a(dLm, ±nΠf, 0)`.
 pub fn line_plane_perpendicular(lm: &Line, pf: &Plane, sense: Sense) -> Alternatives {
-    rot_alts(parallel_alternatives(lm.dir, pf.normal, sense))
+    r_alts(parallel_alternatives(lm.dir, pf.normal, sense))
 }
 
 /// Line–plane angle `α` between the line direction and the plane normal:
 /// `a(dLm, nΠf, α)`.
 pub fn line_plane_angle(lm: &Line, pf: &Plane, alpha: f64) -> Alternatives {
-    one_rot(Rotational::new(lm.dir, pf.normal, alpha))
+    r_alts([Rotational::new(lm.dir, pf.normal, alpha)])
 }
 
 pub(super) fn decompose(c: &Constraint, lm: &Line, fixed: &Element) -> Alternatives {

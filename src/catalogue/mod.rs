@@ -33,7 +33,7 @@ pub mod point;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::fundamental::{Fundamental, Rotational};
+use crate::fundamental::{Rotational, Translational};
 use crate::geometry::{angle_between, Dir, Element, ElementKind};
 use arrayvec::ArrayVec;
 use nalgebra::{Isometry3, Rotation3, Vector3};
@@ -186,22 +186,54 @@ pub enum ConstraintError {
     },
 }
 
-/// One alternative of an input constraint: a conjunction of fundamental
-/// constraints (at most one translational and one rotational).
-pub type Alternative = ArrayVec<Fundamental, 2>;
-
-/// The alternatives an input constraint decomposes into: a disjunction (one
-/// branch each), at most four (two senses × two sides).
-pub type Alternatives = ArrayVec<Alternative, 4>;
-
-/// An alternative of these fundamental constraints.
-pub(crate) fn alt(fs: impl IntoIterator<Item = Fundamental>) -> Alternative {
-    fs.into_iter().collect()
+/// What an input constraint decomposes into (paper §2.1): each alternative
+/// (a branch) is one of the translational choices with one of the
+/// rotational choices; an empty list of choices contributes nothing. At
+/// most two of each (two sides, two senses).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Alternatives {
+    /// Translational choices.
+    pub trans: ArrayVec<Translational, 2>,
+    /// Rotational choices.
+    pub rot: ArrayVec<Rotational, 2>,
 }
 
-/// A single alternative.
-pub(crate) fn one(fs: impl IntoIterator<Item = Fundamental>) -> Alternatives {
-    Alternatives::from_iter([alt(fs)])
+impl Alternatives {
+    /// Number of alternatives.
+    pub fn len(&self) -> usize {
+        self.trans.len().max(1) * self.rot.len().max(1)
+    }
+
+    /// Never empty: a constraint has at least one alternative.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Alternative `k` (`k < len()`): its translational and rotational
+    /// fundamental constraints.
+    pub fn get(&self, k: usize) -> (Option<Translational>, Option<Rotational>) {
+        let nr = self.rot.len().max(1);
+        (
+            self.trans.get(k / nr).copied(),
+            self.rot.get(k % nr).copied(),
+        )
+    }
+}
+
+/// Translational choices only.
+pub(crate) fn t_alts(ts: impl IntoIterator<Item = Translational>) -> Alternatives {
+    Alternatives {
+        trans: ts.into_iter().collect(),
+        rot: ArrayVec::new(),
+    }
+}
+
+/// Rotational choices only.
+pub(crate) fn r_alts(rs: impl IntoIterator<Item = Rotational>) -> Alternatives {
+    Alternatives {
+        trans: ArrayVec::new(),
+        rot: rs.into_iter().collect(),
+    }
 }
 
 /// Whether `relation` between these element kinds is one of the thirty.
@@ -381,13 +413,10 @@ pub(crate) fn angle_residual(a: &Vector3<f64>, b: &Vector3<f64>, alpha: f64) -> 
     (angle_between(a, b) - alpha).abs()
 }
 
-/// Cartesian product of two parts' alternatives (at most four in all).
-pub(crate) fn product(a: Alternatives, b: Alternatives) -> Alternatives {
-    let mut out = Alternatives::new();
-    for x in &a {
-        for y in &b {
-            out.push(x.iter().chain(y.iter()).copied().collect());
-        }
+/// Every translational choice of `t` with every rotational choice of `r`.
+pub(crate) fn product(t: Alternatives, r: Alternatives) -> Alternatives {
+    Alternatives {
+        trans: t.trans,
+        rot: r.rot,
     }
-    out
 }

@@ -4,37 +4,29 @@
 use nalgebra::Point3;
 use std::f64::consts::FRAC_PI_2;
 
-use super::{alt, one, 
-    angle_residual, parallel_alternatives, parallel_residual, product, side_residual, sides,
-    Alternatives, Constraint, Relation, Sense, Side,
+use super::{
+    angle_residual, parallel_alternatives, parallel_residual, product, r_alts, side_residual,
+    sides, t_alts, Alternatives, Constraint, Relation, Sense, Side,
 };
-use crate::fundamental::{Fundamental, Rotational, Translational};
+use crate::fundamental::{Rotational, Translational};
 use crate::geometry::{Element, Line, Plane};
-
-fn rot_alts(v: impl IntoIterator<Item = Rotational>) -> Alternatives {
-    v.into_iter().map(|r| alt([Fundamental::R(r)])).collect()
-}
 
 /// Fixed point on mobile plane: `d(Πm, Pf, 0)`.
 pub fn plane_point_coincident(pm: &Plane, pf: &Point3<f64>) -> Alternatives {
-    one([Fundamental::T(Translational::PlanePoint {
-        pm: *pm,
-        pf: *pf,
-    })])
+    t_alts([Translational::PlanePoint { pm: *pm, pf: *pf }])
 }
 
 /// Plane–point distance `d`: the fixed point on the mobile plane offset by
 /// `±d` along its own normal.
 pub fn plane_point_distance(pm: &Plane, pf: &Point3<f64>, d: f64, side: Side) -> Alternatives {
-    sides(side, d)
-        .into_iter()
-        .map(|off| {
-            alt([Fundamental::T(Translational::PlanePoint {
+    t_alts(
+        sides(side, d)
+            .into_iter()
+            .map(|off| Translational::PlanePoint {
                 pm: pm.offset(off),
                 pf: *pf,
-            })])
-        })
-        .collect()
+            }),
+    )
 }
 
 /// Fixed line in mobile plane: `d(Πm, Pf, 0)` with `Pf ∈ Lf`, and
@@ -46,9 +38,7 @@ pub fn plane_line_coincident(pm: &Plane, lf: &Line) -> Alternatives {
 /// Plane–line distance `d` (parallel at distance `d`).
 pub fn plane_line_distance(pm: &Plane, lf: &Line, d: f64, side: Side) -> Alternatives {
     let t = plane_point_distance(pm, &lf.point, d, side);
-    product(t, one([Fundamental::R(Rotational::new(
-            pm.normal, lf.dir, FRAC_PI_2,
-        ))]))
+    product(t, r_alts([Rotational::new(pm.normal, lf.dir, FRAC_PI_2)]))
 }
 
 /// Plane parallel to line: `a(nΠm, dLf, π/2)`.
@@ -58,14 +48,12 @@ pub fn plane_line_parallel(pm: &Plane, lf: &Line) -> Alternatives {
 
 /// Plane perpendicular to line: `a(nΠm, ±dLf, 0)`.
 pub fn plane_line_perpendicular(pm: &Plane, lf: &Line, sense: Sense) -> Alternatives {
-    rot_alts(parallel_alternatives(pm.normal, lf.dir, sense))
+    r_alts(parallel_alternatives(pm.normal, lf.dir, sense))
 }
 
 /// Plane–line angle `α` between the plane normal and the line direction.
 pub fn plane_line_angle(pm: &Plane, lf: &Line, alpha: f64) -> Alternatives {
-    one([Fundamental::R(Rotational::new(
-        pm.normal, lf.dir, alpha,
-    ))])
+    r_alts([Rotational::new(pm.normal, lf.dir, alpha)])
 }
 
 /// Plane–plane coincidence: `d(Pm, Πf, 0)` with `Pm ∈ Πm`, and
@@ -83,21 +71,23 @@ pub fn plane_plane_distance(
     sense: Sense,
     side: Side,
 ) -> Alternatives {
-    let t = sides(side, d)
-        .into_iter()
-        .map(|off| {
-            alt([Fundamental::T(Translational::PointPlane {
+    let t = t_alts(
+        sides(side, d)
+            .into_iter()
+            .map(|off| Translational::PointPlane {
                 pm: pm.point,
                 pf: pf.offset(off),
-            })])
-        })
-        .collect();
-    product(t, rot_alts(parallel_alternatives(pm.normal, pf.normal, sense)))
+            }),
+    );
+    product(
+        t,
+        r_alts(parallel_alternatives(pm.normal, pf.normal, sense)),
+    )
 }
 
 /// Plane–plane parallel: `a(nΠm, ±nΠf, 0)`.
 pub fn plane_plane_parallel(pm: &Plane, pf: &Plane, sense: Sense) -> Alternatives {
-    rot_alts(parallel_alternatives(pm.normal, pf.normal, sense))
+    r_alts(parallel_alternatives(pm.normal, pf.normal, sense))
 }
 
 /// Plane–plane perpendicular: `a(nΠm, nΠf, π/2)`.
@@ -107,9 +97,7 @@ pub fn plane_plane_perpendicular(pm: &Plane, pf: &Plane) -> Alternatives {
 
 /// Plane–plane angle `α` between the normals: `a(nΠm, nΠf, α)`.
 pub fn plane_plane_angle(pm: &Plane, pf: &Plane, alpha: f64) -> Alternatives {
-    one([Fundamental::R(Rotational::new(
-        pm.normal, pf.normal, alpha,
-    ))])
+    r_alts([Rotational::new(pm.normal, pf.normal, alpha)])
 }
 
 pub(super) fn decompose(c: &Constraint, pm: &Plane, fixed: &Element) -> Alternatives {

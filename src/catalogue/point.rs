@@ -2,8 +2,8 @@
 
 use nalgebra::Point3;
 
-use super::{alt, one, side_residual, sides, Alternatives, Constraint, Relation};
-use crate::fundamental::{Fundamental, Translational};
+use super::{side_residual, sides, t_alts, Alternatives, Constraint, Relation};
+use crate::fundamental::Translational;
 use crate::geometry::{Element, Line, Plane};
 
 /// Point–point coincidence: `d(Pm, Pf, 0)`.
@@ -13,11 +13,11 @@ pub fn point_point_coincident(pm: &Point3<f64>, pf: &Point3<f64>) -> Alternative
 
 /// Point–point distance `d`: `d(Pm, Pf, d)`.
 pub fn point_point_distance(pm: &Point3<f64>, pf: &Point3<f64>, d: f64) -> Alternatives {
-    one([Fundamental::T(Translational::PointPoint {
+    t_alts([Translational::PointPoint {
         pm: *pm,
         pf: *pf,
         r: d,
-    })])
+    }])
 }
 
 /// Point on line: `d(Pm, Lf, 0)`.
@@ -27,33 +27,29 @@ pub fn point_line_coincident(pm: &Point3<f64>, lf: &Line) -> Alternatives {
 
 /// Point–line distance `d`: `d(Pm, Lf, d)`.
 pub fn point_line_distance(pm: &Point3<f64>, lf: &Line, d: f64) -> Alternatives {
-    one([Fundamental::T(Translational::PointLine {
+    t_alts([Translational::PointLine {
         pm: *pm,
         lf: *lf,
         r: d,
-    })])
+    }])
 }
 
 /// Point on plane: `d(Pm, Πf, 0)`.
 pub fn point_plane_coincident(pm: &Point3<f64>, pf: &Plane) -> Alternatives {
-    one([Fundamental::T(Translational::PointPlane {
-        pm: *pm,
-        pf: *pf,
-    })])
+    t_alts([Translational::PointPlane { pm: *pm, pf: *pf }])
 }
 
 /// Point–plane distance `d`: coincidence with the fixed plane offset by
 /// `±d` (one branch per allowed side).
 pub fn point_plane_distance(pm: &Point3<f64>, pf: &Plane, c: &Constraint) -> Alternatives {
-    sides(c.side, c.value)
-        .into_iter()
-        .map(|off| {
-            alt([Fundamental::T(Translational::PointPlane {
+    t_alts(
+        sides(c.side, c.value)
+            .into_iter()
+            .map(|off| Translational::PointPlane {
                 pm: *pm,
                 pf: pf.offset(off),
-            })])
-        })
-        .collect()
+            }),
+    )
 }
 
 pub(super) fn decompose(c: &Constraint, pm: &Point3<f64>, fixed: &Element) -> Alternatives {
