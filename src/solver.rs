@@ -12,9 +12,7 @@ use crate::fundamental::{Sources, Tagged, Translational};
 use crate::geometry::Element;
 use crate::rotation::{synthesize_into, Candidate, Params, RotFamily, SynthBuffers};
 use crate::solution::{Solution, Status};
-use crate::tol::{
-    CONSISTENCY_EPS, LINEAR_EPS, MAX_BRANCH_TRANSLATIONAL, RESIDUAL_TOL, ROOT_SAMPLES,
-};
+use crate::tol::{CONSISTENCY_EPS, LINEAR_EPS, MAX_BRANCH_TRANSLATIONAL, ROOT_SAMPLES, VERIFY_TOL};
 use crate::translation::{excess_residuals, intersect_into, Pieces, TransFail};
 use arrayvec::ArrayVec;
 
@@ -661,7 +659,7 @@ fn accept(
             .coords
             .iter()
             .all(|x| x.is_finite());
-    if finite && worst.is_finite() && worst <= RESIDUAL_TOL {
+    if finite && worst.is_finite() && worst <= VERIFY_TOL {
         out.push(sol);
     } else {
         diag.push(Diagnosis {

@@ -16,6 +16,11 @@ pub const ANGULAR_EPS: f64 = 1e-9;
 /// constraint. Solutions are verified against it before they are returned.
 pub const RESIDUAL_TOL: f64 = 1e-9;
 
+/// The solver's own verification accepts at most this residual: half of
+/// [`RESIDUAL_TOL`], so the promise still holds when the pose is checked by
+/// another evaluation of the constraints with its own rounding.
+pub const VERIFY_TOL: f64 = 0.5 * RESIDUAL_TOL;
+
 /// Squared norm below which a vector is treated as zero when normalising.
 pub const ZERO_NORM_SQ: f64 = 1e-24;
 
