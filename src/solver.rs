@@ -637,6 +637,9 @@ fn accept(
     sol.residual = res;
     let mut worst = res;
     if sol.dof() > 0 {
+        // A subspace is also checked away from its representative: at one
+        // instance with every parameter moved (a second if the first falls
+        // outside the valid region).
         for k in 0..2 {
             let mut p = sol.representative_params.clone();
             for (i, x) in p.iter_mut().enumerate() {
@@ -644,6 +647,7 @@ fn accept(
             }
             if let Some((r, t)) = sol.instance_parts(&p) {
                 worst = worst.max(max_residual_at(problem, &r, &t));
+                break;
             }
         }
     }

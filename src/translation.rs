@@ -207,11 +207,39 @@ pub fn intersect_into(
     out: &mut Pieces,
 ) -> Result<(), TransFail> {
     out.clear();
+    let mut loci = loci.peekable();
+    let Some(first) = loci.next() else {
+        return push(out, TransLocus::Free);
+    };
+    if loci.peek().is_none() {
+        // One locus: it is its own intersection.
+        return push(out, single(first));
+    }
     let mut lin = ArrayVec::new();
     let mut kept = ArrayVec::new();
-    collect(loci, &mut lin, &mut kept)?;
+    collect(std::iter::once(first).chain(loci), &mut lin, &mut kept)?;
     let affine = reduce_linear(&lin)?;
     intersect_affine(affine, &kept, out)
+}
+
+/// The piece of translations that one locus allows.
+fn single(l: Locus) -> TransLocus {
+    match l {
+        Locus::Plane { n, c } => {
+            let (e1, e2) = plane_basis(&Unit::new_unchecked(n));
+            TransLocus::Plane { o: n * c, e1, e2 }
+        }
+        Locus::Line { p, d } => TransLocus::Line {
+            o: p - d * d.dot(&p),
+            d,
+        },
+        Locus::Point { p } => TransLocus::Point(p),
+        Locus::Sphere { c, r } => TransLocus::Sphere { c, r },
+        Locus::Cylinder { a, d, r } => {
+            let (e1, e2) = plane_basis(&Unit::new_unchecked(d));
+            TransLocus::Cylinder { a, d, r, e1, e2 }
+        }
+    }
 }
 
 /// Residuals (metres) of the equations left over once the others fix what
