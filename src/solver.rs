@@ -325,6 +325,9 @@ fn finish(mut solutions: Vec<Solution>, mut diagnoses: Vec<Diagnosis>) -> SolveR
 /// Removes solutions that describe the same poses (in place: the kept
 /// ones are not copied).
 fn dedupe(sols: &mut Vec<Solution>) {
+    if sols.len() < 2 {
+        return;
+    }
     let same = |o: &Solution, s: &Solution| {
         o.dof() == s.dof()
             && same_pose(&o.representative, &s.representative)
