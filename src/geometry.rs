@@ -211,7 +211,26 @@ impl Element {
 /// The angle (radians, in [0, π]) between two vectors, well conditioned
 /// near 0 and π.
 pub fn angle_between(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
-    a.cross(b).norm().atan2(a.dot(b))
+    use std::f64::consts::{FRAC_PI_2, PI};
+    let (s, c) = (a.cross(b).norm(), a.dot(b));
+    // Near 0, π/2 and π (where constraints hold, so where verification
+    // looks), atan by its series: exact to rounding, cheaper than atan2.
+    let atan_small = |x: f64| {
+        let x2 = x * x;
+        x * (1.0 - x2 * (1.0 / 3.0 - x2 * 0.2))
+    };
+    if s < 1e-3 * c.abs() {
+        let t = atan_small(s / c.abs());
+        if c > 0.0 {
+            t
+        } else {
+            PI - t
+        }
+    } else if c.abs() < 1e-3 * s {
+        FRAC_PI_2 - atan_small(c / s)
+    } else {
+        s.atan2(c)
+    }
 }
 
 /// A unit vector perpendicular to `v`.
@@ -296,6 +315,20 @@ mod tests {
         let b = -Vector3::z_axis();
         let r = rotation_between(&a, &b);
         assert!((r * a.into_inner() - b.into_inner()).norm() < 1e-12);
+    }
+
+    #[test]
+    fn angle_between_matches_atan2_across_its_fast_paths() {
+        for k in 0..20000 {
+            let th = std::f64::consts::PI * k as f64 / 20000.0;
+            let th = th + 1e-7 * (k as f64 * 0.37).sin();
+            let a = Vector3::new(0.3, -0.5, 0.8).normalize() * 2.5;
+            let b = Rotation3::from_axis_angle(&Unit::new_normalize(a.cross(&Vector3::z())), th)
+                * a
+                * 0.7;
+            let reference = a.cross(&b).norm().atan2(a.dot(&b));
+            assert!((angle_between(&a, &b) - reference).abs() < 9e-16, "θ {th}");
+        }
     }
 
     #[test]
