@@ -94,12 +94,12 @@ enum Rule {
     },
 }
 
-/// One alternative of a substitution: at most one new constraint of each
-/// kind (every rule adds one translational or one rotational constraint).
+/// One alternative of a substitution: every rule adds one translational or
+/// one rotational constraint.
 #[derive(Debug, Clone, Copy)]
-struct Addition {
-    trans: Option<Translational>,
-    rot: Option<Rotational>,
+enum Addition {
+    Trans(Translational),
+    Rot(Rotational),
 }
 
 /// The alternatives of a substitution (at most two: a sense or an angle
@@ -113,10 +113,7 @@ type Rots = ArrayVec<Rotational, 2>;
 fn replace_both(t: Translational, why: &'static str) -> Rule {
     Rule::Substitute {
         remove: [true, true],
-        alts: Additions::from_iter([Addition {
-            trans: Some(t),
-            rot: None,
-        }]),
+        alts: Additions::from_iter([Addition::Trans(t)]),
         why,
     }
 }
@@ -125,13 +122,7 @@ fn replace_both(t: Translational, why: &'static str) -> Rule {
 fn implied(rots: impl IntoIterator<Item = Rotational>, why: &'static str) -> Rule {
     Rule::Substitute {
         remove: [false, true],
-        alts: rots
-            .into_iter()
-            .map(|r| Addition {
-                trans: None,
-                rot: Some(r),
-            })
-            .collect(),
+        alts: rots.into_iter().map(Addition::Rot).collect(),
         why,
     }
 }
@@ -670,11 +661,9 @@ pub fn combine(start: Branch, out: &mut Vec<Combined>) {
 }
 
 fn push_addition(b: &mut Branch, add: &Addition, src: &Sources) {
-    if let Some(c) = add.trans {
-        b.trans.push(Tagged { c, src: *src });
-    }
-    if let Some(c) = add.rot {
-        b.rot.push(Tagged { c, src: *src });
+    match *add {
+        Addition::Trans(c) => b.trans.push(Tagged { c, src: *src }),
+        Addition::Rot(c) => b.rot.push(Tagged { c, src: *src }),
     }
 }
 

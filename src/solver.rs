@@ -466,15 +466,22 @@ fn synthesize_branch(
         match (best.map(|b| &bufs[b]), failure) {
             (Some(pieces), _) => {
                 for (component, piece) in pieces.iter().enumerate() {
-                    let mut sol =
-                        unverified(&fam, &trans, component, piece, &redundant, b.log.clone());
+                    out.push(unverified(
+                        &fam,
+                        &trans,
+                        component,
+                        piece,
+                        &redundant,
+                        b.log.clone(),
+                    ));
+                    let sol = out.last_mut().expect("just pushed");
                     if let Some((p, pose)) =
-                        sol.project(reference, None).or_else(|| any_instance(&sol))
+                        sol.project(reference, None).or_else(|| any_instance(sol))
                     {
                         sol.representative = pose;
                         sol.representative_params = p;
                     }
-                    accept(problem, sol, out, diag);
+                    accept_last(problem, out, diag);
                 }
             }
             (None, Some(TransFail::Inconsistent { which, .. })) if fam.dof() == 1 => {
@@ -590,12 +597,13 @@ fn fixed_rotation(
         Ok(()) => {
             for (component, piece) in pieces.iter().enumerate() {
                 let notes = b.log.iter().copied().chain(note).collect();
-                let mut sol = unverified(&fam, trans, component, piece, redundant, notes);
+                out.push(unverified(&fam, trans, component, piece, redundant, notes));
+                let sol = out.last_mut().expect("just pushed");
                 // The rotation is fixed: project onto this piece directly.
                 let (pt, t) = piece.project(&reference.translation.vector);
                 sol.representative = crate::solution::pose(&r, &t);
                 sol.representative_params = pt.iter().copied().collect();
-                accept(problem, sol, out, diag);
+                accept_last(problem, out, diag);
             }
         }
         Err(TransFail::Empty) => diag.push(Diagnosis {
@@ -630,12 +638,11 @@ fn fixed_rotation(
 
 /// Verifies a solution before returning it: the representative and sampled
 /// instances must satisfy every input constraint.
-fn accept(
-    problem: &Problem,
-    mut sol: Solution,
-    out: &mut Vec<Solution>,
-    diag: &mut Vec<Diagnosis>,
-) {
+///
+/// The solution is the last of `out` (verified where it was built, not
+/// copied); it is removed again if it fails.
+fn accept_last(problem: &Problem, out: &mut Vec<Solution>, diag: &mut Vec<Diagnosis>) {
+    let Some(sol) = out.last_mut() else { return };
     let res = max_residual(problem, &sol.representative);
     sol.residual = res;
     let mut worst = res;
@@ -666,9 +673,8 @@ fn accept(
             .coords
             .iter()
             .all(|x| x.is_finite());
-    if finite && worst.is_finite() && worst <= VERIFY_TOL {
-        out.push(sol);
-    } else {
+    if !(finite && worst.is_finite() && worst <= VERIFY_TOL) {
+        out.pop();
         diag.push(Diagnosis {
             status: Status::NotDecoupled,
             constraints: (0..problem.constraints.len()).collect(),
