@@ -11,6 +11,7 @@
 //! - [`RotFamily::Fixed`] (0): one rotation.
 
 use arrayvec::ArrayVec;
+use smallvec::SmallVec;
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
@@ -530,18 +531,21 @@ pub fn roots_on(
 
 /// The rotational subspaces allowed by `cs`.
 pub fn synthesize(cs: &[Tagged<Rotational>]) -> RotSynthesis {
-    let mut candidates = Vec::new();
+    let mut candidates = Candidates::new();
     let conflict = synthesize_into(cs, &mut candidates, &mut SynthBuffers::default());
     RotSynthesis {
-        candidates,
+        candidates: candidates.into_vec(),
         conflict,
     }
 }
 
+/// Candidates, stored inline while there are few.
+pub type Candidates = SmallVec<[Candidate; 2]>;
+
 /// Storage [`synthesize_into`] reuses from one call to the next.
 #[derive(Debug, Default)]
 pub struct SynthBuffers {
-    next: Vec<Candidate>,
+    next: Candidates,
     fams: Vec<RotFamily>,
 }
 
@@ -549,7 +553,7 @@ pub struct SynthBuffers {
 /// conflict when there is no candidate.
 pub fn synthesize_into(
     cs: &[Tagged<Rotational>],
-    out: &mut Vec<Candidate>,
+    out: &mut Candidates,
     buf: &mut SynthBuffers,
 ) -> Option<(Sources, String)> {
     out.clear();

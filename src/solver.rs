@@ -10,11 +10,12 @@ use crate::catalogue::{self, Constraint, ConstraintError};
 use crate::combine::{combine_in_place, Branch, Log, Outcome};
 use crate::fundamental::{Sources, Tagged, Translational};
 use crate::geometry::Element;
-use crate::rotation::{synthesize_into, Candidate, Params, RotFamily, SynthBuffers};
+use crate::rotation::{synthesize_into, Candidates, Params, RotFamily, SynthBuffers};
 use crate::solution::{Solution, Status};
 use crate::tol::{CONSISTENCY_EPS, LINEAR_EPS, MAX_BRANCH_TRANSLATIONAL, ROOT_SAMPLES, VERIFY_TOL};
 use crate::translation::{excess_residuals, intersect_into, Pieces, TransFail};
 use arrayvec::ArrayVec;
+use smallvec::SmallVec;
 
 /// Most branches the decomposition may open (product of every input
 /// constraint's alternatives). Beyond it the solve is refused.
@@ -170,11 +171,14 @@ pub fn solve(problem: &Problem) -> Result<SolveReport, SolveError> {
 /// Solves `problem`.
 pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport, SolveError> {
     validate(problem)?;
-    let alts: Vec<_> = problem
-        .constraints
-        .iter()
-        .map(|c| catalogue::decompose(c, &problem.mobile[c.mobile], &problem.fixed[c.fixed]))
-        .collect();
+    let mut alts: SmallVec<[catalogue::Alternatives; 8]> = SmallVec::new();
+    for c in &problem.constraints {
+        alts.push(catalogue::decompose(
+            c,
+            &problem.mobile[c.mobile],
+            &problem.fixed[c.fixed],
+        ));
+    }
     let count = alts.iter().try_fold(1usize, |acc, a| {
         acc.checked_mul(a.len()).filter(|&n| n <= MAX_BRANCHES)
     });
@@ -237,7 +241,7 @@ pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport,
 /// Storage reused from one branch to the next.
 #[derive(Debug, Default)]
 struct Workspace {
-    cands: Vec<Candidate>,
+    cands: Candidates,
     synth: SynthBuffers,
 }
 
@@ -408,14 +412,13 @@ fn synthesize_branch(
         });
         return;
     }
-    let mut cands = std::mem::take(&mut ws.cands);
-    if let Some((conflict, reason)) = synthesize_into(&b.rot, &mut cands, &mut ws.synth) {
+    let Workspace { cands, synth } = ws;
+    if let Some((conflict, reason)) = synthesize_into(&b.rot, cands, synth) {
         diag.push(Diagnosis {
             status: Status::Incompatible,
             constraints: conflict.indices(),
             reason,
         });
-        ws.cands = cands;
         return;
     }
     let trans: std::sync::Arc<[Translational]> = b.trans.iter().map(|t| t.c).collect();
@@ -538,7 +541,6 @@ fn synthesize_branch(
             }),
         }
     }
-    ws.cands = cands;
 }
 
 /// A solution on `piece` of the family, before its representative is
