@@ -342,9 +342,18 @@ fn dedupe(sols: &mut Vec<Solution>) {
                 || s.project(&o.representative, None)
                     .is_some_and(|(_, p)| same_pose(&p, &o.representative)))
     };
+    // Cheap keys first (DOF and representative translation, contiguous):
+    // the full comparison runs only on pairs that pass them.
+    let keys: Vec<(usize, Vector3<f64>)> = sols
+        .iter()
+        .map(|s| (s.dof(), s.representative.translation.vector))
+        .collect();
+    let near = |a: &(usize, Vector3<f64>), b: &(usize, Vector3<f64>)| {
+        a.0 == b.0 && (a.1 - b.1).norm_squared() < SAME_POSE_TOL * SAME_POSE_TOL
+    };
     let mut keep: Vec<bool> = Vec::with_capacity(sols.len());
     for i in 0..sols.len() {
-        let dup = (0..i).any(|j| keep[j] && same(&sols[j], &sols[i]));
+        let dup = (0..i).any(|j| keep[j] && near(&keys[j], &keys[i]) && same(&sols[j], &sols[i]));
         keep.push(!dup);
     }
     if keep.iter().all(|&k| k) {
@@ -354,9 +363,12 @@ fn dedupe(sols: &mut Vec<Solution>) {
     sols.retain(|_| *k.next().unwrap_or(&true));
 }
 
+/// Two poses closer than this (metres, radians) are the same solution.
+const SAME_POSE_TOL: f64 = 1e3 * LINEAR_EPS;
+
 fn same_pose(a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
-    (a.translation.vector - b.translation.vector).norm() < 1e3 * LINEAR_EPS
-        && crate::geometry::rotation_distance(&a.rotation, &b.rotation) < 1e3 * LINEAR_EPS
+    (a.translation.vector - b.translation.vector).norm() < SAME_POSE_TOL
+        && crate::geometry::rotation_distance(&a.rotation, &b.rotation) < SAME_POSE_TOL
 }
 
 /// Deterministic, well-spread sample parameters for a rotational family.
