@@ -112,6 +112,9 @@ impl Solution {
         }
         let mut pieces = Pieces::new();
         intersect_into(self.trans.iter().map(|x| x.locus(r)), &mut pieces).ok()?;
+        if let [only] = pieces.as_slice() {
+            return (only.dof() == self.trans_dof).then_some(*only);
+        }
         pieces
             .iter()
             .filter(|p| p.dof() == self.trans_dof)

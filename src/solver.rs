@@ -447,37 +447,17 @@ fn synthesize_branch(
             continue;
         }
         // Find the generic structure of the translational intersection.
-        // The number of discrete pieces can vary with the rotation: keep
-        // the sample with the most.
         // Two buffers: the best intersection so far and the current one.
         let mut bufs = [Pieces::new(), Pieces::new()];
-        let mut best: Option<usize> = None;
-        let mut failure = None;
-        let mut found = 0;
-        for p in family_samples(&fam) {
-            let Some(r) = fam.instance(&p) else { continue };
-            let cur = best.map_or(0, |b| 1 - b);
-            match intersect_into(trans.iter().map(|t| t.locus(&r)), &mut bufs[cur]) {
-                Ok(()) => {
-                    let pieces = &bufs[cur];
-                    let discrete = pieces.len() > 1 || pieces.iter().any(|x| x.dof() == 0);
-                    if best.is_none_or(|b| pieces.len() > bufs[b].len()) {
-                        best = Some(cur);
-                    }
-                    found += 1;
-                    if !discrete || found >= 8 {
-                        break;
-                    }
-                }
-                Err(TransFail::Empty) => continue,
-                Err(e) => {
-                    if best.is_none() {
-                        failure = Some(e);
-                    }
-                    break;
-                }
-            }
-        }
+        let (best, failure) = if trans.len() <= 1 {
+            // No translational constraint, or one: a single piece of the
+            // same kind at every rotation, nothing to sample.
+            let identity = Rotation3::identity();
+            let ok = intersect_into(trans.iter().map(|t| t.locus(&identity)), &mut bufs[0]);
+            (ok.is_ok().then_some(0), None)
+        } else {
+            sample_structure(&fam, &trans, &mut bufs)
+        };
         match (best.map(|b| &bufs[b]), failure) {
             (Some(pieces), _) => {
                 for (component, piece) in pieces.iter().enumerate() {
@@ -553,6 +533,38 @@ fn synthesize_branch(
             }),
         }
     }
+}
+
+/// The generic structure of the translational intersection along `fam`:
+/// which of `bufs` holds it, or the failure. The number of discrete pieces
+/// can vary with the rotation: the sample with the most is kept.
+fn sample_structure(
+    fam: &RotFamily,
+    trans: &[Translational],
+    bufs: &mut [Pieces; 2],
+) -> (Option<usize>, Option<TransFail>) {
+    let mut best: Option<usize> = None;
+    let mut found = 0;
+    for p in family_samples(fam) {
+        let Some(r) = fam.instance(&p) else { continue };
+        let cur = best.map_or(0, |b| 1 - b);
+        match intersect_into(trans.iter().map(|t| t.locus(&r)), &mut bufs[cur]) {
+            Ok(()) => {
+                let pieces = &bufs[cur];
+                let discrete = pieces.len() > 1 || pieces.iter().any(|x| x.dof() == 0);
+                if best.is_none_or(|b| pieces.len() > bufs[b].len()) {
+                    best = Some(cur);
+                }
+                found += 1;
+                if !discrete || found >= 8 {
+                    break;
+                }
+            }
+            Err(TransFail::Empty) => continue,
+            Err(e) => return (best, best.is_none().then_some(e)),
+        }
+    }
+    (best, None)
 }
 
 /// A solution on `piece` of the family, before its representative is
