@@ -1,8 +1,10 @@
 //! Solutions: a rotational family and, for each rotation, one piece of the
 //! translational intersection. Built on demand from free parameters.
 
+use arrayvec::ArrayVec;
 use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::Serialize;
+use std::sync::Arc;
 
 use crate::fundamental::Translational;
 use crate::rotation::{Params, RotFamily};
@@ -49,13 +51,44 @@ pub struct ParamInfo {
     pub ranges: Vec<(f64, f64)>,
 }
 
+/// The translational constraints of a solution's branch: inline when there
+/// is at most one (the common case, no allocation), shared otherwise.
+#[derive(Debug, Clone)]
+pub(crate) enum TransSet {
+    /// None or one.
+    Inline(ArrayVec<Translational, 1>),
+    /// Several, shared by the branch's solutions.
+    Shared(Arc<[Translational]>),
+}
+
+impl TransSet {
+    /// The set of these constraints.
+    pub(crate) fn new(ts: &[Translational]) -> Self {
+        match ts {
+            [] | [_] => TransSet::Inline(ts.iter().copied().collect()),
+            _ => TransSet::Shared(ts.into()),
+        }
+    }
+}
+
+impl std::ops::Deref for TransSet {
+    type Target = [Translational];
+
+    fn deref(&self) -> &[Translational] {
+        match self {
+            TransSet::Inline(v) => v,
+            TransSet::Shared(v) => v,
+        }
+    }
+}
+
 /// One solution: a pose (DOF 0) or a subspace of poses.
 #[derive(Debug, Clone)]
 pub struct Solution {
     /// Rotational part.
     pub rotation: RotFamily,
     /// The branch's translational constraints after combination.
-    pub(crate) trans: std::sync::Arc<[Translational]>,
+    pub(crate) trans: TransSet,
     /// Which piece of the translational intersection.
     pub component: usize,
     /// Translational DOF (generic).

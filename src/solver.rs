@@ -11,7 +11,7 @@ use crate::combine::{combine_in_place, Branch, Log, Outcome};
 use crate::fundamental::{Sources, Tagged, Translational};
 use crate::geometry::Element;
 use crate::rotation::{synthesize_into, Candidates, Params, RotFamily, SynthBuffers};
-use crate::solution::{Solution, Status};
+use crate::solution::{Solution, Status, TransSet};
 use crate::tol::{CONSISTENCY_EPS, LINEAR_EPS, MAX_BRANCH_TRANSLATIONAL, ROOT_SAMPLES, VERIFY_TOL};
 use crate::translation::{excess_residuals, intersect_into, Pieces, TransFail};
 use arrayvec::ArrayVec;
@@ -433,7 +433,8 @@ fn synthesize_branch(
         });
         return;
     }
-    let trans: std::sync::Arc<[Translational]> = b.trans.iter().map(|t| t.c).collect();
+    let cs: SmallVec<[Translational; 4]> = b.trans.iter().map(|t| t.c).collect();
+    let trans = TransSet::new(&cs);
     for cand in cands.drain(..) {
         let mut redundant: Vec<usize> = b.redundant.to_vec();
         redundant.extend_from_slice(&cand.redundant);
@@ -571,7 +572,7 @@ fn sample_structure(
 /// chosen and it is verified ([`accept`]).
 fn unverified(
     fam: &RotFamily,
-    trans: &std::sync::Arc<[Translational]>,
+    trans: &TransSet,
     component: usize,
     piece: &crate::translation::TransLocus,
     redundant: &[usize],
@@ -609,7 +610,7 @@ fn any_instance(sol: &Solution) -> Option<(Params, Isometry3<f64>)> {
 fn fixed_rotation(
     problem: &Problem,
     b: &Branch,
-    trans: &std::sync::Arc<[Translational]>,
+    trans: &TransSet,
     fam: RotFamily,
     redundant: &[usize],
     note: Option<&'static str>,
