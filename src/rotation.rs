@@ -12,7 +12,7 @@
 
 use arrayvec::ArrayVec;
 use smallvec::SmallVec;
-use nalgebra::{Matrix3, Rotation3, Vector3};
+use nalgebra::{Rotation3, Vector3};
 use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
 
@@ -85,10 +85,6 @@ impl RotFamily {
 
 /// The whole parameter range of an axis family.
 const FULL_TURN: [(f64, f64); 1] = [(-PI, PI)];
-
-fn cross_matrix(k: &Vector3<f64>) -> Matrix3<f64> {
-    Matrix3::new(0.0, -k.z, k.y, k.z, 0.0, -k.x, -k.y, k.x, 0.0)
-}
 
 /// Coefficients of `(Rot(k, θ) w)·z = A cos θ + B sin θ + C`.
 fn turn_coefficients(k: &Dir, w: &Vector3<f64>, z: &Vector3<f64>) -> (f64, f64, f64) {
@@ -236,7 +232,10 @@ impl RotFamily {
                 let m = (r0 * target.inverse()).into_inner();
                 let k = axis.into_inner();
                 let a = m.trace() - k.dot(&(m * k));
-                let b = (cross_matrix(&k) * m).trace();
+                // trace([k]× m), without forming the product.
+                let b = k.x * (m[(1, 2)] - m[(2, 1)])
+                    + k.y * (m[(2, 0)] - m[(0, 2)])
+                    + k.z * (m[(0, 1)] - m[(1, 0)]);
                 let th = b.atan2(a);
                 p.push(th);
                 Some((p, rot(axis, th) * r0))
