@@ -248,6 +248,24 @@ pub fn any_perpendicular(v: &Dir) -> Dir {
 /// The rotation of least angle taking `from` to `to` (a half turn about a
 /// perpendicular axis when they are opposite).
 pub fn rotation_between(from: &Dir, to: &Dir) -> Rotation3<f64> {
+    let c = from.dot(to);
+    if c > -0.9 {
+        // Rodrigues in closed form (no trigonometry): R = c I + [v]× + v vᵀ/(1 + c)
+        // with v = from × to; well conditioned away from opposite vectors.
+        let v = from.cross(to);
+        let k = 1.0 / (1.0 + c);
+        return Rotation3::from_matrix_unchecked(nalgebra::Matrix3::new(
+            c + k * v.x * v.x,
+            k * v.x * v.y - v.z,
+            k * v.x * v.z + v.y,
+            k * v.x * v.y + v.z,
+            c + k * v.y * v.y,
+            k * v.y * v.z - v.x,
+            k * v.x * v.z - v.y,
+            k * v.y * v.z + v.x,
+            c + k * v.z * v.z,
+        ));
+    }
     match Rotation3::rotation_between(from, to) {
         Some(r) if r.matrix().iter().all(|x| x.is_finite()) => r,
         _ => {
@@ -307,6 +325,26 @@ mod tests {
         // gave a zero "unit" vector.
         let l = Line::new(Point3::origin(), Vector3::new(1e300, 0.0, 0.0)).unwrap();
         assert!((l.dir.into_inner() - Vector3::x()).norm() < 1e-15);
+    }
+
+    #[test]
+    fn rotation_between_takes_one_vector_to_the_other_by_the_least_angle() {
+        for k in 0..2000 {
+            let t = k as f64 * 0.37;
+            let a = Unit::new_normalize(Vector3::new(t.sin(), (2.0 * t).cos(), 0.3 + t.cos()));
+            let b = Unit::new_normalize(Vector3::new(
+                (1.3 * t).cos(),
+                t.sin() - 0.2,
+                (0.7 * t).sin(),
+            ));
+            let r = rotation_between(&a, &b);
+            assert!((r * a.into_inner() - b.into_inner()).norm() < 1e-14);
+            assert!(
+                (r.matrix() * r.matrix().transpose() - nalgebra::Matrix3::identity()).norm()
+                    < 1e-14
+            );
+            assert!((r.angle() - angle_between(&a, &b)).abs() < 1e-12);
+        }
     }
 
     #[test]

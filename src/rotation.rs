@@ -11,8 +11,8 @@
 //! - [`RotFamily::Fixed`] (0): one rotation.
 
 use arrayvec::ArrayVec;
-use smallvec::SmallVec;
 use nalgebra::{Rotation3, Vector3};
+use smallvec::SmallVec;
 use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
 
