@@ -20,9 +20,15 @@ fn benches(c: &mut Criterion) {
     let painting = problem("painting.yaml");
     let mut single = problem("assembly_d.yaml");
     single.constraints.truncate(1);
+    // The same constraint with its sense left open: two branches.
+    let mut either = single.clone();
+    either.constraints[0].sense = pmf::catalogue::Sense::Either;
     let thirty_two = problem("thirty_two.yaml");
     c.bench_function("solve/one_constraint (plane-plane coincidence)", |b| {
         b.iter(|| solve(black_box(&single)).unwrap())
+    });
+    c.bench_function("solve/one_constraint_either_sense (2 branches)", |b| {
+        b.iter(|| solve(black_box(&either)).unwrap())
     });
     c.bench_function("solve/thirty_two_solutions", |b| {
         b.iter(|| solve(black_box(&thirty_two)).unwrap())

@@ -187,16 +187,25 @@ n = rclpy.create_node("load_client_" + sys.argv[1])
 c = n.create_client(Solve, "/pmf_node/solve")
 c.wait_for_service(timeout_sec=20)
 req = Solve.Request(task=task_msg(load_yaml("thirty_two.yaml")))
-lat, t_end, bad = [], time.monotonic() + float(sys.argv[2]), 0
+# Warm-up: a new client's first reply can be lost while DDS matches the
+# reply reader (as in conftest.call); the timed loop starts after one reply.
+for _ in range(5):
+    f = c.call_async(req)
+    rclpy.spin_until_future_complete(n, f, timeout_sec=2)
+    if f.done():
+        break
+lat, t_end, wrong, lost = [], time.monotonic() + float(sys.argv[2]), 0, 0
 while time.monotonic() < t_end:
     t0 = time.monotonic()
     f = c.call_async(req)
     rclpy.spin_until_future_complete(n, f, timeout_sec=5)
-    if f.done() and f.result().code == 0 and len(f.result().solutions) == 32:
+    if not f.done():
+        lost += 1
+    elif f.result().code == 0 and len(f.result().solutions) == 32:
         lat.append(time.monotonic() - t0)
     else:
-        bad += 1
-print(json.dumps({"ok": len(lat), "bad": bad, "lat": lat}))
+        wrong += 1
+print(json.dumps({"ok": len(lat), "wrong": wrong, "lost": lost, "lat": lat}))
 '''
 
 
@@ -231,13 +240,14 @@ def test_loop_keeps_its_rate_under_solve_load(ros, op):
     lat = sorted(x for o in outs for x in o["lat"])
     ok = sum(o["ok"] for o in outs)
     record("load", {
-        "solve_clients": 2, "seconds": seconds, "solves_ok": ok, "solves_failed": sum(o["bad"] for o in outs),
+        "solve_clients": 2, "seconds": seconds, "solves_ok": ok,
+        "solves_wrong": sum(o["wrong"] for o in outs), "replies_lost": sum(o["lost"] for o in outs),
         "solve_throughput_per_s": round(ok / seconds, 1),
         "solve_latency_p50_ms": round(1e3 * float(np.percentile(lat, 50)), 2) if lat else None,
         "solve_latency_p99_ms": round(1e3 * float(np.percentile(lat, 99)), 2) if lat else None,
         "loop_without_load": quiet, "loop_with_load": loaded,
     })
-    assert ok > 0 and sum(o["bad"] for o in outs) == 0
+    assert ok > 0 and sum(o["wrong"] for o in outs) == 0 and sum(o["lost"] for o in outs) == 0
     assert gaps and max(gaps) < MAX_TICK_GAP_S, f"a tick gap of {max(gaps)} s under load"
 
 
