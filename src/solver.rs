@@ -8,7 +8,7 @@ use thiserror::Error;
 
 use crate::catalogue::{self, Constraint, ConstraintError};
 use crate::combine::{combine_in_place, Branch, Log, Outcome};
-use crate::fundamental::{Sources, Tagged, Translational};
+use crate::fundamental::{Rotational, Sources, Tagged, Translational};
 use crate::geometry::Element;
 use crate::rotation::{synthesize_into, Candidates, Params, RotFamily, SynthBuffers};
 use crate::solution::{Solution, Status, TransSet};
@@ -196,7 +196,10 @@ pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport,
     let mut diagnoses: Vec<Diagnosis> = Vec::new();
     let mut branch = Branch::default();
     let mut split: Vec<Branch> = Vec::new();
-    let mut ws = Workspace::default();
+    let mut ws = Workspace {
+        memoize: count > 1,
+        ..Workspace::default()
+    };
     for k in 0..count {
         // The k-th combination of alternatives (mixed radix).
         branch.clear();
@@ -243,6 +246,48 @@ pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport,
 struct Workspace {
     cands: Candidates,
     synth: SynthBuffers,
+    /// Recent rotational syntheses (branches that differ only in their
+    /// translational choices share one), when the problem has several
+    /// branches.
+    memo: ArrayVec<SynthMemo, 4>,
+    memo_next: usize,
+    memoize: bool,
+}
+
+/// A rotational synthesis done earlier in this solve.
+#[derive(Debug)]
+struct SynthMemo {
+    /// The branch's rotational constraints (with their sources).
+    key: SmallVec<[Tagged<Rotational>; 4]>,
+    cands: Candidates,
+    conflict: Option<(Sources, String)>,
+}
+
+impl Workspace {
+    /// The rotational candidates of `rot` into `self.cands`, reusing an
+    /// identical earlier synthesis: returns the conflict when there is none.
+    fn synthesize(&mut self, rot: &[Tagged<Rotational>]) -> Option<(Sources, String)> {
+        if let Some(m) = self.memo.iter().find(|m| m.key.as_slice() == rot) {
+            self.cands.clear();
+            self.cands.extend(m.cands.iter().cloned());
+            return m.conflict.clone();
+        }
+        let conflict = synthesize_into(rot, &mut self.cands, &mut self.synth);
+        if self.memoize {
+            let m = SynthMemo {
+                key: rot.iter().cloned().collect(),
+                cands: self.cands.clone(),
+                conflict: conflict.clone(),
+            };
+            if self.memo.is_full() {
+                self.memo[self.memo_next] = m;
+                self.memo_next = (self.memo_next + 1) % self.memo.capacity();
+            } else {
+                self.memo.push(m);
+            }
+        }
+        conflict
+    }
 }
 
 /// Acts on what combination concluded about branch `b`.
@@ -424,8 +469,7 @@ fn synthesize_branch(
         });
         return;
     }
-    let Workspace { cands, synth } = ws;
-    if let Some((conflict, reason)) = synthesize_into(&b.rot, cands, synth) {
+    if let Some((conflict, reason)) = ws.synthesize(&b.rot) {
         diag.push(Diagnosis {
             status: Status::Incompatible,
             constraints: conflict.indices(),
@@ -435,7 +479,7 @@ fn synthesize_branch(
     }
     let cs: SmallVec<[Translational; 4]> = b.trans.iter().map(|t| t.c).collect();
     let trans = TransSet::new(&cs);
-    for cand in cands.drain(..) {
+    for cand in ws.cands.drain(..) {
         let mut redundant: Vec<usize> = b.redundant.to_vec();
         redundant.extend_from_slice(&cand.redundant);
         redundant.sort_unstable();
