@@ -479,12 +479,12 @@ fn synthesize_branch(
     }
     let cs: SmallVec<[Translational; 4]> = b.trans.iter().map(|t| t.c).collect();
     let trans = TransSet::new(&cs);
-    for cand in ws.cands.drain(..) {
+    for cand in ws.cands.iter() {
         let mut redundant: Vec<usize> = b.redundant.to_vec();
         redundant.extend_from_slice(&cand.redundant);
         redundant.sort_unstable();
         redundant.dedup();
-        let fam = cand.family;
+        let fam = &cand.family;
         if fam.dof() == 0 {
             fixed_rotation(
                 problem, b, &trans, fam, &redundant, None, reference, out, diag,
@@ -501,13 +501,13 @@ fn synthesize_branch(
             let ok = intersect_into(trans.iter().map(|t| t.locus(&identity)), &mut bufs[0]);
             (ok.is_ok().then_some(0), None)
         } else {
-            sample_structure(&fam, &trans, &mut bufs)
+            sample_structure(fam, &trans, &mut bufs)
         };
         match (best.map(|b| &bufs[b]), failure) {
             (Some(pieces), _) => {
                 for (component, piece) in pieces.iter().enumerate() {
                     out.push(unverified(
-                        &fam,
+                        fam,
                         &trans,
                         component,
                         piece,
@@ -526,7 +526,7 @@ fn synthesize_branch(
             }
             (None, Some(TransFail::Inconsistent { which, .. })) if fam.dof() == 1 => {
                 // A condition on the one rotational parameter: find its roots.
-                let roots = excess_roots(&fam, &trans);
+                let roots = excess_roots(fam, &trans);
                 if roots.is_empty() {
                     diag.push(Diagnosis {
                         status: Status::NotDecoupled,
@@ -540,7 +540,7 @@ fn synthesize_branch(
                         problem,
                         b,
                         &trans,
-                        RotFamily::Fixed(r),
+                        &RotFamily::Fixed(r),
                         &redundant,
                         Some(note),
                         reference,
@@ -655,20 +655,20 @@ fn fixed_rotation(
     problem: &Problem,
     b: &Branch,
     trans: &TransSet,
-    fam: RotFamily,
+    fam: &RotFamily,
     redundant: &[usize],
     note: Option<&'static str>,
     reference: &Isometry3<f64>,
     out: &mut Vec<Solution>,
     diag: &mut Vec<Diagnosis>,
 ) {
-    let RotFamily::Fixed(r) = fam else { return };
+    let &RotFamily::Fixed(r) = fam else { return };
     let mut pieces = Pieces::new();
     match intersect_into(trans.iter().map(|t| t.locus(&r)), &mut pieces) {
         Ok(()) => {
             for (component, piece) in pieces.iter().enumerate() {
                 let notes = b.log.iter().copied().chain(note).collect();
-                out.push(unverified(&fam, trans, component, piece, redundant, notes));
+                out.push(unverified(fam, trans, component, piece, redundant, notes));
                 let sol = out.last_mut().expect("just pushed");
                 // The rotation is fixed: project onto this piece directly.
                 let (pt, t) = piece.project(&reference.translation.vector);
