@@ -512,7 +512,7 @@ fn synthesize_branch(
                         component,
                         piece,
                         &redundant,
-                        b.log.clone(),
+                        Log::from_slice(&b.log),
                     ));
                     let sol = out.last_mut().expect("just pushed");
                     if let Some((p, pose)) =
@@ -667,7 +667,8 @@ fn fixed_rotation(
     match intersect_into(trans.iter().map(|t| t.locus(&r)), &mut pieces) {
         Ok(()) => {
             for (component, piece) in pieces.iter().enumerate() {
-                let notes = b.log.iter().copied().chain(note).collect();
+                let mut notes = Log::from_slice(&b.log);
+                notes.extend(note);
                 out.push(unverified(fam, trans, component, piece, redundant, notes));
                 let sol = out.last_mut().expect("just pushed");
                 // The rotation is fixed: project onto this piece directly.
