@@ -212,24 +212,28 @@ impl Element {
 /// near 0 and π.
 pub fn angle_between(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
     use std::f64::consts::{FRAC_PI_2, PI};
-    let (s, c) = (a.cross(b).norm(), a.dot(b));
+    let (s2, c) = (a.cross(b).norm_squared(), a.dot(b));
+    let c2 = c * c;
     // Near 0, π/2 and π (where constraints hold, so where verification
     // looks), atan by its series: exact to rounding, cheaper than atan2.
-    let atan_small = |x: f64| {
-        let x2 = x * x;
-        x * (1.0 - x2 * (1.0 / 3.0 - x2 * 0.2))
-    };
-    if s < 1e-3 * c.abs() {
-        let t = atan_small(s / c.abs());
+    // From squares: the square root runs beside the polynomial.
+    let atan_small = |x2: f64| x2.sqrt() * (1.0 - x2 * (1.0 / 3.0 - x2 * 0.2));
+    if s2 < 1e-6 * c2 {
+        let t = atan_small(s2 / c2);
         if c > 0.0 {
             t
         } else {
             PI - t
         }
-    } else if c.abs() < 1e-3 * s {
-        FRAC_PI_2 - atan_small(c / s)
+    } else if c2 < 1e-6 * s2 {
+        let t = atan_small(c2 / s2);
+        if c > 0.0 {
+            FRAC_PI_2 - t
+        } else {
+            FRAC_PI_2 + t
+        }
     } else {
-        s.atan2(c)
+        s2.sqrt().atan2(c)
     }
 }
 
