@@ -224,6 +224,25 @@ impl Translational {
         }
     }
 
+    /// The kind of [`Self::locus`] (the same at every rotation).
+    pub fn locus_kind(&self) -> crate::translation::LocusKind {
+        use crate::translation::LocusKind;
+        let eps = crate::tol::LINEAR_EPS;
+        match *self {
+            Translational::PointPoint { r, .. } if r < eps => LocusKind::Point,
+            Translational::PointPoint { .. } => LocusKind::Sphere,
+            Translational::PointLine { r, .. } | Translational::LinePoint { r, .. } if r < eps => {
+                LocusKind::Line
+            }
+            Translational::PointLine { .. } | Translational::LinePoint { .. } => {
+                LocusKind::Cylinder
+            }
+            Translational::PointPlane { .. } | Translational::PlanePoint { .. } => {
+                LocusKind::Plane
+            }
+        }
+    }
+
     /// Short human-readable name, as in the paper's notation.
     pub fn name(&self) -> &'static str {
         match self {

@@ -13,7 +13,7 @@ use crate::geometry::Element;
 use crate::rotation::{synthesize_into, Candidates, Params, RotFamily, SynthBuffers};
 use crate::solution::{Solution, Status, TransSet};
 use crate::tol::{CONSISTENCY_EPS, LINEAR_EPS, MAX_BRANCH_TRANSLATIONAL, ROOT_SAMPLES, VERIFY_TOL};
-use crate::translation::{excess_residuals, intersect_into, Pieces, TransFail};
+use crate::translation::{excess_residuals, intersect_into, LocusKind, Pieces, TransFail, TransLocus};
 use arrayvec::ArrayVec;
 use smallvec::SmallVec;
 
@@ -491,26 +491,31 @@ fn synthesize_branch(
             );
             continue;
         }
-        // Find the generic structure of the translational intersection.
-        // Two buffers: the best intersection so far and the current one.
-        let mut bufs = [Pieces::new(), Pieces::new()];
-        let (best, failure) = if trans.len() <= 1 {
+        // Find the generic structure of the translational intersection:
+        // the kind of each piece.
+        let mut kinds: ArrayVec<LocusKind, 8> = ArrayVec::new();
+        let failure = if trans.len() <= 1 {
             // No translational constraint, or one: a single piece of the
             // same kind at every rotation, nothing to sample.
-            let identity = Rotation3::identity();
-            let ok = intersect_into(trans.iter().map(|t| t.locus(&identity)), &mut bufs[0]);
-            (ok.is_ok().then_some(0), None)
+            kinds.push(trans.first().map_or(LocusKind::Free, Translational::locus_kind));
+            None
         } else {
-            sample_structure(fam, &trans, &mut bufs)
+            // Two buffers: the best intersection so far and the current one.
+            let mut bufs = [Pieces::new(), Pieces::new()];
+            let (best, failure) = sample_structure(fam, &trans, &mut bufs);
+            if let Some(b) = best {
+                kinds.extend(bufs[b].iter().map(TransLocus::kind));
+            }
+            failure
         };
-        match (best.map(|b| &bufs[b]), failure) {
-            (Some(pieces), _) => {
-                for (component, piece) in pieces.iter().enumerate() {
+        match (!kinds.is_empty(), failure) {
+            (true, _) => {
+                for (component, &kind) in kinds.iter().enumerate() {
                     out.push(unverified(
                         fam,
                         &trans,
                         component,
-                        piece,
+                        kind,
                         &redundant,
                         Log::from_slice(&b.log),
                     ));
@@ -524,7 +529,7 @@ fn synthesize_branch(
                     accept_last(problem, out, diag);
                 }
             }
-            (None, Some(TransFail::Inconsistent { which, .. })) if fam.dof() == 1 => {
+            (false, Some(TransFail::Inconsistent { which, .. })) if fam.dof() == 1 => {
                 // A condition on the one rotational parameter: find its roots.
                 let roots = excess_roots(fam, &trans);
                 if roots.is_empty() {
@@ -549,7 +554,7 @@ fn synthesize_branch(
                     );
                 }
             }
-            (None, Some(e)) => {
+            (false, Some(e)) => {
                 let which = match e {
                     TransFail::Inconsistent { which, .. } | TransFail::Unsupported { which } => {
                         Some(which)
@@ -571,7 +576,7 @@ fn synthesize_branch(
                     reason: reason.into(),
                 });
             }
-            (None, None) => diag.push(Diagnosis {
+            (false, None) => diag.push(Diagnosis {
                 status: Status::NotDecoupled,
                 constraints: rot_sources(b).indices(),
                 reason: "no sampled rotation of the family admits a translation".into(),
@@ -618,7 +623,7 @@ fn unverified(
     fam: &RotFamily,
     trans: &TransSet,
     component: usize,
-    piece: &crate::translation::TransLocus,
+    kind: LocusKind,
     redundant: &[usize],
     notes: Log,
 ) -> Solution {
@@ -626,8 +631,8 @@ fn unverified(
         rotation: fam.clone(),
         trans: trans.clone(),
         component,
-        trans_dof: piece.dof(),
-        locus_kind: piece.kind(),
+        trans_dof: kind.dof(),
+        locus_kind: kind,
         redundant: redundant.to_vec(),
         representative: Isometry3::identity(),
         representative_params: Params::new(),
@@ -669,7 +674,7 @@ fn fixed_rotation(
             for (component, piece) in pieces.iter().enumerate() {
                 let mut notes = Log::from_slice(&b.log);
                 notes.extend(note);
-                out.push(unverified(fam, trans, component, piece, redundant, notes));
+                out.push(unverified(fam, trans, component, piece.kind(), redundant, notes));
                 let sol = out.last_mut().expect("just pushed");
                 // The rotation is fixed: project onto this piece directly.
                 let (pt, t) = piece.project(&reference.translation.vector);

@@ -106,6 +106,18 @@ pub enum LocusKind {
     Ellipse,
 }
 
+impl LocusKind {
+    /// Degrees of freedom of a piece of this kind.
+    pub fn dof(self) -> usize {
+        match self {
+            LocusKind::Free => 3,
+            LocusKind::Plane | LocusKind::Sphere | LocusKind::Cylinder => 2,
+            LocusKind::Line | LocusKind::Circle | LocusKind::Ellipse => 1,
+            LocusKind::Point => 0,
+        }
+    }
+}
+
 impl std::fmt::Display for LocusKind {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let s = serde_json::to_value(self).ok();
@@ -695,12 +707,7 @@ fn intersect_affine(aff: Affine, quads: &[QuadAt], out: &mut Pieces) -> Result<(
 impl TransLocus {
     /// Degrees of freedom.
     pub fn dof(&self) -> usize {
-        match self {
-            TransLocus::Free => 3,
-            TransLocus::Plane { .. } | TransLocus::Sphere { .. } | TransLocus::Cylinder { .. } => 2,
-            TransLocus::Line { .. } | TransLocus::Circle { .. } | TransLocus::Ellipse { .. } => 1,
-            TransLocus::Point(_) => 0,
-        }
+        self.kind().dof()
     }
 
     /// Its kind.
