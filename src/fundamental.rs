@@ -237,9 +237,7 @@ impl Translational {
             Translational::PointLine { .. } | Translational::LinePoint { .. } => {
                 LocusKind::Cylinder
             }
-            Translational::PointPlane { .. } | Translational::PlanePoint { .. } => {
-                LocusKind::Plane
-            }
+            Translational::PointPlane { .. } | Translational::PlanePoint { .. } => LocusKind::Plane,
         }
     }
 

@@ -172,7 +172,8 @@ impl Solution {
         let rd = self.rotation.dof();
         let r = self.rotation.instance(&p[..rd])?;
         let piece = self.piece_at(&r)?;
-        Some((r, piece.at(&p[rd..])))
+        let t = piece.at(&p[rd..]);
+        t.iter().all(|x| x.is_finite()).then_some((r, t))
     }
 
     /// The nearest pose of the subspace to `target`: rotation projected
@@ -194,7 +195,10 @@ impl Solution {
         };
         let (pt, t) = piece.project(&target.translation.vector);
         p.try_extend_from_slice(&pt).ok()?;
-        Some((p, pose(&r, &t)))
+        // Far outside the numerical range (coordinates near 1e300) the
+        // arithmetic can overflow: no answer rather than a non-finite one.
+        let finite = p.iter().chain(t.iter()).all(|x| x.is_finite());
+        finite.then(|| (p, pose(&r, &t)))
     }
 
     /// For 1-DOF rotational families whose nearest rotation has no

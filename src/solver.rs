@@ -13,7 +13,9 @@ use crate::geometry::Element;
 use crate::rotation::{synthesize_into, Candidates, Params, RotFamily, SynthBuffers};
 use crate::solution::{Solution, Status, TransSet};
 use crate::tol::{CONSISTENCY_EPS, LINEAR_EPS, MAX_BRANCH_TRANSLATIONAL, ROOT_SAMPLES, VERIFY_TOL};
-use crate::translation::{excess_residuals, intersect_into, LocusKind, Pieces, TransFail, TransLocus};
+use crate::translation::{
+    excess_residuals, intersect_into, LocusKind, Pieces, TransFail, TransLocus,
+};
 use arrayvec::ArrayVec;
 use smallvec::SmallVec;
 
@@ -145,11 +147,11 @@ pub fn validate(problem: &Problem) -> Result<(), SolveError> {
 
 /// Largest residual of any input constraint at `pose`.
 pub fn max_residual(problem: &Problem, pose: &Isometry3<f64>) -> f64 {
-    max_residual_at(
-        problem,
-        &pose.rotation.to_rotation_matrix(),
-        &pose.translation.vector,
-    )
+    problem
+        .constraints
+        .iter()
+        .map(|c| catalogue::residual(c, &problem.mobile[c.mobile], &problem.fixed[c.fixed], pose))
+        .fold(0.0, f64::max)
 }
 
 /// [`max_residual`] at the pose `(r, t)`.
@@ -497,7 +499,11 @@ fn synthesize_branch(
         let failure = if trans.len() <= 1 {
             // No translational constraint, or one: a single piece of the
             // same kind at every rotation, nothing to sample.
-            kinds.push(trans.first().map_or(LocusKind::Free, Translational::locus_kind));
+            kinds.push(
+                trans
+                    .first()
+                    .map_or(LocusKind::Free, Translational::locus_kind),
+            );
             None
         } else {
             // Two buffers: the best intersection so far and the current one.
@@ -674,7 +680,14 @@ fn fixed_rotation(
             for (component, piece) in pieces.iter().enumerate() {
                 let mut notes = Log::from_slice(&b.log);
                 notes.extend(note);
-                out.push(unverified(fam, trans, component, piece.kind(), redundant, notes));
+                out.push(unverified(
+                    fam,
+                    trans,
+                    component,
+                    piece.kind(),
+                    redundant,
+                    notes,
+                ));
                 let sol = out.last_mut().expect("just pushed");
                 // The rotation is fixed: project onto this piece directly.
                 let (pt, t) = piece.project(&reference.translation.vector);

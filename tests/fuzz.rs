@@ -302,3 +302,46 @@ fn arbitrary_text_through_the_task_parser_never_panics() {
         .unwrap();
     println!("parser: {} texts", count.get());
 }
+
+#[test]
+fn projection_far_out_of_range_gives_no_answer_rather_than_nan() {
+    // Regression (found by the fuzzing above): a fixed point at 1e300, a
+    // sphere and a line through it; projecting a far target overflowed the
+    // line–sphere quadratic and returned a NaN translation.
+    let yaml = r#"
+name: far
+mobile:
+  name: m
+  elements:
+    - { id: m0, kind: point, point: [0, 0, 0] }
+    - { id: m1, kind: point, point: [0, 0, 0] }
+    - { id: m2, kind: line, point: [0, 0, 0], direction: [0, 0, 1] }
+fixed:
+  - name: f
+    pose: { position: [0, 1e300, 0], orientation: [0, 0, 0, -1] }
+    elements:
+      - { id: f0, kind: point, point: [0, 0, 0] }
+constraints:
+  - { relation: distance, mobile: m0, fixed: f0, value: 1.5719350963275196 }
+  - { relation: coincident, mobile: m2, fixed: f0 }
+"#;
+    let c = Task::parse(yaml, "far.yaml")
+        .unwrap()
+        .compile("far.yaml")
+        .unwrap();
+    // At this scale verification may overflow and withhold the solution
+    // (not-decoupled); whatever is returned must project to finite values.
+    let rep = pmf::solve(&c.problem).unwrap();
+    let far = Isometry3::from_parts(
+        Translation3::from(Vector3::new(1e3, -1e3, 5e2)),
+        UnitQuaternion::from_euler_angles(3.0, -2.0, 1.0),
+    );
+    for s in &rep.solutions {
+        if let Some((p, y)) = s.project(&far, None) {
+            assert!(p
+                .iter()
+                .chain(y.translation.vector.iter())
+                .all(|v| v.is_finite()));
+        }
+    }
+}

@@ -329,16 +329,11 @@ pub fn decompose(c: &Constraint, mobile: &Element, fixed: &Element) -> Alternati
 /// Zero when the constraint holds. Computed from the definition, not from
 /// the decomposition, so it checks the solver independently.
 pub fn residual(c: &Constraint, mobile: &Element, fixed: &Element, pose: &Isometry3<f64>) -> f64 {
-    residual_at(
-        c,
-        mobile,
-        fixed,
-        &pose.rotation.to_rotation_matrix(),
-        &pose.translation.vector,
-    )
+    // The pose as returned, applied as an isometry (as a user applies it).
+    placed_residual(c, &mobile.transformed(pose), fixed)
 }
 
-/// [`residual`] at the pose `(r, t)`.
+/// [`residual`] at the pose `(r, t)` (the solver's internal form).
 pub fn residual_at(
     c: &Constraint,
     mobile: &Element,
@@ -346,8 +341,12 @@ pub fn residual_at(
     r: &Rotation3<f64>,
     t: &Vector3<f64>,
 ) -> f64 {
-    let m = mobile.moved(r, t);
-    match (&m, fixed) {
+    placed_residual(c, &mobile.moved(r, t), fixed)
+}
+
+/// The residual of `c` with its mobile element `m` already placed.
+fn placed_residual(c: &Constraint, m: &Element, fixed: &Element) -> f64 {
+    match (m, fixed) {
         (Element::Point(p), f) => point::residual(c, p, f),
         (Element::Line(l), f) => line::residual(c, l, f),
         (Element::Plane(p), f) => plane::residual(c, p, f),
