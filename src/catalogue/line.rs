@@ -99,6 +99,7 @@ pub fn line_plane_angle(lm: &Line, pf: &Plane, alpha: f64) -> Alternatives {
     r_alts([Rotational::new(lm.dir, pf.normal, alpha)])
 }
 
+#[inline]
 pub(super) fn decompose(c: &Constraint, lm: &Line, fixed: &Element) -> Alternatives {
     use Relation::*;
     match (fixed, c.relation) {

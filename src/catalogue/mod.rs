@@ -221,6 +221,7 @@ impl Alternatives {
 }
 
 /// Translational choices only.
+#[inline]
 pub(crate) fn t_alts(ts: impl IntoIterator<Item = Translational>) -> Alternatives {
     Alternatives {
         trans: ts.into_iter().collect(),
@@ -229,6 +230,7 @@ pub(crate) fn t_alts(ts: impl IntoIterator<Item = Translational>) -> Alternative
 }
 
 /// Rotational choices only.
+#[inline]
 pub(crate) fn r_alts(rs: impl IntoIterator<Item = Rotational>) -> Alternatives {
     Alternatives {
         trans: ArrayVec::new(),
@@ -316,6 +318,7 @@ pub fn validate(
 
 /// Decomposes a validated constraint into its alternatives of fundamental
 /// constraints (paper §2.1).
+#[inline]
 pub fn decompose(c: &Constraint, mobile: &Element, fixed: &Element) -> Alternatives {
     match (mobile, fixed) {
         (Element::Point(m), f) => point::decompose(c, m, f),
@@ -363,6 +366,7 @@ pub(crate) fn senses(sense: Sense) -> &'static [f64] {
 }
 
 /// The signed offsets allowed for a distance `d` on a side.
+#[inline]
 pub(crate) fn sides(side: Side, d: f64) -> ArrayVec<f64, 2> {
     let mut out = ArrayVec::new();
     if d < crate::tol::LINEAR_EPS {
@@ -378,6 +382,7 @@ pub(crate) fn sides(side: Side, d: f64) -> ArrayVec<f64, 2> {
 }
 
 /// `a(um, ±uf, 0)` for each allowed sense.
+#[inline]
 pub(crate) fn parallel_alternatives(
     um: Dir,
     uf: Dir,
@@ -413,6 +418,7 @@ pub(crate) fn angle_residual(a: &Vector3<f64>, b: &Vector3<f64>, alpha: f64) -> 
 }
 
 /// Every translational choice of `t` with every rotational choice of `r`.
+#[inline]
 pub(crate) fn product(t: Alternatives, r: Alternatives) -> Alternatives {
     Alternatives {
         trans: t.trans,

@@ -100,6 +100,7 @@ pub fn plane_plane_angle(pm: &Plane, pf: &Plane, alpha: f64) -> Alternatives {
     r_alts([Rotational::new(pm.normal, pf.normal, alpha)])
 }
 
+#[inline]
 pub(super) fn decompose(c: &Constraint, pm: &Plane, fixed: &Element) -> Alternatives {
     use Relation::*;
     match (fixed, c.relation) {

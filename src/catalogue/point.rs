@@ -52,6 +52,7 @@ pub fn point_plane_distance(pm: &Point3<f64>, pf: &Plane, c: &Constraint) -> Alt
     )
 }
 
+#[inline]
 pub(super) fn decompose(c: &Constraint, pm: &Point3<f64>, fixed: &Element) -> Alternatives {
     match (fixed, c.relation) {
         (Element::Point(pf), Relation::Coincident) => point_point_coincident(pm, pf),
