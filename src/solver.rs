@@ -623,8 +623,8 @@ fn sample_structure(
     (best, None)
 }
 
-/// A solution on `piece` of the family, before its representative is
-/// chosen and it is verified ([`accept`]).
+/// A solution on piece `component` (of kind `kind`) of the family, before
+/// its representative is chosen and it is verified ([`accept_last`]).
 fn unverified(
     fam: &RotFamily,
     trans: &TransSet,

@@ -7,7 +7,7 @@
 //! | mobile \ fixed | point | line | plane |
 //! |---|---|---|---|
 //! | point ([`point`]) | coincident, distance | coincident, distance | coincident, distance |
-//! | line ([`line`])  | coincident, distance | coincident, distance, ∥, ⊥, ∡ | coincident, distance, ∥, ⊥, ∡ |
+//! | line ([`line`](mod@line))  | coincident, distance | coincident, distance, ∥, ⊥, ∡ | coincident, distance, ∥, ⊥, ∡ |
 //! | plane ([`plane`]) | coincident, distance | coincident, distance, ∥, ⊥, ∡ | coincident, distance, ∥, ⊥, ∡ |
 //!
 //! Functions are named `mobile_fixed_relation`, e.g. [`line::line_plane_angle`].
