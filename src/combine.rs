@@ -53,26 +53,6 @@ impl Branch {
     }
 }
 
-/// What happened to a branch in combination.
-#[derive(Debug, Clone)]
-pub enum Combined {
-    /// The branch survived, reduced.
-    Alive(Box<Branch>),
-    /// The rewriting did not finish within [`MAX_COMBINATION_ROUNDS`]:
-    /// nothing is claimed about this branch.
-    Undecided {
-        /// Input constraints of the branch.
-        constraints: Sources,
-    },
-    /// The branch has no solution.
-    Incompatible {
-        /// Input constraints in conflict.
-        conflict: Sources,
-        /// Why.
-        reason: String,
-    },
-}
-
 /// The outcome of one pairwise rule.
 #[allow(clippy::large_enum_variant)] // returned by value, without allocation, on the hot path
 enum Rule {
@@ -644,19 +624,18 @@ pub fn combine_in_place(b: &mut Branch, split: &mut Vec<Branch>) -> Outcome {
     }
 }
 
-/// Combines `start` and every branch split off from it, appending each
-/// result to `out`.
-pub fn combine(start: Branch, out: &mut Vec<Combined>) {
-    let mut split: Vec<Branch> = Vec::new();
-    let mut next = Some(start);
-    while let Some(mut b) = next.take().or_else(|| split.pop()) {
-        out.push(match combine_in_place(&mut b, &mut split) {
-            Outcome::Alive => Combined::Alive(Box::new(b)),
-            Outcome::Undecided { constraints } => Combined::Undecided { constraints },
-            Outcome::Incompatible { conflict, reason } => {
-                Combined::Incompatible { conflict, reason }
-            }
-        });
+/// Combines `start` in place, then every branch split off from it, and
+/// hands each to `conclude` with what combination concluded about it.
+pub fn combine(
+    start: &mut Branch,
+    split: &mut Vec<Branch>,
+    mut conclude: impl FnMut(Outcome, &Branch),
+) {
+    let outcome = combine_in_place(start, split);
+    conclude(outcome, start);
+    while let Some(mut b) = split.pop() {
+        let outcome = combine_in_place(&mut b, split);
+        conclude(outcome, &b);
     }
 }
 
@@ -729,21 +708,19 @@ mod tests {
         }
     }
 
-    fn run(trans: Vec<Tagged<Translational>>) -> Vec<Combined> {
+    fn run(trans: Vec<Tagged<Translational>>) -> Vec<(Outcome, Branch)> {
         let mut out = Vec::new();
-        combine(
-            Branch {
-                trans: trans.into(),
-                ..Branch::default()
-            },
-            &mut out,
-        );
+        let mut start = Branch {
+            trans: trans.into(),
+            ..Branch::default()
+        };
+        combine(&mut start, &mut Vec::new(), |o, b| out.push((o, b.clone())));
         out
     }
 
-    fn alive(v: &[Combined]) -> &Branch {
+    fn alive(v: &[(Outcome, Branch)]) -> &Branch {
         match v {
-            [Combined::Alive(b)] => b,
+            [(Outcome::Alive, b)] => b,
             other => panic!("expected one live branch, got {other:?}"),
         }
     }
@@ -758,7 +735,9 @@ mod tests {
             point_plane([0.1, 0.0, 0.0], pp([0.0, 0.0, 0.3], SIGMA), 1),
         ]);
         match &out[..] {
-            [Combined::Incompatible { conflict, .. }] => assert_eq!(conflict.indices(), vec![0, 1]),
+            [(Outcome::Incompatible { conflict, .. }, _)] => {
+                assert_eq!(conflict.indices(), vec![0, 1])
+            }
             other => panic!("{other:?}"),
         }
     }
@@ -855,7 +834,9 @@ mod tests {
             point_point([0.1, 0.0, 0.0], [0.2, 0.0, 0.0], 0.0, 1),
         ]);
         match &out[..] {
-            [Combined::Incompatible { conflict, .. }] => assert_eq!(conflict.indices(), vec![0, 1]),
+            [(Outcome::Incompatible { conflict, .. }, _)] => {
+                assert_eq!(conflict.indices(), vec![0, 1])
+            }
             other => panic!("{other:?}"),
         }
     }

@@ -170,6 +170,20 @@ pub enum Locus {
     },
 }
 
+impl Locus {
+    /// Its kind: a single locus is its own piece of translations.
+    pub fn kind(&self) -> crate::translation::LocusKind {
+        use crate::translation::LocusKind;
+        match self {
+            Locus::Plane { .. } => LocusKind::Plane,
+            Locus::Line { .. } => LocusKind::Line,
+            Locus::Point { .. } => LocusKind::Point,
+            Locus::Sphere { .. } => LocusKind::Sphere,
+            Locus::Cylinder { .. } => LocusKind::Cylinder,
+        }
+    }
+}
+
 impl Translational {
     /// The locus of `t` for rotation `rot`.
     pub fn locus(&self, rot: &Rotation3<f64>) -> Locus {
@@ -226,19 +240,7 @@ impl Translational {
 
     /// The kind of [`Self::locus`] (the same at every rotation).
     pub fn locus_kind(&self) -> crate::translation::LocusKind {
-        use crate::translation::LocusKind;
-        let eps = crate::tol::LINEAR_EPS;
-        match *self {
-            Translational::PointPoint { r, .. } if r < eps => LocusKind::Point,
-            Translational::PointPoint { .. } => LocusKind::Sphere,
-            Translational::PointLine { r, .. } | Translational::LinePoint { r, .. } if r < eps => {
-                LocusKind::Line
-            }
-            Translational::PointLine { .. } | Translational::LinePoint { .. } => {
-                LocusKind::Cylinder
-            }
-            Translational::PointPlane { .. } | Translational::PlanePoint { .. } => LocusKind::Plane,
-        }
+        self.locus(&Rotation3::identity()).kind()
     }
 
     /// Short human-readable name, as in the paper's notation.

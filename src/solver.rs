@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 use thiserror::Error;
 
 use crate::catalogue::{self, Constraint, ConstraintError};
-use crate::combine::{combine_in_place, Branch, Log, Outcome};
+use crate::combine::{combine, Branch, Log, Outcome};
 use crate::fundamental::{Rotational, Sources, Tagged, Translational};
 use crate::geometry::Element;
 use crate::rotation::{synthesize_into, Candidates, Params, RotFamily, SynthBuffers};
@@ -147,21 +147,20 @@ pub fn validate(problem: &Problem) -> Result<(), SolveError> {
 
 /// Largest residual of any input constraint at `pose`.
 pub fn max_residual(problem: &Problem, pose: &Isometry3<f64>) -> f64 {
-    problem
-        .constraints
-        .iter()
-        .map(|c| catalogue::residual(c, &problem.mobile[c.mobile], &problem.fixed[c.fixed], pose))
-        .fold(0.0, f64::max)
+    largest(problem, |c, m, f| catalogue::residual(c, m, f, pose))
 }
 
 /// [`max_residual`] at the pose `(r, t)`.
 pub fn max_residual_at(problem: &Problem, r: &Rotation3<f64>, t: &Vector3<f64>) -> f64 {
+    largest(problem, |c, m, f| catalogue::residual_at(c, m, f, r, t))
+}
+
+/// The largest of `residual` over the input constraints.
+fn largest(problem: &Problem, residual: impl Fn(&Constraint, &Element, &Element) -> f64) -> f64 {
     problem
         .constraints
         .iter()
-        .map(|c| {
-            catalogue::residual_at(c, &problem.mobile[c.mobile], &problem.fixed[c.fixed], r, t)
-        })
+        .map(|c| residual(c, &problem.mobile[c.mobile], &problem.fixed[c.fixed]))
         .fold(0.0, f64::max)
 }
 
@@ -217,28 +216,17 @@ pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport,
                 branch.rot.push(Tagged { c, src });
             }
         }
-        let outcome = combine_in_place(&mut branch, &mut split);
-        conclude(
-            problem,
-            outcome,
-            &branch,
-            &reference,
-            &mut ws,
-            &mut solutions,
-            &mut diagnoses,
-        );
-        while let Some(mut b) = split.pop() {
-            let outcome = combine_in_place(&mut b, &mut split);
+        combine(&mut branch, &mut split, |outcome, b| {
             conclude(
                 problem,
                 outcome,
-                &b,
+                b,
                 &reference,
                 &mut ws,
                 &mut solutions,
                 &mut diagnoses,
-            );
-        }
+            )
+        });
     }
     Ok(finish(solutions, diagnoses))
 }
@@ -379,9 +367,9 @@ fn dedupe(sols: &mut Vec<Solution>) {
     if sols.len() < 2 {
         return;
     }
+    // Called only on pairs whose cheap keys (below) already agree.
     let same = |o: &Solution, s: &Solution| {
-        o.dof() == s.dof()
-            && same_pose(&o.representative, &s.representative)
+        same_pose(&o.representative, &s.representative)
             && (s.dof() == 0
                 || o.project(&s.representative, None)
                     .is_some_and(|(_, p)| same_pose(&p, &s.representative)))

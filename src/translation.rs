@@ -247,11 +247,14 @@ fn single(l: Locus) -> TransLocus {
         },
         Locus::Point { p } => TransLocus::Point(p),
         Locus::Sphere { c, r } => TransLocus::Sphere { c, r },
-        Locus::Cylinder { a, d, r } => {
-            let (e1, e2) = plane_basis(&Unit::new_unchecked(d));
-            TransLocus::Cylinder { a, d, r, e1, e2 }
-        }
+        Locus::Cylinder { a, d, r } => cylinder(a, d, r),
     }
+}
+
+/// The cylinder piece about the axis through `a` along unit `d`, radius `r`.
+fn cylinder(a: V, d: V, r: f64) -> TransLocus {
+    let (e1, e2) = plane_basis(&Unit::new_unchecked(d));
+    TransLocus::Cylinder { a, d, r, e1, e2 }
 }
 
 /// Residuals (metres) of the equations left over once the others fix what
@@ -687,10 +690,7 @@ fn intersect_affine(aff: Affine, quads: &[QuadAt], out: &mut Pieces) -> Result<(
                 out,
                 match q.q {
                     Quad::Sphere { c, r } => TransLocus::Sphere { c, r },
-                    Quad::Cylinder { a, d, r } => {
-                        let (e1, e2) = plane_basis(&Unit::new_unchecked(d));
-                        TransLocus::Cylinder { a, d, r, e1, e2 }
-                    }
+                    Quad::Cylinder { a, d, r } => cylinder(a, d, r),
                 },
             ),
             [_, second, ..] => {
