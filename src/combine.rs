@@ -26,8 +26,9 @@ use crate::tol::{ANGULAR_EPS, LINEAR_EPS};
 /// most n steps).
 pub const MAX_COMBINATION_ROUNDS: usize = 10_000;
 
-/// The rewriting rules applied in a branch (their names), for the report.
-pub type Log = SmallVec<[&'static str; 4]>;
+/// How a solution was found: the rewriting rules applied in its branch
+/// (their names) and the stage notes, for the report.
+pub type Notes = SmallVec<[&'static str; 4]>;
 
 /// The fundamental constraints of one branch (stored inline while small:
 /// a branch is built and rewritten without heap allocation).
@@ -40,7 +41,7 @@ pub struct Branch {
     /// Input constraints found redundant (removed) in this branch.
     pub redundant: SmallVec<[usize; 4]>,
     /// How the rewriting went, for the report.
-    pub log: Log,
+    pub log: Notes,
 }
 
 impl Branch {

@@ -9,15 +9,29 @@ use nalgebra::{Point3, Rotation3, Vector3};
 use crate::geometry::{Dir, Line, Plane};
 
 /// The input constraints (indices into the problem's constraint list) a
-/// fundamental constraint was derived from: a bit set (a problem has at
-/// most [`crate::solver::MAX_CONSTRAINTS`] = 64 constraints).
+/// fundamental constraint was derived from: a bit set of
+/// [`Sources::CAPACITY`] input constraints (which bounds the constraints
+/// of one problem, [`crate::solver::MAX_CONSTRAINTS`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Sources(u64);
 
 impl Sources {
-    /// Derived from input constraint `i` alone (`i < 64`).
+    /// How many input constraints a provenance can name (the bits of its
+    /// word).
+    pub const CAPACITY: usize = u64::BITS as usize;
+
+    /// Derived from input constraint `i` alone (`i < CAPACITY`; beyond it,
+    /// from nothing).
     pub fn one(i: usize) -> Self {
         Sources(1u64.checked_shl(i as u32).unwrap_or(0))
+    }
+
+    /// Input constraints `0..n` (all of them when `n ≥ CAPACITY`).
+    pub fn first(n: usize) -> Self {
+        Sources(match 1u64.checked_shl(n as u32) {
+            Some(bit) => bit - 1,
+            None => u64::MAX,
+        })
     }
 
     /// The union of two provenances.
@@ -33,7 +47,7 @@ impl Sources {
     /// The indices, ascending, without allocating.
     pub fn iter(&self) -> impl Iterator<Item = usize> {
         let bits = self.0;
-        (0..64).filter(move |i| bits >> i & 1 == 1)
+        (0..Self::CAPACITY).filter(move |i| bits >> i & 1 == 1)
     }
 }
 
@@ -120,6 +134,63 @@ impl Rotational {
     }
 }
 
+/// The kind of a translational locus or piece (sphere, line, circle…), for
+/// reports and parameter names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LocusKind {
+    /// Any translation.
+    Free,
+    /// A plane.
+    Plane,
+    /// A line.
+    Line,
+    /// A point.
+    Point,
+    /// A sphere.
+    Sphere,
+    /// A cylinder.
+    Cylinder,
+    /// A circle.
+    Circle,
+    /// An ellipse.
+    Ellipse,
+}
+
+impl LocusKind {
+    /// Degrees of freedom of a piece of this kind.
+    pub fn dof(self) -> usize {
+        match self {
+            LocusKind::Free => 3,
+            LocusKind::Plane | LocusKind::Sphere | LocusKind::Cylinder => 2,
+            LocusKind::Line | LocusKind::Circle | LocusKind::Ellipse => 1,
+            LocusKind::Point => 0,
+        }
+    }
+}
+
+impl LocusKind {
+    /// Its name in reports and on the wire (`snake_case`, as serialised).
+    pub fn name(self) -> &'static str {
+        match self {
+            LocusKind::Free => "free",
+            LocusKind::Plane => "plane",
+            LocusKind::Line => "line",
+            LocusKind::Point => "point",
+            LocusKind::Sphere => "sphere",
+            LocusKind::Cylinder => "cylinder",
+            LocusKind::Circle => "circle",
+            LocusKind::Ellipse => "ellipse",
+        }
+    }
+}
+
+impl std::fmt::Display for LocusKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// A fundamental constraint with the input constraints it came from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tagged<T> {
@@ -172,8 +243,7 @@ pub enum Locus {
 
 impl Locus {
     /// Its kind: a single locus is its own piece of translations.
-    pub fn kind(&self) -> crate::translation::LocusKind {
-        use crate::translation::LocusKind;
+    pub fn kind(&self) -> LocusKind {
         match self {
             Locus::Plane { .. } => LocusKind::Plane,
             Locus::Line { .. } => LocusKind::Line,
@@ -239,7 +309,7 @@ impl Translational {
     }
 
     /// The kind of [`Self::locus`] (the same at every rotation).
-    pub fn locus_kind(&self) -> crate::translation::LocusKind {
+    pub fn locus_kind(&self) -> LocusKind {
         self.locus(&Rotation3::identity()).kind()
     }
 

@@ -10,8 +10,7 @@
 
 use nalgebra::{Isometry3, Translation3, Vector3};
 
-use crate::rotation::Params;
-use crate::solution::Solution;
+use crate::solution::{Params, Solution};
 
 /// Gains, limits and frames of the guidance law.
 #[derive(Debug, Clone, Copy, PartialEq)]

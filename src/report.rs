@@ -3,10 +3,10 @@
 use serde::Serialize;
 use std::fmt::Write;
 
+use crate::fundamental::LocusKind;
 use crate::solution::{ParamInfo, Status};
 use crate::solver::{Diagnosis, SolveReport};
 use crate::task::{Compiled, PoseSpec};
-use crate::translation::LocusKind;
 
 /// One solution, for output.
 #[derive(Debug, Clone, Serialize)]

@@ -6,9 +6,12 @@ use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::Serialize;
 use std::sync::Arc;
 
-use crate::fundamental::Translational;
-use crate::rotation::{Params, RotFamily};
-use crate::translation::{intersect_into, LocusKind, Pieces, TransLocus};
+use crate::combine::Notes;
+use crate::fundamental::{LocusKind, Translational};
+pub use crate::numeric::Params;
+use crate::numeric::{best_on_intervals, refine_max};
+use crate::rotation::RotFamily;
+use crate::translation::{intersect_into, Piece, Pieces};
 
 /// Status of a solve or of one solution.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -106,7 +109,7 @@ pub struct Solution {
     /// (metres or radians).
     pub residual: f64,
     /// Notes on how the solution was found.
-    pub notes: crate::combine::Log,
+    pub notes: Notes,
 }
 
 impl Solution {
@@ -124,7 +127,9 @@ impl Solution {
         }
     }
 
-    fn piece_at(&self, r: &Rotation3<f64>) -> Option<TransLocus> {
+    /// This solution's piece of the translational intersection at rotation
+    /// `r` (`None` where it does not exist or changes kind).
+    pub fn piece_at(&self, r: &Rotation3<f64>) -> Option<Piece> {
         let mut pieces = Pieces::new();
         intersect_into(self.trans.iter().map(|t| t.locus(r)), &mut pieces).ok()?;
         let piece = *pieces.get(self.component)?;
@@ -135,11 +140,7 @@ impl Solution {
     /// varies, the number and order of discrete pieces (points on a curve)
     /// can change with it, so a subspace is projected onto the nearest one;
     /// a fixed rotation keeps its own piece.
-    fn nearest_piece_at(
-        &self,
-        r: &Rotation3<f64>,
-        t: &nalgebra::Vector3<f64>,
-    ) -> Option<TransLocus> {
+    fn nearest_piece_at(&self, r: &Rotation3<f64>, t: &nalgebra::Vector3<f64>) -> Option<Piece> {
         if self.rotation.dof() == 0 {
             return self.piece_at(r);
         }
@@ -208,7 +209,7 @@ impl Solution {
         &self,
         rt: &Rotation3<f64>,
         tt: &nalgebra::Vector3<f64>,
-    ) -> Option<(Params, Rotation3<f64>, TransLocus)> {
+    ) -> Option<(Params, Rotation3<f64>, Piece)> {
         let ranges = self.rotation.intervals()?;
         let score = |phi: f64| -> f64 {
             match self.rotation.instance(&[phi]) {
@@ -218,23 +219,8 @@ impl Solution {
                 _ => f64::NEG_INFINITY,
             }
         };
-        let n = crate::tol::ROOT_SAMPLES;
-        let mut best = (f64::NEG_INFINITY, 0.0, 0.0);
-        for &(lo, hi) in ranges {
-            let step = (hi - lo) / n as f64;
-            for i in 0..=n {
-                let phi = lo + step * i as f64;
-                let sc = score(phi);
-                if sc > best.0 {
-                    best = (sc, phi, step);
-                }
-            }
-        }
-        if !best.0.is_finite() {
-            return None;
-        }
-        let phi =
-            crate::rotation::refine_max(&score, best.1, best.2, f64::NEG_INFINITY, f64::INFINITY);
+        let best = best_on_intervals(&score, ranges, crate::tol::ROOT_SAMPLES)?;
+        let phi = refine_max(&score, best.x, best.step, f64::NEG_INFINITY, f64::INFINITY);
         let r = self.rotation.instance(&[phi])?;
         let piece = self.nearest_piece_at(&r, tt)?;
         let mut p = Params::new();
@@ -242,13 +228,9 @@ impl Solution {
         Some((p, r, piece))
     }
 
-    /// The translational locus (this solution's piece) at rotation `r`.
-    pub fn locus_at(&self, r: &Rotation3<f64>) -> Option<TransLocus> {
-        self.piece_at(r)
-    }
-
-    /// The translational locus at the representative's rotation.
-    pub fn locus_at_representative(&self) -> Option<TransLocus> {
+    /// This solution's piece of the translational intersection at the
+    /// representative's rotation.
+    pub fn piece_at_representative(&self) -> Option<Piece> {
         self.piece_at(&self.representative.rotation.to_rotation_matrix())
     }
 
@@ -298,7 +280,7 @@ impl Solution {
 
     /// A readable description of the rotational and translational parts.
     pub fn describe(&self) -> (String, String) {
-        let t = match self.locus_at_representative() {
+        let t = match self.piece_at_representative() {
             Some(l) if self.rotation.dof() == 0 => l.describe(),
             Some(l) => format!(
                 "{} (at the representative rotation: {})",

@@ -1,8 +1,11 @@
 //! Named tolerances used across the solver.
 //!
-//! Lengths are in metres and angles in radians. Every algorithm that needs a
-//! threshold takes it from here (or from an `_eps` argument), never from a
-//! bare literal.
+//! Lengths are in metres and angles in radians. The thresholds that decide
+//! geometry ("parallel?", "on the locus?") and that verification uses are
+//! here; the numerical ones that belong to a single algorithm (iteration
+//! counts, difference steps, sampling densities) are named constants beside
+//! it, each with the reason for its value. No algorithm uses a bare literal
+//! as a threshold.
 
 /// Two lengths closer than this (metres) are treated as equal; a length below
 /// it is treated as zero (coincident points, zero distances).
@@ -40,3 +43,8 @@ pub const CONSISTENCY_EPS: f64 = 1e-8;
 /// Most translational constraints one branch may carry (the translational
 /// intersection runs on fixed-size storage, without heap allocation).
 pub const MAX_BRANCH_TRANSLATIONAL: usize = 16;
+
+/// A divisor (a curvature, a squared slope) below this is treated as zero
+/// before dividing by it: the quotient would overflow or be rounding
+/// amplified past any use.
+pub const UNDERFLOW_GUARD: f64 = 1e-300;

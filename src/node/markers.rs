@@ -8,7 +8,7 @@ use super::convert::pose_to_wire;
 use super::wire::{ColorRGBA, Header, Marker, MarkerArray, Point, Vector3 as WVec};
 use crate::geometry::Element;
 use crate::solution::Solution;
-use crate::translation::TransLocus;
+use crate::translation::Piece;
 
 const ARROW: i32 = 0;
 const CUBE: i32 = 1;
@@ -86,10 +86,10 @@ pub fn subspace_markers(
         let rot = target
             .map(|t| t.rotation)
             .unwrap_or(s.representative.rotation);
-        let locus = s.locus_at(&rot.to_rotation_matrix());
+        let locus = s.piece_at(&rot.to_rotation_matrix());
         let q = UnitQuaternion::identity();
         match locus {
-            Some(TransLocus::Plane { o, e1, e2 }) => m.push(marker(
+            Some(Piece::Plane { o, e1, e2 }) => m.push(marker(
                 header,
                 "locus",
                 0,
@@ -98,7 +98,7 @@ pub fn subspace_markers(
                 [2.0, 2.0, 0.002],
                 locus_color,
             )),
-            Some(TransLocus::Line { o, d }) => {
+            Some(Piece::Line { o, d }) => {
                 let mut k = marker(
                     header,
                     "locus",
@@ -111,7 +111,7 @@ pub fn subspace_markers(
                 k.points = vec![p(&(o - d)), p(&(o + d))];
                 m.push(k);
             }
-            Some(TransLocus::Point(t)) => m.push(marker(
+            Some(Piece::Point(t)) => m.push(marker(
                 header,
                 "locus",
                 0,
@@ -120,7 +120,7 @@ pub fn subspace_markers(
                 [0.02; 3],
                 locus_color,
             )),
-            Some(TransLocus::Sphere { c, r }) => m.push(marker(
+            Some(Piece::Sphere { c, r }) => m.push(marker(
                 header,
                 "locus",
                 0,
@@ -129,7 +129,7 @@ pub fn subspace_markers(
                 [2.0 * r; 3],
                 locus_color,
             )),
-            Some(TransLocus::Cylinder { a, d, r, .. }) => m.push(marker(
+            Some(Piece::Cylinder { a, d, r, .. }) => m.push(marker(
                 header,
                 "locus",
                 0,
@@ -138,7 +138,7 @@ pub fn subspace_markers(
                 [2.0 * r, 2.0 * r, 2.0],
                 locus_color,
             )),
-            Some(l @ (TransLocus::Circle { .. } | TransLocus::Ellipse { .. })) => {
+            Some(l @ (Piece::Circle { .. } | Piece::Ellipse { .. })) => {
                 let mut k = marker(
                     header,
                     "locus",
@@ -153,7 +153,7 @@ pub fn subspace_markers(
                     .collect();
                 m.push(k);
             }
-            Some(TransLocus::Free) | None => {}
+            Some(Piece::Free) | None => {}
         }
         let mut text = marker(
             header,

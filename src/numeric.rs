@@ -1,0 +1,240 @@
+//! One-variable numerics shared by the rotational and translational
+//! synthesis and by projection: bisection, golden-section search, root
+//! finding on an interval, and "sample, keep the best, refine".
+//!
+//! Nothing here knows about geometry; every function works on a plain
+//! `Fn(f64) -> f64` and allocates nothing.
+
+use arrayvec::ArrayVec;
+
+use crate::tol::{CONSISTENCY_EPS, ROOT_WIDTH};
+
+/// Free parameters of a solution (rotational first, then translational):
+/// at most six, stored inline.
+pub type Params = ArrayVec<f64, 6>;
+
+/// The golden ratio's conjugate (√5 − 1)/2: the shrink factor of golden
+/// section, and the stride of the low-discrepancy sample sequences.
+pub const GOLDEN: f64 = 0.618_033_988_749_894_9;
+
+/// Golden-section iterations: 60 shrink a bracket by 0.618⁶⁰ ≈ 3e-13 of
+/// its width, below the angular resolution the callers need before their
+/// Newton polish.
+const GOLDEN_ITERATIONS: usize = 60;
+
+/// Bisection iterations: a safety bound, [`ROOT_WIDTH`] stops it first.
+const BISECTION_ITERATIONS: usize = 200;
+
+/// Step of the central differences in [`refine_max`]: near the cube root
+/// of the machine epsilon, where truncation and rounding errors of a
+/// second difference balance for O(1) functions.
+const NEWTON_STEP: f64 = 1e-5;
+
+/// Newton steps of [`refine_max`] after the golden section (quadratic
+/// convergence: four take it to full precision).
+const NEWTON_ITERATIONS: usize = 4;
+
+/// Two roots closer than this (radians or metres) are one root.
+pub const SAME_ROOT: f64 = 1e-9;
+
+/// The bracket `[a, b]` narrowed onto a maximum of `f` by golden section.
+pub fn golden_section(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> (f64, f64) {
+    let g = GOLDEN;
+    for _ in 0..GOLDEN_ITERATIONS {
+        let m1 = b - g * (b - a);
+        let m2 = a + g * (b - a);
+        if f(m1) > f(m2) {
+            b = m2;
+        } else {
+            a = m1;
+        }
+    }
+    (a, b)
+}
+
+/// Refines a maximum of `f` near `x0` (bracket `x0 ± half`, clamped to
+/// `[lo, hi]`): golden section, then Newton steps on the numerical
+/// derivative for full precision. Returns the best point seen.
+///
+/// ```
+/// let f = |x: f64| -(x - 0.3) * (x - 0.3);
+/// let x = pmf::numeric::refine_max(&f, 0.0, 1.0, -1.0, 1.0);
+/// assert!((x - 0.3).abs() < 1e-9);
+/// ```
+pub fn refine_max(f: &impl Fn(f64) -> f64, x0: f64, half: f64, lo: f64, hi: f64) -> f64 {
+    let (a, b) = golden_section(f, (x0 - half).max(lo), (x0 + half).min(hi));
+    let mut x = 0.5 * (a + b);
+    let h = NEWTON_STEP;
+    for _ in 0..NEWTON_ITERATIONS {
+        let (fp, f0, fm) = (f(x + h), f(x), f(x - h));
+        let d1 = (fp - fm) / (2.0 * h);
+        let d2 = (fp - 2.0 * f0 + fm) / (h * h);
+        if d2.is_nan() || d2 >= 0.0 || !d1.is_finite() {
+            break;
+        }
+        let nx = (x - d1 / d2).clamp(lo, hi);
+        if f(nx) < f0 {
+            break;
+        }
+        x = nx;
+    }
+    if f(x) >= f(x0) {
+        x
+    } else {
+        x0
+    }
+}
+
+/// A root of `f` in `[a, b]` where `f(a)` and `f(b)` have opposite signs.
+pub fn bisect(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
+    let fa0 = f(a);
+    for _ in 0..BISECTION_ITERATIONS {
+        if (b - a).abs() < ROOT_WIDTH {
+            break;
+        }
+        let m = 0.5 * (a + b);
+        if (f(m) < 0.0) == (fa0 < 0.0) {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    0.5 * (a + b)
+}
+
+/// Most roots [`roots_on`] reports.
+pub const MAX_ROOTS: usize = 16;
+
+/// Roots of `f` on `[lo, hi]`: sign changes between samples (bisection),
+/// and local minima of `|f|` that reach zero (touching or close pairs of
+/// roots, refined by golden section then Newton). No heap allocation.
+///
+/// ```
+/// let roots = pmf::numeric::roots_on(&|x: f64| x * x - 0.25, -1.0, 1.0, 64);
+/// assert_eq!(roots.len(), 2);
+/// assert!(roots.iter().all(|r| (r.abs() - 0.5).abs() < 1e-12));
+/// ```
+pub fn roots_on(
+    f: &impl Fn(f64) -> f64,
+    lo: f64,
+    hi: f64,
+    samples: usize,
+) -> ArrayVec<f64, MAX_ROOTS> {
+    let mut out: ArrayVec<f64, MAX_ROOTS> = ArrayVec::new();
+    let step = (hi - lo) / samples as f64;
+    let x = |i: usize| lo + step * i as f64;
+    let push = |v: f64, out: &mut ArrayVec<f64, MAX_ROOTS>| {
+        if !out.iter().any(|o| (o - v).abs() < SAME_ROOT) {
+            let _ = out.try_push(v);
+        }
+    };
+    let (mut fp, mut fc) = (f64::NAN, f(x(0)));
+    for i in 0..=samples {
+        let fnx = if i < samples { f(x(i + 1)) } else { f64::NAN };
+        if fc == 0.0 {
+            push(x(i), &mut out);
+        } else if fc.is_finite() && fnx.is_finite() && (fc < 0.0) != (fnx < 0.0) && fnx != 0.0 {
+            push(bisect(f, x(i), x(i + 1)), &mut out);
+        }
+        // A local minimum of |f| without a sign change around it.
+        if i > 0 && i < samples && fp.is_finite() && fc.is_finite() && fnx.is_finite() {
+            let (a, m, b) = (fp.abs(), fc.abs(), fnx.abs());
+            if m <= a && m <= b && (fp < 0.0) == (fnx < 0.0) && (fp < 0.0) == (fc < 0.0) {
+                // Extremum of f towards zero: above zero means two close
+                // roots, at zero a touching one.
+                let sgn = if fc < 0.0 { -1.0 } else { 1.0 };
+                let h = |t: f64| -sgn * f(t);
+                let t = refine_max(&h, x(i), step, lo.max(x(i) - step), hi.min(x(i) + step));
+                let ht = h(t);
+                if ht > 0.0 {
+                    push(bisect(f, x(i - 1).max(lo), t), &mut out);
+                    push(bisect(f, t, x(i + 1).min(hi)), &mut out);
+                } else if ht > -TOUCHING_ROOT_EPS {
+                    push(t, &mut out);
+                }
+            }
+        }
+        fp = fc;
+        fc = fnx;
+    }
+    out
+}
+
+/// A minimum of `|f|` this close to zero counts as a touching (double)
+/// root in [`roots_on`]: a tenth of [`CONSISTENCY_EPS`], so what is kept
+/// still verifies with margin.
+const TOUCHING_ROOT_EPS: f64 = 0.1 * CONSISTENCY_EPS;
+
+/// The best sample of `score` over `intervals`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BestSample {
+    /// Where.
+    pub x: f64,
+    /// Its score.
+    pub score: f64,
+    /// The sample spacing in its interval (a bracket half-width for
+    /// [`refine_max`]).
+    pub step: f64,
+    /// The interval that holds it.
+    pub interval: (f64, f64),
+}
+
+/// Samples `score` at `samples + 1` evenly spaced points of each interval
+/// and keeps the best (the first of equals): `None` when no sample has a
+/// finite score. The first half of "sample, keep the best, refine"; the
+/// caller refines with [`refine_max`] within the bounds it needs.
+pub fn best_on_intervals(
+    score: &impl Fn(f64) -> f64,
+    intervals: &[(f64, f64)],
+    samples: usize,
+) -> Option<BestSample> {
+    let mut best = BestSample {
+        x: 0.0,
+        score: f64::NEG_INFINITY,
+        step: 0.0,
+        interval: (0.0, 0.0),
+    };
+    for &(lo, hi) in intervals {
+        let step = (hi - lo) / samples as f64;
+        for i in 0..=samples {
+            let x = lo + step * i as f64;
+            let s = score(x);
+            if s > best.score {
+                best = BestSample {
+                    x,
+                    score: s,
+                    step,
+                    interval: (lo, hi),
+                };
+            }
+        }
+    }
+    best.score.is_finite().then_some(best)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bisect_finds_the_sign_change() {
+        let r = bisect(&|x: f64| x.cos(), 0.0, 3.0);
+        assert!((r - std::f64::consts::FRAC_PI_2).abs() < 1e-13);
+    }
+
+    #[test]
+    fn roots_on_reports_a_touching_root() {
+        let roots = roots_on(&|x: f64| (x - 0.2) * (x - 0.2), -1.0, 1.0, 64);
+        assert_eq!(roots.len(), 1);
+        assert!((roots[0] - 0.2).abs() < 1e-6);
+    }
+
+    #[test]
+    fn best_on_intervals_keeps_the_best_sample_and_its_interval() {
+        let f = |x: f64| -(x - 2.2).abs();
+        let b = best_on_intervals(&f, &[(0.0, 1.0), (2.0, 3.0)], 10).unwrap();
+        assert!((b.x - 2.2).abs() < 1e-12);
+        assert_eq!(b.interval, (2.0, 3.0));
+        assert!(best_on_intervals(&|_| f64::NEG_INFINITY, &[(0.0, 1.0)], 4).is_none());
+    }
+}

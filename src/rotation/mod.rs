@@ -1,0 +1,386 @@
+//! Rotational synthesis (paper §2.3, DESIGN.md 3.5a): the rotational
+//! subspace that a set of `a(um, uf, α)` constraints allows.
+//!
+//! Families, by degrees of freedom:
+//! - [`RotFamily::Free`] (3): no rotational constraint.
+//! - [`RotFamily::Cone`] (2): one angle, `R = Rot(v, φ)·Rα·Rot(u, ψ)`.
+//! - [`RotFamily::Axis`] (1): `R = Rot(axis, θ)·R0` (after a parallelism,
+//!   or two angles sharing a vector).
+//! - [`RotFamily::TwoAngle`] (1): two angles, parameter φ of the first, ψ
+//!   from the second on one of its two branches, valid on angular intervals.
+//! - [`RotFamily::Fixed`] (0): one rotation.
+
+mod synthesis;
+
+pub use synthesis::{synthesize_into, Candidate, Candidates, SynthBuffers};
+
+use arrayvec::ArrayVec;
+use nalgebra::{Rotation3, Vector3};
+use std::f64::consts::{PI, TAU};
+use std::sync::Arc;
+
+use crate::fundamental::Rotational;
+use crate::geometry::{angle_between, any_perpendicular, rot, rotation_between, Dir};
+use crate::numeric::{best_on_intervals, refine_max, Params};
+use crate::tol::ANGULAR_EPS;
+
+/// Valid angular intervals of a 1-DOF family parameter, radians, each
+/// `(lo, hi)` with `lo < hi`, inside `[−π, π + 2π)`.
+pub type Intervals = ArrayVec<(f64, f64), 8>;
+
+/// A rotational solution subspace.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RotFamily {
+    /// Any rotation; parameters: rotation vector (axis × angle, radians).
+    Free,
+    /// A single rotation.
+    Fixed(Rotation3<f64>),
+    /// `R = Rot(axis, θ)·r0`, θ ∈ [−π, π).
+    Axis {
+        /// Rotation at θ = 0.
+        r0: Rotation3<f64>,
+        /// Axis (world frame).
+        axis: Dir,
+    },
+    /// `R = Rot(v, φ)·Rα·Rot(u, ψ)`: `R u` at angle α from `v`.
+    Cone {
+        /// Mobile vector.
+        u: Dir,
+        /// Fixed vector.
+        v: Dir,
+        /// `Rα`, taking `u` to a vector at angle α from `v`.
+        ralpha: Rotation3<f64>,
+    },
+    /// Two angles `a(u1, v1, α1)`, `a(u2, v2, α2)`: parameter φ of the
+    /// first's cone, ψ from the second on branch `sign` (shared: the
+    /// largest family, it is not copied with the solutions that hold it).
+    TwoAngle(Arc<TwoAngle>),
+}
+
+/// A [`RotFamily::TwoAngle`] family.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TwoAngle {
+    /// First constraint (its cone is parameterised by φ).
+    pub first: Rotational,
+    /// Second constraint (solved for ψ).
+    pub second: Rotational,
+    /// `Rα` of the first.
+    pub ralpha: Rotation3<f64>,
+    /// Which of the two ψ solutions: +1 or −1.
+    pub sign: f64,
+    /// Where φ is valid.
+    pub intervals: Intervals,
+}
+
+impl RotFamily {
+    /// The valid intervals of a 1-DOF family's parameter (`None` for the
+    /// other families).
+    pub fn intervals(&self) -> Option<&[(f64, f64)]> {
+        match self {
+            RotFamily::Axis { .. } => Some(&FULL_TURN),
+            RotFamily::TwoAngle(t) => Some(&t.intervals),
+            _ => None,
+        }
+    }
+}
+
+/// A two-angle family whose single interval is this close to 2π long
+/// covers the whole turn: projection may then wrap around it.
+const FULL_TURN_SLACK: f64 = 1e-12;
+
+/// Samples per interval before a two-angle projection refines its best
+/// one: 64 per turn resolve the (at most two) local optima of the trace
+/// score, which is a smooth trigonometric function of φ.
+const PROJECTION_SAMPLES: usize = 64;
+
+/// The cosine of ψ may round this far beyond ±1 at an interval end, where
+/// the discriminant is zero; it is clamped there instead of rejected. Much
+/// tighter than [`ANGULAR_EPS`]: beyond it φ is outside the interval.
+const COS_ROUNDING: f64 = 1e-12;
+
+/// A warm-start parameter this far outside its interval (radians) still
+/// belongs to it (intervals ends are bisected to [`crate::tol::ROOT_WIDTH`]).
+const HINT_SLACK: f64 = 1e-9;
+
+/// At an interval end the discriminant may round below zero: the warm
+/// start steps inside by [`INSET_FIRST`], ten times more each try, up to
+/// [`INSET_LAST`] (radians).
+const INSET_FIRST: f64 = 1e-12;
+/// See [`INSET_FIRST`].
+const INSET_LAST: f64 = 1e-4;
+
+/// Half-width (radians) of the bracket around a warm start: wide enough to
+/// follow a master moving 0.2 rad between ticks, narrow enough to stay on
+/// the tracked local optimum.
+const WARM_START_HALF_WIDTH: f64 = 0.2;
+
+/// The whole parameter range of an axis family.
+const FULL_TURN: [(f64, f64); 1] = [(-PI, PI)];
+
+/// Coefficients of `(Rot(k, θ) w)·z = A cos θ + B sin θ + C`.
+pub(crate) fn turn_coefficients(k: &Dir, w: &Vector3<f64>, z: &Vector3<f64>) -> (f64, f64, f64) {
+    let kw = k.dot(w);
+    let kz = k.dot(z);
+    (w.dot(z) - kw * kz, k.cross(w).dot(z), kw * kz)
+}
+
+/// The θ with `A cos θ + B sin θ + C = target`: `None` if `A = B = 0`
+/// (the caller decides redundancy), otherwise 0 to 2 values.
+pub(crate) fn solve_turn(a: f64, b: f64, c: f64, target: f64) -> Option<ArrayVec<f64, 2>> {
+    let rho = a.hypot(b);
+    if rho < ANGULAR_EPS {
+        return None;
+    }
+    let mut out = ArrayVec::new();
+    let x = (target - c) / rho;
+    if x.abs() > 1.0 + ANGULAR_EPS {
+        return Some(out);
+    }
+    let th0 = b.atan2(a);
+    let d = x.clamp(-1.0, 1.0).acos();
+    out.push(th0 + d);
+    if d > ANGULAR_EPS {
+        out.push(th0 - d);
+    }
+    Some(out)
+}
+
+/// Signed angle of `Q` about `u` (Q assumed a rotation about `u`).
+fn angle_about(q: &Rotation3<f64>, u: &Dir) -> f64 {
+    let e = any_perpendicular(u).into_inner();
+    let qe = q * e;
+    e.cross(&qe).dot(u).atan2(e.dot(&qe))
+}
+
+/// `Rα` for a cone: takes `u` to a vector at angle `alpha` from `v`.
+pub fn cone_base(u: &Dir, v: &Dir, alpha: f64) -> Rotation3<f64> {
+    rot(&any_perpendicular(v), alpha) * rotation_between(u, v)
+}
+
+/// The nearest rotation of a cone family `Rot(v, φ)·Rα·Rot(u, ψ)` to
+/// `target`: `target · u` moved onto the cone along the great circle
+/// through `v`, then the parameters recovered.
+fn project_cone(
+    u: &Dir,
+    v: &Dir,
+    ralpha: &Rotation3<f64>,
+    target: &Rotation3<f64>,
+) -> (Params, Rotation3<f64>) {
+    let x = target * u.into_inner();
+    let xv = x.dot(v);
+    let perp = x - v.into_inner() * xv;
+    let e = if perp.norm() < ANGULAR_EPS {
+        any_perpendicular(v).into_inner()
+    } else {
+        perp.normalize()
+    };
+    let a0 = ralpha * u.into_inner();
+    let alpha = angle_between(&a0, v);
+    let w = Dir::new_normalize(v.into_inner() * alpha.cos() + e * alpha.sin());
+    let r = rotation_between(&Dir::new_normalize(x), &w) * target;
+    // Recover the parameters.
+    let a0p = a0 - v.into_inner() * a0.dot(v);
+    let wp = w.into_inner() - v.into_inner() * w.dot(v);
+    let phi = a0p.cross(&wp).dot(v).atan2(a0p.dot(&wp));
+    let q = ralpha.inverse() * rot(v, -phi) * r;
+    let psi = angle_about(&q, u);
+    let mut p = Params::new();
+    p.extend([phi, psi]);
+    (p, rot(v, phi) * ralpha * rot(u, psi))
+}
+
+impl RotFamily {
+    /// Degrees of freedom.
+    pub fn dof(&self) -> usize {
+        match self {
+            RotFamily::Free => 3,
+            RotFamily::Cone { .. } => 2,
+            RotFamily::Axis { .. } | RotFamily::TwoAngle(_) => 1,
+            RotFamily::Fixed(_) => 0,
+        }
+    }
+
+    /// The rotation for parameters `p` (its first `dof()` entries are used);
+    /// `None` outside the valid intervals.
+    pub fn instance(&self, p: &[f64]) -> Option<Rotation3<f64>> {
+        match self {
+            RotFamily::Free => Some(Rotation3::new(Vector3::new(p[0], p[1], p[2]))),
+            RotFamily::Fixed(r) => Some(*r),
+            RotFamily::Axis { r0, axis } => Some(rot(axis, p[0]) * r0),
+            RotFamily::Cone { u, v, ralpha } => Some(rot(v, p[0]) * ralpha * rot(u, p[1])),
+            RotFamily::TwoAngle(_) => self.two_angle_at(p[0]),
+        }
+    }
+
+    fn two_angle_at(&self, phi: f64) -> Option<Rotation3<f64>> {
+        let RotFamily::TwoAngle(two) = self else {
+            return None;
+        };
+        let TwoAngle {
+            first,
+            second,
+            ralpha,
+            sign,
+            ..
+        } = &**two;
+        let m = rot(&first.uf, phi) * ralpha;
+        let z = m.inverse() * second.uf.into_inner();
+        let (a, b, c) = turn_coefficients(&first.um, &second.um.into_inner(), &z);
+        let rho = a.hypot(b);
+        if rho < ANGULAR_EPS {
+            return None;
+        }
+        let x = (second.alpha.cos() - c) / rho;
+        if x.abs() > 1.0 + COS_ROUNDING {
+            return None;
+        }
+        let psi = b.atan2(a) + sign * x.clamp(-1.0, 1.0).acos();
+        Some(m * rot(&first.um, psi))
+    }
+
+    /// Discriminant of the second constraint at φ (≥ 0 where valid).
+    pub(crate) fn two_angle_discriminant(
+        first: &Rotational,
+        second: &Rotational,
+        ralpha: &Rotation3<f64>,
+        phi: f64,
+    ) -> f64 {
+        let m = rot(&first.uf, phi) * ralpha;
+        let z = m.inverse() * second.uf.into_inner();
+        let (a, b, c) = turn_coefficients(&first.um, &second.um.into_inner(), &z);
+        a * a + b * b - (second.alpha.cos() - c).powi(2)
+    }
+
+    /// The nearest rotation of the family to `target` (geodesic distance),
+    /// with its parameters. `hint` (previous parameters) warm-starts the
+    /// 1-DOF numerical searches.
+    pub fn project(
+        &self,
+        target: &Rotation3<f64>,
+        hint: Option<&[f64]>,
+    ) -> Option<(Params, Rotation3<f64>)> {
+        let mut p = Params::new();
+        match self {
+            RotFamily::Free => {
+                let v = target.scaled_axis();
+                p.extend([v.x, v.y, v.z]);
+                Some((p, *target))
+            }
+            RotFamily::Fixed(r) => Some((p, *r)),
+            RotFamily::Axis { r0, axis } => {
+                let m = (r0 * target.inverse()).into_inner();
+                let k = axis.into_inner();
+                let a = m.trace() - k.dot(&(m * k));
+                // trace([k]× m), without forming the product.
+                let b = k.x * (m[(1, 2)] - m[(2, 1)])
+                    + k.y * (m[(2, 0)] - m[(0, 2)])
+                    + k.z * (m[(0, 1)] - m[(1, 0)]);
+                let th = b.atan2(a);
+                p.push(th);
+                Some((p, rot(axis, th) * r0))
+            }
+            RotFamily::Cone { u, v, ralpha } => Some(project_cone(u, v, ralpha, target)),
+            RotFamily::TwoAngle(two) => self.project_two_angle(&two.intervals, target, hint),
+        }
+    }
+
+    /// [`Self::project`] on a two-angle family valid on `intervals`: the
+    /// best of a coarse sampling of the trace score, refined; or, with a
+    /// hint, the local optimum tracked from it.
+    fn project_two_angle(
+        &self,
+        intervals: &Intervals,
+        target: &Rotation3<f64>,
+        hint: Option<&[f64]>,
+    ) -> Option<(Params, Rotation3<f64>)> {
+        let score = |phi: f64| {
+            self.two_angle_at(phi)
+                .map(|r| (r.inverse() * target).matrix().trace())
+                .unwrap_or(f64::NEG_INFINITY)
+        };
+        let full = intervals.len() == 1 && intervals[0].1 - intervals[0].0 >= TAU - FULL_TURN_SLACK;
+        let best = best_on_intervals(&score, intervals, PROJECTION_SAMPLES);
+        if let Some(&h) = hint.and_then(|h| h.first()) {
+            // Warm start: track the local optimum from the previous
+            // parameter (continuous, no jump to another local
+            // optimum), within the interval that holds it.
+            if let Some(&(lo, hi)) = intervals
+                .iter()
+                .find(|(lo, hi)| *lo - HINT_SLACK <= h && h <= *hi + HINT_SLACK)
+            {
+                // At an interval end the discriminant may round below
+                // zero: step inside.
+                let mut h = h.clamp(lo, hi);
+                let mut inset = INSET_FIRST;
+                while !score(h).is_finite() && inset < INSET_LAST {
+                    h = h.clamp(lo + inset, hi - inset);
+                    inset *= 10.0;
+                }
+                if score(h).is_finite() {
+                    let (lo, hi) = if full {
+                        (f64::NEG_INFINITY, f64::INFINITY)
+                    } else {
+                        (lo, hi)
+                    };
+                    let phi = refine_max(&score, h, WARM_START_HALF_WIDTH, lo, hi);
+                    return self
+                        .two_angle_at(phi)
+                        .map(|r| (Params::from_iter([phi]), r));
+                }
+            }
+        }
+        let best = best?;
+        let (lo, hi) = if full {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        } else {
+            best.interval
+        };
+        let phi = refine_max(&score, best.x, best.step, lo, hi);
+        self.two_angle_at(phi)
+            .map(|r| (Params::from_iter([phi]), r))
+    }
+
+    /// A short description: kind, axes and intervals.
+    pub fn describe(&self) -> String {
+        let v = |d: &Dir| format!("[{:.4}, {:.4}, {:.4}]", d.x, d.y, d.z);
+        match self {
+            RotFamily::Free => "free rotation (3 DOF)".into(),
+            RotFamily::Fixed(r) => {
+                let q = crate::geometry::quat(r);
+                format!(
+                    "fixed rotation q = [x {:.6}, y {:.6}, z {:.6}, w {:.6}]",
+                    q.i, q.j, q.k, q.w
+                )
+            }
+            RotFamily::Axis { axis, .. } => {
+                format!("rotation about world axis {} (1 DOF, θ ∈ [−π, π))", v(axis))
+            }
+            RotFamily::Cone { u, v: f, ralpha } => {
+                let a = angle_between(&(ralpha * u.into_inner()), f);
+                format!(
+                    "mobile vector {} on a cone of half-angle {:.6} rad about world {} (2 DOF: φ about the axis, ψ about the vector)",
+                    v(u),
+                    a,
+                    v(f)
+                )
+            }
+            RotFamily::TwoAngle(two) => {
+                let TwoAngle {
+                    first,
+                    second,
+                    sign,
+                    intervals,
+                    ..
+                } = &**two;
+                let iv: Vec<String> = intervals
+                    .iter()
+                    .map(|(a, b)| format!("[{a:.4}, {b:.4}]"))
+                    .collect();
+                format!(
+                    "two angles: mobile {} at {:.4} rad from world {}, mobile {} at {:.4} rad from world {}; branch {:+}; φ valid on {}",
+                    v(&first.um), first.alpha, v(&first.uf), v(&second.um), second.alpha, v(&second.uf), sign, iv.join(" ∪ ")
+                )
+            }
+        }
+    }
+}

@@ -1,0 +1,390 @@
+//! Rotational synthesis proper (paper §2.3, DESIGN.md 3.5a): the rotational
+//! constraints of a branch applied one after another to a family, starting
+//! from the simplest (parallelisms first). Each step keeps the family
+//! (redundant), narrows it (axis → fixed, cone → axis or two-angle, …),
+//! splits it, or empties it (incompatible).
+
+use arrayvec::ArrayVec;
+use nalgebra::Rotation3;
+use smallvec::SmallVec;
+use std::f64::consts::{PI, TAU};
+use std::sync::Arc;
+
+use super::{cone_base, solve_turn, turn_coefficients, Intervals, RotFamily, TwoAngle};
+use crate::fundamental::{Rotational, Sources, Tagged};
+use crate::geometry::{angle_between, rot, rotation_between, Dir};
+use crate::numeric::{bisect, roots_on};
+use crate::tol::{ANGULAR_EPS, CONSISTENCY_EPS, ROOT_SAMPLES};
+
+/// Samples per interval to decide that a two-angle family satisfies a third
+/// angle throughout (redundant).
+const REDUNDANCY_SAMPLES: usize = 64;
+
+/// Unit vectors `w` with `w·a = ca` and `w·b = cb` (`a ∦ b`): 0, 1 or 2.
+pub fn unit_vectors_with_dots(a: &Dir, ca: f64, b: &Dir, cb: f64) -> ArrayVec<Dir, 2> {
+    let mut out = ArrayVec::new();
+    let ab = a.dot(b);
+    let det = 1.0 - ab * ab;
+    if det < ANGULAR_EPS * ANGULAR_EPS {
+        return out;
+    }
+    let x = (ca - cb * ab) / det;
+    let y = (cb - ca * ab) / det;
+    let base = a.into_inner() * x + b.into_inner() * y;
+    let rest = 1.0 - base.norm_squared();
+    let n = a.cross(b).normalize();
+    if rest < -ANGULAR_EPS {
+        return out;
+    }
+    let h = rest.max(0.0).sqrt();
+    out.push(Dir::new_normalize(base + n * h));
+    if h > ANGULAR_EPS {
+        out.push(Dir::new_normalize(base - n * h));
+    }
+    out
+}
+
+/// A rotational family and what built it.
+#[derive(Debug, Clone)]
+pub struct Candidate {
+    /// The family.
+    pub family: RotFamily,
+    /// Rotational constraints found redundant on the way (input indices).
+    pub redundant: Vec<usize>,
+}
+
+/// Valid intervals of a [`RotFamily::TwoAngle`] parameter.
+fn two_angle_intervals(
+    first: &Rotational,
+    second: &Rotational,
+    ralpha: &Rotation3<f64>,
+) -> Intervals {
+    let f = |phi: f64| RotFamily::two_angle_discriminant(first, second, ralpha, phi);
+    let n = ROOT_SAMPLES;
+    let samples: Vec<f64> = (0..n).map(|i| f(-PI + TAU * i as f64 / n as f64)).collect();
+    let mut out = Intervals::new();
+    if samples.iter().all(|&d| d >= 0.0) {
+        out.push((-PI, PI));
+        return out;
+    }
+    // Start the scan at a negative sample so no interval wraps.
+    let start = samples.iter().position(|&d| d < 0.0).unwrap_or(0);
+    let at = |k: usize| -PI + TAU * (start + k) as f64 / n as f64;
+    let mut open: Option<f64> = None;
+    for k in 0..n {
+        let (a, b) = (at(k), at(k + 1));
+        let (fa, fb) = (f(a), f(b));
+        if fa < 0.0 && fb >= 0.0 {
+            open = Some(bisect(&f, a, b));
+        } else if fa >= 0.0 && fb < 0.0 {
+            if let Some(lo) = open.take() {
+                let _ = out.try_push((lo, bisect(&f, a, b)));
+            }
+        }
+    }
+    out
+}
+
+/// Candidates, stored inline while there are few.
+pub type Candidates = SmallVec<[Candidate; 2]>;
+
+/// Storage [`synthesize_into`] reuses from one call to the next.
+#[derive(Debug, Default)]
+pub struct SynthBuffers {
+    next: Candidates,
+    fams: Vec<RotFamily>,
+}
+
+/// The rotational subspaces allowed by `cs`, into `out` (cleared first),
+/// reusing `buf`: returns the conflict (the input constraints involved and
+/// why) when there is no candidate.
+pub fn synthesize_into(
+    cs: &[Tagged<Rotational>],
+    out: &mut Candidates,
+    buf: &mut SynthBuffers,
+) -> Option<(Sources, String)> {
+    out.clear();
+    // Parallelisms first: they give the simplest family.
+    let mut ordered = cs
+        .iter()
+        .filter(|c| c.c.is_parallel())
+        .chain(cs.iter().filter(|c| !c.c.is_parallel()));
+    let Some(first) = ordered.next() else {
+        out.push(Candidate {
+            family: RotFamily::Free,
+            redundant: vec![],
+        });
+        return None;
+    };
+    let f0 = first.c;
+    let initial = if f0.is_parallel() {
+        RotFamily::Axis {
+            r0: rotation_between(&f0.um, &f0.uf),
+            axis: f0.uf,
+        }
+    } else {
+        RotFamily::Cone {
+            u: f0.um,
+            v: f0.uf,
+            ralpha: cone_base(&f0.um, &f0.uf, f0.alpha),
+        }
+    };
+    out.push(Candidate {
+        family: initial,
+        redundant: vec![],
+    });
+    let mut used = first.src;
+    for c in ordered {
+        used = used.union(&c.src);
+        buf.next.clear();
+        for cand in out.iter() {
+            apply(&cand.family, &f0, &c.c, &mut buf.fams);
+            for family in buf.fams.drain(..) {
+                let mut redundant = cand.redundant.clone();
+                if family == cand.family {
+                    redundant.extend(c.src.iter());
+                }
+                buf.next.push(Candidate { family, redundant });
+            }
+        }
+        std::mem::swap(out, &mut buf.next);
+        if out.is_empty() {
+            return Some((
+                used,
+                "the rotational constraints admit no common rotation".into(),
+            ));
+        }
+    }
+    None
+}
+
+/// Restricts `fam` by `c`, appending the resulting families to `out`:
+/// none means incompatible; `fam` itself unchanged means `c` was redundant.
+fn apply(fam: &RotFamily, f0: &Rotational, c: &Rotational, out: &mut Vec<RotFamily>) {
+    let mut keep_if = |ok: bool| {
+        if ok {
+            out.push(fam.clone())
+        }
+    };
+    match fam {
+        // synthesize() never starts from Free when there are constraints.
+        RotFamily::Free => {}
+        RotFamily::Fixed(r) => keep_if(
+            (angle_between(&(r * c.um.into_inner()), &c.uf) - c.alpha).abs() < CONSISTENCY_EPS,
+        ),
+        RotFamily::Axis { r0, axis } if c.is_parallel() => {
+            // R u = v exactly: well conditioned, unlike acos near 1.
+            let w = r0 * c.um.into_inner();
+            let v = c.uf.into_inner();
+            let k = axis.into_inner();
+            if (w.dot(&k) - v.dot(&k)).abs() > CONSISTENCY_EPS {
+                return;
+            }
+            let wp = w - k * w.dot(&k);
+            let vp = v - k * v.dot(&k);
+            if wp.norm() < ANGULAR_EPS {
+                return keep_if(vp.norm() < CONSISTENCY_EPS);
+            }
+            let th = wp.cross(&vp).dot(&k).atan2(wp.dot(&vp));
+            out.push(RotFamily::Fixed(rot(axis, th) * r0));
+        }
+        RotFamily::Axis { r0, axis } => {
+            let w = r0 * c.um.into_inner();
+            let (a, b, cc) = turn_coefficients(axis, &w, &c.uf.into_inner());
+            match solve_turn(a, b, cc, c.alpha.cos()) {
+                None => keep_if((cc - c.alpha.cos()).abs() < ANGULAR_EPS),
+                Some(ths) => out.extend(
+                    ths.into_iter()
+                        .map(|th| RotFamily::Fixed(rot(axis, th) * r0)),
+                ),
+            }
+        }
+        RotFamily::Cone { u, v, .. } => apply_to_cone(fam, (u, v), f0, c, out),
+        RotFamily::TwoAngle(two) => apply_to_two_angle(fam, &two.intervals, c, out),
+    }
+}
+
+/// [`apply`] on a cone `R u` at a fixed angle from `v` (both from `f0`).
+fn apply_to_cone(
+    fam: &RotFamily,
+    (u, v): (&Dir, &Dir),
+    f0: &Rotational,
+    c: &Rotational,
+    out: &mut Vec<RotFamily>,
+) {
+    let mut keep_if = |ok: bool| {
+        if ok {
+            out.push(fam.clone())
+        }
+    };
+    let su = u.dot(&c.um);
+    let sv = v.dot(&c.uf);
+    let u_par = u.cross(&c.um).norm() < ANGULAR_EPS;
+    let v_par = v.cross(&c.uf).norm() < ANGULAR_EPS;
+    let ca = c.alpha.cos();
+    if u_par && v_par {
+        // Same pair of vectors: combination already compared them.
+        return keep_if((f0.alpha.cos() - ca * su.signum() * sv.signum()).abs() < ANGULAR_EPS);
+    }
+    if u_par {
+        // Both constrain R u: R u on two cones about world vectors.
+        out.extend(
+            unit_vectors_with_dots(v, f0.alpha.cos(), &c.uf, ca * su.signum())
+                .into_iter()
+                .map(|w| RotFamily::Axis {
+                    r0: rotation_between(u, &w),
+                    axis: w,
+                }),
+        );
+    } else if v_par {
+        // Both constrain Rᵀ v: on two cones about mobile vectors.
+        out.extend(
+            unit_vectors_with_dots(u, f0.alpha.cos(), &c.um, ca * sv.signum())
+                .into_iter()
+                .map(|m| RotFamily::Axis {
+                    r0: rotation_between(&m, v),
+                    axis: *v,
+                }),
+        );
+    } else {
+        let ralpha = cone_base(&f0.um, &f0.uf, f0.alpha);
+        let intervals = two_angle_intervals(f0, c, &ralpha);
+        if intervals.is_empty() {
+            return;
+        }
+        out.extend([1.0, -1.0].into_iter().map(|sign| {
+            RotFamily::TwoAngle(Arc::new(TwoAngle {
+                first: *f0,
+                second: *c,
+                ralpha,
+                sign,
+                intervals: intervals.clone(),
+            }))
+        }));
+    }
+}
+
+/// [`apply`] on a two-angle family: the roots of `c` along φ, or the
+/// family itself when `c` holds throughout (redundant).
+fn apply_to_two_angle(
+    fam: &RotFamily,
+    intervals: &Intervals,
+    c: &Rotational,
+    out: &mut Vec<RotFamily>,
+) {
+    let f = |phi: f64| {
+        fam.instance(&[phi])
+            .map(|r| (r * c.um.into_inner()).dot(&c.uf) - c.alpha.cos())
+            .unwrap_or(f64::NAN)
+    };
+    let start = out.len();
+    let mut max_abs: f64 = 0.0;
+    for &(lo, hi) in intervals {
+        for i in 0..=REDUNDANCY_SAMPLES {
+            let v = f(lo + (hi - lo) * i as f64 / REDUNDANCY_SAMPLES as f64);
+            if v.is_finite() {
+                max_abs = max_abs.max(v.abs());
+            }
+        }
+        for phi in roots_on(&f, lo, hi, ROOT_SAMPLES) {
+            if let Some(r) = fam.instance(&[phi]) {
+                out.push(RotFamily::Fixed(r));
+            }
+        }
+    }
+    if max_abs < ANGULAR_EPS {
+        // The family satisfies `c` throughout: redundant.
+        out.truncate(start);
+        out.push(fam.clone());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Unit, Vector3};
+
+    /// Result of rotational synthesis for one branch.
+    #[derive(Debug, Clone, Default)]
+    pub struct RotSynthesis {
+        /// Rotational subspaces that satisfy every rotational constraint.
+        pub candidates: Vec<Candidate>,
+        /// When there are none: the input constraints in conflict and why.
+        pub conflict: Option<(Sources, String)>,
+    }
+
+    /// The rotational subspaces allowed by `cs`.
+    pub fn synthesize(cs: &[Tagged<Rotational>]) -> RotSynthesis {
+        let mut candidates = Candidates::new();
+        let conflict = synthesize_into(cs, &mut candidates, &mut SynthBuffers::default());
+        RotSynthesis {
+            candidates: candidates.into_vec(),
+            conflict,
+        }
+    }
+
+    fn tag(c: Rotational) -> Tagged<Rotational> {
+        Tagged {
+            c,
+            src: Sources::one(0),
+        }
+    }
+
+    #[test]
+    fn two_parallelisms_with_matching_angles_fix_the_rotation() {
+        let r = Rotation3::new(Vector3::new(0.3, -0.4, 1.1));
+        let (a, b) = (
+            Vector3::x_axis(),
+            Unit::new_normalize(Vector3::new(0.2, 1.0, 0.3)),
+        );
+        let cs = [
+            tag(Rotational::new(
+                a,
+                Unit::new_normalize(r * a.into_inner()),
+                0.0,
+            )),
+            tag(Rotational::new(
+                b,
+                Unit::new_normalize(r * b.into_inner()),
+                0.0,
+            )),
+        ];
+        let s = synthesize(&cs);
+        assert_eq!(s.candidates.len(), 1);
+        let RotFamily::Fixed(got) = s.candidates[0].family else {
+            panic!()
+        };
+        assert!((got.matrix() - r.matrix()).norm() < 1e-12);
+    }
+
+    #[test]
+    fn two_parallelisms_with_different_angles_are_incompatible() {
+        let cs = [
+            tag(Rotational::new(Vector3::x_axis(), Vector3::x_axis(), 0.0)),
+            tag(Rotational::new(
+                Vector3::y_axis(),
+                Unit::new_normalize(Vector3::new(1.0, 1.0, 0.0)),
+                0.0,
+            )),
+        ];
+        let s = synthesize(&cs);
+        assert!(s.candidates.is_empty());
+        assert!(s.conflict.is_some());
+    }
+
+    #[test]
+    fn cone_projection_lands_on_the_cone() {
+        let u = Unit::new_normalize(Vector3::new(1.0, 2.0, 0.5));
+        let v = Unit::new_normalize(Vector3::new(-0.3, 0.2, 1.0));
+        let fam = RotFamily::Cone {
+            u,
+            v,
+            ralpha: cone_base(&u, &v, 0.7),
+        };
+        let target = Rotation3::new(Vector3::new(0.5, 0.1, -0.2));
+        let (p, r) = fam.project(&target, None).unwrap();
+        assert!((angle_between(&(r * u.into_inner()), &v) - 0.7).abs() < 1e-12);
+        let again = fam.instance(&p).unwrap();
+        assert!((again.matrix() - r.matrix()).norm() < 1e-10);
+    }
+}

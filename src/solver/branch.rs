@@ -1,0 +1,453 @@
+//! Synthesis of one combined branch (paper §2.3, DESIGN.md 3.5): the
+//! rotational candidates first, then for each the translational
+//! intersection, as finite poses or subspaces; every solution goes through
+//! [`Sink::accept_last`].
+
+use arrayvec::ArrayVec;
+use nalgebra::{Isometry3, Rotation3};
+use smallvec::SmallVec;
+use std::f64::consts::PI;
+
+use super::enumerate::Workspace;
+use super::verify::Sink;
+use super::Problem;
+use crate::combine::{Branch, Notes, Outcome, MAX_COMBINATION_ROUNDS};
+use crate::fundamental::{LocusKind, Sources, Translational};
+use crate::numeric::{golden_section, Params, GOLDEN};
+use crate::rotation::RotFamily;
+use crate::solution::{Solution, Status, TransSet};
+use crate::tol::{CONSISTENCY_EPS, MAX_BRANCH_TRANSLATIONAL, ROOT_SAMPLES, UNDERFLOW_GUARD};
+use crate::translation::{excess_residuals, intersect_into, Piece, Pieces, TransFail};
+
+/// Rotations sampled along a family to find the generic structure of its
+/// translational intersection (how many pieces, of which kind). 24 spread
+/// samples of a 1–3-parameter family meet every region where the number of
+/// pieces is largest, unless that region is a sliver.
+const STRUCTURE_SAMPLES: usize = 24;
+
+/// Sampling stops once this many rotations had an intersection with
+/// discrete pieces (the count of pieces can only be confirmed, not
+/// improved, by more of them).
+const STRUCTURE_ENOUGH: usize = 8;
+
+/// Tries of [`any_instance`] before a subspace is left without a
+/// representative (and fails verification).
+const INSTANCE_TRIES: usize = 64;
+
+/// Step of the central differences in the Gauss–Newton polish of
+/// [`excess_roots`] (radians): about the square root of the machine
+/// epsilon, for a first derivative.
+const EXCESS_DIFF_STEP: f64 = 1e-7;
+
+/// Gauss–Newton iterations of [`excess_roots`] (quadratic convergence from
+/// the golden-section bracket; a bound, not a budget).
+const EXCESS_NEWTON_ITERATIONS: usize = 30;
+
+/// Gauss–Newton stops below this step (radians): a few ulps of π.
+const EXCESS_STEP_DONE: f64 = 1e-16;
+
+/// Two rotations whose matrices differ by less than this (Frobenius norm,
+/// about the angle between them) are one root.
+const SAME_ROTATION: f64 = 1e-9;
+
+/// One combined branch being synthesised, with what its solutions need.
+pub(super) struct BranchCtx<'a> {
+    problem: &'a Problem,
+    b: &'a Branch,
+    reference: &'a Isometry3<f64>,
+}
+
+impl<'a> BranchCtx<'a> {
+    /// Branch `b` of `problem`; representatives nearest to `reference`.
+    pub(super) fn new(problem: &'a Problem, b: &'a Branch, reference: &'a Isometry3<f64>) -> Self {
+        BranchCtx {
+            problem,
+            b,
+            reference,
+        }
+    }
+
+    /// The input constraints behind translational constraint `which`.
+    fn trans_sources(&self, which: usize) -> Sources {
+        self.b.trans.get(which).map(|t| t.src).unwrap_or_default()
+    }
+
+    /// The input constraints behind the rotational constraints.
+    fn rot_sources(&self) -> Sources {
+        self.b
+            .rot
+            .iter()
+            .fold(Sources::default(), |s, r| s.union(&r.src))
+    }
+
+    /// The input constraints behind every constraint of the branch.
+    fn all_sources(&self) -> Sources {
+        self.b
+            .trans
+            .iter()
+            .fold(self.rot_sources(), |s, t| s.union(&t.src))
+    }
+
+    /// Acts on what combination concluded about the branch.
+    pub(super) fn conclude(&self, outcome: Outcome, ws: &mut Workspace, sink: &mut Sink) {
+        match outcome {
+            Outcome::Incompatible { conflict, reason } => {
+                sink.reject(Status::Incompatible, conflict, reason)
+            }
+            Outcome::Undecided { constraints } => sink.reject(
+                Status::NotDecoupled,
+                constraints,
+                format!(
+                    "combination did not finish within {MAX_COMBINATION_ROUNDS} rewriting steps"
+                ),
+            ),
+            Outcome::Alive => self.synthesize(ws, sink),
+        }
+    }
+
+    /// Synthesises the solutions of the branch: rotational candidates, then
+    /// each candidate's translational pieces.
+    fn synthesize(&self, ws: &mut Workspace, sink: &mut Sink) {
+        let b = self.b;
+        if b.trans.len() > MAX_BRANCH_TRANSLATIONAL {
+            let src = b
+                .trans
+                .iter()
+                .fold(Sources::default(), |s, t| s.union(&t.src));
+            sink.reject(
+                Status::NotDecoupled,
+                src,
+                format!("more than {MAX_BRANCH_TRANSLATIONAL} translational constraints remain in one branch"),
+            );
+            return;
+        }
+        if let Some((conflict, reason)) = ws.synthesize(&b.rot) {
+            sink.reject(Status::Incompatible, conflict, reason);
+            return;
+        }
+        let cs: SmallVec<[Translational; 4]> = b.trans.iter().map(|t| t.c).collect();
+        let trans = TransSet::new(&cs);
+        for cand in ws.cands.iter() {
+            let mut redundant: Vec<usize> = b.redundant.to_vec();
+            redundant.extend_from_slice(&cand.redundant);
+            redundant.sort_unstable();
+            redundant.dedup();
+            match &cand.family {
+                RotFamily::Fixed(r) => self.fixed_rotation(&trans, r, &redundant, None, sink),
+                fam => self.rotation_family(fam, &trans, &redundant, sink),
+            }
+        }
+    }
+
+    /// The solutions of a rotational family with DOF > 0: one subspace per
+    /// generic piece of the translational intersection, or the rotations
+    /// where a translational condition holds (1-DOF families), or a
+    /// diagnosis.
+    fn rotation_family(
+        &self,
+        fam: &RotFamily,
+        trans: &TransSet,
+        redundant: &[usize],
+        sink: &mut Sink,
+    ) {
+        // Find the generic structure of the translational intersection:
+        // the kind of each piece.
+        let mut kinds: ArrayVec<LocusKind, 8> = ArrayVec::new();
+        let failure = if trans.len() <= 1 {
+            // No translational constraint, or one: a single piece of the
+            // same kind at every rotation, nothing to sample.
+            kinds.push(
+                trans
+                    .first()
+                    .map_or(LocusKind::Free, Translational::locus_kind),
+            );
+            None
+        } else {
+            // Two buffers: the best intersection so far and the current one.
+            let mut bufs = [Pieces::new(), Pieces::new()];
+            let (best, failure) = sample_structure(fam, trans, &mut bufs);
+            if let Some(b) = best {
+                kinds.extend(bufs[b].iter().map(Piece::kind));
+            }
+            failure
+        };
+        match (!kinds.is_empty(), failure) {
+            (true, _) => {
+                for (component, &kind) in kinds.iter().enumerate() {
+                    let notes = Notes::from_slice(&self.b.log);
+                    let sol = sink.push(unverified(fam, trans, component, kind, redundant, notes));
+                    if let Some((p, pose)) = sol
+                        .project(self.reference, None)
+                        .or_else(|| any_instance(sol))
+                    {
+                        sol.representative = pose;
+                        sol.representative_params = p;
+                    }
+                    sink.accept_last(self.problem);
+                }
+            }
+            (false, Some(TransFail::Inconsistent { which, .. })) if fam.dof() == 1 => {
+                // A condition on the one rotational parameter: find its roots.
+                let roots = excess_roots(fam, trans);
+                if roots.is_empty() {
+                    sink.reject(
+                        Status::NotDecoupled,
+                        self.trans_sources(which).union(&self.rot_sources()),
+                        "a translational condition on the rotation has no root found by 1-D search",
+                    );
+                }
+                for r in roots {
+                    let note = "rotation found by 1-D root finding along the rotational family";
+                    self.fixed_rotation(trans, &r, redundant, Some(note), sink);
+                }
+            }
+            (false, Some(e)) => {
+                let (which, reason) = match e {
+                    TransFail::Inconsistent { which, .. } => (Some(which), "the translational constraints impose a condition on the rotation that the rewriting rules did not make explicit"),
+                    TransFail::Unsupported { which } => (Some(which), "the translational loci intersect in a curve without closed form"),
+                    _ => (None, "too many translational constraints"),
+                };
+                let src = which
+                    .map(|w| self.trans_sources(w))
+                    .unwrap_or_default()
+                    .union(&self.rot_sources());
+                sink.reject(Status::NotDecoupled, src, reason);
+            }
+            (false, None) => sink.reject(
+                Status::NotDecoupled,
+                self.rot_sources(),
+                "no sampled rotation of the family admits a translation",
+            ),
+        }
+    }
+
+    /// The solutions at one rotation `r`: one per piece of the
+    /// translational intersection, each projected onto directly.
+    fn fixed_rotation(
+        &self,
+        trans: &TransSet,
+        r: &Rotation3<f64>,
+        redundant: &[usize],
+        note: Option<&'static str>,
+        sink: &mut Sink,
+    ) {
+        let mut pieces = Pieces::new();
+        match intersect_into(trans.iter().map(|t| t.locus(r)), &mut pieces) {
+            Ok(()) => {
+                let fam = RotFamily::Fixed(*r);
+                for (component, piece) in pieces.iter().enumerate() {
+                    let mut notes = Notes::from_slice(&self.b.log);
+                    notes.extend(note);
+                    let sol = sink.push(unverified(
+                        &fam,
+                        trans,
+                        component,
+                        piece.kind(),
+                        redundant,
+                        notes,
+                    ));
+                    // The rotation is fixed: project onto this piece directly.
+                    let (pt, t) = piece.project(&self.reference.translation.vector);
+                    sol.representative = crate::solution::pose(r, &t);
+                    sol.representative_params = pt.iter().copied().collect();
+                    sink.accept_last(self.problem);
+                }
+            }
+            Err(TransFail::Empty) => sink.reject(
+                Status::Incompatible,
+                self.all_sources(),
+                "for the rotation these constraints fix, the translational loci do not meet",
+            ),
+            Err(TransFail::Inconsistent { which, .. }) => sink.reject(
+                Status::Incompatible,
+                self.trans_sources(which).union(&self.rot_sources()),
+                "for the rotation these constraints fix, a translational constraint cannot hold",
+            ),
+            Err(TransFail::Unsupported { which }) => sink.reject(
+                Status::NotDecoupled,
+                self.trans_sources(which),
+                "the translational loci intersect in a curve without closed form",
+            ),
+            Err(TransFail::TooMany) => sink.reject(
+                Status::NotDecoupled,
+                Sources::default(),
+                "too many translational constraints",
+            ),
+        }
+    }
+}
+
+/// Deterministic, well-spread sample parameters for a rotational family
+/// (a golden-ratio sequence in each parameter).
+fn family_samples(fam: &RotFamily) -> impl Iterator<Item = Params> + '_ {
+    (1..=STRUCTURE_SAMPLES).map(move |i| {
+        let u = |k: usize| ((i * (2 * k + 1)) as f64 * GOLDEN).fract();
+        let mut p = Params::new();
+        match fam {
+            RotFamily::Free => {
+                // A rotation vector of length < π in a spread direction.
+                let v = nalgebra::Vector3::new(u(0) - 0.5, u(1) - 0.5, u(2) - 0.5);
+                let v = v.normalize() * (PI * u(3)).min(3.0);
+                p.extend([v.x, v.y, v.z]);
+            }
+            RotFamily::Fixed(_) => {}
+            RotFamily::Axis { .. } => p.push(-PI + 2.0 * PI * u(0)),
+            RotFamily::Cone { .. } => p.extend([-PI + 2.0 * PI * u(0), -PI + 2.0 * PI * u(1)]),
+            RotFamily::TwoAngle(two) => {
+                // Inside the interval, 5 % away from its ends (where the
+                // family folds).
+                let intervals = &two.intervals;
+                let (lo, hi) = intervals[i % intervals.len()];
+                p.push(lo + (hi - lo) * (0.05 + 0.9 * u(0)));
+            }
+        }
+        p
+    })
+}
+
+/// The generic structure of the translational intersection along `fam`:
+/// which of `bufs` holds it, or the failure. The number of discrete pieces
+/// can vary with the rotation: the sample with the most is kept.
+fn sample_structure(
+    fam: &RotFamily,
+    trans: &[Translational],
+    bufs: &mut [Pieces; 2],
+) -> (Option<usize>, Option<TransFail>) {
+    let mut best: Option<usize> = None;
+    let mut found = 0;
+    for p in family_samples(fam) {
+        let Some(r) = fam.instance(&p) else { continue };
+        let cur = best.map_or(0, |b| 1 - b);
+        match intersect_into(trans.iter().map(|t| t.locus(&r)), &mut bufs[cur]) {
+            Ok(()) => {
+                let pieces = &bufs[cur];
+                let discrete = pieces.len() > 1 || pieces.iter().any(|x| x.dof() == 0);
+                if best.is_none_or(|b| pieces.len() > bufs[b].len()) {
+                    best = Some(cur);
+                }
+                found += 1;
+                if !discrete || found >= STRUCTURE_ENOUGH {
+                    break;
+                }
+            }
+            Err(TransFail::Empty) => continue,
+            Err(e) => return (best, best.is_none().then_some(e)),
+        }
+    }
+    (best, None)
+}
+
+/// A solution on piece `component` (of kind `kind`) of the family, before
+/// its representative is chosen and it is verified ([`Sink::accept_last`]).
+fn unverified(
+    fam: &RotFamily,
+    trans: &TransSet,
+    component: usize,
+    kind: LocusKind,
+    redundant: &[usize],
+    notes: Notes,
+) -> Solution {
+    Solution {
+        rotation: fam.clone(),
+        trans: trans.clone(),
+        component,
+        trans_dof: kind.dof(),
+        locus_kind: kind,
+        redundant: redundant.to_vec(),
+        representative: Isometry3::identity(),
+        representative_params: Params::new(),
+        residual: f64::INFINITY,
+        notes,
+    }
+}
+
+/// Some instance of a subspace whose projection of the reference failed:
+/// parameters in [−1, 1) from a golden-ratio sequence.
+fn any_instance(sol: &Solution) -> Option<(Params, Isometry3<f64>)> {
+    let n = sol.dof();
+    for k in 0..INSTANCE_TRIES {
+        let mut p = Params::new();
+        for i in 0..n {
+            p.push(((k * 7 + i * 3) as f64 * GOLDEN).fract() * 2.0 - 1.0);
+        }
+        if let Some(x) = sol.instance(&p) {
+            return Some((p, x));
+        }
+    }
+    None
+}
+
+/// Rotations, along a 1-DOF rotational family, where the translational
+/// equations left over vanish together: local minima of their norm found by
+/// sampling, refined by golden section and then Gauss–Newton.
+fn excess_roots(fam: &RotFamily, trans: &[Translational]) -> Vec<Rotation3<f64>> {
+    let Some(ranges) = fam.intervals() else {
+        return vec![];
+    };
+    let e = |th: f64| -> Option<ArrayVec<f64, 80>> {
+        let r = fam.instance(&[th])?;
+        excess_residuals(trans.iter().map(|t| t.locus(&r)))
+    };
+    let norm = |th: f64| {
+        e(th)
+            .map(|v| v.iter().map(|x| x * x).sum::<f64>().sqrt())
+            .unwrap_or(f64::INFINITY)
+    };
+    let mut out: Vec<Rotation3<f64>> = Vec::new();
+    for &(lo, hi) in ranges {
+        let n = ROOT_SAMPLES;
+        let step = (hi - lo) / n as f64;
+        let vals: Vec<f64> = (0..=n).map(|i| norm(lo + step * i as f64)).collect();
+        for i in 0..=n {
+            let left = if i == 0 { f64::INFINITY } else { vals[i - 1] };
+            let right = if i == n { f64::INFINITY } else { vals[i + 1] };
+            if !(vals[i] <= left && vals[i] <= right && vals[i].is_finite()) {
+                continue;
+            }
+            // Golden section on the norm around the sample.
+            let (a, b) = golden_section(
+                &|x| -norm(x),
+                (lo + step * (i as f64 - 1.0)).max(lo),
+                (lo + step * (i as f64 + 1.0)).min(hi),
+            );
+            let th = gauss_newton(&e, 0.5 * (a + b), step);
+            if norm(th) < CONSISTENCY_EPS {
+                if let Some(r) = fam.instance(&[th]) {
+                    if !out
+                        .iter()
+                        .any(|o| (o.matrix() - r.matrix()).norm() < SAME_ROTATION)
+                    {
+                        out.push(r);
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Gauss–Newton on the residual vector `e(θ)` from `th`, each step at most
+/// `max_step` (radians), on central differences.
+fn gauss_newton(e: &impl Fn(f64) -> Option<ArrayVec<f64, 80>>, mut th: f64, max_step: f64) -> f64 {
+    let h = EXCESS_DIFF_STEP;
+    for _ in 0..EXCESS_NEWTON_ITERATIONS {
+        let (Some(e0), Some(ep), Some(em)) = (e(th), e(th + h), e(th - h)) else {
+            break;
+        };
+        let (mut jj, mut je) = (0.0, 0.0);
+        for k in 0..e0.len().min(ep.len()).min(em.len()) {
+            let j = (ep[k] - em[k]) / (2.0 * h);
+            jj += j * j;
+            je += j * e0[k];
+        }
+        if jj < UNDERFLOW_GUARD {
+            break;
+        }
+        let d = je / jj;
+        th -= d.clamp(-max_step, max_step);
+        if d.abs() < EXCESS_STEP_DONE {
+            break;
+        }
+    }
+    th
+}

@@ -1,0 +1,128 @@
+//! The branches of a problem: each input constraint decomposes into its
+//! alternatives (paper §2.1: two senses, two sides), and a branch is one
+//! choice for every constraint: the k-th of their product, in mixed radix.
+//! Also the synthesis memo: branches that differ only in translational
+//! choices share one rotational synthesis.
+
+use arrayvec::ArrayVec;
+use smallvec::SmallVec;
+
+use super::{Problem, SolveError, MAX_BRANCHES};
+use crate::catalogue::{self, Alternatives};
+use crate::combine::Branch;
+use crate::fundamental::{Rotational, Sources, Tagged};
+use crate::rotation::{synthesize_into, Candidates, SynthBuffers};
+
+/// Every input constraint's alternatives, and how many branches they open.
+#[derive(Debug)]
+pub(super) struct Decomposition {
+    alts: SmallVec<[Alternatives; 8]>,
+    count: usize,
+}
+
+impl Decomposition {
+    /// Decomposes every constraint of a validated problem; refuses more than
+    /// [`MAX_BRANCHES`] branches.
+    pub(super) fn of(problem: &Problem) -> Result<Self, SolveError> {
+        let alts: SmallVec<[Alternatives; 8]> = problem
+            .constraints
+            .iter()
+            .map(|c| catalogue::decompose(c, &problem.mobile[c.mobile], &problem.fixed[c.fixed]))
+            .collect();
+        let count = alts.iter().try_fold(1usize, |acc, a| {
+            acc.checked_mul(a.len()).filter(|&n| n <= MAX_BRANCHES)
+        });
+        match count {
+            Some(count) => Ok(Decomposition { alts, count }),
+            None => Err(SolveError::TooManyBranches {
+                count: alts
+                    .iter()
+                    .map(|a| a.len())
+                    .fold(1usize, |a, b| a.saturating_mul(b)),
+                limit: MAX_BRANCHES,
+            }),
+        }
+    }
+
+    /// Number of branches.
+    pub(super) fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Branch `k` (`k < count()`) into `b`, reusing its storage: the k-th
+    /// combination of alternatives in mixed radix, each fundamental
+    /// constraint tagged with its input constraint.
+    pub(super) fn fill(&self, k: usize, b: &mut Branch) {
+        b.clear();
+        let mut rest = k;
+        for (i, a) in self.alts.iter().enumerate() {
+            let (t, r) = a.get(rest % a.len());
+            rest /= a.len();
+            let src = Sources::one(i);
+            if let Some(c) = t {
+                b.trans.push(Tagged { c, src });
+            }
+            if let Some(c) = r {
+                b.rot.push(Tagged { c, src });
+            }
+        }
+    }
+}
+
+/// Storage reused from one branch to the next.
+#[derive(Debug, Default)]
+pub(super) struct Workspace {
+    /// The rotational candidates of the current branch.
+    pub(super) cands: Candidates,
+    synth: SynthBuffers,
+    /// Recent rotational syntheses (branches that differ only in their
+    /// translational choices share one), when the problem has several
+    /// branches.
+    memo: ArrayVec<SynthMemo, 4>,
+    memo_next: usize,
+    memoize: bool,
+}
+
+/// A rotational synthesis done earlier in this solve.
+#[derive(Debug)]
+struct SynthMemo {
+    /// The branch's rotational constraints (with their sources).
+    key: SmallVec<[Tagged<Rotational>; 4]>,
+    cands: Candidates,
+    conflict: Option<(Sources, String)>,
+}
+
+impl Workspace {
+    /// Empty; `memoize` when the problem has several branches.
+    pub(super) fn new(memoize: bool) -> Self {
+        Workspace {
+            memoize,
+            ..Workspace::default()
+        }
+    }
+
+    /// The rotational candidates of `rot` into `self.cands`, reusing an
+    /// identical earlier synthesis: returns the conflict when there is none.
+    pub(super) fn synthesize(&mut self, rot: &[Tagged<Rotational>]) -> Option<(Sources, String)> {
+        if let Some(m) = self.memo.iter().find(|m| m.key.as_slice() == rot) {
+            self.cands.clear();
+            self.cands.extend(m.cands.iter().cloned());
+            return m.conflict.clone();
+        }
+        let conflict = synthesize_into(rot, &mut self.cands, &mut self.synth);
+        if self.memoize {
+            let m = SynthMemo {
+                key: rot.iter().cloned().collect(),
+                cands: self.cands.clone(),
+                conflict: conflict.clone(),
+            };
+            if self.memo.is_full() {
+                self.memo[self.memo_next] = m;
+                self.memo_next = (self.memo_next + 1) % self.memo.capacity();
+            } else {
+                self.memo.push(m);
+            }
+        }
+        conflict
+    }
+}

@@ -1,0 +1,114 @@
+//! The report of a solve: duplicate solutions removed and the overall
+//! status, with the conflicting and redundant input constraints.
+
+use nalgebra::{Isometry3, Vector3};
+
+use super::verify::Sink;
+use super::SolveReport;
+use crate::solution::{Solution, Status};
+use crate::tol::LINEAR_EPS;
+
+/// The report of a solve: duplicates removed, diagnoses sorted and
+/// deduplicated, the overall status and the conflicting and redundant
+/// input constraints.
+pub(super) fn finish(sink: Sink) -> SolveReport {
+    let Sink {
+        mut solutions,
+        mut diagnoses,
+    } = sink;
+    dedupe(&mut solutions);
+    diagnoses.sort_by(|a, b| {
+        (a.status as u8, &a.constraints, &a.reason).cmp(&(
+            b.status as u8,
+            &b.constraints,
+            &b.reason,
+        ))
+    });
+    diagnoses.dedup();
+    let complete = !diagnoses.iter().any(|d| d.status == Status::NotDecoupled);
+    let mut redundant: Vec<usize> = solutions
+        .iter()
+        .flat_map(|s| s.redundant.iter().copied())
+        .collect();
+    redundant.sort_unstable();
+    redundant.dedup();
+    let status = if solutions.is_empty() {
+        if complete {
+            Status::Incompatible
+        } else {
+            Status::NotDecoupled
+        }
+    } else if solutions.iter().all(|s| s.dof() == 0) {
+        if redundant.is_empty() {
+            Status::WellConstrained
+        } else {
+            Status::Redundant
+        }
+    } else {
+        Status::UnderConstrained
+    };
+    let mut conflicting = Vec::new();
+    if solutions.is_empty() {
+        for d in diagnoses
+            .iter()
+            .filter(|d| d.status == Status::Incompatible)
+        {
+            conflicting.extend_from_slice(&d.constraints);
+        }
+        conflicting.sort_unstable();
+        conflicting.dedup();
+    }
+    SolveReport {
+        status,
+        solutions,
+        diagnoses,
+        complete,
+        conflicting,
+        redundant,
+    }
+}
+
+/// Removes solutions that describe the same poses (in place: the kept
+/// ones are not copied).
+fn dedupe(sols: &mut Vec<Solution>) {
+    if sols.len() < 2 {
+        return;
+    }
+    // Called only on pairs whose cheap keys (below) already agree.
+    let same = |o: &Solution, s: &Solution| {
+        same_pose(&o.representative, &s.representative)
+            && (s.dof() == 0
+                || o.project(&s.representative, None)
+                    .is_some_and(|(_, p)| same_pose(&p, &s.representative)))
+            && (s.dof() == 0
+                || s.project(&o.representative, None)
+                    .is_some_and(|(_, p)| same_pose(&p, &o.representative)))
+    };
+    // Cheap keys first (DOF and representative translation, contiguous):
+    // the full comparison runs only on pairs that pass them.
+    let keys: Vec<(usize, Vector3<f64>)> = sols
+        .iter()
+        .map(|s| (s.dof(), s.representative.translation.vector))
+        .collect();
+    let near = |a: &(usize, Vector3<f64>), b: &(usize, Vector3<f64>)| {
+        a.0 == b.0 && (a.1 - b.1).norm_squared() < SAME_POSE_TOL * SAME_POSE_TOL
+    };
+    let mut keep: Vec<bool> = Vec::with_capacity(sols.len());
+    for i in 0..sols.len() {
+        let dup = (0..i).any(|j| keep[j] && near(&keys[j], &keys[i]) && same(&sols[j], &sols[i]));
+        keep.push(!dup);
+    }
+    if keep.iter().all(|&k| k) {
+        return;
+    }
+    let mut k = keep.iter();
+    sols.retain(|_| *k.next().unwrap_or(&true));
+}
+
+/// Two poses closer than this (metres, radians) are the same solution.
+const SAME_POSE_TOL: f64 = 1e3 * LINEAR_EPS;
+
+fn same_pose(a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
+    (a.translation.vector - b.translation.vector).norm() < SAME_POSE_TOL
+        && crate::geometry::rotation_distance(&a.rotation, &b.rotation) < SAME_POSE_TOL
+}

@@ -1,0 +1,113 @@
+//! Verification (DESIGN.md 3.6): every solution is checked against every
+//! input constraint where it is built, before it can be returned; what
+//! fails is withheld and reported, never returned wrong.
+
+use super::{max_residual, max_residual_at, Diagnosis, Problem};
+use crate::fundamental::Sources;
+use crate::solution::{Solution, Status};
+use crate::tol::VERIFY_TOL;
+
+/// How far (in each parameter, radians or metres) the extra instance of a
+/// subspace is from its representative: far enough to leave the
+/// representative's neighbourhood, where a wrong family could still agree
+/// to first order, and near enough to stay inside most valid intervals.
+const VERIFY_OFFSET: f64 = 0.1;
+
+/// Alternate parameters move by this factor of [`VERIFY_OFFSET`] (and the
+/// sign flips), so the instance is not on a diagonal of the parameter space
+/// that a symmetric error could miss.
+const VERIFY_ALTERNATE: f64 = -0.7;
+
+/// Where a solve's results go: solutions (verified on entry) and the
+/// diagnoses of branches without one.
+#[derive(Debug, Default)]
+pub(super) struct Sink {
+    /// Verified solutions, in the order they were found.
+    pub(super) solutions: Vec<Solution>,
+    /// Branches without solutions, and why.
+    pub(super) diagnoses: Vec<Diagnosis>,
+}
+
+impl Sink {
+    /// Empty, with room for `n` solutions.
+    pub(super) fn with_capacity(n: usize) -> Self {
+        Sink {
+            solutions: Vec::with_capacity(n),
+            diagnoses: Vec::new(),
+        }
+    }
+
+    /// Records a branch (or a part of one) without solution: `status` is
+    /// `incompatible` or `not_decoupled`, `src` the input constraints
+    /// involved.
+    pub(super) fn reject(&mut self, status: Status, src: Sources, reason: impl Into<String>) {
+        self.diagnoses.push(Diagnosis {
+            status,
+            constraints: src.indices(),
+            reason: reason.into(),
+        });
+    }
+
+    /// Adds `sol` and returns it, for its representative to be chosen
+    /// before [`Self::accept_last`] verifies it in place (not copied).
+    pub(super) fn push(&mut self, sol: Solution) -> &mut Solution {
+        self.solutions.push(sol);
+        let last = self.solutions.len() - 1;
+        &mut self.solutions[last]
+    }
+
+    /// Verifies the last solution: the representative and one sampled
+    /// instance must satisfy every input constraint within [`VERIFY_TOL`].
+    /// A solution that fails is removed again and reported.
+    pub(super) fn accept_last(&mut self, problem: &Problem) {
+        let Some(sol) = self.solutions.last_mut() else {
+            return;
+        };
+        let res = max_residual(problem, &sol.representative);
+        sol.residual = res;
+        let worst = match instance_residual(problem, sol) {
+            Some(r) => res.max(r),
+            None => res,
+        };
+        let finite = sol
+            .representative
+            .translation
+            .vector
+            .iter()
+            .chain(sol.representative.rotation.coords.iter())
+            .all(|x| x.is_finite());
+        if !(finite && worst.is_finite() && worst <= VERIFY_TOL) {
+            self.solutions.pop();
+            self.reject(
+                Status::NotDecoupled,
+                Sources::first(problem.constraints.len()),
+                format!("a candidate solution failed verification (residual {worst:e}); withheld rather than returned wrong"),
+            );
+        }
+    }
+}
+
+/// A subspace is also checked away from its representative: at one
+/// instance with every parameter moved (a second if the first falls
+/// outside the valid region). `None` for a single pose, or when neither
+/// instance exists.
+fn instance_residual(problem: &Problem, sol: &Solution) -> Option<f64> {
+    if sol.dof() == 0 {
+        return None;
+    }
+    for k in 0..2 {
+        let mut p = sol.representative_params.clone();
+        for (i, x) in p.iter_mut().enumerate() {
+            let sign = if (i + k) % 2 == 0 {
+                1.0
+            } else {
+                VERIFY_ALTERNATE
+            };
+            *x += VERIFY_OFFSET * (1.0 + k as f64) * sign;
+        }
+        if let Some((r, t)) = sol.instance_parts(&p) {
+            return Some(max_residual_at(problem, &r, &t));
+        }
+    }
+    None
+}

@@ -1,0 +1,599 @@
+//! The closed-form intersection of translational loci for one rotation
+//! (DESIGN.md 3.5): linear loci (planes, lines, points) are reduced to one
+//! affine subspace by Gram–Schmidt; spheres and cylinders with parallel
+//! axes are differenced into planes; what remains is intersected with the
+//! affine part (plane ∩ sphere = circle, plane ∩ cylinder = lines or an
+//! ellipse, line ∩ quadric = up to two points), and curves against further
+//! quadrics by 1-D root finding.
+
+use arrayvec::ArrayVec;
+use nalgebra::{Unit, Vector3};
+use std::f64::consts::{PI, TAU};
+
+use super::{Piece, Pieces, TransFail};
+use crate::fundamental::Locus;
+use crate::geometry::plane_basis;
+use crate::numeric::roots_on;
+use crate::tol::{ANGULAR_EPS, CONSISTENCY_EPS, LINEAR_EPS, ROOT_SAMPLES};
+
+type V = Vector3<f64>;
+
+/// Rank test of the linear equations: a normal whose component orthogonal
+/// to the normals already chosen is shorter than this (unit normals, so a
+/// sine of the angle to their span) adds no equation and is checked as an
+/// excess one instead. 1e-7 sits between the rounding of a Gram–Schmidt
+/// step (about 1e-15) and the smallest angle between loci that users
+/// mean as distinct (1e-6 rad, DESIGN.md 3.7): below it, solving with the
+/// equation would amplify rounding by more than 1e7.
+const RANK_EPS: f64 = 1e-7;
+
+/// A line–quadric discriminant this far below zero, relative to the size of
+/// its terms, is rounding of a tangency, not a miss: 1e-12 leaves four
+/// orders of magnitude above the double-precision cancellation error.
+const DISCRIMINANT_RELATIVE_EPS: f64 = 1e-12;
+/// Floor of the discriminant's scale, so a degenerate quadratic (all
+/// coefficients zero) is not called a miss by a zero tolerance.
+const DISCRIMINANT_SCALE_FLOOR: f64 = 1e-18;
+
+/// The Newton polish of a quadratic root is skipped where the slope is
+/// below this (a double root: the step would be rounding divided by zero).
+const POLISH_MIN_SLOPE: f64 = 1e-12;
+
+#[derive(Clone, Copy)]
+struct Lin {
+    n: V,
+    c: f64,
+    which: usize,
+}
+
+#[derive(Clone, Copy)]
+enum Quad {
+    Sphere { c: V, r: f64 },
+    Cylinder { a: V, d: V, r: f64 },
+}
+
+#[derive(Clone, Copy)]
+struct QuadAt {
+    q: Quad,
+    which: usize,
+}
+
+impl Quad {
+    /// Signed distance of `t` from the surface (metres).
+    fn residual(&self, t: &V) -> f64 {
+        match self {
+            Quad::Sphere { c, r } => (t - c).norm() - r,
+            Quad::Cylinder { a, d, r } => (t - a).cross(d).norm() - r,
+        }
+    }
+
+    /// `a s² + b s + c` for `t = o + s u`: the squared form.
+    fn on_line(&self, o: &V, u: &V) -> (f64, f64, f64) {
+        match self {
+            Quad::Sphere { c, r } => {
+                let w = o - c;
+                (u.dot(u), 2.0 * u.dot(&w), w.dot(&w) - r * r)
+            }
+            Quad::Cylinder { a, d, r } => {
+                let w = (o - a).cross(d);
+                let v = u.cross(d);
+                (v.dot(&v), 2.0 * v.dot(&w), w.dot(&w) - r * r)
+            }
+        }
+    }
+}
+
+fn unit(v: V) -> V {
+    Unit::new_normalize(v).into_inner()
+}
+
+fn push<T, const N: usize>(v: &mut ArrayVec<T, N>, x: T) -> Result<(), TransFail> {
+    v.try_push(x).map_err(|_| TransFail::TooMany)
+}
+
+/// Intersects the loci, writing the pieces into `out` (cleared first):
+/// no copy of the piece array. A failure names the offending locus by its
+/// position in `loci`.
+pub fn intersect_into(
+    loci: impl Iterator<Item = Locus>,
+    out: &mut Pieces,
+) -> Result<(), TransFail> {
+    out.clear();
+    let mut loci = loci.peekable();
+    let Some(first) = loci.next() else {
+        return push(out, Piece::Free);
+    };
+    if loci.peek().is_none() {
+        // One locus: it is its own intersection.
+        return push(out, single(first));
+    }
+    let mut lin = ArrayVec::new();
+    let mut kept = ArrayVec::new();
+    collect(std::iter::once(first).chain(loci), &mut lin, &mut kept)?;
+    let affine = reduce_linear(&lin)?;
+    intersect_affine(affine, &kept, out)
+}
+
+/// The piece of translations that one locus allows.
+fn single(l: Locus) -> Piece {
+    match l {
+        Locus::Plane { n, c } => {
+            let (e1, e2) = plane_basis(&Unit::new_unchecked(n));
+            Piece::Plane { o: n * c, e1, e2 }
+        }
+        Locus::Line { p, d } => Piece::Line {
+            o: p - d * d.dot(&p),
+            d,
+        },
+        Locus::Point { p } => Piece::Point(p),
+        Locus::Sphere { c, r } => Piece::Sphere { c, r },
+        Locus::Cylinder { a, d, r } => cylinder(a, d, r),
+    }
+}
+
+/// The cylinder piece about the axis through `a` along unit `d`, radius `r`.
+fn cylinder(a: V, d: V, r: f64) -> Piece {
+    let (e1, e2) = plane_basis(&Unit::new_unchecked(d));
+    Piece::Cylinder { a, d, r, e1, e2 }
+}
+
+/// Residuals (metres) of the equations left over once the others fix what
+/// they can of the translation: zero exactly where the rotation is right.
+/// `None` when nothing is left over.
+pub fn excess_residuals(loci: impl Iterator<Item = Locus>) -> Option<ArrayVec<f64, 80>> {
+    let mut lin = ArrayVec::new();
+    let mut quads = ArrayVec::new();
+    collect(loci, &mut lin, &mut quads).ok()?;
+    let b = basis_solve(&lin);
+    let mut out = ArrayVec::new();
+    for l in b.excess(&lin) {
+        out.push(l.n.dot(&b.t0) - l.c);
+    }
+    if b.k == 3 {
+        for qa in &quads {
+            out.push(qa.q.residual(&b.t0));
+        }
+    }
+    (!out.is_empty()).then_some(out)
+}
+
+/// The plane `|t − p0|² − r0² = |t − p1|² − r1²` (both surfaces through
+/// `t`), or `None` when the centres coincide and the radii agree (the same
+/// surface twice).
+fn difference_plane(
+    p0: V,
+    r0: f64,
+    p1: V,
+    r1: f64,
+    which: usize,
+) -> Result<Option<Lin>, TransFail> {
+    let w = p1 - p0;
+    let nw = w.norm();
+    if nw < LINEAR_EPS {
+        return if (r1 - r0).abs() > LINEAR_EPS {
+            Err(TransFail::Inconsistent {
+                residual: r1 - r0,
+                which,
+            })
+        } else {
+            Ok(None)
+        };
+    }
+    let rhs = 0.5 * (r0 * r0 - r1 * r1 + p1.norm_squared() - p0.norm_squared());
+    Ok(Some(Lin {
+        n: w / nw,
+        c: rhs / nw,
+        which,
+    }))
+}
+
+fn collect(
+    loci: impl Iterator<Item = Locus>,
+    lin: &mut ArrayVec<Lin, 64>,
+    kept: &mut ArrayVec<QuadAt, 16>,
+) -> Result<(), TransFail> {
+    let mut quads: ArrayVec<QuadAt, 16> = ArrayVec::new();
+    for (which, l) in loci.enumerate() {
+        match l {
+            Locus::Plane { n, c } => push(lin, Lin { n, c, which })?,
+            Locus::Line { p, d } => {
+                let (e1, e2) = plane_basis(&Unit::new_unchecked(d));
+                push(
+                    lin,
+                    Lin {
+                        n: e1,
+                        c: e1.dot(&p),
+                        which,
+                    },
+                )?;
+                push(
+                    lin,
+                    Lin {
+                        n: e2,
+                        c: e2.dot(&p),
+                        which,
+                    },
+                )?;
+            }
+            Locus::Point { p } => {
+                for k in 0..3 {
+                    let n = V::ith(k, 1.0);
+                    push(lin, Lin { n, c: p[k], which })?;
+                }
+            }
+            Locus::Sphere { c, r } => push(
+                &mut quads,
+                QuadAt {
+                    q: Quad::Sphere { c, r },
+                    which,
+                },
+            )?,
+            Locus::Cylinder { a, d, r } => push(
+                &mut quads,
+                QuadAt {
+                    q: Quad::Cylinder { a, d, r },
+                    which,
+                },
+            )?,
+        }
+    }
+    // Differences of spheres, and of cylinders with parallel axes, are
+    // linear: keep the first of each and replace the others by planes.
+    for qa in quads.iter() {
+        let mut replaced = false;
+        for k in kept.iter() {
+            // Centres (projected on the plane normal to the axes, for
+            // cylinders) and radii of a pair whose difference is linear.
+            let pair = match (k.q, qa.q) {
+                (Quad::Sphere { c: c0, r: r0 }, Quad::Sphere { c, r }) => Some((c0, r0, c, r)),
+                (
+                    Quad::Cylinder {
+                        a: a0,
+                        d: d0,
+                        r: r0,
+                    },
+                    Quad::Cylinder { a, d, r },
+                ) if d.cross(&d0).norm() < ANGULAR_EPS => {
+                    Some((a0 - d0 * a0.dot(&d0), r0, a - d0 * a.dot(&d0), r))
+                }
+                _ => None,
+            };
+            if let Some((p0, r0, p1, r1)) = pair {
+                if let Some(l) = difference_plane(p0, r0, p1, r1, qa.which)? {
+                    push(lin, l)?;
+                }
+                replaced = true;
+                break;
+            }
+        }
+        if !replaced {
+            push(kept, *qa)?;
+        }
+    }
+    Ok(())
+}
+
+enum Affine {
+    All,
+    Plane { o: V, m: V },
+    Line { o: V, d: V },
+    Point(V),
+}
+
+struct Basis {
+    k: usize,
+    t0: V,
+    q: [V; 3],
+    chosen: [usize; 3],
+}
+
+impl Basis {
+    /// The equations not in the basis.
+    fn excess<'a>(&'a self, lin: &'a [Lin]) -> impl Iterator<Item = &'a Lin> + 'a {
+        lin.iter()
+            .enumerate()
+            .filter(|(i, _)| !self.chosen[..self.k].contains(i))
+            .map(|(_, l)| l)
+    }
+}
+
+/// Solves the linear equations, reporting the first that disagrees.
+fn reduce_linear(lin: &[Lin]) -> Result<Affine, TransFail> {
+    let b = basis_solve(lin);
+    let (k, t0, q) = (b.k, b.t0, b.q);
+    for l in b.excess(lin) {
+        let res = l.n.dot(&t0) - l.c;
+        if res.abs() > CONSISTENCY_EPS {
+            return Err(TransFail::Inconsistent {
+                residual: res,
+                which: l.which,
+            });
+        }
+    }
+    Ok(match k {
+        0 => Affine::All,
+        1 => Affine::Plane { o: t0, m: q[0] },
+        2 => Affine::Line {
+            o: t0,
+            d: unit(q[0].cross(&q[1])),
+        },
+        _ => Affine::Point(t0),
+    })
+}
+
+/// Picks independent equations in order and solves them (minimum norm):
+/// modified Gram–Schmidt on the normals, then forward substitution, so
+/// `t0` lies in the span of the chosen normals.
+fn basis_solve(lin: &[Lin]) -> Basis {
+    let mut q = [V::zeros(); 3];
+    let mut chosen = [usize::MAX; 3];
+    // Row k: the chosen normal k in the orthonormal basis (lower triangular).
+    let mut coef = [[0.0; 3]; 3];
+    let mut k = 0;
+    for (i, l) in lin.iter().enumerate() {
+        if k == 3 {
+            break;
+        }
+        let mut r = l.n;
+        let mut row = [0.0; 3];
+        for (j, b) in q[..k].iter().enumerate() {
+            row[j] = b.dot(&r);
+            r -= b * row[j];
+        }
+        let norm = r.norm();
+        if norm > RANK_EPS {
+            row[k] = norm;
+            q[k] = r / norm;
+            coef[k] = row;
+            chosen[k] = i;
+            k += 1;
+        }
+    }
+    let mut y = [0.0; 3];
+    let mut t0 = V::zeros();
+    for i in 0..k {
+        let mut rhs = lin[chosen[i]].c;
+        for j in 0..i {
+            rhs -= coef[i][j] * y[j];
+        }
+        y[i] = rhs / coef[i][i];
+        t0 += q[i] * y[i];
+    }
+    Basis { k, t0, q, chosen }
+}
+
+fn check_point(t: V, quads: &[QuadAt]) -> Result<V, TransFail> {
+    for qa in quads {
+        let res = qa.q.residual(&t);
+        if res.abs() > CONSISTENCY_EPS {
+            return Err(TransFail::Inconsistent {
+                residual: res,
+                which: qa.which,
+            });
+        }
+    }
+    Ok(t)
+}
+
+/// Points `o + s u` on the line that lie on `qa`, then checked on the rest.
+fn line_pieces(o: V, u: V, quads: &[QuadAt], out: &mut Pieces) -> Result<(), TransFail> {
+    let start = out.len();
+    let Some((first, rest)) = quads.split_first() else {
+        return push(out, Piece::Line { o, d: u });
+    };
+    let (a, b, c) = first.q.on_line(&o, &u);
+    if a < ANGULAR_EPS * ANGULAR_EPS {
+        // Line parallel to the cylinder axis: inside it or not.
+        let res = first.q.residual(&o);
+        if res.abs() > CONSISTENCY_EPS {
+            return Err(TransFail::Inconsistent {
+                residual: res,
+                which: first.which,
+            });
+        }
+        return line_pieces(o, u, rest, out);
+    }
+    let disc = b * b - 4.0 * a * c;
+    let scale = b * b + (4.0 * a * c).abs();
+    if disc < -DISCRIMINANT_RELATIVE_EPS * scale.max(DISCRIMINANT_SCALE_FLOOR) {
+        return Err(TransFail::Empty);
+    }
+    let sq = disc.max(0.0).sqrt();
+    let mut roots: ArrayVec<f64, 2> = ArrayVec::new();
+    // Numerically stable quadratic roots.
+    let qq = -0.5 * (b + b.signum() * sq);
+    if qq.abs() > 0.0 {
+        roots.push(qq / a);
+        roots.push(c / qq);
+    } else {
+        roots.push(0.0);
+    }
+    roots.sort_by(f64::total_cmp);
+    if roots.len() == 2 && (roots[1] - roots[0]).abs() < LINEAR_EPS {
+        roots.pop();
+    }
+    let mut last_err = TransFail::Empty;
+    for s in roots {
+        // Polish on the signed residual (one Newton step on the quadratic).
+        let f = a * s * s + b * s + c;
+        let df = 2.0 * a * s + b;
+        let s = if df.abs() > POLISH_MIN_SLOPE {
+            s - f / df
+        } else {
+            s
+        };
+        match check_point(o + u * s, rest) {
+            Ok(p) => push(out, Piece::Point(p))?,
+            Err(e) => last_err = e,
+        }
+    }
+    if out.len() == start {
+        Err(last_err)
+    } else {
+        Ok(())
+    }
+}
+
+/// Points of a closed curve `curve(φ)` that lie on the first quadric,
+/// checked on the rest; the curve itself if the quadric contains it.
+fn curve_pieces(curve: Piece, quads: &[QuadAt], out: &mut Pieces) -> Result<(), TransFail> {
+    let start = out.len();
+    let Some((first, rest)) = quads.split_first() else {
+        return push(out, curve);
+    };
+    let at = |phi: f64| curve.at(&[phi]);
+    let f = |phi: f64| first.q.residual(&at(phi));
+    let n = ROOT_SAMPLES;
+    let mut max_abs: f64 = 0.0;
+    for i in 0..n {
+        max_abs = max_abs.max(f(TAU * i as f64 / n as f64).abs());
+    }
+    if max_abs < CONSISTENCY_EPS {
+        return curve_pieces(curve, rest, out);
+    }
+    let roots = roots_on(&f, -PI, PI, n);
+    let mut last_err = TransFail::Empty;
+    for phi in roots {
+        match check_point(at(phi), rest) {
+            Ok(p) => {
+                if !out
+                    .iter()
+                    .any(|x| matches!(x, Piece::Point(q) if (q - p).norm() < LINEAR_EPS))
+                {
+                    let _ = out.try_push(Piece::Point(p));
+                }
+            }
+            Err(e) => last_err = e,
+        }
+    }
+    if out.len() == start {
+        Err(last_err)
+    } else {
+        Ok(())
+    }
+}
+
+fn intersect_affine(aff: Affine, quads: &[QuadAt], out: &mut Pieces) -> Result<(), TransFail> {
+    match aff {
+        Affine::Point(t) => push(out, Piece::Point(check_point(t, quads)?)),
+        Affine::Line { o, d } => line_pieces(o, d, quads, out),
+        Affine::Plane { o, m } => plane_pieces(o, m, quads, out),
+        Affine::All => match quads {
+            [] => push(out, Piece::Free),
+            [q] => push(
+                out,
+                match q.q {
+                    Quad::Sphere { c, r } => Piece::Sphere { c, r },
+                    Quad::Cylinder { a, d, r } => cylinder(a, d, r),
+                },
+            ),
+            [_, second, ..] => {
+                // A sphere with cylinders, or cylinders with skew axes:
+                // a space curve without closed form.
+                Err(TransFail::Unsupported {
+                    which: second.which,
+                })
+            }
+        },
+    }
+}
+
+/// The plane through `o` with unit normal `m`, intersected with the quadrics.
+fn plane_pieces(o: V, m: V, quads: &[QuadAt], out: &mut Pieces) -> Result<(), TransFail> {
+    // Closed forms first: a cylinder whose axis is parallel to the plane
+    // gives lines, then a sphere gives a circle.
+    let rank = |q: &QuadAt| match q.q {
+        Quad::Cylinder { d, .. } if d.dot(&m).abs() < ANGULAR_EPS => 0,
+        Quad::Sphere { .. } => 1,
+        Quad::Cylinder { .. } => 2,
+    };
+    let mut sorted: ArrayVec<QuadAt, 16> = ArrayVec::new();
+    let quads = if quads.len() > 1 {
+        sorted.extend(quads.iter().copied());
+        sorted.sort_by_key(rank);
+        &sorted[..]
+    } else {
+        quads
+    };
+    let (e1, e2) = plane_basis(&Unit::new_unchecked(m));
+    let Some((first, rest)) = quads.split_first() else {
+        return push(out, Piece::Plane { o, e1, e2 });
+    };
+    match first.q {
+        Quad::Sphere { c, r } => {
+            // plane ∩ sphere: a circle (or a touching point).
+            let h = (c - o).dot(&m);
+            let rho2 = r * r - h * h;
+            let centre = c - m * h;
+            if rho2 < -2.0 * r * CONSISTENCY_EPS {
+                return Err(TransFail::Empty);
+            }
+            if rho2 <= 2.0 * r * LINEAR_EPS {
+                return push(out, Piece::Point(check_point(centre, rest)?));
+            }
+            let circle = Piece::Circle {
+                c: centre,
+                r: rho2.sqrt(),
+                e1,
+                e2,
+            };
+            curve_pieces(circle, rest, out)
+        }
+        Quad::Cylinder { a, d, r } if d.dot(&m).abs() < ANGULAR_EPS => {
+            plane_parallel_cylinder(o, m, (a, d, r), rest, out)
+        }
+        Quad::Cylinder { a, d, r } => {
+            // plane ∩ oblique cylinder: an ellipse centred where the axis
+            // meets the plane.
+            let dm = d.dot(&m);
+            let s = (o - a).dot(&m) / dm;
+            let centre = a + d * s;
+            let minor = unit(m.cross(&d));
+            let major = unit(m.cross(&minor));
+            let ellipse = Piece::Ellipse {
+                c: centre,
+                a: r / dm.abs(),
+                b: r,
+                e1: major,
+                e2: minor,
+            };
+            curve_pieces(ellipse, rest, out)
+        }
+    }
+}
+
+/// The plane through `o` (unit normal `m`) and a cylinder `(a, d, r)` whose
+/// axis is parallel to it: 0, 1 or 2 lines, then intersected with `rest`.
+fn plane_parallel_cylinder(
+    o: V,
+    m: V,
+    (a, d, r): (V, V, f64),
+    rest: &[QuadAt],
+    out: &mut Pieces,
+) -> Result<(), TransFail> {
+    let start = out.len();
+    let h = (a - o).dot(&m);
+    let w2 = r * r - h * h;
+    if w2 < -2.0 * r * CONSISTENCY_EPS {
+        return Err(TransFail::Empty);
+    }
+    let base = a - m * h;
+    let side = unit(m.cross(&d));
+    let w = w2.max(0.0).sqrt();
+    let offs: &[f64] = if w <= LINEAR_EPS {
+        &[0.0]
+    } else {
+        &[-1.0, 1.0]
+    };
+    let mut last_err = TransFail::Empty;
+    for s in offs {
+        if let Err(e) = line_pieces(base + side * (w * s), d, rest, out) {
+            last_err = e;
+        }
+    }
+    if out.len() == start {
+        Err(last_err)
+    } else {
+        Ok(())
+    }
+}

@@ -1,0 +1,250 @@
+//! Translational synthesis: for one fixed rotation, the loci of the
+//! translation `t` (planes, lines, points, spheres, cylinders) are
+//! intersected ([`intersect_into`], in `intersect.rs`) into *pieces*: the
+//! connected components of the allowed translations, each a [`Piece`] with
+//! its own parameters. No heap allocation: everything lives in fixed-size
+//! arrays (see [`crate::tol::MAX_BRANCH_TRANSLATIONAL`]).
+
+mod intersect;
+
+pub use intersect::{excess_residuals, intersect_into};
+
+use arrayvec::ArrayVec;
+use nalgebra::Vector3;
+
+use crate::fundamental::LocusKind;
+use crate::tol::{LINEAR_EPS, UNDERFLOW_GUARD};
+
+type V = Vector3<f64>;
+
+/// The set of translations allowed for one rotation: one connected piece.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Piece {
+    /// Any translation (3 DOF): parameters x, y, z (metres).
+    Free,
+    /// `o + u e1 + v e2` (2 DOF).
+    Plane {
+        /// Origin.
+        o: V,
+        /// In-plane unit vectors.
+        e1: V,
+        /// Second in-plane unit vector.
+        e2: V,
+    },
+    /// `o + s d` (1 DOF).
+    Line {
+        /// Origin.
+        o: V,
+        /// Unit direction.
+        d: V,
+    },
+    /// A single translation.
+    Point(V),
+    /// `|t − c| = r` (2 DOF): polar angle θ from world z, azimuth φ.
+    Sphere {
+        /// Centre.
+        c: V,
+        /// Radius.
+        r: f64,
+    },
+    /// `a + s d + r (cos φ e1 + sin φ e2)` (2 DOF).
+    Cylinder {
+        /// Axis point.
+        a: V,
+        /// Axis direction.
+        d: V,
+        /// Radius.
+        r: f64,
+        /// Radial unit vectors.
+        e1: V,
+        /// Second radial unit vector.
+        e2: V,
+    },
+    /// `c + r (cos φ e1 + sin φ e2)` (1 DOF).
+    Circle {
+        /// Centre.
+        c: V,
+        /// Radius.
+        r: f64,
+        /// In-plane unit vectors.
+        e1: V,
+        /// Second in-plane unit vector.
+        e2: V,
+    },
+    /// `c + a cos φ e1 + b sin φ e2` (1 DOF).
+    Ellipse {
+        /// Centre.
+        c: V,
+        /// Semi-axis along `e1`.
+        a: f64,
+        /// Semi-axis along `e2`.
+        b: f64,
+        /// Major-axis unit vector.
+        e1: V,
+        /// Minor-axis unit vector.
+        e2: V,
+    },
+}
+
+/// Newton iterations projecting onto an ellipse (started from the scaled
+/// polar angle, it converges in a handful; 30 is a bound, not a budget).
+const ELLIPSE_NEWTON_ITERATIONS: usize = 30;
+/// Largest Newton step on the ellipse angle (radians): keeps the iteration
+/// on the branch of the nearest point where the curvature flips the sign
+/// of the second derivative.
+const ELLIPSE_MAX_STEP: f64 = 0.5;
+/// Newton on the ellipse angle stops below this step (radians): a few ulps
+/// of π.
+const ELLIPSE_STEP_DONE: f64 = 1e-15;
+
+/// Why the intersection has no piece.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TransFail {
+    /// Empty for this rotation (an inequality failed: a sphere misses a
+    /// plane, …); other rotations of a family may work.
+    Empty,
+    /// More equations than unknowns and they disagree by `residual`: a
+    /// condition on the rotation. `which` is the index of the offending
+    /// locus.
+    Inconsistent {
+        /// Signed residual (metres).
+        residual: f64,
+        /// Index of the locus.
+        which: usize,
+    },
+    /// The intersection has no closed form here (for example two cylinders
+    /// with skew axes): reported, never guessed.
+    Unsupported {
+        /// Index of the locus.
+        which: usize,
+    },
+    /// More translational constraints than the fixed-size storage holds.
+    TooMany,
+}
+
+/// Pieces of an intersection (discrete components: two points, two lines…).
+pub type Pieces = ArrayVec<Piece, 8>;
+
+impl Piece {
+    /// Degrees of freedom.
+    pub fn dof(&self) -> usize {
+        self.kind().dof()
+    }
+
+    /// Its kind.
+    pub fn kind(&self) -> LocusKind {
+        match self {
+            Piece::Free => LocusKind::Free,
+            Piece::Plane { .. } => LocusKind::Plane,
+            Piece::Line { .. } => LocusKind::Line,
+            Piece::Point(_) => LocusKind::Point,
+            Piece::Sphere { .. } => LocusKind::Sphere,
+            Piece::Cylinder { .. } => LocusKind::Cylinder,
+            Piece::Circle { .. } => LocusKind::Circle,
+            Piece::Ellipse { .. } => LocusKind::Ellipse,
+        }
+    }
+
+    /// The translation for parameters `p` (first `dof()` entries).
+    pub fn at(&self, p: &[f64]) -> V {
+        match *self {
+            Piece::Free => V::new(p[0], p[1], p[2]),
+            Piece::Plane { o, e1, e2 } => o + e1 * p[0] + e2 * p[1],
+            Piece::Line { o, d } => o + d * p[0],
+            Piece::Point(t) => t,
+            Piece::Sphere { c, r } => {
+                let (st, ct) = p[0].sin_cos();
+                let (sf, cf) = p[1].sin_cos();
+                c + V::new(st * cf, st * sf, ct) * r
+            }
+            Piece::Cylinder { a, d, r, e1, e2 } => {
+                a + d * p[0] + (e1 * p[1].cos() + e2 * p[1].sin()) * r
+            }
+            Piece::Circle { c, r, e1, e2 } => c + (e1 * p[0].cos() + e2 * p[0].sin()) * r,
+            Piece::Ellipse { c, a, b, e1, e2 } => c + e1 * (a * p[0].cos()) + e2 * (b * p[0].sin()),
+        }
+    }
+
+    /// The nearest translation of the piece to `t`, with its parameters.
+    pub fn project(&self, t: &V) -> (ArrayVec<f64, 3>, V) {
+        let mut p = ArrayVec::new();
+        match *self {
+            Piece::Free => p.extend([t.x, t.y, t.z]),
+            Piece::Plane { o, e1, e2 } => p.extend([(t - o).dot(&e1), (t - o).dot(&e2)]),
+            Piece::Line { o, d } => p.push((t - o).dot(&d)),
+            Piece::Point(_) => {}
+            Piece::Sphere { c, .. } => {
+                let w = t - c;
+                let w = if w.norm() < LINEAR_EPS {
+                    V::z()
+                } else {
+                    w.normalize()
+                };
+                p.extend([w.z.clamp(-1.0, 1.0).acos(), w.y.atan2(w.x)]);
+            }
+            Piece::Cylinder { a, d, e1, e2, .. } => {
+                let w = t - a;
+                let s = w.dot(&d);
+                let rad = w - d * s;
+                p.extend([s, rad.dot(&e2).atan2(rad.dot(&e1))]);
+            }
+            Piece::Circle { c, e1, e2, .. } => {
+                let w = t - c;
+                p.push(w.dot(&e2).atan2(w.dot(&e1)));
+            }
+            Piece::Ellipse { c, a, b, e1, e2 } => {
+                let w = t - c;
+                let (x, y) = (w.dot(&e1), w.dot(&e2));
+                let mut phi = (y / b).atan2(x / a);
+                // Newton on d/dφ |e(φ) − w|² = 0.
+                for _ in 0..ELLIPSE_NEWTON_ITERATIONS {
+                    let (s, co) = phi.sin_cos();
+                    let g = (a * co - x) * (-a * s) + (b * s - y) * (b * co);
+                    let h = a * a * s * s - (a * co - x) * a * co + b * b * co * co
+                        - (b * s - y) * b * s;
+                    if h.abs() < UNDERFLOW_GUARD {
+                        break;
+                    }
+                    let step = g / h;
+                    phi -= step.clamp(-ELLIPSE_MAX_STEP, ELLIPSE_MAX_STEP);
+                    if step.abs() < ELLIPSE_STEP_DONE {
+                        break;
+                    }
+                }
+                p.push(phi);
+            }
+        }
+        let at = self.at(&p);
+        (p, at)
+    }
+
+    /// A short description with the locus parameters (world frame, metres).
+    pub fn describe(&self) -> String {
+        let v = |x: &V| format!("[{:.6}, {:.6}, {:.6}]", x.x, x.y, x.z);
+        match self {
+            Piece::Free => "free translation (3 DOF)".into(),
+            Piece::Plane { o, e1, e2 } => {
+                format!("plane through {} with normal {}", v(o), v(&e1.cross(e2)))
+            }
+            Piece::Line { o, d } => format!("line through {} along {}", v(o), v(d)),
+            Piece::Point(t) => format!("point {}", v(t)),
+            Piece::Sphere { c, r } => format!("sphere centre {} radius {r:.6}", v(c)),
+            Piece::Cylinder { a, d, r, .. } => format!(
+                "cylinder axis through {} along {} radius {r:.6}",
+                v(a),
+                v(d)
+            ),
+            Piece::Circle { c, r, e1, e2 } => format!(
+                "circle centre {} normal {} radius {r:.6}",
+                v(c),
+                v(&e1.cross(e2))
+            ),
+            Piece::Ellipse { c, a, b, e1, e2 } => format!(
+                "ellipse centre {} semi-axes {a:.6} along {} and {b:.6} along {}",
+                v(c),
+                v(e1),
+                v(e2)
+            ),
+        }
+    }
+}
