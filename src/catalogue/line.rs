@@ -5,8 +5,8 @@ use nalgebra::Point3;
 use std::f64::consts::FRAC_PI_2;
 
 use super::{
-    angle_residual, parallel_alternatives, parallel_residual, product, r_alts, side_residual,
-    sides, t_alts, Alternatives, Constraint, Relation, Sense,
+    angle_residual, parallel_alternatives, parallel_residual, r_alts, side_residual, sides, t_alts,
+    with_rotations, Alternatives, Constraint, Relation, Sense,
 };
 use crate::fundamental::{Rotational, Translational};
 use crate::geometry::{Element, Line, Plane};
@@ -38,7 +38,7 @@ pub fn line_line_distance(lm: &Line, lf: &Line, d: f64, sense: Sense) -> Alterna
         lf: *lf,
         r: d,
     }]);
-    product(t, r_alts(parallel_alternatives(lm.dir, lf.dir, sense)))
+    with_rotations(t, r_alts(parallel_alternatives(lm.dir, lf.dir, sense)))
 }
 
 /// Line–line parallel: `a(dLm, ±dLf, 0)`.
@@ -58,7 +58,7 @@ pub fn line_line_angle(lm: &Line, lf: &Line, alpha: f64) -> Alternatives {
 
 /// Line in plane: `d(Pm, Πf, 0)` with `Pm ∈ Lm`, and `a(dLm, nΠf, π/2)`.
 pub fn line_plane_coincident(lm: &Line, pf: &Plane) -> Alternatives {
-    product(
+    with_rotations(
         t_alts([Translational::PointPlane {
             pm: lm.point,
             pf: *pf,
@@ -70,7 +70,7 @@ pub fn line_plane_coincident(lm: &Line, pf: &Plane) -> Alternatives {
 /// Line–plane distance `d` (parallel at distance `d`): the line's point on
 /// the plane offset by `±d`, and `a(dLm, nΠf, π/2)`.
 pub fn line_plane_distance(lm: &Line, pf: &Plane, c: &Constraint) -> Alternatives {
-    product(
+    with_rotations(
         t_alts(
             sides(c.side, c.value)
                 .into_iter()

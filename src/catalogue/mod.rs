@@ -11,6 +11,8 @@
 //! | plane ([`plane`]) | coincident, distance | coincident, distance, ∥, ⊥, ∡ | coincident, distance, ∥, ⊥, ∡ |
 //!
 //! Functions are named `mobile_fixed_relation`, e.g. [`line::line_plane_angle`].
+//! Which relations apply to which pair, and which choices they leave open,
+//! is the one table [`TABLE`].
 //!
 //! Conventions:
 //! - *Angle* is the angle in [0, π] between the elements' characteristic
@@ -199,17 +201,12 @@ pub struct Alternatives {
 }
 
 impl Alternatives {
-    /// Number of alternatives.
-    pub fn len(&self) -> usize {
+    /// Number of alternatives (at least one).
+    pub fn count(&self) -> usize {
         self.trans.len().max(1) * self.rot.len().max(1)
     }
 
-    /// Never empty: a constraint has at least one alternative.
-    pub fn is_empty(&self) -> bool {
-        false
-    }
-
-    /// Alternative `k` (`k < len()`): its translational and rotational
+    /// Alternative `k` (`k < count()`): its translational and rotational
     /// fundamental constraints.
     pub fn get(&self, k: usize) -> (Option<Translational>, Option<Rotational>) {
         let nr = self.rot.len().max(1);
@@ -238,33 +235,112 @@ pub(crate) fn r_alts(rs: impl IntoIterator<Item = Rotational>) -> Alternatives {
     }
 }
 
+/// One of the thirty input constraints: a relation between a mobile and a
+/// fixed element kind, and which open choices it has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Row {
+    /// The relation.
+    pub relation: Relation,
+    /// Mobile element kind.
+    pub mobile: ElementKind,
+    /// Fixed element kind.
+    pub fixed: ElementKind,
+    /// Whether the relation leaves the [`Sense`] open (it may be pinned).
+    pub sense: bool,
+    /// Whether it is a distance to a plane with a [`Side`] (it may be
+    /// pinned).
+    pub side: bool,
+}
+
+const fn row(
+    relation: Relation,
+    mobile: ElementKind,
+    fixed: ElementKind,
+    sense: bool,
+    side: bool,
+) -> Row {
+    Row {
+        relation,
+        mobile,
+        fixed,
+        sense,
+        side,
+    }
+}
+
+/// The thirty input constraints (DESIGN.md 3.2), one row each. Everything
+/// the catalogue knows about applicability comes from here: a relation not
+/// listed for a pair of kinds is rejected.
+pub const TABLE: [Row; 30] = {
+    use ElementKind::{Line as L, Plane as Pl, Point as P};
+    use Relation::*;
+    const NO: bool = false;
+    const YES: bool = true;
+    [
+        // mobile point (6)
+        row(Coincident, P, P, NO, NO),
+        row(Distance, P, P, NO, NO),
+        row(Coincident, P, L, NO, NO),
+        row(Distance, P, L, NO, NO),
+        row(Coincident, P, Pl, NO, NO),
+        row(Distance, P, Pl, NO, YES),
+        // mobile line (12)
+        row(Coincident, L, P, NO, NO),
+        row(Distance, L, P, NO, NO),
+        row(Coincident, L, L, YES, NO),
+        row(Distance, L, L, YES, NO),
+        row(Parallel, L, L, YES, NO),
+        row(Perpendicular, L, L, NO, NO),
+        row(Angle, L, L, NO, NO),
+        row(Coincident, L, Pl, NO, NO),
+        row(Distance, L, Pl, NO, YES),
+        row(Parallel, L, Pl, NO, NO),
+        row(Perpendicular, L, Pl, YES, NO),
+        row(Angle, L, Pl, NO, NO),
+        // mobile plane (12)
+        row(Coincident, Pl, P, NO, NO),
+        row(Distance, Pl, P, NO, YES),
+        row(Coincident, Pl, L, NO, NO),
+        row(Distance, Pl, L, NO, YES),
+        row(Parallel, Pl, L, NO, NO),
+        row(Perpendicular, Pl, L, YES, NO),
+        row(Angle, Pl, L, NO, NO),
+        row(Coincident, Pl, Pl, YES, NO),
+        row(Distance, Pl, Pl, YES, YES),
+        row(Parallel, Pl, Pl, YES, NO),
+        row(Perpendicular, Pl, Pl, NO, NO),
+        row(Angle, Pl, Pl, NO, NO),
+    ]
+};
+
+/// Relations, in wire-code order (`Constraint.msg`).
+const RELATIONS: usize = 5;
+/// Element kinds, in wire-code order (`Element.msg`).
+const KINDS: usize = 3;
+
+/// [`TABLE`] indexed by mobile kind, fixed kind and relation (built at
+/// compile time; `u8::MAX` marks a pair the catalogue does not have).
+const LOOKUP: [[[u8; RELATIONS]; KINDS]; KINDS] = {
+    let mut t = [[[u8::MAX; RELATIONS]; KINDS]; KINDS];
+    let mut i = 0;
+    while i < TABLE.len() {
+        let r = &TABLE[i];
+        t[r.mobile as usize][r.fixed as usize][r.relation as usize] = i as u8;
+        i += 1;
+    }
+    t
+};
+
+/// The catalogue's row for `relation` between these element kinds, if it is
+/// one of the thirty.
+pub fn lookup(relation: Relation, mobile: ElementKind, fixed: ElementKind) -> Option<&'static Row> {
+    let i = LOOKUP[mobile as usize][fixed as usize][relation as usize];
+    TABLE.get(i as usize)
+}
+
 /// Whether `relation` between these element kinds is one of the thirty.
 pub fn is_supported(relation: Relation, mobile: ElementKind, fixed: ElementKind) -> bool {
-    use ElementKind::*;
-    use Relation::*;
-    match (mobile, fixed) {
-        (Point, _) | (_, Point) => matches!(relation, Coincident | Distance),
-        _ => true,
-    }
-}
-
-fn uses_sense(relation: Relation, mobile: ElementKind, fixed: ElementKind) -> bool {
-    use ElementKind::*;
-    use Relation::*;
-    match (mobile, fixed) {
-        (Line, Line) | (Plane, Plane) => matches!(relation, Coincident | Distance | Parallel),
-        (Line, Plane) | (Plane, Line) => relation == Perpendicular,
-        _ => false,
-    }
-}
-
-fn uses_side(relation: Relation, mobile: ElementKind, fixed: ElementKind) -> bool {
-    use ElementKind::*;
-    relation == Relation::Distance
-        && matches!(
-            (mobile, fixed),
-            (Point, Plane) | (Line, Plane) | (Plane, Plane) | (Plane, Point) | (Plane, Line)
-        )
+    lookup(relation, mobile, fixed).is_some()
 }
 
 /// Checks `c` (the constraint at `index`) against its elements.
@@ -275,14 +351,14 @@ pub fn validate(
     fixed: &Element,
 ) -> Result<(), ConstraintError> {
     let (mk, fk) = (mobile.kind(), fixed.kind());
-    if !is_supported(c.relation, mk, fk) {
+    let Some(row) = lookup(c.relation, mk, fk) else {
         return Err(ConstraintError::Unsupported {
             index,
             relation: c.relation,
             mobile: mk,
             fixed: fk,
         });
-    }
+    };
     let bad = |range| ConstraintError::BadValue {
         index,
         relation: c.relation,
@@ -307,10 +383,10 @@ pub fn validate(
         mobile: mk,
         fixed: fk,
     };
-    if c.sense != Sense::Either && !uses_sense(c.relation, mk, fk) {
+    if c.sense != Sense::Either && !row.sense {
         return Err(not_applicable("sense"));
     }
-    if c.side != Side::Either && !uses_side(c.relation, mk, fk) {
+    if c.side != Side::Either && !row.side {
         return Err(not_applicable("side"));
     }
     Ok(())
@@ -419,9 +495,35 @@ pub(crate) fn angle_residual(a: &Vector3<f64>, b: &Vector3<f64>, alpha: f64) -> 
 
 /// Every translational choice of `t` with every rotational choice of `r`.
 #[inline]
-pub(crate) fn product(t: Alternatives, r: Alternatives) -> Alternatives {
+pub(crate) fn with_rotations(t: Alternatives, r: Alternatives) -> Alternatives {
     Alternatives {
         trans: t.trans,
         rot: r.rot,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_table_has_thirty_distinct_rows_and_the_lookup_finds_each() {
+        for (i, r) in TABLE.iter().enumerate() {
+            assert_eq!(lookup(r.relation, r.mobile, r.fixed), Some(r));
+            assert!(TABLE[..i]
+                .iter()
+                .all(|o| (o.relation, o.mobile, o.fixed) != (r.relation, r.mobile, r.fixed)));
+        }
+    }
+
+    #[test]
+    fn points_take_only_coincidence_and_distance() {
+        use ElementKind::*;
+        for (m, f) in [(Point, Line), (Line, Point), (Point, Plane), (Plane, Point)] {
+            assert!(is_supported(Relation::Distance, m, f));
+            assert!(!is_supported(Relation::Parallel, m, f));
+            assert!(!is_supported(Relation::Angle, m, f));
+        }
+        assert!(is_supported(Relation::Angle, Line, Plane));
     }
 }

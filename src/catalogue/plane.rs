@@ -5,8 +5,8 @@ use nalgebra::Point3;
 use std::f64::consts::FRAC_PI_2;
 
 use super::{
-    angle_residual, parallel_alternatives, parallel_residual, product, r_alts, side_residual,
-    sides, t_alts, Alternatives, Constraint, Relation, Sense, Side,
+    angle_residual, parallel_alternatives, parallel_residual, r_alts, side_residual, sides, t_alts,
+    with_rotations, Alternatives, Constraint, Relation, Sense, Side,
 };
 use crate::fundamental::{Rotational, Translational};
 use crate::geometry::{Element, Line, Plane};
@@ -38,7 +38,7 @@ pub fn plane_line_coincident(pm: &Plane, lf: &Line) -> Alternatives {
 /// Plane–line distance `d` (parallel at distance `d`).
 pub fn plane_line_distance(pm: &Plane, lf: &Line, d: f64, side: Side) -> Alternatives {
     let t = plane_point_distance(pm, &lf.point, d, side);
-    product(t, r_alts([Rotational::new(pm.normal, lf.dir, FRAC_PI_2)]))
+    with_rotations(t, r_alts([Rotational::new(pm.normal, lf.dir, FRAC_PI_2)]))
 }
 
 /// Plane parallel to line: `a(nΠm, dLf, π/2)`.
@@ -79,7 +79,7 @@ pub fn plane_plane_distance(
                 pf: pf.offset(off),
             }),
     );
-    product(
+    with_rotations(
         t,
         r_alts(parallel_alternatives(pm.normal, pf.normal, sense)),
     )

@@ -30,14 +30,14 @@ impl Decomposition {
             .map(|c| catalogue::decompose(c, &problem.mobile[c.mobile], &problem.fixed[c.fixed]))
             .collect();
         let count = alts.iter().try_fold(1usize, |acc, a| {
-            acc.checked_mul(a.len()).filter(|&n| n <= MAX_BRANCHES)
+            acc.checked_mul(a.count()).filter(|&n| n <= MAX_BRANCHES)
         });
         match count {
             Some(count) => Ok(Decomposition { alts, count }),
             None => Err(SolveError::TooManyBranches {
                 count: alts
                     .iter()
-                    .map(|a| a.len())
+                    .map(|a| a.count())
                     .fold(1usize, |a, b| a.saturating_mul(b)),
                 limit: MAX_BRANCHES,
             }),
@@ -56,8 +56,8 @@ impl Decomposition {
         b.clear();
         let mut rest = k;
         for (i, a) in self.alts.iter().enumerate() {
-            let (t, r) = a.get(rest % a.len());
-            rest /= a.len();
+            let (t, r) = a.get(rest % a.count());
+            rest /= a.count();
             let src = Sources::one(i);
             if let Some(c) = t {
                 b.trans.push(Tagged { c, src });

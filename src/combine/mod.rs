@@ -1,0 +1,211 @@
+//! Constraint combination (paper §2.2): pairwise rewriting rules on the
+//! fundamental constraints of one branch.
+//!
+//! Translational pairs are tested first, to make implicit rotational
+//! constraints explicit; then rotational pairs. Each rule yields one of: no
+//! change, a redundancy (one constraint removed), an incompatibility (the
+//! branch dies, naming the input constraints involved), a substitution by
+//! more specific constraints (which go through combination again), or
+//! several alternatives (the branch splits).
+//!
+//! The rules themselves, and their precedence, are in `rules.rs`; the
+//! paper's worked cases are the tests in `tests.rs`.
+//!
+//! Every substitution removes at least one translational constraint, so the
+//! translational round terminates; it is also bounded by
+//! [`MAX_COMBINATION_ROUNDS`].
+
+mod rules;
+
+use smallvec::SmallVec;
+use std::f64::consts::PI;
+
+use crate::fundamental::{Rotational, Sources, Tagged, Translational};
+use crate::tol::ANGULAR_EPS;
+use rules::{parallel, rule, Addition, Rule};
+
+/// Upper bound on rewriting steps in one branch (a safety net: every step
+/// removes a translational constraint, so a branch with n of them needs at
+/// most n steps).
+pub const MAX_COMBINATION_ROUNDS: usize = 10_000;
+
+/// How a solution was found: the rewriting rules applied in its branch
+/// (their names) and the stage notes, for the report.
+pub type Notes = SmallVec<[&'static str; 4]>;
+
+/// The fundamental constraints of one branch (stored inline while small:
+/// a branch is built and rewritten without heap allocation).
+#[derive(Debug, Clone, Default)]
+pub struct Branch {
+    /// Translational constraints.
+    pub trans: SmallVec<[Tagged<Translational>; 4]>,
+    /// Rotational constraints.
+    pub rot: SmallVec<[Tagged<Rotational>; 4]>,
+    /// Input constraints found redundant (removed) in this branch.
+    pub redundant: SmallVec<[usize; 4]>,
+    /// How the rewriting went, for the report.
+    pub log: Notes,
+}
+
+impl Branch {
+    /// Empties the branch, keeping its storage.
+    pub fn clear(&mut self) {
+        self.trans.clear();
+        self.rot.clear();
+        self.redundant.clear();
+        self.log.clear();
+    }
+}
+
+/// What combination concluded about a branch it rewrote in place.
+#[derive(Debug, Clone)]
+pub enum Outcome {
+    /// The branch survived, reduced.
+    Alive,
+    /// The rewriting did not finish within [`MAX_COMBINATION_ROUNDS`].
+    Undecided {
+        /// Input constraints of the branch.
+        constraints: Sources,
+    },
+    /// The branch has no solution.
+    Incompatible {
+        /// Input constraints in conflict.
+        conflict: Sources,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// Combines the translational constraints of `b` in place (and then checks
+/// rotational pairs). A substitution with several alternatives continues
+/// with the first in `b` and pushes a copy for each other onto `split`,
+/// for the caller to combine in turn.
+pub fn combine_in_place(b: &mut Branch, split: &mut Vec<Branch>) -> Outcome {
+    let mut steps = 0usize;
+    loop {
+        steps += 1;
+        if steps > MAX_COMBINATION_ROUNDS {
+            return Outcome::Undecided {
+                constraints: all_sources(b),
+            };
+        }
+        let mut applied = false;
+        'pairs: for i in 0..b.trans.len() {
+            for j in i + 1..b.trans.len() {
+                let r = rule(&b.trans[i].c, &b.trans[j].c);
+                let src = b.trans[i].src.union(&b.trans[j].src);
+                match r {
+                    Rule::None => continue,
+                    Rule::Redundant(k, why) => {
+                        let idx = if k == 0 { i } else { j };
+                        let removed = b.trans.remove(idx);
+                        b.redundant.extend(removed.src.iter());
+                        b.log.push(why);
+                    }
+                    Rule::Incompatible(reason) => {
+                        return Outcome::Incompatible {
+                            conflict: src,
+                            reason,
+                        };
+                    }
+                    Rule::Substitute { remove, alts, why } => {
+                        if remove[1] {
+                            b.trans.remove(j);
+                        }
+                        if remove[0] {
+                            b.trans.remove(i);
+                        }
+                        b.log.push(why);
+                        // The first alternative continues in `b`; the others
+                        // are copies of it before the addition.
+                        for add in alts.iter().skip(1) {
+                            let mut nb = b.clone();
+                            push_addition(&mut nb, add, &src);
+                            split.push(nb);
+                        }
+                        if let Some(add) = alts.first() {
+                            push_addition(b, add, &src);
+                        }
+                    }
+                }
+                applied = true;
+                break 'pairs;
+            }
+        }
+        if !applied {
+            break;
+        }
+    }
+    match combine_rotational(b) {
+        Ok(()) => Outcome::Alive,
+        Err((conflict, reason)) => Outcome::Incompatible { conflict, reason },
+    }
+}
+
+/// Combines `start` in place, then every branch split off from it, and
+/// hands each to `conclude` with what combination concluded about it.
+pub fn combine(
+    start: &mut Branch,
+    split: &mut Vec<Branch>,
+    mut conclude: impl FnMut(Outcome, &Branch),
+) {
+    let outcome = combine_in_place(start, split);
+    conclude(outcome, start);
+    while let Some(mut b) = split.pop() {
+        let outcome = combine_in_place(&mut b, split);
+        conclude(outcome, &b);
+    }
+}
+
+fn push_addition(b: &mut Branch, add: &Addition, src: &Sources) {
+    match *add {
+        Addition::Trans(c) => b.trans.push(Tagged { c, src: *src }),
+        Addition::Rot(c) => b.rot.push(Tagged { c, src: *src }),
+    }
+}
+
+fn all_sources(b: &Branch) -> Sources {
+    let mut s = Sources::default();
+    for t in &b.trans {
+        s = s.union(&t.src);
+    }
+    for r in &b.rot {
+        s = s.union(&r.src);
+    }
+    s
+}
+
+/// Rotational pairs on the same (or opposite) pair of vectors: equal angles
+/// are redundant, different ones incompatible.
+fn combine_rotational(b: &mut Branch) -> Result<(), (Sources, String)> {
+    let mut i = 0;
+    while i < b.rot.len() {
+        let mut j = i + 1;
+        while j < b.rot.len() {
+            let (x, y) = (b.rot[i].c, b.rot[j].c);
+            let same_pair = parallel(&x.um, &y.um) && parallel(&x.uf, &y.uf);
+            if same_pair {
+                // y's angle expressed on x's vectors.
+                let flips = (x.um.dot(&y.um) < 0.0) != (x.uf.dot(&y.uf) < 0.0);
+                let ay = if flips { PI - y.alpha } else { y.alpha };
+                if (ay - x.alpha).abs() < ANGULAR_EPS {
+                    let r = b.rot.remove(j);
+                    b.redundant.extend(r.src.iter());
+                    b.log
+                        .push("redundant: the same angle between the same vectors");
+                    continue;
+                }
+                return Err((
+                    b.rot[i].src.union(&b.rot[j].src),
+                    "two different angles between the same pair of vectors".into(),
+                ));
+            }
+            j += 1;
+        }
+        i += 1;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,562 @@
+//! The pairwise rewriting rules on translational constraints (paper §2.2),
+//! each a function named after its geometric case.
+//!
+//! [`rule`] tries them in a fixed precedence, each in both orders:
+//! 1. two constraints on the *same mobile point* ([`same_point_rule`]):
+//!    a pinned point against anything on it, one point on two planes, on a
+//!    line and a plane, on two lines;
+//! 2. a *pinned* mobile point against a constraint on another mobile element
+//!    ([`pinned_rule`]): the other becomes a constraint on the rotated vector
+//!    between them;
+//! 3. constraints on *different* elements ([`pair_rule`]): the paper's two
+//!    points on parallel planes, its dual, two points on one line, …
+//!
+//! A rule returns no change, a redundancy, an incompatibility, or a
+//! substitution. Every substitution removes a translational constraint (the
+//! termination argument of [`super::combine_in_place`]).
+
+use arrayvec::ArrayVec;
+use nalgebra::{Point3, Unit, Vector3};
+use std::f64::consts::{FRAC_PI_2, PI};
+
+use crate::fundamental::{Rotational, Translational};
+use crate::geometry::{Dir, Line, Plane};
+use crate::tol::{ANGULAR_EPS, LINEAR_EPS};
+
+/// The outcome of one pairwise rule.
+#[allow(clippy::large_enum_variant)] // returned by value, without allocation, on the hot path
+pub(super) enum Rule {
+    /// Nothing to rewrite.
+    None,
+    /// Drop the constraint at this position (0: first, 1: second).
+    Redundant(usize, &'static str),
+    /// No solution.
+    Incompatible(String),
+    /// Replace both (or one) by new constraints; each alternative is a
+    /// branch.
+    Substitute {
+        /// Which of the pair to remove (true = remove).
+        remove: [bool; 2],
+        /// Alternatives: translational and rotational additions.
+        alts: Additions,
+        /// The rule's name.
+        why: &'static str,
+    },
+}
+
+/// One alternative of a substitution: every rule adds one translational or
+/// one rotational constraint.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Addition {
+    Trans(Translational),
+    Rot(Rotational),
+}
+
+/// The alternatives of a substitution (at most two: a sense or an angle
+/// and its supplement).
+type Additions = ArrayVec<Addition, 2>;
+
+/// Up to two rotational constraints.
+type Rots = ArrayVec<Rotational, 2>;
+
+/// Both constraints of the pair replaced by one translational constraint.
+fn replace_both(t: Translational, why: &'static str) -> Rule {
+    Rule::Substitute {
+        remove: [true, true],
+        alts: Additions::from_iter([Addition::Trans(t)]),
+        why,
+    }
+}
+
+/// The second constraint of the pair replaced by rotational alternatives.
+fn implied(rots: impl IntoIterator<Item = Rotational>, why: &'static str) -> Rule {
+    Rule::Substitute {
+        remove: [false, true],
+        alts: rots.into_iter().map(Addition::Rot).collect(),
+        why,
+    }
+}
+
+fn same_point(a: &Point3<f64>, b: &Point3<f64>) -> bool {
+    (a - b).norm() < LINEAR_EPS
+}
+
+pub(super) fn parallel(a: &Vector3<f64>, b: &Vector3<f64>) -> bool {
+    a.cross(b).norm() < ANGULAR_EPS
+}
+
+fn dir(v: Vector3<f64>) -> Dir {
+    Unit::new_normalize(v)
+}
+
+/// `a(u, v, acos(c))` for a cosine that may fall slightly outside [−1, 1].
+fn angle_from_cos(u: Dir, v: Dir, c: f64) -> Option<Rotational> {
+    if c.abs() > 1.0 + ANGULAR_EPS {
+        None
+    } else {
+        Some(Rotational::new(u, v, c.clamp(-1.0, 1.0).acos()))
+    }
+}
+
+/// `a(u, v, θ)` where `sin θ = s` (θ and π − θ: two alternatives unless θ = π/2).
+fn angles_from_sin(u: Dir, v: Dir, s: f64) -> Option<Rots> {
+    if s > 1.0 + ANGULAR_EPS {
+        return None;
+    }
+    let th = s.clamp(0.0, 1.0).asin();
+    if (th - FRAC_PI_2).abs() < ANGULAR_EPS {
+        Some(Rots::from_iter([Rotational::new(u, v, FRAC_PI_2)]))
+    } else {
+        Some(Rots::from_iter([
+            Rotational::new(u, v, th),
+            Rotational::new(u, v, PI - th),
+        ]))
+    }
+}
+
+fn mobile_point(t: &Translational) -> Option<Point3<f64>> {
+    match t {
+        Translational::PointPoint { pm, .. }
+        | Translational::PointLine { pm, .. }
+        | Translational::PointPlane { pm, .. } => Some(*pm),
+        _ => None,
+    }
+}
+
+/// Residual of `t` when its mobile point `p` is pinned at world point `a`
+/// (only for constraints that have a mobile point).
+fn pinned_residual(t: &Translational, a: &Point3<f64>) -> f64 {
+    match t {
+        Translational::PointPoint { pf, r, .. } => ((a - pf).norm() - r).abs(),
+        Translational::PointLine { lf, r, .. } => (lf.distance_to(a) - r).abs(),
+        Translational::PointPlane { pf, .. } => pf.signed_distance(a).abs(),
+        _ => f64::INFINITY,
+    }
+}
+
+fn line_line_intersection(a: &Line, b: &Line) -> Option<Point3<f64>> {
+    let n = a.dir.cross(&b.dir);
+    let w = b.point - a.point;
+    if n.norm() < ANGULAR_EPS {
+        return None;
+    }
+    // Closest points; intersect when their distance is zero.
+    let s = w.cross(&b.dir).dot(&n) / n.norm_squared();
+    let u = w.cross(&a.dir).dot(&n) / n.norm_squared();
+    let pa = a.point + a.dir.into_inner() * s;
+    let pb = b.point + b.dir.into_inner() * u;
+    same_point(&pa, &pb).then_some(pa)
+}
+
+fn plane_plane_line(a: &Plane, b: &Plane) -> Option<Line> {
+    let d = a.normal.cross(&b.normal);
+    if d.norm() < ANGULAR_EPS {
+        return None;
+    }
+    let da = a.normal.dot(&a.point.coords);
+    let db = b.normal.dot(&b.point.coords);
+    // Point on both planes: solve in the span of the two normals.
+    let (n1, n2) = (a.normal.into_inner(), b.normal.into_inner());
+    let c = n1.dot(&n2);
+    let det = 1.0 - c * c;
+    let k1 = (da - db * c) / det;
+    let k2 = (db - da * c) / det;
+    Some(Line {
+        point: Point3::from(n1 * k1 + n2 * k2),
+        dir: dir(d),
+    })
+}
+
+fn line_plane_point(l: &Line, p: &Plane) -> Option<Point3<f64>> {
+    let dn = l.dir.dot(&p.normal);
+    if dn.abs() < ANGULAR_EPS {
+        return None;
+    }
+    let s = -p.signed_distance(&l.point) / dn;
+    Some(l.point + l.dir.into_inner() * s)
+}
+
+/// Rules for two constraints on the same mobile point.
+fn same_point_rule(a: &Translational, b: &Translational) -> Rule {
+    use Translational::*;
+    match (a, b) {
+        (PointPoint { pf, r, .. }, other) if *r < LINEAR_EPS => {
+            if pinned_residual(other, pf) < LINEAR_EPS {
+                Rule::Redundant(1, "mobile point pinned: the other constraint holds there")
+            } else {
+                Rule::Incompatible(
+                    "a mobile point is pinned where another constraint on it fails".into(),
+                )
+            }
+        }
+        (PointPlane { pm, pf: s }, PointPlane { pf: p, .. }) => match plane_plane_line(s, p) {
+            Some(l) => replace_both(
+                PointLine {
+                    pm: *pm,
+                    lf: l,
+                    r: 0.0,
+                },
+                "one point on two planes: on their line",
+            ),
+            None if s.signed_distance(&p.point).abs() < LINEAR_EPS => {
+                Rule::Redundant(1, "one point on the same plane twice")
+            }
+            None => Rule::Incompatible("one mobile point on two parallel planes".into()),
+        },
+        (PointLine { pm, lf, r }, PointPlane { pf, .. }) if *r < LINEAR_EPS => {
+            match line_plane_point(lf, pf) {
+                Some(x) => replace_both(
+                    PointPoint {
+                        pm: *pm,
+                        pf: x,
+                        r: 0.0,
+                    },
+                    "one point on a line and a plane: at their intersection",
+                ),
+                None if pf.signed_distance(&lf.point).abs() < LINEAR_EPS => {
+                    Rule::Redundant(1, "point on a line that lies in the plane")
+                }
+                None => Rule::Incompatible(
+                    "one mobile point on a line parallel to a plane it is not in".into(),
+                ),
+            }
+        }
+        (PointLine { pm, lf: l1, r: r1 }, PointLine { lf: l2, r: r2, .. })
+            if *r1 < LINEAR_EPS && *r2 < LINEAR_EPS =>
+        {
+            if parallel(&l1.dir, &l2.dir) {
+                if l1.distance_to(&l2.point) < LINEAR_EPS {
+                    Rule::Redundant(1, "one point on the same line twice")
+                } else {
+                    Rule::Incompatible("one mobile point on two parallel lines".into())
+                }
+            } else {
+                match line_line_intersection(l1, l2) {
+                    Some(x) => replace_both(
+                        PointPoint {
+                            pm: *pm,
+                            pf: x,
+                            r: 0.0,
+                        },
+                        "one point on two lines: at their intersection",
+                    ),
+                    None => Rule::Incompatible("one mobile point on two skew lines".into()),
+                }
+            }
+        }
+        _ => Rule::None,
+    }
+}
+
+/// Rules for a mobile point `p` pinned at a fixed point `a` against a
+/// constraint `b` on another mobile element: `b` becomes a constraint on
+/// the rotated vector from `p`.
+fn pinned_rule(p: &Point3<f64>, a: &Point3<f64>, b: &Translational) -> Rule {
+    use Translational::*;
+    let sub = |alts, why| implied(alts, why);
+    let incompatible = |why: &str| Rule::Incompatible(why.to_string());
+    match b {
+        PointPoint { pm: q, pf: bf, r } => pinned_and_point_distance(p, a, q, bf, *r),
+        PointPlane { pm: q, pf } => {
+            let v = q - p;
+            let h = -pf.signed_distance(a);
+            match angle_from_cos(dir(v), pf.normal, h / v.norm()) {
+                Some(rc) => sub(
+                    Rots::from_iter([rc]),
+                    "pinned point + point on plane: implicit angle",
+                ),
+                None => incompatible("pinned point too far from the plane"),
+            }
+        }
+        PointLine { pm: q, lf, r } if lf.distance_to(a) < LINEAR_EPS => {
+            let v = q - p;
+            match angles_from_sin(dir(v), lf.dir, r / v.norm()) {
+                Some(alts) => sub(alts, "pinned point on a line + point–line distance"),
+                None => incompatible("pinned point: distance to its line cannot be reached"),
+            }
+        }
+        LinePoint { lm, pf, r } if lm.distance_to(p) < LINEAR_EPS => {
+            let w = pf - a;
+            if w.norm() < LINEAR_EPS {
+                return if *r < LINEAR_EPS {
+                    Rule::Redundant(1, "line through the pinned point contains it")
+                } else {
+                    incompatible("line through the pinned point cannot keep a distance to it")
+                };
+            }
+            match angles_from_sin(lm.dir, dir(w), r / w.norm()) {
+                Some(alts) => sub(alts, "line through pinned point + line–point distance"),
+                None => incompatible("line through the pinned point cannot reach the distance"),
+            }
+        }
+        PlanePoint { pm, pf } => {
+            let w = pf - a;
+            let h = (pm.point - p).dot(&pm.normal);
+            if w.norm() < LINEAR_EPS {
+                return if h.abs() < LINEAR_EPS {
+                    Rule::Redundant(1, "mobile plane through the pinned point")
+                } else {
+                    incompatible("mobile plane misses the pinned point")
+                };
+            }
+            match angle_from_cos(pm.normal, dir(w), h / w.norm()) {
+                Some(rc) => sub(
+                    Rots::from_iter([rc]),
+                    "pinned point + plane through point: implicit angle",
+                ),
+                None => incompatible("mobile plane cannot reach the fixed point"),
+            }
+        }
+        _ => Rule::None,
+    }
+}
+
+/// A mobile point `p` pinned at `a`, another mobile point `q` at distance
+/// `r` from fixed point `bf`: the law of cosines fixes the angle between
+/// `pq` and `a bf` (two coincidences: the segments coincide).
+fn pinned_and_point_distance(
+    p: &Point3<f64>,
+    a: &Point3<f64>,
+    q: &Point3<f64>,
+    bf: &Point3<f64>,
+    r: f64,
+) -> Rule {
+    let (v, w) = (q - p, bf - a);
+    let (dm, df) = (v.norm(), w.norm());
+    if df < LINEAR_EPS {
+        return if (dm - r).abs() < LINEAR_EPS {
+            Rule::Redundant(1, "distance already fixed by the pinned point")
+        } else {
+            Rule::Incompatible(
+                "pinned point: distance to the other fixed point cannot match".into(),
+            )
+        };
+    }
+    if r < LINEAR_EPS {
+        return if (dm - df).abs() < LINEAR_EPS {
+            implied(
+                Rots::from_iter([Rotational::new(dir(v), dir(w), 0.0)]),
+                "two pinned points: the segments coincide",
+            )
+        } else {
+            Rule::Incompatible(
+                "two point coincidences between segments of different lengths".into(),
+            )
+        };
+    }
+    let c = (dm * dm + df * df - r * r) / (2.0 * dm * df);
+    match angle_from_cos(dir(v), dir(w), c) {
+        Some(rc) => implied(
+            Rots::from_iter([rc]),
+            "pinned point + point distance: implicit angle",
+        ),
+        None => Rule::Incompatible("pinned point: segment lengths cannot match".into()),
+    }
+}
+
+/// Rules between constraints on different mobile elements.
+fn pair_rule(a: &Translational, b: &Translational) -> Rule {
+    use Translational::*;
+    match (a, b) {
+        (PointPlane { pm: p, pf: s }, PointPlane { pm: q, pf: pl })
+            if parallel(&s.normal, &pl.normal) =>
+        {
+            two_points_on_parallel_planes(p, s, q, pl)
+        }
+        (PlanePoint { pm: s, pf: a }, PlanePoint { pm: pl, pf: b })
+            if parallel(&s.normal, &pl.normal) =>
+        {
+            two_fixed_points_on_parallel_mobile_planes(s, a, pl, b)
+        }
+        (
+            LinePoint {
+                lm: l1,
+                pf: a,
+                r: r1,
+            },
+            LinePoint {
+                lm: l2,
+                pf: b,
+                r: r2,
+            },
+        ) if *r1 < LINEAR_EPS && *r2 < LINEAR_EPS && same_line(l1, l2) => {
+            two_fixed_points_on_one_mobile_line(l1, a, b)
+        }
+        (
+            PointLine {
+                pm: p,
+                lf: l1,
+                r: r1,
+            },
+            PointLine {
+                pm: q,
+                lf: l2,
+                r: r2,
+            },
+        ) if *r1 < LINEAR_EPS && *r2 < LINEAR_EPS && same_line(l1, l2) => {
+            two_mobile_points_on_one_fixed_line(p, q, l1)
+        }
+        (PointLine { pm: p, lf, r }, PointPlane { pm: q, pf })
+            if *r < LINEAR_EPS && lf.dir.dot(&pf.normal).abs() < ANGULAR_EPS =>
+        {
+            point_on_line_parallel_to_plane_and_point_on_plane(p, lf, q, pf)
+        }
+        _ => Rule::None,
+    }
+}
+
+/// Two lines that are the same line (parallel, one through a point of the
+/// other).
+fn same_line(l1: &Line, l2: &Line) -> bool {
+    parallel(&l1.dir, &l2.dir) && l1.distance_to(&l2.point) < LINEAR_EPS
+}
+
+/// The paper's worked case: mobile points `p` on plane `s`, `q` on a
+/// parallel plane `pl`. With dm = |pq| and df the planes' distance:
+/// dm < df is incompatible, otherwise the implicit angle
+/// `a(u_pq, n, acos(df/dm))` (a right angle on one plane).
+fn two_points_on_parallel_planes(p: &Point3<f64>, s: &Plane, q: &Point3<f64>, pl: &Plane) -> Rule {
+    let n = s.normal;
+    let df = s.signed_distance(&pl.point);
+    let v = q - p;
+    let dm = v.norm();
+    match angle_from_cos(dir(v), n, df / dm) {
+        Some(rc) => implied(
+            [rc],
+            "two points on parallel planes: implicit angle acos(df/dm)",
+        ),
+        None => Rule::Incompatible(format!(
+            "points {dm} m apart cannot lie on parallel planes {} m apart",
+            df.abs()
+        )),
+    }
+}
+
+/// The dual of the worked case: fixed points `a` on mobile plane `s`, `b` on
+/// a parallel mobile plane `pl`.
+fn two_fixed_points_on_parallel_mobile_planes(
+    s: &Plane,
+    a: &Point3<f64>,
+    pl: &Plane,
+    b: &Point3<f64>,
+) -> Rule {
+    let n = s.normal;
+    let dm = s.signed_distance(&pl.point);
+    let w = b - a;
+    let df = w.norm();
+    if df < LINEAR_EPS {
+        return if dm.abs() < LINEAR_EPS {
+            Rule::Redundant(1, "the same fixed point on the same mobile plane twice")
+        } else {
+            Rule::Incompatible("one fixed point on two parallel mobile planes".into())
+        };
+    }
+    match angle_from_cos(n, dir(w), dm / df) {
+        Some(rc) => implied(
+            [rc],
+            "two fixed points on parallel mobile planes: implicit angle",
+        ),
+        None => Rule::Incompatible(format!(
+            "fixed points {df} m apart cannot lie on mobile planes {} m apart",
+            dm.abs()
+        )),
+    }
+}
+
+/// Fixed points `a` and `b` on one mobile line `l`: the line is along `ab`,
+/// in either sense.
+fn two_fixed_points_on_one_mobile_line(l: &Line, a: &Point3<f64>, b: &Point3<f64>) -> Rule {
+    let w = b - a;
+    if w.norm() < LINEAR_EPS {
+        return Rule::Redundant(1, "the same fixed point on the same mobile line twice");
+    }
+    let u = dir(w);
+    implied(
+        [
+            Rotational::new(l.dir, u, 0.0),
+            Rotational::new(l.dir, -u, 0.0),
+        ],
+        "two fixed points on one mobile line: the line is along them",
+    )
+}
+
+/// Mobile points `p` and `q` on one fixed line `l`: their segment is along
+/// it, in either sense.
+fn two_mobile_points_on_one_fixed_line(p: &Point3<f64>, q: &Point3<f64>, l: &Line) -> Rule {
+    let u = dir(q - p);
+    implied(
+        [
+            Rotational::new(u, l.dir, 0.0),
+            Rotational::new(u, -l.dir, 0.0),
+        ],
+        "two mobile points on one fixed line: their segment is along it",
+    )
+}
+
+/// Mobile point `p` on fixed line `lf` parallel to fixed plane `pf`, mobile
+/// point `q` on the plane: the segment `pq` makes a fixed angle with the
+/// plane's normal.
+fn point_on_line_parallel_to_plane_and_point_on_plane(
+    p: &Point3<f64>,
+    lf: &Line,
+    q: &Point3<f64>,
+    pf: &Plane,
+) -> Rule {
+    let h = pf.signed_distance(&lf.point);
+    let v = q - p;
+    match angle_from_cos(dir(v), pf.normal, -h / v.norm()) {
+        Some(rc) => implied(
+            [rc],
+            "point on a line parallel to a plane + point on the plane",
+        ),
+        None => Rule::Incompatible("points too close for line and plane apart".into()),
+    }
+}
+
+/// The first rule that applies to the pair, in the precedence of the
+/// module doc.
+pub(super) fn rule(a: &Translational, b: &Translational) -> Rule {
+    match (mobile_point(a), mobile_point(b)) {
+        (Some(p), Some(q)) if same_point(&p, &q) => {
+            let r = same_point_rule(a, b);
+            if !matches!(r, Rule::None) {
+                return r;
+            }
+            return flip(same_point_rule(b, a));
+        }
+        _ => {}
+    }
+    if let (Translational::PointPoint { pm, pf, r }, _) = (a, b) {
+        if *r < LINEAR_EPS {
+            let x = pinned_rule(pm, pf, b);
+            if !matches!(x, Rule::None) {
+                return x;
+            }
+        }
+    }
+    if let (_, Translational::PointPoint { pm, pf, r }) = (a, b) {
+        if *r < LINEAR_EPS {
+            let x = flip(pinned_rule(pm, pf, a));
+            if !matches!(x, Rule::None) {
+                return x;
+            }
+        }
+    }
+    let x = pair_rule(a, b);
+    if !matches!(x, Rule::None) {
+        return x;
+    }
+    flip(pair_rule(b, a))
+}
+
+fn flip(r: Rule) -> Rule {
+    match r {
+        Rule::Redundant(i, w) => Rule::Redundant(1 - i, w),
+        Rule::Substitute { remove, alts, why } => Rule::Substitute {
+            remove: [remove[1], remove[0]],
+            alts,
+            why,
+        },
+        other => other,
+    }
+}

@@ -1,0 +1,174 @@
+//! The paper's rules (§2.2) with their expected outcomes.
+use super::*;
+use crate::geometry::Plane;
+use nalgebra::{Point3, Vector3};
+use std::f64::consts::FRAC_PI_2;
+
+fn pp(p: [f64; 3], n: [f64; 3]) -> Plane {
+    Plane::new(Point3::from(p), Vector3::from(n)).unwrap()
+}
+
+fn point_plane(pm: [f64; 3], pf: Plane, src: usize) -> Tagged<Translational> {
+    Tagged {
+        c: Translational::PointPlane {
+            pm: Point3::from(pm),
+            pf,
+        },
+        src: Sources::one(src),
+    }
+}
+
+fn run(trans: Vec<Tagged<Translational>>) -> Vec<(Outcome, Branch)> {
+    let mut out = Vec::new();
+    let mut start = Branch {
+        trans: trans.into(),
+        ..Branch::default()
+    };
+    combine(&mut start, &mut Vec::new(), |o, b| out.push((o, b.clone())));
+    out
+}
+
+fn alive(v: &[(Outcome, Branch)]) -> &Branch {
+    match v {
+        [(Outcome::Alive, b)] => b,
+        other => panic!("expected one live branch, got {other:?}"),
+    }
+}
+
+const SIGMA: [f64; 3] = [0.0, 0.0, 1.0];
+
+#[test]
+fn parallel_planes_closer_points_than_planes_are_incompatible() {
+    // dm = 0.1 < df = 0.3.
+    let out = run(vec![
+        point_plane([0.0; 3], pp([0.0; 3], SIGMA), 0),
+        point_plane([0.1, 0.0, 0.0], pp([0.0, 0.0, 0.3], SIGMA), 1),
+    ]);
+    match &out[..] {
+        [(Outcome::Incompatible { conflict, .. }, _)] => {
+            assert_eq!(conflict.indices(), vec![0, 1])
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn parallel_planes_give_implicit_angle_acos_df_over_dm() {
+    // dm = 0.5 ≥ df = 0.3 > 0: a(u_PQ, n_Σ→Π, acos(0.6)).
+    let out = run(vec![
+        point_plane([0.0; 3], pp([0.0; 3], SIGMA), 0),
+        point_plane([0.5, 0.0, 0.0], pp([0.0, 0.0, 0.3], [0.0, 0.0, -1.0]), 1),
+    ]);
+    let b = alive(&out);
+    assert_eq!(b.trans.len(), 1);
+    assert_eq!(b.rot.len(), 1);
+    let r = b.rot[0].c;
+    assert!((r.um.into_inner() - Vector3::x()).norm() < 1e-12);
+    assert!((r.uf.into_inner() - Vector3::z()).norm() < 1e-12);
+    assert!((r.alpha - 0.6f64.acos()).abs() < 1e-12);
+}
+
+#[test]
+fn same_plane_distinct_points_give_a_right_angle() {
+    // dm > df = 0: a(u_PQ, nΣ, π/2).
+    let out = run(vec![
+        point_plane([0.0; 3], pp([0.0; 3], SIGMA), 0),
+        point_plane([0.0, 0.2, 0.0], pp([1.0, 1.0, 0.0], SIGMA), 1),
+    ]);
+    let b = alive(&out);
+    assert!((b.rot[0].c.alpha - FRAC_PI_2).abs() < 1e-12);
+}
+
+#[test]
+fn same_point_same_plane_is_redundant() {
+    // dm = df = 0.
+    let out = run(vec![
+        point_plane([0.0; 3], pp([0.0; 3], SIGMA), 0),
+        point_plane([0.0; 3], pp([2.0, 0.0, 0.0], SIGMA), 1),
+    ]);
+    let b = alive(&out);
+    assert_eq!(b.trans.len(), 1);
+    assert!(b.rot.is_empty());
+    assert_eq!(&b.redundant[..], &[1]);
+}
+
+#[test]
+fn one_point_on_two_crossing_planes_is_on_their_line() {
+    // Σ ∦ Π, dm = 0: substitution by d(Pm, Lf, 0).
+    let out = run(vec![
+        point_plane([0.1, 0.0, 0.0], pp([0.0; 3], SIGMA), 0),
+        point_plane([0.1, 0.0, 0.0], pp([0.0, 0.5, 0.0], [0.0, 1.0, 0.0]), 1),
+    ]);
+    let b = alive(&out);
+    match b.trans[..] {
+        [Tagged {
+            c: Translational::PointLine { lf, r, .. },
+            ref src,
+        }] => {
+            assert_eq!(r, 0.0);
+            assert!(lf.dir.cross(&Vector3::x()).norm() < 1e-12);
+            assert!(lf.distance_to(&Point3::new(7.0, 0.5, 0.0)) < 1e-12);
+            assert_eq!(src.indices(), vec![0, 1]);
+        }
+        ref other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn distinct_points_on_crossing_planes_give_nothing_new() {
+    // Σ ∦ Π, dm ≠ 0.
+    let out = run(vec![
+        point_plane([0.0; 3], pp([0.0; 3], SIGMA), 0),
+        point_plane([0.3, 0.0, 0.0], pp([0.0; 3], [0.0, 1.0, 0.0]), 1),
+    ]);
+    let b = alive(&out);
+    assert_eq!(b.trans.len(), 2);
+    assert!(b.rot.is_empty());
+}
+
+fn point_point(pm: [f64; 3], pf: [f64; 3], r: f64, src: usize) -> Tagged<Translational> {
+    Tagged {
+        c: Translational::PointPoint {
+            pm: Point3::from(pm),
+            pf: Point3::from(pf),
+            r,
+        },
+        src: Sources::one(src),
+    }
+}
+
+#[test]
+fn two_point_coincidences_with_mismatched_lengths_are_incompatible() {
+    let out = run(vec![
+        point_point([0.0; 3], [0.0; 3], 0.0, 0),
+        point_point([0.1, 0.0, 0.0], [0.2, 0.0, 0.0], 0.0, 1),
+    ]);
+    match &out[..] {
+        [(Outcome::Incompatible { conflict, .. }, _)] => {
+            assert_eq!(conflict.indices(), vec![0, 1])
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn two_point_coincidences_with_equal_lengths_align_the_segments() {
+    let out = run(vec![
+        point_point([0.0; 3], [1.0, 1.0, 1.0], 0.0, 0),
+        point_point([0.1, 0.0, 0.0], [1.0, 1.1, 1.0], 0.0, 1),
+    ]);
+    let b = alive(&out);
+    assert!(b.rot[0].c.is_parallel());
+    assert!((b.rot[0].c.uf.into_inner() - Vector3::y()).norm() < 1e-12);
+}
+
+#[test]
+fn pinned_point_and_point_distance_give_the_law_of_cosines_angle() {
+    // |PQ| = 0.3, |AB| = 0.4, d(Q, B) = 0.5: right angle.
+    let out = run(vec![
+        point_point([0.0; 3], [0.0; 3], 0.0, 0),
+        point_point([0.3, 0.0, 0.0], [0.0, 0.4, 0.0], 0.5, 1),
+    ]);
+    let b = alive(&out);
+    assert!((b.rot[0].c.alpha - FRAC_PI_2).abs() < 1e-12);
+}
