@@ -28,4 +28,5 @@ pub mod guidance;
 #[cfg(feature = "node")]
 pub mod node;
 pub mod report;
+pub mod session;
 pub mod task;

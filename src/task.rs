@@ -28,7 +28,7 @@ use thiserror::Error;
 
 use crate::catalogue::{Constraint, Relation, Sense, Side};
 use crate::geometry::{Element, ElementKind, GeometryError, Line, Plane};
-use crate::solver::{Problem, SolveError};
+use crate::solver::{Problem, SolveError, SolveOptions, SolveReport};
 
 /// A pose: position (metres) and orientation quaternion `[x, y, z, w]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -186,18 +186,69 @@ pub enum TaskError {
         /// Parser message (with line and column).
         message: String,
     },
-    /// An entry is invalid.
+    /// An entry is invalid. Fix: see the message; `entry` and `field` say
+    /// where.
     #[error("{file}: {entry}: field '{field}': {message}")]
     Invalid {
         /// File (or "request").
         file: String,
-        /// Entry, e.g. `constraints[2]`.
-        entry: String,
+        /// The entry, structured (so a caller can map it to its own paths).
+        entry: Entry,
         /// Field name.
-        field: String,
+        field: &'static str,
         /// What is wrong.
         message: String,
     },
+}
+
+/// Where in a task an error is.
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Entry {
+    /// `mobile.elements[index]`, with its id.
+    MobileElement {
+        /// Index in the mobile object's element list.
+        index: usize,
+        /// Its id.
+        id: String,
+    },
+    /// `fixed[index]`, with its name.
+    FixedObject {
+        /// Index in the fixed object list.
+        index: usize,
+        /// Its name.
+        name: String,
+    },
+    /// `fixed[object].elements[index]`, with its id.
+    FixedElement {
+        /// Index of its object.
+        object: usize,
+        /// Index in that object's element list.
+        index: usize,
+        /// Its id.
+        id: String,
+    },
+    /// `constraints[index]`.
+    Constraint(usize),
+    /// The constraint list as a whole.
+    Constraints,
+    /// The reference pose.
+    Reference,
+}
+
+impl std::fmt::Display for Entry {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Entry::MobileElement { index, id } => write!(f, "mobile.elements[{index}] ('{id}')"),
+            Entry::FixedObject { index, name } => write!(f, "fixed[{index}] ('{name}')"),
+            Entry::FixedElement { object, index, id } => {
+                write!(f, "fixed[{object}].elements[{index}] ('{id}')")
+            }
+            Entry::Constraint(i) => write!(f, "constraints[{i}]"),
+            Entry::Constraints => f.write_str("constraints"),
+            Entry::Reference => f.write_str("reference"),
+        }
+    }
 }
 
 /// A task turned into a problem, with the ids for reporting.
@@ -235,127 +286,137 @@ impl Task {
     }
 
     /// Validates the task and builds the problem. `file` names the source
-    /// in errors.
+    /// in errors. The problem is validated here, once
+    /// ([`crate::solver::validate`]); [`Compiled::solve`] does not check it
+    /// again.
     pub fn compile(&self, file: &str) -> Result<Compiled, TaskError> {
-        let invalid = |entry: String, field: &str, message: String| TaskError::Invalid {
+        let invalid = |entry: Entry, field: &'static str, message: String| TaskError::Invalid {
             file: file.to_string(),
             entry,
-            field: field.to_string(),
+            field,
             message,
         };
         let mut seen: HashMap<&str, String> = HashMap::new();
         let mut mobile = Vec::new();
         let mut mobile_ids = Vec::new();
-        for (i, e) in self.mobile.elements.iter().enumerate() {
-            let entry = format!("mobile.elements[{i}] ('{}')", e.id);
-            if let Some(prev) = seen.insert(&e.id, entry.clone()) {
-                return Err(invalid(
-                    entry,
-                    "id",
-                    format!("duplicate id, first used at {prev}"),
-                ));
+        for (index, e) in self.mobile.elements.iter().enumerate() {
+            let entry = Entry::MobileElement {
+                index,
+                id: e.id.clone(),
+            };
+            if let Some(prev) = seen.insert(&e.id, entry.to_string()) {
+                return Err(invalid(entry, "id", format!("duplicate id, first used at {prev}")));
             }
-            mobile.push(element(e).map_err(|(f, m)| invalid(entry.clone(), f, m))?);
+            mobile.push(element(e).map_err(|(f, m)| invalid(entry, f, m))?);
             mobile_ids.push(e.id.clone());
         }
         let mut fixed = Vec::new();
         let mut fixed_ids = Vec::new();
         let mut fixed_objects = Vec::new();
         for (k, o) in self.fixed.iter().enumerate() {
-            let pose = o
-                .pose
-                .to_isometry()
-                .map_err(|m| invalid(format!("fixed[{k}] ('{}')", o.name), "pose", m))?;
-            for (i, e) in o.elements.iter().enumerate() {
-                let entry = format!("fixed[{k}].elements[{i}] ('{}')", e.id);
-                if let Some(prev) = seen.insert(&e.id, entry.clone()) {
-                    return Err(invalid(
-                        entry,
-                        "id",
-                        format!("duplicate id, first used at {prev}"),
-                    ));
+            let pose = o.pose.to_isometry().map_err(|m| {
+                let entry = Entry::FixedObject {
+                    index: k,
+                    name: o.name.clone(),
+                };
+                invalid(entry, "pose", m)
+            })?;
+            for (index, e) in o.elements.iter().enumerate() {
+                let entry = Entry::FixedElement {
+                    object: k,
+                    index,
+                    id: e.id.clone(),
+                };
+                if let Some(prev) = seen.insert(&e.id, entry.to_string()) {
+                    return Err(invalid(entry, "id", format!("duplicate id, first used at {prev}")));
                 }
-                let el = element(e).map_err(|(f, m)| invalid(entry.clone(), f, m))?;
+                let el = element(e).map_err(|(f, m)| invalid(entry, f, m))?;
                 fixed.push(el.transformed(&pose));
                 fixed_ids.push(e.id.clone());
                 fixed_objects.push(o.name.clone());
             }
         }
-        let mut constraints = Vec::new();
-        for (i, c) in self.constraints.iter().enumerate() {
-            let entry = format!("constraints[{i}]");
-            let mi = mobile_ids
-                .iter()
-                .position(|id| *id == c.mobile)
-                .ok_or_else(|| {
-                    let hint = if fixed_ids.contains(&c.mobile) {
-                        " (it is a fixed element)"
-                    } else {
-                        ""
-                    };
-                    invalid(
-                        entry.clone(),
-                        "mobile",
-                        format!("unknown mobile element id '{}'{hint}", c.mobile),
-                    )
-                })?;
-            let fi = fixed_ids
-                .iter()
-                .position(|id| *id == c.fixed)
-                .ok_or_else(|| {
-                    let hint = if mobile_ids.contains(&c.fixed) {
-                        " (it is a mobile element)"
-                    } else {
-                        ""
-                    };
-                    invalid(
-                        entry.clone(),
-                        "fixed",
-                        format!("unknown fixed element id '{}'{hint}", c.fixed),
-                    )
-                })?;
-            let con = Constraint {
-                relation: c.relation,
-                mobile: mi,
-                fixed: fi,
-                value: c.value,
-                sense: c.sense,
-                side: c.side,
-            };
-            crate::catalogue::validate(i, &con, &mobile[mi], &fixed[fi]).map_err(|e| {
-                let field = match &e {
-                    crate::catalogue::ConstraintError::Unsupported { .. } => "relation",
-                    crate::catalogue::ConstraintError::BadValue { .. } => "value",
-                    crate::catalogue::ConstraintError::ChoiceNotApplicable { field, .. } => field,
-                    _ => "constraint",
-                };
-                invalid(entry.clone(), field, e.to_string())
-            })?;
-            constraints.push(con);
-        }
-        if constraints.is_empty() {
-            return Err(invalid(
-                "constraints".into(),
-                "constraints",
-                SolveError::Empty.to_string(),
-            ));
-        }
+        let constraints = self
+            .constraints
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let mobile = index_of(&mobile_ids, &c.mobile, &fixed_ids, "fixed")
+                    .map_err(|m| invalid(Entry::Constraint(i), "mobile", m))?;
+                let fixed = index_of(&fixed_ids, &c.fixed, &mobile_ids, "mobile")
+                    .map_err(|m| invalid(Entry::Constraint(i), "fixed", m))?;
+                Ok(Constraint {
+                    relation: c.relation,
+                    mobile,
+                    fixed,
+                    value: c.value,
+                    sense: c.sense,
+                    side: c.side,
+                })
+            })
+            .collect::<Result<Vec<_>, TaskError>>()?;
         let reference = self
             .reference
             .map(|r| r.to_isometry())
             .transpose()
-            .map_err(|m| invalid("reference".into(), "reference", m))?;
+            .map_err(|m| invalid(Entry::Reference, "reference", m))?;
+        let problem = Problem {
+            mobile,
+            fixed,
+            constraints,
+        };
+        crate::solver::validate(&problem).map_err(|e| {
+            let (entry, field) = where_is(&e);
+            invalid(entry, field, e.to_string())
+        })?;
         Ok(Compiled {
-            problem: Problem {
-                mobile,
-                fixed,
-                constraints,
-            },
+            problem,
             reference,
             mobile_ids,
             fixed_ids,
             fixed_objects,
         })
+    }
+}
+
+impl Compiled {
+    /// Solves the compiled (already validated) problem, representatives
+    /// nearest to its reference pose.
+    pub fn solve(&self) -> Result<SolveReport, SolveError> {
+        crate::solver::solve_validated(
+            &self.problem,
+            &SolveOptions {
+                reference: self.reference,
+            },
+        )
+    }
+}
+
+/// The index of element `id` among `ids` (the kind the constraint needs),
+/// or a message, with a hint when it is an element of the `other` kind.
+fn index_of(ids: &[String], id: &str, others: &[String], other: &str) -> Result<usize, String> {
+    ids.iter().position(|x| x == id).ok_or_else(|| {
+        let which = if other == "fixed" { "mobile" } else { "fixed" };
+        let hint = if others.iter().any(|x| x == id) {
+            format!(" (it is a {other} element)")
+        } else {
+            String::new()
+        };
+        format!("unknown {which} element id '{id}'{hint}")
+    })
+}
+
+/// The entry and field a validation error of the problem is about.
+fn where_is(e: &SolveError) -> (Entry, &'static str) {
+    use crate::catalogue::ConstraintError as C;
+    match e {
+        SolveError::Constraint(c) => match c {
+            C::Unsupported { index, .. } => (Entry::Constraint(*index), "relation"),
+            C::BadValue { index, .. } => (Entry::Constraint(*index), "value"),
+            C::ChoiceNotApplicable { index, field, .. } => (Entry::Constraint(*index), field),
+            C::UnknownElement { index, which, .. } => (Entry::Constraint(*index), which),
+        },
+        _ => (Entry::Constraints, "constraints"),
     }
 }
 

@@ -201,6 +201,15 @@ pub fn solve(problem: &Problem) -> Result<SolveReport, SolveError> {
 /// ```
 pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport, SolveError> {
     validate(problem)?;
+    solve_validated(problem, opts)
+}
+
+/// [`solve_with`] on a problem that [`validate`] accepted (a
+/// [`crate::task::Compiled`] one): not checked again.
+pub(crate) fn solve_validated(
+    problem: &Problem,
+    opts: &SolveOptions,
+) -> Result<SolveReport, SolveError> {
     let decomposition = enumerate::Decomposition::of(problem)?;
     let reference = opts.reference.unwrap_or_else(Isometry3::identity);
     let count = decomposition.count();
