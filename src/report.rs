@@ -60,16 +60,20 @@ pub struct ReportOut {
     pub diagnoses: Vec<Diagnosis>,
 }
 
+/// Input constraint `i` of a compiled task as the user wrote it:
+/// `#i relation mobile_id – fixed_id`.
+pub fn constraint_label(c: &Compiled, i: usize) -> String {
+    let k = &c.problem.constraints[i];
+    format!(
+        "#{i} {} {} – {}",
+        k.relation, c.mobile_ids[k.mobile], c.fixed_ids[k.fixed]
+    )
+}
+
 impl ReportOut {
     /// Builds the output view.
     pub fn new(name: &str, c: &Compiled, r: &SolveReport) -> Self {
-        let describe = |i: usize| {
-            let k = &c.problem.constraints[i];
-            format!(
-                "#{i} {} {} – {}",
-                k.relation, c.mobile_ids[k.mobile], c.fixed_ids[k.fixed]
-            )
-        };
+        let describe = |i: usize| constraint_label(c, i);
         ReportOut {
             task: name.to_string(),
             status: r.status,

@@ -46,7 +46,10 @@ pub enum SessionError {
     /// Nearest-reference selection on a task without a reference pose.
     /// Fix: give the task a reference, or select otherwise.
     #[error("nearest-reference selection needs a task with a reference pose")]
-    NoReference,
+    NoReference {
+        /// How many solutions the task has.
+        count: usize,
+    },
     /// A pose for a fixed object the task does not have. Fix: name one of
     /// the task's fixed objects.
     #[error("the task has no fixed object '{name}'")]
@@ -96,7 +99,11 @@ impl Active {
     /// Solves a compiled task and selects a solution. A task without
     /// solution is still returned (guidance then reports it); a selection
     /// that cannot be honoured is an error.
-    pub fn solve(task: Task, compiled: Compiled, selection: Selection) -> Result<Self, SessionError> {
+    pub fn solve(
+        task: Task,
+        compiled: Compiled,
+        selection: Selection,
+    ) -> Result<Self, SessionError> {
         let report = compiled.solve()?;
         let count = report.solutions.len();
         let solution = if count == 0 {
@@ -108,7 +115,9 @@ impl Active {
                     return Err(SessionError::IndexOutOfRange { index, count })
                 }
                 Selection::NearestReference => {
-                    let r = compiled.reference.ok_or(SessionError::NoReference)?;
+                    let r = compiled
+                        .reference
+                        .ok_or(SessionError::NoReference { count })?;
                     report.nearest(&r).unwrap_or(0)
                 }
                 Selection::Nearest(x) => report.nearest(&x).unwrap_or(0),
@@ -266,7 +275,7 @@ constraints: [ { relation: distance, mobile: p, fixed: w, value: 0.2 } ]
             assert_eq!(b.solution, i);
         }
         let e = Active::from_task(t, "t", Selection::NearestReference).unwrap_err();
-        assert_eq!(e, SessionError::NoReference);
+        assert!(matches!(e, SessionError::NoReference { .. }));
     }
 
     #[test]

@@ -305,7 +305,11 @@ impl Task {
                 id: e.id.clone(),
             };
             if let Some(prev) = seen.insert(&e.id, entry.to_string()) {
-                return Err(invalid(entry, "id", format!("duplicate id, first used at {prev}")));
+                return Err(invalid(
+                    entry,
+                    "id",
+                    format!("duplicate id, first used at {prev}"),
+                ));
             }
             mobile.push(element(e).map_err(|(f, m)| invalid(entry, f, m))?);
             mobile_ids.push(e.id.clone());
@@ -328,7 +332,11 @@ impl Task {
                     id: e.id.clone(),
                 };
                 if let Some(prev) = seen.insert(&e.id, entry.to_string()) {
-                    return Err(invalid(entry, "id", format!("duplicate id, first used at {prev}")));
+                    return Err(invalid(
+                        entry,
+                        "id",
+                        format!("duplicate id, first used at {prev}"),
+                    ));
                 }
                 let el = element(e).map_err(|(f, m)| invalid(entry, f, m))?;
                 fixed.push(el.transformed(&pose));

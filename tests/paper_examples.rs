@@ -5,6 +5,7 @@ mod common;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use pmf::solver::{solve_with, SolveOptions};
+use pmf::task::Entry;
 use pmf::task::{Task, TaskError};
 use pmf::Status;
 use std::path::Path;
@@ -151,7 +152,7 @@ fn task_errors_name_file_entry_and_field() {
         .compile("p.yaml")
         .unwrap_err();
     assert!(
-        matches!(&e, TaskError::Invalid { file, entry, field, .. } if file == "p.yaml" && entry == "constraints[0]" && field == "fixed"),
+        matches!(&e, TaskError::Invalid { file, entry, field, .. } if file == "p.yaml" && *entry == Entry::Constraint(0) && *field == "fixed"),
         "{e}"
     );
     let zero = base.replace("normal: [-1, 0, 0]", "normal: [0, 0, 0]");
@@ -160,7 +161,7 @@ fn task_errors_name_file_entry_and_field() {
         .compile("p.yaml")
         .unwrap_err();
     assert!(
-        matches!(&e, TaskError::Invalid { field, .. } if field == "normal"),
+        matches!(&e, TaskError::Invalid { field, .. } if *field == "normal"),
         "{e}"
     );
     let parallel_points = "mobile: {name: m, elements: [{id: a, kind: point, point: [0,0,0]}]}\nfixed: [{name: f, elements: [{id: b, kind: point, point: [0,0,0]}]}]\nconstraints: [{relation: parallel, mobile: a, fixed: b}]\n";
@@ -169,7 +170,7 @@ fn task_errors_name_file_entry_and_field() {
         .compile("q.yaml")
         .unwrap_err();
     assert!(
-        matches!(&e, TaskError::Invalid { field, .. } if field == "relation"),
+        matches!(&e, TaskError::Invalid { field, .. } if *field == "relation"),
         "{e}"
     );
     let nan = base.replace("value: 0.2", "value: .nan");
@@ -178,7 +179,7 @@ fn task_errors_name_file_entry_and_field() {
         .compile("p.yaml")
         .unwrap_err();
     assert!(
-        matches!(&e, TaskError::Invalid { field, .. } if field == "value"),
+        matches!(&e, TaskError::Invalid { field, .. } if *field == "value"),
         "{e}"
     );
     let e = Task::parse("mobile: [", "r.yaml").unwrap_err();

@@ -1,6 +1,9 @@
 //! Wire ↔ core conversion, in one place. Incoming messages are checked
 //! field by field; every error names the offending field as a path into
-//! the request (`task.fixed_elements[3].direction`).
+//! the request (`task.fixed_elements[3].direction`). The enum codes of the
+//! `.msg` files are one table each, read both ways. The checks here are the
+//! wire's own (codes, limits, finite numbers); the task itself is validated
+//! once, by [`Task::compile`].
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 
@@ -9,9 +12,66 @@ use crate::catalogue::{Relation, Sense, Side};
 use crate::geometry::ElementKind;
 use crate::solution::{Solution, Status};
 use crate::task::{
-    Compiled, ConstraintSpec, ElementSpec, ObjectSpec, PoseSpec, Task, TaskError,
+    Compiled, ConstraintSpec, ElementSpec, Entry, ObjectSpec, PoseSpec, Task, TaskError,
     QUATERNION_NORM_TOL,
 };
+
+/// `Element.kind` codes.
+const KIND_CODES: [(u8, ElementKind); 3] = [
+    (0, ElementKind::Point),
+    (1, ElementKind::Line),
+    (2, ElementKind::Plane),
+];
+/// `Constraint.relation` codes.
+const RELATION_CODES: [(u8, Relation); 5] = [
+    (0, Relation::Coincident),
+    (1, Relation::Distance),
+    (2, Relation::Parallel),
+    (3, Relation::Perpendicular),
+    (4, Relation::Angle),
+];
+/// `Constraint.sense` codes.
+const SENSE_CODES: [(u8, Sense); 3] =
+    [(0, Sense::Either), (1, Sense::Aligned), (2, Sense::Opposed)];
+/// `Constraint.side` codes.
+const SIDE_CODES: [(u8, Side); 3] = [(0, Side::Either), (1, Side::Positive), (2, Side::Negative)];
+/// `Solution.status` codes (and `Solve.Response.status`).
+const STATUS_CODES: [(u8, Status); 5] = [
+    (0, Status::WellConstrained),
+    (1, Status::UnderConstrained),
+    (2, Status::Redundant),
+    (3, Status::Incompatible),
+    (4, Status::NotDecoupled),
+];
+
+/// The value of wire code `code` in `table`, or an error naming `field`,
+/// the code and the valid ones.
+fn decode<T: Copy>(
+    table: &[(u8, T)],
+    field: String,
+    what: &str,
+    code: u8,
+) -> Result<T, FieldError> {
+    table
+        .iter()
+        .find(|(c, _)| *c == code)
+        .map(|(_, v)| *v)
+        .ok_or_else(|| {
+            let names = table.iter().map(|(c, _)| c.to_string()).collect::<Vec<_>>();
+            err(
+                field,
+                format!("unknown {what} {code} ({})", names.join(", ")),
+            )
+        })
+}
+
+/// The wire code of `value` in `table`.
+fn encode<T: PartialEq>(table: &[(u8, T)], value: T) -> u8 {
+    table
+        .iter()
+        .find(|(_, v)| *v == value)
+        .map_or(u8::MAX, |(c, _)| *c)
+}
 
 /// Most elements (mobile + fixed) one request may carry.
 pub const MAX_ELEMENTS: usize = 256;
@@ -103,17 +163,7 @@ fn element(field: &str, e: &wire::Element) -> Result<ElementSpec, FieldError> {
     if e.id.is_empty() {
         return Err(err(format!("{field}.id"), "empty id"));
     }
-    let kind = match e.kind {
-        0 => ElementKind::Point,
-        1 => ElementKind::Line,
-        2 => ElementKind::Plane,
-        k => {
-            return Err(err(
-                format!("{field}.kind"),
-                format!("unknown kind {k} (0 point, 1 line, 2 plane)"),
-            ))
-        }
-    };
+    let kind = decode(&KIND_CODES, format!("{field}.kind"), "kind", e.kind)?;
     let point = finite3(
         &format!("{field}.position"),
         [e.position.x, e.position.y, e.position.z],
@@ -175,9 +225,6 @@ pub fn task_from_wire(t: &wire::Task) -> Result<(Task, Compiled), FieldError> {
             ),
         ));
     }
-    if t.constraints.is_empty() {
-        return Err(err("task.constraints", "the task has no constraints"));
-    }
     let mut ids = std::collections::HashSet::new();
     let mut mobile = Vec::new();
     for (i, e) in t.mobile_elements.iter().enumerate() {
@@ -206,6 +253,8 @@ pub fn task_from_wire(t: &wire::Task) -> Result<(Task, Compiled), FieldError> {
             elements: vec![],
         });
     }
+    // The wire index of each object's elements, for error paths.
+    let mut origin: Vec<Vec<usize>> = Vec::new();
     for (i, e) in t.fixed_elements.iter().enumerate() {
         let f = format!("task.fixed_elements[{i}]");
         if !ids.insert(e.id.as_str()) {
@@ -215,7 +264,7 @@ pub fn task_from_wire(t: &wire::Task) -> Result<(Task, Compiled), FieldError> {
             ));
         }
         let spec = element(&f, e)?;
-        let k = if e.object_id.is_empty() && objects.len() <= 1 {
+        let k: usize = if e.object_id.is_empty() && objects.len() <= 1 {
             if objects.is_empty() {
                 objects.push(ObjectSpec {
                     name: "world".into(),
@@ -236,40 +285,22 @@ pub fn task_from_wire(t: &wire::Task) -> Result<(Task, Compiled), FieldError> {
                 })?
         };
         objects[k].elements.push(spec);
+        if origin.len() <= k {
+            origin.resize(k + 1, Vec::new());
+        }
+        origin[k].push(i);
     }
     let mut constraints = Vec::new();
     for (i, c) in t.constraints.iter().enumerate() {
         let f = format!("task.constraints[{i}]");
-        let relation = match c.relation {
-            0 => Relation::Coincident,
-            1 => Relation::Distance,
-            2 => Relation::Parallel,
-            3 => Relation::Perpendicular,
-            4 => Relation::Angle,
-            r => {
-                return Err(err(
-                    format!("{f}.relation"),
-                    format!("unknown relation {r} (0..4)"),
-                ))
-            }
-        };
-        let sense = match c.sense {
-            0 => Sense::Either,
-            1 => Sense::Aligned,
-            2 => Sense::Opposed,
-            s => {
-                return Err(err(
-                    format!("{f}.sense"),
-                    format!("unknown sense {s} (0..2)"),
-                ))
-            }
-        };
-        let side = match c.side {
-            0 => Side::Either,
-            1 => Side::Positive,
-            2 => Side::Negative,
-            s => return Err(err(format!("{f}.side"), format!("unknown side {s} (0..2)"))),
-        };
+        let relation = decode(
+            &RELATION_CODES,
+            format!("{f}.relation"),
+            "relation",
+            c.relation,
+        )?;
+        let sense = decode(&SENSE_CODES, format!("{f}.sense"), "sense", c.sense)?;
+        let side = decode(&SIDE_CODES, format!("{f}.side"), "side", c.side)?;
         if !mobile.iter().any(|e| e.id == c.mobile_element) {
             return Err(err(
                 format!("{f}.mobile_element"),
@@ -320,29 +351,69 @@ pub fn task_from_wire(t: &wire::Task) -> Result<(Task, Compiled), FieldError> {
             field,
             message,
             ..
-        } => {
-            // Entries in constraint order map one to one.
-            let path = if entry.starts_with("constraints[") {
-                format!("task.{entry}.{field}")
-            } else {
-                format!("task ({entry}).{field}")
-            };
-            err(path, message)
-        }
+        } => err(format!("{}.{field}", wire_path(&entry, &origin)), message),
         other => err("task", other.to_string()),
     })?;
     Ok((task, compiled))
 }
 
+/// The request path of a task entry (`origin[k][i]`: the wire index of
+/// element `i` of fixed object `k`).
+fn wire_path(entry: &Entry, origin: &[Vec<usize>]) -> String {
+    match entry {
+        Entry::MobileElement { index, .. } => format!("task.mobile_elements[{index}]"),
+        Entry::FixedObject { index, .. } => format!("task.fixed_objects[{index}]"),
+        Entry::FixedElement { object, index, .. } => {
+            match origin.get(*object).and_then(|o| o.get(*index)) {
+                Some(i) => format!("task.fixed_elements[{i}]"),
+                None => format!("task ({entry})"),
+            }
+        }
+        Entry::Constraint(i) => format!("task.constraints[{i}]"),
+        Entry::Reference => "task".into(),
+        _ => "task".into(),
+    }
+}
+
 /// Wire code of a status.
 pub fn status_code(s: Status) -> u8 {
-    match s {
-        Status::WellConstrained => 0,
-        Status::UnderConstrained => 1,
-        Status::Redundant => 2,
-        Status::Incompatible => 3,
-        Status::NotDecoupled => 4,
+    encode(&STATUS_CODES, s)
+}
+
+/// A vector as a wire vector.
+pub fn vector_to_wire(v: &nalgebra::Vector3<f64>) -> wire::Vector3 {
+    wire::Vector3 {
+        x: v.x,
+        y: v.y,
+        z: v.z,
     }
+}
+
+/// A point (as a vector) as a wire point.
+pub fn point_to_wire(v: &nalgebra::Vector3<f64>) -> wire::Point {
+    wire::Point {
+        x: v.x,
+        y: v.y,
+        z: v.z,
+    }
+}
+
+/// A master pose message, checked: its frame must be `expected` (unless
+/// that is empty) and its pose valid. Errors name the field.
+pub fn master_from_wire(
+    expected: &str,
+    msg: &wire::PoseStamped,
+) -> Result<Isometry3<f64>, FieldError> {
+    if !expected.is_empty() && msg.header.frame_id != expected {
+        return Err(err(
+            "master_pose.header.frame_id",
+            format!(
+                "'{}' is not the master frame '{expected}'",
+                msg.header.frame_id
+            ),
+        ));
+    }
+    pose_from_wire("master_pose.pose", &msg.pose)
 }
 
 /// A solution as a wire message.

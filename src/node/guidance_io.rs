@@ -1,32 +1,46 @@
-//! The guidance loop's ROS side: publishers of target pose, wrench, status
-//! and diagnostics, the fixed-object pose subscriber, and the fixed-period
-//! loop thread that calls [`crate::guidance::step`].
+//! The guidance loop's ROS side: the master and fixed-object pose
+//! subscribers, the fixed-period loop thread that calls
+//! [`crate::guidance::step`], and what it publishes (target pose, wrench,
+//! status, diagnostics, markers).
 
 use futures::StreamExt;
+use nalgebra::Isometry3;
 use ros2_client::{MessageTypeName, Name, Node, Publisher, Subscription};
+use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use super::convert::{pose_from_wire, pose_to_wire};
-use super::{
-    guidance_params, lock, loop_reliable_qos, params, reliable_qos, stream_qos, wire, Logger,
-    Shared,
-};
-use crate::guidance::{step, Input, Memory, State};
+use super::convert::{master_from_wire, pose_from_wire, pose_to_wire, vector_to_wire};
+use super::params::NodeParams;
+use super::ros::{loop_reliable_qos, reliable_qos, stream_qos, topic, Logger};
+use super::{lock, wire, MasterSample, Shared};
+use crate::guidance::{step, GuidanceParams, Input, Memory, Output, State};
+use crate::session::with_object_pose;
 use crate::solution::Solution;
-use crate::solver::{solve_with, SolveOptions};
 
 /// Publishers and subscribers of the guidance.
 pub struct GuidanceIo {
+    pubs: LoopPubs,
+    master_sub: Subscription<wire::PoseStamped>,
+    fixed_sub: Subscription<wire::PoseStamped>,
+    rates: Rates,
+    frame_id: String,
+}
+
+/// The loop's publishers.
+struct LoopPubs {
     target: Publisher<wire::PoseStamped>,
     wrench: Publisher<wire::WrenchStamped>,
     status: Publisher<wire::GuidanceStatus>,
     diagnostics: Publisher<wire::DiagnosticArray>,
     markers: Publisher<wire::MarkerArray>,
-    fixed_sub: Subscription<wire::PoseStamped>,
-    loop_rate: f64,
-    status_rate: f64,
-    frame_id: String,
+}
+
+/// Loop and status rates (Hz).
+#[derive(Debug, Clone, Copy)]
+struct Rates {
+    loop_hz: f64,
+    status_hz: f64,
 }
 
 fn now_stamp() -> wire::Time {
@@ -40,37 +54,20 @@ fn now_stamp() -> wire::Time {
 }
 
 impl GuidanceIo {
-    /// Creates the topics.
-    pub fn create(node: &mut Node, values: &params::Values, sensor: bool) -> Result<Self, String> {
-        let mk = |node: &mut Node, key: &str, pkg: &str, ty: &str, q: &ros2_client::QosProfile| {
-            super::topic_from_param(node, values, key, pkg, ty, q)
-        };
-        let sq = stream_qos(sensor);
-        let rq = reliable_qos();
-        let lq = loop_reliable_qos();
-        let t_target = mk(
-            node,
-            "target_pose_topic",
-            "geometry_msgs",
-            "PoseStamped",
-            &sq,
-        )?;
-        let t_wrench = mk(node, "wrench_topic", "geometry_msgs", "WrenchStamped", &sq)?;
-        let t_status = mk(node, "status_topic", "pmf_msgs", "GuidanceStatus", &rq)?;
-        let t_markers = mk(
-            node,
-            "marker_topic",
-            "visualization_msgs",
-            "MarkerArray",
-            &rq,
-        )?;
-        let t_fixed = mk(
-            node,
-            "fixed_pose_topic",
-            "geometry_msgs",
-            "PoseStamped",
-            &rq,
-        )?;
+    /// Creates the topics, publishers and subscribers named by `p`.
+    pub fn create(node: &mut Node, p: &NodeParams) -> Result<Self, String> {
+        let pose = ("geometry_msgs", "PoseStamped");
+        let sq = stream_qos(p.sensor_data_qos);
+        let (rq, lq) = (reliable_qos(), loop_reliable_qos());
+        let t_master = topic(node, "master_pose_topic", &p.master_pose_topic, pose, &sq)?;
+        let t_target = topic(node, "target_pose_topic", &p.target_pose_topic, pose, &sq)?;
+        let wrench = ("geometry_msgs", "WrenchStamped");
+        let t_wrench = topic(node, "wrench_topic", &p.wrench_topic, wrench, &sq)?;
+        let status = ("pmf_msgs", "GuidanceStatus");
+        let t_status = topic(node, "status_topic", &p.status_topic, status, &rq)?;
+        let markers = ("visualization_msgs", "MarkerArray");
+        let t_markers = topic(node, "marker_topic", &p.marker_topic, markers, &rq)?;
+        let t_fixed = topic(node, "fixed_pose_topic", &p.fixed_pose_topic, pose, &rq)?;
         let t_diag = node
             .create_topic(
                 &Name::parse("/diagnostics").map_err(|e| format!("{e:?}"))?,
@@ -78,176 +75,168 @@ impl GuidanceIo {
                 &rq,
             )
             .map_err(|e| format!("diagnostics: {e:?}"))?;
-        Ok(GuidanceIo {
+        let e = |what: &'static str| move |e| format!("{what}: {e:?}");
+        let pubs = LoopPubs {
             target: node
                 .create_publisher(&t_target, Some(sq.clone()))
-                .map_err(|e| format!("target publisher: {e:?}"))?,
+                .map_err(e("target publisher"))?,
             wrench: node
-                .create_publisher(&t_wrench, Some(sq))
-                .map_err(|e| format!("wrench publisher: {e:?}"))?,
+                .create_publisher(&t_wrench, Some(sq.clone()))
+                .map_err(e("wrench publisher"))?,
             status: node
                 .create_publisher(&t_status, Some(lq.clone()))
-                .map_err(|e| format!("status publisher: {e:?}"))?,
+                .map_err(e("status publisher"))?,
             diagnostics: node
                 .create_publisher(&t_diag, Some(lq.clone()))
-                .map_err(|e| format!("diagnostics publisher: {e:?}"))?,
+                .map_err(e("diagnostics publisher"))?,
             markers: node
-                .create_publisher(&t_markers, Some(lq.clone()))
-                .map_err(|e| format!("marker publisher: {e:?}"))?,
+                .create_publisher(&t_markers, Some(lq))
+                .map_err(e("marker publisher"))?,
+        };
+        Ok(GuidanceIo {
+            pubs,
+            master_sub: node
+                .create_subscription(&t_master, Some(sq))
+                .map_err(e("master subscription"))?,
             fixed_sub: node
                 .create_subscription(&t_fixed, Some(rq))
-                .map_err(|e| format!("fixed pose subscription: {e:?}"))?,
-            loop_rate: params::f64_of(values, "loop_rate_hz"),
-            status_rate: params::f64_of(values, "status_rate_hz"),
-            frame_id: params::str_of(values, "frame_id"),
+                .map_err(e("fixed pose subscription"))?,
+            rates: Rates {
+                loop_hz: p.loop_rate_hz,
+                status_hz: p.status_rate_hz,
+            },
+            frame_id: p.frame_id.clone(),
         })
     }
 
-    /// Starts the fixed-pose task and the loop thread. Returns the
-    /// fixed-pose task and the loop thread, which ends when
-    /// `stop` is set.
+    /// Starts the subscriber tasks and the loop thread (which ends when
+    /// `stop` is set).
     pub fn start(
         self,
         shared: Arc<Mutex<Shared>>,
         log: Arc<Logger>,
-        stop: Arc<std::sync::atomic::AtomicBool>,
+        stop: Arc<AtomicBool>,
     ) -> (
-        Option<tokio::task::JoinHandle<()>>,
+        Vec<tokio::task::JoinHandle<()>>,
         Option<std::thread::JoinHandle<()>>,
     ) {
         let GuidanceIo {
-            target,
-            wrench,
-            status,
-            diagnostics,
-            markers,
+            pubs,
+            master_sub,
             fixed_sub,
-            loop_rate,
-            status_rate,
+            rates,
             frame_id,
         } = self;
-        let pubs = LoopPubs {
-            target,
-            wrench,
-            status,
-            diagnostics,
-            markers,
-        };
-        let fixed_task;
-        {
-            let shared = shared.clone();
-            let log = log.clone();
-            fixed_task = Some(tokio::spawn(async move {
-                let mut s = Box::pin(fixed_sub.async_stream());
-                while let Some(r) = s.next().await {
-                    let Ok((msg, _)) = r else { continue };
-                    let m = move_fixed_object(&shared, &msg);
-                    match m {
-                        Ok(Some(text)) => log.info(&text),
-                        Ok(None) => {}
-                        Err(text) => log.warn(&text),
-                    }
-                }
-            }));
-        }
+        let tasks = vec![
+            tokio::spawn(store_master_poses(master_sub, shared.clone(), log.clone())),
+            tokio::spawn(follow_fixed_poses(fixed_sub, shared.clone(), log.clone())),
+        ];
         let spawned = std::thread::Builder::new()
             .name("pmf_guidance".into())
-            .spawn(move || guidance_loop(&shared, &pubs, loop_rate, status_rate, &frame_id, &stop));
+            .spawn(move || guidance_loop(&shared, &pubs, rates, &frame_id, &stop));
         match spawned {
-            Ok(t) => (fixed_task, Some(t)),
+            Ok(t) => (tasks, Some(t)),
             Err(e) => {
                 log.warn(&format!("guidance loop thread not started: {e}"));
-                (fixed_task, None)
+                (tasks, None)
             }
         }
     }
 }
 
-/// Applies a fixed-object pose: re-solves the active task, keeping the
-/// branch nearest to the current target.
+/// The master subscriber: stores the latest valid pose and its arrival;
+/// invalid ones are dropped and counted (a warning at most once a second).
+async fn store_master_poses(
+    sub: Subscription<wire::PoseStamped>,
+    shared: Arc<Mutex<Shared>>,
+    log: Arc<Logger>,
+) {
+    let mut s = Box::pin(sub.async_stream());
+    let mut warned = Instant::now() - Duration::from_secs(10);
+    while let Some(r) = s.next().await {
+        let Ok((msg, _)) = r else { continue };
+        let mut st = lock(&shared);
+        match master_from_wire(&st.params.master_frame_id, &msg) {
+            Ok(pose) => {
+                st.master = Some(MasterSample {
+                    pose,
+                    arrived: Instant::now(),
+                    stamp: msg.header.stamp,
+                })
+            }
+            Err(e) => {
+                st.dropped_inputs += 1;
+                if warned.elapsed() > Duration::from_secs(1) {
+                    warned = Instant::now();
+                    drop(st);
+                    log.warn(&format!("master pose dropped: {e}"));
+                }
+            }
+        }
+    }
+}
+
+/// The fixed-object pose subscriber: each new pose re-solves the task.
+async fn follow_fixed_poses(
+    sub: Subscription<wire::PoseStamped>,
+    shared: Arc<Mutex<Shared>>,
+    log: Arc<Logger>,
+) {
+    let mut s = Box::pin(sub.async_stream());
+    while let Some(r) = s.next().await {
+        let Ok((msg, _)) = r else { continue };
+        match move_fixed_object(&shared, &msg) {
+            Ok(Some(text)) => log.info(&text),
+            Ok(None) => {}
+            Err(text) => log.warn(&text),
+        }
+    }
+}
+
+/// Applies a fixed-object pose: re-solves the active task (outside the
+/// lock), keeping the solution nearest to the current one, and swaps it in
+/// unless the task changed meanwhile.
 pub fn move_fixed_object(
     shared: &Mutex<Shared>,
     msg: &wire::PoseStamped,
 ) -> Result<Option<String>, String> {
-    let object = msg.header.frame_id.clone();
+    let object = msg.header.frame_id.as_str();
     let pose = pose_from_wire("fixed_object_poses.pose", &msg.pose).map_err(|e| {
         lock(shared).dropped_inputs += 1;
         format!("fixed object pose dropped: {e}")
     })?;
-    let snapshot = {
+    let (task, previous, generation) = {
         let st = lock(shared);
-        let Some(a) = st.active.as_ref() else {
+        let Some(a) = st.session.active.as_ref() else {
             return Ok(None);
         };
-        (
-            a.task.clone(),
-            a.report.solutions.get(a.branch).map(|s| s.representative),
-            a.branch,
-            a.generation,
-        )
+        let previous = a.selected().map(|s| s.representative);
+        (a.task.clone(), previous, st.session.generation)
     };
-    let (mut task, previous, _branch, generation) = snapshot;
-    let Some(k) = task.fixed.iter().position(|o| o.name == object) else {
-        lock(shared).dropped_inputs += 1;
-        return Err(format!(
-            "fixed object pose for unknown object '{object}' (header.frame_id) ignored"
-        ));
+    let moved = with_object_pose(&task, previous, object, &pose).map_err(|e| match e {
+        crate::session::SessionError::UnknownObject { .. } => {
+            lock(shared).dropped_inputs += 1;
+            format!("fixed object pose for unknown object '{object}' (header.frame_id) ignored")
+        }
+        other => other.to_string(),
+    })?;
+    let Some(active) = moved else {
+        return Ok(None);
     };
-    let new_pose = crate::task::PoseSpec::from_isometry(&pose);
-    if task.fixed[k].pose == new_pose {
+    let status = active.report.status;
+    let count = active.report.solutions.len();
+    let reason = format!("after '{object}' moved the task is {status}");
+    if !lock(shared)
+        .session
+        .install_if_current(generation, active, reason)
+    {
         return Ok(None);
     }
-    task.fixed[k].pose = new_pose;
-    let compiled = task
-        .compile("fixed pose update")
-        .map_err(|e| e.to_string())?;
-    let report = solve_with(
-        &compiled.problem,
-        &SolveOptions {
-            reference: compiled.reference,
-        },
-    )
-    .map_err(|e| e.to_string())?;
-    let mut st = lock(shared);
-    // The task may have been replaced meanwhile.
-    if st.active.as_ref().map(|a| a.generation) != Some(generation) {
-        return Ok(None);
-    }
-    st.generation += 1;
-    let generation = st.generation;
-    let msg = if report.solutions.is_empty() {
-        st.inactive_reason = format!("after '{object}' moved the task is {}", report.status);
-        format!(
-            "fixed object '{object}' moved: task now {}; guidance stopped",
-            report.status
-        )
+    Ok(Some(if count == 0 {
+        format!("fixed object '{object}' moved: task now {status}; guidance stopped")
     } else {
-        st.inactive_reason.clear();
-        format!(
-            "fixed object '{object}' moved: task re-solved, {} solution(s)",
-            report.solutions.len()
-        )
-    };
-    let branch = previous
-        .map(|p| super::nearest_branch(&report, &p))
-        .unwrap_or(0);
-    st.active = Some(super::Active {
-        task,
-        compiled,
-        report,
-        branch,
-        generation,
-    });
-    Ok(Some(msg))
-}
-
-/// The loop's publishers.
-struct LoopPubs {
-    target: Publisher<wire::PoseStamped>,
-    wrench: Publisher<wire::WrenchStamped>,
-    status: Publisher<wire::GuidanceStatus>,
-    diagnostics: Publisher<wire::DiagnosticArray>,
-    markers: Publisher<wire::MarkerArray>,
+        format!("fixed object '{object}' moved: task re-solved, {count} solution(s)")
+    }))
 }
 
 /// Loop period statistics: a fixed histogram (10 µs bins up to 50 ms), so
@@ -255,8 +244,15 @@ struct LoopPubs {
 pub struct PeriodStats {
     bins: Box<[u32; PeriodStats::BINS]>,
     count: u64,
-    /// Since the last window reset: sum, max, count.
-    window: (f64, f64, u64),
+    window: Window,
+}
+
+/// Periods since the last window reset.
+#[derive(Debug, Clone, Copy, Default)]
+struct Window {
+    sum: f64,
+    max: f64,
+    count: u64,
 }
 
 impl PeriodStats {
@@ -268,7 +264,7 @@ impl PeriodStats {
         PeriodStats {
             bins: Box::new([0; Self::BINS]),
             count: 0,
-            window: (0.0, 0.0, 0),
+            window: Window::default(),
         }
     }
 
@@ -277,9 +273,9 @@ impl PeriodStats {
         let i = ((dt / Self::WIDTH) as usize).min(Self::BINS - 1);
         self.bins[i] += 1;
         self.count += 1;
-        self.window.0 += dt;
-        self.window.1 = self.window.1.max(dt);
-        self.window.2 += 1;
+        self.window.sum += dt;
+        self.window.max = self.window.max.max(dt);
+        self.window.count += 1;
     }
 
     /// The q-quantile since start (s), to the bin width.
@@ -297,9 +293,13 @@ impl PeriodStats {
 
     /// Mean and max of the window, then resets the window.
     pub fn take_window(&mut self) -> (f64, f64) {
-        let (sum, max, n) = self.window;
-        self.window = (0.0, 0.0, 0);
-        (if n > 0 { sum / n as f64 } else { 0.0 }, max)
+        let w = std::mem::take(&mut self.window);
+        let mean = if w.count > 0 {
+            w.sum / w.count as f64
+        } else {
+            0.0
+        };
+        (mean, w.max)
     }
 }
 
@@ -309,13 +309,22 @@ impl Default for PeriodStats {
     }
 }
 
+/// The master pose as the loop last read it.
+#[derive(Debug, Clone, Copy)]
+struct MasterRead {
+    pose: Isometry3<f64>,
+    arrived: Instant,
+    stamp: (i32, u32),
+    /// Sample time (s): its header stamp when set, else its arrival.
+    sample_time: f64,
+}
+
 /// What the loop last read of the shared state.
 #[derive(Default)]
 struct Snapshot {
-    /// Master pose, arrival, stamp (sec, nanosec) and sample time.
-    master: Option<(nalgebra::Isometry3<f64>, Instant, i32, u32, f64)>,
+    master: Option<MasterRead>,
     enabled: bool,
-    gp: crate::guidance::GuidanceParams,
+    gp: GuidanceParams,
     reason: String,
     dropped: u64,
 }
@@ -327,8 +336,77 @@ struct ActiveCopy {
     subspace: Option<Solution>,
     incompatible: bool,
     task_name: String,
-    branch: u32,
+    solution: u32,
     fixed: Vec<crate::geometry::Element>,
+}
+
+impl Snapshot {
+    /// Refreshes from the shared state without ever waiting for the lock (a
+    /// preempted holder must not stall a real-time tick): when it is busy,
+    /// this tick uses the previous snapshot. Copies the subspace only when
+    /// the task changed (then resets `mem`): returns whether it did.
+    fn refresh(
+        &mut self,
+        shared: &Mutex<Shared>,
+        act: &mut ActiveCopy,
+        mem: &mut Memory,
+        epoch: Instant,
+        status_tick: bool,
+    ) -> bool {
+        let Ok(st) = shared.try_lock() else {
+            return false;
+        };
+        let changed = st.session.generation != act.generation;
+        if changed {
+            mem.reset();
+            *act = ActiveCopy::of(&st);
+            self.reason = st.session.inactive_reason.clone();
+        }
+        self.master = st.master.as_ref().map(|m| {
+            let (sec, nanosec) = (m.stamp.sec, m.stamp.nanosec);
+            let sample_time = if sec != 0 || nanosec != 0 {
+                sec as f64 + 1e-9 * nanosec as f64
+            } else {
+                m.arrived.saturating_duration_since(epoch).as_secs_f64()
+            };
+            MasterRead {
+                pose: m.pose,
+                arrived: m.arrived,
+                stamp: (sec, nanosec),
+                sample_time,
+            }
+        });
+        self.enabled = st.guidance_enabled;
+        self.dropped = st.dropped_inputs;
+        if status_tick {
+            self.gp = GuidanceParams::from(&st.params);
+            if self.reason != st.session.inactive_reason {
+                self.reason = st.session.inactive_reason.clone();
+            }
+        }
+        changed
+    }
+}
+
+impl ActiveCopy {
+    /// The loop's copy of the session's active task.
+    fn of(st: &Shared) -> Self {
+        let generation = st.session.generation;
+        match &st.session.active {
+            Some(a) => ActiveCopy {
+                generation,
+                subspace: a.selected().cloned(),
+                incompatible: a.report.solutions.is_empty(),
+                task_name: a.task.name.clone(),
+                solution: a.solution as u32,
+                fixed: a.compiled.problem.fixed.clone(),
+            },
+            None => ActiveCopy {
+                generation,
+                ..Default::default()
+            },
+        }
+    }
 }
 
 /// Asks for real-time scheduling (SCHED_FIFO) for the calling thread, so
@@ -347,21 +425,66 @@ fn realtime_priority() -> Result<(), String> {
     }
 }
 
+/// Fixed-period timing: sleeps to the next tick, counts ticks and overruns
+/// (a tick later than one period re-bases the schedule).
+struct Ticker {
+    period: Duration,
+    next: Instant,
+    last: Instant,
+    ticks: u64,
+    overruns: u64,
+}
+
+impl Ticker {
+    fn new(rate_hz: f64) -> Self {
+        let period = Duration::from_secs_f64(1.0 / rate_hz);
+        let now = Instant::now();
+        Ticker {
+            period,
+            next: now + period,
+            last: now,
+            ticks: 0,
+            overruns: 0,
+        }
+    }
+
+    /// Waits for the next tick: its time and the time since the previous
+    /// one (s).
+    fn wait(&mut self) -> (Instant, f64) {
+        let now = Instant::now();
+        if self.next > now {
+            std::thread::sleep(self.next - now);
+        }
+        let woke = Instant::now();
+        let dt = woke.duration_since(self.last).as_secs_f64();
+        self.last = woke;
+        if woke > self.next + self.period {
+            self.overruns += 1;
+            self.next = woke + self.period;
+        } else {
+            self.next += self.period;
+        }
+        self.ticks += 1;
+        (woke, dt)
+    }
+}
+
 fn guidance_loop(
     shared: &Mutex<Shared>,
     pubs: &LoopPubs,
-    loop_rate: f64,
-    status_rate: f64,
+    rates: Rates,
     frame_id: &str,
-    stop: &std::sync::atomic::AtomicBool,
+    stop: &AtomicBool,
 ) {
     match realtime_priority() {
-        Ok(()) => log::info!("guidance loop at {loop_rate} Hz with SCHED_FIFO priority 50"),
-        Err(e) => log::warn!("guidance loop at {loop_rate} Hz: {e}"),
+        Ok(()) => log::info!(
+            "guidance loop at {} Hz with SCHED_FIFO priority 50",
+            rates.loop_hz
+        ),
+        Err(e) => log::warn!("guidance loop at {} Hz: {e}", rates.loop_hz),
     }
-    let period = Duration::from_secs_f64(1.0 / loop_rate);
-    let status_every = ((loop_rate / status_rate).round() as u64).max(1);
-    let marker_every = (loop_rate.round() as u64).max(1);
+    let status_every = ((rates.loop_hz / rates.status_hz).round() as u64).max(1);
+    let marker_every = (rates.loop_hz.round() as u64).max(1);
     let mut mem = Memory::default();
     let mut act = ActiveCopy {
         generation: u64::MAX,
@@ -370,205 +493,185 @@ fn guidance_loop(
     let mut stats = PeriodStats::new();
     let mut was_guiding = false;
     let mut snap = Snapshot {
-        gp: guidance_params(&lock(shared).params),
+        gp: GuidanceParams::from(&lock(shared).params),
         ..Default::default()
     };
-    let mut next = Instant::now() + period;
-    let mut last = Instant::now();
-    let (mut ticks, mut overruns) = (0u64, 0u64);
+    let mut ticker = Ticker::new(rates.loop_hz);
     let mut last_stamp = wire::Time::default();
     let epoch = Instant::now();
     while !stop.load(std::sync::atomic::Ordering::Relaxed) {
-        let now = Instant::now();
-        if next > now {
-            std::thread::sleep(next - now);
-        }
-        let woke = Instant::now();
-        let dt = woke.duration_since(last).as_secs_f64();
-        last = woke;
-        if woke > next + period {
-            overruns += 1;
-            next = woke + period;
-        } else {
-            next += period;
-        }
-        ticks += 1;
+        let (woke, dt) = ticker.wait();
         stats.record(dt);
-        // Copy what the step needs under the lock; clone the subspace only
-        // when the task changed.
-        // Refresh the snapshot of the shared state without ever waiting for
-        // the lock (a preempted holder must not stall a real-time tick):
-        // when it is busy, this tick uses the previous snapshot.
-        let mut changed = false;
-        if let Ok(st) = shared.try_lock() {
-            if st.generation != act.generation {
-                changed = true;
-                mem.reset();
-                act = match &st.active {
-                    Some(a) => ActiveCopy {
-                        generation: st.generation,
-                        subspace: a.report.solutions.get(a.branch).cloned(),
-                        incompatible: a.report.solutions.is_empty(),
-                        task_name: a.task.name.clone(),
-                        branch: a.branch as u32,
-                        fixed: a.compiled.problem.fixed.clone(),
-                    },
-                    None => ActiveCopy {
-                        generation: st.generation,
-                        ..Default::default()
-                    },
-                };
-                snap.reason = st.inactive_reason.clone();
-            }
-            snap.master = st.master.as_ref().map(|(x, t, stamp)| {
-                // The sample time: its header stamp when set, else its arrival.
-                let sample = if stamp.sec != 0 || stamp.nanosec != 0 {
-                    stamp.sec as f64 + 1e-9 * stamp.nanosec as f64
-                } else {
-                    t.saturating_duration_since(epoch).as_secs_f64()
-                };
-                (*x, *t, stamp.sec, stamp.nanosec, sample)
-            });
-            snap.enabled = st.guidance_enabled;
-            snap.dropped = st.dropped_inputs;
-            if ticks % status_every == 0 {
-                snap.gp = guidance_params(&st.params);
-                if snap.reason != st.inactive_reason {
-                    snap.reason = st.inactive_reason.clone();
-                }
-            }
-        }
+        let status_tick = ticker.ticks.is_multiple_of(status_every);
+        let changed = snap.refresh(shared, &mut act, &mut mem, epoch, status_tick);
         let (master, age, sample_time) = match snap.master {
-            Some((x, arrived, sec, nanosec, sample)) => {
-                last_stamp = wire::Time { sec, nanosec };
-                (
-                    Some(x),
-                    woke.saturating_duration_since(arrived).as_secs_f64(),
-                    sample,
-                )
+            Some(m) => {
+                last_stamp = wire::Time {
+                    sec: m.stamp.0,
+                    nanosec: m.stamp.1,
+                };
+                let age = woke.saturating_duration_since(m.arrived).as_secs_f64();
+                (Some(m.pose), age, m.sample_time)
             }
             None => (None, f64::INFINITY, 0.0),
         };
-        let (enabled, gp, dropped) = (snap.enabled, snap.gp, snap.dropped);
-        let reason = &snap.reason;
-        let out = step(
-            &Input {
-                master: master.as_ref(),
-                age,
-                subspace: act.subspace.as_ref(),
-                incompatible: act.incompatible,
-                enabled,
-                dt,
-                sample_time,
-            },
-            &gp,
-            &mut mem,
-        );
+        let input = Input {
+            master: master.as_ref(),
+            age,
+            subspace: act.subspace.as_ref(),
+            incompatible: act.incompatible,
+            enabled: snap.enabled,
+            dt,
+            sample_time,
+        };
+        let out = step(&input, &snap.gp, &mut mem);
         // Period statistics cover the current guiding stretch.
         if out.state == State::Guiding && !was_guiding {
             stats = PeriodStats::new();
-            overruns = 0;
+            ticker.overruns = 0;
         }
         was_guiding = out.state == State::Guiding;
-        let header = wire::Header {
-            stamp: last_stamp.clone(),
-            frame_id: frame_id.to_string(),
-        };
-        if let (Some(t), State::Guiding | State::StaleInput) = (out.target, out.state) {
-            let _ = pubs.target.publish(wire::PoseStamped {
-                header: header.clone(),
-                pose: pose_to_wire(&t),
-            });
-        }
-        if out.state != State::Idle || ticks % status_every == 0 {
-            let v = |x: nalgebra::Vector3<f64>| wire::Vector3 {
-                x: x.x,
-                y: x.y,
-                z: x.z,
-            };
-            let _ = pubs.wrench.publish(wire::WrenchStamped {
-                header: wire::Header {
-                    stamp: last_stamp.clone(),
-                    frame_id: "master".into(),
-                },
-                wrench: wire::Wrench {
-                    force: v(out.force),
-                    torque: v(out.torque),
-                },
-            });
-        }
-        if changed || ticks % marker_every == 0 {
+        publish_streams(pubs, &out, &last_stamp, frame_id, status_tick);
+        if changed || ticker.ticks.is_multiple_of(marker_every) {
             let h = wire::Header {
                 stamp: now_stamp(),
                 frame_id: frame_id.to_string(),
             };
-            let _ = pubs.markers.publish(super::markers::subspace_markers(
+            let m = super::markers::subspace_markers(
                 &h,
                 act.subspace.as_ref(),
                 out.target.as_ref(),
                 &act.fixed,
-            ));
+            );
+            let _ = pubs.markers.publish(m);
         }
-        if ticks % status_every == 0 {
-            let (mean, max) = stats.take_window();
-            let (p50, p99) = (stats.quantile(0.5), stats.quantile(0.99));
-            let text = if reason.is_empty() || out.state == State::Guiding {
-                out.state.text().to_string()
-            } else {
-                format!("{}: {reason}", out.state.text())
+        if status_tick {
+            let view = StatusView {
+                out: &out,
+                act: &act,
+                reason: &snap.reason,
+                dropped: snap.dropped,
+                ticks: ticker.ticks,
+                overruns: ticker.overruns,
             };
-            let dof = act.subspace.as_ref().map(|s| s.dof() as u32).unwrap_or(0);
-            let _ = pubs.status.publish(wire::GuidanceStatus {
-                header: wire::Header {
-                    stamp: now_stamp(),
-                    frame_id: frame_id.to_string(),
-                },
-                state: out.state.code(),
-                state_text: text.clone(),
-                task_name: act.task_name.clone(),
-                branch: act.branch,
-                dof,
-                distance: out.distance,
-                angle: out.angle,
-                period_mean: mean,
-                period_max: max,
-                period_p50: p50,
-                period_p99: p99,
-                overruns,
-                ticks,
-                dropped_inputs: dropped,
-            });
-            let level = match out.state {
-                State::Guiding | State::Idle | State::Disabled => 0u8,
-                State::StaleInput => 1,
-                State::Incompatible => 2,
-            };
-            let kv = |k: &str, v: String| wire::KeyValue {
-                key: k.into(),
-                value: v,
-            };
-            let _ = pubs.diagnostics.publish(wire::DiagnosticArray {
-                header: wire::Header {
-                    stamp: now_stamp(),
-                    frame_id: String::new(),
-                },
-                status: vec![wire::DiagnosticStatus {
-                    level,
-                    name: "pmf_node: guidance".into(),
-                    message: text,
-                    hardware_id: "pmf".into(),
-                    values: vec![
-                        kv("task", act.task_name.clone()),
-                        kv("dof", dof.to_string()),
-                        kv("period_mean_s", format!("{mean:.6}")),
-                        kv("period_max_s", format!("{max:.6}")),
-                        kv("period_p99_s", format!("{p99:.6}")),
-                        kv("overruns", overruns.to_string()),
-                        kv("ticks", ticks.to_string()),
-                        kv("dropped_inputs", dropped.to_string()),
-                    ],
-                }],
-            });
+            let (status, diagnostics) = view.messages(&mut stats, frame_id);
+            let _ = pubs.status.publish(status);
+            let _ = pubs.diagnostics.publish(diagnostics);
         }
+    }
+}
+
+/// The high-rate outputs of one tick: the target while guiding (or holding
+/// when stale) and the wrench (every tick unless idle, then at the status
+/// rate), stamped with the master sample's stamp.
+fn publish_streams(
+    pubs: &LoopPubs,
+    out: &Output,
+    stamp: &wire::Time,
+    frame_id: &str,
+    status_tick: bool,
+) {
+    if let (Some(t), State::Guiding | State::StaleInput) = (out.target, out.state) {
+        let _ = pubs.target.publish(wire::PoseStamped {
+            header: wire::Header {
+                stamp: stamp.clone(),
+                frame_id: frame_id.to_string(),
+            },
+            pose: pose_to_wire(&t),
+        });
+    }
+    if out.state != State::Idle || status_tick {
+        let _ = pubs.wrench.publish(wire::WrenchStamped {
+            header: wire::Header {
+                stamp: stamp.clone(),
+                frame_id: "master".into(),
+            },
+            wrench: wire::Wrench {
+                force: vector_to_wire(&out.force),
+                torque: vector_to_wire(&out.torque),
+            },
+        });
+    }
+}
+
+/// What the status and diagnostics of a tick report.
+struct StatusView<'a> {
+    out: &'a Output,
+    act: &'a ActiveCopy,
+    reason: &'a str,
+    dropped: u64,
+    ticks: u64,
+    overruns: u64,
+}
+
+impl StatusView<'_> {
+    /// `GuidanceStatus` and its `/diagnostics` twin (takes the period
+    /// window of `stats`).
+    fn messages(
+        &self,
+        stats: &mut PeriodStats,
+        frame_id: &str,
+    ) -> (wire::GuidanceStatus, wire::DiagnosticArray) {
+        let (mean, max) = stats.take_window();
+        let (p50, p99) = (stats.quantile(0.5), stats.quantile(0.99));
+        let out = self.out;
+        let text = if self.reason.is_empty() || out.state == State::Guiding {
+            out.state.text().to_string()
+        } else {
+            format!("{}: {}", out.state.text(), self.reason)
+        };
+        let dof = self.act.subspace.as_ref().map_or(0, |s| s.dof() as u32);
+        let status = wire::GuidanceStatus {
+            header: wire::Header {
+                stamp: now_stamp(),
+                frame_id: frame_id.to_string(),
+            },
+            state: out.state.code(),
+            state_text: text.clone(),
+            task_name: self.act.task_name.clone(),
+            branch: self.act.solution,
+            dof,
+            distance: out.distance,
+            angle: out.angle,
+            period_mean: mean,
+            period_max: max,
+            period_p50: p50,
+            period_p99: p99,
+            overruns: self.overruns,
+            ticks: self.ticks,
+            dropped_inputs: self.dropped,
+        };
+        let level = match out.state {
+            State::Guiding | State::Idle | State::Disabled => 0u8,
+            State::StaleInput => 1,
+            State::Incompatible => 2,
+        };
+        let kv = |k: &str, v: String| wire::KeyValue {
+            key: k.into(),
+            value: v,
+        };
+        let diagnostics = wire::DiagnosticArray {
+            header: wire::Header {
+                stamp: now_stamp(),
+                frame_id: String::new(),
+            },
+            status: vec![wire::DiagnosticStatus {
+                level,
+                name: "pmf_node: guidance".into(),
+                message: text,
+                hardware_id: "pmf".into(),
+                values: vec![
+                    kv("task", self.act.task_name.clone()),
+                    kv("dof", dof.to_string()),
+                    kv("period_mean_s", format!("{mean:.6}")),
+                    kv("period_max_s", format!("{max:.6}")),
+                    kv("period_p99_s", format!("{p99:.6}")),
+                    kv("overruns", self.overruns.to_string()),
+                    kv("ticks", self.ticks.to_string()),
+                    kv("dropped_inputs", self.dropped.to_string()),
+                ],
+            }],
+        };
+        (status, diagnostics)
     }
 }

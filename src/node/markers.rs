@@ -4,7 +4,7 @@
 
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 
-use super::convert::pose_to_wire;
+use super::convert::{point_to_wire, pose_to_wire};
 use super::wire::{ColorRGBA, Header, Marker, MarkerArray, Point, Vector3 as WVec};
 use crate::geometry::Element;
 use crate::solution::Solution;
@@ -21,11 +21,7 @@ const TEXT: i32 = 9;
 const DELETEALL: i32 = 3;
 
 fn p(v: &Vector3<f64>) -> Point {
-    Point {
-        x: v.x,
-        y: v.y,
-        z: v.z,
-    }
+    point_to_wire(v)
 }
 
 fn color(r: f32, g: f32, b: f32, a: f32) -> ColorRGBA {
@@ -80,87 +76,22 @@ pub fn subspace_markers(
         action: DELETEALL,
         ..Default::default()
     }];
-    let id = Isometry3::identity();
-    let locus_color = color(0.1, 0.8, 0.3, 0.5);
     if let Some(s) = subspace {
         let rot = target
             .map(|t| t.rotation)
             .unwrap_or(s.representative.rotation);
-        let locus = s.piece_at(&rot.to_rotation_matrix());
-        let q = UnitQuaternion::identity();
-        match locus {
-            Some(Piece::Plane { o, e1, e2 }) => m.push(marker(
-                header,
-                "locus",
-                0,
-                CUBE,
-                at(o, facing(&e1.cross(&e2))),
-                [2.0, 2.0, 0.002],
-                locus_color,
-            )),
-            Some(Piece::Line { o, d }) => {
-                let mut k = marker(
-                    header,
-                    "locus",
-                    0,
-                    LINE_STRIP,
-                    id,
-                    [0.005, 0.0, 0.0],
-                    locus_color,
-                );
-                k.points = vec![p(&(o - d)), p(&(o + d))];
-                m.push(k);
-            }
-            Some(Piece::Point(t)) => m.push(marker(
-                header,
-                "locus",
-                0,
-                SPHERE,
-                at(t, q),
-                [0.02; 3],
-                locus_color,
-            )),
-            Some(Piece::Sphere { c, r }) => m.push(marker(
-                header,
-                "locus",
-                0,
-                SPHERE,
-                at(c, q),
-                [2.0 * r; 3],
-                locus_color,
-            )),
-            Some(Piece::Cylinder { a, d, r, .. }) => m.push(marker(
-                header,
-                "locus",
-                0,
-                CYLINDER,
-                at(a, facing(&d)),
-                [2.0 * r, 2.0 * r, 2.0],
-                locus_color,
-            )),
-            Some(l @ (Piece::Circle { .. } | Piece::Ellipse { .. })) => {
-                let mut k = marker(
-                    header,
-                    "locus",
-                    0,
-                    LINE_STRIP,
-                    id,
-                    [0.005, 0.0, 0.0],
-                    locus_color,
-                );
-                k.points = (0..=64)
-                    .map(|i| p(&l.at(&[std::f64::consts::TAU * i as f64 / 64.0])))
-                    .collect();
-                m.push(k);
-            }
-            Some(Piece::Free) | None => {}
+        if let Some(piece) = s.piece_at(&rot.to_rotation_matrix()) {
+            m.extend(piece_marker(header, &piece));
         }
         let mut text = marker(
             header,
             "locus",
             1,
             TEXT,
-            at(s.representative.translation.vector + Vector3::z() * 0.1, q),
+            at(
+                s.representative.translation.vector + Vector3::z() * 0.1,
+                UnitQuaternion::identity(),
+            ),
             [0.0, 0.0, 0.05],
             color(1.0, 1.0, 1.0, 1.0),
         );
@@ -168,40 +99,95 @@ pub fn subspace_markers(
         m.push(text);
     }
     if let Some(t) = target {
-        // The target's tool z axis.
-        let z = t.rotation * Vector3::z();
-        m.push(marker(
-            header,
-            "target",
-            0,
-            ARROW,
-            at(
-                t.translation.vector,
-                facing(&z)
-                    * UnitQuaternion::from_euler_angles(0.0, -std::f64::consts::FRAC_PI_2, 0.0),
-            ),
-            [0.15, 0.01, 0.01],
-            color(1.0, 0.5, 0.0, 1.0),
-        ));
+        m.push(target_marker(header, t));
     }
-    let mut points = marker(
+    fixed_markers(header, fixed, &mut m);
+    MarkerArray { markers: m }
+}
+
+/// The translational piece of the mobile frame origin (none for a free
+/// translation).
+fn piece_marker(header: &Header, piece: &Piece) -> Option<Marker> {
+    let c = color(0.1, 0.8, 0.3, 0.5);
+    let q = UnitQuaternion::identity();
+    let strip = |points: Vec<Point>| {
+        let mut k = marker(
+            header,
+            "locus",
+            0,
+            LINE_STRIP,
+            Isometry3::identity(),
+            [0.005, 0.0, 0.0],
+            c.clone(),
+        );
+        k.points = points;
+        k
+    };
+    Some(match *piece {
+        Piece::Plane { o, e1, e2 } => marker(
+            header,
+            "locus",
+            0,
+            CUBE,
+            at(o, facing(&e1.cross(&e2))),
+            [2.0, 2.0, 0.002],
+            c.clone(),
+        ),
+        Piece::Line { o, d } => strip(vec![p(&(o - d)), p(&(o + d))]),
+        Piece::Point(t) => marker(header, "locus", 0, SPHERE, at(t, q), [0.02; 3], c.clone()),
+        Piece::Sphere { c: centre, r } => marker(
+            header,
+            "locus",
+            0,
+            SPHERE,
+            at(centre, q),
+            [2.0 * r; 3],
+            c.clone(),
+        ),
+        Piece::Cylinder { a, d, r, .. } => marker(
+            header,
+            "locus",
+            0,
+            CYLINDER,
+            at(a, facing(&d)),
+            [2.0 * r, 2.0 * r, 2.0],
+            c.clone(),
+        ),
+        Piece::Circle { .. } | Piece::Ellipse { .. } => strip(
+            (0..=CURVE_SEGMENTS)
+                .map(|i| p(&piece.at(&[std::f64::consts::TAU * i as f64 / CURVE_SEGMENTS as f64])))
+                .collect(),
+        ),
+        Piece::Free => return None,
+    })
+}
+
+/// Segments of the polyline that draws a circle or an ellipse.
+const CURVE_SEGMENTS: usize = 64;
+
+/// The target's tool z axis as an arrow.
+fn target_marker(header: &Header, t: &Isometry3<f64>) -> Marker {
+    let z = t.rotation * Vector3::z();
+    let along_z =
+        facing(&z) * UnitQuaternion::from_euler_angles(0.0, -std::f64::consts::FRAC_PI_2, 0.0);
+    marker(
         header,
-        "fixed",
+        "target",
         0,
-        SPHERE_LIST,
-        id,
-        [0.02; 3],
-        color(0.2, 0.4, 1.0, 1.0),
-    );
-    let mut lines = marker(
-        header,
-        "fixed",
-        1,
-        LINE_LIST,
-        id,
-        [0.004, 0.0, 0.0],
-        color(0.2, 0.4, 1.0, 1.0),
-    );
+        ARROW,
+        at(t.translation.vector, along_z),
+        [0.15, 0.01, 0.01],
+        color(1.0, 0.5, 0.0, 1.0),
+    )
+}
+
+/// The fixed elements: points as a sphere list, lines as a line list,
+/// planes as thin squares.
+fn fixed_markers(header: &Header, fixed: &[Element], m: &mut Vec<Marker>) {
+    let blue = color(0.2, 0.4, 1.0, 1.0);
+    let id = Isometry3::identity();
+    let mut points = marker(header, "fixed", 0, SPHERE_LIST, id, [0.02; 3], blue.clone());
+    let mut lines = marker(header, "fixed", 1, LINE_LIST, id, [0.004, 0.0, 0.0], blue);
     let mut k = 2;
     for e in fixed {
         match e {
@@ -213,12 +199,13 @@ pub fn subspace_markers(
             }
             Element::Plane(pl) => {
                 let c = Point3::from(pl.point.coords);
+                let pose = at(c.coords, facing(&pl.normal));
                 m.push(marker(
                     header,
                     "fixed",
                     k,
                     CUBE,
-                    at(c.coords, facing(&pl.normal)),
+                    pose,
                     [1.0, 1.0, 0.002],
                     color(0.2, 0.4, 1.0, 0.3),
                 ));
@@ -232,5 +219,4 @@ pub fn subspace_markers(
     if !lines.points.is_empty() {
         m.push(lines);
     }
-    MarkerArray { markers: m }
 }

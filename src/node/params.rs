@@ -1,124 +1,54 @@
-//! The node's parameters: one table with name, type, default, unit, range
-//! and meaning. Loaded from `config/pmf_node.yaml` (ROS parameters file
-//! layout), declared as ROS parameters, validated at start-up and on every
-//! set with a message that names the parameter.
+//! The node's parameters, from one table ([`node_params!`]): each row gives
+//! the typed field of [`NodeParams`], its default, unit, range, meaning and
+//! whether it may change at run time. From the table come the struct, the
+//! defaults, the ROS declarations, validation (at start-up and on every set,
+//! with a message that names the parameter) and the README table — the Rust
+//! form of MoveIt Servo's `generate_parameter_library`.
+//!
+//! Loaded from `config/pmf_node.yaml` (ROS parameters file layout).
 
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use ros2_client::ParameterValue;
-use std::collections::BTreeMap;
 
-/// One parameter's definition.
-#[derive(Debug, Clone)]
-pub struct ParamDef {
-    /// Name.
-    pub name: &'static str,
-    /// Default value.
-    pub default: ParameterValue,
-    /// Unit ("" when none).
-    pub unit: &'static str,
-    /// Valid range for numbers (inclusive), or array length for arrays.
-    pub range: Option<(f64, f64)>,
-    /// Meaning.
-    pub doc: &'static str,
-    /// Can it change while running (otherwise: read at start-up).
-    pub dynamic: bool,
-}
+use crate::guidance::GuidanceParams;
+use crate::task::QUATERNION_NORM_TOL;
 
-fn d(
-    name: &'static str,
-    v: f64,
-    unit: &'static str,
-    lo: f64,
-    hi: f64,
-    dynamic: bool,
-    doc: &'static str,
-) -> ParamDef {
-    ParamDef {
-        name,
-        default: ParameterValue::Double(v),
-        unit,
-        range: Some((lo, hi)),
-        doc,
-        dynamic,
+/// A pose parameter: `[x, y, z, qx, qy, qz, qw]` (metres, unit quaternion).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseParam(pub [f64; 7]);
+
+impl PoseParam {
+    /// The identity pose.
+    pub const IDENTITY: PoseParam = PoseParam([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
+
+    /// As an isometry.
+    pub fn isometry(&self) -> Isometry3<f64> {
+        let a = self.0;
+        Isometry3::from_parts(
+            Translation3::new(a[0], a[1], a[2]),
+            UnitQuaternion::new_normalize(Quaternion::new(a[6], a[3], a[4], a[5])),
+        )
     }
 }
 
-fn s(name: &'static str, v: &str, doc: &'static str) -> ParamDef {
-    ParamDef {
-        name,
-        default: ParameterValue::String(v.into()),
-        unit: "",
-        range: None,
-        doc,
-        dynamic: false,
-    }
+/// The range a numeric parameter must lie in (inclusive), in its unit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Range(pub f64, pub f64);
+
+/// A parameter type: how it crosses the ROS parameter interface.
+pub trait ParamType: Sized + Clone {
+    /// Type name in messages and the README.
+    const KIND: &'static str;
+    /// As a ROS parameter value.
+    fn to_value(&self) -> ParameterValue;
+    /// From a ROS parameter value (an integer is accepted for a double):
+    /// `Err` names what is wrong.
+    fn from_value(v: &ParameterValue, range: Option<Range>, unit: &str) -> Result<Self, String>;
+    /// As written in the README table.
+    fn show(&self) -> String;
 }
 
-/// Every parameter.
-pub fn definitions() -> Vec<ParamDef> {
-    vec![
-        s("task_file", "", "Task (YAML, same format as the CLI) made active at start-up; empty: none. Relative paths are relative to the working directory."),
-        s("frame_id", "world", "Frame of the task (world) frame, used in published headers."),
-        s("master_pose_topic", "master_pose", "geometry_msgs/PoseStamped of the master (operator) device."),
-        ParamDef {
-            name: "master_frame_id",
-            default: ParameterValue::String(String::new()),
-            unit: "",
-            range: None,
-            doc: "Expected header.frame_id of master poses; others are dropped and counted. Empty: accept any.",
-            dynamic: true,
-        },
-        s("fixed_pose_topic", "fixed_object_poses", "geometry_msgs/PoseStamped of fixed objects; header.frame_id names the object."),
-        s("target_pose_topic", "target_pose", "geometry_msgs/PoseStamped: projected target pose of the slave tool."),
-        s("wrench_topic", "guidance_wrench", "geometry_msgs/WrenchStamped: guidance wrench for the master, in the master frame."),
-        s("status_topic", "guidance_status", "pmf_msgs/GuidanceStatus."),
-        s("marker_topic", "subspace_markers", "visualization_msgs/MarkerArray of the active subspace."),
-        d("loop_rate_hz", 1000.0, "Hz", 1.0, 10000.0, false, "Guidance loop rate."),
-        d("status_rate_hz", 20.0, "Hz", 0.1, 1000.0, false, "Status and diagnostics rate."),
-        d("master_timeout_s", 0.1, "s", 0.001, 10.0, true, "Master pose older than this is stale: the wrench ramps to zero."),
-        d("watchdog_ramp_s", 0.2, "s", 0.0, 10.0, true, "Time for the wrench to ramp to zero once the master pose is stale."),
-        d("stiffness_linear", 200.0, "N/m", 0.0, 1.0e5, true, "Spring gain of the translational pull toward the subspace."),
-        d("stiffness_angular", 2.0, "N·m/rad", 0.0, 1.0e3, true, "Spring gain of the rotational pull."),
-        d("damping_linear", 5.0, "N·s/m", 0.0, 1.0e4, true, "Damping of the translational pull (on the approach speed)."),
-        d("damping_angular", 0.05, "N·m·s/rad", 0.0, 1.0e2, true, "Damping of the rotational pull."),
-        d("max_force", 10.0, "N", 0.0, 1.0e3, true, "Saturation of the force norm."),
-        d("max_torque", 1.0, "N·m", 0.0, 1.0e2, true, "Saturation of the torque norm."),
-        d("motion_scale", 1.0, "", 1.0e-3, 1.0e3, true, "Scale from master motion to task-frame motion."),
-        ParamDef {
-            name: "master_to_task",
-            default: ParameterValue::DoubleArray(vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]),
-            unit: "m, quaternion x y z w",
-            range: Some((7.0, 7.0)),
-            doc: "Pose of the master base frame in the task frame.",
-            dynamic: true,
-        },
-        ParamDef {
-            name: "tool_to_mobile",
-            default: ParameterValue::DoubleArray(vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]),
-            unit: "m, quaternion x y z w",
-            range: Some((7.0, 7.0)),
-            doc: "Grasp: pose of the mobile object frame in the slave tool frame.",
-            dynamic: true,
-        },
-        ParamDef {
-            name: "sensor_data_qos",
-            default: ParameterValue::Boolean(true),
-            unit: "",
-            range: None,
-            doc: "High-rate streams (master, target, wrench) best effort with depth 5; false: reliable, depth 100.",
-            dynamic: false,
-        },
-        ParamDef {
-            name: "guidance_enabled",
-            default: ParameterValue::Boolean(true),
-            unit: "",
-            range: None,
-            doc: "Guidance on at start-up (also the enable_guidance service).",
-            dynamic: true,
-        },
-    ]
-}
-
-fn kind_name(v: &ParameterValue) -> &'static str {
+fn kind_of(v: &ParameterValue) -> &'static str {
     match v {
         ParameterValue::Boolean(_) => "bool",
         ParameterValue::Integer(_) => "integer",
@@ -129,66 +59,245 @@ fn kind_name(v: &ParameterValue) -> &'static str {
     }
 }
 
-/// Checks `value` for parameter `name`; the message names the parameter.
-pub fn validate(name: &str, value: &ParameterValue) -> Result<(), String> {
-    if name == "use_sim_time" {
-        return Ok(());
+fn wrong_kind<T: ParamType>(v: &ParameterValue) -> String {
+    format!("must be a {}, got a {}", T::KIND, kind_of(v))
+}
+
+impl ParamType for f64 {
+    const KIND: &'static str = "double";
+    fn to_value(&self) -> ParameterValue {
+        ParameterValue::Double(*self)
     }
-    let defs = definitions();
-    let Some(def) = defs.iter().find(|d| d.name == name) else {
-        return Err(format!("unknown parameter '{name}'"));
-    };
-    let value = match (value, &def.default) {
-        (ParameterValue::Integer(i), ParameterValue::Double(_)) => {
-            ParameterValue::Double(*i as f64)
-        }
-        (v, _) => v.clone(),
-    };
-    if std::mem::discriminant(&value) != std::mem::discriminant(&def.default) {
-        return Err(format!(
-            "parameter '{name}' must be a {}, got a {}",
-            kind_name(&def.default),
-            kind_name(&value)
-        ));
-    }
-    match (&value, def.range) {
-        (ParameterValue::Double(x), Some((lo, hi))) if !(x.is_finite() && *x >= lo && *x <= hi) => {
-            Err(format!(
-                "parameter '{name}' = {x} is out of range [{lo}, {hi}] {}",
-                def.unit
-            ))
-        }
-        (ParameterValue::DoubleArray(v), Some((lo, _)))
-            if v.len() != lo as usize || v.iter().any(|x| !x.is_finite()) =>
-        {
-            Err(format!(
-                "parameter '{name}' must be {} finite numbers, got {v:?}",
-                lo as usize
-            ))
-        }
-        (ParameterValue::DoubleArray(v), Some(_)) => {
-            let n = (v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6]).sqrt();
-            if (n - 1.0).abs() > crate::task::QUATERNION_NORM_TOL {
-                Err(format!(
-                    "parameter '{name}': quaternion (elements 3..7) has norm {n}, not 1"
-                ))
-            } else {
-                Ok(())
+    fn from_value(v: &ParameterValue, range: Option<Range>, unit: &str) -> Result<Self, String> {
+        let x = match v {
+            ParameterValue::Double(x) => *x,
+            ParameterValue::Integer(i) => *i as f64,
+            other => return Err(wrong_kind::<f64>(other)),
+        };
+        match range {
+            Some(Range(lo, hi)) if !(x.is_finite() && x >= lo && x <= hi) => {
+                Err(format!("= {x} is out of range [{lo}, {hi}] {unit}"))
             }
+            _ => Ok(x),
         }
-        _ => Ok(()),
+    }
+    fn show(&self) -> String {
+        format!("{self}")
     }
 }
 
-/// Parameter values: defaults overridden by a parameters file.
-pub type Values = BTreeMap<String, ParameterValue>;
+impl ParamType for bool {
+    const KIND: &'static str = "bool";
+    fn to_value(&self) -> ParameterValue {
+        ParameterValue::Boolean(*self)
+    }
+    fn from_value(v: &ParameterValue, _: Option<Range>, _: &str) -> Result<Self, String> {
+        match v {
+            ParameterValue::Boolean(b) => Ok(*b),
+            other => Err(wrong_kind::<bool>(other)),
+        }
+    }
+    fn show(&self) -> String {
+        format!("{self}")
+    }
+}
 
-/// The defaults.
-pub fn defaults() -> Values {
-    definitions()
-        .into_iter()
-        .map(|d| (d.name.to_string(), d.default))
-        .collect()
+impl ParamType for String {
+    const KIND: &'static str = "string";
+    fn to_value(&self) -> ParameterValue {
+        ParameterValue::String(self.clone())
+    }
+    fn from_value(v: &ParameterValue, _: Option<Range>, _: &str) -> Result<Self, String> {
+        match v {
+            ParameterValue::String(s) => Ok(s.clone()),
+            other => Err(wrong_kind::<String>(other)),
+        }
+    }
+    fn show(&self) -> String {
+        format!("`\"{self}\"`")
+    }
+}
+
+impl ParamType for PoseParam {
+    const KIND: &'static str = "double array";
+    fn to_value(&self) -> ParameterValue {
+        ParameterValue::DoubleArray(self.0.to_vec())
+    }
+    fn from_value(v: &ParameterValue, _: Option<Range>, _: &str) -> Result<Self, String> {
+        let ParameterValue::DoubleArray(a) = v else {
+            return Err(wrong_kind::<PoseParam>(v));
+        };
+        let a: [f64; 7] = a
+            .as_slice()
+            .try_into()
+            .ok()
+            .filter(|a: &[f64; 7]| a.iter().all(|x| x.is_finite()))
+            .ok_or_else(|| format!("must be 7 finite numbers, got {a:?}"))?;
+        let n = (a[3] * a[3] + a[4] * a[4] + a[5] * a[5] + a[6] * a[6]).sqrt();
+        if (n - 1.0).abs() > QUATERNION_NORM_TOL {
+            return Err(format!(": quaternion (elements 3..7) has norm {n}, not 1"));
+        }
+        Ok(PoseParam(a))
+    }
+    fn show(&self) -> String {
+        format!("{:?}", self.0)
+    }
+}
+
+/// One parameter's definition (for declaration, docs and the README).
+#[derive(Debug, Clone)]
+pub struct ParamDef {
+    /// Name.
+    pub name: &'static str,
+    /// Type name.
+    pub kind: &'static str,
+    /// Unit ("" when none).
+    pub unit: &'static str,
+    /// Valid range for numbers (inclusive); array parameters state their
+    /// length in the unit.
+    pub range: Option<Range>,
+    /// Meaning.
+    pub doc: &'static str,
+    /// Can it change while running (otherwise: read at start-up).
+    pub dynamic: bool,
+}
+
+/// Declares [`NodeParams`] from one table: `name: Type = default, "unit",
+/// range, dynamic|startup, "meaning";`.
+macro_rules! node_params {
+    ($( $name:ident : $ty:ty = $default:expr, $unit:literal, $range:expr, $when:ident, $doc:literal; )*) => {
+        /// Every parameter of the node, typed. Defaults are the table's.
+        #[derive(Debug, Clone, PartialEq)]
+        pub struct NodeParams {
+            $( #[doc = $doc] #[doc = concat!("Unit: ", $unit, ".")] pub $name: $ty, )*
+        }
+
+        impl Default for NodeParams {
+            fn default() -> Self {
+                NodeParams { $( $name: $default, )* }
+            }
+        }
+
+        /// The definitions, in table order.
+        pub const DEFINITIONS: &[ParamDef] = &[
+            $( ParamDef {
+                name: stringify!($name),
+                kind: <$ty as ParamType>::KIND,
+                unit: $unit,
+                range: $range,
+                doc: $doc,
+                dynamic: node_params!(@dynamic $when),
+            }, )*
+        ];
+
+        impl NodeParams {
+            /// Sets parameter `name` from a ROS value, checking its type and
+            /// range; the error names the parameter.
+            pub fn set(&mut self, name: &str, value: &ParameterValue) -> Result<(), String> {
+                match name {
+                    $( stringify!($name) => {
+                        let range: Option<Range> = $range;
+                        self.$name = <$ty as ParamType>::from_value(value, range, $unit)
+                            .map_err(|e| format!("parameter '{name}' {e}"))?;
+                        Ok(())
+                    } )*
+                    "use_sim_time" => Ok(()),
+                    _ => Err(format!("unknown parameter '{name}'")),
+                }
+            }
+
+            /// Every parameter as a ROS value, in table order.
+            pub fn values(&self) -> Vec<(&'static str, ParameterValue)> {
+                vec![ $( (stringify!($name), self.$name.to_value()), )* ]
+            }
+
+            /// Each parameter's value as written in the README.
+            fn shown(&self) -> Vec<String> {
+                vec![ $( self.$name.show(), )* ]
+            }
+        }
+    };
+    (@dynamic dynamic) => { true };
+    (@dynamic startup) => { false };
+}
+
+const fn r(lo: f64, hi: f64) -> Option<Range> {
+    Some(Range(lo, hi))
+}
+
+node_params! {
+    task_file: String = String::new(), "", None, startup,
+        "Task (YAML, same format as the CLI) made active at start-up; empty: none. Relative paths are relative to the working directory.";
+    frame_id: String = "world".into(), "", None, startup,
+        "Frame of the task (world) frame, used in published headers.";
+    master_pose_topic: String = "master_pose".into(), "", None, startup,
+        "geometry_msgs/PoseStamped of the master (operator) device.";
+    master_frame_id: String = String::new(), "", None, dynamic,
+        "Expected header.frame_id of master poses; others are dropped and counted. Empty: accept any.";
+    fixed_pose_topic: String = "fixed_object_poses".into(), "", None, startup,
+        "geometry_msgs/PoseStamped of fixed objects; header.frame_id names the object.";
+    target_pose_topic: String = "target_pose".into(), "", None, startup,
+        "geometry_msgs/PoseStamped: projected target pose of the slave tool.";
+    wrench_topic: String = "guidance_wrench".into(), "", None, startup,
+        "geometry_msgs/WrenchStamped: guidance wrench for the master, in the master frame.";
+    status_topic: String = "guidance_status".into(), "", None, startup,
+        "pmf_msgs/GuidanceStatus.";
+    marker_topic: String = "subspace_markers".into(), "", None, startup,
+        "visualization_msgs/MarkerArray of the active subspace.";
+    loop_rate_hz: f64 = 1000.0, "Hz", r(1.0, 10000.0), startup,
+        "Guidance loop rate.";
+    status_rate_hz: f64 = 20.0, "Hz", r(0.1, 1000.0), startup,
+        "Status and diagnostics rate.";
+    master_timeout_s: f64 = 0.1, "s", r(0.001, 10.0), dynamic,
+        "Master pose older than this is stale: the wrench ramps to zero.";
+    watchdog_ramp_s: f64 = 0.2, "s", r(0.0, 10.0), dynamic,
+        "Time for the wrench to ramp to zero once the master pose is stale.";
+    stiffness_linear: f64 = 200.0, "N/m", r(0.0, 1.0e5), dynamic,
+        "Spring gain of the translational pull toward the subspace.";
+    stiffness_angular: f64 = 2.0, "N·m/rad", r(0.0, 1.0e3), dynamic,
+        "Spring gain of the rotational pull.";
+    damping_linear: f64 = 5.0, "N·s/m", r(0.0, 1.0e4), dynamic,
+        "Damping of the translational pull (on the approach speed).";
+    damping_angular: f64 = 0.05, "N·m·s/rad", r(0.0, 1.0e2), dynamic,
+        "Damping of the rotational pull.";
+    max_force: f64 = 10.0, "N", r(0.0, 1.0e3), dynamic,
+        "Saturation of the force norm.";
+    max_torque: f64 = 1.0, "N·m", r(0.0, 1.0e2), dynamic,
+        "Saturation of the torque norm.";
+    motion_scale: f64 = 1.0, "", r(1.0e-3, 1.0e3), dynamic,
+        "Scale from master motion to task-frame motion.";
+    master_to_task: PoseParam = PoseParam::IDENTITY, "m, quaternion x y z w", None, dynamic,
+        "Pose of the master base frame in the task frame.";
+    tool_to_mobile: PoseParam = PoseParam::IDENTITY, "m, quaternion x y z w", None, dynamic,
+        "Grasp: pose of the mobile object frame in the slave tool frame.";
+    sensor_data_qos: bool = true, "", None, startup,
+        "High-rate streams (master, target, wrench) best effort with depth 5; false: reliable, depth 100.";
+    guidance_enabled: bool = true, "", None, dynamic,
+        "Guidance on at start-up (also the enable_guidance service).";
+}
+
+impl From<&NodeParams> for GuidanceParams {
+    fn from(p: &NodeParams) -> Self {
+        GuidanceParams {
+            stiffness_linear: p.stiffness_linear,
+            stiffness_angular: p.stiffness_angular,
+            damping_linear: p.damping_linear,
+            damping_angular: p.damping_angular,
+            max_force: p.max_force,
+            max_torque: p.max_torque,
+            master_timeout: p.master_timeout_s,
+            watchdog_ramp: p.watchdog_ramp_s,
+            master_to_task: p.master_to_task.isometry(),
+            motion_scale: p.motion_scale,
+            tool_to_mobile: p.tool_to_mobile.isometry(),
+        }
+    }
+}
+
+/// Checks `value` for parameter `name` without applying it (the ROS
+/// parameter validator): the message names the parameter.
+pub fn validate(current: &NodeParams, name: &str, value: &ParameterValue) -> Result<(), String> {
+    current.clone().set(name, value)
 }
 
 fn from_yaml(v: &serde_yaml::Value) -> Option<ParameterValue> {
@@ -207,45 +316,29 @@ fn from_yaml(v: &serde_yaml::Value) -> Option<ParameterValue> {
 
 /// Loads `node_name: ros__parameters: {…}` from a parameters file over the
 /// defaults, validating each value.
-pub fn load(path: &std::path::Path, node_name: &str) -> Result<Values, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let doc: serde_yaml::Value =
-        serde_yaml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+pub fn load(path: &std::path::Path, node_name: &str) -> Result<NodeParams, String> {
+    let file = path.display();
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{file}: {e}"))?;
+    let doc: serde_yaml::Value = serde_yaml::from_str(&text).map_err(|e| format!("{file}: {e}"))?;
     let section = doc
         .get(node_name)
         .or_else(|| doc.get(format!("/{node_name}")))
         .or_else(|| doc.get("/**"))
         .and_then(|n| n.get("ros__parameters"))
-        .ok_or_else(|| {
-            format!(
-                "{}: no '{node_name}: ros__parameters:' section",
-                path.display()
-            )
-        })?;
+        .ok_or_else(|| format!("{file}: no '{node_name}: ros__parameters:' section"))?;
     let map = section
         .as_mapping()
-        .ok_or_else(|| format!("{}: ros__parameters is not a mapping", path.display()))?;
-    let mut values = defaults();
+        .ok_or_else(|| format!("{file}: ros__parameters is not a mapping"))?;
+    let mut params = NodeParams::default();
     for (k, v) in map {
         let name = k
             .as_str()
-            .ok_or_else(|| format!("{}: parameter name is not a string", path.display()))?;
-        let pv = from_yaml(v).ok_or_else(|| {
-            format!(
-                "{}: parameter '{name}' has an unsupported value",
-                path.display()
-            )
-        })?;
-        validate(name, &pv).map_err(|e| format!("{}: {e}", path.display()))?;
-        let pv = match (&pv, values.get(name)) {
-            (ParameterValue::Integer(i), Some(ParameterValue::Double(_))) => {
-                ParameterValue::Double(*i as f64)
-            }
-            _ => pv,
-        };
-        values.insert(name.to_string(), pv);
+            .ok_or_else(|| format!("{file}: parameter name is not a string"))?;
+        let pv = from_yaml(v)
+            .ok_or_else(|| format!("{file}: parameter '{name}' has an unsupported value"))?;
+        params.set(name, &pv).map_err(|e| format!("{file}: {e}"))?;
     }
-    Ok(values)
+    Ok(params)
 }
 
 /// A markdown table of every parameter, for the README.
@@ -253,65 +346,50 @@ pub fn markdown_table() -> String {
     let mut o = String::from(
         "| parameter | type | default | unit | range | meaning |\n|---|---|---|---|---|---|\n",
     );
-    for d in definitions() {
-        let default = match &d.default {
-            ParameterValue::Double(x) => format!("{x}"),
-            ParameterValue::String(s) => format!("`\"{s}\"`"),
-            ParameterValue::Boolean(b) => format!("{b}"),
-            ParameterValue::DoubleArray(v) => format!("{v:?}"),
-            other => format!("{other:?}"),
-        };
-        let range = match (&d.default, d.range) {
-            (ParameterValue::DoubleArray(_), Some((n, _))) => format!("{n} values"),
-            (_, Some((lo, hi))) => format!("[{lo}, {hi}]"),
-            _ => "".into(),
+    let defaults = NodeParams::default().shown();
+    for (d, default) in DEFINITIONS.iter().zip(defaults) {
+        let range = match (d.kind, d.range) {
+            ("double array", _) => "7 values".to_string(),
+            (_, Some(Range(lo, hi))) => format!("[{lo}, {hi}]"),
+            _ => String::new(),
         };
         let dynamic = if d.dynamic { "" } else { " (start-up only)" };
         o.push_str(&format!(
             "| `{}` | {} | {} | {} | {} | {}{} |\n",
-            d.name,
-            kind_name(&d.default),
-            default,
-            d.unit,
-            range,
-            d.doc,
-            dynamic
+            d.name, d.kind, default, d.unit, range, d.doc, dynamic
         ));
     }
     o
 }
 
-/// Typed accessors.
-pub fn f64_of(v: &Values, name: &str) -> f64 {
-    match v.get(name) {
-        Some(ParameterValue::Double(x)) => *x,
-        Some(ParameterValue::Integer(i)) => *i as f64,
-        _ => f64::NAN,
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_definition_round_trips_through_its_ros_value() {
+        let p = NodeParams::default();
+        let values = p.values();
+        assert_eq!(values.len(), DEFINITIONS.len());
+        let mut q = NodeParams::default();
+        for (name, v) in &values {
+            q.set(name, v).unwrap();
+        }
+        assert_eq!(p, q);
     }
-}
 
-/// String parameter.
-pub fn str_of(v: &Values, name: &str) -> String {
-    match v.get(name) {
-        Some(ParameterValue::String(s)) => s.clone(),
-        _ => String::new(),
-    }
-}
-
-/// Bool parameter.
-pub fn bool_of(v: &Values, name: &str) -> bool {
-    matches!(v.get(name), Some(ParameterValue::Boolean(true)))
-}
-
-/// Pose parameter `[x y z qx qy qz qw]`.
-pub fn pose_of(v: &Values, name: &str) -> nalgebra::Isometry3<f64> {
-    match v.get(name) {
-        Some(ParameterValue::DoubleArray(a)) if a.len() == 7 => nalgebra::Isometry3::from_parts(
-            nalgebra::Translation3::new(a[0], a[1], a[2]),
-            nalgebra::UnitQuaternion::new_normalize(nalgebra::Quaternion::new(
-                a[6], a[3], a[4], a[5],
-            )),
-        ),
-        _ => nalgebra::Isometry3::identity(),
+    #[test]
+    fn a_bad_value_names_the_parameter_and_changes_nothing() {
+        let p = NodeParams::default();
+        let e = validate(&p, "max_force", &ParameterValue::Double(-1.0)).unwrap_err();
+        assert!(e.contains("max_force") && e.contains("out of range"), "{e}");
+        let e = validate(&p, "max_forse", &ParameterValue::Double(1.0)).unwrap_err();
+        assert!(e.contains("unknown parameter 'max_forse'"), "{e}");
+        let e = validate(&p, "stiffness_linear", &ParameterValue::Boolean(true)).unwrap_err();
+        assert!(e.contains("must be a double"), "{e}");
+        let bad_quat = ParameterValue::DoubleArray(vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2.0]);
+        let e = validate(&p, "master_to_task", &bad_quat).unwrap_err();
+        assert!(e.contains("norm"), "{e}");
+        assert!(validate(&p, "max_force", &ParameterValue::Integer(5)).is_ok());
     }
 }

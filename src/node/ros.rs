@@ -1,0 +1,139 @@
+//! What the node needs of ROS 2 naming, QoS and the environment: domain
+//! id, discovery range, QoS profiles, topic and service names, and a logger
+//! to stdout and `/rosout`.
+
+use ros2_client::qos::{Durability, History, WhenFull};
+use ros2_client::ros2::LogLevel;
+use ros2_client::{
+    rosout, MessageTypeName, Name, Node, QosProfile, ServiceMapping, ServiceTypeName,
+};
+use std::sync::Arc;
+
+/// Reads `ROS_DOMAIN_ID` (default 0).
+pub fn domain_id() -> Result<u16, String> {
+    match std::env::var("ROS_DOMAIN_ID") {
+        Ok(v) if !v.trim().is_empty() => v
+            .trim()
+            .parse::<u16>()
+            .ok()
+            .filter(|d| *d <= 232)
+            .ok_or_else(|| format!("ROS_DOMAIN_ID='{v}' is not a domain id in 0..=232")),
+        _ => Ok(0),
+    }
+}
+
+/// True when `ROS_AUTOMATIC_DISCOVERY_RANGE` asks for loopback only.
+pub fn localhost_only() -> bool {
+    matches!(
+        std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE").as_deref(),
+        Ok("LOCALHOST") | Ok("OFF")
+    )
+}
+
+/// Reliable QoS of services and of the fixed-object pose subscription.
+pub fn reliable_qos() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 10 })
+}
+
+/// Reliable QoS for what the guidance loop publishes (status, diagnostics,
+/// markers): a full send window drops the sample instead of blocking the
+/// loop.
+pub fn loop_reliable_qos() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::Fail)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 10 })
+}
+
+/// QoS of the high-rate streams: sensor data (best effort, depth 5), or
+/// reliable with depth 100.
+pub fn stream_qos(sensor_data: bool) -> QosProfile {
+    if sensor_data {
+        QosProfile::publisher_default()
+            .reliability_best_effort()
+            .durability(Durability::Volatile)
+            .history(History::KeepLast { depth: 5 })
+    } else {
+        QosProfile::publisher_default()
+            .reliability_reliable(WhenFull::DEFAULT)
+            .durability(Durability::Volatile)
+            .history(History::KeepLast { depth: 100 })
+    }
+}
+
+/// A topic name from a parameter: relative names resolve in the root
+/// namespace (the node's).
+pub fn topic_name(name: &str) -> Result<Name, String> {
+    let full = if name.starts_with('/') {
+        name.to_string()
+    } else {
+        format!("/{name}")
+    };
+    Name::parse(&full).map_err(|e| format!("topic name '{name}': {e:?}"))
+}
+
+/// The topic `name` (the value of parameter `key`, named in errors) of type
+/// `package/type_name`.
+pub fn topic(
+    node: &mut Node,
+    key: &str,
+    name: &str,
+    (package, type_name): (&str, &str),
+    qos: &QosProfile,
+) -> Result<rustdds::Topic, String> {
+    node.create_topic(
+        &topic_name(name)?,
+        MessageTypeName::new(package, type_name),
+        qos,
+    )
+    .map_err(|e| format!("{key} '{name}': {e:?}"))
+}
+
+/// A reliable service server of type `package/type_name` at `name`.
+pub fn server<Req, Resp>(
+    node: &mut Node,
+    name: &Name,
+    package: &str,
+    type_name: &str,
+) -> Result<ros2_client::Server<Req, Resp>, String>
+where
+    Req: ros2_client::Message + Clone + 'static,
+    Resp: ros2_client::Message + 'static,
+{
+    let qos = reliable_qos();
+    node.create_server::<Req, Resp>(
+        ServiceMapping::Enhanced,
+        name,
+        &ServiceTypeName::new(package, type_name),
+        qos.clone(),
+        qos,
+    )
+    .map_err(|e| format!("{type_name} service {name:?}: {e:?}"))
+}
+
+/// Logs to stdout and `/rosout`.
+pub struct Logger {
+    node: Arc<Node>,
+}
+
+impl Logger {
+    /// A logger publishing on `node`'s `/rosout`.
+    pub fn new(node: Arc<Node>) -> Self {
+        Logger { node }
+    }
+
+    /// Logs at level INFO.
+    pub fn info(&self, msg: &str) {
+        log::info!("{msg}");
+        rosout!(*self.node, LogLevel::Info, "{}", msg);
+    }
+
+    /// Logs at level WARN.
+    pub fn warn(&self, msg: &str) {
+        log::warn!("{msg}");
+        rosout!(*self.node, LogLevel::Warn, "{}", msg);
+    }
+}

@@ -1,0 +1,228 @@
+//! Start-up and shutdown: the DDS participant and ROS node, the declared
+//! parameters, the service servers, the guidance I/O, then waiting for
+//! SIGINT or SIGTERM and stopping in order.
+
+use ros2_client::{Context, Name, Node, NodeName, NodeOptions, ParameterValue};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use super::guidance_io::GuidanceIo;
+use super::params::{self, NodeParams};
+use super::ros::{domain_id, localhost_only, server, Logger};
+use super::services::{self, serve_requests};
+use super::{lock, wire, Shared};
+
+/// Start-up options of the node.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Node name.
+    pub node_name: String,
+    /// Parameters file.
+    pub params_file: Option<std::path::PathBuf>,
+}
+
+/// Runs the node until SIGINT or SIGTERM.
+pub fn run(opts: RunOptions) -> Result<(), String> {
+    let params = match &opts.params_file {
+        Some(p) => params::load(p, &opts.node_name)?,
+        None => NodeParams::default(),
+    };
+    let shared = Arc::new(Mutex::new(Shared::new(params.clone())));
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(|e| format!("tokio runtime: {e}"))?;
+    rt.block_on(serve(opts, params, shared))
+}
+
+/// The service servers.
+struct Servers {
+    solve: ros2_client::Server<wire::SolveRequest, wire::SolveResponse>,
+    set_task: ros2_client::Server<wire::SetTaskRequest, wire::SetTaskResponse>,
+    clear_task: ros2_client::Server<wire::TriggerRequest, wire::TriggerResponse>,
+    enable: ros2_client::Server<wire::SetBoolRequest, wire::SetBoolResponse>,
+}
+
+impl Servers {
+    /// The four services under the node's private namespace.
+    fn create(node: &mut Node, node_name: &str) -> Result<Self, String> {
+        let private = |base: &str| {
+            Name::parse(&format!("/{node_name}/{base}")).map_err(|e| format!("name {base}: {e:?}"))
+        };
+        Ok(Servers {
+            solve: server(node, &private("solve")?, "pmf_msgs", "Solve")?,
+            set_task: server(node, &private("set_task")?, "pmf_msgs", "SetTask")?,
+            clear_task: server(node, &private("clear_task")?, "std_srvs", "Trigger")?,
+            enable: server(node, &private("enable_guidance")?, "std_srvs", "SetBool")?,
+        })
+    }
+
+    /// One task per service, each answering with its handler.
+    fn spawn(
+        self,
+        shared: &Arc<Mutex<Shared>>,
+        log: &Arc<Logger>,
+        node: &Arc<Node>,
+    ) -> Vec<tokio::task::JoinHandle<()>> {
+        let s1 = shared.clone();
+        let s2 = shared.clone();
+        let s3 = shared.clone();
+        let node = node.clone();
+        vec![
+            tokio::spawn(serve_requests(self.solve, log.clone(), "solve", |req| {
+                let t0 = Instant::now();
+                let resp = services::handle_solve(req);
+                let line = format!(
+                    "'{}': code {} in {:.1} µs: {}",
+                    req.task.name,
+                    resp.code,
+                    t0.elapsed().as_secs_f64() * 1e6,
+                    resp.message
+                );
+                (resp, line)
+            })),
+            tokio::spawn(serve_requests(
+                self.set_task,
+                log.clone(),
+                "set_task",
+                move |req| {
+                    let resp = services::handle_set_task(&s1, req);
+                    let line = format!("'{}': code {}: {}", req.task.name, resp.code, resp.message);
+                    (resp, line)
+                },
+            )),
+            tokio::spawn(serve_requests(
+                self.clear_task,
+                log.clone(),
+                "clear_task",
+                move |_| {
+                    let resp = services::handle_clear(&s2);
+                    let line = resp.message.clone();
+                    (resp, line)
+                },
+            )),
+            tokio::spawn(serve_requests(
+                self.enable,
+                log.clone(),
+                "enable_guidance",
+                move |req| {
+                    let resp = services::handle_enable(&s3, req);
+                    let _ =
+                        node.set_parameter("guidance_enabled", ParameterValue::Boolean(req.data));
+                    let line = resp.message.clone();
+                    (resp, line)
+                },
+            )),
+        ]
+    }
+}
+
+/// The ROS node on a participant in `ROS_DOMAIN_ID` (loopback only when
+/// asked), with every parameter declared, validated on set and mirrored
+/// into `shared`.
+fn create_node(
+    opts: &RunOptions,
+    params: &NodeParams,
+    shared: &Arc<Mutex<Shared>>,
+) -> Result<(Node, u16), String> {
+    let domain = domain_id()?;
+    let mut builder = rustdds::DomainParticipantBuilder::new(domain);
+    if localhost_only() {
+        builder = builder.with_only_networks([std::net::IpAddr::from([127, 0, 0, 1])]);
+    }
+    let dp = builder
+        .build()
+        .map_err(|e| format!("DDS participant: {e:?}"))?;
+    let context =
+        Context::from_domain_participant(dp).map_err(|e| format!("ROS context: {e:?}"))?;
+    let mut options = NodeOptions::new()
+        .enable_rosout(true)
+        .start_parameter_services(true);
+    for (name, value) in params.values() {
+        options = options.declare_parameter(name, value);
+    }
+    let (check, apply) = (shared.clone(), shared.clone());
+    options = options
+        .parameter_validator(Box::new(move |name: &str, value: &ParameterValue| {
+            let current = lock(&check).params.clone();
+            params::validate(&current, name, value)
+        }))
+        .parameter_set_action(Box::new(move |name: &str, value: &ParameterValue| {
+            let mut st = lock(&apply);
+            st.params.set(name, value)?;
+            if name == "guidance_enabled" {
+                st.guidance_enabled = st.params.guidance_enabled;
+            }
+            Ok(())
+        }));
+    let node_name = NodeName::new("/", &opts.node_name).map_err(|e| format!("node name: {e:?}"))?;
+    let node = context
+        .new_node(node_name, options)
+        .map_err(|e| format!("node: {e:?}"))?;
+    Ok((node, domain))
+}
+
+async fn serve(
+    opts: RunOptions,
+    params: NodeParams,
+    shared: Arc<Mutex<Shared>>,
+) -> Result<(), String> {
+    let (mut node, domain) = create_node(&opts, &params, &shared)?;
+    let servers = Servers::create(&mut node, &opts.node_name)?;
+    let io = GuidanceIo::create(&mut node, &params)?;
+    let spinner = node.spinner().map_err(|e| format!("spinner: {e:?}"))?;
+    let node = Arc::new(node);
+    let log = Arc::new(Logger::new(node.clone()));
+    let spin_task = tokio::spawn(async move {
+        if let Err(e) = spinner.spin().await {
+            log::error!("spinner stopped: {e:?}");
+        }
+    });
+    let n = &opts.node_name;
+    log.info(&format!(
+        "pmf_node up: domain {domain}{}, services /{n}/solve, /{n}/set_task, /{n}/clear_task, /{n}/enable_guidance",
+        if localhost_only() { " (localhost only)" } else { "" },
+    ));
+    if !params.task_file.is_empty() {
+        match services::load_task_file(&shared, &params.task_file) {
+            Ok(m) => log.info(&m),
+            Err(m) => log.warn(&m),
+        }
+    }
+    let mut tasks = servers.spawn(&shared, &log, &node);
+    let stop = Arc::new(AtomicBool::new(false));
+    let (io_tasks, loop_thread) = io.start(shared.clone(), log.clone(), stop.clone());
+    tasks.extend(io_tasks);
+    wait_for_signal(&log).await?;
+    // Orderly stop: the loop thread and the tasks drop their DDS entities
+    // while the participant still runs, then the spinner stops.
+    stop.store(true, Ordering::SeqCst);
+    if let Some(t) = loop_thread {
+        let _ = tokio::task::spawn_blocking(move || t.join()).await;
+    }
+    for t in &tasks {
+        t.abort();
+    }
+    for t in tasks {
+        let _ = t.await;
+    }
+    // Dropping the last node handle tells the spinner to stop.
+    drop(log);
+    drop(node);
+    let _ = tokio::time::timeout(Duration::from_secs(1), spin_task).await;
+    Ok(())
+}
+
+/// Waits for SIGINT or SIGTERM (non-interactive shells ignore SIGINT for
+/// background jobs, so both stop the node).
+async fn wait_for_signal(log: &Logger) -> Result<(), String> {
+    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+        .map_err(|e| e.to_string())?;
+    tokio::select! {
+        _ = tokio::signal::ctrl_c() => log.info("SIGINT: shutting down"),
+        _ = term.recv() => log.info("SIGTERM: shutting down"),
+    }
+    Ok(())
+}

@@ -1,0 +1,253 @@
+//! The services: each handler is a plain function from request to response
+//! (testable without DDS), and [`serve_requests`] is the one loop that
+//! receives, handles, logs and replies for all of them.
+
+use futures::StreamExt;
+use nalgebra::Isometry3;
+use std::sync::{Arc, Mutex};
+
+use super::convert::{solution_to_wire, status_code, task_from_wire};
+use super::ros::Logger;
+use super::{code, lock, selection, wire, Shared};
+use crate::guidance::{map_master, GuidanceParams};
+use crate::session::{Active, Selection, SessionError};
+use crate::solution::Status;
+use crate::solver::SolveReport;
+use crate::task::{Compiled, Task};
+
+/// Receives requests on `server` until it closes, answers each with
+/// `handle` (which also returns the log line) and logs failures to reply.
+pub async fn serve_requests<Req, Resp>(
+    server: ros2_client::Server<Req, Resp>,
+    log: Arc<Logger>,
+    name: &'static str,
+    handle: impl Fn(&Req) -> (Resp, String),
+) where
+    Req: ros2_client::Message + 'static,
+    Resp: ros2_client::Message + 'static,
+{
+    let mut requests = Box::pin(server.receive_request_stream());
+    while let Some(r) = requests.next().await {
+        match r {
+            Ok((id, req)) => {
+                let (resp, line) = handle(&req);
+                log.info(&format!("{name}: {line}"));
+                if let Err(e) = server.async_send_response(id, resp).await {
+                    log.warn(&format!("{name}: response not sent: {e:?}"));
+                }
+            }
+            Err(e) => log.warn(&format!("{name}: bad request: {e:?}")),
+        }
+    }
+}
+
+/// The response to a request that is malformed.
+fn invalid_solve(message: String) -> wire::SolveResponse {
+    wire::SolveResponse {
+        code: code::INVALID_REQUEST,
+        message,
+        status: status_code(Status::Incompatible),
+        ..Default::default()
+    }
+}
+
+/// Handles `solve`: every solution of the task, or why there is none.
+pub fn handle_solve(req: &wire::SolveRequest) -> wire::SolveResponse {
+    let (_, compiled) = match task_from_wire(&req.task) {
+        Ok(x) => x,
+        Err(e) => return invalid_solve(e.to_string()),
+    };
+    match compiled.solve() {
+        Ok(report) => solve_response(&compiled, &report),
+        Err(e) => wire::SolveResponse {
+            code: code::INVALID_REQUEST,
+            message: format!("task: {e}"),
+            ..Default::default()
+        },
+    }
+}
+
+/// The `solve` response for a report: code, a readable message (naming
+/// the conflicting constraints by id), every solution.
+fn solve_response(compiled: &Compiled, report: &SolveReport) -> wire::SolveResponse {
+    let code = match report.status {
+        _ if !report.solutions.is_empty() => code::OK,
+        Status::NotDecoupled => code::NOT_DECOUPLED,
+        _ => code::INCOMPATIBLE,
+    };
+    let message = match code {
+        code::OK => format!(
+            "{}: {} solution(s), max DOF {}{}",
+            report.status,
+            report.solutions.len(),
+            report.dof(),
+            if report.complete {
+                ""
+            } else {
+                "; some branches not decoupled"
+            }
+        ),
+        code::INCOMPATIBLE => format!(
+            "incompatible: conflicting constraints {}",
+            report
+                .conflicting
+                .iter()
+                .map(|&i| crate::report::constraint_label(compiled, i))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        _ => "not decoupled: the rewriting rules cannot separate rotation from translation"
+            .to_string(),
+    };
+    wire::SolveResponse {
+        code,
+        message,
+        status: status_code(report.status),
+        complete: report.complete,
+        dof: report.dof() as u32,
+        solutions: report.solutions.iter().map(solution_to_wire).collect(),
+        conflicting: report.conflicting.iter().map(|&i| i as u32).collect(),
+        diagnoses: report
+            .diagnoses
+            .iter()
+            .map(|d| {
+                format!(
+                    "{}: constraints {:?}: {}",
+                    d.status, d.constraints, d.reason
+                )
+            })
+            .collect(),
+    }
+}
+
+/// A `set_task` response with a code and message only.
+fn set_task_error(code: u8, message: String, solution_count: u32) -> wire::SetTaskResponse {
+    wire::SetTaskResponse {
+        code,
+        message,
+        solution_count,
+        ..Default::default()
+    }
+}
+
+/// The current pose of the mobile object as the master places it, for
+/// nearest-current selection: `None` before the first master sample.
+fn current_mobile_pose(st: &Shared) -> Option<Isometry3<f64>> {
+    let gp = GuidanceParams::from(&st.params);
+    st.master
+        .as_ref()
+        .map(|m| map_master(&m.pose, &gp) * gp.tool_to_mobile)
+}
+
+/// Handles `set_task`: on success the task becomes active; an incompatible
+/// or undecided task stops guidance (never half-replaces the previous one);
+/// an invalid request leaves everything as it was.
+pub fn handle_set_task(
+    shared: &Mutex<Shared>,
+    req: &wire::SetTaskRequest,
+) -> wire::SetTaskResponse {
+    let (task, compiled) = match task_from_wire(&req.task) {
+        Ok(x) => x,
+        Err(e) => return set_task_error(code::INVALID_REQUEST, e.to_string(), 0),
+    };
+    let chosen = match req.selection {
+        selection::INDEX => Selection::Index(req.branch_index as usize),
+        selection::NEAREST_REFERENCE => Selection::NearestReference,
+        selection::NEAREST_CURRENT => Selection::Nearest(
+            current_mobile_pose(&lock(shared))
+                .or(compiled.reference)
+                .unwrap_or_else(Isometry3::identity),
+        ),
+        s => {
+            let message = format!("selection: unknown mode {s} (0..2)");
+            return set_task_error(code::INVALID_REQUEST, message, 0);
+        }
+    };
+    match Active::solve(task, compiled, chosen) {
+        Ok(active) => activate(shared, active),
+        Err(SessionError::IndexOutOfRange { index, count }) => set_task_error(
+            code::INVALID_REQUEST,
+            format!("branch_index: {index} out of range ({count} solutions)"),
+            count as u32,
+        ),
+        Err(SessionError::NoReference { count }) => set_task_error(
+            code::INVALID_REQUEST,
+            "selection: NEAREST_REFERENCE needs task.has_reference".into(),
+            count as u32,
+        ),
+        Err(e) => set_task_error(code::INVALID_REQUEST, e.to_string(), 0),
+    }
+}
+
+/// Makes `active` the session's task and says so.
+fn activate(shared: &Mutex<Shared>, active: Active) -> wire::SetTaskResponse {
+    let sr = solve_response(&active.compiled, &active.report);
+    let Some(selected) = active.selected().map(solution_to_wire) else {
+        lock(shared).session.install(active, sr.message.clone());
+        let message = format!("guidance stopped: {}", sr.message);
+        return set_task_error(sr.code, message, 0);
+    };
+    let n = active.report.solutions.len();
+    let message = activation_message(&active);
+    let index = active.solution;
+    lock(shared).session.install(active, "");
+    wire::SetTaskResponse {
+        code: code::OK,
+        message,
+        branch: index as u32,
+        solution_count: n as u32,
+        solution: selected,
+    }
+}
+
+/// "task 'name' active on branch i of n (d DOF)".
+fn activation_message(active: &Active) -> String {
+    format!(
+        "task '{}' active on branch {} of {} ({} DOF)",
+        active.task.name,
+        active.solution,
+        active.report.solutions.len(),
+        active.selected().map_or(0, |s| s.dof())
+    )
+}
+
+/// Loads the `task_file` parameter's task and makes it active (nearest its
+/// reference, or the identity): the log line.
+pub fn load_task_file(shared: &Mutex<Shared>, path: &str) -> Result<String, String> {
+    let task = Task::load(std::path::Path::new(path)).map_err(|e| e.to_string())?;
+    let chosen = Active::default_selection(&task, None);
+    let active =
+        Active::from_task(task, path, chosen).map_err(|e| format!("task_file {path}: {e}"))?;
+    let r = activate(shared, active);
+    if r.code == code::OK {
+        Ok(format!("task_file {path}: {}", r.message))
+    } else {
+        Err(format!("task_file {path}: {}", r.message))
+    }
+}
+
+/// Handles `clear_task`.
+pub fn handle_clear(shared: &Mutex<Shared>) -> wire::TriggerResponse {
+    let had = lock(shared).session.clear("task cleared");
+    let message = if had {
+        "task cleared"
+    } else {
+        "no task was active"
+    };
+    wire::TriggerResponse {
+        success: true,
+        message: message.into(),
+    }
+}
+
+/// Handles `enable_guidance` (the caller mirrors it in the
+/// `guidance_enabled` parameter).
+pub fn handle_enable(shared: &Mutex<Shared>, req: &wire::SetBoolRequest) -> wire::SetBoolResponse {
+    let mut st = lock(shared);
+    st.guidance_enabled = req.data;
+    st.params.guidance_enabled = req.data;
+    wire::SetBoolResponse {
+        success: true,
+        message: format!("guidance {}", if req.data { "enabled" } else { "disabled" }),
+    }
+}
