@@ -122,10 +122,29 @@ pub struct Input<'a> {
 pub struct Memory {
     hint: Option<Params>,
     last_target: Option<Isometry3<f64>>,
-    last_error: Option<(Vector3<f64>, Vector3<f64>, f64)>,
-    last_rate: (Vector3<f64>, Vector3<f64>),
-    last_wrench: (Vector3<f64>, Vector3<f64>),
+    last_error: Option<ErrorSample>,
+    last_rate: Twist,
+    last_wrench: Twist,
     stale_for: f64,
+}
+
+/// The pose error at one master sample (task frame).
+#[derive(Debug, Clone, Copy)]
+struct ErrorSample {
+    /// Translational error (m).
+    linear: Vector3<f64>,
+    /// Rotational error, a rotation vector (rad).
+    angular: Vector3<f64>,
+    /// Sample time (s).
+    time: f64,
+}
+
+/// A linear and an angular vector: an error rate (m/s, rad/s) or a wrench
+/// (N, N·m).
+#[derive(Debug, Clone, Copy, Default)]
+struct Twist {
+    linear: Vector3<f64>,
+    angular: Vector3<f64>,
 }
 
 impl Memory {
@@ -173,7 +192,40 @@ fn saturate(v: Vector3<f64>, max: f64) -> Vector3<f64> {
     }
 }
 
-/// One guidance tick.
+/// One guidance tick: the target on the subspace nearest to the master's
+/// pose, and the saturated spring–damper wrench that pulls the master
+/// toward it (zero when disabled, idle or incompatible; ramped down when the
+/// master pose is stale).
+///
+/// ```
+/// use nalgebra::{Isometry3, Point3, Vector3};
+/// use pmf::guidance::{step, GuidanceParams, Input, Memory, State};
+/// use pmf::{solve, Constraint, Element, Plane, Problem, Relation};
+///
+/// // The mobile origin on the table plane z = 0.
+/// let table = Plane::new(Point3::origin(), Vector3::z()).unwrap();
+/// let problem = Problem {
+///     mobile: vec![Element::Point(Point3::origin())],
+///     fixed: vec![Element::Plane(table)],
+///     constraints: vec![Constraint::new(Relation::Coincident, 0, 0, 0.0)],
+/// };
+/// let report = solve(&problem).unwrap();
+/// let master = Isometry3::translation(0.3, 0.1, 0.02); // 2 cm above the table
+/// let input = Input {
+///     master: Some(&master),
+///     age: 0.0,
+///     subspace: report.solutions.first(),
+///     incompatible: false,
+///     enabled: true,
+///     dt: 1e-3,
+///     sample_time: 0.0,
+/// };
+/// let out = step(&input, &GuidanceParams::default(), &mut Memory::default());
+/// assert_eq!(out.state, State::Guiding);
+/// let target = out.target.unwrap();
+/// assert!(target.translation.z.abs() < 1e-12); // on the table
+/// assert!(out.force.z < 0.0); // pulled down toward it
+/// ```
 pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
     let zero = Vector3::zeros();
     let idle = |state, target| Output {
@@ -194,31 +246,15 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
     };
     if !input.enabled {
         mem.last_error = None;
-        mem.last_rate = (zero, zero);
-        mem.last_wrench = (zero, zero);
+        mem.last_rate = Twist::default();
+        mem.last_wrench = Twist::default();
         return idle(State::Disabled, mem.last_target);
     }
     let Some(master) = input.master else {
         return idle(State::Idle, None);
     };
     if input.age > p.master_timeout {
-        // Stale: hold the target, ramp the last wrench down to zero.
-        mem.stale_for += input.dt.max(0.0);
-        let k = if p.watchdog_ramp > 0.0 {
-            (1.0 - mem.stale_for / p.watchdog_ramp).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        mem.last_error = None;
-        mem.last_rate = (zero, zero);
-        return Output {
-            state: State::StaleInput,
-            target: mem.last_target,
-            force: mem.last_wrench.0 * k,
-            torque: mem.last_wrench.1 * k,
-            distance: 0.0,
-            angle: 0.0,
-        };
+        return stale(input.dt, p, mem);
     }
     mem.stale_for = 0.0;
     let tool = map_master(master, p);
@@ -232,43 +268,77 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
     mem.last_target = Some(target);
     // Errors in the task frame: translation, and the rotation vector taking
     // the master orientation to the target's.
-    let e_t = target.translation.vector - tool.translation.vector;
-    let e_r = (target.rotation * tool.rotation.inverse()).scaled_axis();
-    let (de_t, de_r) = match mem.last_error {
-        // A new sample: rate over the time between samples.
-        Some((lt, lr, ls)) if input.sample_time > ls + MIN_SAMPLE_INTERVAL => {
-            let h = input.sample_time - ls;
-            ((e_t - lt) / h, (e_r - lr) / h)
-        }
-        // The same sample again (or one too close): keep the last rate.
-        Some((_, _, _)) => mem.last_rate,
-        None => (zero, zero),
+    let error = ErrorSample {
+        linear: target.translation.vector - tool.translation.vector,
+        angular: (target.rotation * tool.rotation.inverse()).scaled_axis(),
+        time: input.sample_time,
     };
-    if mem
-        .last_error
-        .is_none_or(|(_, _, ls)| input.sample_time > ls + MIN_SAMPLE_INTERVAL)
-    {
-        mem.last_error = Some((e_t, e_r, input.sample_time));
-    }
-    mem.last_rate = (de_t, de_r);
+    let rate = error_rate(mem, &error);
     let f = saturate(
-        e_t * p.stiffness_linear + de_t * p.damping_linear,
+        error.linear * p.stiffness_linear + rate.linear * p.damping_linear,
         p.max_force,
     );
     let t = saturate(
-        e_r * p.stiffness_angular + de_r * p.damping_angular,
+        error.angular * p.stiffness_angular + rate.angular * p.damping_angular,
         p.max_torque,
     );
     // Into the master base frame.
     let back = p.master_to_task.rotation.inverse();
     let (force, torque) = (back * f, back * t);
-    mem.last_wrench = (force, torque);
+    mem.last_wrench = Twist {
+        linear: force,
+        angular: torque,
+    };
     Output {
         state: State::Guiding,
         target: Some(target),
         force,
         torque,
-        distance: e_t.norm(),
-        angle: e_r.norm(),
+        distance: error.linear.norm(),
+        angle: error.angular.norm(),
     }
+}
+
+/// The master pose is stale: hold the target, ramp the last wrench down to
+/// zero over `watchdog_ramp`.
+fn stale(dt: f64, p: &GuidanceParams, mem: &mut Memory) -> Output {
+    mem.stale_for += dt.max(0.0);
+    let k = if p.watchdog_ramp > 0.0 {
+        (1.0 - mem.stale_for / p.watchdog_ramp).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    mem.last_error = None;
+    mem.last_rate = Twist::default();
+    Output {
+        state: State::StaleInput,
+        target: mem.last_target,
+        force: mem.last_wrench.linear * k,
+        torque: mem.last_wrench.angular * k,
+        distance: 0.0,
+        angle: 0.0,
+    }
+}
+
+/// The error rate: over the time between master samples (not ticks), the
+/// last rate again for a repeated (or too close) sample, zero at the first.
+/// Remembers `e` when it is a new sample.
+fn error_rate(mem: &mut Memory, e: &ErrorSample) -> Twist {
+    let new_sample = |last: &ErrorSample| e.time > last.time + MIN_SAMPLE_INTERVAL;
+    let rate = match mem.last_error {
+        Some(last) if new_sample(&last) => {
+            let h = e.time - last.time;
+            Twist {
+                linear: (e.linear - last.linear) / h,
+                angular: (e.angular - last.angular) / h,
+            }
+        }
+        Some(_) => mem.last_rate,
+        None => Twist::default(),
+    };
+    if mem.last_error.is_none_or(|last| new_sample(&last)) {
+        mem.last_error = Some(*e);
+    }
+    mem.last_rate = rate;
+    rate
 }

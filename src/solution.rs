@@ -180,6 +180,31 @@ impl Solution {
     /// The nearest pose of the subspace to `target`: rotation projected
     /// first, then the translation for that rotation. `hint` (previous
     /// parameters) warm-starts numerical searches. No heap allocation.
+    ///
+    /// A line of the mobile object kept parallel to a fixed line at 0.1 m
+    /// (a cylinder of poses), and a pose projected onto it:
+    /// ```
+    /// use nalgebra::{Isometry3, Point3, Vector3};
+    /// use pmf::{solve, Constraint, Element, Line, Problem, Relation, Sense};
+    ///
+    /// let axis = Line::new(Point3::origin(), Vector3::z()).unwrap();
+    /// let mut c = Constraint::new(Relation::Distance, 0, 0, 0.1);
+    /// c.sense = Sense::Aligned;
+    /// let problem = Problem {
+    ///     mobile: vec![Element::Line(axis)],
+    ///     fixed: vec![Element::Line(axis)],
+    ///     constraints: vec![c],
+    /// };
+    /// let s = &solve(&problem).unwrap().solutions[0];
+    /// let (params, pose) = s.project(&Isometry3::translation(0.5, 0.0, 0.2), None).unwrap();
+    /// assert_eq!(params.len(), s.dof());
+    /// // The mobile line's origin lands 0.1 m from the axis, nearest to x = 0.5.
+    /// let t = pose.translation.vector;
+    /// assert!((t.x - 0.1).abs() < 1e-9 && t.y.abs() < 1e-9 && (t.z - 0.2).abs() < 1e-9);
+    /// // And projecting that pose again gives it back.
+    /// let (_, again) = s.project(&pose, None).unwrap();
+    /// assert!((again.translation.vector - t).norm() < 1e-12);
+    /// ```
     pub fn project(
         &self,
         target: &Isometry3<f64>,

@@ -296,54 +296,23 @@ impl Task {
             field,
             message,
         };
-        let mut seen: HashMap<&str, String> = HashMap::new();
+        let mut ids = Ids::default();
         let mut mobile = Vec::new();
-        let mut mobile_ids = Vec::new();
         for (index, e) in self.mobile.elements.iter().enumerate() {
             let entry = Entry::MobileElement {
                 index,
                 id: e.id.clone(),
             };
-            if let Some(prev) = seen.insert(&e.id, entry.to_string()) {
-                return Err(invalid(
-                    entry,
-                    "id",
-                    format!("duplicate id, first used at {prev}"),
-                ));
-            }
+            ids.insert(&e.id, &entry)
+                .map_err(|m| invalid(entry.clone(), "id", m))?;
             mobile.push(element(e).map_err(|(f, m)| invalid(entry, f, m))?);
-            mobile_ids.push(e.id.clone());
         }
-        let mut fixed = Vec::new();
-        let mut fixed_ids = Vec::new();
-        let mut fixed_objects = Vec::new();
-        for (k, o) in self.fixed.iter().enumerate() {
-            let pose = o.pose.to_isometry().map_err(|m| {
-                let entry = Entry::FixedObject {
-                    index: k,
-                    name: o.name.clone(),
-                };
-                invalid(entry, "pose", m)
-            })?;
-            for (index, e) in o.elements.iter().enumerate() {
-                let entry = Entry::FixedElement {
-                    object: k,
-                    index,
-                    id: e.id.clone(),
-                };
-                if let Some(prev) = seen.insert(&e.id, entry.to_string()) {
-                    return Err(invalid(
-                        entry,
-                        "id",
-                        format!("duplicate id, first used at {prev}"),
-                    ));
-                }
-                let el = element(e).map_err(|(f, m)| invalid(entry, f, m))?;
-                fixed.push(el.transformed(&pose));
-                fixed_ids.push(e.id.clone());
-                fixed_objects.push(o.name.clone());
-            }
-        }
+        let mobile_ids = ids.order.clone();
+        let FixedElements {
+            elements: fixed,
+            ids: fixed_ids,
+            objects: fixed_objects,
+        } = self.fixed_elements(&mut ids, &invalid)?;
         let constraints = self
             .constraints
             .iter()
@@ -384,6 +353,73 @@ impl Task {
             fixed_ids,
             fixed_objects,
         })
+    }
+
+    /// The fixed elements in the world frame, their ids and the name of
+    /// each one's object.
+    fn fixed_elements(
+        &self,
+        ids: &mut Ids,
+        invalid: &impl Fn(Entry, &'static str, String) -> TaskError,
+    ) -> Result<FixedElements, TaskError> {
+        let first = ids.order.len();
+        let mut fixed = Vec::new();
+        let mut objects = Vec::new();
+        for (k, o) in self.fixed.iter().enumerate() {
+            let pose = o.pose.to_isometry().map_err(|m| {
+                let entry = Entry::FixedObject {
+                    index: k,
+                    name: o.name.clone(),
+                };
+                invalid(entry, "pose", m)
+            })?;
+            for (index, e) in o.elements.iter().enumerate() {
+                let entry = Entry::FixedElement {
+                    object: k,
+                    index,
+                    id: e.id.clone(),
+                };
+                ids.insert(&e.id, &entry)
+                    .map_err(|m| invalid(entry.clone(), "id", m))?;
+                let el = element(e).map_err(|(f, m)| invalid(entry, f, m))?;
+                fixed.push(el.transformed(&pose));
+                objects.push(o.name.clone());
+            }
+        }
+        Ok(FixedElements {
+            elements: fixed,
+            ids: ids.order[first..].to_vec(),
+            objects,
+        })
+    }
+}
+
+/// The fixed elements of a task, compiled.
+struct FixedElements {
+    /// In the world frame.
+    elements: Vec<Element>,
+    /// Their ids.
+    ids: Vec<String>,
+    /// The name of each one's object.
+    objects: Vec<String>,
+}
+
+/// Element ids seen so far (unique across the task), in order.
+#[derive(Default)]
+struct Ids {
+    first_use: HashMap<String, String>,
+    order: Vec<String>,
+}
+
+impl Ids {
+    /// Records `id` at `entry`; a duplicate is an error naming the first use.
+    fn insert(&mut self, id: &str, entry: &Entry) -> Result<(), String> {
+        if let Some(prev) = self.first_use.get(id) {
+            return Err(format!("duplicate id, first used at {prev}"));
+        }
+        self.first_use.insert(id.to_string(), entry.to_string());
+        self.order.push(id.to_string());
+        Ok(())
     }
 }
 

@@ -199,135 +199,20 @@ fn element(field: &str, e: &wire::Element) -> Result<ElementSpec, FieldError> {
 /// Converts and compiles a wire task. Every error names a field of the
 /// request.
 pub fn task_from_wire(t: &wire::Task) -> Result<(Task, Compiled), FieldError> {
-    let n_el = t.mobile_elements.len() + t.fixed_elements.len();
-    if n_el > MAX_ELEMENTS {
-        return Err(err(
-            "task.fixed_elements",
-            format!("{n_el} elements exceed the limit of {MAX_ELEMENTS}"),
-        ));
-    }
-    if t.fixed_objects.len() > MAX_OBJECTS {
-        return Err(err(
-            "task.fixed_objects",
-            format!(
-                "{} objects exceed the limit of {MAX_OBJECTS}",
-                t.fixed_objects.len()
-            ),
-        ));
-    }
-    if t.constraints.len() > crate::solver::MAX_CONSTRAINTS {
-        return Err(err(
-            "task.constraints",
-            format!(
-                "{} constraints exceed the limit of {}",
-                t.constraints.len(),
-                crate::solver::MAX_CONSTRAINTS
-            ),
-        ));
-    }
-    let mut ids = std::collections::HashSet::new();
-    let mut mobile = Vec::new();
-    for (i, e) in t.mobile_elements.iter().enumerate() {
-        let f = format!("task.mobile_elements[{i}]");
-        if !ids.insert(e.id.as_str()) {
-            return Err(err(
-                format!("{f}.id"),
-                format!("duplicate element id '{}'", e.id),
-            ));
-        }
-        mobile.push(element(&f, e)?);
-    }
-    let mut objects: Vec<ObjectSpec> = Vec::new();
-    for (k, o) in t.fixed_objects.iter().enumerate() {
-        let f = format!("task.fixed_objects[{k}]");
-        if objects.iter().any(|x| x.name == o.id) {
-            return Err(err(
-                format!("{f}.id"),
-                format!("duplicate object id '{}'", o.id),
-            ));
-        }
-        let pose = pose_from_wire(&format!("{f}.pose"), &o.pose)?;
-        objects.push(ObjectSpec {
-            name: o.id.clone(),
-            pose: spec_pose(&pose),
-            elements: vec![],
-        });
-    }
-    // The wire index of each object's elements, for error paths.
-    let mut origin: Vec<Vec<usize>> = Vec::new();
-    for (i, e) in t.fixed_elements.iter().enumerate() {
-        let f = format!("task.fixed_elements[{i}]");
-        if !ids.insert(e.id.as_str()) {
-            return Err(err(
-                format!("{f}.id"),
-                format!("duplicate element id '{}'", e.id),
-            ));
-        }
-        let spec = element(&f, e)?;
-        let k: usize = if e.object_id.is_empty() && objects.len() <= 1 {
-            if objects.is_empty() {
-                objects.push(ObjectSpec {
-                    name: "world".into(),
-                    pose: PoseSpec::default(),
-                    elements: vec![],
-                });
-            }
-            0
-        } else {
-            objects
-                .iter()
-                .position(|o| o.name == e.object_id)
-                .ok_or_else(|| {
-                    err(
-                        format!("{f}.object_id"),
-                        format!("unknown fixed object '{}'", e.object_id),
-                    )
-                })?
-        };
-        objects[k].elements.push(spec);
-        if origin.len() <= k {
-            origin.resize(k + 1, Vec::new());
-        }
-        origin[k].push(i);
-    }
-    let mut constraints = Vec::new();
-    for (i, c) in t.constraints.iter().enumerate() {
-        let f = format!("task.constraints[{i}]");
-        let relation = decode(
-            &RELATION_CODES,
-            format!("{f}.relation"),
-            "relation",
-            c.relation,
-        )?;
-        let sense = decode(&SENSE_CODES, format!("{f}.sense"), "sense", c.sense)?;
-        let side = decode(&SIDE_CODES, format!("{f}.side"), "side", c.side)?;
-        if !mobile.iter().any(|e| e.id == c.mobile_element) {
-            return Err(err(
-                format!("{f}.mobile_element"),
-                format!("unknown mobile element id '{}'", c.mobile_element),
-            ));
-        }
-        if !t.fixed_elements.iter().any(|e| e.id == c.fixed_element) {
-            return Err(err(
-                format!("{f}.fixed_element"),
-                format!("unknown fixed element id '{}'", c.fixed_element),
-            ));
-        }
-        if !c.value.is_finite() {
-            return Err(err(
-                format!("{f}.value"),
-                format!("non-finite value {}", c.value),
-            ));
-        }
-        constraints.push(ConstraintSpec {
-            relation,
-            mobile: c.mobile_element.clone(),
-            fixed: c.fixed_element.clone(),
-            value: c.value,
-            sense,
-            side,
-        });
-    }
+    check_limits(t)?;
+    let mobile = t
+        .mobile_elements
+        .iter()
+        .enumerate()
+        .map(|(i, e)| element(&format!("task.mobile_elements[{i}]"), e))
+        .collect::<Result<Vec<_>, _>>()?;
+    let (objects, origin) = fixed_objects(t)?;
+    let constraints = t
+        .constraints
+        .iter()
+        .enumerate()
+        .map(|(i, c)| constraint(&format!("task.constraints[{i}]"), c))
+        .collect::<Result<Vec<_>, _>>()?;
     let reference = if t.has_reference {
         Some(spec_pose(&pose_from_wire("task.reference", &t.reference)?))
     } else {
@@ -351,27 +236,132 @@ pub fn task_from_wire(t: &wire::Task) -> Result<(Task, Compiled), FieldError> {
             field,
             message,
             ..
-        } => err(format!("{}.{field}", wire_path(&entry, &origin)), message),
+        } => err(wire_path(&entry, field, &origin), message),
         other => err("task", other.to_string()),
     })?;
     Ok((task, compiled))
 }
 
-/// The request path of a task entry (`origin[k][i]`: the wire index of
-/// element `i` of fixed object `k`).
-fn wire_path(entry: &Entry, origin: &[Vec<usize>]) -> String {
+/// The request's sizes against the wire limits, before any conversion work.
+fn check_limits(t: &wire::Task) -> Result<(), FieldError> {
+    let n_el = t.mobile_elements.len() + t.fixed_elements.len();
+    if n_el > MAX_ELEMENTS {
+        return Err(err(
+            "task.fixed_elements",
+            format!("{n_el} elements exceed the limit of {MAX_ELEMENTS}"),
+        ));
+    }
+    let n_obj = t.fixed_objects.len();
+    if n_obj > MAX_OBJECTS {
+        return Err(err(
+            "task.fixed_objects",
+            format!("{n_obj} objects exceed the limit of {MAX_OBJECTS}"),
+        ));
+    }
+    let (n_c, limit) = (t.constraints.len(), crate::solver::MAX_CONSTRAINTS);
+    if n_c > limit {
+        return Err(err(
+            "task.constraints",
+            format!("{n_c} constraints exceed the limit of {limit}"),
+        ));
+    }
+    Ok(())
+}
+
+/// The fixed objects with their elements (the wire lists elements apart,
+/// each naming its object; with at most one object the name may be empty).
+/// Also the wire index of each object's elements, for error paths.
+fn fixed_objects(t: &wire::Task) -> Result<(Vec<ObjectSpec>, Vec<Vec<usize>>), FieldError> {
+    let mut objects: Vec<ObjectSpec> = Vec::new();
+    for (k, o) in t.fixed_objects.iter().enumerate() {
+        let f = format!("task.fixed_objects[{k}]");
+        if objects.iter().any(|x| x.name == o.id) {
+            return Err(err(
+                format!("{f}.id"),
+                format!("duplicate object id '{}'", o.id),
+            ));
+        }
+        let pose = pose_from_wire(&format!("{f}.pose"), &o.pose)?;
+        objects.push(ObjectSpec {
+            name: o.id.clone(),
+            pose: spec_pose(&pose),
+            elements: vec![],
+        });
+    }
+    let mut origin: Vec<Vec<usize>> = vec![Vec::new(); objects.len().max(1)];
+    for (i, e) in t.fixed_elements.iter().enumerate() {
+        let f = format!("task.fixed_elements[{i}]");
+        let spec = element(&f, e)?;
+        let k = if e.object_id.is_empty() && objects.len() <= 1 {
+            if objects.is_empty() {
+                objects.push(ObjectSpec {
+                    name: "world".into(),
+                    pose: PoseSpec::default(),
+                    elements: vec![],
+                });
+            }
+            0
+        } else {
+            let unknown = || {
+                let message = format!("unknown fixed object '{}'", e.object_id);
+                err(format!("{f}.object_id"), message)
+            };
+            objects
+                .iter()
+                .position(|o| o.name == e.object_id)
+                .ok_or_else(unknown)?
+        };
+        objects[k].elements.push(spec);
+        origin[k].push(i);
+    }
+    Ok((objects, origin))
+}
+
+/// One constraint: its codes decoded, its value finite.
+fn constraint(f: &str, c: &wire::Constraint) -> Result<ConstraintSpec, FieldError> {
+    let relation = decode(
+        &RELATION_CODES,
+        format!("{f}.relation"),
+        "relation",
+        c.relation,
+    )?;
+    let sense = decode(&SENSE_CODES, format!("{f}.sense"), "sense", c.sense)?;
+    let side = decode(&SIDE_CODES, format!("{f}.side"), "side", c.side)?;
+    if !c.value.is_finite() {
+        return Err(err(
+            format!("{f}.value"),
+            format!("non-finite value {}", c.value),
+        ));
+    }
+    Ok(ConstraintSpec {
+        relation,
+        mobile: c.mobile_element.clone(),
+        fixed: c.fixed_element.clone(),
+        value: c.value,
+        sense,
+        side,
+    })
+}
+
+/// The request path of field `field` of a task entry (`origin[k][i]`: the
+/// wire index of element `i` of fixed object `k`).
+fn wire_path(entry: &Entry, field: &str, origin: &[Vec<usize>]) -> String {
     match entry {
-        Entry::MobileElement { index, .. } => format!("task.mobile_elements[{index}]"),
-        Entry::FixedObject { index, .. } => format!("task.fixed_objects[{index}]"),
+        Entry::MobileElement { index, .. } => format!("task.mobile_elements[{index}].{field}"),
+        Entry::FixedObject { index, .. } => format!("task.fixed_objects[{index}].{field}"),
         Entry::FixedElement { object, index, .. } => {
             match origin.get(*object).and_then(|o| o.get(*index)) {
-                Some(i) => format!("task.fixed_elements[{i}]"),
-                None => format!("task ({entry})"),
+                Some(i) => format!("task.fixed_elements[{i}].{field}"),
+                None => format!("task ({entry}).{field}"),
             }
         }
-        Entry::Constraint(i) => format!("task.constraints[{i}]"),
-        Entry::Reference => "task".into(),
-        _ => "task".into(),
+        // The wire names a constraint's elements `mobile_element` and
+        // `fixed_element`.
+        Entry::Constraint(i) => match field {
+            "mobile" | "fixed" => format!("task.constraints[{i}].{field}_element"),
+            _ => format!("task.constraints[{i}].{field}"),
+        },
+        _ => format!("task.{field}"),
     }
 }
 

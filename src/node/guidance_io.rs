@@ -8,11 +8,12 @@ use nalgebra::Isometry3;
 use ros2_client::{MessageTypeName, Name, Node, Publisher, Subscription};
 use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{Duration, Instant};
 
 use super::convert::{master_from_wire, pose_from_wire, pose_to_wire, vector_to_wire};
 use super::params::NodeParams;
 use super::ros::{loop_reliable_qos, reliable_qos, stream_qos, topic, Logger};
+use super::status::{now_stamp, PeriodStats, StatusView};
 use super::{lock, wire, MasterSample, Shared};
 use crate::guidance::{step, GuidanceParams, Input, Memory, Output, State};
 use crate::session::with_object_pose;
@@ -41,16 +42,6 @@ struct LoopPubs {
 struct Rates {
     loop_hz: f64,
     status_hz: f64,
-}
-
-fn now_stamp() -> wire::Time {
-    let d = SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .unwrap_or_default();
-    wire::Time {
-        sec: d.as_secs() as i32,
-        nanosec: d.subsec_nanos(),
-    }
 }
 
 impl GuidanceIo {
@@ -239,76 +230,6 @@ pub fn move_fixed_object(
     }))
 }
 
-/// Loop period statistics: a fixed histogram (10 µs bins up to 50 ms), so
-/// recording allocates nothing.
-pub struct PeriodStats {
-    bins: Box<[u32; PeriodStats::BINS]>,
-    count: u64,
-    window: Window,
-}
-
-/// Periods since the last window reset.
-#[derive(Debug, Clone, Copy, Default)]
-struct Window {
-    sum: f64,
-    max: f64,
-    count: u64,
-}
-
-impl PeriodStats {
-    const BINS: usize = 5000;
-    const WIDTH: f64 = 10e-6;
-
-    /// Empty.
-    pub fn new() -> Self {
-        PeriodStats {
-            bins: Box::new([0; Self::BINS]),
-            count: 0,
-            window: Window::default(),
-        }
-    }
-
-    /// Records one period (s).
-    pub fn record(&mut self, dt: f64) {
-        let i = ((dt / Self::WIDTH) as usize).min(Self::BINS - 1);
-        self.bins[i] += 1;
-        self.count += 1;
-        self.window.sum += dt;
-        self.window.max = self.window.max.max(dt);
-        self.window.count += 1;
-    }
-
-    /// The q-quantile since start (s), to the bin width.
-    pub fn quantile(&self, q: f64) -> f64 {
-        let want = (q * self.count as f64).ceil() as u64;
-        let mut acc = 0u64;
-        for (i, &b) in self.bins.iter().enumerate() {
-            acc += b as u64;
-            if acc >= want.max(1) {
-                return (i as f64 + 0.5) * Self::WIDTH;
-            }
-        }
-        0.0
-    }
-
-    /// Mean and max of the window, then resets the window.
-    pub fn take_window(&mut self) -> (f64, f64) {
-        let w = std::mem::take(&mut self.window);
-        let mean = if w.count > 0 {
-            w.sum / w.count as f64
-        } else {
-            0.0
-        };
-        (mean, w.max)
-    }
-}
-
-impl Default for PeriodStats {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
 /// The master pose as the loop last read it.
 #[derive(Debug, Clone, Copy)]
 struct MasterRead {
@@ -317,6 +238,16 @@ struct MasterRead {
     stamp: (i32, u32),
     /// Sample time (s): its header stamp when set, else its arrival.
     sample_time: f64,
+}
+
+impl MasterRead {
+    /// Its header stamp.
+    fn stamp(&self) -> wire::Time {
+        wire::Time {
+            sec: self.stamp.0,
+            nanosec: self.stamp.1,
+        }
+    }
 }
 
 /// What the loop last read of the shared state.
@@ -506,10 +437,7 @@ fn guidance_loop(
         let changed = snap.refresh(shared, &mut act, &mut mem, epoch, status_tick);
         let (master, age, sample_time) = match snap.master {
             Some(m) => {
-                last_stamp = wire::Time {
-                    sec: m.stamp.0,
-                    nanosec: m.stamp.1,
-                };
+                last_stamp = m.stamp();
                 let age = woke.saturating_duration_since(m.arrived).as_secs_f64();
                 (Some(m.pose), age, m.sample_time)
             }
@@ -533,22 +461,14 @@ fn guidance_loop(
         was_guiding = out.state == State::Guiding;
         publish_streams(pubs, &out, &last_stamp, frame_id, status_tick);
         if changed || ticker.ticks.is_multiple_of(marker_every) {
-            let h = wire::Header {
-                stamp: now_stamp(),
-                frame_id: frame_id.to_string(),
-            };
-            let m = super::markers::subspace_markers(
-                &h,
-                act.subspace.as_ref(),
-                out.target.as_ref(),
-                &act.fixed,
-            );
-            let _ = pubs.markers.publish(m);
+            publish_markers(pubs, &act, out.target.as_ref(), frame_id);
         }
         if status_tick {
             let view = StatusView {
                 out: &out,
-                act: &act,
+                task_name: &act.task_name,
+                solution: act.solution,
+                dof: act.subspace.as_ref().map_or(0, |s| s.dof() as u32),
                 reason: &snap.reason,
                 dropped: snap.dropped,
                 ticks: ticker.ticks,
@@ -559,6 +479,21 @@ fn guidance_loop(
             let _ = pubs.diagnostics.publish(diagnostics);
         }
     }
+}
+
+/// The RViz view of the active subspace, the target and the fixed elements.
+fn publish_markers(
+    pubs: &LoopPubs,
+    act: &ActiveCopy,
+    target: Option<&Isometry3<f64>>,
+    frame_id: &str,
+) {
+    let h = wire::Header {
+        stamp: now_stamp(),
+        frame_id: frame_id.to_string(),
+    };
+    let m = super::markers::subspace_markers(&h, act.subspace.as_ref(), target, &act.fixed);
+    let _ = pubs.markers.publish(m);
 }
 
 /// The high-rate outputs of one tick: the target while guiding (or holding
@@ -591,87 +526,5 @@ fn publish_streams(
                 torque: vector_to_wire(&out.torque),
             },
         });
-    }
-}
-
-/// What the status and diagnostics of a tick report.
-struct StatusView<'a> {
-    out: &'a Output,
-    act: &'a ActiveCopy,
-    reason: &'a str,
-    dropped: u64,
-    ticks: u64,
-    overruns: u64,
-}
-
-impl StatusView<'_> {
-    /// `GuidanceStatus` and its `/diagnostics` twin (takes the period
-    /// window of `stats`).
-    fn messages(
-        &self,
-        stats: &mut PeriodStats,
-        frame_id: &str,
-    ) -> (wire::GuidanceStatus, wire::DiagnosticArray) {
-        let (mean, max) = stats.take_window();
-        let (p50, p99) = (stats.quantile(0.5), stats.quantile(0.99));
-        let out = self.out;
-        let text = if self.reason.is_empty() || out.state == State::Guiding {
-            out.state.text().to_string()
-        } else {
-            format!("{}: {}", out.state.text(), self.reason)
-        };
-        let dof = self.act.subspace.as_ref().map_or(0, |s| s.dof() as u32);
-        let status = wire::GuidanceStatus {
-            header: wire::Header {
-                stamp: now_stamp(),
-                frame_id: frame_id.to_string(),
-            },
-            state: out.state.code(),
-            state_text: text.clone(),
-            task_name: self.act.task_name.clone(),
-            branch: self.act.solution,
-            dof,
-            distance: out.distance,
-            angle: out.angle,
-            period_mean: mean,
-            period_max: max,
-            period_p50: p50,
-            period_p99: p99,
-            overruns: self.overruns,
-            ticks: self.ticks,
-            dropped_inputs: self.dropped,
-        };
-        let level = match out.state {
-            State::Guiding | State::Idle | State::Disabled => 0u8,
-            State::StaleInput => 1,
-            State::Incompatible => 2,
-        };
-        let kv = |k: &str, v: String| wire::KeyValue {
-            key: k.into(),
-            value: v,
-        };
-        let diagnostics = wire::DiagnosticArray {
-            header: wire::Header {
-                stamp: now_stamp(),
-                frame_id: String::new(),
-            },
-            status: vec![wire::DiagnosticStatus {
-                level,
-                name: "pmf_node: guidance".into(),
-                message: text,
-                hardware_id: "pmf".into(),
-                values: vec![
-                    kv("task", self.act.task_name.clone()),
-                    kv("dof", dof.to_string()),
-                    kv("period_mean_s", format!("{mean:.6}")),
-                    kv("period_max_s", format!("{max:.6}")),
-                    kv("period_p99_s", format!("{p99:.6}")),
-                    kv("overruns", self.overruns.to_string()),
-                    kv("ticks", self.ticks.to_string()),
-                    kv("dropped_inputs", self.dropped.to_string()),
-                ],
-            }],
-        };
-        (status, diagnostics)
     }
 }

@@ -19,6 +19,7 @@ pub mod params;
 pub mod ros;
 pub mod run;
 pub mod services;
+pub mod status;
 pub mod wire;
 
 use nalgebra::Isometry3;

@@ -202,6 +202,10 @@ impl RotFamily {
 
     /// The rotation for parameters `p` (its first `dof()` entries are used);
     /// `None` outside the valid intervals.
+    ///
+    /// # Panics
+    /// If `p` has fewer than `dof()` entries ([`crate::Solution::instance`]
+    /// checks the length first).
     pub fn instance(&self, p: &[f64]) -> Option<Rotation3<f64>> {
         match self {
             RotFamily::Free => Some(Rotation3::new(Vector3::new(p[0], p[1], p[2]))),

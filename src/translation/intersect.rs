@@ -237,8 +237,17 @@ fn collect(
             )?,
         }
     }
-    // Differences of spheres, and of cylinders with parallel axes, are
-    // linear: keep the first of each and replace the others by planes.
+    difference_quadrics(&quads, lin, kept)
+}
+
+/// Differences of spheres, and of cylinders with parallel axes, are
+/// linear: keeps the first of each family in `kept` and replaces the others
+/// by planes in `lin`.
+fn difference_quadrics(
+    quads: &[QuadAt],
+    lin: &mut ArrayVec<Lin, 64>,
+    kept: &mut ArrayVec<QuadAt, 16>,
+) -> Result<(), TransFail> {
     for qa in quads.iter() {
         let mut replaced = false;
         for k in kept.iter() {
@@ -597,3 +606,6 @@ fn plane_parallel_cylinder(
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -146,6 +146,10 @@ impl Piece {
     }
 
     /// The translation for parameters `p` (first `dof()` entries).
+    ///
+    /// # Panics
+    /// If `p` has fewer than `dof()` entries ([`crate::Solution::instance`]
+    /// checks the length first).
     pub fn at(&self, p: &[f64]) -> V {
         match *self {
             Piece::Free => V::new(p[0], p[1], p[2]),

@@ -1,0 +1,173 @@
+//! What the guidance loop reports: loop period statistics (allocation
+//! free) and the `GuidanceStatus` and `/diagnostics` messages of a tick,
+//! built by pure functions.
+
+use std::time::{SystemTime, UNIX_EPOCH};
+
+use super::wire;
+use crate::guidance::{Output, State};
+
+/// The wall-clock time as a ROS stamp.
+pub(super) fn now_stamp() -> wire::Time {
+    let d = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .unwrap_or_default();
+    wire::Time {
+        sec: d.as_secs() as i32,
+        nanosec: d.subsec_nanos(),
+    }
+}
+
+/// Loop period statistics: a fixed histogram (10 µs bins up to 50 ms), so
+/// recording allocates nothing.
+pub struct PeriodStats {
+    bins: Box<[u32; PeriodStats::BINS]>,
+    count: u64,
+    window: Window,
+}
+
+/// Periods since the last window reset.
+#[derive(Debug, Clone, Copy, Default)]
+struct Window {
+    sum: f64,
+    max: f64,
+    count: u64,
+}
+
+impl PeriodStats {
+    const BINS: usize = 5000;
+    const WIDTH: f64 = 10e-6;
+
+    /// Empty.
+    pub fn new() -> Self {
+        PeriodStats {
+            bins: Box::new([0; Self::BINS]),
+            count: 0,
+            window: Window::default(),
+        }
+    }
+
+    /// Records one period (s).
+    pub fn record(&mut self, dt: f64) {
+        let i = ((dt / Self::WIDTH) as usize).min(Self::BINS - 1);
+        self.bins[i] += 1;
+        self.count += 1;
+        self.window.sum += dt;
+        self.window.max = self.window.max.max(dt);
+        self.window.count += 1;
+    }
+
+    /// The q-quantile since start (s), to the bin width.
+    pub fn quantile(&self, q: f64) -> f64 {
+        let want = (q * self.count as f64).ceil() as u64;
+        let mut acc = 0u64;
+        for (i, &b) in self.bins.iter().enumerate() {
+            acc += b as u64;
+            if acc >= want.max(1) {
+                return (i as f64 + 0.5) * Self::WIDTH;
+            }
+        }
+        0.0
+    }
+
+    /// Mean and max of the window, then resets the window.
+    pub fn take_window(&mut self) -> (f64, f64) {
+        let w = std::mem::take(&mut self.window);
+        let mean = if w.count > 0 {
+            w.sum / w.count as f64
+        } else {
+            0.0
+        };
+        (mean, w.max)
+    }
+}
+
+impl Default for PeriodStats {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// What the status and diagnostics of a tick report.
+pub(super) struct StatusView<'a> {
+    pub(super) out: &'a Output,
+    pub(super) task_name: &'a str,
+    pub(super) solution: u32,
+    pub(super) dof: u32,
+    pub(super) reason: &'a str,
+    pub(super) dropped: u64,
+    pub(super) ticks: u64,
+    pub(super) overruns: u64,
+}
+
+impl StatusView<'_> {
+    /// `GuidanceStatus` and its `/diagnostics` twin (takes the period
+    /// window of `stats`).
+    pub(super) fn messages(
+        &self,
+        stats: &mut PeriodStats,
+        frame_id: &str,
+    ) -> (wire::GuidanceStatus, wire::DiagnosticArray) {
+        let (mean, max) = stats.take_window();
+        let (p50, p99) = (stats.quantile(0.5), stats.quantile(0.99));
+        let out = self.out;
+        let text = if self.reason.is_empty() || out.state == State::Guiding {
+            out.state.text().to_string()
+        } else {
+            format!("{}: {}", out.state.text(), self.reason)
+        };
+        let dof = self.dof;
+        let status = wire::GuidanceStatus {
+            header: wire::Header {
+                stamp: now_stamp(),
+                frame_id: frame_id.to_string(),
+            },
+            state: out.state.code(),
+            state_text: text.clone(),
+            task_name: self.task_name.to_string(),
+            branch: self.solution,
+            dof,
+            distance: out.distance,
+            angle: out.angle,
+            period_mean: mean,
+            period_max: max,
+            period_p50: p50,
+            period_p99: p99,
+            overruns: self.overruns,
+            ticks: self.ticks,
+            dropped_inputs: self.dropped,
+        };
+        let level = match out.state {
+            State::Guiding | State::Idle | State::Disabled => 0u8,
+            State::StaleInput => 1,
+            State::Incompatible => 2,
+        };
+        let kv = |k: &str, v: String| wire::KeyValue {
+            key: k.into(),
+            value: v,
+        };
+        let diagnostics = wire::DiagnosticArray {
+            header: wire::Header {
+                stamp: now_stamp(),
+                frame_id: String::new(),
+            },
+            status: vec![wire::DiagnosticStatus {
+                level,
+                name: "pmf_node: guidance".into(),
+                message: text,
+                hardware_id: "pmf".into(),
+                values: vec![
+                    kv("task", self.task_name.to_string()),
+                    kv("dof", dof.to_string()),
+                    kv("period_mean_s", format!("{mean:.6}")),
+                    kv("period_max_s", format!("{max:.6}")),
+                    kv("period_p99_s", format!("{p99:.6}")),
+                    kv("overruns", self.overruns.to_string()),
+                    kv("ticks", self.ticks.to_string()),
+                    kv("dropped_inputs", self.dropped.to_string()),
+                ],
+            }],
+        };
+        (status, diagnostics)
+    }
+}

@@ -1,0 +1,134 @@
+//! The closed forms, each against the geometry it should give.
+use super::*;
+
+fn plane(n: [f64; 3], c: f64) -> Locus {
+    Locus::Plane {
+        n: V::from(n).normalize(),
+        c,
+    }
+}
+
+fn sphere(c: [f64; 3], r: f64) -> Locus {
+    Locus::Sphere { c: V::from(c), r }
+}
+
+fn run(loci: &[Locus]) -> Result<Pieces, TransFail> {
+    let mut out = Pieces::new();
+    intersect_into(loci.iter().copied(), &mut out).map(|()| out)
+}
+
+fn points(p: &Pieces) -> Vec<V> {
+    p.iter()
+        .map(|x| match x {
+            Piece::Point(t) => *t,
+            other => panic!("not a point: {other:?}"),
+        })
+        .collect()
+}
+
+#[test]
+fn plane_plane_is_their_line() {
+    let p = run(&[plane([0.0, 0.0, 1.0], 1.0), plane([0.0, 1.0, 0.0], 2.0)]).unwrap();
+    let [Piece::Line { o, d }] = p.as_slice() else {
+        panic!("{p:?}")
+    };
+    assert!((o - V::new(0.0, 2.0, 1.0)).dot(&V::y()).abs() < 1e-12);
+    assert!((o.z - 1.0).abs() < 1e-12 && d.x.abs() > 1.0 - 1e-12);
+}
+
+#[test]
+fn parallel_planes_apart_are_inconsistent() {
+    let e = run(&[plane([0.0, 0.0, 1.0], 1.0), plane([0.0, 0.0, 1.0], 2.0)]).unwrap_err();
+    assert!(
+        matches!(e, TransFail::Inconsistent { which: 1, .. }),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn plane_sphere_is_a_circle_and_a_far_plane_misses() {
+    let p = run(&[plane([0.0, 0.0, 1.0], 0.6), sphere([0.0, 0.0, 0.0], 1.0)]).unwrap();
+    let [Piece::Circle { c, r, .. }] = p.as_slice() else {
+        panic!("{p:?}")
+    };
+    assert!((c - V::new(0.0, 0.0, 0.6)).norm() < 1e-12 && (r - 0.8).abs() < 1e-12);
+    let e = run(&[plane([0.0, 0.0, 1.0], 1.5), sphere([0.0, 0.0, 0.0], 1.0)]).unwrap_err();
+    assert_eq!(e, TransFail::Empty);
+}
+
+#[test]
+fn three_spheres_meet_in_two_points_symmetric_about_their_centres_plane() {
+    // Trilateration: centres on z = 0, the points at ±z.
+    let x = V::new(0.3, 0.2, 0.5);
+    let cs = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    let loci: Vec<Locus> = cs
+        .iter()
+        .map(|c| sphere(*c, (x - V::from(*c)).norm()))
+        .collect();
+    let p = points(&run(&loci).unwrap());
+    assert_eq!(p.len(), 2);
+    assert!(p.iter().any(|t| (t - x).norm() < 1e-9));
+    assert!(p.iter().any(|t| (t - V::new(x.x, x.y, -x.z)).norm() < 1e-9));
+}
+
+#[test]
+fn line_cylinder_meet_in_two_points() {
+    // The x axis against a cylinder of radius 1 about the z axis.
+    let line = Locus::Line {
+        p: V::zeros(),
+        d: V::x(),
+    };
+    let cyl = Locus::Cylinder {
+        a: V::zeros(),
+        d: V::z(),
+        r: 1.0,
+    };
+    let mut p = points(&run(&[line, cyl]).unwrap());
+    p.sort_by(|a, b| a.x.total_cmp(&b.x));
+    assert!((p[0] + V::x()).norm() < 1e-12 && (p[1] - V::x()).norm() < 1e-12);
+}
+
+#[test]
+fn plane_and_a_cylinder_parallel_to_it_are_two_lines_and_an_oblique_one_an_ellipse() {
+    let axis_x = Locus::Cylinder {
+        a: V::zeros(),
+        d: V::x(),
+        r: 1.0,
+    };
+    let p = run(&[plane([0.0, 0.0, 1.0], 0.6), axis_x]).unwrap();
+    assert_eq!(p.len(), 2);
+    for piece in &p {
+        let Piece::Line { o, d } = piece else {
+            panic!("{piece:?}")
+        };
+        assert!((o.y.abs() - 0.8).abs() < 1e-12 && (o.z - 0.6).abs() < 1e-12);
+        assert!(d.x.abs() > 1.0 - 1e-12);
+    }
+    let tilted = Locus::Cylinder {
+        a: V::zeros(),
+        d: V::new(0.0, 0.6, 0.8),
+        r: 1.0,
+    };
+    let p = run(&[plane([0.0, 0.0, 1.0], 0.0), tilted]).unwrap();
+    let [Piece::Ellipse { a, b, .. }] = p.as_slice() else {
+        panic!("{p:?}")
+    };
+    assert!((a - 1.25).abs() < 1e-12 && (b - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn concentric_spheres_of_different_radii_are_inconsistent() {
+    let e = run(&[sphere([1.0, 2.0, 3.0], 1.0), sphere([1.0, 2.0, 3.0], 3.0)]).unwrap_err();
+    assert!(matches!(e, TransFail::Inconsistent { .. }), "{e:?}");
+}
+
+#[test]
+fn a_sphere_with_a_skew_cylinder_has_no_closed_form() {
+    let cyl = Locus::Cylinder {
+        a: V::new(0.0, 0.0, 5.0),
+        d: V::x(),
+        r: 1.0,
+    };
+    let e = run(&[sphere([0.0, 0.0, 0.0], 1.0), cyl]).unwrap_err();
+    assert!(matches!(e, TransFail::Unsupported { which: 1 }), "{e:?}");
+}
