@@ -13,58 +13,52 @@ use crate::combine::Branch;
 use crate::fundamental::{Rotational, Sources, Tagged};
 use crate::rotation::{synthesize_into, Candidates, SynthBuffers};
 
-/// Every input constraint's alternatives, and how many branches they open.
-#[derive(Debug)]
-pub(super) struct Decomposition {
-    alts: SmallVec<[Alternatives; 8]>,
-    count: usize,
+/// Every input constraint's alternatives, stored inline while there are
+/// few (built in place by the caller: it is too large to move cheaply).
+pub(super) type Decomposition = SmallVec<[Alternatives; 8]>;
+
+/// Decomposes every constraint of a validated problem into `alts`.
+#[inline]
+pub(super) fn decompose_into(problem: &Problem, alts: &mut Decomposition) {
+    for c in &problem.constraints {
+        alts.push(catalogue::decompose(
+            c,
+            &problem.mobile[c.mobile],
+            &problem.fixed[c.fixed],
+        ));
+    }
 }
 
-impl Decomposition {
-    /// Decomposes every constraint of a validated problem; refuses more than
-    /// [`MAX_BRANCHES`] branches.
-    pub(super) fn of(problem: &Problem) -> Result<Self, SolveError> {
-        let alts: SmallVec<[Alternatives; 8]> = problem
-            .constraints
+/// How many branches the alternatives open; more than [`MAX_BRANCHES`] is
+/// refused.
+pub(super) fn branch_count(alts: &[Alternatives]) -> Result<usize, SolveError> {
+    let count = alts.iter().try_fold(1usize, |acc, a| {
+        acc.checked_mul(a.count()).filter(|&n| n <= MAX_BRANCHES)
+    });
+    count.ok_or_else(|| SolveError::TooManyBranches {
+        count: alts
             .iter()
-            .map(|c| catalogue::decompose(c, &problem.mobile[c.mobile], &problem.fixed[c.fixed]))
-            .collect();
-        let count = alts.iter().try_fold(1usize, |acc, a| {
-            acc.checked_mul(a.count()).filter(|&n| n <= MAX_BRANCHES)
-        });
-        match count {
-            Some(count) => Ok(Decomposition { alts, count }),
-            None => Err(SolveError::TooManyBranches {
-                count: alts
-                    .iter()
-                    .map(|a| a.count())
-                    .fold(1usize, |a, b| a.saturating_mul(b)),
-                limit: MAX_BRANCHES,
-            }),
+            .map(|a| a.count())
+            .fold(1usize, |a, b| a.saturating_mul(b)),
+        limit: MAX_BRANCHES,
+    })
+}
+
+/// Branch `k` (`k < branch_count`) into `b`, reusing its storage: the k-th
+/// combination of alternatives in mixed radix, each fundamental constraint
+/// tagged with its input constraint.
+pub(super) fn fill_branch(alts: &[Alternatives], k: usize, b: &mut Branch) {
+    b.clear();
+    let mut rest = k;
+    for (i, a) in alts.iter().enumerate() {
+        let (t, r) = a.get(rest % a.count());
+        rest /= a.count();
+        let src = Sources::one(i);
+        if let Some(c) = t {
+            b.trans.push(Tagged { c, src });
         }
-    }
-
-    /// Number of branches.
-    pub(super) fn count(&self) -> usize {
-        self.count
-    }
-
-    /// Branch `k` (`k < count()`) into `b`, reusing its storage: the k-th
-    /// combination of alternatives in mixed radix, each fundamental
-    /// constraint tagged with its input constraint.
-    pub(super) fn fill(&self, k: usize, b: &mut Branch) {
-        b.clear();
-        let mut rest = k;
-        for (i, a) in self.alts.iter().enumerate() {
-            let (t, r) = a.get(rest % a.count());
-            rest /= a.count();
-            let src = Sources::one(i);
-            if let Some(c) = t {
-                b.trans.push(Tagged { c, src });
-            }
-            if let Some(c) = r {
-                b.rot.push(Tagged { c, src });
-            }
+        if let Some(c) = r {
+            b.rot.push(Tagged { c, src });
         }
     }
 }
@@ -94,6 +88,7 @@ struct SynthMemo {
 
 impl Workspace {
     /// Empty; `memoize` when the problem has several branches.
+    #[inline]
     pub(super) fn new(memoize: bool) -> Self {
         Workspace {
             memoize,

@@ -210,14 +210,15 @@ pub(crate) fn solve_validated(
     problem: &Problem,
     opts: &SolveOptions,
 ) -> Result<SolveReport, SolveError> {
-    let decomposition = enumerate::Decomposition::of(problem)?;
+    let mut alts = enumerate::Decomposition::new();
+    enumerate::decompose_into(problem, &mut alts);
+    let count = enumerate::branch_count(&alts)?;
     let reference = opts.reference.unwrap_or_else(Isometry3::identity);
-    let count = decomposition.count();
     let mut sink = verify::Sink::with_capacity(2 * count.min(64));
     let mut ws = enumerate::Workspace::new(count > 1);
     let (mut b, mut split) = (Branch::default(), Vec::new());
     for k in 0..count {
-        decomposition.fill(k, &mut b);
+        enumerate::fill_branch(&alts, k, &mut b);
         combine(&mut b, &mut split, |outcome, b| {
             let ctx = branch::BranchCtx::new(problem, b, &reference);
             ctx.conclude(outcome, &mut ws, &mut sink);
