@@ -182,6 +182,15 @@ impl Element {
         }
     }
 
+    /// Its point: the point itself, or the given point of a line or plane.
+    pub fn anchor(&self) -> Point3<f64> {
+        match self {
+            Element::Point(p) => *p,
+            Element::Line(l) => l.point,
+            Element::Plane(p) => p.point,
+        }
+    }
+
     /// The element moved by `iso`.
     pub fn transformed(&self, iso: &Isometry3<f64>) -> Element {
         match self {

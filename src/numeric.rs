@@ -7,7 +7,7 @@
 
 use arrayvec::ArrayVec;
 
-use crate::tol::{CONSISTENCY_EPS, ROOT_WIDTH};
+use crate::tol::ROOT_WIDTH;
 
 /// Free parameters of a solution (rotational first, then translational):
 /// at most six, stored inline.
@@ -161,9 +161,10 @@ pub fn roots_on(
 }
 
 /// A minimum of `|f|` this close to zero counts as a touching (double)
-/// root in [`roots_on`]: a tenth of [`CONSISTENCY_EPS`], so what is kept
-/// still verifies with margin.
-const TOUCHING_ROOT_EPS: f64 = 0.1 * CONSISTENCY_EPS;
+/// root in [`roots_on`]: a fifth of the verification tolerance
+/// ([`crate::tol::VERIFY_TOL`]), so a touching root kept at one rotation
+/// still verifies at nearby ones, where the minimum moves by rounding.
+const TOUCHING_ROOT_EPS: f64 = 0.2 * crate::tol::VERIFY_TOL;
 
 /// The best sample of `score` over `intervals`.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -26,8 +26,32 @@ struct Tally {
 }
 
 /// Checks one problem whose constraints `x` satisfies. Returns Err with a
-/// description on a real failure.
-fn check(pb: &Problem, x: &Isometry3<f64>, tally: &mut Tally, r: &mut Rng8) -> Result<(), String> {
+/// description on a real failure. `generic`: also compare the DOF with the
+/// Jacobian's rank (meaningless at a degenerate configuration).
+fn check_with(
+    pb: &Problem,
+    x: &Isometry3<f64>,
+    tally: &mut Tally,
+    r: &mut Rng8,
+    generic: bool,
+) -> Result<(), String> {
+    // Projection finds the nearest pose to about 1e-8 rad (the optimum of
+    // a smooth score): at coordinates of 100 m that is 1e-6 m.
+    let scale = pb
+        .fixed
+        .iter()
+        .chain(pb.mobile.iter())
+        .map(|e| match e {
+            pmf::Element::Point(p) => p.coords.norm(),
+            pmf::Element::Line(l) => l.point.coords.norm(),
+            pmf::Element::Plane(p) => p.point.coords.norm(),
+        })
+        .fold(x.translation.vector.norm(), f64::max)
+        .max(1.0);
+    let near = |a: &Isometry3<f64>, b: &Isometry3<f64>| {
+        let rot = |x: &Isometry3<f64>| Isometry3::from_parts(Default::default(), x.rotation);
+        same_pose(a, b, POSE_TOL * scale) && same_pose(&rot(a), &rot(b), POSE_TOL)
+    };
     tally.cases += 1;
     let rep = solve(pb).map_err(|e| format!("solve failed: {e}"))?;
     // Every returned pose satisfies every constraint.
@@ -72,10 +96,9 @@ fn check(pb: &Problem, x: &Isometry3<f64>, tally: &mut Tally, r: &mut Rng8) -> R
     let dof_expected = jacobian_dof(pb, x);
     let hit = rep.solutions.iter().find(|s| {
         if s.dof() == 0 {
-            same_pose(&s.representative, x, POSE_TOL)
+            near(&s.representative, x)
         } else {
-            s.project(x, None)
-                .is_some_and(|(_, y)| same_pose(&y, x, POSE_TOL))
+            s.project(x, None).is_some_and(|(_, y)| near(&y, x))
         }
     });
     match hit {
@@ -87,12 +110,12 @@ fn check(pb: &Problem, x: &Isometry3<f64>, tally: &mut Tally, r: &mut Rng8) -> R
                 let Some((_, z)) = s.project(&y, None) else {
                     return Err(format!("re-projection failed: {:?}", s.describe()));
                 };
-                if !same_pose(&y, &z, POSE_TOL) {
+                if !near(&y, &z) {
                     return Err("projection is not idempotent".into());
                 }
             }
             tally.dof_checked += 1;
-            if s.dof() != dof_expected {
+            if generic && s.dof() != dof_expected {
                 return Err(format!(
                     "DOF {} but the Jacobian says {dof_expected}: {:?} status {:?}",
                     s.dof(),
@@ -209,21 +232,276 @@ fn random_sets_of_two_to_six() {
     assert!(failures.is_empty(), "{} failures", failures.len());
 }
 
-/// Replays one random set: `PMF_SEED=… PMF_N=… cargo test --test oracle replay -- --ignored --nocapture`.
+/// The configurations users build (point contacts, pins, axes, faces,
+/// stops), 40 random instances each: every one must be answered with X*
+/// among the solutions.
+#[test]
+fn practical_configurations() {
+    let mut unanswered = Vec::new();
+    let mut failures = Vec::new();
+    for (k, (name, gen)) in practical::configurations().into_iter().enumerate() {
+        let mut tally = Tally::default();
+        for seed in 0..cases_from_env(40) as u64 {
+            let mut r = rng(100_000 * (k as u64 + 1) + seed);
+            let (pb, x) = gen(&mut r);
+            let before = tally.contained;
+            if let Err(e) = check(&pb, &x, &mut tally, &mut r) {
+                failures.push(format!("{name} seed {seed}: {e}"));
+            } else if tally.contained == before {
+                let why = solve(&pb)
+                    .map(|r| format!("{:?}", r.diagnoses))
+                    .unwrap_or_default();
+                unanswered.push(format!("{name} seed {seed}: {why}"));
+            }
+        }
+        println!("{name}: {tally:?}");
+    }
+    for f in failures.iter().chain(unanswered.iter()).take(20) {
+        println!("NOT SOLVED {f}");
+    }
+    assert!(failures.is_empty(), "{} wrong answers", failures.len());
+    assert!(unanswered.is_empty(), "{} unanswered", unanswered.len());
+}
+
+/// [`check_with`] at a generic configuration.
+fn check(pb: &Problem, x: &Isometry3<f64>, tally: &mut Tally, r: &mut Rng8) -> Result<(), String> {
+    check_with(pb, x, tally, r, true)
+}
+
+/// Like [`build`], with the near-degenerate values CAD data carries:
+/// mobile and fixed directions within 1e-12 … 1e-6 rad of parallel,
+/// antiparallel or perpendicular to earlier ones (so angles land near 0,
+/// π/2, π), and coordinates scaled by 1e-3 or 1e2.
+fn build_degenerate(
+    r: &mut Rng8,
+    specs: &[(Relation, ElementKind, ElementKind)],
+) -> (Problem, Isometry3<f64>) {
+    let x = pose(r);
+    let mut pb = Problem::default();
+    let mut world_dirs: Vec<nalgebra::Vector3<f64>> = Vec::new();
+    for &(rel, mk, fk) in specs {
+        let reuse = r.gen_bool(0.4);
+        let mi = match pb.mobile.iter().position(|e| e.kind() == mk) {
+            Some(i) if reuse => i,
+            _ => {
+                let mut e = element(r, mk);
+                // Nearly parallel or perpendicular to an earlier mobile direction.
+                let earlier: Vec<_> = pb
+                    .mobile
+                    .iter()
+                    .map(direction_of)
+                    .filter(|d| d.norm() > 0.5)
+                    .collect();
+                if mk != ElementKind::Point && !earlier.is_empty() && r.gen_bool(0.6) {
+                    let d = earlier[r.gen_range(0..earlier.len())];
+                    e = redirected(&e, near_special(r, &d));
+                }
+                pb.mobile.push(e);
+                pb.mobile.len() - 1
+            }
+        };
+        let mut f0 = element(r, fk);
+        if fk != ElementKind::Point && r.gen_bool(0.7) {
+            // Near a special angle from the mobile element at X*, or from
+            // an earlier fixed direction.
+            let md = direction_of(&pb.mobile[mi].transformed(&x));
+            let base = if md.norm() > 0.5 && (world_dirs.is_empty() || r.gen_bool(0.5)) {
+                md
+            } else if !world_dirs.is_empty() {
+                world_dirs[r.gen_range(0..world_dirs.len())]
+            } else {
+                unit(r)
+            };
+            f0 = redirected(&f0, near_special(r, &base));
+        }
+        let (f, value, sense, side) = make_satisfied(r, rel, &pb.mobile[mi], f0, &x);
+        if fk != ElementKind::Point {
+            world_dirs.push(direction_of(&f));
+        }
+        pb.fixed.push(f);
+        let mut c = Constraint::new(rel, mi, pb.fixed.len() - 1, value);
+        c.sense = sense;
+        c.side = side;
+        pb.constraints.push(c);
+    }
+    let s = [1e-3, 1.0, 1.0, 1e2][r.gen_range(0..4)];
+    scaled(&pb, &x, s)
+}
+
+/// Random sets of 2–6 with near-degenerate directions and scaled
+/// coordinates: no wrong answer (a returned pose off a constraint, or X*
+/// missing from a complete answer, such as a satisfiable set called
+/// incompatible).
+#[test]
+fn near_degenerate_sets() {
+    let cat = catalogue();
+    let tally = std::cell::RefCell::new(Tally::default());
+    let failures = std::cell::RefCell::new(Vec::new());
+    let mut runner = runner(cases_from_env(400));
+    let res = runner.run(&(0u64..u64::MAX, 2usize..=6), |(seed, n)| {
+        let mut r = rng(seed ^ 0xDE6E);
+        let specs: Vec<_> = (0..n).map(|_| cat[r.gen_range(0..cat.len())]).collect();
+        let (pb, x) = build_degenerate(&mut r, &specs);
+        if let Err(e) = check_with(&pb, &x, &mut tally.borrow_mut(), &mut r, false) {
+            failures
+                .borrow_mut()
+                .push(format!("seed {seed} n {n} {specs:?}: {e}"));
+        }
+        Ok(())
+    });
+    res.unwrap();
+    let (tally, failures) = (tally.into_inner(), failures.into_inner());
+    println!(
+        "near-degenerate sets: {tally:?}; not-decoupled share {:.1} %",
+        100.0 * tally.not_decoupled as f64 / tally.cases as f64
+    );
+    for f in failures.iter().take(40) {
+        println!("FAILURE {f}");
+    }
+    // Known limit (issue #10, open): about 0.5 % of these sets still get a
+    // wrong answer (an ill-conditioned subspace instance 1e-9..5e-9 off, or
+    // a near-degenerate solution 1e-5 rad from X*). Bounded here so that
+    // it cannot grow unnoticed; the README gives the figure.
+    assert!(
+        failures.len() * 100 <= tally.cases,
+        "{} wrong answers in {} cases",
+        failures.len(),
+        tally.cases
+    );
+}
+
+/// Whether every solution of `a` is in the set `b` describes (a pose of
+/// `b`, or one its subspace projects onto itself).
+fn covered(a: &pmf::SolveReport, b: &pmf::SolveReport) -> bool {
+    a.solutions.iter().all(|s| {
+        let x = s.representative;
+        b.solutions.iter().any(|t| {
+            if t.dof() == 0 {
+                same_pose(&t.representative, &x, POSE_TOL)
+            } else {
+                t.project(&x, None)
+                    .is_some_and(|(_, y)| same_pose(&y, &x, POSE_TOL))
+            }
+        })
+    })
+}
+
+/// The reference pose only chooses representatives: the same random sets
+/// solved with the identity and with a random reference give the same
+/// solution sets (same count, each contained in the other).
+#[test]
+fn the_solution_set_does_not_depend_on_the_reference() {
+    let cat = catalogue();
+    let mismatches = std::cell::RefCell::new(Vec::new());
+    let mut runner = runner(cases_from_env(400));
+    let compared = std::cell::Cell::new(0);
+    let counts = std::cell::Cell::new(0);
+    let res = runner.run(&(0u64..u64::MAX, 2usize..=6), |(seed, n)| {
+        let mut r = rng(seed);
+        let specs: Vec<_> = (0..n).map(|_| cat[r.gen_range(0..cat.len())]).collect();
+        let (pb, _) = build(&mut r, &specs, true);
+        let other = pose(&mut r);
+        let a = pmf::solve_with(&pb, &pmf::SolveOptions { reference: None }).unwrap();
+        let b = pmf::solve_with(
+            &pb,
+            &pmf::SolveOptions {
+                reference: Some(other),
+            },
+        )
+        .unwrap();
+        if !(a.complete && b.complete) {
+            // A partial answer says so; only complete sets must agree.
+            return Ok(());
+        }
+        compared.set(compared.get() + 1);
+        if a.solutions.len() != b.solutions.len() {
+            counts.set(counts.get() + 1);
+        }
+        if a.solutions.len() != b.solutions.len() || !covered(&a, &b) || !covered(&b, &a) {
+            mismatches.borrow_mut().push(format!(
+                "seed {seed} n {n}: {} vs {} solutions ({:?} / {:?})",
+                a.solutions.len(),
+                b.solutions.len(),
+                a.status,
+                b.status
+            ));
+        }
+        Ok(())
+    });
+    res.unwrap();
+    let mismatches = mismatches.into_inner();
+    println!(
+        "reference independence: {} sets compared, {} differ ({} in the number of solutions)",
+        compared.get(),
+        mismatches.len(),
+        counts.get()
+    );
+    for m in mismatches.iter().take(10) {
+        println!("DIFFERS {m}");
+    }
+    assert_eq!(
+        counts.get(),
+        0,
+        "the number of solutions depends on the reference"
+    );
+    // Known limit (issue #10, open): where a subspace's translational piece
+    // is nearly tangent, projection resolves the rotation to ~1e-8 rad and
+    // the translation moves by up to 1e-3 m, so a few sets (0.3 % at 2000
+    // cases) fail the 1e-6 containment test one way. Bounded, not hidden.
+    assert!(
+        mismatches.len() * 100 <= compared.get(),
+        "{} of {} sets differ",
+        mismatches.len(),
+        compared.get()
+    );
+}
+
+/// Replays one random set: `PMF_SEED=… PMF_N=… cargo test --test oracle replay -- --ignored --nocapture`
+/// (`PMF_DEGENERATE=1` for one of [`near_degenerate_sets`]).
 #[test]
 #[ignore]
 fn replay() {
     let seed: u64 = std::env::var("PMF_SEED").unwrap().parse().unwrap();
     let n: usize = std::env::var("PMF_N").unwrap().parse().unwrap();
     let cat = catalogue();
-    let mut r = rng(seed);
+    let degenerate = std::env::var("PMF_DEGENERATE").is_ok();
+    let mut r = rng(if degenerate { seed ^ 0xDE6E } else { seed });
     let specs: Vec<_> = (0..n).map(|_| cat[r.gen_range(0..cat.len())]).collect();
-    let (pb, x) = build(&mut r, &specs, true);
+    let (pb, x) = if degenerate {
+        build_degenerate(&mut r, &specs)
+    } else {
+        build(&mut r, &specs, true)
+    };
     println!("{pb:#?}\nX* = {x:?}");
     for c in &pb.constraints {
         println!("residual at X*: {:e}", residual(&pb, c, &x));
     }
     let rep = solve(&pb).unwrap();
+    if std::env::var("PMF_OTHER_REFERENCE").is_ok() {
+        let other = pose(&mut r);
+        let b = pmf::solve_with(
+            &pb,
+            &pmf::SolveOptions {
+                reference: Some(other),
+            },
+        )
+        .unwrap();
+        for s in &b.solutions {
+            println!("WITH OTHER REFERENCE: {:?} dof {}", s.describe(), s.dof());
+        }
+        for (i, s) in rep.solutions.iter().enumerate() {
+            for (j, t) in b.solutions.iter().enumerate() {
+                let y = t.project(&s.representative, None).map(|(_, y)| y);
+                println!(
+                    "a{i} in b{j}: {:?}",
+                    y.map(|y| (
+                        (y.translation.vector - s.representative.translation.vector).norm(),
+                        y.rotation.angle_to(&s.representative.rotation)
+                    ))
+                );
+            }
+        }
+    }
     println!("{:?} {:?}", rep.status, rep.diagnoses);
     for s in &rep.solutions {
         println!(

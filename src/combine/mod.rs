@@ -15,6 +15,7 @@
 //! translational round terminates; it is also bounded by
 //! [`MAX_COMBINATION_ROUNDS`].
 
+mod pinning;
 mod rules;
 
 use smallvec::SmallVec;
@@ -22,6 +23,8 @@ use std::f64::consts::PI;
 
 use crate::fundamental::{Rotational, Sources, Tagged, Translational};
 use crate::tol::ANGULAR_EPS;
+use nalgebra::Point3;
+use pinning::{pin_points, Pinning};
 use rules::{parallel, rule, Addition, Rule};
 
 /// Upper bound on rewriting steps in one branch (a safety net: every step
@@ -132,8 +135,41 @@ pub fn combine_in_place(b: &mut Branch, split: &mut Vec<Branch>) -> Outcome {
                 break 'pairs;
             }
         }
-        if !applied {
-            break;
+        if applied {
+            continue;
+        }
+        // The pairwise rules are done: pin a point whose loci meet in
+        // finitely many points, then rewrite again.
+        match pin_points(&b.trans) {
+            Pinning::None => break,
+            Pinning::Incompatible { conflict, reason } => {
+                return Outcome::Incompatible { conflict, reason }
+            }
+            Pinning::Pinned {
+                point,
+                at,
+                remove,
+                src,
+            } => {
+                for &k in remove.iter().rev() {
+                    b.trans.remove(k);
+                }
+                b.log
+                    .push("sequential pinning: the point's loci meet in finitely many points");
+                let pin = |w: &Point3<f64>| Translational::PointPoint {
+                    pm: point,
+                    pf: *w,
+                    r: 0.0,
+                };
+                for w in at.iter().skip(1) {
+                    let mut nb = b.clone();
+                    nb.trans.push(Tagged { c: pin(w), src });
+                    split.push(nb);
+                }
+                if let Some(w) = at.first() {
+                    b.trans.push(Tagged { c: pin(w), src });
+                }
+            }
         }
     }
     match combine_rotational(b) {
@@ -188,7 +224,10 @@ fn combine_rotational(b: &mut Branch) -> Result<(), (Sources, String)> {
                 // y's angle expressed on x's vectors.
                 let flips = (x.um.dot(&y.um) < 0.0) != (x.uf.dot(&y.uf) < 0.0);
                 let ay = if flips { PI - y.alpha } else { y.alpha };
-                if (ay - x.alpha).abs() < ANGULAR_EPS {
+                // "The same pair" within ANGULAR_EPS: the angles may differ
+                // by as much as the vectors do.
+                let slack = x.um.cross(&y.um).norm() + x.uf.cross(&y.uf).norm();
+                if (ay - x.alpha).abs() < ANGULAR_EPS + slack {
                     let r = b.rot.remove(j);
                     b.redundant.extend(r.src.iter());
                     b.log

@@ -77,7 +77,7 @@ fn implied(rots: impl IntoIterator<Item = Rotational>, why: &'static str) -> Rul
     }
 }
 
-fn same_point(a: &Point3<f64>, b: &Point3<f64>) -> bool {
+pub(super) fn same_point(a: &Point3<f64>, b: &Point3<f64>) -> bool {
     (a - b).norm() < LINEAR_EPS
 }
 
@@ -114,7 +114,8 @@ fn angles_from_sin(u: Dir, v: Dir, s: f64) -> Option<Rots> {
     }
 }
 
-fn mobile_point(t: &Translational) -> Option<Point3<f64>> {
+/// The mobile point a translational constraint acts on, if it acts on one.
+pub(super) fn mobile_point(t: &Translational) -> Option<Point3<f64>> {
     match t {
         Translational::PointPoint { pm, .. }
         | Translational::PointLine { pm, .. }

@@ -84,6 +84,13 @@ impl RotFamily {
     }
 }
 
+/// Central-difference step of the projection polish (radians).
+const PROJECTION_DIFF_STEP: f64 = 1e-7;
+
+/// Gauss–Newton steps of the projection polish (quadratic convergence from
+/// the 1e-8 rad the score leaves: two suffice, three bound it).
+const PROJECTION_POLISH_STEPS: usize = 3;
+
 /// A two-angle family whose single interval is this close to 2π long
 /// covers the whole turn: projection may then wrap around it.
 const FULL_TURN_SLACK: f64 = 1e-12;
@@ -327,6 +334,7 @@ impl RotFamily {
                         (lo, hi)
                     };
                     let phi = refine_max(&score, h, WARM_START_HALF_WIDTH, lo, hi);
+                    let phi = self.polish_two_angle(phi, target);
                     return self
                         .two_angle_at(phi)
                         .map(|r| (Params::from_iter([phi]), r));
@@ -340,8 +348,38 @@ impl RotFamily {
             best.interval
         };
         let phi = refine_max(&score, best.x, best.step, lo, hi);
+        let phi = self.polish_two_angle(phi, target);
         self.two_angle_at(phi)
             .map(|r| (Params::from_iter([phi]), r))
+    }
+
+    /// Gauss–Newton on the rotation vector between the family at φ and
+    /// `target`, from `phi`: the trace score's optimum is flat (an error
+    /// δφ costs only δφ²), so it fixes φ to about 1e-8 rad; this residual is
+    /// linear in δφ and fixes it to rounding. Keeps `phi` if a step does not
+    /// bring the family closer.
+    fn polish_two_angle(&self, mut phi: f64, target: &Rotation3<f64>) -> f64 {
+        let h = PROJECTION_DIFF_STEP;
+        let dist = |p: f64| {
+            self.two_angle_at(p)
+                .map(|r| (r.inverse() * target).scaled_axis())
+        };
+        for _ in 0..PROJECTION_POLISH_STEPS {
+            let (Some(e0), Some(ep), Some(em)) = (dist(phi), dist(phi + h), dist(phi - h)) else {
+                break;
+            };
+            let j = (ep - em) / (2.0 * h);
+            let jj = j.norm_squared();
+            if jj < crate::tol::UNDERFLOW_GUARD {
+                break;
+            }
+            let step = j.dot(&e0) / jj;
+            match dist(phi - step) {
+                Some(e1) if e1.norm() < e0.norm() => phi -= step,
+                _ => break,
+            }
+        }
+        phi
     }
 
     /// A short description: kind, axes and intervals.

@@ -8,9 +8,11 @@ use nalgebra::{Isometry3, Rotation3};
 use smallvec::SmallVec;
 use std::f64::consts::PI;
 
+use super::certify;
 use super::enumerate::Workspace;
 use super::verify::Sink;
 use super::Problem;
+use crate::catalogue::Alternatives;
 use crate::combine::{Branch, Notes, Outcome, MAX_COMBINATION_ROUNDS};
 use crate::fundamental::{LocusKind, Sources, Translational};
 use crate::numeric::{golden_section, Params, GOLDEN};
@@ -24,6 +26,17 @@ use crate::translation::{excess_residuals, intersect_into, Piece, Pieces, TransF
 /// samples of a 1–3-parameter family meet every region where the number of
 /// pieces is largest, unless that region is a sliver.
 const STRUCTURE_SAMPLES: usize = 24;
+
+/// Where none of the [`STRUCTURE_SAMPLES`] admits a translation, the
+/// family is sampled this densely (a valid region of about 1/100 of the
+/// family is still met), and then searched by a descent on the branch's
+/// equations ([`VALID_REGION_STARTS`]) before it is reported as having
+/// none.
+const DENSE_STRUCTURE_SAMPLES: usize = 96;
+
+/// Starts of the descent that looks for a family's valid region when
+/// sampling missed it.
+const VALID_REGION_STARTS: usize = 6;
 
 /// Sampling stops once this many rotations had an intersection with
 /// discrete pieces (the count of pieces can only be confirmed, not
@@ -55,16 +68,35 @@ pub(super) struct BranchCtx<'a> {
     problem: &'a Problem,
     b: &'a Branch,
     reference: &'a Isometry3<f64>,
+    /// The decomposition and the branch's index in it (its constraints
+    /// before the rewriting, for certifying an incompatibility).
+    origin: (&'a [Alternatives], usize),
 }
 
 impl<'a> BranchCtx<'a> {
-    /// Branch `b` of `problem`; representatives nearest to `reference`.
-    pub(super) fn new(problem: &'a Problem, b: &'a Branch, reference: &'a Isometry3<f64>) -> Self {
+    /// Branch `b` (combined from branch `k` of `alts`) of `problem`;
+    /// representatives nearest to `reference`.
+    pub(super) fn new(
+        problem: &'a Problem,
+        b: &'a Branch,
+        reference: &'a Isometry3<f64>,
+        origin: (&'a [Alternatives], usize),
+    ) -> Self {
         BranchCtx {
             problem,
             b,
             reference,
+            origin,
         }
+    }
+
+    /// How nearly a pose satisfies the branch as it was decomposed (before
+    /// the rewriting rules): the smallest largest residual a descent from
+    /// spread rotations finds.
+    fn original_residual(&self) -> f64 {
+        let mut original = Branch::default();
+        super::enumerate::fill_branch(self.origin.0, self.origin.1, &mut original);
+        certify::branch_residual(&original)
     }
 
     /// The input constraints behind translational constraint `which`.
@@ -92,7 +124,15 @@ impl<'a> BranchCtx<'a> {
     pub(super) fn conclude(&self, outcome: Outcome, ws: &mut Workspace, sink: &mut Sink) {
         match outcome {
             Outcome::Incompatible { conflict, reason } => {
-                sink.reject(Status::Incompatible, conflict, reason)
+                // A rule decided with a tolerance: certify on the branch as
+                // it was before the rewriting.
+                let best = self.original_residual();
+                if best < certify::NEARLY_SATISFIED {
+                    let why = format!("{reason}, but a pose satisfies this branch within {best:.1e}: near a degenerate configuration this is not proven");
+                    sink.reject(Status::NotDecoupled, conflict, why);
+                } else {
+                    sink.reject(Status::Incompatible, conflict, reason);
+                }
             }
             Outcome::Undecided { constraints } => sink.reject(
                 Status::NotDecoupled,
@@ -121,8 +161,16 @@ impl<'a> BranchCtx<'a> {
             );
             return;
         }
-        if let Some((conflict, reason)) = ws.synthesize(&b.rot) {
-            sink.reject(Status::Incompatible, conflict, reason);
+        if let Some(c) = ws.synthesize(&b.rot) {
+            // Near a degenerate configuration the synthesis can miss a
+            // rotation: the incompatibility is claimed only when none is
+            // near.
+            if c.nearly < certify::NEARLY_SATISFIED {
+                let why = format!("{}, but a rotation satisfies them within {:.1e} rad: near a degenerate configuration this is not proven", c.reason, c.nearly);
+                sink.reject(Status::NotDecoupled, c.src, why);
+            } else {
+                sink.reject(Status::Incompatible, c.src, c.reason);
+            }
             return;
         }
         let cs: SmallVec<[Translational; 4]> = b.trans.iter().map(|t| t.c).collect();
@@ -153,6 +201,8 @@ impl<'a> BranchCtx<'a> {
         // Find the generic structure of the translational intersection:
         // the kind of each piece.
         let mut kinds: ArrayVec<LocusKind, 8> = ArrayVec::new();
+        // Rotational parameters where the translational loci meet.
+        let mut valid: Option<Params> = None;
         let failure = if trans.len() <= 1 {
             // No translational constraint, or one: a single piece of the
             // same kind at every rotation, nothing to sample.
@@ -165,12 +215,21 @@ impl<'a> BranchCtx<'a> {
         } else {
             // Two buffers: the best intersection so far and the current one.
             let mut bufs = [Pieces::new(), Pieces::new()];
-            let (best, failure) = sample_structure(fam, trans, &mut bufs);
+            let (best, failure, at) = sample_structure(fam, trans, &mut bufs);
             if let Some(b) = best {
                 kinds.extend(bufs[b].iter().map(Piece::kind));
+                valid = Some(at);
             }
             failure
         };
+        if kinds.is_empty() && failure.is_none() {
+            // No sample met the region of the family where the loci meet:
+            // search for it on the branch's equations.
+            if let Some((p, pieces)) = self.find_valid_rotation(fam, trans) {
+                kinds.extend(pieces.iter().map(Piece::kind));
+                valid = Some(p);
+            }
+        }
         match (!kinds.is_empty(), failure) {
             (true, _) => {
                 for (component, &kind) in kinds.iter().enumerate() {
@@ -178,10 +237,30 @@ impl<'a> BranchCtx<'a> {
                     let sol = sink.push(unverified(fam, trans, component, kind, redundant, notes));
                     if let Some((p, pose)) = sol
                         .project(self.reference, None)
+                        .or_else(|| valid.as_ref().and_then(|p| instance_at(sol, p)))
                         .or_else(|| any_instance(sol))
                     {
                         sol.representative = pose;
                         sol.representative_params = p;
+                    }
+                    if sink.last_verifies(self.problem) {
+                        continue;
+                    }
+                    {
+                        // The nearest pose can sit where the subspace is
+                        // ill-conditioned (a line nearly parallel to a
+                        // plane): verify it at other instances before
+                        // withholding it.
+                        let last = sink.solutions.len() - 1;
+                        let sol = &mut sink.solutions[last];
+                        let alt = valid
+                            .as_ref()
+                            .and_then(|p| instance_at(sol, p))
+                            .or_else(|| any_instance(sol));
+                        if let Some((p, pose)) = alt {
+                            sol.representative = pose;
+                            sol.representative_params = p;
+                        }
                     }
                     sink.accept_last(self.problem);
                 }
@@ -221,6 +300,28 @@ impl<'a> BranchCtx<'a> {
         }
     }
 
+    /// A rotation of `fam` where the translational loci meet, found by a
+    /// descent on the branch's equations from spread rotations of the
+    /// family: its parameters and the pieces there.
+    fn find_valid_rotation(&self, fam: &RotFamily, trans: &TransSet) -> Option<(Params, Pieces)> {
+        // Starts independent of the reference pose (which may only choose
+        // representatives, never change the solution set).
+        let t = nalgebra::Vector3::zeros();
+        for p in family_samples(fam, 1..=VALID_REGION_STARTS) {
+            let Some(r) = fam.instance(&p) else { continue };
+            let (best, x) = certify::branch_polish(self.b, &crate::solution::pose(&r, &t));
+            if best >= certify::POLISHED_RESIDUAL {
+                continue;
+            }
+            let (q, r) = fam.project(&x.rotation.to_rotation_matrix(), None)?;
+            let mut pieces = Pieces::new();
+            if intersect_into(trans.iter().map(|c| c.locus(&r)), &mut pieces).is_ok() {
+                return Some((q, pieces));
+            }
+        }
+        None
+    }
+
     /// The solutions at one rotation `r`: one per piece of the
     /// translational intersection, each projected onto directly.
     fn fixed_rotation(
@@ -253,16 +354,32 @@ impl<'a> BranchCtx<'a> {
                     sink.accept_last(self.problem);
                 }
             }
-            Err(TransFail::Empty) => sink.reject(
-                Status::Incompatible,
-                self.all_sources(),
-                "for the rotation these constraints fix, the translational loci do not meet",
-            ),
-            Err(TransFail::Inconsistent { which, .. }) => sink.reject(
-                Status::Incompatible,
-                self.trans_sources(which).union(&self.rot_sources()),
-                "for the rotation these constraints fix, a translational constraint cannot hold",
-            ),
+            Err(e @ (TransFail::Empty | TransFail::Inconsistent { .. })) => {
+                let (src, reason) = match e {
+                    TransFail::Inconsistent { which, .. } => (
+                        self.trans_sources(which).union(&self.rot_sources()),
+                        "for the rotation these constraints fix, a translational constraint cannot hold",
+                    ),
+                    _ => (
+                        self.all_sources(),
+                        "for the rotation these constraints fix, the translational loci do not meet",
+                    ),
+                };
+                // Near a degenerate configuration the rotation can be off
+                // by more than the translation tolerates: polish it on the
+                // branch's equations and try once more before concluding.
+                let start = crate::solution::pose(r, &nalgebra::Vector3::zeros());
+                let (best, polished) = certify::branch_polish(self.b, &start);
+                let rp = polished.rotation.to_rotation_matrix();
+                if note != Some(POLISHED) && best < certify::POLISHED_RESIDUAL {
+                    self.fixed_rotation(trans, &rp, redundant, Some(POLISHED), sink);
+                } else if best < certify::NEARLY_SATISFIED {
+                    let why = format!("{reason}, but a pose near that rotation satisfies this branch within {best:.1e}: near a degenerate configuration this is not proven");
+                    sink.reject(Status::NotDecoupled, src, why);
+                } else {
+                    sink.reject(Status::Incompatible, src, reason);
+                }
+            }
             Err(TransFail::Unsupported { which }) => sink.reject(
                 Status::NotDecoupled,
                 self.trans_sources(which),
@@ -277,10 +394,17 @@ impl<'a> BranchCtx<'a> {
     }
 }
 
+/// The note of a solution whose rotation was polished numerically (near a
+/// degenerate configuration) before its translation was found.
+const POLISHED: &str = "rotation polished by a damped Gauss–Newton step on the branch's equations (near a degenerate configuration)";
+
 /// Deterministic, well-spread sample parameters for a rotational family
 /// (a golden-ratio sequence in each parameter).
-fn family_samples(fam: &RotFamily) -> impl Iterator<Item = Params> + '_ {
-    (1..=STRUCTURE_SAMPLES).map(move |i| {
+fn family_samples(
+    fam: &RotFamily,
+    range: std::ops::RangeInclusive<usize>,
+) -> impl Iterator<Item = Params> + '_ {
+    range.map(move |i| {
         let u = |k: usize| ((i * (2 * k + 1)) as f64 * GOLDEN).fract();
         let mut p = Params::new();
         match fam {
@@ -307,15 +431,23 @@ fn family_samples(fam: &RotFamily) -> impl Iterator<Item = Params> + '_ {
 
 /// The generic structure of the translational intersection along `fam`:
 /// which of `bufs` holds it, or the failure. The number of discrete pieces
-/// can vary with the rotation: the sample with the most is kept.
+/// can vary with the rotation: the sample with the most is kept. Where the
+/// translational loci meet only on a small region of the family (a line
+/// that must pass near a sphere), the first samples may all miss it: then
+/// the family is sampled densely before anything is concluded.
 fn sample_structure(
     fam: &RotFamily,
     trans: &[Translational],
     bufs: &mut [Pieces; 2],
-) -> (Option<usize>, Option<TransFail>) {
+) -> (Option<usize>, Option<TransFail>, Params) {
     let mut best: Option<usize> = None;
+    let mut at = Params::new();
     let mut found = 0;
-    for p in family_samples(fam) {
+    for (i, p) in family_samples(fam, 1..=DENSE_STRUCTURE_SAMPLES).enumerate() {
+        if i == STRUCTURE_SAMPLES && best.is_some() {
+            // The usual samples found the structure: no dense search.
+            break;
+        }
         let Some(r) = fam.instance(&p) else { continue };
         let cur = best.map_or(0, |b| 1 - b);
         match intersect_into(trans.iter().map(|t| t.locus(&r)), &mut bufs[cur]) {
@@ -324,6 +456,7 @@ fn sample_structure(
                 let discrete = pieces.len() > 1 || pieces.iter().any(|x| x.dof() == 0);
                 if best.is_none_or(|b| pieces.len() > bufs[b].len()) {
                     best = Some(cur);
+                    at = p.clone();
                 }
                 found += 1;
                 if !discrete || found >= STRUCTURE_ENOUGH {
@@ -331,10 +464,10 @@ fn sample_structure(
                 }
             }
             Err(TransFail::Empty) => continue,
-            Err(e) => return (best, best.is_none().then_some(e)),
+            Err(e) => return (best, best.is_none().then_some(e), at),
         }
     }
-    (best, None)
+    (best, None, at)
 }
 
 /// A solution on piece `component` (of kind `kind`) of the family, before
@@ -359,6 +492,14 @@ fn unverified(
         residual: f64::INFINITY,
         notes,
     }
+}
+
+/// The instance of a subspace at rotational parameters `p` (where sampling
+/// found its translational loci meet), translational parameters zero.
+fn instance_at(sol: &Solution, p: &Params) -> Option<(Params, Isometry3<f64>)> {
+    let mut q = p.clone();
+    q.extend(std::iter::repeat_n(0.0, sol.dof().saturating_sub(p.len())));
+    sol.instance(&q).map(|x| (q, x))
 }
 
 /// Some instance of a subspace whose projection of the reference failed:

@@ -12,8 +12,12 @@
 //! 5. `verify.rs` checks every solution against every input constraint as it
 //!    is built, into one result [`Sink`](verify::Sink);
 //! 6. `report.rs` removes duplicates and states the overall status.
+//!
+//! An incompatibility found along the way is certified by a numeric search
+//! before it is claimed (`certify.rs`, DESIGN.md 3.9).
 
 mod branch;
+mod certify;
 mod enumerate;
 mod report;
 mod verify;
@@ -220,7 +224,7 @@ pub(crate) fn solve_validated(
     for k in 0..count {
         enumerate::fill_branch(&alts, k, &mut b);
         combine(&mut b, &mut split, |outcome, b| {
-            let ctx = branch::BranchCtx::new(problem, b, &reference);
+            let ctx = branch::BranchCtx::new(problem, b, &reference, (&alts, k));
             ctx.conclude(outcome, &mut ws, &mut sink);
         });
     }

@@ -74,24 +74,41 @@ fn dedupe(sols: &mut Vec<Solution>) {
     if sols.len() < 2 {
         return;
     }
-    // Called only on pairs whose cheap keys (below) already agree.
-    let same = |o: &Solution, s: &Solution| {
-        same_pose(&o.representative, &s.representative)
-            && (s.dof() == 0
-                || o.project(&s.representative, None)
-                    .is_some_and(|(_, p)| same_pose(&p, &s.representative)))
-            && (s.dof() == 0
-                || s.project(&o.representative, None)
-                    .is_some_and(|(_, p)| same_pose(&p, &o.representative)))
+    // Poses are the same when they agree; subspaces of the same DOF when
+    // each holds the other's representative and an instance of the one
+    // away from its representative (their representatives can differ:
+    // two parametrisations of one subspace need not project the reference
+    // onto the same pose).
+    let holds = |o: &Solution, x: &Isometry3<f64>| {
+        o.project(x, None).is_some_and(|(_, p)| same_pose(&p, x))
     };
-    // Cheap keys first (DOF and representative translation, contiguous):
+    let same = |o: &Solution, s: &Solution| {
+        if s.dof() == 0 {
+            return same_pose(&o.representative, &s.representative);
+        }
+        if s.rotation.dof() > 0
+            && s.rotation == o.rotation
+            && s.trans_dof == o.trans_dof
+            && *s.trans == *o.trans
+        {
+            // Pieces of one translational intersection along one
+            // rotational family: where the rotation varies, projection
+            // follows the nearest piece, so they are one subspace (the
+            // pieces can swap along the family).
+            return true;
+        }
+        holds(o, &s.representative)
+            && holds(s, &o.representative)
+            && away_instance(s).is_none_or(|x| holds(o, &x))
+    };
+    // Cheap keys first (DOF and, for poses, the translation, contiguous):
     // the full comparison runs only on pairs that pass them.
     let keys: Vec<(usize, Vector3<f64>)> = sols
         .iter()
         .map(|s| (s.dof(), s.representative.translation.vector))
         .collect();
     let near = |a: &(usize, Vector3<f64>), b: &(usize, Vector3<f64>)| {
-        a.0 == b.0 && (a.1 - b.1).norm_squared() < SAME_POSE_TOL * SAME_POSE_TOL
+        a.0 == b.0 && (a.0 > 0 || (a.1 - b.1).norm_squared() < SAME_POSE_TOL * SAME_POSE_TOL)
     };
     let mut keep: Vec<bool> = Vec::with_capacity(sols.len());
     for i in 0..sols.len() {
@@ -103,6 +120,14 @@ fn dedupe(sols: &mut Vec<Solution>) {
     }
     let mut k = keep.iter();
     sols.retain(|_| *k.next().unwrap_or(&true));
+}
+
+/// An instance of subspace `s` away from its representative (every
+/// parameter moved by 0.3), if it exists.
+fn away_instance(s: &Solution) -> Option<Isometry3<f64>> {
+    let mut p = s.representative_params.clone();
+    p.iter_mut().for_each(|x| *x += 0.3);
+    s.instance(&p)
 }
 
 /// Two poses closer than this (metres, radians) are the same solution.

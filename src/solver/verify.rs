@@ -60,23 +60,10 @@ impl Sink {
     /// instance must satisfy every input constraint within [`VERIFY_TOL`].
     /// A solution that fails is removed again and reported.
     pub(super) fn accept_last(&mut self, problem: &Problem) {
-        let Some(sol) = self.solutions.last_mut() else {
+        let Some(worst) = self.check_last(problem) else {
             return;
         };
-        let res = max_residual(problem, &sol.representative);
-        sol.residual = res;
-        let worst = match instance_residual(problem, sol) {
-            Some(r) => res.max(r),
-            None => res,
-        };
-        let finite = sol
-            .representative
-            .translation
-            .vector
-            .iter()
-            .chain(sol.representative.rotation.coords.iter())
-            .all(|x| x.is_finite());
-        if !(finite && worst.is_finite() && worst <= VERIFY_TOL) {
+        if worst > VERIFY_TOL || !worst.is_finite() {
             self.solutions.pop();
             self.reject(
                 Status::NotDecoupled,
@@ -85,6 +72,64 @@ impl Sink {
             );
         }
     }
+
+    /// Whether the last solution verifies (without removing it when not).
+    pub(super) fn last_verifies(&mut self, problem: &Problem) -> bool {
+        self.check_last(problem)
+            .is_some_and(|w| w.is_finite() && w <= VERIFY_TOL)
+    }
+
+    /// The largest residual of the last solution's representative and one
+    /// instance (infinite when the representative is not finite); records
+    /// the representative's residual.
+    fn check_last(&mut self, problem: &Problem) -> Option<f64> {
+        let sol = self.solutions.last_mut()?;
+        let res = max_residual(problem, &sol.representative);
+        sol.residual = res;
+        let mut worst = match instance_residual(problem, sol) {
+            Some(r) => res.max(r),
+            None => res,
+        };
+        if worst > SUSPECT_RESIDUAL && sol.dof() > 0 {
+            // Not clean to rounding: an ill-conditioned subspace (near a
+            // degenerate configuration) can drift off the constraints away
+            // from its representative. Check it over its parameter range.
+            worst = worst.max(spread_residual(problem, sol));
+        }
+        let finite = sol
+            .representative
+            .translation
+            .vector
+            .iter()
+            .chain(sol.representative.rotation.coords.iter())
+            .all(|x| x.is_finite());
+        Some(if finite { worst } else { f64::INFINITY })
+    }
+}
+
+/// A residual above this at a subspace's representative or first instance
+/// is not rounding (which leaves about 1e-15 per metre of coordinate): the
+/// subspace is then checked at [`SPREAD_OFFSETS`] as well.
+const SUSPECT_RESIDUAL: f64 = 1e-12;
+
+/// Parameter offsets (radians or metres) of the extra instances checked on
+/// a suspect subspace: spread over a turn and over a few metres.
+const SPREAD_OFFSETS: [f64; 6] = [0.7, -1.3, 2.1, -2.9, 1.9, -0.4];
+
+/// The largest residual of a subspace at instances spread from its
+/// representative (those that exist).
+fn spread_residual(problem: &Problem, sol: &Solution) -> f64 {
+    let mut worst: f64 = 0.0;
+    for (k, off) in SPREAD_OFFSETS.iter().enumerate() {
+        let mut p = sol.representative_params.clone();
+        for (i, x) in p.iter_mut().enumerate() {
+            *x += if (i + k) % 2 == 0 { *off } else { -0.5 * off };
+        }
+        if let Some((r, t)) = sol.instance_parts(&p) {
+            worst = worst.max(max_residual_at(problem, &r, &t));
+        }
+    }
+    worst
 }
 
 /// A subspace is also checked away from its representative: at one

@@ -3,6 +3,8 @@
 //! constraints, not from the solver's decomposition.
 #![allow(dead_code)]
 
+pub mod practical;
+
 use nalgebra::{DMatrix, Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use pmf::{Constraint, Element, ElementKind, Line, Plane, Problem, Relation, Sense, Side};
 use rand::{Rng, SeedableRng};
@@ -94,7 +96,7 @@ fn with_point(e: &Element, p: Point3<f64>) -> Element {
     }
 }
 
-fn perp_to(r: &mut Rng8, v: &Vector3<f64>) -> Vector3<f64> {
+pub fn perp_to(r: &mut Rng8, v: &Vector3<f64>) -> Vector3<f64> {
     let w = unit(r);
     (w - v * w.dot(v)).normalize()
 }
@@ -409,4 +411,63 @@ pub fn same_pose(a: &Isometry3<f64>, b: &Isometry3<f64>, tol: f64) -> bool {
         && (a.rotation.to_rotation_matrix().matrix() - b.rotation.to_rotation_matrix().matrix())
             .norm()
             < tol
+}
+
+/// A small angle of the kind CAD rounding leaves: 10^U(−12, −6) radians, or
+/// exactly zero one time in four.
+pub fn tiny(r: &mut Rng8) -> f64 {
+    if r.gen_bool(0.25) {
+        0.0
+    } else {
+        10f64.powf(r.gen_range(-12.0..-6.0)) * if r.gen_bool(0.5) { 1.0 } else { -1.0 }
+    }
+}
+
+/// `v` turned by `angle` about a random axis perpendicular to it.
+pub fn turned(r: &mut Rng8, v: &Vector3<f64>, angle: f64) -> Vector3<f64> {
+    let axis = perp_to(r, v);
+    UnitQuaternion::from_scaled_axis(axis * angle) * v
+}
+
+/// A direction at a special angle (0, π/2 or π) from `v`, off by a tiny
+/// angle.
+pub fn near_special(r: &mut Rng8, v: &Vector3<f64>) -> Vector3<f64> {
+    let special = [0.0, FRAC_PI_2, PI][r.gen_range(0..3)];
+    let off = tiny(r);
+    turned(r, v, special + off).normalize()
+}
+
+/// The direction of a line or plane (zero for a point).
+pub fn direction_of(e: &Element) -> Vector3<f64> {
+    dir_of(e)
+}
+
+/// `e` with direction `d` (points unchanged).
+pub fn redirected(e: &Element, d: Vector3<f64>) -> Element {
+    with_dir(e, d)
+}
+
+/// The problem and pose scaled by `s` (lengths only; angles unchanged).
+pub fn scaled(pb: &Problem, x: &Isometry3<f64>, s: f64) -> (Problem, Isometry3<f64>) {
+    let scale = |e: &Element| match e {
+        Element::Point(p) => Element::Point(Point3::from(p.coords * s)),
+        Element::Line(l) => Element::Line(Line {
+            point: Point3::from(l.point.coords * s),
+            ..*l
+        }),
+        Element::Plane(p) => Element::Plane(Plane {
+            point: Point3::from(p.point.coords * s),
+            ..*p
+        }),
+    };
+    let mut out = pb.clone();
+    out.mobile = pb.mobile.iter().map(scale).collect();
+    out.fixed = pb.fixed.iter().map(scale).collect();
+    for c in &mut out.constraints {
+        if c.relation == Relation::Distance {
+            c.value *= s;
+        }
+    }
+    let y = Isometry3::from_parts(Translation3::from(x.translation.vector * s), x.rotation);
+    (out, y)
 }

@@ -1,0 +1,204 @@
+//! Sequential pinning (DESIGN.md 3.8): the paper's sequential idea carried
+//! to the points of the mobile object.
+//!
+//! The world position `w = R q + t` of a mobile point `q` is constrained by
+//! its own translational constraints (a fixed point, line, plane, sphere or
+//! cylinder each) and, once another mobile point `p` is pinned at a fixed
+//! point `a`, by rigidity: `w` lies on the sphere about `a` of radius
+//! `|q − p|`. None of these loci depends on the rotation, so their
+//! intersection is found in closed form, as for a translation
+//! ([`crate::translation::intersect_into`]):
+//! - finitely many points (sphere ∩ line, three spheres, sphere ∩ sphere ∩
+//!   plane, …): `q` is pinned, one branch per point;
+//! - nothing: the constraints are incompatible, and the minimal subset of
+//!   them that already fails is named;
+//! - a curve or a surface (sphere ∩ plane, one sphere): nothing is
+//!   concluded here; the pairwise rules turn it into an angle.
+//!
+//! Once two points are pinned, the pairwise rule "two pinned points" leaves a
+//! rotation about their axis, and a third point is pinned the same way (its
+//! rigidity spheres about both meet in a circle).
+
+use arrayvec::ArrayVec;
+use nalgebra::{Point3, Rotation3};
+use smallvec::SmallVec;
+
+use super::rules::{mobile_point, same_point};
+use crate::fundamental::{Locus, Sources, Tagged, Translational};
+use crate::tol::LINEAR_EPS;
+use crate::translation::{intersect_into, Piece, Pieces, TransFail};
+
+/// Most loci on one mobile point considered at once (its own constraints
+/// and the rigidity spheres).
+const MAX_LOCI: usize = 12;
+
+/// What sequential pinning found for one mobile point.
+#[derive(Debug)]
+#[allow(clippy::large_enum_variant)] // returned by value, without allocation, as `Rule` is
+pub(super) enum Pinning {
+    /// No point can be pinned (or found incompatible).
+    None,
+    /// Mobile point `point` is at one of `at` (world frame): its own
+    /// constraints `remove` (indices into the branch's translational
+    /// constraints) are replaced by a coincidence with each, one branch
+    /// each.
+    Pinned {
+        /// The mobile point (mobile frame).
+        point: Point3<f64>,
+        /// Its possible world positions.
+        at: ArrayVec<Point3<f64>, 8>,
+        /// The constraints it replaces.
+        remove: SmallVec<[usize; 4]>,
+        /// The input constraints behind the pin.
+        src: Sources,
+    },
+    /// The loci on one point do not meet: `conflict` is a minimal set of
+    /// input constraints that already fails.
+    Incompatible {
+        /// The minimal conflicting input constraints.
+        conflict: Sources,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// The locus of the world position of the constraint's mobile point.
+fn world_locus(t: &Translational) -> Locus {
+    let mut at_origin = *t;
+    match &mut at_origin {
+        Translational::PointPoint { pm, .. }
+        | Translational::PointLine { pm, .. }
+        | Translational::PointPlane { pm, .. } => *pm = Point3::origin(),
+        _ => {}
+    }
+    at_origin.locus(&Rotation3::identity())
+}
+
+/// A mobile point pinned at a world point by a coincidence.
+#[derive(Debug, Clone, Copy)]
+struct Pin {
+    /// The mobile point (mobile frame).
+    point: Point3<f64>,
+    /// Where it is (world frame).
+    at: Point3<f64>,
+    /// The coincidence's input constraints.
+    src: Sources,
+}
+
+/// The pin a translational constraint makes, if it is a coincidence.
+fn pin_of(t: &Tagged<Translational>) -> Option<Pin> {
+    match t.c {
+        Translational::PointPoint { pm, pf, r } if r < LINEAR_EPS => Some(Pin {
+            point: pm,
+            at: pf,
+            src: t.src,
+        }),
+        _ => None,
+    }
+}
+
+/// The loci on one mobile point, each with the input constraints behind it.
+type Loci = ArrayVec<(Locus, Sources), MAX_LOCI>;
+
+/// Looks for a mobile point that its loci pin, or that they cannot hold.
+pub(super) fn pin_points(trans: &[Tagged<Translational>]) -> Pinning {
+    if trans.len() < 2 {
+        // One constraint is its own locus: nothing to intersect.
+        return Pinning::None;
+    }
+    let pins: SmallVec<[Pin; 4]> = trans.iter().filter_map(pin_of).collect();
+    for (i, t) in trans.iter().enumerate() {
+        let Some(q) = mobile_point(&t.c) else {
+            continue;
+        };
+        // Each point once, at its first constraint; pinned points are done.
+        let first = trans[..i]
+            .iter()
+            .any(|o| mobile_point(&o.c).is_some_and(|p| same_point(&p, &q)));
+        if first || pins.iter().any(|pin| same_point(&pin.point, &q)) {
+            continue;
+        }
+        let own: SmallVec<[usize; 4]> = (i..trans.len())
+            .filter(|&k| mobile_point(&trans[k].c).is_some_and(|p| same_point(&p, &q)))
+            .collect();
+        if own.len() + pins.len() < 2 {
+            continue;
+        }
+        let mut loci = Loci::new();
+        for &k in &own {
+            if loci
+                .try_push((world_locus(&trans[k].c), trans[k].src))
+                .is_err()
+            {
+                return Pinning::None;
+            }
+        }
+        for pin in &pins {
+            let sphere = Locus::Sphere {
+                c: pin.at.coords,
+                r: (q - pin.point).norm(),
+            };
+            if loci.try_push((sphere, pin.src)).is_err() {
+                return Pinning::None;
+            }
+        }
+        match meet(&loci) {
+            Ok(at) if !at.is_empty() && at.iter().all(|x| matches!(x, Piece::Point(_))) => {
+                let src = loci.iter().fold(Sources::default(), |s, l| s.union(&l.1));
+                let at = at
+                    .iter()
+                    .filter_map(|x| match x {
+                        Piece::Point(w) => Some(Point3::from(*w)),
+                        _ => None,
+                    })
+                    .collect();
+                return Pinning::Pinned {
+                    point: q,
+                    at,
+                    remove: own,
+                    src,
+                };
+            }
+            Ok(_) => {}
+            Err(TransFail::Empty | TransFail::Inconsistent { .. }) => {
+                return Pinning::Incompatible {
+                    conflict: minimal_conflict(&loci),
+                    reason: "the loci of one mobile point (its constraints, and spheres about the points already pinned) do not meet".into(),
+                };
+            }
+            Err(_) => {}
+        }
+    }
+    Pinning::None
+}
+
+/// The intersection of the loci.
+fn meet(loci: &[(Locus, Sources)]) -> Result<Pieces, TransFail> {
+    let mut out = Pieces::new();
+    intersect_into(loci.iter().map(|l| l.0), &mut out).map(|()| out)
+}
+
+/// Whether these loci provably do not meet.
+fn fails(loci: &[(Locus, Sources)]) -> bool {
+    matches!(
+        meet(loci),
+        Err(TransFail::Empty | TransFail::Inconsistent { .. })
+    )
+}
+
+/// A minimal subset of failing loci (deletion filter: a locus is dropped
+/// when the others still fail without it), as input constraints.
+fn minimal_conflict(loci: &Loci) -> Sources {
+    let mut kept = loci.clone();
+    let mut k = 0;
+    while k < kept.len() {
+        let mut without = kept.clone();
+        without.remove(k);
+        if without.len() >= 2 && fails(&without) {
+            kept = without;
+        } else {
+            k += 1;
+        }
+    }
+    kept.iter().fold(Sources::default(), |s, l| s.union(&l.1))
+}

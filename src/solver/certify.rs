@@ -1,0 +1,468 @@
+//! Certifying an incompatibility (DESIGN.md 3.9): the rewriting rules and
+//! the synthesis take their decisions with tolerances, and near a
+//! degenerate configuration (directions within 1e-6 rad of parallel, angles
+//! near 0, π/2, π) a decision can go the wrong way. So a problem they find
+//! incompatible is searched numerically before that is claimed: a damped
+//! Gauss–Newton (Levenberg–Marquardt) descent on the input constraints'
+//! residuals over the pose, from a fixed set of spread starts. If it comes
+//! within [`NEARLY_SATISFIED`] of satisfying every constraint, the
+//! incompatibility is not proven and the answer says so (`not_decoupled`).
+//!
+//! The search runs only on that failure path; a solve that finds solutions
+//! never pays for it.
+
+use nalgebra::{Isometry3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6};
+
+use crate::combine::Branch;
+use crate::fundamental::{Locus, Rotational, Tagged};
+use crate::geometry::angle_between;
+use crate::numeric::GOLDEN;
+
+/// A pose this close (largest residual, metres or radians) to satisfying
+/// every constraint makes an incompatibility unproven: well above what
+/// rounding near a degenerate configuration leaves (1e-8), far below any
+/// incompatibility a user builds on purpose.
+pub const NEARLY_SATISFIED: f64 = 1e-6;
+
+/// Starts of the search over rotations (3 parameters: cheap).
+const ROTATION_STARTS: usize = 16;
+
+/// A branch whose quick descent stays above this (metres or radians) is
+/// not near a solution: the incompatibility stands without a longer search.
+const GROSS: f64 = 1e-3;
+
+/// A rotation search still this far (radians) after the quick descent is
+/// not continued: far from a solution, a rotation descends slowly at
+/// first, so this is looser than [`GROSS`].
+const ROTATION_GROSS: f64 = 0.1;
+
+/// Iterations of the quick descent that decides whether a longer one is
+/// worth it.
+const QUICK_ITERATIONS: usize = 6;
+
+/// Translations at the branch's first fixed loci that a polish also starts
+/// from (besides the given start).
+const POLISH_ANCHORS: usize = 2;
+
+/// Iterations of the polish of a branch that is near a solution.
+const POLISH_ITERATIONS: usize = 200;
+
+/// Central-difference step of the Jacobian (metres, radians).
+const DIFF_STEP: f64 = 1e-7;
+
+/// Most input constraints in the residual vector.
+const MAX_RESIDUALS: usize = crate::solver::MAX_CONSTRAINTS;
+
+/// `x` moved by the twist `d` (translation, then rotation vector, in the
+/// world frame).
+fn moved(x: &Isometry3<f64>, d: &Vector6<f64>) -> Isometry3<f64> {
+    let dr = UnitQuaternion::from_scaled_axis(Vector3::new(d[3], d[4], d[5]));
+    Isometry3::from_parts(
+        Translation3::from(x.translation.vector + Vector3::new(d[0], d[1], d[2])),
+        dr * x.rotation,
+    )
+}
+
+/// The smallest largest angular residual (radians) of the rotational
+/// constraints `rot` that a search over rotations finds, from spread
+/// starts: an incompatibility of rotational constraints is proven only when
+/// it is at least [`NEARLY_SATISFIED`].
+pub(super) fn best_rotation_residual(rot: &[Tagged<Rotational>]) -> f64 {
+    let eval = |r: &Rotation3<f64>, out: &mut [f64; MAX_RESIDUALS]| {
+        for (k, c) in rot.iter().take(MAX_RESIDUALS).enumerate() {
+            out[k] = angle_between(&(r * c.c.um.into_inner()), &c.c.uf) - c.c.alpha;
+        }
+        rot.len().min(MAX_RESIDUALS)
+    };
+    let mut best = f64::INFINITY;
+    for k in 0..ROTATION_STARTS {
+        let u = |j: usize| ((k * (2 * j + 1)) as f64 * GOLDEN).fract();
+        let axis = Vector3::new(u(0) - 0.5, u(1) - 0.5, u(2) - 0.5);
+        let start = Rotation3::new(axis.normalize() * (std::f64::consts::PI * u(3)));
+        let quick = descend_rotation(&eval, start, QUICK_ITERATIONS);
+        let got = if quick.0 > ROTATION_GROSS {
+            quick.0
+        } else {
+            descend_rotation(&eval, quick.1, POLISH_ITERATIONS).0
+        };
+        best = best.min(got);
+        if best < NEARLY_SATISFIED * 1e-3 {
+            break;
+        }
+    }
+    best
+}
+
+/// Levenberg–Marquardt over rotations from `r`: the largest residual
+/// reached.
+fn descend_rotation(
+    eval: &impl Fn(&Rotation3<f64>, &mut [f64; MAX_RESIDUALS]) -> usize,
+    mut r: Rotation3<f64>,
+    iterations: usize,
+) -> (f64, Rotation3<f64>) {
+    use nalgebra::{Matrix3, Vector3 as V3};
+    let mut res = [0.0; MAX_RESIDUALS];
+    let mut rp = [0.0; MAX_RESIDUALS];
+    let mut rm = [0.0; MAX_RESIDUALS];
+    let n = eval(&r, &mut res);
+    let cost = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>();
+    let mut c0 = cost(&res[..n]);
+    let mut lambda = 1e-3;
+    for _ in 0..iterations {
+        let mut cols = [[0.0; MAX_RESIDUALS]; 3];
+        for (a, col) in cols.iter_mut().enumerate() {
+            let d = V3::ith(a, DIFF_STEP);
+            eval(&(Rotation3::new(d) * r), &mut rp);
+            eval(&(Rotation3::new(-d) * r), &mut rm);
+            for i in 0..n {
+                col[i] = (rp[i] - rm[i]) / (2.0 * DIFF_STEP);
+            }
+        }
+        let mut jtj = Matrix3::<f64>::zeros();
+        let mut jtr = V3::<f64>::zeros();
+        for a in 0..3 {
+            for b in 0..3 {
+                jtj[(a, b)] = (0..n).map(|i| cols[a][i] * cols[b][i]).sum();
+            }
+            jtr[a] = (0..n).map(|i| cols[a][i] * res[i]).sum();
+        }
+        let mut improved = false;
+        for _ in 0..8 {
+            let mu = lambda * (jtj.trace() / 3.0).max(1e-30);
+            let damped = jtj + Matrix3::identity() * mu;
+            let Some(step) = damped.lu().solve(&(-jtr)) else {
+                break;
+            };
+            let y = Rotation3::new(step) * r;
+            eval(&y, &mut rp);
+            let c1 = cost(&rp[..n]);
+            if c1 < c0 {
+                r = y;
+                res[..n].copy_from_slice(&rp[..n]);
+                c0 = c1;
+                lambda = (lambda * 0.3).max(1e-12);
+                improved = true;
+                break;
+            }
+            lambda *= 10.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    (res[..n].iter().map(|v| v.abs()).fold(0.0, f64::max), r)
+}
+
+/// The equations of a branch's fundamental constraints at the pose
+/// `(r, t)`, smooth ones (vector differences for parallelisms, signed
+/// offsets for loci): written into `out`, their number returned.
+fn branch_equations(
+    b: &Branch,
+    r: &Rotation3<f64>,
+    t: &Vector3<f64>,
+    out: &mut [f64; MAX_EQUATIONS],
+) -> usize {
+    let mut n = 0;
+    let mut push = |v: f64| {
+        if n < MAX_EQUATIONS {
+            out[n] = v;
+            n += 1;
+        }
+    };
+    for c in &b.rot {
+        let w = r * c.c.um.into_inner();
+        if c.c.is_parallel() {
+            let d = w - c.c.uf.into_inner();
+            (0..3).for_each(|k| push(d[k]));
+        } else {
+            push(angle_between(&w, &c.c.uf) - c.c.alpha);
+        }
+    }
+    for c in &b.trans {
+        match c.c.locus(r) {
+            Locus::Plane { n: nn, c } => push(nn.dot(t) - c),
+            Locus::Line { p, d } => {
+                let off = (t - p) - d * d.dot(&(t - p));
+                (0..3).for_each(|k| push(off[k]));
+            }
+            Locus::Point { p } => (0..3).for_each(|k| push(t[k] - p[k])),
+            Locus::Sphere { c, r } => push((t - c).norm() - r),
+            Locus::Cylinder { a, d, r } => push((t - a).cross(&d).norm() - r),
+        }
+    }
+    n
+}
+
+/// A branch polished to this residual (metres or radians) is solved again
+/// at the polished rotation.
+pub const POLISHED_RESIDUAL: f64 = 1e-11;
+
+/// The pose a descent on branch `b`'s equations reaches from `start` (also
+/// from translations at the branch's fixed elements), and its largest
+/// residual.
+pub(super) fn branch_polish(b: &Branch, start: &Isometry3<f64>) -> (f64, Isometry3<f64>) {
+    let eval = |x: &Isometry3<f64>, out: &mut [f64; MAX_EQUATIONS]| {
+        let r = x.rotation.to_rotation_matrix();
+        branch_equations(b, &r, &x.translation.vector, out)
+    };
+    // Starts: the reference translation, and one at each fixed locus.
+    let r0 = start.rotation.to_rotation_matrix();
+    let starts = std::iter::once(*start).chain(b.trans.iter().take(POLISH_ANCHORS).map(|c| {
+        let t = match c.c.locus(&r0) {
+            Locus::Plane { n, c } => n * c,
+            Locus::Line { p, .. } | Locus::Point { p } => p,
+            Locus::Sphere { c, .. } => c,
+            Locus::Cylinder { a, .. } => a,
+        };
+        Isometry3::from_parts(Translation3::from(t), start.rotation)
+    }));
+    let mut best = (f64::INFINITY, *start);
+    for x in starts {
+        let quick = descend_with(&eval, x, QUICK_ITERATIONS);
+        if quick.0 > GROSS {
+            if quick.0 < best.0 {
+                best = quick;
+            }
+            continue;
+        }
+        let polished = descend_with(&eval, quick.1, POLISH_ITERATIONS);
+        if polished.0 < best.0 {
+            best = polished;
+        }
+        if best.0 < POLISHED_RESIDUAL {
+            break;
+        }
+    }
+    best
+}
+
+/// [`branch_polish`] from the identity and spread rotations (never from
+/// the reference pose, which must not change what is claimed): the
+/// smallest largest residual found.
+pub(super) fn branch_residual(b: &Branch) -> f64 {
+    let mut best = f64::INFINITY;
+    for k in 0..BRANCH_STARTS {
+        let start = if k == 0 {
+            Isometry3::identity()
+        } else {
+            let u = |j: usize| ((k * (2 * j + 1)) as f64 * GOLDEN).fract();
+            let axis = Vector3::new(u(0) - 0.5, u(1) - 0.5, u(2) - 0.5);
+            let r = Rotation3::new(axis.normalize() * (std::f64::consts::PI * u(3)));
+            Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_rotation_matrix(&r),
+            )
+        };
+        best = best.min(branch_polish(b, &start).0);
+        if best < POLISHED_RESIDUAL {
+            break;
+        }
+    }
+    best
+}
+
+/// Rotations [`branch_residual`] starts from.
+const BRANCH_STARTS: usize = 4;
+
+/// Most equations of one branch.
+const MAX_EQUATIONS: usize = 3 * MAX_RESIDUALS;
+
+/// Levenberg–Marquardt over poses on the equations `eval`: the largest
+/// absolute residual reached, and where.
+fn descend_with(
+    eval: &impl Fn(&Isometry3<f64>, &mut [f64; MAX_EQUATIONS]) -> usize,
+    mut x: Isometry3<f64>,
+    iterations: usize,
+) -> (f64, Isometry3<f64>) {
+    let mut r = [0.0; MAX_EQUATIONS];
+    let mut rp = [0.0; MAX_EQUATIONS];
+    let mut rm = [0.0; MAX_EQUATIONS];
+    let n = eval(&x, &mut r);
+    let cost = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>();
+    let mut c0 = cost(&r[..n]);
+    let mut lambda = 1e-3;
+    for _ in 0..iterations {
+        let mut cols = [[0.0; MAX_EQUATIONS]; 6];
+        for (a, col) in cols.iter_mut().enumerate() {
+            let mut d = Vector6::zeros();
+            d[a] = DIFF_STEP;
+            eval(&moved(&x, &d), &mut rp);
+            eval(&moved(&x, &(-d)), &mut rm);
+            for i in 0..n {
+                col[i] = (rp[i] - rm[i]) / (2.0 * DIFF_STEP);
+            }
+        }
+        let mut jtj = Matrix6::<f64>::zeros();
+        let mut jtr = Vector6::<f64>::zeros();
+        for a in 0..6 {
+            for bb in 0..6 {
+                jtj[(a, bb)] = (0..n).map(|i| cols[a][i] * cols[bb][i]).sum();
+            }
+            jtr[a] = (0..n).map(|i| cols[a][i] * r[i]).sum();
+        }
+        let mut improved = false;
+        for _ in 0..8 {
+            // Levenberg damping, scaled to the problem: robust where the
+            // equations leave directions free (a rank-deficient JᵀJ).
+            let mu = lambda * (jtj.trace() / 6.0).max(1e-30);
+            let damped = jtj + Matrix6::identity() * mu;
+            let Some(step) = damped.lu().solve(&(-jtr)) else {
+                break;
+            };
+            let y = moved(&x, &step);
+            eval(&y, &mut rp);
+            let c1 = cost(&rp[..n]);
+            if c1 < c0 {
+                x = y;
+                r[..n].copy_from_slice(&rp[..n]);
+                c0 = c1;
+                lambda = (lambda * 0.3).max(1e-12);
+                improved = true;
+                break;
+            }
+            lambda *= 10.0;
+        }
+        if !improved || c0 < 1e-30 {
+            break;
+        }
+    }
+    (r[..n].iter().map(|v| v.abs()).fold(0.0, f64::max), x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::catalogue::{Constraint, Relation};
+    use crate::geometry::{Element, Line, Plane};
+    use crate::solver::Problem;
+    use nalgebra::Point3;
+
+    #[test]
+    fn the_search_finds_a_pose_of_a_satisfiable_branch_from_far() {
+        let x = Isometry3::from_parts(
+            Translation3::new(80.0, -50.0, 6.0),
+            UnitQuaternion::from_scaled_axis(Vector3::new(0.3, -1.2, 0.5)),
+        );
+        let ml = Line::new(Point3::new(1.0, 2.0, 0.0), Vector3::new(0.0, 0.3, 1.0)).unwrap();
+        let mp = Point3::new(0.5, -1.0, 2.0);
+        let fl = ml.transformed(&x);
+        let fp = Plane::new(x * mp, Vector3::new(1.0, 1.0, 0.0)).unwrap();
+        let problem = Problem {
+            mobile: vec![Element::Line(ml), Element::Point(mp)],
+            fixed: vec![Element::Line(fl), Element::Plane(fp)],
+            constraints: vec![
+                Constraint::new(Relation::Coincident, 0, 0, 0.0),
+                Constraint::new(Relation::Coincident, 1, 1, 0.0),
+            ],
+        };
+        let mut alts = super::super::enumerate::Decomposition::new();
+        super::super::enumerate::decompose_into(&problem, &mut alts);
+        let found = (0..2).any(|k| {
+            let mut b = Branch::default();
+            super::super::enumerate::fill_branch(&alts, k, &mut b);
+            branch_residual(&b) < 1e-9
+        });
+        assert!(found);
+    }
+}
+
+#[cfg(test)]
+mod rotation_tests {
+    use super::*;
+    use crate::fundamental::Sources;
+    use nalgebra::Unit;
+
+    #[test]
+    fn nearly_identical_parallelisms_and_a_right_angle_are_satisfiable() {
+        let u = |x: f64, y: f64, z: f64| Unit::new_normalize(Vector3::new(x, y, z));
+        let t = |um, uf, alpha| Tagged {
+            c: Rotational { um, uf, alpha },
+            src: Sources::one(0),
+        };
+        let rot = [
+            t(
+                u(
+                    -0.07018184520819609,
+                    -0.6770258165858237,
+                    0.7326053182167539,
+                ),
+                u(
+                    0.9721955290387153,
+                    -0.22724900944279125,
+                    -0.05651319336582012,
+                ),
+                std::f64::consts::FRAC_PI_2,
+            ),
+            t(
+                u(0.3256845313804721, -0.04424259467305927, 0.9444427874869274),
+                u(
+                    -0.5656546376789668,
+                    0.6635745068612284,
+                    -0.48959545005663035,
+                ),
+                0.0,
+            ),
+            t(
+                u(
+                    0.32568453031435224,
+                    -0.044242594528110774,
+                    0.9444427878613617,
+                ),
+                u(
+                    -0.5656546375991311,
+                    0.6635745075792104,
+                    -0.48959544917574965,
+                ),
+                0.0,
+            ),
+        ];
+        let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            0.14376648868959058,
+            -0.5468873289590384,
+            0.5523110156586478,
+            0.6125340710001584,
+        ));
+        let r = q.to_rotation_matrix();
+        for c in &rot {
+            eprintln!(
+                "at X*: {:e} / {:e}",
+                angle_between(&(r * c.c.um.into_inner()), &c.c.uf) - c.c.alpha,
+                angle_between(&(r * c.c.um.into_inner()), &(-c.c.uf))
+            );
+        }
+        let best = best_rotation_residual(&rot);
+        assert!(best < 1e-6, "{best:e}");
+    }
+}
+
+#[cfg(test)]
+mod lm_tests {
+    use super::*;
+    use crate::fundamental::Sources;
+    use nalgebra::Unit;
+
+    #[test]
+    fn one_parallelism_converges() {
+        let u = |x: f64, y: f64, z: f64| Unit::new_normalize(Vector3::new(x, y, z));
+        let rot = [Tagged {
+            c: Rotational {
+                um: u(0.3, -0.1, 0.9),
+                uf: u(-0.5, 0.6, -0.4),
+                alpha: 0.0,
+            },
+            src: Sources::one(0),
+        }];
+        let best = best_rotation_residual(&rot);
+        assert!(best < 1e-9, "{best:e}");
+        let rot2 = [Tagged {
+            c: Rotational {
+                um: u(0.3, -0.1, 0.9),
+                uf: u(-0.5, 0.6, -0.4),
+                alpha: 1.0,
+            },
+            src: Sources::one(0),
+        }];
+        let best = best_rotation_residual(&rot2);
+        assert!(best < 1e-9, "angle {best:e}");
+    }
+}
