@@ -1,5 +1,6 @@
 //! Solver benchmarks (criterion): one constraint, the 32-solution problem,
-//! the painting task, and `project()` on an under-constrained subspace.
+//! the 3-2-1 tetrahedron (sequential pinning), the painting task, and
+//! `project()` on an under-constrained subspace.
 //! Paper figures (C++ on a 3.4 GHz Pentium 4): 0.05 ms for one constraint,
 //! 1.5 ms for the 32-solution problem.
 
@@ -24,6 +25,7 @@ fn benches(c: &mut Criterion) {
     let mut either = single.clone();
     either.constraints[0].sense = pmf::catalogue::Sense::Either;
     let thirty_two = problem("thirty_two.yaml");
+    let tetrahedron = problem("tetrahedron_321.yaml");
     c.bench_function("solve/one_constraint (plane-plane coincidence)", |b| {
         b.iter(|| solve(black_box(&single)).unwrap())
     });
@@ -32,6 +34,9 @@ fn benches(c: &mut Criterion) {
     });
     c.bench_function("solve/thirty_two_solutions", |b| {
         b.iter(|| solve(black_box(&thirty_two)).unwrap())
+    });
+    c.bench_function("solve/tetrahedron_321 (point on point, line, plane)", |b| {
+        b.iter(|| solve(black_box(&tetrahedron)).unwrap())
     });
     c.bench_function("solve/painting", |b| {
         b.iter(|| solve(black_box(&painting)).unwrap())

@@ -13,7 +13,7 @@ cargo fmt --all -- --check
 step "cargo clippy --all-targets -- -D warnings"
 cargo clippy --release --all-targets --locked -- -D warnings
 step "core without ROS: cargo test --no-default-features"
-cargo test --release --locked --no-default-features --lib --test oracle --test paper_examples --test no_alloc
+cargo test --release --locked --no-default-features --lib --test oracle --test paper_examples --test incompatible --test no_alloc
 step "cargo test (all)"
 cargo test --release --locked
 step "rclpy suite (pytest) in a private network namespace"

@@ -204,3 +204,15 @@ fn cli_prints_json_with_every_solution() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("/nonexistent.yaml"));
 }
+
+#[test]
+fn tetrahedron_321_fixture_is_located_by_sequential_pinning() {
+    let (_, c, r) = load("tetrahedron_321.yaml");
+    assert_eq!(r.status, Status::WellConstrained);
+    assert!(r.complete);
+    // The fixture was built around the part at (0.5, 0.2, 0), unrotated.
+    assert!(has_pose(&r, &pose_xyz_yaw(0.5, 0.2, 0.0, 0.0)));
+    assert_eq!(r.solutions.len(), 2, "{:?}", r.diagnoses);
+    assert!(r.solutions.iter().all(|s| s.dof() == 0));
+    assert_eq!(c.problem.constraints.len(), 3);
+}

@@ -202,3 +202,123 @@ fn minimal_conflict(loci: &Loci) -> Sources {
     }
     kept.iter().fold(Sources::default(), |s, l| s.union(&l.1))
 }
+
+#[cfg(test)]
+mod tests {
+    //! Sequential pinning, one test per geometric case (DESIGN.md 3.8).
+    use super::*;
+    use crate::geometry::{Line, Plane};
+    use nalgebra::Vector3;
+
+    fn tag(c: Translational, i: usize) -> Tagged<Translational> {
+        Tagged {
+            c,
+            src: Sources::one(i),
+        }
+    }
+
+    fn p(x: f64, y: f64, z: f64) -> Point3<f64> {
+        Point3::new(x, y, z)
+    }
+
+    fn pins(trans: &[Tagged<Translational>]) -> Vec<Point3<f64>> {
+        match pin_points(trans) {
+            Pinning::Pinned { at, .. } => at.to_vec(),
+            other => panic!("not pinned: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn sphere_line_a_pinned_point_and_a_point_on_a_line_pin_it_twice() {
+        // P at the origin, Q one metre from P, on the line x = 0.6, z = 0.
+        let trans = [
+            tag(Translational::PointPoint { pm: p(0.0, 0.0, 0.0), pf: p(0.0, 0.0, 0.0), r: 0.0 }, 0),
+            tag(
+                Translational::PointLine {
+                    pm: p(1.0, 0.0, 0.0),
+                    lf: Line::new(p(0.6, 0.0, 0.0), Vector3::y()).unwrap(),
+                    r: 0.0,
+                },
+                1,
+            ),
+        ];
+        let mut at = pins(&trans);
+        at.sort_by(|a, b| a.y.total_cmp(&b.y));
+        assert!((at[0] - p(0.6, -0.8, 0.0)).norm() < 1e-12);
+        assert!((at[1] - p(0.6, 0.8, 0.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn sphere_sphere_sphere_three_distances_pin_a_point_twice() {
+        let x = p(0.3, 0.2, 0.5);
+        let trans: Vec<_> = [p(0.0, 0.0, 0.0), p(1.0, 0.0, 0.0), p(0.0, 1.0, 0.0)]
+            .iter()
+            .enumerate()
+            .map(|(i, c)| tag(Translational::PointPoint { pm: p(0.1, 0.1, 0.1), pf: *c, r: (x - c).norm() }, i))
+            .collect();
+        let at = pins(&trans);
+        assert_eq!(at.len(), 2);
+        assert!(at.iter().any(|w| (w - x).norm() < 1e-9));
+        assert!(at.iter().any(|w| (w - p(0.3, 0.2, -0.5)).norm() < 1e-9));
+    }
+
+    #[test]
+    fn circle_plane_two_pinned_points_and_a_point_on_a_plane_pin_it_twice() {
+        // P at the origin, Q at (2, 0, 0): S (at mobile (1, 1, 0)) turns on
+        // a circle of radius 1 about the x axis, centre (1, 0, 0); the
+        // plane z = 0.6 meets it twice.
+        let plane = Plane::new(p(0.0, 0.0, 0.6), Vector3::z()).unwrap();
+        let trans = [
+            tag(Translational::PointPoint { pm: p(0.0, 0.0, 0.0), pf: p(0.0, 0.0, 0.0), r: 0.0 }, 0),
+            tag(Translational::PointPoint { pm: p(2.0, 0.0, 0.0), pf: p(2.0, 0.0, 0.0), r: 0.0 }, 1),
+            tag(Translational::PointPlane { pm: p(1.0, 1.0, 0.0), pf: plane }, 2),
+        ];
+        let at = pins(&trans);
+        assert_eq!(at.len(), 2);
+        for w in at {
+            assert!((w.z - 0.6).abs() < 1e-12 && (w.x - 1.0).abs() < 1e-12 && (w.y.abs() - 0.8).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn sphere_plane_leaves_a_circle_and_pins_nothing() {
+        let plane = Plane::new(p(0.0, 0.0, 0.6), Vector3::z()).unwrap();
+        let trans = [
+            tag(Translational::PointPoint { pm: p(0.0, 0.0, 0.0), pf: p(0.0, 0.0, 0.0), r: 0.0 }, 0),
+            tag(Translational::PointPlane { pm: p(1.0, 0.0, 0.0), pf: plane }, 1),
+        ];
+        assert!(matches!(pin_points(&trans), Pinning::None));
+    }
+
+    #[test]
+    fn concentric_spheres_are_incompatible_and_only_they_are_named() {
+        let trans = [
+            tag(Translational::PointPoint { pm: p(0.0, 0.0, 0.0), pf: p(1.0, 2.0, 3.0), r: 1.0 }, 0),
+            tag(Translational::PointPoint { pm: p(0.0, 0.0, 0.0), pf: p(1.0, 2.0, 3.0), r: 3.0 }, 1),
+            tag(
+                Translational::PointPlane {
+                    pm: p(0.0, 0.0, 0.0),
+                    pf: Plane::new(p(0.0, 0.0, 3.0), Vector3::z()).unwrap(),
+                },
+                2,
+            ),
+        ];
+        let Pinning::Incompatible { conflict, .. } = pin_points(&trans) else {
+            panic!("not incompatible")
+        };
+        assert_eq!(conflict.indices(), vec![0, 1]);
+    }
+
+    #[test]
+    fn a_point_on_a_line_and_near_a_parallel_line_too_far_is_incompatible() {
+        // On the z axis, and 1 m from a parallel line 3 m away.
+        let trans = [
+            tag(Translational::PointLine { pm: p(0.0, 0.0, 0.0), lf: Line::new(p(0.0, 0.0, 0.0), Vector3::z()).unwrap(), r: 0.0 }, 0),
+            tag(Translational::PointLine { pm: p(0.0, 0.0, 0.0), lf: Line::new(p(3.0, 0.0, 0.0), Vector3::z()).unwrap(), r: 1.0 }, 1),
+        ];
+        let Pinning::Incompatible { conflict, .. } = pin_points(&trans) else {
+            panic!("not incompatible")
+        };
+        assert_eq!(conflict.indices(), vec![0, 1]);
+    }
+}
