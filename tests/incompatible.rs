@@ -20,9 +20,11 @@ fn with_bystander(fixed: [Element; 2], pair: [(Relation, f64); 2]) -> Problem {
             Constraint::new(pair[1].0, 0, 1, pair[1].1),
         ],
     };
-    pb.fixed
-        .push(Element::Plane(Plane::new(Point3::origin(), Vector3::y()).unwrap()));
-    pb.constraints.push(Constraint::new(Relation::Parallel, 1, 2, 0.0));
+    pb.fixed.push(Element::Plane(
+        Plane::new(Point3::origin(), Vector3::y()).unwrap(),
+    ));
+    pb.constraints
+        .push(Constraint::new(Relation::Parallel, 1, 2, 0.0));
     pb
 }
 

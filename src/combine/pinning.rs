@@ -232,7 +232,14 @@ mod tests {
     fn sphere_line_a_pinned_point_and_a_point_on_a_line_pin_it_twice() {
         // P at the origin, Q one metre from P, on the line x = 0.6, z = 0.
         let trans = [
-            tag(Translational::PointPoint { pm: p(0.0, 0.0, 0.0), pf: p(0.0, 0.0, 0.0), r: 0.0 }, 0),
+            tag(
+                Translational::PointPoint {
+                    pm: p(0.0, 0.0, 0.0),
+                    pf: p(0.0, 0.0, 0.0),
+                    r: 0.0,
+                },
+                0,
+            ),
             tag(
                 Translational::PointLine {
                     pm: p(1.0, 0.0, 0.0),
@@ -254,7 +261,16 @@ mod tests {
         let trans: Vec<_> = [p(0.0, 0.0, 0.0), p(1.0, 0.0, 0.0), p(0.0, 1.0, 0.0)]
             .iter()
             .enumerate()
-            .map(|(i, c)| tag(Translational::PointPoint { pm: p(0.1, 0.1, 0.1), pf: *c, r: (x - c).norm() }, i))
+            .map(|(i, c)| {
+                tag(
+                    Translational::PointPoint {
+                        pm: p(0.1, 0.1, 0.1),
+                        pf: *c,
+                        r: (x - c).norm(),
+                    },
+                    i,
+                )
+            })
             .collect();
         let at = pins(&trans);
         assert_eq!(at.len(), 2);
@@ -269,14 +285,38 @@ mod tests {
         // plane z = 0.6 meets it twice.
         let plane = Plane::new(p(0.0, 0.0, 0.6), Vector3::z()).unwrap();
         let trans = [
-            tag(Translational::PointPoint { pm: p(0.0, 0.0, 0.0), pf: p(0.0, 0.0, 0.0), r: 0.0 }, 0),
-            tag(Translational::PointPoint { pm: p(2.0, 0.0, 0.0), pf: p(2.0, 0.0, 0.0), r: 0.0 }, 1),
-            tag(Translational::PointPlane { pm: p(1.0, 1.0, 0.0), pf: plane }, 2),
+            tag(
+                Translational::PointPoint {
+                    pm: p(0.0, 0.0, 0.0),
+                    pf: p(0.0, 0.0, 0.0),
+                    r: 0.0,
+                },
+                0,
+            ),
+            tag(
+                Translational::PointPoint {
+                    pm: p(2.0, 0.0, 0.0),
+                    pf: p(2.0, 0.0, 0.0),
+                    r: 0.0,
+                },
+                1,
+            ),
+            tag(
+                Translational::PointPlane {
+                    pm: p(1.0, 1.0, 0.0),
+                    pf: plane,
+                },
+                2,
+            ),
         ];
         let at = pins(&trans);
         assert_eq!(at.len(), 2);
         for w in at {
-            assert!((w.z - 0.6).abs() < 1e-12 && (w.x - 1.0).abs() < 1e-12 && (w.y.abs() - 0.8).abs() < 1e-12);
+            assert!(
+                (w.z - 0.6).abs() < 1e-12
+                    && (w.x - 1.0).abs() < 1e-12
+                    && (w.y.abs() - 0.8).abs() < 1e-12
+            );
         }
     }
 
@@ -284,8 +324,21 @@ mod tests {
     fn sphere_plane_leaves_a_circle_and_pins_nothing() {
         let plane = Plane::new(p(0.0, 0.0, 0.6), Vector3::z()).unwrap();
         let trans = [
-            tag(Translational::PointPoint { pm: p(0.0, 0.0, 0.0), pf: p(0.0, 0.0, 0.0), r: 0.0 }, 0),
-            tag(Translational::PointPlane { pm: p(1.0, 0.0, 0.0), pf: plane }, 1),
+            tag(
+                Translational::PointPoint {
+                    pm: p(0.0, 0.0, 0.0),
+                    pf: p(0.0, 0.0, 0.0),
+                    r: 0.0,
+                },
+                0,
+            ),
+            tag(
+                Translational::PointPlane {
+                    pm: p(1.0, 0.0, 0.0),
+                    pf: plane,
+                },
+                1,
+            ),
         ];
         assert!(matches!(pin_points(&trans), Pinning::None));
     }
@@ -293,8 +346,22 @@ mod tests {
     #[test]
     fn concentric_spheres_are_incompatible_and_only_they_are_named() {
         let trans = [
-            tag(Translational::PointPoint { pm: p(0.0, 0.0, 0.0), pf: p(1.0, 2.0, 3.0), r: 1.0 }, 0),
-            tag(Translational::PointPoint { pm: p(0.0, 0.0, 0.0), pf: p(1.0, 2.0, 3.0), r: 3.0 }, 1),
+            tag(
+                Translational::PointPoint {
+                    pm: p(0.0, 0.0, 0.0),
+                    pf: p(1.0, 2.0, 3.0),
+                    r: 1.0,
+                },
+                0,
+            ),
+            tag(
+                Translational::PointPoint {
+                    pm: p(0.0, 0.0, 0.0),
+                    pf: p(1.0, 2.0, 3.0),
+                    r: 3.0,
+                },
+                1,
+            ),
             tag(
                 Translational::PointPlane {
                     pm: p(0.0, 0.0, 0.0),
@@ -313,8 +380,22 @@ mod tests {
     fn a_point_on_a_line_and_near_a_parallel_line_too_far_is_incompatible() {
         // On the z axis, and 1 m from a parallel line 3 m away.
         let trans = [
-            tag(Translational::PointLine { pm: p(0.0, 0.0, 0.0), lf: Line::new(p(0.0, 0.0, 0.0), Vector3::z()).unwrap(), r: 0.0 }, 0),
-            tag(Translational::PointLine { pm: p(0.0, 0.0, 0.0), lf: Line::new(p(3.0, 0.0, 0.0), Vector3::z()).unwrap(), r: 1.0 }, 1),
+            tag(
+                Translational::PointLine {
+                    pm: p(0.0, 0.0, 0.0),
+                    lf: Line::new(p(0.0, 0.0, 0.0), Vector3::z()).unwrap(),
+                    r: 0.0,
+                },
+                0,
+            ),
+            tag(
+                Translational::PointLine {
+                    pm: p(0.0, 0.0, 0.0),
+                    lf: Line::new(p(3.0, 0.0, 0.0), Vector3::z()).unwrap(),
+                    r: 1.0,
+                },
+                1,
+            ),
         ];
         let Pinning::Incompatible { conflict, .. } = pin_points(&trans) else {
             panic!("not incompatible")

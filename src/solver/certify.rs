@@ -38,11 +38,11 @@ const ROTATION_GROSS: f64 = 0.1;
 
 /// Iterations of the quick descent that decides whether a longer one is
 /// worth it.
-const QUICK_ITERATIONS: usize = 6;
+const QUICK_ITERATIONS: usize = 10;
 
 /// Translations at the branch's first fixed loci that a polish also starts
 /// from (besides the given start).
-const POLISH_ANCHORS: usize = 2;
+const POLISH_ANCHORS: usize = 3;
 
 /// Iterations of the polish of a branch that is near a solution.
 const POLISH_ITERATIONS: usize = 200;
