@@ -11,7 +11,7 @@ use crate::geometry::{Dir, Line, Plane};
 /// The input constraints (indices into the problem's constraint list) a
 /// fundamental constraint was derived from: a bit set of
 /// [`Sources::CAPACITY`] input constraints (which bounds the constraints
-/// of one problem, [`crate::solver::MAX_CONSTRAINTS`]).
+/// of one problem, the solver's `MAX_CONSTRAINTS`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Sources(u64);
 

@@ -92,51 +92,10 @@ pub fn combine_in_place(b: &mut Branch, split: &mut Vec<Branch>) -> Outcome {
                 constraints: all_sources(b),
             };
         }
-        let mut applied = false;
-        'pairs: for i in 0..b.trans.len() {
-            for j in i + 1..b.trans.len() {
-                let r = rule(&b.trans[i].c, &b.trans[j].c);
-                let src = b.trans[i].src.union(&b.trans[j].src);
-                match r {
-                    Rule::None => continue,
-                    Rule::Redundant(k, why) => {
-                        let idx = if k == 0 { i } else { j };
-                        let removed = b.trans.remove(idx);
-                        b.redundant.extend(removed.src.iter());
-                        b.log.push(why);
-                    }
-                    Rule::Incompatible(reason) => {
-                        return Outcome::Incompatible {
-                            conflict: src,
-                            reason,
-                        };
-                    }
-                    Rule::Substitute { remove, alts, why } => {
-                        if remove[1] {
-                            b.trans.remove(j);
-                        }
-                        if remove[0] {
-                            b.trans.remove(i);
-                        }
-                        b.log.push(why);
-                        // The first alternative continues in `b`; the others
-                        // are copies of it before the addition.
-                        for add in alts.iter().skip(1) {
-                            let mut nb = b.clone();
-                            push_addition(&mut nb, add, &src);
-                            split.push(nb);
-                        }
-                        if let Some(add) = alts.first() {
-                            push_addition(b, add, &src);
-                        }
-                    }
-                }
-                applied = true;
-                break 'pairs;
-            }
-        }
-        if applied {
-            continue;
+        match apply_first_rule(b, split) {
+            Err(incompatible) => return incompatible,
+            Ok(true) => continue,
+            Ok(false) => {}
         }
         // The pairwise rules are done: pin a point whose loci meet in
         // finitely many points, then rewrite again.
@@ -150,31 +109,89 @@ pub fn combine_in_place(b: &mut Branch, split: &mut Vec<Branch>) -> Outcome {
                 at,
                 remove,
                 src,
-            } => {
-                for &k in remove.iter().rev() {
-                    b.trans.remove(k);
-                }
-                b.log
-                    .push("sequential pinning: the point's loci meet in finitely many points");
-                let pin = |w: &Point3<f64>| Translational::PointPoint {
-                    pm: point,
-                    pf: *w,
-                    r: 0.0,
-                };
-                for w in at.iter().skip(1) {
-                    let mut nb = b.clone();
-                    nb.trans.push(Tagged { c: pin(w), src });
-                    split.push(nb);
-                }
-                if let Some(w) = at.first() {
-                    b.trans.push(Tagged { c: pin(w), src });
-                }
-            }
+            } => apply_pins(b, split, point, &at, &remove, src),
         }
     }
     match combine_rotational(b) {
         Ok(()) => Outcome::Alive,
         Err((conflict, reason)) => Outcome::Incompatible { conflict, reason },
+    }
+}
+
+/// Applies the first pairwise rule that fires (in pair order): whether one
+/// did, or the incompatibility it found.
+fn apply_first_rule(b: &mut Branch, split: &mut Vec<Branch>) -> Result<bool, Outcome> {
+    for i in 0..b.trans.len() {
+        for j in i + 1..b.trans.len() {
+            let r = rule(&b.trans[i].c, &b.trans[j].c);
+            let src = b.trans[i].src.union(&b.trans[j].src);
+            match r {
+                Rule::None => continue,
+                Rule::Redundant(k, why) => {
+                    let idx = if k == 0 { i } else { j };
+                    let removed = b.trans.remove(idx);
+                    b.redundant.extend(removed.src.iter());
+                    b.log.push(why);
+                }
+                Rule::Incompatible(reason) => {
+                    return Err(Outcome::Incompatible {
+                        conflict: src,
+                        reason,
+                    });
+                }
+                Rule::Substitute { remove, alts, why } => {
+                    if remove[1] {
+                        b.trans.remove(j);
+                    }
+                    if remove[0] {
+                        b.trans.remove(i);
+                    }
+                    b.log.push(why);
+                    // The first alternative continues in `b`; the others
+                    // are copies of it before the addition.
+                    for add in alts.iter().skip(1) {
+                        let mut nb = b.clone();
+                        push_addition(&mut nb, add, &src);
+                        split.push(nb);
+                    }
+                    if let Some(add) = alts.first() {
+                        push_addition(b, add, &src);
+                    }
+                }
+            }
+            return Ok(true);
+        }
+    }
+    Ok(false)
+}
+
+/// Replaces the constraints `remove` of mobile `point` by a coincidence with
+/// each of `at`: the first continues in `b`, the others are branches.
+fn apply_pins(
+    b: &mut Branch,
+    split: &mut Vec<Branch>,
+    point: Point3<f64>,
+    at: &[Point3<f64>],
+    remove: &[usize],
+    src: Sources,
+) {
+    for &k in remove.iter().rev() {
+        b.trans.remove(k);
+    }
+    b.log
+        .push("sequential pinning: the point's loci meet in finitely many points");
+    let pin = |w: &Point3<f64>| Translational::PointPoint {
+        pm: point,
+        pf: *w,
+        r: 0.0,
+    };
+    for w in at.iter().skip(1) {
+        let mut nb = b.clone();
+        nb.trans.push(Tagged { c: pin(w), src });
+        split.push(nb);
+    }
+    if let Some(w) = at.first() {
+        b.trans.push(Tagged { c: pin(w), src });
     }
 }
 

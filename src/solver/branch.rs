@@ -234,35 +234,8 @@ impl<'a> BranchCtx<'a> {
             (true, _) => {
                 for (component, &kind) in kinds.iter().enumerate() {
                     let notes = Notes::from_slice(&self.b.log);
-                    let sol = sink.push(unverified(fam, trans, component, kind, redundant, notes));
-                    if let Some((p, pose)) = sol
-                        .project(self.reference, None)
-                        .or_else(|| valid.as_ref().and_then(|p| instance_at(sol, p)))
-                        .or_else(|| any_instance(sol))
-                    {
-                        sol.representative = pose;
-                        sol.representative_params = p;
-                    }
-                    if sink.last_verifies(self.problem) {
-                        continue;
-                    }
-                    {
-                        // The nearest pose can sit where the subspace is
-                        // ill-conditioned (a line nearly parallel to a
-                        // plane): verify it at other instances before
-                        // withholding it.
-                        let last = sink.solutions.len() - 1;
-                        let sol = &mut sink.solutions[last];
-                        let alt = valid
-                            .as_ref()
-                            .and_then(|p| instance_at(sol, p))
-                            .or_else(|| any_instance(sol));
-                        if let Some((p, pose)) = alt {
-                            sol.representative = pose;
-                            sol.representative_params = p;
-                        }
-                    }
-                    sink.accept_last(self.problem);
+                    sink.push(unverified(fam, trans, component, kind, redundant, notes));
+                    self.place_and_verify(valid.as_ref(), sink);
                 }
             }
             (false, Some(TransFail::Inconsistent { which, .. })) if fam.dof() == 1 => {
@@ -298,6 +271,37 @@ impl<'a> BranchCtx<'a> {
                 "no sampled rotation of the family admits a translation",
             ),
         }
+    }
+
+    /// Chooses the representative of the last solution of `sink` (nearest
+    /// the reference, else at the rotational parameters `valid` where its
+    /// loci were seen to meet, else any instance) and verifies it.
+    fn place_and_verify(&self, valid: Option<&Params>, sink: &mut Sink) {
+        let last = sink.solutions.len() - 1;
+        let sol = &mut sink.solutions[last];
+        if let Some((p, pose)) = sol
+            .project(self.reference, None)
+            .or_else(|| valid.and_then(|p| instance_at(sol, p)))
+            .or_else(|| any_instance(sol))
+        {
+            sol.representative = pose;
+            sol.representative_params = p;
+        }
+        if sink.last_verifies(self.problem) {
+            return;
+        }
+        // The nearest pose can sit where the subspace is ill-conditioned (a
+        // line nearly parallel to a plane): verify it at other instances
+        // before withholding it.
+        let sol = &mut sink.solutions[last];
+        let alt = valid
+            .and_then(|p| instance_at(sol, p))
+            .or_else(|| any_instance(sol));
+        if let Some((p, pose)) = alt {
+            sol.representative = pose;
+            sol.representative_params = p;
+        }
+        sink.accept_last(self.problem);
     }
 
     /// A rotation of `fam` where the translational loci meet, found by a

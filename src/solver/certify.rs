@@ -11,7 +11,9 @@
 //! The search runs only on that failure path; a solve that finds solutions
 //! never pays for it.
 
-use nalgebra::{Isometry3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{
+    DMatrix, DVector, Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6,
+};
 
 use crate::combine::Branch;
 use crate::fundamental::{Locus, Rotational, Tagged};
@@ -68,11 +70,11 @@ fn moved(x: &Isometry3<f64>, d: &Vector6<f64>) -> Isometry3<f64> {
 /// starts: an incompatibility of rotational constraints is proven only when
 /// it is at least [`NEARLY_SATISFIED`].
 pub(super) fn best_rotation_residual(rot: &[Tagged<Rotational>]) -> f64 {
-    let eval = |r: &Rotation3<f64>, out: &mut [f64; MAX_RESIDUALS]| {
-        for (k, c) in rot.iter().take(MAX_RESIDUALS).enumerate() {
+    let eval = |r: &Rotation3<f64>, out: &mut [f64; MAX_EQUATIONS]| {
+        for (k, c) in rot.iter().take(MAX_EQUATIONS).enumerate() {
             out[k] = angle_between(&(r * c.c.um.into_inner()), &c.c.uf) - c.c.alpha;
         }
-        rot.len().min(MAX_RESIDUALS)
+        rot.len().min(MAX_EQUATIONS)
     };
     let mut best = f64::INFINITY;
     for k in 0..ROTATION_STARTS {
@@ -91,66 +93,6 @@ pub(super) fn best_rotation_residual(rot: &[Tagged<Rotational>]) -> f64 {
         }
     }
     best
-}
-
-/// Levenberg–Marquardt over rotations from `r`: the largest residual
-/// reached.
-fn descend_rotation(
-    eval: &impl Fn(&Rotation3<f64>, &mut [f64; MAX_RESIDUALS]) -> usize,
-    mut r: Rotation3<f64>,
-    iterations: usize,
-) -> (f64, Rotation3<f64>) {
-    use nalgebra::{Matrix3, Vector3 as V3};
-    let mut res = [0.0; MAX_RESIDUALS];
-    let mut rp = [0.0; MAX_RESIDUALS];
-    let mut rm = [0.0; MAX_RESIDUALS];
-    let n = eval(&r, &mut res);
-    let cost = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>();
-    let mut c0 = cost(&res[..n]);
-    let mut lambda = 1e-3;
-    for _ in 0..iterations {
-        let mut cols = [[0.0; MAX_RESIDUALS]; 3];
-        for (a, col) in cols.iter_mut().enumerate() {
-            let d = V3::ith(a, DIFF_STEP);
-            eval(&(Rotation3::new(d) * r), &mut rp);
-            eval(&(Rotation3::new(-d) * r), &mut rm);
-            for i in 0..n {
-                col[i] = (rp[i] - rm[i]) / (2.0 * DIFF_STEP);
-            }
-        }
-        let mut jtj = Matrix3::<f64>::zeros();
-        let mut jtr = V3::<f64>::zeros();
-        for a in 0..3 {
-            for b in 0..3 {
-                jtj[(a, b)] = (0..n).map(|i| cols[a][i] * cols[b][i]).sum();
-            }
-            jtr[a] = (0..n).map(|i| cols[a][i] * res[i]).sum();
-        }
-        let mut improved = false;
-        for _ in 0..8 {
-            let mu = lambda * (jtj.trace() / 3.0).max(1e-30);
-            let damped = jtj + Matrix3::identity() * mu;
-            let Some(step) = damped.lu().solve(&(-jtr)) else {
-                break;
-            };
-            let y = Rotation3::new(step) * r;
-            eval(&y, &mut rp);
-            let c1 = cost(&rp[..n]);
-            if c1 < c0 {
-                r = y;
-                res[..n].copy_from_slice(&rp[..n]);
-                c0 = c1;
-                lambda = (lambda * 0.3).max(1e-12);
-                improved = true;
-                break;
-            }
-            lambda *= 10.0;
-        }
-        if !improved {
-            break;
-        }
-    }
-    (res[..n].iter().map(|v| v.abs()).fold(0.0, f64::max), r)
 }
 
 /// The equations of a branch's fundamental constraints at the pose
@@ -267,13 +209,20 @@ const BRANCH_STARTS: usize = 4;
 /// Most equations of one branch.
 const MAX_EQUATIONS: usize = 3 * MAX_RESIDUALS;
 
-/// Levenberg–Marquardt over poses on the equations `eval`: the largest
-/// absolute residual reached, and where.
-fn descend_with(
-    eval: &impl Fn(&Isometry3<f64>, &mut [f64; MAX_EQUATIONS]) -> usize,
-    mut x: Isometry3<f64>,
+/// Levenberg–Marquardt on the equations `eval` over a state moved by
+/// `apply(x, d)` along `dim` parameters, from `x`: the largest absolute
+/// residual reached, and where. Levenberg damping scaled by the trace of
+/// JᵀJ, robust where the equations leave directions free (rank-deficient
+/// JᵀJ). Stops after `iterations`, when no damped step improves, or at
+/// rounding. (It allocates its small matrices: it runs only on failure
+/// paths.)
+fn levenberg_marquardt<X: Copy>(
+    eval: &impl Fn(&X, &mut [f64; MAX_EQUATIONS]) -> usize,
+    apply: &impl Fn(&X, &[f64]) -> X,
+    dim: usize,
+    mut x: X,
     iterations: usize,
-) -> (f64, Isometry3<f64>) {
+) -> (f64, X) {
     let mut r = [0.0; MAX_EQUATIONS];
     let mut rp = [0.0; MAX_EQUATIONS];
     let mut rm = [0.0; MAX_EQUATIONS];
@@ -281,35 +230,29 @@ fn descend_with(
     let cost = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>();
     let mut c0 = cost(&r[..n]);
     let mut lambda = 1e-3;
+    let mut j = DMatrix::<f64>::zeros(n, dim);
     for _ in 0..iterations {
-        let mut cols = [[0.0; MAX_EQUATIONS]; 6];
-        for (a, col) in cols.iter_mut().enumerate() {
-            let mut d = Vector6::zeros();
+        let mut d = vec![0.0; dim];
+        for a in 0..dim {
             d[a] = DIFF_STEP;
-            eval(&moved(&x, &d), &mut rp);
-            eval(&moved(&x, &(-d)), &mut rm);
+            eval(&apply(&x, &d), &mut rp);
+            d[a] = -DIFF_STEP;
+            eval(&apply(&x, &d), &mut rm);
+            d[a] = 0.0;
             for i in 0..n {
-                col[i] = (rp[i] - rm[i]) / (2.0 * DIFF_STEP);
+                j[(i, a)] = (rp[i] - rm[i]) / (2.0 * DIFF_STEP);
             }
         }
-        let mut jtj = Matrix6::<f64>::zeros();
-        let mut jtr = Vector6::<f64>::zeros();
-        for a in 0..6 {
-            for bb in 0..6 {
-                jtj[(a, bb)] = (0..n).map(|i| cols[a][i] * cols[bb][i]).sum();
-            }
-            jtr[a] = (0..n).map(|i| cols[a][i] * r[i]).sum();
-        }
+        let jtj = j.transpose() * &j;
+        let jtr = j.transpose() * DVector::from_column_slice(&r[..n]);
         let mut improved = false;
-        for _ in 0..8 {
-            // Levenberg damping, scaled to the problem: robust where the
-            // equations leave directions free (a rank-deficient JᵀJ).
-            let mu = lambda * (jtj.trace() / 6.0).max(1e-30);
-            let damped = jtj + Matrix6::identity() * mu;
-            let Some(step) = damped.lu().solve(&(-jtr)) else {
+        for _ in 0..DAMPING_TRIES {
+            let mu = lambda * (jtj.trace() / dim as f64).max(1e-30);
+            let damped = &jtj + DMatrix::<f64>::identity(dim, dim) * mu;
+            let Some(step) = damped.lu().solve(&(-&jtr)) else {
                 break;
             };
-            let y = moved(&x, &step);
+            let y = apply(&x, step.as_slice());
             eval(&y, &mut rp);
             let c1 = cost(&rp[..n]);
             if c1 < c0 {
@@ -327,6 +270,31 @@ fn descend_with(
         }
     }
     (r[..n].iter().map(|v| v.abs()).fold(0.0, f64::max), x)
+}
+
+/// Tenfold increases of the damping tried before a descent stops.
+const DAMPING_TRIES: usize = 8;
+
+/// [`levenberg_marquardt`] over poses (a twist: translation, then rotation
+/// vector).
+fn descend_with(
+    eval: &impl Fn(&Isometry3<f64>, &mut [f64; MAX_EQUATIONS]) -> usize,
+    x: Isometry3<f64>,
+    iterations: usize,
+) -> (f64, Isometry3<f64>) {
+    let apply = |x: &Isometry3<f64>, d: &[f64]| moved(x, &Vector6::from_column_slice(d));
+    levenberg_marquardt(eval, &apply, 6, x, iterations)
+}
+
+/// [`levenberg_marquardt`] over rotations (a rotation vector, applied on
+/// the left).
+fn descend_rotation(
+    eval: &impl Fn(&Rotation3<f64>, &mut [f64; MAX_EQUATIONS]) -> usize,
+    r: Rotation3<f64>,
+    iterations: usize,
+) -> (f64, Rotation3<f64>) {
+    let apply = |r: &Rotation3<f64>, d: &[f64]| Rotation3::new(Vector3::from_column_slice(d)) * r;
+    levenberg_marquardt(eval, &apply, 3, r, iterations)
 }
 
 #[cfg(test)]

@@ -209,7 +209,7 @@ pub fn solve_with(problem: &Problem, opts: &SolveOptions) -> Result<SolveReport,
 }
 
 /// [`solve_with`] on a problem that [`validate`] accepted (a
-/// [`crate::task::Compiled`] one): not checked again.
+/// compiled task's problem): not checked again.
 pub(crate) fn solve_validated(
     problem: &Problem,
     opts: &SolveOptions,
