@@ -127,6 +127,11 @@ fn check_with(
         }
         None if rep.status == Status::NotDecoupled => {
             tally.not_decoupled += 1;
+            if std::env::var("PMF_WHY").is_ok() {
+                for d in &rep.diagnoses {
+                    println!("WHY {:?} {}", d.status, d.reason);
+                }
+            }
             Ok(())
         }
         None if !rep.complete => {
@@ -523,6 +528,7 @@ fn replay() {
 }
 
 /// Number of random cases: `PMF_ORACLE_CASES` or the default.
+/// (`PMF_WHY=1` prints the diagnoses of the sets left not decoupled.)
 fn cases_from_env(default: u32) -> u32 {
     std::env::var("PMF_ORACLE_CASES")
         .ok()
