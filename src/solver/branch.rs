@@ -242,11 +242,22 @@ impl<'a> BranchCtx<'a> {
                 // A condition on the one rotational parameter: find its roots.
                 let roots = excess_roots(fam, trans);
                 if roots.is_empty() {
-                    sink.reject(
-                        Status::NotDecoupled,
-                        self.trans_sources(which).union(&self.rot_sources()),
-                        "a translational condition on the rotation has no root found by 1-D search",
-                    );
+                    // The 1-D search can miss a root (a sharp minimum
+                    // between samples): a descent on the branch's equations
+                    // may still find one. Whatever it finds is returned,
+                    // and the answer says it may not be all.
+                    let src = self.trans_sources(which).union(&self.rot_sources());
+                    let found = self.rotation_by_descent(fam);
+                    let reason = if found.is_some() {
+                        "a translational condition on the rotation: its 1-D search found no root, a local descent found one; others may be missing"
+                    } else {
+                        "a translational condition on the rotation has no root found by 1-D search"
+                    };
+                    sink.reject(Status::NotDecoupled, src, reason);
+                    if let Some(r) = found {
+                        let note = "rotation found by a local descent on the branch's equations";
+                        self.fixed_rotation(trans, &r, redundant, Some(note), sink);
+                    }
                 }
                 for r in roots {
                     let note = "rotation found by 1-D root finding along the rotational family";
@@ -302,6 +313,22 @@ impl<'a> BranchCtx<'a> {
             sol.representative_params = p;
         }
         sink.accept_last(self.problem);
+    }
+
+    /// A rotation of the 1-DOF family `fam` where the branch's equations
+    /// all hold (to [`certify::POLISHED_RESIDUAL`]), by a descent from
+    /// spread rotations of the family, projected back onto it.
+    fn rotation_by_descent(&self, fam: &RotFamily) -> Option<Rotation3<f64>> {
+        let t = nalgebra::Vector3::zeros();
+        for p in family_samples(fam, 1..=VALID_REGION_STARTS) {
+            let Some(r) = fam.instance(&p) else { continue };
+            let (best, x) = certify::branch_polish(self.b, &crate::solution::pose(&r, &t));
+            if best < certify::POLISHED_RESIDUAL {
+                let (_, r) = fam.project(&x.rotation.to_rotation_matrix(), None)?;
+                return Some(r);
+            }
+        }
+        None
     }
 
     /// A rotation of `fam` where the translational loci meet, found by a
