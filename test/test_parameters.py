@@ -37,3 +37,17 @@ def test_invalid_values_are_refused_with_the_parameter_named(ros, param_clients)
     assert r.results[0].successful, r.results[0].reason
     g = call(ros, param_clients["get"], GetParameters.Request(names=["max_force"]))
     assert g.values[0].double_value == 8.0
+
+
+def test_start_up_only_parameters_are_refused_while_running(ros, param_clients):
+    """A start-up-only parameter set at run time would change nothing: it is
+    refused with the reason, and keeps its value."""
+    p = Parameter(name="loop_rate_hz", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=5000.0))
+    r = call(ros, param_clients["set"], SetParameters.Request(parameters=[p]))
+    assert not r.results[0].successful and "start-up" in r.results[0].reason, r.results[0].reason
+    g = call(ros, param_clients["get"], GetParameters.Request(names=["loop_rate_hz"]))
+    assert g.values[0].double_value == 1000.0
+    topic = Parameter(name="master_pose_topic",
+                      value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="/elsewhere"))
+    r = call(ros, param_clients["set"], SetParameters.Request(parameters=[topic]))
+    assert not r.results[0].successful and "master_pose_topic" in r.results[0].reason

@@ -177,6 +177,36 @@ def test_huge_requests_are_refused_with_the_limit_named(ros, solve_client):
     still_serving(ros, solve_client)
 
 
+def test_long_names_are_refused_with_the_field_named(ros, solve_client):
+    """Every id and name has a limit (256 bytes): a 1 MB task name or element
+    id is refused with the field named, and nothing of it is echoed."""
+    t = task_msg(load_yaml("painting.yaml"))
+    t.name = "n" * 1_000_000
+    r = call(ros, solve_client, Solve.Request(task=t))
+    assert r.code == Solve.Response.INVALID_REQUEST and "task.name" in r.message and "256" in r.message
+    assert len(r.message) < 1000
+    t = task_msg(load_yaml("painting.yaml"))
+    t.fixed_elements[0].id = "e" * 300
+    t.constraints[0].fixed_element = t.fixed_elements[0].id
+    r = call(ros, solve_client, Solve.Request(task=t))
+    assert r.code == Solve.Response.INVALID_REQUEST and "task.fixed_elements[0].id" in r.message
+    still_serving(ros, solve_client)
+
+
+def test_fixed_poses_with_long_frame_ids_are_dropped_and_counted(ros, op, solve_client):
+    op.stream(0.3, wobbly)
+    before = op.last_status().dropped_inputs
+    m = PoseStamped()
+    m.header.frame_id = "o" * 1000
+    m.pose.orientation.w = 1.0
+    op.fixed_pub.publish(m)
+    time.sleep(0.4)
+    s = op.last_status()
+    assert s.dropped_inputs >= before + 1, (before, s.dropped_inputs)
+    assert len(s.state_text) < 1000
+    still_serving(ros, solve_client)
+
+
 LOAD_CLIENT = r'''
 import sys, time, json, rclpy
 sys.path.insert(0, "test")

@@ -77,6 +77,21 @@ fn encode<T: PartialEq>(table: &[(u8, T)], value: T) -> u8 {
 pub const MAX_ELEMENTS: usize = 256;
 /// Most fixed objects one request may carry.
 pub const MAX_OBJECTS: usize = 64;
+/// Longest id, name or frame id accepted (bytes), in requests and topic
+/// messages: a longer one is refused (or the message dropped and counted),
+/// never echoed into the status and the log.
+pub const MAX_NAME_BYTES: usize = 256;
+
+/// `name` (the field `field`) within [`MAX_NAME_BYTES`].
+pub fn check_name(field: &str, name: &str) -> Result<(), FieldError> {
+    if name.len() > MAX_NAME_BYTES {
+        return Err(err(
+            field,
+            format!("{} bytes exceed the limit of {MAX_NAME_BYTES}", name.len()),
+        ));
+    }
+    Ok(())
+}
 
 /// A rejected request: the field path and what is wrong.
 #[derive(Debug, Clone, PartialEq)]
@@ -163,6 +178,8 @@ fn element(field: &str, e: &wire::Element) -> Result<ElementSpec, FieldError> {
     if e.id.is_empty() {
         return Err(err(format!("{field}.id"), "empty id"));
     }
+    check_name(&format!("{field}.id"), &e.id)?;
+    check_name(&format!("{field}.object_id"), &e.object_id)?;
     let kind = decode(&KIND_CODES, format!("{field}.kind"), "kind", e.kind)?;
     let point = finite3(
         &format!("{field}.position"),
@@ -200,6 +217,8 @@ fn element(field: &str, e: &wire::Element) -> Result<ElementSpec, FieldError> {
 /// request.
 pub fn task_from_wire(t: &wire::Task) -> Result<(Task, Compiled), FieldError> {
     check_limits(t)?;
+    check_name("task.name", &t.name)?;
+    check_name("task.mobile_object", &t.mobile_object)?;
     let mobile = t
         .mobile_elements
         .iter()
@@ -275,6 +294,7 @@ fn fixed_objects(t: &wire::Task) -> Result<(Vec<ObjectSpec>, Vec<Vec<usize>>), F
     let mut objects: Vec<ObjectSpec> = Vec::new();
     for (k, o) in t.fixed_objects.iter().enumerate() {
         let f = format!("task.fixed_objects[{k}]");
+        check_name(&format!("{f}.id"), &o.id)?;
         if objects.iter().any(|x| x.name == o.id) {
             return Err(err(
                 format!("{f}.id"),
@@ -319,6 +339,8 @@ fn fixed_objects(t: &wire::Task) -> Result<(Vec<ObjectSpec>, Vec<Vec<usize>>), F
 
 /// One constraint: its codes decoded, its value finite.
 fn constraint(f: &str, c: &wire::Constraint) -> Result<ConstraintSpec, FieldError> {
+    check_name(&format!("{f}.mobile_element"), &c.mobile_element)?;
+    check_name(&format!("{f}.fixed_element"), &c.fixed_element)?;
     let relation = decode(
         &RELATION_CODES,
         format!("{f}.relation"),

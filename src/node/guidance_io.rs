@@ -10,7 +10,7 @@ use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use super::convert::{master_from_wire, pose_from_wire, pose_to_wire, vector_to_wire};
+use super::convert::{check_name, master_from_wire, pose_from_wire, pose_to_wire, vector_to_wire};
 use super::params::NodeParams;
 use super::ros::{loop_reliable_qos, reliable_qos, stream_qos, topic, Logger};
 use super::status::{now_stamp, PeriodStats, StatusView};
@@ -192,6 +192,10 @@ pub fn move_fixed_object(
     msg: &wire::PoseStamped,
 ) -> Result<Option<String>, String> {
     let object = msg.header.frame_id.as_str();
+    check_name("fixed_object_poses.header.frame_id", object).map_err(|e| {
+        lock(shared).dropped_inputs += 1;
+        format!("fixed object pose dropped: {e}")
+    })?;
     let pose = pose_from_wire("fixed_object_poses.pose", &msg.pose).map_err(|e| {
         lock(shared).dropped_inputs += 1;
         format!("fixed object pose dropped: {e}")

@@ -13,6 +13,9 @@ use ros2_client::ParameterValue;
 use crate::guidance::GuidanceParams;
 use crate::task::QUATERNION_NORM_TOL;
 
+/// Longest string parameter (bytes): a path or a topic name, never more.
+pub const MAX_STRING_BYTES: usize = 4096;
+
 /// A pose parameter: `[x, y, z, qx, qy, qz, qw]` (metres, unit quaternion).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PoseParam(pub [f64; 7]);
@@ -109,6 +112,10 @@ impl ParamType for String {
     }
     fn from_value(v: &ParameterValue, _: Option<Range>, _: &str) -> Result<Self, String> {
         match v {
+            ParameterValue::String(s) if s.len() > MAX_STRING_BYTES => Err(format!(
+                "is {} bytes long, more than the limit of {MAX_STRING_BYTES}",
+                s.len()
+            )),
             ParameterValue::String(s) => Ok(s.clone()),
             other => Err(wrong_kind::<String>(other)),
         }
@@ -295,8 +302,22 @@ impl From<&NodeParams> for GuidanceParams {
 }
 
 /// Checks `value` for parameter `name` without applying it (the ROS
-/// parameter validator): the message names the parameter.
-pub fn validate(current: &NodeParams, name: &str, value: &ParameterValue) -> Result<(), String> {
+/// parameter validator): the message names the parameter. Once the node
+/// runs (`running`), a start-up-only parameter is refused (it would be
+/// reported set and change nothing): set it in the parameters file.
+pub fn validate(
+    current: &NodeParams,
+    name: &str,
+    value: &ParameterValue,
+    running: bool,
+) -> Result<(), String> {
+    if let Some(d) = DEFINITIONS.iter().find(|d| d.name == name) {
+        if running && !d.dynamic {
+            return Err(format!(
+                "parameter '{name}' is read at start-up only; set it in the parameters file and restart"
+            ));
+        }
+    }
     current.clone().set(name, value)
 }
 
@@ -381,15 +402,21 @@ mod tests {
     #[test]
     fn a_bad_value_names_the_parameter_and_changes_nothing() {
         let p = NodeParams::default();
-        let e = validate(&p, "max_force", &ParameterValue::Double(-1.0)).unwrap_err();
+        let e = validate(&p, "max_force", &ParameterValue::Double(-1.0), true).unwrap_err();
         assert!(e.contains("max_force") && e.contains("out of range"), "{e}");
-        let e = validate(&p, "max_forse", &ParameterValue::Double(1.0)).unwrap_err();
+        let e = validate(&p, "max_forse", &ParameterValue::Double(1.0), true).unwrap_err();
         assert!(e.contains("unknown parameter 'max_forse'"), "{e}");
-        let e = validate(&p, "stiffness_linear", &ParameterValue::Boolean(true)).unwrap_err();
+        let e = validate(&p, "stiffness_linear", &ParameterValue::Boolean(true), true).unwrap_err();
         assert!(e.contains("must be a double"), "{e}");
         let bad_quat = ParameterValue::DoubleArray(vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2.0]);
-        let e = validate(&p, "master_to_task", &bad_quat).unwrap_err();
+        let e = validate(&p, "master_to_task", &bad_quat, true).unwrap_err();
         assert!(e.contains("norm"), "{e}");
-        assert!(validate(&p, "max_force", &ParameterValue::Integer(5)).is_ok());
+        assert!(validate(&p, "max_force", &ParameterValue::Integer(5), true).is_ok());
+        let e = validate(&p, "loop_rate_hz", &ParameterValue::Double(500.0), true).unwrap_err();
+        assert!(validate(&p, "loop_rate_hz", &ParameterValue::Double(500.0), false).is_ok());
+        assert!(e.contains("start-up only"), "{e}");
+        let long = ParameterValue::String("x".repeat(MAX_STRING_BYTES + 1));
+        let e = validate(&p, "master_frame_id", &long, true).unwrap_err();
+        assert!(e.contains("master_frame_id") && e.contains("limit"), "{e}");
     }
 }

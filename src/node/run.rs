@@ -76,7 +76,7 @@ impl Servers {
                 let resp = services::handle_solve(req);
                 let line = format!(
                     "'{}': code {} in {:.1} µs: {}",
-                    req.task.name,
+                    shortened(&req.task.name),
                     resp.code,
                     t0.elapsed().as_secs_f64() * 1e6,
                     resp.message
@@ -89,7 +89,12 @@ impl Servers {
                 "set_task",
                 move |req| {
                     let resp = services::handle_set_task(&s1, req);
-                    let line = format!("'{}': code {}: {}", req.task.name, resp.code, resp.message);
+                    let line = format!(
+                        "'{}': code {}: {}",
+                        shortened(&req.task.name),
+                        resp.code,
+                        resp.message
+                    );
                     (resp, line)
                 },
             )),
@@ -119,6 +124,18 @@ impl Servers {
     }
 }
 
+/// A name as the log shows it: at most 64 characters (a request may carry
+/// anything; the log must not echo a megabyte).
+fn shortened(name: &str) -> String {
+    const SHOWN: usize = 64;
+    if name.chars().count() <= SHOWN {
+        name.to_string()
+    } else {
+        let head: String = name.chars().take(SHOWN).collect();
+        format!("{head}… ({} bytes)", name.len())
+    }
+}
+
 /// The ROS node on a participant in `ROS_DOMAIN_ID` (loopback only when
 /// asked), with every parameter declared, validated on set and mirrored
 /// into `shared`.
@@ -144,10 +161,14 @@ fn create_node(
         options = options.declare_parameter(name, value);
     }
     let (check, apply) = (shared.clone(), shared.clone());
+    // The declarations are validated too, before the node runs: only after
+    // them are start-up-only parameters refused.
+    let running = Arc::new(AtomicBool::new(false));
+    let declared = running.clone();
     options = options
         .parameter_validator(Box::new(move |name: &str, value: &ParameterValue| {
             let current = lock(&check).params.clone();
-            params::validate(&current, name, value)
+            params::validate(&current, name, value, declared.load(Ordering::SeqCst))
         }))
         .parameter_set_action(Box::new(move |name: &str, value: &ParameterValue| {
             let mut st = lock(&apply);
@@ -161,6 +182,7 @@ fn create_node(
     let node = context
         .new_node(node_name, options)
         .map_err(|e| format!("node: {e:?}"))?;
+    running.store(true, Ordering::SeqCst);
     Ok((node, domain))
 }
 
