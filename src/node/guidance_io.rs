@@ -311,7 +311,7 @@ impl Snapshot {
                 sample_time,
             }
         });
-        self.enabled = st.guidance_enabled;
+        self.enabled = st.params.guidance_enabled;
         self.dropped = st.dropped_inputs;
         if status_tick {
             self.gp = GuidanceParams::from(&st.params);

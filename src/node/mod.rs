@@ -70,8 +70,6 @@ pub struct MasterSample {
 pub struct Shared {
     /// The active task.
     pub session: Session,
-    /// Guidance enabled.
-    pub guidance_enabled: bool,
     /// Latest valid master pose.
     pub master: Option<MasterSample>,
     /// Master and fixed-pose messages dropped as invalid.
@@ -85,7 +83,6 @@ impl Shared {
     pub fn new(params: NodeParams) -> Self {
         Shared {
             session: Session::default(),
-            guidance_enabled: params.guidance_enabled,
             master: None,
             dropped_inputs: 0,
             params,

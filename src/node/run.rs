@@ -167,16 +167,11 @@ fn create_node(
     let declared = running.clone();
     options = options
         .parameter_validator(Box::new(move |name: &str, value: &ParameterValue| {
-            let current = lock(&check).params.clone();
-            params::validate(&current, name, value, declared.load(Ordering::SeqCst))
+            let running = declared.load(Ordering::SeqCst);
+            params::validate(&lock(&check).params, name, value, running)
         }))
         .parameter_set_action(Box::new(move |name: &str, value: &ParameterValue| {
-            let mut st = lock(&apply);
-            st.params.set(name, value)?;
-            if name == "guidance_enabled" {
-                st.guidance_enabled = st.params.guidance_enabled;
-            }
-            Ok(())
+            lock(&apply).params.set(name, value)
         }));
     let node_name = NodeName::new("/", &opts.node_name).map_err(|e| format!("node name: {e:?}"))?;
     let node = context

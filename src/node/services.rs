@@ -244,7 +244,6 @@ pub fn handle_clear(shared: &Mutex<Shared>) -> wire::TriggerResponse {
 /// `guidance_enabled` parameter).
 pub fn handle_enable(shared: &Mutex<Shared>, req: &wire::SetBoolRequest) -> wire::SetBoolResponse {
     let mut st = lock(shared);
-    st.guidance_enabled = req.data;
     st.params.guidance_enabled = req.data;
     wire::SetBoolResponse {
         success: true,

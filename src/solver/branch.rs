@@ -319,24 +319,32 @@ impl<'a> BranchCtx<'a> {
     /// all hold (to [`certify::POLISHED_RESIDUAL`]), by a descent from
     /// spread rotations of the family, projected back onto it.
     fn rotation_by_descent(&self, fam: &RotFamily) -> Option<Rotation3<f64>> {
-        let t = nalgebra::Vector3::zeros();
-        for p in family_samples(fam, 1..=VALID_REGION_STARTS) {
-            let Some(r) = fam.instance(&p) else { continue };
-            let (best, x) = certify::branch_polish(self.b, &crate::solution::pose(&r, &t));
-            if best < certify::POLISHED_RESIDUAL {
-                let (_, r) = fam.project(&x.rotation.to_rotation_matrix(), None)?;
-                return Some(r);
-            }
-        }
-        None
+        self.descend_onto(fam, |_| Some(())).map(|(_, r, ())| r)
     }
 
     /// A rotation of `fam` where the translational loci meet, found by a
     /// descent on the branch's equations from spread rotations of the
     /// family: its parameters and the pieces there.
     fn find_valid_rotation(&self, fam: &RotFamily, trans: &TransSet) -> Option<(Params, Pieces)> {
-        // Starts independent of the reference pose (which may only choose
-        // representatives, never change the solution set).
+        let pieces_at = |r: &Rotation3<f64>| {
+            let mut pieces = Pieces::new();
+            intersect_into(trans.iter().map(|c| c.locus(r)), &mut pieces)
+                .ok()
+                .map(|()| pieces)
+        };
+        self.descend_onto(fam, pieces_at)
+            .map(|(q, _, pieces)| (q, pieces))
+    }
+
+    /// Descents on the branch's equations from spread rotations of `fam`
+    /// (translation zero: independent of the reference pose, which may only
+    /// choose representatives): the first polished rotation, projected onto
+    /// the family, that `accept` takes, with its parameters.
+    fn descend_onto<T>(
+        &self,
+        fam: &RotFamily,
+        accept: impl Fn(&Rotation3<f64>) -> Option<T>,
+    ) -> Option<(Params, Rotation3<f64>, T)> {
         let t = nalgebra::Vector3::zeros();
         for p in family_samples(fam, 1..=VALID_REGION_STARTS) {
             let Some(r) = fam.instance(&p) else { continue };
@@ -345,9 +353,8 @@ impl<'a> BranchCtx<'a> {
                 continue;
             }
             let (q, r) = fam.project(&x.rotation.to_rotation_matrix(), None)?;
-            let mut pieces = Pieces::new();
-            if intersect_into(trans.iter().map(|c| c.locus(&r)), &mut pieces).is_ok() {
-                return Some((q, pieces));
+            if let Some(found) = accept(&r) {
+                return Some((q, r, found));
             }
         }
         None

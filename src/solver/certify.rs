@@ -301,9 +301,10 @@ fn descend_rotation(
 mod tests {
     use super::*;
     use crate::catalogue::{Constraint, Relation};
+    use crate::fundamental::Sources;
     use crate::geometry::{Element, Line, Plane};
     use crate::solver::Problem;
-    use nalgebra::Point3;
+    use nalgebra::{Point3, Unit};
 
     #[test]
     fn the_search_finds_a_pose_of_a_satisfiable_branch_from_far() {
@@ -332,13 +333,6 @@ mod tests {
         });
         assert!(found);
     }
-}
-
-#[cfg(test)]
-mod rotation_tests {
-    use super::*;
-    use crate::fundamental::Sources;
-    use nalgebra::Unit;
 
     #[test]
     fn nearly_identical_parallelisms_and_a_right_angle_are_satisfiable() {
@@ -390,24 +384,15 @@ mod rotation_tests {
             0.5523110156586478,
             0.6125340710001584,
         ));
+        // The oracle's X*, which satisfies all three: the set is satisfiable.
         let r = q.to_rotation_matrix();
         for c in &rot {
-            eprintln!(
-                "at X*: {:e} / {:e}",
-                angle_between(&(r * c.c.um.into_inner()), &c.c.uf) - c.c.alpha,
-                angle_between(&(r * c.c.um.into_inner()), &(-c.c.uf))
-            );
+            let res = angle_between(&(r * c.c.um.into_inner()), &c.c.uf) - c.c.alpha;
+            assert!(res.abs() < 1e-12, "{res:e}");
         }
         let best = best_rotation_residual(&rot);
         assert!(best < 1e-6, "{best:e}");
     }
-}
-
-#[cfg(test)]
-mod lm_tests {
-    use super::*;
-    use crate::fundamental::Sources;
-    use nalgebra::Unit;
 
     #[test]
     fn one_parallelism_converges() {

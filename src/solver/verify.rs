@@ -121,12 +121,15 @@ const SPREAD_OFFSETS: [f64; 6] = [0.7, -1.3, 2.1, -2.9, 1.9, -0.4];
 fn spread_residual(problem: &Problem, sol: &Solution) -> f64 {
     let mut worst: f64 = 0.0;
     for (k, off) in SPREAD_OFFSETS.iter().enumerate() {
-        let mut p = sol.representative_params.clone();
-        for (i, x) in p.iter_mut().enumerate() {
-            *x += if (i + k) % 2 == 0 { *off } else { -0.5 * off };
-        }
-        if let Some((r, t)) = sol.instance_parts(&p) {
-            worst = worst.max(max_residual_at(problem, &r, &t));
+        let shift = |i: usize| {
+            if (i + k).is_multiple_of(2) {
+                *off
+            } else {
+                -0.5 * off
+            }
+        };
+        if let Some(r) = moved_residual(problem, sol, shift) {
+            worst = worst.max(r);
         }
     }
     worst
@@ -140,19 +143,26 @@ fn instance_residual(problem: &Problem, sol: &Solution) -> Option<f64> {
     if sol.dof() == 0 {
         return None;
     }
-    for k in 0..2 {
-        let mut p = sol.representative_params.clone();
-        for (i, x) in p.iter_mut().enumerate() {
-            let sign = if (i + k) % 2 == 0 {
+    (0..2).find_map(|k| {
+        moved_residual(problem, sol, |i| {
+            let sign = if (i + k).is_multiple_of(2) {
                 1.0
             } else {
                 VERIFY_ALTERNATE
             };
-            *x += VERIFY_OFFSET * (1.0 + k as f64) * sign;
-        }
-        if let Some((r, t)) = sol.instance_parts(&p) {
-            return Some(max_residual_at(problem, &r, &t));
-        }
+            VERIFY_OFFSET * (1.0 + k as f64) * sign
+        })
+    })
+}
+
+/// The largest residual of the subspace's instance at its representative's
+/// parameters, parameter `i` moved by `shift(i)`: `None` where that
+/// instance does not exist.
+fn moved_residual(problem: &Problem, sol: &Solution, shift: impl Fn(usize) -> f64) -> Option<f64> {
+    let mut p = sol.representative_params.clone();
+    for (i, x) in p.iter_mut().enumerate() {
+        *x += shift(i);
     }
-    None
+    sol.instance_parts(&p)
+        .map(|(r, t)| max_residual_at(problem, &r, &t))
 }
