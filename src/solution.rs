@@ -113,6 +113,28 @@ pub struct Solution {
 }
 
 impl Solution {
+    /// A single pose found numerically (not as the intersection of the
+    /// branch's loci): its rotation fixed, its translation a point.
+    pub(crate) fn pinned(x: &Isometry3<f64>, redundant: Vec<usize>, notes: Notes) -> Self {
+        let at = Translational::PointPoint {
+            pm: nalgebra::Point3::origin(),
+            pf: nalgebra::Point3::from(x.translation.vector),
+            r: 0.0,
+        };
+        Solution {
+            rotation: RotFamily::Fixed(x.rotation.to_rotation_matrix()),
+            trans: TransSet::new(&[at]),
+            component: 0,
+            trans_dof: 0,
+            locus_kind: LocusKind::Point,
+            redundant,
+            representative: *x,
+            representative_params: Params::new(),
+            residual: f64::INFINITY,
+            notes,
+        }
+    }
+
     /// Total degrees of freedom.
     pub fn dof(&self) -> usize {
         self.rotation.dof() + self.trans_dof

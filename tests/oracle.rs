@@ -360,7 +360,7 @@ fn near_degenerate_sets() {
         "near-degenerate sets: {tally:?}; not-decoupled share {:.1} %",
         100.0 * tally.not_decoupled as f64 / tally.cases as f64
     );
-    for f in failures.iter().take(40) {
+    for f in failures.iter().take(80) {
         println!("FAILURE {f}");
     }
     // Known limit (issue #10, open): about 0.5 % of these sets still get a

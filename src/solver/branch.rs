@@ -59,6 +59,11 @@ const EXCESS_NEWTON_ITERATIONS: usize = 30;
 /// Gauss–Newton stops below this step (radians): a few ulps of π.
 const EXCESS_STEP_DONE: f64 = 1e-16;
 
+/// Samples of [`excess_roots`]' second, finer look at the bracket of
+/// each sampled minimum (where two roots closer than the sampling step
+/// would otherwise merge into one).
+const EXCESS_SUBSAMPLES: usize = 16;
+
 /// Two rotations whose matrices differ by less than this (Frobenius norm,
 /// about the angle between them) are one root.
 const SAME_ROTATION: f64 = 1e-9;
@@ -90,13 +95,13 @@ impl<'a> BranchCtx<'a> {
         }
     }
 
-    /// How nearly a pose satisfies the branch as it was decomposed (before
-    /// the rewriting rules): the smallest largest residual a descent from
-    /// spread rotations finds.
-    fn original_residual(&self) -> f64 {
+    /// The branch as it was decomposed, before the rewriting rules (whose
+    /// decisions near a degenerate configuration are approximate): its
+    /// equations are the input constraints'.
+    fn original(&self) -> Branch {
         let mut original = Branch::default();
         super::enumerate::fill_branch(self.origin.0, self.origin.1, &mut original);
-        certify::branch_residual(&original)
+        original
     }
 
     /// The input constraints behind translational constraint `which`.
@@ -126,21 +131,17 @@ impl<'a> BranchCtx<'a> {
             Outcome::Incompatible { conflict, reason } => {
                 // A rule decided with a tolerance: certify on the branch as
                 // it was before the rewriting.
-                let best = self.original_residual();
-                if best < certify::NEARLY_SATISFIED {
-                    let why = format!("{reason}, but a pose satisfies this branch within {best:.1e}: near a degenerate configuration this is not proven");
-                    sink.reject(Status::NotDecoupled, conflict, why);
-                } else {
-                    sink.reject(Status::Incompatible, conflict, reason);
-                }
+                let claim = Claim::Incompatible {
+                    nearly: f64::INFINITY,
+                };
+                self.numeric_stage(None, claim, conflict, &reason, sink);
             }
-            Outcome::Undecided { constraints } => sink.reject(
-                Status::NotDecoupled,
-                constraints,
-                format!(
+            Outcome::Undecided { constraints } => {
+                let why = format!(
                     "combination did not finish within {MAX_COMBINATION_ROUNDS} rewriting steps"
-                ),
-            ),
+                );
+                self.numeric_stage(None, Claim::Undecided, constraints, &why, sink);
+            }
             Outcome::Alive => self.synthesize(ws, sink),
         }
     }
@@ -154,23 +155,16 @@ impl<'a> BranchCtx<'a> {
                 .trans
                 .iter()
                 .fold(Sources::default(), |s, t| s.union(&t.src));
-            sink.reject(
-                Status::NotDecoupled,
-                src,
-                format!("more than {MAX_BRANCH_TRANSLATIONAL} translational constraints remain in one branch"),
-            );
+            let why = format!("more than {MAX_BRANCH_TRANSLATIONAL} translational constraints remain in one branch");
+            self.numeric_stage(None, Claim::Undecided, src, &why, sink);
             return;
         }
         if let Some(c) = ws.synthesize(&b.rot) {
-            // Near a degenerate configuration the synthesis can miss a
-            // rotation: the incompatibility is claimed only when none is
-            // near.
-            if c.nearly < certify::NEARLY_SATISFIED {
-                let why = format!("{}, but a rotation satisfies them within {:.1e} rad: near a degenerate configuration this is not proven", c.reason, c.nearly);
-                sink.reject(Status::NotDecoupled, c.src, why);
-            } else {
-                sink.reject(Status::Incompatible, c.src, c.reason);
-            }
+            // Near a degenerate configuration the synthesis (on the
+            // rewritten constraints) can miss a rotation: the
+            // incompatibility is claimed only when no pose is near.
+            let nearly = certify::best_rotation_residual(&self.original().rot);
+            self.numeric_stage(None, Claim::Incompatible { nearly }, c.src, &c.reason, sink);
             return;
         }
         let cs: SmallVec<[Translational; 4]> = b.trans.iter().map(|t| t.c).collect();
@@ -253,7 +247,7 @@ impl<'a> BranchCtx<'a> {
                     } else {
                         "a translational condition on the rotation has no root found by 1-D search"
                     };
-                    sink.reject(Status::NotDecoupled, src, reason);
+                    self.numeric_stage(None, Claim::Undecided, src, reason, sink);
                     if let Some(r) = found {
                         let note = "rotation found by a local descent on the branch's equations";
                         self.fixed_rotation(trans, &r, redundant, Some(note), sink);
@@ -274,14 +268,73 @@ impl<'a> BranchCtx<'a> {
                     .map(|w| self.trans_sources(w))
                     .unwrap_or_default()
                     .union(&self.rot_sources());
-                sink.reject(Status::NotDecoupled, src, reason);
+                self.numeric_stage(None, Claim::Undecided, src, reason, sink);
             }
-            (false, None) => sink.reject(
-                Status::NotDecoupled,
+            (false, None) => self.numeric_stage(
+                None,
+                Claim::Undecided,
                 self.rot_sources(),
                 "no sampled rotation of the family admits a translation",
+                sink,
             ),
         }
+    }
+
+    /// The numeric stage (DESIGN.md 3.9), for a branch the symbolic
+    /// stage leaves undecided or finds incompatible with a tolerance: a
+    /// multi-start descent on the branch's equations as decomposed (from
+    /// `near`, if given, and spread poses, none of them the reference).
+    /// Every isolated pose it finds is returned, verified like any other;
+    /// the branch is then reported undecided (the list may be incomplete).
+    /// An incompatibility (`claim`) stands only when no pose comes within
+    /// [`certify::NEARLY_SATISFIED`].
+    fn numeric_stage(
+        &self,
+        near: Option<&Isometry3<f64>>,
+        claim: Claim,
+        src: Sources,
+        reason: &str,
+        sink: &mut Sink,
+    ) {
+        let original = self.original();
+        let roots = certify::branch_roots(&original, near, NUMERIC_STARTS, true);
+        let best = match claim {
+            Claim::Incompatible { nearly } => roots.best.min(nearly),
+            Claim::Undecided => roots.best,
+        };
+        if matches!(claim, Claim::Incompatible { .. }) && best >= certify::NEARLY_SATISFIED {
+            sink.reject(Status::Incompatible, src, reason);
+            return;
+        }
+        let (mut isolated, mut continuum) = (0, 0);
+        for x in &roots.poses {
+            if certify::local_dof(&original, x) > 0 {
+                // A pose on a subspace the numeric stage cannot yet
+                // describe: not returned as a single pose.
+                continuum += 1;
+                continue;
+            }
+            let notes = Notes::from_slice(&[NUMERIC]);
+            sink.push(Solution::pinned(x, Vec::new(), notes));
+            let before = sink.solutions.len();
+            sink.accept_last(self.problem);
+            isolated += usize::from(sink.solutions.len() == before);
+        }
+        let mut why = match claim {
+            Claim::Incompatible { .. } => format!(
+                "{reason}, but a pose satisfies this branch within {best:.1e}: near a degenerate configuration this is not proven"
+            ),
+            Claim::Undecided => reason.to_string(),
+        };
+        if isolated > 0 {
+            why += &format!("; the numeric stage found {isolated} isolated pose(s) from {NUMERIC_STARTS} starts, others may be missing");
+        }
+        if continuum > 0 {
+            why += &format!(
+                "; the numeric stage found {continuum} pose(s) on a subspace it does not describe"
+            );
+        }
+        sink.reject(Status::NotDecoupled, src, why);
     }
 
     /// Chooses the representative of the last solution of `sink` (nearest
@@ -389,7 +442,8 @@ impl<'a> BranchCtx<'a> {
                     let (pt, t) = piece.project(&self.reference.translation.vector);
                     sol.representative = crate::solution::pose(r, &t);
                     sol.representative_params = pt.iter().copied().collect();
-                    sink.accept_last(self.problem);
+                    let polish = |x: &Isometry3<f64>| certify::polish_pose(&self.original(), x);
+                    sink.accept_last_polished(self.problem, Some(&polish));
                 }
             }
             Err(e @ (TransFail::Empty | TransFail::Inconsistent { .. })) => {
@@ -405,32 +459,53 @@ impl<'a> BranchCtx<'a> {
                 };
                 // Near a degenerate configuration the rotation can be off
                 // by more than the translation tolerates: polish it on the
-                // branch's equations and try once more before concluding.
+                // branch's equations as decomposed (the rewritten ones may
+                // be approximations) and try once more before concluding.
                 let start = crate::solution::pose(r, &nalgebra::Vector3::zeros());
-                let (best, polished) = certify::branch_polish(self.b, &start);
+                let (best, polished) = certify::branch_polish(&self.original(), &start);
                 let rp = polished.rotation.to_rotation_matrix();
                 if note != Some(POLISHED) && best < certify::POLISHED_RESIDUAL {
                     self.fixed_rotation(trans, &rp, redundant, Some(POLISHED), sink);
-                } else if best < certify::NEARLY_SATISFIED {
-                    let why = format!("{reason}, but a pose near that rotation satisfies this branch within {best:.1e}: near a degenerate configuration this is not proven");
-                    sink.reject(Status::NotDecoupled, src, why);
                 } else {
-                    sink.reject(Status::Incompatible, src, reason);
+                    let near = (best < certify::NEARLY_SATISFIED).then_some(&polished);
+                    let claim = Claim::Incompatible { nearly: best };
+                    self.numeric_stage(near, claim, src, reason, sink);
                 }
             }
-            Err(TransFail::Unsupported { which }) => sink.reject(
-                Status::NotDecoupled,
-                self.trans_sources(which),
+            Err(TransFail::Unsupported { which }) => self.numeric_stage(
+                None,
+                Claim::Undecided,
+                self.trans_sources(which).union(&self.rot_sources()),
                 "the translational loci intersect in a curve without closed form",
+                sink,
             ),
-            Err(TransFail::TooMany) => sink.reject(
-                Status::NotDecoupled,
-                Sources::default(),
+            Err(TransFail::TooMany) => self.numeric_stage(
+                None,
+                Claim::Undecided,
+                self.all_sources(),
                 "too many translational constraints",
+                sink,
             ),
         }
     }
 }
+
+/// What the symbolic stage concluded about a branch it hands to
+/// [`BranchCtx::numeric_stage`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Claim {
+    /// The branch has no solution (decided with a tolerance); a pose (or
+    /// rotation) was seen to satisfy its equations within `nearly`.
+    Incompatible { nearly: f64 },
+    /// The rules could not decide the branch.
+    Undecided,
+}
+
+/// Starts of the numeric stage's descent.
+const NUMERIC_STARTS: usize = 12;
+
+/// The note of a solution found by the numeric stage.
+const NUMERIC: &str = "found by the numeric stage: a multi-start damped Gauss–Newton descent on the branch's equations";
 
 /// The note of a solution whose rotation was polished numerically (near a
 /// degenerate configuration) before its translation was found.
@@ -577,19 +652,7 @@ fn excess_roots(fam: &RotFamily, trans: &[Translational]) -> Vec<Rotation3<f64>>
         let n = ROOT_SAMPLES;
         let step = (hi - lo) / n as f64;
         let vals: Vec<f64> = (0..=n).map(|i| norm(lo + step * i as f64)).collect();
-        for i in 0..=n {
-            let left = if i == 0 { f64::INFINITY } else { vals[i - 1] };
-            let right = if i == n { f64::INFINITY } else { vals[i + 1] };
-            if !(vals[i] <= left && vals[i] <= right && vals[i].is_finite()) {
-                continue;
-            }
-            // Golden section on the norm around the sample.
-            let (a, b) = golden_section(
-                &|x| -norm(x),
-                (lo + step * (i as f64 - 1.0)).max(lo),
-                (lo + step * (i as f64 + 1.0)).min(hi),
-            );
-            let th = gauss_newton(&e, 0.5 * (a + b), step);
+        let mut keep = |th: f64| {
             if norm(th) < CONSISTENCY_EPS {
                 if let Some(r) = fam.instance(&[th]) {
                     if !out
@@ -599,6 +662,35 @@ fn excess_roots(fam: &RotFamily, trans: &[Translational]) -> Vec<Rotation3<f64>>
                         out.push(r);
                     }
                 }
+            }
+        };
+        for i in 0..=n {
+            let left = if i == 0 { f64::INFINITY } else { vals[i - 1] };
+            let right = if i == n { f64::INFINITY } else { vals[i + 1] };
+            if !(vals[i] <= left && vals[i] <= right && vals[i].is_finite()) {
+                continue;
+            }
+            // Two roots can share the bracket of one sampled minimum:
+            // sample it again, finer, and refine each minimum there
+            // (golden section on the norm, then Gauss–Newton).
+            let a = (lo + step * (i as f64 - 1.0)).max(lo);
+            let b = (lo + step * (i as f64 + 1.0)).min(hi);
+            let fine = (b - a) / EXCESS_SUBSAMPLES as f64;
+            let sub: ArrayVec<f64, { EXCESS_SUBSAMPLES + 1 }> = (0..=EXCESS_SUBSAMPLES)
+                .map(|j| norm(a + fine * j as f64))
+                .collect();
+            for j in 0..=EXCESS_SUBSAMPLES {
+                let l = if j == 0 { f64::INFINITY } else { sub[j - 1] };
+                let r = sub.get(j + 1).copied().unwrap_or(f64::INFINITY);
+                if !(sub[j] <= l && sub[j] <= r && sub[j].is_finite()) {
+                    continue;
+                }
+                let (x, y) = golden_section(
+                    &|x| -norm(x),
+                    (a + fine * (j as f64 - 1.0)).max(a),
+                    (a + fine * (j as f64 + 1.0)).min(b),
+                );
+                keep(gauss_newton(&e, 0.5 * (x + y), fine));
             }
         }
     }

@@ -15,6 +15,8 @@ use nalgebra::{
     DMatrix, DVector, Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6,
 };
 
+use arrayvec::ArrayVec;
+
 use crate::combine::Branch;
 use crate::fundamental::{Locus, Rotational, Tagged};
 use crate::geometry::angle_between;
@@ -26,17 +28,9 @@ use crate::numeric::GOLDEN;
 /// incompatibility a user builds on purpose.
 pub const NEARLY_SATISFIED: f64 = 1e-6;
 
-/// Starts of the search over rotations (3 parameters: cheap).
-const ROTATION_STARTS: usize = 16;
-
 /// A branch whose quick descent stays above this (metres or radians) is
 /// not near a solution: the incompatibility stands without a longer search.
 const GROSS: f64 = 1e-3;
-
-/// A rotation search still this far (radians) after the quick descent is
-/// not continued: far from a solution, a rotation descends slowly at
-/// first, so this is looser than [`GROSS`].
-const ROTATION_GROSS: f64 = 0.1;
 
 /// Iterations of the quick descent that decides whether a longer one is
 /// worth it.
@@ -63,36 +57,6 @@ fn moved(x: &Isometry3<f64>, d: &Vector6<f64>) -> Isometry3<f64> {
         Translation3::from(x.translation.vector + Vector3::new(d[0], d[1], d[2])),
         dr * x.rotation,
     )
-}
-
-/// The smallest largest angular residual (radians) of the rotational
-/// constraints `rot` that a search over rotations finds, from spread
-/// starts: an incompatibility of rotational constraints is proven only when
-/// it is at least [`NEARLY_SATISFIED`].
-pub(super) fn best_rotation_residual(rot: &[Tagged<Rotational>]) -> f64 {
-    let eval = |r: &Rotation3<f64>, out: &mut [f64; MAX_EQUATIONS]| {
-        for (k, c) in rot.iter().take(MAX_EQUATIONS).enumerate() {
-            out[k] = angle_between(&(r * c.c.um.into_inner()), &c.c.uf) - c.c.alpha;
-        }
-        rot.len().min(MAX_EQUATIONS)
-    };
-    let mut best = f64::INFINITY;
-    for k in 0..ROTATION_STARTS {
-        let u = |j: usize| ((k * (2 * j + 1)) as f64 * GOLDEN).fract();
-        let axis = Vector3::new(u(0) - 0.5, u(1) - 0.5, u(2) - 0.5);
-        let start = Rotation3::new(axis.normalize() * (std::f64::consts::PI * u(3)));
-        let quick = descend_rotation(&eval, start, QUICK_ITERATIONS);
-        let got = if quick.0 > ROTATION_GROSS {
-            quick.0
-        } else {
-            descend_rotation(&eval, quick.1, POLISH_ITERATIONS).0
-        };
-        best = best.min(got);
-        if best < NEARLY_SATISFIED * 1e-3 {
-            break;
-        }
-    }
-    best
 }
 
 /// The equations of a branch's fundamental constraints at the pose
@@ -178,33 +142,107 @@ pub(super) fn branch_polish(b: &Branch, start: &Isometry3<f64>) -> (f64, Isometr
     best
 }
 
-/// [`branch_polish`] from the identity and spread rotations (never from
-/// the reference pose, which must not change what is claimed): the
-/// smallest largest residual found.
-pub(super) fn branch_residual(b: &Branch) -> f64 {
-    let mut best = f64::INFINITY;
-    for k in 0..BRANCH_STARTS {
-        let start = if k == 0 {
-            Isometry3::identity()
-        } else {
-            let u = |j: usize| ((k * (2 * j + 1)) as f64 * GOLDEN).fract();
-            let axis = Vector3::new(u(0) - 0.5, u(1) - 0.5, u(2) - 0.5);
-            let r = Rotation3::new(axis.normalize() * (std::f64::consts::PI * u(3)));
-            Isometry3::from_parts(
-                Translation3::identity(),
-                UnitQuaternion::from_rotation_matrix(&r),
-            )
-        };
-        best = best.min(branch_polish(b, &start).0);
-        if best < POLISHED_RESIDUAL {
-            break;
-        }
-    }
-    best
+/// Iterations of the polish of a returned pose that rounding did not leave
+/// clean (Gauss–Newton converges quadratically from a verified pose: a few
+/// suffice).
+const POSE_POLISH_ITERATIONS: usize = 12;
+
+/// Pose `x` polished on branch `b`'s equations (a short damped
+/// Gauss–Newton): where the configuration is ill-conditioned (near a
+/// degenerate one), a verified pose can still be far from the exact one,
+/// and this brings it to rounding.
+pub(super) fn polish_pose(b: &Branch, x: &Isometry3<f64>) -> Isometry3<f64> {
+    let eval = |x: &Isometry3<f64>, out: &mut [f64; MAX_EQUATIONS]| {
+        let r = x.rotation.to_rotation_matrix();
+        branch_equations(b, &r, &x.translation.vector, out)
+    };
+    descend_with(&eval, *x, POSE_POLISH_ITERATIONS).1
 }
 
-/// Rotations [`branch_residual`] starts from.
-const BRANCH_STARTS: usize = 4;
+/// Most distinct poses [`branch_roots`] keeps.
+pub(super) const MAX_ROOTS: usize = 16;
+
+/// Two polished poses closer than this (metres, radians) are one root.
+const SAME_ROOT: f64 = 1e-7;
+
+/// What a multi-start descent on a branch's equations found.
+#[derive(Debug, Default)]
+pub(super) struct Roots {
+    /// The smallest largest residual reached (metres or radians).
+    pub(super) best: f64,
+    /// The distinct poses polished below [`POLISHED_RESIDUAL`].
+    pub(super) poses: ArrayVec<Isometry3<f64>, MAX_ROOTS>,
+}
+
+/// [`branch_polish`] from `first` (if given), the identity and spread
+/// rotations, `starts` in all: the distinct polished poses (all of those
+/// found when `all`, else the search stops at the first).
+pub(super) fn branch_roots(
+    b: &Branch,
+    first: Option<&Isometry3<f64>>,
+    starts: usize,
+    all: bool,
+) -> Roots {
+    let mut found = Roots {
+        best: f64::INFINITY,
+        poses: ArrayVec::new(),
+    };
+    let spread = (0..starts).map(|k| {
+        if k == 0 {
+            return Isometry3::identity();
+        }
+        let u = |j: usize| ((k * (2 * j + 1)) as f64 * GOLDEN).fract();
+        let axis = Vector3::new(u(0) - 0.5, u(1) - 0.5, u(2) - 0.5);
+        let r = Rotation3::new(axis.normalize() * (std::f64::consts::PI * u(3)));
+        Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_rotation_matrix(&r),
+        )
+    });
+    for start in first.copied().into_iter().chain(spread) {
+        let (res, x) = branch_polish(b, &start);
+        found.best = found.best.min(res);
+        if res < POLISHED_RESIDUAL {
+            let known = found.poses.iter().any(|y| {
+                (y.translation.vector - x.translation.vector).norm() < SAME_ROOT
+                    && y.rotation.angle_to(&x.rotation) < SAME_ROOT
+            });
+            if !known && !found.poses.is_full() {
+                found.poses.push(x);
+            }
+            if !all {
+                break;
+            }
+        }
+    }
+    found
+}
+
+/// Relative size below which a singular value of a branch's Jacobian
+/// counts as zero: far below the conditioning of the near-degenerate
+/// configurations users build (1e-5), far above the differencing error
+/// of [`DIFF_STEP`] (1e-9).
+const RANK_REL: f64 = 1e-7;
+
+/// The degrees of freedom branch `b` leaves at pose `x`: 6 minus the rank
+/// of its equations' Jacobian.
+pub(super) fn local_dof(b: &Branch, x: &Isometry3<f64>) -> usize {
+    let eval = |x: &Isometry3<f64>, out: &mut [f64; MAX_EQUATIONS]| {
+        let r = x.rotation.to_rotation_matrix();
+        branch_equations(b, &r, &x.translation.vector, out)
+    };
+    let apply = |x: &Isometry3<f64>, d: &[f64]| moved(x, &Vector6::from_column_slice(d));
+    let (mut rp, mut rm) = ([0.0; MAX_EQUATIONS], [0.0; MAX_EQUATIONS]);
+    let n = eval(x, &mut rp);
+    if n == 0 {
+        return 6;
+    }
+    let mut j = DMatrix::<f64>::zeros(n, 6);
+    jacobian_into(&eval, &apply, x, &mut j, (&mut rp, &mut rm));
+    let sv = j.singular_values();
+    let top = sv.max().max(1.0);
+    6 - sv.iter().filter(|&&v| v > RANK_REL * top).count()
+}
 
 /// Most equations of one branch.
 const MAX_EQUATIONS: usize = 3 * MAX_RESIDUALS;
@@ -232,17 +270,7 @@ fn levenberg_marquardt<X: Copy>(
     let mut lambda = 1e-3;
     let mut j = DMatrix::<f64>::zeros(n, dim);
     for _ in 0..iterations {
-        let mut d = vec![0.0; dim];
-        for a in 0..dim {
-            d[a] = DIFF_STEP;
-            eval(&apply(&x, &d), &mut rp);
-            d[a] = -DIFF_STEP;
-            eval(&apply(&x, &d), &mut rm);
-            d[a] = 0.0;
-            for i in 0..n {
-                j[(i, a)] = (rp[i] - rm[i]) / (2.0 * DIFF_STEP);
-            }
-        }
+        jacobian_into(eval, apply, &x, &mut j, (&mut rp, &mut rm));
         let jtj = j.transpose() * &j;
         let jtr = j.transpose() * DVector::from_column_slice(&r[..n]);
         let mut improved = false;
@@ -272,6 +300,30 @@ fn levenberg_marquardt<X: Copy>(
     (r[..n].iter().map(|v| v.abs()).fold(0.0, f64::max), x)
 }
 
+/// The Jacobian of the equations `eval` at `x` along the `j.ncols()`
+/// parameters of `apply`, by central differences, into `j` (`scratch`: two
+/// residual buffers).
+fn jacobian_into<X>(
+    eval: &impl Fn(&X, &mut [f64; MAX_EQUATIONS]) -> usize,
+    apply: &impl Fn(&X, &[f64]) -> X,
+    x: &X,
+    j: &mut DMatrix<f64>,
+    scratch: (&mut [f64; MAX_EQUATIONS], &mut [f64; MAX_EQUATIONS]),
+) {
+    let (rp, rm) = scratch;
+    let mut d = vec![0.0; j.ncols()];
+    for a in 0..j.ncols() {
+        d[a] = DIFF_STEP;
+        eval(&apply(x, &d), rp);
+        d[a] = -DIFF_STEP;
+        eval(&apply(x, &d), rm);
+        d[a] = 0.0;
+        for i in 0..j.nrows() {
+            j[(i, a)] = (rp[i] - rm[i]) / (2.0 * DIFF_STEP);
+        }
+    }
+}
+
 /// Tenfold increases of the damping tried before a descent stops.
 const DAMPING_TRIES: usize = 8;
 
@@ -286,6 +338,43 @@ fn descend_with(
     levenberg_marquardt(eval, &apply, 6, x, iterations)
 }
 
+/// Starts of the search over rotations (3 parameters: cheap).
+const ROTATION_STARTS: usize = 16;
+
+/// A rotation search still this far (radians) after the quick descent is
+/// not continued: far from a solution, a rotation descends slowly at
+/// first, so this is looser than [`GROSS`].
+const ROTATION_GROSS: f64 = 0.1;
+
+/// The smallest largest angular residual (radians) of the rotational
+/// constraints `rot` that a search over rotations finds, from spread
+/// starts: an incompatibility of rotational constraints is proven only when
+/// it is at least [`NEARLY_SATISFIED`].
+pub(super) fn best_rotation_residual(rot: &[Tagged<Rotational>]) -> f64 {
+    let eval = |r: &Rotation3<f64>, out: &mut [f64; MAX_EQUATIONS]| {
+        for (k, c) in rot.iter().take(MAX_EQUATIONS).enumerate() {
+            out[k] = angle_between(&(r * c.c.um.into_inner()), &c.c.uf) - c.c.alpha;
+        }
+        rot.len().min(MAX_EQUATIONS)
+    };
+    let mut best = f64::INFINITY;
+    for k in 0..ROTATION_STARTS {
+        let u = |j: usize| ((k * (2 * j + 1)) as f64 * GOLDEN).fract();
+        let axis = Vector3::new(u(0) - 0.5, u(1) - 0.5, u(2) - 0.5);
+        let start = Rotation3::new(axis.normalize() * (std::f64::consts::PI * u(3)));
+        let quick = descend_rotation(&eval, start, QUICK_ITERATIONS);
+        let got = if quick.0 > ROTATION_GROSS {
+            quick.0
+        } else {
+            descend_rotation(&eval, quick.1, POLISH_ITERATIONS).0
+        };
+        best = best.min(got);
+        if best < NEARLY_SATISFIED * 1e-3 {
+            break;
+        }
+    }
+    best
+}
 /// [`levenberg_marquardt`] over rotations (a rotation vector, applied on
 /// the left).
 fn descend_rotation(
@@ -329,7 +418,7 @@ mod tests {
         let found = (0..2).any(|k| {
             let mut b = Branch::default();
             super::super::enumerate::fill_branch(&alts, k, &mut b);
-            branch_residual(&b) < 1e-9
+            branch_roots(&b, None, 4, false).best < 1e-9
         });
         assert!(found);
     }
@@ -390,8 +479,15 @@ mod tests {
             let res = angle_between(&(r * c.c.um.into_inner()), &c.c.uf) - c.c.alpha;
             assert!(res.abs() < 1e-12, "{res:e}");
         }
-        let best = best_rotation_residual(&rot);
-        assert!(best < 1e-6, "{best:e}");
+        assert!(rotations_only(&rot) < 1e-6);
+    }
+
+    /// The best residual the multi-start descent reaches on a branch of
+    /// rotational constraints only.
+    fn rotations_only(rot: &[Tagged<Rotational>]) -> f64 {
+        let mut b = Branch::default();
+        b.rot.extend(rot.iter().cloned());
+        branch_roots(&b, None, 12, false).best
     }
 
     #[test]
@@ -405,8 +501,7 @@ mod tests {
             },
             src: Sources::one(0),
         }];
-        let best = best_rotation_residual(&rot);
-        assert!(best < 1e-9, "{best:e}");
+        assert!(rotations_only(&rot) < 1e-9);
         let rot2 = [Tagged {
             c: Rotational {
                 um: u(0.3, -0.1, 0.9),
@@ -415,7 +510,6 @@ mod tests {
             },
             src: Sources::one(0),
         }];
-        let best = best_rotation_residual(&rot2);
-        assert!(best < 1e-9, "angle {best:e}");
+        assert!(rotations_only(&rot2) < 1e-9);
     }
 }

@@ -86,17 +86,13 @@ struct SynthMemo {
     conflict: Option<Conflict>,
 }
 
-/// Why a branch's rotational constraints have no common rotation, and how
-/// nearly a rotation satisfies them ([`super::certify::best_rotation_residual`]).
+/// Why a branch's rotational constraints have no common rotation.
 #[derive(Debug, Clone)]
 pub(super) struct Conflict {
     /// The input constraints in conflict.
     pub(super) src: Sources,
     /// What the synthesis found.
     pub(super) reason: String,
-    /// The smallest largest residual a search over rotations found
-    /// (radians).
-    pub(super) nearly: f64,
 }
 
 impl Workspace {
@@ -110,20 +106,16 @@ impl Workspace {
     }
 
     /// The rotational candidates of `rot` into `self.cands`, reusing an
-    /// identical earlier synthesis: returns the conflict (certified once)
-    /// when there is none.
+    /// identical earlier synthesis: returns the conflict when there is
+    /// none.
     pub(super) fn synthesize(&mut self, rot: &[Tagged<Rotational>]) -> Option<Conflict> {
         if let Some(m) = self.memo.iter().find(|m| m.key.as_slice() == rot) {
             self.cands.clear();
             self.cands.extend(m.cands.iter().cloned());
             return m.conflict.clone();
         }
-        let conflict =
-            synthesize_into(rot, &mut self.cands, &mut self.synth).map(|(src, reason)| Conflict {
-                src,
-                reason,
-                nearly: super::certify::best_rotation_residual(rot),
-            });
+        let conflict = synthesize_into(rot, &mut self.cands, &mut self.synth)
+            .map(|(src, reason)| Conflict { src, reason });
         if self.memoize {
             let m = SynthMemo {
                 key: rot.iter().cloned().collect(),

@@ -2,6 +2,8 @@
 //! input constraint where it is built, before it can be returned; what
 //! fails is withheld and reported, never returned wrong.
 
+use nalgebra::Isometry3;
+
 use super::{max_residual, max_residual_at, Diagnosis, Problem};
 use crate::fundamental::Sources;
 use crate::solution::{Solution, Status};
@@ -60,7 +62,15 @@ impl Sink {
     /// instance must satisfy every input constraint within [`VERIFY_TOL`].
     /// A solution that fails is removed again and reported.
     pub(super) fn accept_last(&mut self, problem: &Problem) {
-        let Some(worst) = self.check_last(problem) else {
+        self.accept_last_polished(problem, None);
+    }
+
+    /// [`Self::accept_last`] for a single pose, which `polish` may bring
+    /// closer to the constraints when rounding did not leave it clean (an
+    /// ill-conditioned configuration): the polished pose replaces it when
+    /// its residual is smaller.
+    pub(super) fn accept_last_polished(&mut self, problem: &Problem, polish: Option<Polish>) {
+        let Some(worst) = self.check_last(problem, polish) else {
             return;
         };
         if worst > VERIFY_TOL || !worst.is_finite() {
@@ -75,16 +85,28 @@ impl Sink {
 
     /// Whether the last solution verifies (without removing it when not).
     pub(super) fn last_verifies(&mut self, problem: &Problem) -> bool {
-        self.check_last(problem)
+        self.check_last(problem, None)
             .is_some_and(|w| w.is_finite() && w <= VERIFY_TOL)
     }
 
     /// The largest residual of the last solution's representative and one
     /// instance (infinite when the representative is not finite); records
     /// the representative's residual.
-    fn check_last(&mut self, problem: &Problem) -> Option<f64> {
+    fn check_last(&mut self, problem: &Problem, polish: Option<Polish>) -> Option<f64> {
         let sol = self.solutions.last_mut()?;
-        let res = max_residual(problem, &sol.representative);
+        let mut res = max_residual(problem, &sol.representative);
+        if let Some(polish) = polish.filter(|_| res > SUSPECT_RESIDUAL && sol.dof() == 0) {
+            let y = polish(&sol.representative);
+            let ry = max_residual(problem, &y);
+            if ry < res {
+                res = ry;
+                *sol = Solution::pinned(&y, std::mem::take(&mut sol.redundant), {
+                    let mut notes = std::mem::take(&mut sol.notes);
+                    notes.extend(Some(POLISHED_POSE));
+                    notes
+                });
+            }
+        }
         sol.residual = res;
         let mut worst = match instance_residual(problem, sol) {
             Some(r) => res.max(r),
@@ -106,6 +128,12 @@ impl Sink {
         Some(if finite { worst } else { f64::INFINITY })
     }
 }
+
+/// How a pose is polished on its branch's equations.
+pub(super) type Polish<'a> = &'a dyn Fn(&Isometry3<f64>) -> Isometry3<f64>;
+
+/// The note of a pose that [`Sink::accept_last_polished`] polished.
+const POLISHED_POSE: &str = "pose polished by a damped Gauss–Newton descent on the branch's equations (ill-conditioned near a degenerate configuration)";
 
 /// A residual above this at a subspace's representative or first instance
 /// is not rounding (which leaves about 1e-15 per metre of coordinate): the
