@@ -155,6 +155,9 @@ pub enum LocusKind {
     Circle,
     /// An ellipse.
     Ellipse,
+    /// A subspace described numerically, in a local chart (its DOF are the
+    /// chart's, not the piece's).
+    Numeric,
 }
 
 impl LocusKind {
@@ -164,7 +167,7 @@ impl LocusKind {
             LocusKind::Free => 3,
             LocusKind::Plane | LocusKind::Sphere | LocusKind::Cylinder => 2,
             LocusKind::Line | LocusKind::Circle | LocusKind::Ellipse => 1,
-            LocusKind::Point => 0,
+            LocusKind::Point | LocusKind::Numeric => 0,
         }
     }
 }
@@ -181,6 +184,7 @@ impl LocusKind {
             LocusKind::Cylinder => "cylinder",
             LocusKind::Circle => "circle",
             LocusKind::Ellipse => "ellipse",
+            LocusKind::Numeric => "numeric chart",
         }
     }
 }

@@ -13,6 +13,7 @@ pub mod catalogue;
 pub mod combine;
 pub mod fundamental;
 pub mod geometry;
+pub mod manifold;
 pub mod numeric;
 pub mod rotation;
 pub mod solution;

@@ -8,10 +8,14 @@ use std::sync::Arc;
 
 use crate::combine::Notes;
 use crate::fundamental::{LocusKind, Translational};
+use crate::manifold::{Manifold, CHART_RADIUS};
 pub use crate::numeric::Params;
 use crate::numeric::{best_on_intervals, refine_max};
 use crate::rotation::RotFamily;
 use crate::translation::{intersect_into, Piece, Pieces};
+
+/// How the notes of a solution found by the numeric stage begin.
+pub const NUMERIC_NOTE: &str = "found by the numeric stage";
 
 /// Status of a solve or of one solution.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -110,6 +114,10 @@ pub struct Solution {
     pub residual: f64,
     /// Notes on how the solution was found.
     pub notes: Notes,
+    /// For a subspace the numeric stage found (no closed form): the
+    /// branch's equations in a local chart, which then define the
+    /// subspace's parameters, instances and projection.
+    pub(crate) manifold: Option<Arc<Manifold>>,
 }
 
 impl Solution {
@@ -132,12 +140,38 @@ impl Solution {
             representative_params: Params::new(),
             residual: f64::INFINITY,
             notes,
+            manifold: None,
+        }
+    }
+
+    /// A subspace found numerically: `manifold`'s chart, its representative
+    /// the chart's origin.
+    pub(crate) fn numeric(manifold: Manifold, notes: Notes) -> Self {
+        let base = *manifold.base();
+        let mut sol = Solution::pinned(&base, Vec::new(), notes);
+        sol.locus_kind = LocusKind::Numeric;
+        sol.representative_params = std::iter::repeat_n(0.0, manifold.dof()).collect();
+        sol.manifold = Some(Arc::new(manifold));
+        sol
+    }
+
+    /// How the solution was found: `"symbolic"` (the rewriting rules and
+    /// closed forms) or `"numeric"` (the numeric stage's descent, or a
+    /// subspace in its chart).
+    pub fn method(&self) -> &'static str {
+        if self.manifold.is_some() || self.notes.iter().any(|n| n.starts_with(NUMERIC_NOTE)) {
+            "numeric"
+        } else {
+            "symbolic"
         }
     }
 
     /// Total degrees of freedom.
     pub fn dof(&self) -> usize {
-        self.rotation.dof() + self.trans_dof
+        match &self.manifold {
+            Some(m) => m.dof(),
+            None => self.rotation.dof() + self.trans_dof,
+        }
     }
 
     /// Well- or under-constrained (or redundant).
@@ -192,6 +226,10 @@ impl Solution {
         if p.len() != self.dof() || p.iter().any(|x| !x.is_finite()) {
             return None;
         }
+        if let Some(m) = &self.manifold {
+            let x = m.instance(p)?;
+            return Some((x.rotation.to_rotation_matrix(), x.translation.vector));
+        }
         let rd = self.rotation.dof();
         let r = self.rotation.instance(&p[..rd])?;
         let piece = self.piece_at(&r)?;
@@ -232,6 +270,9 @@ impl Solution {
         target: &Isometry3<f64>,
         hint: Option<&[f64]>,
     ) -> Option<(Params, Isometry3<f64>)> {
+        if let Some(m) = &self.manifold {
+            return m.project(target);
+        }
         let rt = target.rotation.to_rotation_matrix();
         let tt = target.translation.vector;
         let (mut p, r, piece) = match self.rotation.project(&rt, hint) {
@@ -295,6 +336,17 @@ impl Solution {
             unit: "m",
             ranges: vec![(-inf, inf)],
         };
+        if let Some(m) = &self.manifold {
+            const NAMES: [&str; 6] = ["n1", "n2", "n3", "n4", "n5", "n6"];
+            return NAMES[..m.dof()]
+                .iter()
+                .map(|&name| ParamInfo {
+                    name,
+                    unit: "chart",
+                    ranges: vec![(-CHART_RADIUS, CHART_RADIUS)],
+                })
+                .collect();
+        }
         let mut v = match &self.rotation {
             RotFamily::Free => vec![ang("rx"), ang("ry"), ang("rz")],
             RotFamily::Fixed(_) => vec![],
@@ -321,12 +373,31 @@ impl Solution {
             ],
             LocusKind::Cylinder => vec![len("s"), ang("phi_t")],
             LocusKind::Circle | LocusKind::Ellipse => vec![ang("phi_t")],
+            LocusKind::Numeric => vec![],
         });
         v
     }
 
     /// A readable description of the rotational and translational parts.
     pub fn describe(&self) -> (String, String) {
+        if let Some(m) = &self.manifold {
+            let b = m.base();
+            let q = b.rotation.coords;
+            return (
+                format!(
+                    "numeric subspace ({} DOF): a local chart at q = [x {:.6}, y {:.6}, z {:.6}, w {:.6}]",
+                    m.dof(),
+                    q.x,
+                    q.y,
+                    q.z,
+                    q.w
+                ),
+                format!(
+                    "chart origin t = [{:.6}, {:.6}, {:.6}]; parameters along its tangent directions, valid within ±{CHART_RADIUS}",
+                    b.translation.vector.x, b.translation.vector.y, b.translation.vector.z
+                ),
+            );
+        }
         let t = match self.piece_at_representative() {
             Some(l) if self.rotation.dof() == 0 => l.describe(),
             Some(l) => format!(

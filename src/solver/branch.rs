@@ -15,6 +15,7 @@ use super::Problem;
 use crate::catalogue::Alternatives;
 use crate::combine::{Branch, Notes, Outcome, MAX_COMBINATION_ROUNDS};
 use crate::fundamental::{LocusKind, Sources, Translational};
+use crate::manifold::Manifold;
 use crate::numeric::{golden_section, Params, GOLDEN};
 use crate::rotation::RotFamily;
 use crate::solution::{Solution, Status, TransSet};
@@ -306,19 +307,38 @@ impl<'a> BranchCtx<'a> {
             sink.reject(Status::Incompatible, src, reason);
             return;
         }
-        let (mut isolated, mut continuum) = (0, 0);
+        let (mut isolated, mut subspaces) = (0, 0);
+        let first = sink.solutions.len();
         for x in &roots.poses {
-            if certify::local_dof(&original, x) > 0 {
-                // A pose on a subspace the numeric stage cannot yet
-                // describe: not returned as a single pose.
-                continuum += 1;
-                continue;
-            }
             let notes = Notes::from_slice(&[NUMERIC]);
-            sink.push(Solution::pinned(x, Vec::new(), notes));
-            let before = sink.solutions.len();
-            sink.accept_last(self.problem);
-            isolated += usize::from(sink.solutions.len() == before);
+            let before = sink.solutions.len() + 1;
+            match Manifold::at(original.clone(), *x) {
+                None => {
+                    sink.push(Solution::pinned(x, Vec::new(), notes));
+                    sink.accept_last(self.problem);
+                    isolated += usize::from(sink.solutions.len() == before);
+                }
+                Some(m) => {
+                    // Several starts can land on one subspace: keep the
+                    // first chart that holds the pose.
+                    let known = sink.solutions[first..].iter().any(|s| {
+                        s.dof() > 0
+                            && s.project(x, None).is_some_and(|(_, y)| {
+                                crate::manifold::twist_between(&y, x).norm() < SAME_NUMERIC
+                            })
+                    });
+                    if known {
+                        continue;
+                    }
+                    let sol = sink.push(Solution::numeric(m, notes));
+                    if let Some((p, y)) = sol.project(self.reference, None) {
+                        sol.representative = y;
+                        sol.representative_params = p;
+                    }
+                    sink.accept_last(self.problem);
+                    subspaces += usize::from(sink.solutions.len() == before);
+                }
+            }
         }
         let mut why = match claim {
             Claim::Incompatible { .. } => format!(
@@ -329,10 +349,8 @@ impl<'a> BranchCtx<'a> {
         if isolated > 0 {
             why += &format!("; the numeric stage found {isolated} isolated pose(s) from {NUMERIC_STARTS} starts, others may be missing");
         }
-        if continuum > 0 {
-            why += &format!(
-                "; the numeric stage found {continuum} pose(s) on a subspace it does not describe"
-            );
+        if subspaces > 0 {
+            why += &format!("; the numeric stage described {subspaces} subspace(s) in local charts, others may be missing");
         }
         sink.reject(Status::NotDecoupled, src, why);
     }
@@ -501,6 +519,10 @@ enum Claim {
     Undecided,
 }
 
+/// A pose this near (twist norm) to a numeric subspace's projection of it
+/// is on that subspace.
+const SAME_NUMERIC: f64 = 1e-7;
+
 /// Starts of the numeric stage's descent.
 const NUMERIC_STARTS: usize = 12;
 
@@ -604,6 +626,7 @@ fn unverified(
         representative_params: Params::new(),
         residual: f64::INFINITY,
         notes,
+        manifold: None,
     }
 }
 

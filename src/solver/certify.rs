@@ -20,6 +20,7 @@ use arrayvec::ArrayVec;
 use crate::combine::Branch;
 use crate::fundamental::{Locus, Rotational, Tagged};
 use crate::geometry::angle_between;
+use crate::manifold::{equations, moved, MAX_EQUATIONS};
 use crate::numeric::GOLDEN;
 
 /// A pose this close (largest residual, metres or radians) to satisfying
@@ -46,59 +47,6 @@ const POLISH_ITERATIONS: usize = 200;
 /// Central-difference step of the Jacobian (metres, radians).
 const DIFF_STEP: f64 = 1e-7;
 
-/// Most input constraints in the residual vector.
-const MAX_RESIDUALS: usize = crate::solver::MAX_CONSTRAINTS;
-
-/// `x` moved by the twist `d` (translation, then rotation vector, in the
-/// world frame).
-fn moved(x: &Isometry3<f64>, d: &Vector6<f64>) -> Isometry3<f64> {
-    let dr = UnitQuaternion::from_scaled_axis(Vector3::new(d[3], d[4], d[5]));
-    Isometry3::from_parts(
-        Translation3::from(x.translation.vector + Vector3::new(d[0], d[1], d[2])),
-        dr * x.rotation,
-    )
-}
-
-/// The equations of a branch's fundamental constraints at the pose
-/// `(r, t)`, smooth ones (vector differences for parallelisms, signed
-/// offsets for loci): written into `out`, their number returned.
-fn branch_equations(
-    b: &Branch,
-    r: &Rotation3<f64>,
-    t: &Vector3<f64>,
-    out: &mut [f64; MAX_EQUATIONS],
-) -> usize {
-    let mut n = 0;
-    let mut push = |v: f64| {
-        if n < MAX_EQUATIONS {
-            out[n] = v;
-            n += 1;
-        }
-    };
-    for c in &b.rot {
-        let w = r * c.c.um.into_inner();
-        if c.c.is_parallel() {
-            let d = w - c.c.uf.into_inner();
-            (0..3).for_each(|k| push(d[k]));
-        } else {
-            push(angle_between(&w, &c.c.uf) - c.c.alpha);
-        }
-    }
-    for c in &b.trans {
-        match c.c.locus(r) {
-            Locus::Plane { n: nn, c } => push(nn.dot(t) - c),
-            Locus::Line { p, d } => {
-                let off = (t - p) - d * d.dot(&(t - p));
-                (0..3).for_each(|k| push(off[k]));
-            }
-            Locus::Point { p } => (0..3).for_each(|k| push(t[k] - p[k])),
-            Locus::Sphere { c, r } => push((t - c).norm() - r),
-            Locus::Cylinder { a, d, r } => push((t - a).cross(&d).norm() - r),
-        }
-    }
-    n
-}
-
 /// A branch polished to this residual (metres or radians) is solved again
 /// at the polished rotation.
 pub const POLISHED_RESIDUAL: f64 = 1e-11;
@@ -109,7 +57,7 @@ pub const POLISHED_RESIDUAL: f64 = 1e-11;
 pub(super) fn branch_polish(b: &Branch, start: &Isometry3<f64>) -> (f64, Isometry3<f64>) {
     let eval = |x: &Isometry3<f64>, out: &mut [f64; MAX_EQUATIONS]| {
         let r = x.rotation.to_rotation_matrix();
-        branch_equations(b, &r, &x.translation.vector, out)
+        equations(b, &r, &x.translation.vector, out)
     };
     // Starts: the reference translation, and one at each fixed locus.
     let r0 = start.rotation.to_rotation_matrix();
@@ -154,7 +102,7 @@ const POSE_POLISH_ITERATIONS: usize = 12;
 pub(super) fn polish_pose(b: &Branch, x: &Isometry3<f64>) -> Isometry3<f64> {
     let eval = |x: &Isometry3<f64>, out: &mut [f64; MAX_EQUATIONS]| {
         let r = x.rotation.to_rotation_matrix();
-        branch_equations(b, &r, &x.translation.vector, out)
+        equations(b, &r, &x.translation.vector, out)
     };
     descend_with(&eval, *x, POSE_POLISH_ITERATIONS).1
 }
@@ -217,35 +165,6 @@ pub(super) fn branch_roots(
     }
     found
 }
-
-/// Relative size below which a singular value of a branch's Jacobian
-/// counts as zero: far below the conditioning of the near-degenerate
-/// configurations users build (1e-5), far above the differencing error
-/// of [`DIFF_STEP`] (1e-9).
-const RANK_REL: f64 = 1e-7;
-
-/// The degrees of freedom branch `b` leaves at pose `x`: 6 minus the rank
-/// of its equations' Jacobian.
-pub(super) fn local_dof(b: &Branch, x: &Isometry3<f64>) -> usize {
-    let eval = |x: &Isometry3<f64>, out: &mut [f64; MAX_EQUATIONS]| {
-        let r = x.rotation.to_rotation_matrix();
-        branch_equations(b, &r, &x.translation.vector, out)
-    };
-    let apply = |x: &Isometry3<f64>, d: &[f64]| moved(x, &Vector6::from_column_slice(d));
-    let (mut rp, mut rm) = ([0.0; MAX_EQUATIONS], [0.0; MAX_EQUATIONS]);
-    let n = eval(x, &mut rp);
-    if n == 0 {
-        return 6;
-    }
-    let mut j = DMatrix::<f64>::zeros(n, 6);
-    jacobian_into(&eval, &apply, x, &mut j, (&mut rp, &mut rm));
-    let sv = j.singular_values();
-    let top = sv.max().max(1.0);
-    6 - sv.iter().filter(|&&v| v > RANK_REL * top).count()
-}
-
-/// Most equations of one branch.
-const MAX_EQUATIONS: usize = 3 * MAX_RESIDUALS;
 
 /// Levenberg–Marquardt on the equations `eval` over a state moved by
 /// `apply(x, d)` along `dim` parameters, from `x`: the largest absolute
