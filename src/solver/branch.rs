@@ -308,28 +308,17 @@ impl<'a> BranchCtx<'a> {
             return;
         }
         let (mut isolated, mut subspaces) = (0, 0);
-        let first = sink.solutions.len();
         for x in &roots.poses {
             let notes = Notes::from_slice(&[NUMERIC]);
             let before = sink.solutions.len() + 1;
             match Manifold::at(original.clone(), *x) {
+                _ if covered(&sink.solutions, x) => {}
                 None => {
                     sink.push(Solution::pinned(x, Vec::new(), notes));
                     sink.accept_last(self.problem);
                     isolated += usize::from(sink.solutions.len() == before);
                 }
                 Some(m) => {
-                    // Several starts can land on one subspace: keep the
-                    // first chart that holds the pose.
-                    let known = sink.solutions[first..].iter().any(|s| {
-                        s.dof() > 0
-                            && s.project(x, None).is_some_and(|(_, y)| {
-                                crate::manifold::twist_between(&y, x).norm() < SAME_NUMERIC
-                            })
-                    });
-                    if known {
-                        continue;
-                    }
                     let sol = sink.push(Solution::numeric(m, notes));
                     if let Some((p, y)) = sol.project(self.reference, None) {
                         sol.representative = y;
@@ -353,6 +342,14 @@ impl<'a> BranchCtx<'a> {
             why += &format!("; the numeric stage described {subspaces} subspace(s) in local charts, others may be missing");
         }
         sink.reject(Status::NotDecoupled, src, why);
+    }
+
+    /// A branch of a near-degenerate problem ([`super::degenerate`]):
+    /// searched by the numeric stage for what the rules' approximate
+    /// decisions could have missed.
+    pub(super) fn near_degenerate(&self, offset: f64, sink: &mut Sink) {
+        let why = format!("near a degenerate configuration ({offset:.1e} rad from parallel or perpendicular): the rewriting rules decided with a tolerance, so this list is not proven complete; the numeric stage searched the branch too");
+        self.numeric_stage(None, Claim::Undecided, self.all_sources(), &why, sink);
     }
 
     /// Chooses the representative of the last solution of `sink` (nearest
@@ -383,7 +380,22 @@ impl<'a> BranchCtx<'a> {
             sol.representative = pose;
             sol.representative_params = p;
         }
+        let start = sol.representative;
+        let before = sink.solutions.len();
         sink.accept_last(self.problem);
+        if sink.solutions.len() < before {
+            // Withheld: the closed form is too ill-conditioned here to
+            // verify. The numeric stage describes the branch from its
+            // equations instead, starting where the closed form was.
+            let why = "a closed-form subspace failed verification (ill-conditioned near a degenerate configuration)";
+            self.numeric_stage(
+                Some(&start),
+                Claim::Undecided,
+                self.all_sources(),
+                why,
+                sink,
+            );
+        }
     }
 
     /// A rotation of the 1-DOF family `fam` where the branch's equations
@@ -519,9 +531,23 @@ enum Claim {
     Undecided,
 }
 
-/// A pose this near (twist norm) to a numeric subspace's projection of it
-/// is on that subspace.
+/// A pose this near (twist norm) to a solution's projection of it is on
+/// that solution.
 const SAME_NUMERIC: f64 = 1e-7;
+
+/// Whether pose `x` is one of `sols` or on one of their subspaces (several
+/// starts of the numeric stage can land on one solution, or on one the
+/// symbolic stage found).
+fn covered(sols: &[Solution], x: &Isometry3<f64>) -> bool {
+    sols.iter().any(|s| {
+        let y = if s.dof() == 0 {
+            Some(s.representative)
+        } else {
+            s.project(x, None).map(|(_, y)| y)
+        };
+        y.is_some_and(|y| crate::manifold::twist_between(&y, x).norm() < SAME_NUMERIC)
+    })
+}
 
 /// Starts of the numeric stage's descent.
 const NUMERIC_STARTS: usize = 12;

@@ -18,6 +18,7 @@
 
 mod branch;
 mod certify;
+mod degenerate;
 mod enumerate;
 mod report;
 mod verify;
@@ -227,6 +228,18 @@ pub(crate) fn solve_validated(
             let ctx = branch::BranchCtx::new(problem, b, &reference, (&alts, k));
             ctx.conclude(outcome, &mut ws, &mut sink);
         });
+    }
+    if problem.constraints.len() > 1 {
+        if let Some(offset) = degenerate::near_degenerate(problem) {
+            // The rules' decisions were approximate: every branch goes
+            // through the numeric stage too, and the answer is not claimed
+            // complete.
+            for k in 0..count {
+                enumerate::fill_branch(&alts, k, &mut b);
+                let ctx = branch::BranchCtx::new(problem, &b, &reference, (&alts, k));
+                ctx.near_degenerate(offset, &mut sink);
+            }
+        }
     }
     Ok(report::finish(sink))
 }

@@ -140,21 +140,20 @@ const POLISHED_POSE: &str = "pose polished by a damped Gauss–Newton descent on
 /// subspace is then checked at [`SPREAD_OFFSETS`] as well.
 const SUSPECT_RESIDUAL: f64 = 1e-12;
 
-/// Parameter offsets (radians or metres) of the extra instances checked on
-/// a suspect subspace: spread over a turn and over a few metres.
-const SPREAD_OFFSETS: [f64; 6] = [0.7, -1.3, 2.1, -2.9, 1.9, -0.4];
+/// Instances of a suspect subspace checked (spread over a turn and over a
+/// few metres in each parameter by a golden-ratio sequence): an
+/// ill-conditioned closed form drifts off the constraints only in some
+/// regions of its parameters, which a few samples can miss.
+const SPREAD_SAMPLES: usize = 32;
 
 /// The largest residual of a subspace at instances spread from its
 /// representative (those that exist).
 fn spread_residual(problem: &Problem, sol: &Solution) -> f64 {
     let mut worst: f64 = 0.0;
-    for (k, off) in SPREAD_OFFSETS.iter().enumerate() {
+    for k in 1..=SPREAD_SAMPLES {
         let shift = |i: usize| {
-            if (i + k).is_multiple_of(2) {
-                *off
-            } else {
-                -0.5 * off
-            }
+            let u = ((k * (2 * i + 1)) as f64 * crate::numeric::GOLDEN).fract();
+            std::f64::consts::PI * (2.0 * u - 1.0)
         };
         if let Some(r) = moved_residual(problem, sol, shift) {
             worst = worst.max(r);
