@@ -27,6 +27,8 @@ pub struct SolutionOut {
     pub translation: String,
     /// Kind of the translational locus.
     pub locus: LocusKind,
+    /// How it was found: `symbolic` or `numeric`.
+    pub method: &'static str,
     /// Free parameters.
     pub params: Vec<ParamInfo>,
     /// Parameters of the representative pose.
@@ -97,6 +99,7 @@ impl ReportOut {
                         rotation,
                         translation,
                         locus: s.locus_kind,
+                        method: s.method(),
                         params: s.params(),
                         representative_params: s.representative_params.to_vec(),
                         redundant: s.redundant.clone(),
@@ -137,8 +140,14 @@ impl ReportOut {
         if !self.solutions.is_empty() {
             let _ = writeln!(
                 o,
-                "\n{:>3}  {:<17} {:>3}  {:>30}  {:>40}  {:>9}",
-                "#", "status", "DOF", "position x y z (m)", "orientation x y z w", "residual"
+                "\n{:>3}  {:<17} {:>3}  {:>30}  {:>40}  {:>9}  {:<8}",
+                "#",
+                "status",
+                "DOF",
+                "position x y z (m)",
+                "orientation x y z w",
+                "residual",
+                "method"
             );
         }
         for s in &self.solutions {
@@ -146,7 +155,7 @@ impl ReportOut {
             let q = s.pose.orientation;
             let _ = writeln!(
                 o,
-                "{:>3}  {:<17} {:>3}  {:>9.5} {:>9.5} {:>9.5}  {:>9.6} {:>9.6} {:>9.6} {:>9.6}  {:>9.1e}",
+                "{:>3}  {:<17} {:>3}  {:>9.5} {:>9.5} {:>9.5}  {:>9.6} {:>9.6} {:>9.6} {:>9.6}  {:>9.1e}  {:<8}",
                 s.index,
                 s.status.to_string(),
                 s.dof,
@@ -157,7 +166,8 @@ impl ReportOut {
                 q[1],
                 q[2],
                 q[3],
-                s.residual
+                s.residual,
+                s.method
             );
             if s.dof > 0 {
                 let _ = writeln!(o, "       rotation:    {}", s.rotation);

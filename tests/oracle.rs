@@ -13,6 +13,12 @@ use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use rand::Rng;
 
 const RESIDUAL: f64 = 1e-9;
+
+/// Beyond this distance from the origin (metres) a pose's residual is
+/// checked relative to it (1e-12 of the distance): a subspace instance can
+/// lie far out where a line meets a nearly parallel plane, and doubles at
+/// 20 km carry 4e-12 m per rounding.
+const FAR: f64 = 1e3;
 const POSE_TOL: f64 = 1e-6;
 
 #[derive(Debug, Default)]
@@ -23,6 +29,10 @@ struct Tally {
     partial: usize,
     dof_checked: usize,
     instances: usize,
+    /// Answers that claim every solution (`complete`).
+    complete: usize,
+    /// Answers with a solution the numeric stage found.
+    numeric: usize,
 }
 
 /// Checks one problem whose constraints `x` satisfies. Returns Err with a
@@ -54,6 +64,17 @@ fn check_with(
     };
     tally.cases += 1;
     let rep = solve(pb).map_err(|e| format!("solve failed: {e}"))?;
+    tally.complete += usize::from(rep.complete);
+    if !rep.complete && std::env::var("PMF_WHY_INCOMPLETE").is_ok() {
+        for d in rep
+            .diagnoses
+            .iter()
+            .filter(|d| d.status == Status::NotDecoupled)
+        {
+            println!("INCOMPLETE {}", d.reason);
+        }
+    }
+    tally.numeric += usize::from(rep.solutions.iter().any(|s| s.method() == "numeric"));
     // Every returned pose satisfies every constraint.
     for (k, s) in rep.solutions.iter().enumerate() {
         let res = max_residual(pb, &s.representative);
@@ -83,7 +104,7 @@ fn check_with(
                 if let Some(y) = s.instance(&p) {
                     tally.instances += 1;
                     let res = max_residual(pb, &y);
-                    if res > RESIDUAL {
+                    if res > RESIDUAL * (y.translation.vector.norm() / FAR).max(1.0) {
                         return Err(format!(
                             "solution {k} instance {p:?} residual {res:e}: {:?}",
                             s.describe()
@@ -217,10 +238,19 @@ fn random_sets_of_two_to_six() {
         let mut r = rng(seed);
         let specs: Vec<_> = (0..n).map(|_| cat[r.gen_range(0..cat.len())]).collect();
         let (pb, x) = build(&mut r, &specs, true);
+        let numeric = tally.borrow().numeric;
         if let Err(e) = check(&pb, &x, &mut tally.borrow_mut(), &mut r) {
             failures
                 .borrow_mut()
                 .push(format!("seed {seed} n {n} {specs:?}: {e}"));
+        }
+        if std::env::var("PMF_LIST_NUMERIC").is_ok() && tally.borrow().numeric > numeric {
+            let rep = solve(&pb).unwrap();
+            println!(
+                "NUMERIC seed {seed} n {n}: {} solutions, DOF {}",
+                rep.solutions.len(),
+                rep.dof()
+            );
         }
         Ok(())
     });
@@ -235,6 +265,14 @@ fn random_sets_of_two_to_six() {
         println!("FAILURE {f}");
     }
     assert!(failures.is_empty(), "{} failures", failures.len());
+    // Answered: X* among the solutions (issue #11 asks 99.5 %; 99.75 % at
+    // 20 000 cases).
+    assert!(
+        tally.contained * 1000 >= 995 * tally.cases,
+        "{} of {} answered",
+        tally.contained,
+        tally.cases
+    );
 }
 
 /// The configurations users build (point contacts, pins, axes, faces,
@@ -363,12 +401,8 @@ fn near_degenerate_sets() {
     for f in failures.iter().take(80) {
         println!("FAILURE {f}");
     }
-    // Known limit (issue #10, open): about 0.5 % of these sets still get a
-    // wrong answer (an ill-conditioned subspace instance 1e-9..5e-9 off, or
-    // a near-degenerate solution 1e-5 rad from X*). Bounded here so that
-    // it cannot grow unnoticed; the README gives the figure.
     assert!(
-        failures.len() * 100 <= tally.cases,
+        failures.is_empty(),
         "{} wrong answers in {} cases",
         failures.len(),
         tally.cases

@@ -438,6 +438,7 @@ pub fn solution_to_wire(s: &Solution) -> wire::Solution {
         rotation,
         translation,
         locus: s.locus_kind.to_string(),
+        method: s.method().to_string(),
         parameters: s
             .params()
             .into_iter()

@@ -119,6 +119,7 @@ ros_message! {
         rotation: String = "string",
         translation: String = "string",
         locus: String = "string",
+        method: String = "string",
         parameters: Vec<FreeParameter> = "pmf_msgs/FreeParameter[]",
         representative_parameters: Vec<f64> = "float64[]",
         residual: f64 = "float64",

@@ -10,15 +10,15 @@ use std::f64::consts::PI;
 
 use super::certify;
 use super::enumerate::Workspace;
+use super::numeric_stage::{Claim, Pending};
 use super::verify::Sink;
 use super::Problem;
 use crate::catalogue::Alternatives;
 use crate::combine::{Branch, Notes, Outcome, MAX_COMBINATION_ROUNDS};
 use crate::fundamental::{LocusKind, Sources, Translational};
-use crate::manifold::Manifold;
 use crate::numeric::{golden_section, Params, GOLDEN};
 use crate::rotation::RotFamily;
-use crate::solution::{Solution, Status, TransSet};
+use crate::solution::{Solution, TransSet};
 use crate::tol::{CONSISTENCY_EPS, MAX_BRANCH_TRANSLATIONAL, ROOT_SAMPLES, UNDERFLOW_GUARD};
 use crate::translation::{excess_residuals, intersect_into, Piece, Pieces, TransFail};
 
@@ -64,6 +64,13 @@ const EXCESS_STEP_DONE: f64 = 1e-16;
 /// each sampled minimum (where two roots closer than the sampling step
 /// would otherwise merge into one).
 const EXCESS_SUBSAMPLES: usize = 16;
+
+/// How many times the fall that the sampled slopes allow within half a
+/// step the smallest sampled norm must exceed for [`excess_roots`] to
+/// exclude a root (the slope between samples underestimates the largest
+/// one; these functions are trigonometric in the angle, so a factor of 4
+/// covers the curvature between 256 samples a turn).
+const EXCLUSION_SAFETY: f64 = 4.0;
 
 /// Two rotations whose matrices differ by less than this (Frobenius norm,
 /// about the angle between them) are one root.
@@ -164,7 +171,7 @@ impl<'a> BranchCtx<'a> {
             // Near a degenerate configuration the synthesis (on the
             // rewritten constraints) can miss a rotation: the
             // incompatibility is claimed only when no pose is near.
-            let nearly = certify::best_rotation_residual(&self.original().rot);
+            let nearly = certify::best_rotation_residual(&self.b.rot);
             self.numeric_stage(None, Claim::Incompatible { nearly }, c.src, &c.reason, sink);
             return;
         }
@@ -235,7 +242,7 @@ impl<'a> BranchCtx<'a> {
             }
             (false, Some(TransFail::Inconsistent { which, .. })) if fam.dof() == 1 => {
                 // A condition on the one rotational parameter: find its roots.
-                let roots = excess_roots(fam, trans);
+                let (roots, excluded) = excess_roots(fam, trans);
                 if roots.is_empty() {
                     // The 1-D search can miss a root (a sharp minimum
                     // between samples): a descent on the branch's equations
@@ -243,12 +250,26 @@ impl<'a> BranchCtx<'a> {
                     // and the answer says it may not be all.
                     let src = self.trans_sources(which).union(&self.rot_sources());
                     let found = self.rotation_by_descent(fam);
-                    let reason = if found.is_some() {
-                        "a translational condition on the rotation: its 1-D search found no root, a local descent found one; others may be missing"
-                    } else {
-                        "a translational condition on the rotation has no root found by 1-D search"
-                    };
-                    self.numeric_stage(None, Claim::Undecided, src, reason, sink);
+                    match (found.is_some(), excluded) {
+                        (false, Some(nearly)) => {
+                            let reason = "a translational condition on the rotation has no root along the family (excluded by the sampled bound)";
+                            self.numeric_stage(
+                                None,
+                                Claim::Incompatible { nearly },
+                                src,
+                                reason,
+                                sink,
+                            );
+                        }
+                        (false, None) => {
+                            let reason = "a translational condition on the rotation has no root found by 1-D search";
+                            self.numeric_stage(None, Claim::Undecided, src, reason, sink);
+                        }
+                        (true, _) => {
+                            let reason = "a translational condition on the rotation: its 1-D search found no root, a local descent found one; others may be missing";
+                            self.numeric_stage(None, Claim::Undecided, src, reason, sink);
+                        }
+                    }
                     if let Some(r) = found {
                         let note = "rotation found by a local descent on the branch's equations";
                         self.fixed_rotation(trans, &r, redundant, Some(note), sink);
@@ -281,14 +302,9 @@ impl<'a> BranchCtx<'a> {
         }
     }
 
-    /// The numeric stage (DESIGN.md 3.9), for a branch the symbolic
-    /// stage leaves undecided or finds incompatible with a tolerance: a
-    /// multi-start descent on the branch's equations as decomposed (from
-    /// `near`, if given, and spread poses, none of them the reference).
-    /// Every isolated pose it finds is returned, verified like any other;
-    /// the branch is then reported undecided (the list may be incomplete).
-    /// An incompatibility (`claim`) stands only when no pose comes within
-    /// [`certify::NEARLY_SATISFIED`].
+    /// Hands the branch to the numeric stage ([`super::numeric_stage`]),
+    /// which searches it once every branch is synthesised: `claim` is what
+    /// the symbolic stage concluded, `near` a pose to start from.
     fn numeric_stage(
         &self,
         near: Option<&Isometry3<f64>>,
@@ -297,59 +313,13 @@ impl<'a> BranchCtx<'a> {
         reason: &str,
         sink: &mut Sink,
     ) {
-        let original = self.original();
-        let roots = certify::branch_roots(&original, near, NUMERIC_STARTS, true);
-        let best = match claim {
-            Claim::Incompatible { nearly } => roots.best.min(nearly),
-            Claim::Undecided => roots.best,
-        };
-        if matches!(claim, Claim::Incompatible { .. }) && best >= certify::NEARLY_SATISFIED {
-            sink.reject(Status::Incompatible, src, reason);
-            return;
-        }
-        let (mut isolated, mut subspaces) = (0, 0);
-        for x in &roots.poses {
-            let notes = Notes::from_slice(&[NUMERIC]);
-            let before = sink.solutions.len() + 1;
-            match Manifold::at(original.clone(), *x) {
-                _ if covered(&sink.solutions, x) => {}
-                None => {
-                    sink.push(Solution::pinned(x, Vec::new(), notes));
-                    sink.accept_last(self.problem);
-                    isolated += usize::from(sink.solutions.len() == before);
-                }
-                Some(m) => {
-                    let sol = sink.push(Solution::numeric(m, notes));
-                    if let Some((p, y)) = sol.project(self.reference, None) {
-                        sol.representative = y;
-                        sol.representative_params = p;
-                    }
-                    sink.accept_last(self.problem);
-                    subspaces += usize::from(sink.solutions.len() == before);
-                }
-            }
-        }
-        let mut why = match claim {
-            Claim::Incompatible { .. } => format!(
-                "{reason}, but a pose satisfies this branch within {best:.1e}: near a degenerate configuration this is not proven"
-            ),
-            Claim::Undecided => reason.to_string(),
-        };
-        if isolated > 0 {
-            why += &format!("; the numeric stage found {isolated} isolated pose(s) from {NUMERIC_STARTS} starts, others may be missing");
-        }
-        if subspaces > 0 {
-            why += &format!("; the numeric stage described {subspaces} subspace(s) in local charts, others may be missing");
-        }
-        sink.reject(Status::NotDecoupled, src, why);
-    }
-
-    /// A branch of a near-degenerate problem ([`super::degenerate`]):
-    /// searched by the numeric stage for what the rules' approximate
-    /// decisions could have missed.
-    pub(super) fn near_degenerate(&self, offset: f64, sink: &mut Sink) {
-        let why = format!("near a degenerate configuration ({offset:.1e} rad from parallel or perpendicular): the rewriting rules decided with a tolerance, so this list is not proven complete; the numeric stage searched the branch too");
-        self.numeric_stage(None, Claim::Undecided, self.all_sources(), &why, sink);
+        sink.pending.push(Pending {
+            branch: self.origin.1,
+            claim,
+            src,
+            reason: reason.to_string(),
+            near: near.copied(),
+        });
     }
 
     /// Chooses the representative of the last solution of `sink` (nearest
@@ -497,9 +467,12 @@ impl<'a> BranchCtx<'a> {
                 if note != Some(POLISHED) && best < certify::POLISHED_RESIDUAL {
                     self.fixed_rotation(trans, &rp, redundant, Some(POLISHED), sink);
                 } else {
+                    // How nearly this branch's own (rewritten) equations hold
+                    // near that rotation: the decomposed ones also hold at
+                    // the poses of its sibling branches.
+                    let (nearly, _) = certify::branch_polish(self.b, &start);
                     let near = (best < certify::NEARLY_SATISFIED).then_some(&polished);
-                    let claim = Claim::Incompatible { nearly: best };
-                    self.numeric_stage(near, claim, src, reason, sink);
+                    self.numeric_stage(near, Claim::Incompatible { nearly }, src, reason, sink);
                 }
             }
             Err(TransFail::Unsupported { which }) => self.numeric_stage(
@@ -519,41 +492,6 @@ impl<'a> BranchCtx<'a> {
         }
     }
 }
-
-/// What the symbolic stage concluded about a branch it hands to
-/// [`BranchCtx::numeric_stage`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Claim {
-    /// The branch has no solution (decided with a tolerance); a pose (or
-    /// rotation) was seen to satisfy its equations within `nearly`.
-    Incompatible { nearly: f64 },
-    /// The rules could not decide the branch.
-    Undecided,
-}
-
-/// A pose this near (twist norm) to a solution's projection of it is on
-/// that solution.
-const SAME_NUMERIC: f64 = 1e-7;
-
-/// Whether pose `x` is one of `sols` or on one of their subspaces (several
-/// starts of the numeric stage can land on one solution, or on one the
-/// symbolic stage found).
-fn covered(sols: &[Solution], x: &Isometry3<f64>) -> bool {
-    sols.iter().any(|s| {
-        let y = if s.dof() == 0 {
-            Some(s.representative)
-        } else {
-            s.project(x, None).map(|(_, y)| y)
-        };
-        y.is_some_and(|y| crate::manifold::twist_between(&y, x).norm() < SAME_NUMERIC)
-    })
-}
-
-/// Starts of the numeric stage's descent.
-const NUMERIC_STARTS: usize = 12;
-
-/// The note of a solution found by the numeric stage.
-const NUMERIC: &str = "found by the numeric stage: a multi-start damped Gauss–Newton descent on the branch's equations";
 
 /// The note of a solution whose rotation was polished numerically (near a
 /// degenerate configuration) before its translation was found.
@@ -682,11 +620,18 @@ fn any_instance(sol: &Solution) -> Option<(Params, Isometry3<f64>)> {
 
 /// Rotations, along a 1-DOF rotational family, where the translational
 /// equations left over vanish together: local minima of their norm found by
-/// sampling, refined by golden section and then Gauss–Newton.
-fn excess_roots(fam: &RotFamily, trans: &[Translational]) -> Vec<Rotation3<f64>> {
+/// sampling, refined by golden section and then Gauss–Newton. With none,
+/// also whether the samples exclude a root: the norm is defined at every
+/// sample and its smallest value exceeds [`EXCLUSION_SAFETY`] times what
+/// the largest slope seen between samples allows it to fall within half a
+/// step (then that smallest value).
+fn excess_roots(fam: &RotFamily, trans: &[Translational]) -> (Vec<Rotation3<f64>>, Option<f64>) {
     let Some(ranges) = fam.intervals() else {
-        return vec![];
+        return (vec![], None);
     };
+    // (smallest norm, largest slope × step) over the samples; None once a
+    // sample has no norm.
+    let mut bound: Option<(f64, f64)> = Some((f64::INFINITY, 0.0));
     let e = |th: f64| -> Option<ArrayVec<f64, 80>> {
         let r = fam.instance(&[th])?;
         excess_residuals(trans.iter().map(|t| t.locus(&r)))
@@ -701,6 +646,16 @@ fn excess_roots(fam: &RotFamily, trans: &[Translational]) -> Vec<Rotation3<f64>>
         let n = ROOT_SAMPLES;
         let step = (hi - lo) / n as f64;
         let vals: Vec<f64> = (0..=n).map(|i| norm(lo + step * i as f64)).collect();
+        bound = bound
+            .filter(|_| vals.iter().all(|v| v.is_finite()))
+            .map(|(m, s)| {
+                let low = vals.iter().copied().fold(m, f64::min);
+                let slope = vals
+                    .windows(2)
+                    .map(|w| (w[1] - w[0]).abs())
+                    .fold(s, f64::max);
+                (low, slope)
+            });
         let mut keep = |th: f64| {
             if norm(th) < CONSISTENCY_EPS {
                 if let Some(r) = fam.instance(&[th]) {
@@ -743,7 +698,10 @@ fn excess_roots(fam: &RotFamily, trans: &[Translational]) -> Vec<Rotation3<f64>>
             }
         }
     }
-    out
+    let excluded = bound
+        .filter(|&(low, slope)| out.is_empty() && low > EXCLUSION_SAFETY * 0.5 * slope)
+        .map(|(low, _)| low);
+    (out, excluded)
 }
 
 /// Gauss–Newton on the residual vector `e(θ)` from `th`, each step at most

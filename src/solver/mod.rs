@@ -20,6 +20,7 @@ mod branch;
 mod certify;
 mod degenerate;
 mod enumerate;
+mod numeric_stage;
 mod report;
 mod verify;
 
@@ -234,12 +235,9 @@ pub(crate) fn solve_validated(
             // The rules' decisions were approximate: every branch goes
             // through the numeric stage too, and the answer is not claimed
             // complete.
-            for k in 0..count {
-                enumerate::fill_branch(&alts, k, &mut b);
-                let ctx = branch::BranchCtx::new(problem, &b, &reference, (&alts, k));
-                ctx.near_degenerate(offset, &mut sink);
-            }
+            numeric_stage::near_degenerate(offset, count, &mut sink);
         }
     }
+    numeric_stage::run(problem, &alts, &reference, &mut sink);
     Ok(report::finish(sink))
 }

@@ -15,6 +15,7 @@ pub(super) fn finish(sink: Sink) -> SolveReport {
     let Sink {
         mut solutions,
         mut diagnoses,
+        ..
     } = sink;
     dedupe(&mut solutions);
     diagnoses.sort_by(|a, b| {

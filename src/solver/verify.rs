@@ -28,6 +28,8 @@ pub(super) struct Sink {
     pub(super) solutions: Vec<Solution>,
     /// Branches without solutions, and why.
     pub(super) diagnoses: Vec<Diagnosis>,
+    /// Branches handed to the numeric stage.
+    pub(super) pending: Vec<super::numeric_stage::Pending>,
 }
 
 impl Sink {
@@ -36,6 +38,7 @@ impl Sink {
         Sink {
             solutions: Vec::with_capacity(n),
             diagnoses: Vec::new(),
+            pending: Vec::new(),
         }
     }
 
@@ -144,7 +147,7 @@ const SUSPECT_RESIDUAL: f64 = 1e-12;
 /// few metres in each parameter by a golden-ratio sequence): an
 /// ill-conditioned closed form drifts off the constraints only in some
 /// regions of its parameters, which a few samples can miss.
-const SPREAD_SAMPLES: usize = 32;
+const SPREAD_SAMPLES: usize = 128;
 
 /// The largest residual of a subspace at instances spread from its
 /// representative (those that exist).

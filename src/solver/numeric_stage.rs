@@ -1,0 +1,173 @@
+//! The numeric stage (DESIGN.md 3.9), behind the symbolic one: the
+//! branches the rules leave undecided, or find incompatible only with a
+//! tolerance, or decide near a degenerate configuration, are searched by a
+//! multi-start damped Gauss–Newton descent on their equations as
+//! decomposed (before any rewriting), from spread poses (never the
+//! reference, which may only choose representatives).
+//!
+//! It runs once every branch is synthesised, so that what it finds is
+//! compared with every solution the symbolic stage returned: a pose one of
+//! them holds is not new (the decomposed equations of a branch also hold
+//! where its rewritten sub-branches' solutions are). A new isolated pose is
+//! returned as a single pose, a new pose where the equations leave freedom
+//! as a subspace in a local chart ([`Manifold`]); both are verified like
+//! any other solution and marked numeric, and the branch is reported
+//! `not_decoupled` (the list may be incomplete: the search has no
+//! exclusion proof). An incompatibility stands only when the search found
+//! nothing new and the branch's own equations came no nearer than
+//! [`certify::NEARLY_SATISFIED`].
+
+use nalgebra::Isometry3;
+
+use super::certify;
+use super::enumerate::fill_branch;
+use super::verify::Sink;
+use super::Problem;
+use crate::catalogue::Alternatives;
+use crate::combine::{Branch, Notes};
+use crate::fundamental::Sources;
+use crate::manifold::{twist_between, Manifold};
+use crate::solution::{Solution, Status};
+
+/// Starts of the descent on each branch.
+const NUMERIC_STARTS: usize = 12;
+
+/// A pose this near (twist norm) to a solution's projection of it is on
+/// that solution.
+const SAME_POSE: f64 = 1e-7;
+
+/// The note of a solution found by the numeric stage.
+const NUMERIC: &str = "found by the numeric stage: a multi-start damped Gauss–Newton descent on the branch's equations";
+
+/// What the symbolic stage concluded about a branch it hands over.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum Claim {
+    /// The branch has no solution (decided with a tolerance); its own
+    /// equations were seen to hold within `nearly`.
+    Incompatible { nearly: f64 },
+    /// The rules could not decide the branch.
+    Undecided,
+}
+
+/// A branch handed to the numeric stage.
+#[derive(Debug, Clone)]
+pub(super) struct Pending {
+    /// Its index among the problem's branches.
+    pub(super) branch: usize,
+    pub(super) claim: Claim,
+    /// The input constraints involved.
+    pub(super) src: Sources,
+    /// What the symbolic stage found.
+    pub(super) reason: String,
+    /// A pose to start the search from.
+    pub(super) near: Option<Isometry3<f64>>,
+}
+
+/// Every one of `count` branches handed over: the problem is `offset` rad
+/// from a degenerate configuration ([`super::degenerate`]).
+pub(super) fn near_degenerate(offset: f64, count: usize, sink: &mut Sink) {
+    let reason = format!("near a degenerate configuration ({offset:.1e} rad from parallel or perpendicular): the rewriting rules decided with a tolerance, so this list is not proven complete; the numeric stage searched the branch too");
+    for branch in 0..count {
+        sink.pending.push(Pending {
+            branch,
+            claim: Claim::Undecided,
+            src: Sources::default(),
+            reason: reason.clone(),
+            near: None,
+        });
+    }
+}
+
+/// Runs the numeric stage on the branches handed to it.
+pub(super) fn run(
+    problem: &Problem,
+    alts: &[Alternatives],
+    reference: &Isometry3<f64>,
+    sink: &mut Sink,
+) {
+    if sink.pending.is_empty() {
+        return;
+    }
+    let pending = std::mem::take(&mut sink.pending);
+    let mut branches: Vec<usize> = pending.iter().map(|p| p.branch).collect();
+    branches.sort_unstable();
+    branches.dedup();
+    let mut original = Branch::default();
+    for k in branches {
+        fill_branch(alts, k, &mut original);
+        let group = || pending.iter().filter(|p| p.branch == k);
+        let near = group().find_map(|p| p.near);
+        let roots = certify::branch_roots(&original, near.as_ref(), NUMERIC_STARTS, true);
+        let (mut isolated, mut subspaces) = (0, 0);
+        for x in &roots.poses {
+            if covered(&sink.solutions, x) {
+                continue;
+            }
+            let notes = Notes::from_slice(&[NUMERIC]);
+            let before = sink.solutions.len() + 1;
+            match Manifold::at(original.clone(), *x) {
+                None => {
+                    sink.push(Solution::pinned(x, Vec::new(), notes));
+                    sink.accept_last(problem);
+                    isolated += usize::from(sink.solutions.len() == before);
+                }
+                Some(m) => {
+                    let sol = sink.push(Solution::numeric(m, notes));
+                    if let Some((p, y)) = sol.project(reference, None) {
+                        sol.representative = y;
+                        sol.representative_params = p;
+                    }
+                    sink.accept_last(problem);
+                    subspaces += usize::from(sink.solutions.len() == before);
+                }
+            }
+        }
+        let mut found = String::new();
+        if isolated > 0 {
+            found += &format!("; the numeric stage found {isolated} isolated pose(s) from {NUMERIC_STARTS} starts, others may be missing");
+        }
+        if subspaces > 0 {
+            found += &format!("; the numeric stage described {subspaces} subspace(s) in local charts, others may be missing");
+        }
+        for p in group() {
+            let why = match p.claim {
+                Claim::Incompatible { nearly }
+                    if isolated + subspaces == 0 && nearly >= certify::NEARLY_SATISFIED =>
+                {
+                    sink.reject(Status::Incompatible, p.src, p.reason.clone());
+                    continue;
+                }
+                Claim::Incompatible { nearly } if isolated + subspaces == 0 => format!(
+                    "{}, but a pose satisfies this branch within {nearly:.1e}: near a degenerate configuration this is not proven",
+                    p.reason
+                ),
+                Claim::Incompatible { .. } => format!(
+                    "{}, but the numeric stage found poses of this branch that no other solution holds: near a degenerate configuration this is not proven",
+                    p.reason
+                ),
+                Claim::Undecided => p.reason.clone(),
+            };
+            sink.reject(Status::NotDecoupled, p.src, why + &found);
+        }
+    }
+}
+
+/// Whether pose `x` is one of `sols` or on one of their subspaces.
+fn covered(sols: &[Solution], x: &Isometry3<f64>) -> bool {
+    sols.iter().any(|s| {
+        let y = if s.dof() == 0 {
+            Some(s.representative)
+        } else {
+            s.project(x, None).map(|(_, y)| y)
+        };
+        y.is_some_and(|y| twist_between(&y, x).norm() < SAME_POSE)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_numeric_note_says_so() {
+        assert!(super::NUMERIC.starts_with(crate::solution::NUMERIC_NOTE));
+    }
+}
