@@ -49,6 +49,37 @@ fn benches(c: &mut Criterion) {
             b.iter(|| black_box(s.project(black_box(&m), None)))
         });
     }
+    // A numeric subspace (1 DOF in a local chart): the master moves about
+    // its representative.
+    let name = "two_rails_reach.yaml";
+    let s = solution(name);
+    assert_eq!(s.method(), "numeric");
+    let base = s.representative;
+    let mut mem = Memory::default();
+    let mut k = 0u64;
+    c.bench_function(&format!("guidance/step/{name} (numeric subspace)"), |b| {
+        b.iter(|| {
+            k += 1;
+            let t = k as f64 * 1e-3;
+            let m = Translation3::new(0.02 * (7.0 * t).sin(), 0.01 * (2.0 * t).cos(), 0.0)
+                * base
+                * UnitQuaternion::from_euler_angles(0.05 * t.sin(), 0.0, 0.0);
+            let inp = Input {
+                master: Some(&m),
+                age: 0.0,
+                subspace: Some(&s),
+                incompatible: false,
+                enabled: true,
+                dt: 1e-3,
+                sample_time: t,
+            };
+            black_box(step(black_box(&inp), &gp, &mut mem))
+        })
+    });
+    let m = Translation3::new(0.02, 0.01, 0.0) * base;
+    c.bench_function(&format!("guidance/baseline_project/{name}"), |b| {
+        b.iter(|| black_box(s.project(black_box(&m), None)))
+    });
 }
 
 criterion_group!(guidance, benches);

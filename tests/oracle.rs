@@ -247,7 +247,7 @@ fn random_sets_of_two_to_six() {
         if std::env::var("PMF_LIST_NUMERIC").is_ok() && tally.borrow().numeric > numeric {
             let rep = solve(&pb).unwrap();
             println!(
-                "NUMERIC seed {seed} n {n}: {} solutions, DOF {}",
+                "NUMERIC seed {seed} n {n} {specs:?}: {} solutions, DOF {}",
                 rep.solutions.len(),
                 rep.dof()
             );
