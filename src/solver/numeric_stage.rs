@@ -32,6 +32,11 @@ use crate::solution::{Solution, Status};
 /// Starts of the descent on each branch.
 const NUMERIC_STARTS: usize = 12;
 
+/// Branches one solve searches (the budget: each costs up to
+/// [`NUMERIC_STARTS`] descents of a few hundred iterations); the others
+/// handed over are reported unsearched.
+const NUMERIC_BRANCHES: usize = 16;
+
 /// A pose this near (twist norm) to a solution's projection of it is on
 /// that solution.
 const SAME_POSE: f64 = 1e-7;
@@ -93,9 +98,24 @@ pub(super) fn run(
     branches.sort_unstable();
     branches.dedup();
     let mut original = Branch::default();
-    for k in branches {
-        fill_branch(alts, k, &mut original);
+    for (searched, k) in branches.into_iter().enumerate() {
         let group = || pending.iter().filter(|p| p.branch == k);
+        if searched >= NUMERIC_BRANCHES {
+            for p in group() {
+                match p.claim {
+                    Claim::Incompatible { nearly } if nearly >= certify::NEARLY_SATISFIED => {
+                        sink.reject(Status::Incompatible, p.src, p.reason.clone());
+                    }
+                    _ => sink.reject(
+                        Status::NotDecoupled,
+                        p.src,
+                        format!("{}; not searched numerically (the budget of {NUMERIC_BRANCHES} branches a solve was spent)", p.reason),
+                    ),
+                }
+            }
+            continue;
+        }
+        fill_branch(alts, k, &mut original);
         let near = group().find_map(|p| p.near);
         let roots = certify::branch_roots(&original, near.as_ref(), NUMERIC_STARTS, true);
         let (mut isolated, mut subspaces) = (0, 0);
