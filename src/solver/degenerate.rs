@@ -12,7 +12,7 @@ use nalgebra::Vector3;
 
 use super::Problem;
 use crate::catalogue::Relation;
-use crate::geometry::{angle_between, Element};
+use crate::geometry::Element;
 
 /// Offsets (radians) from a special angle above this are not rounding: a
 /// direction normalised in double precision, moved by a few rigid
@@ -38,33 +38,39 @@ fn direction(e: &Element) -> Option<Vector3<f64>> {
     }
 }
 
+/// How far two unit vectors are from parallel, antiparallel or
+/// perpendicular (radians, to first order: the sine of the offset).
+fn off_special_pair(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    a.cross(b).norm().min(a.dot(b).abs())
+}
+
 /// The smallest offset from a degenerate configuration that is neither
 /// rounding nor clear of the rules' tolerances, if the problem has one:
 /// between two mobile directions, two fixed directions, or an angle value
-/// and a special angle.
+/// and a special angle. (No allocation: it runs on every solve of two
+/// constraints or more.)
 pub(super) fn near_degenerate(problem: &Problem) -> Option<f64> {
     let near = |o: f64| (ROUNDING..NEAR).contains(&o).then_some(o);
-    let values = problem
-        .constraints
-        .iter()
-        .filter(|c| c.relation == Relation::Angle)
-        .filter_map(|c| near(off_special(c.value)));
-    let pairs = |els: &[Element]| {
-        let dirs: Vec<Vector3<f64>> = els.iter().filter_map(direction).collect();
-        let mut found: Option<f64> = None;
-        for (i, a) in dirs.iter().enumerate() {
-            for b in &dirs[i + 1..] {
-                if let Some(o) = near(off_special(angle_between(a, b))) {
-                    found = Some(found.map_or(o, |f| f.min(o)));
-                }
+    let mut found: Option<f64> = None;
+    let mut note = |o: Option<f64>| {
+        if let Some(o) = o {
+            found = Some(found.map_or(o, |f| f.min(o)));
+        }
+    };
+    for c in &problem.constraints {
+        if c.relation == Relation::Angle {
+            note(near(off_special(c.value)));
+        }
+    }
+    for els in [&problem.mobile, &problem.fixed] {
+        for (i, a) in els.iter().enumerate() {
+            let Some(a) = direction(a) else { continue };
+            for b in els[i + 1..].iter().filter_map(direction) {
+                note(near(off_special_pair(&a, &b)));
             }
         }
-        found
-    };
-    values
-        .chain(pairs(&problem.mobile))
-        .chain(pairs(&problem.fixed))
-        .reduce(f64::min)
+    }
+    found
 }
 
 #[cfg(test)]
