@@ -238,6 +238,8 @@ pub(crate) fn solve_validated(
             numeric_stage::near_degenerate(offset, count, &mut sink);
         }
     }
-    numeric_stage::run(problem, &alts, &reference, &mut sink);
+    if !sink.pending.is_empty() {
+        numeric_stage::run(problem, &alts, &reference, &mut sink);
+    }
     Ok(report::finish(sink))
 }

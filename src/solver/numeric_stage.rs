@@ -90,9 +90,6 @@ pub(super) fn run(
     reference: &Isometry3<f64>,
     sink: &mut Sink,
 ) {
-    if sink.pending.is_empty() {
-        return;
-    }
     let pending = std::mem::take(&mut sink.pending);
     let mut branches: Vec<usize> = pending.iter().map(|p| p.branch).collect();
     branches.sort_unstable();
