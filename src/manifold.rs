@@ -38,6 +38,14 @@ pub const CHART_RADIUS: f64 = 1.0;
 /// within the chart).
 const CHART_ITERATIONS: usize = 8;
 
+/// Chord steps of the correction (each one evaluation of the equations):
+/// near the base, where guidance works, they converge in a few.
+const CHORD_ITERATIONS: usize = 12;
+
+/// The chord steps give way to Newton steps once one reduces the largest
+/// residual by less than this factor.
+const CHORD_RATE: f64 = 0.5;
+
 /// The correction stops when every equation holds to this (metres or
 /// radians): rounding on coordinates of 100 m.
 const CHART_DONE: f64 = 1e-13;
@@ -139,6 +147,10 @@ pub struct Manifold {
     basis: Matrix6<f64>,
     /// Degrees of freedom.
     dof: usize,
+    /// The least-squares inverse of the Jacobian along the row-space
+    /// coordinates at `base` (`chord[i][a]`: equation `i`, coordinate
+    /// `dof + a`), for the chord steps of the correction.
+    chord: Vec<[f64; 6]>,
 }
 
 impl Manifold {
@@ -146,11 +158,29 @@ impl Manifold {
     /// when the equations leave no freedom there (an isolated pose).
     pub fn at(eqs: Branch, base: Isometry3<f64>) -> Option<Self> {
         let (dof, basis) = tangent_basis(&eqs, &base);
-        (dof > 0).then_some(Manifold {
+        if dof == 0 {
+            return None;
+        }
+        // J M (m × c) and its least-squares inverse (M Jᵀ J M)⁻¹ (J M)ᵀ.
+        let mut f = [0.0; MAX_EQUATIONS];
+        let m = equations_at(&eqs, &base, &mut f);
+        let jm = jacobian(&eqs, &base).rows(0, m).into_owned() * basis.columns(dof, 6 - dof);
+        let pinv = (jm.transpose() * &jm).try_inverse()? * jm.transpose();
+        let chord = (0..m)
+            .map(|i| {
+                let mut row = [0.0; 6];
+                for (a, v) in row.iter_mut().enumerate().take(6 - dof) {
+                    *v = pinv[(a, i)];
+                }
+                row
+            })
+            .collect();
+        Some(Manifold {
             eqs,
             base,
             basis,
             dof,
+            chord,
         })
     }
 
@@ -203,6 +233,26 @@ impl Manifold {
             [0.0; MAX_EQUATIONS],
             [0.0; MAX_EQUATIONS],
         );
+        // Chord steps first (the Jacobian at the base, one evaluation a
+        // step), while they converge; then Newton steps.
+        let (mut last, mut before) = (f64::INFINITY, coords);
+        for _ in 0..CHORD_ITERATIONS {
+            let m = equations_at(&self.eqs, &at(&coords), &mut f);
+            let now = largest(&f[..m]);
+            if now > last {
+                // The step made it worse: back to where it started.
+                coords = before;
+                break;
+            }
+            if now < CHART_DONE || now > CHORD_RATE * last {
+                break;
+            }
+            (last, before) = (now, coords);
+            for a in 0..c {
+                let step: f64 = (0..m).map(|i| self.chord[i][a] * f[i]).sum();
+                coords[self.dof + a] -= step;
+            }
+        }
         for _ in 0..CHART_ITERATIONS {
             let m = equations_at(&self.eqs, &at(&coords), &mut f);
             if largest(&f[..m]) < CHART_DONE {
@@ -242,17 +292,15 @@ impl Manifold {
     }
 }
 
-/// The degrees of freedom `eqs` leave at `x` (6 minus the rank of their
-/// Jacobian) and an orthonormal basis: the null space first, then the row
-/// space.
-pub fn tangent_basis(eqs: &Branch, x: &Isometry3<f64>) -> (usize, Matrix6<f64>) {
+/// The Jacobian of `eqs` at `x` on twists (central differences), with at
+/// least six rows (zero rows added), so that its SVD gives the whole of V.
+fn jacobian(eqs: &Branch, x: &Isometry3<f64>) -> DMatrix<f64> {
     let (mut f, mut fp, mut fm) = (
         [0.0; MAX_EQUATIONS],
         [0.0; MAX_EQUATIONS],
         [0.0; MAX_EQUATIONS],
     );
     let m = equations_at(eqs, x, &mut f);
-    // At least six rows, so that the SVD gives the whole of V.
     let mut j = DMatrix::<f64>::zeros(m.max(6), 6);
     for a in 0..6 {
         let mut d = Vector6::zeros();
@@ -264,7 +312,14 @@ pub fn tangent_basis(eqs: &Branch, x: &Isometry3<f64>) -> (usize, Matrix6<f64>) 
             j[(i, a)] = (fp[i] - fm[i]) / (2.0 * DIFF_STEP);
         }
     }
-    let svd = j.svd(false, true);
+    j
+}
+
+/// The degrees of freedom `eqs` leave at `x` (6 minus the rank of their
+/// Jacobian) and an orthonormal basis: the null space first, then the row
+/// space.
+pub fn tangent_basis(eqs: &Branch, x: &Isometry3<f64>) -> (usize, Matrix6<f64>) {
+    let svd = jacobian(eqs, x).svd(false, true);
     let Some(vt) = svd.v_t else {
         return (6, Matrix6::identity());
     };
