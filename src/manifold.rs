@@ -1,4 +1,4 @@
-//! Numeric subspaces (DESIGN.md 3.9): where the rewriting rules give no
+//! Numeric subspaces (DESIGN.md 3.10): where the rewriting rules give no
 //! closed form for an under-constrained branch, its solutions near a pose
 //! the numeric stage found are described by the branch's equations and a
 //! local chart at that pose.

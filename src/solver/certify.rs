@@ -1,15 +1,16 @@
-//! Certifying an incompatibility (DESIGN.md 3.9): the rewriting rules and
-//! the synthesis take their decisions with tolerances, and near a
-//! degenerate configuration (directions within 1e-6 rad of parallel, angles
-//! near 0, π/2, π) a decision can go the wrong way. So a problem they find
-//! incompatible is searched numerically before that is claimed: a damped
-//! Gauss–Newton (Levenberg–Marquardt) descent on the input constraints'
-//! residuals over the pose, from a fixed set of spread starts. If it comes
-//! within [`NEARLY_SATISFIED`] of satisfying every constraint, the
-//! incompatibility is not proven and the answer says so (`not_decoupled`).
+//! The damped Gauss–Newton (Levenberg–Marquardt) descent on a branch's
+//! equations and its multi-start search (DESIGN.md 3.9, 3.10): the
+//! rewriting rules and the synthesis take their decisions with tolerances,
+//! and near a degenerate configuration (directions within 1e-6 rad of
+//! parallel, angles near 0, π/2, π) a decision can go the wrong way. The
+//! numeric stage ([`super::numeric_stage`]) searches such branches with
+//! [`branch_roots`] before anything is claimed; a rotational conflict is
+//! also measured by [`best_rotation_residual`]. If a search comes within
+//! [`NEARLY_SATISFIED`] of satisfying every equation, an incompatibility is
+//! not proven and the answer says so (`not_decoupled`).
 //!
-//! The search runs only on that failure path; a solve that finds solutions
-//! never pays for it.
+//! These searches run only on the paths the symbolic stage hands over; a
+//! solve it decides never pays for them.
 
 use nalgebra::{
     DMatrix, DVector, Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6,

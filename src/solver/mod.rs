@@ -13,8 +13,10 @@
 //!    is built, into one result [`Sink`](verify::Sink);
 //! 6. `report.rs` removes duplicates and states the overall status.
 //!
-//! An incompatibility found along the way is certified by a numeric search
-//! before it is claimed (`certify.rs`, DESIGN.md 3.9).
+//! 7. `numeric_stage.rs` searches what the symbolic stage handed over
+//!    (undecided branches, incompatibilities found with a tolerance, and
+//!    every branch of a near-degenerate problem: `degenerate.rs`), once
+//!    every branch is done (DESIGN.md 3.9, 3.10).
 
 mod branch;
 mod certify;

@@ -1,4 +1,4 @@
-//! The numeric stage (DESIGN.md 3.9), behind the symbolic one: the
+//! The numeric stage (DESIGN.md 3.10), behind the symbolic one: the
 //! branches the rules leave undecided, or find incompatible only with a
 //! tolerance, or decide near a degenerate configuration, are searched by a
 //! multi-start damped Gauss–Newton descent on their equations as
