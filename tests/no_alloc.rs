@@ -24,8 +24,12 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use pmf::solver::solve;
 use pmf::task::Task;
 
+/// The allocation counter is global: the tests take turns.
+static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 #[test]
 fn project_does_not_allocate() {
+    let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
     for name in ["painting.yaml", "assembly_a.yaml", "thirty_two.yaml"] {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("config/tasks")
@@ -44,4 +48,23 @@ fn project_does_not_allocate() {
             assert_eq!(after - before, 0, "{name}: project allocated");
         }
     }
+}
+
+/// The same on a numeric subspace (a local chart), near its representative
+/// where guidance works.
+#[test]
+fn project_on_a_numeric_subspace_does_not_allocate() {
+    let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("config/tasks/two_rails_reach.yaml");
+    let p = Task::load(&path).unwrap().compile("rails").unwrap().problem;
+    let rep = solve(&p).unwrap();
+    let s = &rep.solutions[0];
+    assert_eq!(s.method(), "numeric");
+    let master = Translation3::new(0.02, -0.01, 0.01) * s.representative;
+    let before = ALLOCS.load(Ordering::SeqCst);
+    let out = s.project(&master, None);
+    let after = ALLOCS.load(Ordering::SeqCst);
+    assert!(out.is_some());
+    assert_eq!(after - before, 0, "project on a chart allocated");
 }
