@@ -167,6 +167,8 @@ struct Tally {
     compiled: usize,
     solved: usize,
     solutions: usize,
+    /// Solutions the numeric stage found (poses or charts).
+    numeric: usize,
 }
 
 fn check(t: &Task, tally: &mut Tally) -> Result<(), TestCaseError> {
@@ -212,6 +214,17 @@ fn check(t: &Task, tally: &mut Tally) -> Result<(), TestCaseError> {
             res <= 1e-9,
             "returned pose violates its constraints by {res:e}"
         );
+        if s.method() == "numeric" {
+            tally.numeric += 1;
+            // A chart's instances (at its origin and at the edge of its
+            // range) are finite and on the constraints, or absent.
+            for p in [0.0, 1.0, -1.0] {
+                if let Some(y) = s.instance(&vec![p; s.dof()]) {
+                    let res = common::max_residual(&c.problem, &y);
+                    prop_assert!(res <= 1e-9, "chart instance off by {res:e}");
+                }
+            }
+        }
         for w in &wild {
             if let Some((p, y)) = s.project(w, None) {
                 prop_assert!(
@@ -231,6 +244,7 @@ fn arbitrary_tasks_never_panic_and_every_returned_pose_is_valid() {
         compiled: 0,
         solved: 0,
         solutions: 0,
+        numeric: 0,
     });
     let t0 = std::time::Instant::now();
     runner(cases(3000))
@@ -238,12 +252,13 @@ fn arbitrary_tasks_never_panic_and_every_returned_pose_is_valid() {
         .unwrap();
     let t = tally.into_inner();
     println!(
-        "fuzz: {} tasks in {:.1} s: {} compiled, {} solved, {} solutions checked",
+        "fuzz: {} tasks in {:.1} s: {} compiled, {} solved, {} solutions checked ({} numeric)",
         t.cases,
         t0.elapsed().as_secs_f64(),
         t.compiled,
         t.solved,
-        t.solutions
+        t.solutions,
+        t.numeric
     );
 }
 
@@ -254,6 +269,7 @@ fn hundreds_of_constraints_are_refused_or_solved_quickly() {
         compiled: 0,
         solved: 0,
         solutions: 0,
+        numeric: 0,
     });
     runner(cases(3000) / 30)
         .run(&task(300), |t| check(&t, &mut tally.borrow_mut()))

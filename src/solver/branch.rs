@@ -305,6 +305,7 @@ impl<'a> BranchCtx<'a> {
     /// Hands the branch to the numeric stage ([`super::numeric_stage`]),
     /// which searches it once every branch is synthesised: `claim` is what
     /// the symbolic stage concluded, `near` a pose to start from.
+    #[cold]
     fn numeric_stage(
         &self,
         near: Option<&Isometry3<f64>>,

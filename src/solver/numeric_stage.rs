@@ -84,6 +84,7 @@ pub(super) fn near_degenerate(offset: f64, count: usize, sink: &mut Sink) {
 }
 
 /// Runs the numeric stage on the branches handed to it.
+#[cold]
 pub(super) fn run(
     problem: &Problem,
     alts: &[Alternatives],

@@ -98,17 +98,8 @@ impl Sink {
     fn check_last(&mut self, problem: &Problem, polish: Option<Polish>) -> Option<f64> {
         let sol = self.solutions.last_mut()?;
         let mut res = max_residual(problem, &sol.representative);
-        if let Some(polish) = polish.filter(|_| res > SUSPECT_RESIDUAL && sol.dof() == 0) {
-            let y = polish(&sol.representative);
-            let ry = max_residual(problem, &y);
-            if ry < res {
-                res = ry;
-                *sol = Solution::pinned(&y, std::mem::take(&mut sol.redundant), {
-                    let mut notes = std::mem::take(&mut sol.notes);
-                    notes.extend(Some(POLISHED_POSE));
-                    notes
-                });
-            }
+        if let Some(polish) = polish.filter(|_| res > SUSPECT_RESIDUAL) {
+            res = polished(problem, sol, res, polish);
         }
         sol.residual = res;
         let mut worst = match instance_residual(problem, sol) {
@@ -130,6 +121,24 @@ impl Sink {
             .all(|x| x.is_finite());
         Some(if finite { worst } else { f64::INFINITY })
     }
+}
+
+/// `sol` (a single pose, residual `res`) replaced by its polish when that
+/// is nearer the constraints: the residual kept.
+#[cold]
+fn polished(problem: &Problem, sol: &mut Solution, res: f64, polish: Polish) -> f64 {
+    if sol.dof() > 0 {
+        return res;
+    }
+    let y = polish(&sol.representative);
+    let ry = max_residual(problem, &y);
+    if ry >= res {
+        return res;
+    }
+    let mut notes = std::mem::take(&mut sol.notes);
+    notes.extend(Some(POLISHED_POSE));
+    *sol = Solution::pinned(&y, std::mem::take(&mut sol.redundant), notes);
+    ry
 }
 
 /// How a pose is polished on its branch's equations.
