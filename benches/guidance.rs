@@ -15,6 +15,20 @@ fn solution(name: &str) -> pmf::Solution {
     solve(&p).unwrap().solutions.remove(0)
 }
 
+/// The input of one 1 kHz tick at time `t`: a fresh master sample, guidance
+/// on `s`.
+fn tick<'a>(m: &'a Isometry3<f64>, s: &'a pmf::Solution, t: f64) -> Input<'a> {
+    Input {
+        master: Some(m),
+        age: 0.0,
+        subspace: Some(s),
+        incompatible: false,
+        enabled: true,
+        dt: 1e-3,
+        sample_time: t,
+    }
+}
+
 fn benches(c: &mut Criterion) {
     let gp = GuidanceParams::default();
     for name in ["painting.yaml", "assembly_a.yaml"] {
@@ -29,16 +43,7 @@ fn benches(c: &mut Criterion) {
                     Translation3::new(0.6 + 0.05 * (7.0 * t).sin(), 0.2 * (2.0 * t).cos(), 0.3),
                     UnitQuaternion::from_euler_angles(0.1 * t.sin(), 1.4, 0.0),
                 );
-                let inp = Input {
-                    master: Some(&m),
-                    age: 0.0,
-                    subspace: Some(&s),
-                    incompatible: false,
-                    enabled: true,
-                    dt: 1e-3,
-                    sample_time: t,
-                };
-                black_box(step(black_box(&inp), &gp, &mut mem))
+                black_box(step(black_box(&tick(&m, &s, t)), &gp, &mut mem))
             })
         });
         let m = Isometry3::from_parts(
@@ -64,16 +69,7 @@ fn benches(c: &mut Criterion) {
             let m = Translation3::new(0.02 * (7.0 * t).sin(), 0.01 * (2.0 * t).cos(), 0.0)
                 * base
                 * UnitQuaternion::from_euler_angles(0.05 * t.sin(), 0.0, 0.0);
-            let inp = Input {
-                master: Some(&m),
-                age: 0.0,
-                subspace: Some(&s),
-                incompatible: false,
-                enabled: true,
-                dt: 1e-3,
-                sample_time: t,
-            };
-            black_box(step(black_box(&inp), &gp, &mut mem))
+            black_box(step(black_box(&tick(&m, &s, t)), &gp, &mut mem))
         })
     });
     let m = Translation3::new(0.02, 0.01, 0.0) * base;

@@ -54,7 +54,13 @@ def call(ros, client, request, timeout=10.0, attempts=3):
 @pytest.fixture(scope="module")
 def pmf_node():
     """The node with the default configuration (painting task active)."""
-    proc = NodeProcess()
+    yield from running_node()
+
+
+def running_node(params=None):
+    """pmf_node started with `params` over the defaults, stopped by PID at
+    the end (it must exit cleanly): the body of a node fixture."""
+    proc = NodeProcess(params)
     time.sleep(0.3)
     yield proc
     rc = proc.stop()
@@ -64,9 +70,14 @@ def pmf_node():
 @pytest.fixture(scope="module")
 def op(ros, pmf_node):
     """An rclpy operator connected to the module's node."""
+    yield from connected_operator(pmf_node)
+
+
+def connected_operator(node):
+    """An rclpy operator connected to `node`: the body of an operator fixture."""
     from pmf_operator import Operator
 
     o = Operator()
-    o.wait_ready(pmf_node.output)
+    o.wait_ready(node.output)
     yield o
     o.close()

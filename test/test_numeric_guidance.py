@@ -7,11 +7,11 @@ import time
 
 import numpy as np
 import pytest
-from conftest import call, client
-from pmf_helpers import NodeProcess, load_yaml, pose_to_rt, residuals, task_msg
+from conftest import call, client, connected_operator, running_node
+from pmf_helpers import load_yaml, pose_to_rt, residuals, task_msg
 from pmf_msgs.msg import GuidanceStatus
 from pmf_msgs.srv import Solve
-from pmf_operator import Operator, matched
+from pmf_operator import matched
 
 RAILS = load_yaml("two_rails_reach.yaml")
 # The pose the task was built from (on the subspace).
@@ -21,19 +21,12 @@ BASE_Q = (0.102598, 0.205196, 0.307794, 0.923381)
 
 @pytest.fixture(scope="module")
 def rails_node():
-    proc = NodeProcess({"task_file": "config/tasks/two_rails_reach.yaml"}, name="pmf_node")
-    time.sleep(0.3)
-    yield proc
-    rc = proc.stop()
-    assert rc == 0, f"pmf_node exited with {rc}:\n{proc.output()[-3000:]}"
+    yield from running_node({"task_file": "config/tasks/two_rails_reach.yaml"})
 
 
 @pytest.fixture(scope="module")
 def rails_op(ros, rails_node):
-    o = Operator()
-    o.wait_ready(rails_node.output)
-    yield o
-    o.close()
+    yield from connected_operator(rails_node)
 
 
 def off_the_rails(t):
