@@ -185,7 +185,11 @@ impl Solution {
 
     /// This solution's piece of the translational intersection at rotation
     /// `r` (`None` where it does not exist or changes kind).
+    /// A numeric subspace has none (its translations are not one locus).
     pub fn piece_at(&self, r: &Rotation3<f64>) -> Option<Piece> {
+        if self.manifold.is_some() {
+            return None;
+        }
         let mut pieces = Pieces::new();
         intersect_into(self.trans.iter().map(|t| t.locus(r)), &mut pieces).ok()?;
         let piece = *pieces.get(self.component)?;
