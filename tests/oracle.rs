@@ -562,7 +562,9 @@ fn replay() {
 }
 
 /// Number of random cases: `PMF_ORACLE_CASES` or the default.
-/// (`PMF_WHY=1` prints the diagnoses of the sets left not decoupled.)
+/// (`PMF_WHY=1` prints the diagnoses of the sets left not decoupled,
+/// `PMF_WHY_INCOMPLETE=1` those of every answer not claimed complete,
+/// `PMF_LIST_NUMERIC=1` the random sets the numeric stage contributed to.)
 fn cases_from_env(default: u32) -> u32 {
     std::env::var("PMF_ORACLE_CASES")
         .ok()
