@@ -17,6 +17,12 @@ pub type Params = ArrayVec<f64, 6>;
 /// section, and the stride of the low-discrepancy sample sequences.
 pub const GOLDEN: f64 = 0.618_033_988_749_894_9;
 
+/// Coordinate `j` (in [0, 1)) of point `k` of the golden-ratio sequence
+/// the deterministic spread samples and starts are drawn from.
+pub fn golden(k: usize, j: usize) -> f64 {
+    ((k * (2 * j + 1)) as f64 * GOLDEN).fract()
+}
+
 /// Golden-section iterations: 60 shrink a bracket by 0.618⁶⁰ ≈ 3e-13 of
 /// its width, below the angular resolution the callers need before their
 /// Newton polish.

@@ -16,7 +16,7 @@ use super::Problem;
 use crate::catalogue::Alternatives;
 use crate::combine::{Branch, Notes, Outcome, MAX_COMBINATION_ROUNDS};
 use crate::fundamental::{LocusKind, Sources, Translational};
-use crate::numeric::{golden_section, Params, GOLDEN};
+use crate::numeric::{golden, golden_section, Params, GOLDEN};
 use crate::rotation::RotFamily;
 use crate::solution::{Solution, TransSet};
 use crate::tol::{CONSISTENCY_EPS, MAX_BRANCH_TRANSLATIONAL, ROOT_SAMPLES, UNDERFLOW_GUARD};
@@ -505,7 +505,7 @@ fn family_samples(
     range: std::ops::RangeInclusive<usize>,
 ) -> impl Iterator<Item = Params> + '_ {
     range.map(move |i| {
-        let u = |k: usize| ((i * (2 * k + 1)) as f64 * GOLDEN).fract();
+        let u = |k: usize| golden(i, k);
         let mut p = Params::new();
         match fam {
             RotFamily::Free => {

@@ -22,7 +22,7 @@ use crate::combine::Branch;
 use crate::fundamental::{Locus, Rotational, Tagged};
 use crate::geometry::angle_between;
 use crate::manifold::{equations, moved, MAX_EQUATIONS};
-use crate::numeric::GOLDEN;
+use crate::numeric::golden;
 
 /// A pose this close (largest residual, metres or radians) to satisfying
 /// every constraint makes an incompatibility unproven: well above what
@@ -123,6 +123,15 @@ pub(super) struct Roots {
     pub(super) poses: ArrayVec<Isometry3<f64>, MAX_ROOTS>,
 }
 
+/// Rotation `k` of the spread the searches start from: about an axis and
+/// by an angle (up to π) from the golden-ratio sequence (the identity for
+/// `k = 0`).
+fn spread_rotation(k: usize) -> Rotation3<f64> {
+    let u = |j| golden(k, j);
+    let axis = Vector3::new(u(0) - 0.5, u(1) - 0.5, u(2) - 0.5);
+    Rotation3::new(axis.normalize() * (std::f64::consts::PI * u(3)))
+}
+
 /// [`branch_polish`] from `first` (if given), the identity and spread
 /// rotations, `starts` in all: the distinct polished poses (all of those
 /// found when `all`, else the search stops at the first).
@@ -140,12 +149,9 @@ pub(super) fn branch_roots(
         if k == 0 {
             return Isometry3::identity();
         }
-        let u = |j: usize| ((k * (2 * j + 1)) as f64 * GOLDEN).fract();
-        let axis = Vector3::new(u(0) - 0.5, u(1) - 0.5, u(2) - 0.5);
-        let r = Rotation3::new(axis.normalize() * (std::f64::consts::PI * u(3)));
         Isometry3::from_parts(
             Translation3::identity(),
-            UnitQuaternion::from_rotation_matrix(&r),
+            UnitQuaternion::from_rotation_matrix(&spread_rotation(k)),
         )
     });
     for start in first.copied().into_iter().chain(spread) {
@@ -279,10 +285,7 @@ pub(super) fn best_rotation_residual(rot: &[Tagged<Rotational>]) -> f64 {
     };
     let mut best = f64::INFINITY;
     for k in 0..ROTATION_STARTS {
-        let u = |j: usize| ((k * (2 * j + 1)) as f64 * GOLDEN).fract();
-        let axis = Vector3::new(u(0) - 0.5, u(1) - 0.5, u(2) - 0.5);
-        let start = Rotation3::new(axis.normalize() * (std::f64::consts::PI * u(3)));
-        let quick = descend_rotation(&eval, start, QUICK_ITERATIONS);
+        let quick = descend_rotation(&eval, spread_rotation(k), QUICK_ITERATIONS);
         let got = if quick.0 > ROTATION_GROSS {
             quick.0
         } else {
@@ -399,6 +402,8 @@ mod tests {
             let res = angle_between(&(r * c.c.um.into_inner()), &c.c.uf) - c.c.alpha;
             assert!(res.abs() < 1e-12, "{res:e}");
         }
+        let best = best_rotation_residual(&rot);
+        assert!(best < 1e-6, "{best:e}");
         assert!(rotations_only(&rot) < 1e-6);
     }
 
@@ -413,23 +418,19 @@ mod tests {
     #[test]
     fn one_parallelism_converges() {
         let u = |x: f64, y: f64, z: f64| Unit::new_normalize(Vector3::new(x, y, z));
-        let rot = [Tagged {
-            c: Rotational {
-                um: u(0.3, -0.1, 0.9),
-                uf: u(-0.5, 0.6, -0.4),
-                alpha: 0.0,
-            },
-            src: Sources::one(0),
-        }];
-        assert!(rotations_only(&rot) < 1e-9);
-        let rot2 = [Tagged {
-            c: Rotational {
-                um: u(0.3, -0.1, 0.9),
-                uf: u(-0.5, 0.6, -0.4),
-                alpha: 1.0,
-            },
-            src: Sources::one(0),
-        }];
-        assert!(rotations_only(&rot2) < 1e-9);
+        // A parallelism (α = 0) and an angle of 1 rad between the same pair.
+        for alpha in [0.0, 1.0] {
+            let rot = [Tagged {
+                c: Rotational {
+                    um: u(0.3, -0.1, 0.9),
+                    uf: u(-0.5, 0.6, -0.4),
+                    alpha,
+                },
+                src: Sources::one(0),
+            }];
+            let best = best_rotation_residual(&rot);
+            assert!(best < 1e-9, "α = {alpha}: {best:e}");
+            assert!(rotations_only(&rot) < 1e-9, "α = {alpha}");
+        }
     }
 }

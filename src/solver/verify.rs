@@ -163,10 +163,7 @@ const SPREAD_SAMPLES: usize = 128;
 fn spread_residual(problem: &Problem, sol: &Solution) -> f64 {
     let mut worst: f64 = 0.0;
     for k in 1..=SPREAD_SAMPLES {
-        let shift = |i: usize| {
-            let u = ((k * (2 * i + 1)) as f64 * crate::numeric::GOLDEN).fract();
-            std::f64::consts::PI * (2.0 * u - 1.0)
-        };
+        let shift = |i: usize| std::f64::consts::PI * (2.0 * crate::numeric::golden(k, i) - 1.0);
         if let Some(r) = moved_residual(problem, sol, shift) {
             worst = worst.max(r);
         }
