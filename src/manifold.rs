@@ -129,7 +129,7 @@ pub fn equations_at(b: &Branch, x: &Isometry3<f64>, out: &mut [f64; MAX_EQUATION
     )
 }
 
-/// The largest absolute value of the first `n` of `v`.
+/// The largest absolute value in `v`.
 fn largest(v: &[f64]) -> f64 {
     v.iter().map(|x| x.abs()).fold(0.0, f64::max)
 }
@@ -157,14 +157,13 @@ impl Manifold {
     /// The subspace of `eqs` through `base` (where they hold), or `None`
     /// when the equations leave no freedom there (an isolated pose).
     pub fn at(eqs: Branch, base: Isometry3<f64>) -> Option<Self> {
-        let (dof, basis) = tangent_basis(&eqs, &base);
+        let (m, j) = jacobian(&eqs, &base);
+        let (dof, basis) = tangent_basis(&j);
         if dof == 0 {
             return None;
         }
         // J M (m × c) and its least-squares inverse (M Jᵀ J M)⁻¹ (J M)ᵀ.
-        let mut f = [0.0; MAX_EQUATIONS];
-        let m = equations_at(&eqs, &base, &mut f);
-        let jm = jacobian(&eqs, &base).rows(0, m).into_owned() * basis.columns(dof, 6 - dof);
+        let jm = j.rows(0, m) * basis.columns(dof, 6 - dof);
         let pinv = (jm.transpose() * &jm).try_inverse()? * jm.transpose();
         let chord = (0..m)
             .map(|i| {
@@ -292,9 +291,10 @@ impl Manifold {
     }
 }
 
-/// The Jacobian of `eqs` at `x` on twists (central differences), with at
-/// least six rows (zero rows added), so that its SVD gives the whole of V.
-fn jacobian(eqs: &Branch, x: &Isometry3<f64>) -> DMatrix<f64> {
+/// The number `m` of `eqs` and their Jacobian at `x` on twists (central
+/// differences), with at least six rows (zero rows added below the `m`),
+/// so that its SVD gives the whole of V.
+fn jacobian(eqs: &Branch, x: &Isometry3<f64>) -> (usize, DMatrix<f64>) {
     let (mut f, mut fp, mut fm) = (
         [0.0; MAX_EQUATIONS],
         [0.0; MAX_EQUATIONS],
@@ -312,14 +312,14 @@ fn jacobian(eqs: &Branch, x: &Isometry3<f64>) -> DMatrix<f64> {
             j[(i, a)] = (fp[i] - fm[i]) / (2.0 * DIFF_STEP);
         }
     }
-    j
+    (m, j)
 }
 
-/// The degrees of freedom `eqs` leave at `x` (6 minus the rank of their
-/// Jacobian) and an orthonormal basis: the null space first, then the row
-/// space.
-pub fn tangent_basis(eqs: &Branch, x: &Isometry3<f64>) -> (usize, Matrix6<f64>) {
-    let svd = jacobian(eqs, x).svd(false, true);
+/// The degrees of freedom the equations with Jacobian `j` (at least six
+/// rows) leave (6 minus its rank) and an orthonormal basis: the null space
+/// first, then the row space.
+fn tangent_basis(j: &DMatrix<f64>) -> (usize, Matrix6<f64>) {
+    let svd = j.clone().svd(false, true);
     let Some(vt) = svd.v_t else {
         return (6, Matrix6::identity());
     };
