@@ -98,64 +98,21 @@ pub(super) fn run(
     let mut original = Branch::default();
     for (searched, k) in branches.into_iter().enumerate() {
         let group = || pending.iter().filter(|p| p.branch == k);
-        if searched >= NUMERIC_BRANCHES {
-            for p in group() {
-                match p.claim {
-                    Claim::Incompatible { nearly } if nearly >= certify::NEARLY_SATISFIED => {
-                        sink.reject(Status::Incompatible, p.src, p.reason.clone());
-                    }
-                    _ => sink.reject(
-                        Status::NotDecoupled,
-                        p.src,
-                        format!("{}; not searched numerically (the budget of {NUMERIC_BRANCHES} branches a solve was spent)", p.reason),
-                    ),
-                }
-            }
-            continue;
-        }
-        fill_branch(alts, k, &mut original);
-        let near = group().find_map(|p| p.near);
-        let roots = certify::branch_roots(&original, near.as_ref(), NUMERIC_STARTS, true);
-        let (mut isolated, mut subspaces) = (0, 0);
-        for x in &roots.poses {
-            if covered(&sink.solutions, x) {
-                continue;
-            }
-            let notes = Notes::from_slice(&[NUMERIC]);
-            let before = sink.solutions.len() + 1;
-            match Manifold::at(original.clone(), *x) {
-                None => {
-                    sink.push(Solution::pinned(x, Vec::new(), notes));
-                    sink.accept_last(problem);
-                    isolated += usize::from(sink.solutions.len() == before);
-                }
-                Some(m) => {
-                    let sol = sink.push(Solution::numeric(m, notes));
-                    if let Some((p, y)) = sol.project(reference, None) {
-                        sol.representative = y;
-                        sol.representative_params = p;
-                    }
-                    sink.accept_last(problem);
-                    subspaces += usize::from(sink.solutions.len() == before);
-                }
-            }
-        }
-        let mut found = String::new();
-        if isolated > 0 {
-            found += &format!("; the numeric stage found {isolated} isolated pose(s) from {NUMERIC_STARTS} starts, others may be missing");
-        }
-        if subspaces > 0 {
-            found += &format!("; the numeric stage described {subspaces} subspace(s) in local charts, others may be missing");
-        }
+        let (new, found) = if searched < NUMERIC_BRANCHES {
+            fill_branch(alts, k, &mut original);
+            let near = group().find_map(|p| p.near);
+            search(problem, &original, near.as_ref(), reference, sink)
+        } else {
+            let why = format!("; not searched numerically (the budget of {NUMERIC_BRANCHES} branches a solve was spent)");
+            (0, why)
+        };
         for p in group() {
             let why = match p.claim {
-                Claim::Incompatible { nearly }
-                    if isolated + subspaces == 0 && nearly >= certify::NEARLY_SATISFIED =>
-                {
+                Claim::Incompatible { nearly } if new == 0 && nearly >= certify::NEARLY_SATISFIED => {
                     sink.reject(Status::Incompatible, p.src, p.reason.clone());
                     continue;
                 }
-                Claim::Incompatible { nearly } if isolated + subspaces == 0 => format!(
+                Claim::Incompatible { nearly } if new == 0 => format!(
                     "{}, but a pose satisfies this branch within {nearly:.1e}: near a degenerate configuration this is not proven",
                     p.reason
                 ),
@@ -168,6 +125,52 @@ pub(super) fn run(
             sink.reject(Status::NotDecoupled, p.src, why + &found);
         }
     }
+}
+
+/// Searches branch `original` (from `near`, if given), adding to `sink`
+/// every new pose it finds (isolated, or a subspace in its chart, with its
+/// representative nearest `reference`), verified: how many it kept, and
+/// what to add to the branch's diagnosis.
+fn search(
+    problem: &Problem,
+    original: &Branch,
+    near: Option<&Isometry3<f64>>,
+    reference: &Isometry3<f64>,
+    sink: &mut Sink,
+) -> (usize, String) {
+    let roots = certify::branch_roots(original, near, NUMERIC_STARTS, true);
+    let (mut isolated, mut subspaces) = (0, 0);
+    for x in &roots.poses {
+        if covered(&sink.solutions, x) {
+            continue;
+        }
+        let notes = Notes::from_slice(&[NUMERIC]);
+        let before = sink.solutions.len() + 1;
+        match Manifold::at(original.clone(), *x) {
+            None => {
+                sink.push(Solution::pinned(x, Vec::new(), notes));
+                sink.accept_last(problem);
+                isolated += usize::from(sink.solutions.len() == before);
+            }
+            Some(m) => {
+                let sol = sink.push(Solution::numeric(m, notes));
+                if let Some((p, y)) = sol.project(reference, None) {
+                    sol.representative = y;
+                    sol.representative_params = p;
+                }
+                sink.accept_last(problem);
+                subspaces += usize::from(sink.solutions.len() == before);
+            }
+        }
+    }
+    let mut found = String::new();
+    if isolated > 0 {
+        found += &format!("; the numeric stage found {isolated} isolated pose(s) from {NUMERIC_STARTS} starts, others may be missing");
+    }
+    if subspaces > 0 {
+        found += &format!("; the numeric stage described {subspaces} subspace(s) in local charts, others may be missing");
+    }
+    (isolated + subspaces, found)
 }
 
 /// Whether pose `x` is one of `sols` or on one of their subspaces.
