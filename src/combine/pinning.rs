@@ -217,6 +217,11 @@ mod tests {
         }
     }
 
+    /// Mobile point `pm` on fixed point `pf` (input constraint `i`).
+    fn pinned(pm: Point3<f64>, pf: Point3<f64>, i: usize) -> Tagged<Translational> {
+        tag(Translational::PointPoint { pm, pf, r: 0.0 }, i)
+    }
+
     fn p(x: f64, y: f64, z: f64) -> Point3<f64> {
         Point3::new(x, y, z)
     }
@@ -232,14 +237,7 @@ mod tests {
     fn sphere_line_a_pinned_point_and_a_point_on_a_line_pin_it_twice() {
         // P at the origin, Q one metre from P, on the line x = 0.6, z = 0.
         let trans = [
-            tag(
-                Translational::PointPoint {
-                    pm: p(0.0, 0.0, 0.0),
-                    pf: p(0.0, 0.0, 0.0),
-                    r: 0.0,
-                },
-                0,
-            ),
+            pinned(p(0.0, 0.0, 0.0), p(0.0, 0.0, 0.0), 0),
             tag(
                 Translational::PointLine {
                     pm: p(1.0, 0.0, 0.0),
@@ -285,22 +283,8 @@ mod tests {
         // plane z = 0.6 meets it twice.
         let plane = Plane::new(p(0.0, 0.0, 0.6), Vector3::z()).unwrap();
         let trans = [
-            tag(
-                Translational::PointPoint {
-                    pm: p(0.0, 0.0, 0.0),
-                    pf: p(0.0, 0.0, 0.0),
-                    r: 0.0,
-                },
-                0,
-            ),
-            tag(
-                Translational::PointPoint {
-                    pm: p(2.0, 0.0, 0.0),
-                    pf: p(2.0, 0.0, 0.0),
-                    r: 0.0,
-                },
-                1,
-            ),
+            pinned(p(0.0, 0.0, 0.0), p(0.0, 0.0, 0.0), 0),
+            pinned(p(2.0, 0.0, 0.0), p(2.0, 0.0, 0.0), 1),
             tag(
                 Translational::PointPlane {
                     pm: p(1.0, 1.0, 0.0),
@@ -324,14 +308,7 @@ mod tests {
     fn sphere_plane_leaves_a_circle_and_pins_nothing() {
         let plane = Plane::new(p(0.0, 0.0, 0.6), Vector3::z()).unwrap();
         let trans = [
-            tag(
-                Translational::PointPoint {
-                    pm: p(0.0, 0.0, 0.0),
-                    pf: p(0.0, 0.0, 0.0),
-                    r: 0.0,
-                },
-                0,
-            ),
+            pinned(p(0.0, 0.0, 0.0), p(0.0, 0.0, 0.0), 0),
             tag(
                 Translational::PointPlane {
                     pm: p(1.0, 0.0, 0.0),
