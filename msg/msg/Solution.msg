@@ -24,3 +24,6 @@ float64[] representative_parameters
 float64 residual
 # Indices of input constraints found redundant.
 uint32[] redundant
+# Poses spread over the subspace, when the Solve request asked for samples
+# (a single pose gives itself once); empty otherwise.
+geometry_msgs/Pose[] samples

@@ -452,5 +452,6 @@ pub fn solution_to_wire(s: &Solution) -> wire::Solution {
         representative_parameters: s.representative_params.to_vec(),
         residual: s.residual,
         redundant: s.redundant.iter().map(|&i| i as u32).collect(),
+        samples: Vec::new(),
     }
 }

@@ -6,7 +6,7 @@ use futures::StreamExt;
 use nalgebra::Isometry3;
 use std::sync::{Arc, Mutex};
 
-use super::convert::{solution_to_wire, status_code, task_from_wire};
+use super::convert::{pose_to_wire, solution_to_wire, status_code, task_from_wire};
 use super::ros::Logger;
 use super::{code, lock, selection, wire, Shared};
 use crate::guidance::{map_master, GuidanceParams};
@@ -51,20 +51,60 @@ fn invalid_solve(message: String) -> wire::SolveResponse {
     }
 }
 
-/// Handles `solve`: every solution of the task, or why there is none.
+/// Most poses a `solve` reply spreads over its solutions (`samples` times
+/// the number of solutions): 100 000 poses are 5.6 MB on the wire.
+pub const MAX_SAMPLES: usize = 100_000;
+
+/// Widest `sample_span` (m).
+pub const MAX_SAMPLE_SPAN: f64 = 1e6;
+
+/// Handles `solve`: every solution of the task, or why there is none; with
+/// `samples`, that many poses spread over each solution.
 pub fn handle_solve(req: &wire::SolveRequest) -> wire::SolveResponse {
+    let samples = req.samples as usize;
+    if samples > MAX_SAMPLES {
+        return invalid_solve(format!(
+            "samples: {samples} exceed the limit of {MAX_SAMPLES}"
+        ));
+    }
+    if !(0.0..=MAX_SAMPLE_SPAN).contains(&req.sample_span) {
+        return invalid_solve(format!(
+            "sample_span: {} m is not in [0, {MAX_SAMPLE_SPAN}]",
+            req.sample_span
+        ));
+    }
     let (_, compiled) = match task_from_wire(&req.task) {
         Ok(x) => x,
         Err(e) => return invalid_solve(e.to_string()),
     };
-    match compiled.solve() {
-        Ok(report) => solve_response(&compiled, &report),
-        Err(e) => wire::SolveResponse {
-            code: code::INVALID_REQUEST,
-            message: format!("task: {e}"),
-            ..Default::default()
-        },
+    let report = match compiled.solve() {
+        Ok(report) => report,
+        Err(e) => {
+            return wire::SolveResponse {
+                code: code::INVALID_REQUEST,
+                message: format!("task: {e}"),
+                ..Default::default()
+            }
+        }
+    };
+    let count = report.solutions.len();
+    if samples.saturating_mul(count) > MAX_SAMPLES {
+        return invalid_solve(format!(
+            "samples: {samples} for each of {count} solutions exceed the limit of {MAX_SAMPLES} in all"
+        ));
     }
+    let mut resp = solve_response(&compiled, &report);
+    if samples > 0 {
+        let span = if req.sample_span > 0.0 {
+            req.sample_span
+        } else {
+            1.0
+        };
+        for (w, s) in resp.solutions.iter_mut().zip(&report.solutions) {
+            w.samples = s.samples(samples, span).iter().map(pose_to_wire).collect();
+        }
+    }
+    resp
 }
 
 /// The `solve` response for a report: code, a readable message (naming

@@ -124,6 +124,7 @@ ros_message! {
         representative_parameters: Vec<f64> = "float64[]",
         residual: f64 = "float64",
         redundant: Vec<u32> = "uint32[]",
+        samples: Vec<Pose> = "geometry_msgs/Pose[]",
     }
 }
 ros_message! {
@@ -148,7 +149,11 @@ ros_message! {
 }
 ros_message! {
     /// `pmf_msgs/Solve` request.
-    SolveRequest = "pmf_msgs/Solve_Request" { task: Task = "pmf_msgs/Task" }
+    SolveRequest = "pmf_msgs/Solve_Request" {
+        task: Task = "pmf_msgs/Task",
+        samples: u32 = "uint32",
+        sample_span: f64 = "float64",
+    }
 }
 ros_message! {
     /// `pmf_msgs/Solve` response.
