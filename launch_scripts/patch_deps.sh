@@ -5,11 +5,14 @@
 # the first cargo command in a fresh clone. Idempotent: quick when the
 # patched copy matches the patch file.
 #
-# What the patch fixes (README, "Reliability"): rustdds 0.15.1 writes a
-# DATA_FRAG's inline QoS with a stray byte, so every fragmented service
-# reply (> ~64 kB; replies carry the request's sample identity as inline
-# QoS) is malformed and the client's reliable reader stalls on it; and its
-# 256-byte fragments make repairing a lost datagram take seconds.
+# What the patch changes (README, "Reliability"), each marked "pmf:":
+#  - a DATA_FRAG's inline QoS was written with a stray byte, so every
+#    fragmented service reply (> ~64 kB: replies carry the request's sample
+#    identity as inline QoS) was malformed and stalled the client's reader;
+#  - 8 kB fragments instead of 256 B, so repairing a lost datagram takes
+#    milliseconds, not seconds;
+#  - a topic without resource limits keeps its history depth of samples,
+#    not 64 (taken samples stay cached: 64 large requests held ~450 MB).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 NAME=rustdds-0.15.1

@@ -1,16 +1,19 @@
-"""Replies far beyond one UDP datagram (~64 kB), from the Rust node to
+"""Messages far beyond one UDP datagram (~64 kB) between the Rust node and
 rclpy on Fast DDS: a `solve` reply with 20 000 sampled poses (1.1 MB) and
 one with 100 000 (5.6 MB) must arrive whole, every pose on the solution
 subspace, and a large reply must not break the service for any client
 (before the rustdds patch in launch_scripts/, no reply over ~64 kB ever
-arrived and every client connected at the time lost the service)."""
+arrived and every client connected at the time lost the service). Clients
+that send 7 MB requests and vanish must not make the node's memory grow."""
+import subprocess
+import sys
 import time
 
 import numpy as np
 import pytest
 import rclpy
 from conftest import call
-from pmf_helpers import load_yaml, pose_to_rt, residuals, task_msg
+from pmf_helpers import ROOT, load_yaml, pose_to_rt, residuals, task_msg
 from pmf_msgs.srv import Solve
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
@@ -97,3 +100,47 @@ def test_sample_span_bounds_the_unbounded_parameters(ros, solve_client):
         reach = np.linalg.norm(pos - rep, axis=1).max()
         assert 0.03 < reach < 0.05 * np.sqrt(3) + 1e-9, reach
     rclpy.spin_once(ros, timeout_sec=0)
+
+
+VANISHING_CLIENT = """
+import os, sys, time, rclpy
+sys.path.insert(0, 'test')
+from pmf_helpers import load_yaml, task_msg
+from pmf_msgs.srv import Solve
+rclpy.init()
+n = rclpy.create_node('vanishing_%d' % os.getpid())
+c = n.create_client(Solve, '/pmf_node/solve')
+c.wait_for_service(timeout_sec=30)
+req = Solve.Request(task=task_msg(load_yaml('painting.yaml')))
+req.task.name = 'x' * 7_000_000
+c.call_async(req)
+end = time.monotonic() + 0.5
+while time.monotonic() < end:
+    rclpy.spin_once(n, timeout_sec=0.05)
+os._exit(0)
+"""
+
+
+def rss_mb(pid):
+    with open(f"/proc/{pid}/status") as f:
+        return next(int(line.split()[1]) for line in f if line.startswith("VmRSS")) / 1024
+
+
+def test_memory_stays_flat_over_100_clients_that_send_7_mb_and_vanish(ros, solve_client, pmf_node):
+    """Each client sends a 7 MB request (refused: the name is too long) and
+    exits without a goodbye. The node keeps at most its request history
+    (10 samples) of them: RSS rises over the first ones, then stays flat
+    (before the rustdds patch: +8 to 10 MB for every client, for good)."""
+    pid = pmf_node.proc.pid
+    seen = []
+    for batch in range(25):
+        procs = [subprocess.Popen([sys.executable, "-c", VANISHING_CLIENT], cwd=ROOT) for _ in range(4)]
+        for p in procs:
+            assert p.wait(timeout=120) == 0
+        seen.append(rss_mb(pid))
+    print("node RSS (MB) after every 4 vanished clients: " + " ".join(f"{m:.0f}" for m in seen))
+    # Four at a time keep more assemblies in flight than one: the plateau
+    # is reached by the 40th client. 40 MB is what 5 clients leaked before.
+    after_40, after_100 = seen[9], seen[-1]
+    assert after_100 - after_40 < 40, f"RSS grew from {after_40:.0f} MB to {after_100:.0f} MB"
+    assert call(ros, solve_client, sampled(load_yaml("painting.yaml"), 0)).code == Solve.Response.OK
