@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# Makes .deps/rustdds-0.15.1: the rustdds crate from crates.io (checksum
-# checked) with launch_scripts/rustdds-0.15.1.patch applied. Cargo.toml's
-# [patch.crates-io] builds against it, so run this (setup.sh does) before
-# the first cargo command in a fresh clone. Idempotent: quick when the
-# patched copy matches the patch file.
+# Makes .deps/rustdds-0.15.1 and .deps/ros2-client-0.12.1: the crates from
+# crates.io (checksums checked) with launch_scripts/<crate>.patch applied.
+# Cargo.toml's [patch.crates-io] builds against them, so run this
+# (setup.sh does) before the first cargo command in a fresh clone.
+# Idempotent: quick when each patched copy matches its patch file.
 #
-# What the patch changes (README, "Reliability"), each marked "pmf:":
+# What the patches change (README, "Reliability"), each marked "pmf:":
+#  rustdds
 #  - a DATA_FRAG's inline QoS was written with a stray byte, so every
 #    fragmented service reply (> ~64 kB: replies carry the request's sample
 #    identity as inline QoS) was malformed and stalled the client's reader;
@@ -13,37 +14,49 @@
 #    milliseconds, not seconds;
 #  - a topic without resource limits keeps its history depth of samples,
 #    not 64 (taken samples stay cached: 64 large requests held ~450 MB).
+#  ros2-client
+#  - a service server can tell whether a client's reply reader is matched,
+#    and address a reply to that reader alone.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-NAME=rustdds-0.15.1
-SHA256=42683a88b9dc025d7d45771b88d20846443b4901ec4b045ca78b8dd316ab616f
-PATCH="$ROOT/launch_scripts/$NAME.patch"
-DEST="$ROOT/.deps/$NAME"
-stamp=$(sha256sum "$PATCH" | cut -d' ' -f1)
-if [ "$(cat "$DEST/.pmf-patch" 2>/dev/null)" = "$stamp" ]; then
-  echo "$NAME: patched copy up to date"
-  exit 0
-fi
-
 cargo_home="${CARGO_HOME:-$HOME/.cargo}"
-find_crate() { find "$cargo_home/registry/cache" -name "$NAME.crate" 2>/dev/null | head -1 || true; }
-crate=$(find_crate)
-if [ -z "$crate" ]; then
-  # Let cargo download it (through whatever registry configuration this
-  # machine has) in a throwaway package.
-  tmp=$(mktemp -d)
-  trap 'rm -rf "$tmp"' EXIT
-  mkdir -p "$tmp/src" && touch "$tmp/src/lib.rs"
-  printf '[package]\nname = "fetch-rustdds"\nversion = "0.0.0"\nedition = "2021"\n[dependencies]\nrustdds = "=0.15.1"\n' > "$tmp/Cargo.toml"
-  cargo fetch --quiet --manifest-path "$tmp/Cargo.toml"
-  crate=$(find_crate)
-fi
-[ -n "$crate" ] || { echo "$NAME: crate not found after cargo fetch" >&2; exit 1; }
-echo "$SHA256  $crate" | sha256sum --check --quiet || { echo "$NAME: checksum mismatch for $crate" >&2; exit 1; }
 
-rm -rf "$DEST"
-mkdir -p "$ROOT/.deps"
-tar -xzf "$crate" -C "$ROOT/.deps"
-patch --quiet --directory "$DEST" -p1 < "$PATCH"
-echo "$stamp" > "$DEST/.pmf-patch"
-echo "$NAME: unpacked from $crate and patched"
+# patched NAME VERSION SHA256
+patched() {
+  local name=$1 version=$2 sha=$3
+  local crate_name="$name-$version"
+  local patch_file="$ROOT/launch_scripts/$crate_name.patch"
+  local dest="$ROOT/.deps/$crate_name"
+  local stamp
+  stamp=$(sha256sum "$patch_file" | cut -d' ' -f1)
+  if [ "$(cat "$dest/.pmf-patch" 2>/dev/null)" = "$stamp" ]; then
+    echo "$crate_name: patched copy up to date"
+    return
+  fi
+  find_crate() { find "$cargo_home/registry/cache" -name "$crate_name.crate" 2>/dev/null | head -1 || true; }
+  local crate
+  crate=$(find_crate)
+  if [ -z "$crate" ]; then
+    # Let cargo download it (through whatever registry configuration this
+    # machine has) in a throwaway package.
+    local tmp
+    tmp=$(mktemp -d)
+    mkdir -p "$tmp/src" && touch "$tmp/src/lib.rs"
+    printf '[package]\nname = "fetch-%s"\nversion = "0.0.0"\nedition = "2021"\n[dependencies]\n%s = "=%s"\n' \
+      "$name" "$name" "$version" > "$tmp/Cargo.toml"
+    cargo fetch --quiet --manifest-path "$tmp/Cargo.toml"
+    rm -rf "$tmp"
+    crate=$(find_crate)
+  fi
+  [ -n "$crate" ] || { echo "$crate_name: crate not found after cargo fetch" >&2; exit 1; }
+  echo "$sha  $crate" | sha256sum --check --quiet || { echo "$crate_name: checksum mismatch for $crate" >&2; exit 1; }
+  rm -rf "$dest"
+  mkdir -p "$ROOT/.deps"
+  tar -xzf "$crate" -C "$ROOT/.deps"
+  patch --quiet --directory "$dest" -p1 < "$patch_file"
+  echo "$stamp" > "$dest/.pmf-patch"
+  echo "$crate_name: unpacked from $crate and patched"
+}
+
+patched rustdds 0.15.1 42683a88b9dc025d7d45771b88d20846443b4901ec4b045ca78b8dd316ab616f
+patched ros2-client 0.12.1 1fe08f96d441e37bffbfa487f3feebbdc5952ee6db2edc7861592913328f7031

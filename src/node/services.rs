@@ -5,6 +5,7 @@
 use futures::StreamExt;
 use nalgebra::Isometry3;
 use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 use super::convert::{pose_to_wire, solution_to_wire, status_code, task_from_wire};
 use super::ros::Logger;
@@ -15,8 +16,21 @@ use crate::solution::Status;
 use crate::solver::SolveReport;
 use crate::task::{Compiled, Task};
 
+/// Longest wait for a client's reply reader to be matched before its reply
+/// is sent anyway (to every matched reader).
+pub const REPLY_MATCH_WAIT: Duration = Duration::from_secs(1);
+
 /// Receives requests on `server` until it closes, answers each with
 /// `handle` (which also returns the log line) and logs failures to reply.
+///
+/// A Fast DDS client names its reply reader in the request (the related
+/// sample identity carries the reader's GUID: rmw_fastrtps's convention).
+/// Its reply goes to that reader alone, once the reader is matched (at
+/// most [`REPLY_MATCH_WAIT`]): a reply sent to every client's reader fills
+/// their histories, and a client that is slow to take (a busy CPU) lost its
+/// own reply behind ten of others'. A reply to a reader not matched yet
+/// would reach nobody, which is the race ROS 2's own servers have with a
+/// new client.
 pub async fn serve_requests<Req, Resp>(
     server: ros2_client::Server<Req, Resp>,
     log: Arc<Logger>,
@@ -32,13 +46,45 @@ pub async fn serve_requests<Req, Resp>(
             Ok((id, req)) => {
                 let (resp, line) = handle(&req);
                 log.info(&format!("{name}: {line}"));
-                if let Err(e) = server.async_send_response(id, resp).await {
+                let reader = reply_reader(&server, &id, &log, name).await;
+                if let Err(e) = server.async_send_response_to(id, resp, reader).await {
                     log.warn(&format!("{name}: response not sent: {e:?}"));
                 }
             }
             Err(e) => log.warn(&format!("{name}: bad request: {e:?}")),
         }
     }
+}
+
+/// The reader the reply to request `id` goes to alone: the one the request
+/// names, once it is matched. `None` (every matched reader) when the
+/// request names no reader, or it is not matched within
+/// [`REPLY_MATCH_WAIT`] (logged).
+async fn reply_reader<Req, Resp>(
+    server: &ros2_client::Server<Req, Resp>,
+    id: &ros2_client::service::RmwRequestId,
+    log: &Logger,
+    name: &str,
+) -> Option<rustdds::GUID>
+where
+    Req: ros2_client::Message + 'static,
+    Resp: ros2_client::Message + 'static,
+{
+    let reader = rustdds::GUID::from(id.writer_gid);
+    if !reader.entity_id.kind().is_reader() {
+        return None;
+    }
+    let deadline = tokio::time::Instant::now() + REPLY_MATCH_WAIT;
+    while !server.reply_reader_matched(reader) {
+        if tokio::time::Instant::now() >= deadline {
+            log.warn(&format!(
+                "{name}: the client's reply reader is not matched after {REPLY_MATCH_WAIT:?}; replying to every reader"
+            ));
+            return None;
+        }
+        tokio::time::sleep(Duration::from_millis(1)).await;
+    }
+    Some(reader)
 }
 
 /// The response to a request that is malformed.
