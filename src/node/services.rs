@@ -37,18 +37,34 @@ pub async fn serve_requests<Req, Resp>(
     name: &'static str,
     handle: impl Fn(&Req) -> (Resp, String),
 ) where
-    Req: ros2_client::Message + 'static,
-    Resp: ros2_client::Message + 'static,
+    Req: ros2_client::Message + Send + Sync + 'static,
+    Resp: ros2_client::Message + Send + Sync + 'static,
 {
+    let server = Arc::new(server);
     let mut requests = Box::pin(server.receive_request_stream());
     while let Some(r) = requests.next().await {
         match r {
             Ok((id, req)) => {
                 let (resp, line) = handle(&req);
                 log.info(&format!("{name}: {line}"));
-                let reader = reply_reader(&server, &id, &log, name).await;
-                if let Err(e) = server.async_send_response_to(id, resp, reader).await {
-                    log.warn(&format!("{name}: response not sent: {e:?}"));
+                let reader = rustdds::GUID::from(id.writer_gid);
+                if !reader.entity_id.kind().is_reader() {
+                    send(&server, id, resp, None, &log, name).await;
+                } else if server.reply_reader_matched(reader) {
+                    send(&server, id, resp, Some(reader), &log, name).await;
+                } else {
+                    // A new client: wait for its reader beside the loop,
+                    // so other clients' replies do not wait with it.
+                    let (server, log) = (server.clone(), log.clone());
+                    tokio::spawn(async move {
+                        let matched = wait_for_reader(&server, reader).await;
+                        if !matched {
+                            log.warn(&format!(
+                                "{name}: the client's reply reader is not matched after {REPLY_MATCH_WAIT:?}; replying to every reader"
+                            ));
+                        }
+                        send(&server, id, resp, matched.then_some(reader), &log, name).await;
+                    });
                 }
             }
             Err(e) => log.warn(&format!("{name}: bad request: {e:?}")),
@@ -56,35 +72,41 @@ pub async fn serve_requests<Req, Resp>(
     }
 }
 
-/// The reader the reply to request `id` goes to alone: the one the request
-/// names, once it is matched. `None` (every matched reader) when the
-/// request names no reader, or it is not matched within
-/// [`REPLY_MATCH_WAIT`] (logged).
-async fn reply_reader<Req, Resp>(
+/// Sends `resp` to `reader` alone, or to every matched reply reader.
+async fn send<Req, Resp>(
     server: &ros2_client::Server<Req, Resp>,
-    id: &ros2_client::service::RmwRequestId,
+    id: ros2_client::service::RmwRequestId,
+    resp: Resp,
+    reader: Option<rustdds::GUID>,
     log: &Logger,
     name: &str,
-) -> Option<rustdds::GUID>
+) where
+    Req: ros2_client::Message + 'static,
+    Resp: ros2_client::Message + 'static,
+{
+    if let Err(e) = server.async_send_response_to(id, resp, reader).await {
+        log.warn(&format!("{name}: response not sent: {e:?}"));
+    }
+}
+
+/// Waits up to [`REPLY_MATCH_WAIT`] for `reader` to be matched with the
+/// reply writer: whether it is.
+async fn wait_for_reader<Req, Resp>(
+    server: &ros2_client::Server<Req, Resp>,
+    reader: rustdds::GUID,
+) -> bool
 where
     Req: ros2_client::Message + 'static,
     Resp: ros2_client::Message + 'static,
 {
-    let reader = rustdds::GUID::from(id.writer_gid);
-    if !reader.entity_id.kind().is_reader() {
-        return None;
-    }
     let deadline = tokio::time::Instant::now() + REPLY_MATCH_WAIT;
     while !server.reply_reader_matched(reader) {
         if tokio::time::Instant::now() >= deadline {
-            log.warn(&format!(
-                "{name}: the client's reply reader is not matched after {REPLY_MATCH_WAIT:?}; replying to every reader"
-            ));
-            return None;
+            return false;
         }
         tokio::time::sleep(Duration::from_millis(1)).await;
     }
-    Some(reader)
+    true
 }
 
 /// The response to a request that is malformed.
