@@ -193,17 +193,27 @@ def test_long_names_are_refused_with_the_field_named(ros, solve_client):
     still_serving(ros, solve_client)
 
 
-def test_fixed_poses_with_long_frame_ids_are_dropped_and_counted(ros, op, solve_client):
+@pytest.mark.parametrize("topic", ["fixed", "master"])
+def test_poses_with_long_frame_ids_are_dropped_and_counted(ros, op, solve_client, topic):
+    """Fixed-object poses (reliable) and master poses (best effort) whose
+    frame id exceeds 256 bytes are dropped and counted; 256 bytes pass."""
     op.stream(0.3, wobbly)
-    before = op.last_status().dropped_inputs
-    m = PoseStamped()
-    m.header.frame_id = "o" * 1000
-    m.pose.orientation.w = 1.0
-    op.fixed_pub.publish(m)
-    time.sleep(0.4)
-    s = op.last_status()
-    assert s.dropped_inputs >= before + 1, (before, s.dropped_inputs)
-    assert len(s.state_text) < 1000
+    pub = op.fixed_pub if topic == "fixed" else op.pub
+    for length, dropped in [(300, True), (1000, True)] + ([(256, False)] if topic == "master" else []):
+        before = op.last_status().dropped_inputs
+        m = PoseStamped()
+        m.header.frame_id = "o" * length
+        m.pose.orientation.w = 1.0
+        for _ in range(5):
+            pub.publish(m)
+            time.sleep(0.02)
+        time.sleep(0.4)
+        s = op.last_status()
+        if dropped:
+            assert s.dropped_inputs >= before + 1, (length, before, s.dropped_inputs)
+        else:
+            assert s.dropped_inputs == before, (length, before, s.dropped_inputs)
+        assert len(s.state_text) < 300
     still_serving(ros, solve_client)
 
 

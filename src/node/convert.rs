@@ -416,6 +416,7 @@ pub fn master_from_wire(
     expected: &str,
     msg: &wire::PoseStamped,
 ) -> Result<Isometry3<f64>, FieldError> {
+    check_name("master_pose.header.frame_id", &msg.header.frame_id)?;
     if !expected.is_empty() && msg.header.frame_id != expected {
         return Err(err(
             "master_pose.header.frame_id",
