@@ -30,6 +30,10 @@ pmf_node:
     master_timeout_s: 0.1
     # double, s, [0, 10]: ramp-down time of the wrench once stale.
     watchdog_ramp_s: 0.2
+    # double, s, [0, 10]: the wrench blends to the new pull over this at every engagement.
+    engage_ramp_s: 0.3
+    # double, Hz, [0, 1000]: low-pass cut-off of the error rate (0: none).
+    rate_cutoff_hz: 30.0
     # double, N/m, [0, 1e5]: translational stiffness toward the subspace.
     stiffness_linear: 200.0
     # double, N·m/rad, [0, 1e3]: rotational stiffness.

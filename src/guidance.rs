@@ -31,6 +31,13 @@ pub struct GuidanceParams {
     pub master_timeout: f64,
     /// Ramp-down time of the wrench once stale (s).
     pub watchdog_ramp: f64,
+    /// Time (s) over which the wrench blends from what it was to the new
+    /// pull at every engagement: guidance enabled, the first master sample,
+    /// the master back from stale, a new task, branch or re-solve.
+    pub engage_ramp: f64,
+    /// Cut-off (Hz) of the first-order low-pass on the error rate that the
+    /// damping acts on.
+    pub rate_cutoff: f64,
     /// Pose of the master base frame in the task frame.
     pub master_to_task: Isometry3<f64>,
     /// Master motion scale.
@@ -50,6 +57,8 @@ impl Default for GuidanceParams {
             max_torque: 1.0,
             master_timeout: 0.1,
             watchdog_ramp: 0.2,
+            engage_ramp: 0.3,
+            rate_cutoff: 30.0,
             master_to_task: Isometry3::identity(),
             motion_scale: 1.0,
             tool_to_mobile: Isometry3::identity(),
@@ -117,15 +126,20 @@ pub struct Input<'a> {
     pub sample_time: f64,
 }
 
-/// What the step remembers between ticks (warm start, ramp, last outputs).
+/// What the step remembers between ticks (warm start, ramps, last outputs).
 #[derive(Debug, Clone, Default)]
 pub struct Memory {
     hint: Option<Params>,
     last_target: Option<Isometry3<f64>>,
     last_error: Option<ErrorSample>,
     last_rate: Twist,
+    /// The wrench output last tick (master base frame).
     last_wrench: Twist,
     stale_for: f64,
+    /// Engagement: the wrench the engage ramp starts from, and the time
+    /// guided since it began (`None`: the next guiding tick engages).
+    ramp_from: Twist,
+    engaged_for: Option<f64>,
 }
 
 /// The pose error at one master sample (task frame).
@@ -148,9 +162,19 @@ struct Twist {
 }
 
 impl Memory {
-    /// Forgets the warm start (after a task change).
+    /// Forgets everything: no task (the next pull ramps in from zero).
     pub fn reset(&mut self) {
         *self = Memory::default();
+    }
+
+    /// A new task, branch or re-solve: forgets the warm start, the target
+    /// and the error history, and starts an engage ramp from the wrench
+    /// output last (so the pull changes smoothly, not in one tick).
+    pub fn engage(&mut self) {
+        let from = self.last_wrench;
+        *self = Memory::default();
+        self.ramp_from = from;
+        self.last_wrench = from;
     }
 }
 
@@ -173,6 +197,17 @@ pub struct Output {
 
 /// Samples closer than this (s) are not differentiated.
 pub const MIN_SAMPLE_INTERVAL: f64 = 1e-4;
+
+/// Samples further apart than this (s) are not differentiated either: the
+/// error rate starts again from zero (a gap in the stream is not a speed).
+pub const MAX_SAMPLE_INTERVAL: f64 = 0.05;
+
+/// The smooth ramp 3s² − 2s³ for s in [0, 1]: zero slope at both ends,
+/// slope at most 1.5.
+fn smoothstep(s: f64) -> f64 {
+    let s = s.clamp(0.0, 1.0);
+    s * s * (3.0 - 2.0 * s)
+}
 
 /// The master pose mapped to the task frame (scaled translation).
 pub fn map_master(x: &Isometry3<f64>, p: &GuidanceParams) -> Isometry3<f64> {
@@ -220,7 +255,13 @@ fn saturate(v: Vector3<f64>, max: f64) -> Vector3<f64> {
 ///     dt: 1e-3,
 ///     sample_time: 0.0,
 /// };
-/// let out = step(&input, &GuidanceParams::default(), &mut Memory::default());
+/// // The pull blends in over the engage ramp (0.3 s): step through it.
+/// let (gp, mut mem) = (GuidanceParams::default(), Memory::default());
+/// let mut out = step(&input, &gp, &mut mem);
+/// assert_eq!(out.force.z, 0.0); // no kick at engagement
+/// for _ in 0..300 {
+///     out = step(&input, &gp, &mut mem);
+/// }
 /// assert_eq!(out.state, State::Guiding);
 /// let target = out.target.unwrap();
 /// assert!(target.translation.z.abs() < 1e-12); // on the table
@@ -248,15 +289,30 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
         mem.last_error = None;
         mem.last_rate = Twist::default();
         mem.last_wrench = Twist::default();
+        mem.ramp_from = Twist::default();
+        mem.engaged_for = None;
         return idle(State::Disabled, mem.last_target);
     }
     let Some(master) = input.master else {
+        mem.last_wrench = Twist::default();
+        mem.engaged_for = None;
         return idle(State::Idle, None);
     };
     if input.age > p.master_timeout {
         return stale(input.dt, p, mem);
     }
     mem.stale_for = 0.0;
+    // Engaging (first sample, back from stale or disabled, a new task):
+    // blend from the wrench output last, with no error history.
+    let engaged_for = match mem.engaged_for {
+        Some(t) => t + input.dt.max(0.0),
+        None => {
+            mem.ramp_from = mem.last_wrench;
+            mem.last_error = None;
+            0.0
+        }
+    };
+    mem.engaged_for = Some(engaged_for);
     let tool = map_master(master, p);
     let mobile = tool * p.tool_to_mobile;
     let Some((params, projected)) = sub.project(&mobile, mem.hint.as_deref()) else {
@@ -273,7 +329,7 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
         angular: (target.rotation * tool.rotation.inverse()).scaled_axis(),
         time: input.sample_time,
     };
-    let rate = error_rate(mem, &error);
+    let rate = error_rate(mem, &error, p.rate_cutoff);
     let f = saturate(
         error.linear * p.stiffness_linear + rate.linear * p.damping_linear,
         p.max_force,
@@ -282,9 +338,16 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
         error.angular * p.stiffness_angular + rate.angular * p.damping_angular,
         p.max_torque,
     );
-    // Into the master base frame.
+    // Into the master base frame, blended in from the engage ramp's start.
     let back = p.master_to_task.rotation.inverse();
-    let (force, torque) = (back * f, back * t);
+    let k = if p.engage_ramp > 0.0 {
+        smoothstep(engaged_for / p.engage_ramp)
+    } else {
+        1.0
+    };
+    let from = mem.ramp_from;
+    let force = from.linear + (back * f - from.linear) * k;
+    let torque = from.angular + (back * t - from.angular) * k;
     mem.last_wrench = Twist {
         linear: force,
         angular: torque,
@@ -310,31 +373,50 @@ fn stale(dt: f64, p: &GuidanceParams, mem: &mut Memory) -> Output {
     };
     mem.last_error = None;
     mem.last_rate = Twist::default();
+    // Fresh samples again will engage, from the wrench output then.
+    mem.engaged_for = None;
+    if mem.stale_for <= dt.max(0.0) {
+        mem.ramp_from = mem.last_wrench;
+    }
+    let (force, torque) = (mem.ramp_from.linear * k, mem.ramp_from.angular * k);
+    mem.last_wrench = Twist {
+        linear: force,
+        angular: torque,
+    };
     Output {
         state: State::StaleInput,
         target: mem.last_target,
-        force: mem.last_wrench.linear * k,
-        torque: mem.last_wrench.angular * k,
+        force,
+        torque,
         distance: 0.0,
         angle: 0.0,
     }
 }
 
-/// The error rate: over the time between master samples (not ticks), the
-/// last rate again for a repeated (or too close) sample, zero at the first.
-/// Remembers `e` when it is a new sample.
-fn error_rate(mem: &mut Memory, e: &ErrorSample) -> Twist {
+/// The error rate, low-passed at `cutoff` Hz: taken over the time between
+/// master samples (not ticks), the last rate again for a repeated (or too
+/// close) sample, and zero at the first sample or after a gap longer than
+/// [`MAX_SAMPLE_INTERVAL`]. Remembers `e` when it is a new sample.
+fn error_rate(mem: &mut Memory, e: &ErrorSample, cutoff: f64) -> Twist {
     let new_sample = |last: &ErrorSample| e.time > last.time + MIN_SAMPLE_INTERVAL;
     let rate = match mem.last_error {
-        Some(last) if new_sample(&last) => {
+        Some(last) if new_sample(&last) && e.time - last.time <= MAX_SAMPLE_INTERVAL => {
             let h = e.time - last.time;
+            // First-order low-pass: a = h / (τ + h), τ = 1 / (2π f_c).
+            let a = if cutoff > 0.0 {
+                h / (1.0 / (std::f64::consts::TAU * cutoff) + h)
+            } else {
+                1.0
+            };
+            let raw_linear = (e.linear - last.linear) / h;
+            let raw_angular = (e.angular - last.angular) / h;
             Twist {
-                linear: (e.linear - last.linear) / h,
-                angular: (e.angular - last.angular) / h,
+                linear: mem.last_rate.linear + (raw_linear - mem.last_rate.linear) * a,
+                angular: mem.last_rate.angular + (raw_angular - mem.last_rate.angular) * a,
             }
         }
-        Some(_) => mem.last_rate,
-        None => Twist::default(),
+        Some(last) if !new_sample(&last) => mem.last_rate,
+        _ => Twist::default(),
     };
     if mem.last_error.is_none_or(|last| new_sample(&last)) {
         mem.last_error = Some(*e);

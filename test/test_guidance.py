@@ -35,9 +35,11 @@ def test_targets_satisfy_the_task_and_wrenches_pull_back(op):
         assert abs(m.pose.position.y - pos[1]) < 1e-9 and abs(m.pose.position.z - pos[2]) < 1e-9
     wpairs = matched(op, op.wrenches)
     assert len(wpairs) > 0.2 * n
+    # The pull blends in from zero at engagement (engage_ramp_s): only the
+    # very first wrench of the stream may be zero.
     zero = [(i, w.header.stamp) for i, (_, w) in enumerate(wpairs) if w.wrench.force.x == 0.0]
-    assert not zero, f"{len(zero)} zero wrenches of {len(wpairs)}: {zero[:5]}"
-    for (pos, _), w in wpairs:
+    assert zero in ([], [(0, wpairs[0][1].header.stamp)]), f"{len(zero)} zero wrenches of {len(wpairs)}: {zero[:5]}"
+    for (pos, _), w in wpairs[len(zero):]:
         f = np.array([w.wrench.force.x, w.wrench.force.y, w.wrench.force.z])
         assert np.linalg.norm(f) <= 10.0 + 1e-9
         assert f[0] > 0, "pulls toward the wall plane"
@@ -114,3 +116,35 @@ def test_markers_show_the_painting_plane(ros, op):
     R, t = pose_to_rt(plane[0].pose)
     assert abs(t[0] - 0.8) < 1e-9 and abs(abs(R[0, 2]) - 1.0) < 1e-9, "plane x = 0.8, normal along x"
     assert any(m.ns == "fixed" for m in ms) and any(m.ns == "target" for m in ms)
+
+
+def test_enabling_blends_the_wrench_in_without_a_kick(ros, op):
+    """Guidance enabled while the master holds 4 cm off the wall: the
+    published force rises from zero to the spring's 8 N over
+    engage_ramp_s (0.3 s), monotonically, never by more than 2 N between
+    two received messages (best effort into Python drops many; the ramp's
+    own rate, 40 N/s at most, is checked tick by tick in
+    tests/guidance.rs), where before it jumped by the whole 8 N."""
+    import threading
+    cl = client(ros, SetBool, "/pmf_node/enable_guidance")
+    assert call(ros, cl, SetBool.Request(data=False)).success
+    held = ((0.76, 0.3, 0.4), (0.0, 0.7071067811865476, 0.0, 0.7071067811865476))
+    op.stream(0.3, lambda t: held)
+    op.clear()
+    streamer = threading.Thread(target=op.stream, args=(2.0, lambda t: held))
+    streamer.start()
+    time.sleep(0.6)
+    assert call(ros, cl, SetBool.Request(data=True)).success
+    streamer.join()
+    with op.lock:
+        forces = [(t, m.wrench.force.x) for t, m in op.wrenches]
+    assert forces[0][1] == 0.0, "disabled at first"
+    assert abs(forces[-1][1] - 8.0) < 1e-6, forces[-1]
+    steps = [f1 - f0 for (_, f0), (_, f1) in zip(forces, forces[1:])]
+    assert min(steps) > -1e-9, "monotone rise"
+    assert max(steps) < 2.0, max(steps)
+    start = next(t for t, f in forces if f > 0.0)
+    full = next(t for t, f in forces if f > 0.99 * 8.0)
+    print(f"force rose from 0 to 99 % of 8 N in {full - start:.3f} s, largest step {max(steps):.2f} N "
+          f"over {len(forces)} wrenches")
+    assert full - start > 0.2

@@ -61,7 +61,8 @@ def test_targets_satisfy_every_constraint_and_wrenches_pull_back(rails_op):
     assert len(wpairs) > 0.2 * n
     by_stamp = {(m.header.stamp.sec, m.header.stamp.nanosec): m for _, m in pairs}
     pulled = 0
-    for (pos, _), w in wpairs:
+    # The pull blends in from zero at engagement: the first wrench may be 0.
+    for k, ((pos, _), w) in enumerate(wpairs):
         target = by_stamp.get((w.header.stamp.sec, w.header.stamp.nanosec))
         if target is None:
             continue
@@ -69,7 +70,7 @@ def test_targets_satisfy_every_constraint_and_wrenches_pull_back(rails_op):
         towards = np.array([p.x, p.y, p.z]) - pos
         f = np.array([w.wrench.force.x, w.wrench.force.y, w.wrench.force.z])
         assert np.linalg.norm(f) <= 10.0 + 1e-9
-        if np.linalg.norm(towards) > 1e-3:
+        if np.linalg.norm(towards) > 1e-3 and not (k == 0 and np.linalg.norm(f) == 0.0):
             assert np.dot(f, towards) > 0, "the force pulls the master toward its target"
             pulled += 1
     assert pulled > 100

@@ -16,6 +16,16 @@ fn painting() -> Solution {
     solve(&p).unwrap().solutions.remove(0)
 }
 
+/// The bare spring–damper law: no engage ramp, no rate filter (each is
+/// tested on its own below).
+fn law() -> GuidanceParams {
+    GuidanceParams {
+        engage_ramp: 0.0,
+        rate_cutoff: 0.0,
+        ..Default::default()
+    }
+}
+
 fn input<'a>(m: &'a Isometry3<f64>, s: &'a Solution) -> Input<'a> {
     Input {
         master: Some(m),
@@ -38,7 +48,7 @@ fn master(x: f64, y: f64, z: f64, r: f64, p: f64, yaw: f64) -> Isometry3<f64> {
 #[test]
 fn off_plane_tilted_master_projects_onto_the_painting_subspace() {
     let s = painting();
-    let gp = GuidanceParams::default();
+    let gp = law();
     let mut mem = Memory::default();
     // Nozzle roughly at the wall (+x), tilted and 0.15 m too far back.
     let base = UnitQuaternion::from_euler_angles(0.0, std::f64::consts::FRAC_PI_2, 0.0);
@@ -91,7 +101,7 @@ fn wrench_is_the_spring_below_saturation_and_saturates_above() {
     let gp = GuidanceParams {
         max_force: 1e6,
         max_torque: 1e6,
-        ..Default::default()
+        ..law()
     };
     let mut mem = Memory::default();
     let m = master(0.79, 0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_2, 0.0);
@@ -105,7 +115,7 @@ fn wrench_is_the_spring_below_saturation_and_saturates_above() {
     let tight = GuidanceParams {
         max_force: 0.5,
         max_torque: 0.1,
-        ..Default::default()
+        ..law()
     };
     let mut mem = Memory::default();
     let far = master(0.2, 0.0, 0.0, 0.7, 0.3, 0.2);
@@ -120,7 +130,7 @@ fn damping_acts_on_the_error_rate_only() {
         stiffness_linear: 0.0,
         damping_linear: 10.0,
         max_force: 1e6,
-        ..Default::default()
+        ..law()
     };
     let mut mem = Memory::default();
     let q = std::f64::consts::FRAC_PI_2;
@@ -156,7 +166,7 @@ fn watchdog_ramps_the_wrench_to_zero_and_holds_the_target() {
     let gp = GuidanceParams {
         master_timeout: 0.1,
         watchdog_ramp: 0.2,
-        ..Default::default()
+        ..law()
     };
     let mut mem = Memory::default();
     let m = master(0.78, 0.1, 0.0, 0.0, std::f64::consts::FRAC_PI_2, 0.0);
@@ -311,4 +321,200 @@ constraints: [ { relation: angle, mobile: l, fixed: n, value: 0.4 }, { relation:
             0.45,
         );
     }
+}
+
+/// The painting task with its wall moved `dx` along x (a re-solve after the
+/// fixed object moved).
+fn painting_moved(dx: f64) -> Solution {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("config/tasks/painting.yaml");
+    let mut task = Task::load(&path).unwrap();
+    for o in &mut task.fixed {
+        o.pose.position[0] += dx;
+    }
+    let p = task.compile("painting moved").unwrap().problem;
+    solve(&p).unwrap().solutions.remove(0)
+}
+
+/// One tick of a static master `m` on `s` at time `t`, `age` old.
+fn tick(
+    m: &Isometry3<f64>,
+    s: &Solution,
+    gp: &GuidanceParams,
+    mem: &mut Memory,
+    t: f64,
+    age: f64,
+    enabled: bool,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let inp = Input {
+        age,
+        enabled,
+        sample_time: t,
+        ..input(m, s)
+    };
+    let out = step(&inp, gp, mem);
+    (out.force, out.torque)
+}
+
+/// Every engagement (the first sample, enable, the master back from
+/// stale, a new task, a re-solve after the wall moved 5 cm) blends the
+/// wrench in over `engage_ramp`: tick by tick its rate stays within what
+/// the smooth ramp allows (1.5 × the change / the ramp time, 1 % margin),
+/// where the bare law jumped by the whole pull in one tick. Only
+/// disabling drops it at once (by design).
+#[test]
+fn engagement_events_blend_the_wrench_in_without_a_kick() {
+    let s = painting();
+    let moved = painting_moved(0.05);
+    let gp = GuidanceParams::default();
+    let dt = 0.001;
+    let force_bound = 1.01 * 1.5 * 2.0 * gp.max_force / gp.engage_ramp;
+    let torque_bound = 1.01 * 1.5 * 2.0 * gp.max_torque / gp.engage_ramp;
+    // 4 cm from the wall and tilted: a saturated force and a torque.
+    let m = master(0.76, 0.1, 0.0, 0.3, std::f64::consts::FRAC_PI_2 - 0.2, 0.0);
+    let mut mem = Memory::default();
+    let mut r = Recorder {
+        t: 0.0,
+        last: (Vector3::zeros(), Vector3::zeros()),
+        worst: (0.0, 0.0),
+        bounds: (force_bound, torque_bound),
+    };
+    let ticks = |r: &mut Recorder,
+                 phase: &str,
+                 sub: &Solution,
+                 n: usize,
+                 age: f64,
+                 enabled: bool,
+                 mem: &mut Memory,
+                 checked: bool| {
+        for _ in 0..n {
+            r.t += dt;
+            let w = tick(&m, sub, &gp, mem, r.t, age, enabled);
+            r.record(phase, w, dt, checked);
+        }
+    };
+    ticks(&mut r, "first sample", &s, 500, 0.0, true, &mut mem, true);
+    assert!(
+        r.last.0.norm() > 0.5 * gp.max_force,
+        "pulling after the ramp"
+    );
+    ticks(&mut r, "disabled", &s, 100, 0.0, false, &mut mem, false);
+    assert_eq!(r.last.0.norm(), 0.0);
+    ticks(&mut r, "enabled again", &s, 500, 0.0, true, &mut mem, true);
+    ticks(&mut r, "stale", &s, 400, 0.5, true, &mut mem, true);
+    assert_eq!(r.last.0.norm(), 0.0, "ramped out");
+    ticks(
+        &mut r,
+        "back from stale",
+        &s,
+        500,
+        0.0,
+        true,
+        &mut mem,
+        true,
+    );
+    let before = r.last;
+    mem.engage();
+    ticks(
+        &mut r,
+        "re-solve, wall 5 cm away",
+        &moved,
+        500,
+        0.0,
+        true,
+        &mut mem,
+        true,
+    );
+    assert!(
+        (r.last.0 - before.0).norm() > 1.0 || (r.last.1 - before.1).norm() > 0.05,
+        "the pull changed"
+    );
+    mem.engage();
+    ticks(
+        &mut r,
+        "task switch back",
+        &s,
+        500,
+        0.0,
+        true,
+        &mut mem,
+        true,
+    );
+    let worst = r.worst;
+    println!(
+        "largest wrench rate at engagements: {:.1} N/s, {:.2} N·m/s",
+        worst.0, worst.1
+    );
+}
+
+/// The wrench stream of a scenario: its largest rates, checked per tick.
+struct Recorder {
+    t: f64,
+    last: (Vector3<f64>, Vector3<f64>),
+    worst: (f64, f64),
+    bounds: (f64, f64),
+}
+
+impl Recorder {
+    fn record(&mut self, phase: &str, w: (Vector3<f64>, Vector3<f64>), dt: f64, checked: bool) {
+        let rate = (
+            (w.0 - self.last.0).norm() / dt,
+            (w.1 - self.last.1).norm() / dt,
+        );
+        if checked {
+            assert!(
+                rate.0 <= self.bounds.0 && rate.1 <= self.bounds.1,
+                "{phase} at t = {:.3} s: wrench rate {:.1} N/s, {:.2} N·m/s (bounds {:.1}, {:.2})",
+                self.t,
+                rate.0,
+                rate.1,
+                self.bounds.0,
+                self.bounds.1
+            );
+            self.worst = (self.worst.0.max(rate.0), self.worst.1.max(rate.1));
+        }
+        self.last = w;
+    }
+}
+
+/// The damping never differentiates across a gap: after 60 ms without
+/// samples (not yet stale) and a 3 cm jump of the master, the rate starts
+/// again from zero; and a steady motion's rate comes in through the
+/// low-pass (monotone, to the full value).
+#[test]
+fn the_error_rate_restarts_after_a_gap_and_is_low_passed() {
+    let s = painting();
+    let gp = GuidanceParams {
+        stiffness_linear: 0.0,
+        damping_linear: 10.0,
+        max_force: 1e6,
+        engage_ramp: 0.0,
+        ..Default::default()
+    };
+    let q = std::f64::consts::FRAC_PI_2;
+    let mut mem = Memory::default();
+    let at = |x: f64, t: f64, mem: &mut Memory| {
+        tick(
+            &master(x, 0.0, 0.0, 0.0, q, 0.0),
+            &s,
+            &gp,
+            mem,
+            t,
+            0.0,
+            true,
+        )
+        .0
+    };
+    // Moving away from the wall at 0.1 m/s: 1 N of damping once filtered.
+    let mut prev = 0.0;
+    let mut f = Vector3::zeros();
+    for k in 0..100 {
+        let t = 0.001 * k as f64;
+        f = at(0.79 - 0.1 * t, t, &mut mem);
+        assert!(f.x >= prev - 1e-12, "monotone rise");
+        prev = f.x;
+    }
+    assert!((f.x - 1.0).abs() < 1e-3, "{f:?}");
+    // A gap of 60 ms, then the master 3 cm further away: no spike.
+    let f = at(0.75, 0.099 + 0.06, &mut mem);
+    assert!(f.norm() < 1e-12, "rate restarted: {f:?}");
 }

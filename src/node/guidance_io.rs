@@ -262,6 +262,8 @@ struct Snapshot {
     gp: GuidanceParams,
     reason: String,
     dropped: u64,
+    /// Frame of the published wrench: `master_frame_id`, or "master".
+    wrench_frame: String,
 }
 
 /// What the loop keeps of the active task, refreshed when it changes.
@@ -279,7 +281,8 @@ impl Snapshot {
     /// Refreshes from the shared state without ever waiting for the lock (a
     /// preempted holder must not stall a real-time tick): when it is busy,
     /// this tick uses the previous snapshot. Copies the subspace only when
-    /// the task changed (then resets `mem`): returns whether it did.
+    /// the task changed (then `mem` engages anew: the wrench blends from
+    /// its last value): returns whether it did.
     fn refresh(
         &mut self,
         shared: &Mutex<Shared>,
@@ -293,7 +296,7 @@ impl Snapshot {
         };
         let changed = st.session.generation != act.generation;
         if changed {
-            mem.reset();
+            mem.engage();
             *act = ActiveCopy::of(&st);
             self.reason = st.session.inactive_reason.clone();
         }
@@ -315,6 +318,13 @@ impl Snapshot {
         self.dropped = st.dropped_inputs;
         if status_tick {
             self.gp = GuidanceParams::from(&st.params);
+            let frame = match st.params.master_frame_id.as_str() {
+                "" => "master",
+                f => f,
+            };
+            if self.wrench_frame != frame {
+                self.wrench_frame = frame.to_string();
+            }
             if self.reason != st.session.inactive_reason {
                 self.reason = st.session.inactive_reason.clone();
             }
@@ -429,6 +439,7 @@ fn guidance_loop(
     let mut was_guiding = false;
     let mut snap = Snapshot {
         gp: GuidanceParams::from(&lock(shared).params),
+        wrench_frame: "master".into(),
         ..Default::default()
     };
     let mut ticker = Ticker::new(rates.loop_hz);
@@ -463,7 +474,8 @@ fn guidance_loop(
             ticker.overruns = 0;
         }
         was_guiding = out.state == State::Guiding;
-        publish_streams(pubs, &out, &last_stamp, frame_id, status_tick);
+        let frames = (frame_id, snap.wrench_frame.as_str());
+        publish_streams(pubs, &out, &last_stamp, frames, status_tick);
         if changed || ticker.ticks.is_multiple_of(marker_every) {
             publish_markers(pubs, &act, out.target.as_ref(), frame_id);
         }
@@ -502,12 +514,13 @@ fn publish_markers(
 
 /// The high-rate outputs of one tick: the target while guiding (or holding
 /// when stale) and the wrench (every tick unless idle, then at the status
-/// rate), stamped with the master sample's stamp.
+/// rate), stamped with the master sample's stamp; `(task frame, wrench
+/// frame)`.
 fn publish_streams(
     pubs: &LoopPubs,
     out: &Output,
     stamp: &wire::Time,
-    frame_id: &str,
+    (frame_id, wrench_frame): (&str, &str),
     status_tick: bool,
 ) {
     if let (Some(t), State::Guiding | State::StaleInput) = (out.target, out.state) {
@@ -523,7 +536,7 @@ fn publish_streams(
         let _ = pubs.wrench.publish(wire::WrenchStamped {
             header: wire::Header {
                 stamp: stamp.clone(),
-                frame_id: "master".into(),
+                frame_id: wrench_frame.to_string(),
             },
             wrench: wire::Wrench {
                 force: vector_to_wire(&out.force),

@@ -259,6 +259,10 @@ node_params! {
         "Master pose older than this is stale: the wrench ramps to zero.";
     watchdog_ramp_s: f64 = 0.2, "s", r(0.0, 10.0), dynamic,
         "Time for the wrench to ramp to zero once the master pose is stale.";
+    engage_ramp_s: f64 = 0.3, "s", r(0.0, 10.0), dynamic,
+        "Time for the wrench to blend from what it was to the new pull at every engagement (enable, first sample, master back from stale, new task, branch or re-solve): no kick.";
+    rate_cutoff_hz: f64 = 30.0, "Hz", r(0.0, 1000.0), dynamic,
+        "Cut-off of the low-pass on the error rate the damping acts on (0: unfiltered); the rate restarts from zero after a gap of 50 ms.";
     stiffness_linear: f64 = 200.0, "N/m", r(0.0, 1.0e5), dynamic,
         "Spring gain of the translational pull toward the subspace.";
     stiffness_angular: f64 = 2.0, "N·m/rad", r(0.0, 1.0e3), dynamic,
@@ -294,6 +298,8 @@ impl From<&NodeParams> for GuidanceParams {
             max_torque: p.max_torque,
             master_timeout: p.master_timeout_s,
             watchdog_ramp: p.watchdog_ramp_s,
+            engage_ramp: p.engage_ramp_s,
+            rate_cutoff: p.rate_cutoff_hz,
             master_to_task: p.master_to_task.isometry(),
             motion_scale: p.motion_scale,
             tool_to_mobile: p.tool_to_mobile.isometry(),
