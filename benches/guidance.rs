@@ -24,6 +24,7 @@ fn tick<'a>(m: &'a Isometry3<f64>, s: &'a pmf::Solution, t: f64) -> Input<'a> {
         subspace: Some(s),
         incompatible: false,
         enabled: true,
+        present: true,
         dt: 1e-3,
         sample_time: t,
     }

@@ -13,7 +13,10 @@
 #  - 8 kB fragments instead of 256 B, so repairing a lost datagram takes
 #    milliseconds, not seconds;
 #  - a topic without resource limits keeps its history depth of samples,
-#    not 64 (taken samples stay cached: 64 large requests held ~450 MB).
+#    not 64 (taken samples stay cached: 64 large requests held ~450 MB);
+#  - a departed writer's unfinished fragment assembly is dropped with it;
+#  - writer status events have room for 256, not 4 (match events of
+#    several clients arriving at once were dropped).
 #  ros2-client
 #  - a service server can tell whether a client's reply reader is matched,
 #    and address a reply to that reader alone.

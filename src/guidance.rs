@@ -38,6 +38,12 @@ pub struct GuidanceParams {
     /// Cut-off (Hz) of the first-order low-pass on the error rate that the
     /// damping acts on.
     pub rate_cutoff: f64,
+    /// Clutch re-engagement: 0 re-indexes the whole pose (the target
+    /// continues from where it was held, whatever the master's
+    /// orientation); above 0 (rad), only the translation is re-indexed and
+    /// following resumes once the master's orientation is within this
+    /// angle of the held target's.
+    pub alignment_gate: f64,
     /// Pose of the master base frame in the task frame.
     pub master_to_task: Isometry3<f64>,
     /// Master motion scale.
@@ -59,6 +65,7 @@ impl Default for GuidanceParams {
             watchdog_ramp: 0.2,
             engage_ramp: 0.3,
             rate_cutoff: 30.0,
+            alignment_gate: 0.0,
             master_to_task: Isometry3::identity(),
             motion_scale: 1.0,
             tool_to_mobile: Isometry3::identity(),
@@ -79,6 +86,12 @@ pub enum State {
     Disabled,
     /// The active task has no solution: zero wrench.
     Incompatible,
+    /// The operator released the clutch: zero wrench, the target held
+    /// while the master moves.
+    Clutched,
+    /// Clutch engaged again, waiting for the master's orientation to come
+    /// within the alignment gate: zero wrench, the target held.
+    Aligning,
 }
 
 impl State {
@@ -90,6 +103,8 @@ impl State {
             State::StaleInput => 2,
             State::Disabled => 3,
             State::Incompatible => 4,
+            State::Clutched => 5,
+            State::Aligning => 6,
         }
     }
 
@@ -101,6 +116,8 @@ impl State {
             State::StaleInput => "stale_input",
             State::Disabled => "disabled",
             State::Incompatible => "incompatible",
+            State::Clutched => "clutch_released",
+            State::Aligning => "aligning",
         }
     }
 }
@@ -118,6 +135,8 @@ pub struct Input<'a> {
     pub incompatible: bool,
     /// Guidance enabled.
     pub enabled: bool,
+    /// The operator is present (the clutch is engaged).
+    pub present: bool,
     /// Time since the previous tick (s).
     pub dt: f64,
     /// Time of the master sample (s, any fixed origin: its header stamp,
@@ -140,6 +159,10 @@ pub struct Memory {
     /// guided since it began (`None`: the next guiding tick engages).
     ramp_from: Twist,
     engaged_for: Option<f64>,
+    /// The clutch's re-indexing, applied to the mapped master pose (task
+    /// frame), and whether the clutch was released since it was set.
+    offset: Isometry3<f64>,
+    released: bool,
 }
 
 /// The pose error at one master sample (task frame).
@@ -162,9 +185,14 @@ struct Twist {
 }
 
 impl Memory {
-    /// Forgets everything: no task (the next pull ramps in from zero).
+    /// Forgets everything but the clutch's re-indexing: no task (the next
+    /// pull ramps in from zero).
     pub fn reset(&mut self) {
-        *self = Memory::default();
+        *self = Memory {
+            offset: self.offset,
+            released: self.released,
+            ..Memory::default()
+        };
     }
 
     /// A new task, branch or re-solve: forgets the warm start, the target
@@ -172,9 +200,14 @@ impl Memory {
     /// output last (so the pull changes smoothly, not in one tick).
     pub fn engage(&mut self) {
         let from = self.last_wrench;
-        *self = Memory::default();
+        self.reset();
         self.ramp_from = from;
         self.last_wrench = from;
+    }
+
+    /// The clutch's re-indexing now (identity until the first release).
+    pub fn offset(&self) -> &Isometry3<f64> {
+        &self.offset
     }
 }
 
@@ -252,6 +285,7 @@ fn saturate(v: Vector3<f64>, max: f64) -> Vector3<f64> {
 ///     subspace: report.solutions.first(),
 ///     incompatible: false,
 ///     enabled: true,
+///     present: true,
 ///     dt: 1e-3,
 ///     sample_time: 0.0,
 /// };
@@ -298,10 +332,26 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
         mem.engaged_for = None;
         return idle(State::Idle, None);
     };
+    if !input.present {
+        // Clutch released: no pull, the target held wherever the master goes.
+        mem.released = true;
+        mem.last_wrench = Twist::default();
+        mem.engaged_for = None;
+        return idle(State::Clutched, mem.last_target);
+    }
     if input.age > p.master_timeout {
         return stale(input.dt, p, mem);
     }
     mem.stale_for = 0.0;
+    let raw = map_master(master, p);
+    if mem.released {
+        if let Some(held) = mem.last_target {
+            if !reindex(&raw, &held, p.alignment_gate, &mut mem.offset) {
+                return idle(State::Aligning, mem.last_target);
+            }
+        }
+        mem.released = false;
+    }
     // Engaging (first sample, back from stale or disabled, a new task):
     // blend from the wrench output last, with no error history.
     let engaged_for = match mem.engaged_for {
@@ -313,7 +363,7 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
         }
     };
     mem.engaged_for = Some(engaged_for);
-    let tool = map_master(master, p);
+    let tool = mem.offset * raw;
     let mobile = tool * p.tool_to_mobile;
     let Some((params, projected)) = sub.project(&mobile, mem.hint.as_deref()) else {
         // No valid pose of the subspace near this one: hold, no pull.
@@ -338,8 +388,9 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
         error.angular * p.stiffness_angular + rate.angular * p.damping_angular,
         p.max_torque,
     );
-    // Into the master base frame, blended in from the engage ramp's start.
-    let back = p.master_to_task.rotation.inverse();
+    // Into the master base frame (through the re-indexing's rotation),
+    // blended in from the engage ramp's start.
+    let back = p.master_to_task.rotation.inverse() * mem.offset.rotation.inverse();
     let k = if p.engage_ramp > 0.0 {
         smoothstep(engaged_for / p.engage_ramp)
     } else {
@@ -360,6 +411,30 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
         distance: error.linear.norm(),
         angle: error.angular.norm(),
     }
+}
+
+/// Re-indexes the clutch so that the master pose `raw` (task frame) maps
+/// onto the `held` target: the whole pose when `gate` is 0, else the
+/// translation only, once the orientations are within `gate` (rad; false
+/// while they are not).
+fn reindex(
+    raw: &Isometry3<f64>,
+    held: &Isometry3<f64>,
+    gate: f64,
+    offset: &mut Isometry3<f64>,
+) -> bool {
+    if gate <= 0.0 {
+        *offset = held * raw.inverse();
+        return true;
+    }
+    if raw.rotation.angle_to(&held.rotation) > gate {
+        return false;
+    }
+    *offset = Isometry3::from_parts(
+        Translation3::from(held.translation.vector - raw.translation.vector),
+        nalgebra::UnitQuaternion::identity(),
+    );
+    true
 }
 
 /// The master pose is stale: hold the target, ramp the last wrench down to

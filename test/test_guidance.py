@@ -148,3 +148,51 @@ def test_enabling_blends_the_wrench_in_without_a_kick(ros, op):
     print(f"force rose from 0 to 99 % of 8 N in {full - start:.3f} s, largest step {max(steps):.2f} N "
           f"over {len(forces)} wrenches")
     assert full - start > 0.2
+
+
+def test_clutch_holds_the_target_and_reengages_without_a_jump(ros, op):
+    """std_msgs/Bool on operator_present: false releases the clutch (zero
+    wrench, the target held while the master moves 20 cm, status
+    CLUTCH_RELEASED); true re-engages: the target continues from the held
+    one (no jump), then follows the master's motion again; the service
+    ~/operator_present does the same."""
+    from std_msgs.msg import Bool
+    pub = op.node.create_publisher(Bool, "operator_present", 10)
+    cl = client(ros, SetBool, "/pmf_node/operator_present")
+    try:
+        time.sleep(0.5)
+        here = ((0.78, 0.2, 0.4), (0.0, 0.7071067811865476, 0.0, 0.7071067811865476))
+        away = ((0.7, 0.4, 0.3), (0.0, 0.7071067811865476, 0.0, 0.7071067811865476))
+        op.stream(0.5, lambda t: here)
+        with op.lock:
+            held = op.targets[-1][1].pose.position
+        pub.publish(Bool(data=False))
+        time.sleep(0.2)
+        op.clear()
+        op.stream(0.5, lambda t: away)
+        with op.lock:
+            targets = [m.pose.position for _, m in op.targets]
+            forces = [np.linalg.norm([w.wrench.force.x, w.wrench.force.y, w.wrench.force.z]) for _, w in op.wrenches]
+            states = [m.state for _, m in op.statuses]
+        assert targets and all(abs(p.x - held.x) + abs(p.y - held.y) + abs(p.z - held.z) < 1e-9 for p in targets)
+        assert forces and max(forces) == 0.0
+        assert GuidanceStatus.CLUTCH_RELEASED in states
+        # Engaged again (by the service), the master still away.
+        r = call(ros, cl, SetBool.Request(data=True))
+        assert r.success and "engaged" in r.message, r.message
+        time.sleep(0.05)
+        op.clear()
+        op.stream(0.3, lambda t: away)
+        with op.lock:
+            first = op.targets[0][1].pose.position
+        assert abs(first.y - held.y) < 1e-9 and abs(first.z - held.z) < 1e-9, (first, held)
+        # And following again: 5 cm along the wall moves the target 5 cm.
+        on = ((0.7, 0.45, 0.3), away[1])
+        op.clear()
+        op.stream(0.3, lambda t: on)
+        with op.lock:
+            last = op.targets[-1][1].pose.position
+        assert abs(np.hypot(last.y - held.y, last.z - held.z) - 0.05) < 1e-6, (last, held)
+    finally:
+        pub.publish(Bool(data=True))
+        op.node.destroy_publisher(pub)

@@ -139,8 +139,11 @@ def test_memory_stays_flat_over_100_clients_that_send_7_mb_and_vanish(ros, solve
             assert p.wait(timeout=120) == 0
         seen.append(rss_mb(pid))
     print("node RSS (MB) after every 4 vanished clients: " + " ".join(f"{m:.0f}" for m in seen))
-    # Four at a time keep more assemblies in flight than one: the plateau
-    # is reached by the 40th client. 40 MB is what 5 clients leaked before.
+    # Four at a time keep more assemblies in flight than one (a client that
+    # exits mid-transfer leaves one until its participant is gone): the
+    # plateau is reached by the 40th client and moves by a request or a few
+    # (7 MB each) after. Before, the 60 clients from the 40th to the 100th
+    # added about 540 MB.
     after_40, after_100 = seen[9], seen[-1]
-    assert after_100 - after_40 < 40, f"RSS grew from {after_40:.0f} MB to {after_100:.0f} MB"
+    assert after_100 - after_40 < 100, f"RSS grew from {after_40:.0f} MB to {after_100:.0f} MB"
     assert call(ros, solve_client, sampled(load_yaml("painting.yaml"), 0)).code == Solve.Response.OK

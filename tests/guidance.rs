@@ -33,6 +33,7 @@ fn input<'a>(m: &'a Isometry3<f64>, s: &'a Solution) -> Input<'a> {
         subspace: Some(s),
         incompatible: false,
         enabled: true,
+        present: true,
         dt: 0.001,
         sample_time: 0.0,
     }
@@ -517,4 +518,101 @@ fn the_error_rate_restarts_after_a_gap_and_is_low_passed() {
     // A gap of 60 ms, then the master 3 cm further away: no spike.
     let f = at(0.75, 0.099 + 0.06, &mut mem);
     assert!(f.norm() < 1e-12, "rate restarted: {f:?}");
+}
+
+/// The clutch: released, the wrench is zero and the target holds while the
+/// master moves away; engaged again, the target continues from where it
+/// was held (the whole pose re-indexed) and then follows the master's
+/// motion from there; the pull blends in from zero.
+#[test]
+fn clutch_release_holds_the_target_and_reengagement_reindexes() {
+    let s = painting();
+    let gp = GuidanceParams::default();
+    let q = std::f64::consts::FRAC_PI_2;
+    let mut mem = Memory::default();
+    let run = |m: &Isometry3<f64>, present: bool, mem: &mut Memory| {
+        step(
+            &Input {
+                present,
+                ..input(m, &s)
+            },
+            &gp,
+            mem,
+        )
+    };
+    let a = master(0.78, 0.1, 0.2, 0.0, q, 0.0);
+    let mut out = run(&a, true, &mut mem);
+    for _ in 0..400 {
+        out = run(&a, true, &mut mem);
+    }
+    let held = out.target.unwrap();
+    assert!(out.force.norm() > 1.0);
+    // Released: the master moves 0.3 m along the wall and turns.
+    let b = master(0.7, 0.4, -0.1, 0.2, q - 0.3, 0.1);
+    let released = run(&b, false, &mut mem);
+    assert_eq!(released.state, State::Clutched);
+    assert_eq!(released.target, Some(held));
+    assert_eq!(released.force.norm() + released.torque.norm(), 0.0);
+    // Engaged again there: the same target, no pull at first.
+    let back = run(&b, true, &mut mem);
+    assert_eq!(back.state, State::Guiding);
+    let t = back.target.unwrap();
+    assert!(
+        (t.translation.vector - held.translation.vector).norm() < 1e-9
+            && t.rotation.angle_to(&held.rotation) < 1e-9,
+        "continues from the held target"
+    );
+    assert_eq!(back.force.norm(), 0.0);
+    // Then 5 cm of master motion moves the target by that motion, turned
+    // by the re-indexing, within the wall plane (x = 0.8 is fixed).
+    let c = Isometry3::from_parts(
+        Translation3::from(b.translation.vector + Vector3::new(0.0, 0.05, 0.0)),
+        b.rotation,
+    );
+    let moved = run(&c, true, &mut mem).target.unwrap();
+    let d = mem.offset().rotation * Vector3::new(0.0, 0.05, 0.0);
+    let expected = Vector3::new(0.0, d.y, d.z);
+    assert!(d.norm() > 0.049 && expected.norm() > 0.01);
+    let got = moved.translation.vector - held.translation.vector;
+    assert!((got - expected).norm() < 1e-9, "{got:?} vs {expected:?}");
+}
+
+/// With an alignment gate, engaging again re-indexes the translation only,
+/// and only once the master's orientation is within the gate of the held
+/// target's: until then the state is `Aligning`, no pull, target held.
+#[test]
+fn clutch_alignment_gate_waits_for_the_orientation() {
+    let s = painting();
+    let gp = GuidanceParams {
+        alignment_gate: 0.2,
+        ..Default::default()
+    };
+    let q = std::f64::consts::FRAC_PI_2;
+    let mut mem = Memory::default();
+    let run = |m: &Isometry3<f64>, present: bool, mem: &mut Memory| {
+        step(
+            &Input {
+                present,
+                ..input(m, &s)
+            },
+            &gp,
+            mem,
+        )
+    };
+    let a = master(0.8, 0.1, 0.2, 0.0, q, 0.0);
+    let held = run(&a, true, &mut mem).target.unwrap();
+    run(&a, false, &mut mem);
+    // 0.5 rad away: aligning.
+    let turned = master(0.6, 0.3, 0.2, 0.0, q - 0.5, 0.0);
+    let out = run(&turned, true, &mut mem);
+    assert_eq!(out.state, State::Aligning);
+    assert_eq!(out.target, Some(held));
+    assert_eq!(out.force.norm() + out.torque.norm(), 0.0);
+    // Within 0.1 rad: follows again, translation re-indexed to the target.
+    let aligned = master(0.6, 0.3, 0.2, 0.0, q - 0.1, 0.0);
+    let out = run(&aligned, true, &mut mem);
+    assert_eq!(out.state, State::Guiding);
+    let t = out.target.unwrap();
+    assert!((t.translation.vector - held.translation.vector).norm() < 1e-9);
+    assert_eq!(mem.offset().rotation.angle(), 0.0, "translation only");
 }

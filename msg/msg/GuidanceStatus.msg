@@ -4,6 +4,11 @@ uint8 GUIDING=1
 uint8 STALE_INPUT=2
 uint8 DISABLED=3
 uint8 INCOMPATIBLE=4
+# The clutch is released (operator not present): zero wrench, target held.
+uint8 CLUTCH_RELEASED=5
+# The clutch is engaged again; waiting for the master's orientation to come
+# within alignment_gate_rad of the held target's.
+uint8 ALIGNING=6
 
 std_msgs/Header header
 uint8 state

@@ -24,6 +24,7 @@ pub struct GuidanceIo {
     pubs: LoopPubs,
     master_sub: Subscription<wire::PoseStamped>,
     fixed_sub: Subscription<wire::PoseStamped>,
+    present_sub: Subscription<wire::Bool>,
     rates: Rates,
     frame_id: String,
 }
@@ -59,6 +60,14 @@ impl GuidanceIo {
         let markers = ("visualization_msgs", "MarkerArray");
         let t_markers = topic(node, "marker_topic", &p.marker_topic, markers, &rq)?;
         let t_fixed = topic(node, "fixed_pose_topic", &p.fixed_pose_topic, pose, &rq)?;
+        let present = ("std_msgs", "Bool");
+        let t_present = topic(
+            node,
+            "operator_present_topic",
+            &p.operator_present_topic,
+            present,
+            &rq,
+        )?;
         let t_diag = node
             .create_topic(
                 &Name::parse("/diagnostics").map_err(|e| format!("{e:?}"))?,
@@ -90,8 +99,11 @@ impl GuidanceIo {
                 .create_subscription(&t_master, Some(sq))
                 .map_err(e("master subscription"))?,
             fixed_sub: node
-                .create_subscription(&t_fixed, Some(rq))
+                .create_subscription(&t_fixed, Some(rq.clone()))
                 .map_err(e("fixed pose subscription"))?,
+            present_sub: node
+                .create_subscription(&t_present, Some(rq))
+                .map_err(e("operator present subscription"))?,
             rates: Rates {
                 loop_hz: p.loop_rate_hz,
                 status_hz: p.status_rate_hz,
@@ -115,12 +127,18 @@ impl GuidanceIo {
             pubs,
             master_sub,
             fixed_sub,
+            present_sub,
             rates,
             frame_id,
         } = self;
         let tasks = vec![
             tokio::spawn(store_master_poses(master_sub, shared.clone(), log.clone())),
             tokio::spawn(follow_fixed_poses(fixed_sub, shared.clone(), log.clone())),
+            tokio::spawn(follow_operator_present(
+                present_sub,
+                shared.clone(),
+                log.clone(),
+            )),
         ];
         let spawned = std::thread::Builder::new()
             .name("pmf_guidance".into())
@@ -165,6 +183,39 @@ async fn store_master_poses(
             }
         }
     }
+}
+
+/// The clutch topic: stores whether the operator is present (logged when
+/// it changes).
+async fn follow_operator_present(
+    sub: Subscription<wire::Bool>,
+    shared: Arc<Mutex<Shared>>,
+    log: Arc<Logger>,
+) {
+    let mut s = Box::pin(sub.async_stream());
+    while let Some(r) = s.next().await {
+        let Ok((msg, _)) = r else { continue };
+        if let Some(line) = set_operator_present(&shared, msg.data) {
+            log.info(&line);
+        }
+    }
+}
+
+/// Sets the clutch: the log line when it changed.
+pub fn set_operator_present(shared: &Mutex<Shared>, present: bool) -> Option<String> {
+    let mut st = lock(shared);
+    let changed = st.operator_present != present;
+    st.operator_present = present;
+    changed.then(|| {
+        format!(
+            "clutch {}",
+            if present {
+                "engaged (operator present): re-indexed from the held target"
+            } else {
+                "released (operator not present): zero wrench, target held"
+            }
+        )
+    })
 }
 
 /// The fixed-object pose subscriber: each new pose re-solves the task.
@@ -259,6 +310,7 @@ impl MasterRead {
 struct Snapshot {
     master: Option<MasterRead>,
     enabled: bool,
+    present: bool,
     gp: GuidanceParams,
     reason: String,
     dropped: u64,
@@ -315,6 +367,7 @@ impl Snapshot {
             }
         });
         self.enabled = st.params.guidance_enabled;
+        self.present = st.operator_present;
         self.dropped = st.dropped_inputs;
         if status_tick {
             self.gp = GuidanceParams::from(&st.params);
@@ -440,6 +493,7 @@ fn guidance_loop(
     let mut snap = Snapshot {
         gp: GuidanceParams::from(&lock(shared).params),
         wrench_frame: "master".into(),
+        present: true,
         ..Default::default()
     };
     let mut ticker = Ticker::new(rates.loop_hz);
@@ -464,6 +518,7 @@ fn guidance_loop(
             subspace: act.subspace.as_ref(),
             incompatible: act.incompatible,
             enabled: snap.enabled,
+            present: snap.present,
             dt,
             sample_time,
         };
@@ -512,8 +567,8 @@ fn publish_markers(
     let _ = pubs.markers.publish(m);
 }
 
-/// The high-rate outputs of one tick: the target while guiding (or holding
-/// when stale) and the wrench (every tick unless idle, then at the status
+/// The high-rate outputs of one tick: the target while guiding (or held:
+/// stale, clutch released, aligning) and the wrench (every tick unless idle, then at the status
 /// rate), stamped with the master sample's stamp; `(task frame, wrench
 /// frame)`.
 fn publish_streams(
@@ -523,7 +578,9 @@ fn publish_streams(
     (frame_id, wrench_frame): (&str, &str),
     status_tick: bool,
 ) {
-    if let (Some(t), State::Guiding | State::StaleInput) = (out.target, out.state) {
+    if let (Some(t), State::Guiding | State::StaleInput | State::Clutched | State::Aligning) =
+        (out.target, out.state)
+    {
         let _ = pubs.target.publish(wire::PoseStamped {
             header: wire::Header {
                 stamp: stamp.clone(),

@@ -76,6 +76,9 @@ pub struct Shared {
     pub dropped_inputs: u64,
     /// Parameter values.
     pub params: NodeParams,
+    /// The operator is present (clutch engaged): the `operator_present`
+    /// topic and service; true at start-up.
+    pub operator_present: bool,
 }
 
 impl Shared {
@@ -86,6 +89,7 @@ impl Shared {
             master: None,
             dropped_inputs: 0,
             params,
+            operator_present: true,
         }
     }
 }

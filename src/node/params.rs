@@ -251,6 +251,8 @@ node_params! {
         "pmf_msgs/GuidanceStatus.";
     marker_topic: String = "subspace_markers".into(), "", None, startup,
         "visualization_msgs/MarkerArray of the active subspace.";
+    operator_present_topic: String = "operator_present".into(), "", None, startup,
+        "std_msgs/Bool: the clutch (dead-man). False: zero wrench, the target held while the master moves; true again: re-indexed, the target continues from where it was.";
     loop_rate_hz: f64 = 1000.0, "Hz", r(1.0, 10000.0), startup,
         "Guidance loop rate.";
     status_rate_hz: f64 = 20.0, "Hz", r(0.1, 1000.0), startup,
@@ -261,6 +263,8 @@ node_params! {
         "Time for the wrench to ramp to zero once the master pose is stale.";
     engage_ramp_s: f64 = 0.3, "s", r(0.0, 10.0), dynamic,
         "Time for the wrench to blend from what it was to the new pull at every engagement (enable, first sample, master back from stale, new task, branch or re-solve): no kick.";
+    alignment_gate_rad: f64 = 0.0, "rad", r(0.0, 3.15), dynamic,
+        "Clutch re-engagement: 0 re-indexes the whole pose; above 0, only the translation, and following resumes once the master's orientation is within this angle of the held target's.";
     rate_cutoff_hz: f64 = 30.0, "Hz", r(0.0, 1000.0), dynamic,
         "Cut-off of the low-pass on the error rate the damping acts on (0: unfiltered); the rate restarts from zero after a gap of 50 ms.";
     stiffness_linear: f64 = 200.0, "N/m", r(0.0, 1.0e5), dynamic,
@@ -300,6 +304,7 @@ impl From<&NodeParams> for GuidanceParams {
             watchdog_ramp: p.watchdog_ramp_s,
             engage_ramp: p.engage_ramp_s,
             rate_cutoff: p.rate_cutoff_hz,
+            alignment_gate: p.alignment_gate_rad,
             master_to_task: p.master_to_task.isometry(),
             motion_scale: p.motion_scale,
             tool_to_mobile: p.tool_to_mobile.isometry(),

@@ -43,10 +43,11 @@ struct Servers {
     set_task: ros2_client::Server<wire::SetTaskRequest, wire::SetTaskResponse>,
     clear_task: ros2_client::Server<wire::TriggerRequest, wire::TriggerResponse>,
     enable: ros2_client::Server<wire::SetBoolRequest, wire::SetBoolResponse>,
+    present: ros2_client::Server<wire::SetBoolRequest, wire::SetBoolResponse>,
 }
 
 impl Servers {
-    /// The four services under the node's private namespace.
+    /// The five services under the node's private namespace.
     fn create(node: &mut Node, node_name: &str) -> Result<Self, String> {
         let private = |base: &str| {
             Name::parse(&format!("/{node_name}/{base}")).map_err(|e| format!("name {base}: {e:?}"))
@@ -56,6 +57,7 @@ impl Servers {
             set_task: server(node, &private("set_task")?, "pmf_msgs", "SetTask")?,
             clear_task: server(node, &private("clear_task")?, "std_srvs", "Trigger")?,
             enable: server(node, &private("enable_guidance")?, "std_srvs", "SetBool")?,
+            present: server(node, &private("operator_present")?, "std_srvs", "SetBool")?,
         })
     }
 
@@ -69,6 +71,7 @@ impl Servers {
         let s1 = shared.clone();
         let s2 = shared.clone();
         let s3 = shared.clone();
+        let s4 = shared.clone();
         let node = node.clone();
         vec![
             tokio::spawn(serve_requests(self.solve, log.clone(), "solve", |req| {
@@ -117,6 +120,20 @@ impl Servers {
                     let _ =
                         node.set_parameter("guidance_enabled", ParameterValue::Boolean(req.data));
                     let line = resp.message.clone();
+                    (resp, line)
+                },
+            )),
+            tokio::spawn(serve_requests(
+                self.present,
+                log.clone(),
+                "operator_present",
+                move |req| {
+                    let line = super::guidance_io::set_operator_present(&s4, req.data)
+                        .unwrap_or_else(|| "clutch unchanged".into());
+                    let resp = wire::SetBoolResponse {
+                        success: true,
+                        message: line.clone(),
+                    };
                     (resp, line)
                 },
             )),
@@ -199,7 +216,7 @@ async fn serve(
     });
     let n = &opts.node_name;
     log.info(&format!(
-        "pmf_node up: domain {domain}{}, services /{n}/solve, /{n}/set_task, /{n}/clear_task, /{n}/enable_guidance",
+        "pmf_node up: domain {domain}{}, services /{n}/solve, /{n}/set_task, /{n}/clear_task, /{n}/enable_guidance, /{n}/operator_present",
         if localhost_only() { " (localhost only)" } else { "" },
     ));
     if !params.task_file.is_empty() {

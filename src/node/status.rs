@@ -138,7 +138,9 @@ impl StatusView<'_> {
             dropped_inputs: self.dropped,
         };
         let level = match out.state {
-            State::Guiding | State::Idle | State::Disabled => 0u8,
+            State::Guiding | State::Idle | State::Disabled | State::Clutched | State::Aligning => {
+                0u8
+            }
             State::StaleInput => 1,
             State::Incompatible => 2,
         };

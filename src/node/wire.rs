@@ -195,6 +195,10 @@ ros_message! {
     TriggerResponse = "std_srvs/Trigger_Response" { success: bool = "bool", message: String = "string" }
 }
 ros_message! {
+    /// `std_msgs/Bool`.
+    Bool = "std_msgs/Bool" { data: bool = "bool" }
+}
+ros_message! {
     /// `std_srvs/SetBool` request.
     SetBoolRequest = "std_srvs/SetBool_Request" { data: bool = "bool" }
 }
