@@ -22,6 +22,8 @@ pmf_node:
     status_topic: "guidance_status"
     # string: visualization_msgs/MarkerArray of the active subspace (reserved).
     marker_topic: "subspace_markers"
+    # string: std_msgs/Bool clutch (operator present); start-up only.
+    operator_present_topic: "operator_present"
     # double, Hz, [1, 10000], start-up only: guidance loop rate.
     loop_rate_hz: 1000.0
     # double, Hz, [0.1, 1000], start-up only: status and /diagnostics rate.
@@ -34,6 +36,8 @@ pmf_node:
     engage_ramp_s: 0.3
     # double, Hz, [0, 1000]: low-pass cut-off of the error rate (0: none).
     rate_cutoff_hz: 30.0
+    # double, rad, [0, 3.15]: clutch re-engagement gate (0: re-index the whole pose).
+    alignment_gate_rad: 0.0
     # double, N/m, [0, 1e5]: translational stiffness toward the subspace.
     stiffness_linear: 200.0
     # double, N·m/rad, [0, 1e3]: rotational stiffness.
