@@ -38,6 +38,12 @@ pmf_node:
     rate_cutoff_hz: 30.0
     # double, rad, [0, 3.15]: clutch re-engagement gate (0: re-index the whole pose).
     alignment_gate_rad: 0.0
+    # double, J, [0, 1000]: energy tank capacity (0: no tank).
+    tank_capacity_j: 5.0
+    # double, W, [0, 1e4]: most power the fixture may inject.
+    tank_power_limit_w: 10.0
+    # double, N·s/m, [0, 1e4]: the device's own damping (0: unknown, no stiffness cap).
+    device_damping: 0.0
     # double, N/m, [0, 1e5]: translational stiffness toward the subspace.
     stiffness_linear: 200.0
     # double, N·m/rad, [0, 1e3]: rotational stiffness.

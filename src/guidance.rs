@@ -44,6 +44,19 @@ pub struct GuidanceParams {
     /// following resumes once the master's orientation is within this
     /// angle of the held target's.
     pub alignment_gate: f64,
+    /// Energy tank capacity (J): the fixture may inject at most what the
+    /// tank holds (it fills with what the operator dissipates into the
+    /// fixture, up to this). 0: no tank.
+    pub tank_capacity: f64,
+    /// Most power (W) the fixture may inject into the device.
+    pub tank_power_limit: f64,
+    /// The device's own translational damping (N·s/m) as declared; above 0
+    /// it caps the stiffness at 2 (b − B) / T (Colgate and Brown: a
+    /// sampled virtual wall is passive when b > K T / 2 + B). 0: unknown,
+    /// no cap.
+    pub device_damping: f64,
+    /// The loop period T (s) of that bound.
+    pub period: f64,
     /// Pose of the master base frame in the task frame.
     pub master_to_task: Isometry3<f64>,
     /// Master motion scale.
@@ -66,6 +79,10 @@ impl Default for GuidanceParams {
             engage_ramp: 0.3,
             rate_cutoff: 30.0,
             alignment_gate: 0.0,
+            tank_capacity: 5.0,
+            tank_power_limit: 10.0,
+            device_damping: 0.0,
+            period: 1e-3,
             master_to_task: Isometry3::identity(),
             motion_scale: 1.0,
             tool_to_mobile: Isometry3::identity(),
@@ -163,6 +180,11 @@ pub struct Memory {
     /// frame), and whether the clutch was released since it was set.
     offset: Isometry3<f64>,
     released: bool,
+    /// The master's last sample (master base frame) and its velocity.
+    last_master: Option<(Isometry3<f64>, f64)>,
+    master_velocity: Twist,
+    /// Energy in the tank (J); `None`: full.
+    tank: Option<f64>,
 }
 
 /// The pose error at one master sample (task frame).
@@ -185,12 +207,14 @@ struct Twist {
 }
 
 impl Memory {
-    /// Forgets everything but the clutch's re-indexing: no task (the next
-    /// pull ramps in from zero).
+    /// Forgets everything but the clutch's re-indexing and the energy
+    /// tank (a task switch must not refill it): no task (the next pull
+    /// ramps in from zero).
     pub fn reset(&mut self) {
         *self = Memory {
             offset: self.offset,
             released: self.released,
+            tank: self.tank,
             ..Memory::default()
         };
     }
@@ -226,6 +250,11 @@ pub struct Output {
     pub distance: f64,
     /// Rotational distance (rad).
     pub angle: f64,
+    /// Energy left in the tank (J; the capacity when there is no tank).
+    pub tank_energy: f64,
+    /// The stiffness cap from the declared device damping (N/m; infinite
+    /// when none is declared).
+    pub stiffness_limit: f64,
 }
 
 /// Samples closer than this (s) are not differentiated.
@@ -303,6 +332,8 @@ fn saturate(v: Vector3<f64>, max: f64) -> Vector3<f64> {
 /// ```
 pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
     let zero = Vector3::zeros();
+    let tank_energy = mem.tank.unwrap_or(p.tank_capacity);
+    let stiffness_limit = stiffness_limit(p);
     let idle = |state, target| Output {
         state,
         target,
@@ -310,6 +341,8 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
         torque: zero,
         distance: 0.0,
         angle: 0.0,
+        tank_energy,
+        stiffness_limit,
     };
     if input.incompatible {
         mem.reset();
@@ -381,7 +414,7 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
     };
     let rate = error_rate(mem, &error, p.rate_cutoff);
     let f = saturate(
-        error.linear * p.stiffness_linear + rate.linear * p.damping_linear,
+        error.linear * p.stiffness_linear.min(stiffness_limit) + rate.linear * p.damping_linear,
         p.max_force,
     );
     let t = saturate(
@@ -397,19 +430,97 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
         1.0
     };
     let from = mem.ramp_from;
-    let force = from.linear + (back * f - from.linear) * k;
-    let torque = from.angular + (back * t - from.angular) * k;
-    mem.last_wrench = Twist {
-        linear: force,
-        angular: torque,
+    let blended = Twist {
+        linear: from.linear + (back * f - from.linear) * k,
+        angular: from.angular + (back * t - from.angular) * k,
     };
+    let v = master_velocity(mem, master, input.sample_time, p);
+    let w = passive(blended, &v, input.dt.max(0.0), p, mem);
+    mem.last_wrench = w;
     Output {
         state: State::Guiding,
         target: Some(target),
-        force,
-        torque,
+        force: w.linear,
+        torque: w.angular,
         distance: error.linear.norm(),
         angle: error.angular.norm(),
+        tank_energy: mem.tank.unwrap_or(p.tank_capacity),
+        stiffness_limit,
+    }
+}
+
+/// The stiffness cap 2 (b − B) / T for a declared device damping b (never
+/// below zero), or infinity.
+fn stiffness_limit(p: &GuidanceParams) -> f64 {
+    if p.device_damping > 0.0 && p.period > 0.0 {
+        (2.0 * (p.device_damping - p.damping_linear) / p.period).max(0.0)
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The master's velocity (master base frame) from its samples (zero at
+/// the first and after a gap, the last again for a repeated sample); at
+/// each new sample the tank is charged with the exact work the wrench
+/// output since the previous one did on the device (a wrench held between
+/// ticks does `w · Δx`), positive work drawing from it, negative filling it
+/// up to its capacity.
+fn master_velocity(mem: &mut Memory, x: &Isometry3<f64>, time: f64, p: &GuidanceParams) -> Twist {
+    match mem.last_master {
+        Some((last, t0)) if time > t0 + MIN_SAMPLE_INTERVAL => {
+            let h = time - t0;
+            let dx = x.translation.vector - last.translation.vector;
+            let dr = (x.rotation * last.rotation.inverse()).scaled_axis();
+            if p.tank_capacity > 0.0 {
+                let work = mem.last_wrench.linear.dot(&dx) + mem.last_wrench.angular.dot(&dr);
+                let energy = mem.tank.get_or_insert(p.tank_capacity);
+                *energy = (*energy - work).min(p.tank_capacity);
+            }
+            mem.master_velocity = if h <= MAX_SAMPLE_INTERVAL {
+                Twist {
+                    linear: dx / h,
+                    angular: dr / h,
+                }
+            } else {
+                Twist::default()
+            };
+            mem.last_master = Some((*x, time));
+        }
+        Some(_) => {}
+        None => {
+            mem.master_velocity = Twist::default();
+            mem.last_master = Some((*x, time));
+        }
+    }
+    mem.master_velocity
+}
+
+/// The energy tank's limit on the wrench: the power `w · v` it would
+/// inject at the master's velocity is kept within the power limit and
+/// within what the tank holds over this tick (none when it is empty); the
+/// wrench is scaled down to fit. Wrenches that take energy from the device
+/// pass.
+fn passive(w: Twist, v: &Twist, dt: f64, p: &GuidanceParams, mem: &Memory) -> Twist {
+    if p.tank_capacity <= 0.0 {
+        return w;
+    }
+    let energy = mem.tank.unwrap_or(p.tank_capacity).max(0.0);
+    let power = w.linear.dot(&v.linear) + w.angular.dot(&v.angular);
+    if power <= 0.0 {
+        return w;
+    }
+    let by_energy = if dt > 0.0 { energy / dt } else { f64::INFINITY };
+    let allowed = p.tank_power_limit.max(0.0).min(by_energy);
+    let scale = if energy <= 0.0 {
+        0.0
+    } else if power > allowed {
+        allowed / power
+    } else {
+        1.0
+    };
+    Twist {
+        linear: w.linear * scale,
+        angular: w.angular * scale,
     }
 }
 
@@ -465,6 +576,8 @@ fn stale(dt: f64, p: &GuidanceParams, mem: &mut Memory) -> Output {
         torque,
         distance: 0.0,
         angle: 0.0,
+        tank_energy: mem.tank.unwrap_or(p.tank_capacity),
+        stiffness_limit: stiffness_limit(p),
     }
 }
 

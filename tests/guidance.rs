@@ -616,3 +616,74 @@ fn clutch_alignment_gate_waits_for_the_orientation() {
     assert!((t.translation.vector - held.translation.vector).norm() < 1e-9);
     assert_eq!(mem.offset().rotation.angle(), 0.0, "translation only");
 }
+
+/// A simulated 1-DOF device (a 0.2 kg mass with 0.5 N·s/m of its own
+/// damping, integrated at 10 kHz; the guidance samples it and holds its
+/// force at 1 kHz) against a stiff wall fixture (5000 N/m, no virtual
+/// damping: K T / 2 = 2.5 > b, the sampled-data wall Colgate and Brown show
+/// to be active), switched between the painting wall and one 5 cm away
+/// every 0.5 s (with the engage ramp), released from 3 cm off the wall.
+/// With the tank the device's energy never exceeds its start plus the
+/// tank's capacity (the only energy the fixture may give), the tank never
+/// goes below one tick's misprediction (the work of a held force over the
+/// next tick is known only after it); without it the same device gains
+/// hundreds of times that energy.
+#[test]
+fn the_energy_tank_keeps_a_stiff_wall_passive_on_a_simulated_device() {
+    let walls = [painting(), painting_moved(0.05)];
+    let q = std::f64::consts::FRAC_PI_2;
+    let simulate = |tank_capacity: f64| -> (f64, f64) {
+        let gp = GuidanceParams {
+            stiffness_linear: 5000.0,
+            damping_linear: 0.0,
+            max_force: 50.0,
+            tank_capacity,
+            tank_power_limit: 1e6,
+            engage_ramp: 0.05,
+            rate_cutoff: 0.0,
+            ..Default::default()
+        };
+        let (mass, b) = (0.2, 0.5);
+        let (mut x, mut v) = (0.77, 0.0);
+        let mut mem = Memory::default();
+        let (mut worst_energy, mut lowest_tank) = (0.0f64, f64::INFINITY);
+        for k in 0..3000 {
+            let t = k as f64 * 1e-3;
+            let wall = &walls[(k / 500) % 2];
+            if k > 0 && k % 500 == 0 {
+                mem.engage();
+            }
+            let m = master(x, 0.1, 0.2, 0.0, q, 0.0);
+            let out = step(
+                &Input {
+                    sample_time: t,
+                    ..input(&m, wall)
+                },
+                &gp,
+                &mut mem,
+            );
+            let force = out.force.x;
+            lowest_tank = lowest_tank.min(out.tank_energy);
+            for _ in 0..10 {
+                let a = (force - b * v) / mass;
+                v += a * 1e-4;
+                x += v * 1e-4;
+            }
+            worst_energy = worst_energy.max(0.5 * mass * v * v);
+        }
+        // The device starts at rest: all its energy came from the fixture.
+        (worst_energy, lowest_tank)
+    };
+    let (gained, lowest) = simulate(0.05);
+    println!(
+        "with a 0.05 J tank: device energy at most {gained:.4} J, tank at least {lowest:.5} J"
+    );
+    assert!(gained <= 0.05 + 1e-3, "{gained}");
+    assert!(lowest >= -1e-3, "{lowest}");
+    let (unbounded, _) = simulate(0.0);
+    println!("without a tank: device energy up to {unbounded:.4} J");
+    assert!(
+        unbounded > 3.0 * 0.05,
+        "the wall alone is not passive here: {unbounded}"
+    );
+}

@@ -27,3 +27,7 @@ float64 period_p99
 uint64 overruns
 uint64 ticks
 uint64 dropped_inputs
+# Passivity: energy left in the fixture's tank (J), and the stiffness cap
+# from the declared device damping (N/m; inf when none is declared).
+float64 tank_energy
+float64 stiffness_limit

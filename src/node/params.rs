@@ -265,6 +265,12 @@ node_params! {
         "Time for the wrench to blend from what it was to the new pull at every engagement (enable, first sample, master back from stale, new task, branch or re-solve): no kick.";
     alignment_gate_rad: f64 = 0.0, "rad", r(0.0, 3.15), dynamic,
         "Clutch re-engagement: 0 re-indexes the whole pose; above 0, only the translation, and following resumes once the master's orientation is within this angle of the held target's.";
+    tank_capacity_j: f64 = 5.0, "J", r(0.0, 1000.0), dynamic,
+        "Energy tank: the fixture injects into the device at most what the tank holds; it fills with what the operator dissipates into the fixture, up to this. 0: no tank.";
+    tank_power_limit_w: f64 = 10.0, "W", r(0.0, 1.0e4), dynamic,
+        "Most power the fixture may inject into the device.";
+    device_damping: f64 = 0.0, "N·s/m", r(0.0, 1.0e4), dynamic,
+        "The device's own translational damping b; above 0 it caps stiffness_linear at 2 (b − damping_linear) / loop period (Colgate and Brown). 0: unknown, no cap.";
     rate_cutoff_hz: f64 = 30.0, "Hz", r(0.0, 1000.0), dynamic,
         "Cut-off of the low-pass on the error rate the damping acts on (0: unfiltered); the rate restarts from zero after a gap of 50 ms.";
     stiffness_linear: f64 = 200.0, "N/m", r(0.0, 1.0e5), dynamic,
@@ -305,6 +311,10 @@ impl From<&NodeParams> for GuidanceParams {
             engage_ramp: p.engage_ramp_s,
             rate_cutoff: p.rate_cutoff_hz,
             alignment_gate: p.alignment_gate_rad,
+            tank_capacity: p.tank_capacity_j,
+            tank_power_limit: p.tank_power_limit_w,
+            device_damping: p.device_damping,
+            period: 1.0 / p.loop_rate_hz,
             master_to_task: p.master_to_task.isometry(),
             motion_scale: p.motion_scale,
             tool_to_mobile: p.tool_to_mobile.isometry(),

@@ -136,6 +136,8 @@ impl StatusView<'_> {
             overruns: self.overruns,
             ticks: self.ticks,
             dropped_inputs: self.dropped,
+            tank_energy: out.tank_energy,
+            stiffness_limit: out.stiffness_limit,
         };
         let level = match out.state {
             State::Guiding | State::Idle | State::Disabled | State::Clutched | State::Aligning => {

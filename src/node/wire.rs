@@ -145,6 +145,8 @@ ros_message! {
         overruns: u64 = "uint64",
         ticks: u64 = "uint64",
         dropped_inputs: u64 = "uint64",
+        tank_energy: f64 = "float64",
+        stiffness_limit: f64 = "float64",
     }
 }
 ros_message! {
