@@ -153,13 +153,14 @@ def measure(c, label):
 def main():
     rclpy.init()
     rows = []
-    for rate in (1000.0, 5000.0):
-        node = NodeProcess({"loop_rate_hz": rate})
+    for rate, on_input in ((1000.0, True), (1000.0, False), (5000.0, True), (5000.0, False)):
+        node = NodeProcess({"loop_rate_hz": rate, "publish_on_input": on_input})
         time.sleep(0.5)
         c = Client()
         try:
             wait_matched(c)
-            rows.append(measure(c, f"pmf_node loop {int(rate)} Hz"))
+            mode = "event-driven" if on_input else "tick-driven"
+            rows.append(measure(c, f"pmf_node loop {int(rate)} Hz, {mode}"))
         finally:
             c.close()
             node.stop()

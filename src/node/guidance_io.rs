@@ -27,6 +27,8 @@ pub struct GuidanceIo {
     present_sub: Subscription<wire::Bool>,
     rates: Rates,
     frame_id: String,
+    /// `publish_on_input`: a new master sample wakes the loop at once.
+    on_input: bool,
 }
 
 /// The loop's publishers.
@@ -109,6 +111,7 @@ impl GuidanceIo {
                 status_hz: p.status_rate_hz,
             },
             frame_id: p.frame_id.clone(),
+            on_input: p.publish_on_input,
         })
     }
 
@@ -130,9 +133,19 @@ impl GuidanceIo {
             present_sub,
             rates,
             frame_id,
+            on_input,
         } = self;
+        // A new master sample wakes the loop (a full channel means it is
+        // already awake).
+        let (wake_tx, wake_rx) = std::sync::mpsc::sync_channel::<()>(1);
+        let wake_rx = on_input.then_some(wake_rx);
         let tasks = vec![
-            tokio::spawn(store_master_poses(master_sub, shared.clone(), log.clone())),
+            tokio::spawn(store_master_poses(
+                master_sub,
+                shared.clone(),
+                log.clone(),
+                wake_tx,
+            )),
             tokio::spawn(follow_fixed_poses(fixed_sub, shared.clone(), log.clone())),
             tokio::spawn(follow_operator_present(
                 present_sub,
@@ -142,7 +155,9 @@ impl GuidanceIo {
         ];
         let spawned = std::thread::Builder::new()
             .name("pmf_guidance".into())
-            .spawn(move || guidance_loop(&shared, &pubs, rates, &frame_id, &stop));
+            .spawn(move || {
+                guidance_loop(&shared, &pubs, rates, &frame_id, wake_rx.as_ref(), &stop)
+            });
         match spawned {
             Ok(t) => (tasks, Some(t)),
             Err(e) => {
@@ -159,6 +174,7 @@ async fn store_master_poses(
     sub: Subscription<wire::PoseStamped>,
     shared: Arc<Mutex<Shared>>,
     log: Arc<Logger>,
+    wake: std::sync::mpsc::SyncSender<()>,
 ) {
     let mut s = Box::pin(sub.async_stream());
     let mut warned = Instant::now() - Duration::from_secs(10);
@@ -171,7 +187,9 @@ async fn store_master_poses(
                     pose,
                     arrived: Instant::now(),
                     stamp: msg.header.stamp,
-                })
+                });
+                drop(st);
+                let _ = wake.try_send(());
             }
             Err(e) => {
                 st.dropped_inputs += 1;
@@ -425,6 +443,11 @@ fn realtime_priority() -> Result<(), String> {
 
 /// Fixed-period timing: sleeps to the next tick, counts ticks and overruns
 /// (a tick later than one period re-bases the schedule).
+/// With `publish_on_input`, a guiding tick publishes only when no master
+/// sample was answered for this long: the stream stays alive (≥ 200 Hz)
+/// without doubling every sample at high loop rates.
+const KEEP_ALIVE: Duration = Duration::from_millis(5);
+
 struct Ticker {
     period: Duration,
     next: Instant,
@@ -446,12 +469,25 @@ impl Ticker {
         }
     }
 
-    /// Waits for the next tick: its time and the time since the previous
-    /// one (s).
-    fn wait(&mut self) -> (Instant, f64) {
+    /// Waits for the next tick, or for a wake-up on `input` before it:
+    /// `None` then (no tick, the schedule unchanged); else the tick's time
+    /// and the time since the previous tick (s).
+    fn wait(&mut self, input: Option<&std::sync::mpsc::Receiver<()>>) -> Option<(Instant, f64)> {
         let now = Instant::now();
         if self.next > now {
-            std::thread::sleep(self.next - now);
+            match input {
+                Some(rx) => {
+                    if rx.recv_timeout(self.next - now).is_ok() {
+                        return None;
+                    }
+                    // A disconnected channel returns at once: sleep instead.
+                    let now = Instant::now();
+                    if self.next > now {
+                        std::thread::sleep(self.next - now);
+                    }
+                }
+                None => std::thread::sleep(self.next - now),
+            }
         }
         let woke = Instant::now();
         let dt = woke.duration_since(self.last).as_secs_f64();
@@ -463,7 +499,7 @@ impl Ticker {
             self.next += self.period;
         }
         self.ticks += 1;
-        (woke, dt)
+        Some((woke, dt))
     }
 }
 
@@ -472,6 +508,7 @@ fn guidance_loop(
     pubs: &LoopPubs,
     rates: Rates,
     frame_id: &str,
+    input: Option<&std::sync::mpsc::Receiver<()>>,
     stop: &AtomicBool,
 ) {
     match realtime_priority() {
@@ -499,10 +536,22 @@ fn guidance_loop(
     let mut ticker = Ticker::new(rates.loop_hz);
     let mut last_stamp = wire::Time::default();
     let epoch = Instant::now();
+    // The time of the last step, ticked or woken by input, and of the last
+    // answered master sample (ticks then only keep status and the
+    // watchdog, and publish again after KEEP_ALIVE without input).
+    let mut last_step = Instant::now();
+    let mut answered: Option<Instant> = None;
     while !stop.load(std::sync::atomic::Ordering::Relaxed) {
-        let (woke, dt) = ticker.wait();
-        stats.record(dt);
-        let status_tick = ticker.ticks.is_multiple_of(status_every);
+        let (woke, ticked) = match ticker.wait(input) {
+            Some((woke, tick_dt)) => {
+                stats.record(tick_dt);
+                (woke, true)
+            }
+            None => (Instant::now(), false),
+        };
+        let dt = woke.duration_since(last_step).as_secs_f64();
+        last_step = woke;
+        let status_tick = ticked && ticker.ticks.is_multiple_of(status_every);
         let changed = snap.refresh(shared, &mut act, &mut mem, epoch, status_tick);
         let (master, age, sample_time) = match snap.master {
             Some(m) => {
@@ -530,8 +579,16 @@ fn guidance_loop(
         }
         was_guiding = out.state == State::Guiding;
         let frames = (frame_id, snap.wrench_frame.as_str());
-        publish_streams(pubs, &out, &last_stamp, frames, status_tick);
-        if changed || ticker.ticks.is_multiple_of(marker_every) {
+        // While samples are answered as they come, a tick has nothing new
+        // to send unless the state moved on (stale ramp, clutch, disable).
+        let recent = answered.is_some_and(|t| woke.duration_since(t) < KEEP_ALIVE);
+        if !(ticked && recent && out.state == State::Guiding) {
+            publish_streams(pubs, &out, &last_stamp, frames, status_tick);
+        }
+        if !ticked {
+            answered = Some(woke);
+        }
+        if changed || (ticked && ticker.ticks.is_multiple_of(marker_every)) {
             publish_markers(pubs, &act, out.target.as_ref(), frame_id);
         }
         if status_tick {

@@ -254,7 +254,9 @@ node_params! {
     operator_present_topic: String = "operator_present".into(), "", None, startup,
         "std_msgs/Bool: the clutch (dead-man). False: zero wrench, the target held while the master moves; true again: re-indexed, the target continues from where it was.";
     loop_rate_hz: f64 = 1000.0, "Hz", r(1.0, 10000.0), startup,
-        "Guidance loop rate.";
+        "Guidance loop rate: the watchdog and keep-alive (stale ramp, status, publishing when no input comes).";
+    publish_on_input: bool = true, "", None, startup,
+        "Event-driven output: a new master sample is projected and its target and wrench published at once, not at the next tick.";
     status_rate_hz: f64 = 20.0, "Hz", r(0.1, 1000.0), startup,
         "Status and diagnostics rate.";
     master_timeout_s: f64 = 0.1, "s", r(0.001, 10.0), dynamic,
