@@ -1,7 +1,12 @@
 """Painting demo: pmf_node with the painting task, an rclpy 'operator'
-tracing a wobbly curve off the wall at 1 kHz; records master poses, target
-poses and wrenches, writes test/out/demo_painting.png and prints the
-figures it measured. Run through launch_scripts/demo_painting.sh."""
+tracing a wobbly curve off the wall at 1 kHz; the operator's clutch is
+released from 2.5 s to 4 s (the master keeps moving, the target holds) and
+engaged again (re-indexed: the target continues from where it was held;
+translation only, once the nozzle is within 0.1 rad of the held target's
+orientation).
+Records master poses, target poses and wrenches from the very first sample
+(the engagement), writes test/out/demo_painting.png and prints the figures
+it measured. Run through launch_scripts/demo_painting.sh."""
 import math
 import os
 import sys
@@ -19,6 +24,7 @@ from pmf_helpers import ROOT, NodeProcess, load_yaml, pose_to_rt, residuals  # n
 from pmf_operator import NOZZLE_DOWN_X, Operator, axis_quat, matched, quat_mul  # noqa: E402
 
 SECONDS = float(os.environ.get("PMF_DEMO_SECONDS", "6"))
+CLUTCH = (2.5, 4.0)  # released from, engaged again at (s)
 
 
 def wobbly(t):
@@ -30,16 +36,31 @@ def wobbly(t):
 
 
 def main():
-    node = NodeProcess()
+    # Re-engagement re-indexes the translation once the tilting nozzle is
+    # within 0.1 rad of the held target's orientation (dVRK-style).
+    node = NodeProcess({"alignment_gate_rad": 0.1})
     time.sleep(0.5)
     rclpy.init()
     op = Operator()
     op.wait_ready(node.output)
-    op.stream(0.3, wobbly)
+    from std_msgs.msg import Bool
+    clutch = op.node.create_publisher(Bool, "operator_present", 10)
+    time.sleep(0.5)
     op.clear()
     op.sent.clear()
     start = time.time()
+
+    def operator_clutch():
+        time.sleep(CLUTCH[0])
+        clutch.publish(Bool(data=False))
+        time.sleep(CLUTCH[1] - CLUTCH[0])
+        clutch.publish(Bool(data=True))
+
+    import threading
+    hand = threading.Thread(target=operator_clutch)
+    hand.start()
     n = op.stream(SECONDS, wobbly)
+    hand.join()
     time.sleep(0.2)
     pairs = matched(op, op.targets)
     wpairs = matched(op, op.wrenches)
@@ -54,7 +75,7 @@ def main():
     tt = np.array([stamp(m) for _, m in pairs])
     tw = np.array([stamp(w) for _, w in wpairs])
     fw = np.array([math.sqrt(w.wrench.force.x ** 2 + w.wrench.force.y ** 2 + w.wrench.force.z ** 2) for _, w in wpairs])
-    fig, ax = plt.subplots(3, 1, figsize=(8, 10))
+    fig, ax = plt.subplots(4, 1, figsize=(8, 13))
     ax[0].plot(master[:, 1], master[:, 2], lw=0.8, label="master (operator)")
     ax[0].plot(target[:, 1], target[:, 2], lw=0.8, ls="--", label="projected target")
     ax[0].set_xlabel("y (m)")
@@ -68,9 +89,18 @@ def main():
     ax[1].set_ylabel("m")
     ax[1].legend()
     ax[2].plot(tw, fw, lw=0.8)
+    ax[2].axvspan(*CLUTCH, color="0.85", label="clutch released")
     ax[2].set_xlabel("t (s)")
     ax[2].set_ylabel("|F| (N)")
-    ax[2].set_title("Guidance force on the master (saturated at max_force)")
+    ax[2].set_title("Force on the master: blended in at engagement (t = 0) and re-engagement")
+    ax[2].legend()
+    ax[3].plot(tt, master[:, 1], lw=0.8, label="master y")
+    ax[3].plot(tt, target[:, 1], lw=0.8, ls="--", label="target y")
+    ax[3].axvspan(*CLUTCH, color="0.85", label="clutch released: target held")
+    ax[3].set_xlabel("t (s)")
+    ax[3].set_ylabel("y (m)")
+    ax[3].set_title("Clutch: the target holds, then continues from where it was (re-indexed)")
+    ax[3].legend()
     fig.tight_layout()
     out = os.path.join(ROOT, "test", "out", "demo_painting.png")
     os.makedirs(os.path.dirname(out), exist_ok=True)
@@ -80,6 +110,18 @@ def main():
     print(f"target distance to wall: {np.min(1 - target[:, 0]):.9f} .. {np.max(1 - target[:, 0]):.9f} m")
     print(f"max constraint residual of the targets: {max(res):.2e}")
     print(f"force |F|: mean {fw.mean():.2f} N, max {fw.max():.2f} N")
+    dt = np.diff(tw)
+    release = np.abs(tw[1:] - CLUTCH[0]) < 0.05  # the release drops the force at once, by design
+    ok = (dt > 5e-4) & ~release
+    rates = np.abs(np.diff(fw))[ok] / dt[ok]
+    print(f"largest force rate between received wrenches (≥ 0.5 ms apart, the release excepted): {rates.max():.0f} N/s")
+    held = target[(tt > CLUTCH[0] + 0.05) & (tt < CLUTCH[1])]
+    if len(held):
+        print(f"target while released: moved {np.ptp(held, axis=0).max():.2e} m")
+    after = target[tt >= CLUTCH[1]]
+    before = target[(tt > CLUTCH[0] - 0.05) & (tt < CLUTCH[0] + 0.05)]
+    if len(after) and len(before):
+        print(f"target jump at re-engagement: {np.linalg.norm(after[0] - before[-1]):.2e} m")
     print(f"plot: {out}")
 
 
