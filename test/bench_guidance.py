@@ -150,6 +150,15 @@ def measure(c, label):
     return row
 
 
+def rust_probe(probe, label):
+    """One row from the Rust probe: 1 kHz master poses for SECONDS."""
+    out = subprocess.run([probe, "probe", str(SECONDS), "1000"], cwd=ROOT, capture_output=True,
+                         text=True, timeout=SECONDS + 60)
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    return {"setup": label, "master_sent": r["sent"], "samples_answered": r["answered"],
+            "latency_p50_us": r["p50_us"], "latency_p99_us": r["p99_us"]}
+
+
 def main():
     rclpy.init()
     rows = []
@@ -172,6 +181,24 @@ def main():
         rows.append(measure(c, "baseline: Python rclpy echo"))
     finally:
         c.close()
+        echo.terminate()
+        echo.wait(timeout=10)
+    # The Rust (ros2-client) client: examples/latency_probe, against
+    # pmf_node event- and tick-driven and against its own Rust echo.
+    probe = os.path.join(ROOT, "target", "release", "examples", "latency_probe")
+    for on_input in (True, False):
+        node = NodeProcess({"publish_on_input": on_input})
+        time.sleep(0.5)
+        try:
+            mode = "event-driven" if on_input else "tick-driven"
+            rows.append(rust_probe(probe, f"Rust client -> pmf_node loop 1000 Hz, {mode}"))
+        finally:
+            node.stop()
+    echo = subprocess.Popen([probe, "echo"], cwd=ROOT)
+    time.sleep(1.0)
+    try:
+        rows.append(rust_probe(probe, "Rust client -> baseline: Rust ros2-client echo"))
+    finally:
         echo.terminate()
         echo.wait(timeout=10)
     rclpy.shutdown()
