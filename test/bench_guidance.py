@@ -150,9 +150,9 @@ def measure(c, label):
     return row
 
 
-def rust_probe(probe, label):
-    """One row from the Rust probe: 1 kHz master poses for SECONDS."""
-    out = subprocess.run([probe, "probe", str(SECONDS), "1000"], cwd=ROOT, capture_output=True,
+def rust_probe(probe, label, rate=1000):
+    """One row from the Rust probe: master poses at `rate` Hz for SECONDS."""
+    out = subprocess.run([probe, "probe", str(SECONDS), str(rate)], cwd=ROOT, capture_output=True,
                          text=True, timeout=SECONDS + 60)
     r = json.loads(out.stdout.strip().splitlines()[-1])
     return {"setup": label, "master_sent": r["sent"], "samples_answered": r["answered"],
@@ -194,6 +194,12 @@ def main():
             rows.append(rust_probe(probe, f"Rust client -> pmf_node loop 1000 Hz, {mode}"))
         finally:
             node.stop()
+    node = NodeProcess({"loop_rate_hz": 5000.0})
+    time.sleep(0.5)
+    try:
+        rows.append(rust_probe(probe, "Rust client, 5 kHz master -> pmf_node loop 5000 Hz, event-driven", 5000))
+    finally:
+        node.stop()
     echo = subprocess.Popen([probe, "echo"], cwd=ROOT)
     time.sleep(1.0)
     try:
