@@ -106,6 +106,29 @@ def test_master_poses_in_the_wrong_frame_are_dropped(ros, op, solve_client):
     still_serving(ros, solve_client)
 
 
+def test_the_wrench_is_stamped_in_the_master_frame(ros, op, solve_client):
+    """With master_frame_id set, accepted master poses are in that frame and
+    the wrench says so in its header; unset, the wrench is in 'master'."""
+    set_param(ros, "master_frame_id", "haptic_base")
+    try:
+        publish_raw(op, (0.6, 0.0, 0.3), (0.0, 0.7071068, 0.0, 0.7071068), frame="haptic_base", n=100)
+        op.clear()
+        publish_raw(op, (0.6, 0.0, 0.3), (0.0, 0.7071068, 0.0, 0.7071068), frame="haptic_base", n=200)
+        time.sleep(0.1)
+        with op.lock:
+            frames = {w.header.frame_id for _, w in op.wrenches}
+        assert frames == {"haptic_base"}, frames
+    finally:
+        set_param(ros, "master_frame_id", "")
+    op.stream(0.3, wobbly)
+    op.clear()
+    op.stream(0.3, wobbly)
+    with op.lock:
+        frames = {w.header.frame_id for _, w in op.wrenches}
+    assert frames == {"master"}, frames
+    still_serving(ros, solve_client)
+
+
 def test_fixed_pose_for_an_unknown_object_is_ignored_and_counted(ros, op, solve_client):
     op.stream(0.3, wobbly)
     before = op.last_status().dropped_inputs

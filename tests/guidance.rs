@@ -357,11 +357,12 @@ fn tick(
 }
 
 /// Every engagement (the first sample, enable, the master back from
-/// stale, a new task, a re-solve after the wall moved 5 cm) blends the
+/// stale, a new task, a re-solve after the wall moved 5 cm, the clutch
+/// engaged again) blends the
 /// wrench in over `engage_ramp`: tick by tick its rate stays within what
 /// the smooth ramp allows (1.5 × the change / the ramp time, 1 % margin),
 /// where the bare law jumped by the whole pull in one tick. Only
-/// disabling drops it at once (by design).
+/// disabling and releasing the clutch drop it at once (by design).
 #[test]
 fn engagement_events_blend_the_wrench_in_without_a_kick() {
     let s = painting();
@@ -433,6 +434,28 @@ fn engagement_events_blend_the_wrench_in_without_a_kick() {
     ticks(
         &mut r,
         "task switch back",
+        &s,
+        500,
+        0.0,
+        true,
+        &mut mem,
+        true,
+    );
+    // The clutch released for 0.1 s (the wrench drops at once, by design),
+    // then engaged again: blended in like any engagement.
+    for _ in 0..100 {
+        r.t += dt;
+        let inp = Input {
+            present: false,
+            sample_time: r.t,
+            ..input(&m, &s)
+        };
+        let out = step(&inp, &gp, &mut mem);
+        r.record("clutch released", (out.force, out.torque), dt, false);
+    }
+    ticks(
+        &mut r,
+        "clutch engaged again",
         &s,
         500,
         0.0,
