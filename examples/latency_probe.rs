@@ -70,6 +70,35 @@ fn master(k: u64, stamp: Time) -> PoseStamped {
     }
 }
 
+/// A spinning node `name` publishing PoseStamped on `out` and subscribed
+/// to `inp` (sensor-data QoS, as pmf_node's streams).
+fn endpoints(
+    name: &str,
+    out: &str,
+    inp: &str,
+) -> (
+    Arc<Node>,
+    ros2_client::Publisher<PoseStamped>,
+    ros2_client::Subscription<PoseStamped>,
+) {
+    let mut n = node(name);
+    let qos = stream_qos(true);
+    let pose = ("geometry_msgs", "PoseStamped");
+    let t_out = topic(&mut n, "out", out, pose, &qos).expect("topic");
+    let t_in = topic(&mut n, "in", inp, pose, &qos).expect("topic");
+    let publisher = n
+        .create_publisher::<PoseStamped>(&t_out, Some(qos.clone()))
+        .expect("publisher");
+    let subscription = n
+        .create_subscription::<PoseStamped>(&t_in, Some(qos))
+        .expect("subscription");
+    let spinner = n.spinner().expect("spinner");
+    tokio::spawn(async move {
+        let _ = spinner.spin().await;
+    });
+    (Arc::new(n), publisher, subscription)
+}
+
 fn percentile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
@@ -78,21 +107,7 @@ fn percentile(sorted: &[f64], q: f64) -> f64 {
 }
 
 async fn probe(seconds: f64, rate: f64) {
-    let mut n = node("latency_probe");
-    let qos = stream_qos(true);
-    let pose = ("geometry_msgs", "PoseStamped");
-    let t_master = topic(&mut n, "master", "master_pose", pose, &qos).expect("topic");
-    let t_target = topic(&mut n, "target", "target_pose", pose, &qos).expect("topic");
-    let publisher = n
-        .create_publisher::<PoseStamped>(&t_master, Some(qos.clone()))
-        .expect("publisher");
-    let subscription = n
-        .create_subscription::<PoseStamped>(&t_target, Some(qos))
-        .expect("subscription");
-    let spinner = n.spinner().expect("spinner");
-    tokio::spawn(async move {
-        let _ = spinner.spin().await;
-    });
+    let (_node, publisher, subscription) = endpoints("latency_probe", "master_pose", "target_pose");
     let sent: Arc<Mutex<HashMap<(i32, u32), Instant>>> = Arc::default();
     let latencies: Arc<Mutex<Vec<f64>>> = Arc::default();
     let (s2, l2) = (sent.clone(), latencies.clone());
@@ -137,21 +152,7 @@ async fn probe(seconds: f64, rate: f64) {
 }
 
 async fn echo() {
-    let mut n = node("rust_echo");
-    let qos = stream_qos(true);
-    let pose = ("geometry_msgs", "PoseStamped");
-    let t_master = topic(&mut n, "master", "master_pose", pose, &qos).expect("topic");
-    let t_target = topic(&mut n, "target", "target_pose", pose, &qos).expect("topic");
-    let publisher = n
-        .create_publisher::<PoseStamped>(&t_target, Some(qos.clone()))
-        .expect("publisher");
-    let subscription = n
-        .create_subscription::<PoseStamped>(&t_master, Some(qos))
-        .expect("subscription");
-    let spinner = n.spinner().expect("spinner");
-    tokio::spawn(async move {
-        let _ = spinner.spin().await;
-    });
+    let (_node, publisher, subscription) = endpoints("rust_echo", "target_pose", "master_pose");
     let mut stream = Box::pin(subscription.async_stream());
     while let Some(r) = stream.next().await {
         if let Ok((m, _)) = r {

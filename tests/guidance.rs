@@ -543,6 +543,25 @@ fn the_error_rate_restarts_after_a_gap_and_is_low_passed() {
     assert!(f.norm() < 1e-12, "rate restarted: {f:?}");
 }
 
+/// One tick of master `m` on `s` with the clutch engaged (`present`) or
+/// released.
+fn clutch(
+    m: &Isometry3<f64>,
+    s: &Solution,
+    gp: &GuidanceParams,
+    mem: &mut Memory,
+    present: bool,
+) -> pmf::guidance::Output {
+    step(
+        &Input {
+            present,
+            ..input(m, s)
+        },
+        gp,
+        mem,
+    )
+}
+
 /// The clutch: released, the wrench is zero and the target holds while the
 /// master moves away; engaged again, the target continues from where it
 /// was held (the whole pose re-indexed) and then follows the master's
@@ -553,16 +572,8 @@ fn clutch_release_holds_the_target_and_reengagement_reindexes() {
     let gp = GuidanceParams::default();
     let q = std::f64::consts::FRAC_PI_2;
     let mut mem = Memory::default();
-    let run = |m: &Isometry3<f64>, present: bool, mem: &mut Memory| {
-        step(
-            &Input {
-                present,
-                ..input(m, &s)
-            },
-            &gp,
-            mem,
-        )
-    };
+    let run =
+        |m: &Isometry3<f64>, present: bool, mem: &mut Memory| clutch(m, &s, &gp, mem, present);
     let a = master(0.78, 0.1, 0.2, 0.0, q, 0.0);
     let mut out = run(&a, true, &mut mem);
     for _ in 0..400 {
@@ -612,16 +623,8 @@ fn clutch_alignment_gate_waits_for_the_orientation() {
     };
     let q = std::f64::consts::FRAC_PI_2;
     let mut mem = Memory::default();
-    let run = |m: &Isometry3<f64>, present: bool, mem: &mut Memory| {
-        step(
-            &Input {
-                present,
-                ..input(m, &s)
-            },
-            &gp,
-            mem,
-        )
-    };
+    let run =
+        |m: &Isometry3<f64>, present: bool, mem: &mut Memory| clutch(m, &s, &gp, mem, present);
     let a = master(0.8, 0.1, 0.2, 0.0, q, 0.0);
     let held = run(&a, true, &mut mem).target.unwrap();
     run(&a, false, &mut mem);
