@@ -264,6 +264,27 @@ pub const MIN_SAMPLE_INTERVAL: f64 = 1e-4;
 /// error rate starts again from zero (a gap in the stream is not a speed).
 pub const MAX_SAMPLE_INTERVAL: f64 = 0.05;
 
+/// How a master sample at `time` follows the previous one, at `last`.
+enum Since {
+    /// The same sample again (or one closer than [`MIN_SAMPLE_INTERVAL`]).
+    Same,
+    /// A new sample this long after it (s): differentiated over it.
+    Interval(f64),
+    /// A new sample after more than [`MAX_SAMPLE_INTERVAL`]: not
+    /// differentiated.
+    Gap,
+}
+
+fn since(last: f64, time: f64) -> Since {
+    if time <= last + MIN_SAMPLE_INTERVAL {
+        Since::Same
+    } else if time - last <= MAX_SAMPLE_INTERVAL {
+        Since::Interval(time - last)
+    } else {
+        Since::Gap
+    }
+}
+
 /// The smooth ramp 3s² − 2s³ for s in [0, 1]: zero slope at both ends,
 /// slope at most 1.5.
 fn smoothstep(s: f64) -> f64 {
@@ -466,9 +487,9 @@ fn stiffness_limit(p: &GuidanceParams) -> f64 {
 /// ticks does `w · Δx`), positive work drawing from it, negative filling it
 /// up to its capacity.
 fn master_velocity(mem: &mut Memory, x: &Isometry3<f64>, time: f64, p: &GuidanceParams) -> Twist {
-    match mem.last_master {
-        Some((last, t0)) if time > t0 + MIN_SAMPLE_INTERVAL => {
-            let h = time - t0;
+    match mem.last_master.map(|(last, t0)| (last, since(t0, time))) {
+        Some((_, Since::Same)) => {}
+        Some((last, after)) => {
             let dx = x.translation.vector - last.translation.vector;
             let dr = (x.rotation * last.rotation.inverse()).scaled_axis();
             if p.tank_capacity > 0.0 {
@@ -476,17 +497,15 @@ fn master_velocity(mem: &mut Memory, x: &Isometry3<f64>, time: f64, p: &Guidance
                 let energy = mem.tank.get_or_insert(p.tank_capacity);
                 *energy = (*energy - work).min(p.tank_capacity);
             }
-            mem.master_velocity = if h <= MAX_SAMPLE_INTERVAL {
-                Twist {
+            mem.master_velocity = match after {
+                Since::Interval(h) => Twist {
                     linear: dx / h,
                     angular: dr / h,
-                }
-            } else {
-                Twist::default()
+                },
+                _ => Twist::default(),
             };
             mem.last_master = Some((*x, time));
         }
-        Some(_) => {}
         None => {
             mem.master_velocity = Twist::default();
             mem.last_master = Some((*x, time));
@@ -586,10 +605,9 @@ fn stale(dt: f64, p: &GuidanceParams, mem: &mut Memory) -> Output {
 /// close) sample, and zero at the first sample or after a gap longer than
 /// [`MAX_SAMPLE_INTERVAL`]. Remembers `e` when it is a new sample.
 fn error_rate(mem: &mut Memory, e: &ErrorSample, cutoff: f64) -> Twist {
-    let new_sample = |last: &ErrorSample| e.time > last.time + MIN_SAMPLE_INTERVAL;
-    let rate = match mem.last_error {
-        Some(last) if new_sample(&last) && e.time - last.time <= MAX_SAMPLE_INTERVAL => {
-            let h = e.time - last.time;
+    let after = mem.last_error.map(|last| (last, since(last.time, e.time)));
+    let rate = match after {
+        Some((last, Since::Interval(h))) => {
             // First-order low-pass: a = h / (τ + h), τ = 1 / (2π f_c).
             let a = if cutoff > 0.0 {
                 h / (1.0 / (std::f64::consts::TAU * cutoff) + h)
@@ -603,10 +621,11 @@ fn error_rate(mem: &mut Memory, e: &ErrorSample, cutoff: f64) -> Twist {
                 angular: mem.last_rate.angular + (raw_angular - mem.last_rate.angular) * a,
             }
         }
-        Some(last) if !new_sample(&last) => mem.last_rate,
+        Some((_, Since::Same)) => mem.last_rate,
+        // The first sample, or one after a gap.
         _ => Twist::default(),
     };
-    if mem.last_error.is_none_or(|last| new_sample(&last)) {
+    if !matches!(after, Some((_, Since::Same))) {
         mem.last_error = Some(*e);
     }
     mem.last_rate = rate;

@@ -26,6 +26,16 @@ fn law() -> GuidanceParams {
     }
 }
 
+/// The bare law with damping only (10 N·s/m), unsaturated.
+fn damping_only() -> GuidanceParams {
+    GuidanceParams {
+        stiffness_linear: 0.0,
+        damping_linear: 10.0,
+        max_force: 1e6,
+        ..law()
+    }
+}
+
 fn input<'a>(m: &'a Isometry3<f64>, s: &'a Solution) -> Input<'a> {
     Input {
         master: Some(m),
@@ -127,12 +137,7 @@ fn wrench_is_the_spring_below_saturation_and_saturates_above() {
 #[test]
 fn damping_acts_on_the_error_rate_only() {
     let s = painting();
-    let gp = GuidanceParams {
-        stiffness_linear: 0.0,
-        damping_linear: 10.0,
-        max_force: 1e6,
-        ..law()
-    };
+    let gp = damping_only();
     let mut mem = Memory::default();
     let q = std::f64::consts::FRAC_PI_2;
     let at = |m: &Isometry3<f64>, t: f64, mem: &mut Memory| {
@@ -508,11 +513,8 @@ impl Recorder {
 fn the_error_rate_restarts_after_a_gap_and_is_low_passed() {
     let s = painting();
     let gp = GuidanceParams {
-        stiffness_linear: 0.0,
-        damping_linear: 10.0,
-        max_force: 1e6,
-        engage_ramp: 0.0,
-        ..Default::default()
+        rate_cutoff: GuidanceParams::default().rate_cutoff,
+        ..damping_only()
     };
     let q = std::f64::consts::FRAC_PI_2;
     let mut mem = Memory::default();

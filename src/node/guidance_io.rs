@@ -441,13 +441,13 @@ fn realtime_priority() -> Result<(), String> {
     }
 }
 
-/// Fixed-period timing: sleeps to the next tick, counts ticks and overruns
-/// (a tick later than one period re-bases the schedule).
 /// With `publish_on_input`, a guiding tick publishes only when no master
 /// sample was answered for this long: the stream stays alive (≥ 200 Hz)
 /// without doubling every sample at high loop rates.
 const KEEP_ALIVE: Duration = Duration::from_millis(5);
 
+/// Fixed-period timing: sleeps to the next tick, counts ticks and overruns
+/// (a tick later than one period re-bases the schedule).
 struct Ticker {
     period: Duration,
     next: Instant,
@@ -474,20 +474,16 @@ impl Ticker {
     /// and the time since the previous tick (s).
     fn wait(&mut self, input: Option<&std::sync::mpsc::Receiver<()>>) -> Option<(Instant, f64)> {
         let now = Instant::now();
-        if self.next > now {
-            match input {
-                Some(rx) => {
-                    if rx.recv_timeout(self.next - now).is_ok() {
-                        return None;
-                    }
-                    // A disconnected channel returns at once: sleep instead.
-                    let now = Instant::now();
-                    if self.next > now {
-                        std::thread::sleep(self.next - now);
-                    }
-                }
-                None => std::thread::sleep(self.next - now),
+        if let Some(rx) = input.filter(|_| self.next > now) {
+            if rx.recv_timeout(self.next - now).is_ok() {
+                return None;
             }
+        }
+        // Without input, or once it timed out or was disconnected (which
+        // returns at once): sleep out the rest of the period.
+        let now = Instant::now();
+        if self.next > now {
+            std::thread::sleep(self.next - now);
         }
         let woke = Instant::now();
         let dt = woke.duration_since(self.last).as_secs_f64();

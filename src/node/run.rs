@@ -128,12 +128,8 @@ impl Servers {
                 log.clone(),
                 "operator_present",
                 move |req| {
-                    let line = super::guidance_io::set_operator_present(&s4, req.data)
-                        .unwrap_or_else(|| "clutch unchanged".into());
-                    let resp = wire::SetBoolResponse {
-                        success: true,
-                        message: line.clone(),
-                    };
+                    let resp = services::handle_operator_present(&s4, req);
+                    let line = resp.message.clone();
                     (resp, line)
                 },
             )),

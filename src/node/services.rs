@@ -348,6 +348,19 @@ pub fn handle_clear(shared: &Mutex<Shared>) -> wire::TriggerResponse {
     }
 }
 
+/// Handles `operator_present`: sets the clutch, as the topic does.
+pub fn handle_operator_present(
+    shared: &Mutex<Shared>,
+    req: &wire::SetBoolRequest,
+) -> wire::SetBoolResponse {
+    let message = super::guidance_io::set_operator_present(shared, req.data)
+        .unwrap_or_else(|| "clutch unchanged".into());
+    wire::SetBoolResponse {
+        success: true,
+        message,
+    }
+}
+
 /// Handles `enable_guidance` (the caller mirrors it in the
 /// `guidance_enabled` parameter).
 pub fn handle_enable(shared: &Mutex<Shared>, req: &wire::SetBoolRequest) -> wire::SetBoolResponse {
