@@ -229,6 +229,16 @@ impl Memory {
         self.last_wrench = from;
     }
 
+    /// No pull goes out (disabled, no master, clutch released): the wrench
+    /// is zero, the next guiding tick engages from zero and a stale ramp
+    /// starts afresh (from zero, not from a wrench before this).
+    fn disengage(&mut self) {
+        self.last_wrench = Twist::default();
+        self.ramp_from = Twist::default();
+        self.engaged_for = None;
+        self.stale_for = 0.0;
+    }
+
     /// The clutch's re-indexing now (identity until the first release).
     pub fn offset(&self) -> &Isometry3<f64> {
         &self.offset
@@ -376,21 +386,17 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
     if !input.enabled {
         mem.last_error = None;
         mem.last_rate = Twist::default();
-        mem.last_wrench = Twist::default();
-        mem.ramp_from = Twist::default();
-        mem.engaged_for = None;
+        mem.disengage();
         return idle(State::Disabled, mem.last_target);
     }
     let Some(master) = input.master else {
-        mem.last_wrench = Twist::default();
-        mem.engaged_for = None;
+        mem.disengage();
         return idle(State::Idle, None);
     };
     if !input.present {
         // Clutch released: no pull, the target held wherever the master goes.
         mem.released = true;
-        mem.last_wrench = Twist::default();
-        mem.engaged_for = None;
+        mem.disengage();
         return idle(State::Clutched, mem.last_target);
     }
     if input.age > p.master_timeout {

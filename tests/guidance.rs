@@ -715,3 +715,46 @@ fn the_energy_tank_keeps_a_stiff_wall_passive_on_a_simulated_device() {
         "the wall alone is not passive here: {unbounded}"
     );
 }
+
+/// The clutch released while the master is stale, then engaged again
+/// while it is still stale: the wrench stays zero (there is nothing left
+/// to ramp down), it does not resume the stale ramp of the wrench from
+/// before the release.
+#[test]
+fn clutch_released_during_stale_input_does_not_bring_the_old_wrench_back() {
+    let s = painting();
+    let gp = GuidanceParams::default();
+    let m = master(0.76, 0.1, 0.2, 0.0, std::f64::consts::FRAC_PI_2, 0.0);
+    let mut mem = Memory::default();
+    let at = |age: f64, present: bool, mem: &mut Memory| {
+        step(
+            &Input {
+                age,
+                present,
+                ..input(&m, &s)
+            },
+            &gp,
+            mem,
+        )
+    };
+    let mut out = at(0.0, true, &mut mem);
+    for _ in 0..400 {
+        out = at(0.0, true, &mut mem);
+    }
+    assert!(out.force.norm() > 1.0);
+    for k in 1..=50 {
+        out = at(gp.master_timeout + 0.001 * k as f64, true, &mut mem);
+    }
+    assert_eq!(out.state, State::StaleInput);
+    assert!(out.force.norm() > 0.1, "ramping down");
+    let released = at(0.2, false, &mut mem);
+    assert_eq!(released.force.norm(), 0.0);
+    let again = at(0.2, true, &mut mem);
+    assert_eq!(again.state, State::StaleInput);
+    assert_eq!(
+        again.force.norm() + again.torque.norm(),
+        0.0,
+        "{:?}",
+        again.force
+    );
+}
