@@ -4,6 +4,7 @@
 use arrayvec::ArrayVec;
 use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::Serialize;
+use std::f64::consts::TAU;
 use std::sync::Arc;
 
 use crate::combine::Notes;
@@ -223,6 +224,60 @@ impl Solution {
     /// the valid region.
     pub fn instance(&self, p: &[f64]) -> Option<Isometry3<f64>> {
         self.instance_parts(p).map(|(r, t)| pose(&r, &t))
+    }
+
+    /// [`Self::instance`] on the piece of the translational intersection
+    /// nearest `near` (the one [`Self::project`] picks) rather than on the
+    /// piece of this solution's index: where the rotation varies, the
+    /// pieces' number and order can change along a path, and a path
+    /// through the parameters must stay on the piece it is on.
+    pub fn instance_near(&self, p: &[f64], near: &Vector3<f64>) -> Option<Isometry3<f64>> {
+        let rd = self.rotation.dof();
+        if self.manifold.is_some() || rd == 0 {
+            return self.instance(p);
+        }
+        if p.len() != self.dof() || p.iter().any(|x| !x.is_finite()) {
+            return None;
+        }
+        let r = self.rotation.instance(&p[..rd])?;
+        let t = self.nearest_piece_at(&r, near)?.at(&p[rd..]);
+        t.iter().all(|x| x.is_finite()).then(|| pose(&r, &t))
+    }
+
+    /// The shortest parameter step from `from` to `to` (both parameters of
+    /// this subspace, [`Self::dof`] long): a step in an angle that covers a
+    /// whole turn wraps into [−π, π]; a free rotation's rotation vector
+    /// `to` is taken as its equivalent (same rotation, length changed by a
+    /// multiple of 2π) nearest `from`.
+    pub fn param_step(&self, from: &[f64], to: &[f64]) -> Params {
+        let mut d: Params = to.iter().zip(from).map(|(b, a)| b - a).collect();
+        if self.manifold.is_some() || d.len() != self.dof() {
+            return d;
+        }
+        if let RotFamily::Free = self.rotation {
+            let (v, f) = (
+                Vector3::new(to[0], to[1], to[2]),
+                Vector3::new(from[0], from[1], from[2]),
+            );
+            let theta = v.norm();
+            if theta > 0.0 {
+                let axis = v / theta;
+                let k0 = ((f.dot(&axis) - theta) / TAU).round();
+                let best = [k0 - 1.0, k0, k0 + 1.0]
+                    .map(|k| axis * (theta + k * TAU) - f)
+                    .into_iter()
+                    .min_by(|a, b| a.norm_squared().total_cmp(&b.norm_squared()));
+                if let Some(step) = best {
+                    d[..3].copy_from_slice(step.as_slice());
+                }
+            }
+        }
+        for (i, x) in d.iter_mut().enumerate() {
+            if self.rotation.wraps(i) {
+                *x -= TAU * (*x / TAU).round();
+            }
+        }
+        d
     }
 
     /// [`Self::instance`] as the pair `(R, t)`.

@@ -1,7 +1,7 @@
 //! The guidance step function, on the painting task and a two-angle family.
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use pmf::guidance::{step, GuidanceParams, Input, Memory, State};
+use pmf::guidance::{step, GuidanceParams, Input, JoinLimits, Memory, MotionLimits, State};
 use pmf::solver::solve;
 use pmf::task::Task;
 use pmf::Solution;
@@ -22,6 +22,7 @@ fn law() -> GuidanceParams {
     GuidanceParams {
         engage_ramp: 0.0,
         rate_cutoff: 0.0,
+        limits: MotionLimits::NONE,
         ..Default::default()
     }
 }
@@ -249,7 +250,11 @@ fn sweep_is_continuous(s: &Solution, path: impl Fn(f64) -> Isometry3<f64>, bound
     let mut jumps = 0;
     for i in 0..=n {
         let m = path(i as f64 / n as f64);
-        let out = step(&input(&m, s), &gp, &mut mem);
+        let inp = Input {
+            sample_time: i as f64 * 1e-3,
+            ..input(&m, s)
+        };
+        let out = step(&inp, &gp, &mut mem);
         let t = out.target.expect("a target on every tick");
         if let Some(p) = prev {
             let d = (t.translation.vector - p.translation.vector).norm()
@@ -371,7 +376,10 @@ fn tick(
 #[test]
 fn engagement_events_blend_the_wrench_in_without_a_kick() {
     let s = painting();
-    let moved = painting_moved(0.05);
+    // Re-solves: the wall moved 1.5 cm (within the join distance: the
+    // target joins) and 5 cm (disconnected until the clutch re-engages).
+    let moved = painting_moved(0.015);
+    let far = painting_moved(0.05);
     let gp = GuidanceParams::default();
     let dt = 0.001;
     let force_bound = 1.01 * 1.5 * 2.0 * gp.max_force / gp.engage_ramp;
@@ -423,7 +431,7 @@ fn engagement_events_blend_the_wrench_in_without_a_kick() {
     mem.engage();
     ticks(
         &mut r,
-        "re-solve, wall 5 cm away",
+        "re-solve, wall 1.5 cm away",
         &moved,
         500,
         0.0,
@@ -446,14 +454,28 @@ fn engagement_events_blend_the_wrench_in_without_a_kick() {
         &mut mem,
         true,
     );
+    // A re-solve too far to join: the pull ramps out.
+    mem.engage();
+    ticks(
+        &mut r,
+        "re-solve, wall 5 cm away (disconnected)",
+        &far,
+        300,
+        0.0,
+        true,
+        &mut mem,
+        true,
+    );
+    assert_eq!(r.last.0.norm() + r.last.1.norm(), 0.0, "ramped out");
     // The clutch released for 0.1 s (the wrench drops at once, by design),
-    // then engaged again: blended in like any engagement.
+    // then engaged again: blended in like any engagement (and the target
+    // joins the far subspace).
     for _ in 0..100 {
         r.t += dt;
         let inp = Input {
             present: false,
             sample_time: r.t,
-            ..input(&m, &s)
+            ..input(&m, &far)
         };
         let out = step(&inp, &gp, &mut mem);
         r.record("clutch released", (out.force, out.torque), dt, false);
@@ -461,7 +483,7 @@ fn engagement_events_blend_the_wrench_in_without_a_kick() {
     ticks(
         &mut r,
         "clutch engaged again",
-        &s,
+        &far,
         500,
         0.0,
         true,
@@ -547,6 +569,7 @@ fn the_error_rate_restarts_after_a_gap_and_is_low_passed() {
 
 /// One tick of master `m` on `s` with the clutch engaged (`present`) or
 /// released.
+/// One tick with the clutch `present` or not, 1 ms after the last.
 fn clutch(
     m: &Isometry3<f64>,
     s: &Solution,
@@ -554,9 +577,15 @@ fn clutch(
     mem: &mut Memory,
     present: bool,
 ) -> pmf::guidance::Output {
+    thread_local!(static CLOCK: std::cell::Cell<f64> = const { std::cell::Cell::new(0.0) });
+    let t = CLOCK.with(|c| {
+        c.set(c.get() + 1e-3);
+        c.get()
+    });
     step(
         &Input {
             present,
+            sample_time: t,
             ..input(m, s)
         },
         gp,
@@ -571,7 +600,12 @@ fn clutch(
 #[test]
 fn clutch_release_holds_the_target_and_reengagement_reindexes() {
     let s = painting();
-    let gp = GuidanceParams::default();
+    // The target follows the master at once (the motion limits are tested
+    // on their own).
+    let gp = GuidanceParams {
+        limits: MotionLimits::NONE,
+        ..Default::default()
+    };
     let q = std::f64::consts::FRAC_PI_2;
     let mut mem = Memory::default();
     let run =
@@ -669,6 +703,12 @@ fn the_energy_tank_keeps_a_stiff_wall_passive_on_a_simulated_device() {
             tank_power_limit: 1e6,
             engage_ramp: 0.05,
             rate_cutoff: 0.0,
+            // Each wall joined at once, the target following the device.
+            limits: MotionLimits::NONE,
+            join: JoinLimits {
+                distance: 1.0,
+                angle: 1.0,
+            },
             ..Default::default()
         };
         let (mass, b) = (0.2, 0.5);

@@ -10,7 +10,7 @@
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use ros2_client::ParameterValue;
 
-use crate::guidance::GuidanceParams;
+use crate::guidance::{GuidanceParams, JoinLimits, MotionLimits};
 use crate::task::QUATERNION_NORM_TOL;
 
 /// Longest string parameter (bytes): a path or a topic name, never more.
@@ -275,6 +275,18 @@ node_params! {
         "The device's own translational damping b; above 0 it caps stiffness_linear at 2 (b − damping_linear) / loop period (Colgate and Brown). 0: unknown, no cap.";
     rate_cutoff_hz: f64 = 30.0, "Hz", r(0.0, 1000.0), dynamic,
         "Cut-off of the low-pass on the error rate the damping acts on (0: unfiltered); the rate restarts from zero after a gap of 50 ms.";
+    target_max_linear_speed: f64 = 0.25, "m/s", r(0.0, 100.0), dynamic,
+        "Largest speed of the published target (0: no limit); it moves toward the projected target along the subspace within the four target_max_* limits.";
+    target_max_angular_speed: f64 = 1.0, "rad/s", r(0.0, 1000.0), dynamic,
+        "Largest angular speed of the published target (0: no limit).";
+    target_max_linear_accel: f64 = 2.5, "m/s²", r(0.0, 1.0e4), dynamic,
+        "Largest acceleration of the published target (0: no limit).";
+    target_max_angular_accel: f64 = 10.0, "rad/s²", r(0.0, 1.0e5), dynamic,
+        "Largest angular acceleration of the published target (0: no limit).";
+    join_distance_m: f64 = 0.02, "m", r(0.0, 10.0), dynamic,
+        "A new subspace (task, branch, re-solve) within this of the target (and join_angle_rad) is joined within the limits; farther, the target stops and waits for the operator to re-engage (clutch or enable).";
+    join_angle_rad: f64 = 0.1, "rad", r(0.0, 3.15), dynamic,
+        "See join_distance_m: the rotational distance.";
     stiffness_linear: f64 = 200.0, "N/m", r(0.0, 1.0e5), dynamic,
         "Spring gain of the translational pull toward the subspace.";
     stiffness_angular: f64 = 2.0, "N·m/rad", r(0.0, 1.0e3), dynamic,
@@ -317,6 +329,16 @@ impl From<&NodeParams> for GuidanceParams {
             tank_power_limit: p.tank_power_limit_w,
             device_damping: p.device_damping,
             period: 1.0 / p.loop_rate_hz,
+            limits: MotionLimits {
+                linear_speed: p.target_max_linear_speed,
+                angular_speed: p.target_max_angular_speed,
+                linear_accel: p.target_max_linear_accel,
+                angular_accel: p.target_max_angular_accel,
+            },
+            join: JoinLimits {
+                distance: p.join_distance_m,
+                angle: p.join_angle_rad,
+            },
             master_to_task: p.master_to_task.isometry(),
             motion_scale: p.motion_scale,
             tool_to_mobile: p.tool_to_mobile.isometry(),

@@ -140,10 +140,13 @@ impl StatusView<'_> {
             stiffness_limit: out.stiffness_limit,
         };
         let level = match out.state {
-            State::Guiding | State::Idle | State::Disabled | State::Clutched | State::Aligning => {
-                0u8
-            }
-            State::StaleInput => 1,
+            State::Guiding
+            | State::Idle
+            | State::Disabled
+            | State::Clutched
+            | State::Aligning
+            | State::Joining => 0u8,
+            State::StaleInput | State::Disconnected => 1,
             State::Incompatible => 2,
         };
         let kv = |k: &str, v: String| wire::KeyValue {

@@ -82,6 +82,22 @@ impl RotFamily {
             _ => None,
         }
     }
+
+    /// Whether parameter `i` is an angle over a whole turn (so a step in it
+    /// may wrap by 2π): an axis family's θ, a cone's φ and ψ, a two-angle
+    /// family's φ when its one interval is the whole turn.
+    pub fn wraps(&self, i: usize) -> bool {
+        match self {
+            RotFamily::Axis { .. } => i == 0,
+            RotFamily::Cone { .. } => i < 2,
+            RotFamily::TwoAngle(t) => {
+                i == 0
+                    && t.intervals.len() == 1
+                    && t.intervals[0].1 - t.intervals[0].0 >= TAU - FULL_TURN_SLACK
+            }
+            RotFamily::Free | RotFamily::Fixed(_) => false,
+        }
+    }
 }
 
 /// Central-difference step of the projection polish (radians).

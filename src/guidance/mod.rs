@@ -8,9 +8,14 @@
 //! a motion scale; it is read as the pose of the slave tool. The mobile
 //! object frame is `tool · tool_to_mobile`.
 
+mod stream;
+
+pub use stream::{JoinLimits, MotionLimits, Stream};
+
 use nalgebra::{Isometry3, Translation3, Vector3};
 
 use crate::solution::{Params, Solution};
+use stream::{Clock, StreamOut};
 
 /// Gains, limits and frames of the guidance law.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,6 +62,11 @@ pub struct GuidanceParams {
     pub device_damping: f64,
     /// The loop period T (s) of that bound.
     pub period: f64,
+    /// Limits on the published target's motion.
+    pub limits: MotionLimits,
+    /// How far from a new subspace the target may be and join it on its
+    /// own (farther: held until the operator re-engages).
+    pub join: JoinLimits,
     /// Pose of the master base frame in the task frame.
     pub master_to_task: Isometry3<f64>,
     /// Master motion scale.
@@ -83,6 +93,8 @@ impl Default for GuidanceParams {
             tank_power_limit: 10.0,
             device_damping: 0.0,
             period: 1e-3,
+            limits: MotionLimits::default(),
+            join: JoinLimits::default(),
             master_to_task: Isometry3::identity(),
             motion_scale: 1.0,
             tool_to_mobile: Isometry3::identity(),
@@ -109,6 +121,13 @@ pub enum State {
     /// Clutch engaged again, waiting for the master's orientation to come
     /// within the alignment gate: zero wrench, the target held.
     Aligning,
+    /// A new subspace (task, branch, re-solve) near the target: the target
+    /// moves to it within the limits (off it until it arrives), pulling.
+    Joining,
+    /// A new subspace too far from the target to join unasked: the target
+    /// stops, zero wrench, until the operator re-engages (clutch or
+    /// enable).
+    Disconnected,
 }
 
 impl State {
@@ -122,6 +141,8 @@ impl State {
             State::Incompatible => 4,
             State::Clutched => 5,
             State::Aligning => 6,
+            State::Joining => 7,
+            State::Disconnected => 8,
         }
     }
 
@@ -135,6 +156,8 @@ impl State {
             State::Incompatible => "incompatible",
             State::Clutched => "clutch_released",
             State::Aligning => "aligning",
+            State::Joining => "joining",
+            State::Disconnected => "disconnected",
         }
     }
 }
@@ -166,7 +189,8 @@ pub struct Input<'a> {
 #[derive(Debug, Clone, Default)]
 pub struct Memory {
     hint: Option<Params>,
-    last_target: Option<Isometry3<f64>>,
+    /// The published target's stream.
+    stream: Stream,
     last_error: Option<ErrorSample>,
     last_rate: Twist,
     /// The wrench output last tick (master base frame).
@@ -207,14 +231,18 @@ struct Twist {
 }
 
 impl Memory {
-    /// Forgets everything but the clutch's re-indexing and the energy
-    /// tank (a task switch must not refill it): no task (the next pull
-    /// ramps in from zero).
+    /// Forgets everything but the clutch's re-indexing, the energy tank (a
+    /// task switch must not refill it) and the last published target (the
+    /// arm is there): no task (the next pull ramps in from zero, the next
+    /// target joins what comes from the last, at rest).
     pub fn reset(&mut self) {
+        let mut stream = std::mem::take(&mut self.stream);
+        stream.stop();
         *self = Memory {
             offset: self.offset,
             released: self.released,
             tank: self.tank,
+            stream,
             ..Memory::default()
         };
     }
@@ -224,7 +252,10 @@ impl Memory {
     /// output last (so the pull changes smoothly, not in one tick).
     pub fn engage(&mut self) {
         let from = self.last_wrench;
+        let mut stream = std::mem::take(&mut self.stream);
         self.reset();
+        stream.rejoin();
+        self.stream = stream;
         self.ramp_from = from;
         self.last_wrench = from;
     }
@@ -250,8 +281,20 @@ impl Memory {
 pub struct Output {
     /// State.
     pub state: State,
-    /// Target pose of the slave tool in the task frame, when there is one.
+    /// Target pose of the slave tool in the task frame, when there is one:
+    /// the published stream, within the motion limits.
     pub target: Option<Isometry3<f64>>,
+    /// The projected target (the law's nearest pose on the subspace, which
+    /// the wrench pulls toward), when there is one.
+    pub projected: Option<Isometry3<f64>>,
+    /// The target's distance (m) and angle (rad) to the projected target;
+    /// when disconnected, to the new subspace's nearest pose.
+    pub lag_distance: f64,
+    /// See [`Self::lag_distance`].
+    pub lag_angle: f64,
+    /// The target's time minus the master sample's (s): 0 when it follows
+    /// a sample, the time held since when it stops without one.
+    pub target_delay: f64,
     /// Force on the master, master base frame (N).
     pub force: Vector3<f64>,
     /// Torque on the master, master base frame (N·m).
@@ -365,16 +408,26 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
     let zero = Vector3::zeros();
     let tank_energy = mem.tank.unwrap_or(p.tank_capacity);
     let stiffness_limit = stiffness_limit(p);
-    let idle = |state, target| Output {
+    let idle = |state, held: Option<StreamOut>| Output {
         state,
-        target,
+        target: held.map(|h| h.pose),
+        projected: None,
         force: zero,
         torque: zero,
         distance: 0.0,
         angle: 0.0,
+        lag_distance: held.map_or(0.0, |h| h.lag.0),
+        lag_angle: held.map_or(0.0, |h| h.lag.1),
+        target_delay: held.map_or(0.0, |h| h.delay),
         tank_energy,
         stiffness_limit,
     };
+    let clock = Clock {
+        sample_time: input.sample_time,
+        dt: input.dt.max(0.0),
+        period: p.period,
+    };
+    let from_mobile = p.tool_to_mobile.inverse();
     if input.incompatible {
         mem.reset();
         return idle(State::Incompatible, None);
@@ -387,30 +440,57 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
         mem.last_error = None;
         mem.last_rate = Twist::default();
         mem.disengage();
-        return idle(State::Disabled, mem.last_target);
+        mem.stream.consent();
+        let held = mem.stream.hold(Some(sub), &from_mobile, clock, &p.limits);
+        return idle(State::Disabled, held);
     }
     let Some(master) = input.master else {
         mem.disengage();
+        mem.stream.stop();
         return idle(State::Idle, None);
     };
     if !input.present {
         // Clutch released: no pull, the target held wherever the master goes.
         mem.released = true;
         mem.disengage();
-        return idle(State::Clutched, mem.last_target);
+        mem.stream.consent();
+        let held = mem.stream.hold(Some(sub), &from_mobile, clock, &p.limits);
+        return idle(State::Clutched, held);
     }
     if input.age > p.master_timeout {
-        return stale(input.dt, p, mem);
+        return stale(clock, sub, p, mem);
     }
-    mem.stale_for = 0.0;
     let raw = map_master(master, p);
     if mem.released {
-        if let Some(held) = mem.last_target {
-            if !reindex(&raw, &held, p.alignment_gate, &mut mem.offset) {
-                return idle(State::Aligning, mem.last_target);
+        if let Some(held) = mem.stream.pose() {
+            if !reindex(&raw, held, p.alignment_gate, &mut mem.offset) {
+                let held = mem.stream.hold(Some(sub), &from_mobile, clock, &p.limits);
+                return idle(State::Aligning, held);
             }
         }
         mem.released = false;
+    }
+    mem.stream.settle(sub, &from_mobile, &p.join);
+    if mem.stream.disconnected() {
+        // Too far from a new subspace: the target stops, the pull ramps out
+        // as for a stale master (no kick).
+        let held = mem.stream.hold(Some(sub), &from_mobile, clock, &p.limits);
+        let (force, torque) = ramp_out(clock.dt, p, mem);
+        // The master moves meanwhile: the energy tank still bounds the
+        // ramp's work on it.
+        let ramp = Twist {
+            linear: force,
+            angular: torque,
+        };
+        let v = master_velocity(mem, master, input.sample_time, p);
+        let w = passive(ramp, &v, clock.dt, p, mem);
+        mem.last_wrench = w;
+        return Output {
+            force: w.linear,
+            torque: w.angular,
+            tank_energy: mem.tank.unwrap_or(p.tank_capacity),
+            ..idle(State::Disconnected, held)
+        };
     }
     // Engaging (first sample, back from stale or disabled, a new task):
     // blend from the wrench output last, with no error history.
@@ -425,18 +505,23 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
     mem.engaged_for = Some(engaged_for);
     let tool = mem.offset * raw;
     let mobile = tool * p.tool_to_mobile;
-    let Some((params, projected)) = sub.project(&mobile, mem.hint.as_deref()) else {
+    let hint = mem.hint.as_deref().or_else(|| mem.stream.hint());
+    let Some((params, projected)) = sub.project(&mobile, hint) else {
         // No valid pose of the subspace near this one: hold, no pull.
-        return idle(State::Guiding, mem.last_target);
+        let held = mem.stream.hold(Some(sub), &from_mobile, clock, &p.limits);
+        return idle(State::Guiding, held);
     };
+    let goal = projected * from_mobile;
+    let out = mem
+        .stream
+        .follow(sub, &goal, &params, &from_mobile, clock, &p.limits);
     mem.hint = Some(params);
-    let target = projected * p.tool_to_mobile.inverse();
-    mem.last_target = Some(target);
+    mem.stale_for = 0.0;
     // Errors in the task frame: translation, and the rotation vector taking
-    // the master orientation to the target's.
+    // the master orientation to the projected target's.
     let error = ErrorSample {
-        linear: target.translation.vector - tool.translation.vector,
-        angular: (target.rotation * tool.rotation.inverse()).scaled_axis(),
+        linear: goal.translation.vector - tool.translation.vector,
+        angular: (goal.rotation * tool.rotation.inverse()).scaled_axis(),
         time: input.sample_time,
     };
     let rate = error_rate(mem, &error, p.rate_cutoff);
@@ -465,12 +550,20 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
     let w = passive(blended, &v, input.dt.max(0.0), p, mem);
     mem.last_wrench = w;
     Output {
-        state: State::Guiding,
-        target: Some(target),
+        state: if out.joining {
+            State::Joining
+        } else {
+            State::Guiding
+        },
+        target: Some(out.pose),
+        projected: Some(goal),
         force: w.linear,
         torque: w.angular,
         distance: error.linear.norm(),
         angle: error.angular.norm(),
+        lag_distance: out.lag.0,
+        lag_angle: out.lag.1,
+        target_delay: out.delay,
         tank_energy: mem.tank.unwrap_or(p.tank_capacity),
         stiffness_limit,
     }
@@ -573,10 +666,32 @@ fn reindex(
     true
 }
 
-/// The master pose is stale: hold the target, ramp the last wrench down to
-/// zero over `watchdog_ramp`.
-fn stale(dt: f64, p: &GuidanceParams, mem: &mut Memory) -> Output {
-    mem.stale_for += dt.max(0.0);
+/// The master pose is stale: the target held (stopping within the limits),
+/// the last wrench ramped down to zero over `watchdog_ramp`.
+fn stale(clock: Clock, sub: &Solution, p: &GuidanceParams, mem: &mut Memory) -> Output {
+    let (force, torque) = ramp_out(clock.dt, p, mem);
+    let from_mobile = p.tool_to_mobile.inverse();
+    let held = mem.stream.hold(Some(sub), &from_mobile, clock, &p.limits);
+    Output {
+        state: State::StaleInput,
+        target: held.map(|h| h.pose),
+        projected: None,
+        force,
+        torque,
+        distance: 0.0,
+        angle: 0.0,
+        lag_distance: 0.0,
+        lag_angle: 0.0,
+        target_delay: held.map_or(0.0, |h| h.delay),
+        tank_energy: mem.tank.unwrap_or(p.tank_capacity),
+        stiffness_limit: stiffness_limit(p),
+    }
+}
+
+/// The wrench ramped out from what it was over `watchdog_ramp` (the
+/// master stale, or the target disconnected): `(force, torque)` this tick.
+fn ramp_out(dt: f64, p: &GuidanceParams, mem: &mut Memory) -> (Vector3<f64>, Vector3<f64>) {
+    mem.stale_for += dt;
     let k = if p.watchdog_ramp > 0.0 {
         (1.0 - mem.stale_for / p.watchdog_ramp).clamp(0.0, 1.0)
     } else {
@@ -584,9 +699,9 @@ fn stale(dt: f64, p: &GuidanceParams, mem: &mut Memory) -> Output {
     };
     mem.last_error = None;
     mem.last_rate = Twist::default();
-    // Fresh samples again will engage, from the wrench output then.
+    // Fresh samples (or a join) again will engage, from the wrench then.
     mem.engaged_for = None;
-    if mem.stale_for <= dt.max(0.0) {
+    if mem.stale_for <= dt {
         mem.ramp_from = mem.last_wrench;
     }
     let (force, torque) = (mem.ramp_from.linear * k, mem.ramp_from.angular * k);
@@ -594,16 +709,7 @@ fn stale(dt: f64, p: &GuidanceParams, mem: &mut Memory) -> Output {
         linear: force,
         angular: torque,
     };
-    Output {
-        state: State::StaleInput,
-        target: mem.last_target,
-        force,
-        torque,
-        distance: 0.0,
-        angle: 0.0,
-        tank_energy: mem.tank.unwrap_or(p.tank_capacity),
-        stiffness_limit: stiffness_limit(p),
-    }
+    (force, torque)
 }
 
 /// The error rate, low-passed at `cutoff` Hz: taken over the time between
