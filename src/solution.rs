@@ -15,6 +15,10 @@ use crate::numeric::{best_on_intervals, refine_max};
 use crate::rotation::RotFamily;
 use crate::translation::{intersect_into, Piece, Pieces};
 
+/// A parameter this far outside its valid range (radians) is still in it
+/// (range ends are bisected to [`crate::tol::ROOT_WIDTH`]).
+const PARAM_SLACK: f64 = 1e-9;
+
 /// How the notes of a solution found by the numeric stage begin.
 pub const NUMERIC_NOTE: &str = "found by the numeric stage";
 
@@ -242,6 +246,25 @@ impl Solution {
         let r = self.rotation.instance(&p[..rd])?;
         let t = self.nearest_piece_at(&r, near)?.at(&p[rd..]);
         t.iter().all(|x| x.is_finite()).then(|| pose(&r, &t))
+    }
+
+    /// The valid range `(i, lo, hi)` of a parameter bounded where the
+    /// subspace ends (not wraps) around parameters `q`: a two-angle family
+    /// that covers only part of the turn ends at its interval's ends, where
+    /// it meets its other branch (another solution). `None` for the others.
+    pub fn bounded_param(&self, q: &[f64]) -> Option<(usize, f64, f64)> {
+        if self.manifold.is_some() || self.rotation.wraps(0) {
+            return None;
+        }
+        let phi = *q.first()?;
+        let intervals = match &self.rotation {
+            RotFamily::TwoAngle(t) => &t.intervals,
+            _ => return None,
+        };
+        intervals
+            .iter()
+            .find(|(lo, hi)| *lo - PARAM_SLACK <= phi && phi <= *hi + PARAM_SLACK)
+            .map(|&(lo, hi)| (0, lo, hi))
     }
 
     /// The shortest parameter step from `from` to `to` (both parameters of

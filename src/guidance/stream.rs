@@ -177,12 +177,35 @@ const JACOBIAN_STEP: f64 = 1e-6;
 /// is the limited one.
 const CORRECTIONS: usize = 3;
 
-/// Halvings of a step that still exceeds a limit after the corrections.
-const SHRINKS: usize = 10;
+/// Regula falsi steps on the scale of a rate whose corrections did not
+/// converge.
+const SCALE_ITERATIONS: usize = 40;
 
-/// A step is within the limits when it exceeds none by more than this
-/// fraction (rounding of the corrections).
-const LIMIT_SLACK: f64 = 1e-6;
+/// Doublings (or halvings, beyond the valid region) of that search's
+/// bracket.
+const BRACKET_DOUBLINGS: usize = 40;
+
+/// A step's velocity is the limited one when it is this close to it, in
+/// steps of the acceleration budget (so it exceeds no limit by more than
+/// this fraction).
+const CLOSE: f64 = 1e-3;
+
+/// How much worse than missing the limited velocity an excess over a limit
+/// scores.
+const EXCESS_WEIGHT: f64 = 1e3;
+
+/// Step (parameter units) of the finite differences of a path's curvature.
+const CURVATURE_STEP: f64 = 1e-4;
+
+/// The share of each acceleration limit a curving path's speed may spend
+/// on turning.
+const CURVING_SHARE: f64 = 0.5;
+
+/// Where the instance at a range end is not valid (rounding), it is taken
+/// this far inside, ten times more each try up to [`END_INSET_LAST`].
+const END_INSET_FIRST: f64 = 1e-12;
+/// See [`END_INSET_FIRST`].
+const END_INSET_LAST: f64 = 1e-4;
 
 /// A stream this close (m, rad) to the pose it joins has joined.
 const JOINED: f64 = 1e-9;
@@ -305,7 +328,7 @@ impl Stream {
                     feed_forward: ff,
                 });
                 let q = self.params.clone();
-                self.step(&inst, &q, target, h, limits);
+                self.step((&inst, sub.bounded_param(&q)), &q, target, h, limits);
             }
             Mode::Joining { to, params } => {
                 if self.step_in_space(Some(&to), h, limits) {
@@ -339,7 +362,7 @@ impl Stream {
                         let near = (x * from_mobile.inverse()).translation.vector;
                         let inst = |q: &[f64]| sub.instance_near(q, &near).map(|m| m * from_mobile);
                         let q = self.params.clone();
-                        self.step(&inst, &q, None, h, limits);
+                        self.step((&inst, sub.bounded_param(&q)), &q, None, h, limits);
                     }
                     _ => {
                         self.step_in_space(None, h, limits);
@@ -423,7 +446,7 @@ impl Stream {
             params: &params,
             feed_forward: Vector6::zeros(),
         });
-        self.step(&inst, &zero, target, h, limits);
+        self.step((&inst, None), &zero, target, h, limits);
         let arrived = to.is_some_and(|to| {
             let (dl, da) = separation(&self.pose.unwrap_or(x), to);
             dl <= JOINED && da <= JOINED
@@ -436,17 +459,29 @@ impl Stream {
 
     /// One limited step from parameters `q` (pose and velocity the
     /// stream's) toward `target` (or to rest when `None`), through `inst`.
-    fn step<F>(&mut self, inst: &F, q: &[f64], target: Option<Target>, h: f64, limits: &MotionLimits)
-    where
+    fn step<F>(
+        &mut self,
+        (inst, bound): (&F, Option<Bound>),
+        q: &[f64],
+        target: Option<Target>,
+        h: f64,
+        limits: &MotionLimits,
+    ) where
         F: Fn(&[f64]) -> Option<Isometry3<f64>>,
     {
         let Some(x) = self.pose else { return };
         let lim = limits.effective();
         let v_old = self.velocity;
         if let Some(t) = &target {
-            // At once, when that is within the limits.
+            // At once, when that is within the limits, and leaves the
+            // stream moving with its target within one step's acceleration
+            // (so that it can stay with it: a static target must be
+            // arrived at slowly enough to stop on it).
             let v = twist_between(&x, t.pose) / h;
-            if excess(&v, &v_old, h, &lim) <= 1.0 {
+            if excess(&v, &v_old, h, &lim) <= 1.0
+                && excess(&v, &t.feed_forward, h, &lim) <= 1.0
+                && stoppable(inst, bound, t, &v, h, &lim)
+            {
                 self.pose = Some(*t.pose);
                 self.params = t.params.iter().copied().collect();
                 self.velocity = v;
@@ -476,36 +511,165 @@ impl Stream {
             }
             None => Vector6::zeros(),
         };
-        let v = limited(&wanted, &v_old, h, &lim);
         let pinv = |w: &Vector6<f64>| to_params(&j, n, w, lever);
+        let wanted = match bound {
+            Some(b) => toward_end(inst, &x, q, &j, &pinv(&wanted), &pinv(&v_old), b, h, &lim),
+            None => wanted,
+        };
+        let wanted = curving(inst, q, &pinv(&wanted), &wanted, lever, &lim);
+        // The momentum: the current parameter rate kept, on the subspace.
+        let momentum = pinv(&v_old);
+        let ahead: Params = (0..n).map(|i| q[i] + momentum[i] * h).collect();
+        // Its direction only (the turn of a curving subspace): at the old
+        // speed, as a parametrisation that speeds up (near a range end)
+        // must not carry the stream faster by itself.
+        let w = Vector6::new(1.0, 1.0, 1.0, lever * lever, lever * lever, lever * lever);
+        let size = |v: &Vector6<f64>| v.component_mul(&w).dot(v).sqrt();
+        let v_pred = match inst(&ahead) {
+            Some(y) if v_old != Vector6::zeros() => {
+                let turned = twist_between(&x, &y) / h;
+                let s = size(&turned);
+                if s > 0.0 {
+                    turned * (size(&v_old) / s)
+                } else {
+                    v_old
+                }
+            }
+            _ => v_old,
+        };
+        let v = limited(&wanted, &v_old, &v_pred, h, &lim);
         let mut rate = pinv(&v);
+        // A candidate's score: how far its velocity is from the limited one
+        // (in steps of the acceleration budget), and far worse for any
+        // excess over a limit.
+        let miss = |va: &Vector6<f64>| {
+            let d = va - v;
+            (linear(&d).norm() / (lim[2] * h)).max(angular(&d).norm() / (lim[3] * h))
+        };
         let mut best: Option<Candidate> = None;
         let consider = |rate: &Vector6<f64>, scale: f64, best: &mut Option<Candidate>| {
             let qn: Params = (0..n).map(|i| q[i] + rate[i] * h * scale).collect();
             let xn = inst(&qn)?;
             let va = twist_between(&x, &xn) / h;
-            let e = excess(&va, &v_old, h, &lim);
-            if best.as_ref().is_none_or(|b| e < b.0) {
-                *best = Some((e, qn, xn, va));
+            let over = (excess(&va, &v_old, h, &lim) - 1.0).max(0.0);
+            let score = over * EXCESS_WEIGHT + miss(&va);
+            if std::env::var("PMF_DBG2").is_ok() {
+                eprintln!("  cand scale={scale:e} rate={:e} score={score:e} va={:?}", rate[0], va.as_slice());
             }
-            Some((va, e))
+            if best.as_ref().is_none_or(|b| score < b.0) {
+                *best = Some((score, qn, xn, va));
+            }
+            Some((va, score))
         };
+        let done = |best: &Option<Candidate>| best.as_ref().is_some_and(|b| b.0 <= CLOSE);
+        let first = rate;
+        let mut last = f64::INFINITY;
         for _ in 0..CORRECTIONS {
-            let Some((va, e)) = consider(&rate, 1.0, &mut best) else {
+            let Some((va, score)) = consider(&rate, 1.0, &mut best) else {
                 break;
             };
-            if e <= 1.0 + LIMIT_SLACK {
+            if done(&best) || score >= last {
                 break;
             }
+            last = score;
             rate -= pinv(&(va - v));
         }
-        let mut scale = 1.0;
-        for _ in 0..SHRINKS {
-            if best.as_ref().is_some_and(|b| b.0 <= 1.0 + LIMIT_SLACK) {
-                break;
+        if !done(&best) && v != Vector6::zeros() {
+            // Where the parametrisation bends fast (near a range end, where
+            // the speed of a parameter step grows without bound) the
+            // corrections overshoot: the scale of the first rate whose
+            // velocity reaches the limited one along it instead (the
+            // speed grows with the scale), bracketed by doubling, then by
+            // regula falsi (Illinois).
+            let along = v.normalize();
+            let gap = |sc: f64, best: &mut Option<Candidate>| {
+                consider(&first, sc, best).map(|(va, _)| va.dot(&along) - v.norm())
+            };
+            let (mut lo, mut glo) = (0.0, -v.norm());
+            let (mut hi, mut ghi) = (1.0, gap(1.0, &mut best));
+            for _ in 0..BRACKET_DOUBLINGS {
+                match ghi {
+                    Some(g) if g >= 0.0 => break,
+                    Some(g) => {
+                        (lo, glo) = (hi, g);
+                        hi *= 2.0;
+                    }
+                    // Beyond the valid region: back toward the last valid.
+                    None => hi = 0.5 * (lo + hi),
+                }
+                ghi = gap(hi, &mut best);
             }
-            scale *= 0.5;
-            consider(&rate, scale, &mut best);
+            if let Some(mut g_hi) = ghi.filter(|g| *g >= 0.0) {
+                let (mut side, mut g_lo) = (0, glo);
+                for _ in 0..SCALE_ITERATIONS {
+                    if done(&best) {
+                        break;
+                    }
+                    let mid = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
+                    let Some(g) = gap(mid, &mut best) else { break };
+                    if g < 0.0 {
+                        (lo, g_lo) = (mid, g);
+                        if side == -1 {
+                            g_hi *= 0.5;
+                        }
+                        side = -1;
+                    } else {
+                        (hi, g_hi) = (mid, g);
+                        if side == 1 {
+                            g_lo *= 0.5;
+                        }
+                        side = 1;
+                    }
+                }
+            }
+            let feasible = |best: &Option<Candidate>| {
+                best.as_ref().is_some_and(|b| b.0 <= CLOSE * EXCESS_WEIGHT)
+            };
+            if !feasible(&best) {
+                // The scale that matches the limited velocity still exceeds a
+                // limit (the path turns within the step): the feasible scale
+                // nearest it along the same direction. The excess is
+                // V-shaped in the scale: its least by golden section, then
+                // the limit's crossing between that and `hi` by bisection.
+                let excess_at = |sc: f64, best: &mut Option<Candidate>| {
+                    consider(&first, sc, best).map_or(f64::INFINITY, |(va, _)| {
+                        excess(&va, &v_old, h, &lim)
+                    })
+                };
+                let g = crate::numeric::GOLDEN;
+                let (mut a, mut b) = (0.0, 2.0 * hi);
+                let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+                let (mut fc, mut fd) = (excess_at(c, &mut best), excess_at(d, &mut best));
+                for _ in 0..SCALE_ITERATIONS {
+                    if fc <= 1.0 || fd <= 1.0 {
+                        break;
+                    }
+                    if fc <= fd {
+                        (b, d, fd) = (d, c, fc);
+                        c = b - g * (b - a);
+                        fc = excess_at(c, &mut best);
+                    } else {
+                        (a, c, fc) = (c, d, fd);
+                        d = a + g * (b - a);
+                        fd = excess_at(d, &mut best);
+                    }
+                }
+                let inside = if fc <= fd { c } else { d };
+                if fc.min(fd) <= 1.0 {
+                    let (mut lo, mut up) = (inside, hi);
+                    for _ in 0..SCALE_ITERATIONS {
+                        let mid = 0.5 * (lo + up);
+                        if excess_at(mid, &mut best) <= 1.0 {
+                            lo = mid;
+                        } else {
+                            up = mid;
+                        }
+                    }
+                }
+            }
+        }
+        if std::env::var("PMF_DBG").is_ok() {
+            eprintln!("step n={n} h={h} v_old={:?} wanted={:?} v={:?} best={:?}", v_old.as_slice(), wanted.as_slice(), v.as_slice(), best.as_ref().map(|b| (b.0, b.3.as_slice().to_vec())));
         }
         match best {
             Some((_, qn, xn, va)) => {
@@ -518,8 +682,7 @@ impl Stream {
     }
 }
 
-/// A candidate step: its excess over the limits, parameters, pose and
-/// velocity.
+/// A candidate step: its score, parameters, pose and velocity.
 type Candidate = (f64, Params, Isometry3<f64>, Vector6<f64>);
 
 /// Where a step heads: the parameter step `delta` to the pose `pose`
@@ -529,6 +692,182 @@ struct Target<'a> {
     pose: &'a Isometry3<f64>,
     params: &'a [f64],
     feed_forward: Vector6<f64>,
+}
+
+/// A parameter `(i, lo, hi)` whose range ends the subspace.
+type Bound = (usize, f64, f64);
+
+/// The stopping speed over `dist` within the acceleration `accel` in steps
+/// of `h` (at `n a h` with `n` steps to go, which cover `a h² n (n + 1) /
+/// 2`).
+fn braking(dist: f64, accel: f64, h: f64) -> f64 {
+    let ah = accel * h;
+    if ah.is_finite() {
+        0.5 * ah * ((1.0 + 8.0 * dist / (ah * h)).sqrt() - 1.0)
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The pose at the end of the bounded parameter's range in direction `dir`
+/// (the other parameters as in `q`), inset where the end itself rounds out
+/// of the valid region.
+fn end_pose<F>(inst: &F, q: &[f64], (i, lo, hi): Bound, dir: f64) -> Option<Isometry3<f64>>
+where
+    F: Fn(&[f64]) -> Option<Isometry3<f64>>,
+{
+    let end = if dir > 0.0 { hi } else { lo };
+    let mut e: Params = q.iter().copied().collect();
+    let mut inset = END_INSET_FIRST;
+    while inset <= END_INSET_LAST {
+        e[i] = end - dir * inset;
+        if let Some(y) = inst(&e) {
+            return Some(y);
+        }
+        inset *= 10.0;
+    }
+    None
+}
+
+/// Whether the stream, moving at `v` onto the target `t`, can still stop
+/// before the subspace ends in its bounded parameter (its speed within the
+/// stopping speed over the distance from `t` to the end it heads for).
+fn stoppable<F>(
+    inst: &F,
+    bound: Option<Bound>,
+    t: &Target,
+    v: &Vector6<f64>,
+    h: f64,
+    lim: &[f64; 4],
+) -> bool
+where
+    F: Fn(&[f64]) -> Option<Isometry3<f64>>,
+{
+    let Some(b) = bound else { return true };
+    let dir = t.delta.get(b.0).copied().unwrap_or(0.0).signum();
+    if dir == 0.0 {
+        return true;
+    }
+    let Some(at_end) = end_pose(inst, t.params, b, dir) else {
+        return true;
+    };
+    let (dl, da) = separation(t.pose, &at_end);
+    if std::env::var("PMF_DBG").is_ok() {
+        eprintln!("stoppable: dir={dir} dl={dl:e} da={da:e} v={:e} brake={:e}", angular(v).norm(), braking(da, lim[3], h));
+    }
+    // Far from the end (farther than a stop from full speed), no check.
+    let far = |d: f64, speed: f64, accel: f64| d > speed * speed / accel;
+    if far(dl, lim[0], lim[2]) && far(da, lim[1], lim[3]) {
+        return true;
+    }
+    linear(v).norm() <= braking(dl, lim[2], h) && angular(v).norm() <= braking(da, lim[3], h)
+}
+
+/// `wanted` (parameter rate `rate`; `old` the current one) with its rate in
+/// the bounded parameter `b` slowed so that the target can stop before the
+/// subspace ends there (at the end it meets the family's other branch, so
+/// the parametrisation's speed grows without bound: slowing down near it is
+/// what keeps the stream within the limits).
+#[allow(clippy::too_many_arguments)]
+fn toward_end<F>(
+    inst: &F,
+    x: &Isometry3<f64>,
+    q: &[f64],
+    j: &Matrix6<f64>,
+    rate: &Vector6<f64>,
+    old: &Vector6<f64>,
+    (i, lo, hi): Bound,
+    h: f64,
+    lim: &[f64; 4],
+) -> Vector6<f64>
+where
+    F: Fn(&[f64]) -> Option<Isometry3<f64>>,
+{
+    let dir = if rate[i] != 0.0 { rate[i] } else { old[i] }.signum();
+    let wanted = j * rate;
+    if rate[i] == 0.0 {
+        return wanted;
+    }
+    let Some(at_end) = end_pose(inst, q, (i, lo, hi), dir) else {
+        return wanted;
+    };
+    let (dl, da) = separation(x, &at_end);
+    let column = j.column(i);
+    let (jl, ja) = (
+        Vector3::new(column[0], column[1], column[2]).norm(),
+        Vector3::new(column[3], column[4], column[5]).norm(),
+    );
+    let cap = |d: f64, accel: f64, norm: f64| {
+        if norm > 0.0 {
+            braking(d, accel, h) / norm
+        } else {
+            f64::INFINITY
+        }
+    };
+    let most = cap(dl, lim[2], jl).min(cap(da, lim[3], ja));
+    if std::env::var("PMF_DBG").is_ok() {
+        eprintln!("end: q={:?} dir={dir} dl={dl:e} da={da:e} jl={jl:e} ja={ja:e} most={most:e} rate={:e} old={:e}", q, rate[i], old[i]);
+    }
+    if rate[i].abs() <= most {
+        return wanted;
+    }
+    let mut slowed = *rate;
+    slowed[i] = dir * most;
+    j * slowed
+}
+
+/// `wanted` (parameter rate `rate`) slowed where the subspace curves, so
+/// that its curvature's acceleration at that speed (`c''⊥ ṡ²` along the
+/// path `c(s) = inst(q + s r̂)`) takes at most [`CURVING_SHARE`] of each
+/// acceleration limit, leaving the rest to change the speed.
+fn curving<F>(
+    inst: &F,
+    q: &[f64],
+    rate: &Vector6<f64>,
+    wanted: &Vector6<f64>,
+    lever: f64,
+    lim: &[f64; 4],
+) -> Vector6<f64>
+where
+    F: Fn(&[f64]) -> Option<Isometry3<f64>>,
+{
+    let n = q.len();
+    let speed = rate.rows(0, n).norm();
+    if speed == 0.0 || n == 0 {
+        return *wanted;
+    }
+    let Some(x) = inst(q) else { return *wanted };
+    let at = |s: f64| -> Option<Vector6<f64>> {
+        let e: Params = (0..n).map(|i| q[i] + rate[i] / speed * s).collect();
+        inst(&e).map(|y| twist_between(&x, &y))
+    };
+    let (Some(p), Some(m)) = (at(CURVATURE_STEP), at(-CURVATURE_STEP)) else {
+        return *wanted;
+    };
+    let c1 = (p - m) / (2.0 * CURVATURE_STEP);
+    let c2 = (p + m) / (CURVATURE_STEP * CURVATURE_STEP);
+    let w = Vector6::new(1.0, 1.0, 1.0, lever * lever, lever * lever, lever * lever);
+    let norm2 = c1.component_mul(&w).dot(&c1);
+    if norm2 <= 0.0 {
+        return *wanted;
+    }
+    let normal = c2 - c1 * (c2.component_mul(&w).dot(&c1) / norm2);
+    let most = |k: f64, accel: f64| {
+        if k > 0.0 {
+            (CURVING_SHARE * accel / k).sqrt()
+        } else {
+            f64::INFINITY
+        }
+    };
+    let top = most(linear(&normal).norm(), lim[2]).min(most(angular(&normal).norm(), lim[3]));
+    if std::env::var("PMF_DBG").is_ok() {
+        eprintln!("curving: speed={speed:e} top={top:e} c1={:?} normal={:?}", c1.as_slice(), normal.as_slice());
+    }
+    if speed > top {
+        wanted * (top / speed)
+    } else {
+        *wanted
+    }
 }
 
 /// Translational and rotational distance between two poses (m, rad).
@@ -563,11 +902,12 @@ fn excess(v: &Vector6<f64>, v_old: &Vector6<f64>, h: f64, lim: &[f64; 4]) -> f64
 
 /// The scale on the displacement `d` still to go that gives the speed to
 /// cover it with: the speed limit, slowed to stop at the end within the
-/// acceleration limit, and no faster than arriving in this step.
+/// acceleration limit in steps of `h` ([`braking`]), and no faster than
+/// arriving in this step.
 fn reach(d: &Vector6<f64>, h: f64, lim: &[f64; 4]) -> f64 {
     let part = |dist: f64, speed: f64, accel: f64| {
         if dist > 0.0 {
-            speed.min((2.0 * accel * dist).sqrt()).min(dist / h) / dist
+            speed.min(braking(dist, accel, h)).min(dist / h) / dist
         } else {
             f64::INFINITY
         }
@@ -580,17 +920,45 @@ fn reach(d: &Vector6<f64>, h: f64, lim: &[f64; 4]) -> f64 {
     }
 }
 
-/// `wanted` velocity limited after `v_old` over `h`: its change scaled to
-/// the acceleration limits, then itself to the speed limits (one factor for
-/// the linear and angular parts, so it keeps its direction in the
-/// subspace's tangent space).
-fn limited(wanted: &Vector6<f64>, v_old: &Vector6<f64>, h: f64, lim: &[f64; 4]) -> Vector6<f64> {
-    let fit = |n: f64, max: f64| if n > max { max / n } else { 1.0 };
-    let dv = wanted - v_old;
-    let k = fit(linear(&dv).norm(), lim[2] * h).min(fit(angular(&dv).norm(), lim[3] * h));
-    let v = v_old + dv * k;
-    let m = fit(linear(&v).norm(), lim[0]).min(fit(angular(&v).norm(), lim[1]));
-    v * m
+/// The velocity after `v_old` over `h` nearest `wanted` within the limits:
+/// `v_pred + k (wanted − v_pred)` with the largest `k` in [0, 1] that keeps
+/// the change from `v_old` within the acceleration limits and the speeds
+/// within the speed limits. `v_pred` is the velocity the stream's momentum
+/// (its parameter rate kept) gives, on the subspace: on a curving subspace
+/// it has turned from `v_old`, and blending from it rather than from
+/// `v_old` keeps the result on the subspace's tangent (the turn is not
+/// scaled away).
+fn limited(
+    wanted: &Vector6<f64>,
+    v_old: &Vector6<f64>,
+    v_pred: &Vector6<f64>,
+    h: f64,
+    lim: &[f64; 4],
+) -> Vector6<f64> {
+    let w = wanted - v_pred;
+    let c = v_pred - v_old;
+    // The largest k in [0, 1] with |u + k w| ≤ r (for u, w one part of each
+    // 6-vector); where even k = 0 is outside, the k nearest inside.
+    let largest = |u: Vector3<f64>, w: Vector3<f64>, r: f64| -> f64 {
+        let (ww, uw, uu) = (w.norm_squared(), u.dot(&w), u.norm_squared() - r * r);
+        if ww == 0.0 || !r.is_finite() {
+            return 1.0;
+        }
+        if uu > 0.0 {
+            return (-uw / ww).clamp(0.0, 1.0);
+        }
+        let disc = (uw * uw - ww * uu).max(0.0);
+        ((-uw + disc.sqrt()) / ww).clamp(0.0, 1.0)
+    };
+    let k = [
+        largest(linear(&c), linear(&w), lim[2] * h),
+        largest(angular(&c), angular(&w), lim[3] * h),
+        largest(linear(v_pred), linear(&w), lim[0]),
+        largest(angular(v_pred), angular(&w), lim[1]),
+    ]
+    .into_iter()
+    .fold(1.0, f64::min);
+    v_pred + w * k
 }
 
 /// The Jacobian (6 × n, padded with zero columns) of `inst` at `q` (pose

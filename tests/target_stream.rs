@@ -1,0 +1,387 @@
+//! The published target stream (issue #16): tick by tick, its speed and
+//! acceleration stay within the motion limits (1 % margin), and every
+//! target satisfies the task it is published for (independent residuals of
+//! `common`), across a fold of a two-angle family, fixed-object steps (one
+//! joined, one disconnected until the clutch re-engages) and task switches.
+
+mod common;
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use pmf::guidance::{step, GuidanceParams, Input, Memory, MotionLimits, Output, State};
+use pmf::task::Task;
+use pmf::{solve, Problem, Solution};
+use std::f64::consts::{FRAC_PI_2, TAU};
+use std::path::Path;
+
+/// A tick is 1 ms.
+const DT: f64 = 1e-3;
+
+/// Residual below which a target satisfies a task (m, rad).
+const ON_TASK: f64 = 1e-9;
+
+fn master(x: f64, y: f64, z: f64, r: f64, p: f64, yaw: f64) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_euler_angles(r, p, yaw),
+    )
+}
+
+fn load(name: &str) -> Task {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("config/tasks/{name}.yaml"));
+    Task::load(&path).unwrap()
+}
+
+/// A task's problem and its first solution.
+fn solved(task: &Task) -> (Problem, Solution) {
+    let problem = task.compile("t").unwrap().problem;
+    let s = solve(&problem).unwrap().solutions.remove(0);
+    (problem, s)
+}
+
+/// The painting task with its wall moved `dx` along x and turned `yaw`
+/// about the vertical.
+fn painting_moved(dx: f64, yaw: f64) -> (Problem, Solution) {
+    let mut task = load("painting");
+    for o in &mut task.fixed {
+        o.pose.position[0] += dx;
+        let q = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw)
+            * UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                o.pose.orientation[3],
+                o.pose.orientation[0],
+                o.pose.orientation[1],
+                o.pose.orientation[2],
+            ));
+        o.pose.orientation = [q.i, q.j, q.k, q.w];
+    }
+    solved(&task)
+}
+
+/// The published stream, checked as it comes: speed and acceleration
+/// against the limits (from the targets' own times), the largest of each.
+struct Checker {
+    limits: MotionLimits,
+    last: Option<(Isometry3<f64>, f64)>,
+    velocity: Option<(Vector3<f64>, Vector3<f64>)>,
+    worst: [f64; 4],
+}
+
+impl Checker {
+    fn new(limits: MotionLimits) -> Self {
+        Checker {
+            limits,
+            last: None,
+            velocity: None,
+            worst: [0.0; 4],
+        }
+    }
+
+    fn record(&mut self, out: &Output, sample_time: f64, what: &str) {
+        let Some(x) = out.target else {
+            // No target published: the arm holds the last one, at rest.
+            self.velocity = Some((Vector3::zeros(), Vector3::zeros()));
+            return;
+        };
+        let t = sample_time + out.target_delay;
+        if let Some((x0, t0)) = self.last {
+            let h = t - t0;
+            if h <= 0.0 {
+                // The same time again: the same target.
+                assert!(
+                    (x.translation.vector - x0.translation.vector).norm() < 1e-12
+                        && x.rotation.angle_to(&x0.rotation) < 1e-12,
+                    "{what}: the target moved without time passing"
+                );
+                return;
+            }
+            let v = (x.translation.vector - x0.translation.vector) / h;
+            let w = (x.rotation * x0.rotation.inverse()).scaled_axis() / h;
+            let (v0, w0) = self.velocity.unwrap_or((v, w));
+            let now = [
+                v.norm(),
+                w.norm(),
+                (v - v0).norm() / h,
+                (w - w0).norm() / h,
+            ];
+            let l = &self.limits;
+            let bounds = [
+                l.linear_speed,
+                l.angular_speed,
+                l.linear_accel,
+                l.angular_accel,
+            ];
+            for (k, name) in ["speed", "angular speed", "acceleration", "angular acceleration"]
+                .iter()
+                .enumerate()
+            {
+                assert!(
+                    now[k] <= 1.01 * bounds[k],
+                    "{what} at t = {t:.4}: {name} {:.4} over the limit {}",
+                    now[k],
+                    bounds[k]
+                );
+                self.worst[k] = self.worst[k].max(now[k]);
+            }
+            self.velocity = Some((v, w));
+        }
+        self.last = Some((x, t));
+    }
+}
+
+/// One tick at time `t` (a new master sample each tick).
+fn tick(mem: &mut Memory, gp: &GuidanceParams, s: &Solution, m: &Isometry3<f64>, t: f64) -> Output {
+    ticked(mem, gp, s, m, t, true, true)
+}
+
+fn ticked(
+    mem: &mut Memory,
+    gp: &GuidanceParams,
+    s: &Solution,
+    m: &Isometry3<f64>,
+    t: f64,
+    enabled: bool,
+    present: bool,
+) -> Output {
+    let input = Input {
+        master: Some(m),
+        age: 0.0,
+        subspace: Some(s),
+        incompatible: false,
+        enabled,
+        present,
+        dt: DT,
+        sample_time: t,
+    };
+    step(&input, gp, mem)
+}
+
+fn assert_on(problem: &Problem, out: &Output, what: &str) {
+    let x = out.target.expect("a target");
+    let r = common::max_residual(problem, &x);
+    assert!(r < ON_TASK, "{what}: the target is {r:e} off the task");
+}
+
+/// A full turn of the master about z drives the two-angle family's tracked
+/// nearest rotation into its folds, where the projection leaps (0.1 rad
+/// and more in one tick, up to 0.40 rad of the pose): the published target
+/// travels the family there within the limits, on the task at every tick,
+/// and settles on the projection once the master stops.
+#[test]
+fn a_fold_of_a_two_angle_family_is_travelled_within_the_limits() {
+    let text = r#"
+mobile: { name: m, elements: [ { id: l, kind: line, point: [0,0,0], direction: [1,0,0] }, { id: q, kind: plane, point: [0,0,0], normal: [0,1,0] } ] }
+fixed: [ { name: f, elements: [ { id: n, kind: plane, point: [0,0,0], normal: [0,0,1] }, { id: w, kind: plane, point: [0,0,0], normal: [1,0,0] } ] } ]
+constraints: [ { relation: angle, mobile: l, fixed: n, value: 0.4 }, { relation: angle, mobile: q, fixed: w, value: 0.2 } ]
+"#;
+    let problem = Task::parse(text, "t").unwrap().compile("t").unwrap().problem;
+    let rep = solve(&problem).unwrap();
+    assert_eq!(rep.solutions.len(), 2);
+    let gp = GuidanceParams::default();
+    for s in &rep.solutions {
+        let mut mem = Memory::default();
+        let mut check = Checker::new(gp.limits);
+        let (mut leap, mut prev): (f64, Option<Isometry3<f64>>) = (0.0, None);
+        let mut out = None;
+        // 4 s for the turn, then 2 s still.
+        for i in 0..=6000 {
+            let u = (i as f64 / 4000.0).min(1.0);
+            let m = master(0.1, 0.2, 0.3, 0.4, 0.2, TAU * u);
+            let t = i as f64 * DT;
+            let o = tick(&mut mem, &gp, s, &m, t);
+            check.record(&o, t, "fold sweep");
+            assert_on(&problem, &o, "fold sweep");
+            let p = o.projected.unwrap();
+            if let Some(q) = prev {
+                leap = leap.max(p.rotation.angle_to(&q.rotation));
+            }
+            prev = Some(p);
+            out = Some(o);
+        }
+        let out = out.unwrap();
+        println!(
+            "fold sweep: projection leaps up to {leap:.3} rad in a tick; target at most {:.3} rad/s, {:.2} rad/s²; lag at rest {:.1e} rad",
+            check.worst[1], check.worst[3], out.lag_angle
+        );
+        assert!(leap > 0.1, "the sweep crosses a fold ({leap} rad)");
+        assert!(
+            out.lag_distance < 1e-9 && out.lag_angle < 1e-9,
+            "settled on the projection: {} m, {} rad",
+            out.lag_distance,
+            out.lag_angle
+        );
+    }
+}
+
+/// The master circles on the painting wall faster than the limits allow
+/// (0.3 m/s); the wall is stepped by 1 cm and 3° (within the join limits:
+/// the target joins the new subspace within the limits, then tracks it),
+/// then by 5 cm and 30° (too far: disconnected, the target stops and the
+/// pull ramps out; the clutch released and engaged again joins it).
+#[test]
+fn fixed_object_steps_are_joined_within_the_limits_or_wait_for_the_operator() {
+    let (pa, sa) = solved(&load("painting"));
+    let (pc, sc) = painting_moved(0.01, 3f64.to_radians());
+    let (pb, sb) = painting_moved(0.05, 30f64.to_radians());
+    let gp = GuidanceParams::default();
+    let mut mem = Memory::default();
+    let mut check = Checker::new(gp.limits);
+    let circle = |t: f64| {
+        let a = 3.0 * t;
+        master(
+            0.78,
+            0.1 + 0.1 * a.cos(),
+            0.2 + 0.1 * a.sin(),
+            0.0,
+            FRAC_PI_2,
+            0.3 * a.sin(),
+        )
+    };
+    let mut states = Vec::new();
+    let mut note = |o: &Output| {
+        if states.last() != Some(&o.state) {
+            states.push(o.state);
+        }
+    };
+    let mut t = 0.0;
+    for _ in 0..1000 {
+        t += DT;
+        let o = tick(&mut mem, &gp, &sa, &circle(t), t);
+        check.record(&o, t, "painting");
+        assert_on(&pa, &o, "painting");
+        note(&o);
+    }
+    let lagging = tick(&mut mem, &gp, &sa, &circle(t + DT), t + DT);
+    t += DT;
+    check.record(&lagging, t, "painting");
+    assert!(lagging.lag_distance > 1e-3, "the master outruns the limits");
+    // 1 cm and 3°: joined.
+    mem.engage();
+    let mut joined_at = None;
+    for k in 0..1000 {
+        t += DT;
+        let o = tick(&mut mem, &gp, &sc, &circle(t), t);
+        check.record(&o, t, "wall stepped 1 cm, 3°");
+        note(&o);
+        match o.state {
+            State::Joining => assert!(joined_at.is_none(), "joins once"),
+            State::Guiding => {
+                joined_at.get_or_insert(k);
+                assert_on(&pc, &o, "after joining");
+            }
+            s => panic!("state {s:?} after a small step"),
+        }
+    }
+    let joined_at = joined_at.expect("joined");
+    println!("joined the wall moved 1 cm and 3° in {joined_at} ms");
+    // 5 cm and 30°: disconnected.
+    mem.engage();
+    let mut last = None;
+    for _ in 0..500 {
+        t += DT;
+        let o = tick(&mut mem, &gp, &sb, &circle(t), t);
+        check.record(&o, t, "wall stepped 5 cm, 30°");
+        note(&o);
+        assert_eq!(o.state, State::Disconnected);
+        assert!(o.lag_distance > gp.join.distance || o.lag_angle > gp.join.angle);
+        last = Some(o);
+    }
+    let held = last.unwrap();
+    assert_eq!(held.force.norm() + held.torque.norm(), 0.0, "pull ramped out");
+    // Stopped on the old subspace (the painting family's straight stop
+    // stays on the wall plane).
+    assert_on(&pc, &held, "disconnected");
+    // The clutch released for 0.1 s and engaged again: joined.
+    for _ in 0..100 {
+        t += DT;
+        let o = ticked(&mut mem, &gp, &sb, &circle(t), t, true, false);
+        check.record(&o, t, "clutch released");
+        assert_eq!(o.target, held.target, "held while released");
+    }
+    let mut guided = 0;
+    for _ in 0..3000 {
+        t += DT;
+        let o = tick(&mut mem, &gp, &sb, &circle(t), t);
+        check.record(&o, t, "re-engaged");
+        note(&o);
+        match o.state {
+            State::Joining => assert_eq!(guided, 0, "joins once"),
+            State::Guiding => {
+                guided += 1;
+                assert_on(&pb, &o, "after joining the far wall");
+            }
+            s => panic!("state {s:?} after re-engaging"),
+        }
+    }
+    assert!(guided > 1000, "guiding on the far wall ({guided} ticks)");
+    assert_eq!(
+        states,
+        [
+            State::Guiding,
+            State::Joining,
+            State::Guiding,
+            State::Disconnected,
+            State::Joining,
+            State::Guiding
+        ]
+    );
+    println!(
+        "steps: target at most {:.4} m/s, {:.3} rad/s, {:.3} m/s², {:.3} rad/s²",
+        check.worst[0], check.worst[1], check.worst[2], check.worst[3]
+    );
+}
+
+/// Task switches: to a task whose subspace holds the target (the painting
+/// task again, re-solved: it connects, no join needed) and to one far from
+/// it (the assembly's cover: disconnected until guidance is disabled and
+/// enabled again, then joined within the limits).
+#[test]
+fn task_switches_connect_or_wait_for_the_operator() {
+    let (pa, sa) = solved(&load("painting"));
+    let (pb, sb) = solved(&load("assembly_b"));
+    let gp = GuidanceParams::default();
+    let mut mem = Memory::default();
+    let mut check = Checker::new(gp.limits);
+    let m = master(0.78, 0.1, 0.2, 0.0, FRAC_PI_2, 0.2);
+    let mut t = 0.0;
+    for _ in 0..500 {
+        t += DT;
+        let o = tick(&mut mem, &gp, &sa, &m, t);
+        check.record(&o, t, "painting");
+        assert_on(&pa, &o, "painting");
+    }
+    mem.engage();
+    for _ in 0..200 {
+        t += DT;
+        let o = tick(&mut mem, &gp, &sa, &m, t);
+        check.record(&o, t, "painting again");
+        assert_eq!(o.state, State::Guiding, "connected: no join");
+        assert_on(&pa, &o, "painting again");
+    }
+    mem.engage();
+    for _ in 0..200 {
+        t += DT;
+        let o = tick(&mut mem, &gp, &sb, &m, t);
+        check.record(&o, t, "switched to the cover");
+        assert_eq!(o.state, State::Disconnected);
+    }
+    for _ in 0..50 {
+        t += DT;
+        let o = ticked(&mut mem, &gp, &sb, &m, t, false, true);
+        check.record(&o, t, "disabled");
+        assert_eq!(o.state, State::Disabled);
+    }
+    let mut guided = 0;
+    for _ in 0..4000 {
+        t += DT;
+        let o = tick(&mut mem, &gp, &sb, &m, t);
+        check.record(&o, t, "enabled again");
+        match o.state {
+            State::Joining => assert_eq!(guided, 0, "joins once"),
+            State::Guiding => {
+                guided += 1;
+                assert_on(&pb, &o, "on the cover's subspace");
+            }
+            s => panic!("state {s:?}"),
+        }
+    }
+    assert!(guided > 100, "joined the cover's subspace ({guided} ticks)");
+}
