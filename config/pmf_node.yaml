@@ -44,6 +44,21 @@ pmf_node:
     tank_power_limit_w: 10.0
     # double, N·s/m, [0, 1e4]: the device's own damping (0: unknown, no stiffness cap).
     device_damping: 0.0
+    # double, m/s, [0, 100]: largest speed of the published target (0: no
+    # limit); it moves toward the projected target along the subspace.
+    target_max_linear_speed: 0.25
+    # double, rad/s, [0, 1000]: largest angular speed of the target (0: no limit).
+    target_max_angular_speed: 1.0
+    # double, m/s², [0, 1e4]: largest acceleration of the target (0: no limit).
+    target_max_linear_accel: 2.5
+    # double, rad/s², [0, 1e5]: largest angular acceleration (0: no limit).
+    target_max_angular_accel: 10.0
+    # double, m, [0, 10]: a new subspace (task, branch, re-solve) this near the
+    # target is joined within the limits; farther, the target stops until the
+    # operator re-engages (clutch or enable).
+    join_distance_m: 0.02
+    # double, rad, [0, 3.15]: the same, rotational distance.
+    join_angle_rad: 0.1
     # double, N/m, [0, 1e5]: translational stiffness toward the subspace.
     stiffness_linear: 200.0
     # double, N·m/rad, [0, 1e3]: rotational stiffness.

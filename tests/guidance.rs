@@ -322,14 +322,15 @@ constraints: [ { relation: angle, mobile: l, fixed: n, value: 0.4 }, { relation:
         // A full turn of the master about z (1.6 mrad per tick) drives φ into
         // the interval ends: the warm-started target tracks its local
         // optimum on its branch and never flips to the other interval (φ
-        // 2.07 rad away). Known limit, not hidden: where the tracked local
-        // optimum folds away (twice per turn here) the target moves fast,
-        // up to 0.40 rad in one tick, hence the bound of 0.45 rad rather
-        // than a small multiple of the master step.
+        // 2.07 rad away). Where the tracked optimum folds away (twice per
+        // turn) the projection leaps up to 0.40 rad in a tick; the
+        // published target travels the family within the motion limits
+        // (tests/target_stream.rs checks its speed and acceleration), so
+        // it moves at most (0.25 m/s + 1 rad/s) × 1 ms a tick.
         sweep_is_continuous(
             s,
             |u| master(0.1, 0.2, 0.3, 0.4, 0.2, std::f64::consts::TAU * u),
-            0.45,
+            1.01 * (0.25 + 1.0) * 1e-3,
         );
     }
 }

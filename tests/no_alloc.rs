@@ -68,3 +68,71 @@ fn project_on_a_numeric_subspace_does_not_allocate() {
     assert!(out.is_some());
     assert_eq!(after - before, 0, "project on a chart allocated");
 }
+
+/// A whole guidance scenario through `step()` does not allocate once its
+/// memory exists: the master outrunning the motion limits (the limited
+/// target path), a re-solve joined and one disconnected, the clutch, the
+/// two-angle family's folds.
+#[test]
+fn guidance_step_does_not_allocate() {
+    use pmf::guidance::{step, GuidanceParams, Input, Memory};
+    let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let load = |name: &str, dx: f64| {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("config/tasks")
+            .join(name);
+        let mut task = Task::load(&path).unwrap();
+        for o in &mut task.fixed {
+            o.pose.position[0] += dx;
+        }
+        let p = task.compile(name).unwrap().problem;
+        solve(&p).unwrap().solutions.remove(0)
+    };
+    let two = {
+        let text = r#"
+mobile: { name: m, elements: [ { id: l, kind: line, point: [0,0,0], direction: [1,0,0] }, { id: q, kind: plane, point: [0,0,0], normal: [0,1,0] } ] }
+fixed: [ { name: f, elements: [ { id: n, kind: plane, point: [0,0,0], normal: [0,0,1] }, { id: w, kind: plane, point: [0,0,0], normal: [1,0,0] } ] } ]
+constraints: [ { relation: angle, mobile: l, fixed: n, value: 0.4 }, { relation: angle, mobile: q, fixed: w, value: 0.2 } ]
+"#;
+        let p = Task::parse(text, "t").unwrap().compile("t").unwrap().problem;
+        solve(&p).unwrap().solutions.remove(0)
+    };
+    let subspaces = [
+        load("painting.yaml", 0.0),
+        load("painting.yaml", 0.01),
+        load("painting.yaml", 0.05),
+        two,
+    ];
+    let gp = GuidanceParams::default();
+    let mut mem = Memory::default();
+    let mut t: f64 = 0.0;
+    let mut allocated = 0;
+    for (k, s) in subspaces.iter().enumerate() {
+        if k > 0 {
+            mem.engage();
+        }
+        for i in 0..1500 {
+            t += 1e-3;
+            let a = 3.0 * t;
+            let master = Isometry3::from_parts(
+                Translation3::new(0.78, 0.1 + 0.1 * a.cos(), 0.2 + 0.1 * a.sin()),
+                UnitQuaternion::from_euler_angles(0.3 * a.sin(), 1.5, 2.0 * a),
+            );
+            let input = Input {
+                master: Some(&master),
+                age: 0.0,
+                subspace: Some(s),
+                incompatible: false,
+                enabled: true,
+                present: !(700..800).contains(&i),
+                dt: 1e-3,
+                sample_time: t,
+            };
+            let before = ALLOCS.load(Ordering::SeqCst);
+            let out = step(&input, &gp, &mut mem);
+            allocated += ALLOCS.load(Ordering::SeqCst) - before;
+            assert!(out.target.is_some());
+        }
+    }
+    assert_eq!(allocated, 0, "step allocated");
+}

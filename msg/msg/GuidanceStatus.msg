@@ -9,6 +9,14 @@ uint8 CLUTCH_RELEASED=5
 # The clutch is engaged again; waiting for the master's orientation to come
 # within alignment_gate_rad of the held target's.
 uint8 ALIGNING=6
+# A new subspace (task, branch, re-solve) within join_distance_m and
+# join_angle_rad of the target: the target moves to it within the motion
+# limits (off it until it arrives), the wrench pulling.
+uint8 JOINING=7
+# A new subspace farther than that: the target stops within the limits, the
+# wrench ramps out; it joins once the operator re-engages (clutch released
+# and engaged, or guidance disabled and enabled). lag_* give how far it is.
+uint8 DISCONNECTED=8
 
 std_msgs/Header header
 uint8 state
@@ -19,6 +27,11 @@ uint32 dof
 # Distance of the master from the subspace: translation (m) and rotation (rad).
 float64 distance
 float64 angle
+# Lag of the published target behind the projected one (it moves within the
+# target_max_* limits): translation (m) and rotation (rad); when
+# DISCONNECTED, its distance to the new subspace.
+float64 lag_distance
+float64 lag_angle
 # Loop period (s): mean and max since the last status; p50 and p99 since start.
 float64 period_mean
 float64 period_max

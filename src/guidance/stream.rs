@@ -142,6 +142,8 @@ pub struct Stream {
     /// The projected target at the last step (for its velocity), while
     /// tracking.
     goal_prev: Option<Isometry3<f64>>,
+    /// Time since the last new master sample while following (s).
+    waiting: f64,
 }
 
 /// What one step of the stream gives.
@@ -172,6 +174,10 @@ pub struct Clock {
 
 /// Step of the finite-difference Jacobian of an instance (parameter units).
 const JACOBIAN_STEP: f64 = 1e-6;
+
+/// Master samples that pause for this many loop periods while the stream
+/// moves: it stops within the limits meanwhile.
+const PAUSE_PERIODS: f64 = 3.0;
 
 /// Corrections of the parameter velocity until the instance's own velocity
 /// is the limited one.
@@ -309,8 +315,20 @@ impl Stream {
             return self.out(goal, clock);
         };
         let Some(h) = self.advance_clock(clock, false) else {
+            // No new sample. Should they pause while the stream moves, it
+            // stops within the limits meanwhile rather than freezing.
+            self.waiting += clock.dt;
+            if self.waiting > PAUSE_PERIODS * clock.period && self.velocity != Vector6::zeros() {
+                if let Some(held) = self.hold(Some(sub), from_mobile, clock, limits) {
+                    return StreamOut {
+                        lag: separation(&held.pose, goal),
+                        ..held
+                    };
+                }
+            }
             return self.out(goal, clock);
         };
+        self.waiting = 0.0;
         match self.mode.clone() {
             Mode::Tracking => {
                 let near = (x * from_mobile.inverse()).translation.vector;
@@ -553,9 +571,6 @@ impl Stream {
             let va = twist_between(&x, &xn) / h;
             let over = (excess(&va, &v_old, h, &lim) - 1.0).max(0.0);
             let score = over * EXCESS_WEIGHT + miss(&va);
-            if std::env::var("PMF_DBG2").is_ok() {
-                eprintln!("  cand scale={scale:e} rate={:e} score={score:e} va={:?}", rate[0], va.as_slice());
-            }
             if best.as_ref().is_none_or(|b| score < b.0) {
                 *best = Some((score, qn, xn, va));
             }
@@ -668,9 +683,6 @@ impl Stream {
                 }
             }
         }
-        if std::env::var("PMF_DBG").is_ok() {
-            eprintln!("step n={n} h={h} v_old={:?} wanted={:?} v={:?} best={:?}", v_old.as_slice(), wanted.as_slice(), v.as_slice(), best.as_ref().map(|b| (b.0, b.3.as_slice().to_vec())));
-        }
         match best {
             Some((_, qn, xn, va)) => {
                 self.pose = Some(xn);
@@ -752,9 +764,6 @@ where
         return true;
     };
     let (dl, da) = separation(t.pose, &at_end);
-    if std::env::var("PMF_DBG").is_ok() {
-        eprintln!("stoppable: dir={dir} dl={dl:e} da={da:e} v={:e} brake={:e}", angular(v).norm(), braking(da, lim[3], h));
-    }
     // Far from the end (farther than a stop from full speed), no check.
     let far = |d: f64, speed: f64, accel: f64| d > speed * speed / accel;
     if far(dl, lim[0], lim[2]) && far(da, lim[1], lim[3]) {
@@ -805,9 +814,6 @@ where
         }
     };
     let most = cap(dl, lim[2], jl).min(cap(da, lim[3], ja));
-    if std::env::var("PMF_DBG").is_ok() {
-        eprintln!("end: q={:?} dir={dir} dl={dl:e} da={da:e} jl={jl:e} ja={ja:e} most={most:e} rate={:e} old={:e}", q, rate[i], old[i]);
-    }
     if rate[i].abs() <= most {
         return wanted;
     }
@@ -860,9 +866,6 @@ where
         }
     };
     let top = most(linear(&normal).norm(), lim[2]).min(most(angular(&normal).norm(), lim[3]));
-    if std::env::var("PMF_DBG").is_ok() {
-        eprintln!("curving: speed={speed:e} top={top:e} c1={:?} normal={:?}", c1.as_slice(), normal.as_slice());
-    }
     if speed > top {
         wanted * (top / speed)
     } else {

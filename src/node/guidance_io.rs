@@ -499,6 +499,22 @@ impl Ticker {
     }
 }
 
+/// Logs the target stream's transitions (joining a new subspace, waiting
+/// for the operator, joined).
+fn log_transition(from: State, out: &Output) {
+    let (mm, deg) = (1e3 * out.lag_distance, out.lag_angle.to_degrees());
+    match out.state {
+        State::Joining => log::info!(
+            "target joining the new subspace: {mm:.1} mm and {deg:.2}° away, within the motion limits"
+        ),
+        State::Disconnected => log::warn!(
+            "target held: the new subspace is {mm:.1} mm and {deg:.2}° away (beyond join_distance_m / join_angle_rad); release and engage the clutch, or disable and enable guidance, to join it"
+        ),
+        State::Guiding if from == State::Joining => log::info!("target joined the new subspace"),
+        _ => {}
+    }
+}
+
 fn guidance_loop(
     shared: &Mutex<Shared>,
     pubs: &LoopPubs,
@@ -523,6 +539,7 @@ fn guidance_loop(
     };
     let mut stats = PeriodStats::new();
     let mut was_guiding = false;
+    let mut last_state = State::Idle;
     let mut snap = Snapshot {
         gp: GuidanceParams::from(&lock(shared).params),
         wrench_frame: "master".into(),
@@ -568,6 +585,10 @@ fn guidance_loop(
             sample_time,
         };
         let out = step(&input, &snap.gp, &mut mem);
+        if out.state != last_state {
+            log_transition(last_state, &out);
+            last_state = out.state;
+        }
         // Period statistics cover the current guiding stretch.
         if out.state == State::Guiding && !was_guiding {
             stats = PeriodStats::new();
@@ -578,7 +599,8 @@ fn guidance_loop(
         // While samples are answered as they come, a tick has nothing new
         // to send unless the state moved on (stale ramp, clutch, disable).
         let recent = answered.is_some_and(|t| woke.duration_since(t) < KEEP_ALIVE);
-        if !(ticked && recent && out.state == State::Guiding) {
+        let following = matches!(out.state, State::Guiding | State::Joining);
+        if !(ticked && recent && following) {
             publish_streams(pubs, &out, &last_stamp, frames, status_tick);
         }
         if !ticked {
@@ -605,6 +627,21 @@ fn guidance_loop(
     }
 }
 
+/// `stamp` plus `delay` seconds (a zero stamp stays zero: the master sends
+/// none).
+fn delayed(stamp: &wire::Time, delay: f64) -> wire::Time {
+    if (stamp.sec == 0 && stamp.nanosec == 0) || delay == 0.0 || !delay.is_finite() {
+        return stamp.clone();
+    }
+    let ns = i64::from(stamp.sec) * 1_000_000_000
+        + i64::from(stamp.nanosec)
+        + (delay * 1e9).round() as i64;
+    wire::Time {
+        sec: ns.div_euclid(1_000_000_000) as i32,
+        nanosec: ns.rem_euclid(1_000_000_000) as u32,
+    }
+}
+
 /// The RViz view of the active subspace, the target and the fixed elements.
 fn publish_markers(
     pubs: &LoopPubs,
@@ -620,10 +657,12 @@ fn publish_markers(
     let _ = pubs.markers.publish(m);
 }
 
-/// The high-rate outputs of one tick: the target while guiding (or held:
-/// stale, clutch released, aligning) and the wrench (every tick unless idle, then at the status
-/// rate), stamped with the master sample's stamp; `(task frame, wrench
-/// frame)`.
+/// The high-rate outputs of one tick: the target whenever there is one
+/// (guiding, joining, or held and stopping: stale, clutch released,
+/// aligning, disabled, disconnected), stamped with the master sample's
+/// stamp plus the target's delay after it (0 while it follows samples), and
+/// the wrench (every tick unless idle, then at the status rate), stamped
+/// with the master sample's stamp; `(task frame, wrench frame)`.
 fn publish_streams(
     pubs: &LoopPubs,
     out: &Output,
@@ -631,12 +670,10 @@ fn publish_streams(
     (frame_id, wrench_frame): (&str, &str),
     status_tick: bool,
 ) {
-    if let (Some(t), State::Guiding | State::StaleInput | State::Clutched | State::Aligning) =
-        (out.target, out.state)
-    {
+    if let Some(t) = out.target {
         let _ = pubs.target.publish(wire::PoseStamped {
             header: wire::Header {
-                stamp: stamp.clone(),
+                stamp: delayed(stamp, out.target_delay),
                 frame_id: frame_id.to_string(),
             },
             pose: pose_to_wire(&t),

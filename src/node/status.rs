@@ -111,10 +111,22 @@ impl StatusView<'_> {
         let (mean, max) = stats.take_window();
         let (p50, p99) = (stats.quantile(0.5), stats.quantile(0.99));
         let out = self.out;
-        let text = if self.reason.is_empty() || out.state == State::Guiding {
-            out.state.text().to_string()
-        } else {
-            format!("{}: {}", out.state.text(), self.reason)
+        let text = match out.state {
+            State::Disconnected => format!(
+                "{}: the new subspace is {:.1} mm and {:.2}° from the target, beyond join_distance_m / join_angle_rad: release and engage the clutch (or disable and enable guidance) to join it",
+                out.state.text(),
+                1e3 * out.lag_distance,
+                out.lag_angle.to_degrees()
+            ),
+            State::Joining => format!(
+                "{}: {:.1} mm and {:.2}° to the projected target",
+                out.state.text(),
+                1e3 * out.lag_distance,
+                out.lag_angle.to_degrees()
+            ),
+            State::Guiding => out.state.text().to_string(),
+            _ if self.reason.is_empty() => out.state.text().to_string(),
+            _ => format!("{}: {}", out.state.text(), self.reason),
         };
         let dof = self.dof;
         let status = wire::GuidanceStatus {
@@ -129,6 +141,8 @@ impl StatusView<'_> {
             dof,
             distance: out.distance,
             angle: out.angle,
+            lag_distance: out.lag_distance,
+            lag_angle: out.lag_angle,
             period_mean: mean,
             period_max: max,
             period_p50: p50,
@@ -166,6 +180,8 @@ impl StatusView<'_> {
                 values: vec![
                     kv("task", self.task_name.to_string()),
                     kv("dof", dof.to_string()),
+                    kv("target_lag_m", format!("{:.6}", out.lag_distance)),
+                    kv("target_lag_rad", format!("{:.6}", out.lag_angle)),
                     kv("period_mean_s", format!("{mean:.6}")),
                     kv("period_max_s", format!("{max:.6}")),
                     kv("period_p99_s", format!("{p99:.6}")),

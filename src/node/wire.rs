@@ -138,6 +138,8 @@ ros_message! {
         dof: u32 = "uint32",
         distance: f64 = "float64",
         angle: f64 = "float64",
+        lag_distance: f64 = "float64",
+        lag_angle: f64 = "float64",
         period_mean: f64 = "float64",
         period_max: f64 = "float64",
         period_p50: f64 = "float64",
