@@ -94,7 +94,11 @@ mobile: { name: m, elements: [ { id: l, kind: line, point: [0,0,0], direction: [
 fixed: [ { name: f, elements: [ { id: n, kind: plane, point: [0,0,0], normal: [0,0,1] }, { id: w, kind: plane, point: [0,0,0], normal: [1,0,0] } ] } ]
 constraints: [ { relation: angle, mobile: l, fixed: n, value: 0.4 }, { relation: angle, mobile: q, fixed: w, value: 0.2 } ]
 "#;
-        let p = Task::parse(text, "t").unwrap().compile("t").unwrap().problem;
+        let p = Task::parse(text, "t")
+            .unwrap()
+            .compile("t")
+            .unwrap()
+            .problem;
         solve(&p).unwrap().solutions.remove(0)
     };
     let subspaces = [

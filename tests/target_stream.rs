@@ -96,12 +96,7 @@ impl Checker {
             let v = (x.translation.vector - x0.translation.vector) / h;
             let w = (x.rotation * x0.rotation.inverse()).scaled_axis() / h;
             let (v0, w0) = self.velocity.unwrap_or((v, w));
-            let now = [
-                v.norm(),
-                w.norm(),
-                (v - v0).norm() / h,
-                (w - w0).norm() / h,
-            ];
+            let now = [v.norm(), w.norm(), (v - v0).norm() / h, (w - w0).norm() / h];
             let l = &self.limits;
             let bounds = [
                 l.linear_speed,
@@ -109,9 +104,14 @@ impl Checker {
                 l.linear_accel,
                 l.angular_accel,
             ];
-            for (k, name) in ["speed", "angular speed", "acceleration", "angular acceleration"]
-                .iter()
-                .enumerate()
+            for (k, name) in [
+                "speed",
+                "angular speed",
+                "acceleration",
+                "angular acceleration",
+            ]
+            .iter()
+            .enumerate()
             {
                 assert!(
                     now[k] <= 1.01 * bounds[k],
@@ -172,7 +172,11 @@ mobile: { name: m, elements: [ { id: l, kind: line, point: [0,0,0], direction: [
 fixed: [ { name: f, elements: [ { id: n, kind: plane, point: [0,0,0], normal: [0,0,1] }, { id: w, kind: plane, point: [0,0,0], normal: [1,0,0] } ] } ]
 constraints: [ { relation: angle, mobile: l, fixed: n, value: 0.4 }, { relation: angle, mobile: q, fixed: w, value: 0.2 } ]
 "#;
-    let problem = Task::parse(text, "t").unwrap().compile("t").unwrap().problem;
+    let problem = Task::parse(text, "t")
+        .unwrap()
+        .compile("t")
+        .unwrap()
+        .problem;
     let rep = solve(&problem).unwrap();
     assert_eq!(rep.solutions.len(), 2);
     let gp = GuidanceParams::default();
@@ -285,7 +289,11 @@ fn fixed_object_steps_are_joined_within_the_limits_or_wait_for_the_operator() {
         last = Some(o);
     }
     let held = last.unwrap();
-    assert_eq!(held.force.norm() + held.torque.norm(), 0.0, "pull ramped out");
+    assert_eq!(
+        held.force.norm() + held.torque.norm(),
+        0.0,
+        "pull ramped out"
+    );
     // Stopped on the old subspace (the painting family's straight stop
     // stays on the wall plane).
     assert_on(&pc, &held, "disconnected");
@@ -384,4 +392,81 @@ fn task_switches_connect_or_wait_for_the_operator() {
         }
     }
     assert!(guided > 100, "joined the cover's subspace ({guided} ticks)");
+}
+
+/// The node's loop: ticks at 1 kHz between master samples that arrive
+/// irregularly (0.2–0.8 ms into each millisecond, 2 % lost, stamped 0.1–0.4
+/// ms before they arrive), through a 1 cm re-solve (joined), a 10 cm one
+/// (disconnected) and a clutch cycle (joined): the stream, as stamped,
+/// stays within the limits.
+#[test]
+fn ticks_between_irregular_samples_keep_the_stream_within_the_limits() {
+    let (_pa, sa) = solved(&load("painting"));
+    let (_pc, sc) = painting_moved(0.01, 0.0);
+    let (_pb, sb) = painting_moved(0.11, 0.0);
+    let gp = GuidanceParams::default();
+    let mut mem = Memory::default();
+    let mut check = Checker::new(gp.limits);
+    let circle = |t: f64| {
+        let a = 5.0 * t;
+        master(
+            0.78,
+            0.1 + 0.1 * a.cos(),
+            0.3 + 0.1 * a.sin(),
+            0.0,
+            FRAC_PI_2,
+            0.0,
+        )
+    };
+    let mut rng = 12345u64;
+    let mut rnd = || {
+        rng = rng
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (rng >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut phase = 0;
+    let mut last_step = 0.0;
+    let mut sample: Option<(Isometry3<f64>, f64)> = None;
+    let mut events: Vec<(f64, bool)> = Vec::new();
+    for k in 0..8000 {
+        let t = k as f64 * 1e-3;
+        events.push((t + 0.0005, false)); // tick
+        if rnd() > 0.02 {
+            events.push((t + 0.0002 + 0.0006 * rnd(), true)); // sample arrival
+        }
+    }
+    events.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (w, is_sample) in events {
+        let want = if w > 3.0 {
+            2
+        } else if w > 1.5 {
+            1
+        } else {
+            0
+        };
+        if want != phase {
+            phase = want;
+            mem.engage();
+        }
+        let s = [&sa, &sc, &sb][phase];
+        if is_sample {
+            let st = w - 0.0001 - 0.0003 * rnd();
+            sample = Some((circle(st), st));
+        }
+        let Some((m, st)) = sample else { continue };
+        let input = Input {
+            master: Some(&m),
+            age: 0.0,
+            subspace: Some(s),
+            incompatible: false,
+            enabled: true,
+            present: !(3.5..3.6).contains(&w),
+            dt: w - last_step,
+            sample_time: st,
+        };
+        last_step = w;
+        let o = step(&input, &gp, &mut mem);
+        check.record(&o, st, &format!("{:?} at {w}", o.state));
+    }
 }

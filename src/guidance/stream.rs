@@ -314,21 +314,15 @@ impl Stream {
             self.start(goal, goal_params, clock.sample_time);
             return self.out(goal, clock);
         };
-        let Some(h) = self.advance_clock(clock, false) else {
-            // No new sample. Should they pause while the stream moves, it
-            // stops within the limits meanwhile rather than freezing.
-            self.waiting += clock.dt;
-            if self.waiting > PAUSE_PERIODS * clock.period && self.velocity != Vector6::zeros() {
-                if let Some(held) = self.hold(Some(sub), from_mobile, clock, limits) {
-                    return StreamOut {
-                        lag: separation(&held.pose, goal),
-                        ..held
-                    };
-                }
-            }
+        let Some(h) = self.advance_clock(clock) else {
             return self.out(goal, clock);
         };
-        self.waiting = 0.0;
+        if self.waiting > 0.0 {
+            // Samples paused: the stream stops meanwhile.
+            self.goal_prev = None;
+            self.brake(Some(sub), from_mobile, h, limits);
+            return self.out(goal, clock);
+        }
         match self.mode.clone() {
             Mode::Tracking => {
                 let near = (x * from_mobile.inverse()).translation.vector;
@@ -371,24 +365,10 @@ impl Stream {
         clock: Clock,
         limits: &MotionLimits,
     ) -> Option<StreamOut> {
-        let x = self.pose?;
+        self.pose?;
         self.goal_prev = None;
-        if self.velocity != Vector6::zeros() {
-            if let Some(h) = self.advance_clock(clock, true) {
-                match (sub, &self.mode) {
-                    (Some(sub), Mode::Tracking) => {
-                        let near = (x * from_mobile.inverse()).translation.vector;
-                        let inst = |q: &[f64]| sub.instance_near(q, &near).map(|m| m * from_mobile);
-                        let q = self.params.clone();
-                        self.step((&inst, sub.bounded_param(&q)), &q, None, h, limits);
-                    }
-                    _ => {
-                        self.step_in_space(None, h, limits);
-                    }
-                }
-            }
-        } else {
-            self.advance_clock(clock, true);
+        if let Some(h) = self.advance_clock(clock) {
+            self.brake(sub, from_mobile, h, limits);
         }
         let pose = self.pose?;
         let lag = match self.mode {
@@ -403,6 +383,31 @@ impl Stream {
         })
     }
 
+    /// One step of `h` toward rest (along `sub` while tracking it).
+    fn brake(
+        &mut self,
+        sub: Option<&Solution>,
+        from_mobile: &Isometry3<f64>,
+        h: f64,
+        limits: &MotionLimits,
+    ) {
+        let Some(x) = self.pose else { return };
+        if self.velocity == Vector6::zeros() {
+            return;
+        }
+        match (sub, &self.mode) {
+            (Some(sub), Mode::Tracking) => {
+                let near = (x * from_mobile.inverse()).translation.vector;
+                let inst = |q: &[f64]| sub.instance_near(q, &near).map(|m| m * from_mobile);
+                let q = self.params.clone();
+                self.step((&inst, sub.bounded_param(&q)), &q, None, h, limits);
+            }
+            _ => {
+                self.step_in_space(None, h, limits);
+            }
+        }
+    }
+
     fn start(&mut self, goal: &Isometry3<f64>, params: &[f64], time: f64) {
         self.pose = Some(*goal);
         self.params = params.iter().copied().collect();
@@ -412,26 +417,34 @@ impl Stream {
         self.goal_prev = Some(*goal);
     }
 
-    /// The time this step advances the stream by (`None`: not at all), and
-    /// the clock moved on: to a new master sample's time, or (held, no new
-    /// sample) by the tick. After a gap the velocity restarts from zero.
-    fn advance_clock(&mut self, clock: Clock, held: bool) -> Option<f64> {
+    /// The time this step advances the stream by (`None`: not at all), the
+    /// clock moved on: to a new master sample's time; or, when samples
+    /// paused for more than [`PAUSE_PERIODS`] loop periods, by the tick
+    /// (the stream then stops, within the limits). After a gap the
+    /// velocity restarts from zero (the arm held the last target).
+    fn advance_clock(&mut self, clock: Clock) -> Option<f64> {
         match since(self.clock, clock.sample_time) {
             Since::Interval(h) => {
                 self.clock = clock.sample_time;
+                self.waiting = 0.0;
                 Some(h)
             }
             Since::Gap if clock.sample_time > self.clock => {
                 self.clock = clock.sample_time;
+                self.waiting = 0.0;
                 self.velocity = Vector6::zeros();
                 self.goal_prev = None;
                 Some(clock.period.max(super::MIN_SAMPLE_INTERVAL))
             }
-            _ if held && clock.dt > 0.0 => {
-                self.clock += clock.dt;
-                Some(clock.dt)
+            _ => {
+                self.waiting += clock.dt;
+                if self.waiting > PAUSE_PERIODS * clock.period && clock.dt > 0.0 {
+                    self.clock += clock.dt;
+                    Some(clock.dt)
+                } else {
+                    None
+                }
             }
-            _ => None,
         }
     }
 
@@ -449,7 +462,12 @@ impl Stream {
     /// A step in the pose space itself (joining `to`, or stopping when
     /// `None`): the chart at the current pose whose parameters are a twist.
     /// Whether it arrived at `to`.
-    fn step_in_space(&mut self, to: Option<&Isometry3<f64>>, h: f64, limits: &MotionLimits) -> bool {
+    fn step_in_space(
+        &mut self,
+        to: Option<&Isometry3<f64>>,
+        h: f64,
+        limits: &MotionLimits,
+    ) -> bool {
         let Some(x) = self.pose else { return false };
         let inst = |d: &[f64]| Some(moved(&x, &Vector6::from_column_slice(d)));
         let zero = [0.0; 6];
@@ -469,7 +487,7 @@ impl Stream {
             let (dl, da) = separation(&self.pose.unwrap_or(x), to);
             dl <= JOINED && da <= JOINED
         });
-        if !to.is_some() {
+        if to.is_none() {
             self.params.clear();
         }
         arrived
@@ -647,9 +665,8 @@ impl Stream {
                 // V-shaped in the scale: its least by golden section, then
                 // the limit's crossing between that and `hi` by bisection.
                 let excess_at = |sc: f64, best: &mut Option<Candidate>| {
-                    consider(&first, sc, best).map_or(f64::INFINITY, |(va, _)| {
-                        excess(&va, &v_old, h, &lim)
-                    })
+                    consider(&first, sc, best)
+                        .map_or(f64::INFINITY, |(va, _)| excess(&va, &v_old, h, &lim))
                 };
                 let g = crate::numeric::GOLDEN;
                 let (mut a, mut b) = (0.0, 2.0 * hi);

@@ -334,6 +334,8 @@ struct Snapshot {
     dropped: u64,
     /// Frame of the published wrench: `master_frame_id`, or "master".
     wrench_frame: String,
+    /// The first master stamp's second: sample times count from it.
+    stamp_base: Option<i32>,
 }
 
 /// What the loop keeps of the active task, refreshed when it changes.
@@ -370,10 +372,14 @@ impl Snapshot {
             *act = ActiveCopy::of(&st);
             self.reason = st.session.inactive_reason.clone();
         }
+        let base = &mut self.stamp_base;
         self.master = st.master.as_ref().map(|m| {
             let (sec, nanosec) = (m.stamp.sec, m.stamp.nanosec);
             let sample_time = if sec != 0 || nanosec != 0 {
-                sec as f64 + 1e-9 * nanosec as f64
+                // From the first stamp's second: the step differences the
+                // times, and seconds since 1970 as f64 keep only 0.2 µs.
+                let b = *base.get_or_insert(sec);
+                (i64::from(sec) - i64::from(b)) as f64 + 1e-9 * nanosec as f64
             } else {
                 m.arrived.saturating_duration_since(epoch).as_secs_f64()
             };
@@ -599,8 +605,11 @@ fn guidance_loop(
         // While samples are answered as they come, a tick has nothing new
         // to send unless the state moved on (stale ramp, clutch, disable).
         let recent = answered.is_some_and(|t| woke.duration_since(t) < KEEP_ALIVE);
+        // A target held between samples (samples paused while it moved:
+        // it stops within the limits, stamped after the last sample) is
+        // new: it goes out, or the stream would skip a step.
         let following = matches!(out.state, State::Guiding | State::Joining);
-        if !(ticked && recent && following) {
+        if !(ticked && recent && following && out.target_delay == 0.0) {
             publish_streams(pubs, &out, &last_stamp, frames, status_tick);
         }
         if !ticked {
