@@ -20,6 +20,18 @@ SENSES = {"either": 0, "aligned": 1, "opposed": 2}
 SIDES = {"either": 0, "positive": 1, "negative": 2}
 
 
+# Node parameters for tests of the guidance law itself: the published
+# target is the projection (no motion limits) and joins any new subspace.
+UNLIMITED = {
+    "target_max_linear_speed": 0.0,
+    "target_max_angular_speed": 0.0,
+    "target_max_linear_accel": 0.0,
+    "target_max_angular_accel": 0.0,
+    "join_distance_m": 10.0,
+    "join_angle_rad": 3.15,
+}
+
+
 def load_yaml(name):
     with open(os.path.join(TASKS, name)) as f:
         return yaml.safe_load(f)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from conftest import call, client, running_node
 from geometry_msgs.msg import PoseStamped
-from pmf_helpers import load_yaml, pose_to_rt, residuals
+from pmf_helpers import UNLIMITED, load_yaml, pose_to_rt, residuals
 from pmf_msgs.msg import GuidanceStatus
 from pmf_operator import matched, wobbly
 from std_srvs.srv import SetBool
@@ -19,14 +19,7 @@ def pmf_node():
     """The node with the target following the projection at once (the
     motion limits and the join rules are tested in test_target_stream.py):
     these tests check the law itself."""
-    yield from running_node({
-        "target_max_linear_speed": 0.0,
-        "target_max_angular_speed": 0.0,
-        "target_max_linear_accel": 0.0,
-        "target_max_angular_accel": 0.0,
-        "join_distance_m": 1.0,
-        "join_angle_rad": 1.0,
-    })
+    yield from running_node(UNLIMITED)
 
 
 def test_targets_satisfy_the_task_and_wrenches_pull_back(op):

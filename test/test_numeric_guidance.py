@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 from conftest import call, client, connected_operator, running_node
-from pmf_helpers import load_yaml, pose_to_rt, residuals, task_msg
+from pmf_helpers import UNLIMITED, load_yaml, pose_to_rt, residuals, task_msg
 from pmf_msgs.msg import GuidanceStatus
 from pmf_msgs.srv import Solve
 from pmf_operator import matched
@@ -21,7 +21,10 @@ BASE_Q = (0.102598, 0.205196, 0.307794, 0.923381)
 
 @pytest.fixture(scope="module")
 def rails_node():
-    yield from running_node({"task_file": "config/tasks/two_rails_reach.yaml"})
+    # The target follows the projection at once: the wrench is checked
+    # against it (the motion limits are tested in test_target_stream.py
+    # and, on this subspace, in tests/target_stream.rs).
+    yield from running_node({"task_file": "config/tasks/two_rails_reach.yaml", **UNLIMITED})
 
 
 @pytest.fixture(scope="module")

@@ -10,8 +10,9 @@ import time
 
 import numpy as np
 import pytest
-from conftest import call, client
+from conftest import call, client, running_node
 from geometry_msgs.msg import PoseStamped
+import pmf_helpers
 from pmf_helpers import ROOT, NodeProcess, load_yaml, pose_to_rt, residuals, task_msg
 from pmf_msgs.msg import GuidanceStatus
 from pmf_msgs.srv import SetTask, Solve
@@ -35,6 +36,14 @@ def record(key, value):
     os.makedirs(os.path.dirname(out), exist_ok=True)
     json.dump(FIGURES, open(out, "w"), indent=2)
     print(f"{key}: {value}")
+
+
+@pytest.fixture(scope="module")
+def pmf_node():
+    """The default node, but its target follows the projection at once and
+    joins wherever the wall goes (the motion limits and the join rules are
+    tested in test_target_stream.py; here the inputs' robustness is)."""
+    yield from running_node(pmf_helpers.UNLIMITED)
 
 
 @pytest.fixture(scope="module")

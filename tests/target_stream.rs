@@ -470,3 +470,42 @@ fn ticks_between_irregular_samples_keep_the_stream_within_the_limits() {
         check.record(&o, st, &format!("{:?} at {w}", o.state));
     }
 }
+
+/// On a subspace only the numeric stage describes (a local chart: two
+/// runners on two rails, a tool tip at a fixed reach), the stream moves
+/// through the chart's parameters within the limits, on the task.
+#[test]
+fn on_a_numeric_subspace_the_stream_moves_through_the_chart_within_the_limits() {
+    let task = load("two_rails_reach");
+    let problem = task.compile("t").unwrap().problem;
+    let s = solve(&problem).unwrap().solutions.remove(0);
+    assert_eq!(s.method(), "numeric");
+    let gp = GuidanceParams::default();
+    let mut mem = Memory::default();
+    let mut check = Checker::new(gp.limits);
+    let base = s.representative;
+    for i in 0..3000 {
+        let t = i as f64 * DT;
+        // The master sweeps 8 cm back and forth at up to 0.5 m/s.
+        let a = 6.0 * t;
+        let m = Translation3::new(0.08 * a.sin(), 0.04 * a.cos() - 0.04, 0.02 * a.sin()) * base;
+        let o = tick(&mut mem, &gp, &s, &m, t);
+        check.record(&o, t, "numeric chart");
+        assert_on(&problem, &o, "numeric chart");
+    }
+    println!(
+        "numeric chart: target at most {:.4} m/s, {:.3} rad/s, {:.3} m/s², {:.3} rad/s²",
+        check.worst[0], check.worst[1], check.worst[2], check.worst[3]
+    );
+    let l = gp.limits;
+    let reached = [
+        check.worst[0] / l.linear_speed,
+        check.worst[1] / l.angular_speed,
+        check.worst[2] / l.linear_accel,
+        check.worst[3] / l.angular_accel,
+    ];
+    assert!(
+        reached.iter().any(|r| *r > 0.9),
+        "a limit was reached: {reached:?}"
+    );
+}
