@@ -1,9 +1,10 @@
 //! The guidance step function per tick (target: ≤ 2 µs for the paper's
-//! tasks), with `project()` alone as the baseline in the same run.
+//! tasks), with `project()` alone and the step without motion limits (the
+//! published target is the projection) as baselines in the same run.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
-use pmf::guidance::{step, GuidanceParams, Input, Memory};
+use pmf::guidance::{step, GuidanceParams, Input, Memory, MotionLimits};
 use pmf::solver::solve;
 use pmf::task::Task;
 
@@ -32,21 +33,29 @@ fn tick<'a>(m: &'a Isometry3<f64>, s: &'a pmf::Solution, t: f64) -> Input<'a> {
 
 fn benches(c: &mut Criterion) {
     let gp = GuidanceParams::default();
+    let unlimited = GuidanceParams {
+        limits: MotionLimits::NONE,
+        ..gp
+    };
     for name in ["painting.yaml", "assembly_a.yaml"] {
         let s = solution(name);
-        let mut mem = Memory::default();
-        let mut k = 0u64;
-        c.bench_function(&format!("guidance/step/{name}"), |b| {
-            b.iter(|| {
-                k += 1;
-                let t = k as f64 * 1e-3;
-                let m = Isometry3::from_parts(
-                    Translation3::new(0.6 + 0.05 * (7.0 * t).sin(), 0.2 * (2.0 * t).cos(), 0.3),
-                    UnitQuaternion::from_euler_angles(0.1 * t.sin(), 1.4, 0.0),
-                );
-                black_box(step(black_box(&tick(&m, &s, t)), &gp, &mut mem))
-            })
-        });
+        // The master moves up to 0.55 m/s: the target is limited (0.25 m/s)
+        // on most ticks; without limits it is the projection.
+        for (label, params) in [("", &gp), (" (no motion limits)", &unlimited)] {
+            let mut mem = Memory::default();
+            let mut k = 0u64;
+            c.bench_function(&format!("guidance/step/{name}{label}"), |b| {
+                b.iter(|| {
+                    k += 1;
+                    let t = k as f64 * 1e-3;
+                    let m = Isometry3::from_parts(
+                        Translation3::new(0.6 + 0.05 * (7.0 * t).sin(), 0.2 * (2.0 * t).cos(), 0.3),
+                        UnitQuaternion::from_euler_angles(0.1 * t.sin(), 1.4, 0.0),
+                    );
+                    black_box(step(black_box(&tick(&m, &s, t)), params, &mut mem))
+                })
+            });
+        }
         let m = Isometry3::from_parts(
             Translation3::new(0.6, 0.2, 0.3),
             UnitQuaternion::from_euler_angles(0.1, 1.4, 0.0),
@@ -77,6 +86,35 @@ fn benches(c: &mut Criterion) {
     c.bench_function(&format!("guidance/baseline_project/{name}"), |b| {
         b.iter(|| black_box(s.project(black_box(&m), None)))
     });
+    // A two-angle family swept through its folds (tests/target_stream.rs):
+    // the target travels the family within the limits where the projection
+    // leaps (the step's slowest path: range ends, curvature).
+    let text = r#"
+mobile: { name: m, elements: [ { id: l, kind: line, point: [0,0,0], direction: [1,0,0] }, { id: q, kind: plane, point: [0,0,0], normal: [0,1,0] } ] }
+fixed: [ { name: f, elements: [ { id: n, kind: plane, point: [0,0,0], normal: [0,0,1] }, { id: w, kind: plane, point: [0,0,0], normal: [1,0,0] } ] } ]
+constraints: [ { relation: angle, mobile: l, fixed: n, value: 0.4 }, { relation: angle, mobile: q, fixed: w, value: 0.2 } ]
+"#;
+    let p = Task::parse(text, "t")
+        .unwrap()
+        .compile("t")
+        .unwrap()
+        .problem;
+    let s = solve(&p).unwrap().solutions.remove(0);
+    for (label, params) in [("", &gp), (" (no motion limits)", &unlimited)] {
+        let mut mem = Memory::default();
+        let mut k = 0u64;
+        c.bench_function(&format!("guidance/step/two-angle fold sweep{label}"), |b| {
+            b.iter(|| {
+                k += 1;
+                let t = k as f64 * 1e-3;
+                let m = Isometry3::from_parts(
+                    Translation3::new(0.1, 0.2, 0.3),
+                    UnitQuaternion::from_euler_angles(0.4, 0.2, std::f64::consts::TAU * t / 4.0),
+                );
+                black_box(step(black_box(&tick(&m, &s, t)), params, &mut mem))
+            })
+        });
+    }
 }
 
 criterion_group!(guidance, benches);

@@ -203,6 +203,10 @@ const EXCESS_WEIGHT: f64 = 1e3;
 /// Step (parameter units) of the finite differences of a path's curvature.
 const CURVATURE_STEP: f64 = 1e-4;
 
+/// A path whose normal acceleration per unit speed² is this small a
+/// fraction of its tangent is straight (the finite differences' noise).
+const FLAT: f64 = 1e-6;
+
 /// The share of each acceleration limit a curving path's speed may spend
 /// on turning.
 const CURVING_SHARE: f64 = 0.5;
@@ -552,16 +556,18 @@ impl Stream {
             Some(b) => toward_end(inst, &x, q, &j, &pinv(&wanted), &pinv(&v_old), b, h, &lim),
             None => wanted,
         };
-        let wanted = curving(inst, q, &pinv(&wanted), &wanted, lever, &lim);
+        let (wanted, flat) = curving(inst, (&x, q), &pinv(&wanted), &wanted, lever, &lim);
         // The momentum: the current parameter rate kept, on the subspace.
         let momentum = pinv(&v_old);
         let ahead: Params = (0..n).map(|i| q[i] + momentum[i] * h).collect();
         // Its direction only (the turn of a curving subspace): at the old
         // speed, as a parametrisation that speeds up (near a range end)
-        // must not carry the stream faster by itself.
+        // must not carry the stream faster by itself. A straight path does
+        // not turn it.
         let w = Vector6::new(1.0, 1.0, 1.0, lever * lever, lever * lever, lever * lever);
         let size = |v: &Vector6<f64>| v.component_mul(&w).dot(v).sqrt();
-        let v_pred = match inst(&ahead) {
+        let turned = if flat { None } else { inst(&ahead) };
+        let v_pred = match turned {
             Some(y) if v_old != Vector6::zeros() => {
                 let turned = twist_between(&x, &y) / h;
                 let s = size(&turned);
@@ -841,38 +847,39 @@ where
 
 /// `wanted` (parameter rate `rate`) slowed where the subspace curves, so
 /// that its curvature's acceleration at that speed (`c''⊥ ṡ²` along the
-/// path `c(s) = inst(q + s r̂)`) takes at most [`CURVING_SHARE`] of each
-/// acceleration limit, leaving the rest to change the speed.
+/// path `c(s) = inst(q + s r̂)` from `x = inst(q)`) takes at most
+/// [`CURVING_SHARE`] of each acceleration limit, leaving the rest to change
+/// the speed; and whether the path is straight there.
+#[allow(clippy::too_many_arguments)]
 fn curving<F>(
     inst: &F,
-    q: &[f64],
+    (x, q): (&Isometry3<f64>, &[f64]),
     rate: &Vector6<f64>,
     wanted: &Vector6<f64>,
     lever: f64,
     lim: &[f64; 4],
-) -> Vector6<f64>
+) -> (Vector6<f64>, bool)
 where
     F: Fn(&[f64]) -> Option<Isometry3<f64>>,
 {
     let n = q.len();
     let speed = rate.rows(0, n).norm();
     if speed == 0.0 || n == 0 {
-        return *wanted;
+        return (*wanted, false);
     }
-    let Some(x) = inst(q) else { return *wanted };
     let at = |s: f64| -> Option<Vector6<f64>> {
         let e: Params = (0..n).map(|i| q[i] + rate[i] / speed * s).collect();
-        inst(&e).map(|y| twist_between(&x, &y))
+        inst(&e).map(|y| twist_between(x, &y))
     };
     let (Some(p), Some(m)) = (at(CURVATURE_STEP), at(-CURVATURE_STEP)) else {
-        return *wanted;
+        return (*wanted, false);
     };
     let c1 = (p - m) / (2.0 * CURVATURE_STEP);
     let c2 = (p + m) / (CURVATURE_STEP * CURVATURE_STEP);
     let w = Vector6::new(1.0, 1.0, 1.0, lever * lever, lever * lever, lever * lever);
     let norm2 = c1.component_mul(&w).dot(&c1);
     if norm2 <= 0.0 {
-        return *wanted;
+        return (*wanted, false);
     }
     let normal = c2 - c1 * (c2.component_mul(&w).dot(&c1) / norm2);
     let most = |k: f64, accel: f64| {
@@ -882,12 +889,14 @@ where
             f64::INFINITY
         }
     };
+    let flat = normal.component_mul(&w).dot(&normal) <= FLAT * FLAT * norm2;
     let top = most(linear(&normal).norm(), lim[2]).min(most(angular(&normal).norm(), lim[3]));
-    if speed > top {
+    let slowed = if speed > top {
         wanted * (top / speed)
     } else {
         *wanted
-    }
+    };
+    (slowed, flat)
 }
 
 /// Translational and rotational distance between two poses (m, rad).
