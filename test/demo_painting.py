@@ -1,6 +1,7 @@
 """Painting demo: pmf_node with the painting task, an rclpy 'operator'
 tracing a wobbly curve off the wall at 1 kHz; the operator's clutch is
-released from 2.5 s to 4 s (the master keeps moving, the target holds) and
+released from 2.5 s to 4 s (the master keeps moving, the target stops
+within the motion limits and holds) and
 engaged again (re-indexed: the target continues from where it was held;
 translation only, once the nozzle is within 0.1 rad of the held target's
 orientation).
@@ -115,13 +116,16 @@ def main():
     ok = (dt > 5e-4) & ~release
     rates = np.abs(np.diff(fw))[ok] / dt[ok]
     print(f"largest force rate between received wrenches (≥ 0.5 ms apart, the release excepted): {rates.max():.0f} N/s")
-    held = target[(tt > CLUTCH[0] + 0.05) & (tt < CLUTCH[1])]
-    if len(held):
-        print(f"target while released: moved {np.ptp(held, axis=0).max():.2e} m")
+    # Released, the target stops within the motion limits (0.25 m/s,
+    # 2.5 m/s²: at most 0.1 s and 12.5 mm), then holds.
+    stopping = target[(tt >= CLUTCH[0]) & (tt < CLUTCH[0] + 0.15)]
+    held = target[(tt >= CLUTCH[0] + 0.15) & (tt < CLUTCH[1])]
+    if len(stopping) and len(held):
+        print(f"target after the release: stopped within {np.linalg.norm(held[0] - stopping[0]):.2e} m, "
+              f"then moved {np.ptp(held, axis=0).max():.2e} m while released")
     after = target[tt >= CLUTCH[1]]
-    before = target[(tt > CLUTCH[0] - 0.05) & (tt < CLUTCH[0] + 0.05)]
-    if len(after) and len(before):
-        print(f"target jump at re-engagement: {np.linalg.norm(after[0] - before[-1]):.2e} m")
+    if len(after) and len(held):
+        print(f"target jump at re-engagement: {np.linalg.norm(after[0] - held[-1]):.2e} m")
     print(f"plot: {out}")
 
 

@@ -302,16 +302,9 @@ fn painting_sweep_is_continuous() {
 fn two_angle_family_sweep_is_continuous_across_its_interval_ends() {
     // Two angles (0.4 rad, 0.2 rad): a 1-DOF two-angle family valid on two
     // intervals of φ (two branches meeting at each end), free translation.
-    let text = r#"
-mobile: { name: m, elements: [ { id: l, kind: line, point: [0,0,0], direction: [1,0,0] }, { id: q, kind: plane, point: [0,0,0], normal: [0,1,0] } ] }
-fixed: [ { name: f, elements: [ { id: n, kind: plane, point: [0,0,0], normal: [0,0,1] }, { id: w, kind: plane, point: [0,0,0], normal: [1,0,0] } ] } ]
-constraints: [ { relation: angle, mobile: l, fixed: n, value: 0.4 }, { relation: angle, mobile: q, fixed: w, value: 0.2 } ]
-"#;
-    let p = Task::parse(text, "t")
-        .unwrap()
-        .compile("t")
-        .unwrap()
-        .problem;
+    let fold =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("config/tasks/two_angle_fold.yaml");
+    let p = Task::load(&fold).unwrap().compile("t").unwrap().problem;
     let rep = solve(&p).unwrap();
     assert!(!rep.solutions.is_empty());
     for s in &rep.solutions {

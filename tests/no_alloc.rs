@@ -89,16 +89,9 @@ fn guidance_step_does_not_allocate() {
         solve(&p).unwrap().solutions.remove(0)
     };
     let two = {
-        let text = r#"
-mobile: { name: m, elements: [ { id: l, kind: line, point: [0,0,0], direction: [1,0,0] }, { id: q, kind: plane, point: [0,0,0], normal: [0,1,0] } ] }
-fixed: [ { name: f, elements: [ { id: n, kind: plane, point: [0,0,0], normal: [0,0,1] }, { id: w, kind: plane, point: [0,0,0], normal: [1,0,0] } ] } ]
-constraints: [ { relation: angle, mobile: l, fixed: n, value: 0.4 }, { relation: angle, mobile: q, fixed: w, value: 0.2 } ]
-"#;
-        let p = Task::parse(text, "t")
-            .unwrap()
-            .compile("t")
-            .unwrap()
-            .problem;
+        let fold = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("config/tasks/two_angle_fold.yaml");
+        let p = Task::load(&fold).unwrap().compile("t").unwrap().problem;
         solve(&p).unwrap().solutions.remove(0)
     };
     let subspaces = [

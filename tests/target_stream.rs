@@ -167,16 +167,9 @@ fn assert_on(problem: &Problem, out: &Output, what: &str) {
 /// and settles on the projection once the master stops.
 #[test]
 fn a_fold_of_a_two_angle_family_is_travelled_within_the_limits() {
-    let text = r#"
-mobile: { name: m, elements: [ { id: l, kind: line, point: [0,0,0], direction: [1,0,0] }, { id: q, kind: plane, point: [0,0,0], normal: [0,1,0] } ] }
-fixed: [ { name: f, elements: [ { id: n, kind: plane, point: [0,0,0], normal: [0,0,1] }, { id: w, kind: plane, point: [0,0,0], normal: [1,0,0] } ] } ]
-constraints: [ { relation: angle, mobile: l, fixed: n, value: 0.4 }, { relation: angle, mobile: q, fixed: w, value: 0.2 } ]
-"#;
-    let problem = Task::parse(text, "t")
-        .unwrap()
-        .compile("t")
-        .unwrap()
-        .problem;
+    let fold =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("config/tasks/two_angle_fold.yaml");
+    let problem = Task::load(&fold).unwrap().compile("t").unwrap().problem;
     let rep = solve(&problem).unwrap();
     assert_eq!(rep.solutions.len(), 2);
     let gp = GuidanceParams::default();
