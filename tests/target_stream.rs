@@ -502,3 +502,46 @@ fn on_a_numeric_subspace_the_stream_moves_through_the_chart_within_the_limits() 
         "a limit was reached: {reached:?}"
     );
 }
+
+/// Regression: samples that pause (the stream stops on the ticks, its clock
+/// running on) and then resume with stamps behind that clock (delivered
+/// late) must not freeze the stream: a new sample ends the pause, the
+/// samples catch up, and the target follows again (an earlier version kept
+/// running the clock on the ticks and never followed again).
+#[test]
+fn samples_resuming_behind_the_paused_clock_are_followed_again() {
+    let (pa, sa) = solved(&load("painting"));
+    let gp = GuidanceParams::default();
+    let mut mem = Memory::default();
+    let mut check = Checker::new(gp.limits);
+    let mut t = 0.0;
+    let moving = |t: f64| master(0.78, 0.1 * (3.0 * t).sin(), 0.2, 0.0, FRAC_PI_2, 0.0);
+    for _ in 0..1000 {
+        t += DT;
+        let o = tick(&mut mem, &gp, &sa, &moving(t), t);
+        check.record(&o, t, "moving");
+    }
+    // 30 ms without a new sample: the ticks see the last one again.
+    let (last, last_t) = (moving(t), t);
+    for _ in 0..30 {
+        t += DT;
+        let o = ticked(&mut mem, &gp, &sa, &last, last_t, true, true);
+        check.record(&o, last_t, "paused");
+    }
+    // Samples again, stamped 25 ms late, the master still 5 cm away.
+    let there = master(0.78, 0.15, 0.25, 0.0, FRAC_PI_2, 0.0);
+    let mut out = None;
+    for _ in 0..1500 {
+        t += DT;
+        let o = tick(&mut mem, &gp, &sa, &there, t - 0.025);
+        check.record(&o, t - 0.025, "resumed");
+        assert_on(&pa, &o, "resumed");
+        out = Some(o);
+    }
+    let out = out.unwrap();
+    assert!(
+        out.lag_distance < 1e-9 && out.lag_angle < 1e-9,
+        "followed again: lag {} m",
+        out.lag_distance
+    );
+}

@@ -142,8 +142,10 @@ pub struct Stream {
     /// The projected target at the last step (for its velocity), while
     /// tracking.
     goal_prev: Option<Isometry3<f64>>,
-    /// Time since the last new master sample while following (s).
+    /// Time since the last new master sample (s).
     waiting: f64,
+    /// The last master sample's time seen (a new one has another).
+    last_seen: f64,
 }
 
 /// What one step of the stream gives.
@@ -160,8 +162,8 @@ pub struct StreamOut {
     pub lag: (f64, f64),
 }
 
-/// A step's timing: the master sample's time, the tick period, whether the
-/// master sample is new.
+/// A step's timing: the master sample's time, the time since the previous
+/// step, the loop period.
 #[derive(Debug, Clone, Copy)]
 pub struct Clock {
     /// The master sample's time (s).
@@ -417,6 +419,7 @@ impl Stream {
         self.params = params.iter().copied().collect();
         self.velocity = Vector6::zeros();
         self.clock = time;
+        self.last_seen = time;
         self.mode = Mode::Tracking;
         self.goal_prev = Some(*goal);
     }
@@ -425,21 +428,33 @@ impl Stream {
     /// clock moved on: to a new master sample's time; or, when samples
     /// paused for more than [`PAUSE_PERIODS`] loop periods, by the tick
     /// (the stream then stops, within the limits). After a gap the
-    /// velocity restarts from zero (the arm held the last target).
+    /// velocity restarts from zero (the arm held the last target). A new
+    /// sample ends a pause (if its time is behind the clock the pause ran
+    /// ahead of, the stream waits for the samples to catch up).
     fn advance_clock(&mut self, clock: Clock) -> Option<f64> {
+        // A new master sample (whatever its time) ends a pause: the clock
+        // no longer runs on the ticks, and the samples catch up with it.
+        let new = clock.sample_time.to_bits() != self.last_seen.to_bits();
+        self.last_seen = clock.sample_time;
+        if new {
+            self.waiting = 0.0;
+        }
         match since(self.clock, clock.sample_time) {
             Since::Interval(h) => {
                 self.clock = clock.sample_time;
-                self.waiting = 0.0;
                 Some(h)
             }
             Since::Gap if clock.sample_time > self.clock => {
-                self.clock = clock.sample_time;
-                self.waiting = 0.0;
-                self.velocity = Vector6::zeros();
-                self.goal_prev = None;
+                self.restart(clock.sample_time);
                 Some(clock.period.max(super::MIN_SAMPLE_INTERVAL))
             }
+            _ if new && clock.sample_time < self.clock - super::MAX_SAMPLE_INTERVAL => {
+                // The samples' clock jumped back (a restarted master, a
+                // stamp from another clock): restart from rest on it.
+                self.restart(clock.sample_time);
+                Some(clock.period.max(super::MIN_SAMPLE_INTERVAL))
+            }
+            _ if new => None,
             _ => {
                 self.waiting += clock.dt;
                 if self.waiting > PAUSE_PERIODS * clock.period && clock.dt > 0.0 {
@@ -450,6 +465,14 @@ impl Stream {
                 }
             }
         }
+    }
+
+    /// The stream's clock set to `time`, its velocity to rest.
+    fn restart(&mut self, time: f64) {
+        self.clock = time;
+        self.waiting = 0.0;
+        self.velocity = Vector6::zeros();
+        self.goal_prev = None;
     }
 
     /// The output at this step, its lag measured to `goal`.
