@@ -75,8 +75,31 @@ pub fn moved(x: &Isometry3<f64>, d: &Vector6<f64>) -> Isometry3<f64> {
 /// The twist `d` with `moved(a, d) = b`.
 pub fn twist_between(a: &Isometry3<f64>, b: &Isometry3<f64>) -> Vector6<f64> {
     let t = b.translation.vector - a.translation.vector;
-    let w = (b.rotation * a.rotation.inverse()).scaled_axis();
+    let w = rotation_vector(&(b.rotation * a.rotation.inverse()));
     Vector6::new(t.x, t.y, t.z, w.x, w.y, w.z)
+}
+
+/// Below this sine of half the angle, [`rotation_vector`] takes the series
+/// `2 v / w (1 − s² / 3w²)` of `2 atan2(s, w) v / s` (its next term is
+/// `s⁴ / 5w⁴`: below rounding here).
+const SMALL_HALF_SINE: f64 = 1e-4;
+
+/// The rotation vector (axis × angle, angle in [0, π]) of `q`: as
+/// `scaled_axis`, without the arctangent for the small rotations the
+/// finite differences of the guidance path produce.
+fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let (mut v, mut w) = (q.imag(), q.scalar());
+    if w < 0.0 {
+        (v, w) = (-v, -w);
+    }
+    let s = v.norm();
+    if s < SMALL_HALF_SINE && w > 0.0 {
+        v * (2.0 / w * (1.0 - s * s / (3.0 * w * w)))
+    } else if s > 0.0 {
+        v * (2.0 * s.atan2(w) / s)
+    } else {
+        Vector3::zeros()
+    }
 }
 
 /// The equations of a branch's fundamental constraints at the pose
@@ -373,6 +396,31 @@ mod tests {
             src: Sources::one(1),
         });
         (b, x)
+    }
+
+    #[test]
+    fn rotation_vector_is_the_scaled_axis_small_and_large() {
+        for angle in [
+            0.0,
+            1e-12,
+            3e-9,
+            1e-6,
+            1.9e-4,
+            2.1e-4,
+            0.3,
+            2.0,
+            3.1,
+            std::f64::consts::PI,
+        ] {
+            for axis in [Vector3::x(), Vector3::new(0.3, -0.5, 0.8).normalize()] {
+                let q = UnitQuaternion::from_scaled_axis(axis * angle);
+                let (got, want) = (rotation_vector(&q), q.scaled_axis());
+                assert!(
+                    (got - want).norm() <= 1e-15 * (1.0 + angle),
+                    "{angle}: {got:?} vs {want:?}"
+                );
+            }
+        }
     }
 
     #[test]

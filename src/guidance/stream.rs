@@ -574,7 +574,8 @@ impl Stream {
             }
             None => Vector6::zeros(),
         };
-        let pinv = |w: &Vector6<f64>| to_params(&j, n, w, lever);
+        let map = ToParams::new(&j, n, lever);
+        let pinv = |w: &Vector6<f64>| map.rate(w);
         let wanted = match bound {
             Some(b) => toward_end(inst, &x, q, &j, &pinv(&wanted), &pinv(&v_old), b, h, &lim),
             None => wanted,
@@ -1037,28 +1038,46 @@ where
     Some(j)
 }
 
-/// The parameter rate (first `n` entries) whose instance velocity is
-/// nearest `v` (weighted least squares: angular parts weighted by `lever`
-/// m/rad; damped where the Jacobian loses rank).
-fn to_params(j: &Matrix6<f64>, n: usize, v: &Vector6<f64>, lever: f64) -> Vector6<f64> {
-    let w = Vector6::new(1.0, 1.0, 1.0, lever * lever, lever * lever, lever * lever);
-    let jw = Matrix6::from_fn(|r, c| j[(r, c)] * w[r]);
-    let mut a = j.transpose() * jw;
-    let damping = 1e-12 * a.trace().max(1e-12);
-    for i in 0..6 {
-        if i < n {
-            a[(i, i)] += damping;
-        } else {
-            a[(i, i)] = 1.0;
+/// The map from a velocity to the parameter rate (first `n` entries) whose
+/// instance velocity is nearest it (weighted least squares: angular parts
+/// weighted by `lever` m/rad; damped where the Jacobian loses rank),
+/// factored once per step.
+struct ToParams {
+    /// `W J`, its rows weighted.
+    jw: Matrix6<f64>,
+    /// Cholesky factor of `Jᵀ W J` (padded with the identity past `n`).
+    factor: Option<nalgebra::Cholesky<f64, nalgebra::U6>>,
+    n: usize,
+}
+
+impl ToParams {
+    fn new(j: &Matrix6<f64>, n: usize, lever: f64) -> Self {
+        let w = Vector6::new(1.0, 1.0, 1.0, lever * lever, lever * lever, lever * lever);
+        let jw = Matrix6::from_fn(|r, c| j[(r, c)] * w[r]);
+        let mut a = j.transpose() * jw;
+        let damping = 1e-12 * a.trace().max(1e-12);
+        for i in 0..6 {
+            if i < n {
+                a[(i, i)] += damping;
+            } else {
+                a[(i, i)] = 1.0;
+            }
+        }
+        ToParams {
+            jw,
+            factor: a.cholesky(),
+            n,
         }
     }
-    let b = jw.transpose() * v;
-    let mut rhs = b;
-    for i in n..6 {
-        rhs[i] = 0.0;
-    }
-    match a.cholesky() {
-        Some(c) => c.solve(&rhs),
-        None => Vector6::zeros(),
+
+    fn rate(&self, v: &Vector6<f64>) -> Vector6<f64> {
+        let mut rhs = self.jw.transpose() * v;
+        for i in self.n..6 {
+            rhs[i] = 0.0;
+        }
+        match &self.factor {
+            Some(c) => c.solve(&rhs),
+            None => Vector6::zeros(),
+        }
     }
 }
