@@ -1,5 +1,6 @@
 //! `project()` must not allocate: it runs inside the 1 kHz guidance loop.
-//! Counted with a global allocator wrapper (this test binary only).
+//! Counted with a global allocator wrapper (this test binary only), on
+//! the measuring test's thread.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -7,9 +8,17 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Only the measuring test's own thread counts: the harness's main
+    /// thread allocates while it reports other tests.
+    static COUNTED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        if COUNTED.with(|c| c.get()) {
+            ALLOCS.fetch_add(1, Ordering::SeqCst);
+        }
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
@@ -27,9 +36,15 @@ use pmf::task::Task;
 /// The allocation counter is global: the tests take turns.
 static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
+/// Counts this thread's allocations from here on.
+fn count_here() {
+    COUNTED.with(|c| c.set(true));
+}
+
 #[test]
 fn project_does_not_allocate() {
     let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
+    count_here();
     for name in ["painting.yaml", "assembly_a.yaml", "thirty_two.yaml"] {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("config/tasks")
@@ -55,6 +70,7 @@ fn project_does_not_allocate() {
 #[test]
 fn project_on_a_numeric_subspace_does_not_allocate() {
     let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
+    count_here();
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("config/tasks/two_rails_reach.yaml");
     let p = Task::load(&path).unwrap().compile("rails").unwrap().problem;
@@ -77,6 +93,7 @@ fn project_on_a_numeric_subspace_does_not_allocate() {
 fn guidance_step_does_not_allocate() {
     use pmf::guidance::{step, GuidanceParams, Input, Memory};
     let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
+    count_here();
     let load = |name: &str, dx: f64| {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("config/tasks")
