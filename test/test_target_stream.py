@@ -103,17 +103,26 @@ def assert_within_limits(op, targets, what):
         assert v <= MARGIN * LIMITS[k], f"{what}: {k} {v:.4f} over the limit {LIMITS[k]}"
 
 
-def move_wall_later(op, x, delay):
-    """Publishes the wall's pose x after `delay` s (while the master streams)."""
-    def go():
-        m = PoseStamped()
-        m.header.frame_id = "wall"
-        m.pose.position.x = x
-        m.pose.orientation.w = 1.0
-        op.fixed_pub.publish(m)
-    timer = threading.Timer(delay, go)
+def publish_wall(op, x):
+    """Publishes the wall's pose: at x, unturned."""
+    m = PoseStamped()
+    m.header.frame_id = "wall"
+    m.pose.position.x = x
+    m.pose.orientation.w = 1.0
+    op.fixed_pub.publish(m)
+
+
+def circling_while_the_wall_moves(op, x):
+    """Clears, streams the circle for 1.5 s, the wall moved to x 0.3 s in;
+    returns the targets, wrenches and statuses received."""
+    op.clear()
+    timer = threading.Timer(0.3, publish_wall, (op, x))
     timer.start()
-    return timer
+    op.stream(1.5, circle)
+    timer.join()
+    time.sleep(0.1)
+    with op.lock:
+        return list(op.targets), list(op.wrenches), [m for _, m in op.statuses]
 
 
 def on_task(task, targets):
@@ -144,25 +153,13 @@ def test_a_small_wall_move_is_joined_and_a_large_one_waits_for_the_clutch(op):
     try:
         op.stream(0.5, circle)
         # 1 cm: joined within the limits.
-        op.clear()
-        timer = move_wall_later(op, 1.01, 0.3)
-        op.stream(1.5, circle)
-        timer.join()
-        time.sleep(0.1)
-        with op.lock:
-            targets, states = list(op.targets), [m.state for _, m in op.statuses]
+        targets, _, statuses = circling_while_the_wall_moves(op, 1.01)
+        states = [m.state for m in statuses]
         assert_within_limits(op, targets, "wall moved 1 cm")
         assert GuidanceStatus.JOINING in states and states[-1] == GuidanceStatus.GUIDING, states
         assert all(on_task(painting_at(1.01), targets[-200:])), "on the moved wall after joining"
         # 10 cm: disconnected, stopped on the old wall, no pull.
-        op.clear()
-        timer = move_wall_later(op, 1.11, 0.3)
-        op.stream(1.5, circle)
-        timer.join()
-        time.sleep(0.1)
-        with op.lock:
-            targets, wrenches = list(op.targets), list(op.wrenches)
-            statuses = [m for _, m in op.statuses]
+        targets, wrenches, statuses = circling_while_the_wall_moves(op, 1.11)
         assert_within_limits(op, targets, "wall moved 10 cm")
         assert statuses[-1].state == GuidanceStatus.DISCONNECTED, statuses[-1]
         assert "clutch" in statuses[-1].state_text and 0.09 < statuses[-1].lag_distance < 0.11, statuses[-1]
@@ -185,11 +182,7 @@ def test_a_small_wall_move_is_joined_and_a_large_one_waits_for_the_clutch(op):
         assert all(on_task(painting_at(1.11), targets[-200:])), "on the far wall after joining"
     finally:
         # Put the wall back (disconnected again), and join it.
-        m = PoseStamped()
-        m.header.frame_id = "wall"
-        m.pose.position.x = 1.0
-        m.pose.orientation.w = 1.0
-        op.fixed_pub.publish(m)
+        publish_wall(op, 1.0)
         op.stream(0.3, circle)
         pub.publish(Bool(data=False))
         op.stream(0.1, circle)

@@ -236,15 +236,8 @@ impl Memory {
     /// arm is there): no task (the next pull ramps in from zero, the next
     /// target joins what comes from the last, at rest).
     pub fn reset(&mut self) {
-        let mut stream = std::mem::take(&mut self.stream);
-        stream.stop();
-        *self = Memory {
-            offset: self.offset,
-            released: self.released,
-            tank: self.tank,
-            stream,
-            ..Memory::default()
-        };
+        self.clear();
+        self.stream.stop();
     }
 
     /// A new task, branch or re-solve: forgets the warm start, the target
@@ -252,12 +245,22 @@ impl Memory {
     /// output last (so the pull changes smoothly, not in one tick).
     pub fn engage(&mut self) {
         let from = self.last_wrench;
-        let mut stream = std::mem::take(&mut self.stream);
-        self.reset();
-        stream.rejoin();
-        self.stream = stream;
+        self.clear();
+        self.stream.rejoin();
         self.ramp_from = from;
         self.last_wrench = from;
+    }
+
+    /// Forgets everything but the clutch's re-indexing, the energy tank and
+    /// the target stream (as it is).
+    fn clear(&mut self) {
+        *self = Memory {
+            offset: self.offset,
+            released: self.released,
+            tank: self.tank,
+            stream: std::mem::take(&mut self.stream),
+            ..Memory::default()
+        };
     }
 
     /// No pull goes out (disabled, no master, clutch released): the wrench
@@ -458,7 +461,7 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
         return idle(State::Clutched, held);
     }
     if input.age > p.master_timeout {
-        return stale(clock, sub, p, mem);
+        return stale(clock, (sub, &from_mobile), p, mem);
     }
     let raw = map_master(master, p);
     if mem.released {
@@ -475,16 +478,10 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
         // Too far from a new subspace: the target stops, the pull ramps out
         // as for a stale master (no kick).
         let held = mem.stream.hold(Some(sub), &from_mobile, clock, &p.limits);
-        let (force, torque) = ramp_out(clock.dt, p, mem);
         // The master moves meanwhile: the energy tank still bounds the
         // ramp's work on it.
-        let ramp = Twist {
-            linear: force,
-            angular: torque,
-        };
-        let v = master_velocity(mem, master, input.sample_time, p);
-        let w = passive(ramp, &v, clock.dt, p, mem);
-        mem.last_wrench = w;
+        let ramp = ramp_out(clock.dt, p, mem);
+        let w = send(ramp, master, input.sample_time, clock.dt, p, mem);
         return Output {
             force: w.linear,
             torque: w.angular,
@@ -495,7 +492,7 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
     // Engaging (first sample, back from stale or disabled, a new task):
     // blend from the wrench output last, with no error history.
     let engaged_for = match mem.engaged_for {
-        Some(t) => t + input.dt.max(0.0),
+        Some(t) => t + clock.dt,
         None => {
             mem.ramp_from = mem.last_wrench;
             mem.last_error = None;
@@ -546,9 +543,7 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
         linear: from.linear + (back * f - from.linear) * k,
         angular: from.angular + (back * t - from.angular) * k,
     };
-    let v = master_velocity(mem, master, input.sample_time, p);
-    let w = passive(blended, &v, input.dt.max(0.0), p, mem);
-    mem.last_wrench = w;
+    let w = send(blended, master, input.sample_time, clock.dt, p, mem);
     Output {
         state: if out.joining {
             State::Joining
@@ -577,6 +572,24 @@ fn stiffness_limit(p: &GuidanceParams) -> f64 {
     } else {
         f64::INFINITY
     }
+}
+
+/// The wrench `w` as it goes out to the master (pose `master` at
+/// `sample_time`): through the energy tank (charged with the work done
+/// since the last sample, then limiting what `w` may inject), remembered
+/// as the wrench output last.
+fn send(
+    w: Twist,
+    master: &Isometry3<f64>,
+    sample_time: f64,
+    dt: f64,
+    p: &GuidanceParams,
+    mem: &mut Memory,
+) -> Twist {
+    let v = master_velocity(mem, master, sample_time, p);
+    let w = passive(w, &v, dt, p, mem);
+    mem.last_wrench = w;
+    w
 }
 
 /// The master's velocity (master base frame) from its samples (zero at
@@ -668,10 +681,17 @@ fn reindex(
 
 /// The master pose is stale: the target held (stopping within the limits),
 /// the last wrench ramped down to zero over `watchdog_ramp`.
-fn stale(clock: Clock, sub: &Solution, p: &GuidanceParams, mem: &mut Memory) -> Output {
-    let (force, torque) = ramp_out(clock.dt, p, mem);
-    let from_mobile = p.tool_to_mobile.inverse();
-    let held = mem.stream.hold(Some(sub), &from_mobile, clock, &p.limits);
+fn stale(
+    clock: Clock,
+    (sub, from_mobile): (&Solution, &Isometry3<f64>),
+    p: &GuidanceParams,
+    mem: &mut Memory,
+) -> Output {
+    let Twist {
+        linear: force,
+        angular: torque,
+    } = ramp_out(clock.dt, p, mem);
+    let held = mem.stream.hold(Some(sub), from_mobile, clock, &p.limits);
     Output {
         state: State::StaleInput,
         target: held.map(|h| h.pose),
@@ -689,8 +709,8 @@ fn stale(clock: Clock, sub: &Solution, p: &GuidanceParams, mem: &mut Memory) -> 
 }
 
 /// The wrench ramped out from what it was over `watchdog_ramp` (the
-/// master stale, or the target disconnected): `(force, torque)` this tick.
-fn ramp_out(dt: f64, p: &GuidanceParams, mem: &mut Memory) -> (Vector3<f64>, Vector3<f64>) {
+/// master stale, or the target disconnected): the wrench this tick.
+fn ramp_out(dt: f64, p: &GuidanceParams, mem: &mut Memory) -> Twist {
     mem.stale_for += dt;
     let k = if p.watchdog_ramp > 0.0 {
         (1.0 - mem.stale_for / p.watchdog_ramp).clamp(0.0, 1.0)
@@ -704,12 +724,11 @@ fn ramp_out(dt: f64, p: &GuidanceParams, mem: &mut Memory) -> (Vector3<f64>, Vec
     if mem.stale_for <= dt {
         mem.ramp_from = mem.last_wrench;
     }
-    let (force, torque) = (mem.ramp_from.linear * k, mem.ramp_from.angular * k);
     mem.last_wrench = Twist {
-        linear: force,
-        angular: torque,
+        linear: mem.ramp_from.linear * k,
+        angular: mem.ramp_from.angular * k,
     };
-    (force, torque)
+    mem.last_wrench
 }
 
 /// The error rate, low-passed at `cutoff` Hz: taken over the time between

@@ -315,11 +315,11 @@ impl Stream {
         clock: Clock,
         limits: &MotionLimits,
     ) -> StreamOut {
-        let Some(x) = self.pose else {
+        if self.pose.is_none() {
             // The first target: where the projection is, at rest.
             self.start(goal, goal_params, clock.sample_time);
             return self.out(goal, clock);
-        };
+        }
         let Some(h) = self.advance_clock(clock) else {
             return self.out(goal, clock);
         };
@@ -331,22 +331,19 @@ impl Stream {
         }
         match self.mode.clone() {
             Mode::Tracking => {
-                let near = (x * from_mobile.inverse()).translation.vector;
-                let inst = |q: &[f64]| sub.instance_near(q, &near).map(|m| m * from_mobile);
                 let delta = sub.param_step(&self.params, goal_params);
                 let ff = match self.goal_prev {
                     Some(g) => twist_between(&g, goal) / h,
                     None => Vector6::zeros(),
                 };
                 self.goal_prev = Some(*goal);
-                let target = Some(Target {
+                let target = Target {
                     delta: &delta,
                     pose: goal,
                     params: goal_params,
                     feed_forward: ff,
-                });
-                let q = self.params.clone();
-                self.step((&inst, sub.bounded_param(&q)), &q, target, h, limits);
+                };
+                self.step_along(sub, from_mobile, Some(target), h, limits);
             }
             Mode::Joining { to, params } => {
                 if self.step_in_space(Some(&to), h, limits) {
@@ -397,21 +394,33 @@ impl Stream {
         h: f64,
         limits: &MotionLimits,
     ) {
-        let Some(x) = self.pose else { return };
         if self.velocity == Vector6::zeros() {
             return;
         }
         match (sub, &self.mode) {
-            (Some(sub), Mode::Tracking) => {
-                let near = (x * from_mobile.inverse()).translation.vector;
-                let inst = |q: &[f64]| sub.instance_near(q, &near).map(|m| m * from_mobile);
-                let q = self.params.clone();
-                self.step((&inst, sub.bounded_param(&q)), &q, None, h, limits);
-            }
+            (Some(sub), Mode::Tracking) => self.step_along(sub, from_mobile, None, h, limits),
             _ => {
                 self.step_in_space(None, h, limits);
             }
         }
+    }
+
+    /// A step along the subspace `sub` (tool frame = mobile frame ·
+    /// `from_mobile`) through its parameters, toward `target` or to rest:
+    /// its instances on the piece nearest the current target.
+    fn step_along(
+        &mut self,
+        sub: &Solution,
+        from_mobile: &Isometry3<f64>,
+        target: Option<Target>,
+        h: f64,
+        limits: &MotionLimits,
+    ) {
+        let Some(x) = self.pose else { return };
+        let near = (x * from_mobile.inverse()).translation.vector;
+        let inst = |q: &[f64]| sub.instance_near(q, &near).map(|m| m * from_mobile);
+        let q = self.params.clone();
+        self.step((&inst, sub.bounded_param(&q)), &q, target, h, limits);
     }
 
     fn start(&mut self, goal: &Isometry3<f64>, params: &[f64], time: f64) {
@@ -588,7 +597,7 @@ impl Stream {
         // speed, as a parametrisation that speeds up (near a range end)
         // must not carry the stream faster by itself. A straight path does
         // not turn it.
-        let w = Vector6::new(1.0, 1.0, 1.0, lever * lever, lever * lever, lever * lever);
+        let w = weights(lever);
         let size = |v: &Vector6<f64>| v.component_mul(&w).dot(v).sqrt();
         let turned = if flat { None } else { inst(&ahead) };
         let v_pred = match turned {
@@ -848,11 +857,8 @@ where
         return wanted;
     };
     let (dl, da) = separation(x, &at_end);
-    let column = j.column(i);
-    let (jl, ja) = (
-        Vector3::new(column[0], column[1], column[2]).norm(),
-        Vector3::new(column[3], column[4], column[5]).norm(),
-    );
+    let column: Vector6<f64> = j.column(i).into_owned();
+    let (jl, ja) = (linear(&column).norm(), angular(&column).norm());
     let cap = |d: f64, accel: f64, norm: f64| {
         if norm > 0.0 {
             braking(d, accel, h) / norm
@@ -900,7 +906,7 @@ where
     };
     let c1 = (p - m) / (2.0 * CURVATURE_STEP);
     let c2 = (p + m) / (CURVATURE_STEP * CURVATURE_STEP);
-    let w = Vector6::new(1.0, 1.0, 1.0, lever * lever, lever * lever, lever * lever);
+    let w = weights(lever);
     let norm2 = c1.component_mul(&w).dot(&c1);
     if norm2 <= 0.0 {
         return (*wanted, false);
@@ -921,6 +927,13 @@ where
         *wanted
     };
     (slowed, flat)
+}
+
+/// The weights of a twist's parts in the least-squares metric: 1 on the
+/// linear ones, `lever²` (m²/rad²) on the angular ones.
+fn weights(lever: f64) -> Vector6<f64> {
+    let a = lever * lever;
+    Vector6::new(1.0, 1.0, 1.0, a, a, a)
 }
 
 /// Translational and rotational distance between two poses (m, rad).
@@ -1052,7 +1065,7 @@ struct ToParams {
 
 impl ToParams {
     fn new(j: &Matrix6<f64>, n: usize, lever: f64) -> Self {
-        let w = Vector6::new(1.0, 1.0, 1.0, lever * lever, lever * lever, lever * lever);
+        let w = weights(lever);
         let jw = Matrix6::from_fn(|r, c| j[(r, c)] * w[r]);
         let mut a = j.transpose() * jw;
         let damping = 1e-12 * a.trace().max(1e-12);
