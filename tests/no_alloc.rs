@@ -36,15 +36,27 @@ use pmf::task::Task;
 /// The allocation counter is global: the tests take turns.
 static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-/// Counts this thread's allocations from here on.
-fn count_here() {
+/// Counts this thread's allocations while it lives: dropped at the end of
+/// the test (before its lock on the counter), so the harness's work on
+/// the same thread after the test (sending its result) is not counted
+/// against a test that runs next.
+struct CountHere;
+
+fn count_here() -> CountHere {
     COUNTED.with(|c| c.set(true));
+    CountHere
+}
+
+impl Drop for CountHere {
+    fn drop(&mut self) {
+        COUNTED.with(|c| c.set(false));
+    }
 }
 
 #[test]
 fn project_does_not_allocate() {
     let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
-    count_here();
+    let _counting = count_here();
     for name in ["painting.yaml", "assembly_a.yaml", "thirty_two.yaml"] {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("config/tasks")
@@ -70,7 +82,7 @@ fn project_does_not_allocate() {
 #[test]
 fn project_on_a_numeric_subspace_does_not_allocate() {
     let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
-    count_here();
+    let _counting = count_here();
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("config/tasks/two_rails_reach.yaml");
     let p = Task::load(&path).unwrap().compile("rails").unwrap().problem;
@@ -93,7 +105,7 @@ fn project_on_a_numeric_subspace_does_not_allocate() {
 fn guidance_step_does_not_allocate() {
     use pmf::guidance::{step, GuidanceParams, Input, Memory};
     let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
-    count_here();
+    let _counting = count_here();
     let load = |name: &str, dx: f64| {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("config/tasks")
