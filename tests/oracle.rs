@@ -244,6 +244,18 @@ fn random_sets_of_two_to_six() {
                 .borrow_mut()
                 .push(format!("seed {seed} n {n} {specs:?}: {e}"));
         }
+        if std::env::var("PMF_LIST_INCOMPLETE").is_ok() {
+            let rep = solve(&pb).unwrap();
+            if !rep.complete {
+                let why: Vec<_> = rep
+                    .diagnoses
+                    .iter()
+                    .filter(|d| d.status == Status::NotDecoupled)
+                    .map(|d| d.reason.as_str())
+                    .collect();
+                println!("INCOMPLETE seed {seed} n {n} {specs:?}: {why:?}");
+            }
+        }
         if std::env::var("PMF_LIST_NUMERIC").is_ok() && tally.borrow().numeric > numeric {
             let rep = solve(&pb).unwrap();
             println!(

@@ -10,6 +10,7 @@ use std::f64::consts::PI;
 
 use super::certify;
 use super::enumerate::Workspace;
+use super::exclusion;
 use super::numeric_stage::{Claim, Pending};
 use super::verify::Sink;
 use super::Problem;
@@ -18,7 +19,7 @@ use crate::combine::{Branch, Notes, Outcome, MAX_COMBINATION_ROUNDS};
 use crate::fundamental::{LocusKind, Sources, Translational};
 use crate::numeric::{golden, golden_section, Params, GOLDEN};
 use crate::rotation::RotFamily;
-use crate::solution::{Solution, TransSet};
+use crate::solution::{Solution, Status, TransSet};
 use crate::tol::{CONSISTENCY_EPS, MAX_BRANCH_TRANSLATIONAL, ROOT_SAMPLES, UNDERFLOW_GUARD};
 use crate::translation::{excess_residuals, intersect_into, Piece, Pieces, TransFail};
 
@@ -115,6 +116,14 @@ impl<'a> BranchCtx<'a> {
     /// The input constraints behind translational constraint `which`.
     fn trans_sources(&self, which: usize) -> Sources {
         self.b.trans.get(which).map(|t| t.src).unwrap_or_default()
+    }
+
+    /// The input constraints behind every translational constraint.
+    fn all_trans_sources(&self) -> Sources {
+        self.b
+            .trans
+            .iter()
+            .fold(Sources::default(), |s, t| s.union(&t.src))
     }
 
     /// The input constraints behind the rotational constraints.
@@ -240,6 +249,9 @@ impl<'a> BranchCtx<'a> {
                     self.place_and_verify(valid.as_ref(), sink);
                 }
             }
+            (false, Some(TransFail::Inconsistent { which, .. }))
+                if self.certified(fam, trans, redundant, self.trans_sources(which), true, sink) => {
+            }
             (false, Some(TransFail::Inconsistent { which, .. })) if fam.dof() == 1 => {
                 // A condition on the one rotational parameter: find its roots.
                 let (roots, excluded) = excess_roots(fam, trans);
@@ -292,6 +304,9 @@ impl<'a> BranchCtx<'a> {
                     .union(&self.rot_sources());
                 self.numeric_stage(None, Claim::Undecided, src, reason, sink);
             }
+            (false, None)
+                if self.certified(fam, trans, redundant, self.all_trans_sources(), false, sink) => {
+            }
             (false, None) => self.numeric_stage(
                 None,
                 Claim::Undecided,
@@ -300,6 +315,95 @@ impl<'a> BranchCtx<'a> {
                 sink,
             ),
         }
+    }
+
+    /// The certified search along an axis family ([`exclusion`]), for a
+    /// family where the loci meet only at some rotations: when it proves
+    /// where every such rotation is and polishes a root in each place, the
+    /// solutions at those rotations (or the branch's incompatibility, with
+    /// sources `src` and the rotational ones) are added and this is true;
+    /// otherwise nothing is added.
+    fn certified(
+        &self,
+        fam: &RotFamily,
+        trans: &TransSet,
+        redundant: &[usize],
+        src: Sources,
+        roots_expected: bool,
+        sink: &mut Sink,
+    ) -> bool {
+        let Some(roots) = self.certified_roots(fam, trans, roots_expected) else {
+            return false;
+        };
+        if roots.is_empty() {
+            let reason = "the translational constraints hold at no rotation of the family (every interval of the rotation's parameter excluded by the certified search)";
+            sink.reject(
+                Status::Incompatible,
+                src.union(&self.rot_sources()),
+                reason.to_string(),
+            );
+        }
+        for r in roots {
+            self.fixed_rotation(trans, &r, redundant, Some(CERTIFIED_NOTE), sink);
+        }
+        true
+    }
+
+    /// The rotations of an axis family where the loci of `trans` meet, by
+    /// the certified search ([`exclusion::search`]) and a polish of a root
+    /// in each range it leaves (Gauss–Newton on the excess residuals, else
+    /// a descent on the branch's equations): `None` (nothing proven) for
+    /// another family, when the budget runs out, when a range holds no
+    /// polished root (a near miss, or a root the polish cannot reach), or
+    /// when roots are not `expected` and a range is left.
+    fn certified_roots(
+        &self,
+        fam: &RotFamily,
+        trans: &[Translational],
+        expected: bool,
+    ) -> Option<Vec<Rotation3<f64>>> {
+        if !matches!(fam, RotFamily::Axis { .. }) {
+            return None;
+        }
+        let at = |th: f64| fam.instance(&[th]).unwrap_or_else(Rotation3::identity);
+        let clusters = exclusion::search(at, trans)?;
+        if !expected && !clusters.ranges.is_empty() {
+            return None;
+        }
+        let e = |th: f64| -> Option<ArrayVec<f64, 80>> {
+            excess_residuals(trans.iter().map(|t| t.locus(&at(th))))
+        };
+        let norm = |th: f64| {
+            e(th).map_or(f64::INFINITY, |v| {
+                v.iter().map(|x| x * x).sum::<f64>().sqrt()
+            })
+        };
+        let slack = exclusion::RESOLUTION;
+        let mut out: Vec<Rotation3<f64>> = Vec::new();
+        for (lo, hi) in clusters.ranges {
+            let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo) + slack);
+            let th = gauss_newton(&e, mid, 2.0 * half);
+            let r = if (th - mid).abs() <= half && norm(th) < CONSISTENCY_EPS {
+                at(th)
+            } else {
+                let start =
+                    crate::solution::pose(&at(mid), &exclusion::translation_guess(&at(mid), trans));
+                let (best, x) = certify::branch_polish(self.b, &start);
+                let (q, r) = fam.project(&x.rotation.to_rotation_matrix(), None)?;
+                let off = (q[0] - mid + PI).rem_euclid(2.0 * PI) - PI;
+                if !(best < certify::POLISHED_RESIDUAL && off.abs() <= half) {
+                    return None;
+                }
+                r
+            };
+            if !out
+                .iter()
+                .any(|o| (o.matrix() - r.matrix()).norm() < SAME_ROTATION)
+            {
+                out.push(r);
+            }
+        }
+        Some(out)
     }
 
     /// Hands the branch to the numeric stage ([`super::numeric_stage`]),
@@ -704,6 +808,9 @@ fn excess_roots(fam: &RotFamily, trans: &[Translational]) -> (Vec<Rotation3<f64>
         .map(|(low, _)| low);
     (out, excluded)
 }
+
+/// How a rotation of a certified search was found.
+const CERTIFIED_NOTE: &str = "rotation found by the certified search along the rotational family (every other interval of its parameter excluded)";
 
 /// Gauss–Newton on the residual vector `e(θ)` from `th`, each step at most
 /// `max_step` (radians), on central differences.

@@ -22,6 +22,7 @@ mod branch;
 mod certify;
 mod degenerate;
 mod enumerate;
+mod exclusion;
 mod numeric_stage;
 mod report;
 mod verify;
