@@ -1,6 +1,7 @@
 //! Solver benchmarks (criterion): one constraint, the 32-solution problem,
 //! the 3-2-1 tetrahedron (sequential pinning), a rigid set only the
-//! numeric stage solves (pin, sight line, face on a probe), the painting
+//! numeric stage solves (pin, sight line, face on a probe), a door on a
+//! hinge whose turn the certified search finds, the painting
 //! task, and `project()` on an under-constrained subspace.
 //! Paper figures (C++ on a 3.4 GHz Pentium 4): 0.05 ms for one constraint,
 //! 1.5 ms for the 32-solution problem.
@@ -38,6 +39,10 @@ fn benches(c: &mut Criterion) {
     });
     c.bench_function("solve/tetrahedron_321 (point on point, line, plane)", |b| {
         b.iter(|| solve(black_box(&tetrahedron)).unwrap())
+    });
+    let door = problem("door_hinge.yaml");
+    c.bench_function("solve/door_hinge (certified search, 2 poses)", |b| {
+        b.iter(|| solve(black_box(&door)).unwrap())
     });
     let numeric = problem("pin_sight_touch.yaml");
     c.bench_function("solve/pin_sight_touch (numeric stage, 2 poses)", |b| {

@@ -16,7 +16,7 @@ use super::verify::Sink;
 use super::Problem;
 use crate::catalogue::Alternatives;
 use crate::combine::{Branch, Notes, Outcome, MAX_COMBINATION_ROUNDS};
-use crate::fundamental::{LocusKind, Sources, Translational};
+use crate::fundamental::{LocusKind, Rotational, Sources, Translational};
 use crate::numeric::{golden, golden_section, Params, GOLDEN};
 use crate::rotation::RotFamily;
 use crate::solution::{Solution, Status, TransSet};
@@ -349,61 +349,110 @@ impl<'a> BranchCtx<'a> {
         true
     }
 
-    /// The rotations of an axis family where the loci of `trans` meet, by
-    /// the certified search ([`exclusion::search`]) and a polish of a root
-    /// in each range it leaves (Gauss–Newton on the excess residuals, else
-    /// a descent on the branch's equations): `None` (nothing proven) for
-    /// another family, when the budget runs out, when a range holds no
-    /// polished root (a near miss, or a root the polish cannot reach), or
-    /// when roots are not `expected` and a range is left.
+    /// The rotations of `fam` where the loci of `trans` meet, by the
+    /// certified search ([`exclusion::search`]; an axis family over its
+    /// angle, a cone over its two, a two-angle family over the cone of its
+    /// first constraint with the second as a condition) and a polish of a
+    /// root near every cell it leaves (Gauss–Newton on the excess
+    /// residuals, else a descent on the branch's equations). `None`
+    /// (nothing proven) for another family, when the budget runs out, when
+    /// a cell has no polished root within [`CERTIFIED_NEIGHBOURHOOD`] (a
+    /// near miss, or a root the polish cannot reach), or when roots are not
+    /// `expected` and a cell is left.
     fn certified_roots(
         &self,
         fam: &RotFamily,
         trans: &[Translational],
         expected: bool,
     ) -> Option<Vec<Rotation3<f64>>> {
-        if !matches!(fam, RotFamily::Axis { .. }) {
+        let turn = |d: &crate::geometry::Dir, a: f64| Rotation3::from_axis_angle(d, a);
+        // R = Rot(v, φ)·Rα·Rot(u, ψ) for a cone, or a two-angle family's
+        // first cone with its second constraint as a condition.
+        let (cone, also) = match fam {
+            // A cone is searched only to prove it holds no root: where it
+            // holds isolated ones, the search over two parameters costs more
+            // than its budget allows (the multi-start stage finds them).
+            RotFamily::Cone { .. } if expected => return None,
+            RotFamily::Cone { u, v, ralpha } => (Some((*u, *v, *ralpha)), None),
+            RotFamily::TwoAngle(two) => (
+                Some((two.first.um, two.first.uf, two.ralpha)),
+                Some(two.second),
+            ),
+            RotFamily::Axis { .. } => (None, None),
+            RotFamily::Free | RotFamily::Fixed(_) => return None,
+        };
+        let on_axis = |p: &[f64; 2]| fam.instance(&p[..1]).unwrap_or_else(Rotation3::identity);
+        let on_cone = |p: &[f64; 2]| match &cone {
+            Some((u, v, ralpha)) => turn(v, p[0]) * ralpha * turn(u, p[1]),
+            None => Rotation3::identity(),
+        };
+        let also: ArrayVec<Rotational, 1> = also.into_iter().collect();
+        let family = match cone {
+            None => exclusion::Family {
+                dims: 1,
+                rot: &on_axis,
+                radius: &|h| h[0],
+                also: &[],
+            },
+            Some(_) => exclusion::Family {
+                dims: 2,
+                rot: &on_cone,
+                radius: &|h| h[0] + h[1],
+                also: &also,
+            },
+        };
+        let mut polish = |rc: &Rotation3<f64>, thorough| self.polish_root(fam, trans, rc, thorough);
+        let found = exclusion::search(&family, trans, &mut polish)?;
+        if !expected && !found.roots.is_empty() {
             return None;
         }
-        let at = |th: f64| fam.instance(&[th]).unwrap_or_else(Rotation3::identity);
-        let clusters = exclusion::search(at, trans)?;
-        if !expected && !clusters.ranges.is_empty() {
-            return None;
-        }
-        let e = |th: f64| -> Option<ArrayVec<f64, 80>> {
-            excess_residuals(trans.iter().map(|t| t.locus(&at(th))))
-        };
-        let norm = |th: f64| {
-            e(th).map_or(f64::INFINITY, |v| {
-                v.iter().map(|x| x * x).sum::<f64>().sqrt()
-            })
-        };
-        let slack = exclusion::RESOLUTION;
-        let mut out: Vec<Rotation3<f64>> = Vec::new();
-        for (lo, hi) in clusters.ranges {
-            let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo) + slack);
-            let th = gauss_newton(&e, mid, 2.0 * half);
-            let r = if (th - mid).abs() <= half && norm(th) < CONSISTENCY_EPS {
-                at(th)
-            } else {
-                let start =
-                    crate::solution::pose(&at(mid), &exclusion::translation_guess(&at(mid), trans));
-                let (best, x) = certify::branch_polish(self.b, &start);
-                let (q, r) = fam.project(&x.rotation.to_rotation_matrix(), None)?;
-                let off = (q[0] - mid + PI).rem_euclid(2.0 * PI) - PI;
-                if !(best < certify::POLISHED_RESIDUAL && off.abs() <= half) {
-                    return None;
-                }
-                r
-            };
-            if !out
-                .iter()
-                .any(|o| (o.matrix() - r.matrix()).norm() < SAME_ROTATION)
+        // The roots on this family (not on its sibling, the other two-angle
+        // branch, which the cone also holds).
+        let mut ours: Vec<Rotation3<f64>> = Vec::new();
+        for r in found.roots {
+            if on_family(fam, &r)
+                && !ours
+                    .iter()
+                    .any(|o| (o.matrix() - r.matrix()).norm() < SAME_ROTATION)
             {
-                out.push(r);
+                ours.push(r);
             }
         }
-        Some(out)
+        Some(ours)
+    }
+
+    /// A rotation near `rc` where the branch's equations hold: Gauss–Newton
+    /// on the excess residuals along an axis family, else (or when
+    /// `thorough`) a descent on the equations from `rc` and the
+    /// translation its linear loci suggest.
+    fn polish_root(
+        &self,
+        fam: &RotFamily,
+        trans: &[Translational],
+        rc: &Rotation3<f64>,
+        thorough: bool,
+    ) -> Option<Rotation3<f64>> {
+        if let RotFamily::Axis { .. } = fam {
+            let at = |th: f64| fam.instance(&[th]);
+            let e = |th: f64| -> Option<ArrayVec<f64, 80>> {
+                let r = at(th)?;
+                excess_residuals(trans.iter().map(|t| t.locus(&r)))
+            };
+            let (q, _) = fam.project(rc, None)?;
+            let th = gauss_newton(&e, q[0], POLISH_STEP);
+            let norm = e(th).map_or(f64::INFINITY, |v| {
+                v.iter().map(|x| x * x).sum::<f64>().sqrt()
+            });
+            if norm < CONSISTENCY_EPS {
+                return at(th);
+            }
+            if !thorough {
+                return None;
+            }
+        }
+        let start = crate::solution::pose(rc, &exclusion::translation_guess(rc, trans));
+        let (best, x) = certify::branch_polish(self.b, &start);
+        (best < certify::POLISHED_RESIDUAL).then(|| x.rotation.to_rotation_matrix())
     }
 
     /// Hands the branch to the numeric stage ([`super::numeric_stage`]),
@@ -809,8 +858,29 @@ fn excess_roots(fam: &RotFamily, trans: &[Translational]) -> (Vec<Rotation3<f64>
     (out, excluded)
 }
 
+/// Whether rotation `r`, where a family's rotational constraints hold, is
+/// on `fam` rather than on its sibling (the two-angle family of the other
+/// sign): the nearer of the two (both at a fold, where they meet).
+/// Projection near a fold is accurate only to about 1e-8, so the test
+/// compares rather than thresholds.
+fn on_family(fam: &RotFamily, r: &Rotation3<f64>) -> bool {
+    let RotFamily::TwoAngle(two) = fam else {
+        return true;
+    };
+    let off = |f: &RotFamily| {
+        f.project(r, None)
+            .map_or(f64::INFINITY, |(_, on)| exclusion::angle(&on, r))
+    };
+    let mut other = (**two).clone();
+    other.sign = -other.sign;
+    off(fam) <= off(&RotFamily::TwoAngle(std::sync::Arc::new(other)))
+}
+
+/// Largest Gauss–Newton step (radians) of a certified search's polish.
+const POLISH_STEP: f64 = 0.05;
+
 /// How a rotation of a certified search was found.
-const CERTIFIED_NOTE: &str = "rotation found by the certified search along the rotational family (every other interval of its parameter excluded)";
+const CERTIFIED_NOTE: &str = "found by the numeric stage: the certified search along the rotational family (every other cell of its parameters excluded)";
 
 /// Gauss–Newton on the residual vector `e(θ)` from `th`, each step at most
 /// `max_step` (radians), on central differences.

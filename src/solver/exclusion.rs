@@ -20,15 +20,19 @@ use nalgebra::{Matrix3, Rotation3, SymmetricEigen, Vector3};
 use crate::fundamental::Translational;
 use crate::geometry::plane_basis;
 
-/// Intervals are halved down to this width (radians); the roots inside a
-/// cluster of such intervals are one root to the search.
-pub const RESOLUTION: f64 = 1e-7;
+/// Cells are halved down to this width (radians) over one parameter, and
+/// over two.
+const RESOLUTION: [f64; 2] = [1e-8, 1e-7];
 
-/// Most interval tests a search makes before it gives up (its budget).
-pub const BUDGET: usize = 40_000;
+/// Most cell tests a search makes before it gives up (its budget), over
+/// one parameter and over two.
+const BUDGET: [usize; 2] = [20_000, 4_000];
 
 /// The first split of the whole turn.
 const FIRST_SPLIT: usize = 64;
+
+/// The first split of each side of a two-parameter box.
+const FIRST_SPLIT_2D: usize = 16;
 
 /// Relative margin added to every widening: rounding of the evaluation.
 const SLACK: f64 = 1e-12;
@@ -37,58 +41,166 @@ const SLACK: f64 = 1e-12;
 /// largest are directions the linear rows do not fix.
 const RANK_EPS: f64 = 1e-10;
 
+/// The tightest row's widening is at least this fraction of the loosest's.
+const WEIGHT_SPREAD: f64 = 1e-4;
+
+/// A weighted normal matrix whose eigenvalues are this far apart or less
+/// is solved by Cholesky (else by its eigenvectors, with a rank decision).
+const WELL_CONDITIONED: f64 = 1e-10;
+
+/// What the closed-form eigenvalues may be off by, relative to the largest.
+const EIGEN_ROUNDING: f64 = 1e-12;
+
 /// Linear rows one test holds (every constraint gives at most three, each
 /// pair of spheres one more).
-const MAX_ROWS: usize = 64;
+const MAX_ROWS: usize = 40;
+
+/// A box of rotation parameters: its centre and half-widths.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cell {
+    pub centre: [f64; 2],
+    pub half: [f64; 2],
+}
+
+/// A family of rotations over a box of 1 or 2 parameters, and how far a
+/// cell's rotations can be from its centre's.
+pub struct Family<'a> {
+    /// Number of parameters (1 or 2).
+    pub dims: usize,
+    /// The rotation at parameters `p`.
+    pub rot: &'a dyn Fn(&[f64; 2]) -> Rotation3<f64>,
+    /// A bound on the angle between the rotations of a cell and its
+    /// centre's, from its half-widths.
+    pub radius: &'a dyn Fn(&[f64; 2]) -> f64,
+    /// Rotational conditions `angle(R u, v) = α` that also hold (a cell
+    /// where one fails by more than its radius is excluded).
+    pub also: &'a [crate::fundamental::Rotational],
+}
+
+/// Takes a rotation to a root near it (thoroughly when asked), or `None`.
+pub type Polish<'a> = dyn FnMut(&Rotation3<f64>, bool) -> Option<Rotation3<f64>> + 'a;
 
 /// What the search found.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Clusters {
-    /// Disjoint parameter ranges `(lo, hi)`, each a run of intervals that
-    /// could not be excluded: every root of the family lies in one.
-    pub ranges: Vec<(f64, f64)>,
-    /// Intervals tested.
+pub struct Found {
+    /// Polished roots: every rotation of the family where the loci meet is
+    /// within [`NEIGHBOURHOOD`] of one.
+    pub roots: Vec<Rotation3<f64>>,
+    /// Cells tested.
     pub tests: usize,
 }
 
-/// The branch-and-prune search over `θ ∈ [−π, π)` of the rotations
-/// `rot(θ)` (a family turning at unit speed: `rot(θ)` and `rot(θ')` differ
-/// by a rotation of angle `|θ − θ'|`) for translational constraints
-/// `trans`: `None` when the budget ran out.
-pub fn search(rot: impl Fn(f64) -> Rotation3<f64>, trans: &[Translational]) -> Option<Clusters> {
+/// Every rotation where the loci meet is within this angle (radians) of a
+/// returned root: roots closer together than this are one to the search.
+pub const NEIGHBOURHOOD: f64 = 1e-5;
+
+/// Two polished roots this near (radians) are one.
+const SAME_ROOT: f64 = 1e-9;
+
+/// A cell not excluded at this radius (radians) or less, and far from
+/// every root known, is polished from its centre.
+const POLISH_RADIUS: f64 = 1e-3;
+
+/// A cell within this angle (radians) of a known root is polished only
+/// at the resolution (the polish would find that root again).
+const POLISH_AWAY: f64 = 1e-2;
+
+/// The branch-and-prune search over the parameters `[−π, π)ᵈ` of `fam`
+/// for translational constraints `trans`, with `polish` taking a rotation
+/// to a root near it (thoroughly when asked: at the resolution): `None`
+/// when the budget ran out or a cell at the resolution has no root within
+/// [`NEIGHBOURHOOD`].
+///
+/// A cell is dropped when it is excluded or lies within the neighbourhood
+/// of a root found; a small cell far from every root found is polished
+/// from its centre, and a root within reach is kept.
+pub fn search(
+    fam: &Family,
+    trans: &[Translational],
+    polish: &mut Polish,
+) -> Option<Found> {
     use std::f64::consts::PI;
-    let step = 2.0 * PI / FIRST_SPLIT as f64;
-    let mut stack: Vec<(f64, f64)> = (0..FIRST_SPLIT)
-        .rev()
-        .map(|i| (-PI + step * i as f64, -PI + step * (i + 1) as f64))
-        .collect();
-    let mut left: Vec<(f64, f64)> = Vec::new();
-    let mut tests = 0;
-    while let Some((lo, hi)) = stack.pop() {
-        tests += 1;
-        if tests > BUDGET {
+    let d = fam.dims - 1;
+    let split = [FIRST_SPLIT, FIRST_SPLIT_2D][d];
+    let h = PI / split as f64;
+    let at = |i: usize| -PI + h * (2 * i + 1) as f64;
+    let mut stack: Vec<Cell> = Vec::new();
+    for i in 0..split {
+        if fam.dims == 1 {
+            stack.push(Cell {
+                centre: [at(i), 0.0],
+                half: [h, 0.0],
+            });
+        } else {
+            for j in 0..split {
+                stack.push(Cell {
+                    centre: [at(i), at(j)],
+                    half: [h, h],
+                });
+            }
+        }
+    }
+    let mut found = Found {
+        roots: Vec::new(),
+        tests: 0,
+    };
+    while let Some(c) = stack.pop() {
+        found.tests += 1;
+        if found.tests > BUDGET[d] {
             return None;
         }
-        let (mid, w) = (0.5 * (lo + hi), 0.5 * (hi - lo));
-        if excluded(&rot(mid), w, trans) {
+        let r = (fam.rot)(&c.centre);
+        let w = (fam.radius)(&c.half);
+        let off = |a: &crate::fundamental::Rotational| {
+            (crate::geometry::angle_between(&(r * a.um.into_inner()), &a.uf) - a.alpha).abs()
+        };
+        if fam.also.iter().any(|a| off(a) > w + SLACK) || excluded(&r, w, trans) {
             continue;
         }
-        if hi - lo <= RESOLUTION {
-            left.push((lo, hi));
+        let nearest = |roots: &[Rotation3<f64>]| {
+            roots
+                .iter()
+                .map(|x| angle(x, &r))
+                .fold(f64::INFINITY, f64::min)
+        };
+        if nearest(&found.roots) + w <= NEIGHBOURHOOD {
             continue;
         }
-        // The lower half is tested first: `left` stays sorted.
-        stack.push((mid, hi));
-        stack.push((lo, mid));
-    }
-    let mut ranges: Vec<(f64, f64)> = Vec::new();
-    for (lo, hi) in left {
-        match ranges.last_mut() {
-            Some(last) if lo <= last.1 => last.1 = hi,
-            _ => ranges.push((lo, hi)),
+        let last = 2.0 * c.half.iter().fold(0.0f64, |a, &b| a.max(b)) <= RESOLUTION[d];
+        if (w <= POLISH_RADIUS && nearest(&found.roots) > POLISH_AWAY) || last {
+            // Any root polished is kept: it lets the cells around it go.
+            if let Some(x) = polish(&r, last) {
+                if !found.roots.iter().any(|y| angle(y, &x) < SAME_ROOT) {
+                    found.roots.push(x);
+                }
+                if nearest(&found.roots) + w <= NEIGHBOURHOOD {
+                    continue;
+                }
+            }
+        }
+        if last {
+            // Not excluded, and no root near: nothing is proven.
+            if nearest(&found.roots) <= w + NEIGHBOURHOOD {
+                continue;
+            }
+            return None;
+        }
+        // Halve the widest side.
+        let k = usize::from(fam.dims == 2 && c.half[1] > c.half[0]);
+        for sign in [1.0, -1.0] {
+            let mut half = c;
+            half.half[k] *= 0.5;
+            half.centre[k] += sign * half.half[k];
+            stack.push(half);
         }
     }
-    Some(Clusters { ranges, tests })
+    Some(found)
+}
+
+/// The angle (radians) between two rotations, accurate near zero.
+pub fn angle(a: &Rotation3<f64>, b: &Rotation3<f64>) -> f64 {
+    let q = |r: &Rotation3<f64>| nalgebra::UnitQuaternion::from_rotation_matrix(r);
+    crate::geometry::rotation_distance(&q(a), &q(b))
 }
 
 /// A linear condition `a(R)·t = b(R)` at the box's centre, and how far
@@ -115,7 +227,9 @@ struct Shell {
 /// each row's widening is `delta + turn·T` for translations `|t| ≤ T`.
 #[derive(Default)]
 struct Conditions {
-    rows: ArrayVec<(Row, f64), MAX_ROWS>,
+    rows: ArrayVec<Row, MAX_ROWS>,
+    /// How far each row's `a` turns over the box.
+    turns: ArrayVec<f64, MAX_ROWS>,
     shells: ArrayVec<(Shell, f64), 16>,
     /// `|a(R)·t| ≤ B` (a, B, how far a turns) from the shells, for the
     /// bound on `|t|` only.
@@ -133,7 +247,8 @@ impl Conditions {
 
     fn row(&mut self, a: Vector3<f64>, b: f64, delta: f64, turn: f64) {
         if !self.rows.is_full() {
-            self.rows.push((Row { a, b, delta }, turn));
+            self.rows.push(Row { a, b, delta });
+            self.turns.push(turn);
         }
     }
 }
@@ -147,9 +262,8 @@ pub fn excluded(r0: &Rotation3<f64>, w: f64, trans: &[Translational]) -> bool {
 /// The translation that best satisfies the linear conditions of `trans`
 /// at rotation `r0` (a start for a polish; zero when they fix nothing).
 pub fn translation_guess(r0: &Rotation3<f64>, trans: &[Translational]) -> Vector3<f64> {
-    let k = conditions(r0, RESOLUTION, trans);
-    let rows: ArrayVec<Row, MAX_ROWS> = k.rows.iter().map(|(r, _)| *r).collect();
-    least_squares(&rows, &Matrix3::identity(), 0.0).map_or(Vector3::zeros(), |f| f.t)
+    let k = conditions(r0, RESOLUTION[0], trans);
+    least_squares(&k.rows, &Matrix3::identity(), 0.0).map_or(Vector3::zeros(), |f| f.t)
 }
 
 /// The rows and shells of `trans` for the rotations within angle `w` of
@@ -298,20 +412,22 @@ impl Conditions {
         let rows = self
             .rows
             .iter()
+            .zip(&self.turns)
             .map(|(r, turn)| (r.a, r.b.abs() + r.delta, *turn));
         for (a, b, turn) in rows.chain(self.limits.iter().copied()) {
             ata += a * a.transpose();
             bb += b * b;
             turn2 += turn * turn;
         }
-        let smallest = SymmetricEigen::new(ata).eigenvalues.min().max(0.0).sqrt();
+        let (low, top) = eigen_range(&ata);
+        let smallest = (low - EIGEN_ROUNDING * top).max(0.0).sqrt();
         let margin = smallest - turn2.sqrt();
         if margin > 0.0 {
             self.bound = self.bound.min(bb.sqrt() / margin);
         }
         let t = self.bound;
         let scale = 1.0 + if t.is_finite() { t } else { 0.0 };
-        for (r, turn) in self.rows.iter_mut() {
+        for (r, turn) in self.rows.iter_mut().zip(&self.turns) {
             r.delta += if *turn > 0.0 { *turn * t } else { 0.0 };
             r.delta += SLACK * (scale + r.b.abs());
         }
@@ -319,20 +435,27 @@ impl Conditions {
             s.delta += if *turn > 0.0 { *turn * t } else { 0.0 };
             s.delta += SLACK * (scale + s.c.norm() + s.r);
         }
+        // Widening a row is always sound: none is kept more than
+        // 1/WEIGHT_SPREAD times tighter than the loosest, so that the
+        // weighted normal matrix stays well-conditioned.
+        let loosest = self.rows.iter().map(|r| r.delta).fold(0.0, f64::max);
+        for r in self.rows.iter_mut() {
+            r.delta = r.delta.max(loosest * WEIGHT_SPREAD);
+        }
     }
 
     /// Whether the widened rows and shells cannot meet: the weighted least
     /// squares of the rows exceeds what widened rows allow, or a shell
     /// misses the region the rows leave.
     fn excluded(&self) -> bool {
-        let rows: ArrayVec<Row, MAX_ROWS> = self.rows.iter().map(|(r, _)| *r).collect();
+        let rows = &self.rows;
         if rows.is_empty() {
             return false;
         }
         // A solution t within the box makes each |a·t − b|/δ ≤ 1, so
         // Σ (a·t − b)²/δ² ≤ m.
         let allowed = rows.len() as f64 * (1.0 + 1e-9);
-        let Some(fit) = least_squares(&rows, &Matrix3::identity(), 0.0) else {
+        let Some(fit) = least_squares(rows, &Matrix3::identity(), 0.0) else {
             return false;
         };
         // (With no rows fixing a direction there is no region to test.)
@@ -345,7 +468,7 @@ impl Conditions {
             for v in &fit.fixed {
                 p += v * v.transpose();
             }
-            match least_squares(&rows, &p, self.bound) {
+            match least_squares(rows, &p, self.bound) {
                 Some(f) => f,
                 None => return false,
             }
@@ -485,8 +608,7 @@ fn least_squares(rows: &[Row], p: &Matrix3<f64>, bound: f64) -> Option<Fit> {
         n += a * a.transpose();
         g += a * (r.b / d);
     }
-    let eig = SymmetricEigen::new(n);
-    let top = eig.eigenvalues.max();
+    let (low, top) = eigen_range(&n);
     if !(top > 0.0 && top.is_finite()) {
         return None;
     }
@@ -496,6 +618,22 @@ fn least_squares(rows: &[Row], p: &Matrix3<f64>, bound: f64) -> Option<Fit> {
         fixed: ArrayVec::new(),
         lowest: f64::INFINITY,
     };
+    // Well-conditioned (the common case): Cholesky, the eigenvalues in
+    // closed form (the smallest lowered by its rounding: ρ only grows).
+    if low > WELL_CONDITIONED * top {
+        if let Some(ch) = n.cholesky() {
+            fit.t = ch.solve(&g);
+            fit.lowest = low - EIGEN_ROUNDING * top;
+            fit.fixed.extend([Vector3::x(), Vector3::y(), Vector3::z()]);
+            fit.value = rows
+                .iter()
+                .map(|r| (((p * r.a).dot(&fit.t) - r.b) / widened(r)).powi(2))
+                .sum();
+            return Some(fit);
+        }
+    }
+    let eig = SymmetricEigen::new(n);
+    let top = eig.eigenvalues.max();
     for i in 0..3 {
         let (l, v) = (eig.eigenvalues[i], eig.eigenvectors.column(i).into_owned());
         if l > RANK_EPS * top {
@@ -511,6 +649,27 @@ fn least_squares(rows: &[Row], p: &Matrix3<f64>, bound: f64) -> Option<Fit> {
     Some(fit)
 }
 
+/// The smallest and largest eigenvalues of a symmetric 3×3 matrix, in
+/// closed form (trigonometric; absolute error a few ulps of the largest).
+fn eigen_range(m: &Matrix3<f64>) -> (f64, f64) {
+    let off = m[(0, 1)].powi(2) + m[(0, 2)].powi(2) + m[(1, 2)].powi(2);
+    let d = [m[(0, 0)], m[(1, 1)], m[(2, 2)]];
+    if off == 0.0 {
+        let lo = d[0].min(d[1]).min(d[2]);
+        let hi = d[0].max(d[1]).max(d[2]);
+        return (lo, hi);
+    }
+    let q = (d[0] + d[1] + d[2]) / 3.0;
+    let p2 = (d[0] - q).powi(2) + (d[1] - q).powi(2) + (d[2] - q).powi(2) + 2.0 * off;
+    let p = (p2 / 6.0).sqrt();
+    let b = (m - Matrix3::identity() * q) / p;
+    let r = (b.determinant() / 2.0).clamp(-1.0, 1.0);
+    let phi = r.acos() / 3.0;
+    let hi = q + 2.0 * p * phi.cos();
+    let lo = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+    (lo, hi)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -521,17 +680,30 @@ mod tests {
         Rotation3::from_axis_angle(&Vector3::z_axis(), th)
     }
 
+    fn about_z() -> Family<'static> {
+        Family {
+            dims: 1,
+            rot: &|p| Rotation3::from_axis_angle(&Vector3::z_axis(), p[0]),
+            radius: &|h| h[0],
+            also: &[],
+        }
+    }
+
     /// A mobile point at (1, 0, 0) turning about z, on the fixed plane
     /// x = 0.5 and on the plane y = 0 − translation pinned by a third
     /// plane z = 0 and the point itself on the origin's sphere of radius 0.
     #[test]
     fn the_roots_of_a_turning_point_are_kept_and_the_rest_excluded() {
-        // Point (1,0,0) on x = cos θ·1 + t_x; t fixed to 0 by three planes
-        // through another mobile point at the origin; the first point on
-        // x = 0.5: cos θ = 0.5 → θ = ±π/3.
+        // Point (1,0,0) turning about z: t pinned to 0 by three planes
+        // through a mobile point at the origin, the first point on the
+        // plane x = 0.5: cos θ = 0.5, θ = ±π/3.
         let plane =
             |p: [f64; 3], n: [f64; 3]| Plane::new(Point3::from(p), Vector3::from(n)).unwrap();
         let origin = Point3::origin();
+        let on_x = |x: f64| Translational::PointPlane {
+            pm: Point3::new(1.0, 0.0, 0.0),
+            pf: plane([x, 0.0, 0.0], [1.0, 0.0, 0.0]),
+        };
         let trans = [
             Translational::PointPlane {
                 pm: origin,
@@ -545,25 +717,51 @@ mod tests {
                 pm: origin,
                 pf: plane([0.0; 3], [0.0, 0.0, 1.0]),
             },
-            Translational::PointPlane {
-                pm: Point3::new(1.0, 0.0, 0.0),
-                pf: plane([0.5, 0.0, 0.0], [1.0, 0.0, 0.0]),
-            },
+            on_x(0.5),
         ];
-        let found = search(rot_z, &trans).unwrap();
-        assert_eq!(found.ranges.len(), 2, "{found:?}");
+        // The polish: the exact root of cos θ = 0.5 nearest.
         let third = std::f64::consts::FRAC_PI_3;
-        for ((lo, hi), root) in found.ranges.iter().zip([-third, third]) {
-            assert!(*lo <= root && root <= *hi, "{lo} {hi} {root}");
-            assert!(hi - lo < 1e-4, "{lo} {hi}");
-        }
-        // The fourth plane moved to x = 2: no root.
-        let mut far = trans;
-        far[3] = Translational::PointPlane {
-            pm: Point3::new(1.0, 0.0, 0.0),
-            pf: plane([2.0, 0.0, 0.0], [1.0, 0.0, 0.0]),
+        let mut polish = |r: &Rotation3<f64>, _: bool| {
+            let th = r.scaled_axis().z;
+            Some(rot_z(if th < 0.0 { -third } else { third }))
         };
-        assert_eq!(search(rot_z, &far).unwrap().ranges, vec![]);
+        let found = search(&about_z(), &trans, &mut polish).unwrap();
+        assert_eq!(found.roots.len(), 2, "{found:?}");
+        for root in [-third, third] {
+            assert!(found.roots.iter().any(|r| angle(r, &rot_z(root)) < 1e-12));
+        }
+        // A polish that finds nothing proves nothing.
+        assert_eq!(search(&about_z(), &trans, &mut |_, _| None), None);
+        // The plane moved to x = 2: no root, and no polish asked for.
+        let mut far = trans;
+        far[3] = on_x(2.0);
+        let found = search(&about_z(), &far, &mut |_, _| unreachable!()).unwrap();
+        assert!(found.roots.is_empty());
+    }
+
+    #[test]
+    fn closed_form_eigenvalues_agree_with_the_iterative_ones() {
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..200 {
+            let a = Matrix3::from_fn(|_, _| next());
+            let m = a * a.transpose();
+            let e = SymmetricEigen::new(m).eigenvalues;
+            let (lo, hi) = eigen_range(&m);
+            assert!(
+                (lo - e.min()).abs() < 1e-12 && (hi - e.max()).abs() < 1e-12,
+                "{lo} {hi} {e}"
+            );
+        }
+        assert_eq!(
+            eigen_range(&Matrix3::from_diagonal(&Vector3::new(2.0, 0.5, 1.0))),
+            (0.5, 2.0)
+        );
     }
 
     #[test]
@@ -580,6 +778,9 @@ mod tests {
                 r: 1.0,
             },
         ];
-        assert_eq!(search(rot_z, &trans).unwrap().ranges, vec![]);
+        assert!(search(&about_z(), &trans, &mut |_, _| unreachable!())
+            .unwrap()
+            .roots
+            .is_empty());
     }
 }

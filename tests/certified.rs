@@ -1,0 +1,187 @@
+//! The certified search along a family of rotations (DESIGN.md 3.10),
+//! checked against an independent count of the roots: a door on a hinge
+//! whose lower corner rests on a sloping floor and whose handle is at a
+//! given distance from a fixed point. The hinge leaves a turn θ about it
+//! (and the door upside down); the floor fixes the height for each θ; the
+//! distance is a condition on θ alone, with a few roots. The solver must
+//! return exactly the poses of those roots, say the list is complete, and
+//! call the set incompatible (complete too) when the point is out of reach.
+
+use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use pmf::{solve, Constraint, Element, Line, Plane, Problem, Relation, Status};
+use std::f64::consts::PI;
+
+/// The door's hinge axis (mobile frame), handle and lower corner.
+const HANDLE: [f64; 3] = [0.8, 0.05, 1.0];
+const CORNER: [f64; 3] = [0.9, 0.0, -1.0];
+
+/// The floor's normal (world frame): sloping, so height and turn couple.
+fn floor_normal() -> Vector3<f64> {
+    Vector3::new(0.25, -0.4, 1.0).normalize()
+}
+
+/// The problem for a door at turn `theta`, height `s` (the pose X*), with
+/// the handle `reach` from the fixed point, which lies along `dir` from the
+/// handle: X* satisfies every constraint by construction.
+fn door(theta: f64, s: f64, reach: f64, dir: Vector3<f64>) -> (Problem, Isometry3<f64>) {
+    let x = Isometry3::from_parts(
+        Translation3::new(0.0, 0.0, s),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), theta),
+    );
+    let handle = Point3::from(HANDLE);
+    let corner = Point3::from(CORNER);
+    let target = x * handle + dir.normalize() * reach;
+    let floor = Plane::new(x * corner, floor_normal()).unwrap();
+    let pb = Problem {
+        mobile: vec![
+            Element::Line(Line::new(Point3::origin(), Vector3::z()).unwrap()),
+            Element::Point(handle),
+            Element::Point(corner),
+        ],
+        fixed: vec![
+            Element::Line(Line::new(Point3::origin(), Vector3::z()).unwrap()),
+            Element::Point(target),
+            Element::Plane(floor),
+        ],
+        constraints: vec![
+            Constraint::new(Relation::Coincident, 0, 0, 0.0),
+            Constraint::new(Relation::Distance, 1, 1, reach),
+            Constraint::new(Relation::Coincident, 2, 2, 0.0),
+        ],
+    };
+    (pb, x)
+}
+
+/// The poses of the door that satisfy the problem, found without the
+/// solver: for each orientation about the hinge (upright or upside down)
+/// and each of 400 000 turns, the height from the floor, then the handle's
+/// distance error; each sign change refined by bisection.
+fn roots_by_brute_force(pb: &Problem) -> Vec<Isometry3<f64>> {
+    let (Element::Point(target), Element::Plane(floor)) = (pb.fixed[1], pb.fixed[2]) else {
+        unreachable!()
+    };
+    let reach = pb.constraints[1].value;
+    let (handle, corner) = (Point3::from(HANDLE), Point3::from(CORNER));
+    let n = floor.normal.into_inner();
+    let mut out = Vec::new();
+    for flip in [
+        Rotation3::identity(),
+        Rotation3::from_axis_angle(&Vector3::x_axis(), PI),
+    ] {
+        let pose = |th: f64| {
+            let r = Rotation3::from_axis_angle(&Vector3::z_axis(), th) * flip;
+            // n·(R c + (0, 0, s) − p) = 0.
+            let s = n.dot(&(floor.point.coords - r * corner.coords)) / n.z;
+            Isometry3::from_parts(Translation3::new(0.0, 0.0, s), r.into())
+        };
+        let f = |th: f64| (pose(th) * handle - target).norm() - reach;
+        let steps = 400_000;
+        let at = |i: usize| -PI + 2.0 * PI * i as f64 / steps as f64;
+        for i in 0..steps {
+            let (mut a, mut b) = (at(i), at(i + 1));
+            if f(a) == 0.0 {
+                out.push(pose(a));
+                continue;
+            }
+            if f(a).signum() == f(b).signum() {
+                continue;
+            }
+            for _ in 0..60 {
+                let m = 0.5 * (a + b);
+                if f(a).signum() == f(m).signum() {
+                    a = m;
+                } else {
+                    b = m;
+                }
+            }
+            out.push(pose(0.5 * (a + b)));
+        }
+    }
+    out
+}
+
+fn same_pose(a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
+    (a.translation.vector - b.translation.vector).norm() < 1e-7
+        && a.rotation.angle_to(&b.rotation) < 1e-7
+}
+
+#[test]
+fn a_door_on_a_hinge_has_exactly_the_roots_a_brute_force_count_finds() {
+    let mut tried = 0;
+    for (k, (theta, s, dir)) in [
+        (0.4, 0.1, Vector3::new(1.0, 0.5, 0.2)),
+        (-2.0, -0.3, Vector3::new(-0.3, 1.0, 0.0)),
+        (2.9, 0.7, Vector3::new(0.0, 0.2, 1.0)),
+        (-0.9, 0.0, Vector3::new(0.6, -0.6, -0.5)),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        for reach in [0.3, 1.2] {
+            let (pb, x) = door(theta, s, reach, dir);
+            let expected = roots_by_brute_force(&pb);
+            assert!(
+                expected.iter().any(|y| same_pose(y, &x)),
+                "case {k}: X* is a root"
+            );
+            let report = solve(&pb).unwrap();
+            assert!(
+                report.complete,
+                "case {k} reach {reach}: {:?}",
+                report.diagnoses
+            );
+            assert_eq!(
+                report.solutions.len(),
+                expected.len(),
+                "case {k} reach {reach}: {:?}",
+                report
+                    .solutions
+                    .iter()
+                    .map(|s| s.representative)
+                    .collect::<Vec<_>>()
+            );
+            for y in &expected {
+                assert!(
+                    report
+                        .solutions
+                        .iter()
+                        .any(|s| s.dof() == 0 && same_pose(&s.representative, y)),
+                    "case {k} reach {reach}: root {y:?} missing"
+                );
+            }
+            // Found by the certified search, not by a closed form.
+            assert!(
+                report
+                    .solutions
+                    .iter()
+                    .all(|s| s.notes.iter().any(|n| n.contains("certified search"))),
+                "case {k} reach {reach}: {:?}",
+                report
+                    .solutions
+                    .iter()
+                    .map(|s| s.notes.to_vec())
+                    .collect::<Vec<_>>()
+            );
+            tried += 1;
+        }
+    }
+    assert_eq!(tried, 8);
+}
+
+#[test]
+fn a_door_whose_handle_cannot_reach_the_point_is_proven_incompatible() {
+    // Move the fixed point 3 m from the handle's reach along the floor.
+    let (mut pb, _) = door(0.4, 0.1, 0.2, Vector3::new(1.0, 0.0, 0.0));
+    if let Element::Point(p) = &mut pb.fixed[1] {
+        *p = Point3::new(5.0, 0.0, 0.0);
+    }
+    assert!(roots_by_brute_force(&pb).is_empty());
+    let report = solve(&pb).unwrap();
+    assert_eq!(
+        report.status,
+        Status::Incompatible,
+        "{:?}",
+        report.diagnoses
+    );
+    assert!(report.complete, "{:?}", report.diagnoses);
+}
