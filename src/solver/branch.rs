@@ -85,22 +85,29 @@ pub(super) struct BranchCtx<'a> {
     /// The decomposition and the branch's index in it (its constraints
     /// before the rewriting, for certifying an incompatibility).
     origin: (&'a [Alternatives], usize),
+    /// Whether the certified search may decide (not near a degenerate
+    /// configuration, where the rewritten constraints it searches are
+    /// approximations of the input).
+    certify: bool,
 }
 
 impl<'a> BranchCtx<'a> {
     /// Branch `b` (combined from branch `k` of `alts`) of `problem`;
-    /// representatives nearest to `reference`.
+    /// representatives nearest to `reference`; `certify`: whether the
+    /// certified search may decide.
     pub(super) fn new(
         problem: &'a Problem,
         b: &'a Branch,
         reference: &'a Isometry3<f64>,
         origin: (&'a [Alternatives], usize),
+        certify: bool,
     ) -> Self {
         BranchCtx {
             problem,
             b,
             reference,
             origin,
+            certify,
         }
     }
 
@@ -365,6 +372,9 @@ impl<'a> BranchCtx<'a> {
         trans: &[Translational],
         expected: bool,
     ) -> Option<Vec<Rotation3<f64>>> {
+        if !self.certify {
+            return None;
+        }
         let turn = |d: &crate::geometry::Dir, a: f64| Rotation3::from_axis_angle(d, a);
         // R = Rot(v, φ)·Rα·Rot(u, ψ) for a cone, or a two-angle family's
         // first cone with its second constraint as a condition.

@@ -114,11 +114,7 @@ const POLISH_AWAY: f64 = 1e-2;
 /// A cell is dropped when it is excluded or lies within the neighbourhood
 /// of a root found; a small cell far from every root found is polished
 /// from its centre, and a root within reach is kept.
-pub fn search(
-    fam: &Family,
-    trans: &[Translational],
-    polish: &mut Polish,
-) -> Option<Found> {
+pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Option<Found> {
     use std::f64::consts::PI;
     let d = fam.dims - 1;
     let split = [FIRST_SPLIT, FIRST_SPLIT_2D][d];

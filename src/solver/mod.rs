@@ -226,20 +226,23 @@ pub(crate) fn solve_validated(
     let mut sink = verify::Sink::with_capacity(2 * count.min(64));
     let mut ws = enumerate::Workspace::new(count > 1);
     let (mut b, mut split) = (Branch::default(), Vec::new());
+    let degenerate = if problem.constraints.len() > 1 {
+        degenerate::near_degenerate(problem)
+    } else {
+        None
+    };
     for k in 0..count {
         enumerate::fill_branch(&alts, k, &mut b);
         combine(&mut b, &mut split, |outcome, b| {
-            let ctx = branch::BranchCtx::new(problem, b, &reference, (&alts, k));
+            let origin = (&alts[..], k);
+            let ctx = branch::BranchCtx::new(problem, b, &reference, origin, degenerate.is_none());
             ctx.conclude(outcome, &mut ws, &mut sink);
         });
     }
-    if problem.constraints.len() > 1 {
-        if let Some(offset) = degenerate::near_degenerate(problem) {
-            // The rules' decisions were approximate: every branch goes
-            // through the numeric stage too, and the answer is not claimed
-            // complete.
-            numeric_stage::near_degenerate(offset, count, &mut sink);
-        }
+    if let Some(offset) = degenerate {
+        // The rules' decisions were approximate: every branch goes through
+        // the numeric stage too, and the answer is not claimed complete.
+        numeric_stage::near_degenerate(offset, count, &mut sink);
     }
     if !sink.pending.is_empty() {
         numeric_stage::run(problem, &alts, &reference, &mut sink);
