@@ -47,6 +47,24 @@ def test_the_solve_service_marks_the_solution_numeric(ros, rails_node):
     assert not r.complete, "a multi-start search does not prove the list complete"
 
 
+def test_the_certified_search_answers_complete_through_the_service(ros, rails_node):
+    # A door on a hinge, its corner on a sloping floor, its handle at a
+    # distance from a fixed point: the certified search finds both turns and
+    # proves there is no other.
+    door = load_yaml("door_hinge.yaml")
+    r = call(ros, client(ros, Solve, "/pmf_node/solve"), Solve.Request(task=task_msg(door)))
+    assert r.code == Solve.Response.OK, r.message
+    assert r.complete, r.message
+    assert len(r.solutions) == 2
+    assert all(s.method == "numeric" and s.dof == 0 for s in r.solutions), [s.method for s in r.solutions]
+    for s in r.solutions:
+        R, t = pose_to_rt(s.pose)
+        assert max(residuals(door, R, t)) < 1e-9
+    # The pose the task was built from (0.4 rad about z, 0.1 m up) is one.
+    built = [s for s in r.solutions if abs(s.pose.position.z - 0.1) < 1e-9]
+    assert len(built) == 1 and abs(built[0].pose.orientation.z - 0.198669330795) < 1e-9
+
+
 def test_targets_satisfy_every_constraint_and_wrenches_pull_back(rails_op):
     op = rails_op
     op.clear()

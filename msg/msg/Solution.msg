@@ -15,8 +15,9 @@ string translation
 # Kind of translational locus: free, plane, line, point, sphere, cylinder, circle, ellipse.
 string locus
 # How it was found: "symbolic" (rewriting rules and closed forms) or
-# "numeric" (the numeric stage: a descent on the equations, or a subspace
-# described in a local chart whose parameters are n1..n6).
+# "numeric" (the numeric stage: the certified search along a rotational
+# family, a descent on the equations, or a subspace described in a local
+# chart whose parameters are n1..n6).
 string method
 pmf_msgs/FreeParameter[] parameters
 float64[] representative_parameters

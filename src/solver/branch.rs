@@ -271,14 +271,10 @@ impl<'a> BranchCtx<'a> {
                     let found = self.rotation_by_descent(fam);
                     match (found.is_some(), excluded) {
                         (false, Some(nearly)) => {
-                            let reason = "a translational condition on the rotation has no root along the family (excluded by the sampled bound)";
-                            self.numeric_stage(
-                                None,
-                                Claim::Incompatible { nearly },
-                                src,
-                                reason,
-                                sink,
-                            );
+                            // Samples, not a proof: the certified search
+                            // could not decide this family.
+                            let reason = format!("a translational condition on the rotation has no root along the family by its sampled bound ({nearly:.1e}), which is not a proof (the certified search could not decide this family)");
+                            self.numeric_stage(None, Claim::Undecided, src, &reason, sink);
                         }
                         (false, None) => {
                             let reason = "a translational condition on the rotation has no root found by 1-D search";
@@ -293,6 +289,11 @@ impl<'a> BranchCtx<'a> {
                         let note = "rotation found by a local descent on the branch's equations";
                         self.fixed_rotation(trans, &r, redundant, Some(note), sink);
                     }
+                }
+                if !roots.is_empty() {
+                    let src = self.trans_sources(which).union(&self.rot_sources());
+                    let reason = format!("a translational condition on the rotation: its 1-D search found {} root(s) by sampling; the certified search could not prove there is no other", roots.len());
+                    self.numeric_stage(None, Claim::Undecided, src, &reason, sink);
                 }
                 for r in roots {
                     let note = "rotation found by 1-D root finding along the rotational family";

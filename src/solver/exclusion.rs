@@ -26,7 +26,7 @@ const RESOLUTION: [f64; 2] = [1e-8, 1e-7];
 
 /// Most cell tests a search makes before it gives up (its budget), over
 /// one parameter and over two.
-const BUDGET: [usize; 2] = [20_000, 4_000];
+const BUDGET: [usize; 2] = [20_000, 12_000];
 
 /// The first split of the whole turn.
 const FIRST_SPLIT: usize = 64;
