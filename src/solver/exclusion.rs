@@ -1,18 +1,20 @@
-//! A certified search along a one-parameter family of rotations (DESIGN.md
-//! 3.10): which rotations of `R(θ) = Rot(axis, θ)·R0` admit a translation
-//! satisfying every translational constraint of a branch. Branch and
-//! prune over θ: an interval is excluded when the translational loci,
-//! each widened by how far it can move while the rotation stays within
-//! the interval, cannot meet ([`excluded`]); the rest is halved down to
-//! [`RESOLUTION`]. What is left is a set of clusters of tiny intervals,
-//! every one of which must hold a root the caller polishes, or the search
-//! proves nothing.
+//! The certified search along a family of rotations of one or two
+//! parameters (DESIGN.md 3.10): which rotations of the family admit a
+//! translation satisfying every translational constraint of a branch.
+//! Branch and prune over the parameters: a cell is excluded when the
+//! translational loci, each widened by how far it can move while the
+//! rotation stays within the cell, cannot meet ([`excluded`]). Small cells
+//! far from every root found are polished from their centre (by the
+//! caller), every root found lets the cells within [`NEIGHBOURHOOD`] of it
+//! go, and the rest is halved down to [`RESOLUTION`]; a cell there with no
+//! root near proves nothing.
 //!
-//! The guarantee: every θ of the family where the loci meet lies in a
-//! returned cluster. The widening is exact geometry (a rotation by at most
-//! `w` moves a vector `v` by at most `w·|v|`), evaluated in floating point
-//! with a margin of [`SLACK`] of the problem's scale (not with outward
-//! rounding).
+//! The guarantee, when the search finishes: every rotation of the family
+//! where the loci meet is within [`NEIGHBOURHOOD`] of a returned root. The
+//! widening is exact geometry (a rotation by at most `w` moves a vector `v`
+//! by at most `w·|v|`), evaluated in floating point with a margin of
+//! [`SLACK`] of the problem's scale (not with outward rounding). Every
+//! condition dropped (a full buffer) only weakens a test.
 
 use arrayvec::ArrayVec;
 use nalgebra::{Matrix3, Rotation3, SymmetricEigen, Vector3};
@@ -58,7 +60,9 @@ const MAX_ROWS: usize = 40;
 /// A box of rotation parameters: its centre and half-widths.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cell {
+    /// The parameters at its centre (the second unused over one).
     pub centre: [f64; 2],
+    /// Its half-widths.
     pub half: [f64; 2],
 }
 
