@@ -1,8 +1,13 @@
-"""Parameters: listed, read and validated through the standard parameter services."""
+"""Parameters: listed, read and validated through the standard parameter
+services; every accepted change announced on /parameter_events."""
+import time
+
 import pytest
+import rclpy
 from conftest import call
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.msg import Parameter, ParameterEvent, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
+from rclpy.qos import qos_profile_parameter_events
 
 EXPECTED = {"task_file", "loop_rate_hz", "stiffness_linear", "max_force", "master_timeout_s", "guidance_enabled"}
 
@@ -51,3 +56,42 @@ def test_start_up_only_parameters_are_refused_while_running(ros, param_clients):
                       value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="/elsewhere"))
     r = call(ros, param_clients["set"], SetParameters.Request(parameters=[topic]))
     assert not r.results[0].successful and "master_pose_topic" in r.results[0].reason
+
+
+def test_accepted_changes_are_announced_on_parameter_events(ros, param_clients):
+    events = []
+    sub = ros.create_subscription(ParameterEvent, "/parameter_events", events.append, qos_profile_parameter_events)
+    try:
+        # Let the subscription match the node's writer.
+        deadline = time.monotonic() + 5.0
+        while sub.get_publisher_count() == 0 and time.monotonic() < deadline:
+            rclpy.spin_once(ros, timeout_sec=0.05)
+        # Events of earlier changes that the node's writer still holds for
+        # late joiners arrive first: drain them.
+        deadline = time.monotonic() + 1.0
+        while time.monotonic() < deadline:
+            rclpy.spin_once(ros, timeout_sec=0.05)
+        events.clear()
+
+        def set_force(value):
+            p = Parameter(name="max_force",
+                          value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))
+            return call(ros, param_clients["set"], SetParameters.Request(parameters=[p])).results[0]
+
+        def ours():
+            deadline = time.monotonic() + 3.0
+            while time.monotonic() < deadline:
+                rclpy.spin_once(ros, timeout_sec=0.05)
+            return [e for e in events if e.node == "/pmf_node"]
+
+        assert not set_force(-2.0).successful
+        assert ours() == [], "a refused value is not announced"
+        assert set_force(7.5).successful
+        got = ours()
+        assert len(got) == 1, got
+        changed = {p.name: p.value for p in got[0].changed_parameters}
+        assert changed["max_force"].type == ParameterType.PARAMETER_DOUBLE
+        assert changed["max_force"].double_value == 7.5
+        assert got[0].stamp.sec > 0
+    finally:
+        ros.destroy_subscription(sub)
