@@ -9,4 +9,4 @@ cd "$ROOT"
 bash launch_scripts/setup.sh
 cargo build --release --locked --example latency_probe
 cargo bench --locked --bench solver --bench guidance -- --warm-up-time 1 --measurement-time 3
-launch_scripts/netns.sh bash -c '. launch_scripts/env.sh && python test/bench_guidance.py'
+PMF_NETNS=private launch_scripts/netns.sh bash -c '. launch_scripts/env.sh && python test/bench_guidance.py'

@@ -6,4 +6,4 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 bash launch_scripts/setup.sh
-launch_scripts/netns.sh bash -c '. launch_scripts/env.sh && python test/demo_painting.py'
+PMF_NETNS=private launch_scripts/netns.sh bash -c '. launch_scripts/env.sh && python test/demo_painting.py'

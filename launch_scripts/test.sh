@@ -17,6 +17,6 @@ cargo test --release --locked --no-default-features --lib --test oracle --test p
 step "cargo test (all)"
 cargo test --release --locked
 step "rclpy suite (pytest) in a private network namespace"
-launch_scripts/netns.sh bash -c '. launch_scripts/env.sh && python -m pytest -q -p no:cacheprovider test'
+PMF_NETNS=private launch_scripts/netns.sh bash -c '. launch_scripts/env.sh && python -m pytest -q -p no:cacheprovider test'
 echo
 echo "all tests passed in $(( $(date +%s) - start )) s"
