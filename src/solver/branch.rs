@@ -125,14 +125,6 @@ impl<'a> BranchCtx<'a> {
         self.b.trans.get(which).map(|t| t.src).unwrap_or_default()
     }
 
-    /// The input constraints behind every translational constraint.
-    fn all_trans_sources(&self) -> Sources {
-        self.b
-            .trans
-            .iter()
-            .fold(Sources::default(), |s, t| s.union(&t.src))
-    }
-
     /// The input constraints behind the rotational constraints.
     fn rot_sources(&self) -> Sources {
         self.b
@@ -313,8 +305,7 @@ impl<'a> BranchCtx<'a> {
                 self.numeric_stage(None, Claim::Undecided, src, reason, sink);
             }
             (false, None)
-                if self.certified(fam, trans, redundant, self.all_trans_sources(), false, sink) => {
-            }
+                if self.certified(fam, trans, redundant, self.all_sources(), false, sink) => {}
             (false, None) => self.numeric_stage(
                 None,
                 Claim::Undecided,
@@ -325,9 +316,9 @@ impl<'a> BranchCtx<'a> {
         }
     }
 
-    /// The certified search along an axis family ([`exclusion`]), for a
-    /// family where the loci meet only at some rotations: when it proves
-    /// where every such rotation is and polishes a root in each place, the
+    /// The certified search along a family of one or two parameters
+    /// ([`Self::certified_roots`]), for a family where the loci meet only at
+    /// some rotations: when it proves where every such rotation is, the
     /// solutions at those rotations (or the branch's incompatibility, with
     /// sources `src` and the rotational ones) are added and this is true;
     /// otherwise nothing is added.
@@ -364,7 +355,7 @@ impl<'a> BranchCtx<'a> {
     /// root near every cell it leaves (Gauss–Newton on the excess
     /// residuals, else a descent on the branch's equations). `None`
     /// (nothing proven) for another family, when the budget runs out, when
-    /// a cell has no polished root within [`CERTIFIED_NEIGHBOURHOOD`] (a
+    /// a cell has no polished root within [`exclusion::NEIGHBOURHOOD`] (a
     /// near miss, or a root the polish cannot reach), or when roots are not
     /// `expected` and a cell is left.
     fn certified_roots(
@@ -376,41 +367,38 @@ impl<'a> BranchCtx<'a> {
         if !self.certify {
             return None;
         }
-        let turn = |d: &crate::geometry::Dir, a: f64| Rotation3::from_axis_angle(d, a);
-        // R = Rot(v, φ)·Rα·Rot(u, ψ) for a cone, or a two-angle family's
-        // first cone with its second constraint as a condition.
-        let (cone, also) = match fam {
+        // A two-angle family is searched over the cone of its first
+        // constraint, with its second as a condition on the cells.
+        let (cone, also): (Option<RotFamily>, ArrayVec<Rotational, 1>) = match fam {
             // A cone is searched only to prove it holds no root: where it
             // holds isolated ones, the search over two parameters costs more
             // than its budget allows (the multi-start stage finds them).
             RotFamily::Cone { .. } if expected => return None,
-            RotFamily::Cone { u, v, ralpha } => (Some((*u, *v, *ralpha)), None),
+            RotFamily::Cone { .. } | RotFamily::Axis { .. } => (None, ArrayVec::new()),
             RotFamily::TwoAngle(two) => (
-                Some((two.first.um, two.first.uf, two.ralpha)),
-                Some(two.second),
+                Some(RotFamily::Cone {
+                    u: two.first.um,
+                    v: two.first.uf,
+                    ralpha: two.ralpha,
+                }),
+                [two.second].into_iter().collect(),
             ),
-            RotFamily::Axis { .. } => (None, None),
             RotFamily::Free | RotFamily::Fixed(_) => return None,
         };
-        let on_axis = |p: &[f64; 2]| fam.instance(&p[..1]).unwrap_or_else(Rotation3::identity);
-        let on_cone = |p: &[f64; 2]| match &cone {
-            Some((u, v, ralpha)) => turn(v, p[0]) * ralpha * turn(u, p[1]),
-            None => Rotation3::identity(),
+        let searched = cone.as_ref().unwrap_or(fam);
+        let dims = searched.dof();
+        let rot = |p: &[f64; 2]| {
+            searched
+                .instance(&p[..dims])
+                .unwrap_or_else(Rotation3::identity)
         };
-        let also: ArrayVec<Rotational, 1> = also.into_iter().collect();
-        let family = match cone {
-            None => exclusion::Family {
-                dims: 1,
-                rot: &on_axis,
-                radius: &|h| h[0],
-                also: &[],
-            },
-            Some(_) => exclusion::Family {
-                dims: 2,
-                rot: &on_cone,
-                radius: &|h| h[0] + h[1],
-                also: &also,
-            },
+        // Turning by at most h₀ about one axis and h₁ about another (unused
+        // half-widths are 0) moves the rotation by at most h₀ + h₁.
+        let family = exclusion::Family {
+            dims,
+            rot: &rot,
+            radius: &|h| h[0] + h[1],
+            also: &also,
         };
         let mut polish = |rc: &Rotation3<f64>, thorough| self.polish_root(fam, trans, rc, thorough);
         let found = exclusion::search(&family, trans, &mut polish)?;
@@ -444,18 +432,10 @@ impl<'a> BranchCtx<'a> {
         thorough: bool,
     ) -> Option<Rotation3<f64>> {
         if let RotFamily::Axis { .. } = fam {
-            let at = |th: f64| fam.instance(&[th]);
-            let e = |th: f64| -> Option<ArrayVec<f64, 80>> {
-                let r = at(th)?;
-                excess_residuals(trans.iter().map(|t| t.locus(&r)))
-            };
             let (q, _) = fam.project(rc, None)?;
-            let th = gauss_newton(&e, q[0], POLISH_STEP);
-            let norm = e(th).map_or(f64::INFINITY, |v| {
-                v.iter().map(|x| x * x).sum::<f64>().sqrt()
-            });
-            if norm < CONSISTENCY_EPS {
-                return at(th);
+            let th = gauss_newton(&|th| excess_at(fam, trans, th), q[0], POLISH_STEP);
+            if excess_norm(fam, trans, th) < CONSISTENCY_EPS {
+                return fam.instance(&[th]);
             }
             if !thorough {
                 return None;
@@ -797,15 +777,8 @@ fn excess_roots(fam: &RotFamily, trans: &[Translational]) -> (Vec<Rotation3<f64>
     // (smallest norm, largest slope × step) over the samples; None once a
     // sample has no norm.
     let mut bound: Option<(f64, f64)> = Some((f64::INFINITY, 0.0));
-    let e = |th: f64| -> Option<ArrayVec<f64, 80>> {
-        let r = fam.instance(&[th])?;
-        excess_residuals(trans.iter().map(|t| t.locus(&r)))
-    };
-    let norm = |th: f64| {
-        e(th)
-            .map(|v| v.iter().map(|x| x * x).sum::<f64>().sqrt())
-            .unwrap_or(f64::INFINITY)
-    };
+    let e = |th: f64| excess_at(fam, trans, th);
+    let norm = |th: f64| excess_norm(fam, trans, th);
     let mut out: Vec<Rotation3<f64>> = Vec::new();
     for &(lo, hi) in ranges {
         let n = ROOT_SAMPLES;
@@ -867,6 +840,21 @@ fn excess_roots(fam: &RotFamily, trans: &[Translational]) -> (Vec<Rotation3<f64>
         .filter(|&(low, slope)| out.is_empty() && low > EXCLUSION_SAFETY * 0.5 * slope)
         .map(|(low, _)| low);
     (out, excluded)
+}
+
+/// The excess residuals of `trans` at parameter `th` of the 1-DOF family
+/// `fam` ([`excess_residuals`]; `None` outside the family or where nothing
+/// is left over).
+fn excess_at(fam: &RotFamily, trans: &[Translational], th: f64) -> Option<ArrayVec<f64, 80>> {
+    let r = fam.instance(&[th])?;
+    excess_residuals(trans.iter().map(|t| t.locus(&r)))
+}
+
+/// The norm of [`excess_at`] (infinite where it is `None`).
+fn excess_norm(fam: &RotFamily, trans: &[Translational], th: f64) -> f64 {
+    excess_at(fam, trans, th).map_or(f64::INFINITY, |v| {
+        v.iter().map(|x| x * x).sum::<f64>().sqrt()
+    })
 }
 
 /// Whether rotation `r`, where a family's rotational constraints hold, is
