@@ -2,8 +2,10 @@
 # One-time (idempotent, quick when up to date) setup:
 #  1. a project-local Python venv (.venv) with the pinned ROS 2 Jazzy wheels,
 #  2. the pmf_msgs interface package built from msg/ into .ros_install,
-#  3. the patched rustdds crate (.deps, launch_scripts/patch_deps.sh),
-#  4. cargo build --release of the node and the CLI.
+#  3. tf2_msgs/TFMessage for the rclpy tests, built from test/interfaces into
+#     its own prefix .ros_test_install (never ahead of a system tf2_msgs),
+#  4. the patched rustdds crate (.deps, launch_scripts/patch_deps.sh),
+#  5. cargo build --release of the node and the CLI.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
@@ -52,6 +54,21 @@ if [ "$(cat .ros_install/.pmf-msg 2>/dev/null)" != "$msg_hash" ]; then
   cmake --install .ros_build >> .ros_build.log 2>&1 || { tail -40 .ros_build.log; exit 1; }
   echo "$msg_hash" > .ros_install/.pmf-msg
   python -c 'import pmf_msgs.srv, pmf_msgs.msg; print("pmf_msgs imports in rclpy")'
+else
+  echo "up to date"
+fi
+
+step "build tf2_msgs/TFMessage for the tests (test/interfaces) into .ros_test_install"
+tf_hash=$(hash_of test/interfaces/tf2_msgs/CMakeLists.txt test/interfaces/tf2_msgs/package.xml test/interfaces/tf2_msgs/msg/*.msg test/requirements.txt)
+if [ "$(cat .ros_test_install/.pmf-msg 2>/dev/null)" != "$tf_hash" ]; then
+  rm -rf .ros_test_build .ros_test_install
+  cmake -S test/interfaces/tf2_msgs -B .ros_test_build -DCMAKE_INSTALL_PREFIX="$ROOT/.ros_test_install" \
+    -DPython3_EXECUTABLE="$ROOT/.venv/bin/python" -DBUILD_TESTING=OFF \
+    -DCMAKE_BUILD_TYPE=Release > .ros_test_build.log 2>&1 || { tail -40 .ros_test_build.log; exit 1; }
+  cmake --build .ros_test_build --parallel 2 >> .ros_test_build.log 2>&1 || { tail -40 .ros_test_build.log; exit 1; }
+  cmake --install .ros_test_build >> .ros_test_build.log 2>&1 || { tail -40 .ros_test_build.log; exit 1; }
+  echo "$tf_hash" > .ros_test_install/.pmf-msg
+  python -c 'import tf2_msgs.msg; print("tf2_msgs imports in rclpy from", tf2_msgs.__file__)'
 else
   echo "up to date"
 fi

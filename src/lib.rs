@@ -11,6 +11,7 @@
 
 pub mod catalogue;
 pub mod combine;
+pub mod frames;
 pub mod fundamental;
 pub mod geometry;
 pub mod manifold;

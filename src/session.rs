@@ -163,20 +163,45 @@ pub fn with_object_pose(
     name: &str,
     pose: &Isometry3<f64>,
 ) -> Result<Option<Active>, SessionError> {
-    let Some(k) = task.fixed.iter().position(|o| o.name == name) else {
-        return Err(SessionError::UnknownObject {
-            name: name.to_string(),
-        });
-    };
-    let new_pose = PoseSpec::from_isometry(pose);
-    if task.fixed[k].pose == new_pose {
+    with_object_poses(task, previous, &[(name, *pose)])
+}
+
+/// [`with_object_pose`] for several objects at once (one re-solve): `None`
+/// when every one is already where it is said to be.
+pub fn with_object_poses(
+    task: &Task,
+    previous: Option<Isometry3<f64>>,
+    moves: &[(&str, Isometry3<f64>)],
+) -> Result<Option<Active>, SessionError> {
+    let Some(moved) = moved_task(task, moves)? else {
         return Ok(None);
-    }
-    let mut task = task.clone();
-    task.fixed[k].pose = new_pose;
-    let compiled = task.compile("fixed pose update")?;
+    };
+    let compiled = moved.compile("fixed pose update")?;
     let selection = previous.map_or(Selection::Index(0), Selection::Nearest);
-    Active::solve(task, compiled, selection).map(Some)
+    Active::solve(moved, compiled, selection).map(Some)
+}
+
+/// `task` with its fixed objects moved to the poses given: `None` when
+/// every one is already there.
+pub fn moved_task(
+    task: &Task,
+    moves: &[(&str, Isometry3<f64>)],
+) -> Result<Option<Task>, SessionError> {
+    let mut moved = task.clone();
+    let mut changed = false;
+    for (name, pose) in moves {
+        let Some(object) = moved.fixed.iter_mut().find(|o| o.name == *name) else {
+            return Err(SessionError::UnknownObject {
+                name: name.to_string(),
+            });
+        };
+        let new_pose = PoseSpec::from_isometry(pose);
+        if object.pose != new_pose {
+            object.pose = new_pose;
+            changed = true;
+        }
+    }
+    Ok(changed.then_some(moved))
 }
 
 /// The active task and its bookkeeping, as the node shares it.

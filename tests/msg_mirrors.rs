@@ -64,8 +64,12 @@ fn definition(ros_type: &str) -> Option<(PathBuf, String)> {
         Some((srv, "Response")) => (format!("srv/{srv}.srv"), 1),
         _ => (format!("msg/{name}.msg"), 0),
     };
+    // Standard packages the pinned wheels lack are built for the tests
+    // from test/interfaces (tf2_msgs).
     let path = if pkg == "pmf_msgs" {
         root.join("msg").join(&file)
+    } else if root.join("test/interfaces").join(pkg).exists() {
+        root.join("test/interfaces").join(pkg).join(&file)
     } else {
         root.join(".venv/share").join(pkg).join(&file)
     };

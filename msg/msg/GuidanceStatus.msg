@@ -44,3 +44,8 @@ uint64 dropped_inputs
 # from the declared device damping (N/m; inf when none is declared).
 float64 tank_energy
 float64 stiffness_limit
+# Fixed objects mapped to TF frames (parameter fixed_object_frames) whose
+# pose cannot be found: an unknown frame, or a chain that does not connect
+# to frame_id; one sentence each, naming the object and the frame. Empty
+# when every mapped object of the active task is placed from TF.
+string[] tf_problems

@@ -1,7 +1,7 @@
 //! The guidance loop's ROS side: the master and fixed-object pose
 //! subscribers, the fixed-period loop thread that calls
 //! [`crate::guidance::step`], and what it publishes (target pose, wrench,
-//! status, diagnostics, markers).
+//! status, diagnostics, markers, the target as a TF frame).
 
 use futures::StreamExt;
 use nalgebra::Isometry3;
@@ -14,6 +14,7 @@ use super::convert::{check_name, master_from_wire, pose_from_wire, pose_to_wire,
 use super::params::NodeParams;
 use super::ros::{loop_reliable_qos, reliable_qos, stream_qos, topic, Logger};
 use super::status::{now_stamp, PeriodStats, StatusView};
+use super::tf_io::{target_transform, tf_loop_qos, tf_qos, TF_TOPIC};
 use super::{lock, wire, MasterSample, Shared};
 use crate::guidance::{step, GuidanceParams, Input, Memory, Output, State};
 use crate::session::with_object_pose;
@@ -38,6 +39,17 @@ struct LoopPubs {
     status: Publisher<wire::GuidanceStatus>,
     diagnostics: Publisher<wire::DiagnosticArray>,
     markers: Publisher<wire::MarkerArray>,
+    /// The target on `/tf`, when `target_frame_id` is set.
+    target_frame: Option<TargetFrame>,
+}
+
+/// The target broadcast as a TF frame, every `every`th published target.
+struct TargetFrame {
+    publisher: Publisher<wire::TFMessage>,
+    child: String,
+    every: u64,
+    /// Targets published so far.
+    count: std::cell::Cell<u64>,
 }
 
 /// Loop and status rates (Hz).
@@ -78,6 +90,20 @@ impl GuidanceIo {
             )
             .map_err(|e| format!("diagnostics: {e:?}"))?;
         let e = |what: &'static str| move |e| format!("{what}: {e:?}");
+        let target_frame = if p.target_frame_id.is_empty() {
+            None
+        } else {
+            let tf = ("tf2_msgs", "TFMessage");
+            let t_tf = topic(node, "target_frame_id", TF_TOPIC, tf, &tf_qos())?;
+            Some(TargetFrame {
+                publisher: node
+                    .create_publisher(&t_tf, Some(tf_loop_qos()))
+                    .map_err(e("/tf publisher"))?,
+                child: p.target_frame_id.clone(),
+                every: p.target_frame_decimation.max(1) as u64,
+                count: std::cell::Cell::new(0),
+            })
+        };
         let pubs = LoopPubs {
             target: node
                 .create_publisher(&t_target, Some(sq.clone()))
@@ -94,6 +120,7 @@ impl GuidanceIo {
             markers: node
                 .create_publisher(&t_markers, Some(lq))
                 .map_err(e("marker publisher"))?,
+            target_frame,
         };
         Ok(GuidanceIo {
             pubs,
@@ -336,6 +363,10 @@ struct Snapshot {
     wrench_frame: String,
     /// The first master stamp's second: sample times count from it.
     stamp_base: Option<i32>,
+    /// Mapped fixed objects whose TF frame cannot be found.
+    tf_problems: Vec<String>,
+    /// How many fixed objects are mapped to TF frames.
+    tf_mapped: usize,
 }
 
 /// What the loop keeps of the active task, refreshed when it changes.
@@ -405,6 +436,10 @@ impl Snapshot {
             if self.reason != st.session.inactive_reason {
                 self.reason = st.session.inactive_reason.clone();
             }
+            if self.tf_problems != st.tf_problems {
+                self.tf_problems = st.tf_problems.clone();
+            }
+            self.tf_mapped = st.params.fixed_object_frames.0.len();
         }
         changed
     }
@@ -628,6 +663,8 @@ fn guidance_loop(
                 dropped: snap.dropped,
                 ticks: ticker.ticks,
                 overruns: ticker.overruns,
+                tf_problems: &snap.tf_problems,
+                tf_mapped: snap.tf_mapped,
             };
             let (status, diagnostics) = view.messages(&mut stats, frame_id);
             let _ = pubs.status.publish(status);
@@ -680,9 +717,25 @@ fn publish_streams(
     status_tick: bool,
 ) {
     if let Some(t) = out.target {
+        let stamp = delayed(stamp, out.target_delay);
+        if let Some(f) = &pubs.target_frame {
+            let n = f.count.get();
+            f.count.set(n + 1);
+            if n.is_multiple_of(f.every) {
+                // A frame needs a time: the wall clock when the master
+                // sends no stamp.
+                let at = match stamp {
+                    wire::Time { sec: 0, nanosec: 0 } => now_stamp(),
+                    ref s => s.clone(),
+                };
+                let _ = f
+                    .publisher
+                    .publish(target_transform(&t, frame_id, &f.child, at));
+            }
+        }
         let _ = pubs.target.publish(wire::PoseStamped {
             header: wire::Header {
-                stamp: delayed(stamp, out.target_delay),
+                stamp,
                 frame_id: frame_id.to_string(),
             },
             pose: pose_to_wire(&t),

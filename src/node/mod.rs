@@ -6,6 +6,8 @@
 //!   fixed-period loop that reads them, and what the loop publishes;
 //! - [`convert`]: every wire ↔ core conversion; [`wire`]: the message
 //!   mirrors; [`markers`]: the RViz view of a subspace;
+//! - [`tf_io`]: TF in (fixed objects placed from `/tf`, `/tf_static`) and
+//!   the target as a TF frame;
 //! - [`params`]: the typed parameter table; [`ros`]: names, QoS, logging.
 //!
 //! The task itself lives in [`crate::session`]; the node locks, swaps and
@@ -20,12 +22,14 @@ pub mod ros;
 pub mod run;
 pub mod services;
 pub mod status;
+pub mod tf_io;
 pub mod wire;
 
 use nalgebra::Isometry3;
 use std::sync::Mutex;
 use std::time::Instant;
 
+use crate::frames::FrameTree;
 use crate::session::Session;
 use params::NodeParams;
 pub use run::{run, RunOptions};
@@ -79,6 +83,11 @@ pub struct Shared {
     /// The operator is present (clutch engaged): the `operator_present`
     /// topic and service; true at start-up.
     pub operator_present: bool,
+    /// The TF frames received on `/tf` and `/tf_static`.
+    pub frames: FrameTree,
+    /// Mapped fixed objects of the active task whose frame cannot be
+    /// found, one sentence each (empty: all placed).
+    pub tf_problems: Vec<String>,
 }
 
 impl Shared {
@@ -90,6 +99,8 @@ impl Shared {
             dropped_inputs: 0,
             params,
             operator_present: true,
+            frames: FrameTree::new(),
+            tf_problems: Vec::new(),
         }
     }
 }

@@ -58,6 +58,7 @@ fn kind_of(v: &ParameterValue) -> &'static str {
         ParameterValue::Double(_) => "double",
         ParameterValue::String(_) => "string",
         ParameterValue::DoubleArray(_) => "double array",
+        ParameterValue::StringArray(_) => "string array",
         _ => "other",
     }
 }
@@ -148,6 +149,94 @@ impl ParamType for PoseParam {
     }
     fn show(&self) -> String {
         format!("{:?}", self.0)
+    }
+}
+
+impl ParamType for i64 {
+    const KIND: &'static str = "integer";
+    fn to_value(&self) -> ParameterValue {
+        ParameterValue::Integer(*self)
+    }
+    fn from_value(v: &ParameterValue, range: Option<Range>, unit: &str) -> Result<Self, String> {
+        let ParameterValue::Integer(i) = v else {
+            return Err(wrong_kind::<i64>(v));
+        };
+        match range {
+            Some(Range(lo, hi)) if !((*i as f64) >= lo && (*i as f64) <= hi) => {
+                Err(format!("= {i} is out of range [{lo}, {hi}] {unit}"))
+            }
+            _ => Ok(*i),
+        }
+    }
+    fn show(&self) -> String {
+        format!("{self}")
+    }
+}
+
+/// Fixed objects mapped to TF frames: `object=frame` entries (a string
+/// array on the ROS side), objects unique.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FrameMap(pub Vec<(String, String)>);
+
+impl FrameMap {
+    /// The frame of fixed object `object`, if it is mapped.
+    pub fn frame_of(&self, object: &str) -> Option<&str> {
+        self.0
+            .iter()
+            .find(|(o, _)| o == object)
+            .map(|(_, f)| f.as_str())
+    }
+
+    /// As `object=frame` strings.
+    pub fn entries(&self) -> Vec<String> {
+        self.0.iter().map(|(o, f)| format!("{o}={f}")).collect()
+    }
+}
+
+/// Most entries of a string array parameter.
+pub const MAX_ARRAY_ENTRIES: usize = 1024;
+
+impl ParamType for FrameMap {
+    const KIND: &'static str = "string array";
+    fn to_value(&self) -> ParameterValue {
+        ParameterValue::StringArray(self.entries())
+    }
+    fn from_value(v: &ParameterValue, _: Option<Range>, _: &str) -> Result<Self, String> {
+        let entries: &[String] = match v {
+            ParameterValue::StringArray(a) => a,
+            // An empty YAML list or `[]` arrives without an element type.
+            ParameterValue::DoubleArray(a) if a.is_empty() => &[],
+            other => return Err(wrong_kind::<FrameMap>(other)),
+        };
+        if entries.len() > MAX_ARRAY_ENTRIES {
+            return Err(format!(
+                "has {} entries, more than the limit of {MAX_ARRAY_ENTRIES}",
+                entries.len()
+            ));
+        }
+        let mut map = FrameMap::default();
+        for (i, e) in entries.iter().enumerate() {
+            let pair = e
+                .split_once('=')
+                .map(|(o, f)| (o.trim(), f.trim()))
+                .filter(|(o, f)| !o.is_empty() && !f.is_empty() && !f.contains('='));
+            let Some((object, frame)) = pair else {
+                return Err(format!(
+                    "[{i}] = '{e}' is not 'object=frame' (a fixed object id, '=', a TF frame id)"
+                ));
+            };
+            if e.len() > MAX_STRING_BYTES {
+                return Err(format!("[{i}] is longer than {MAX_STRING_BYTES} bytes"));
+            }
+            if map.frame_of(object).is_some() {
+                return Err(format!("[{i}]: object '{object}' is mapped twice"));
+            }
+            map.0.push((object.to_string(), frame.to_string()));
+        }
+        Ok(map)
+    }
+    fn show(&self) -> String {
+        format!("{:?}", self.entries())
     }
 }
 
@@ -309,6 +398,12 @@ node_params! {
         "High-rate streams (master, target, wrench) best effort with depth 5; false: reliable, depth 100.";
     guidance_enabled: bool = true, "", None, dynamic,
         "Guidance on at start-up (also the enable_guidance service).";
+    fixed_object_frames: FrameMap = FrameMap::default(), "", None, dynamic,
+        "Fixed objects whose pose comes from TF, as 'object=frame' entries: each mapped object of the active task is placed at the frame's pose in frame_id (chains of /tf and /tf_static composed) and the task re-solved when it changes. An unknown frame or a chain that does not connect is reported in the status, /diagnostics and the log. Empty: none (poses from the task and fixed_pose_topic).";
+    target_frame_id: String = "pmf_target".into(), "", None, startup,
+        "The target pose is also broadcast on /tf as this frame (child of frame_id). Empty: not broadcast.";
+    target_frame_decimation: i64 = 10, "", r(1.0, 1000.0), startup,
+        "Broadcast every Nth published target on /tf (1: every target, the loop rate; 10 at 1 kHz: 100 Hz).";
 }
 
 impl From<&NodeParams> for GuidanceParams {
@@ -373,6 +468,13 @@ fn from_yaml(v: &serde_yaml::Value) -> Option<ParameterValue> {
         Y::Number(n) if n.is_i64() => ParameterValue::Integer(n.as_i64()?),
         Y::Number(n) => ParameterValue::Double(n.as_f64()?),
         Y::String(s) => ParameterValue::String(s.clone()),
+        Y::Sequence(seq) if !seq.is_empty() && seq.iter().all(|x| x.is_string()) => {
+            ParameterValue::StringArray(
+                seq.iter()
+                    .filter_map(|x| x.as_str().map(String::from))
+                    .collect(),
+            )
+        }
         Y::Sequence(seq) => {
             ParameterValue::DoubleArray(seq.iter().map(|x| x.as_f64()).collect::<Option<Vec<_>>>()?)
         }
@@ -460,6 +562,27 @@ mod tests {
         let e = validate(&p, "loop_rate_hz", &ParameterValue::Double(500.0), true).unwrap_err();
         assert!(validate(&p, "loop_rate_hz", &ParameterValue::Double(500.0), false).is_ok());
         assert!(e.contains("start-up only"), "{e}");
+        let frames =
+            |v: &[&str]| ParameterValue::StringArray(v.iter().map(|s| s.to_string()).collect());
+        let mut q = p.clone();
+        q.set(
+            "fixed_object_frames",
+            &frames(&["table = table_link", "wall=wall"]),
+        )
+        .unwrap();
+        assert_eq!(q.fixed_object_frames.frame_of("table"), Some("table_link"));
+        for bad in [&["table"][..], &["=x"], &["a=b=c"], &["a=x", "a=y"]] {
+            let e = validate(&p, "fixed_object_frames", &frames(bad), true).unwrap_err();
+            assert!(e.contains("fixed_object_frames"), "{e}");
+        }
+        let e = validate(
+            &p,
+            "target_frame_decimation",
+            &ParameterValue::Integer(0),
+            false,
+        )
+        .unwrap_err();
+        assert!(e.contains("out of range"), "{e}");
         let long = ParameterValue::String("x".repeat(MAX_STRING_BYTES + 1));
         let e = validate(&p, "master_frame_id", &long, true).unwrap_err();
         assert!(e.contains("master_frame_id") && e.contains("limit"), "{e}");

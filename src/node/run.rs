@@ -11,6 +11,7 @@ use super::guidance_io::GuidanceIo;
 use super::params::{self, NodeParams};
 use super::ros::{domain_id, localhost_only, server, Logger};
 use super::services::{self, serve_requests};
+use super::tf_io::TfIn;
 use super::{lock, wire, Shared};
 
 /// Start-up options of the node.
@@ -202,6 +203,7 @@ async fn serve(
     let (mut node, domain) = create_node(&opts, &params, &shared)?;
     let servers = Servers::create(&mut node, &opts.node_name)?;
     let io = GuidanceIo::create(&mut node, &params)?;
+    let tf_in = TfIn::create(&mut node)?;
     let spinner = node.spinner().map_err(|e| format!("spinner: {e:?}"))?;
     let node = Arc::new(node);
     let log = Arc::new(Logger::new(node.clone()));
@@ -225,6 +227,7 @@ async fn serve(
     let stop = Arc::new(AtomicBool::new(false));
     let (io_tasks, loop_thread) = io.start(shared.clone(), log.clone(), stop.clone());
     tasks.extend(io_tasks);
+    tasks.push(tokio::spawn(tf_in.follow(shared.clone(), log.clone())));
     wait_for_signal(&log).await?;
     // Orderly stop: the loop thread and the tasks drop their DDS entities
     // while the participant still runs, then the spinner stops.

@@ -9,6 +9,7 @@ use std::time::Duration;
 
 use super::convert::{pose_to_wire, solution_to_wire, status_code, task_from_wire};
 use super::ros::Logger;
+use super::tf_io::placed_from_tf;
 use super::{code, lock, selection, wire, Shared};
 use crate::guidance::{map_master, GuidanceParams};
 use crate::session::{Active, Selection, SessionError};
@@ -258,6 +259,10 @@ pub fn handle_set_task(
         Ok(x) => x,
         Err(e) => return set_task_error(code::INVALID_REQUEST, e.to_string(), 0),
     };
+    let (task, compiled, placed) = match placed_from_tf(shared, task, compiled) {
+        Ok(x) => x,
+        Err(e) => return set_task_error(code::INVALID_REQUEST, e, 0),
+    };
     let chosen = match req.selection {
         selection::INDEX => Selection::Index(req.branch_index as usize),
         selection::NEAREST_REFERENCE => Selection::NearestReference,
@@ -272,7 +277,7 @@ pub fn handle_set_task(
         }
     };
     match Active::solve(task, compiled, chosen) {
-        Ok(active) => activate(shared, active),
+        Ok(active) => with_placed(activate(shared, active), &placed),
         Err(SessionError::IndexOutOfRange { index, count }) => set_task_error(
             code::INVALID_REQUEST,
             format!("branch_index: {index} out of range ({count} solutions)"),
@@ -285,6 +290,15 @@ pub fn handle_set_task(
         ),
         Err(e) => set_task_error(code::INVALID_REQUEST, e.to_string(), 0),
     }
+}
+
+/// The response, saying which fixed objects TF placed (`placed`: their
+/// names, empty when none).
+fn with_placed(mut r: wire::SetTaskResponse, placed: &str) -> wire::SetTaskResponse {
+    if !placed.is_empty() {
+        r.message = format!("{}; fixed object(s) {placed} placed from TF", r.message);
+    }
+    r
 }
 
 /// Makes `active` the session's task and says so.
@@ -323,10 +337,15 @@ fn activation_message(active: &Active) -> String {
 /// reference, or the identity): the log line.
 pub fn load_task_file(shared: &Mutex<Shared>, path: &str) -> Result<String, String> {
     let task = Task::load(std::path::Path::new(path)).map_err(|e| e.to_string())?;
+    let compiled = task
+        .compile(path)
+        .map_err(|e| format!("task_file {path}: {e}"))?;
+    let (task, compiled, placed) =
+        placed_from_tf(shared, task, compiled).map_err(|e| format!("task_file {path}: {e}"))?;
     let chosen = Active::default_selection(&task, None);
     let active =
-        Active::from_task(task, path, chosen).map_err(|e| format!("task_file {path}: {e}"))?;
-    let r = activate(shared, active);
+        Active::solve(task, compiled, chosen).map_err(|e| format!("task_file {path}: {e}"))?;
+    let r = with_placed(activate(shared, active), &placed);
     if r.code == code::OK {
         Ok(format!("task_file {path}: {}", r.message))
     } else {

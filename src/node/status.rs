@@ -98,6 +98,9 @@ pub(super) struct StatusView<'a> {
     pub(super) dropped: u64,
     pub(super) ticks: u64,
     pub(super) overruns: u64,
+    pub(super) tf_problems: &'a [String],
+    /// How many fixed objects are mapped to TF frames.
+    pub(super) tf_mapped: usize,
 }
 
 impl StatusView<'_> {
@@ -152,6 +155,7 @@ impl StatusView<'_> {
             dropped_inputs: self.dropped,
             tank_energy: out.tank_energy,
             stiffness_limit: out.stiffness_limit,
+            tf_problems: self.tf_problems.to_vec(),
         };
         let level = match out.state {
             State::Guiding
@@ -172,25 +176,54 @@ impl StatusView<'_> {
                 stamp: now_stamp(),
                 frame_id: String::new(),
             },
-            status: vec![wire::DiagnosticStatus {
-                level,
-                name: "pmf_node: guidance".into(),
-                message: text,
-                hardware_id: "pmf".into(),
-                values: vec![
-                    kv("task", self.task_name.to_string()),
-                    kv("dof", dof.to_string()),
-                    kv("target_lag_m", format!("{:.6}", out.lag_distance)),
-                    kv("target_lag_rad", format!("{:.6}", out.lag_angle)),
-                    kv("period_mean_s", format!("{mean:.6}")),
-                    kv("period_max_s", format!("{max:.6}")),
-                    kv("period_p99_s", format!("{p99:.6}")),
-                    kv("overruns", self.overruns.to_string()),
-                    kv("ticks", self.ticks.to_string()),
-                    kv("dropped_inputs", self.dropped.to_string()),
-                ],
-            }],
+            status: vec![
+                wire::DiagnosticStatus {
+                    level,
+                    name: "pmf_node: guidance".into(),
+                    message: text,
+                    hardware_id: "pmf".into(),
+                    values: vec![
+                        kv("task", self.task_name.to_string()),
+                        kv("dof", dof.to_string()),
+                        kv("target_lag_m", format!("{:.6}", out.lag_distance)),
+                        kv("target_lag_rad", format!("{:.6}", out.lag_angle)),
+                        kv("period_mean_s", format!("{mean:.6}")),
+                        kv("period_max_s", format!("{max:.6}")),
+                        kv("period_p99_s", format!("{p99:.6}")),
+                        kv("overruns", self.overruns.to_string()),
+                        kv("ticks", self.ticks.to_string()),
+                        kv("dropped_inputs", self.dropped.to_string()),
+                    ],
+                },
+                self.tf_diagnostic(),
+            ],
         };
         (status, diagnostics)
+    }
+
+    /// The TF placement of fixed objects: WARN while a mapped frame of the
+    /// active task cannot be found.
+    fn tf_diagnostic(&self) -> wire::DiagnosticStatus {
+        let problems = self.tf_problems;
+        wire::DiagnosticStatus {
+            level: u8::from(!problems.is_empty()),
+            name: "pmf_node: tf".into(),
+            message: match (self.tf_mapped, problems.len()) {
+                (0, _) => "no fixed object mapped to a TF frame".into(),
+                (n, 0) => {
+                    format!("{n} fixed object(s) mapped to TF frames; the active task's are placed")
+                }
+                _ => problems.join("; "),
+            },
+            hardware_id: "pmf".into(),
+            values: problems
+                .iter()
+                .enumerate()
+                .map(|(i, p)| wire::KeyValue {
+                    key: format!("problem_{i}"),
+                    value: p.clone(),
+                })
+                .collect(),
+        }
     }
 }

@@ -64,6 +64,23 @@ ros_message! {
     WrenchStamped = "geometry_msgs/WrenchStamped" { header: Header = "std_msgs/Header", wrench: Wrench = "geometry_msgs/Wrench" }
 }
 ros_message! {
+    /// `geometry_msgs/Transform` (metres, unit quaternion).
+    Transform = "geometry_msgs/Transform" { translation: Vector3 = "geometry_msgs/Vector3", rotation: Quaternion = "geometry_msgs/Quaternion" }
+}
+ros_message! {
+    /// `geometry_msgs/TransformStamped`: frame `child_frame_id`'s pose in
+    /// `header.frame_id`.
+    TransformStamped = "geometry_msgs/TransformStamped" {
+        header: Header = "std_msgs/Header",
+        child_frame_id: String = "string",
+        transform: Transform = "geometry_msgs/Transform",
+    }
+}
+ros_message! {
+    /// `tf2_msgs/TFMessage` (`/tf`, `/tf_static`).
+    TFMessage = "tf2_msgs/TFMessage" { transforms: Vec<TransformStamped> = "geometry_msgs/TransformStamped[]" }
+}
+ros_message! {
     /// `pmf_msgs/Element`.
     Element = "pmf_msgs/Element" {
         id: String = "string",
@@ -149,6 +166,7 @@ ros_message! {
         dropped_inputs: u64 = "uint64",
         tank_energy: f64 = "float64",
         stiffness_limit: f64 = "float64",
+        tf_problems: Vec<String> = "string[]",
     }
 }
 ros_message! {
@@ -298,6 +316,9 @@ pub fn all_mirrors() -> Vec<(&'static str, &'static [(&'static str, &'static str
         PoseStamped,
         Wrench,
         WrenchStamped,
+        Transform,
+        TransformStamped,
+        TFMessage,
         Element,
         FixedObject,
         Constraint,
