@@ -81,3 +81,10 @@ pmf_node:
     sensor_data_qos: true
     # bool: guidance enabled at start-up (also the enable_guidance service).
     guidance_enabled: true
+    # string array, "object=frame" entries: fixed objects placed from TF
+    # (/tf, /tf_static chains to frame_id); the task re-solves when they move.
+    fixed_object_frames: []
+    # string, start-up only: the target broadcast on /tf as this frame ("" = off).
+    target_frame_id: "pmf_target"
+    # integer, [1, 1000], start-up only: broadcast every Nth target (10 at 1 kHz = 100 Hz).
+    target_frame_decimation: 10

@@ -19,6 +19,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import TransformStamped
 from pmf_helpers import UNLIMITED, load_yaml, pose_to_rt, quat_to_matrix, residuals, task_msg
 from pmf_msgs.srv import SetTask
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
 from pmf_operator import axis_quat, quat_mul, wobbly
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from tf2_msgs.msg import TFMessage
@@ -226,3 +228,26 @@ def test_bad_transforms_are_dropped_counted_and_the_node_keeps_serving(ros, op, 
         R, t = pose_to_rt(m.pose)
         assert max(residuals(PLACED, R, t)) < 1e-9
     assert pmf_node.alive()
+
+
+def set_frames(ros, entries):
+    p = Parameter(name="fixed_object_frames",
+                  value=ParameterValue(type=ParameterType.PARAMETER_STRING_ARRAY, string_array_value=entries))
+    return call(ros, client(ros, SetParameters, "/pmf_node/set_parameters"),
+                SetParameters.Request(parameters=[p])).results[0]
+
+
+def test_the_mapping_changes_at_run_time_and_a_bad_one_is_refused(ros, op, tf):
+    r = set_frames(ros, ["wall"])
+    assert not r.successful and "fixed_object_frames" in r.reason and "object=frame" in r.reason, r.reason
+    r = set_frames(ros, ["wall=camera_wall"])
+    assert r.successful, r.reason
+    s = wait_for(op, lambda s: s.tf_problems)
+    assert len(s.tf_problems) == 1 and "'camera_wall'" in s.tf_problems[0], s.tf_problems
+    tf.publish(transform("base", "camera_wall", WALL, ros.get_clock().now().to_msg()))
+    s = wait_for(op, lambda s: not s.tf_problems)
+    assert list(s.tf_problems) == [], s.tf_problems
+    for m in targets_of(op, 0.5)[-50:]:
+        R, t = pose_to_rt(m.pose)
+        assert max(residuals(PLACED, R, t)) < 1e-9
+    assert set_frames(ros, ["wall=wall_link"]).successful
