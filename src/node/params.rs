@@ -240,6 +240,56 @@ impl ParamType for FrameMap {
     }
 }
 
+/// How services correlate a reply with its request on the wire (the
+/// `service_mapping` parameter).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ServiceMapping {
+    /// The request's sample identity in the inline QoS (rmw_fastrtps, and
+    /// rmw_connextdds in its extended mode).
+    Enhanced,
+    /// A 16-byte header in the payload (rmw_cyclonedds).
+    Cyclone,
+}
+
+impl ServiceMapping {
+    /// ros2-client's name for it.
+    pub fn ros2_client(self) -> ros2_client::ServiceMapping {
+        match self {
+            ServiceMapping::Enhanced => ros2_client::ServiceMapping::Enhanced,
+            ServiceMapping::Cyclone => ros2_client::ServiceMapping::Cyclone,
+        }
+    }
+
+    /// As the parameter spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ServiceMapping::Enhanced => "enhanced",
+            ServiceMapping::Cyclone => "cyclone",
+        }
+    }
+}
+
+impl ParamType for ServiceMapping {
+    const KIND: &'static str = "string";
+    fn to_value(&self) -> ParameterValue {
+        ParameterValue::String(self.name().into())
+    }
+    fn from_value(v: &ParameterValue, _: Option<Range>, _: &str) -> Result<Self, String> {
+        match v {
+            ParameterValue::String(s) if s == "enhanced" => Ok(ServiceMapping::Enhanced),
+            ParameterValue::String(s) if s == "cyclone" => Ok(ServiceMapping::Cyclone),
+            ParameterValue::String(s) => Err(format!(
+                "= '{}' is neither 'enhanced' nor 'cyclone'",
+                s.chars().take(64).collect::<String>()
+            )),
+            other => Err(wrong_kind::<ServiceMapping>(other)),
+        }
+    }
+    fn show(&self) -> String {
+        format!("`\"{}\"`", self.name())
+    }
+}
+
 /// One parameter's definition (for declaration, docs and the README).
 #[derive(Debug, Clone)]
 pub struct ParamDef {
@@ -402,6 +452,8 @@ node_params! {
         "Fixed objects whose pose comes from TF, as 'object=frame' entries: each mapped object of the active task is placed at the frame's pose in frame_id (chains of /tf and /tf_static composed) and the task re-solved when it changes. An unknown frame or a chain that does not connect is reported in the status, /diagnostics and the log. Empty: none (poses from the task and fixed_pose_topic).";
     target_frame_id: String = "pmf_target".into(), "", None, startup,
         "The target pose is also broadcast on /tf as this frame (child of frame_id). Empty: not broadcast.";
+    service_mapping: ServiceMapping = ServiceMapping::Enhanced, "", None, startup,
+        "How every service of the node (its own and the parameter services) pairs replies with requests: 'enhanced' for rmw_fastrtps clients (rclpy and rclcpp on Fast DDS, the ROS 2 default), 'cyclone' for rmw_cyclonedds clients. Topics work with both.";
     target_frame_decimation: i64 = 10, "", r(1.0, 1000.0), startup,
         "Broadcast every Nth published target on /tf (1: every target, the loop rate; 10 at 1 kHz: 100 Hz).";
 }

@@ -95,6 +95,7 @@ pub fn topic(
 /// A reliable service server of type `package/type_name` at `name`.
 pub fn server<Req, Resp>(
     node: &mut Node,
+    mapping: ServiceMapping,
     name: &Name,
     package: &str,
     type_name: &str,
@@ -105,7 +106,7 @@ where
 {
     let qos = reliable_qos();
     node.create_server::<Req, Resp>(
-        ServiceMapping::Enhanced,
+        mapping,
         name,
         &ServiceTypeName::new(package, type_name),
         qos.clone(),

@@ -49,16 +49,38 @@ struct Servers {
 
 impl Servers {
     /// The five services under the node's private namespace.
-    fn create(node: &mut Node, node_name: &str) -> Result<Self, String> {
+    fn create(
+        node: &mut Node,
+        node_name: &str,
+        mapping: ros2_client::ServiceMapping,
+    ) -> Result<Self, String> {
         let private = |base: &str| {
             Name::parse(&format!("/{node_name}/{base}")).map_err(|e| format!("name {base}: {e:?}"))
         };
         Ok(Servers {
-            solve: server(node, &private("solve")?, "pmf_msgs", "Solve")?,
-            set_task: server(node, &private("set_task")?, "pmf_msgs", "SetTask")?,
-            clear_task: server(node, &private("clear_task")?, "std_srvs", "Trigger")?,
-            enable: server(node, &private("enable_guidance")?, "std_srvs", "SetBool")?,
-            present: server(node, &private("operator_present")?, "std_srvs", "SetBool")?,
+            solve: server(node, mapping, &private("solve")?, "pmf_msgs", "Solve")?,
+            set_task: server(node, mapping, &private("set_task")?, "pmf_msgs", "SetTask")?,
+            clear_task: server(
+                node,
+                mapping,
+                &private("clear_task")?,
+                "std_srvs",
+                "Trigger",
+            )?,
+            enable: server(
+                node,
+                mapping,
+                &private("enable_guidance")?,
+                "std_srvs",
+                "SetBool",
+            )?,
+            present: server(
+                node,
+                mapping,
+                &private("operator_present")?,
+                "std_srvs",
+                "SetBool",
+            )?,
         })
     }
 
@@ -170,7 +192,8 @@ fn create_node(
         Context::from_domain_participant(dp).map_err(|e| format!("ROS context: {e:?}"))?;
     let mut options = NodeOptions::new()
         .enable_rosout(true)
-        .start_parameter_services(true);
+        .start_parameter_services(true)
+        .parameter_service_mapping(params.service_mapping.ros2_client());
     for (name, value) in params.values() {
         options = options.declare_parameter(name, value);
     }
@@ -201,7 +224,11 @@ async fn serve(
     shared: Arc<Mutex<Shared>>,
 ) -> Result<(), String> {
     let (mut node, domain) = create_node(&opts, &params, &shared)?;
-    let servers = Servers::create(&mut node, &opts.node_name)?;
+    let servers = Servers::create(
+        &mut node,
+        &opts.node_name,
+        params.service_mapping.ros2_client(),
+    )?;
     let io = GuidanceIo::create(&mut node, &params)?;
     let tf_in = TfIn::create(&mut node)?;
     let spinner = node.spinner().map_err(|e| format!("spinner: {e:?}"))?;
@@ -214,8 +241,9 @@ async fn serve(
     });
     let n = &opts.node_name;
     log.info(&format!(
-        "pmf_node up: domain {domain}{}, services /{n}/solve, /{n}/set_task, /{n}/clear_task, /{n}/enable_guidance, /{n}/operator_present",
+        "pmf_node up: domain {domain}{}, services /{n}/solve, /{n}/set_task, /{n}/clear_task, /{n}/enable_guidance, /{n}/operator_present ({} service mapping)",
         if localhost_only() { " (localhost only)" } else { "" },
+        params.service_mapping.name(),
     ));
     if !params.task_file.is_empty() {
         match services::load_task_file(&shared, &params.task_file) {
