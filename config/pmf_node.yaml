@@ -84,6 +84,9 @@ pmf_node:
     # string array, "object=frame" entries: fixed objects placed from TF
     # (/tf, /tf_static chains to frame_id); the task re-solves when they move.
     fixed_object_frames: []
+    # string, start-up only: how services pair replies with requests,
+    # "enhanced" (rmw_fastrtps clients) or "cyclone" (rmw_cyclonedds clients).
+    service_mapping: "enhanced"
     # string, start-up only: the target broadcast on /tf as this frame ("" = off).
     target_frame_id: "pmf_target"
     # integer, [1, 1000], start-up only: broadcast every Nth target (10 at 1 kHz = 100 Hz).
