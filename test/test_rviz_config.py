@@ -38,3 +38,19 @@ def test_every_display_topic_is_published_by_the_node_with_its_type(ros, pmf_nod
         writer_reliable = infos[0].qos_profile.reliability == rclpy.qos.ReliabilityPolicy.RELIABLE
         reader_reliable = display["Topic"]["Reliability Policy"] == "Reliable"
         assert writer_reliable or not reader_reliable, (topic, infos[0].qos_profile)
+
+
+def test_the_tf_display_reads_the_nodes_tf_broadcast(ros, pmf_node):
+    """RViz's TF display reads /tf (tf2_msgs/TFMessage, reliable): the node
+    broadcasts the target there as frame pmf_target."""
+    from tf2_msgs.msg import TFMessage
+
+    with open(os.path.join(ROOT, "config", "pmf.rviz")) as f:
+        displays = yaml.safe_load(f)["Visualization Manager"]["Displays"]
+    assert any(d["Class"] == "rviz_default_plugins/TF" and d["Enabled"] for d in displays)
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline and not ros.get_publishers_info_by_topic("/tf"):
+        rclpy.spin_once(ros, timeout_sec=0.1)
+    infos = ros.get_publishers_info_by_topic("/tf")
+    assert infos and infos[0].topic_type == "tf2_msgs/msg/TFMessage", infos
+    assert infos[0].qos_profile.reliability == rclpy.qos.ReliabilityPolicy.RELIABLE
