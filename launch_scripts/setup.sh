@@ -42,36 +42,34 @@ else
   echo "up to date"
 fi
 
-step "build pmf_msgs from msg/ (rosidl) into .ros_install"
-. launch_scripts/env.sh
-msg_hash=$(hash_of msg/CMakeLists.txt msg/package.xml msg/msg/*.msg msg/srv/*.srv test/requirements.txt)
-if [ "$(cat .ros_install/.pmf-msg 2>/dev/null)" != "$msg_hash" ]; then
-  rm -rf .ros_build .ros_install
-  cmake -S msg -B .ros_build -DCMAKE_INSTALL_PREFIX="$ROOT/.ros_install" \
+# interfaces SRC BUILD PREFIX CHECK: rosidl-builds the interface package in
+# SRC into PREFIX (through BUILD, log BUILD.log) unless its definitions and
+# the pinned wheels are unchanged since the last build; CHECK is Python that
+# imports it.
+interfaces() {
+  local src=$1 build=$2 prefix=$3 check=$4
+  local h
+  h=$(hash_of "$src"/CMakeLists.txt "$src"/package.xml "$src"/msg/*.msg $(ls "$src"/srv/*.srv 2>/dev/null) test/requirements.txt)
+  if [ "$(cat "$prefix/.pmf-msg" 2>/dev/null)" = "$h" ]; then
+    echo "up to date"
+    return
+  fi
+  rm -rf "$build" "$prefix"
+  cmake -S "$src" -B "$build" -DCMAKE_INSTALL_PREFIX="$ROOT/$prefix" \
     -DPython3_EXECUTABLE="$ROOT/.venv/bin/python" -DBUILD_TESTING=OFF \
-    -DCMAKE_BUILD_TYPE=Release > .ros_build.log 2>&1 || { tail -40 .ros_build.log; exit 1; }
-  cmake --build .ros_build --parallel 2 >> .ros_build.log 2>&1 || { tail -40 .ros_build.log; exit 1; }
-  cmake --install .ros_build >> .ros_build.log 2>&1 || { tail -40 .ros_build.log; exit 1; }
-  echo "$msg_hash" > .ros_install/.pmf-msg
-  python -c 'import pmf_msgs.srv, pmf_msgs.msg; print("pmf_msgs imports in rclpy")'
-else
-  echo "up to date"
-fi
+    -DCMAKE_BUILD_TYPE=Release > "$build.log" 2>&1 || { tail -40 "$build.log"; exit 1; }
+  cmake --build "$build" --parallel 2 >> "$build.log" 2>&1 || { tail -40 "$build.log"; exit 1; }
+  cmake --install "$build" >> "$build.log" 2>&1 || { tail -40 "$build.log"; exit 1; }
+  echo "$h" > "$prefix/.pmf-msg"
+  python -c "$check"
+}
 
+. launch_scripts/env.sh
+step "build pmf_msgs from msg/ (rosidl) into .ros_install"
+interfaces msg .ros_build .ros_install 'import pmf_msgs.srv, pmf_msgs.msg; print("pmf_msgs imports in rclpy")'
 step "build tf2_msgs/TFMessage for the tests (test/interfaces) into .ros_test_install"
-tf_hash=$(hash_of test/interfaces/tf2_msgs/CMakeLists.txt test/interfaces/tf2_msgs/package.xml test/interfaces/tf2_msgs/msg/*.msg test/requirements.txt)
-if [ "$(cat .ros_test_install/.pmf-msg 2>/dev/null)" != "$tf_hash" ]; then
-  rm -rf .ros_test_build .ros_test_install
-  cmake -S test/interfaces/tf2_msgs -B .ros_test_build -DCMAKE_INSTALL_PREFIX="$ROOT/.ros_test_install" \
-    -DPython3_EXECUTABLE="$ROOT/.venv/bin/python" -DBUILD_TESTING=OFF \
-    -DCMAKE_BUILD_TYPE=Release > .ros_test_build.log 2>&1 || { tail -40 .ros_test_build.log; exit 1; }
-  cmake --build .ros_test_build --parallel 2 >> .ros_test_build.log 2>&1 || { tail -40 .ros_test_build.log; exit 1; }
-  cmake --install .ros_test_build >> .ros_test_build.log 2>&1 || { tail -40 .ros_test_build.log; exit 1; }
-  echo "$tf_hash" > .ros_test_install/.pmf-msg
-  python -c 'import tf2_msgs.msg; print("tf2_msgs imports in rclpy from", tf2_msgs.__file__)'
-else
-  echo "up to date"
-fi
+interfaces test/interfaces/tf2_msgs .ros_test_build .ros_test_install \
+  'import tf2_msgs.msg; print("tf2_msgs imports in rclpy from", tf2_msgs.__file__)'
 
 step "patched rustdds (.deps)"
 bash launch_scripts/patch_deps.sh

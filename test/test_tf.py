@@ -103,15 +103,22 @@ def targets_of(op, seconds=1.0):
         return [m for _, m in op.targets]
 
 
+def assert_targets_on(op, task, seconds=0.5):
+    """Streams the master for `seconds`: the last targets satisfy `task`."""
+    targets = targets_of(op, seconds)[-50:]
+    assert targets, "no target"
+    for m in targets:
+        R, t = pose_to_rt(m.pose)
+        assert max(residuals(task, R, t)) < 1e-9
+
+
 def test_an_unknown_frame_is_reported_then_a_chain_places_the_wall(ros, op, tf, pmf_node):
     s = wait_for(op, lambda s: s.tf_problems)
     assert len(s.tf_problems) == 1 and "'wall'" in s.tf_problems[0] and "'wall_link'" in s.tf_problems[0], s.tf_problems
     assert "has not been received" in s.tf_problems[0], s.tf_problems
     assert "has not been received" in pmf_node.output()
     # Before TF, the wall is where the task file puts it.
-    for m in targets_of(op, 0.5)[-50:]:
-        R, t = pose_to_rt(m.pose)
-        assert max(residuals(PAINT, R, t)) < 1e-9
+    assert_targets_on(op, PAINT)
     tf.publish(transform("base", "wall_link", WALL, ros.get_clock().now().to_msg()))
     s = wait_for(op, lambda s: not s.tf_problems)
     assert list(s.tf_problems) == [], s.tf_problems
@@ -206,9 +213,7 @@ def test_a_chain_that_does_not_connect_is_reported_and_the_task_kept(ros, op, tf
         ros.destroy_subscription(sub)
     assert "does not connect" in pmf_node.output()
     # The wall stays where TF last put it.
-    for m in targets_of(op, 0.5)[-50:]:
-        R, t = pose_to_rt(m.pose)
-        assert max(residuals(PLACED, R, t)) < 1e-9
+    assert_targets_on(op, PLACED)
     tf.publish(transform("base", "wall_link", WALL, ros.get_clock().now().to_msg()))
     s = wait_for(op, lambda s: not s.tf_problems)
     assert list(s.tf_problems) == [], s.tf_problems
@@ -224,9 +229,7 @@ def test_bad_transforms_are_dropped_counted_and_the_node_keeps_serving(ros, op, 
     s = wait_for(op, lambda s: s.dropped_inputs >= before + 3)
     assert s.dropped_inputs >= before + 3, (before, s.dropped_inputs)
     assert "TF transform dropped" in pmf_node.output()
-    for m in targets_of(op, 0.5)[-50:]:
-        R, t = pose_to_rt(m.pose)
-        assert max(residuals(PLACED, R, t)) < 1e-9
+    assert_targets_on(op, PLACED)
     assert pmf_node.alive()
 
 
@@ -247,7 +250,5 @@ def test_the_mapping_changes_at_run_time_and_a_bad_one_is_refused(ros, op, tf):
     tf.publish(transform("base", "camera_wall", WALL, ros.get_clock().now().to_msg()))
     s = wait_for(op, lambda s: not s.tf_problems)
     assert list(s.tf_problems) == [], s.tf_problems
-    for m in targets_of(op, 0.5)[-50:]:
-        R, t = pose_to_rt(m.pose)
-        assert max(residuals(PLACED, R, t)) < 1e-9
+    assert_targets_on(op, PLACED)
     assert set_frames(ros, ["wall=wall_link"]).successful
