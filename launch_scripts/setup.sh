@@ -49,7 +49,7 @@ fi
 interfaces() {
   local src=$1 build=$2 prefix=$3 check=$4
   local h
-  h=$(hash_of "$src"/CMakeLists.txt "$src"/package.xml "$src"/msg/*.msg $(ls "$src"/srv/*.srv 2>/dev/null) test/requirements.txt)
+  h=$(hash_of "$src"/CMakeLists.txt "$src"/package.xml "$src"/msg/*.msg $(ls "$src"/srv/*.srv "$src"/action/*.action 2>/dev/null) test/requirements.txt)
   if [ "$(cat "$prefix/.pmf-msg" 2>/dev/null)" = "$h" ]; then
     echo "up to date"
     return

@@ -30,5 +30,6 @@ pub mod guidance;
 #[cfg(feature = "node")]
 pub mod node;
 pub mod report;
+pub mod sequence;
 pub mod session;
 pub mod task;

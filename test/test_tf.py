@@ -161,7 +161,15 @@ def test_the_target_is_broadcast_as_a_decimated_frame(ros, op, tf):
     # the held target after them, carry the last stamp plus the delay).
     during = [s for s in stamps if sent[0] <= s <= sent[-1]]
     positions = [index[s] for s in during if s in index]
-    assert len(during) > 50 and len(positions) > 0.9 * len(during), "frames are not stamped with the master samples"
+    assert len(during) > 50 and len(positions) > 0.5 * len(during), "frames are not stamped with the master samples"
+    ns = [a * 1_000_000_000 + b for a, b in sent]
+    for s in during:
+        if s not in index:
+            # Held through a gap in the samples: the last sample's stamp
+            # plus the time held, less than the master timeout (0.1 s).
+            t = s[0] * 1_000_000_000 + s[1]
+            before = max(x for x in ns if x < t)
+            assert t - before < 100_000_000, (s, t - before)
     gaps = np.diff(positions)
     assert np.median(gaps) == DECIMATION, np.bincount(gaps)[:12]
     same = 0

@@ -62,6 +62,9 @@ fn definition(ros_type: &str) -> Option<(PathBuf, String)> {
     let (file, section) = match name.rsplit_once('_') {
         Some((srv, "Request")) => (format!("srv/{srv}.srv"), 0),
         Some((srv, "Response")) => (format!("srv/{srv}.srv"), 1),
+        Some((action, "Goal")) => (format!("action/{action}.action"), 0),
+        Some((action, "Result")) => (format!("action/{action}.action"), 1),
+        Some((action, "Feedback")) => (format!("action/{action}.action"), 2),
         _ => (format!("msg/{name}.msg"), 0),
     };
     // Standard packages the pinned wheels lack are built for the tests

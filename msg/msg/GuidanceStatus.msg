@@ -49,3 +49,8 @@ float64 stiffness_limit
 # to frame_id; one sentence each, naming the object and the frame. Empty
 # when every mapped object of the active task is placed from TF.
 string[] tf_problems
+# The projected target's free parameters on the active solution (the knobs:
+# names as in Solution.parameters, values in their units; empty without a
+# subspace or before the first master sample).
+string[] parameter_names
+float64[] parameters

@@ -188,6 +188,7 @@ pub struct Input<'a> {
 /// What the step remembers between ticks (warm start, ramps, last outputs).
 #[derive(Debug, Clone, Default)]
 pub struct Memory {
+    /// The projected target's parameters (the warm start of the next).
     hint: Option<Params>,
     /// The published target's stream.
     stream: Stream,
@@ -231,6 +232,12 @@ struct Twist {
 }
 
 impl Memory {
+    /// The free parameters of the last projected target on the subspace
+    /// (empty before the first, and after a new task or a reset).
+    pub fn parameters(&self) -> &[f64] {
+        self.hint.as_deref().unwrap_or(&[])
+    }
+
     /// Forgets everything but the clutch's re-indexing, the energy tank (a
     /// task switch must not refill it) and the last published target (the
     /// arm is there): no task (the next pull ramps in from zero, the next

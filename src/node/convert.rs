@@ -429,6 +429,19 @@ pub fn master_from_wire(
     pose_from_wire("master_pose.pose", &msg.pose)
 }
 
+/// A solution's free parameters (names, units, valid ranges).
+pub fn free_parameters_to_wire(s: &Solution) -> Vec<wire::FreeParameter> {
+    s.params()
+        .into_iter()
+        .map(|p| wire::FreeParameter {
+            name: p.name.to_string(),
+            unit: p.unit.to_string(),
+            lower: p.ranges.iter().map(|r| r.0).collect(),
+            upper: p.ranges.iter().map(|r| r.1).collect(),
+        })
+        .collect()
+}
+
 /// A solution as a wire message.
 pub fn solution_to_wire(s: &Solution) -> wire::Solution {
     let (rotation, translation) = s.describe();
@@ -440,16 +453,7 @@ pub fn solution_to_wire(s: &Solution) -> wire::Solution {
         translation,
         locus: s.locus_kind.to_string(),
         method: s.method().to_string(),
-        parameters: s
-            .params()
-            .into_iter()
-            .map(|p| wire::FreeParameter {
-                name: p.name.to_string(),
-                unit: p.unit.to_string(),
-                lower: p.ranges.iter().map(|r| r.0).collect(),
-                upper: p.ranges.iter().map(|r| r.1).collect(),
-            })
-            .collect(),
+        parameters: free_parameters_to_wire(s),
         representative_parameters: s.representative_params.to_vec(),
         residual: s.residual,
         redundant: s.redundant.iter().map(|&i| i as u32).collect(),

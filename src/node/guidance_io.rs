@@ -378,6 +378,8 @@ struct ActiveCopy {
     task_name: String,
     solution: u32,
     fixed: Vec<crate::geometry::Element>,
+    /// The selected solution's parameter names.
+    parameter_names: Vec<String>,
 }
 
 impl Snapshot {
@@ -457,6 +459,9 @@ impl ActiveCopy {
                 task_name: a.task.name.clone(),
                 solution: a.solution as u32,
                 fixed: a.compiled.problem.fixed.clone(),
+                parameter_names: a.selected().map_or_else(Vec::new, |s| {
+                    s.params().iter().map(|p| p.name.to_string()).collect()
+                }),
             },
             None => ActiveCopy {
                 generation,
@@ -573,6 +578,7 @@ fn guidance_loop(
     }
     let status_every = ((rates.loop_hz / rates.status_hz).round() as u64).max(1);
     let marker_every = (rates.loop_hz.round() as u64).max(1);
+    let report_every = ((rates.loop_hz / REPORT_HZ).round() as u64).max(1);
     let mut mem = Memory::default();
     let mut act = ActiveCopy {
         generation: u64::MAX,
@@ -650,6 +656,9 @@ fn guidance_loop(
         if !ticked {
             answered = Some(woke);
         }
+        if ticked && ticker.ticks.is_multiple_of(report_every) {
+            report(shared, &act, &out, &snap.gp);
+        }
         if changed || (ticked && ticker.ticks.is_multiple_of(marker_every)) {
             publish_markers(pubs, &act, out.target.as_ref(), frame_id);
         }
@@ -665,11 +674,30 @@ fn guidance_loop(
                 overruns: ticker.overruns,
                 tf_problems: &snap.tf_problems,
                 tf_mapped: snap.tf_mapped,
+                parameter_names: &act.parameter_names,
+                parameters: mem.parameters(),
             };
             let (status, diagnostics) = view.messages(&mut stats, frame_id);
             let _ = pubs.status.publish(status);
             let _ = pubs.diagnostics.publish(diagnostics);
         }
+    }
+}
+
+/// How often the loop reports to the sequence follower (Hz).
+const REPORT_HZ: f64 = 100.0;
+
+/// Leaves this tick's state for the sequence follower, without waiting for
+/// the lock (a busy lock skips one report).
+fn report(shared: &Mutex<Shared>, act: &ActiveCopy, out: &Output, gp: &GuidanceParams) {
+    if let Ok(mut st) = shared.try_lock() {
+        st.loop_report = Some(super::LoopReport {
+            generation: act.generation,
+            state: out.state,
+            distance: out.distance,
+            angle: out.angle,
+            mobile: out.target.map(|t| t * gp.tool_to_mobile),
+        });
     }
 }
 

@@ -4,6 +4,8 @@
 //! - [`services`]: the service handlers and the one service loop;
 //! - [`guidance_io`]: the master and fixed-pose subscribers next to the
 //!   fixed-period loop that reads them, and what the loop publishes;
+//! - [`knobs`]: `instance` and `project` on the active subspace;
+//! - [`sequence_io`]: the `follow_sequence` action and `next_step`;
 //! - [`convert`]: every wire ↔ core conversion; [`wire`]: the message
 //!   mirrors; [`markers`]: the RViz view of a subspace;
 //! - [`tf_io`]: TF in (fixed objects placed from `/tf`, `/tf_static`) and
@@ -16,10 +18,12 @@
 
 pub mod convert;
 pub mod guidance_io;
+pub mod knobs;
 pub mod markers;
 pub mod params;
 pub mod ros;
 pub mod run;
+pub mod sequence_io;
 pub mod services;
 pub mod status;
 pub mod tf_io;
@@ -46,6 +50,8 @@ pub mod code {
     pub const NOT_DECOUPLED: u8 = 3;
     /// A bug: the message says what happened.
     pub const INTERNAL_ERROR: u8 = 4;
+    /// `instance` / `project`: no active task, or one without a solution.
+    pub const NO_SUBSPACE: u8 = 5;
 }
 
 /// Selection modes of `set_task`.
@@ -88,6 +94,38 @@ pub struct Shared {
     /// Mapped fixed objects of the active task whose frame cannot be
     /// found, one sentence each (empty: all placed).
     pub tf_problems: Vec<String>,
+    /// The sequence being followed, if any.
+    pub sequence: Option<SequenceRun>,
+    /// What the guidance loop last reported (about 100 Hz).
+    pub loop_report: Option<LoopReport>,
+}
+
+/// A sequence goal in progress, as the services see it.
+#[derive(Debug, Clone)]
+pub struct SequenceRun {
+    /// The step being guided through (0-based).
+    pub step: usize,
+    /// How it completes.
+    pub advance: crate::sequence::Advance,
+    /// `next_step` was called for this step.
+    pub next_requested: bool,
+    /// Someone else changed the task (`set_task`, `clear_task`): why.
+    pub interrupted: Option<String>,
+}
+
+/// The guidance loop's latest tick, for the sequence follower.
+#[derive(Debug, Clone, Copy)]
+pub struct LoopReport {
+    /// The session generation the tick guided on.
+    pub generation: u64,
+    /// The guidance state.
+    pub state: crate::guidance::State,
+    /// The commanded pose's distance (m) and angle (rad) to the subspace.
+    pub distance: f64,
+    /// See `distance`.
+    pub angle: f64,
+    /// The mobile object's pose at the published target, if any.
+    pub mobile: Option<Isometry3<f64>>,
 }
 
 impl Shared {
@@ -101,6 +139,8 @@ impl Shared {
             operator_present: true,
             frames: FrameTree::new(),
             tf_problems: Vec::new(),
+            sequence: None,
+            loop_report: None,
         }
     }
 }

@@ -8,8 +8,10 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use super::guidance_io::GuidanceIo;
+use super::knobs;
 use super::params::{self, NodeParams};
 use super::ros::{domain_id, localhost_only, server, Logger};
+use super::sequence_io::{handle_next_step, SequenceIo};
 use super::services::{self, serve_requests};
 use super::tf_io::TfIn;
 use super::{lock, wire, Shared};
@@ -45,10 +47,13 @@ struct Servers {
     clear_task: ros2_client::Server<wire::TriggerRequest, wire::TriggerResponse>,
     enable: ros2_client::Server<wire::SetBoolRequest, wire::SetBoolResponse>,
     present: ros2_client::Server<wire::SetBoolRequest, wire::SetBoolResponse>,
+    instance: ros2_client::Server<wire::InstanceRequest, wire::InstanceResponse>,
+    project: ros2_client::Server<wire::ProjectRequest, wire::ProjectResponse>,
+    next_step: ros2_client::Server<wire::TriggerRequest, wire::TriggerResponse>,
 }
 
 impl Servers {
-    /// The five services under the node's private namespace.
+    /// The eight services under the node's private namespace.
     fn create(
         node: &mut Node,
         node_name: &str,
@@ -81,6 +86,9 @@ impl Servers {
                 "std_srvs",
                 "SetBool",
             )?,
+            instance: server(node, mapping, &private("instance")?, "pmf_msgs", "Instance")?,
+            project: server(node, mapping, &private("project")?, "pmf_msgs", "Project")?,
+            next_step: server(node, mapping, &private("next_step")?, "std_srvs", "Trigger")?,
         })
     }
 
@@ -95,6 +103,7 @@ impl Servers {
         let s2 = shared.clone();
         let s3 = shared.clone();
         let s4 = shared.clone();
+        let (s5, s6, s7) = (shared.clone(), shared.clone(), shared.clone());
         let node = node.clone();
         vec![
             tokio::spawn(serve_requests(self.solve, log.clone(), "solve", |req| {
@@ -152,6 +161,36 @@ impl Servers {
                 "operator_present",
                 move |req| {
                     let resp = services::handle_operator_present(&s4, req);
+                    let line = resp.message.clone();
+                    (resp, line)
+                },
+            )),
+            tokio::spawn(serve_requests(
+                self.instance,
+                log.clone(),
+                "instance",
+                move |req| {
+                    let resp = knobs::handle_instance(&s5, req);
+                    let line = format!("code {}: {}", resp.code, resp.message);
+                    (resp, line)
+                },
+            )),
+            tokio::spawn(serve_requests(
+                self.project,
+                log.clone(),
+                "project",
+                move |req| {
+                    let resp = knobs::handle_project(&s6, req);
+                    let line = format!("code {}: {}", resp.code, resp.message);
+                    (resp, line)
+                },
+            )),
+            tokio::spawn(serve_requests(
+                self.next_step,
+                log.clone(),
+                "next_step",
+                move |_| {
+                    let resp = handle_next_step(&s7);
                     let line = resp.message.clone();
                     (resp, line)
                 },
@@ -231,6 +270,11 @@ async fn serve(
     )?;
     let io = GuidanceIo::create(&mut node, &params)?;
     let tf_in = TfIn::create(&mut node)?;
+    let sequences = SequenceIo::create(
+        &mut node,
+        &opts.node_name,
+        params.service_mapping.ros2_client(),
+    )?;
     let spinner = node.spinner().map_err(|e| format!("spinner: {e:?}"))?;
     let node = Arc::new(node);
     let log = Arc::new(Logger::new(node.clone()));
@@ -241,7 +285,7 @@ async fn serve(
     });
     let n = &opts.node_name;
     log.info(&format!(
-        "pmf_node up: domain {domain}{}, services /{n}/solve, /{n}/set_task, /{n}/clear_task, /{n}/enable_guidance, /{n}/operator_present ({} service mapping)",
+        "pmf_node up: domain {domain}{}, services /{n}/solve, /{n}/set_task, /{n}/clear_task, /{n}/enable_guidance, /{n}/operator_present, /{n}/instance, /{n}/project, /{n}/next_step; action /{n}/follow_sequence ({} service mapping)",
         if localhost_only() { " (localhost only)" } else { "" },
         params.service_mapping.name(),
     ));
@@ -256,6 +300,7 @@ async fn serve(
     let (io_tasks, loop_thread) = io.start(shared.clone(), log.clone(), stop.clone());
     tasks.extend(io_tasks);
     tasks.push(tokio::spawn(tf_in.follow(shared.clone(), log.clone())));
+    tasks.extend(sequences.start(shared.clone(), log.clone()));
     wait_for_signal(&log).await?;
     // Orderly stop: the loop thread and the tasks drop their DDS entities
     // while the participant still runs, then the spinner stops.

@@ -241,7 +241,7 @@ fn set_task_error(code: u8, message: String, solution_count: u32) -> wire::SetTa
 
 /// The current pose of the mobile object as the master places it, for
 /// nearest-current selection: `None` before the first master sample.
-fn current_mobile_pose(st: &Shared) -> Option<Isometry3<f64>> {
+pub(super) fn current_mobile_pose(st: &Shared) -> Option<Isometry3<f64>> {
     let gp = GuidanceParams::from(&st.params);
     st.master
         .as_ref()
@@ -277,7 +277,10 @@ pub fn handle_set_task(
         }
     };
     match Active::solve(task, compiled, chosen) {
-        Ok(active) => with_placed(activate(shared, active), &placed),
+        Ok(active) => {
+            interrupt_sequence(&mut lock(shared), "set_task was called");
+            with_placed(activate(shared, active), &placed)
+        }
         Err(SessionError::IndexOutOfRange { index, count }) => set_task_error(
             code::INVALID_REQUEST,
             format!("branch_index: {index} out of range ({count} solutions)"),
@@ -301,8 +304,15 @@ fn with_placed(mut r: wire::SetTaskResponse, placed: &str) -> wire::SetTaskRespo
     r
 }
 
+/// A running sequence loses the task it guides on: it ends (ABORTED).
+fn interrupt_sequence(st: &mut Shared, why: &str) {
+    if let Some(run) = st.sequence.as_mut() {
+        run.interrupted.get_or_insert_with(|| why.to_string());
+    }
+}
+
 /// Makes `active` the session's task and says so.
-fn activate(shared: &Mutex<Shared>, active: Active) -> wire::SetTaskResponse {
+pub(super) fn activate(shared: &Mutex<Shared>, active: Active) -> wire::SetTaskResponse {
     let sr = solve_response(&active.compiled, &active.report);
     let Some(selected) = active.selected().map(solution_to_wire) else {
         lock(shared).session.install(active, sr.message.clone());
@@ -355,7 +365,10 @@ pub fn load_task_file(shared: &Mutex<Shared>, path: &str) -> Result<String, Stri
 
 /// Handles `clear_task`.
 pub fn handle_clear(shared: &Mutex<Shared>) -> wire::TriggerResponse {
-    let had = lock(shared).session.clear("task cleared");
+    let mut st = lock(shared);
+    interrupt_sequence(&mut st, "clear_task was called");
+    let had = st.session.clear("task cleared");
+    drop(st);
     let message = if had {
         "task cleared"
     } else {

@@ -101,6 +101,10 @@ pub(super) struct StatusView<'a> {
     pub(super) tf_problems: &'a [String],
     /// How many fixed objects are mapped to TF frames.
     pub(super) tf_mapped: usize,
+    /// The active solution's parameter names and the projected target's
+    /// values (empty when there is none).
+    pub(super) parameter_names: &'a [String],
+    pub(super) parameters: &'a [f64],
 }
 
 impl StatusView<'_> {
@@ -156,6 +160,8 @@ impl StatusView<'_> {
             tank_energy: out.tank_energy,
             stiffness_limit: out.stiffness_limit,
             tf_problems: self.tf_problems.to_vec(),
+            parameter_names: self.parameter_names.to_vec(),
+            parameters: self.parameters.to_vec(),
         };
         let level = match out.state {
             State::Guiding

@@ -167,6 +167,8 @@ ros_message! {
         tank_energy: f64 = "float64",
         stiffness_limit: f64 = "float64",
         tf_problems: Vec<String> = "string[]",
+        parameter_names: Vec<String> = "string[]",
+        parameters: Vec<f64> = "float64[]",
     }
 }
 ros_message! {
@@ -206,6 +208,77 @@ ros_message! {
         branch: u32 = "uint32",
         solution_count: u32 = "uint32",
         solution: Solution = "pmf_msgs/Solution",
+    }
+}
+ros_message! {
+    /// `pmf_msgs/Instance` request.
+    InstanceRequest = "pmf_msgs/Instance_Request" { parameters: Vec<f64> = "float64[]" }
+}
+ros_message! {
+    /// `pmf_msgs/Instance` response.
+    InstanceResponse = "pmf_msgs/Instance_Response" {
+        code: u8 = "uint8",
+        message: String = "string",
+        free_parameters: Vec<FreeParameter> = "pmf_msgs/FreeParameter[]",
+        parameters: Vec<f64> = "float64[]",
+        pose: Pose = "geometry_msgs/Pose",
+        tool_pose: Pose = "geometry_msgs/Pose",
+    }
+}
+ros_message! {
+    /// `pmf_msgs/Project` request.
+    ProjectRequest = "pmf_msgs/Project_Request" { pose: Pose = "geometry_msgs/Pose", is_tool_pose: bool = "bool" }
+}
+ros_message! {
+    /// `pmf_msgs/Project` response.
+    ProjectResponse = "pmf_msgs/Project_Response" {
+        code: u8 = "uint8",
+        message: String = "string",
+        free_parameters: Vec<FreeParameter> = "pmf_msgs/FreeParameter[]",
+        parameters: Vec<f64> = "float64[]",
+        pose: Pose = "geometry_msgs/Pose",
+        tool_pose: Pose = "geometry_msgs/Pose",
+        distance: f64 = "float64",
+        angle: f64 = "float64",
+    }
+}
+ros_message! {
+    /// `pmf_msgs/SequenceStep`.
+    SequenceStep = "pmf_msgs/SequenceStep" {
+        task: Task = "pmf_msgs/Task",
+        advance: u8 = "uint8",
+        tolerance_m: f64 = "float64",
+        tolerance_rad: f64 = "float64",
+        dwell_s: f64 = "float64",
+    }
+}
+ros_message! {
+    /// `pmf_msgs/FollowSequence` goal.
+    FollowSequenceGoal = "pmf_msgs/FollowSequence_Goal" {
+        sequence_file: String = "string",
+        steps: Vec<SequenceStep> = "pmf_msgs/SequenceStep[]",
+    }
+}
+ros_message! {
+    /// `pmf_msgs/FollowSequence` result.
+    FollowSequenceResult = "pmf_msgs/FollowSequence_Result" {
+        code: u8 = "uint8",
+        message: String = "string",
+        steps_completed: u32 = "uint32",
+        reached: Vec<Pose> = "geometry_msgs/Pose[]",
+    }
+}
+ros_message! {
+    /// `pmf_msgs/FollowSequence` feedback.
+    FollowSequenceFeedback = "pmf_msgs/FollowSequence_Feedback" {
+        step: u32 = "uint32",
+        step_count: u32 = "uint32",
+        dof: u32 = "uint32",
+        distance: f64 = "float64",
+        angle: f64 = "float64",
+        dwell: f64 = "float64",
+        state: u8 = "uint8",
+        state_text: String = "string",
     }
 }
 ros_message! {
@@ -330,6 +403,14 @@ pub fn all_mirrors() -> Vec<(&'static str, &'static [(&'static str, &'static str
         SolveResponse,
         SetTaskRequest,
         SetTaskResponse,
+        InstanceRequest,
+        InstanceResponse,
+        ProjectRequest,
+        ProjectResponse,
+        SequenceStep,
+        FollowSequenceGoal,
+        FollowSequenceResult,
+        FollowSequenceFeedback,
         TriggerRequest,
         TriggerResponse,
         SetBoolRequest,

@@ -1,0 +1,428 @@
+//! The `follow_sequence` action (`pmf_msgs/action/FollowSequence`) and the
+//! `next_step` service: each step's task becomes the active one in turn
+//! (solved against the fixed objects' current poses, nearest the operator's
+//! pose), the loop's report drives the step's completion
+//! ([`crate::sequence::Dwell`]), feedback goes out at 10 Hz, and the result
+//! lists the mobile object's pose at the end of each completed step.
+//!
+//! One goal at a time: a goal sent while one runs is rejected. Cancel
+//! clears the task (zero wrench). `set_task` or `clear_task` during a goal
+//! ends it (ABORTED).
+
+use nalgebra::Isometry3;
+use ros2_client::action::{
+    ActionServerQosPolicies, AsyncActionServer, ExecutingGoalHandle, GoalEndStatus, GoalId,
+};
+use ros2_client::{ActionTypeName, Name, Node, ServiceMapping};
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use super::convert::{pose_to_wire, task_from_wire};
+use super::ros::{reliable_qos, Logger};
+use super::services::{activate, current_mobile_pose};
+use super::tf_io::placed_from_tf;
+use super::{code, lock, wire, SequenceRun, Shared};
+use crate::guidance::State;
+use crate::sequence::{Advance, Dwell, Sequence, SequenceError, Step};
+use crate::session::{Active, Selection};
+use crate::task::{PoseSpec, Task};
+
+/// Result codes (as in the `.action` file).
+pub mod result {
+    /// Every step completed.
+    pub const SUCCEEDED: u8 = 0;
+    /// Canceled by the client.
+    pub const CANCELED: u8 = 1;
+    /// A step's task has no solution.
+    pub const INCOMPATIBLE: u8 = 2;
+    /// The goal is malformed.
+    pub const INVALID: u8 = 3;
+    /// The task was changed from outside.
+    pub const ABORTED: u8 = 4;
+}
+
+/// How often the follower looks at the loop's report.
+const POLL: Duration = Duration::from_millis(10);
+/// How often feedback is published.
+const FEEDBACK_EVERY: Duration = Duration::from_millis(100);
+
+type Server = AsyncActionServer<
+    wire::FollowSequenceGoal,
+    wire::FollowSequenceResult,
+    wire::FollowSequenceFeedback,
+>;
+
+/// The action server.
+pub struct SequenceIo {
+    server: Arc<Server>,
+}
+
+impl SequenceIo {
+    /// The action `/<node>/follow_sequence`.
+    pub fn create(
+        node: &mut Node,
+        node_name: &str,
+        mapping: ServiceMapping,
+    ) -> Result<Self, String> {
+        let name = Name::parse(&format!("/{node_name}/follow_sequence"))
+            .map_err(|e| format!("follow_sequence name: {e:?}"))?;
+        let qos = ActionServerQosPolicies {
+            goal_service: reliable_qos(),
+            result_service: reliable_qos(),
+            cancel_service: reliable_qos(),
+            feedback_publisher: reliable_qos(),
+            // rclpy's action clients read the status transient local.
+            status_publisher: reliable_qos()
+                .durability(ros2_client::qos::Durability::TransientLocal)
+                .history(ros2_client::qos::History::KeepLast { depth: 1 }),
+        };
+        let server = node
+            .create_action_server(
+                mapping,
+                &name,
+                &ActionTypeName::new("pmf_msgs", "FollowSequence"),
+                qos,
+            )
+            .map_err(|e| format!("follow_sequence action: {e:?}"))?;
+        Ok(SequenceIo {
+            server: Arc::new(AsyncActionServer::new(server)),
+        })
+    }
+
+    /// The goal and cancel tasks.
+    pub fn start(
+        self,
+        shared: Arc<Mutex<Shared>>,
+        log: Arc<Logger>,
+    ) -> Vec<tokio::task::JoinHandle<()>> {
+        let current: Arc<Mutex<Option<(GoalId, Arc<AtomicBool>)>>> = Arc::new(Mutex::new(None));
+        vec![
+            tokio::spawn(receive_goals(
+                self.server.clone(),
+                shared,
+                log.clone(),
+                current.clone(),
+            )),
+            tokio::spawn(receive_cancels(self.server, log, current)),
+        ]
+    }
+}
+
+async fn receive_goals(
+    server: Arc<Server>,
+    shared: Arc<Mutex<Shared>>,
+    log: Arc<Logger>,
+    current: Arc<Mutex<Option<(GoalId, Arc<AtomicBool>)>>>,
+) {
+    loop {
+        let handle = match server.receive_new_goal().await {
+            Ok(h) => h,
+            Err(e) => {
+                log.warn(&format!("follow_sequence: bad goal request: {e:?}"));
+                continue;
+            }
+        };
+        let busy = current.lock().unwrap_or_else(|p| p.into_inner()).is_some();
+        let Some(goal) = server.get_new_goal(handle.clone()).filter(|_| !busy) else {
+            log.warn(
+                "follow_sequence: goal rejected: a sequence is already running (cancel it first)",
+            );
+            let _ = server.reject_goal(handle).await;
+            continue;
+        };
+        let accepted = match server.accept_goal(handle).await {
+            Ok(a) => a,
+            Err(e) => {
+                log.warn(&format!("follow_sequence: goal not accepted: {e:?}"));
+                continue;
+            }
+        };
+        let Ok(executing) = server.start_executing_goal(accepted).await else {
+            continue;
+        };
+        let cancel = Arc::new(AtomicBool::new(false));
+        *current.lock().unwrap_or_else(|p| p.into_inner()) =
+            Some((executing.goal_id(), cancel.clone()));
+        let (server, shared, log, current) =
+            (server.clone(), shared.clone(), log.clone(), current.clone());
+        tokio::spawn(async move {
+            let (status, result) =
+                follow(&server, executing.clone(), &goal, &shared, &log, &cancel).await;
+            lock(&shared).sequence = None;
+            *current.lock().unwrap_or_else(|p| p.into_inner()) = None;
+            log.info(&format!(
+                "follow_sequence: {} after {} step(s): {}",
+                result_name(result.code),
+                result.steps_completed,
+                result.message
+            ));
+            if let Err(e) = server.send_result_response(executing, status, result).await {
+                log.warn(&format!("follow_sequence: result not sent: {e:?}"));
+            }
+        });
+    }
+}
+
+fn result_name(code: u8) -> &'static str {
+    match code {
+        result::SUCCEEDED => "succeeded",
+        result::CANCELED => "canceled",
+        result::INCOMPATIBLE => "incompatible",
+        result::INVALID => "invalid",
+        _ => "aborted",
+    }
+}
+
+async fn receive_cancels(
+    server: Arc<Server>,
+    log: Arc<Logger>,
+    current: Arc<Mutex<Option<(GoalId, Arc<AtomicBool>)>>>,
+) {
+    loop {
+        let Ok(handle) = server.receive_cancel_request().await else {
+            continue;
+        };
+        let running = current.lock().unwrap_or_else(|p| p.into_inner()).clone();
+        let mut canceling = Vec::new();
+        if let Some((id, flag)) = running {
+            if handle.contains_goal(&id) {
+                flag.store(true, Ordering::SeqCst);
+                canceling.push(id);
+                log.info("follow_sequence: cancel requested");
+            }
+        }
+        let _ = server
+            .respond_to_cancel_requests(&handle, canceling.into_iter())
+            .await;
+    }
+}
+
+/// The goal as a sequence: a file, or inline steps.
+pub fn sequence_from_goal(goal: &wire::FollowSequenceGoal) -> Result<Sequence, String> {
+    if !goal.sequence_file.is_empty() {
+        if !goal.steps.is_empty() {
+            return Err("sequence_file and steps: give one of them".into());
+        }
+        return Sequence::load(std::path::Path::new(&goal.sequence_file))
+            .map_err(|e| format!("sequence_file: {e}"));
+    }
+    let mut steps = Vec::with_capacity(goal.steps.len());
+    for (i, s) in goal.steps.iter().enumerate() {
+        let (task, _) = task_from_wire(&s.task).map_err(|e| format!("steps[{i}].{e}"))?;
+        let advance = match s.advance {
+            0 => Advance::Dwell,
+            1 => Advance::Manual,
+            a => {
+                return Err(format!(
+                    "steps[{i}].advance: unknown mode {a} (0 dwell, 1 manual)"
+                ))
+            }
+        };
+        steps.push(Step {
+            task,
+            advance,
+            tolerance_m: s.tolerance_m,
+            tolerance_rad: s.tolerance_rad,
+            dwell_s: s.dwell_s,
+        });
+    }
+    let seq = Sequence {
+        name: String::new(),
+        description: String::new(),
+        steps,
+    };
+    seq.check().map_err(|e: SequenceError| e.to_string())?;
+    Ok(seq)
+}
+
+/// Makes step `k` the active task: its task with the fixed objects where
+/// they were last seen in this sequence (`carried`), placed from TF where
+/// mapped, solved nearest the operator's pose. The session generation it
+/// installed, or why the step cannot be guided.
+fn activate_step(
+    shared: &Mutex<Shared>,
+    k: usize,
+    step: &Step,
+    carried: &HashMap<String, PoseSpec>,
+) -> Result<u64, (u8, String)> {
+    let mut task: Task = step.task.clone();
+    for o in task.fixed.iter_mut() {
+        if let Some(p) = carried.get(&o.name) {
+            o.pose = *p;
+        }
+    }
+    let label = format!("steps[{k}] ('{}')", task.name);
+    let invalid = |e: String| (result::INVALID, format!("{label}: {e}"));
+    let compiled = task.compile(&label).map_err(|e| invalid(e.to_string()))?;
+    let (task, compiled, _) = placed_from_tf(shared, task, compiled).map_err(invalid)?;
+    let near = current_mobile_pose(&lock(shared))
+        .or(compiled.reference)
+        .unwrap_or_else(Isometry3::identity);
+    let active = Active::solve(task, compiled, Selection::Nearest(near))
+        .map_err(|e| invalid(e.to_string()))?;
+    let r = activate(shared, active);
+    if r.code != code::OK {
+        return Err((result::INCOMPATIBLE, format!("{label}: {}", r.message)));
+    }
+    let mut st = lock(shared);
+    st.sequence = Some(SequenceRun {
+        step: k,
+        advance: step.advance,
+        next_requested: false,
+        interrupted: None,
+    });
+    Ok(st.session.generation)
+}
+
+/// What one look at the shared state found.
+enum Seen {
+    /// Keep going: the step's DOF and, when the loop guided on the active
+    /// task, its report.
+    Running(u32, Option<super::LoopReport>, bool),
+    /// The goal ends.
+    Ends(u8, String),
+}
+
+fn look(shared: &Mutex<Shared>, k: usize, carried: &mut HashMap<String, PoseSpec>) -> Seen {
+    let mut st = lock(shared);
+    if let Some(why) = st.sequence.as_ref().and_then(|r| r.interrupted.clone()) {
+        return Seen::Ends(result::ABORTED, format!("steps[{k}]: {why}"));
+    }
+    let Some(active) = st.session.active.as_ref() else {
+        return Seen::Ends(result::ABORTED, format!("steps[{k}]: the task was cleared"));
+    };
+    if active.report.solutions.is_empty() {
+        return Seen::Ends(
+            result::INCOMPATIBLE,
+            format!(
+                "steps[{k}] ('{}'): {}",
+                active.task.name, st.session.inactive_reason
+            ),
+        );
+    }
+    for o in &active.task.fixed {
+        carried.insert(o.name.clone(), o.pose);
+    }
+    let dof = active.selected().map_or(0, |s| s.dof() as u32);
+    let generation = st.session.generation;
+    let report = st.loop_report.filter(|r| r.generation == generation);
+    let next = st
+        .sequence
+        .as_mut()
+        .is_some_and(|r| std::mem::take(&mut r.next_requested));
+    Seen::Running(dof, report, next)
+}
+
+/// Guides through every step: the end status and result.
+async fn follow(
+    server: &Server,
+    handle: ExecutingGoalHandle<wire::FollowSequenceGoal>,
+    goal: &wire::FollowSequenceGoal,
+    shared: &Mutex<Shared>,
+    log: &Logger,
+    cancel: &AtomicBool,
+) -> (GoalEndStatus, wire::FollowSequenceResult) {
+    let mut out = wire::FollowSequenceResult::default();
+    let end = |mut out: wire::FollowSequenceResult, code: u8, message: String| {
+        out.code = code;
+        out.message = message;
+        let status = match code {
+            result::SUCCEEDED => GoalEndStatus::Succeeded,
+            result::CANCELED => GoalEndStatus::Canceled,
+            _ => GoalEndStatus::Aborted,
+        };
+        (status, out)
+    };
+    let seq = match sequence_from_goal(goal) {
+        Ok(s) => s,
+        Err(e) => return end(out, result::INVALID, e),
+    };
+    let n = seq.steps.len();
+    log.info(&format!("follow_sequence: '{}', {n} step(s)", seq.name));
+    let mut carried = HashMap::new();
+    for (k, step) in seq.steps.iter().enumerate() {
+        if let Err((code, message)) = activate_step(shared, k, step, &carried) {
+            lock(shared).sequence = None;
+            return end(out, code, message);
+        }
+        log.info(&format!(
+            "follow_sequence: step {k} of {n}: '{}'",
+            step.task.name
+        ));
+        let mut dwell = Dwell::default();
+        let mut last = Instant::now();
+        let mut fed = Instant::now() - FEEDBACK_EVERY;
+        loop {
+            tokio::time::sleep(POLL).await;
+            if cancel.load(Ordering::SeqCst) {
+                lock(shared).session.clear("follow_sequence canceled");
+                return end(out, result::CANCELED, format!("canceled during steps[{k}]"));
+            }
+            let (dof, report, next) = match look(shared, k, &mut carried) {
+                Seen::Running(dof, report, next) => (dof, report, next),
+                Seen::Ends(code, message) => return end(out, code, message),
+            };
+            let now = Instant::now();
+            let dt = now.duration_since(last).as_secs_f64();
+            last = now;
+            let guiding = report.filter(|r| r.state == State::Guiding);
+            let done = match guiding {
+                Some(r) => dwell.update(step, r.distance, r.angle, dt),
+                None => {
+                    dwell.held = 0.0;
+                    false
+                }
+            };
+            let done = done || (next && step.advance == Advance::Manual);
+            if now.duration_since(fed) >= FEEDBACK_EVERY || done {
+                fed = now;
+                let feedback = wire::FollowSequenceFeedback {
+                    step: k as u32,
+                    step_count: n as u32,
+                    dof,
+                    distance: report.map_or(f64::NAN, |r| r.distance),
+                    angle: report.map_or(f64::NAN, |r| r.angle),
+                    dwell: dwell.held,
+                    state: report.map_or(State::Idle.code(), |r| r.state.code()),
+                    state_text: report.map_or("no guidance yet", |r| r.state.text()).into(),
+                };
+                let _ = server.publish_feedback(handle.clone(), feedback).await;
+            }
+            if done {
+                let reached = report.and_then(|r| r.mobile);
+                out.reached
+                    .push(reached.map(|p| pose_to_wire(&p)).unwrap_or_default());
+                out.steps_completed += 1;
+                break;
+            }
+        }
+    }
+    lock(shared).sequence = None;
+    end(
+        out,
+        result::SUCCEEDED,
+        format!("'{}': {n} step(s) completed", seq.name),
+    )
+}
+
+/// Handles `next_step`: completes a manual step.
+pub fn handle_next_step(shared: &Mutex<Shared>) -> wire::TriggerResponse {
+    let mut st = lock(shared);
+    let (success, message) = match st.sequence.as_mut() {
+        None => (false, "no sequence is running".to_string()),
+        Some(run) if run.advance == Advance::Dwell => (
+            false,
+            format!(
+                "steps[{}] completes by dwell (held within its tolerances for dwell_s); next_step completes manual steps only",
+                run.step
+            ),
+        ),
+        Some(run) => {
+            run.next_requested = true;
+            (true, format!("steps[{}] completed on request", run.step))
+        }
+    };
+    wire::TriggerResponse { success, message }
+}
