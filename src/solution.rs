@@ -19,6 +19,14 @@ use crate::translation::{intersect_into, Piece, Pieces};
 /// (range ends are bisected to [`crate::tol::ROOT_WIDTH`]).
 const PARAM_SLACK: f64 = 1e-9;
 
+/// Steps a knob's travel is scanned in over a finite range
+/// ([`Solution::knob_range`]).
+pub const KNOB_SCAN: f64 = 256.0;
+/// How far an unbounded knob is probed (m).
+pub const KNOB_REACH: f64 = 1e3;
+/// The width a knob's travel ends are bisected to.
+pub const KNOB_WIDTH: f64 = 1e-9;
+
 /// How the notes of a solution found by the numeric stage begin.
 pub const NUMERIC_NOTE: &str = "found by the numeric stage";
 
@@ -440,6 +448,80 @@ impl Solution {
             out.extend(self.instance(&p));
         }
         out
+    }
+
+    /// How far parameter `i` can move from `at` with the others held and
+    /// the subspace defined all along (a knob's travel): the interval
+    /// around `at[i]` inside its valid range where [`Self::instance`]
+    /// answers, its ends bisected to [`KNOB_WIDTH`]. Where the translation
+    /// exists for some rotations only (the translational locus depends on
+    /// the rotation), or a numeric chart ends, this is narrower than
+    /// [`Self::params`]' ranges. Scanned in 1/[`KNOB_SCAN`] of a finite
+    /// range (a gap narrower than that is not seen); an unbounded end is
+    /// probed out to [`KNOB_REACH`]. `None` when `at` itself has no pose.
+    pub fn knob_range(&self, i: usize, at: &[f64]) -> Option<(f64, f64)> {
+        let info = self.params();
+        let x0 = *at.get(i)?;
+        self.instance(at)?;
+        let (lo, hi) = info[i]
+            .ranges
+            .iter()
+            .copied()
+            .find(|&(lo, hi)| x0 >= lo - PARAM_SLACK && x0 <= hi + PARAM_SLACK)?;
+        let mut p = at.to_vec();
+        let mut valid = |x: f64| {
+            p[i] = x;
+            self.instance(&p).is_some()
+        };
+        let mut end = |limit: f64| -> f64 {
+            let dir = if limit > x0 { 1.0 } else { -1.0 };
+            let (mut good, mut bad) = (x0, None);
+            if limit.is_finite() {
+                let step = (hi - lo).max(PARAM_SLACK) / KNOB_SCAN;
+                let mut x = x0;
+                while (limit - x) * dir > 0.0 {
+                    x = if (limit - x) * dir > step {
+                        x + dir * step
+                    } else {
+                        limit
+                    };
+                    if valid(x) {
+                        good = x;
+                    } else {
+                        bad = Some(x);
+                        break;
+                    }
+                }
+            } else {
+                let mut d = 1e-3;
+                while d <= KNOB_REACH {
+                    let x = x0 + dir * d;
+                    if valid(x) {
+                        good = x;
+                        d *= 2.0;
+                    } else {
+                        bad = Some(x);
+                        break;
+                    }
+                }
+                if bad.is_none() {
+                    return limit;
+                }
+            }
+            let Some(mut b) = bad else {
+                return good;
+            };
+            while (b - good).abs() > KNOB_WIDTH {
+                let m = 0.5 * (good + b);
+                if valid(m) {
+                    good = m;
+                } else {
+                    b = m;
+                }
+            }
+            good
+        };
+        Some((end(lo), end(hi)))
     }
 
     /// The free parameters with units and valid ranges.

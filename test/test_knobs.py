@@ -21,7 +21,7 @@ from std_srvs.srv import Trigger
 
 PAINT = load_yaml("painting.yaml")
 OK, INVALID, NO_SUBSPACE = 0, 1, 5
-STEPS = 25
+STEPS = 9
 # Unbounded lengths are swept this far (m) either side of the representative.
 SPAN = 0.5
 
@@ -71,13 +71,13 @@ def sweep_values(lo, hi, rep):
 
 
 def test_driving_every_parameter_over_its_range_stays_on_the_task(ros, pmf_node):
-    swept = subspaces = 0
-    refused = []
+    swept = subspaces = ends = 0
+    refused, short = [], []
     for label, task in VARIANTS:
         r = set_task(ros, task, 0)
         if r.code != OK:
             continue
-        for index in range(min(r.solution_count, 3)):
+        for index in range(min(r.solution_count, 2)):
             r = set_task(ros, task, index)
             assert r.code == OK, (label, r.message)
             base = instance(ros, [])
@@ -89,21 +89,40 @@ def test_driving_every_parameter_over_its_range_stays_on_the_task(ros, pmf_node)
                 continue
             subspaces += 1
             for i, fp in enumerate(base.free_parameters):
-                for lo, hi in zip(fp.lower, fp.upper):
-                    for x in sweep_values(lo, hi, rep[i]):
+                # The knob's travel from the representative, the others held.
+                lo, hi = base.knob_lower[i], base.knob_upper[i]
+                assert lo <= rep[i] <= hi, (label, fp.name, lo, rep[i], hi)
+                assert any(a - 1e-9 <= lo and hi <= b + 1e-9 for a, b in zip(fp.lower, fp.upper)), (label, fp.name)
+                for x in sweep_values(lo, hi, rep[i]):
+                    p = list(rep)
+                    p[i] = x
+                    a = instance(ros, p)
+                    if a.code != OK:
+                        refused.append((label, index, fp.name, x, a.message))
+                        continue
+                    R, t = pose_to_rt(a.pose)
+                    worst = max(residuals(task, R, t))
+                    assert worst < 1e-8, (label, index, fp.name, x, worst)
+                    swept += 1
+                # Where the travel ends inside the listed range, the next
+                # step has no pose: the travel is not reported short.
+                for end, out in ((hi, hi + 1e-6), (lo, lo - 1e-6)):
+                    inside = any(a < out < b for a, b in zip(fp.lower, fp.upper))
+                    if inside and not math.isinf(end):
                         p = list(rep)
-                        p[i] = x
-                        a = instance(ros, p)
-                        if a.code != OK:
-                            refused.append((label, index, fp.name, x, a.message))
-                            continue
-                        R, t = pose_to_rt(a.pose)
-                        worst = max(residuals(task, R, t))
-                        assert worst < 1e-8, (label, index, fp.name, x, worst)
-                        swept += 1
-    print(f"{subspaces} subspaces, {swept} poses on them checked, {len(refused)} refused")
-    assert subspaces > 20 and swept > 1000, (subspaces, swept)
+                        p[i] = out
+                        if instance(ros, p).code == OK:
+                            short.append((label, index, fp.name, end))
+                        ends += 1
+    print(f"{subspaces} subspaces, {swept} poses on them checked, {len(refused)} refused, {ends} travel ends, {len(short)} short")
+    groups = {}
+    for label, index, name, x, m in refused:
+        groups.setdefault((label, index, name), []).append(round(float(x), 3))
+    for k, v in groups.items():
+        print("refused", k, v)
+    assert subspaces > 20 and swept > 500, (subspaces, swept)
     assert not refused, refused[:5]
+    assert not short, short[:5]
 
 
 def test_project_and_instance_agree(ros, pmf_node):

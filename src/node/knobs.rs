@@ -61,6 +61,14 @@ fn check_parameters(sol: &Solution, p: &[f64]) -> Result<(), String> {
     Ok(())
 }
 
+/// Each parameter's travel from `p` (the others held): lower and upper
+/// ends.
+fn knobs(sol: &Solution, p: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    (0..p.len())
+        .map(|i| sol.knob_range(i, p).unwrap_or((p[i], p[i])))
+        .unzip()
+}
+
 /// Handles `instance`: the pose at the given parameters (the
 /// representative's when none are given).
 pub fn handle_instance(
@@ -89,14 +97,19 @@ pub fn handle_instance(
         };
     }
     match sol.instance(&p) {
-        Some(pose) => wire::InstanceResponse {
-            code: code::OK,
-            message: format!("{}-DOF subspace at {p:?}", sol.dof()),
-            free_parameters,
-            parameters: p,
-            pose: pose_to_wire(&pose),
-            tool_pose: pose_to_wire(&(pose * grasp.inverse())),
-        },
+        Some(pose) => {
+            let (knob_lower, knob_upper) = knobs(&sol, &p);
+            wire::InstanceResponse {
+                code: code::OK,
+                message: format!("{}-DOF subspace at {p:?}", sol.dof()),
+                free_parameters,
+                knob_lower,
+                knob_upper,
+                parameters: p,
+                pose: pose_to_wire(&pose),
+                tool_pose: pose_to_wire(&(pose * grasp.inverse())),
+            }
+        }
         None => wire::InstanceResponse {
             free_parameters,
             ..fail(
@@ -139,8 +152,11 @@ pub fn handle_project(shared: &Mutex<Shared>, req: &wire::ProjectRequest) -> wir
     };
     let distance = (projected.translation.vector - mobile.translation.vector).norm();
     let angle = projected.rotation.angle_to(&mobile.rotation);
+    let (knob_lower, knob_upper) = knobs(&sol, &params);
     wire::ProjectResponse {
         code: code::OK,
+        knob_lower,
+        knob_upper,
         message: format!("{distance:.6} m and {angle:.6} rad from the subspace"),
         free_parameters,
         parameters: params.to_vec(),

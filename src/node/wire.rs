@@ -221,6 +221,8 @@ ros_message! {
         message: String = "string",
         free_parameters: Vec<FreeParameter> = "pmf_msgs/FreeParameter[]",
         parameters: Vec<f64> = "float64[]",
+        knob_lower: Vec<f64> = "float64[]",
+        knob_upper: Vec<f64> = "float64[]",
         pose: Pose = "geometry_msgs/Pose",
         tool_pose: Pose = "geometry_msgs/Pose",
     }
@@ -236,6 +238,8 @@ ros_message! {
         message: String = "string",
         free_parameters: Vec<FreeParameter> = "pmf_msgs/FreeParameter[]",
         parameters: Vec<f64> = "float64[]",
+        knob_lower: Vec<f64> = "float64[]",
+        knob_upper: Vec<f64> = "float64[]",
         pose: Pose = "geometry_msgs/Pose",
         tool_pose: Pose = "geometry_msgs/Pose",
         distance: f64 = "float64",
