@@ -54,6 +54,9 @@ type Server = AsyncActionServer<
     wire::FollowSequenceFeedback,
 >;
 
+/// The goal being followed and its cancel flag, if any.
+type Current = Arc<Mutex<Option<(GoalId, Arc<AtomicBool>)>>>;
+
 /// The action server.
 pub struct SequenceIo {
     server: Arc<Server>,
@@ -97,7 +100,7 @@ impl SequenceIo {
         shared: Arc<Mutex<Shared>>,
         log: Arc<Logger>,
     ) -> Vec<tokio::task::JoinHandle<()>> {
-        let current: Arc<Mutex<Option<(GoalId, Arc<AtomicBool>)>>> = Arc::new(Mutex::new(None));
+        let current: Current = Arc::new(Mutex::new(None));
         vec![
             tokio::spawn(receive_goals(
                 self.server.clone(),
@@ -114,7 +117,7 @@ async fn receive_goals(
     server: Arc<Server>,
     shared: Arc<Mutex<Shared>>,
     log: Arc<Logger>,
-    current: Arc<Mutex<Option<(GoalId, Arc<AtomicBool>)>>>,
+    current: Current,
 ) {
     loop {
         let handle = match server.receive_new_goal().await {
@@ -175,11 +178,7 @@ fn result_name(code: u8) -> &'static str {
     }
 }
 
-async fn receive_cancels(
-    server: Arc<Server>,
-    log: Arc<Logger>,
-    current: Arc<Mutex<Option<(GoalId, Arc<AtomicBool>)>>>,
-) {
+async fn receive_cancels(server: Arc<Server>, log: Arc<Logger>, current: Current) {
     loop {
         let Ok(handle) = server.receive_cancel_request().await else {
             continue;
