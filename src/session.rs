@@ -214,6 +214,10 @@ pub struct Session {
     /// Bumped on every change, so readers can tell a new task (and reset
     /// their warm start).
     pub generation: u64,
+    /// The operator asked for this change (a sequence's next step): the
+    /// target joins the new subspace within the motion limits however far
+    /// it is, instead of waiting for re-engagement.
+    pub joinable: bool,
 }
 
 impl Default for Session {
@@ -222,6 +226,7 @@ impl Default for Session {
             active: None,
             inactive_reason: "no task".into(),
             generation: 0,
+            joinable: false,
         }
     }
 }
@@ -231,6 +236,7 @@ impl Session {
     /// it has no solution.
     pub fn install(&mut self, active: Active, reason: impl Into<String>) {
         self.generation += 1;
+        self.joinable = false;
         self.inactive_reason = if active.report.solutions.is_empty() {
             reason.into()
         } else {
@@ -252,6 +258,7 @@ impl Session {
     /// No active task; returns whether there was one.
     pub fn clear(&mut self, reason: &str) -> bool {
         self.generation += 1;
+        self.joinable = false;
         self.inactive_reason = reason.into();
         self.active.take().is_some()
     }

@@ -1,11 +1,13 @@
 """The rclpy 'operator' shared by the guidance and reliability tests and
-the demo: publishes master poses, records targets, wrenches and status."""
+the demos: publishes master poses, records targets, wrenches and status;
+and the sequence follower (a simulated operator for task sequences)."""
 import math
 import threading
 import time
 
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from pmf_msgs.msg import GuidanceStatus
+from pmf_msgs.srv import Instance
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
@@ -150,3 +152,88 @@ def matched(op, msgs):
                 seen.add(key)
                 out.append((op.sent[key], m))
     return out
+
+
+def quat_slerp(a, b, s):
+    a, b = np.array(a), np.array(b)
+    if np.dot(a, b) < 0:
+        b = -b
+    q = (1 - s) * a + s * b
+    return q / np.linalg.norm(q)
+
+
+class Follower:
+    """A simulated operator for task sequences: while a goal runs, it asks
+    the node's `instance` service where the active step's pose is (again
+    every 0.2 s: a fixed object may move), moves the master there over
+    `move_time` and holds it (500 Hz), with an optional tremor. The step it
+    is on comes from the action's `feedback` list; `until_step` stops it
+    once that step begins, `on_step(k)` is called as step k begins."""
+
+    def __init__(self, instance_client, op, feedback, move_time=0.3, until_step=None, on_step=None, tremor=0.0):
+        self.op, self.feedback, self.tremor = op, feedback, tremor
+        self.move_time, self.until_step, self.on_step = move_time, until_step, on_step
+        self.stop = threading.Event()
+        self.pos, self.quat = np.array([0.9, -0.1, 0.8]), np.array([0.0, 0.0, 0.0, 1.0])
+        self.inst = instance_client
+        self.thread = threading.Thread(target=self.run, daemon=True)
+
+    def current_step(self):
+        """The step the feedback says is running (-1 before any)."""
+        return self.feedback[-1].step if self.feedback else -1
+
+    def goal_pose(self):
+        fut = self.inst.call_async(Instance.Request())
+        t0 = time.monotonic()
+        while not fut.done() and time.monotonic() - t0 < 5:
+            time.sleep(0.005)
+        r = fut.result() if fut.done() else None
+        if r is None or r.code != 0:
+            return None
+        p = r.tool_pose
+        return (np.array([p.position.x, p.position.y, p.position.z]),
+                np.array([p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w]))
+
+    def publish(self, pos, quat):
+        m = PoseStamped()
+        m.header.frame_id = "master"
+        m.header.stamp = self.op.node.get_clock().now().to_msg()
+        m.pose.position.x, m.pose.position.y, m.pose.position.z = (float(x) for x in pos)
+        (m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w) = (float(x) for x in quat)
+        self.op.pub.publish(m)
+
+    def run(self):
+        step, goal, t_move, asked = -1, None, 0.0, 0.0
+        start = (self.pos, self.quat)
+        while not self.stop.is_set():
+            k = self.current_step()
+            if self.until_step is not None and k >= self.until_step:
+                break
+            if k != step and k >= 0 and self.on_step:
+                self.on_step(k)
+            if k != step or time.monotonic() - asked > 0.2:
+                # Where the active step's pose is now (a new step, a moved
+                # fixed object): a new goal restarts the move from here.
+                asked = time.monotonic()
+                new = self.goal_pose()
+                moved = new is not None and (goal is None or np.linalg.norm(new[0] - goal[0]) > 1e-9
+                                             or np.linalg.norm(new[1] - goal[1]) > 1e-9)
+                if moved:
+                    goal, start, t_move = new, (self.pos, self.quat), time.monotonic()
+                step = k
+            s = 1.0 if goal is None else min(1.0, (time.monotonic() - t_move) / self.move_time)
+            if goal is not None:
+                self.pos = (1 - s) * start[0] + s * goal[0]
+                self.quat = quat_slerp(start[1], goal[1], s)
+            # A hand is never still: a tremor of `tremor` metres.
+            shake = self.tremor * np.array([math.sin(31 * time.monotonic()), math.sin(23 * time.monotonic()), 0.0])
+            self.publish(self.pos + shake, self.quat)
+            time.sleep(0.002)
+
+    def __enter__(self):
+        self.thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.stop.set()
+        self.thread.join()

@@ -7,8 +7,6 @@ cleared); a step that is incompatible; a fixed object moved during a step
 (the step and the next follow it); a manual step completed by
 `next_step`; a second goal refused while one runs."""
 import copy
-import math
-import threading
 import time
 
 import numpy as np
@@ -21,8 +19,14 @@ from pmf_helpers import UNLIMITED, load_yaml, pose_to_rt, residuals, task_msg
 from pmf_msgs.action import FollowSequence
 from pmf_msgs.msg import GuidanceStatus, SequenceStep
 from pmf_msgs.srv import Instance
+from pmf_operator import Follower as _Follower
 from rclpy.action import ActionClient
 from std_srvs.srv import Trigger
+
+def Follower(ros, op, feedback, **kw):
+    """The simulated operator, asking this session's `instance` client."""
+    return _Follower(client(ros, Instance, "/pmf_node/instance"), op, feedback, **kw)
+
 
 STEPS = [load_yaml(f"assembly_{c}.yaml") for c in "abcd"]
 SUCCEEDED, CANCELED, INCOMPATIBLE, INVALID, ABORTED = 0, 1, 2, 3, 4
@@ -39,86 +43,6 @@ def action(ros, pmf_node):
     assert c.wait_for_server(timeout_sec=20), "follow_sequence not available"
     yield c
     c.destroy()
-
-
-def quat_slerp(a, b, s):
-    a, b = np.array(a), np.array(b)
-    if np.dot(a, b) < 0:
-        b = -b
-    q = (1 - s) * a + s * b
-    return q / np.linalg.norm(q)
-
-
-class Follower:
-    """A simulated operator: while a goal runs, it asks `instance` where the
-    active step's pose is, moves the master there over 0.3 s and holds it
-    (streaming at 500 Hz). `until_step` stops it once that step begins."""
-
-    def __init__(self, ros, op, feedback, move_time=0.3, until_step=None, on_step=None):
-        self.ros, self.op, self.feedback = ros, op, feedback
-        self.move_time, self.until_step, self.on_step = move_time, until_step, on_step
-        self.stop = threading.Event()
-        self.pos, self.quat = np.array([0.9, -0.1, 0.8]), np.array([0.0, 0.0, 0.0, 1.0])
-        self.inst = client(ros, Instance, "/pmf_node/instance")
-        self.thread = threading.Thread(target=self.run, daemon=True)
-
-    def current_step(self):
-        """The step the feedback says is running (-1 before any)."""
-        return self.feedback[-1].step if self.feedback else -1
-
-    def goal_pose(self):
-        fut = self.inst.call_async(Instance.Request())
-        t0 = time.monotonic()
-        while not fut.done() and time.monotonic() - t0 < 5:
-            time.sleep(0.005)
-        r = fut.result() if fut.done() else None
-        if r is None or r.code != 0:
-            return None
-        p = r.tool_pose
-        return (np.array([p.position.x, p.position.y, p.position.z]),
-                np.array([p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w]))
-
-    def publish(self, pos, quat):
-        m = PoseStamped()
-        m.header.frame_id = "master"
-        m.header.stamp = self.op.node.get_clock().now().to_msg()
-        m.pose.position.x, m.pose.position.y, m.pose.position.z = (float(x) for x in pos)
-        (m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w) = (float(x) for x in quat)
-        self.op.pub.publish(m)
-
-    def run(self):
-        step, goal, t_move, asked = -1, None, 0.0, 0.0
-        start = (self.pos, self.quat)
-        while not self.stop.is_set():
-            k = self.current_step()
-            if self.until_step is not None and k >= self.until_step:
-                break
-            if k != step and k >= 0 and self.on_step:
-                self.on_step(k)
-            if k != step or time.monotonic() - asked > 0.2:
-                # Where the active step's pose is now (a new step, a moved
-                # fixed object): a new goal restarts the move from here.
-                asked = time.monotonic()
-                new = self.goal_pose()
-                moved = new is not None and (goal is None or np.linalg.norm(new[0] - goal[0]) > 1e-9
-                                             or np.linalg.norm(new[1] - goal[1]) > 1e-9)
-                if moved:
-                    goal, start, t_move = new, (self.pos, self.quat), time.monotonic()
-                step = k
-            s = 1.0 if goal is None else min(1.0, (time.monotonic() - t_move) / self.move_time)
-            if goal is not None:
-                self.pos = (1 - s) * start[0] + s * goal[0]
-                self.quat = quat_slerp(start[1], goal[1], s)
-            self.publish(self.pos, self.quat)
-            time.sleep(0.002)
-
-    def __enter__(self):
-        self.thread.start()
-        return self
-
-    def __exit__(self, *exc):
-        self.stop.set()
-        self.thread.join()
 
 
 def send(ros, action, goal, feedback):

@@ -258,6 +258,14 @@ impl Memory {
         self.last_wrench = from;
     }
 
+    /// [`Self::engage`] on a subspace the operator asked for (a sequence's
+    /// next step): the target joins it within the motion limits however
+    /// far it is.
+    pub fn engage_joinable(&mut self) {
+        self.engage();
+        self.stream.rejoin_forced();
+    }
+
     /// Forgets everything but the clutch's re-indexing, the energy tank and
     /// the target stream (as it is).
     fn clear(&mut self) {

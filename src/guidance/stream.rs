@@ -250,6 +250,13 @@ impl Stream {
         }
     }
 
+    /// The next subspace is joined however far it is (the operator asked
+    /// for it): as [`Self::consent`] given in advance.
+    pub fn rejoin_forced(&mut self) {
+        self.rejoin();
+        self.mode = Mode::RejoinForced;
+    }
+
     /// Disconnected from the subspace (too far to join it unasked).
     pub fn disconnected(&self) -> bool {
         matches!(self.mode, Mode::Disconnected { .. })

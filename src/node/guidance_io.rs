@@ -401,7 +401,11 @@ impl Snapshot {
         };
         let changed = st.session.generation != act.generation;
         if changed {
-            mem.engage();
+            if st.session.joinable {
+                mem.engage_joinable();
+            } else {
+                mem.engage();
+            }
             *act = ActiveCopy::of(&st);
             self.reason = st.session.inactive_reason.clone();
         }

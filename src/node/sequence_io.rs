@@ -21,7 +21,7 @@ use std::time::{Duration, Instant};
 
 use super::convert::{pose_to_wire, task_from_wire};
 use super::ros::{reliable_qos, Logger};
-use super::services::{activate, current_mobile_pose};
+use super::services::{activate_as, current_mobile_pose};
 use super::tf_io::placed_from_tf;
 use super::{code, lock, wire, SequenceRun, Shared};
 use crate::guidance::State;
@@ -261,7 +261,7 @@ fn activate_step(
         .unwrap_or_else(Isometry3::identity);
     let active = Active::solve(task, compiled, Selection::Nearest(near))
         .map_err(|e| invalid(e.to_string()))?;
-    let r = activate(shared, active);
+    let r = activate_as(shared, active, true);
     if r.code != code::OK {
         return Err((result::INCOMPATIBLE, format!("{label}: {}", r.message)));
     }

@@ -313,6 +313,16 @@ fn interrupt_sequence(st: &mut Shared, why: &str) {
 
 /// Makes `active` the session's task and says so.
 pub(super) fn activate(shared: &Mutex<Shared>, active: Active) -> wire::SetTaskResponse {
+    activate_as(shared, active, false)
+}
+
+/// [`activate`]; `joinable`: the operator asked for it (a sequence step),
+/// the target joins it however far it is (`Session::joinable`).
+pub(super) fn activate_as(
+    shared: &Mutex<Shared>,
+    active: Active,
+    joinable: bool,
+) -> wire::SetTaskResponse {
     let sr = solve_response(&active.compiled, &active.report);
     let Some(selected) = active.selected().map(solution_to_wire) else {
         lock(shared).session.install(active, sr.message.clone());
@@ -322,7 +332,10 @@ pub(super) fn activate(shared: &Mutex<Shared>, active: Active) -> wire::SetTaskR
     let n = active.report.solutions.len();
     let message = activation_message(&active);
     let index = active.solution;
-    lock(shared).session.install(active, "");
+    let mut st = lock(shared);
+    st.session.install(active, "");
+    st.session.joinable = joinable;
+    drop(st);
     wire::SetTaskResponse {
         code: code::OK,
         message,
