@@ -15,6 +15,7 @@ pub mod frames;
 pub mod fundamental;
 pub mod geometry;
 pub mod manifold;
+pub mod multi;
 pub mod numeric;
 pub mod rotation;
 pub mod solution;
