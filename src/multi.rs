@@ -112,13 +112,7 @@ pub struct Level {
 impl Level {
     /// How many object solutions the tree holds from here.
     pub fn size(&self) -> usize {
-        self.report.solutions.len()
-            + self
-                .next
-                .iter()
-                .flatten()
-                .map(|l| l.size())
-                .sum::<usize>()
+        self.report.solutions.len() + self.next.iter().flatten().map(|l| l.size()).sum::<usize>()
     }
 
     /// Every complete choice from here: one solution index per object, and
@@ -241,7 +235,11 @@ impl MultiTask {
             });
             match ready {
                 Some(i) => order.push(left.remove(i).to_string()),
-                None => return Err(MultiError::Cycle(left.iter().map(|s| s.to_string()).collect())),
+                None => {
+                    return Err(MultiError::Cycle(
+                        left.iter().map(|s| s.to_string()).collect(),
+                    ))
+                }
             }
         }
         Ok(Plan { order })
@@ -260,7 +258,11 @@ impl MultiTask {
         let constraints: Vec<ConstraintSpec> = self
             .constraints
             .iter()
-            .filter(|c| owners.get(c.mobile.as_str()).is_some_and(|(o, _)| *o == name))
+            .filter(|c| {
+                owners
+                    .get(c.mobile.as_str())
+                    .is_some_and(|(o, _)| *o == name)
+            })
             .cloned()
             .collect();
         let used: HashSet<&str> = constraints
@@ -270,7 +272,10 @@ impl MultiTask {
         let mut fixed = self.fixed.clone();
         for o in &self.mobiles {
             if used.contains(o.name.as_str()) {
-                let pose = placed.get(&o.name).copied().unwrap_or_else(Isometry3::identity);
+                let pose = placed
+                    .get(&o.name)
+                    .copied()
+                    .unwrap_or_else(Isometry3::identity);
                 fixed.push(ObjectSpec {
                     name: o.name.clone(),
                     pose: PoseSpec::from_isometry(&pose),
@@ -354,7 +359,7 @@ mod tests {
 
     fn tray_cup() -> MultiTask {
         let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-        MultiTask::load(&root.join("config/tasks/tray_cup.yaml")).unwrap()
+        MultiTask::load(&root.join("config/tasks/multi/tray_cup.yaml")).unwrap()
     }
 
     #[test]
@@ -367,7 +372,10 @@ mod tests {
         let tray = tree.report.solutions[0].representative;
         // By construction: 0.05 m in from x = 1, 0.1 m behind y = 0, on z = 0.75.
         let corner = tray * Point3::origin();
-        assert!((corner - Point3::new(1.05, 0.1, 0.75)).norm() < 1e-9, "{corner}");
+        assert!(
+            (corner - Point3::new(1.05, 0.1, 0.75)).norm() < 1e-9,
+            "{corner}"
+        );
         assert!((tray.rotation * Vector3::z() - Vector3::z()).norm() < 1e-9);
         let cups = tree.next[0].as_ref().unwrap();
         assert_eq!(cups.object, "cup");
@@ -395,7 +403,10 @@ mod tests {
         let (_, tree) = t.solve().unwrap();
         let tray = tree.report.solutions[0].representative;
         let spot = tray * Point3::new(0.3, 0.15, 0.02);
-        assert!((spot - Point3::new(2.35, 1.25, 0.77)).norm() < 1e-9, "{spot}");
+        assert!(
+            (spot - Point3::new(2.35, 1.25, 0.77)).norm() < 1e-9,
+            "{spot}"
+        );
         let cup = tree.next[0].as_ref().unwrap().report.solutions[0].representative;
         assert!((cup * Point3::origin() - spot).norm() < 1e-9);
     }
@@ -409,12 +420,22 @@ mod tests {
             ..t.constraints[4].clone()
         });
         let e = t.plan().unwrap_err();
-        assert!(matches!(&e, MultiError::Cycle(objs) if objs.len() == 2), "{e}");
-        assert!(e.to_string().contains("\"cup\"") && e.to_string().contains("\"tray\""), "{e}");
+        assert!(
+            matches!(&e, MultiError::Cycle(objs) if objs.len() == 2),
+            "{e}"
+        );
+        assert!(
+            e.to_string().contains("\"cup\"") && e.to_string().contains("\"tray\""),
+            "{e}"
+        );
         let mut t = tray_cup();
         t.constraints[0].fixed = "nowhere".into();
         let e = t.plan().unwrap_err();
-        assert!(e.to_string().starts_with("constraints[0].fixed: unknown element id 'nowhere'"), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with("constraints[0].fixed: unknown element id 'nowhere'"),
+            "{e}"
+        );
         let mut t = tray_cup();
         t.constraints[4].fixed = "cup_bottom".into();
         let e = t.plan().unwrap_err();

@@ -190,3 +190,90 @@ impl ReportOut {
         o
     }
 }
+
+/// The output view of a multi-object solve: the order, and the tree of
+/// choices (each object's report under the choices before it).
+#[derive(Debug, Clone, Serialize)]
+pub struct MultiOut {
+    /// Task name.
+    pub task: String,
+    /// Mobile objects in the order they are positioned.
+    pub order: Vec<String>,
+    /// The first object's level.
+    pub tree: LevelOut,
+}
+
+/// One object's report and, for each of its solutions, the next object's.
+#[derive(Debug, Clone, Serialize)]
+pub struct LevelOut {
+    /// The object.
+    pub object: String,
+    /// Its report (the earlier objects placed as chosen).
+    pub report: ReportOut,
+    /// For each solution, the next object's level (`null` for the last).
+    pub next: Vec<Option<LevelOut>>,
+}
+
+impl LevelOut {
+    /// The view of a solved level.
+    pub fn new(l: &crate::multi::Level) -> Self {
+        LevelOut {
+            object: l.object.clone(),
+            report: ReportOut::new(&l.task.name, &l.compiled, &l.report),
+            next: l
+                .next
+                .iter()
+                .map(|n| n.as_ref().map(LevelOut::new))
+                .collect(),
+        }
+    }
+
+    fn table_into(&self, o: &mut String, depth: usize, path: &str) {
+        let pad = "    ".repeat(depth);
+        let head = if path.is_empty() {
+            format!("object '{}'", self.object)
+        } else {
+            format!("object '{}' with {path}", self.object)
+        };
+        let _ = writeln!(o, "{pad}== {head}");
+        for line in self.report.table().lines() {
+            let _ = writeln!(o, "{pad}{line}");
+        }
+        for (i, n) in self.next.iter().enumerate() {
+            if let Some(n) = n {
+                let here = format!("'{}' solution {i}", self.object);
+                let path = if path.is_empty() {
+                    here
+                } else {
+                    format!("{path}, {here}")
+                };
+                n.table_into(o, depth + 1, &path);
+            }
+        }
+    }
+}
+
+impl MultiOut {
+    /// The view of a multi-object solve.
+    pub fn new(name: &str, order: &[String], tree: &crate::multi::Level) -> Self {
+        MultiOut {
+            task: name.to_string(),
+            order: order.to_vec(),
+            tree: LevelOut::new(tree),
+        }
+    }
+
+    /// A table for people: each object's table, indented under the choice
+    /// it depends on.
+    pub fn table(&self) -> String {
+        let mut o = String::new();
+        let _ = writeln!(
+            o,
+            "task: {}   objects in order: {}",
+            self.task,
+            self.order.join(" → ")
+        );
+        self.tree.table_into(&mut o, 0, "");
+        o
+    }
+}

@@ -30,8 +30,10 @@ def variants():
     """(label, task): every shipped task with a solution, and each of those
     with one constraint dropped (an under-constrained subspace)."""
     out = []
+    # Single-object tasks (config/tasks/multi holds the multi-object ones);
+    # incompatible.yaml has no subspace to drive.
     for name in sorted(os.listdir(TASKS)):
-        if name == "incompatible.yaml":
+        if not name.endswith(".yaml") or name == "incompatible.yaml":
             continue
         t = load_yaml(name)
         out.append((name, t))

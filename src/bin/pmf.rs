@@ -4,7 +4,8 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use pmf::report::ReportOut;
+use pmf::multi::MultiTask;
+use pmf::report::{MultiOut, ReportOut};
 use pmf::solver::{solve_with, SolveOptions};
 use pmf::task::Task;
 
@@ -32,6 +33,9 @@ fn main() -> ExitCode {
     match cli.cmd {
         Cmd::Solve { task, json } => {
             let file = task.display().to_string();
+            if std::fs::read_to_string(&task).is_ok_and(|t| MultiTask::is_multi(&t)) {
+                return solve_multi(&task, &file, json);
+            }
             let result = Task::load(&task).and_then(|t| t.compile(&file).map(|c| (t, c)));
             let (t, compiled) = match result {
                 Ok(x) => x,
@@ -56,18 +60,39 @@ fn main() -> ExitCode {
                 t.name.clone()
             };
             let out = ReportOut::new(&name, &compiled, &report);
-            if json {
-                match serde_json::to_string_pretty(&out) {
-                    Ok(s) => println!("{s}"),
-                    Err(e) => {
-                        eprintln!("error: {e}");
-                        return ExitCode::from(1);
-                    }
-                }
-            } else {
-                print!("{}", out.table());
-            }
-            ExitCode::SUCCESS
+            print_out(&out, json, |o| o.table())
         }
     }
+}
+
+/// A task with several mobile objects: the tree of choices.
+fn solve_multi(path: &std::path::Path, file: &str, json: bool) -> ExitCode {
+    let solved = MultiTask::load(path).and_then(|t| t.solve().map(|(p, l)| (t, p, l)));
+    let (t, plan, tree) = match solved {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("error: {file}: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let name = if t.name.is_empty() { file } else { &t.name };
+    print_out(&MultiOut::new(name, &plan.order, &tree), json, |o| {
+        o.table()
+    })
+}
+
+/// Prints `out` as JSON or as its table.
+fn print_out<T: serde::Serialize>(out: &T, json: bool, table: impl Fn(&T) -> String) -> ExitCode {
+    if json {
+        match serde_json::to_string_pretty(out) {
+            Ok(s) => println!("{s}"),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(1);
+            }
+        }
+    } else {
+        print!("{}", table(out));
+    }
+    ExitCode::SUCCESS
 }

@@ -15,7 +15,7 @@ mobiles:
       - { id: tray_bottom, kind: plane, point: [0, 0, 0], normal: [0, 0, -1] }
       - { id: tray_top, kind: plane, point: [0, 0, 0.02], normal: [0, 0, 1] }
       - { id: tray_front, kind: plane, point: [0, 0, 0], normal: [0, -1, 0] }
-      - { id: tray_left, kind: plane, point: [0, 0, 0], normal: [-1, 0, 0] }
+      - { id: tray_corner, kind: point, point: [0, 0, 0] }
       - { id: tray_spot, kind: line, point: [0.3, 0.15, 0.02], direction: [0, 0, 1] }
 fixed:
   - name: table
@@ -27,7 +27,7 @@ fixed:
 constraints:
   - { relation: coincident, mobile: tray_bottom, fixed: table_top, sense: opposed }
   - { relation: distance, mobile: tray_front, fixed: table_front, value: 0.1, sense: aligned, side: negative }
-  - { relation: distance, mobile: tray_left, fixed: table_left, value: 0.05, sense: aligned, side: negative }
+  - { relation: distance, mobile: tray_corner, fixed: table_left, value: 0.05, side: negative }
   - { relation: coincident, mobile: cup_bottom, fixed: tray_top, sense: opposed }
   - { relation: coincident, mobile: cup_centre, fixed: tray_spot }
 references:
