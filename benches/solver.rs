@@ -2,12 +2,14 @@
 //! the 3-2-1 tetrahedron (sequential pinning), a rigid set only the
 //! numeric stage solves (pin, sight line, face on a probe), a door on a
 //! hinge whose turn the certified search finds, the painting
-//! task, and `project()` on an under-constrained subspace.
+//! task, two mobile objects (tray, then cup) beside the first alone, and
+//! `project()` on an under-constrained subspace.
 //! Paper figures (C++ on a 3.4 GHz Pentium 4): 0.05 ms for one constraint,
 //! 1.5 ms for the 32-solution problem.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use pmf::multi::MultiTask;
 use pmf::solver::{solve, Problem};
 use pmf::task::Task;
 use std::path::Path;
@@ -51,6 +53,24 @@ fn benches(c: &mut Criterion) {
     c.bench_function("solve/painting", |b| {
         b.iter(|| solve(black_box(&painting)).unwrap())
     });
+    // Two mobile objects (a tray on a table, then a cup on the tray): the
+    // whole tree, beside the tray's own task alone (the first level).
+    let multi = MultiTask::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("config/tasks/multi/tray_cup.yaml"),
+    )
+    .unwrap();
+    let tray = multi
+        .object_task("tray", &Default::default())
+        .compile("tray")
+        .unwrap()
+        .problem;
+    c.bench_function("solve/tray_alone (first object of tray_cup)", |b| {
+        b.iter(|| solve(black_box(&tray)).unwrap())
+    });
+    c.bench_function(
+        "solve_multi/tray_cup (tray, then cup on it: compile and solve both)",
+        |b| b.iter(|| black_box(&multi).solve().unwrap()),
+    );
     let sol = solve(&painting).unwrap().solutions.remove(0);
     let master = Isometry3::from_parts(
         Translation3::new(0.55, 0.3, -0.4),
