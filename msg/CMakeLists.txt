@@ -14,6 +14,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Solution.msg"
   "msg/GuidanceStatus.msg"
   "msg/SequenceStep.msg"
+  "msg/Choice.msg"
   "srv/Solve.srv"
   "srv/SetTask.srv"
   "srv/Instance.srv"

@@ -10,6 +10,7 @@ use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use super::wire;
 use crate::catalogue::{Relation, Sense, Side};
 use crate::geometry::ElementKind;
+use crate::multi::MultiTask;
 use crate::solution::{Solution, Status};
 use crate::task::{
     Compiled, ConstraintSpec, ElementSpec, Entry, ObjectSpec, PoseSpec, Task, TaskError,
@@ -217,6 +218,15 @@ fn element(field: &str, e: &wire::Element) -> Result<ElementSpec, FieldError> {
 /// request.
 pub fn task_from_wire(t: &wire::Task) -> Result<(Task, Compiled), FieldError> {
     check_limits(t)?;
+    if !t.mobile_objects.is_empty() {
+        return Err(err(
+            "task.mobile_objects",
+            format!(
+                "{} mobile objects: this positions one (leave mobile_objects empty); solve takes several",
+                t.mobile_objects.len()
+            ),
+        ));
+    }
     check_name("task.name", &t.name)?;
     check_name("task.mobile_object", &t.mobile_object)?;
     let mobile = t
@@ -259,6 +269,82 @@ pub fn task_from_wire(t: &wire::Task) -> Result<(Task, Compiled), FieldError> {
         other => err("task", other.to_string()),
     })?;
     Ok((task, compiled))
+}
+
+/// Converts a wire task with several mobile objects (`mobile_objects`).
+/// Every error names a field of the request; the solve's own errors
+/// ([`crate::multi::MultiError`]) come later.
+pub fn multi_from_wire(t: &wire::Task) -> Result<MultiTask, FieldError> {
+    check_limits(t)?;
+    check_name("task.name", &t.name)?;
+    if t.mobile_objects.len() > crate::multi::MAX_MOBILES {
+        return Err(err(
+            "task.mobile_objects",
+            format!(
+                "{} objects exceed the limit of {}",
+                t.mobile_objects.len(),
+                crate::multi::MAX_MOBILES
+            ),
+        ));
+    }
+    let mut mobiles: Vec<ObjectSpec> = Vec::new();
+    for (k, id) in t.mobile_objects.iter().enumerate() {
+        check_name(&format!("task.mobile_objects[{k}]"), id)?;
+        if id.is_empty() || mobiles.iter().any(|o| &o.name == id) {
+            return Err(err(
+                format!("task.mobile_objects[{k}]"),
+                format!("'{id}' is empty or given twice"),
+            ));
+        }
+        mobiles.push(ObjectSpec {
+            name: id.clone(),
+            pose: PoseSpec::default(),
+            elements: Vec::new(),
+        });
+    }
+    for (i, e) in t.mobile_elements.iter().enumerate() {
+        let f = format!("task.mobile_elements[{i}]");
+        let spec = element(&f, e)?;
+        let Some(o) = mobiles.iter_mut().find(|o| o.name == e.object_id) else {
+            return Err(err(
+                format!("{f}.object_id"),
+                format!("'{}' is not one of mobile_objects", e.object_id),
+            ));
+        };
+        o.elements.push(spec);
+    }
+    let (fixed, _) = fixed_objects(t)?;
+    let constraints = t
+        .constraints
+        .iter()
+        .enumerate()
+        .map(|(i, c)| constraint(&format!("task.constraints[{i}]"), c))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut references = std::collections::HashMap::new();
+    if !t.mobile_references.is_empty() {
+        if t.mobile_references.len() != mobiles.len() {
+            return Err(err(
+                "task.mobile_references",
+                format!(
+                    "{} poses for {} mobile objects (give one each, or none)",
+                    t.mobile_references.len(),
+                    mobiles.len()
+                ),
+            ));
+        }
+        for (k, (o, p)) in mobiles.iter().zip(&t.mobile_references).enumerate() {
+            let pose = pose_from_wire(&format!("task.mobile_references[{k}]"), p)?;
+            references.insert(o.name.clone(), spec_pose(&pose));
+        }
+    }
+    Ok(MultiTask {
+        name: t.name.clone(),
+        description: String::new(),
+        mobiles,
+        fixed,
+        constraints,
+        references,
+    })
 }
 
 /// The request's sizes against the wire limits, before any conversion work.

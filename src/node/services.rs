@@ -7,7 +7,9 @@ use nalgebra::Isometry3;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use super::convert::{pose_to_wire, solution_to_wire, status_code, task_from_wire};
+use super::convert::{
+    multi_from_wire, pose_to_wire, solution_to_wire, status_code, task_from_wire,
+};
 use super::ros::Logger;
 use super::tf_io::placed_from_tf;
 use super::{code, lock, selection, wire, Shared};
@@ -142,6 +144,9 @@ pub fn handle_solve(req: &wire::SolveRequest) -> wire::SolveResponse {
             req.sample_span
         ));
     }
+    if !req.task.mobile_objects.is_empty() {
+        return solve_multi(req);
+    }
     let (_, compiled) = match task_from_wire(&req.task) {
         Ok(x) => x,
         Err(e) => return invalid_solve(e.to_string()),
@@ -174,6 +179,76 @@ pub fn handle_solve(req: &wire::SolveRequest) -> wire::SolveResponse {
         }
     }
     resp
+}
+
+/// `solve` for several mobile objects: the first object's report in the
+/// usual fields, the order and the whole tree of choices flattened. OK
+/// when at least one choice reaches the last object; otherwise
+/// INCOMPATIBLE naming the first object left without solution.
+fn solve_multi(req: &wire::SolveRequest) -> wire::SolveResponse {
+    if req.samples > 0 {
+        return invalid_solve("samples: not offered for several mobile objects (0)".into());
+    }
+    let multi = match multi_from_wire(&req.task) {
+        Ok(m) => m,
+        Err(e) => return invalid_solve(e.to_string()),
+    };
+    let (plan, tree) = match multi.solve() {
+        Ok(x) => x,
+        Err(e) => return invalid_solve(format!("task: {e}")),
+    };
+    let mut resp = solve_response(&tree.compiled, &tree.report);
+    resp.order = plan.order.clone();
+    flatten(&tree, -1, &mut resp.choices);
+    let complete_paths = tree
+        .paths()
+        .iter()
+        .filter(|p| p.len() == plan.order.len())
+        .count();
+    if complete_paths == 0 {
+        let stuck = first_without_solution(&tree)
+            .unwrap_or(&tree.object)
+            .to_string();
+        resp.code = code::INCOMPATIBLE;
+        resp.message = format!(
+            "{} objects ({}): no choice positions them all; '{stuck}' has no solution",
+            plan.order.len(),
+            plan.order.join(" → ")
+        );
+    } else {
+        resp.code = code::OK;
+        resp.message = format!(
+            "{} objects ({}): {complete_paths} complete choice(s), {} object solutions in the tree",
+            plan.order.len(),
+            plan.order.join(" → "),
+            resp.choices.len()
+        );
+    }
+    resp
+}
+
+/// The tree below `level` as choices, each naming its parent's index.
+fn flatten(level: &crate::multi::Level, parent: i32, out: &mut Vec<wire::Choice>) {
+    for (i, s) in level.report.solutions.iter().enumerate() {
+        let me = out.len() as i32;
+        out.push(wire::Choice {
+            parent,
+            object: level.object.clone(),
+            index: i as u32,
+            solution: solution_to_wire(s),
+        });
+        if let Some(next) = &level.next[i] {
+            flatten(next, me, out);
+        }
+    }
+}
+
+/// The first object (depth first) with no solution under some choice.
+fn first_without_solution(level: &crate::multi::Level) -> Option<&str> {
+    if level.report.solutions.is_empty() {
+        return Some(&level.object);
+    }
+    level.next.iter().flatten().find_map(first_without_solution)
 }
 
 /// The `solve` response for a report: code, a readable message (naming
@@ -226,6 +301,7 @@ fn solve_response(compiled: &Compiled, report: &SolveReport) -> wire::SolveRespo
                 )
             })
             .collect(),
+        ..Default::default()
     }
 }
 

@@ -116,6 +116,17 @@ ros_message! {
         constraints: Vec<Constraint> = "pmf_msgs/Constraint[]",
         has_reference: bool = "bool",
         reference: Pose = "geometry_msgs/Pose",
+        mobile_objects: Vec<String> = "string[]",
+        mobile_references: Vec<Pose> = "geometry_msgs/Pose[]",
+    }
+}
+ros_message! {
+    /// `pmf_msgs/Choice`: one node of a multi-object solve's tree.
+    Choice = "pmf_msgs/Choice" {
+        parent: i32 = "int32",
+        object: String = "string",
+        index: u32 = "uint32",
+        solution: Solution = "pmf_msgs/Solution",
     }
 }
 ros_message! {
@@ -190,6 +201,8 @@ ros_message! {
         solutions: Vec<Solution> = "pmf_msgs/Solution[]",
         conflicting: Vec<u32> = "uint32[]",
         diagnoses: Vec<String> = "string[]",
+        order: Vec<String> = "string[]",
+        choices: Vec<Choice> = "pmf_msgs/Choice[]",
     }
 }
 ros_message! {
@@ -402,6 +415,7 @@ pub fn all_mirrors() -> Vec<(&'static str, &'static [(&'static str, &'static str
         Task,
         FreeParameter,
         Solution,
+        Choice,
         GuidanceStatus,
         SolveRequest,
         SolveResponse,
