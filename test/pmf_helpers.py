@@ -195,3 +195,36 @@ class NodeProcess:
                 self.proc.wait()
         self.log.close()
         return self.proc.returncode
+
+
+def multi_task_msg(t):
+    """A multi-object task dict (`mobiles:`) as a pmf_msgs/Task with
+    mobile_objects."""
+    single = dict(t, mobile={"name": "", "elements": []})
+    single.pop("mobiles")
+    single.pop("references", None)
+    msg = task_msg(single)
+    msg.mobile_object = ""
+    msg.mobile_objects = [o["name"] for o in t["mobiles"]]
+    msg.mobile_elements = [_element(e, o["name"]) for o in t["mobiles"] for e in o["elements"]]
+    refs = t.get("references", {})
+    if refs:
+        msg.mobile_references = [pose_msg(refs[o["name"]].get("position", [0, 0, 0]),
+                                          refs[o["name"]].get("orientation", [0, 0, 0, 1]))
+                                 if o["name"] in refs else pose_msg((0, 0, 0), (0, 0, 0, 1))
+                                 for o in t["mobiles"]]
+    return msg
+
+
+def object_task(t, name, placed):
+    """Object `name`'s own task dict from a multi-object task dict: its
+    constraints, the fixed objects and the mobile objects in `placed`
+    (name → (position, quaternion xyzw)) as fixed ones. Built here from the
+    dict, independently of the node."""
+    owner = {e["id"]: o["name"] for o in t["mobiles"] for e in o["elements"]}
+    mobile = next(o for o in t["mobiles"] if o["name"] == name)
+    fixed = list(t["fixed"]) + [
+        {"name": o["name"], "pose": {"position": list(placed[o["name"]][0]), "orientation": list(placed[o["name"]][1])},
+         "elements": o["elements"]} for o in t["mobiles"] if o["name"] in placed]
+    return {"name": name, "mobile": mobile, "fixed": fixed,
+            "constraints": [c for c in t["constraints"] if owner.get(c["mobile"]) == name]}
