@@ -5,6 +5,7 @@
 //! - [`guidance_io`]: the master and fixed-pose subscribers next to the
 //!   fixed-period loop that reads them, and what the loop publishes;
 //! - [`knobs`]: `instance` and `project` on the active subspace;
+//! - [`dependents`]: a multi-object task's later objects, re-solved live;
 //! - [`sequence_io`]: the `follow_sequence` action and `next_step`;
 //! - [`convert`]: every wire ↔ core conversion; [`wire`]: the message
 //!   mirrors; [`markers`]: the RViz view of a subspace;
@@ -17,6 +18,7 @@
 //! and a message naming the field, and the node keeps serving.
 
 pub mod convert;
+pub mod dependents;
 pub mod guidance_io;
 pub mod knobs;
 pub mod markers;
@@ -98,6 +100,8 @@ pub struct Shared {
     pub sequence: Option<SequenceRun>,
     /// What the guidance loop last reported (about 100 Hz).
     pub loop_report: Option<LoopReport>,
+    /// A multi-object task guided on its first object: the later ones.
+    pub dependents: Option<dependents::Dependents>,
 }
 
 /// A sequence goal in progress, as the services see it.
@@ -141,6 +145,7 @@ impl Shared {
             tf_problems: Vec::new(),
             sequence: None,
             loop_report: None,
+            dependents: None,
         }
     }
 }

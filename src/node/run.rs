@@ -7,6 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use super::dependents::DependentsOut;
 use super::guidance_io::GuidanceIo;
 use super::knobs;
 use super::params::{self, NodeParams};
@@ -270,6 +271,7 @@ async fn serve(
     )?;
     let io = GuidanceIo::create(&mut node, &params)?;
     let tf_in = TfIn::create(&mut node)?;
+    let objects_out = DependentsOut::create(&mut node)?;
     let sequences = SequenceIo::create(
         &mut node,
         &opts.node_name,
@@ -301,6 +303,9 @@ async fn serve(
     tasks.extend(io_tasks);
     tasks.push(tokio::spawn(tf_in.follow(shared.clone(), log.clone())));
     tasks.extend(sequences.start(shared.clone(), log.clone()));
+    tasks.push(tokio::spawn(
+        objects_out.follow(shared.clone(), log.clone()),
+    ));
     wait_for_signal(&log).await?;
     // Orderly stop: the loop thread and the tasks drop their DDS entities
     // while the participant still runs, then the spinner stops.

@@ -266,6 +266,7 @@ fn activate_step(
         return Err((result::INCOMPATIBLE, format!("{label}: {}", r.message)));
     }
     let mut st = lock(shared);
+    st.dependents = None;
     st.sequence = Some(SequenceRun {
         step: k,
         advance: step.advance,

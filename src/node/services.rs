@@ -10,6 +10,7 @@ use std::time::Duration;
 use super::convert::{
     multi_from_wire, pose_to_wire, solution_to_wire, status_code, task_from_wire,
 };
+use super::dependents::Dependents;
 use super::ros::Logger;
 use super::tf_io::placed_from_tf;
 use super::{code, lock, selection, wire, Shared};
@@ -331,9 +332,9 @@ pub fn handle_set_task(
     shared: &Mutex<Shared>,
     req: &wire::SetTaskRequest,
 ) -> wire::SetTaskResponse {
-    let (task, compiled) = match task_from_wire(&req.task) {
+    let (task, compiled, dependents) = match guided_task(&req.task) {
         Ok(x) => x,
-        Err(e) => return set_task_error(code::INVALID_REQUEST, e.to_string(), 0),
+        Err(e) => return set_task_error(code::INVALID_REQUEST, e, 0),
     };
     let (task, compiled, placed) = match placed_from_tf(shared, task, compiled) {
         Ok(x) => x,
@@ -355,7 +356,16 @@ pub fn handle_set_task(
     match Active::solve(task, compiled, chosen) {
         Ok(active) => {
             interrupt_sequence(&mut lock(shared), "set_task was called");
-            with_placed(activate(shared, active), &placed)
+            let r = with_placed(activate(shared, active), &placed);
+            let later = dependents.as_ref().map(|d| d.order[1..].join(", "));
+            lock(shared).dependents = dependents.filter(|_| r.code == code::OK);
+            match later {
+                Some(l) if r.code == code::OK => wire::SetTaskResponse {
+                    message: format!("{}; the later objects ({l}) follow it on /tf", r.message),
+                    ..r
+                },
+                _ => r,
+            }
         }
         Err(SessionError::IndexOutOfRange { index, count }) => set_task_error(
             code::INVALID_REQUEST,
@@ -378,6 +388,22 @@ fn with_placed(mut r: wire::SetTaskResponse, placed: &str) -> wire::SetTaskRespo
         r.message = format!("{}; fixed object(s) {placed} placed from TF", r.message);
     }
     r
+}
+
+/// The task `set_task` guides: a single-object task, or a multi-object
+/// task's first object (its later ones to re-solve live).
+fn guided_task(t: &wire::Task) -> Result<(Task, Compiled, Option<Dependents>), String> {
+    if t.mobile_objects.is_empty() {
+        let (task, compiled) = task_from_wire(t).map_err(|e| e.to_string())?;
+        return Ok((task, compiled, None));
+    }
+    let multi = multi_from_wire(t).map_err(|e| e.to_string())?;
+    let order = multi.plan().map_err(|e| format!("task: {e}"))?.order;
+    let task = multi.object_task(&order[0], &Default::default());
+    let compiled = task
+        .compile(&task.name)
+        .map_err(|e| format!("task: mobile object '{}': {e}", order[0]))?;
+    Ok((task, compiled, Some(Dependents { multi, order })))
 }
 
 /// A running sequence loses the task it guides on: it ends (ABORTED).
@@ -456,6 +482,7 @@ pub fn load_task_file(shared: &Mutex<Shared>, path: &str) -> Result<String, Stri
 pub fn handle_clear(shared: &Mutex<Shared>) -> wire::TriggerResponse {
     let mut st = lock(shared);
     interrupt_sequence(&mut st, "clear_task was called");
+    st.dependents = None;
     let had = st.session.clear("task cleared");
     drop(st);
     let message = if had {

@@ -1,0 +1,140 @@
+//! The later objects of a multi-object task while the first is guided:
+//! each time the guided object's target moves, the objects positioned
+//! after it are re-solved with it where the target puts it (as for a
+//! moving fixed object), each on the solution nearest where it was, and
+//! broadcast on `/tf` as frames `pmf/<object>` beside the guided one's
+//! `pmf/<first object>` (the pose they were solved for), so both come in
+//! one message.
+
+use nalgebra::Isometry3;
+use ros2_client::{Node, Publisher};
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use super::ros::{topic, Logger};
+use super::status::now_stamp;
+use super::tf_io::{target_transform, tf_qos, TF_TOPIC};
+use super::{lock, wire, Shared};
+use crate::multi::MultiTask;
+
+/// How often the later objects are re-solved (when the target moved).
+const PERIOD: Duration = Duration::from_millis(50);
+
+/// Frame prefix of the objects on `/tf`.
+pub const FRAME_PREFIX: &str = "pmf/";
+
+/// A multi-object task being guided on its first object.
+#[derive(Debug, Clone)]
+pub struct Dependents {
+    /// The task.
+    pub multi: MultiTask,
+    /// Its objects in order; the first is guided.
+    pub order: Vec<String>,
+}
+
+/// The `/tf` writer of the objects' frames.
+pub struct DependentsOut {
+    publisher: Publisher<wire::TFMessage>,
+}
+
+impl DependentsOut {
+    /// A `/tf` writer.
+    pub fn create(node: &mut Node) -> Result<Self, String> {
+        let q = tf_qos();
+        let t = topic(node, "tf", TF_TOPIC, ("tf2_msgs", "TFMessage"), &q)?;
+        Ok(DependentsOut {
+            publisher: node
+                .create_publisher(&t, Some(q))
+                .map_err(|e| format!("/tf publisher (objects): {e:?}"))?,
+        })
+    }
+
+    /// Re-solves and broadcasts every [`PERIOD`] while a multi-object task
+    /// is guided and its target moved.
+    pub async fn follow(self, shared: Arc<Mutex<Shared>>, log: Arc<Logger>) {
+        let mut tick = tokio::time::interval(PERIOD);
+        let mut last_target: Option<Isometry3<f64>> = None;
+        let mut last: HashMap<String, Isometry3<f64>> = HashMap::new();
+        let mut failing = String::new();
+        loop {
+            tick.tick().await;
+            let (deps, target, frame) = {
+                let st = lock(&shared);
+                let Some(d) = st.dependents.clone() else {
+                    last_target = None;
+                    continue;
+                };
+                let guided = st
+                    .session
+                    .active
+                    .as_ref()
+                    .is_some_and(|a| a.task.mobile.name == d.order[0]);
+                let target = st
+                    .loop_report
+                    .filter(|r| r.generation == st.session.generation && guided)
+                    .and_then(|r| r.mobile);
+                (d, target, st.params.frame_id.clone())
+            };
+            let Some(target) = target.filter(|t| Some(*t) != last_target) else {
+                continue;
+            };
+            last_target = Some(target);
+            let (poses, problem) = solve_later(&deps, &target, &last);
+            match problem {
+                Some(p) if p != failing => {
+                    log.warn(&p);
+                    failing = p;
+                }
+                None if !failing.is_empty() => {
+                    log.info("multi-object task: every later object is placed again");
+                    failing.clear();
+                }
+                _ => {}
+            }
+            let stamp = now_stamp();
+            let mut msg = wire::TFMessage::default();
+            for (name, pose) in &poses {
+                let child = format!("{FRAME_PREFIX}{name}");
+                msg.transforms
+                    .extend(target_transform(pose, &frame, &child, stamp.clone()).transforms);
+                last.insert(name.clone(), *pose);
+            }
+            let _ = self.publisher.publish(msg);
+        }
+    }
+}
+
+/// The guided object at `target` and every later one solved after it,
+/// each on its solution nearest `last` (or its first): the poses, in
+/// order, as far as they go, and why the next has none.
+pub fn solve_later(
+    deps: &Dependents,
+    target: &Isometry3<f64>,
+    last: &HashMap<String, Isometry3<f64>>,
+) -> (Vec<(String, Isometry3<f64>)>, Option<String>) {
+    let mut placed = HashMap::new();
+    placed.insert(deps.order[0].clone(), *target);
+    let mut poses = vec![(deps.order[0].clone(), *target)];
+    for name in &deps.order[1..] {
+        let task = deps.multi.object_task(name, &placed);
+        let report = match task.compile(&task.name).map(|c| c.solve()) {
+            Ok(Ok(r)) => r,
+            Ok(Err(e)) => return (poses, Some(format!("multi-object task: '{name}': {e}"))),
+            Err(e) => return (poses, Some(format!("multi-object task: '{name}': {e}"))),
+        };
+        let pick = last.get(name).and_then(|x| report.nearest(x)).unwrap_or(0);
+        let Some(s) = report.solutions.get(pick) else {
+            return (
+                poses,
+                Some(format!(
+                    "multi-object task: '{name}' has no solution with '{}' at the target",
+                    deps.order[0]
+                )),
+            );
+        };
+        placed.insert(name.clone(), s.representative);
+        poses.push((name.clone(), s.representative));
+    }
+    (poses, None)
+}
