@@ -78,7 +78,7 @@ pub enum MultiError {
         /// The object.
         object: String,
         /// Its task's error.
-        source: TaskError,
+        source: Box<TaskError>,
     },
     /// The solver refused an object's task.
     #[error("mobile object '{object}': {message}")]
@@ -319,7 +319,7 @@ impl MultiTask {
         let task = self.object_task(name, placed);
         let object = |source| MultiError::Object {
             object: name.clone(),
-            source,
+            source: Box::new(source),
         };
         let compiled = task.compile(&task.name).map_err(object)?;
         let report = compiled.solve().map_err(|e| MultiError::Solve {
