@@ -236,12 +236,7 @@ pub fn task_from_wire(t: &wire::Task) -> Result<(Task, Compiled), FieldError> {
         .map(|(i, e)| element(&format!("task.mobile_elements[{i}]"), e))
         .collect::<Result<Vec<_>, _>>()?;
     let (objects, origin) = fixed_objects(t)?;
-    let constraints = t
-        .constraints
-        .iter()
-        .enumerate()
-        .map(|(i, c)| constraint(&format!("task.constraints[{i}]"), c))
-        .collect::<Result<Vec<_>, _>>()?;
+    let constraints = constraints_from_wire(t)?;
     let reference = if t.has_reference {
         Some(spec_pose(&pose_from_wire("task.reference", &t.reference)?))
     } else {
@@ -314,12 +309,7 @@ pub fn multi_from_wire(t: &wire::Task) -> Result<MultiTask, FieldError> {
         o.elements.push(spec);
     }
     let (fixed, _) = fixed_objects(t)?;
-    let constraints = t
-        .constraints
-        .iter()
-        .enumerate()
-        .map(|(i, c)| constraint(&format!("task.constraints[{i}]"), c))
-        .collect::<Result<Vec<_>, _>>()?;
+    let constraints = constraints_from_wire(t)?;
     let mut references = std::collections::HashMap::new();
     if !t.mobile_references.is_empty() {
         if t.mobile_references.len() != mobiles.len() {
@@ -345,6 +335,15 @@ pub fn multi_from_wire(t: &wire::Task) -> Result<MultiTask, FieldError> {
         constraints,
         references,
     })
+}
+
+/// The task's constraints, each error naming `task.constraints[i]`.
+fn constraints_from_wire(t: &wire::Task) -> Result<Vec<ConstraintSpec>, FieldError> {
+    t.constraints
+        .iter()
+        .enumerate()
+        .map(|(i, c)| constraint(&format!("task.constraints[{i}]"), c))
+        .collect()
 }
 
 /// The request's sizes against the wire limits, before any conversion work.
