@@ -19,7 +19,9 @@
 #    several clients arriving at once were dropped).
 #  ros2-client
 #  - a service server can tell whether a client's reply reader is matched,
-#    and address a reply to that reader alone.
+#    and address a reply to that reader alone;
+#  - the parameter services follow NodeOptions::parameter_service_mapping
+#    (they were fixed to the Enhanced mapping), for rmw_cyclonedds clients.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cargo_home="${CARGO_HOME:-$HOME/.cargo}"
