@@ -146,9 +146,9 @@ impl MultiTask {
     /// Reads and parses a file with `mobiles:`.
     pub fn load(path: &Path) -> Result<Self, MultiError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| MultiError::File {
+        let text = crate::task::read_text(path).map_err(|message| MultiError::File {
             file: file.clone(),
-            message: e.to_string(),
+            message,
         })?;
         Self::parse(&text, &file)
     }

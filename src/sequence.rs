@@ -233,9 +233,9 @@ impl Sequence {
     /// Loads a sequence file.
     pub fn load(path: &Path) -> Result<Self, SequenceError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| SequenceError::File {
+        let text = crate::task::read_text(path).map_err(|message| SequenceError::File {
             file: file.clone(),
-            message: e.to_string(),
+            message,
         })?;
         let dir = path.parent().unwrap_or(Path::new("."));
         Self::parse(&text, dir, &file)
@@ -305,6 +305,11 @@ mod tests {
         assert!(e.to_string().contains("steps[1].task.mobile"), "{e}");
         let e = Sequence::parse("steps: [ { } ]", &dir, "x").unwrap_err();
         assert!(e.to_string().contains("exactly one"), "{e}");
+        // A client may name any path: a device is not read.
+        let e = Sequence::load(Path::new("/dev/zero")).unwrap_err();
+        assert!(e.to_string().contains("not a regular file"), "{e}");
+        let e = Sequence::parse("steps: [ { task_file: /dev/zero } ]", &dir, "x").unwrap_err();
+        assert!(e.to_string().contains("not a regular file"), "{e}");
     }
 
     #[test]

@@ -266,13 +266,32 @@ pub struct Compiled {
     pub fixed_objects: Vec<String>,
 }
 
+/// Largest task or sequence file read (bytes).
+pub const MAX_FILE_BYTES: u64 = 4 << 20;
+
+/// Reads a text file of at most [`MAX_FILE_BYTES`] that is a regular file
+/// (a client may name any path: `/dev/zero` must not be read forever).
+pub fn read_text(path: &Path) -> Result<String, String> {
+    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err("not a regular file".into());
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(format!(
+            "{} bytes, more than the limit of {MAX_FILE_BYTES}",
+            meta.len()
+        ));
+    }
+    std::fs::read_to_string(path).map_err(|e| e.to_string())
+}
+
 impl Task {
     /// Reads and parses a task file.
     pub fn load(path: &Path) -> Result<Task, TaskError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| TaskError::Io {
+        let text = read_text(path).map_err(|message| TaskError::Io {
             file: file.clone(),
-            message: e.to_string(),
+            message,
         })?;
         Task::parse(&text, &file)
     }

@@ -181,6 +181,9 @@ def test_a_malformed_goal_is_answered_with_the_field(ros, op, action):
     handle = send(ros, action, FollowSequence.Goal(sequence_file="config/sequences/nope.yaml"), [])
     res = result_of(ros, handle)
     assert res.result.code == INVALID and "sequence_file" in res.result.message, res.result.message
+    # Any path may be named: a device is refused, not read forever.
+    res = result_of(ros, send(ros, action, FollowSequence.Goal(sequence_file="/dev/zero"), []))
+    assert res.result.code == INVALID and "not a regular file" in res.result.message, res.result.message
     bad = step_msg(STEPS[0])
     bad.dwell_s = -1.0
     res = result_of(ros, send(ros, action, FollowSequence.Goal(steps=[bad]), []))

@@ -33,7 +33,7 @@ fn main() -> ExitCode {
     match cli.cmd {
         Cmd::Solve { task, json } => {
             let file = task.display().to_string();
-            if std::fs::read_to_string(&task).is_ok_and(|t| MultiTask::is_multi(&t)) {
+            if pmf::task::read_text(&task).is_ok_and(|t| MultiTask::is_multi(&t)) {
                 return solve_multi(&task, &file, json);
             }
             let result = Task::load(&task).and_then(|t| t.compile(&file).map(|c| (t, c)));
