@@ -162,6 +162,10 @@ fn unit_or_raw(q: [f64; 4]) -> [f64; 4] {
     }
 }
 
+/// How far a numeric chart's instances along a knob, or any at a knob's
+/// travel end (a fold), may be off the input constraints (m or rad).
+const KNOB_CHART_TOL: f64 = 1e-7;
+
 struct Tally {
     cases: usize,
     compiled: usize,
@@ -169,6 +173,19 @@ struct Tally {
     solutions: usize,
     /// Solutions the numeric stage found (poses or charts).
     numeric: usize,
+    /// Knob travels checked.
+    knob_poses: usize,
+    /// Subspaces too far out for the knob check.
+    knob_far: usize,
+    /// Numeric charts whose representative (clamped to the chart's edge)
+    /// has no knob travel: `instance` from the chart's origin does not
+    /// reach it.
+    chart_edge: usize,
+    /// The largest input residual seen along a numeric chart's knobs.
+    knob_chart_worst: f64,
+    /// Knob travels that left the subspace (reported whole at the end, not
+    /// shrunk: a shrink could wander to another assertion).
+    knob_failures: Vec<String>,
 }
 
 fn check(t: &Task, tally: &mut Tally) -> Result<(), TestCaseError> {
@@ -225,6 +242,74 @@ fn check(t: &Task, tally: &mut Tally) -> Result<(), TestCaseError> {
                 }
             }
         }
+        // Each knob's travel from the representative: every pose along it
+        // exists and is on the constraints. Where the subspace lies 1e6 m
+        // or more out (the generator reaches 1e300) a step's rounding is
+        // larger than the geometry: counted, not checked.
+        let coords = t
+            .mobile
+            .elements
+            .iter()
+            .chain(t.fixed.iter().flat_map(|o| o.elements.iter()))
+            .flat_map(|e| e.point)
+            .chain(t.fixed.iter().flat_map(|o| o.pose.position));
+        let far =
+            x.translation.vector.norm() >= 1e6 || coords.fold(0.0f64, |m, v| m.max(v.abs())) >= 1e6;
+        if far && s.dof() > 0 {
+            tally.knob_far += 1;
+        }
+        for i in (0..s.dof()).filter(|_| !far) {
+            let at = s.representative_params.to_vec();
+            let Some((lo, hi)) = s.knob_range(i, &at) else {
+                if s.method() == "numeric" {
+                    // A chart's representative clamped to the chart's edge
+                    // (nearest the reference outside it) that the chart's
+                    // own correction from its origin does not reach.
+                    tally.chart_edge += 1;
+                    break;
+                }
+                tally.knob_failures.push(format!(
+                    "{t:?}: knob {i}: no travel at the representative ({})",
+                    s.method()
+                ));
+                continue;
+            };
+            tally.knob_poses += 1;
+            let (lo, hi) = (lo.max(at[i] - 1.0), hi.min(at[i] + 1.0));
+            for k in 0..=4 {
+                let mut p = at.clone();
+                p[i] = if k == 4 {
+                    hi
+                } else {
+                    lo + (hi - lo) * k as f64 / 4.0
+                };
+                let problem = match s.instance(&p) {
+                    None => Some(format!(
+                        "knob {i} at {} inside its travel [{lo}, {hi}] has no pose",
+                        p[i]
+                    )),
+                    Some(y) => {
+                        let res = common::max_residual(&c.problem, &y);
+                        // A numeric chart's instances meet its branch's
+                        // equations to 5e-11; through angles near 0 or π
+                        // that is ~1e-8 in the input constraints.
+                        let numeric = s.method() == "numeric";
+                        if numeric {
+                            tally.knob_chart_worst = tally.knob_chart_worst.max(res);
+                        }
+                        // At a travel's end the locus folds (two parallel
+                        // cylinders tangent, say): a closed form is
+                        // accurate to ~√ε there.
+                        let end = k == 0 || k == 4;
+                        let tol = if numeric || end { KNOB_CHART_TOL } else { 1e-9 };
+                        (res > tol).then(|| format!("knob {i} at {} off by {res:e}", p[i]))
+                    }
+                };
+                if let Some(m) = problem {
+                    tally.knob_failures.push(format!("{m}: {t:?}"));
+                }
+            }
+        }
         for w in &wild {
             if let Some((p, y)) = s.project(w, None) {
                 prop_assert!(
@@ -245,6 +330,11 @@ fn arbitrary_tasks_never_panic_and_every_returned_pose_is_valid() {
         solved: 0,
         solutions: 0,
         numeric: 0,
+        knob_poses: 0,
+        knob_far: 0,
+        knob_chart_worst: 0.0,
+        chart_edge: 0,
+        knob_failures: Vec::new(),
     });
     let t0 = std::time::Instant::now();
     runner(cases(3000))
@@ -252,13 +342,25 @@ fn arbitrary_tasks_never_panic_and_every_returned_pose_is_valid() {
         .unwrap();
     let t = tally.into_inner();
     println!(
-        "fuzz: {} tasks in {:.1} s: {} compiled, {} solved, {} solutions checked ({} numeric)",
+        "fuzz: {} tasks in {:.1} s: {} compiled, {} solved, {} solutions checked ({} numeric), {} knob travels ({} subspaces beyond 1e6 m not walked; numeric charts' worst {:.1e}; {} chart representatives at the edge instance does not reproduce)",
         t.cases,
         t0.elapsed().as_secs_f64(),
         t.compiled,
         t.solved,
         t.solutions,
-        t.numeric
+        t.numeric,
+        t.knob_poses,
+        t.knob_far,
+        t.knob_chart_worst,
+        t.chart_edge
+    );
+    for f in t.knob_failures.iter().take(5) {
+        println!("knob failure: {f}");
+    }
+    assert!(
+        t.knob_failures.is_empty(),
+        "{} knob failures",
+        t.knob_failures.len()
     );
 }
 
@@ -270,6 +372,11 @@ fn hundreds_of_constraints_are_refused_or_solved_quickly() {
         solved: 0,
         solutions: 0,
         numeric: 0,
+        knob_poses: 0,
+        knob_far: 0,
+        knob_chart_worst: 0.0,
+        chart_edge: 0,
+        knob_failures: Vec::new(),
     });
     runner(cases(3000) / 30)
         .run(&task(300), |t| check(&t, &mut tally.borrow_mut()))

@@ -96,7 +96,15 @@ pub fn handle_instance(
             ..fail(code::INVALID_REQUEST, m)
         };
     }
-    match sol.instance(&p) {
+    // The representative itself when no values are given (a numeric
+    // chart's representative may lie on the chart's edge, where instance
+    // from the chart's origin does not reach it).
+    let pose = if req.parameters.is_empty() {
+        Some(sol.representative)
+    } else {
+        sol.instance(&p)
+    };
+    match pose {
         Some(pose) => {
             let (knob_lower, knob_upper) = knobs(&sol, &p);
             wire::InstanceResponse {
