@@ -114,15 +114,18 @@ def publish_wall(op, x):
 
 def circling_while_the_wall_moves(op, x):
     """Clears, streams the circle for 1.5 s, the wall moved to x 0.3 s in;
-    returns the targets, wrenches and statuses received."""
+    returns the targets, wrenches and the statuses received while the
+    master streamed (one taken later may already say the master went
+    stale: master_timeout_s is 0.1 s)."""
     op.clear()
     timer = threading.Timer(0.3, publish_wall, (op, x))
     timer.start()
     op.stream(1.5, circle)
+    end = time.monotonic()
     timer.join()
     time.sleep(0.1)
     with op.lock:
-        return list(op.targets), list(op.wrenches), [m for _, m in op.statuses]
+        return list(op.targets), list(op.wrenches), [m for t, m in op.statuses if t <= end]
 
 
 def on_task(task, targets):
