@@ -120,6 +120,18 @@ class Operator:
             time.sleep(0.05)
         assert self.last_status(timeout=timeout) is not None, "no guidance status received"
 
+    def streamed(self, seconds, pose_fn):
+        """Clears, streams `pose_fn` for `seconds`, waits 0.1 s for what is
+        in flight; returns the targets, wrenches and the statuses received
+        while the master streamed (one received later may already say the
+        master went stale: master_timeout_s is 0.1 s)."""
+        self.clear()
+        self.stream(seconds, pose_fn)
+        end = time.monotonic()
+        time.sleep(0.1)
+        with self.lock:
+            return list(self.targets), list(self.wrenches), [m for t, m in self.statuses if t <= end]
+
     def states_while_streaming(self, seconds, pose_fn):
         """Clears, streams `pose_fn` for `seconds`, returns the states seen."""
         self.clear()

@@ -113,19 +113,14 @@ def publish_wall(op, x):
 
 
 def circling_while_the_wall_moves(op, x):
-    """Clears, streams the circle for 1.5 s, the wall moved to x 0.3 s in;
-    returns the targets, wrenches and the statuses received while the
-    master streamed (one taken later may already say the master went
-    stale: master_timeout_s is 0.1 s)."""
-    op.clear()
+    """Streams the circle for 1.5 s, the wall moved to x 0.3 s in; returns
+    what `Operator.streamed` returns."""
     timer = threading.Timer(0.3, publish_wall, (op, x))
     timer.start()
-    op.stream(1.5, circle)
-    end = time.monotonic()
-    timer.join()
-    time.sleep(0.1)
-    with op.lock:
-        return list(op.targets), list(op.wrenches), [m for t, m in op.statuses if t <= end]
+    try:
+        return op.streamed(1.5, circle)
+    finally:
+        timer.join()
 
 
 def on_task(task, targets):
@@ -175,11 +170,8 @@ def test_a_small_wall_move_is_joined_and_a_large_one_waits_for_the_clutch(op):
         pub.publish(Bool(data=False))
         op.stream(0.2, circle)
         pub.publish(Bool(data=True))
-        op.clear()
-        op.stream(2.0, circle)
-        time.sleep(0.1)
-        with op.lock:
-            targets, states = list(op.targets), [m.state for _, m in op.statuses]
+        targets, _, statuses = op.streamed(2.0, circle)
+        states = [m.state for m in statuses]
         assert_within_limits(op, targets, "joining after the clutch")
         assert GuidanceStatus.JOINING in states and states[-1] == GuidanceStatus.GUIDING, states
         assert all(on_task(painting_at(1.11), targets[-200:])), "on the far wall after joining"
