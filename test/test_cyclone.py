@@ -100,9 +100,11 @@ def test_master_poses_in_targets_wrenches_and_status_out(streams):
     wrenches.take(N=5000)
     status.take(N=200)
     sent = stream(w, 2.0)
+    # The wrenches received while the master streamed: 0.1 s after it
+    # stops the node says stale and ramps the wrench down to zero.
+    pulls = wrenches.take(N=5000)
     time.sleep(0.2)
     got = targets.take(N=5000)
-    pulls = wrenches.take(N=5000)
     assert len(sent) > 500 and len(got) > 0.5 * len(sent), (len(sent), len(got))
     matched = 0
     for m in got:
@@ -117,11 +119,17 @@ def test_master_poses_in_targets_wrenches_and_status_out(streams):
             matched += 1
     assert matched > 0.5 * len(got), f"{matched} of {len(got)} targets carry a master sample's stamp"
     assert len(pulls) > 0.5 * len(sent)
+    toward = 0
     for p in pulls[len(pulls) // 2:]:
         f = np.array([p.wrench.force.x, p.wrench.force.y, p.wrench.force.z])
         assert p.header.frame_id == "master"
-        assert np.linalg.norm(f) <= 10.0 + 1e-9 and f[0] > 0, f
+        assert np.linalg.norm(f) <= 10.0 + 1e-9 and f[0] >= 0, f
         assert abs(f[1]) < 1e-6 and abs(f[2]) < 1e-6, f
+        toward += f[0] > 0
+    # Toward the wall; a gap of over 0.1 s in this Python stream (under
+    # load) is a stale master, whose wrench ramps to zero.
+    half = len(pulls) - len(pulls) // 2
+    assert toward > 0.9 * half, f"{toward} of {half} wrenches pull toward the wall"
     seen = status.take(N=200)
     assert any(s.state == STATUS_GUIDING and s.dof == 3 and s.task_name == "painting" for s in seen), seen[-3:]
 

@@ -86,16 +86,70 @@ pub enum Piece {
     },
 }
 
-/// Newton iterations projecting onto an ellipse (started from the scaled
-/// polar angle, it converges in a handful; 30 is a bound, not a budget).
-const ELLIPSE_NEWTON_ITERATIONS: usize = 30;
-/// Largest Newton step on the ellipse angle (radians): keeps the iteration
-/// on the branch of the nearest point where the curvature flips the sign
-/// of the second derivative.
-const ELLIPSE_MAX_STEP: f64 = 0.5;
-/// Newton on the ellipse angle stops below this step (radians): a few ulps
-/// of π.
-const ELLIPSE_STEP_DONE: f64 = 1e-15;
+/// Bisection steps for the nearest point of an ellipse: each halves the
+/// bracket of the root; it stops earlier, where the midpoint no longer
+/// differs from an end (a double's precision).
+const ELLIPSE_BISECTIONS: usize = 200;
+
+/// The angle φ of the point (a cos φ, b sin φ) of an ellipse nearest
+/// (x, y), both in its own axes. The nearest point is (a² x/(t+a²),
+/// b² y/(t+b²)) at the one root t > −min(a,b)² of
+/// (a x/(t+a²))² + (b y/(t+b²))² = 1, a function decreasing in t, so
+/// bisection finds it whatever the point (Newton on the angle converges
+/// to a far critical point from inside a long, thin ellipse). On an axis
+/// the nearest point is in closed form.
+fn ellipse_nearest_angle(a: f64, b: f64, x: f64, y: f64) -> f64 {
+    // In the first quadrant, the long axis first.
+    let swap = a < b;
+    let (e0, e1, y0, y1) = if swap {
+        (b, a, y.abs(), x.abs())
+    } else {
+        (a, b, x.abs(), y.abs())
+    };
+    let (x0, x1) = if y1 > 0.0 && y0 > 0.0 {
+        // Scaled: t = s·e1², z the point over the semi-axes.
+        let (z0, z1) = (y0 / e0, y1 / e1);
+        let r0 = (e0 / e1).powi(2);
+        let n0 = r0 * z0;
+        let f = |s: f64| (n0 / (s + r0)).powi(2) + (z1 / (s + 1.0)).powi(2) - 1.0;
+        let g = z0 * z0 + z1 * z1 - 1.0;
+        let (mut lo, mut hi) = if g < 0.0 {
+            (z1 - 1.0, 0.0)
+        } else {
+            (0.0, n0.hypot(z1) - 1.0)
+        };
+        let mut s = 0.0;
+        if g != 0.0 {
+            for _ in 0..ELLIPSE_BISECTIONS {
+                s = 0.5 * (lo + hi);
+                if s == lo || s == hi {
+                    break;
+                }
+                match f(s) {
+                    v if v > 0.0 => lo = s,
+                    v if v < 0.0 => hi = s,
+                    _ => break,
+                }
+            }
+        }
+        (r0 * y0 / (s + r0), y1 / (s + 1.0))
+    } else if y1 > 0.0 {
+        // On the short axis.
+        (0.0, e1)
+    } else {
+        // On the long axis: inside the evolute's cusp two nearest points
+        // (the one on the positive side taken), else the vertex.
+        let (num, den) = (e0 * y0, e0 * e0 - e1 * e1);
+        if num < den {
+            let u = num / den;
+            (e0 * u, e1 * (1.0 - u * u).max(0.0).sqrt())
+        } else {
+            (e0, 0.0)
+        }
+    };
+    let (px, py) = if swap { (x1, x0) } else { (x0, x1) };
+    (py.copysign(y) / b).atan2(px.copysign(x) / a)
+}
 
 /// Why the intersection has no piece.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -199,23 +253,7 @@ impl Piece {
             Piece::Ellipse { c, a, b, e1, e2 } => {
                 let w = t - c;
                 let (x, y) = (w.dot(&e1), w.dot(&e2));
-                let mut phi = (y / b).atan2(x / a);
-                // Newton on d/dφ |e(φ) − w|² = 0.
-                for _ in 0..ELLIPSE_NEWTON_ITERATIONS {
-                    let (s, co) = phi.sin_cos();
-                    let g = (a * co - x) * (-a * s) + (b * s - y) * (b * co);
-                    let h = a * a * s * s - (a * co - x) * a * co + b * b * co * co
-                        - (b * s - y) * b * s;
-                    if h.abs() < UNDERFLOW_GUARD {
-                        break;
-                    }
-                    let step = g / h;
-                    phi -= step.clamp(-ELLIPSE_MAX_STEP, ELLIPSE_MAX_STEP);
-                    if step.abs() < ELLIPSE_STEP_DONE {
-                        break;
-                    }
-                }
-                p.push(phi);
+                p.push(ellipse_nearest_angle(a, b, x, y));
             }
         }
         let at = self.at(&p);

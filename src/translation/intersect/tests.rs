@@ -132,3 +132,46 @@ fn a_sphere_with_a_skew_cylinder_has_no_closed_form() {
     let e = run(&[sphere([0.0, 0.0, 0.0], 1.0), cyl]).unwrap_err();
     assert!(matches!(e, TransFail::Unsupported { which: 1 }), "{e:?}");
 }
+
+#[test]
+fn an_ellipse_projection_is_the_nearest_point_with_its_parameter_in_range() {
+    use std::f64::consts::{PI, TAU};
+    // Long and thin (a plane nearly along a cylinder's axis, as the fuzz
+    // found it: Newton on the angle crossed ±π and, from inside near the
+    // far end, converged to a farther point), either axis the longer, and
+    // nearly a circle; points inside and out, on the axes and the centre.
+    for (a, b) in [(46.7, 2.96), (2.96, 46.7), (1.0, 1.0 + 1e-12), (3.0, 2.0)] {
+        let e = Piece::Ellipse {
+            c: V::zeros(),
+            a,
+            b,
+            e1: V::x(),
+            e2: V::y(),
+        };
+        let samples: Vec<V> = (0..40000)
+            .map(|i| e.at(&[f64::from(i) / 40000.0 * TAU]))
+            .collect();
+        let mut points = vec![
+            V::zeros(),
+            V::new(0.0, 0.5 * b, 0.2),
+            V::new(0.5 * a, 0.0, 0.0),
+        ];
+        for i in 0..24 {
+            for r in [0.1, 0.6, 0.93, 0.999, 1.0, 1.2, 3.0] {
+                let phi = f64::from(i) / 24.0 * TAU + 0.01;
+                points.push(V::new(r * a * phi.cos(), r * b * phi.sin(), 1.0));
+            }
+        }
+        for t in points {
+            let (p, at) = e.project(&t);
+            assert!((-PI..=PI).contains(&p[0]), "{a}×{b}: {t:?}: φ = {}", p[0]);
+            assert!((e.at(&p) - at).norm() < 1e-12);
+            let d = (at - t).norm();
+            let nearest = samples
+                .iter()
+                .map(|q| (q - t).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(d <= nearest + 1e-9, "{a}×{b}: {t:?}: {d} > {nearest}");
+        }
+    }
+}
