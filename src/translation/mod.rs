@@ -13,7 +13,7 @@ use arrayvec::ArrayVec;
 use nalgebra::Vector3;
 
 use crate::fundamental::LocusKind;
-use crate::tol::{LINEAR_EPS, UNDERFLOW_GUARD};
+use crate::tol::LINEAR_EPS;
 
 type V = Vector3<f64>;
 
