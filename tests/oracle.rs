@@ -318,6 +318,27 @@ fn practical_configurations() {
     assert!(unanswered.is_empty(), "{} unanswered", unanswered.len());
 }
 
+/// Instances of [`practical_configurations`] beyond its default count that
+/// were answered wrong once, `(configuration, seed)`: each must now be
+/// answered with X* among the solutions.
+#[test]
+fn practical_configurations_once_wrong() {
+    // A pinned point and two points on faces (k = 8), a pinned point and
+    // two distances (k = 6): two-angle families whose second angle turns
+    // fast with the first, where a uniform 64-sample projection stepped
+    // over the nearest rotation (found at 20 000 instances each).
+    let once = [(8, 3588), (8, 17452), (6, 14441)];
+    let configs = practical::configurations();
+    for (k, seed) in once {
+        let (name, gen) = configs[k];
+        let mut r = rng(100_000 * (k as u64 + 1) + seed);
+        let (pb, x) = gen(&mut r);
+        let mut tally = Tally::default();
+        check(&pb, &x, &mut tally, &mut r).unwrap_or_else(|e| panic!("{name} seed {seed}: {e}"));
+        assert_eq!(tally.contained, 1, "{name} seed {seed}: X* not answered");
+    }
+}
+
 /// [`check_with`] at a generic configuration.
 fn check(pb: &Problem, x: &Isometry3<f64>, tally: &mut Tally, r: &mut Rng8) -> Result<(), String> {
     check_with(pb, x, tally, r, true)
@@ -508,20 +529,34 @@ fn the_solution_set_does_not_depend_on_the_reference() {
 }
 
 /// Replays one random set: `PMF_SEED=… PMF_N=… cargo test --test oracle replay -- --ignored --nocapture`
-/// (`PMF_DEGENERATE=1` for one of [`near_degenerate_sets`]).
+/// (`PMF_DEGENERATE=1` for one of [`near_degenerate_sets`]; `PMF_PRACTICAL=k`
+/// and no `PMF_N` for seed `PMF_SEED` of the k-th (from 0) of
+/// [`practical_configurations`]).
 #[test]
 #[ignore]
 fn replay() {
     let seed: u64 = std::env::var("PMF_SEED").unwrap().parse().unwrap();
-    let n: usize = std::env::var("PMF_N").unwrap().parse().unwrap();
-    let cat = catalogue();
+    let practical: Option<usize> = std::env::var("PMF_PRACTICAL")
+        .ok()
+        .map(|v| v.parse().unwrap());
     let degenerate = std::env::var("PMF_DEGENERATE").is_ok();
-    let mut r = rng(if degenerate { seed ^ 0xDE6E } else { seed });
-    let specs: Vec<_> = (0..n).map(|_| cat[r.gen_range(0..cat.len())]).collect();
-    let (pb, x) = if degenerate {
-        build_degenerate(&mut r, &specs)
+    let (pb, x, mut r) = if let Some(k) = practical {
+        let (name, gen) = practical::configurations().swap_remove(k);
+        println!("{name} seed {seed}");
+        let mut r = rng(100_000 * (k as u64 + 1) + seed);
+        let (pb, x) = gen(&mut r);
+        (pb, x, r)
     } else {
-        build(&mut r, &specs, true)
+        let n: usize = std::env::var("PMF_N").unwrap().parse().unwrap();
+        let cat = catalogue();
+        let mut r = rng(if degenerate { seed ^ 0xDE6E } else { seed });
+        let specs: Vec<_> = (0..n).map(|_| cat[r.gen_range(0..cat.len())]).collect();
+        let (pb, x) = if degenerate {
+            build_degenerate(&mut r, &specs)
+        } else {
+            build(&mut r, &specs, true)
+        };
+        (pb, x, r)
     };
     println!("{pb:#?}\nX* = {x:?}");
     for c in &pb.constraints {
@@ -561,6 +596,24 @@ fn replay() {
             s.dof(),
             s.representative
         );
+        if std::env::var("PMF_SCAN").is_ok() && s.dof() == 1 {
+            let mut best = (f64::INFINITY, 0.0);
+            let mut valid = 0;
+            for k in 0..200000 {
+                let phi = -7.0 + 14.0 * k as f64 / 200000.0;
+                if let Some(y) = s.instance(&[phi]) {
+                    valid += 1;
+                    let d = y.rotation.angle_to(&x.rotation);
+                    if d < best.0 {
+                        best = (d, phi);
+                    }
+                }
+            }
+            println!(
+                "  SCAN best dR {:e} at φ {} ({} valid of 200000)",
+                best.0, best.1, valid
+            );
+        }
         if let Some((p, y)) = s.project(&x, None) {
             println!(
                 "  project(X*) params {p:?} dt {:e} dR {:e}",

@@ -21,7 +21,7 @@ use std::sync::Arc;
 
 use crate::fundamental::Rotational;
 use crate::geometry::{angle_between, any_perpendicular, rot, rotation_between, Dir};
-use crate::numeric::{best_on_intervals, refine_max, Params};
+use crate::numeric::{refine_max, BestSample, Params};
 use crate::tol::ANGULAR_EPS;
 
 /// Valid angular intervals of a 1-DOF family parameter, radians, each
@@ -111,10 +111,23 @@ const PROJECTION_POLISH_STEPS: usize = 3;
 /// covers the whole turn: projection may then wrap around it.
 const FULL_TURN_SLACK: f64 = 1e-12;
 
-/// Samples per interval before a two-angle projection refines its best
-/// one: 64 per turn resolve the (at most two) local optima of the trace
-/// score, which is a smooth trigonometric function of φ.
+/// Samples per interval a two-angle projection starts from, before the
+/// walk along the family shortens its step where the rotation turns fast.
 const PROJECTION_SAMPLES: usize = 64;
+
+/// Largest rotation (radians) between neighbouring samples of a two-angle
+/// projection's walk: where ψ turns fast with φ (its second constraint's
+/// turn coefficients nearly vanish) a uniform grid of 64 steps over a turn
+/// can step over the nearest rotation's narrow peak of the trace score.
+const PROJECTION_MAX_GAP: f64 = 0.05;
+
+/// Smallest step (radians of φ) of that walk: below it the family turns
+/// faster than the walk follows, and it steps on.
+const PROJECTION_MIN_STEP: f64 = 1e-7;
+
+/// The local maxima of the walk's score that a projection refines (the
+/// best after refinement is kept).
+const PROJECTION_CANDIDATES: usize = 3;
 
 /// The cosine of ψ may round this far beyond ±1 at an interval end, where
 /// the discriminant is zero; it is clamped there instead of rejected. Much
@@ -326,7 +339,6 @@ impl RotFamily {
                 .unwrap_or(f64::NEG_INFINITY)
         };
         let full = intervals.len() == 1 && intervals[0].1 - intervals[0].0 >= TAU - FULL_TURN_SLACK;
-        let best = best_on_intervals(&score, intervals, PROJECTION_SAMPLES);
         if let Some(&h) = hint.and_then(|h| h.first()) {
             // Warm start: track the local optimum from the previous
             // parameter (continuous, no jump to another local
@@ -357,16 +369,100 @@ impl RotFamily {
                 }
             }
         }
-        let best = best?;
-        let (lo, hi) = if full {
-            (f64::NEG_INFINITY, f64::INFINITY)
-        } else {
-            best.interval
-        };
-        let phi = refine_max(&score, best.x, best.step, lo, hi);
-        let phi = self.polish_two_angle(phi, target);
+        let mut found: Option<(f64, f64)> = None;
+        for &interval in intervals {
+            for c in self.two_angle_peaks(interval, &score) {
+                let (lo, hi) = if full {
+                    (f64::NEG_INFINITY, f64::INFINITY)
+                } else {
+                    interval
+                };
+                let phi = refine_max(&score, c.x, c.step, lo, hi);
+                let phi = self.polish_two_angle(phi, target);
+                let s = score(phi);
+                if found.is_none_or(|(_, b)| s > b) {
+                    found = Some((phi, s));
+                }
+            }
+        }
+        let (phi, _) = found?;
         self.two_angle_at(phi)
             .map(|r| (Params::from_iter([phi]), r))
+    }
+
+    /// The best [`PROJECTION_CANDIDATES`] local maxima of `score` along a
+    /// two-angle family on `interval`, each with the half-width of the
+    /// bracket around it: a walk from the interval's start whose step
+    /// (at most 1/[`PROJECTION_SAMPLES`] of the interval) halves until
+    /// neighbouring rotations are within [`PROJECTION_MAX_GAP`].
+    fn two_angle_peaks(
+        &self,
+        (lo, hi): (f64, f64),
+        score: &impl Fn(f64) -> f64,
+    ) -> ArrayVec<BestSample, PROJECTION_CANDIDATES> {
+        let mut peaks: ArrayVec<BestSample, PROJECTION_CANDIDATES> = ArrayVec::new();
+        let mut keep = |x: f64, s: f64, step: f64| {
+            if !s.is_finite() {
+                return;
+            }
+            let c = BestSample {
+                x,
+                score: s,
+                step,
+                interval: (lo, hi),
+            };
+            if peaks.is_full() {
+                let (k, worst) = peaks
+                    .iter()
+                    .enumerate()
+                    .min_by(|a, b| a.1.score.total_cmp(&b.1.score))
+                    .map(|(k, w)| (k, w.score))
+                    .unwrap_or((0, f64::INFINITY));
+                if s > worst {
+                    peaks[k] = c;
+                }
+            } else {
+                peaks.push(c);
+            }
+        };
+        let coarse = (hi - lo) / PROJECTION_SAMPLES as f64;
+        // (φ, rotation, score) of the last two samples.
+        let mut prev: Option<(f64, f64)> = None;
+        let mut cur = (lo, self.two_angle_at(lo), score(lo));
+        let mut step = coarse;
+        while cur.0 < hi {
+            let mut h = step.min(hi - cur.0);
+            let next = loop {
+                let x = if h >= hi - cur.0 { hi } else { cur.0 + h };
+                let r = self.two_angle_at(x);
+                let gap = match (&cur.1, &r) {
+                    (Some(a), Some(b)) => a.angle_to(b),
+                    _ => 0.0,
+                };
+                if gap <= PROJECTION_MAX_GAP || h <= PROJECTION_MIN_STEP {
+                    break (x, r, score(x));
+                }
+                h *= 0.5;
+            };
+            let h = next.0 - cur.0;
+            // `cur` is a local maximum between its neighbours.
+            let before = prev.map_or(f64::NEG_INFINITY, |(_, s)| s);
+            if cur.2 >= before && cur.2 >= next.2 {
+                let back = prev.map_or(h, |(x, _)| cur.0 - x);
+                keep(cur.0, cur.2, back.max(h));
+            }
+            prev = Some((cur.0, cur.2));
+            cur = next;
+            step = (2.0 * h).min(coarse);
+            if h <= 0.0 {
+                break;
+            }
+        }
+        if prev.is_none_or(|(_, s)| cur.2 >= s) {
+            let back = prev.map_or(coarse, |(x, _)| cur.0 - x);
+            keep(cur.0, cur.2, back);
+        }
+        peaks
     }
 
     /// Gauss–Newton on the rotation vector between the family at φ and
