@@ -28,6 +28,9 @@ struct Tally {
     not_decoupled: usize,
     partial: usize,
     dof_checked: usize,
+    /// Answers whose DOF was not compared: X* within ~1e-5 of a singular
+    /// configuration ([`jacobian_dof`] says which).
+    dof_ill_conditioned: usize,
     instances: usize,
     /// Answers that claim every solution (`complete`).
     complete: usize,
@@ -135,6 +138,10 @@ fn check_with(
                     return Err("projection is not idempotent".into());
                 }
             }
+            let Some(dof_expected) = dof_expected else {
+                tally.dof_ill_conditioned += 1;
+                return Ok(());
+            };
             tally.dof_checked += 1;
             if generic && s.dof() != dof_expected {
                 return Err(format!(
@@ -326,8 +333,19 @@ fn practical_configurations_once_wrong() {
     // A pinned point and two points on faces (k = 8), a pinned point and
     // two distances (k = 6): two-angle families whose second angle turns
     // fast with the first, where a uniform 64-sample projection stepped
-    // over the nearest rotation (found at 20 000 instances each).
-    let once = [(8, 3588), (8, 17452), (6, 14441)];
+    // over the nearest rotation (3588, 17452, 14441; found at 20 000
+    // instances each); and those a first adaptive walk got wrong: a
+    // branch whose representative sat at the fold taken for its sibling
+    // (6356), a last step a sliver long (12101), the family looping past
+    // X* between two close samples (6439).
+    let once = [
+        (8, 3588),
+        (8, 17452),
+        (6, 14441),
+        (6, 6356),
+        (6, 12101),
+        (8, 6439),
+    ];
     let configs = practical::configurations();
     for (k, seed) in once {
         let (name, gen) = configs[k];
@@ -531,7 +549,9 @@ fn the_solution_set_does_not_depend_on_the_reference() {
 /// Replays one random set: `PMF_SEED=… PMF_N=… cargo test --test oracle replay -- --ignored --nocapture`
 /// (`PMF_DEGENERATE=1` for one of [`near_degenerate_sets`]; `PMF_PRACTICAL=k`
 /// and no `PMF_N` for seed `PMF_SEED` of the k-th (from 0) of
-/// [`practical_configurations`]).
+/// [`practical_configurations`]; `PMF_SCAN=1` scans each 1-DOF solution's
+/// parameter for its instance nearest X*; `PMF_SV=1` prints the
+/// Jacobian's singular values at X*).
 #[test]
 #[ignore]
 fn replay() {
@@ -612,6 +632,12 @@ fn replay() {
             println!(
                 "  SCAN best dR {:e} at φ {} ({} valid of 200000)",
                 best.0, best.1, valid
+            );
+            let r = x.rotation.to_rotation_matrix();
+            let rp = s.rotation.project(&r, None);
+            println!(
+                "  rotation.project {:?}",
+                rp.map(|(p, y)| (p, y.angle_to(&r)))
             );
         }
         if let Some((p, y)) = s.project(&x, None) {

@@ -371,7 +371,7 @@ impl RotFamily {
         }
         let mut found: Option<(f64, f64)> = None;
         for &interval in intervals {
-            for c in self.two_angle_peaks(interval, &score) {
+            for c in self.two_angle_peaks(interval, target) {
                 let (lo, hi) = if full {
                     (f64::NEG_INFINITY, f64::INFINITY)
                 } else {
@@ -380,7 +380,7 @@ impl RotFamily {
                 let phi = refine_max(&score, c.x, c.step, lo, hi);
                 let phi = self.polish_two_angle(phi, target);
                 let s = score(phi);
-                if found.is_none_or(|(_, b)| s > b) {
+                if s.is_finite() && found.is_none_or(|(_, b)| s > b) {
                     found = Some((phi, s));
                 }
             }
@@ -391,15 +391,33 @@ impl RotFamily {
     }
 
     /// The best [`PROJECTION_CANDIDATES`] local maxima of `score` along a
-    /// two-angle family on `interval`, each with the half-width of the
-    /// bracket around it: a walk from the interval's start whose step
-    /// (at most 1/[`PROJECTION_SAMPLES`] of the interval) halves until
-    /// neighbouring rotations are within [`PROJECTION_MAX_GAP`].
+    /// two-angle family on `interval` of the trace score against `target`,
+    /// each with the half-width of the bracket around it: a walk from the
+    /// interval's start whose step (at most 1/[`PROJECTION_SAMPLES`] of the
+    /// interval) halves until neighbouring rotations are within
+    /// [`PROJECTION_MAX_GAP`] and within half the nearer one's angle to
+    /// `target` (near it, where ψ turns fast, the family can loop past it
+    /// between two samples that are both close).
     fn two_angle_peaks(
         &self,
         (lo, hi): (f64, f64),
-        score: &impl Fn(f64) -> f64,
+        target: &Rotation3<f64>,
     ) -> ArrayVec<BestSample, PROJECTION_CANDIDATES> {
+        let at = |x: f64| {
+            let r = self.two_angle_at(x);
+            let s = r.map_or(f64::NEG_INFINITY, |r| {
+                (r.inverse() * target).matrix().trace()
+            });
+            (x, r, s)
+        };
+        // The angle to `target` of a rotation of trace score `s`.
+        let off = |s: f64| {
+            if s.is_finite() {
+                ((s - 1.0) / 2.0).clamp(-1.0, 1.0).acos()
+            } else {
+                f64::INFINITY
+            }
+        };
         let mut peaks: ArrayVec<BestSample, PROJECTION_CANDIDATES> = ArrayVec::new();
         let mut keep = |x: f64, s: f64, step: f64| {
             if !s.is_finite() {
@@ -428,19 +446,35 @@ impl RotFamily {
         let coarse = (hi - lo) / PROJECTION_SAMPLES as f64;
         // (φ, rotation, score) of the last two samples.
         let mut prev: Option<(f64, f64)> = None;
-        let mut cur = (lo, self.two_angle_at(lo), score(lo));
+        let mut cur = at(lo);
         let mut step = coarse;
         while cur.0 < hi {
             let mut h = step.min(hi - cur.0);
             let next = loop {
-                let x = if h >= hi - cur.0 { hi } else { cur.0 + h };
-                let r = self.two_angle_at(x);
-                let gap = match (&cur.1, &r) {
-                    (Some(a), Some(b)) => a.angle_to(b),
-                    _ => 0.0,
+                // No sliver of a step left before the end (a sample
+                // there would bracket nothing).
+                let x = if h >= 0.75 * (hi - cur.0) {
+                    hi
+                } else {
+                    cur.0 + h
                 };
-                if gap <= PROJECTION_MAX_GAP || h <= PROJECTION_MIN_STEP {
-                    break (x, r, score(x));
+                let (x, r, s) = at(x);
+                let gap = match (&cur.1, &r) {
+                    // 2 sin(θ/2) of the turn between them (their
+                    // matrices' Frobenius distance over √2): angle_to's
+                    // acos rounds to NaN near zero.
+                    (Some(a), Some(b)) => {
+                        (a.matrix() - b.matrix()).norm() / std::f64::consts::SQRT_2
+                    }
+                    (None, None) => 0.0,
+                    // Into or out of a gap where the family has no
+                    // rotation: its edge is found as finely as a fast
+                    // turn (the nearest rotation can be next to it).
+                    _ => f64::INFINITY,
+                };
+                let allowed = PROJECTION_MAX_GAP.min(0.5 * off(cur.2).min(off(s)));
+                if gap <= allowed || h <= PROJECTION_MIN_STEP {
+                    break (x, r, s);
                 }
                 h *= 0.5;
             };
@@ -486,6 +520,9 @@ impl RotFamily {
                 break;
             }
             let step = j.dot(&e0) / jj;
+            if !step.is_finite() {
+                break;
+            }
             match dist(phi - step) {
                 Some(e1) if e1.norm() < e0.norm() => phi -= step,
                 _ => break,

@@ -100,7 +100,7 @@ fn dedupe(sols: &mut Vec<Solution>) {
         }
         holds(o, &s.representative)
             && holds(s, &o.representative)
-            && away_instance(s).is_none_or(|x| holds(o, &x))
+            && away_instance(s).is_some_and(|x| holds(o, &x))
     };
     // Cheap keys first (DOF and, for poses, the translation, contiguous):
     // the full comparison runs only on pairs that pass them.
@@ -124,12 +124,21 @@ fn dedupe(sols: &mut Vec<Solution>) {
 }
 
 /// An instance of subspace `s` away from its representative (every
-/// parameter moved by 0.3), if it exists.
+/// parameter moved by the first of [`AWAY_STEPS`] that has one), if one
+/// exists. Both ways: a representative can sit at the end of its range
+/// (two branches of a two-angle family meet at a fold, where both project
+/// the reference), and a subspace with no other instance to compare is
+/// not taken for another's duplicate.
 fn away_instance(s: &Solution) -> Option<Isometry3<f64>> {
-    let mut p = s.representative_params.clone();
-    p.iter_mut().for_each(|x| *x += 0.3);
-    s.instance(&p)
+    AWAY_STEPS.iter().find_map(|d| {
+        let mut p = s.representative_params.clone();
+        p.iter_mut().for_each(|x| *x += d);
+        s.instance(&p)
+    })
 }
+
+/// Parameter steps (radians or metres) [`away_instance`] tries, in order.
+const AWAY_STEPS: [f64; 6] = [0.3, -0.3, 0.1, -0.1, 0.03, -0.03];
 
 /// Two poses closer than this (metres, radians) are the same solution.
 const SAME_POSE_TOL: f64 = 1e3 * LINEAR_EPS;

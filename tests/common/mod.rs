@@ -373,8 +373,13 @@ fn equations(pb: &Problem, c: &Constraint, x: &Isometry3<f64>, at: &Isometry3<f6
 }
 
 /// 6 − rank of the constraint Jacobian at `x` (numerical, central
-/// differences on exponential coordinates).
-pub fn jacobian_dof(pb: &Problem, x: &Isometry3<f64>) -> usize {
+/// differences on exponential coordinates): `None` where a singular value
+/// lies between 1e-9 and 1e-5 of the largest, too small to count as rank
+/// and too large to be the differences' error (a few 1e-10): `x` is then
+/// within about that of a singular configuration (a line nearly tangent
+/// to the sphere a pinned point sweeps: two isolated poses close
+/// together, which a rank threshold would call one subspace).
+pub fn jacobian_dof(pb: &Problem, x: &Isometry3<f64>) -> Option<usize> {
     let h = 1e-6;
     let eval = |dx: &[f64; 6]| -> Vec<f64> {
         let dt = Vector3::new(dx[0], dx[1], dx[2]);
@@ -402,8 +407,14 @@ pub fn jacobian_dof(pb: &Problem, x: &Isometry3<f64>) -> usize {
     }
     let sv = j.svd(false, false).singular_values;
     let smax = sv.iter().cloned().fold(0.0, f64::max);
-    let rank = sv.iter().filter(|&&s| s > 1e-6 * smax.max(1e-3)).count();
-    6 - rank
+    let scale = smax.max(1e-3);
+    if std::env::var("PMF_SV").is_ok() {
+        println!("Jacobian singular values at X*: {:?}", sv.as_slice());
+    }
+    if sv.iter().any(|&s| s > 1e-9 * scale && s <= 1e-5 * scale) {
+        return None;
+    }
+    Some(6 - sv.iter().filter(|&&s| s > 1e-6 * scale).count())
 }
 
 pub fn same_pose(a: &Isometry3<f64>, b: &Isometry3<f64>, tol: f64) -> bool {
