@@ -125,6 +125,12 @@ const PROJECTION_MAX_GAP: f64 = 0.05;
 /// faster than the walk follows, and it steps on.
 const PROJECTION_MIN_STEP: f64 = 1e-7;
 
+/// Samples a two-angle projection's walk takes on one interval at its
+/// finest: beyond them (a family that turns fast all along, ψ spinning
+/// where its second constraint nearly degenerates) the smallest step
+/// grows to what is left of the interval over this many.
+const PROJECTION_WALK_BUDGET: usize = 2048;
+
 /// The local maxima of the walk's score that a projection refines (the
 /// best after refinement is kept).
 const PROJECTION_CANDIDATES: usize = 3;
@@ -378,7 +384,11 @@ impl RotFamily {
                     interval
                 };
                 let phi = refine_max(&score, c.x, c.step, lo, hi);
-                let phi = self.polish_two_angle(phi, target);
+                let mut phi = self.polish_two_angle(phi, target);
+                if full {
+                    // Refined across the turn's seam: back into its range.
+                    phi = interval.0 + (phi - interval.0).rem_euclid(TAU);
+                }
                 let s = score(phi);
                 if s.is_finite() && found.is_none_or(|(_, b)| s > b) {
                     found = Some((phi, s));
@@ -448,7 +458,14 @@ impl RotFamily {
         let mut prev: Option<(f64, f64)> = None;
         let mut cur = at(lo);
         let mut step = coarse;
+        let mut taken = 0usize;
         while cur.0 < hi {
+            taken += 1;
+            let min_step = if taken < PROJECTION_WALK_BUDGET {
+                PROJECTION_MIN_STEP
+            } else {
+                PROJECTION_MIN_STEP.max((hi - cur.0) / PROJECTION_WALK_BUDGET as f64)
+            };
             let mut h = step.min(hi - cur.0);
             let next = loop {
                 // No sliver of a step left before the end (a sample
@@ -473,7 +490,7 @@ impl RotFamily {
                     _ => f64::INFINITY,
                 };
                 let allowed = PROJECTION_MAX_GAP.min(0.5 * off(cur.2).min(off(s)));
-                if gap <= allowed || h <= PROJECTION_MIN_STEP {
+                if gap <= allowed || h <= min_step {
                     break (x, r, s);
                 }
                 h *= 0.5;
