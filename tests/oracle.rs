@@ -546,6 +546,26 @@ fn the_solution_set_does_not_depend_on_the_reference() {
     );
 }
 
+/// Sets of [`near_degenerate_sets`] beyond its default count that were
+/// answered wrong once, `(seed, n)`: none may be now.
+#[test]
+fn near_degenerate_sets_once_wrong() {
+    // A plane exactly parallel to a line and to another plane, and two
+    // cylinders on the line the planes leave: the excess residuals saw
+    // only the duplicated plane's (zero at every rotation), the search
+    // took any rotation for a root, and the set was called incompatible.
+    let once = [(2_827_129_842_210_348_627u64, 5usize)];
+    let cat = catalogue();
+    for (seed, n) in once {
+        let mut r = rng(seed ^ 0xDE6E);
+        let specs: Vec<_> = (0..n).map(|_| cat[r.gen_range(0..cat.len())]).collect();
+        let (pb, x) = build_degenerate(&mut r, &specs);
+        let mut tally = Tally::default();
+        check_with(&pb, &x, &mut tally, &mut r, false)
+            .unwrap_or_else(|e| panic!("seed {seed} n {n}: {e}"));
+    }
+}
+
 /// Replays one random set: `PMF_SEED=… PMF_N=… cargo test --test oracle replay -- --ignored --nocapture`
 /// (`PMF_DEGENERATE=1` for one of [`near_degenerate_sets`]; `PMF_PRACTICAL=k`
 /// and no `PMF_N` for seed `PMF_SEED` of the k-th (from 0) of

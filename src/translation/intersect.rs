@@ -139,12 +139,18 @@ fn cylinder(a: V, d: V, r: f64) -> Piece {
 
 /// Residuals (metres) of the equations left over once the others fix what
 /// they can of the translation: zero exactly where the rotation is right.
-/// `None` when nothing is left over.
+/// `None` when nothing is left over, or when what is left over is not
+/// computed here: more quadrics than the linear equations leave dimensions
+/// (two cylinders on a line where two planes meet: their points must
+/// agree), whose residuals alone would say every rotation is right.
 pub fn excess_residuals(loci: impl Iterator<Item = Locus>) -> Option<ArrayVec<f64, 80>> {
     let mut lin = ArrayVec::new();
     let mut quads = ArrayVec::new();
     collect(loci, &mut lin, &mut quads).ok()?;
     let b = basis_solve(&lin);
+    if b.k < 3 && quads.len() > 3 - b.k {
+        return None;
+    }
     let mut out = ArrayVec::new();
     for l in b.excess(&lin) {
         out.push(l.n.dot(&b.t0) - l.c);
