@@ -113,6 +113,21 @@ fn check_with(
                             s.describe()
                         ));
                     }
+                    // The rotation of a pose of the subspace is its own
+                    // projection's (closed forms; a numeric chart projects
+                    // locally). Not the translation: near a fold of the
+                    // translational intersection it moves 1e5 times more
+                    // than the rotation's last rounding.
+                    if s.method() != "numeric"
+                        && !s
+                            .project(&y, None)
+                            .is_some_and(|(_, z)| z.rotation.angle_to(&y.rotation) < POSE_TOL)
+                    {
+                        return Err(format!(
+                            "solution {k} instance {p:?}: its rotation is not its projection's: {:?}",
+                            s.describe()
+                        ));
+                    }
                 }
             }
         }
