@@ -75,14 +75,32 @@ def pmf_node(static_base):
 
 
 @pytest.fixture(scope="module")
-def tf(ros, pmf_node):
+def tf(ros, pmf_node, op):
     pub = ros.create_publisher(TFMessage, "/tf", TF_QOS)
     t0 = time.monotonic()
     while pub.get_subscription_count() == 0:
         assert time.monotonic() - t0 < 10, "the node does not subscribe to /tf"
         time.sleep(0.05)
+    node_answers(op)
     yield pub
     ros.destroy_publisher(pub)
+
+
+def node_answers(op, timeout=10.0):
+    """Streams master poses until the node answers with a target. That this
+    side sees the node's reader does not say the node has discovered this
+    side's writers yet: in one CI run it took RustDDS over a second at the
+    module's start, and every test of the module, each building on the
+    last, failed from the first one's "no target"."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        op.clear()
+        op.stream(0.2, wobbly)
+        time.sleep(0.05)
+        with op.lock:
+            if op.targets:
+                return
+    raise AssertionError(f"the node answers no master pose in {timeout} s")
 
 
 def wait_for(op, pred, timeout=5.0):
