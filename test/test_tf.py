@@ -94,12 +94,8 @@ def node_answers(op, timeout=10.0):
     last, failed from the first one's "no target"."""
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
-        op.clear()
-        op.stream(0.2, wobbly)
-        time.sleep(0.05)
-        with op.lock:
-            if op.targets:
-                return
+        if targets_of(op, 0.2):
+            return
     raise AssertionError(f"the node answers no master pose in {timeout} s")
 
 

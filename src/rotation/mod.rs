@@ -156,6 +156,15 @@ const INSET_LAST: f64 = 1e-4;
 /// the tracked local optimum.
 const WARM_START_HALF_WIDTH: f64 = 0.2;
 
+/// The trace of `r⁻¹·target` (3 when they agree, 1 + 2 cos θ at angle θ
+/// apart), or −∞ where the family has no rotation: the score a two-angle
+/// projection maximises.
+fn trace_score(r: Option<&Rotation3<f64>>, target: &Rotation3<f64>) -> f64 {
+    r.map_or(f64::NEG_INFINITY, |r| {
+        (r.inverse() * target).matrix().trace()
+    })
+}
+
 /// The whole parameter range of an axis family.
 const FULL_TURN: [(f64, f64); 1] = [(-PI, PI)];
 
@@ -339,11 +348,7 @@ impl RotFamily {
         target: &Rotation3<f64>,
         hint: Option<&[f64]>,
     ) -> Option<(Params, Rotation3<f64>)> {
-        let score = |phi: f64| {
-            self.two_angle_at(phi)
-                .map(|r| (r.inverse() * target).matrix().trace())
-                .unwrap_or(f64::NEG_INFINITY)
-        };
+        let score = |phi: f64| trace_score(self.two_angle_at(phi).as_ref(), target);
         let full = intervals.len() == 1 && intervals[0].1 - intervals[0].0 >= TAU - FULL_TURN_SLACK;
         if let Some(&h) = hint.and_then(|h| h.first()) {
             // Warm start: track the local optimum from the previous
@@ -415,9 +420,7 @@ impl RotFamily {
     ) -> ArrayVec<BestSample, PROJECTION_CANDIDATES> {
         let at = |x: f64| {
             let r = self.two_angle_at(x);
-            let s = r.map_or(f64::NEG_INFINITY, |r| {
-                (r.inverse() * target).matrix().trace()
-            });
+            let s = trace_score(r.as_ref(), target);
             (x, r, s)
         };
         // The angle to `target` of a rotation of trace score `s`.
@@ -454,7 +457,8 @@ impl RotFamily {
             }
         };
         let coarse = (hi - lo) / PROJECTION_SAMPLES as f64;
-        // (φ, rotation, score) of the last two samples.
+        // (φ, score) of the sample before `cur`, which is (φ, rotation,
+        // score).
         let mut prev: Option<(f64, f64)> = None;
         let mut cur = at(lo);
         let mut step = coarse;
