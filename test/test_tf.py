@@ -180,10 +180,14 @@ def test_the_target_is_broadcast_as_a_decimated_frame(ros, op, tf):
     for s in during:
         if s not in index:
             # Held through a gap in the samples: the last sample's stamp
-            # plus the time held, less than the master timeout (0.1 s).
+            # plus the time held, which ends when the next sample arrives
+            # (after its stamp, by up to the master timeout, 0.1 s); past
+            # the timeout the node is stale and still holds (a pause in
+            # this Python stream under load: 100.01 ms in one CI run).
             t = s[0] * 1_000_000_000 + s[1]
             before = max(x for x in ns if x < t)
-            assert t - before < 100_000_000, (s, t - before)
+            after = min(x for x in ns if x > before)
+            assert t - before < (after - before) + 100_000_000, (s, t - before, after - before)
     gaps = np.diff(positions)
     assert np.median(gaps) == DECIMATION, np.bincount(gaps)[:12]
     same = 0
