@@ -8,20 +8,18 @@ use nalgebra::{Isometry3, Rotation3};
 use smallvec::SmallVec;
 use std::f64::consts::PI;
 
-use super::certify;
 use super::enumerate::Workspace;
-use super::exclusion;
-use super::numeric_stage::{Claim, Pending};
-use super::verify::Sink;
+use super::numeric::{descent, excess, roots};
+use super::sink::{Claim, Pending, Sink};
 use super::Problem;
 use crate::catalogue::Alternatives;
 use crate::combine::{Branch, Notes, Outcome, MAX_COMBINATION_ROUNDS};
-use crate::fundamental::{LocusKind, Rotational, Sources, Translational};
-use crate::numeric::{golden, golden_section, Params, GOLDEN};
+use crate::fundamental::{LocusKind, Sources, Translational};
+use crate::numeric::{golden, Params, GOLDEN};
 use crate::rotation::RotFamily;
 use crate::solution::{Solution, Status, TransSet};
-use crate::tol::{CONSISTENCY_EPS, MAX_BRANCH_TRANSLATIONAL, ROOT_SAMPLES, UNDERFLOW_GUARD};
-use crate::translation::{excess_residuals, intersect_into, Piece, Pieces, TransFail};
+use crate::tol::MAX_BRANCH_TRANSLATIONAL;
+use crate::translation::{intersect_into, Piece, Pieces, TransFail};
 
 /// Rotations sampled along a family to find the generic structure of its
 /// translational intersection (how many pieces, of which kind). 24 spread
@@ -48,34 +46,6 @@ const STRUCTURE_ENOUGH: usize = 8;
 /// Tries of [`any_instance`] before a subspace is left without a
 /// representative (and fails verification).
 const INSTANCE_TRIES: usize = 64;
-
-/// Step of the central differences in the Gauss–Newton polish of
-/// [`excess_roots`] (radians): about the square root of the machine
-/// epsilon, for a first derivative.
-const EXCESS_DIFF_STEP: f64 = 1e-7;
-
-/// Gauss–Newton iterations of [`excess_roots`] (quadratic convergence from
-/// the golden-section bracket; a bound, not a budget).
-const EXCESS_NEWTON_ITERATIONS: usize = 30;
-
-/// Gauss–Newton stops below this step (radians): a few ulps of π.
-const EXCESS_STEP_DONE: f64 = 1e-16;
-
-/// Samples of [`excess_roots`]' second, finer look at the bracket of
-/// each sampled minimum (where two roots closer than the sampling step
-/// would otherwise merge into one).
-const EXCESS_SUBSAMPLES: usize = 16;
-
-/// How many times the fall that the sampled slopes allow within half a
-/// step the smallest sampled norm must exceed for [`excess_roots`] to
-/// exclude a root (the slope between samples underestimates the largest
-/// one; these functions are trigonometric in the angle, so a factor of 4
-/// covers the curvature between 256 samples a turn).
-const EXCLUSION_SAFETY: f64 = 4.0;
-
-/// Two rotations whose matrices differ by less than this (Frobenius norm,
-/// about the angle between them) are one root.
-const SAME_ROTATION: f64 = 1e-9;
 
 /// One combined branch being synthesised, with what its solutions need.
 pub(super) struct BranchCtx<'a> {
@@ -150,13 +120,13 @@ impl<'a> BranchCtx<'a> {
                 let claim = Claim::Incompatible {
                     nearly: f64::INFINITY,
                 };
-                self.numeric_stage(None, claim, conflict, &reason, sink);
+                self.hand_over(None, claim, conflict, &reason, sink);
             }
             Outcome::Undecided { constraints } => {
                 let why = format!(
                     "combination did not finish within {MAX_COMBINATION_ROUNDS} rewriting steps"
                 );
-                self.numeric_stage(None, Claim::Undecided, constraints, &why, sink);
+                self.hand_over(None, Claim::Undecided, constraints, &why, sink);
             }
             Outcome::Alive => self.synthesize(ws, sink),
         }
@@ -172,15 +142,15 @@ impl<'a> BranchCtx<'a> {
                 .iter()
                 .fold(Sources::default(), |s, t| s.union(&t.src));
             let why = format!("more than {MAX_BRANCH_TRANSLATIONAL} translational constraints remain in one branch");
-            self.numeric_stage(None, Claim::Undecided, src, &why, sink);
+            self.hand_over(None, Claim::Undecided, src, &why, sink);
             return;
         }
         if let Some(c) = ws.synthesize(&b.rot) {
             // Near a degenerate configuration the synthesis (on the
             // rewritten constraints) can miss a rotation: the
             // incompatibility is claimed only when no pose is near.
-            let nearly = certify::best_rotation_residual(&self.b.rot);
-            self.numeric_stage(None, Claim::Incompatible { nearly }, c.src, &c.reason, sink);
+            let nearly = descent::best_rotation_residual(&self.b.rot);
+            self.hand_over(None, Claim::Incompatible { nearly }, c.src, &c.reason, sink);
             return;
         }
         let cs: SmallVec<[Translational; 4]> = b.trans.iter().map(|t| t.c).collect();
@@ -253,7 +223,7 @@ impl<'a> BranchCtx<'a> {
             }
             (false, Some(TransFail::Inconsistent { which, .. })) if fam.dof() == 1 => {
                 // A condition on the one rotational parameter: find its roots.
-                let (roots, excluded) = excess_roots(fam, trans);
+                let (roots, excluded) = excess::excess_roots(fam, trans);
                 if roots.is_empty() {
                     // The 1-D search can miss a root (a sharp minimum
                     // between samples): a descent on the branch's equations
@@ -266,15 +236,15 @@ impl<'a> BranchCtx<'a> {
                             // Samples, not a proof: the certified search
                             // could not decide this family.
                             let reason = format!("a translational condition on the rotation has no root along the family by its sampled bound ({nearly:.1e}), which is not a proof (the certified search could not decide this family)");
-                            self.numeric_stage(None, Claim::Undecided, src, &reason, sink);
+                            self.hand_over(None, Claim::Undecided, src, &reason, sink);
                         }
                         (false, None) => {
                             let reason = "a translational condition on the rotation has no root found by 1-D search";
-                            self.numeric_stage(None, Claim::Undecided, src, reason, sink);
+                            self.hand_over(None, Claim::Undecided, src, reason, sink);
                         }
                         (true, _) => {
                             let reason = "a translational condition on the rotation: its 1-D search found no root, a local descent found one; others may be missing";
-                            self.numeric_stage(None, Claim::Undecided, src, reason, sink);
+                            self.hand_over(None, Claim::Undecided, src, reason, sink);
                         }
                     }
                     if let Some(r) = found {
@@ -285,7 +255,7 @@ impl<'a> BranchCtx<'a> {
                 if !roots.is_empty() {
                     let src = self.trans_sources(which).union(&self.rot_sources());
                     let reason = format!("a translational condition on the rotation: its 1-D search found {} root(s) by sampling; the certified search could not prove there is no other", roots.len());
-                    self.numeric_stage(None, Claim::Undecided, src, &reason, sink);
+                    self.hand_over(None, Claim::Undecided, src, &reason, sink);
                 }
                 for r in roots {
                     let note = "rotation found by 1-D root finding along the rotational family";
@@ -302,11 +272,11 @@ impl<'a> BranchCtx<'a> {
                     .map(|w| self.trans_sources(w))
                     .unwrap_or_default()
                     .union(&self.rot_sources());
-                self.numeric_stage(None, Claim::Undecided, src, reason, sink);
+                self.hand_over(None, Claim::Undecided, src, reason, sink);
             }
             (false, None)
                 if self.certified(fam, trans, redundant, self.all_sources(), false, sink) => {}
-            (false, None) => self.numeric_stage(
+            (false, None) => self.hand_over(
                 None,
                 Claim::Undecided,
                 self.rot_sources(),
@@ -317,7 +287,7 @@ impl<'a> BranchCtx<'a> {
     }
 
     /// The certified search along a family of one or two parameters
-    /// ([`Self::certified_roots`]), for a family where the loci meet only at
+    /// ([`roots::certified_roots`]), for a family where the loci meet only at
     /// some rotations: when it proves where every such rotation is, the
     /// solutions at those rotations (or the branch's incompatibility, with
     /// sources `src` and the rotational ones) are added and this is true;
@@ -331,7 +301,10 @@ impl<'a> BranchCtx<'a> {
         roots_expected: bool,
         sink: &mut Sink,
     ) -> bool {
-        let Some(roots) = self.certified_roots(fam, trans, roots_expected) else {
+        let found = self
+            .certify
+            .then(|| roots::certified_roots(self.b, fam, trans, roots_expected));
+        let Some(roots) = found.flatten() else {
             return false;
         };
         if roots.is_empty() {
@@ -348,109 +321,11 @@ impl<'a> BranchCtx<'a> {
         true
     }
 
-    /// The rotations of `fam` where the loci of `trans` meet, by the
-    /// certified search ([`exclusion::search`]; an axis family over its
-    /// angle, a cone over its two, a two-angle family over the cone of its
-    /// first constraint with the second as a condition) and a polish of a
-    /// root near every cell it leaves (Gauss–Newton on the excess
-    /// residuals, else a descent on the branch's equations). `None`
-    /// (nothing proven) for another family, when the budget runs out, when
-    /// a cell has no polished root within [`exclusion::NEIGHBOURHOOD`] (a
-    /// near miss, or a root the polish cannot reach), or when roots are not
-    /// `expected` and a cell is left.
-    fn certified_roots(
-        &self,
-        fam: &RotFamily,
-        trans: &[Translational],
-        expected: bool,
-    ) -> Option<Vec<Rotation3<f64>>> {
-        if !self.certify {
-            return None;
-        }
-        // A two-angle family is searched over the cone of its first
-        // constraint, with its second as a condition on the cells.
-        let (cone, also): (Option<RotFamily>, ArrayVec<Rotational, 1>) = match fam {
-            // A cone is searched only to prove it holds no root: where it
-            // holds isolated ones, the search over two parameters costs more
-            // than its budget allows (the multi-start stage finds them).
-            RotFamily::Cone { .. } if expected => return None,
-            RotFamily::Cone { .. } | RotFamily::Axis { .. } => (None, ArrayVec::new()),
-            RotFamily::TwoAngle(two) => (
-                Some(RotFamily::Cone {
-                    u: two.first.um,
-                    v: two.first.uf,
-                    ralpha: two.ralpha,
-                }),
-                [two.second].into_iter().collect(),
-            ),
-            RotFamily::Free | RotFamily::Fixed(_) => return None,
-        };
-        let searched = cone.as_ref().unwrap_or(fam);
-        let dims = searched.dof();
-        let rot = |p: &[f64; 2]| {
-            searched
-                .instance(&p[..dims])
-                .unwrap_or_else(Rotation3::identity)
-        };
-        // Turning by at most h₀ about one axis and h₁ about another (unused
-        // half-widths are 0) moves the rotation by at most h₀ + h₁.
-        let family = exclusion::Family {
-            dims,
-            rot: &rot,
-            radius: &|h| h[0] + h[1],
-            also: &also,
-        };
-        let mut polish = |rc: &Rotation3<f64>, thorough| self.polish_root(fam, trans, rc, thorough);
-        let found = exclusion::search(&family, trans, &mut polish)?;
-        if !expected && !found.roots.is_empty() {
-            return None;
-        }
-        // The roots on this family (not on its sibling, the other two-angle
-        // branch, which the cone also holds).
-        let mut ours: Vec<Rotation3<f64>> = Vec::new();
-        for r in found.roots {
-            if on_family(fam, &r)
-                && !ours
-                    .iter()
-                    .any(|o| (o.matrix() - r.matrix()).norm() < SAME_ROTATION)
-            {
-                ours.push(r);
-            }
-        }
-        Some(ours)
-    }
-
-    /// A rotation near `rc` where the branch's equations hold: Gauss–Newton
-    /// on the excess residuals along an axis family, else (or when
-    /// `thorough`) a descent on the equations from `rc` and the
-    /// translation its linear loci suggest.
-    fn polish_root(
-        &self,
-        fam: &RotFamily,
-        trans: &[Translational],
-        rc: &Rotation3<f64>,
-        thorough: bool,
-    ) -> Option<Rotation3<f64>> {
-        if let RotFamily::Axis { .. } = fam {
-            let (q, _) = fam.project(rc, None)?;
-            let th = gauss_newton(&|th| excess_at(fam, trans, th), q[0], POLISH_STEP);
-            if excess_norm(fam, trans, th) < CONSISTENCY_EPS {
-                return fam.instance(&[th]);
-            }
-            if !thorough {
-                return None;
-            }
-        }
-        let start = crate::solution::pose(rc, &exclusion::translation_guess(rc, trans));
-        let (best, x) = certify::branch_polish(self.b, &start);
-        (best < certify::POLISHED_RESIDUAL).then(|| x.rotation.to_rotation_matrix())
-    }
-
-    /// Hands the branch to the numeric stage ([`super::numeric_stage`]),
+    /// Hands the branch to the numeric stage ([`super::numeric`]),
     /// which searches it once every branch is synthesised: `claim` is what
     /// the symbolic stage concluded, `near` a pose to start from.
     #[cold]
-    fn numeric_stage(
+    fn hand_over(
         &self,
         near: Option<&Isometry3<f64>>,
         claim: Claim,
@@ -503,7 +378,7 @@ impl<'a> BranchCtx<'a> {
             // verify. The numeric stage describes the branch from its
             // equations instead, starting where the closed form was.
             let why = "a closed-form subspace failed verification (ill-conditioned near a degenerate configuration)";
-            self.numeric_stage(
+            self.hand_over(
                 Some(&start),
                 Claim::Undecided,
                 self.all_sources(),
@@ -514,7 +389,7 @@ impl<'a> BranchCtx<'a> {
     }
 
     /// A rotation of the 1-DOF family `fam` where the branch's equations
-    /// all hold (to [`certify::POLISHED_RESIDUAL`]), by a descent from
+    /// all hold (to [`descent::POLISHED_RESIDUAL`]), by a descent from
     /// spread rotations of the family, projected back onto it.
     fn rotation_by_descent(&self, fam: &RotFamily) -> Option<Rotation3<f64>> {
         self.descend_onto(fam, |_| Some(())).map(|(_, r, ())| r)
@@ -546,8 +421,8 @@ impl<'a> BranchCtx<'a> {
         let t = nalgebra::Vector3::zeros();
         for p in family_samples(fam, 1..=VALID_REGION_STARTS) {
             let Some(r) = fam.instance(&p) else { continue };
-            let (best, x) = certify::branch_polish(self.b, &crate::solution::pose(&r, &t));
-            if best >= certify::POLISHED_RESIDUAL {
+            let (best, x) = descent::branch_polish(self.b, &crate::solution::pose(&r, &t));
+            if best >= descent::POLISHED_RESIDUAL {
                 continue;
             }
             let (q, r) = fam.project(&x.rotation.to_rotation_matrix(), None)?;
@@ -587,7 +462,7 @@ impl<'a> BranchCtx<'a> {
                     let (pt, t) = piece.project(&self.reference.translation.vector);
                     sol.representative = crate::solution::pose(r, &t);
                     sol.representative_params = pt.iter().copied().collect();
-                    let polish = |x: &Isometry3<f64>| certify::polish_pose(&self.original(), x);
+                    let polish = |x: &Isometry3<f64>| descent::polish_pose(&self.original(), x);
                     sink.accept_last_polished(self.problem, Some(&polish));
                 }
             }
@@ -607,27 +482,27 @@ impl<'a> BranchCtx<'a> {
                 // branch's equations as decomposed (the rewritten ones may
                 // be approximations) and try once more before concluding.
                 let start = crate::solution::pose(r, &nalgebra::Vector3::zeros());
-                let (best, polished) = certify::branch_polish(&self.original(), &start);
+                let (best, polished) = descent::branch_polish(&self.original(), &start);
                 let rp = polished.rotation.to_rotation_matrix();
-                if note != Some(POLISHED) && best < certify::POLISHED_RESIDUAL {
+                if note != Some(POLISHED) && best < descent::POLISHED_RESIDUAL {
                     self.fixed_rotation(trans, &rp, redundant, Some(POLISHED), sink);
                 } else {
                     // How nearly this branch's own (rewritten) equations hold
                     // near that rotation: the decomposed ones also hold at
                     // the poses of its sibling branches.
-                    let (nearly, _) = certify::branch_polish(self.b, &start);
-                    let near = (best < certify::NEARLY_SATISFIED).then_some(&polished);
-                    self.numeric_stage(near, Claim::Incompatible { nearly }, src, reason, sink);
+                    let (nearly, _) = descent::branch_polish(self.b, &start);
+                    let near = (best < descent::NEARLY_SATISFIED).then_some(&polished);
+                    self.hand_over(near, Claim::Incompatible { nearly }, src, reason, sink);
                 }
             }
-            Err(TransFail::Unsupported { which }) => self.numeric_stage(
+            Err(TransFail::Unsupported { which }) => self.hand_over(
                 None,
                 Claim::Undecided,
                 self.trans_sources(which).union(&self.rot_sources()),
                 "the translational loci intersect in a curve without closed form",
                 sink,
             ),
-            Err(TransFail::TooMany) => self.numeric_stage(
+            Err(TransFail::TooMany) => self.hand_over(
                 None,
                 Claim::Undecided,
                 self.all_sources(),
@@ -763,146 +638,5 @@ fn any_instance(sol: &Solution) -> Option<(Params, Isometry3<f64>)> {
     None
 }
 
-/// Rotations, along a 1-DOF rotational family, where the translational
-/// equations left over vanish together: local minima of their norm found by
-/// sampling, refined by golden section and then Gauss–Newton. With none,
-/// also whether the samples exclude a root: the norm is defined at every
-/// sample and its smallest value exceeds [`EXCLUSION_SAFETY`] times what
-/// the largest slope seen between samples allows it to fall within half a
-/// step (then that smallest value).
-fn excess_roots(fam: &RotFamily, trans: &[Translational]) -> (Vec<Rotation3<f64>>, Option<f64>) {
-    let Some(ranges) = fam.intervals() else {
-        return (vec![], None);
-    };
-    // (smallest norm, largest slope × step) over the samples; None once a
-    // sample has no norm.
-    let mut bound: Option<(f64, f64)> = Some((f64::INFINITY, 0.0));
-    let e = |th: f64| excess_at(fam, trans, th);
-    let norm = |th: f64| excess_norm(fam, trans, th);
-    let mut out: Vec<Rotation3<f64>> = Vec::new();
-    for &(lo, hi) in ranges {
-        let n = ROOT_SAMPLES;
-        let step = (hi - lo) / n as f64;
-        let vals: Vec<f64> = (0..=n).map(|i| norm(lo + step * i as f64)).collect();
-        bound = bound
-            .filter(|_| vals.iter().all(|v| v.is_finite()))
-            .map(|(m, s)| {
-                let low = vals.iter().copied().fold(m, f64::min);
-                let slope = vals
-                    .windows(2)
-                    .map(|w| (w[1] - w[0]).abs())
-                    .fold(s, f64::max);
-                (low, slope)
-            });
-        let mut keep = |th: f64| {
-            if norm(th) < CONSISTENCY_EPS {
-                if let Some(r) = fam.instance(&[th]) {
-                    if !out
-                        .iter()
-                        .any(|o| (o.matrix() - r.matrix()).norm() < SAME_ROTATION)
-                    {
-                        out.push(r);
-                    }
-                }
-            }
-        };
-        for i in 0..=n {
-            let left = if i == 0 { f64::INFINITY } else { vals[i - 1] };
-            let right = if i == n { f64::INFINITY } else { vals[i + 1] };
-            if !(vals[i] <= left && vals[i] <= right && vals[i].is_finite()) {
-                continue;
-            }
-            // Two roots can share the bracket of one sampled minimum:
-            // sample it again, finer, and refine each minimum there
-            // (golden section on the norm, then Gauss–Newton).
-            let a = (lo + step * (i as f64 - 1.0)).max(lo);
-            let b = (lo + step * (i as f64 + 1.0)).min(hi);
-            let fine = (b - a) / EXCESS_SUBSAMPLES as f64;
-            let sub: ArrayVec<f64, { EXCESS_SUBSAMPLES + 1 }> = (0..=EXCESS_SUBSAMPLES)
-                .map(|j| norm(a + fine * j as f64))
-                .collect();
-            for j in 0..=EXCESS_SUBSAMPLES {
-                let l = if j == 0 { f64::INFINITY } else { sub[j - 1] };
-                let r = sub.get(j + 1).copied().unwrap_or(f64::INFINITY);
-                if !(sub[j] <= l && sub[j] <= r && sub[j].is_finite()) {
-                    continue;
-                }
-                let (x, y) = golden_section(
-                    &|x| -norm(x),
-                    (a + fine * (j as f64 - 1.0)).max(a),
-                    (a + fine * (j as f64 + 1.0)).min(b),
-                );
-                keep(gauss_newton(&e, 0.5 * (x + y), fine));
-            }
-        }
-    }
-    let excluded = bound
-        .filter(|&(low, slope)| out.is_empty() && low > EXCLUSION_SAFETY * 0.5 * slope)
-        .map(|(low, _)| low);
-    (out, excluded)
-}
-
-/// The excess residuals of `trans` at parameter `th` of the 1-DOF family
-/// `fam` ([`excess_residuals`]; `None` outside the family or where nothing
-/// is left over).
-fn excess_at(fam: &RotFamily, trans: &[Translational], th: f64) -> Option<ArrayVec<f64, 80>> {
-    let r = fam.instance(&[th])?;
-    excess_residuals(trans.iter().map(|t| t.locus(&r)))
-}
-
-/// The norm of [`excess_at`] (infinite where it is `None`).
-fn excess_norm(fam: &RotFamily, trans: &[Translational], th: f64) -> f64 {
-    excess_at(fam, trans, th).map_or(f64::INFINITY, |v| {
-        v.iter().map(|x| x * x).sum::<f64>().sqrt()
-    })
-}
-
-/// Whether rotation `r`, where a family's rotational constraints hold, is
-/// on `fam` rather than on its sibling (the two-angle family of the other
-/// sign): the nearer of the two (both at a fold, where they meet).
-/// Projection near a fold is accurate only to about 1e-8, so the test
-/// compares rather than thresholds.
-fn on_family(fam: &RotFamily, r: &Rotation3<f64>) -> bool {
-    let RotFamily::TwoAngle(two) = fam else {
-        return true;
-    };
-    let off = |f: &RotFamily| {
-        f.project(r, None)
-            .map_or(f64::INFINITY, |(_, on)| exclusion::angle(&on, r))
-    };
-    let mut other = (**two).clone();
-    other.sign = -other.sign;
-    off(fam) <= off(&RotFamily::TwoAngle(std::sync::Arc::new(other)))
-}
-
-/// Largest Gauss–Newton step (radians) of a certified search's polish.
-const POLISH_STEP: f64 = 0.05;
-
 /// How a rotation of a certified search was found.
 const CERTIFIED_NOTE: &str = "found by the numeric stage: the certified search along the rotational family (every other cell of its parameters excluded)";
-
-/// Gauss–Newton on the residual vector `e(θ)` from `th`, each step at most
-/// `max_step` (radians), on central differences.
-fn gauss_newton(e: &impl Fn(f64) -> Option<ArrayVec<f64, 80>>, mut th: f64, max_step: f64) -> f64 {
-    let h = EXCESS_DIFF_STEP;
-    for _ in 0..EXCESS_NEWTON_ITERATIONS {
-        let (Some(e0), Some(ep), Some(em)) = (e(th), e(th + h), e(th - h)) else {
-            break;
-        };
-        let (mut jj, mut je) = (0.0, 0.0);
-        for k in 0..e0.len().min(ep.len()).min(em.len()) {
-            let j = (ep[k] - em[k]) / (2.0 * h);
-            jj += j * j;
-            je += j * e0[k];
-        }
-        if jj < UNDERFLOW_GUARD {
-            break;
-        }
-        let d = je / jj;
-        th -= d.clamp(-max_step, max_step);
-        if d.abs() < EXCESS_STEP_DONE {
-            break;
-        }
-    }
-    th
-}

@@ -10,21 +10,23 @@
 //! 4. `branch.rs` synthesises its solutions: rotation first
 //!    ([`crate::rotation`]), then translation ([`crate::translation`]);
 //! 5. `verify.rs` checks every solution against every input constraint as it
-//!    is built, into one result [`Sink`](verify::Sink);
-//! 6. `report.rs` removes duplicates and states the overall status.
-//!
-//! 7. `numeric_stage.rs` searches what the symbolic stage handed over
-//!    (undecided branches, incompatibilities found with a tolerance, and
-//!    every branch of a near-degenerate problem: `degenerate.rs`), once
-//!    every branch is done (DESIGN.md 3.9, 3.10).
+//!    is built, into the solve's one result holder, [`Sink`](sink::Sink)
+//!    (`sink.rs`);
+//! 6. `report.rs` removes duplicates and states the overall status;
+//! 7. `numeric/` searches what the symbolic stage handed over (undecided
+//!    branches, incompatibilities found with a tolerance, and every branch of
+//!    a near-degenerate problem: `numeric/degenerate.rs`), once every branch
+//!    is done (DESIGN.md 3.9, 3.10): the multi-start descent
+//!    (`numeric/descent.rs`), the certified search (`numeric/certified.rs`,
+//!    its exclusion test's least squares in `numeric/least_squares.rs`) and
+//!    its driver over a branch's rotational family (`numeric/roots.rs`), and
+//!    the roots of the equations a family leaves over (`numeric/excess.rs`).
 
 mod branch;
-mod certify;
-mod degenerate;
 mod enumerate;
-mod exclusion;
-mod numeric_stage;
+mod numeric;
 mod report;
+mod sink;
 mod verify;
 
 use nalgebra::{Isometry3, Rotation3, Vector3};
@@ -223,11 +225,11 @@ pub(crate) fn solve_validated(
     enumerate::decompose_into(problem, &mut alts);
     let count = enumerate::branch_count(&alts)?;
     let reference = opts.reference.unwrap_or_else(Isometry3::identity);
-    let mut sink = verify::Sink::with_capacity(2 * count.min(64));
+    let mut sink = sink::Sink::with_capacity(2 * count.min(64));
     let mut ws = enumerate::Workspace::new(count > 1);
     let (mut b, mut split) = (Branch::default(), Vec::new());
     let degenerate = if problem.constraints.len() > 1 {
-        degenerate::near_degenerate(problem)
+        numeric::degenerate::near_degenerate(problem)
     } else {
         None
     };
@@ -242,10 +244,10 @@ pub(crate) fn solve_validated(
     if let Some(offset) = degenerate {
         // The rules' decisions were approximate: every branch goes through
         // the numeric stage too, and the answer is not claimed complete.
-        numeric_stage::near_degenerate(offset, count, &mut sink);
+        numeric::near_degenerate(offset, count, &mut sink);
     }
     if !sink.pending.is_empty() {
-        numeric_stage::run(problem, &alts, &reference, &mut sink);
+        numeric::run(problem, &alts, &reference, &mut sink);
     }
     Ok(report::finish(sink))
 }

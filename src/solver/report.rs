@@ -3,7 +3,7 @@
 
 use nalgebra::{Isometry3, Vector3};
 
-use super::verify::Sink;
+use super::sink::Sink;
 use super::SolveReport;
 use crate::solution::{Solution, Status};
 use crate::tol::LINEAR_EPS;

@@ -4,7 +4,8 @@
 
 use nalgebra::Isometry3;
 
-use super::{max_residual, max_residual_at, Diagnosis, Problem};
+use super::sink::Sink;
+use super::{max_residual, max_residual_at, Problem};
 use crate::fundamental::Sources;
 use crate::solution::{Solution, Status};
 use crate::tol::VERIFY_TOL;
@@ -20,47 +21,7 @@ const VERIFY_OFFSET: f64 = 0.1;
 /// that a symmetric error could miss.
 const VERIFY_ALTERNATE: f64 = -0.7;
 
-/// Where a solve's results go: solutions (verified on entry) and the
-/// diagnoses of branches without one.
-#[derive(Debug, Default)]
-pub(super) struct Sink {
-    /// Verified solutions, in the order they were found.
-    pub(super) solutions: Vec<Solution>,
-    /// Branches without solutions, and why.
-    pub(super) diagnoses: Vec<Diagnosis>,
-    /// Branches handed to the numeric stage.
-    pub(super) pending: Vec<super::numeric_stage::Pending>,
-}
-
 impl Sink {
-    /// Empty, with room for `n` solutions.
-    pub(super) fn with_capacity(n: usize) -> Self {
-        Sink {
-            solutions: Vec::with_capacity(n),
-            diagnoses: Vec::new(),
-            pending: Vec::new(),
-        }
-    }
-
-    /// Records a branch (or a part of one) without solution: `status` is
-    /// `incompatible` or `not_decoupled`, `src` the input constraints
-    /// involved.
-    pub(super) fn reject(&mut self, status: Status, src: Sources, reason: impl Into<String>) {
-        self.diagnoses.push(Diagnosis {
-            status,
-            constraints: src.indices(),
-            reason: reason.into(),
-        });
-    }
-
-    /// Adds `sol` and returns it, for its representative to be chosen
-    /// before [`Self::accept_last`] verifies it in place (not copied).
-    pub(super) fn push(&mut self, sol: Solution) -> &mut Solution {
-        self.solutions.push(sol);
-        let last = self.solutions.len() - 1;
-        &mut self.solutions[last]
-    }
-
     /// Verifies the last solution: the representative and one sampled
     /// instance must satisfy every input constraint within [`VERIFY_TOL`].
     /// A solution that fails is removed again and reported.

@@ -1,4 +1,5 @@
-//! The numeric stage (DESIGN.md 3.10), behind the symbolic one: the
+//! The numeric stage (DESIGN.md 3.10), behind the symbolic one, in one
+//! home (the submodules are listed in [`crate::solver`]): the
 //! branches the rules leave undecided, or find incompatible only with a
 //! tolerance, or decide near a degenerate configuration, are searched by a
 //! multi-start damped Gauss–Newton descent on their equations as
@@ -15,19 +16,25 @@
 //! `not_decoupled` (the list may be incomplete: the search has no
 //! exclusion proof). An incompatibility stands only when the search found
 //! nothing new and the branch's own equations came no nearer than
-//! [`certify::NEARLY_SATISFIED`].
+//! [`descent::NEARLY_SATISFIED`].
+
+pub(super) mod certified;
+pub(super) mod degenerate;
+pub(super) mod descent;
+pub(super) mod excess;
+mod least_squares;
+pub(super) mod roots;
 
 use nalgebra::Isometry3;
 
-use super::certify;
-use super::enumerate::fill_branch;
-use super::verify::Sink;
-use super::Problem;
 use crate::catalogue::Alternatives;
 use crate::combine::{Branch, Notes};
 use crate::fundamental::Sources;
 use crate::manifold::{twist_between, Manifold};
 use crate::solution::{Solution, Status};
+use crate::solver::enumerate::fill_branch;
+use crate::solver::sink::{Claim, Pending, Sink};
+use crate::solver::Problem;
 
 /// Starts of the descent on each branch.
 const NUMERIC_STARTS: usize = 12;
@@ -44,33 +51,9 @@ const SAME_POSE: f64 = 1e-7;
 /// The note of a solution found by the numeric stage.
 const NUMERIC: &str = "found by the numeric stage: a multi-start damped Gauss–Newton descent on the branch's equations";
 
-/// What the symbolic stage concluded about a branch it hands over.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) enum Claim {
-    /// The branch has no solution (decided with a tolerance); its own
-    /// equations were seen to hold within `nearly`.
-    Incompatible { nearly: f64 },
-    /// The rules could not decide the branch.
-    Undecided,
-}
-
-/// A branch handed to the numeric stage.
-#[derive(Debug, Clone)]
-pub(super) struct Pending {
-    /// Its index among the problem's branches.
-    pub(super) branch: usize,
-    pub(super) claim: Claim,
-    /// The input constraints involved.
-    pub(super) src: Sources,
-    /// What the symbolic stage found.
-    pub(super) reason: String,
-    /// A pose to start the search from.
-    pub(super) near: Option<Isometry3<f64>>,
-}
-
 /// Every one of `count` branches handed over: the problem is `offset` rad
-/// from a degenerate configuration ([`super::degenerate`]).
-pub(super) fn near_degenerate(offset: f64, count: usize, sink: &mut Sink) {
+/// from a degenerate configuration ([`degenerate`]).
+pub(in crate::solver) fn near_degenerate(offset: f64, count: usize, sink: &mut Sink) {
     let reason = format!("near a degenerate configuration ({offset:.1e} rad from parallel or perpendicular): the rewriting rules decided with a tolerance, so this list is not proven complete; the numeric stage searched the branch too");
     for branch in 0..count {
         sink.pending.push(Pending {
@@ -85,7 +68,7 @@ pub(super) fn near_degenerate(offset: f64, count: usize, sink: &mut Sink) {
 
 /// Runs the numeric stage on the branches handed to it.
 #[cold]
-pub(super) fn run(
+pub(in crate::solver) fn run(
     problem: &Problem,
     alts: &[Alternatives],
     reference: &Isometry3<f64>,
@@ -108,7 +91,7 @@ pub(super) fn run(
         };
         for p in group() {
             let why = match p.claim {
-                Claim::Incompatible { nearly } if new == 0 && nearly >= certify::NEARLY_SATISFIED => {
+                Claim::Incompatible { nearly } if new == 0 && nearly >= descent::NEARLY_SATISFIED => {
                     sink.reject(Status::Incompatible, p.src, p.reason.clone());
                     continue;
                 }
@@ -138,7 +121,7 @@ fn search(
     reference: &Isometry3<f64>,
     sink: &mut Sink,
 ) -> (usize, String) {
-    let roots = certify::branch_roots(original, near, NUMERIC_STARTS, true);
+    let roots = descent::branch_roots(original, near, NUMERIC_STARTS, true);
     let (mut isolated, mut subspaces) = (0, 0);
     for x in &roots.poses {
         if covered(&sink.solutions, x) {

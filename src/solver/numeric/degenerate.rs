@@ -10,9 +10,9 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 use nalgebra::Vector3;
 
-use super::Problem;
 use crate::catalogue::Relation;
 use crate::geometry::Element;
+use crate::solver::Problem;
 
 /// Offsets (radians) from a special angle above this are not rounding: a
 /// direction normalised in double precision, moved by a few rigid
@@ -49,7 +49,7 @@ fn off_special_pair(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
 /// between two mobile directions, two fixed directions, or an angle value
 /// and a special angle. (No allocation: it runs on every solve of two
 /// constraints or more.)
-pub(super) fn near_degenerate(problem: &Problem) -> Option<f64> {
+pub(in crate::solver) fn near_degenerate(problem: &Problem) -> Option<f64> {
     let near = |o: f64| (ROUNDING..NEAR).contains(&o).then_some(o);
     let mut found: Option<f64> = None;
     let mut note = |o: Option<f64>| {

@@ -3,7 +3,7 @@
 //! rewriting rules and the synthesis take their decisions with tolerances,
 //! and near a degenerate configuration (directions within 1e-6 rad of
 //! parallel, angles near 0, π/2, π) a decision can go the wrong way. The
-//! numeric stage ([`super::numeric_stage`]) searches such branches with
+//! numeric stage ([`super`]) searches such branches with
 //! [`branch_roots`] before anything is claimed; a rotational conflict is
 //! also measured by [`best_rotation_residual`]. If a search comes within
 //! [`NEARLY_SATISFIED`] of satisfying every equation, an incompatibility is
@@ -55,7 +55,10 @@ pub const POLISHED_RESIDUAL: f64 = 1e-11;
 /// The pose a descent on branch `b`'s equations reaches from `start` (also
 /// from translations at the branch's fixed elements), and its largest
 /// residual.
-pub(super) fn branch_polish(b: &Branch, start: &Isometry3<f64>) -> (f64, Isometry3<f64>) {
+pub(in crate::solver) fn branch_polish(
+    b: &Branch,
+    start: &Isometry3<f64>,
+) -> (f64, Isometry3<f64>) {
     let eval = |x: &Isometry3<f64>, out: &mut [f64; MAX_EQUATIONS]| {
         let r = x.rotation.to_rotation_matrix();
         equations(b, &r, &x.translation.vector, out)
@@ -100,7 +103,7 @@ const POSE_POLISH_ITERATIONS: usize = 12;
 /// Gauss–Newton): where the configuration is ill-conditioned (near a
 /// degenerate one), a verified pose can still be far from the exact one,
 /// and this brings it to rounding.
-pub(super) fn polish_pose(b: &Branch, x: &Isometry3<f64>) -> Isometry3<f64> {
+pub(in crate::solver) fn polish_pose(b: &Branch, x: &Isometry3<f64>) -> Isometry3<f64> {
     let eval = |x: &Isometry3<f64>, out: &mut [f64; MAX_EQUATIONS]| {
         let r = x.rotation.to_rotation_matrix();
         equations(b, &r, &x.translation.vector, out)
@@ -109,18 +112,18 @@ pub(super) fn polish_pose(b: &Branch, x: &Isometry3<f64>) -> Isometry3<f64> {
 }
 
 /// Most distinct poses [`branch_roots`] keeps.
-pub(super) const MAX_ROOTS: usize = 16;
+pub(in crate::solver) const MAX_ROOTS: usize = 16;
 
 /// Two polished poses closer than this (metres, radians) are one root.
 const SAME_ROOT: f64 = 1e-7;
 
 /// What a multi-start descent on a branch's equations found.
 #[derive(Debug, Default)]
-pub(super) struct Roots {
+pub(in crate::solver) struct Roots {
     /// The smallest largest residual reached (metres or radians).
-    pub(super) best: f64,
+    pub(in crate::solver) best: f64,
     /// The distinct poses polished below [`POLISHED_RESIDUAL`].
-    pub(super) poses: ArrayVec<Isometry3<f64>, MAX_ROOTS>,
+    pub(in crate::solver) poses: ArrayVec<Isometry3<f64>, MAX_ROOTS>,
 }
 
 /// Rotation `k` of the spread the searches start from: about an axis and
@@ -135,7 +138,7 @@ fn spread_rotation(k: usize) -> Rotation3<f64> {
 /// [`branch_polish`] from `first` (if given), the identity and spread
 /// rotations, `starts` in all: the distinct polished poses (all of those
 /// found when `all`, else the search stops at the first).
-pub(super) fn branch_roots(
+pub(in crate::solver) fn branch_roots(
     b: &Branch,
     first: Option<&Isometry3<f64>>,
     starts: usize,
@@ -276,7 +279,7 @@ const ROTATION_GROSS: f64 = 0.1;
 /// constraints `rot` that a search over rotations finds, from spread
 /// starts: an incompatibility of rotational constraints is proven only when
 /// it is at least [`NEARLY_SATISFIED`].
-pub(super) fn best_rotation_residual(rot: &[Tagged<Rotational>]) -> f64 {
+pub(in crate::solver) fn best_rotation_residual(rot: &[Tagged<Rotational>]) -> f64 {
     let eval = |r: &Rotation3<f64>, out: &mut [f64; MAX_EQUATIONS]| {
         for (k, c) in rot.iter().take(MAX_EQUATIONS).enumerate() {
             out[k] = angle_between(&(r * c.c.um.into_inner()), &c.c.uf) - c.c.alpha;
@@ -336,11 +339,11 @@ mod tests {
                 Constraint::new(Relation::Coincident, 1, 1, 0.0),
             ],
         };
-        let mut alts = super::super::enumerate::Decomposition::new();
-        super::super::enumerate::decompose_into(&problem, &mut alts);
+        let mut alts = crate::solver::enumerate::Decomposition::new();
+        crate::solver::enumerate::decompose_into(&problem, &mut alts);
         let found = (0..2).any(|k| {
             let mut b = Branch::default();
-            super::super::enumerate::fill_branch(&alts, k, &mut b);
+            crate::solver::enumerate::fill_branch(&alts, k, &mut b);
             branch_roots(&b, None, 4, false).best < 1e-9
         });
         assert!(found);

@@ -1,0 +1,76 @@
+//! Where a solve's results go as its branches are synthesised: verified
+//! solutions, the diagnoses of branches without one, and the branches
+//! handed to the numeric stage. The checks a solution passes on entry are
+//! in `verify.rs`.
+
+use nalgebra::Isometry3;
+
+use super::Diagnosis;
+use crate::fundamental::Sources;
+use crate::solution::{Solution, Status};
+
+/// What the symbolic stage concluded about a branch it hands over.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum Claim {
+    /// The branch has no solution (decided with a tolerance); its own
+    /// equations were seen to hold within `nearly`.
+    Incompatible { nearly: f64 },
+    /// The rules could not decide the branch.
+    Undecided,
+}
+
+/// A branch handed to the numeric stage.
+#[derive(Debug, Clone)]
+pub(super) struct Pending {
+    /// Its index among the problem's branches.
+    pub(super) branch: usize,
+    pub(super) claim: Claim,
+    /// The input constraints involved.
+    pub(super) src: Sources,
+    /// What the symbolic stage found.
+    pub(super) reason: String,
+    /// A pose to start the search from.
+    pub(super) near: Option<Isometry3<f64>>,
+}
+
+/// Where a solve's results go: solutions (verified on entry) and the
+/// diagnoses of branches without one.
+#[derive(Debug, Default)]
+pub(super) struct Sink {
+    /// Verified solutions, in the order they were found.
+    pub(super) solutions: Vec<Solution>,
+    /// Branches without solutions, and why.
+    pub(super) diagnoses: Vec<Diagnosis>,
+    /// Branches handed to the numeric stage.
+    pub(super) pending: Vec<Pending>,
+}
+
+impl Sink {
+    /// Empty, with room for `n` solutions.
+    pub(super) fn with_capacity(n: usize) -> Self {
+        Sink {
+            solutions: Vec::with_capacity(n),
+            diagnoses: Vec::new(),
+            pending: Vec::new(),
+        }
+    }
+
+    /// Records a branch (or a part of one) without solution: `status` is
+    /// `incompatible` or `not_decoupled`, `src` the input constraints
+    /// involved.
+    pub(super) fn reject(&mut self, status: Status, src: Sources, reason: impl Into<String>) {
+        self.diagnoses.push(Diagnosis {
+            status,
+            constraints: src.indices(),
+            reason: reason.into(),
+        });
+    }
+
+    /// Adds `sol` and returns it, for its representative to be chosen
+    /// before [`Self::accept_last`] verifies it in place (not copied).
+    pub(super) fn push(&mut self, sol: Solution) -> &mut Solution {
+        self.solutions.push(sol);
+        let last = self.solutions.len() - 1;
+        &mut self.solutions[last]
+    }
+}
