@@ -7,6 +7,6 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 bash launch_scripts/setup.sh
-cargo build --release --locked --example latency_probe
+cargo build --release --locked --manifest-path src/node/Cargo.toml --example latency_probe
 cargo bench --locked --bench solver --bench guidance -- --warm-up-time 1 --measurement-time 3
 PMF_NETNS=private launch_scripts/netns.sh bash -c '. launch_scripts/env.sh && python test/bench_guidance.py'

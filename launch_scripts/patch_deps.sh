@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Makes .deps/rustdds-0.15.1 and .deps/ros2-client-0.12.1: the crates from
 # crates.io (checksums checked) with launch_scripts/<crate>.patch applied.
-# Cargo.toml's [patch.crates-io] builds against them, so run this
-# (setup.sh does) before the first cargo command in a fresh clone.
+# src/node/Cargo.toml's [patch.crates-io] builds the node against them,
+# so run this (setup.sh does) before building the node; the core crate
+# (Cargo.toml) needs neither.
 # Idempotent: quick when each patched copy matches its patch file.
 #
 # What the patches change (README, "Reliability"), each marked "pmf:":

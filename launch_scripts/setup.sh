@@ -5,7 +5,8 @@
 #  3. tf2_msgs/TFMessage for the rclpy tests, built from test/interfaces into
 #     its own prefix .ros_test_install (never ahead of a system tf2_msgs),
 #  4. the patched rustdds crate (.deps, launch_scripts/patch_deps.sh),
-#  5. cargo build --release of the node and the CLI.
+#  5. cargo build --release of the CLI (the core crate) and the node
+#     (src/node, its own workspace; both build into target/).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
@@ -74,7 +75,8 @@ interfaces test/interfaces/tf2_msgs .ros_test_build .ros_test_install \
 step "patched rustdds (.deps)"
 bash launch_scripts/patch_deps.sh
 
-step "cargo build --release"
-cargo build --release --locked --bins 2>&1 | tail -3
+step "cargo build --release (the CLI, then the node)"
+cargo build --release --locked --bins 2>&1 | tail -1
+cargo build --release --locked --manifest-path src/node/Cargo.toml --bins 2>&1 | tail -1
 echo
 echo "setup done in $(( $(date +%s) - T0 )) s"

@@ -28,8 +28,6 @@ pub use geometry::{Element, ElementKind, Line, Plane};
 pub use solution::{Solution, Status};
 pub use solver::{solve, solve_with, Problem, SolveError, SolveOptions, SolveReport};
 pub mod guidance;
-#[cfg(feature = "node")]
-pub mod node;
 pub mod report;
 pub mod sequence;
 pub mod session;

@@ -8,11 +8,11 @@
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 
 use super::wire;
-use crate::catalogue::{Relation, Sense, Side};
-use crate::geometry::ElementKind;
-use crate::multi::MultiTask;
-use crate::solution::{Solution, Status};
-use crate::task::{
+use pmf::catalogue::{Relation, Sense, Side};
+use pmf::geometry::ElementKind;
+use pmf::multi::MultiTask;
+use pmf::solution::{Solution, Status};
+use pmf::task::{
     Compiled, ConstraintSpec, ElementSpec, Entry, ObjectSpec, PoseSpec, Task, TaskError,
     QUATERNION_NORM_TOL,
 };
@@ -192,7 +192,7 @@ fn element(field: &str, e: &wire::Element) -> Result<ElementSpec, FieldError> {
         _ => {
             let d = finite3(&format!("{field}.direction"), d)?;
             let n2: f64 = d.iter().map(|x| x * x).sum();
-            if n2 < crate::tol::ZERO_NORM_SQ {
+            if n2 < pmf::tol::ZERO_NORM_SQ {
                 return Err(err(
                     format!("{field}.direction"),
                     "zero-length direction/normal",
@@ -268,17 +268,17 @@ pub fn task_from_wire(t: &wire::Task) -> Result<(Task, Compiled), FieldError> {
 
 /// Converts a wire task with several mobile objects (`mobile_objects`).
 /// Every error names a field of the request; the solve's own errors
-/// ([`crate::multi::MultiError`]) come later.
+/// ([`pmf::multi::MultiError`]) come later.
 pub fn multi_from_wire(t: &wire::Task) -> Result<MultiTask, FieldError> {
     check_limits(t)?;
     check_name("task.name", &t.name)?;
-    if t.mobile_objects.len() > crate::multi::MAX_MOBILES {
+    if t.mobile_objects.len() > pmf::multi::MAX_MOBILES {
         return Err(err(
             "task.mobile_objects",
             format!(
                 "{} objects exceed the limit of {}",
                 t.mobile_objects.len(),
-                crate::multi::MAX_MOBILES
+                pmf::multi::MAX_MOBILES
             ),
         ));
     }
@@ -362,7 +362,7 @@ fn check_limits(t: &wire::Task) -> Result<(), FieldError> {
             format!("{n_obj} objects exceed the limit of {MAX_OBJECTS}"),
         ));
     }
-    let (n_c, limit) = (t.constraints.len(), crate::solver::MAX_CONSTRAINTS);
+    let (n_c, limit) = (t.constraints.len(), pmf::solver::MAX_CONSTRAINTS);
     if n_c > limit {
         return Err(err(
             "task.constraints",

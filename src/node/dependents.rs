@@ -16,7 +16,7 @@ use super::ros::{topic, Logger};
 use super::status::now_stamp;
 use super::tf_io::{target_transform, tf_qos, TF_TOPIC};
 use super::{lock, wire, Shared};
-use crate::multi::MultiTask;
+use pmf::multi::MultiTask;
 
 /// How often the later objects are re-solved (when the target moved).
 const PERIOD: Duration = Duration::from_millis(50);

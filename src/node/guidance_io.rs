@@ -1,6 +1,6 @@
 //! The guidance loop's ROS side: the master and fixed-object pose
 //! subscribers, the fixed-period loop thread that calls
-//! [`crate::guidance::step`], and what it publishes (target pose, wrench,
+//! [`pmf::guidance::step`], and what it publishes (target pose, wrench,
 //! status, diagnostics, markers, the target as a TF frame).
 
 use futures::StreamExt;
@@ -16,9 +16,9 @@ use super::ros::{loop_reliable_qos, reliable_qos, stream_qos, topic, Logger};
 use super::status::{now_stamp, PeriodStats, StatusView};
 use super::tf_io::{target_transform, tf_loop_qos, tf_qos, TF_TOPIC};
 use super::{lock, wire, MasterSample, Shared};
-use crate::guidance::{step, GuidanceParams, Input, Memory, Output, State};
-use crate::session::with_object_pose;
-use crate::solution::Solution;
+use pmf::guidance::{step, GuidanceParams, Input, Memory, Output, State};
+use pmf::session::with_object_pose;
+use pmf::solution::Solution;
 
 /// Publishers and subscribers of the guidance.
 pub struct GuidanceIo {
@@ -305,7 +305,7 @@ pub fn move_fixed_object(
         (a.task.clone(), previous, st.session.generation)
     };
     let moved = with_object_pose(&task, previous, object, &pose).map_err(|e| match e {
-        crate::session::SessionError::UnknownObject { .. } => {
+        pmf::session::SessionError::UnknownObject { .. } => {
             lock(shared).dropped_inputs += 1;
             format!("fixed object pose for unknown object '{object}' (header.frame_id) ignored")
         }
@@ -377,7 +377,7 @@ struct ActiveCopy {
     incompatible: bool,
     task_name: String,
     solution: u32,
-    fixed: Vec<crate::geometry::Element>,
+    fixed: Vec<pmf::geometry::Element>,
     /// The selected solution's parameter names.
     parameter_names: Vec<String>,
 }

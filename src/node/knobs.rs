@@ -8,7 +8,7 @@ use std::sync::Mutex;
 
 use super::convert::{free_parameters_to_wire, pose_from_wire, pose_to_wire};
 use super::{code, lock, wire, Shared};
-use crate::solution::Solution;
+use pmf::solution::Solution;
 
 /// A parameter this far outside its valid range (rad, m) is still in it
 /// (range ends are found to about this).

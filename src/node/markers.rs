@@ -6,9 +6,9 @@ use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 
 use super::convert::{point_to_wire, pose_to_wire};
 use super::wire::{ColorRGBA, Header, Marker, MarkerArray, Point, Vector3 as WVec};
-use crate::geometry::Element;
-use crate::solution::Solution;
-use crate::translation::Piece;
+use pmf::geometry::Element;
+use pmf::solution::Solution;
+use pmf::translation::Piece;
 
 const ARROW: i32 = 0;
 const CUBE: i32 = 1;

@@ -10,8 +10,8 @@
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use ros2_client::ParameterValue;
 
-use crate::guidance::{GuidanceParams, JoinLimits, MotionLimits};
-use crate::task::QUATERNION_NORM_TOL;
+use pmf::guidance::{GuidanceParams, JoinLimits, MotionLimits};
+use pmf::task::QUATERNION_NORM_TOL;
 
 /// Longest string parameter (bytes): a path or a topic name, never more.
 pub const MAX_STRING_BYTES: usize = 4096;

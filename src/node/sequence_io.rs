@@ -2,7 +2,7 @@
 //! `next_step` service: each step's task becomes the active one in turn
 //! (solved against the fixed objects' current poses, nearest the operator's
 //! pose), the loop's report drives the step's completion
-//! ([`crate::sequence::Dwell`]), feedback goes out at 10 Hz, and the result
+//! ([`pmf::sequence::Dwell`]), feedback goes out at 10 Hz, and the result
 //! lists the mobile object's pose at the end of each completed step.
 //!
 //! One goal at a time: a goal sent while one runs is rejected. Cancel
@@ -24,10 +24,10 @@ use super::ros::{reliable_qos, Logger};
 use super::services::{activate_as, current_mobile_pose};
 use super::tf_io::placed_from_tf;
 use super::{code, lock, wire, SequenceRun, Shared};
-use crate::guidance::State;
-use crate::sequence::{Advance, Dwell, Sequence, SequenceError, Step};
-use crate::session::{Active, Selection};
-use crate::task::{PoseSpec, Task};
+use pmf::guidance::State;
+use pmf::sequence::{Advance, Dwell, Sequence, SequenceError, Step};
+use pmf::session::{Active, Selection};
+use pmf::task::{PoseSpec, Task};
 
 /// Result codes (as in the `.action` file).
 pub mod result {

@@ -14,11 +14,11 @@ use super::dependents::Dependents;
 use super::ros::Logger;
 use super::tf_io::placed_from_tf;
 use super::{code, lock, selection, wire, Shared};
-use crate::guidance::{map_master, GuidanceParams};
-use crate::session::{Active, Selection, SessionError};
-use crate::solution::Status;
-use crate::solver::SolveReport;
-use crate::task::{Compiled, Task};
+use pmf::guidance::{map_master, GuidanceParams};
+use pmf::session::{Active, Selection, SessionError};
+use pmf::solution::Status;
+use pmf::solver::SolveReport;
+use pmf::task::{Compiled, Task};
 
 /// Longest wait for a client's reply reader to be matched before its reply
 /// is sent anyway (to every matched reader).
@@ -229,7 +229,7 @@ fn solve_multi(req: &wire::SolveRequest) -> wire::SolveResponse {
 }
 
 /// The tree below `level` as choices, each naming its parent's index.
-fn flatten(level: &crate::multi::Level, parent: i32, out: &mut Vec<wire::Choice>) {
+fn flatten(level: &pmf::multi::Level, parent: i32, out: &mut Vec<wire::Choice>) {
     for (i, s) in level.report.solutions.iter().enumerate() {
         let me = out.len() as i32;
         out.push(wire::Choice {
@@ -245,7 +245,7 @@ fn flatten(level: &crate::multi::Level, parent: i32, out: &mut Vec<wire::Choice>
 }
 
 /// The first object (depth first) with no solution under some choice.
-fn first_without_solution(level: &crate::multi::Level) -> Option<&str> {
+fn first_without_solution(level: &pmf::multi::Level) -> Option<&str> {
     if level.report.solutions.is_empty() {
         return Some(&level.object);
     }
@@ -277,7 +277,7 @@ fn solve_response(compiled: &Compiled, report: &SolveReport) -> wire::SolveRespo
             report
                 .conflicting
                 .iter()
-                .map(|&i| crate::report::constraint_label(compiled, i))
+                .map(|&i| pmf::report::constraint_label(compiled, i))
                 .collect::<Vec<_>>()
                 .join(", ")
         ),

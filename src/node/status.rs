@@ -5,7 +5,7 @@
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use super::wire;
-use crate::guidance::{Output, State};
+use pmf::guidance::{Output, State};
 
 /// The wall-clock time as a ROS stamp.
 pub(super) fn now_stamp() -> wire::Time {

@@ -16,8 +16,8 @@ use std::time::{Duration, Instant};
 use super::convert::{check_name, pose_from_wire, pose_to_wire};
 use super::ros::{reliable_qos, topic, Logger};
 use super::{lock, wire, Shared};
-use crate::session::{moved_task, with_object_poses, SessionError};
-use crate::task::{Compiled, Task};
+use pmf::session::{moved_task, with_object_poses, SessionError};
+use pmf::task::{Compiled, Task};
 
 /// The TF topics.
 pub const TF_TOPIC: &str = "/tf";

@@ -2,9 +2,8 @@
 //! match the `.msg`/`.srv` definition in name, type and order — ours in
 //! `msg/`, the standard ones in the venv's ROS share directory (installed
 //! by `launch_scripts/setup.sh`).
-#![cfg(feature = "node")]
 
-use pmf::node::wire::all_mirrors;
+use pmf_node::wire::all_mirrors;
 use std::path::{Path, PathBuf};
 
 /// `(type, name)` of each field of a `.msg` section, constants skipped.
@@ -58,7 +57,7 @@ fn is_primitive(t: &str) -> bool {
 
 fn definition(ros_type: &str) -> Option<(PathBuf, String)> {
     let (pkg, name) = ros_type.split_once('/')?;
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
     let (file, section) = match name.rsplit_once('_') {
         Some((srv, "Request")) => (format!("srv/{srv}.srv"), 0),
         Some((srv, "Response")) => (format!("srv/{srv}.srv"), 1),
@@ -125,7 +124,7 @@ fn rust_mirrors_match_the_interface_definitions() {
         !missing.iter().any(|t| t.starts_with("pmf_msgs/")),
         "{missing:?}"
     );
-    if Path::new(env!("CARGO_MANIFEST_DIR"))
+    if Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
         .join(".venv/share/geometry_msgs")
         .exists()
     {

@@ -13,7 +13,7 @@
 //!   the target as a TF frame;
 //! - [`params`]: the typed parameter table; [`ros`]: names, QoS, logging.
 //!
-//! The task itself lives in [`crate::session`]; the node locks, swaps and
+//! The task itself lives in [`pmf::session`]; the node locks, swaps and
 //! publishes. Every request is answered: bad content gets a non-OK code
 //! and a message naming the field, and the node keeps serving.
 
@@ -35,9 +35,9 @@ use nalgebra::Isometry3;
 use std::sync::Mutex;
 use std::time::Instant;
 
-use crate::frames::FrameTree;
-use crate::session::Session;
 use params::NodeParams;
+use pmf::frames::FrameTree;
+use pmf::session::Session;
 pub use run::{run, RunOptions};
 
 /// Response codes of `solve` and `set_task` (as in the `.srv` files).
@@ -110,7 +110,7 @@ pub struct SequenceRun {
     /// The step being guided through (0-based).
     pub step: usize,
     /// How it completes.
-    pub advance: crate::sequence::Advance,
+    pub advance: pmf::sequence::Advance,
     /// `next_step` was called for this step.
     pub next_requested: bool,
     /// Someone else changed the task (`set_task`, `clear_task`): why.
@@ -123,7 +123,7 @@ pub struct LoopReport {
     /// The session generation the tick guided on.
     pub generation: u64,
     /// The guidance state.
-    pub state: crate::guidance::State,
+    pub state: pmf::guidance::State,
     /// The commanded pose's distance (m) and angle (rad) to the subspace.
     pub distance: f64,
     /// See `distance`.

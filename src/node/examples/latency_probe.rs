@@ -12,8 +12,8 @@
 //! the master poses themselves. Run inside the private network namespace.
 
 use futures::StreamExt;
-use pmf::node::ros::{domain_id, localhost_only, stream_qos, topic};
-use pmf::node::wire::{Point, Pose, PoseStamped, Quaternion, Time};
+use pmf_node::ros::{domain_id, localhost_only, stream_qos, topic};
+use pmf_node::wire::{Point, Pose, PoseStamped, Quaternion, Time};
 use ros2_client::{Context, Node, NodeName, NodeOptions};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
@@ -50,7 +50,7 @@ fn master(k: u64, stamp: Time) -> PoseStamped {
     let s = std::f64::consts::FRAC_1_SQRT_2;
     let t = k as f64 * 1e-3;
     PoseStamped {
-        header: pmf::node::wire::Header {
+        header: pmf_node::wire::Header {
             stamp,
             frame_id: "master".into(),
         },

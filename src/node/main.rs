@@ -25,7 +25,7 @@ struct Cli {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     if cli.params_table {
-        print!("{}", pmf::node::params::markdown_table());
+        print!("{}", pmf_node::params::markdown_table());
         return ExitCode::SUCCESS;
     }
     env_logger::Builder::from_env(
@@ -33,11 +33,11 @@ fn main() -> ExitCode {
     )
     .target(env_logger::Target::Stdout)
     .init();
-    let opts = pmf::node::RunOptions {
+    let opts = pmf_node::RunOptions {
         node_name: cli.name,
         params_file: Some(cli.params_file),
     };
-    match pmf::node::run(opts) {
+    match pmf_node::run(opts) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("pmf_node: {e}");
