@@ -6,7 +6,7 @@
 # (Cargo.toml) needs neither.
 # Idempotent: quick when each patched copy matches its patch file.
 #
-# What the patches change (README, "Reliability"), each marked "pmf:":
+# What the patches change (docs/reliability.md), each marked "pmf:":
 #  rustdds
 #  - a DATA_FRAG's inline QoS was written with a stray byte, so every
 #    fragmented service reply (> ~64 kB: replies carry the request's sample

@@ -8,7 +8,7 @@ Before replies went to the requesting client's reader alone, 1 to 8 of
 and a client slowed by the others (two cores, eight Python processes)
 found its own reply pushed out of its KeepLast(10) history.
 
-The README's figure is the same test scaled up, with an rclpy server
+The figure in docs/reliability.md is the same test scaled up, with an rclpy server
 answering the same load in the same run as the baseline:
     PMF_LOAD_ROUNDS=7 PMF_LOAD_CALLS=200 PMF_LOAD_BASELINE=1 \\
         launch_scripts/netns.sh bash -c '. launch_scripts/env.sh && \\

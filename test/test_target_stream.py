@@ -72,7 +72,7 @@ def stream_figures(targets, sent):
         # tick while the target moves, and the subscriber drops some when
         # the Python process stalls): no acceleration across it. Nor over
         # intervals under 0.5 ms (the Python publisher's jitter; see the
-        # README on irregular sample intervals).
+        # docs/guidance.md on irregular sample intervals).
         lo, hi = np.searchsorted(sent, t0 + 1e-10), np.searchsorted(sent, t1 - 1e-10)
         broken = h > 1.5e-3 or h < 0.5e-3 or hi > lo
         if broken:

@@ -1,4 +1,4 @@
-"""A joinable private network (README "Try it"): run.sh puts the node in a
+"""A joinable private network (README "Two commands"): run.sh puts the node in a
 named loopback-only namespace, netns.sh joins it, and try.sh talks to the
 running node from outside the script that started it; the namespace is
 removed when run.sh stops."""

@@ -5,7 +5,7 @@
 //! parameters, each step a change of those parameters, each published pose
 //! an instance of them, so every target satisfies the task.
 //!
-//! Rules (README "Slave-safe targets"):
+//! Rules (docs/guidance.md, "Slave-safe targets"):
 //! - **Tracking.** Each step the stream moves its parameters toward the
 //!   projection's, along the shortest parameter step (angles over a whole
 //!   turn wrap; a free rotation takes the equivalent rotation vector
