@@ -9,16 +9,17 @@
 use nalgebra::Isometry3;
 use ros2_client::{Node, Publisher};
 use std::collections::HashMap;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::Duration;
 
 use super::ros::{topic, Logger};
 use super::status::now_stamp;
 use super::tf_io::{target_transform, tf_qos, TF_TOPIC};
-use super::{lock, wire, Shared};
+use super::{lock, wire, NodeState};
 use pmf::multi::MultiTask;
 
-/// How often the later objects are re-solved (when the target moved).
+/// The later objects are re-solved at most this often (when the target
+/// moved).
 const PERIOD: Duration = Duration::from_millis(50);
 
 /// Frame prefix of the objects on `/tf`.
@@ -50,15 +51,21 @@ impl DependentsOut {
         })
     }
 
-    /// Re-solves and broadcasts every [`PERIOD`] while a multi-object task
-    /// is guided and its target moved.
-    pub async fn follow(self, shared: Arc<Mutex<Shared>>, log: Arc<Logger>) {
-        let mut tick = tokio::time::interval(PERIOD);
+    /// Re-solves and broadcasts, at most every [`PERIOD`], when the loop
+    /// reports that a multi-object task's guided target moved.
+    pub async fn follow(self, shared: Arc<NodeState>, log: Arc<Logger>) {
+        let mut reports = shared.reports.subscribe();
+        let mut pace = tokio::time::interval(PERIOD);
+        pace.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
         let mut last_target: Option<Isometry3<f64>> = None;
         let mut last: HashMap<String, Isometry3<f64>> = HashMap::new();
         let mut failing = String::new();
         loop {
-            tick.tick().await;
+            if reports.changed().await.is_err() {
+                return;
+            }
+            pace.tick().await;
+            let report = *reports.borrow_and_update();
             let (deps, target, frame) = {
                 let st = lock(&shared);
                 let Some(d) = st.dependents.clone() else {
@@ -70,8 +77,7 @@ impl DependentsOut {
                     .active
                     .as_ref()
                     .is_some_and(|a| a.task.mobile.name == d.order[0]);
-                let target = st
-                    .loop_report
+                let target = report
                     .filter(|r| r.generation == st.session.generation && guided)
                     .and_then(|r| r.mobile);
                 (d, target, st.params.frame_id.clone())

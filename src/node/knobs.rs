@@ -4,10 +4,9 @@
 //! subspace and its parameters). Plain functions from request to response.
 
 use nalgebra::Isometry3;
-use std::sync::Mutex;
 
 use super::convert::{free_parameters_to_wire, pose_from_wire, pose_to_wire};
-use super::{code, lock, wire, Shared};
+use super::{code, lock, wire, NodeState};
 use pmf::solution::Solution;
 
 /// A parameter this far outside its valid range (rad, m) is still in it
@@ -16,7 +15,7 @@ const RANGE_SLACK: f64 = 1e-9;
 
 /// The active solution and the grasp (`tool_to_mobile`), or the response
 /// code and message when there is none.
-fn active(shared: &Mutex<Shared>) -> Result<(Solution, Isometry3<f64>), String> {
+fn active(shared: &NodeState) -> Result<(Solution, Isometry3<f64>), String> {
     let st = lock(shared);
     let grasp = st.params.tool_to_mobile.isometry();
     match st.session.active.as_ref() {
@@ -71,10 +70,7 @@ fn knobs(sol: &Solution, p: &[f64]) -> (Vec<f64>, Vec<f64>) {
 
 /// Handles `instance`: the pose at the given parameters (the
 /// representative's when none are given).
-pub fn handle_instance(
-    shared: &Mutex<Shared>,
-    req: &wire::InstanceRequest,
-) -> wire::InstanceResponse {
+pub fn handle_instance(shared: &NodeState, req: &wire::InstanceRequest) -> wire::InstanceResponse {
     let fail = |code, message| wire::InstanceResponse {
         code,
         message,
@@ -129,7 +125,7 @@ pub fn handle_instance(
 }
 
 /// Handles `project`: the nearest pose on the subspace and its parameters.
-pub fn handle_project(shared: &Mutex<Shared>, req: &wire::ProjectRequest) -> wire::ProjectResponse {
+pub fn handle_project(shared: &NodeState, req: &wire::ProjectRequest) -> wire::ProjectResponse {
     let fail = |code, message| wire::ProjectResponse {
         code,
         message,

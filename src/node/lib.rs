@@ -19,7 +19,9 @@
 
 pub mod convert;
 pub mod dependents;
+pub mod feed;
 pub mod guidance_io;
+pub mod guidance_loop;
 pub mod knobs;
 pub mod markers;
 pub mod params;
@@ -32,9 +34,10 @@ pub mod tf_io;
 pub mod wire;
 
 use nalgebra::Isometry3;
-use std::sync::Mutex;
-use std::time::Instant;
+use std::sync::{Mutex, MutexGuard};
+use tokio::sync::watch;
 
+use feed::LoopFeed;
 use params::NodeParams;
 use pmf::frames::FrameTree;
 use pmf::session::Session;
@@ -66,31 +69,13 @@ pub mod selection {
     pub const INDEX: u8 = 2;
 }
 
-/// The latest master pose, as the subscriber stored it.
-#[derive(Debug, Clone)]
-pub struct MasterSample {
-    /// Pose in the master base frame.
-    pub pose: Isometry3<f64>,
-    /// When it arrived.
-    pub arrived: Instant,
-    /// Its header stamp.
-    pub stamp: wire::Time,
-}
-
 /// State shared between services, subscribers and the loop.
 #[derive(Debug)]
 pub struct Shared {
     /// The active task.
     pub session: Session,
-    /// Latest valid master pose.
-    pub master: Option<MasterSample>,
-    /// Master and fixed-pose messages dropped as invalid.
-    pub dropped_inputs: u64,
     /// Parameter values.
     pub params: NodeParams,
-    /// The operator is present (clutch engaged): the `operator_present`
-    /// topic and service; true at start-up.
-    pub operator_present: bool,
     /// The TF frames received on `/tf` and `/tf_static`.
     pub frames: FrameTree,
     /// Mapped fixed objects of the active task whose frame cannot be
@@ -98,8 +83,6 @@ pub struct Shared {
     pub tf_problems: Vec<String>,
     /// The sequence being followed, if any.
     pub sequence: Option<SequenceRun>,
-    /// What the guidance loop last reported (about 100 Hz).
-    pub loop_report: Option<LoopReport>,
     /// A multi-object task guided on its first object: the later ones.
     pub dependents: Option<dependents::Dependents>,
 }
@@ -117,8 +100,9 @@ pub struct SequenceRun {
     pub interrupted: Option<String>,
 }
 
-/// The guidance loop's latest tick, for the sequence follower.
-#[derive(Debug, Clone, Copy)]
+/// The guidance loop's latest report (about 100 Hz), for the sequence
+/// follower and a multi-object task's later objects.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LoopReport {
     /// The session generation the tick guided on.
     pub generation: u64,
@@ -137,21 +121,76 @@ impl Shared {
     pub fn new(params: NodeParams) -> Self {
         Shared {
             session: Session::default(),
-            master: None,
-            dropped_inputs: 0,
             params,
-            operator_present: true,
             frames: FrameTree::new(),
             tf_problems: Vec::new(),
             sequence: None,
-            loop_report: None,
             dependents: None,
+        }
+    }
+}
+
+/// The node's state: what services, subscribers and the sequence change
+/// under one lock, beside what the guidance loop reads without one.
+#[derive(Debug)]
+pub struct NodeState {
+    shared: Mutex<Shared>,
+    /// The loop's inputs ([`feed`]): written by the master subscriber, the
+    /// clutch, and every change of the shared state.
+    pub feed: LoopFeed,
+    /// The loop's latest report; the sequence follower and the later
+    /// objects of a multi-object task await its changes.
+    pub reports: watch::Sender<Option<LoopReport>>,
+}
+
+impl NodeState {
+    /// Nothing active yet, with these parameters.
+    pub fn new(params: NodeParams) -> Self {
+        let shared = Shared::new(params);
+        NodeState {
+            feed: LoopFeed::new(&shared),
+            shared: Mutex::new(shared),
+            reports: watch::Sender::new(None),
+        }
+    }
+}
+
+/// The shared state, locked; when it was changed through this guard, the
+/// loop's snapshot ([`LoopFeed::guided`]) is swapped in as it is released.
+pub struct StateGuard<'a> {
+    guard: MutexGuard<'a, Shared>,
+    feed: &'a LoopFeed,
+    changed: bool,
+}
+
+impl std::ops::Deref for StateGuard<'_> {
+    type Target = Shared;
+    fn deref(&self) -> &Shared {
+        &self.guard
+    }
+}
+
+impl std::ops::DerefMut for StateGuard<'_> {
+    fn deref_mut(&mut self) -> &mut Shared {
+        self.changed = true;
+        &mut self.guard
+    }
+}
+
+impl Drop for StateGuard<'_> {
+    fn drop(&mut self) {
+        if self.changed {
+            self.feed.republish(&self.guard);
         }
     }
 }
 
 /// Locks, recovering from a poisoned lock (a panic elsewhere must not stop
 /// the node from serving).
-pub fn lock(s: &Mutex<Shared>) -> std::sync::MutexGuard<'_, Shared> {
-    s.lock().unwrap_or_else(|p| p.into_inner())
+pub fn lock(s: &NodeState) -> StateGuard<'_> {
+    StateGuard {
+        guard: s.shared.lock().unwrap_or_else(|p| p.into_inner()),
+        feed: &s.feed,
+        changed: false,
+    }
 }

@@ -2,7 +2,7 @@
 //! the typed field of [`NodeParams`], its default, unit, range, meaning and
 //! whether it may change at run time. From the table come the struct, the
 //! defaults, the ROS declarations, validation (at start-up and on every set,
-//! with a message that names the parameter) and the README table — the Rust
+//! with a message that names the parameter) and the table in docs/node.md — the Rust
 //! form of MoveIt Servo's `generate_parameter_library`.
 //!
 //! Loaded from `config/pmf_node.yaml` (ROS parameters file layout).
@@ -40,14 +40,14 @@ pub struct Range(pub f64, pub f64);
 
 /// A parameter type: how it crosses the ROS parameter interface.
 pub trait ParamType: Sized + Clone {
-    /// Type name in messages and the README.
+    /// Type name in messages and docs/node.md.
     const KIND: &'static str;
     /// As a ROS parameter value.
     fn to_value(&self) -> ParameterValue;
     /// From a ROS parameter value (an integer is accepted for a double):
     /// `Err` names what is wrong.
     fn from_value(v: &ParameterValue, range: Option<Range>, unit: &str) -> Result<Self, String>;
-    /// As written in the README table.
+    /// As written in the table in docs/node.md.
     fn show(&self) -> String;
 }
 
@@ -290,7 +290,7 @@ impl ParamType for ServiceMapping {
     }
 }
 
-/// One parameter's definition (for declaration, docs and the README).
+/// One parameter's definition (for declaration and docs/node.md).
 #[derive(Debug, Clone)]
 pub struct ParamDef {
     /// Name.
@@ -357,7 +357,7 @@ macro_rules! node_params {
                 vec![ $( (stringify!($name), self.$name.to_value()), )* ]
             }
 
-            /// Each parameter's value as written in the README.
+            /// Each parameter's value as written in docs/node.md.
             fn shown(&self) -> Vec<String> {
                 vec![ $( self.$name.show(), )* ]
             }
@@ -561,7 +561,7 @@ pub fn load(path: &std::path::Path, node_name: &str) -> Result<NodeParams, Strin
     Ok(params)
 }
 
-/// A markdown table of every parameter, for the README.
+/// A markdown table of every parameter, for docs/node.md.
 pub fn markdown_table() -> String {
     let mut o = String::from(
         "| parameter | type | default | unit | range | meaning |\n|---|---|---|---|---|---|\n",
@@ -585,6 +585,16 @@ pub fn markdown_table() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_parameter_table_in_the_docs_is_this_one() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/node.md");
+        let docs = std::fs::read_to_string(path).unwrap();
+        assert!(
+            docs.contains(&markdown_table()),
+            "docs/node.md's parameter table differs from `pmf_node --params-table`: paste its output there"
+        );
+    }
 
     #[test]
     fn every_definition_round_trips_through_its_ros_value() {

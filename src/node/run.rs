@@ -4,7 +4,7 @@
 
 use ros2_client::{Context, Name, Node, NodeName, NodeOptions, ParameterValue};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use super::dependents::DependentsOut;
@@ -15,7 +15,7 @@ use super::ros::{domain_id, localhost_only, server, Logger};
 use super::sequence_io::{handle_next_step, SequenceIo};
 use super::services::{self, serve_requests};
 use super::tf_io::TfIn;
-use super::{lock, wire, Shared};
+use super::{lock, wire, NodeState};
 
 /// Start-up options of the node.
 #[derive(Debug, Clone)]
@@ -32,7 +32,7 @@ pub fn run(opts: RunOptions) -> Result<(), String> {
         Some(p) => params::load(p, &opts.node_name)?,
         None => NodeParams::default(),
     };
-    let shared = Arc::new(Mutex::new(Shared::new(params.clone())));
+    let shared = Arc::new(NodeState::new(params.clone()));
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -96,7 +96,7 @@ impl Servers {
     /// One task per service, each answering with its handler.
     fn spawn(
         self,
-        shared: &Arc<Mutex<Shared>>,
+        shared: &Arc<NodeState>,
         log: &Arc<Logger>,
         node: &Arc<Node>,
     ) -> Vec<tokio::task::JoinHandle<()>> {
@@ -218,7 +218,7 @@ fn shortened(name: &str) -> String {
 fn create_node(
     opts: &RunOptions,
     params: &NodeParams,
-    shared: &Arc<Mutex<Shared>>,
+    shared: &Arc<NodeState>,
 ) -> Result<(Node, u16), String> {
     let domain = domain_id()?;
     let mut builder = rustdds::DomainParticipantBuilder::new(domain);
@@ -258,11 +258,7 @@ fn create_node(
     Ok((node, domain))
 }
 
-async fn serve(
-    opts: RunOptions,
-    params: NodeParams,
-    shared: Arc<Mutex<Shared>>,
-) -> Result<(), String> {
+async fn serve(opts: RunOptions, params: NodeParams, shared: Arc<NodeState>) -> Result<(), String> {
     let (mut node, domain) = create_node(&opts, &params, &shared)?;
     let servers = Servers::create(
         &mut node,

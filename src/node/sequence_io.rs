@@ -23,7 +23,7 @@ use super::convert::{pose_to_wire, task_from_wire};
 use super::ros::{reliable_qos, Logger};
 use super::services::{activate_as, current_mobile_pose};
 use super::tf_io::placed_from_tf;
-use super::{code, lock, wire, SequenceRun, Shared};
+use super::{code, lock, wire, NodeState, SequenceRun};
 use pmf::guidance::State;
 use pmf::sequence::{Advance, Dwell, Sequence, SequenceError, Step};
 use pmf::session::{Active, Selection};
@@ -43,8 +43,10 @@ pub mod result {
     pub const ABORTED: u8 = 4;
 }
 
-/// How often the follower looks at the loop's report.
-const POLL: Duration = Duration::from_millis(10);
+/// The follower looks at each of the loop's reports (about 100 Hz); when
+/// none comes for this long (no loop running), it looks all the same, so
+/// that cancel and `next_step` still get through.
+const QUIET: Duration = Duration::from_millis(100);
 /// How often feedback is published.
 const FEEDBACK_EVERY: Duration = Duration::from_millis(100);
 
@@ -97,7 +99,7 @@ impl SequenceIo {
     /// The goal and cancel tasks.
     pub fn start(
         self,
-        shared: Arc<Mutex<Shared>>,
+        shared: Arc<NodeState>,
         log: Arc<Logger>,
     ) -> Vec<tokio::task::JoinHandle<()>> {
         let current: Current = Arc::new(Mutex::new(None));
@@ -115,7 +117,7 @@ impl SequenceIo {
 
 async fn receive_goals(
     server: Arc<Server>,
-    shared: Arc<Mutex<Shared>>,
+    shared: Arc<NodeState>,
     log: Arc<Logger>,
     current: Current,
 ) {
@@ -241,7 +243,7 @@ pub fn sequence_from_goal(goal: &wire::FollowSequenceGoal) -> Result<Sequence, S
 /// mapped, solved nearest the operator's pose. The session generation it
 /// installed, or why the step cannot be guided.
 fn activate_step(
-    shared: &Mutex<Shared>,
+    shared: &NodeState,
     k: usize,
     step: &Step,
     carried: &HashMap<String, PoseSpec>,
@@ -256,7 +258,7 @@ fn activate_step(
     let invalid = |e: String| (result::INVALID, format!("{label}: {e}"));
     let compiled = task.compile(&label).map_err(|e| invalid(e.to_string()))?;
     let (task, compiled, _) = placed_from_tf(shared, task, compiled).map_err(invalid)?;
-    let near = current_mobile_pose(&lock(shared))
+    let near = current_mobile_pose(shared)
         .or(compiled.reference)
         .unwrap_or_else(Isometry3::identity);
     let active = Active::solve(task, compiled, Selection::Nearest(near))
@@ -285,7 +287,12 @@ enum Seen {
     Ends(u8, String),
 }
 
-fn look(shared: &Mutex<Shared>, k: usize, carried: &mut HashMap<String, PoseSpec>) -> Seen {
+fn look(
+    shared: &NodeState,
+    k: usize,
+    carried: &mut HashMap<String, PoseSpec>,
+    report: Option<super::LoopReport>,
+) -> Seen {
     let mut st = lock(shared);
     if let Some(why) = st.sequence.as_ref().and_then(|r| r.interrupted.clone()) {
         return Seen::Ends(result::ABORTED, format!("steps[{k}]: {why}"));
@@ -307,7 +314,7 @@ fn look(shared: &Mutex<Shared>, k: usize, carried: &mut HashMap<String, PoseSpec
     }
     let dof = active.selected().map_or(0, |s| s.dof() as u32);
     let generation = st.session.generation;
-    let report = st.loop_report.filter(|r| r.generation == generation);
+    let report = report.filter(|r| r.generation == generation);
     let next = st
         .sequence
         .as_mut()
@@ -320,7 +327,7 @@ async fn follow(
     server: &Server,
     handle: ExecutingGoalHandle<wire::FollowSequenceGoal>,
     goal: &wire::FollowSequenceGoal,
-    shared: &Mutex<Shared>,
+    shared: &NodeState,
     log: &Logger,
     cancel: &AtomicBool,
 ) -> (GoalEndStatus, wire::FollowSequenceResult) {
@@ -354,13 +361,15 @@ async fn follow(
         let mut dwell = Dwell::default();
         let mut last = Instant::now();
         let mut fed = Instant::now() - FEEDBACK_EVERY;
+        let mut reports = shared.reports.subscribe();
         loop {
-            tokio::time::sleep(POLL).await;
+            let _ = tokio::time::timeout(QUIET, reports.changed()).await;
+            let report = *reports.borrow_and_update();
             if cancel.load(Ordering::SeqCst) {
                 lock(shared).session.clear("follow_sequence canceled");
                 return end(out, result::CANCELED, format!("canceled during steps[{k}]"));
             }
-            let (dof, report, next) = match look(shared, k, &mut carried) {
+            let (dof, report, next) = match look(shared, k, &mut carried, report) {
                 Seen::Running(dof, report, next) => (dof, report, next),
                 Seen::Ends(code, message) => return end(out, code, message),
             };
@@ -408,7 +417,7 @@ async fn follow(
 }
 
 /// Handles `next_step`: completes a manual step.
-pub fn handle_next_step(shared: &Mutex<Shared>) -> wire::TriggerResponse {
+pub fn handle_next_step(shared: &NodeState) -> wire::TriggerResponse {
     let mut st = lock(shared);
     let (success, message) = match st.sequence.as_mut() {
         None => (false, "no sequence is running".to_string()),

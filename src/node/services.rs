@@ -4,7 +4,7 @@
 
 use futures::StreamExt;
 use nalgebra::Isometry3;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::Duration;
 
 use super::convert::{
@@ -13,8 +13,8 @@ use super::convert::{
 use super::dependents::Dependents;
 use super::ros::Logger;
 use super::tf_io::placed_from_tf;
-use super::{code, lock, selection, wire, Shared};
-use pmf::guidance::{map_master, GuidanceParams};
+use super::{code, lock, selection, wire, NodeState, Shared};
+use pmf::guidance::map_master;
 use pmf::session::{Active, Selection, SessionError};
 use pmf::solution::Status;
 use pmf::solver::SolveReport;
@@ -318,20 +318,16 @@ fn set_task_error(code: u8, message: String, solution_count: u32) -> wire::SetTa
 
 /// The current pose of the mobile object as the master places it, for
 /// nearest-current selection: `None` before the first master sample.
-pub(super) fn current_mobile_pose(st: &Shared) -> Option<Isometry3<f64>> {
-    let gp = GuidanceParams::from(&st.params);
-    st.master
-        .as_ref()
-        .map(|m| map_master(&m.pose, &gp) * gp.tool_to_mobile)
+pub(super) fn current_mobile_pose(shared: &NodeState) -> Option<Isometry3<f64>> {
+    let gp = &shared.feed.guided.load().gp;
+    let m = shared.feed.latest_master()?;
+    Some(map_master(&m.pose, gp) * gp.tool_to_mobile)
 }
 
 /// Handles `set_task`: on success the task becomes active; an incompatible
 /// or undecided task stops guidance (never half-replaces the previous one);
 /// an invalid request leaves everything as it was.
-pub fn handle_set_task(
-    shared: &Mutex<Shared>,
-    req: &wire::SetTaskRequest,
-) -> wire::SetTaskResponse {
+pub fn handle_set_task(shared: &NodeState, req: &wire::SetTaskRequest) -> wire::SetTaskResponse {
     let (task, compiled, dependents) = match guided_task(&req.task) {
         Ok(x) => x,
         Err(e) => return set_task_error(code::INVALID_REQUEST, e, 0),
@@ -344,7 +340,7 @@ pub fn handle_set_task(
         selection::INDEX => Selection::Index(req.branch_index as usize),
         selection::NEAREST_REFERENCE => Selection::NearestReference,
         selection::NEAREST_CURRENT => Selection::Nearest(
-            current_mobile_pose(&lock(shared))
+            current_mobile_pose(shared)
                 .or(compiled.reference)
                 .unwrap_or_else(Isometry3::identity),
         ),
@@ -414,14 +410,14 @@ fn interrupt_sequence(st: &mut Shared, why: &str) {
 }
 
 /// Makes `active` the session's task and says so.
-pub(super) fn activate(shared: &Mutex<Shared>, active: Active) -> wire::SetTaskResponse {
+pub(super) fn activate(shared: &NodeState, active: Active) -> wire::SetTaskResponse {
     activate_as(shared, active, false)
 }
 
 /// [`activate`]; `joinable`: the operator asked for it (a sequence step),
 /// the target joins it however far it is (`Session::joinable`).
 pub(super) fn activate_as(
-    shared: &Mutex<Shared>,
+    shared: &NodeState,
     active: Active,
     joinable: bool,
 ) -> wire::SetTaskResponse {
@@ -460,7 +456,7 @@ fn activation_message(active: &Active) -> String {
 
 /// Loads the `task_file` parameter's task and makes it active (nearest its
 /// reference, or the identity): the log line.
-pub fn load_task_file(shared: &Mutex<Shared>, path: &str) -> Result<String, String> {
+pub fn load_task_file(shared: &NodeState, path: &str) -> Result<String, String> {
     let task = Task::load(std::path::Path::new(path)).map_err(|e| e.to_string())?;
     let compiled = task
         .compile(path)
@@ -479,7 +475,7 @@ pub fn load_task_file(shared: &Mutex<Shared>, path: &str) -> Result<String, Stri
 }
 
 /// Handles `clear_task`.
-pub fn handle_clear(shared: &Mutex<Shared>) -> wire::TriggerResponse {
+pub fn handle_clear(shared: &NodeState) -> wire::TriggerResponse {
     let mut st = lock(shared);
     interrupt_sequence(&mut st, "clear_task was called");
     st.dependents = None;
@@ -498,7 +494,7 @@ pub fn handle_clear(shared: &Mutex<Shared>) -> wire::TriggerResponse {
 
 /// Handles `operator_present`: sets the clutch, as the topic does.
 pub fn handle_operator_present(
-    shared: &Mutex<Shared>,
+    shared: &NodeState,
     req: &wire::SetBoolRequest,
 ) -> wire::SetBoolResponse {
     let message = super::guidance_io::set_operator_present(shared, req.data)
@@ -511,7 +507,7 @@ pub fn handle_operator_present(
 
 /// Handles `enable_guidance` (the caller mirrors it in the
 /// `guidance_enabled` parameter).
-pub fn handle_enable(shared: &Mutex<Shared>, req: &wire::SetBoolRequest) -> wire::SetBoolResponse {
+pub fn handle_enable(shared: &NodeState, req: &wire::SetBoolRequest) -> wire::SetBoolResponse {
     let mut st = lock(shared);
     st.params.guidance_enabled = req.data;
     wire::SetBoolResponse {

@@ -10,12 +10,12 @@ use nalgebra::Isometry3;
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::QosProfile;
 use ros2_client::{Node, Subscription};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use super::convert::{check_name, pose_from_wire, pose_to_wire};
 use super::ros::{reliable_qos, topic, Logger};
-use super::{lock, wire, Shared};
+use super::{lock, wire, NodeState, Shared};
 use pmf::session::{moved_task, with_object_poses, SessionError};
 use pmf::task::{Compiled, Task};
 
@@ -71,7 +71,7 @@ impl TfIn {
     /// Follows both topics until they close: every message enters the
     /// tree, then the mapped fixed objects are placed (also every
     /// [`RECHECK`]).
-    pub async fn follow(self, shared: Arc<Mutex<Shared>>, log: Arc<Logger>) {
+    pub async fn follow(self, shared: Arc<NodeState>, log: Arc<Logger>) {
         let mut tf = Box::pin(self.tf.async_stream());
         let mut tf_static = Box::pin(self.tf_static.async_stream());
         let mut tick = tokio::time::interval(RECHECK);
@@ -103,7 +103,7 @@ impl TfIn {
 /// Enters a TF message's transforms into the tree; a bad one is dropped and
 /// counted: the first refusal's message.
 pub fn insert_transforms(
-    shared: &Mutex<Shared>,
+    shared: &NodeState,
     msg: &wire::TFMessage,
     is_static: bool,
 ) -> Option<String> {
@@ -122,7 +122,7 @@ pub fn insert_transforms(
                     .map_err(|e| format!("{field}: {e}"))
             });
         if let Err(e) = parsed {
-            st.dropped_inputs += 1;
+            shared.feed.drop_input();
             first.get_or_insert(format!("TF transform dropped: {e}"));
         }
     }
@@ -164,7 +164,7 @@ pub fn mapped_poses(st: &Shared, task: &Task) -> (Vec<(String, Isometry3<f64>)>,
 /// (recompiled when one moved), and the objects placed so (`'a', 'b'`;
 /// empty when none).
 pub fn placed_from_tf(
-    shared: &Mutex<Shared>,
+    shared: &NodeState,
     task: Task,
     compiled: Compiled,
 ) -> Result<(Task, Compiled, String), String> {
@@ -193,7 +193,7 @@ fn quoted(poses: &[(String, Isometry3<f64>)]) -> String {
 /// Places the active task's mapped fixed objects at their frames' poses:
 /// re-solves (outside the lock) when one moved, and records what cannot be
 /// found. The log lines, `(is a warning, text)`.
-pub fn place_mapped_objects(shared: &Mutex<Shared>) -> Vec<(bool, String)> {
+pub fn place_mapped_objects(shared: &NodeState) -> Vec<(bool, String)> {
     let mut lines = Vec::new();
     let (task, previous, generation, poses) = {
         let mut st = lock(shared);
