@@ -108,6 +108,179 @@ pub fn bisect(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
     0.5 * (a + b)
 }
 
+/// A function of one variable, searched by [`bracket_up`], [`illinois`],
+/// [`golden_min`] and [`bisect_below`], whose evaluations may keep what they
+/// saw (the best candidate of a search, say).
+pub trait Probe {
+    /// The value at `x` (`None` where it is not defined).
+    fn at(&mut self, x: f64) -> Option<f64>;
+    /// Whether what the search looks for has been seen, so that it may
+    /// stop ([`illinois`] asks before each step).
+    fn satisfied(&self) -> bool {
+        false
+    }
+}
+
+/// The bracket of a zero of `p`, increasing from `lo` (where it is
+/// `f_lo < 0`): `hi` is doubled until `p(hi) ≥ 0`, and halved back toward
+/// `lo` where `p` is undefined, at most `doublings` times. The bracket's
+/// lower end with its value, and its upper end with its value (`None` when
+/// undefined there at the last try).
+///
+/// ```
+/// use pmf::numeric::{bracket_up, Probe};
+/// struct Cube;
+/// impl Probe for Cube {
+///     fn at(&mut self, x: f64) -> Option<f64> {
+///         Some(x * x * x - 20.0)
+///     }
+/// }
+/// let ((lo, _), (hi, f_hi)) = bracket_up(&mut Cube, (0.0, -20.0), 1.0, 10);
+/// assert_eq!((lo, hi), (2.0, 4.0));
+/// assert!(f_hi.unwrap() >= 0.0);
+/// ```
+pub fn bracket_up(
+    p: &mut impl Probe,
+    (mut lo, mut f_lo): (f64, f64),
+    mut hi: f64,
+    doublings: usize,
+) -> ((f64, f64), (f64, Option<f64>)) {
+    let mut f_hi = p.at(hi);
+    for _ in 0..doublings {
+        match f_hi {
+            Some(f) if f >= 0.0 => break,
+            Some(f) => {
+                (lo, f_lo) = (hi, f);
+                hi *= 2.0;
+            }
+            None => hi = 0.5 * (lo + hi),
+        }
+        f_hi = p.at(hi);
+    }
+    ((lo, f_lo), (hi, f_hi))
+}
+
+/// Regula falsi with the Illinois modification on a bracket of a zero of
+/// `p` (`f_lo < 0 ≤ f_hi`), until `p` is satisfied, undefined at a step,
+/// or after `iterations` steps: the bracket then.
+///
+/// ```
+/// use pmf::numeric::{illinois, Probe};
+/// struct Square;
+/// impl Probe for Square {
+///     fn at(&mut self, x: f64) -> Option<f64> {
+///         Some(x * x - 2.0)
+///     }
+/// }
+/// let (lo, hi) = illinois(&mut Square, (0.0, -2.0), (2.0, 2.0), 60);
+/// assert!((lo - 2f64.sqrt()).abs() < 1e-12 || (hi - 2f64.sqrt()).abs() < 1e-12);
+/// ```
+pub fn illinois(
+    p: &mut impl Probe,
+    (mut lo, mut f_lo): (f64, f64),
+    (mut hi, mut f_hi): (f64, f64),
+    iterations: usize,
+) -> (f64, f64) {
+    let mut side = 0;
+    for _ in 0..iterations {
+        if p.satisfied() {
+            break;
+        }
+        let mid = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+        let Some(f) = p.at(mid) else { break };
+        if f < 0.0 {
+            (lo, f_lo) = (mid, f);
+            if side == -1 {
+                f_hi *= 0.5;
+            }
+            side = -1;
+        } else {
+            (hi, f_hi) = (mid, f);
+            if side == 1 {
+                f_lo *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    (lo, hi)
+}
+
+/// A minimum of `p` on `[a, b]` by golden section, one evaluation a step
+/// (undefined counts as +∞), stopping as soon as a value at most `enough`
+/// is seen, or after `iterations` steps: the better of the two inner
+/// points, and the smaller of their values.
+///
+/// ```
+/// use pmf::numeric::{golden_min, Probe};
+/// struct Bowl;
+/// impl Probe for Bowl {
+///     fn at(&mut self, x: f64) -> Option<f64> {
+///         Some((x - 0.7).abs())
+///     }
+/// }
+/// let (x, v) = golden_min(&mut Bowl, 0.0, 2.0, f64::NEG_INFINITY, 60);
+/// assert!((x - 0.7).abs() < 1e-9 && v < 1e-9);
+/// ```
+pub fn golden_min(
+    p: &mut impl Probe,
+    mut a: f64,
+    mut b: f64,
+    enough: f64,
+    iterations: usize,
+) -> (f64, f64) {
+    let g = GOLDEN;
+    let mut f = |x: f64| p.at(x).unwrap_or(f64::INFINITY);
+    let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+    let (mut fc, mut fd) = (f(c), f(d));
+    for _ in 0..iterations {
+        if fc <= enough || fd <= enough {
+            break;
+        }
+        if fc <= fd {
+            (b, d, fd) = (d, c, fc);
+            c = b - g * (b - a);
+            fc = f(c);
+        } else {
+            (a, c, fc) = (c, d, fd);
+            d = a + g * (b - a);
+            fd = f(d);
+        }
+    }
+    (if fc <= fd { c } else { d }, fc.min(fd))
+}
+
+/// The last point of `[lo, up]` where `p` is at most `level`, by
+/// `iterations` bisections (`p(lo) ≤ level < p(up)`; undefined counts as
+/// above).
+///
+/// ```
+/// use pmf::numeric::{bisect_below, Probe};
+/// struct Ramp;
+/// impl Probe for Ramp {
+///     fn at(&mut self, x: f64) -> Option<f64> {
+///         Some(x)
+///     }
+/// }
+/// assert!((bisect_below(&mut Ramp, 0.0, 4.0, 1.0, 60) - 1.0).abs() < 1e-12);
+/// ```
+pub fn bisect_below(
+    p: &mut impl Probe,
+    mut lo: f64,
+    mut up: f64,
+    level: f64,
+    iterations: usize,
+) -> f64 {
+    for _ in 0..iterations {
+        let mid = 0.5 * (lo + up);
+        if p.at(mid).is_some_and(|v| v <= level) {
+            lo = mid;
+        } else {
+            up = mid;
+        }
+    }
+    lo
+}
+
 /// Most roots [`roots_on`] reports.
 pub const MAX_ROOTS: usize = 16;
 

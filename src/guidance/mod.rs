@@ -3,104 +3,39 @@
 //! computes a spring–damper wrench pulling the operator back into it. No
 //! ROS, no heap allocation in [`step`].
 //!
+//! The step ([`step`]) decides the tick's state from its input, then
+//! follows the master: the law's spring–damper pull toward the projection,
+//! through the engage ramp (`ramps.rs`) and the energy tank (`tank.rs`),
+//! with one held exit for every state that stops the target. Its memory
+//! ([`Memory`]) is made of named parts: the clutch (`clutch.rs`), the two
+//! ramps, the tank, the error filter (`filter.rs`), the master's velocity
+//! (`velocity.rs`) and the published target's stream (`stream/`).
+//!
 //! Frames: the *task* frame is the world frame of the task. The master pose
 //! (master base frame) is mapped to the task frame by `master_to_task` with
 //! a motion scale; it is read as the pose of the slave tool. The mobile
 //! object frame is `tool · tool_to_mobile`.
 
+mod clutch;
+mod filter;
+mod params;
+mod ramps;
 mod stream;
+mod tank;
+mod velocity;
 
+pub use params::GuidanceParams;
 pub use stream::{JoinLimits, MotionLimits, Stream};
 
 use nalgebra::{Isometry3, Translation3, Vector3};
 
 use crate::solution::{Params, Solution};
-use stream::{Clock, StreamOut};
-
-/// Gains, limits and frames of the guidance law.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GuidanceParams {
-    /// Translational stiffness (N/m).
-    pub stiffness_linear: f64,
-    /// Rotational stiffness (N·m/rad).
-    pub stiffness_angular: f64,
-    /// Translational damping on the error rate (N·s/m).
-    pub damping_linear: f64,
-    /// Rotational damping on the error rate (N·m·s/rad).
-    pub damping_angular: f64,
-    /// Force saturation (N).
-    pub max_force: f64,
-    /// Torque saturation (N·m).
-    pub max_torque: f64,
-    /// Master pose older than this (s) is stale.
-    pub master_timeout: f64,
-    /// Ramp-down time of the wrench once stale (s).
-    pub watchdog_ramp: f64,
-    /// Time (s) over which the wrench blends from what it was to the new
-    /// pull at every engagement: guidance enabled, the first master sample,
-    /// the master back from stale, a new task, branch or re-solve.
-    pub engage_ramp: f64,
-    /// Cut-off (Hz) of the first-order low-pass on the error rate that the
-    /// damping acts on.
-    pub rate_cutoff: f64,
-    /// Clutch re-engagement: 0 re-indexes the whole pose (the target
-    /// continues from where it was held, whatever the master's
-    /// orientation); above 0 (rad), only the translation is re-indexed and
-    /// following resumes once the master's orientation is within this
-    /// angle of the held target's.
-    pub alignment_gate: f64,
-    /// Energy tank capacity (J): the fixture may inject at most what the
-    /// tank holds (it fills with what the operator dissipates into the
-    /// fixture, up to this). 0: no tank.
-    pub tank_capacity: f64,
-    /// Most power (W) the fixture may inject into the device.
-    pub tank_power_limit: f64,
-    /// The device's own translational damping (N·s/m) as declared; above 0
-    /// it caps the stiffness at 2 (b − B) / T (Colgate and Brown: a
-    /// sampled virtual wall is passive when b > K T / 2 + B). 0: unknown,
-    /// no cap.
-    pub device_damping: f64,
-    /// The loop period T (s) of that bound.
-    pub period: f64,
-    /// Limits on the published target's motion.
-    pub limits: MotionLimits,
-    /// How far from a new subspace the target may be and join it on its
-    /// own (farther: held until the operator re-engages).
-    pub join: JoinLimits,
-    /// Pose of the master base frame in the task frame.
-    pub master_to_task: Isometry3<f64>,
-    /// Master motion scale.
-    pub motion_scale: f64,
-    /// Pose of the mobile object frame in the tool frame.
-    pub tool_to_mobile: Isometry3<f64>,
-}
-
-impl Default for GuidanceParams {
-    fn default() -> Self {
-        GuidanceParams {
-            stiffness_linear: 200.0,
-            stiffness_angular: 2.0,
-            damping_linear: 5.0,
-            damping_angular: 0.05,
-            max_force: 10.0,
-            max_torque: 1.0,
-            master_timeout: 0.1,
-            watchdog_ramp: 0.2,
-            engage_ramp: 0.3,
-            rate_cutoff: 30.0,
-            alignment_gate: 0.0,
-            tank_capacity: 5.0,
-            tank_power_limit: 10.0,
-            device_damping: 0.0,
-            period: 1e-3,
-            limits: MotionLimits::default(),
-            join: JoinLimits::default(),
-            master_to_task: Isometry3::identity(),
-            motion_scale: 1.0,
-            tool_to_mobile: Isometry3::identity(),
-        }
-    }
-}
+use clutch::Clutch;
+use filter::{ErrorFilter, ErrorSample};
+use ramps::{EngageRamp, StaleRamp};
+use stream::Clock;
+use tank::Tank;
+use velocity::MasterVelocity;
 
 /// State of the guidance, as in `pmf_msgs/GuidanceStatus`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -185,46 +120,27 @@ pub struct Input<'a> {
     pub sample_time: f64,
 }
 
-/// What the step remembers between ticks (warm start, ramps, last outputs).
+/// What the step remembers between ticks: the warm start, the target
+/// stream, and the law's parts (the error filter, the two ramps, the
+/// clutch, the master's velocity, the energy tank).
 #[derive(Debug, Clone, Default)]
 pub struct Memory {
     /// The projected target's parameters (the warm start of the next).
     hint: Option<Params>,
     /// The published target's stream.
     stream: Stream,
-    last_error: Option<ErrorSample>,
-    last_rate: Twist,
+    error: ErrorFilter,
     /// The wrench output last tick (master base frame).
     last_wrench: Twist,
-    stale_for: f64,
-    /// Engagement: the wrench the engage ramp starts from, and the time
-    /// guided since it began (`None`: the next guiding tick engages).
-    ramp_from: Twist,
-    engaged_for: Option<f64>,
-    /// The clutch's re-indexing, applied to the mapped master pose (task
-    /// frame), and whether the clutch was released since it was set.
-    offset: Isometry3<f64>,
-    released: bool,
-    /// The master's last sample (master base frame) and its velocity.
-    last_master: Option<(Isometry3<f64>, f64)>,
-    master_velocity: Twist,
-    /// Energy in the tank (J); `None`: full.
-    tank: Option<f64>,
+    engage_ramp: EngageRamp,
+    stale_ramp: StaleRamp,
+    clutch: Clutch,
+    master_velocity: MasterVelocity,
+    tank: Tank,
 }
 
-/// The pose error at one master sample (task frame).
-#[derive(Debug, Clone, Copy)]
-struct ErrorSample {
-    /// Translational error (m).
-    linear: Vector3<f64>,
-    /// Rotational error, a rotation vector (rad).
-    angular: Vector3<f64>,
-    /// Sample time (s).
-    time: f64,
-}
-
-/// A linear and an angular vector: an error rate (m/s, rad/s) or a wrench
-/// (N, N·m).
+/// A linear and an angular vector: an error rate (m/s, rad/s), a
+/// displacement (m, rad) or a wrench (N, N·m).
 #[derive(Debug, Clone, Copy, Default)]
 struct Twist {
     linear: Vector3<f64>,
@@ -254,7 +170,8 @@ impl Memory {
         let from = self.last_wrench;
         self.clear();
         self.stream.rejoin();
-        self.ramp_from = from;
+        self.engage_ramp.start_from(from);
+        self.stale_ramp.rebase(from);
         self.last_wrench = from;
     }
 
@@ -270,8 +187,7 @@ impl Memory {
     /// the target stream (as it is).
     fn clear(&mut self) {
         *self = Memory {
-            offset: self.offset,
-            released: self.released,
+            clutch: self.clutch,
             tank: self.tank,
             stream: std::mem::take(&mut self.stream),
             ..Memory::default()
@@ -283,14 +199,13 @@ impl Memory {
     /// starts afresh (from zero, not from a wrench before this).
     fn disengage(&mut self) {
         self.last_wrench = Twist::default();
-        self.ramp_from = Twist::default();
-        self.engaged_for = None;
-        self.stale_for = 0.0;
+        self.engage_ramp.start_from(Twist::default());
+        self.stale_ramp = StaleRamp::default();
     }
 
     /// The clutch's re-indexing now (identity until the first release).
     pub fn offset(&self) -> &Isometry3<f64> {
-        &self.offset
+        self.clutch.offset()
     }
 }
 
@@ -423,142 +338,187 @@ fn saturate(v: Vector3<f64>, max: f64) -> Vector3<f64> {
 /// assert!(out.force.z < 0.0); // pulled down toward it
 /// ```
 pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
-    let zero = Vector3::zeros();
-    let tank_energy = mem.tank.unwrap_or(p.tank_capacity);
-    let stiffness_limit = stiffness_limit(p);
-    let idle = |state, held: Option<StreamOut>| Output {
-        state,
-        target: held.map(|h| h.pose),
-        projected: None,
-        force: zero,
-        torque: zero,
-        distance: 0.0,
-        angle: 0.0,
-        lag_distance: held.map_or(0.0, |h| h.lag.0),
-        lag_angle: held.map_or(0.0, |h| h.lag.1),
-        target_delay: held.map_or(0.0, |h| h.delay),
-        tank_energy,
-        stiffness_limit,
-    };
     let clock = Clock {
         sample_time: input.sample_time,
         dt: input.dt.max(0.0),
         period: p.period,
     };
     let from_mobile = p.tool_to_mobile.inverse();
+    let held = |state, wrench, mem: &mut Memory| held(state, wrench, clock, &from_mobile, p, mem);
+    match decide(input, p, mem) {
+        Decision::Off(state) => off(state, p, mem),
+        Decision::Hold(state, sub) => held((state, sub), Twist::default(), mem),
+        Decision::Stale(sub) => {
+            let ramp = ramp_out(clock.dt, p, mem);
+            Output {
+                lag_distance: 0.0,
+                lag_angle: 0.0,
+                ..held((State::StaleInput, sub), ramp, mem)
+            }
+        }
+        Decision::Follow(sub, master) => follow((sub, master), clock, &from_mobile, p, mem),
+    }
+}
+
+/// What a tick does, decided from its input before any law applies.
+enum Decision<'a> {
+    /// No target and no pull: no task, an incompatible one, no master yet.
+    Off(State),
+    /// The target held on the subspace, no pull: guidance disabled, the
+    /// clutch released.
+    Hold(State, &'a Solution),
+    /// The master pose is stale: the target held, the pull ramped out.
+    Stale(&'a Solution),
+    /// The master is followed on the subspace.
+    Follow(&'a Solution, &'a Isometry3<f64>),
+}
+
+/// Decides the tick from its input, with what leaving guidance means for
+/// the memory (forgotten with the task, the pull disengaged, the stream
+/// stopped, the clutch released).
+fn decide<'a>(input: &Input<'a>, p: &GuidanceParams, mem: &mut Memory) -> Decision<'a> {
     if input.incompatible {
         mem.reset();
-        return idle(State::Incompatible, None);
+        return Decision::Off(State::Incompatible);
     }
     let Some(sub) = input.subspace else {
         mem.reset();
-        return idle(State::Idle, None);
+        return Decision::Off(State::Idle);
     };
     if !input.enabled {
-        mem.last_error = None;
-        mem.last_rate = Twist::default();
+        mem.error.reset();
         mem.disengage();
         mem.stream.consent();
-        let held = mem.stream.hold(Some(sub), &from_mobile, clock, &p.limits);
-        return idle(State::Disabled, held);
+        return Decision::Hold(State::Disabled, sub);
     }
     let Some(master) = input.master else {
         mem.disengage();
         mem.stream.stop();
-        return idle(State::Idle, None);
+        return Decision::Off(State::Idle);
     };
     if !input.present {
         // Clutch released: no pull, the target held wherever the master goes.
-        mem.released = true;
+        mem.clutch.release();
         mem.disengage();
         mem.stream.consent();
-        let held = mem.stream.hold(Some(sub), &from_mobile, clock, &p.limits);
-        return idle(State::Clutched, held);
+        return Decision::Hold(State::Clutched, sub);
     }
     if input.age > p.master_timeout {
-        return stale(clock, (sub, &from_mobile), p, mem);
+        return Decision::Stale(sub);
     }
+    Decision::Follow(sub, master)
+}
+
+/// The output without a target or a pull.
+fn off(state: State, p: &GuidanceParams, mem: &Memory) -> Output {
+    Output {
+        state,
+        target: None,
+        projected: None,
+        force: Vector3::zeros(),
+        torque: Vector3::zeros(),
+        distance: 0.0,
+        angle: 0.0,
+        lag_distance: 0.0,
+        lag_angle: 0.0,
+        target_delay: 0.0,
+        tank_energy: mem.tank.energy(p.tank_capacity),
+        stiffness_limit: stiffness_limit(p),
+    }
+}
+
+/// The one held exit: the target stops within the limits (along `sub` when
+/// it tracks it; none before the first), `wrench` goes out (zero, or a
+/// ramp out).
+fn held(
+    (state, sub): (State, &Solution),
+    wrench: Twist,
+    clock: Clock,
+    from_mobile: &Isometry3<f64>,
+    p: &GuidanceParams,
+    mem: &mut Memory,
+) -> Output {
+    let held = mem.stream.hold(Some(sub), from_mobile, clock, &p.limits);
+    Output {
+        target: held.map(|h| h.pose),
+        force: wrench.linear,
+        torque: wrench.angular,
+        lag_distance: held.map_or(0.0, |h| h.lag.0),
+        lag_angle: held.map_or(0.0, |h| h.lag.1),
+        target_delay: held.map_or(0.0, |h| h.delay),
+        ..off(state, p, mem)
+    }
+}
+
+/// Following the master on `sub`: re-indexed after the clutch (held while
+/// aligning), the target joining a new subspace or disconnected from it
+/// (held, the pull ramped out), else the law's pull toward the projection,
+/// through the engage ramp and the energy tank.
+fn follow(
+    (sub, master): (&Solution, &Isometry3<f64>),
+    clock: Clock,
+    from_mobile: &Isometry3<f64>,
+    p: &GuidanceParams,
+    mem: &mut Memory,
+) -> Output {
+    let held =
+        |state, wrench, mem: &mut Memory| held((state, sub), wrench, clock, from_mobile, p, mem);
     let raw = map_master(master, p);
-    if mem.released {
-        if let Some(held) = mem.stream.pose() {
-            if !reindex(&raw, held, p.alignment_gate, &mut mem.offset) {
-                let held = mem.stream.hold(Some(sub), &from_mobile, clock, &p.limits);
-                return idle(State::Aligning, held);
-            }
-        }
-        mem.released = false;
+    if !mem.clutch.engage(&raw, mem.stream.pose(), p.alignment_gate) {
+        return held(State::Aligning, Twist::default(), mem);
     }
-    mem.stream.settle(sub, &from_mobile, &p.join);
+    mem.stream.settle(sub, from_mobile, &p.join);
     if mem.stream.disconnected() {
         // Too far from a new subspace: the target stops, the pull ramps out
-        // as for a stale master (no kick).
-        let held = mem.stream.hold(Some(sub), &from_mobile, clock, &p.limits);
-        // The master moves meanwhile: the energy tank still bounds the
-        // ramp's work on it.
+        // as for a stale master (no kick); the master moves meanwhile, so
+        // the energy tank still bounds the ramp's work on it.
         let ramp = ramp_out(clock.dt, p, mem);
-        let w = send(ramp, master, input.sample_time, clock.dt, p, mem);
-        return Output {
-            force: w.linear,
-            torque: w.angular,
-            tank_energy: mem.tank.unwrap_or(p.tank_capacity),
-            ..idle(State::Disconnected, held)
-        };
+        let w = send(ramp, master, clock, p, mem);
+        return held(State::Disconnected, w, mem);
     }
     // Engaging (first sample, back from stale or disabled, a new task):
-    // blend from the wrench output last, with no error history.
-    let engaged_for = match mem.engaged_for {
-        Some(t) => t + clock.dt,
-        None => {
-            mem.ramp_from = mem.last_wrench;
-            mem.last_error = None;
-            0.0
-        }
-    };
-    mem.engaged_for = Some(engaged_for);
-    let tool = mem.offset * raw;
+    // blend from the wrench output last, with no error history; a stale
+    // ramp that resumes continues from there.
+    if mem.engage_ramp.advance(clock.dt, mem.last_wrench) {
+        mem.error.restart();
+        mem.stale_ramp.rebase(mem.last_wrench);
+    }
+    let tool = mem.clutch.offset() * raw;
     let mobile = tool * p.tool_to_mobile;
     let hint = mem.hint.as_deref().or_else(|| mem.stream.hint());
     let Some((params, projected)) = sub.project(&mobile, hint) else {
         // No valid pose of the subspace near this one: hold, no pull.
-        let held = mem.stream.hold(Some(sub), &from_mobile, clock, &p.limits);
-        return idle(State::Guiding, held);
+        return held(State::Guiding, Twist::default(), mem);
     };
     let goal = projected * from_mobile;
     let out = mem
         .stream
-        .follow(sub, &goal, &params, &from_mobile, clock, &p.limits);
+        .follow(sub, &goal, &params, from_mobile, clock, &p.limits);
     mem.hint = Some(params);
-    mem.stale_for = 0.0;
+    mem.stale_ramp.reset();
     // Errors in the task frame: translation, and the rotation vector taking
     // the master orientation to the projected target's.
     let error = ErrorSample {
         linear: goal.translation.vector - tool.translation.vector,
         angular: (goal.rotation * tool.rotation.inverse()).scaled_axis(),
-        time: input.sample_time,
+        time: clock.sample_time,
     };
-    let rate = error_rate(mem, &error, p.rate_cutoff);
-    let f = saturate(
-        error.linear * p.stiffness_linear.min(stiffness_limit) + rate.linear * p.damping_linear,
-        p.max_force,
-    );
-    let t = saturate(
-        error.angular * p.stiffness_angular + rate.angular * p.damping_angular,
-        p.max_torque,
-    );
+    let rate = mem.error.rate(&error, p.rate_cutoff);
+    let pull = law(&error, &rate, p);
     // Into the master base frame (through the re-indexing's rotation),
     // blended in from the engage ramp's start.
-    let back = p.master_to_task.rotation.inverse() * mem.offset.rotation.inverse();
-    let k = if p.engage_ramp > 0.0 {
-        smoothstep(engaged_for / p.engage_ramp)
-    } else {
-        1.0
+    let back = p.master_to_task.rotation.inverse() * mem.clutch.offset().rotation.inverse();
+    let pull = Twist {
+        linear: back * pull.linear,
+        angular: back * pull.angular,
     };
-    let from = mem.ramp_from;
-    let blended = Twist {
-        linear: from.linear + (back * f - from.linear) * k,
-        angular: from.angular + (back * t - from.angular) * k,
-    };
-    let w = send(blended, master, input.sample_time, clock.dt, p, mem);
+    let w = send(
+        mem.engage_ramp.blend(pull, p.engage_ramp),
+        master,
+        clock,
+        p,
+        mem,
+    );
     Output {
         state: if out.joining {
             State::Joining
@@ -574,8 +534,25 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
         lag_distance: out.lag.0,
         lag_angle: out.lag.1,
         target_delay: out.delay,
-        tank_energy: mem.tank.unwrap_or(p.tank_capacity),
-        stiffness_limit,
+        tank_energy: mem.tank.energy(p.tank_capacity),
+        stiffness_limit: stiffness_limit(p),
+    }
+}
+
+/// The spring–damper pull on the pose `error` and its `rate` (task frame),
+/// each part saturated; the translational stiffness within the device's
+/// cap.
+fn law(error: &ErrorSample, rate: &Twist, p: &GuidanceParams) -> Twist {
+    Twist {
+        linear: saturate(
+            error.linear * p.stiffness_linear.min(stiffness_limit(p))
+                + rate.linear * p.damping_linear,
+            p.max_force,
+        ),
+        angular: saturate(
+            error.angular * p.stiffness_angular + rate.angular * p.damping_angular,
+            p.max_torque,
+        ),
     }
 }
 
@@ -589,191 +566,40 @@ fn stiffness_limit(p: &GuidanceParams) -> f64 {
     }
 }
 
-/// The wrench `w` as it goes out to the master (pose `master` at
-/// `sample_time`): through the energy tank (charged with the work done
-/// since the last sample, then limiting what `w` may inject), remembered
-/// as the wrench output last.
+/// The wrench `w` as it goes out to the master (pose `master` at the
+/// clock's sample time): through the energy tank (charged with the exact
+/// work the wrench output since the previous sample did on the device, a
+/// wrench held between ticks doing `w · Δx`; then limiting what `w` may
+/// inject), remembered as the wrench output last.
 fn send(
     w: Twist,
     master: &Isometry3<f64>,
-    sample_time: f64,
-    dt: f64,
+    clock: Clock,
     p: &GuidanceParams,
     mem: &mut Memory,
 ) -> Twist {
-    let v = master_velocity(mem, master, sample_time, p);
-    let w = passive(w, &v, dt, p, mem);
+    if let Some(d) = mem.master_velocity.sample(master, clock.sample_time) {
+        if p.tank_capacity > 0.0 {
+            let last = mem.last_wrench;
+            let work = last.linear.dot(&d.linear) + last.angular.dot(&d.angular);
+            mem.tank.charge(work, p.tank_capacity);
+        }
+    }
+    let v = mem.master_velocity.velocity();
+    let w = mem
+        .tank
+        .limit(w, &v, clock.dt, p.tank_capacity, p.tank_power_limit);
     mem.last_wrench = w;
     w
 }
 
-/// The master's velocity (master base frame) from its samples (zero at
-/// the first and after a gap, the last again for a repeated sample); at
-/// each new sample the tank is charged with the exact work the wrench
-/// output since the previous one did on the device (a wrench held between
-/// ticks does `w · Δx`), positive work drawing from it, negative filling it
-/// up to its capacity.
-fn master_velocity(mem: &mut Memory, x: &Isometry3<f64>, time: f64, p: &GuidanceParams) -> Twist {
-    match mem.last_master.map(|(last, t0)| (last, since(t0, time))) {
-        Some((_, Since::Same)) => {}
-        Some((last, after)) => {
-            let dx = x.translation.vector - last.translation.vector;
-            let dr = (x.rotation * last.rotation.inverse()).scaled_axis();
-            if p.tank_capacity > 0.0 {
-                let work = mem.last_wrench.linear.dot(&dx) + mem.last_wrench.angular.dot(&dr);
-                let energy = mem.tank.get_or_insert(p.tank_capacity);
-                *energy = (*energy - work).min(p.tank_capacity);
-            }
-            mem.master_velocity = match after {
-                Since::Interval(h) => Twist {
-                    linear: dx / h,
-                    angular: dr / h,
-                },
-                _ => Twist::default(),
-            };
-            mem.last_master = Some((*x, time));
-        }
-        None => {
-            mem.master_velocity = Twist::default();
-            mem.last_master = Some((*x, time));
-        }
-    }
-    mem.master_velocity
-}
-
-/// The energy tank's limit on the wrench: the power `w · v` it would
-/// inject at the master's velocity is kept within the power limit and
-/// within what the tank holds over this tick (none when it is empty); the
-/// wrench is scaled down to fit. Wrenches that take energy from the device
-/// pass.
-fn passive(w: Twist, v: &Twist, dt: f64, p: &GuidanceParams, mem: &Memory) -> Twist {
-    if p.tank_capacity <= 0.0 {
-        return w;
-    }
-    let energy = mem.tank.unwrap_or(p.tank_capacity).max(0.0);
-    let power = w.linear.dot(&v.linear) + w.angular.dot(&v.angular);
-    if power <= 0.0 {
-        return w;
-    }
-    let by_energy = if dt > 0.0 { energy / dt } else { f64::INFINITY };
-    let allowed = p.tank_power_limit.max(0.0).min(by_energy);
-    let scale = if energy <= 0.0 {
-        0.0
-    } else if power > allowed {
-        allowed / power
-    } else {
-        1.0
-    };
-    Twist {
-        linear: w.linear * scale,
-        angular: w.angular * scale,
-    }
-}
-
-/// Re-indexes the clutch so that the master pose `raw` (task frame) maps
-/// onto the `held` target: the whole pose when `gate` is 0, else the
-/// translation only, once the orientations are within `gate` (rad; false
-/// while they are not).
-fn reindex(
-    raw: &Isometry3<f64>,
-    held: &Isometry3<f64>,
-    gate: f64,
-    offset: &mut Isometry3<f64>,
-) -> bool {
-    if gate <= 0.0 {
-        *offset = held * raw.inverse();
-        return true;
-    }
-    if raw.rotation.angle_to(&held.rotation) > gate {
-        return false;
-    }
-    *offset = Isometry3::from_parts(
-        Translation3::from(held.translation.vector - raw.translation.vector),
-        nalgebra::UnitQuaternion::identity(),
-    );
-    true
-}
-
-/// The master pose is stale: the target held (stopping within the limits),
-/// the last wrench ramped down to zero over `watchdog_ramp`.
-fn stale(
-    clock: Clock,
-    (sub, from_mobile): (&Solution, &Isometry3<f64>),
-    p: &GuidanceParams,
-    mem: &mut Memory,
-) -> Output {
-    let Twist {
-        linear: force,
-        angular: torque,
-    } = ramp_out(clock.dt, p, mem);
-    let held = mem.stream.hold(Some(sub), from_mobile, clock, &p.limits);
-    Output {
-        state: State::StaleInput,
-        target: held.map(|h| h.pose),
-        projected: None,
-        force,
-        torque,
-        distance: 0.0,
-        angle: 0.0,
-        lag_distance: 0.0,
-        lag_angle: 0.0,
-        target_delay: held.map_or(0.0, |h| h.delay),
-        tank_energy: mem.tank.unwrap_or(p.tank_capacity),
-        stiffness_limit: stiffness_limit(p),
-    }
-}
-
 /// The wrench ramped out from what it was over `watchdog_ramp` (the
-/// master stale, or the target disconnected): the wrench this tick.
+/// master stale, or the target disconnected): the wrench this tick. The
+/// error history goes, and fresh samples (or a join) again will engage,
+/// from the wrench then.
 fn ramp_out(dt: f64, p: &GuidanceParams, mem: &mut Memory) -> Twist {
-    mem.stale_for += dt;
-    let k = if p.watchdog_ramp > 0.0 {
-        (1.0 - mem.stale_for / p.watchdog_ramp).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    mem.last_error = None;
-    mem.last_rate = Twist::default();
-    // Fresh samples (or a join) again will engage, from the wrench then.
-    mem.engaged_for = None;
-    if mem.stale_for <= dt {
-        mem.ramp_from = mem.last_wrench;
-    }
-    mem.last_wrench = Twist {
-        linear: mem.ramp_from.linear * k,
-        angular: mem.ramp_from.angular * k,
-    };
+    mem.error.reset();
+    mem.engage_ramp.restart();
+    mem.last_wrench = mem.stale_ramp.step(dt, p.watchdog_ramp, mem.last_wrench);
     mem.last_wrench
-}
-
-/// The error rate, low-passed at `cutoff` Hz: taken over the time between
-/// master samples (not ticks), the last rate again for a repeated (or too
-/// close) sample, and zero at the first sample or after a gap longer than
-/// [`MAX_SAMPLE_INTERVAL`]. Remembers `e` when it is a new sample.
-fn error_rate(mem: &mut Memory, e: &ErrorSample, cutoff: f64) -> Twist {
-    let after = mem.last_error.map(|last| (last, since(last.time, e.time)));
-    let rate = match after {
-        Some((last, Since::Interval(h))) => {
-            // First-order low-pass: a = h / (τ + h), τ = 1 / (2π f_c).
-            let a = if cutoff > 0.0 {
-                h / (1.0 / (std::f64::consts::TAU * cutoff) + h)
-            } else {
-                1.0
-            };
-            let raw_linear = (e.linear - last.linear) / h;
-            let raw_angular = (e.angular - last.angular) / h;
-            Twist {
-                linear: mem.last_rate.linear + (raw_linear - mem.last_rate.linear) * a,
-                angular: mem.last_rate.angular + (raw_angular - mem.last_rate.angular) * a,
-            }
-        }
-        Some((_, Since::Same)) => mem.last_rate,
-        // The first sample, or one after a gap.
-        _ => Twist::default(),
-    };
-    if !matches!(after, Some((_, Since::Same))) {
-        mem.last_error = Some(*e);
-    }
-    mem.last_rate = rate;
-    rate
 }
