@@ -20,6 +20,7 @@ pub mod numeric;
 pub mod rotation;
 pub mod solution;
 pub mod solver;
+pub mod stamp;
 pub mod tol;
 pub mod translation;
 

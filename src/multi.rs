@@ -352,6 +352,60 @@ impl MultiTask {
     }
 }
 
+/// A multi-object task guided on its first object: each later object is
+/// re-solved wherever the guided one is (as for a moving fixed object),
+/// each on its solution nearest where it was.
+#[derive(Debug, Clone)]
+pub struct Following {
+    /// The task.
+    pub multi: MultiTask,
+    /// Its objects in order ([`MultiTask::plan`]); the first is guided.
+    pub order: Vec<String>,
+}
+
+impl Following {
+    /// The task, guided on the first object of its plan; that object's own
+    /// task.
+    pub fn new(multi: MultiTask) -> Result<(Self, Task), MultiError> {
+        let order = multi.plan()?.order;
+        let first = multi.object_task(&order[0], &HashMap::new());
+        Ok((Following { multi, order }, first))
+    }
+
+    /// The guided object at `target` and every later one solved after it,
+    /// each on its solution nearest its pose in `last` (or its first): the
+    /// poses, in order, as far as they go, and why the next one has none.
+    pub fn place(
+        &self,
+        target: &Isometry3<f64>,
+        last: &HashMap<String, Isometry3<f64>>,
+    ) -> (Vec<(String, Isometry3<f64>)>, Option<String>) {
+        let first = &self.order[0];
+        let mut placed = HashMap::new();
+        placed.insert(first.clone(), *target);
+        let mut poses = vec![(first.clone(), *target)];
+        for name in &self.order[1..] {
+            let task = self.multi.object_task(name, &placed);
+            let why = |e: &dyn std::fmt::Display| format!("multi-object task: '{name}': {e}");
+            let report = match task.compile(&task.name).map(|c| c.solve()) {
+                Ok(Ok(r)) => r,
+                Ok(Err(e)) => return (poses, Some(why(&e))),
+                Err(e) => return (poses, Some(why(&e))),
+            };
+            let pick = last.get(name).and_then(|x| report.nearest(x)).unwrap_or(0);
+            let Some(s) = report.solutions.get(pick) else {
+                let none = format!(
+                    "multi-object task: '{name}' has no solution with '{first}' at the target"
+                );
+                return (poses, Some(none));
+            };
+            placed.insert(name.clone(), s.representative);
+            poses.push((name.clone(), s.representative));
+        }
+        (poses, None)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -444,5 +498,29 @@ mod tests {
         t.constraints[0].mobile = "table_top".into();
         let e = t.plan().unwrap_err();
         assert!(e.to_string().contains("fixed object 'table'"), "{e}");
+    }
+
+    #[test]
+    fn the_later_objects_are_placed_where_the_guided_one_is() {
+        let (following, first) = Following::new(tray_cup()).unwrap();
+        assert_eq!(following.order, ["tray", "cup"]);
+        assert_eq!(first.mobile.name, "tray");
+        // The tray guided somewhere else than its solution: moved along x.
+        let tray = tray_cup().solve().unwrap().1.report.solutions[0].representative;
+        let moved = Isometry3::translation(0.2, -0.1, 0.0) * tray;
+        let (poses, problem) = following.place(&moved, &HashMap::new());
+        assert_eq!(problem, None);
+        assert_eq!(poses.len(), 2);
+        assert_eq!(poses[0], ("tray".to_string(), moved));
+        let (name, cup) = &poses[1];
+        assert_eq!(name, "cup");
+        // On its spot of the moved tray, upright.
+        let spot = moved * Point3::new(0.3, 0.15, 0.02);
+        assert!((cup * Point3::origin() - spot).norm() < 1e-9, "{cup}");
+        assert!((cup.rotation * Vector3::z() - Vector3::z()).norm() < 1e-9);
+        // Nearest its last pose: the same pose again.
+        let last = HashMap::from([("cup".to_string(), *cup)]);
+        let (again, _) = following.place(&moved, &last);
+        assert!((again[1].1.translation.vector - cup.translation.vector).norm() < 1e-9);
     }
 }

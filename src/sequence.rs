@@ -262,6 +262,29 @@ impl Dwell {
         self.held += dt;
         step.advance == Advance::Dwell && self.held >= step.dwell_s
     }
+
+    /// One look at the guidance `dt` seconds after the previous: `guiding`
+    /// is the commanded pose's distance and angle to the step's subspace
+    /// while guidance follows it (`None` otherwise: the dwell restarts),
+    /// `next` whether `next_step` was asked for this step. Whether the step
+    /// is complete: by dwell ([`Self::update`]), or a manual step on
+    /// request.
+    pub fn observe(
+        &mut self,
+        step: &Step,
+        guiding: Option<(f64, f64)>,
+        next: bool,
+        dt: f64,
+    ) -> bool {
+        let done = match guiding {
+            Some((distance, angle)) => self.update(step, distance, angle, dt),
+            None => {
+                self.held = 0.0;
+                false
+            }
+        };
+        done || (next && step.advance == Advance::Manual)
+    }
 }
 
 #[cfg(test)]
@@ -329,5 +352,35 @@ mod tests {
             "manual steps wait for the request"
         );
         assert_eq!(d.held, 10.0);
+    }
+
+    #[test]
+    fn a_step_completes_by_dwell_while_guided_or_on_request_when_manual() {
+        let dir = root().join("config/sequences/assembly.yaml");
+        let seq = Sequence::load(&dir).unwrap();
+        let mut step = seq.steps[0].clone();
+        step.advance = Advance::Dwell;
+        step.dwell_s = 0.05;
+        let near = Some((0.5 * step.tolerance_m, 0.0));
+        let mut d = Dwell::default();
+        for _ in 0..4 {
+            assert!(!d.observe(&step, near, false, 0.01));
+        }
+        // Guidance left the step (another state): the dwell restarts.
+        assert!(!d.observe(&step, None, false, 0.01));
+        assert_eq!(d.held, 0.0);
+        let done = (0..6).map(|_| d.observe(&step, near, true, 0.01)).last();
+        assert_eq!(
+            done,
+            Some(true),
+            "held 0.06 s >= 0.05 s; next_step is for manual steps"
+        );
+        step.advance = Advance::Manual;
+        let mut d = Dwell::default();
+        assert!(
+            !d.observe(&step, near, false, 10.0),
+            "a manual step never completes by dwell"
+        );
+        assert!(d.observe(&step, None, true, 0.01), "next_step completes it");
     }
 }

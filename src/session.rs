@@ -72,29 +72,6 @@ pub struct Active {
     pub solution: usize,
 }
 
-impl SolveReport {
-    /// Index of the solution nearest to `x` (translation in metres plus
-    /// rotation in radians to its projection of `x`); `None` when there is
-    /// no solution.
-    pub fn nearest(&self, x: &Isometry3<f64>) -> Option<usize> {
-        let distance = |s: &Solution| {
-            let y = s
-                .project(x, None)
-                .map(|(_, y)| y)
-                .unwrap_or(s.representative);
-            (y.translation.vector - x.translation.vector).norm() + y.rotation.angle_to(&x.rotation)
-        };
-        let mut best = (f64::INFINITY, 0);
-        for (i, s) in self.solutions.iter().enumerate() {
-            let d = distance(s);
-            if d < best.0 {
-                best = (d, i);
-            }
-        }
-        (!self.solutions.is_empty()).then_some(best.1)
-    }
-}
-
 impl Active {
     /// Solves a compiled task and selects a solution. A task without
     /// solution is still returned (guidance then reports it); a selection

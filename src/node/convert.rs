@@ -12,6 +12,7 @@ use pmf::catalogue::{Relation, Sense, Side};
 use pmf::geometry::ElementKind;
 use pmf::multi::MultiTask;
 use pmf::solution::{Solution, Status};
+use pmf::stamp::Stamp;
 use pmf::task::{
     Compiled, ConstraintSpec, ElementSpec, Entry, ObjectSpec, PoseSpec, Task, TaskError,
     QUATERNION_NORM_TOL,
@@ -543,5 +544,22 @@ pub fn solution_to_wire(s: &Solution) -> wire::Solution {
         residual: s.residual,
         redundant: s.redundant.iter().map(|&i| i as u32).collect(),
         samples: Vec::new(),
+    }
+}
+impl From<&wire::Time> for Stamp {
+    fn from(t: &wire::Time) -> Self {
+        Stamp {
+            sec: t.sec,
+            nanosec: t.nanosec,
+        }
+    }
+}
+
+impl From<&Stamp> for wire::Time {
+    fn from(s: &Stamp) -> Self {
+        wire::Time {
+            sec: s.sec,
+            nanosec: s.nanosec,
+        }
     }
 }

@@ -16,7 +16,6 @@ use super::ros::{topic, Logger};
 use super::status::now_stamp;
 use super::tf_io::{target_transform, tf_qos, TF_TOPIC};
 use super::{lock, wire, NodeState};
-use pmf::multi::MultiTask;
 
 /// The later objects are re-solved at most this often (when the target
 /// moved).
@@ -24,15 +23,6 @@ const PERIOD: Duration = Duration::from_millis(50);
 
 /// Frame prefix of the objects on `/tf`.
 pub const FRAME_PREFIX: &str = "pmf/";
-
-/// A multi-object task being guided on its first object.
-#[derive(Debug, Clone)]
-pub struct Dependents {
-    /// The task.
-    pub multi: MultiTask,
-    /// Its objects in order; the first is guided.
-    pub order: Vec<String>,
-}
 
 /// The `/tf` writer of the objects' frames.
 pub struct DependentsOut {
@@ -86,7 +76,7 @@ impl DependentsOut {
                 continue;
             };
             last_target = Some(target);
-            let (poses, problem) = solve_later(&deps, &target, &last);
+            let (poses, problem) = deps.place(&target, &last);
             match problem {
                 Some(p) if p != failing => {
                     log.warn(&p);
@@ -109,38 +99,4 @@ impl DependentsOut {
             let _ = self.publisher.publish(msg);
         }
     }
-}
-
-/// The guided object at `target` and every later one solved after it,
-/// each on its solution nearest `last` (or its first): the poses, in
-/// order, as far as they go, and why the next has none.
-pub fn solve_later(
-    deps: &Dependents,
-    target: &Isometry3<f64>,
-    last: &HashMap<String, Isometry3<f64>>,
-) -> (Vec<(String, Isometry3<f64>)>, Option<String>) {
-    let mut placed = HashMap::new();
-    placed.insert(deps.order[0].clone(), *target);
-    let mut poses = vec![(deps.order[0].clone(), *target)];
-    for name in &deps.order[1..] {
-        let task = deps.multi.object_task(name, &placed);
-        let report = match task.compile(&task.name).map(|c| c.solve()) {
-            Ok(Ok(r)) => r,
-            Ok(Err(e)) => return (poses, Some(format!("multi-object task: '{name}': {e}"))),
-            Err(e) => return (poses, Some(format!("multi-object task: '{name}': {e}"))),
-        };
-        let pick = last.get(name).and_then(|x| report.nearest(x)).unwrap_or(0);
-        let Some(s) = report.solutions.get(pick) else {
-            return (
-                poses,
-                Some(format!(
-                    "multi-object task: '{name}' has no solution with '{}' at the target",
-                    deps.order[0]
-                )),
-            );
-        };
-        placed.insert(name.clone(), s.representative);
-        poses.push((name.clone(), s.representative));
-    }
-    (poses, None)
 }

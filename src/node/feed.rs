@@ -20,9 +20,10 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::{wire, Shared};
+use super::Shared;
 use pmf::guidance::GuidanceParams;
 use pmf::solution::Solution;
+use pmf::stamp::Stamp;
 
 /// A valid master pose, as the subscriber stored it.
 #[derive(Debug, Clone)]
@@ -32,7 +33,7 @@ pub struct MasterSample {
     /// When it arrived.
     pub arrived: Instant,
     /// Its header stamp.
-    pub stamp: wire::Time,
+    pub stamp: Stamp,
     /// Its number among the valid samples received (from 1).
     pub seq: u64,
 }
@@ -158,7 +159,7 @@ impl LoopFeed {
 
     /// Stores a valid master sample (overwriting the previous one): its
     /// number.
-    pub fn store_master(&self, pose: Isometry3<f64>, stamp: wire::Time) -> u64 {
+    pub fn store_master(&self, pose: Isometry3<f64>, stamp: Stamp) -> u64 {
         let seq = self.received.fetch_add(1, Ordering::Relaxed) + 1;
         self.master.store(Some(Arc::new(MasterSample {
             pose,

@@ -18,6 +18,7 @@ use super::ros::{loop_reliable_qos, reliable_qos, stream_qos, topic, Logger};
 use super::tf_io::{tf_loop_qos, tf_qos, TF_TOPIC};
 use super::{lock, wire, NodeState};
 use pmf::session::with_object_pose;
+use pmf::stamp::Stamp;
 
 /// Publishers and subscribers of the guidance.
 pub struct GuidanceIo {
@@ -199,7 +200,7 @@ pub fn store_master(shared: &NodeState, msg: &wire::PoseStamped) -> Result<u64, 
     let feed = &shared.feed;
     let frame = &feed.guided.load().master_frame_id;
     match master_from_wire(frame, msg) {
-        Ok(pose) => Ok(feed.store_master(pose, msg.header.stamp.clone())),
+        Ok(pose) => Ok(feed.store_master(pose, Stamp::from(&msg.header.stamp))),
         Err(e) => {
             feed.drop_input();
             Err(e.to_string())

@@ -16,6 +16,7 @@ use super::status::{now_stamp, PeriodStats, StatusView};
 use super::tf_io::target_transform;
 use super::{wire, LoopReport, NodeState};
 use pmf::guidance::{step, Input, Memory, Output, State};
+use pmf::stamp::{SampleClock, Stamp};
 
 /// The loop's publishers.
 pub(super) struct LoopPubs {
@@ -58,7 +59,7 @@ pub(super) struct Tick {
     /// What the guidance step returned.
     pub(super) out: Output,
     /// The stamp of the master sample it answered (zero before any).
-    pub(super) stamp: wire::Time,
+    pub(super) stamp: Stamp,
     /// The active task changed since the previous step.
     pub(super) changed: bool,
 }
@@ -73,12 +74,12 @@ pub(super) struct LoopCore<'a> {
     guided: Arc<Guided>,
     /// The session generation the memory is engaged on.
     generation: u64,
-    /// The first master stamp's second: sample times count from it.
-    stamp_base: Option<i32>,
+    /// Sample times of stamped samples.
+    stamps: SampleClock,
     /// Sample times of unstamped samples count from here.
     epoch: Instant,
     last_step: Instant,
-    last_stamp: wire::Time,
+    last_stamp: Stamp,
 }
 
 impl<'a> LoopCore<'a> {
@@ -90,10 +91,10 @@ impl<'a> LoopCore<'a> {
             mem: Memory::default(),
             guided: feed.guided.load_full(),
             generation: u64::MAX,
-            stamp_base: None,
+            stamps: SampleClock::default(),
             epoch: now,
             last_step: now,
-            last_stamp: wire::Time::default(),
+            last_stamp: Stamp::default(),
         }
     }
 
@@ -131,7 +132,7 @@ impl<'a> LoopCore<'a> {
         let sample = self.feed.master.load_full();
         let (master, age, sample_time) = match sample.as_deref() {
             Some(m) => {
-                self.last_stamp = m.stamp.clone();
+                self.last_stamp = m.stamp;
                 let age = woke.saturating_duration_since(m.arrived).as_secs_f64();
                 (Some(m.pose), age, self.sample_time(m))
             }
@@ -151,24 +152,19 @@ impl<'a> LoopCore<'a> {
         let out = step(&input, &g.gp, &mut self.mem);
         Tick {
             out,
-            stamp: self.last_stamp.clone(),
+            stamp: self.last_stamp,
             changed,
         }
     }
 
-    /// A sample's time (s): its header stamp when set (from the first
-    /// stamp's second: the step differences the times, and seconds since
-    /// 1970 as f64 keep only 0.2 µs), else its arrival.
+    /// A sample's time (s): its header stamp when set ([`SampleClock`]),
+    /// else its arrival.
     fn sample_time(&mut self, m: &super::feed::MasterSample) -> f64 {
-        let (sec, nanosec) = (m.stamp.sec, m.stamp.nanosec);
-        if sec != 0 || nanosec != 0 {
-            let b = *self.stamp_base.get_or_insert(sec);
-            (i64::from(sec) - i64::from(b)) as f64 + 1e-9 * nanosec as f64
-        } else {
+        self.stamps.time(&m.stamp).unwrap_or_else(|| {
             m.arrived
                 .saturating_duration_since(self.epoch)
                 .as_secs_f64()
-        }
+        })
     }
 }
 
@@ -411,21 +407,6 @@ fn report(state: &NodeState, core: &LoopCore, out: &Output) {
     state.reports.send_replace(Some(r));
 }
 
-/// `stamp` plus `delay` seconds (a zero stamp stays zero: the master sends
-/// none).
-fn delayed(stamp: &wire::Time, delay: f64) -> wire::Time {
-    if (stamp.sec == 0 && stamp.nanosec == 0) || delay == 0.0 || !delay.is_finite() {
-        return stamp.clone();
-    }
-    let ns = i64::from(stamp.sec) * 1_000_000_000
-        + i64::from(stamp.nanosec)
-        + (delay * 1e9).round() as i64;
-    wire::Time {
-        sec: ns.div_euclid(1_000_000_000) as i32,
-        nanosec: ns.rem_euclid(1_000_000_000) as u32,
-    }
-}
-
 /// The RViz view of the active subspace, the target and the fixed elements.
 fn publish_markers(
     pubs: &LoopPubs,
@@ -450,12 +431,12 @@ fn publish_markers(
 fn publish_streams(
     pubs: &LoopPubs,
     out: &Output,
-    stamp: &wire::Time,
+    stamp: &Stamp,
     (frame_id, wrench_frame): (&str, &str),
     status_tick: bool,
 ) {
     if let Some(t) = out.target {
-        let stamp = delayed(stamp, out.target_delay);
+        let stamp = wire::Time::from(&stamp.delayed(out.target_delay));
         if let Some(f) = &pubs.target_frame {
             let n = f.count.get();
             f.count.set(n + 1);
@@ -482,7 +463,7 @@ fn publish_streams(
     if out.state != State::Idle || status_tick {
         let _ = pubs.wrench.publish(wire::WrenchStamped {
             header: wire::Header {
-                stamp: stamp.clone(),
+                stamp: wire::Time::from(stamp),
                 frame_id: wrench_frame.to_string(),
             },
             wrench: wire::Wrench {
@@ -584,7 +565,8 @@ mod tests {
             let tick = seen_rx.recv_timeout(Duration::from_secs(5)).unwrap();
             // Stamps are 1 ms apart: the stamp names the sample answered.
             assert_eq!(
-                tick.stamp, msg.header.stamp,
+                tick.stamp,
+                Stamp::from(&msg.header.stamp),
                 "wake {i} answered another sample"
             );
             assert!(

@@ -84,7 +84,7 @@ pub struct Shared {
     /// The sequence being followed, if any.
     pub sequence: Option<SequenceRun>,
     /// A multi-object task guided on its first object: the later ones.
-    pub dependents: Option<dependents::Dependents>,
+    pub dependents: Option<pmf::multi::Following>,
 }
 
 /// A sequence goal in progress, as the services see it.

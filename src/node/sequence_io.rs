@@ -377,26 +377,10 @@ async fn follow(
             let dt = now.duration_since(last).as_secs_f64();
             last = now;
             let guiding = report.filter(|r| r.state == State::Guiding);
-            let done = match guiding {
-                Some(r) => dwell.update(step, r.distance, r.angle, dt),
-                None => {
-                    dwell.held = 0.0;
-                    false
-                }
-            };
-            let done = done || (next && step.advance == Advance::Manual);
+            let done = dwell.observe(step, guiding.map(|r| (r.distance, r.angle)), next, dt);
             if now.duration_since(fed) >= FEEDBACK_EVERY || done {
                 fed = now;
-                let feedback = wire::FollowSequenceFeedback {
-                    step: k as u32,
-                    step_count: n as u32,
-                    dof,
-                    distance: report.map_or(f64::NAN, |r| r.distance),
-                    angle: report.map_or(f64::NAN, |r| r.angle),
-                    dwell: dwell.held,
-                    state: report.map_or(State::Idle.code(), |r| r.state.code()),
-                    state_text: report.map_or("no guidance yet", |r| r.state.text()).into(),
-                };
+                let feedback = feedback(k, n, dof, report, dwell.held);
                 let _ = server.publish_feedback(handle.clone(), feedback).await;
             }
             if done {
@@ -414,6 +398,26 @@ async fn follow(
         result::SUCCEEDED,
         format!("'{}': {n} step(s) completed", seq.name),
     )
+}
+
+/// The feedback of step `k` of `n` (its DOF) as the loop last reported it.
+fn feedback(
+    k: usize,
+    n: usize,
+    dof: u32,
+    report: Option<super::LoopReport>,
+    dwell: f64,
+) -> wire::FollowSequenceFeedback {
+    wire::FollowSequenceFeedback {
+        step: k as u32,
+        step_count: n as u32,
+        dof,
+        distance: report.map_or(f64::NAN, |r| r.distance),
+        angle: report.map_or(f64::NAN, |r| r.angle),
+        dwell,
+        state: report.map_or(State::Idle.code(), |r| r.state.code()),
+        state_text: report.map_or("no guidance yet", |r| r.state.text()).into(),
+    }
 }
 
 /// Handles `next_step`: completes a manual step.

@@ -10,11 +10,11 @@ use std::time::Duration;
 use super::convert::{
     multi_from_wire, pose_to_wire, solution_to_wire, status_code, task_from_wire,
 };
-use super::dependents::Dependents;
 use super::ros::Logger;
 use super::tf_io::placed_from_tf;
 use super::{code, lock, selection, wire, NodeState, Shared};
 use pmf::guidance::map_master;
+use pmf::multi::Following;
 use pmf::session::{Active, Selection, SessionError};
 use pmf::solution::Status;
 use pmf::solver::SolveReport;
@@ -388,18 +388,17 @@ fn with_placed(mut r: wire::SetTaskResponse, placed: &str) -> wire::SetTaskRespo
 
 /// The task `set_task` guides: a single-object task, or a multi-object
 /// task's first object (its later ones to re-solve live).
-fn guided_task(t: &wire::Task) -> Result<(Task, Compiled, Option<Dependents>), String> {
+fn guided_task(t: &wire::Task) -> Result<(Task, Compiled, Option<Following>), String> {
     if t.mobile_objects.is_empty() {
         let (task, compiled) = task_from_wire(t).map_err(|e| e.to_string())?;
         return Ok((task, compiled, None));
     }
     let multi = multi_from_wire(t).map_err(|e| e.to_string())?;
-    let order = multi.plan().map_err(|e| format!("task: {e}"))?.order;
-    let task = multi.object_task(&order[0], &Default::default());
+    let (following, task) = Following::new(multi).map_err(|e| format!("task: {e}"))?;
     let compiled = task
         .compile(&task.name)
-        .map_err(|e| format!("task: mobile object '{}': {e}", order[0]))?;
-    Ok((task, compiled, Some(Dependents { multi, order })))
+        .map_err(|e| format!("task: mobile object '{}': {e}", following.order[0]))?;
+    Ok((task, compiled, Some(following)))
 }
 
 /// A running sequence loses the task it guides on: it ends (ABORTED).

@@ -147,3 +147,26 @@ fn same_pose(a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
     (a.translation.vector - b.translation.vector).norm() < SAME_POSE_TOL
         && crate::geometry::rotation_distance(&a.rotation, &b.rotation) < SAME_POSE_TOL
 }
+
+impl SolveReport {
+    /// Index of the solution nearest to `x` (translation in metres plus
+    /// rotation in radians to its projection of `x`); `None` when there is
+    /// no solution.
+    pub fn nearest(&self, x: &Isometry3<f64>) -> Option<usize> {
+        let distance = |s: &Solution| {
+            let y = s
+                .project(x, None)
+                .map(|(_, y)| y)
+                .unwrap_or(s.representative);
+            (y.translation.vector - x.translation.vector).norm() + y.rotation.angle_to(&x.rotation)
+        };
+        let mut best = (f64::INFINITY, 0);
+        for (i, s) in self.solutions.iter().enumerate() {
+            let d = distance(s);
+            if d < best.0 {
+                best = (d, i);
+            }
+        }
+        (!self.solutions.is_empty()).then_some(best.1)
+    }
+}
