@@ -93,111 +93,130 @@ impl Servers {
         })
     }
 
-    /// One task per service, each answering with its handler.
+    /// One task per service, each answering with its handler (on the
+    /// shared state) and logging a line of each answer.
     fn spawn(
         self,
         shared: &Arc<NodeState>,
         log: &Arc<Logger>,
         node: &Arc<Node>,
     ) -> Vec<tokio::task::JoinHandle<()>> {
-        let s1 = shared.clone();
-        let s2 = shared.clone();
-        let s3 = shared.clone();
-        let s4 = shared.clone();
-        let (s5, s6, s7) = (shared.clone(), shared.clone(), shared.clone());
         let node = node.clone();
+        let answer = |r: &wire::TriggerResponse| r.message.clone();
+        let coded = |code: u8, message: &str| format!("code {code}: {message}");
         vec![
-            tokio::spawn(serve_requests(self.solve, log.clone(), "solve", |req| {
-                let t0 = Instant::now();
-                let resp = services::handle_solve(req);
-                let line = format!(
-                    "'{}': code {} in {:.1} µs: {}",
-                    shortened(&req.task.name),
-                    resp.code,
-                    t0.elapsed().as_secs_f64() * 1e6,
-                    resp.message
-                );
-                (resp, line)
-            })),
             tokio::spawn(serve_requests(
+                self.solve,
+                log.clone(),
+                "solve",
+                solve_answer,
+            )),
+            answering(
                 self.set_task,
-                log.clone(),
+                shared,
+                log,
                 "set_task",
-                move |req| {
-                    let resp = services::handle_set_task(&s1, req);
-                    let line = format!(
+                services::handle_set_task,
+                |q, r| {
+                    format!(
                         "'{}': code {}: {}",
-                        shortened(&req.task.name),
-                        resp.code,
-                        resp.message
-                    );
-                    (resp, line)
+                        shortened(&q.task.name),
+                        r.code,
+                        r.message
+                    )
                 },
-            )),
-            tokio::spawn(serve_requests(
+            ),
+            answering(
                 self.clear_task,
-                log.clone(),
+                shared,
+                log,
                 "clear_task",
-                move |_| {
-                    let resp = services::handle_clear(&s2);
-                    let line = resp.message.clone();
-                    (resp, line)
-                },
-            )),
-            tokio::spawn(serve_requests(
+                |s, _| services::handle_clear(s),
+                move |_, r| answer(r),
+            ),
+            answering(
                 self.enable,
-                log.clone(),
+                shared,
+                log,
                 "enable_guidance",
-                move |req| {
-                    let resp = services::handle_enable(&s3, req);
+                move |s, req| {
+                    let resp = services::handle_enable(s, req);
                     let _ =
                         node.set_parameter("guidance_enabled", ParameterValue::Boolean(req.data));
-                    let line = resp.message.clone();
-                    (resp, line)
+                    resp
                 },
-            )),
-            tokio::spawn(serve_requests(
+                |_, r| r.message.clone(),
+            ),
+            answering(
                 self.present,
-                log.clone(),
+                shared,
+                log,
                 "operator_present",
-                move |req| {
-                    let resp = services::handle_operator_present(&s4, req);
-                    let line = resp.message.clone();
-                    (resp, line)
-                },
-            )),
-            tokio::spawn(serve_requests(
+                services::handle_operator_present,
+                |_, r| r.message.clone(),
+            ),
+            answering(
                 self.instance,
-                log.clone(),
+                shared,
+                log,
                 "instance",
-                move |req| {
-                    let resp = knobs::handle_instance(&s5, req);
-                    let line = format!("code {}: {}", resp.code, resp.message);
-                    (resp, line)
-                },
-            )),
-            tokio::spawn(serve_requests(
+                knobs::handle_instance,
+                move |_, r| coded(r.code, &r.message),
+            ),
+            answering(
                 self.project,
-                log.clone(),
+                shared,
+                log,
                 "project",
-                move |req| {
-                    let resp = knobs::handle_project(&s6, req);
-                    let line = format!("code {}: {}", resp.code, resp.message);
-                    (resp, line)
-                },
-            )),
-            tokio::spawn(serve_requests(
+                knobs::handle_project,
+                move |_, r| coded(r.code, &r.message),
+            ),
+            answering(
                 self.next_step,
-                log.clone(),
+                shared,
+                log,
                 "next_step",
-                move |_| {
-                    let resp = handle_next_step(&s7);
-                    let line = resp.message.clone();
-                    (resp, line)
-                },
-            )),
+                |s, _| handle_next_step(s),
+                move |_, r| answer(r),
+            ),
         ]
     }
+}
+
+/// A `solve` request answered, with its log line (how long it took).
+fn solve_answer(req: &wire::SolveRequest) -> (wire::SolveResponse, String) {
+    let t0 = Instant::now();
+    let resp = services::handle_solve(req);
+    let line = format!(
+        "'{}': code {} in {:.1} µs: {}",
+        shortened(&req.task.name),
+        resp.code,
+        t0.elapsed().as_secs_f64() * 1e6,
+        resp.message
+    );
+    (resp, line)
+}
+
+/// A task answering `server`'s requests with `handle` on the shared state,
+/// logging `line` of each request and its answer.
+fn answering<Req, Resp>(
+    server: ros2_client::Server<Req, Resp>,
+    shared: &Arc<NodeState>,
+    log: &Arc<Logger>,
+    name: &'static str,
+    handle: impl Fn(&NodeState, &Req) -> Resp + Send + 'static,
+    line: impl Fn(&Req, &Resp) -> String + Send + 'static,
+) -> tokio::task::JoinHandle<()>
+where
+    Req: ros2_client::Message + Send + Sync + 'static,
+    Resp: ros2_client::Message + Send + Sync + 'static,
+{
+    let shared = shared.clone();
+    tokio::spawn(serve_requests(server, log.clone(), name, move |req| {
+        let resp = handle(&shared, req);
+        let l = line(req, &resp);
+        (resp, l)
+    }))
 }
 
 /// A name as the log shows it: at most 64 characters (a request may carry

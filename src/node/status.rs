@@ -88,6 +88,15 @@ impl Default for PeriodStats {
     }
 }
 
+/// The loop period's statistics a status reports (s).
+#[derive(Debug, Clone, Copy)]
+struct Periods {
+    mean: f64,
+    max: f64,
+    p50: f64,
+    p99: f64,
+}
+
 /// What the status and diagnostics of a tick report.
 pub(super) struct StatusView<'a> {
     pub(super) out: &'a Output,
@@ -117,8 +126,23 @@ impl StatusView<'_> {
     ) -> (wire::GuidanceStatus, wire::DiagnosticArray) {
         let (mean, max) = stats.take_window();
         let (p50, p99) = (stats.quantile(0.5), stats.quantile(0.99));
+        let periods = Periods {
+            mean,
+            max,
+            p50,
+            p99,
+        };
+        let text = self.state_text();
+        let status = self.status(&text, &periods, frame_id);
+        let diagnostics = self.diagnostics(text, &periods);
+        (status, diagnostics)
+    }
+
+    /// The state as a sentence: why it is not guiding, how far a joining
+    /// or disconnected target is.
+    fn state_text(&self) -> String {
         let out = self.out;
-        let text = match out.state {
+        match out.state {
             State::Disconnected => format!(
                 "{}: the new subspace is {:.1} mm and {:.2}° from the target, beyond join_distance_m / join_angle_rad: release and engage the clutch (or disable and enable guidance) to join it",
                 out.state.text(),
@@ -134,15 +158,25 @@ impl StatusView<'_> {
             State::Guiding => out.state.text().to_string(),
             _ if self.reason.is_empty() => out.state.text().to_string(),
             _ => format!("{}: {}", out.state.text(), self.reason),
-        };
-        let dof = self.dof;
-        let status = wire::GuidanceStatus {
+        }
+    }
+
+    /// The `GuidanceStatus` of this tick.
+    fn status(&self, text: &str, periods: &Periods, frame_id: &str) -> wire::GuidanceStatus {
+        let (out, dof) = (self.out, self.dof);
+        let Periods {
+            mean,
+            max,
+            p50,
+            p99,
+        } = *periods;
+        wire::GuidanceStatus {
             header: wire::Header {
                 stamp: now_stamp(),
                 frame_id: frame_id.to_string(),
             },
             state: out.state.code(),
-            state_text: text.clone(),
+            state_text: text.to_string(),
             task_name: self.task_name.to_string(),
             branch: self.solution,
             dof,
@@ -162,7 +196,14 @@ impl StatusView<'_> {
             tf_problems: self.tf_problems.to_vec(),
             parameter_names: self.parameter_names.to_vec(),
             parameters: self.parameters.to_vec(),
-        };
+        }
+    }
+
+    /// The `/diagnostics` twin of the status: the guidance (OK, WARN when
+    /// stale or disconnected, ERROR when incompatible) and TF placement.
+    fn diagnostics(&self, text: String, periods: &Periods) -> wire::DiagnosticArray {
+        let (out, dof) = (self.out, self.dof);
+        let Periods { mean, max, p99, .. } = *periods;
         let level = match out.state {
             State::Guiding
             | State::Idle
@@ -177,7 +218,7 @@ impl StatusView<'_> {
             key: k.into(),
             value: v,
         };
-        let diagnostics = wire::DiagnosticArray {
+        wire::DiagnosticArray {
             header: wire::Header {
                 stamp: now_stamp(),
                 frame_id: String::new(),
@@ -203,8 +244,7 @@ impl StatusView<'_> {
                 },
                 self.tf_diagnostic(),
             ],
-        };
-        (status, diagnostics)
+        }
     }
 
     /// The TF placement of fixed objects: WARN while a mapped frame of the

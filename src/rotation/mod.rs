@@ -423,38 +423,15 @@ impl RotFamily {
             let s = trace_score(r.as_ref(), target);
             (x, r, s)
         };
-        // The angle to `target` of a rotation of trace score `s`.
-        let off = |s: f64| {
-            if s.is_finite() {
-                ((s - 1.0) / 2.0).clamp(-1.0, 1.0).acos()
-            } else {
-                f64::INFINITY
-            }
-        };
         let mut peaks: ArrayVec<BestSample, PROJECTION_CANDIDATES> = ArrayVec::new();
-        let mut keep = |x: f64, s: f64, step: f64| {
-            if !s.is_finite() {
-                return;
-            }
+        let mut keep = |x: f64, score: f64, step: f64| {
             let c = BestSample {
                 x,
-                score: s,
+                score,
                 step,
                 interval: (lo, hi),
             };
-            if peaks.is_full() {
-                let (k, worst) = peaks
-                    .iter()
-                    .enumerate()
-                    .min_by(|a, b| a.1.score.total_cmp(&b.1.score))
-                    .map(|(k, w)| (k, w.score))
-                    .unwrap_or((0, f64::INFINITY));
-                if s > worst {
-                    peaks[k] = c;
-                }
-            } else {
-                peaks.push(c);
-            }
+            keep_peak(&mut peaks, c);
         };
         let coarse = (hi - lo) / PROJECTION_SAMPLES as f64;
         // (φ, score) of the sample before `cur`, which is (φ, rotation,
@@ -470,35 +447,7 @@ impl RotFamily {
             } else {
                 PROJECTION_MIN_STEP.max((hi - cur.0) / PROJECTION_WALK_BUDGET as f64)
             };
-            let mut h = step.min(hi - cur.0);
-            let next = loop {
-                // No sliver of a step left before the end (a sample
-                // there would bracket nothing).
-                let x = if h >= 0.75 * (hi - cur.0) {
-                    hi
-                } else {
-                    cur.0 + h
-                };
-                let (x, r, s) = at(x);
-                let gap = match (&cur.1, &r) {
-                    // 2 sin(θ/2) of the turn between them (their
-                    // matrices' Frobenius distance over √2): angle_to's
-                    // acos rounds to NaN near zero.
-                    (Some(a), Some(b)) => {
-                        (a.matrix() - b.matrix()).norm() / std::f64::consts::SQRT_2
-                    }
-                    (None, None) => 0.0,
-                    // Into or out of a gap where the family has no
-                    // rotation: its edge is found as finely as a fast
-                    // turn (the nearest rotation can be next to it).
-                    _ => f64::INFINITY,
-                };
-                let allowed = PROJECTION_MAX_GAP.min(0.5 * off(cur.2).min(off(s)));
-                if gap <= allowed || h <= min_step {
-                    break (x, r, s);
-                }
-                h *= 0.5;
-            };
+            let next = walk_step(&at, &cur, step.min(hi - cur.0), min_step, hi);
             let h = next.0 - cur.0;
             // `cur` is a local maximum between its neighbours.
             let before = prev.map_or(f64::NEG_INFINITY, |(_, s)| s);
@@ -594,5 +543,77 @@ impl RotFamily {
                 )
             }
         }
+    }
+}
+/// A sample of a two-angle family's walk: φ, the rotation there (none in a
+/// gap of the family) and its trace score against the target.
+type WalkSample = (f64, Option<Rotation3<f64>>, f64);
+
+/// The angle to the target of a rotation of trace score `s`.
+fn off_target(s: f64) -> f64 {
+    if s.is_finite() {
+        ((s - 1.0) / 2.0).clamp(-1.0, 1.0).acos()
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The next sample of the walk after `cur` (through `at`), a step of at
+/// most `h`, halved until neighbouring rotations are within
+/// [`PROJECTION_MAX_GAP`] and within half the nearer one's angle to the
+/// target, or down to `min_step`; never a sliver before `hi`.
+fn walk_step(
+    at: &impl Fn(f64) -> WalkSample,
+    cur: &WalkSample,
+    mut h: f64,
+    min_step: f64,
+    hi: f64,
+) -> WalkSample {
+    loop {
+        // No sliver of a step left before the end (a sample there would
+        // bracket nothing).
+        let x = if h >= 0.75 * (hi - cur.0) {
+            hi
+        } else {
+            cur.0 + h
+        };
+        let (x, r, s) = at(x);
+        let gap = match (&cur.1, &r) {
+            // 2 sin(θ/2) of the turn between them (their matrices'
+            // Frobenius distance over √2): angle_to's acos rounds to NaN
+            // near zero.
+            (Some(a), Some(b)) => (a.matrix() - b.matrix()).norm() / std::f64::consts::SQRT_2,
+            (None, None) => 0.0,
+            // Into or out of a gap where the family has no rotation: its
+            // edge is found as finely as a fast turn (the nearest rotation
+            // can be next to it).
+            _ => f64::INFINITY,
+        };
+        let allowed = PROJECTION_MAX_GAP.min(0.5 * off_target(cur.2).min(off_target(s)));
+        if gap <= allowed || h <= min_step {
+            return (x, r, s);
+        }
+        h *= 0.5;
+    }
+}
+
+/// Keeps `c` among the best `peaks` by score: in a free place, or instead
+/// of the worst when it is better (a non-finite score is never kept).
+fn keep_peak(peaks: &mut ArrayVec<BestSample, PROJECTION_CANDIDATES>, c: BestSample) {
+    if !c.score.is_finite() {
+        return;
+    }
+    if peaks.is_full() {
+        let (k, worst) = peaks
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.score.total_cmp(&b.1.score))
+            .map(|(k, w)| (k, w.score))
+            .unwrap_or((0, f64::INFINITY));
+        if c.score > worst {
+            peaks[k] = c;
+        }
+    } else {
+        peaks.push(c);
     }
 }

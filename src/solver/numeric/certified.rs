@@ -17,11 +17,11 @@
 //! condition dropped (a full buffer) only weakens a test.
 
 use arrayvec::ArrayVec;
-use nalgebra::{Matrix3, Rotation3, Vector3};
+use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
 
-use super::least_squares::{eigen_range, least_squares, Row, EIGEN_ROUNDING};
+use super::least_squares::{eigen_range, least_squares, Fit, Row, EIGEN_ROUNDING};
 use crate::fundamental::Translational;
-use crate::geometry::plane_basis;
+use crate::geometry::{plane_basis, Line};
 
 /// Cells are halved down to this width (radians) over one parameter, and
 /// over two.
@@ -271,94 +271,115 @@ fn conditions(r0: &Rotation3<f64>, w: f64, trans: &[Translational]) -> Condition
                 let b = n.dot(&pf.coords) - pm.normal.dot(&pm.point.coords);
                 k.row(n, b, w * pf.coords.norm(), w);
             }
-            Translational::PointPoint { pm, pf, r } => {
-                let c = pf.coords - r0 * pm.coords;
-                let delta = w * pm.coords.norm();
-                if r < crate::tol::LINEAR_EPS {
-                    for e in [Vector3::x(), Vector3::y(), Vector3::z()] {
-                        k.row(e, e.dot(&c), delta, 0.0);
-                    }
-                    k.bound = k.bound.min(c.norm() + r + 3f64.sqrt() * delta);
-                } else {
-                    k.bound = k.bound.min(c.norm() + r + delta);
-                    if !k.shells.is_full() {
-                        k.shells.push((
-                            Shell {
-                                c,
-                                axis: None,
-                                r,
-                                delta,
-                            },
-                            0.0,
-                        ));
-                    }
-                }
-            }
-            Translational::PointLine { pm, lf, r } => {
-                let a = lf.point.coords - r0 * pm.coords;
-                let delta = w * pm.coords.norm();
-                if r < crate::tol::LINEAR_EPS {
-                    let (e1, e2) = plane_basis(&lf.dir);
-                    k.row(e1, e1.dot(&a), delta, 0.0);
-                    k.row(e2, e2.dot(&a), delta, 0.0);
-                } else if !k.shells.is_full() {
-                    let axis = Some(lf.dir.into_inner());
-                    k.shells.push((
-                        Shell {
-                            c: a,
-                            axis,
-                            r,
-                            delta,
-                        },
-                        0.0,
-                    ));
-                    let (e1, e2) = plane_basis(&lf.dir);
-                    for e in [e1, e2] {
-                        k.limit(e, e.dot(&a).abs() + delta + r, 0.0);
-                    }
-                }
-            }
-            Translational::LinePoint { lm, pf, r } => {
-                // The line through pf − R p along R d.
-                let a = pf.coords - r0 * lm.point.coords;
-                let (e1, e2) = plane_basis(&lm.dir);
-                let p = lm.point.coords.norm();
-                if r < crate::tol::LINEAR_EPS {
-                    for e in [e1, e2] {
-                        let n = r0 * e;
-                        k.row(
-                            n,
-                            n.dot(&pf.coords) - e.dot(&lm.point.coords),
-                            w * pf.coords.norm(),
-                            w,
-                        );
-                    }
-                } else if !k.shells.is_full() {
-                    // |(t − a)×d| moves by |Δa| + |t − a|·|Δd|, |t − a| ≤ T + |a|.
-                    let axis = Some(r0 * lm.dir.into_inner());
-                    let delta = w * (p + a.norm());
-                    k.shells.push((
-                        Shell {
-                            c: a,
-                            axis,
-                            r,
-                            delta,
-                        },
-                        w,
-                    ));
-                    // |(R e)·t| ≤ |(R e)·pf| + |e·p| + r.
-                    for e in [e1, e2] {
-                        let n = r0 * e;
-                        let b = n.dot(&pf.coords).abs() + w * pf.coords.norm();
-                        k.limit(n, b + e.dot(&lm.point.coords).abs() + r, w);
-                    }
-                }
-            }
+            Translational::PointPoint { pm, pf, r } => k.point_point(r0, w, &pm, &pf, r),
+            Translational::PointLine { pm, lf, r } => k.point_line(r0, w, &pm, &lf, r),
+            Translational::LinePoint { lm, pf, r } => k.line_point(r0, w, &lm, &pf, r),
         }
     }
     k.spheres_to_rows();
     k.bound_rows();
     k
+}
+
+impl Conditions {
+    /// A point at distance `r` from a fixed point: three rows (`r` ≈ 0) or
+    /// a sphere, and a bound on `|t|`.
+    fn point_point(
+        &mut self,
+        r0: &Rotation3<f64>,
+        w: f64,
+        pm: &Point3<f64>,
+        pf: &Point3<f64>,
+        r: f64,
+    ) {
+        let c = pf.coords - r0 * pm.coords;
+        let delta = w * pm.coords.norm();
+        if r < crate::tol::LINEAR_EPS {
+            for e in [Vector3::x(), Vector3::y(), Vector3::z()] {
+                self.row(e, e.dot(&c), delta, 0.0);
+            }
+            self.bound = self.bound.min(c.norm() + r + 3f64.sqrt() * delta);
+        } else {
+            self.bound = self.bound.min(c.norm() + r + delta);
+            if !self.shells.is_full() {
+                self.shells.push((
+                    Shell {
+                        c,
+                        axis: None,
+                        r,
+                        delta,
+                    },
+                    0.0,
+                ));
+            }
+        }
+    }
+
+    /// A point at distance `r` from a fixed line: two rows (`r` ≈ 0) or a
+    /// cylinder, with limits across the line.
+    fn point_line(&mut self, r0: &Rotation3<f64>, w: f64, pm: &Point3<f64>, lf: &Line, r: f64) {
+        let a = lf.point.coords - r0 * pm.coords;
+        let delta = w * pm.coords.norm();
+        if r < crate::tol::LINEAR_EPS {
+            let (e1, e2) = plane_basis(&lf.dir);
+            self.row(e1, e1.dot(&a), delta, 0.0);
+            self.row(e2, e2.dot(&a), delta, 0.0);
+        } else if !self.shells.is_full() {
+            let axis = Some(lf.dir.into_inner());
+            self.shells.push((
+                Shell {
+                    c: a,
+                    axis,
+                    r,
+                    delta,
+                },
+                0.0,
+            ));
+            let (e1, e2) = plane_basis(&lf.dir);
+            for e in [e1, e2] {
+                self.limit(e, e.dot(&a).abs() + delta + r, 0.0);
+            }
+        }
+    }
+
+    /// A line at distance `r` from a fixed point: two turning rows (`r` ≈
+    /// 0) or a turning cylinder, with limits across it.
+    fn line_point(&mut self, r0: &Rotation3<f64>, w: f64, lm: &Line, pf: &Point3<f64>, r: f64) {
+        // The line through pf − R p along R d.
+        let a = pf.coords - r0 * lm.point.coords;
+        let (e1, e2) = plane_basis(&lm.dir);
+        let p = lm.point.coords.norm();
+        if r < crate::tol::LINEAR_EPS {
+            for e in [e1, e2] {
+                let n = r0 * e;
+                self.row(
+                    n,
+                    n.dot(&pf.coords) - e.dot(&lm.point.coords),
+                    w * pf.coords.norm(),
+                    w,
+                );
+            }
+        } else if !self.shells.is_full() {
+            // |(t − a)×d| moves by |Δa| + |t − a|·|Δd|, |t − a| ≤ T + |a|.
+            let axis = Some(r0 * lm.dir.into_inner());
+            let delta = w * (p + a.norm());
+            self.shells.push((
+                Shell {
+                    c: a,
+                    axis,
+                    r,
+                    delta,
+                },
+                w,
+            ));
+            // |(R e)·t| ≤ |(R e)·pf| + |e·p| + r.
+            for e in [e1, e2] {
+                let n = r0 * e;
+                let b = n.dot(&pf.coords).abs() + w * pf.coords.norm();
+                self.limit(n, b + e.dot(&lm.point.coords).abs() + r, w);
+            }
+        }
+    }
 }
 
 impl Conditions {
@@ -436,25 +457,7 @@ impl Conditions {
         // A solution t within the box makes each |a·t − b|/δ ≤ 1, so
         // Σ (a·t − b)²/δ² ≤ m.
         let allowed = rows.len() as f64 * (1.0 + 1e-9);
-        let Some(fit) = least_squares(rows, &Matrix3::identity(), 0.0) else {
-            return false;
-        };
-        // (With no rows fixing a direction there is no region to test.)
-        let fit = if fit.fixed.len() == 3 {
-            fit
-        } else if self.bound.is_finite() {
-            // Directions the rows barely fix: a row's component along them
-            // times |t| ≤ T widens it; fit again within the fixed ones.
-            let mut p = Matrix3::zeros();
-            for v in &fit.fixed {
-                p += v * v.transpose();
-            }
-            match least_squares(rows, &p, self.bound) {
-                Some(f) => f,
-                None => return false,
-            }
-        } else {
-            // No bound along them: the minimum is not known to rounding.
+        let Some(fit) = self.fit() else {
             return false;
         };
         if fit.value > allowed {
@@ -463,37 +466,68 @@ impl Conditions {
         // The rows leave t within ρ of t̂ along the directions they fix;
         // with one direction v unfixed, anywhere on t̂ + s v (|s| ≤ T).
         let rho = ((allowed - fit.value).max(0.0) / fit.lowest).sqrt();
-        let free = match fit.fixed.len() {
-            3 => None,
-            2 => Some(fit.fixed[0].cross(&fit.fixed[1]).normalize()),
-            _ => {
-                // A slab: only a sphere can miss it (|t − c| is at least its
-                // part along the fixed direction).
-                return self.shells.iter().any(|(s, _)| {
-                    let off = fit.t - s.c;
-                    let seen = fit
-                        .fixed
-                        .iter()
-                        .map(|v| v.dot(&off).powi(2))
-                        .sum::<f64>()
-                        .sqrt();
-                    s.axis.is_none() && seen - rho > s.r + s.delta
-                });
+        match fit.fixed.len() {
+            3 => self.ball_excluded(&fit, rho),
+            2 => {
+                let v = fit.fixed[0].cross(&fit.fixed[1]).normalize();
+                self.tube_excluded(&fit, &v, rho)
             }
-        };
-        let Some(v) = free else {
-            // A ball about t̂: each shell on its own.
-            return self.shells.iter().any(|(s, _)| {
-                let q = s.perp(fit.t - s.c).norm();
-                q - rho > s.r + s.delta || q + rho < s.r - s.delta
-            });
-        };
+            _ => self.slab_excluded(&fit, rho),
+        }
+    }
+
+    /// The least squares of the rows within the directions they fix (`None`
+    /// when that leaves no region to test: no rows fixing a direction, or
+    /// no bound along the others, where the minimum is not known to
+    /// rounding).
+    fn fit(&self) -> Option<Fit> {
+        let fit = least_squares(&self.rows, &Matrix3::identity(), 0.0)?;
+        if fit.fixed.len() == 3 {
+            return Some(fit);
+        }
+        if !self.bound.is_finite() {
+            return None;
+        }
+        // Directions the rows barely fix: a row's component along them
+        // times |t| ≤ T widens it; fit again within the fixed ones.
+        let mut p = Matrix3::zeros();
+        for v in &fit.fixed {
+            p += v * v.transpose();
+        }
+        least_squares(&self.rows, &p, self.bound)
+    }
+
+    /// A slab about t̂ (one direction fixed): only a sphere can miss it
+    /// (|t − c| is at least its part along the fixed direction).
+    fn slab_excluded(&self, fit: &Fit, rho: f64) -> bool {
+        self.shells.iter().any(|(s, _)| {
+            let off = fit.t - s.c;
+            let seen = fit
+                .fixed
+                .iter()
+                .map(|v| v.dot(&off).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            s.axis.is_none() && seen - rho > s.r + s.delta
+        })
+    }
+
+    /// A ball of radius ρ about t̂: each shell on its own.
+    fn ball_excluded(&self, fit: &Fit, rho: f64) -> bool {
+        self.shells.iter().any(|(s, _)| {
+            let q = s.perp(fit.t - s.c).norm();
+            q - rho > s.r + s.delta || q + rho < s.r - s.delta
+        })
+    }
+
+    /// A tube of radius ρ about the line t̂ + s v (|s| ≤ T).
+    fn tube_excluded(&self, fit: &Fit, v: &Vector3<f64>, rho: f64) -> bool {
         // A tube about the line: the values of s each shell allows
         // (the distance is 1-Lipschitz in t), intersected.
         let mut allowed_s: ArrayVec<(f64, f64), 8> = ArrayVec::new();
         allowed_s.push((-self.bound, self.bound));
         for (s, _) in &self.shells {
-            let (q, qv) = (s.perp(fit.t - s.c), s.perp(v));
+            let (q, qv) = (s.perp(fit.t - s.c), s.perp(*v));
             let within = |radius: f64| within_on_line(&q, &qv, radius);
             let outer = within(s.r + s.delta + rho);
             let inner = within(s.r - s.delta - rho);

@@ -3,10 +3,10 @@
 //! intersection, as finite poses or subspaces; every solution goes through
 //! [`Sink::accept_last`].
 
-use arrayvec::ArrayVec;
+mod structure;
+
 use nalgebra::{Isometry3, Rotation3};
 use smallvec::SmallVec;
-use std::f64::consts::PI;
 
 use super::enumerate::Workspace;
 use super::numeric::{descent, excess, roots};
@@ -15,33 +15,11 @@ use super::Problem;
 use crate::catalogue::Alternatives;
 use crate::combine::{Branch, Notes, Outcome, MAX_COMBINATION_ROUNDS};
 use crate::fundamental::{LocusKind, Sources, Translational};
-use crate::numeric::{golden, Params, GOLDEN};
+use crate::numeric::{Params, GOLDEN};
 use crate::rotation::RotFamily;
 use crate::solution::{Solution, Status, TransSet};
 use crate::tol::MAX_BRANCH_TRANSLATIONAL;
-use crate::translation::{intersect_into, Piece, Pieces, TransFail};
-
-/// Rotations sampled along a family to find the generic structure of its
-/// translational intersection (how many pieces, of which kind). 24 spread
-/// samples of a 1–3-parameter family meet every region where the number of
-/// pieces is largest, unless that region is a sliver.
-const STRUCTURE_SAMPLES: usize = 24;
-
-/// Where none of the [`STRUCTURE_SAMPLES`] admits a translation, the
-/// family is sampled this densely (a valid region of about 1/100 of the
-/// family is still met), and then searched by a descent on the branch's
-/// equations ([`VALID_REGION_STARTS`]) before it is reported as having
-/// none.
-const DENSE_STRUCTURE_SAMPLES: usize = 96;
-
-/// Starts of the descent that looks for a family's valid region when
-/// sampling missed it.
-const VALID_REGION_STARTS: usize = 6;
-
-/// Sampling stops once this many rotations had an intersection with
-/// discrete pieces (the count of pieces can only be confirmed, not
-/// improved, by more of them).
-const STRUCTURE_ENOUGH: usize = 8;
+use crate::translation::{intersect_into, Pieces, TransFail};
 
 /// Tries of [`any_instance`] before a subspace is left without a
 /// representative (and fails verification).
@@ -178,38 +156,7 @@ impl<'a> BranchCtx<'a> {
         redundant: &[usize],
         sink: &mut Sink,
     ) {
-        // Find the generic structure of the translational intersection:
-        // the kind of each piece.
-        let mut kinds: ArrayVec<LocusKind, 8> = ArrayVec::new();
-        // Rotational parameters where the translational loci meet.
-        let mut valid: Option<Params> = None;
-        let failure = if trans.len() <= 1 {
-            // No translational constraint, or one: a single piece of the
-            // same kind at every rotation, nothing to sample.
-            kinds.push(
-                trans
-                    .first()
-                    .map_or(LocusKind::Free, Translational::locus_kind),
-            );
-            None
-        } else {
-            // Two buffers: the best intersection so far and the current one.
-            let mut bufs = [Pieces::new(), Pieces::new()];
-            let (best, failure, at) = sample_structure(fam, trans, &mut bufs);
-            if let Some(b) = best {
-                kinds.extend(bufs[b].iter().map(Piece::kind));
-                valid = Some(at);
-            }
-            failure
-        };
-        if kinds.is_empty() && failure.is_none() {
-            // No sample met the region of the family where the loci meet:
-            // search for it on the branch's equations.
-            if let Some((p, pieces)) = self.find_valid_rotation(fam, trans) {
-                kinds.extend(pieces.iter().map(Piece::kind));
-                valid = Some(p);
-            }
-        }
+        let (kinds, valid, failure) = self.structure(fam, trans);
         match (!kinds.is_empty(), failure) {
             (true, _) => {
                 for (component, &kind) in kinds.iter().enumerate() {
@@ -222,45 +169,7 @@ impl<'a> BranchCtx<'a> {
                 if self.certified(fam, trans, redundant, self.trans_sources(which), true, sink) => {
             }
             (false, Some(TransFail::Inconsistent { which, .. })) if fam.dof() == 1 => {
-                // A condition on the one rotational parameter: find its roots.
-                let (roots, excluded) = excess::excess_roots(fam, trans);
-                if roots.is_empty() {
-                    // The 1-D search can miss a root (a sharp minimum
-                    // between samples): a descent on the branch's equations
-                    // may still find one. Whatever it finds is returned,
-                    // and the answer says it may not be all.
-                    let src = self.trans_sources(which).union(&self.rot_sources());
-                    let found = self.rotation_by_descent(fam);
-                    match (found.is_some(), excluded) {
-                        (false, Some(nearly)) => {
-                            // Samples, not a proof: the certified search
-                            // could not decide this family.
-                            let reason = format!("a translational condition on the rotation has no root along the family by its sampled bound ({nearly:.1e}), which is not a proof (the certified search could not decide this family)");
-                            self.hand_over(None, Claim::Undecided, src, &reason, sink);
-                        }
-                        (false, None) => {
-                            let reason = "a translational condition on the rotation has no root found by 1-D search";
-                            self.hand_over(None, Claim::Undecided, src, reason, sink);
-                        }
-                        (true, _) => {
-                            let reason = "a translational condition on the rotation: its 1-D search found no root, a local descent found one; others may be missing";
-                            self.hand_over(None, Claim::Undecided, src, reason, sink);
-                        }
-                    }
-                    if let Some(r) = found {
-                        let note = "rotation found by a local descent on the branch's equations";
-                        self.fixed_rotation(trans, &r, redundant, Some(note), sink);
-                    }
-                }
-                if !roots.is_empty() {
-                    let src = self.trans_sources(which).union(&self.rot_sources());
-                    let reason = format!("a translational condition on the rotation: its 1-D search found {} root(s) by sampling; the certified search could not prove there is no other", roots.len());
-                    self.hand_over(None, Claim::Undecided, src, &reason, sink);
-                }
-                for r in roots {
-                    let note = "rotation found by 1-D root finding along the rotational family";
-                    self.fixed_rotation(trans, &r, redundant, Some(note), sink);
-                }
+                self.condition_roots(fam, trans, redundant, which, sink);
             }
             (false, Some(e)) => {
                 let (which, reason) = match e {
@@ -283,6 +192,60 @@ impl<'a> BranchCtx<'a> {
                 "no sampled rotation of the family admits a translation",
                 sink,
             ),
+        }
+    }
+
+    /// A condition on the one rotational parameter of `fam` (the
+    /// translational constraint `which` inconsistent at a generic
+    /// rotation): the solutions at its roots, found by 1-D search (else by
+    /// a descent), handed to the numeric stage as not proven complete.
+    fn condition_roots(
+        &self,
+        fam: &RotFamily,
+        trans: &TransSet,
+        redundant: &[usize],
+        which: usize,
+        sink: &mut Sink,
+    ) {
+        // A condition on the one rotational parameter: find its roots.
+        let (roots, excluded) = excess::excess_roots(fam, trans);
+        if roots.is_empty() {
+            // The 1-D search can miss a root (a sharp minimum
+            // between samples): a descent on the branch's equations
+            // may still find one. Whatever it finds is returned,
+            // and the answer says it may not be all.
+            let src = self.trans_sources(which).union(&self.rot_sources());
+            let found = self.rotation_by_descent(fam);
+            match (found.is_some(), excluded) {
+                (false, Some(nearly)) => {
+                    // Samples, not a proof: the certified search
+                    // could not decide this family.
+                    let reason = format!("a translational condition on the rotation has no root along the family by its sampled bound ({nearly:.1e}), which is not a proof (the certified search could not decide this family)");
+                    self.hand_over(None, Claim::Undecided, src, &reason, sink);
+                }
+                (false, None) => {
+                    let reason =
+                        "a translational condition on the rotation has no root found by 1-D search";
+                    self.hand_over(None, Claim::Undecided, src, reason, sink);
+                }
+                (true, _) => {
+                    let reason = "a translational condition on the rotation: its 1-D search found no root, a local descent found one; others may be missing";
+                    self.hand_over(None, Claim::Undecided, src, reason, sink);
+                }
+            }
+            if let Some(r) = found {
+                let note = "rotation found by a local descent on the branch's equations";
+                self.fixed_rotation(trans, &r, redundant, Some(note), sink);
+            }
+        }
+        if !roots.is_empty() {
+            let src = self.trans_sources(which).union(&self.rot_sources());
+            let reason = format!("a translational condition on the rotation: its 1-D search found {} root(s) by sampling; the certified search could not prove there is no other", roots.len());
+            self.hand_over(None, Claim::Undecided, src, &reason, sink);
+        }
+        for r in roots {
+            let note = "rotation found by 1-D root finding along the rotational family";
+            self.fixed_rotation(trans, &r, redundant, Some(note), sink);
         }
     }
 
@@ -388,51 +351,6 @@ impl<'a> BranchCtx<'a> {
         }
     }
 
-    /// A rotation of the 1-DOF family `fam` where the branch's equations
-    /// all hold (to [`descent::POLISHED_RESIDUAL`]), by a descent from
-    /// spread rotations of the family, projected back onto it.
-    fn rotation_by_descent(&self, fam: &RotFamily) -> Option<Rotation3<f64>> {
-        self.descend_onto(fam, |_| Some(())).map(|(_, r, ())| r)
-    }
-
-    /// A rotation of `fam` where the translational loci meet, found by a
-    /// descent on the branch's equations from spread rotations of the
-    /// family: its parameters and the pieces there.
-    fn find_valid_rotation(&self, fam: &RotFamily, trans: &TransSet) -> Option<(Params, Pieces)> {
-        let pieces_at = |r: &Rotation3<f64>| {
-            let mut pieces = Pieces::new();
-            intersect_into(trans.iter().map(|c| c.locus(r)), &mut pieces)
-                .ok()
-                .map(|()| pieces)
-        };
-        self.descend_onto(fam, pieces_at)
-            .map(|(q, _, pieces)| (q, pieces))
-    }
-
-    /// Descents on the branch's equations from spread rotations of `fam`
-    /// (translation zero: independent of the reference pose, which may only
-    /// choose representatives): the first polished rotation, projected onto
-    /// the family, that `accept` takes, with its parameters.
-    fn descend_onto<T>(
-        &self,
-        fam: &RotFamily,
-        accept: impl Fn(&Rotation3<f64>) -> Option<T>,
-    ) -> Option<(Params, Rotation3<f64>, T)> {
-        let t = nalgebra::Vector3::zeros();
-        for p in family_samples(fam, 1..=VALID_REGION_STARTS) {
-            let Some(r) = fam.instance(&p) else { continue };
-            let (best, x) = descent::branch_polish(self.b, &crate::solution::pose(&r, &t));
-            if best >= descent::POLISHED_RESIDUAL {
-                continue;
-            }
-            let (q, r) = fam.project(&x.rotation.to_rotation_matrix(), None)?;
-            if let Some(found) = accept(&r) {
-                return Some((q, r, found));
-            }
-        }
-        None
-    }
-
     /// The solutions at one rotation `r`: one per piece of the
     /// translational intersection, each projected onto directly.
     fn fixed_rotation(
@@ -516,78 +434,6 @@ impl<'a> BranchCtx<'a> {
 /// The note of a solution whose rotation was polished numerically (near a
 /// degenerate configuration) before its translation was found.
 const POLISHED: &str = "rotation polished by a damped Gauss–Newton step on the branch's equations (near a degenerate configuration)";
-
-/// Deterministic, well-spread sample parameters for a rotational family
-/// (a golden-ratio sequence in each parameter).
-fn family_samples(
-    fam: &RotFamily,
-    range: std::ops::RangeInclusive<usize>,
-) -> impl Iterator<Item = Params> + '_ {
-    range.map(move |i| {
-        let u = |k: usize| golden(i, k);
-        let mut p = Params::new();
-        match fam {
-            RotFamily::Free => {
-                // A rotation vector of length < π in a spread direction.
-                let v = nalgebra::Vector3::new(u(0) - 0.5, u(1) - 0.5, u(2) - 0.5);
-                let v = v.normalize() * (PI * u(3)).min(3.0);
-                p.extend([v.x, v.y, v.z]);
-            }
-            RotFamily::Fixed(_) => {}
-            RotFamily::Axis { .. } => p.push(-PI + 2.0 * PI * u(0)),
-            RotFamily::Cone { .. } => p.extend([-PI + 2.0 * PI * u(0), -PI + 2.0 * PI * u(1)]),
-            RotFamily::TwoAngle(two) => {
-                // Inside the interval, 5 % away from its ends (where the
-                // family folds).
-                let intervals = &two.intervals;
-                let (lo, hi) = intervals[i % intervals.len()];
-                p.push(lo + (hi - lo) * (0.05 + 0.9 * u(0)));
-            }
-        }
-        p
-    })
-}
-
-/// The generic structure of the translational intersection along `fam`:
-/// which of `bufs` holds it, or the failure. The number of discrete pieces
-/// can vary with the rotation: the sample with the most is kept. Where the
-/// translational loci meet only on a small region of the family (a line
-/// that must pass near a sphere), the first samples may all miss it: then
-/// the family is sampled densely before anything is concluded.
-fn sample_structure(
-    fam: &RotFamily,
-    trans: &[Translational],
-    bufs: &mut [Pieces; 2],
-) -> (Option<usize>, Option<TransFail>, Params) {
-    let mut best: Option<usize> = None;
-    let mut at = Params::new();
-    let mut found = 0;
-    for (i, p) in family_samples(fam, 1..=DENSE_STRUCTURE_SAMPLES).enumerate() {
-        if i == STRUCTURE_SAMPLES && best.is_some() {
-            // The usual samples found the structure: no dense search.
-            break;
-        }
-        let Some(r) = fam.instance(&p) else { continue };
-        let cur = best.map_or(0, |b| 1 - b);
-        match intersect_into(trans.iter().map(|t| t.locus(&r)), &mut bufs[cur]) {
-            Ok(()) => {
-                let pieces = &bufs[cur];
-                let discrete = pieces.len() > 1 || pieces.iter().any(|x| x.dof() == 0);
-                if best.is_none_or(|b| pieces.len() > bufs[b].len()) {
-                    best = Some(cur);
-                    at = p.clone();
-                }
-                found += 1;
-                if !discrete || found >= STRUCTURE_ENOUGH {
-                    break;
-                }
-            }
-            Err(TransFail::Empty) => continue,
-            Err(e) => return (best, best.is_none().then_some(e), at),
-        }
-    }
-    (best, None, at)
-}
 
 /// A solution on piece `component` (of kind `kind`) of the family, before
 /// its representative is chosen and it is verified ([`Sink::accept_last`]).

@@ -1,0 +1,204 @@
+//! The generic structure of a branch's translational intersection along
+//! its rotational family: sampled (densely where the first samples miss
+//! the region where the loci meet), else searched by a descent on the
+//! branch's equations.
+
+use arrayvec::ArrayVec;
+use nalgebra::Rotation3;
+use std::f64::consts::PI;
+
+use super::BranchCtx;
+use crate::fundamental::{LocusKind, Translational};
+use crate::numeric::{golden, Params};
+use crate::rotation::RotFamily;
+use crate::solution::TransSet;
+use crate::solver::numeric::descent;
+use crate::translation::{intersect_into, Piece, Pieces, TransFail};
+
+/// Rotations sampled along a family to find the generic structure of its
+/// translational intersection (how many pieces, of which kind). 24 spread
+/// samples of a 1–3-parameter family meet every region where the number of
+/// pieces is largest, unless that region is a sliver.
+const STRUCTURE_SAMPLES: usize = 24;
+
+/// Where none of the [`STRUCTURE_SAMPLES`] admits a translation, the
+/// family is sampled this densely (a valid region of about 1/100 of the
+/// family is still met), and then searched by a descent on the branch's
+/// equations ([`VALID_REGION_STARTS`]) before it is reported as having
+/// none.
+const DENSE_STRUCTURE_SAMPLES: usize = 96;
+
+/// Starts of the descent that looks for a family's valid region when
+/// sampling missed it.
+const VALID_REGION_STARTS: usize = 6;
+
+/// Sampling stops once this many rotations had an intersection with
+/// discrete pieces (the count of pieces can only be confirmed, not
+/// improved, by more of them).
+const STRUCTURE_ENOUGH: usize = 8;
+
+impl BranchCtx<'_> {
+    /// The generic structure of the translational intersection along
+    /// `fam`: the kind of each piece, the rotational parameters where the
+    /// loci were seen to meet, or the failure.
+    pub(super) fn structure(
+        &self,
+        fam: &RotFamily,
+        trans: &TransSet,
+    ) -> (ArrayVec<LocusKind, 8>, Option<Params>, Option<TransFail>) {
+        // Find the generic structure of the translational intersection:
+        // the kind of each piece.
+        let mut kinds: ArrayVec<LocusKind, 8> = ArrayVec::new();
+        // Rotational parameters where the translational loci meet.
+        let mut valid: Option<Params> = None;
+        let failure = if trans.len() <= 1 {
+            // No translational constraint, or one: a single piece of the
+            // same kind at every rotation, nothing to sample.
+            kinds.push(
+                trans
+                    .first()
+                    .map_or(LocusKind::Free, Translational::locus_kind),
+            );
+            None
+        } else {
+            // Two buffers: the best intersection so far and the current one.
+            let mut bufs = [Pieces::new(), Pieces::new()];
+            let (best, failure, at) = sample_structure(fam, trans, &mut bufs);
+            if let Some(b) = best {
+                kinds.extend(bufs[b].iter().map(Piece::kind));
+                valid = Some(at);
+            }
+            failure
+        };
+        if kinds.is_empty() && failure.is_none() {
+            // No sample met the region of the family where the loci meet:
+            // search for it on the branch's equations.
+            if let Some((p, pieces)) = self.find_valid_rotation(fam, trans) {
+                kinds.extend(pieces.iter().map(Piece::kind));
+                valid = Some(p);
+            }
+        }
+        (kinds, valid, failure)
+    }
+
+    /// A rotation of the 1-DOF family `fam` where the branch's equations
+    /// all hold (to [`descent::POLISHED_RESIDUAL`]), by a descent from
+    /// spread rotations of the family, projected back onto it.
+    pub(super) fn rotation_by_descent(&self, fam: &RotFamily) -> Option<Rotation3<f64>> {
+        self.descend_onto(fam, |_| Some(())).map(|(_, r, ())| r)
+    }
+
+    /// A rotation of `fam` where the translational loci meet, found by a
+    /// descent on the branch's equations from spread rotations of the
+    /// family: its parameters and the pieces there.
+    pub(super) fn find_valid_rotation(
+        &self,
+        fam: &RotFamily,
+        trans: &TransSet,
+    ) -> Option<(Params, Pieces)> {
+        let pieces_at = |r: &Rotation3<f64>| {
+            let mut pieces = Pieces::new();
+            intersect_into(trans.iter().map(|c| c.locus(r)), &mut pieces)
+                .ok()
+                .map(|()| pieces)
+        };
+        self.descend_onto(fam, pieces_at)
+            .map(|(q, _, pieces)| (q, pieces))
+    }
+
+    /// Descents on the branch's equations from spread rotations of `fam`
+    /// (translation zero: independent of the reference pose, which may only
+    /// choose representatives): the first polished rotation, projected onto
+    /// the family, that `accept` takes, with its parameters.
+    pub(super) fn descend_onto<T>(
+        &self,
+        fam: &RotFamily,
+        accept: impl Fn(&Rotation3<f64>) -> Option<T>,
+    ) -> Option<(Params, Rotation3<f64>, T)> {
+        let t = nalgebra::Vector3::zeros();
+        for p in family_samples(fam, 1..=VALID_REGION_STARTS) {
+            let Some(r) = fam.instance(&p) else { continue };
+            let (best, x) = descent::branch_polish(self.b, &crate::solution::pose(&r, &t));
+            if best >= descent::POLISHED_RESIDUAL {
+                continue;
+            }
+            let (q, r) = fam.project(&x.rotation.to_rotation_matrix(), None)?;
+            if let Some(found) = accept(&r) {
+                return Some((q, r, found));
+            }
+        }
+        None
+    }
+}
+
+/// Deterministic, well-spread sample parameters for a rotational family
+/// (a golden-ratio sequence in each parameter).
+fn family_samples(
+    fam: &RotFamily,
+    range: std::ops::RangeInclusive<usize>,
+) -> impl Iterator<Item = Params> + '_ {
+    range.map(move |i| {
+        let u = |k: usize| golden(i, k);
+        let mut p = Params::new();
+        match fam {
+            RotFamily::Free => {
+                // A rotation vector of length < π in a spread direction.
+                let v = nalgebra::Vector3::new(u(0) - 0.5, u(1) - 0.5, u(2) - 0.5);
+                let v = v.normalize() * (PI * u(3)).min(3.0);
+                p.extend([v.x, v.y, v.z]);
+            }
+            RotFamily::Fixed(_) => {}
+            RotFamily::Axis { .. } => p.push(-PI + 2.0 * PI * u(0)),
+            RotFamily::Cone { .. } => p.extend([-PI + 2.0 * PI * u(0), -PI + 2.0 * PI * u(1)]),
+            RotFamily::TwoAngle(two) => {
+                // Inside the interval, 5 % away from its ends (where the
+                // family folds).
+                let intervals = &two.intervals;
+                let (lo, hi) = intervals[i % intervals.len()];
+                p.push(lo + (hi - lo) * (0.05 + 0.9 * u(0)));
+            }
+        }
+        p
+    })
+}
+
+/// The generic structure of the translational intersection along `fam`:
+/// which of `bufs` holds it, or the failure. The number of discrete pieces
+/// can vary with the rotation: the sample with the most is kept. Where the
+/// translational loci meet only on a small region of the family (a line
+/// that must pass near a sphere), the first samples may all miss it: then
+/// the family is sampled densely before anything is concluded.
+fn sample_structure(
+    fam: &RotFamily,
+    trans: &[Translational],
+    bufs: &mut [Pieces; 2],
+) -> (Option<usize>, Option<TransFail>, Params) {
+    let mut best: Option<usize> = None;
+    let mut at = Params::new();
+    let mut found = 0;
+    for (i, p) in family_samples(fam, 1..=DENSE_STRUCTURE_SAMPLES).enumerate() {
+        if i == STRUCTURE_SAMPLES && best.is_some() {
+            // The usual samples found the structure: no dense search.
+            break;
+        }
+        let Some(r) = fam.instance(&p) else { continue };
+        let cur = best.map_or(0, |b| 1 - b);
+        match intersect_into(trans.iter().map(|t| t.locus(&r)), &mut bufs[cur]) {
+            Ok(()) => {
+                let pieces = &bufs[cur];
+                let discrete = pieces.len() > 1 || pieces.iter().any(|x| x.dof() == 0);
+                if best.is_none_or(|b| pieces.len() > bufs[b].len()) {
+                    best = Some(cur);
+                    at = p.clone();
+                }
+                found += 1;
+                if !discrete || found >= STRUCTURE_ENOUGH {
+                    break;
+                }
+            }
+            Err(TransFail::Empty) => continue,
+            Err(e) => return (best, best.is_none().then_some(e), at),
+        }
+    }
+    (best, None, at)
+}
