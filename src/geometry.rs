@@ -217,6 +217,11 @@ impl Element {
     }
 }
 
+/// [`angle_between`] takes atan by its series `x − x³/3 + x⁵/5` where
+/// `x² = tan²` (or `cot²`) is below this: the next term, `x⁷/7`, is then
+/// below 1.5e-19 of the result, under a double's rounding.
+const ATAN_SERIES_RATIO: f64 = 1e-6;
+
 /// The angle (radians, in [0, π]) between two vectors, well conditioned
 /// near 0 and π.
 pub fn angle_between(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
@@ -227,14 +232,14 @@ pub fn angle_between(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
     // looks), atan by its series: exact to rounding, cheaper than atan2.
     // From squares: the square root runs beside the polynomial.
     let atan_small = |x2: f64| x2.sqrt() * (1.0 - x2 * (1.0 / 3.0 - x2 * 0.2));
-    if s2 < 1e-6 * c2 {
+    if s2 < ATAN_SERIES_RATIO * c2 {
         let t = atan_small(s2 / c2);
         if c > 0.0 {
             t
         } else {
             PI - t
         }
-    } else if c2 < 1e-6 * s2 {
+    } else if c2 < ATAN_SERIES_RATIO * s2 {
         let t = atan_small(c2 / s2);
         if c > 0.0 {
             FRAC_PI_2 - t

@@ -28,6 +28,8 @@ const PARAM_SLACK: f64 = 1e-9;
 pub const KNOB_SCAN: f64 = 256.0;
 /// How far an unbounded knob is probed (m).
 pub const KNOB_REACH: f64 = 1e3;
+/// The first step (m) of that probe, doubled while the travel goes on.
+const KNOB_FIRST_STEP: f64 = 1e-3;
 /// The width a knob's travel ends are bisected to.
 pub const KNOB_WIDTH: f64 = 1e-9;
 
@@ -459,7 +461,7 @@ impl Solution {
                     }
                 }
             } else {
-                let mut d = 1e-3;
+                let mut d = KNOB_FIRST_STEP;
                 while d <= KNOB_REACH {
                     let x = x0 + dir * d;
                     if valid(x) {

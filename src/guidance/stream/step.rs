@@ -39,6 +39,11 @@ const CLOSE: f64 = 1e-3;
 /// scores.
 const EXCESS_WEIGHT: f64 = 1e3;
 
+/// Damping of the least-squares map's normal equations, relative to their
+/// trace (and its floor): keeps the factorisation defined where the
+/// Jacobian loses rank, far below any rate it changes otherwise.
+const RATE_DAMPING: f64 = 1e-12;
+
 /// Angular weight (m per rad) of the least-squares map from a velocity to
 /// parameters, when the speed limits do not give one.
 const DEFAULT_LEVER: f64 = 0.25;
@@ -433,7 +438,7 @@ impl ToParams {
         let w = weights(lever);
         let jw = Matrix6::from_fn(|r, c| j[(r, c)] * w[r]);
         let mut a = j.transpose() * jw;
-        let damping = 1e-12 * a.trace().max(1e-12);
+        let damping = RATE_DAMPING * a.trace().max(RATE_DAMPING);
         for i in 0..6 {
             if i < n {
                 a[(i, i)] += damping;

@@ -43,6 +43,9 @@ const SLACK: f64 = 1e-12;
 /// The tightest row's widening is at least this fraction of the loosest's.
 const WEIGHT_SPREAD: f64 = 1e-4;
 
+/// Relative margin on the sum the widened rows allow (its rounding).
+const ALLOWED_MARGIN: f64 = 1e-9;
+
 /// Linear rows one test holds (every constraint gives at most three, each
 /// pair of spheres one more).
 const MAX_ROWS: usize = 40;
@@ -456,7 +459,7 @@ impl Conditions {
         }
         // A solution t within the box makes each |a·t − b|/δ ≤ 1, so
         // Σ (a·t − b)²/δ² ≤ m.
-        let allowed = rows.len() as f64 * (1.0 + 1e-9);
+        let allowed = rows.len() as f64 * (1.0 + ALLOWED_MARGIN);
         let Some(fit) = self.fit() else {
             return false;
         };

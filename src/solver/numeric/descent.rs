@@ -196,7 +196,7 @@ fn levenberg_marquardt<X: Copy>(
     let n = eval(&x, &mut r);
     let cost = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>();
     let mut c0 = cost(&r[..n]);
-    let mut lambda = 1e-3;
+    let mut lambda = LM_START;
     let mut j = DMatrix::<f64>::zeros(n, dim);
     for _ in 0..iterations {
         jacobian_into(eval, apply, &x, &mut j, (&mut rp, &mut rm));
@@ -204,7 +204,7 @@ fn levenberg_marquardt<X: Copy>(
         let jtr = j.transpose() * DVector::from_column_slice(&r[..n]);
         let mut improved = false;
         for _ in 0..DAMPING_TRIES {
-            let mu = lambda * (jtj.trace() / dim as f64).max(1e-30);
+            let mu = lambda * (jtj.trace() / dim as f64).max(LM_FLOOR);
             let damped = &jtj + DMatrix::<f64>::identity(dim, dim) * mu;
             let Some(step) = damped.lu().solve(&(-&jtr)) else {
                 break;
@@ -216,13 +216,13 @@ fn levenberg_marquardt<X: Copy>(
                 x = y;
                 r[..n].copy_from_slice(&rp[..n]);
                 c0 = c1;
-                lambda = (lambda * 0.3).max(1e-12);
+                lambda = (lambda * LM_SHRINK).max(LM_MIN);
                 improved = true;
                 break;
             }
-            lambda *= 10.0;
+            lambda *= LM_GROW;
         }
-        if !improved || c0 < 1e-30 {
+        if !improved || c0 < LM_FLOOR {
             break;
         }
     }
@@ -252,6 +252,25 @@ fn jacobian_into<X>(
         }
     }
 }
+
+/// Levenberg–Marquardt's damping: its start (relative to the mean
+/// diagonal of JᵀJ), its factor after a step that lowers the cost and
+/// after one that does not, and its least value.
+const LM_START: f64 = 1e-3;
+/// See [`LM_START`].
+const LM_SHRINK: f64 = 0.3;
+/// See [`LM_START`].
+const LM_GROW: f64 = 10.0;
+/// See [`LM_START`].
+const LM_MIN: f64 = 1e-12;
+
+/// A squared residual this small is zero to the descent (it stops), and
+/// the floor of the diagonal the damping scales.
+const LM_FLOOR: f64 = 1e-30;
+
+/// The multi-start search of a rotation stops once a start comes within
+/// this fraction of [`NEARLY_SATISFIED`].
+const STARTS_ENOUGH: f64 = 1e-3;
 
 /// Tenfold increases of the damping tried before a descent stops.
 const DAMPING_TRIES: usize = 8;
@@ -295,7 +314,7 @@ pub(in crate::solver) fn best_rotation_residual(rot: &[Tagged<Rotational>]) -> f
             descend_rotation(&eval, quick.1, POLISH_ITERATIONS).0
         };
         best = best.min(got);
-        if best < NEARLY_SATISFIED * 1e-3 {
+        if best < NEARLY_SATISFIED * STARTS_ENOUGH {
             break;
         }
     }
