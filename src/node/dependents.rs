@@ -41,7 +41,7 @@ impl DependentsOut {
         })
     }
 
-    /// Re-solves and broadcasts, at most every [`PERIOD`], when the loop
+    /// Re-solves and broadcasts, at most every 50 ms (`PERIOD`), when the loop
     /// reports that a multi-object task's guided target moved.
     pub async fn follow(self, shared: Arc<NodeState>, log: Arc<Logger>) {
         let mut reports = shared.reports.subscribe();

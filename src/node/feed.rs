@@ -43,8 +43,10 @@ pub struct MasterSample {
 pub struct ActiveCopy {
     /// The session generation it was copied from.
     pub generation: u64,
+    /// A task is active (with or without a solution).
+    pub has_task: bool,
     /// The selected solution, if any.
-    pub subspace: Option<Solution>,
+    pub subspace: Option<Arc<Solution>>,
     /// The active task has no solution.
     pub incompatible: bool,
     /// The task's name.
@@ -64,7 +66,8 @@ impl ActiveCopy {
         match &st.session.active {
             Some(a) => ActiveCopy {
                 generation,
-                subspace: a.selected().cloned(),
+                has_task: true,
+                subspace: a.selected().cloned().map(Arc::new),
                 incompatible: a.report.solutions.is_empty(),
                 task_name: a.task.name.clone(),
                 solution: a.solution as u32,

@@ -142,7 +142,7 @@ impl<'a> LoopCore<'a> {
         let input = Input {
             master: master.as_ref(),
             age,
-            subspace: g.active.subspace.as_ref(),
+            subspace: g.active.subspace.as_deref(),
             incompatible: g.active.incompatible,
             enabled: g.enabled,
             present: self.feed.present.load(Ordering::Relaxed),
@@ -418,7 +418,7 @@ fn publish_markers(
         stamp: now_stamp(),
         frame_id: frame_id.to_string(),
     };
-    let m = super::markers::subspace_markers(&h, act.subspace.as_ref(), target, &act.fixed);
+    let m = super::markers::subspace_markers(&h, act.subspace.as_deref(), target, &act.fixed);
     let _ = pubs.markers.publish(m);
 }
 

@@ -6,24 +6,28 @@
 use nalgebra::Isometry3;
 
 use super::convert::{free_parameters_to_wire, pose_from_wire, pose_to_wire};
-use super::{code, lock, wire, NodeState};
+use std::sync::Arc;
+
+use super::{code, wire, NodeState};
 use pmf::solution::Solution;
 
 /// A parameter this far outside its valid range (rad, m) is still in it
 /// (range ends are found to about this).
 const RANGE_SLACK: f64 = 1e-9;
 
-/// The active solution and the grasp (`tool_to_mobile`), or the response
-/// code and message when there is none.
-fn active(shared: &NodeState) -> Result<(Solution, Isometry3<f64>), String> {
-    let st = lock(shared);
-    let grasp = st.params.tool_to_mobile.isometry();
-    match st.session.active.as_ref() {
-        None => Err("no active task: set one with set_task".into()),
-        Some(a) => match a.selected() {
-            Some(s) => Ok((s.clone(), grasp)),
-            None => Err(format!("the active task '{}' has no solution", a.task.name)),
-        },
+/// The active solution and the grasp (`tool_to_mobile`), as the guidance
+/// loop sees them (its snapshot: no lock), or the message when there is
+/// none.
+fn active(shared: &NodeState) -> Result<(Arc<Solution>, Isometry3<f64>), String> {
+    let g = shared.feed.guided.load_full();
+    let grasp = g.gp.tool_to_mobile;
+    match (&g.active.subspace, g.active.has_task) {
+        (_, false) => Err("no active task: set one with set_task".into()),
+        (None, true) => Err(format!(
+            "the active task '{}' has no solution",
+            g.active.task_name
+        )),
+        (Some(s), true) => Ok((s.clone(), grasp)),
     }
 }
 

@@ -2,8 +2,12 @@
 //!
 //! - [`run`]: start-up, the participant, spawning everything, shutdown;
 //! - [`services`]: the service handlers and the one service loop;
-//! - [`guidance_io`]: the master and fixed-pose subscribers next to the
-//!   fixed-period loop that reads them, and what the loop publishes;
+//! - [`guidance_io`]: the master, clutch and fixed-pose subscribers, and
+//!   the loop thread's set-up;
+//! - [`guidance_loop`]: the fixed-period loop (intake and step in
+//!   `LoopCore`, then publishing) and its report;
+//! - [`feed`]: what the loop reads without a lock (the master sample's
+//!   single slot, the snapshot of what it guides on);
 //! - [`knobs`]: `instance` and `project` on the active subspace;
 //! - [`dependents`]: a multi-object task's later objects, re-solved live;
 //! - [`sequence_io`]: the `follow_sequence` action and `next_step`;
@@ -13,8 +17,9 @@
 //!   the target as a TF frame;
 //! - [`params`]: the typed parameter table; [`ros`]: names, QoS, logging.
 //!
-//! The task itself lives in [`pmf::session`]; the node locks, swaps and
-//! publishes. Every request is answered: bad content gets a non-OK code
+//! The task itself lives in [`pmf::session`]; services, subscribers and the
+//! sequence change the node's state under one lock ([`lock`]), and the
+//! guard swaps in the loop's snapshot as it is released ([`NodeState`]). Every request is answered: bad content gets a non-OK code
 //! and a message naming the field, and the node keeps serving.
 
 pub mod convert;
@@ -69,7 +74,8 @@ pub mod selection {
     pub const INDEX: u8 = 2;
 }
 
-/// State shared between services, subscribers and the loop.
+/// The state services, subscribers and the sequence change under one lock
+/// (the guidance loop reads its snapshot, never this).
 #[derive(Debug)]
 pub struct Shared {
     /// The active task.

@@ -9,7 +9,6 @@
 //! clears the task (zero wrench). `set_task` or `clear_task` during a goal
 //! ends it (ABORTED).
 
-use nalgebra::Isometry3;
 use ros2_client::action::{
     ActionServerQosPolicies, AsyncActionServer, ExecutingGoalHandle, GoalEndStatus, GoalId,
 };
@@ -21,7 +20,7 @@ use std::time::{Duration, Instant};
 
 use super::convert::{pose_to_wire, task_from_wire};
 use super::ros::{reliable_qos, Logger};
-use super::services::{activate_as, current_mobile_pose};
+use super::services::{activate_as, nearest_current};
 use super::tf_io::placed_from_tf;
 use super::{code, lock, wire, NodeState, SequenceRun};
 use pmf::guidance::State;
@@ -258,9 +257,7 @@ fn activate_step(
     let invalid = |e: String| (result::INVALID, format!("{label}: {e}"));
     let compiled = task.compile(&label).map_err(|e| invalid(e.to_string()))?;
     let (task, compiled, _) = placed_from_tf(shared, task, compiled).map_err(invalid)?;
-    let near = current_mobile_pose(shared)
-        .or(compiled.reference)
-        .unwrap_or_else(Isometry3::identity);
+    let near = nearest_current(shared, &compiled);
     let active = Active::solve(task, compiled, Selection::Nearest(near))
         .map_err(|e| invalid(e.to_string()))?;
     let r = activate_as(shared, active, true);

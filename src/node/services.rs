@@ -324,6 +324,14 @@ pub(super) fn current_mobile_pose(shared: &NodeState) -> Option<Isometry3<f64>> 
     Some(map_master(&m.pose, gp) * gp.tool_to_mobile)
 }
 
+/// Where nearest-current selection looks: the mobile object as the master
+/// places it now, else the task's reference pose, else the identity.
+pub(super) fn nearest_current(shared: &NodeState, compiled: &Compiled) -> Isometry3<f64> {
+    current_mobile_pose(shared)
+        .or(compiled.reference)
+        .unwrap_or_else(Isometry3::identity)
+}
+
 /// Handles `set_task`: on success the task becomes active; an incompatible
 /// or undecided task stops guidance (never half-replaces the previous one);
 /// an invalid request leaves everything as it was.
@@ -339,11 +347,7 @@ pub fn handle_set_task(shared: &NodeState, req: &wire::SetTaskRequest) -> wire::
     let chosen = match req.selection {
         selection::INDEX => Selection::Index(req.branch_index as usize),
         selection::NEAREST_REFERENCE => Selection::NearestReference,
-        selection::NEAREST_CURRENT => Selection::Nearest(
-            current_mobile_pose(shared)
-                .or(compiled.reference)
-                .unwrap_or_else(Isometry3::identity),
-        ),
+        selection::NEAREST_CURRENT => Selection::Nearest(nearest_current(shared, &compiled)),
         s => {
             let message = format!("selection: unknown mode {s} (0..2)");
             return set_task_error(code::INVALID_REQUEST, message, 0);

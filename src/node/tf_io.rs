@@ -101,27 +101,36 @@ impl TfIn {
 }
 
 /// Enters a TF message's transforms into the tree; a bad one is dropped and
-/// counted: the first refusal's message.
+/// counted: the first refusal's message. The transforms are checked before
+/// the state is locked, which it is only to enter them.
 pub fn insert_transforms(
     shared: &NodeState,
     msg: &wire::TFMessage,
     is_static: bool,
 ) -> Option<String> {
     let topic = if is_static { TF_STATIC_TOPIC } else { TF_TOPIC };
+    let field = |i: usize| format!("{topic} transforms[{i}]");
+    let parsed: Vec<Result<Isometry3<f64>, String>> = msg
+        .transforms
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let field = field(i);
+            check_name(&format!("{field}.header.frame_id"), &t.header.frame_id)
+                .and_then(|_| check_name(&format!("{field}.child_frame_id"), &t.child_frame_id))
+                .and_then(|_| pose_from_wire(&format!("{field}.transform"), &transform_pose(t)))
+                .map_err(|e| e.to_string())
+        })
+        .collect();
     let mut st = lock(shared);
     let mut first = None;
-    for (i, t) in msg.transforms.iter().enumerate() {
-        let field = format!("{topic} transforms[{i}]");
-        let parsed = check_name(&format!("{field}.header.frame_id"), &t.header.frame_id)
-            .and_then(|_| check_name(&format!("{field}.child_frame_id"), &t.child_frame_id))
-            .and_then(|_| pose_from_wire(&format!("{field}.transform"), &transform_pose(t)))
-            .map_err(|e| e.to_string())
-            .and_then(|pose| {
-                st.frames
-                    .set(&t.header.frame_id, &t.child_frame_id, &pose, is_static)
-                    .map_err(|e| format!("{field}: {e}"))
-            });
-        if let Err(e) = parsed {
+    for (i, (t, pose)) in msg.transforms.iter().zip(parsed).enumerate() {
+        let entered = pose.and_then(|pose| {
+            st.frames
+                .set(&t.header.frame_id, &t.child_frame_id, &pose, is_static)
+                .map_err(|e| format!("{}: {e}", field(i)))
+        });
+        if let Err(e) = entered {
             shared.feed.drop_input();
             first.get_or_insert(format!("TF transform dropped: {e}"));
         }
