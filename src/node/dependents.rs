@@ -15,7 +15,7 @@ use std::time::Duration;
 use super::ros::{topic, Logger};
 use super::status::now_stamp;
 use super::tf_io::{target_transform, tf_qos, TF_TOPIC};
-use super::{lock, wire, NodeState};
+use super::{wire, NodeState};
 
 /// The later objects are re-solved at most this often (when the target
 /// moved).
@@ -56,12 +56,8 @@ impl DependentsOut {
             }
             pace.tick().await;
             let report = *reports.borrow_and_update();
-            let (deps, target, frame) = {
-                let st = lock(&shared);
-                let Some(d) = st.dependents.clone() else {
-                    last_target = None;
-                    continue;
-                };
+            let seen = shared.with(move |st| {
+                let d = st.dependents.clone()?;
                 let guided = st
                     .session
                     .active
@@ -70,7 +66,11 @@ impl DependentsOut {
                 let target = report
                     .filter(|r| r.generation == st.session.generation && guided)
                     .and_then(|r| r.mobile);
-                (d, target, st.params.frame_id.clone())
+                Some((d, target, st.params.frame_id.clone()))
+            });
+            let Some((deps, target, frame)) = seen else {
+                last_target = None;
+                continue;
             };
             let Some(target) = target.filter(|t| Some(*t) != last_target) else {
                 continue;

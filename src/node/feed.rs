@@ -7,8 +7,8 @@
 //!   another task holds can keep it from the loop;
 //! - [`LoopFeed::guided`]: an immutable snapshot of what the loop guides on
 //!   (the selected subspace, the parameters, the reasons), swapped in by
-//!   whoever changed the node's state, as its lock is released
-//!   ([`super::StateGuard`]);
+//!   the state's owner after each command that changed the node's state
+//!   ([`super::owner`]);
 //! - the clutch and the dropped-input count, as atomics.
 //!
 //! The loop never waits on another task: a tick always answers the newest
@@ -178,7 +178,7 @@ impl LoopFeed {
         self.dropped.fetch_add(1, Ordering::Relaxed);
     }
 
-    /// Swaps in the snapshot of `st` (called with the state locked, so
+    /// Swaps in the snapshot of `st` (called by the state's owner, so
     /// snapshots are swapped in the order the state changed).
     pub(super) fn republish(&self, st: &Shared) {
         let previous = self.guided.load();

@@ -2,7 +2,7 @@
 //! subscribers, and the set-up of the loop thread
 //! ([`super::guidance_loop`]) with its publishers. The master subscriber
 //! stores each valid sample in the loop's single slot and then wakes the
-//! loop; it never takes the state's lock.
+//! loop; it never waits for the state's owner.
 
 use futures::StreamExt;
 use ros2_client::{MessageTypeName, Name, Node, Subscription};
@@ -16,7 +16,7 @@ use super::guidance_loop::{guidance_loop, LoopPubs, Rates, TargetFrame};
 use super::params::NodeParams;
 use super::ros::{loop_reliable_qos, reliable_qos, stream_qos, topic, Logger};
 use super::tf_io::{tf_loop_qos, tf_qos, TF_TOPIC};
-use super::{lock, wire, NodeState};
+use super::{wire, NodeState};
 use pmf::session::with_object_pose;
 use pmf::stamp::Stamp;
 
@@ -246,8 +246,8 @@ async fn follow_fixed_poses(
     }
 }
 
-/// Applies a fixed-object pose: re-solves the active task (outside the
-/// lock), keeping the solution nearest to the current one, and swaps it in
+/// Applies a fixed-object pose: re-solves the active task (before the
+/// command that installs it), keeping the solution nearest to the current one, and swaps it in
 /// unless the task changed meanwhile.
 pub fn move_fixed_object(
     shared: &NodeState,
@@ -262,13 +262,13 @@ pub fn move_fixed_object(
         shared.feed.drop_input();
         format!("fixed object pose dropped: {e}")
     })?;
-    let (task, previous, generation) = {
-        let st = lock(shared);
-        let Some(a) = st.session.active.as_ref() else {
-            return Ok(None);
-        };
+    let seen = shared.with(|st| {
+        let a = st.session.active.as_ref()?;
         let previous = a.selected().map(|s| s.representative);
-        (a.task.clone(), previous, st.session.generation)
+        Some((a.task.clone(), previous, st.session.generation))
+    });
+    let Some((task, previous, generation)) = seen else {
+        return Ok(None);
     };
     let moved = with_object_pose(&task, previous, object, &pose).map_err(|e| match e {
         pmf::session::SessionError::UnknownObject { .. } => {
@@ -283,10 +283,7 @@ pub fn move_fixed_object(
     let status = active.report.status;
     let count = active.report.solutions.len();
     let reason = format!("after '{object}' moved the task is {status}");
-    if !lock(shared)
-        .session
-        .install_if_current(generation, active, reason)
-    {
+    if !shared.with(move |st| st.session.install_if_current(generation, active, reason)) {
         return Ok(None);
     }
     Ok(Some(if count == 0 {

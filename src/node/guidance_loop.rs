@@ -514,10 +514,10 @@ mod tests {
     }
 
     /// The handoff without DDS: while the state's owner is busy (TF updates
-    /// of 5000 frames and re-solves, each under the lock), master samples
-    /// at 1 kHz each reach the loop with their own data.
+    /// of 5000 frames and installs of re-solved tasks, each a command),
+    /// master samples at 1 kHz each reach the loop with their own data.
     #[test]
-    fn every_wake_answers_its_own_sample_while_the_state_is_locked_elsewhere() {
+    fn every_wake_answers_its_own_sample_while_the_state_owner_is_busy() {
         let task = concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/../../config/tasks/painting.yaml"
@@ -525,12 +525,12 @@ mod tests {
         let state = Arc::new(NodeState::new(NodeParams::default()));
         load_task_file(&state, task).unwrap();
         let stop = Arc::new(AtomicBool::new(false));
-        let owner = {
+        let writer = {
             let (state, stop, tf) = (state.clone(), stop.clone(), many_frames(5000));
             std::thread::spawn(move || {
                 let mut busy = 0u64;
                 while !stop.load(Ordering::Relaxed) {
-                    assert_eq!(insert_transforms(&state, &tf, false), None);
+                    assert_eq!(insert_transforms(&state, tf.clone(), false), None);
                     if busy.is_multiple_of(4) {
                         load_task_file(&state, task).unwrap();
                     }
@@ -555,11 +555,11 @@ mod tests {
                 }
             })
         };
-        let (n, mut while_locked) = (1000u64, 0u64);
+        let (n, mut while_busy) = (1000u64, 0u64);
         let start = Instant::now();
         for i in 1..=n {
             let msg = master(i);
-            while_locked += u64::from(state.shared.try_lock().is_err());
+            while_busy += u64::from(state.owner_busy());
             assert_eq!(store_master(&state, &msg), Ok(i));
             wake_tx.send(()).unwrap();
             let tick = seen_rx.recv_timeout(Duration::from_secs(5)).unwrap();
@@ -579,13 +579,15 @@ mod tests {
             std::thread::sleep(next.saturating_duration_since(Instant::now()));
         }
         stop.store(true, Ordering::Relaxed);
-        let busy = owner.join().unwrap();
+        let busy = writer.join().unwrap();
         looping.join().unwrap();
-        eprintln!("{while_locked} of {n} samples arrived while the state was locked; {busy} owner updates");
+        eprintln!(
+            "{while_busy} of {n} samples arrived while the state's owner was busy; {busy} updates"
+        );
         assert!(busy > 0);
         assert!(
-            while_locked >= n / 10,
-            "only {while_locked} of {n} samples arrived while the state was locked"
+            while_busy >= n / 10,
+            "only {while_busy} of {n} samples arrived while the state's owner was busy"
         );
     }
 }

@@ -15,12 +15,15 @@
 //!   mirrors; [`markers`]: the RViz view of a subspace;
 //! - [`tf_io`]: TF in (fixed objects placed from `/tf`, `/tf_static`) and
 //!   the target as a TF frame;
-//! - [`params`]: the typed parameter table; [`ros`]: names, QoS, logging.
+//! - [`params`]: the typed parameter table; [`ros`]: names, QoS, logging;
+//! - [`owner`]: the thread that owns the shared state and runs the
+//!   commands everyone else sends it.
 //!
 //! The task itself lives in [`pmf::session`]; services, subscribers and the
-//! sequence change the node's state under one lock ([`lock`]), and the
-//! guard swaps in the loop's snapshot as it is released ([`NodeState`]). Every request is answered: bad content gets a non-OK code
-//! and a message naming the field, and the node keeps serving.
+//! sequence change the node's state by commands to its owner
+//! ([`NodeState::with`]), which swaps in the loop's snapshot after each
+//! change. Every request is answered: bad content gets a non-OK code and a
+//! message naming the field, and the node keeps serving.
 
 pub mod convert;
 pub mod dependents;
@@ -29,6 +32,7 @@ pub mod guidance_io;
 pub mod guidance_loop;
 pub mod knobs;
 pub mod markers;
+pub mod owner;
 pub mod params;
 pub mod ros;
 pub mod run;
@@ -39,10 +43,12 @@ pub mod tf_io;
 pub mod wire;
 
 use nalgebra::Isometry3;
-use std::sync::{Mutex, MutexGuard};
+use std::sync::Arc;
 use tokio::sync::watch;
 
 use feed::LoopFeed;
+pub use owner::Owned;
+use owner::StateOwner;
 use params::NodeParams;
 use pmf::frames::FrameTree;
 use pmf::session::Session;
@@ -74,8 +80,8 @@ pub mod selection {
     pub const INDEX: u8 = 2;
 }
 
-/// The state services, subscribers and the sequence change under one lock
-/// (the guidance loop reads its snapshot, never this).
+/// The state services, subscribers and the sequence change through its
+/// owner ([`owner`]; the guidance loop reads its snapshot, never this).
 #[derive(Debug)]
 pub struct Shared {
     /// The active task.
@@ -136,67 +142,42 @@ impl Shared {
     }
 }
 
-/// The node's state: what services, subscribers and the sequence change
-/// under one lock, beside what the guidance loop reads without one.
+/// The node's state: [`Shared`] in its owner's thread ([`owner`]), beside
+/// what the guidance loop reads without waiting for anyone.
 #[derive(Debug)]
 pub struct NodeState {
-    shared: Mutex<Shared>,
+    owner: StateOwner,
     /// The loop's inputs ([`feed`]): written by the master subscriber, the
-    /// clutch, and every change of the shared state.
-    pub feed: LoopFeed,
+    /// clutch, and the owner after every change of the shared state.
+    pub feed: Arc<LoopFeed>,
     /// The loop's latest report; the sequence follower and the later
     /// objects of a multi-object task await its changes.
     pub reports: watch::Sender<Option<LoopReport>>,
 }
 
 impl NodeState {
-    /// Nothing active yet, with these parameters.
+    /// Nothing active yet, with these parameters: starts the state's owner.
     pub fn new(params: NodeParams) -> Self {
         let shared = Shared::new(params);
+        let feed = Arc::new(LoopFeed::new(&shared));
         NodeState {
-            feed: LoopFeed::new(&shared),
-            shared: Mutex::new(shared),
+            owner: StateOwner::spawn(shared, feed.clone()),
+            feed,
             reports: watch::Sender::new(None),
         }
     }
-}
 
-/// The shared state, locked; when it was changed through this guard, the
-/// loop's snapshot ([`LoopFeed::guided`]) is swapped in as it is released.
-pub struct StateGuard<'a> {
-    guard: MutexGuard<'a, Shared>,
-    feed: &'a LoopFeed,
-    changed: bool,
-}
-
-impl std::ops::Deref for StateGuard<'_> {
-    type Target = Shared;
-    fn deref(&self) -> &Shared {
-        &self.guard
+    /// Runs `f` on the shared state in its owner's thread: what it returned
+    /// ([`StateOwner::with`]). One command is one atomic change.
+    pub fn with<R: Send + 'static>(
+        &self,
+        f: impl FnOnce(&mut Owned<'_>) -> R + Send + 'static,
+    ) -> R {
+        self.owner.with(f)
     }
-}
 
-impl std::ops::DerefMut for StateGuard<'_> {
-    fn deref_mut(&mut self) -> &mut Shared {
-        self.changed = true;
-        &mut self.guard
-    }
-}
-
-impl Drop for StateGuard<'_> {
-    fn drop(&mut self) {
-        if self.changed {
-            self.feed.republish(&self.guard);
-        }
-    }
-}
-
-/// Locks, recovering from a poisoned lock (a panic elsewhere must not stop
-/// the node from serving).
-pub fn lock(s: &NodeState) -> StateGuard<'_> {
-    StateGuard {
-        guard: s.shared.lock().unwrap_or_else(|p| p.into_inner()),
-        feed: &s.feed,
-        changed: false,
+    /// The state's owner is running a command now.
+    pub fn owner_busy(&self) -> bool {
+        self.owner.busy()
     }
 }

@@ -15,7 +15,7 @@ use super::ros::{domain_id, localhost_only, server, Logger};
 use super::sequence_io::{handle_next_step, SequenceIo};
 use super::services::{self, serve_requests};
 use super::tf_io::TfIn;
-use super::{lock, wire, NodeState};
+use super::{wire, NodeState};
 
 /// Start-up options of the node.
 #[derive(Debug, Clone)]
@@ -264,10 +264,12 @@ fn create_node(
     options = options
         .parameter_validator(Box::new(move |name: &str, value: &ParameterValue| {
             let running = declared.load(Ordering::SeqCst);
-            params::validate(&lock(&check).params, name, value, running)
+            let (name, value) = (name.to_string(), value.clone());
+            check.with(move |st| params::validate(&st.params, &name, &value, running))
         }))
         .parameter_set_action(Box::new(move |name: &str, value: &ParameterValue| {
-            lock(&apply).params.set(name, value)
+            let (name, value) = (name.to_string(), value.clone());
+            apply.with(move |st| st.params.set(&name, &value))
         }));
     let node_name = NodeName::new("/", &opts.node_name).map_err(|e| format!("node name: {e:?}"))?;
     let node = context

@@ -20,9 +20,9 @@ use std::time::{Duration, Instant};
 
 use super::convert::{pose_to_wire, task_from_wire};
 use super::ros::{reliable_qos, Logger};
-use super::services::{activate_as, nearest_current};
+use super::services::{activate_with, nearest_current};
 use super::tf_io::placed_from_tf;
-use super::{code, lock, wire, NodeState, SequenceRun};
+use super::{code, wire, NodeState, SequenceRun};
 use pmf::guidance::State;
 use pmf::sequence::{Advance, Dwell, Sequence, SequenceError, Step};
 use pmf::session::{Active, Selection};
@@ -154,7 +154,7 @@ async fn receive_goals(
         tokio::spawn(async move {
             let (status, result) =
                 follow(&server, executing.clone(), &goal, &shared, &log, &cancel).await;
-            lock(&shared).sequence = None;
+            shared.with(|st| st.sequence = None);
             *current.lock().unwrap_or_else(|p| p.into_inner()) = None;
             log.info(&format!(
                 "follow_sequence: {} after {} step(s): {}",
@@ -239,14 +239,14 @@ pub fn sequence_from_goal(goal: &wire::FollowSequenceGoal) -> Result<Sequence, S
 
 /// Makes step `k` the active task: its task with the fixed objects where
 /// they were last seen in this sequence (`carried`), placed from TF where
-/// mapped, solved nearest the operator's pose. The session generation it
-/// installed, or why the step cannot be guided.
+/// mapped, solved nearest the operator's pose, installed with the
+/// sequence's run in one command; or why the step cannot be guided.
 fn activate_step(
     shared: &NodeState,
     k: usize,
     step: &Step,
     carried: &HashMap<String, PoseSpec>,
-) -> Result<u64, (u8, String)> {
+) -> Result<(), (u8, String)> {
     let mut task: Task = step.task.clone();
     for o in task.fixed.iter_mut() {
         if let Some(p) = carried.get(&o.name) {
@@ -260,19 +260,22 @@ fn activate_step(
     let near = nearest_current(shared, &compiled);
     let active = Active::solve(task, compiled, Selection::Nearest(near))
         .map_err(|e| invalid(e.to_string()))?;
-    let r = activate_as(shared, active, true);
-    if r.code != code::OK {
-        return Err((result::INCOMPATIBLE, format!("{label}: {}", r.message)));
-    }
-    let mut st = lock(shared);
-    st.dependents = None;
-    st.sequence = Some(SequenceRun {
+    let run = SequenceRun {
         step: k,
         advance: step.advance,
         next_requested: false,
         interrupted: None,
+    };
+    let (r, ()) = activate_with(shared, active, true, move |st, ok| {
+        if ok {
+            st.dependents = None;
+            st.sequence = Some(run);
+        }
     });
-    Ok(st.session.generation)
+    if r.code != code::OK {
+        return Err((result::INCOMPATIBLE, format!("{label}: {}", r.message)));
+    }
+    Ok(())
 }
 
 /// What one look at the shared state found.
@@ -290,33 +293,45 @@ fn look(
     carried: &mut HashMap<String, PoseSpec>,
     report: Option<super::LoopReport>,
 ) -> Seen {
-    let mut st = lock(shared);
-    if let Some(why) = st.sequence.as_ref().and_then(|r| r.interrupted.clone()) {
-        return Seen::Ends(result::ABORTED, format!("steps[{k}]: {why}"));
+    let seen = shared.with(move |st| {
+        if let Some(why) = st.sequence.as_ref().and_then(|r| r.interrupted.clone()) {
+            return Err((result::ABORTED, format!("steps[{k}]: {why}")));
+        }
+        let Some(active) = st.session.active.as_ref() else {
+            return Err((result::ABORTED, format!("steps[{k}]: the task was cleared")));
+        };
+        if active.report.solutions.is_empty() {
+            let why = &st.session.inactive_reason;
+            return Err((
+                result::INCOMPATIBLE,
+                format!("steps[{k}] ('{}'): {why}", active.task.name),
+            ));
+        }
+        let fixed: Vec<(String, PoseSpec)> = active
+            .task
+            .fixed
+            .iter()
+            .map(|o| (o.name.clone(), o.pose))
+            .collect();
+        let dof = active.selected().map_or(0, |s| s.dof() as u32);
+        let generation = st.session.generation;
+        let report = report.filter(|r| r.generation == generation);
+        // Written only when there is a request to take (a write swaps in
+        // the loop's snapshot).
+        let next = st.sequence.as_ref().is_some_and(|r| r.next_requested)
+            && st
+                .sequence
+                .as_mut()
+                .is_some_and(|r| std::mem::take(&mut r.next_requested));
+        Ok((dof, report, next, fixed))
+    });
+    match seen {
+        Ok((dof, report, next, fixed)) => {
+            carried.extend(fixed);
+            Seen::Running(dof, report, next)
+        }
+        Err((code, message)) => Seen::Ends(code, message),
     }
-    let Some(active) = st.session.active.as_ref() else {
-        return Seen::Ends(result::ABORTED, format!("steps[{k}]: the task was cleared"));
-    };
-    if active.report.solutions.is_empty() {
-        return Seen::Ends(
-            result::INCOMPATIBLE,
-            format!(
-                "steps[{k}] ('{}'): {}",
-                active.task.name, st.session.inactive_reason
-            ),
-        );
-    }
-    for o in &active.task.fixed {
-        carried.insert(o.name.clone(), o.pose);
-    }
-    let dof = active.selected().map_or(0, |s| s.dof() as u32);
-    let generation = st.session.generation;
-    let report = report.filter(|r| r.generation == generation);
-    let next = st
-        .sequence
-        .as_mut()
-        .is_some_and(|r| std::mem::take(&mut r.next_requested));
-    Seen::Running(dof, report, next)
 }
 
 /// Guides through every step: the end status and result.
@@ -348,7 +363,7 @@ async fn follow(
     let mut carried = HashMap::new();
     for (k, step) in seq.steps.iter().enumerate() {
         if let Err((code, message)) = activate_step(shared, k, step, &carried) {
-            lock(shared).sequence = None;
+            shared.with(|st| st.sequence = None);
             return end(out, code, message);
         }
         log.info(&format!(
@@ -363,7 +378,7 @@ async fn follow(
             let _ = tokio::time::timeout(QUIET, reports.changed()).await;
             let report = *reports.borrow_and_update();
             if cancel.load(Ordering::SeqCst) {
-                lock(shared).session.clear("follow_sequence canceled");
+                shared.with(|st| st.session.clear("follow_sequence canceled"));
                 return end(out, result::CANCELED, format!("canceled during steps[{k}]"));
             }
             let (dof, report, next) = match look(shared, k, &mut carried, report) {
@@ -389,7 +404,7 @@ async fn follow(
             }
         }
     }
-    lock(shared).sequence = None;
+    shared.with(|st| st.sequence = None);
     end(
         out,
         result::SUCCEEDED,
@@ -419,8 +434,7 @@ fn feedback(
 
 /// Handles `next_step`: completes a manual step.
 pub fn handle_next_step(shared: &NodeState) -> wire::TriggerResponse {
-    let mut st = lock(shared);
-    let (success, message) = match st.sequence.as_mut() {
+    let (success, message) = shared.with(|st| match st.sequence.as_ref() {
         None => (false, "no sequence is running".to_string()),
         Some(run) if run.advance == Advance::Dwell => (
             false,
@@ -430,9 +444,12 @@ pub fn handle_next_step(shared: &NodeState) -> wire::TriggerResponse {
             ),
         ),
         Some(run) => {
-            run.next_requested = true;
-            (true, format!("steps[{}] completed on request", run.step))
+            let step = run.step;
+            if let Some(run) = st.sequence.as_mut() {
+                run.next_requested = true;
+            }
+            (true, format!("steps[{step}] completed on request"))
         }
-    };
+    });
     wire::TriggerResponse { success, message }
 }

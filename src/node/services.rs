@@ -12,7 +12,7 @@ use super::convert::{
 };
 use super::ros::Logger;
 use super::tf_io::placed_from_tf;
-use super::{code, lock, selection, wire, NodeState, Shared};
+use super::{code, selection, wire, NodeState, Shared};
 use pmf::guidance::map_master;
 use pmf::multi::Following;
 use pmf::session::{Active, Selection, SessionError};
@@ -355,10 +355,14 @@ pub fn handle_set_task(shared: &NodeState, req: &wire::SetTaskRequest) -> wire::
     };
     match Active::solve(task, compiled, chosen) {
         Ok(active) => {
-            interrupt_sequence(&mut lock(shared), "set_task was called");
-            let r = with_placed(activate(shared, active), &placed);
             let later = dependents.as_ref().map(|d| d.order[1..].join(", "));
-            lock(shared).dependents = dependents.filter(|_| r.code == code::OK);
+            // One command: the sequence learns it lost its task, the task
+            // and its later objects are installed together.
+            let (r, ()) = activate_with(shared, active, false, move |st, ok| {
+                interrupt_sequence(st, "set_task was called");
+                st.dependents = dependents.filter(|_| ok);
+            });
+            let r = with_placed(r, &placed);
             match later {
                 Some(l) if r.code == code::OK => wire::SetTaskResponse {
                     message: format!("{}; the later objects ({l}) follow it on /tf", r.message),
@@ -414,36 +418,45 @@ fn interrupt_sequence(st: &mut Shared, why: &str) {
 
 /// Makes `active` the session's task and says so.
 pub(super) fn activate(shared: &NodeState, active: Active) -> wire::SetTaskResponse {
-    activate_as(shared, active, false)
+    activate_with(shared, active, false, |_, _| ()).0
 }
 
-/// [`activate`]; `joinable`: the operator asked for it (a sequence step),
-/// the target joins it however far it is (`Session::joinable`).
-pub(super) fn activate_as(
+/// [`activate`] in one command with `also` (told whether the task can be
+/// guided), and what `also` returned; `joinable`: the operator asked for
+/// it (a sequence step), the target joins it however far it is
+/// (`Session::joinable`).
+pub(super) fn activate_with<R: Send + 'static>(
     shared: &NodeState,
     active: Active,
     joinable: bool,
-) -> wire::SetTaskResponse {
+    also: impl FnOnce(&mut Shared, bool) -> R + Send + 'static,
+) -> (wire::SetTaskResponse, R) {
     let sr = solve_response(&active.compiled, &active.report);
     let Some(selected) = active.selected().map(solution_to_wire) else {
-        lock(shared).session.install(active, sr.message.clone());
+        let reason = sr.message.clone();
+        let also = shared.with(move |st| {
+            st.session.install(active, reason);
+            also(st, false)
+        });
         let message = format!("guidance stopped: {}", sr.message);
-        return set_task_error(sr.code, message, 0);
+        return (set_task_error(sr.code, message, 0), also);
     };
     let n = active.report.solutions.len();
     let message = activation_message(&active);
     let index = active.solution;
-    let mut st = lock(shared);
-    st.session.install(active, "");
-    st.session.joinable = joinable;
-    drop(st);
-    wire::SetTaskResponse {
+    let also = shared.with(move |st| {
+        st.session.install(active, "");
+        st.session.joinable = joinable;
+        also(st, true)
+    });
+    let r = wire::SetTaskResponse {
         code: code::OK,
         message,
         branch: index as u32,
         solution_count: n as u32,
         solution: selected,
-    }
+    };
+    (r, also)
 }
 
 /// "task 'name' active on branch i of n (d DOF)".
@@ -479,11 +492,11 @@ pub fn load_task_file(shared: &NodeState, path: &str) -> Result<String, String> 
 
 /// Handles `clear_task`.
 pub fn handle_clear(shared: &NodeState) -> wire::TriggerResponse {
-    let mut st = lock(shared);
-    interrupt_sequence(&mut st, "clear_task was called");
-    st.dependents = None;
-    let had = st.session.clear("task cleared");
-    drop(st);
+    let had = shared.with(|st| {
+        interrupt_sequence(st, "clear_task was called");
+        st.dependents = None;
+        st.session.clear("task cleared")
+    });
     let message = if had {
         "task cleared"
     } else {
@@ -511,8 +524,8 @@ pub fn handle_operator_present(
 /// Handles `enable_guidance` (the caller mirrors it in the
 /// `guidance_enabled` parameter).
 pub fn handle_enable(shared: &NodeState, req: &wire::SetBoolRequest) -> wire::SetBoolResponse {
-    let mut st = lock(shared);
-    st.params.guidance_enabled = req.data;
+    let enabled = req.data;
+    shared.with(move |st| st.params.guidance_enabled = enabled);
     wire::SetBoolResponse {
         success: true,
         message: format!("guidance {}", if req.data { "enabled" } else { "disabled" }),

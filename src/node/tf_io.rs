@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 use super::convert::{check_name, pose_from_wire, pose_to_wire};
 use super::ros::{reliable_qos, topic, Logger};
-use super::{lock, wire, NodeState, Shared};
+use super::{wire, NodeState, Shared};
 use pmf::session::{moved_task, with_object_poses, SessionError};
 use pmf::task::{Compiled, Task};
 
@@ -83,7 +83,7 @@ impl TfIn {
                 _ = tick.tick() => (None, false),
             };
             if let Some(m) = msg {
-                let refused = insert_transforms(&shared, &m, is_static);
+                let refused = insert_transforms(&shared, m, is_static);
                 if let Some(e) = refused.filter(|_| warned.elapsed() > Duration::from_secs(1)) {
                     warned = Instant::now();
                     log.warn(&e);
@@ -102,40 +102,42 @@ impl TfIn {
 
 /// Enters a TF message's transforms into the tree; a bad one is dropped and
 /// counted: the first refusal's message. The transforms are checked before
-/// the state is locked, which it is only to enter them.
+/// they go to the state's owner, which only enters them.
 pub fn insert_transforms(
     shared: &NodeState,
-    msg: &wire::TFMessage,
+    msg: wire::TFMessage,
     is_static: bool,
 ) -> Option<String> {
     let topic = if is_static { TF_STATIC_TOPIC } else { TF_TOPIC };
-    let field = |i: usize| format!("{topic} transforms[{i}]");
-    let parsed: Vec<Result<Isometry3<f64>, String>> = msg
+    let field = move |i: usize| format!("{topic} transforms[{i}]");
+    let checked: Vec<(wire::TransformStamped, Result<Isometry3<f64>, String>)> = msg
         .transforms
-        .iter()
+        .into_iter()
         .enumerate()
         .map(|(i, t)| {
             let field = field(i);
-            check_name(&format!("{field}.header.frame_id"), &t.header.frame_id)
+            let pose = check_name(&format!("{field}.header.frame_id"), &t.header.frame_id)
                 .and_then(|_| check_name(&format!("{field}.child_frame_id"), &t.child_frame_id))
-                .and_then(|_| pose_from_wire(&format!("{field}.transform"), &transform_pose(t)))
-                .map_err(|e| e.to_string())
+                .and_then(|_| pose_from_wire(&format!("{field}.transform"), &transform_pose(&t)))
+                .map_err(|e| e.to_string());
+            (t, pose)
         })
         .collect();
-    let mut st = lock(shared);
-    let mut first = None;
-    for (i, (t, pose)) in msg.transforms.iter().zip(parsed).enumerate() {
-        let entered = pose.and_then(|pose| {
-            st.frames
-                .set(&t.header.frame_id, &t.child_frame_id, &pose, is_static)
-                .map_err(|e| format!("{}: {e}", field(i)))
-        });
-        if let Err(e) = entered {
-            shared.feed.drop_input();
-            first.get_or_insert(format!("TF transform dropped: {e}"));
+    shared.with(move |st| {
+        let mut first = None;
+        for (i, (t, pose)) in checked.into_iter().enumerate() {
+            let entered = pose.and_then(|pose| {
+                st.frames
+                    .set(&t.header.frame_id, &t.child_frame_id, &pose, is_static)
+                    .map_err(|e| format!("{}: {e}", field(i)))
+            });
+            if let Err(e) = entered {
+                st.feed().drop_input();
+                first.get_or_insert(format!("TF transform dropped: {e}"));
+            }
         }
-    }
-    first
+        first
+    })
 }
 
 /// A transform as the pose it is (translation = position).
@@ -151,14 +153,17 @@ fn transform_pose(t: &wire::TransformStamped) -> wire::Pose {
     }
 }
 
-/// The poses in `frame_id` of the task's fixed objects that `Shared`'s
-/// mapping places on TF frames, and a sentence for each that cannot be
-/// found.
-pub fn mapped_poses(st: &Shared, task: &Task) -> (Vec<(String, Isometry3<f64>)>, Vec<String>) {
+/// The poses in `frame_id` of the fixed objects (`is_fixed`: a name is one
+/// of the task's) that `Shared`'s mapping places on TF frames, and a
+/// sentence for each that cannot be found.
+pub fn mapped_poses(
+    st: &Shared,
+    is_fixed: impl Fn(&str) -> bool,
+) -> (Vec<(String, Isometry3<f64>)>, Vec<String>) {
     let (mut poses, mut problems) = (Vec::new(), Vec::new());
     let task_frame = st.params.frame_id.as_str();
     for (object, frame) in &st.params.fixed_object_frames.0 {
-        if !task.fixed.iter().any(|o| &o.name == object) {
+        if !is_fixed(object) {
             continue;
         }
         match st.frames.lookup(task_frame, frame) {
@@ -177,7 +182,8 @@ pub fn placed_from_tf(
     task: Task,
     compiled: Compiled,
 ) -> Result<(Task, Compiled, String), String> {
-    let (poses, _) = mapped_poses(&lock(shared), &task);
+    let names: Vec<String> = task.fixed.iter().map(|o| o.name.clone()).collect();
+    let poses = shared.with(move |st| mapped_poses(st, |o| names.iter().any(|n| n == o)).0);
     let moves: Vec<(&str, Isometry3<f64>)> = poses.iter().map(|(o, p)| (o.as_str(), *p)).collect();
     match moved_task(&task, &moves).map_err(|e| e.to_string())? {
         None => Ok((task, compiled, String::new())),
@@ -200,33 +206,18 @@ fn quoted(poses: &[(String, Isometry3<f64>)]) -> String {
 }
 
 /// Places the active task's mapped fixed objects at their frames' poses:
-/// re-solves (outside the lock) when one moved, and records what cannot be
+/// re-solves (outside the state's owner) when one moved, and records what cannot be
 /// found. The log lines, `(is a warning, text)`.
 pub fn place_mapped_objects(shared: &NodeState) -> Vec<(bool, String)> {
-    let mut lines = Vec::new();
-    let (task, previous, generation, poses) = {
-        let mut st = lock(shared);
-        let (poses, problems, active) = match st.session.active.as_ref() {
-            Some(a) => {
-                let (poses, problems) = mapped_poses(&st, &a.task);
-                let previous = a.selected().map(|s| s.representative);
-                (poses, problems, Some((a.task.clone(), previous)))
-            }
-            None => (Vec::new(), Vec::new(), None),
-        };
-        if problems != st.tf_problems {
-            for p in problems.iter().filter(|p| !st.tf_problems.contains(p)) {
-                lines.push((true, p.clone()));
-            }
-            if problems.is_empty() {
-                lines.push((false, "TF: every mapped fixed object is placed".to_string()));
-            }
-            st.tf_problems = problems;
-        }
-        let Some((task, previous)) = active.filter(|_| !poses.is_empty()) else {
-            return lines;
-        };
-        (task, previous, st.session.generation, poses)
+    let (mut lines, placing) = shared.with(mapped_objects_seen);
+    let Some(Placing {
+        task,
+        previous,
+        generation,
+        poses,
+    }) = placing
+    else {
+        return lines;
     };
     let moves: Vec<(&str, Isometry3<f64>)> = poses.iter().map(|(o, p)| (o.as_str(), *p)).collect();
     let names = quoted(&poses);
@@ -235,10 +226,7 @@ pub fn place_mapped_objects(shared: &NodeState) -> Vec<(bool, String)> {
         Ok(Some(active)) => {
             let (status, count) = (active.report.status, active.report.solutions.len());
             let reason = format!("after TF moved {names} the task is {status}");
-            if lock(shared)
-                .session
-                .install_if_current(generation, active, reason)
-            {
+            if shared.with(move |st| st.session.install_if_current(generation, active, reason)) {
                 lines.push(if count == 0 {
                     (true, format!("TF placed fixed object(s) {names}: task now {status}; guidance stopped"))
                 } else {
@@ -250,6 +238,50 @@ pub fn place_mapped_objects(shared: &NodeState) -> Vec<(bool, String)> {
         Err(e) => lines.push((true, format!("TF placed fixed object(s) {names}: {e}"))),
     }
     lines
+}
+
+/// The active task with mapped fixed objects that TF places.
+struct Placing {
+    task: Task,
+    /// The selected solution's representative, to stay near.
+    previous: Option<Isometry3<f64>>,
+    /// The session generation the poses were found for.
+    generation: u64,
+    /// The mapped objects' poses in the task frame.
+    poses: Vec<(String, Isometry3<f64>)>,
+}
+
+/// The active task's mapped fixed objects, the owner's side of
+/// [`place_mapped_objects`]: the log lines of what changed in what cannot
+/// be found (recorded), and what to re-solve when some are placed.
+fn mapped_objects_seen(st: &mut super::Owned<'_>) -> (Vec<(bool, String)>, Option<Placing>) {
+    let mut lines = Vec::new();
+    let (poses, problems, active) = match st.session.active.as_ref() {
+        Some(a) => {
+            let (poses, problems) = mapped_poses(st, |o| a.task.fixed.iter().any(|f| f.name == o));
+            let previous = a.selected().map(|s| s.representative);
+            (poses, problems, Some((a.task.clone(), previous)))
+        }
+        None => (Vec::new(), Vec::new(), None),
+    };
+    if problems != st.tf_problems {
+        for p in problems.iter().filter(|p| !st.tf_problems.contains(p)) {
+            lines.push((true, p.clone()));
+        }
+        if problems.is_empty() {
+            lines.push((false, "TF: every mapped fixed object is placed".to_string()));
+        }
+        st.tf_problems = problems;
+    }
+    let placing = active
+        .filter(|_| !poses.is_empty())
+        .map(|(task, previous)| Placing {
+            task,
+            previous,
+            generation: st.session.generation,
+            poses,
+        });
+    (lines, placing)
 }
 
 /// The target as TF frame `child` of `frame_id`, stamped `stamp`.
