@@ -13,6 +13,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use super::ros::{topic, Logger};
+use super::rosargs::Names;
 use super::status::now_stamp;
 use super::tf_io::{target_transform, tf_qos, TF_TOPIC};
 use super::{wire, NodeState};
@@ -31,9 +32,9 @@ pub struct DependentsOut {
 
 impl DependentsOut {
     /// A `/tf` writer.
-    pub fn create(node: &mut Node) -> Result<Self, String> {
+    pub fn create(node: &mut Node, names: &Names) -> Result<Self, String> {
         let q = tf_qos();
-        let t = topic(node, "tf", TF_TOPIC, ("tf2_msgs", "TFMessage"), &q)?;
+        let t = topic(node, names, "tf", TF_TOPIC, ("tf2_msgs", "TFMessage"), &q)?;
         Ok(DependentsOut {
             publisher: node
                 .create_publisher(&t, Some(q))

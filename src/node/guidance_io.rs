@@ -5,7 +5,7 @@
 //! loop; it never waits for the state's owner.
 
 use futures::StreamExt;
-use ros2_client::{MessageTypeName, Name, Node, Subscription};
+use ros2_client::{Node, Subscription};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -14,7 +14,8 @@ use super::convert::{check_name, master_from_wire, pose_from_wire};
 use super::feed::clutch_line;
 use super::guidance_loop::{guidance_loop, LoopPubs, Rates, TargetFrame};
 use super::params::NodeParams;
-use super::ros::{loop_reliable_qos, reliable_qos, stream_qos, topic, Logger};
+use super::ros::{loop_reliable_qos, loop_stream_qos, reliable_qos, stream_qos, topic, Logger};
+use super::rosargs::Names;
 use super::tf_io::{tf_loop_qos, tf_qos, TF_TOPIC};
 use super::{wire, NodeState};
 use pmf::session::with_object_pose;
@@ -34,40 +35,58 @@ pub struct GuidanceIo {
 
 impl GuidanceIo {
     /// Creates the topics, publishers and subscribers named by `p`.
-    pub fn create(node: &mut Node, p: &NodeParams) -> Result<Self, String> {
+    pub fn create(node: &mut Node, names: &Names, p: &NodeParams) -> Result<Self, String> {
         let pose = ("geometry_msgs", "PoseStamped");
         let sq = stream_qos(p.sensor_data_qos);
         let (rq, lq) = (reliable_qos(), loop_reliable_qos());
-        let t_master = topic(node, "master_pose_topic", &p.master_pose_topic, pose, &sq)?;
-        let t_target = topic(node, "target_pose_topic", &p.target_pose_topic, pose, &sq)?;
+        let t_master = topic(
+            node,
+            names,
+            "master_pose_topic",
+            &p.master_pose_topic,
+            pose,
+            &sq,
+        )?;
+        let oq = loop_stream_qos();
+        let t_target = topic(
+            node,
+            names,
+            "target_pose_topic",
+            &p.target_pose_topic,
+            pose,
+            &oq,
+        )?;
         let wrench = ("geometry_msgs", "WrenchStamped");
-        let t_wrench = topic(node, "wrench_topic", &p.wrench_topic, wrench, &sq)?;
+        let t_wrench = topic(node, names, "wrench_topic", &p.wrench_topic, wrench, &oq)?;
         let status = ("pmf_msgs", "GuidanceStatus");
-        let t_status = topic(node, "status_topic", &p.status_topic, status, &rq)?;
+        let t_status = topic(node, names, "status_topic", &p.status_topic, status, &rq)?;
         let markers = ("visualization_msgs", "MarkerArray");
-        let t_markers = topic(node, "marker_topic", &p.marker_topic, markers, &rq)?;
-        let t_fixed = topic(node, "fixed_pose_topic", &p.fixed_pose_topic, pose, &rq)?;
+        let t_markers = topic(node, names, "marker_topic", &p.marker_topic, markers, &rq)?;
+        let t_fixed = topic(
+            node,
+            names,
+            "fixed_pose_topic",
+            &p.fixed_pose_topic,
+            pose,
+            &rq,
+        )?;
         let present = ("std_msgs", "Bool");
         let t_present = topic(
             node,
+            names,
             "operator_present_topic",
             &p.operator_present_topic,
             present,
             &rq,
         )?;
-        let t_diag = node
-            .create_topic(
-                &Name::parse("/diagnostics").map_err(|e| format!("{e:?}"))?,
-                MessageTypeName::new("diagnostic_msgs", "DiagnosticArray"),
-                &rq,
-            )
-            .map_err(|e| format!("diagnostics: {e:?}"))?;
+        let diag = ("diagnostic_msgs", "DiagnosticArray");
+        let t_diag = topic(node, names, "diagnostics", "/diagnostics", diag, &rq)?;
         let e = |what: &'static str| move |e| format!("{what}: {e:?}");
         let target_frame = if p.target_frame_id.is_empty() {
             None
         } else {
             let tf = ("tf2_msgs", "TFMessage");
-            let t_tf = topic(node, "target_frame_id", TF_TOPIC, tf, &tf_qos())?;
+            let t_tf = topic(node, names, "target_frame_id", TF_TOPIC, tf, &tf_qos())?;
             Some(TargetFrame {
                 publisher: node
                     .create_publisher(&t_tf, Some(tf_loop_qos()))
@@ -79,10 +98,10 @@ impl GuidanceIo {
         };
         let pubs = LoopPubs {
             target: node
-                .create_publisher(&t_target, Some(sq.clone()))
+                .create_publisher(&t_target, Some(oq.clone()))
                 .map_err(e("target publisher"))?,
             wrench: node
-                .create_publisher(&t_wrench, Some(sq.clone()))
+                .create_publisher(&t_wrench, Some(oq))
                 .map_err(e("wrench publisher"))?,
             status: node
                 .create_publisher(&t_status, Some(lq.clone()))

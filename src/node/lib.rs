@@ -15,7 +15,8 @@
 //!   mirrors; [`markers`]: the RViz view of a subspace;
 //! - [`tf_io`]: TF in (fixed objects placed from `/tf`, `/tf_static`) and
 //!   the target as a TF frame;
-//! - [`params`]: the typed parameter table; [`ros`]: names, QoS, logging;
+//! - [`params`]: the typed parameter table; [`ros`]: QoS, logging;
+//! - [`rosargs`]: the ROS 2 command line and the names it makes;
 //! - [`owner`]: the thread that owns the shared state and runs the
 //!   commands everyone else sends it.
 //!
@@ -35,6 +36,7 @@ pub mod markers;
 pub mod owner;
 pub mod params;
 pub mod ros;
+pub mod rosargs;
 pub mod run;
 pub mod sequence_io;
 pub mod services;

@@ -10,6 +10,7 @@
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use ros2_client::ParameterValue;
 
+use super::rosargs::{Assignment, Names};
 use pmf::guidance::{GuidanceParams, JoinLimits, MotionLimits};
 use pmf::task::QUATERNION_NORM_TOL;
 
@@ -445,7 +446,7 @@ node_params! {
     tool_to_mobile: PoseParam = PoseParam::IDENTITY, "m, quaternion x y z w", None, dynamic,
         "Grasp: pose of the mobile object frame in the slave tool frame.";
     sensor_data_qos: bool = true, "", None, startup,
-        "High-rate streams (master, target, wrench) best effort with depth 5; false: reliable, depth 100.";
+        "The master pose subscription best effort with depth 5 (it takes best-effort and reliable writers); false: reliable, depth 100. The target and the wrench are always published reliable, depth 10, without blocking the loop (reliable and best-effort readers both match).";
     guidance_enabled: bool = true, "", None, dynamic,
         "Guidance on at start-up (also the enable_guidance service).";
     fixed_object_frames: FrameMap = FrameMap::default(), "", None, dynamic,
@@ -534,31 +535,103 @@ fn from_yaml(v: &serde_yaml::Value) -> Option<ParameterValue> {
     })
 }
 
-/// Loads `node_name: ros__parameters: {…}` from a parameters file over the
-/// defaults, validating each value.
-pub fn load(path: &std::path::Path, node_name: &str) -> Result<NodeParams, String> {
+/// The parameters at start-up: the defaults, then every parameters file
+/// in order (each section whose key names this node: `/**`, `/ns/node`,
+/// `node` in the root namespace, wildcards as rcl takes them), then the
+/// `-p` assignments for this node; each value validated. Nested mappings
+/// under `ros__parameters` are dotted names, as rcl reads them.
+pub fn load_sources(
+    files: &[std::path::PathBuf],
+    assignments: &[Assignment],
+    names: &Names,
+) -> Result<NodeParams, String> {
+    let mut params = NodeParams::default();
+    for path in files {
+        apply_file(&mut params, path, names)?;
+    }
+    let fqn = names.fully_qualified();
+    for a in assignments {
+        if a.node
+            .as_deref()
+            .is_some_and(|n| n != names.node && n != fqn)
+        {
+            continue;
+        }
+        let arg = format!("-p {}:={}", a.name, a.value);
+        let v: serde_yaml::Value =
+            serde_yaml::from_str(&a.value).map_err(|e| format!("{arg}: not a YAML value: {e}"))?;
+        let pv = from_yaml(&v).ok_or_else(|| format!("{arg}: unsupported value"))?;
+        params
+            .set(&a.name, &pv)
+            .map_err(|e| format!("{arg}: {e}"))?;
+    }
+    Ok(params)
+}
+
+/// Applies the sections of the parameters file `path` that name this node.
+fn apply_file(
+    params: &mut NodeParams,
+    path: &std::path::Path,
+    names: &Names,
+) -> Result<(), String> {
     let file = path.display();
     let text = std::fs::read_to_string(path).map_err(|e| format!("{file}: {e}"))?;
     let doc: serde_yaml::Value = serde_yaml::from_str(&text).map_err(|e| format!("{file}: {e}"))?;
-    let section = doc
-        .get(node_name)
-        .or_else(|| doc.get(format!("/{node_name}")))
-        .or_else(|| doc.get("/**"))
-        .and_then(|n| n.get("ros__parameters"))
-        .ok_or_else(|| format!("{file}: no '{node_name}: ros__parameters:' section"))?;
-    let map = section
-        .as_mapping()
-        .ok_or_else(|| format!("{file}: ros__parameters is not a mapping"))?;
-    let mut params = NodeParams::default();
-    for (k, v) in map {
-        let name = k
-            .as_str()
-            .ok_or_else(|| format!("{file}: parameter name is not a string"))?;
-        let pv = from_yaml(v)
-            .ok_or_else(|| format!("{file}: parameter '{name}' has an unsupported value"))?;
-        params.set(name, &pv).map_err(|e| format!("{file}: {e}"))?;
+    let Some(nodes) = doc.as_mapping() else {
+        return Err(format!("{file}: not a mapping of node names"));
+    };
+    let mut matched = false;
+    for (key, section) in nodes {
+        let Some(key) = key.as_str().filter(|k| names.matches_section(k)) else {
+            continue;
+        };
+        matched = true;
+        let map = section
+            .get("ros__parameters")
+            .and_then(|m| m.as_mapping())
+            .ok_or_else(|| format!("{file}: '{key}' has no ros__parameters mapping"))?;
+        let mut flat = Vec::new();
+        flatten("", map, &mut flat);
+        for (name, v) in flat {
+            let pv = from_yaml(v)
+                .ok_or_else(|| format!("{file}: parameter '{name}' has an unsupported value"))?;
+            params.set(&name, &pv).map_err(|e| format!("{file}: {e}"))?;
+        }
     }
-    Ok(params)
+    if !matched {
+        log::warn!(
+            "{file}: no section names node {} (keys like '/**' or '{}')",
+            names.fully_qualified(),
+            names.fully_qualified()
+        );
+    }
+    Ok(())
+}
+
+/// `map`'s leaves as dotted names (`a: {b: 1}` is `a.b`).
+fn flatten<'a>(
+    prefix: &str,
+    map: &'a serde_yaml::Mapping,
+    out: &mut Vec<(String, &'a serde_yaml::Value)>,
+) {
+    for (k, v) in map {
+        let key = match k {
+            serde_yaml::Value::String(s) => s.clone(),
+            other => serde_yaml::to_string(other)
+                .unwrap_or_default()
+                .trim()
+                .to_string(),
+        };
+        let name = if prefix.is_empty() {
+            key
+        } else {
+            format!("{prefix}.{key}")
+        };
+        match v.as_mapping() {
+            Some(inner) => flatten(&name, inner, out),
+            None => out.push((name, v)),
+        }
+    }
 }
 
 /// A markdown table of every parameter, for docs/node.md.

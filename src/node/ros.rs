@@ -1,6 +1,6 @@
 //! What the node needs of ROS 2 naming, QoS and the environment: domain
-//! id, discovery range, QoS profiles, topic and service names, and a logger
-//! to stdout and `/rosout`.
+//! id, discovery range, QoS profiles, topics and services by their
+//! resolved names ([`super::rosargs`]), and a logger to stdout and `/rosout`.
 
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::ros2::LogLevel;
@@ -8,6 +8,8 @@ use ros2_client::{
     rosout, MessageTypeName, Name, Node, QosProfile, ServiceMapping, ServiceTypeName,
 };
 use std::sync::Arc;
+
+use super::rosargs::{NameKind, Names};
 
 /// Reads `ROS_DOMAIN_ID` (default 0).
 pub fn domain_id() -> Result<u16, String> {
@@ -48,7 +50,17 @@ pub fn loop_reliable_qos() -> QosProfile {
         .history(History::KeepLast { depth: 10 })
 }
 
-/// QoS of the high-rate streams: sensor data (best effort, depth 5), or
+/// QoS of the published high-rate streams (target, wrench): reliable, so
+/// that a reliable reader with ROS 2's default QoS (MoveIt Servo, a
+/// Cartesian controller, rclpy's default) matches as well as a sensor-data
+/// one (REP 2003: producers publish reliable), depth 10; a full send
+/// window drops the sample instead of blocking the loop.
+pub fn loop_stream_qos() -> QosProfile {
+    loop_reliable_qos()
+}
+
+/// QoS of the subscribed high-rate streams (the master pose): sensor data
+/// (best effort, depth 5: matches best-effort and reliable writers), or
 /// reliable with depth 100.
 pub fn stream_qos(sensor_data: bool) -> QosProfile {
     if sensor_data {
@@ -64,32 +76,27 @@ pub fn stream_qos(sensor_data: bool) -> QosProfile {
     }
 }
 
-/// A topic name from a parameter: relative names resolve in the root
-/// namespace (the node's).
-pub fn topic_name(name: &str) -> Result<Name, String> {
-    let full = if name.starts_with('/') {
-        name.to_string()
-    } else {
-        format!("/{name}")
-    };
-    Name::parse(&full).map_err(|e| format!("topic name '{name}': {e:?}"))
-}
-
 /// The topic `name` (the value of parameter `key`, named in errors) of type
-/// `package/type_name`.
+/// `package/type_name`, resolved in the node's namespace and remapped
+/// ([`Names::resolve`]).
 pub fn topic(
     node: &mut Node,
+    names: &Names,
     key: &str,
     name: &str,
     (package, type_name): (&str, &str),
     qos: &QosProfile,
 ) -> Result<rustdds::Topic, String> {
-    node.create_topic(
-        &topic_name(name)?,
-        MessageTypeName::new(package, type_name),
-        qos,
-    )
-    .map_err(|e| format!("{key} '{name}': {e:?}"))
+    let full = names.resolve(NameKind::Topic, name);
+    let parsed = Name::parse(&full).map_err(|e| format!("{key} '{name}' ({full}): {e:?}"))?;
+    node.create_topic(&parsed, MessageTypeName::new(package, type_name), qos)
+        .map_err(|e| format!("{key} '{name}' ({full}): {e:?}"))
+}
+
+/// The node's private service (or action) `~/base`, remapped.
+pub fn service_name(names: &Names, base: &str) -> Result<Name, String> {
+    let full = names.resolve(NameKind::Service, &format!("~/{base}"));
+    Name::parse(&full).map_err(|e| format!("service {base} ({full}): {e:?}"))
 }
 
 /// A reliable service server of type `package/type_name` at `name`.

@@ -2,7 +2,7 @@
 //! parameters, the service servers, the guidance I/O, then waiting for
 //! SIGINT or SIGTERM and stopping in order.
 
-use ros2_client::{Context, Name, Node, NodeName, NodeOptions, ParameterValue};
+use ros2_client::{Context, Node, NodeName, NodeOptions, ParameterValue};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -11,7 +11,8 @@ use super::dependents::DependentsOut;
 use super::guidance_io::GuidanceIo;
 use super::knobs;
 use super::params::{self, NodeParams};
-use super::ros::{domain_id, localhost_only, server, Logger};
+use super::ros::{domain_id, localhost_only, server, service_name, Logger};
+use super::rosargs::{Assignment, Names};
 use super::sequence_io::{handle_next_step, SequenceIo};
 use super::services::{self, serve_requests};
 use super::tf_io::TfIn;
@@ -20,18 +21,19 @@ use super::{wire, NodeState};
 /// Start-up options of the node.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
-    /// Node name.
-    pub node_name: String,
-    /// Parameters file.
-    pub params_file: Option<std::path::PathBuf>,
+    /// The node's namespace, name and remapping rules.
+    pub names: Names,
+    /// Parameters files, in order (later wins).
+    pub params_files: Vec<std::path::PathBuf>,
+    /// `-p` assignments, over every file.
+    pub assignments: Vec<Assignment>,
+    /// Logs also go to `/rosout`.
+    pub rosout: bool,
 }
 
 /// Runs the node until SIGINT or SIGTERM.
 pub fn run(opts: RunOptions) -> Result<(), String> {
-    let params = match &opts.params_file {
-        Some(p) => params::load(p, &opts.node_name)?,
-        None => NodeParams::default(),
-    };
+    let params = params::load_sources(&opts.params_files, &opts.assignments, &opts.names)?;
     let shared = Arc::new(NodeState::new(params.clone()));
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
@@ -57,12 +59,10 @@ impl Servers {
     /// The eight services under the node's private namespace.
     fn create(
         node: &mut Node,
-        node_name: &str,
+        names: &Names,
         mapping: ros2_client::ServiceMapping,
     ) -> Result<Self, String> {
-        let private = |base: &str| {
-            Name::parse(&format!("/{node_name}/{base}")).map_err(|e| format!("name {base}: {e:?}"))
-        };
+        let private = |base: &str| service_name(names, base);
         Ok(Servers {
             solve: server(node, mapping, &private("solve")?, "pmf_msgs", "Solve")?,
             set_task: server(node, mapping, &private("set_task")?, "pmf_msgs", "SetTask")?,
@@ -238,7 +238,7 @@ fn create_node(
     opts: &RunOptions,
     params: &NodeParams,
     shared: &Arc<NodeState>,
-) -> Result<(Node, u16), String> {
+) -> Result<(Node, Context, u16), String> {
     let domain = domain_id()?;
     let mut builder = rustdds::DomainParticipantBuilder::new(domain);
     if localhost_only() {
@@ -250,7 +250,7 @@ fn create_node(
     let context =
         Context::from_domain_participant(dp).map_err(|e| format!("ROS context: {e:?}"))?;
     let mut options = NodeOptions::new()
-        .enable_rosout(true)
+        .enable_rosout(opts.rosout)
         .start_parameter_services(true)
         .parameter_service_mapping(params.service_mapping.ros2_client());
     for (name, value) in params.values() {
@@ -271,29 +271,25 @@ fn create_node(
             let (name, value) = (name.to_string(), value.clone());
             apply.with(move |st| st.params.set(&name, &value))
         }));
-    let node_name = NodeName::new("/", &opts.node_name).map_err(|e| format!("node name: {e:?}"))?;
+    let names = &opts.names;
+    let node_name = NodeName::new(&names.namespace, &names.node)
+        .map_err(|e| format!("node name {}: {e:?}", names.fully_qualified()))?;
     let node = context
         .new_node(node_name, options)
         .map_err(|e| format!("node: {e:?}"))?;
     running.store(true, Ordering::SeqCst);
-    Ok((node, domain))
+    Ok((node, context, domain))
 }
 
 async fn serve(opts: RunOptions, params: NodeParams, shared: Arc<NodeState>) -> Result<(), String> {
-    let (mut node, domain) = create_node(&opts, &params, &shared)?;
-    let servers = Servers::create(
-        &mut node,
-        &opts.node_name,
-        params.service_mapping.ros2_client(),
-    )?;
-    let io = GuidanceIo::create(&mut node, &params)?;
-    let tf_in = TfIn::create(&mut node)?;
-    let objects_out = DependentsOut::create(&mut node)?;
-    let sequences = SequenceIo::create(
-        &mut node,
-        &opts.node_name,
-        params.service_mapping.ros2_client(),
-    )?;
+    let (mut node, context, domain) = create_node(&opts, &params, &shared)?;
+    let names = &opts.names;
+    let mapping = params.service_mapping.ros2_client();
+    let servers = Servers::create(&mut node, names, mapping)?;
+    let io = GuidanceIo::create(&mut node, names, &params)?;
+    let tf_in = TfIn::create(&mut node, names)?;
+    let objects_out = DependentsOut::create(&mut node, names)?;
+    let sequences = SequenceIo::create(&mut node, names, mapping)?;
     let spinner = node.spinner().map_err(|e| format!("spinner: {e:?}"))?;
     let node = Arc::new(node);
     let log = Arc::new(Logger::new(node.clone()));
@@ -302,9 +298,9 @@ async fn serve(opts: RunOptions, params: NodeParams, shared: Arc<NodeState>) -> 
             log::error!("spinner stopped: {e:?}");
         }
     });
-    let n = &opts.node_name;
+    let n = names.fully_qualified();
     log.info(&format!(
-        "pmf_node up: domain {domain}{}, services /{n}/solve, /{n}/set_task, /{n}/clear_task, /{n}/enable_guidance, /{n}/operator_present, /{n}/instance, /{n}/project, /{n}/next_step; action /{n}/follow_sequence ({} service mapping)",
+        "pmf_node up as {n}: domain {domain}{}, services {n}/solve, {n}/set_task, {n}/clear_task, {n}/enable_guidance, {n}/operator_present, {n}/instance, {n}/project, {n}/next_step; action {n}/follow_sequence ({} service mapping)",
         if localhost_only() { " (localhost only)" } else { "" },
         params.service_mapping.name(),
     ));
@@ -340,6 +336,10 @@ async fn serve(opts: RunOptions, params: NodeParams, shared: Arc<NodeState>) -> 
     drop(log);
     drop(node);
     let _ = tokio::time::timeout(Duration::from_secs(1), spin_task).await;
+    // The participant goes last: every reader and writer (the parameter
+    // services', /rosout's) is removed while its event loop still runs,
+    // instead of logging "Cannot remove Writer … Disconnected" each.
+    drop(context);
     Ok(())
 }
 

@@ -12,14 +12,15 @@
 use ros2_client::action::{
     ActionServerQosPolicies, AsyncActionServer, ExecutingGoalHandle, GoalEndStatus, GoalId,
 };
-use ros2_client::{ActionTypeName, Name, Node, ServiceMapping};
+use ros2_client::{ActionTypeName, Node, ServiceMapping};
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use super::convert::{pose_to_wire, task_from_wire};
-use super::ros::{reliable_qos, Logger};
+use super::ros::{reliable_qos, service_name, Logger};
+use super::rosargs::Names;
 use super::services::{activate_with, nearest_current};
 use super::tf_io::placed_from_tf;
 use super::{code, wire, NodeState, SequenceRun};
@@ -64,14 +65,9 @@ pub struct SequenceIo {
 }
 
 impl SequenceIo {
-    /// The action `/<node>/follow_sequence`.
-    pub fn create(
-        node: &mut Node,
-        node_name: &str,
-        mapping: ServiceMapping,
-    ) -> Result<Self, String> {
-        let name = Name::parse(&format!("/{node_name}/follow_sequence"))
-            .map_err(|e| format!("follow_sequence name: {e:?}"))?;
+    /// The action `~/follow_sequence`.
+    pub fn create(node: &mut Node, names: &Names, mapping: ServiceMapping) -> Result<Self, String> {
+        let name = service_name(names, "follow_sequence")?;
         let qos = ActionServerQosPolicies {
             goal_service: reliable_qos(),
             result_service: reliable_qos(),

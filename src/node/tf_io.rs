@@ -15,6 +15,7 @@ use std::time::{Duration, Instant};
 
 use super::convert::{check_name, pose_from_wire, pose_to_wire};
 use super::ros::{reliable_qos, topic, Logger};
+use super::rosargs::Names;
 use super::{wire, NodeState, Shared};
 use pmf::session::{moved_task, with_object_poses, SessionError};
 use pmf::task::{Compiled, Task};
@@ -53,11 +54,11 @@ pub struct TfIn {
 
 impl TfIn {
     /// Subscribes to `/tf` and `/tf_static`.
-    pub fn create(node: &mut Node) -> Result<Self, String> {
+    pub fn create(node: &mut Node, names: &Names) -> Result<Self, String> {
         let ty = ("tf2_msgs", "TFMessage");
         let (q, qs) = (tf_qos(), tf_static_qos());
-        let t = topic(node, "tf", TF_TOPIC, ty, &q)?;
-        let ts = topic(node, "tf_static", TF_STATIC_TOPIC, ty, &qs)?;
+        let t = topic(node, names, "tf", TF_TOPIC, ty, &q)?;
+        let ts = topic(node, names, "tf_static", TF_STATIC_TOPIC, ty, &qs)?;
         Ok(TfIn {
             tf: node
                 .create_subscription(&t, Some(q))

@@ -13,6 +13,7 @@
 
 use futures::StreamExt;
 use pmf_node::ros::{domain_id, localhost_only, stream_qos, topic};
+use pmf_node::rosargs::{Names, RosArgs};
 use pmf_node::wire::{Point, Pose, PoseStamped, Quaternion, Time};
 use ros2_client::{Context, Node, NodeName, NodeOptions};
 use std::collections::HashMap;
@@ -84,8 +85,9 @@ fn endpoints(
     let mut n = node(name);
     let qos = stream_qos(true);
     let pose = ("geometry_msgs", "PoseStamped");
-    let t_out = topic(&mut n, "out", out, pose, &qos).expect("topic");
-    let t_in = topic(&mut n, "in", inp, pose, &qos).expect("topic");
+    let names = Names::new(name, &RosArgs::default());
+    let t_out = topic(&mut n, &names, "out", out, pose, &qos).expect("topic");
+    let t_in = topic(&mut n, &names, "in", inp, pose, &qos).expect("topic");
     let publisher = n
         .create_publisher::<PoseStamped>(&t_out, Some(qos.clone()))
         .expect("publisher");
