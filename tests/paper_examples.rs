@@ -205,6 +205,25 @@ fn cli_prints_json_with_every_solution() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("/nonexistent.yaml"));
 }
 
+/// A reader that closes the pipe early (`pmf solve … --json | head -1`):
+/// the CLI ends quietly, no panic, no backtrace.
+#[test]
+fn cli_output_into_a_closed_pipe_ends_quietly() {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_pmf"))
+        .args(["solve", "--json"])
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("config/tasks/thirty_two.yaml"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Closed before the CLI writes: every write meets a broken pipe.
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{:?}: {stderr}", out.status);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
 #[test]
 fn tetrahedron_321_fixture_is_located_by_sequential_pinning() {
     let (_, c, r) = load("tetrahedron_321.yaml");

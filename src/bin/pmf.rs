@@ -1,6 +1,7 @@
 //! `pmf`: solve a relational positioning task file from the command line.
 
 use clap::{Parser, Subcommand};
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -81,18 +82,30 @@ fn solve_multi(path: &std::path::Path, file: &str, json: bool) -> ExitCode {
     })
 }
 
-/// Prints `out` as JSON or as its table.
+/// Prints `out` as JSON or as its table. A reader that closed the pipe
+/// (`pmf solve … --json | head -1`) ends the output quietly.
 fn print_out<T: serde::Serialize>(out: &T, json: bool, table: impl Fn(&T) -> String) -> ExitCode {
-    if json {
+    let text = if json {
         match serde_json::to_string_pretty(out) {
-            Ok(s) => println!("{s}"),
+            Ok(s) => s + "\n",
             Err(e) => {
                 eprintln!("error: {e}");
                 return ExitCode::from(1);
             }
         }
     } else {
-        print!("{}", table(out));
+        table(out)
+    };
+    let mut stdout = std::io::stdout().lock();
+    match stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+    {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: stdout: {e}");
+            ExitCode::from(1)
+        }
     }
-    ExitCode::SUCCESS
 }
