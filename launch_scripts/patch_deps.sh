@@ -22,7 +22,12 @@
 #  - a service server can tell whether a client's reply reader is matched,
 #    and address a reply to that reader alone;
 #  - the parameter services follow NodeOptions::parameter_service_mapping
-#    (they were fixed to the Enhanced mapping), for rmw_cyclonedds clients.
+#    (they were fixed to the Enhanced mapping), for rmw_cyclonedds clients;
+#  - parameters can be declared with a descriptor (description, range,
+#    read-only), which describe_parameters answers (it said "description
+#    missing" for all);
+#  - /clock is typed rosgraph_msgs/Clock (it was builtin_interfaces/Time,
+#    which matched no ROS 2 clock publisher).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cargo_home="${CARGO_HOME:-$HOME/.cargo}"

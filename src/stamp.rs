@@ -13,6 +13,35 @@ pub struct Stamp {
 }
 
 impl Stamp {
+    /// The stamp `ns` nanoseconds after the epoch.
+    ///
+    /// ```
+    /// use pmf::stamp::Stamp;
+    /// assert_eq!(Stamp::from_nanos(1_000_500_000_000), Stamp { sec: 1000, nanosec: 500_000_000 });
+    /// ```
+    pub fn from_nanos(ns: u64) -> Stamp {
+        Stamp {
+            sec: (ns / 1_000_000_000) as i32,
+            nanosec: (ns % 1_000_000_000) as u32,
+        }
+    }
+
+    /// Nanoseconds since the epoch (a negative stamp counts as 0).
+    pub fn nanos(&self) -> u64 {
+        u64::try_from(self.sec).map_or(0, |s| s * 1_000_000_000 + u64::from(self.nanosec))
+    }
+
+    /// The wall clock now.
+    pub fn wall_now() -> Stamp {
+        let d = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap_or_default();
+        Stamp {
+            sec: d.as_secs() as i32,
+            nanosec: d.subsec_nanos(),
+        }
+    }
+
     /// No stamp (all zero).
     pub fn is_zero(&self) -> bool {
         self.sec == 0 && self.nanosec == 0

@@ -20,12 +20,15 @@ import pytest
 import rclpy
 import yaml
 from conftest import call, client
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 from pmf_helpers import ROOT, UNLIMITED, load_yaml, pose_to_rt, residuals, task_msg
+from pmf_msgs.msg import GuidanceStatus
 from pmf_msgs.srv import Solve
-from rcl_interfaces.srv import GetParameters
+from rcl_interfaces.msg import ParameterType
+from rcl_interfaces.srv import DescribeParameters, GetParameters, GetParameterTypes, ListParameters
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
+from rosgraph_msgs.msg import Clock
 
 BINARY = os.path.join(ROOT, "target", "release", "pmf_node")
 PAINTING = load_yaml("painting.yaml")
@@ -151,6 +154,39 @@ def test_minus_p_beats_the_parameters_file_per_node(ros, arms):
         assert r.values[1].string_value == "config/tasks/painting.yaml", f"/{ns}/pmf task_file"
 
 
+def test_describe_parameters_says_what_the_table_says(ros, arms):
+    """Every parameter has a description, every numeric one a range, the
+    start-up ones are read-only (the table: `pmf_node --params-table`)."""
+    names = call(ros, ready(ros, ListParameters, "/left/pmf/list_parameters"),
+                 ListParameters.Request()).result.names
+    table = subprocess.run([BINARY, "--params-table"], capture_output=True, text=True, check=True).stdout
+    rows = {line.split("|")[1].strip().strip("`"): line for line in table.splitlines()[2:]}
+    assert set(rows) <= set(names), set(rows) - set(names)
+    mine = sorted(rows)
+    described = call(ros, ready(ros, DescribeParameters, "/left/pmf/describe_parameters"),
+                     DescribeParameters.Request(names=mine)).descriptors
+    types = call(ros, ready(ros, GetParameterTypes, "/left/pmf/get_parameter_types"),
+                 GetParameterTypes.Request(names=mine)).types
+    assert [d.name for d in described] == mine
+    for d, ty in zip(described, types):
+        row = rows[d.name]
+        assert d.description and "missing" not in d.description, d.name
+        assert d.type == ty != ParameterType.PARAMETER_NOT_SET, d.name
+        assert d.read_only == ("start-up only" in row), d.name
+        if ty == ParameterType.PARAMETER_DOUBLE:
+            assert len(d.floating_point_range) == 1, d.name
+            r = d.floating_point_range[0]
+            lo, hi = (float(x) for x in row.split("|")[5].strip(" []").split(","))
+            assert (r.from_value, r.to_value) == (lo, hi), (d.name, r, row)
+        elif ty == ParameterType.PARAMETER_INTEGER:
+            assert len(d.integer_range) == 1 and d.integer_range[0].step == 1, d.name
+        else:
+            assert not d.floating_point_range and not d.integer_range, d.name
+    by_name = {d.name: d for d in described}
+    assert "enhanced" in by_name["service_mapping"].additional_constraints
+    assert "Unit: Hz" in by_name["loop_rate_hz"].description
+
+
 def test_each_node_guides_its_own_master_and_the_remap_moves_the_output(arms):
     """/left/master_pose → /left/target_pose only; the right node's target
     on /servo/pose_cmd, read with rclpy's default QoS (reliable, depth 10)
@@ -194,6 +230,62 @@ def test_each_node_guides_its_own_master_and_the_remap_moves_the_output(arms):
         lis.close()
 
 
+def params_file(tag, params):
+    path = os.path.join(ROOT, "test", "out", f"cli_{tag}_{os.getpid()}.yaml")
+    with open(path, "w") as f:
+        yaml.safe_dump({"/**": {"ros__parameters": params}}, f)
+    return path
+
+
+def stamp_s(header):
+    return header.stamp.sec + 1e-9 * header.stamp.nanosec
+
+
+def test_use_sim_time_stamps_what_the_node_writes_from_clock():
+    """With use_sim_time, status says it waits for /clock; once /clock runs
+    at t = 1000 s, targets and wrenches of an unstamped master and the
+    status carry stamps near 1000 s, while the loop keeps its period."""
+    path = params_file("sim", dict(UNLIMITED, task_file="config/tasks/painting.yaml", status_rate_hz=20.0))
+    proc, log, log_path = start(["--ros-args", "-r", "__node:=pmf", "-r", "__ns:=/sim",
+                                 "--params-file", path, "-p", "use_sim_time:=true"], "sim")
+    lis = Listener("pmf_sim_listener", [
+        (PoseStamped, "/sim/target_pose", qos_profile_sensor_data),
+        (WrenchStamped, "/sim/guidance_wrench", qos_profile_sensor_data),
+        (GuidanceStatus, "/sim/guidance_status", 10),
+    ])
+    try:
+        got = lis.got
+        assert wait_for(lambda: got["/sim/guidance_status"], timeout=30), "no status"
+        assert "no /clock" in got["/sim/guidance_status"][-1].state_text, got["/sim/guidance_status"][-1]
+        clock = lis.node.create_publisher(Clock, "/clock", 10)
+        master = lis.publisher("/sim/master_pose")
+        assert wait_for(lambda: master.get_subscription_count() >= 1 and clock.get_subscription_count() >= 1,
+                        timeout=30)
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 2.0:
+            sim = 1000.0 + (time.monotonic() - t0)
+            c = Clock()
+            c.clock.sec, c.clock.nanosec = int(sim), int((sim % 1) * 1e9)
+            clock.publish(c)
+            m = master_pose(lis.node, 0.6)
+            m.header.stamp.sec, m.header.stamp.nanosec = 0, 0
+            master.publish(m)
+            time.sleep(0.002)
+        time.sleep(0.3)
+        for topic in ("/sim/target_pose", "/sim/guidance_wrench", "/sim/guidance_status"):
+            assert got[topic], f"nothing on {topic}"
+            t = stamp_s(got[topic][-1].header)
+            assert 1000.0 < t < 1005.0, f"{topic}: stamp {t}"
+        last = got["/sim/guidance_status"][-1]
+        assert "no /clock" not in last.state_text, last.state_text
+        assert 0 < last.period_p99 < 0.01, last
+    finally:
+        lis.close()
+        rc = stop(proc, log)
+    out = open(log_path).read()
+    assert rc == 0 and " ERROR " not in out, out[-3000:]
+
+
 @pytest.mark.parametrize("args, named", [
     (["--ros-args", "--bogus-flag"], "--bogus-flag"),
     (["--ros-args", "-r", "__ns:=left"], "__ns:=left"),
@@ -213,3 +305,133 @@ def test_a_bad_minus_p_value_names_the_parameter():
     r = subprocess.run([BINARY, "--ros-args", "-p", "loop_rate_hz:=-5.0"], cwd=ROOT,
                        capture_output=True, text=True, timeout=20)
     assert r.returncode == 1 and "loop_rate_hz" in r.stderr, (r.returncode, r.stderr)
+
+
+# -- launch/pmf.launch.py, as launch_ros would run it ------------------------
+# launch, launch_ros and ament_index_python are not installable here. These
+# stand-ins record what the launch file declares; `launch_command` then
+# builds the command line Jazzy's launch_ros Node action builds from it
+# (launch_ros/actions/node.py): the executable, '--ros-args', '-r
+# __node:=NAME', '--params-file F' for each `parameters` entry in order (a
+# dict becomes a temporary file keyed '/**'), '-r from:=to' for each
+# remapping, and last '-r __ns:=/NS' when a namespace is set.
+
+LAUNCH_FILE = os.path.join(ROOT, "src", "node", "launch", "pmf.launch.py")
+
+
+class _Config:
+    def __init__(self, name):
+        self.name = name
+
+
+class _Declared:
+    def __init__(self, name, default_value="", description=""):
+        self.name, self.default = name, default_value
+
+
+class _Node:
+    def __init__(self, **kw):
+        self.kw = kw
+
+
+class _Value:
+    def __init__(self, value, value_type=None):
+        self.value, self.value_type = value, value_type
+
+
+def _stand_ins(share):
+    import sys
+    import types
+    mods = {}
+    for name in ("launch", "launch.actions", "launch.substitutions", "launch_ros", "launch_ros.actions",
+                 "launch_ros.parameter_descriptions", "ament_index_python", "ament_index_python.packages"):
+        mods[name] = types.ModuleType(name)
+    mods["launch"].LaunchDescription = lambda entities: entities
+    mods["launch.actions"].DeclareLaunchArgument = _Declared
+    mods["launch.substitutions"].LaunchConfiguration = _Config
+    mods["launch_ros.actions"].Node = _Node
+    mods["launch_ros.parameter_descriptions"].ParameterValue = _Value
+    mods["ament_index_python.packages"].get_package_share_directory = lambda pkg: os.path.join(share, pkg)
+    saved = {k: sys.modules.get(k) for k in mods}
+    sys.modules.update(mods)
+    return saved
+
+
+def launch_command(share, overrides):
+    """The pmf_node command line for launch/pmf.launch.py with the launch
+    arguments `overrides` (the rest at their defaults)."""
+    import runpy
+    import sys
+    saved = _stand_ins(share)
+    try:
+        entities = runpy.run_path(LAUNCH_FILE)["generate_launch_description"]()
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                sys.modules.pop(k, None)
+            else:
+                sys.modules[k] = v
+    configs = {e.name: e.default for e in entities if isinstance(e, _Declared)}
+    unknown = set(overrides) - set(configs)
+    assert not unknown, f"not launch arguments: {unknown}"
+    configs.update(overrides)
+
+    def value(x):
+        if isinstance(x, _Config):
+            return configs[x.name]
+        if isinstance(x, _Value):
+            v = value(x.value)
+            return yaml.safe_load(v) if x.value_type is bool else v
+        return x
+
+    (node,) = [e for e in entities if isinstance(e, _Node)]
+    kw = node.kw
+    assert (kw["package"], kw["executable"]) == ("pmf_node", "pmf_node")
+    cmd = [BINARY, "--ros-args", "-r", f"__node:={value(kw['name'])}"]
+    for i, p in enumerate(kw.get("parameters", [])):
+        if isinstance(p, dict):
+            path = os.path.join(share, f"launch_params_{os.getpid()}_{i}")
+            with open(path, "w") as f:
+                yaml.dump({"/**": {"ros__parameters": {k: value(v) for k, v in p.items()}}}, f)
+            p = path
+        cmd += ["--params-file", value(p)]
+    for k, v in kw.get("remappings", []):
+        cmd += ["-r", f"{value(k)}:={value(v)}"]
+    ns = value(kw.get("namespace", ""))
+    if ns:
+        cmd += ["-r", f"__ns:={ns if ns.startswith('/') else '/' + ns}"]
+    return cmd
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory):
+    """share/pmf_node as colcon-ros-cargo installs it (Cargo.toml
+    [package.metadata.ros]: launch/ and config/)."""
+    share = tmp_path_factory.mktemp("install") / "share"
+    (share / "pmf_node").mkdir(parents=True)
+    for d in ("launch", "config"):
+        os.symlink(os.path.realpath(os.path.join(ROOT, "src", "node", d)), share / "pmf_node" / d)
+    return str(share)
+
+
+def test_the_launch_files_command_line_starts_the_node(ros, installed):
+    cmd = launch_command(installed, {"namespace": "arm", "name": "pmf_launched",
+                                     "target_pose": "/servo/launched_cmd"})
+    assert cmd[1:4] == ["--ros-args", "-r", "__node:=pmf_launched"] and cmd[-2:] == ["-r", "__ns:=/arm"], cmd
+    proc, log, log_path = start(cmd[1:], "launched")
+    try:
+        r = call(ros, ready(ros, GetParameters, "/arm/pmf_launched/get_parameters"),
+                 GetParameters.Request(names=["task_file", "loop_rate_hz"]))
+        task_file = os.path.join(installed, "pmf_node", "config", "tasks", "painting.yaml")
+        assert r.values[0].string_value == task_file, r.values[0].string_value
+        assert r.values[1].double_value == 1000.0
+        r = call(ros, ready(ros, Solve, "/arm/pmf_launched/solve"), Solve.Request(task=task_msg(PAINTING)))
+        assert r.code == 0, r.message
+        topics = dict(ros.get_topic_names_and_types())
+        assert wait_for(lambda: "/servo/launched_cmd" in dict(ros.get_topic_names_and_types())), topics
+        assert "/arm/master_pose" in dict(ros.get_topic_names_and_types())
+    finally:
+        rc = stop(proc, log)
+    out = open(log_path).read()
+    assert rc == 0 and " ERROR " not in out, out[-3000:]
+    assert "task 'painting' active" in out, out[-3000:]

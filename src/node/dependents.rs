@@ -89,7 +89,7 @@ impl DependentsOut {
                 }
                 _ => {}
             }
-            let stamp = now_stamp();
+            let stamp = now_stamp(&shared.feed);
             let mut msg = wire::TFMessage::default();
             for (name, pose) in &poses {
                 let child = format!("{FRAME_PREFIX}{name}");

@@ -97,6 +97,8 @@ pub struct Guided {
     pub gp: GuidanceParams,
     /// `guidance_enabled`.
     pub enabled: bool,
+    /// `use_sim_time`: stamps from `/clock`.
+    pub use_sim_time: bool,
     /// `master_frame_id` (empty: any).
     pub master_frame_id: String,
     /// Frame of the published wrench: `master_frame_id`, or "master".
@@ -121,6 +123,7 @@ impl Guided {
             reason: st.session.inactive_reason.clone(),
             gp: GuidanceParams::from(&st.params),
             enabled: st.params.guidance_enabled,
+            use_sim_time: st.params.use_sim_time,
             master_frame_id: st.params.master_frame_id.clone(),
             wrench_frame: match st.params.master_frame_id.as_str() {
                 "" => "master".to_string(),
@@ -146,6 +149,8 @@ pub struct LoopFeed {
     pub dropped: AtomicU64,
     /// Valid master samples received.
     received: AtomicU64,
+    /// The latest `/clock` time (ns since the epoch; 0: none yet).
+    pub sim_time_ns: AtomicU64,
 }
 
 impl LoopFeed {
@@ -157,6 +162,7 @@ impl LoopFeed {
             present: AtomicBool::new(true),
             dropped: AtomicU64::new(0),
             received: AtomicU64::new(0),
+            sim_time_ns: AtomicU64::new(0),
         }
     }
 
@@ -183,6 +189,19 @@ impl LoopFeed {
     pub(super) fn republish(&self, st: &Shared) {
         let previous = self.guided.load();
         self.guided.store(Arc::new(Guided::of(st, Some(&previous))));
+    }
+
+    /// The time the node stamps what it writes: the wall clock, or with
+    /// `use_sim_time` the latest `/clock` (`None` until one arrived: the
+    /// status says so, the node does not guess).
+    pub fn now(&self) -> Option<Stamp> {
+        if !self.guided.load().use_sim_time {
+            return Some(Stamp::wall_now());
+        }
+        match self.sim_time_ns.load(Ordering::Relaxed) {
+            0 => None,
+            ns => Some(Stamp::from_nanos(ns)),
+        }
     }
 
     /// The latest valid master sample, if any.

@@ -29,6 +29,8 @@ pub struct GuidanceIo {
     present_sub: Subscription<wire::Bool>,
     rates: Rates,
     frame_id: String,
+    /// `/clock`, for `use_sim_time`.
+    clock_sub: Subscription<wire::Clock>,
     /// `publish_on_input`: a new master sample wakes the loop at once.
     on_input: bool,
 }
@@ -79,6 +81,8 @@ impl GuidanceIo {
             present,
             &rq,
         )?;
+        let clock = ("rosgraph_msgs", "Clock");
+        let t_clock = topic(node, names, "use_sim_time", "/clock", clock, &clock_qos())?;
         let diag = ("diagnostic_msgs", "DiagnosticArray");
         let t_diag = topic(node, names, "diagnostics", "/diagnostics", diag, &rq)?;
         let e = |what: &'static str| move |e| format!("{what}: {e:?}");
@@ -125,6 +129,9 @@ impl GuidanceIo {
             present_sub: node
                 .create_subscription(&t_present, Some(rq))
                 .map_err(e("operator present subscription"))?,
+            clock_sub: node
+                .create_subscription(&t_clock, Some(clock_qos()))
+                .map_err(e("/clock subscription"))?,
             rates: Rates {
                 loop_hz: p.loop_rate_hz,
                 status_hz: p.status_rate_hz,
@@ -150,6 +157,7 @@ impl GuidanceIo {
             master_sub,
             fixed_sub,
             present_sub,
+            clock_sub,
             rates,
             frame_id,
             on_input,
@@ -171,6 +179,7 @@ impl GuidanceIo {
                 shared.clone(),
                 log.clone(),
             )),
+            tokio::spawn(follow_clock(clock_sub, shared.clone())),
         ];
         let spawned = std::thread::Builder::new()
             .name("pmf_guidance".into())
@@ -183,6 +192,30 @@ impl GuidanceIo {
                 log.warn(&format!("guidance loop thread not started: {e}"));
                 (tasks, None)
             }
+        }
+    }
+}
+
+/// QoS of `/clock` as rclcpp's time source reads it (best effort, depth 1:
+/// it takes reliable and best-effort publishers).
+fn clock_qos() -> ros2_client::QosProfile {
+    use ros2_client::qos::{Durability, History};
+    ros2_client::QosProfile::publisher_default()
+        .reliability_best_effort()
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 1 })
+}
+
+/// The `/clock` subscriber: the latest simulation time, for `use_sim_time`.
+async fn follow_clock(sub: Subscription<wire::Clock>, shared: Arc<NodeState>) {
+    let mut s = Box::pin(sub.async_stream());
+    while let Some(r) = s.next().await {
+        if let Ok((msg, _)) = r {
+            let ns = Stamp::from(&msg.clock).nanos();
+            shared
+                .feed
+                .sim_time_ns
+                .store(ns, std::sync::atomic::Ordering::Relaxed);
         }
     }
 }

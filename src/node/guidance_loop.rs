@@ -348,7 +348,7 @@ pub(super) fn guidance_loop(
         // new: it goes out, or the stream would skip a step.
         let following = matches!(out.state, State::Guiding | State::Joining);
         if !(ticked && recent && following && out.target_delay == 0.0) {
-            publish_streams(pubs, out, &tick.stamp, frames, status_tick);
+            publish_streams(pubs, out, &tick.stamp, frames, status_tick, core.feed);
         }
         if !ticked {
             books.answered = Some(woke);
@@ -357,7 +357,8 @@ pub(super) fn guidance_loop(
             report(state, &core, out);
         }
         if tick.changed || (ticked && ticker.ticks.is_multiple_of(every.marker)) {
-            publish_markers(pubs, core.active(), out.target.as_ref(), frame_id);
+            let stamp = now_stamp(core.feed);
+            publish_markers(pubs, core.active(), out.target.as_ref(), (frame_id, stamp));
         }
         if status_tick {
             publish_status(pubs, &core, &tick, &ticker, &mut books.stats, frame_id);
@@ -388,6 +389,8 @@ fn publish_status(
         tf_mapped: g.tf_mapped,
         parameter_names: &act.parameter_names,
         parameters: core.parameters(),
+        stamp: now_stamp(core.feed),
+        clock_missing: g.use_sim_time && core.feed.now().is_none(),
     };
     let (status, diagnostics) = view.messages(stats, frame_id);
     let _ = pubs.status.publish(status);
@@ -412,10 +415,10 @@ fn publish_markers(
     pubs: &LoopPubs,
     act: &ActiveCopy,
     target: Option<&Isometry3<f64>>,
-    frame_id: &str,
+    (frame_id, stamp): (&str, wire::Time),
 ) {
     let h = wire::Header {
-        stamp: now_stamp(),
+        stamp,
         frame_id: frame_id.to_string(),
     };
     let m = super::markers::subspace_markers(&h, act.subspace.as_deref(), target, &act.fixed);
@@ -427,29 +430,29 @@ fn publish_markers(
 /// aligning, disabled, disconnected), stamped with the master sample's
 /// stamp plus the target's delay after it (0 while it follows samples), and
 /// the wrench (every tick unless idle, then at the status rate), stamped
-/// with the master sample's stamp; `(task frame, wrench frame)`.
+/// with the master sample's stamp; `(task frame, wrench frame)`. A master
+/// that stamps nothing gets the node's clock ([`now_stamp`]).
 fn publish_streams(
     pubs: &LoopPubs,
     out: &Output,
     stamp: &Stamp,
     (frame_id, wrench_frame): (&str, &str),
     status_tick: bool,
+    feed: &LoopFeed,
 ) {
+    let master_stamp = if stamp.is_zero() { None } else { Some(*stamp) };
     if let Some(t) = out.target {
-        let stamp = wire::Time::from(&stamp.delayed(out.target_delay));
+        let stamp = master_stamp.map_or_else(
+            || now_stamp(feed),
+            |s| wire::Time::from(&s.delayed(out.target_delay)),
+        );
         if let Some(f) = &pubs.target_frame {
             let n = f.count.get();
             f.count.set(n + 1);
             if n.is_multiple_of(f.every) {
-                // A frame needs a time: the wall clock when the master
-                // sends no stamp.
-                let at = match stamp {
-                    wire::Time { sec: 0, nanosec: 0 } => now_stamp(),
-                    ref s => s.clone(),
-                };
-                let _ = f
-                    .publisher
-                    .publish(target_transform(&t, frame_id, &f.child, at));
+                let _ =
+                    f.publisher
+                        .publish(target_transform(&t, frame_id, &f.child, stamp.clone()));
             }
         }
         let _ = pubs.target.publish(wire::PoseStamped {
@@ -463,7 +466,7 @@ fn publish_streams(
     if out.state != State::Idle || status_tick {
         let _ = pubs.wrench.publish(wire::WrenchStamped {
             header: wire::Header {
-                stamp: wire::Time::from(stamp),
+                stamp: master_stamp.map_or_else(|| now_stamp(feed), |s| wire::Time::from(&s)),
                 frame_id: wrench_frame.to_string(),
             },
             wrench: wire::Wrench {

@@ -8,6 +8,7 @@
 //! Loaded from `config/pmf_node.yaml` (ROS parameters file layout).
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use ros2_client::parameters::{NumericRange, ParameterDescriptor};
 use ros2_client::ParameterValue;
 
 use super::rosargs::{Assignment, Names};
@@ -348,7 +349,6 @@ macro_rules! node_params {
                             .map_err(|e| format!("parameter '{name}' {e}"))?;
                         Ok(())
                     } )*
-                    "use_sim_time" => Ok(()),
                     _ => Err(format!("unknown parameter '{name}'")),
                 }
             }
@@ -445,6 +445,8 @@ node_params! {
         "Pose of the master base frame in the task frame.";
     tool_to_mobile: PoseParam = PoseParam::IDENTITY, "m, quaternion x y z w", None, dynamic,
         "Grasp: pose of the mobile object frame in the slave tool frame.";
+    use_sim_time: bool = false, "", None, dynamic,
+        "Stamp what the node writes (status, diagnostics, markers, TF, and targets and wrenches of a master that stamps nothing) with the latest /clock (rosgraph_msgs/Clock) instead of the wall clock; zero stamps and a warning in the status until the first /clock. The loop keeps its period on the steady clock, and staleness is measured on arrival time.";
     sensor_data_qos: bool = true, "", None, startup,
         "The master pose subscription best effort with depth 5 (it takes best-effort and reliable writers); false: reliable, depth 100. The target and the wrench are always published reliable, depth 10, without blocking the loop (reliable and best-effort readers both match).";
     guidance_enabled: bool = true, "", None, dynamic,
@@ -631,6 +633,48 @@ fn flatten<'a>(
             Some(inner) => flatten(&name, inner, out),
             None => out.push((name, v)),
         }
+    }
+}
+
+/// The ROS descriptor of parameter `d` (current value `value`): its
+/// meaning with the unit, its range (`floating_point_range` with step 0,
+/// `integer_range` with step 1), read-only when it is read at start-up
+/// only, and what a string must be, for `describe_parameters`,
+/// `ros2 param describe` and rqt_reconfigure.
+pub fn descriptor(d: &ParamDef, value: &ParameterValue) -> ParameterDescriptor {
+    let unit = match d.unit {
+        "" => String::new(),
+        u => format!(" Unit: {u}."),
+    };
+    let range = match (d.kind, d.range) {
+        ("double", Some(Range(lo, hi))) => NumericRange::FloatingPointRange {
+            from_value: lo,
+            to_value: hi,
+            step: 0.0,
+        },
+        ("integer", Some(Range(lo, hi))) => NumericRange::IntegerRange {
+            from_value: lo as i64,
+            to_value: hi as i64,
+            step: 1,
+        },
+        _ => NumericRange::NotSpecified,
+    };
+    let additional_constraints = match (d.name, d.kind) {
+        ("service_mapping", _) => "one of: enhanced, cyclone".to_string(),
+        (_, "double array") => format!("7 values: {}", d.unit),
+        (_, "string array") if d.name == "fixed_object_frames" => {
+            "entries 'object=frame', each object once".to_string()
+        }
+        _ => String::new(),
+    };
+    ParameterDescriptor {
+        name: d.name.to_string(),
+        param_type: value.to_parameter_type(),
+        description: format!("{}{unit}", d.doc),
+        additional_constraints,
+        read_only: !d.dynamic,
+        dynamic_typing: false,
+        range,
     }
 }
 

@@ -253,8 +253,9 @@ fn create_node(
         .enable_rosout(opts.rosout)
         .start_parameter_services(true)
         .parameter_service_mapping(params.service_mapping.ros2_client());
-    for (name, value) in params.values() {
-        options = options.declare_parameter(name, value);
+    for (def, (name, value)) in params::DEFINITIONS.iter().zip(params.values()) {
+        let descriptor = params::descriptor(def, &value);
+        options = options.declare_parameter_with_descriptor(name, value, descriptor);
     }
     let (check, apply) = (shared.clone(), shared.clone());
     // The declarations are validated too, before the node runs: only after

@@ -2,21 +2,18 @@
 //! free) and the `GuidanceStatus` and `/diagnostics` messages of a tick,
 //! built by pure functions.
 
-use std::time::{SystemTime, UNIX_EPOCH};
-
+use super::feed::LoopFeed;
 use super::wire;
 use pmf::guidance::{Output, State};
 
-/// The wall-clock time as a ROS stamp.
-pub(super) fn now_stamp() -> wire::Time {
-    let d = SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .unwrap_or_default();
-    wire::Time {
-        sec: d.as_secs() as i32,
-        nanosec: d.subsec_nanos(),
-    }
+/// The node's time as a ROS stamp ([`LoopFeed::now`]: the wall clock, or
+/// `/clock` with `use_sim_time`; zero while no `/clock` has arrived).
+pub(super) fn now_stamp(feed: &LoopFeed) -> wire::Time {
+    feed.now().map(|s| wire::Time::from(&s)).unwrap_or_default()
 }
+
+/// Said in the status while `use_sim_time` waits for its first `/clock`.
+pub(super) const NO_CLOCK: &str = "use_sim_time: no /clock received yet (stamps are zero)";
 
 /// Loop period statistics: a fixed histogram (10 µs bins up to 50 ms), so
 /// recording allocates nothing.
@@ -114,6 +111,10 @@ pub(super) struct StatusView<'a> {
     /// values (empty when there is none).
     pub(super) parameter_names: &'a [String],
     pub(super) parameters: &'a [f64],
+    /// The stamp of the messages (the node's clock).
+    pub(super) stamp: wire::Time,
+    /// `use_sim_time` is set and no `/clock` has arrived.
+    pub(super) clock_missing: bool,
 }
 
 impl StatusView<'_> {
@@ -132,7 +133,10 @@ impl StatusView<'_> {
             p50,
             p99,
         };
-        let text = self.state_text();
+        let mut text = self.state_text();
+        if self.clock_missing {
+            text = format!("{text}; {NO_CLOCK}");
+        }
         let status = self.status(&text, &periods, frame_id);
         let diagnostics = self.diagnostics(text, &periods);
         (status, diagnostics)
@@ -172,7 +176,7 @@ impl StatusView<'_> {
         } = *periods;
         wire::GuidanceStatus {
             header: wire::Header {
-                stamp: now_stamp(),
+                stamp: self.stamp.clone(),
                 frame_id: frame_id.to_string(),
             },
             state: out.state.code(),
@@ -213,14 +217,15 @@ impl StatusView<'_> {
             | State::Joining => 0u8,
             State::StaleInput | State::Disconnected => 1,
             State::Incompatible => 2,
-        };
+        }
+        .max(u8::from(self.clock_missing));
         let kv = |k: &str, v: String| wire::KeyValue {
             key: k.into(),
             value: v,
         };
         wire::DiagnosticArray {
             header: wire::Header {
-                stamp: now_stamp(),
+                stamp: self.stamp.clone(),
                 frame_id: String::new(),
             },
             status: vec![

@@ -307,6 +307,10 @@ ros_message! {
     TriggerResponse = "std_srvs/Trigger_Response" { success: bool = "bool", message: String = "string" }
 }
 ros_message! {
+    /// `rosgraph_msgs/Clock`: the simulation time (`use_sim_time`).
+    Clock = "rosgraph_msgs/Clock" { clock: Time = "builtin_interfaces/Time" }
+}
+ros_message! {
     /// `std_msgs/Bool`.
     Bool = "std_msgs/Bool" { data: bool = "bool" }
 }
@@ -398,6 +402,7 @@ pub fn all_mirrors() -> Vec<(&'static str, &'static [(&'static str, &'static str
     macro_rules! list { ($($t:ty),*) => { vec![$((<$t>::ROS_TYPE, <$t>::FIELDS)),*] } }
     list!(
         Time,
+        Clock,
         Header,
         Point,
         Vector3,
