@@ -22,6 +22,7 @@ import yaml
 from conftest import call, client
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from pmf_helpers import ROOT, UNLIMITED, load_yaml, pose_to_rt, residuals, task_msg
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from pmf_msgs.msg import GuidanceStatus
 from pmf_msgs.srv import Solve
 from rcl_interfaces.msg import ParameterType
@@ -185,6 +186,31 @@ def test_describe_parameters_says_what_the_table_says(ros, arms):
     by_name = {d.name: d for d in described}
     assert "enhanced" in by_name["service_mapping"].additional_constraints
     assert "Unit: Hz" in by_name["loop_rate_hz"].description
+
+
+def test_diagnostics_are_named_after_the_node_at_one_hertz_with_rates(arms):
+    """diagnostic_updater's conventions: every second, statuses named
+    '<ns>/<node>: …' (guidance, tf, the loop's and the master input's rates
+    as FrequencyStatus reports them), levels as diagnostic_msgs defines."""
+    lis = Listener("pmf_diag_listener", [(DiagnosticArray, "/diagnostics", 10)])
+    try:
+        time.sleep(3.5)
+        arrays = [a for a in lis.got["/diagnostics"] if any(s.name.startswith("left/pmf: ") for s in a.status)]
+        assert 2 <= len(arrays) <= 5, f"{len(arrays)} diagnostics of /left/pmf in 3.5 s"
+        last = {s.name: s for s in arrays[-1].status}
+        for what in ("guidance", "tf", "loop rate", "master_pose rate"):
+            assert f"left/pmf: {what}" in last, sorted(last)
+        assert any(s.name.startswith("right/pmf: ") for a in lis.got["/diagnostics"] for s in a.status)
+        loop = last["left/pmf: loop rate"]
+        values = {kv.key: kv.value for kv in loop.values}
+        assert loop.level == DiagnosticStatus.OK, (loop.message, values)
+        assert abs(float(values["Actual frequency (Hz)"]) - 1000.0) < 100.0, values
+        assert float(values["Target frequency (Hz)"]) == 1000.0, values
+        master = last["left/pmf: master_pose rate"]
+        assert master.level in (DiagnosticStatus.OK, DiagnosticStatus.WARN), master
+        assert "Events since startup" in {kv.key for kv in master.values}
+    finally:
+        lis.close()
 
 
 def test_each_node_guides_its_own_master_and_the_remap_moves_the_output(arms):

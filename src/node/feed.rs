@@ -179,6 +179,11 @@ impl LoopFeed {
         seq
     }
 
+    /// Valid master samples received so far.
+    pub fn received(&self) -> u64 {
+        self.received.load(Ordering::Relaxed)
+    }
+
     /// Counts an input dropped as invalid.
     pub fn drop_input(&self) {
         self.dropped.fetch_add(1, Ordering::Relaxed);

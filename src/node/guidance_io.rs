@@ -31,6 +31,9 @@ pub struct GuidanceIo {
     frame_id: String,
     /// `/clock`, for `use_sim_time`.
     clock_sub: Subscription<wire::Clock>,
+    /// The node's fully qualified name without the leading '/' (the
+    /// diagnostics' prefix).
+    node: String,
     /// `publish_on_input`: a new master sample wakes the loop at once.
     on_input: bool,
 }
@@ -135,7 +138,9 @@ impl GuidanceIo {
             rates: Rates {
                 loop_hz: p.loop_rate_hz,
                 status_hz: p.status_rate_hz,
+                diagnostics_s: p.diagnostics_period_s,
             },
+            node: names.fully_qualified().trim_start_matches('/').to_string(),
             frame_id: p.frame_id.clone(),
             on_input: p.publish_on_input,
         })
@@ -158,6 +163,7 @@ impl GuidanceIo {
             fixed_sub,
             present_sub,
             clock_sub,
+            node,
             rates,
             frame_id,
             on_input,
@@ -184,7 +190,8 @@ impl GuidanceIo {
         let spawned = std::thread::Builder::new()
             .name("pmf_guidance".into())
             .spawn(move || {
-                guidance_loop(&shared, &pubs, rates, &frame_id, wake_rx.as_ref(), &stop)
+                let names = (frame_id.as_str(), node.as_str());
+                guidance_loop(&shared, &pubs, rates, names, wake_rx.as_ref(), &stop)
             });
         match spawned {
             Ok(t) => (tasks, Some(t)),

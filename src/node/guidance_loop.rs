@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use super::convert::{pose_to_wire, vector_to_wire};
 use super::feed::{ActiveCopy, Guided, LoopFeed};
-use super::status::{now_stamp, PeriodStats, StatusView};
+use super::status::{now_stamp, Frequency, PeriodStats, StatusView};
 use super::tf_io::target_transform;
 use super::{wire, LoopReport, NodeState};
 use pmf::guidance::{step, Input, Memory, Output, State};
@@ -38,11 +38,12 @@ pub(super) struct TargetFrame {
     pub(super) count: std::cell::Cell<u64>,
 }
 
-/// Loop and status rates (Hz).
+/// Loop and status rates (Hz), and the diagnostics' period (s).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Rates {
     pub(super) loop_hz: f64,
     pub(super) status_hz: f64,
+    pub(super) diagnostics_s: f64,
 }
 
 /// How often the loop reports to the sequence follower (Hz).
@@ -282,6 +283,47 @@ struct Books {
     was_guiding: bool,
     last_state: State,
     answered: Option<Instant>,
+    /// Where the diagnostics' rate window began: the time, the ticks and
+    /// the master samples then.
+    rates_since: (Instant, u64, u64),
+}
+
+impl Books {
+    /// The loop's and the master input's rates since the last diagnostics,
+    /// when the diagnostics are due (`rates.diagnostics_s` after them).
+    fn rates_due(
+        &mut self,
+        ticker: &Ticker,
+        feed: &LoopFeed,
+        rates: Rates,
+    ) -> Option<[Frequency; 2]> {
+        let now = Instant::now();
+        let (since, ticks, samples) = self.rates_since;
+        let window_s = now.duration_since(since).as_secs_f64();
+        if window_s < rates.diagnostics_s {
+            return None;
+        }
+        let received = feed.received();
+        self.rates_since = (now, ticker.ticks, received);
+        Some([
+            Frequency {
+                what: "loop",
+                window_events: ticker.ticks - ticks,
+                total_events: ticker.ticks,
+                window_s,
+                expected_hz: Some(rates.loop_hz),
+                required: true,
+            },
+            Frequency {
+                what: "master_pose",
+                window_events: received - samples,
+                total_events: received,
+                window_s,
+                expected_hz: None,
+                required: false,
+            },
+        ])
+    }
 }
 
 impl Books {
@@ -305,7 +347,7 @@ pub(super) fn guidance_loop(
     state: &NodeState,
     pubs: &LoopPubs,
     rates: Rates,
-    frame_id: &str,
+    (frame_id, node): (&str, &str),
     input: Option<&std::sync::mpsc::Receiver<()>>,
     stop: &AtomicBool,
 ) {
@@ -323,6 +365,7 @@ pub(super) fn guidance_loop(
         was_guiding: false,
         last_state: State::Idle,
         answered: None,
+        rates_since: (Instant::now(), 0, state.feed.received()),
     };
     let mut ticker = Ticker::new(rates.loop_hz);
     while !stop.load(Ordering::Relaxed) {
@@ -361,19 +404,21 @@ pub(super) fn guidance_loop(
             publish_markers(pubs, core.active(), out.target.as_ref(), (frame_id, stamp));
         }
         if status_tick {
-            publish_status(pubs, &core, &tick, &ticker, &mut books.stats, frame_id);
+            let due = books.rates_due(&ticker, &state.feed, rates);
+            let view = (&tick, &ticker, node);
+            publish_status(pubs, &core, view, &mut books.stats, frame_id, due);
         }
     }
 }
 
-/// The status and diagnostics of a status tick.
+/// The status of a status tick, and the diagnostics when `rates` are due.
 fn publish_status(
     pubs: &LoopPubs,
     core: &LoopCore,
-    tick: &Tick,
-    ticker: &Ticker,
+    (tick, ticker, node): (&Tick, &Ticker, &str),
     stats: &mut PeriodStats,
     frame_id: &str,
+    rates: Option<[Frequency; 2]>,
 ) {
     let (g, act) = (core.guided(), core.active());
     let view = StatusView {
@@ -391,10 +436,13 @@ fn publish_status(
         parameters: core.parameters(),
         stamp: now_stamp(core.feed),
         clock_missing: g.use_sim_time && core.feed.now().is_none(),
+        node,
     };
-    let (status, diagnostics) = view.messages(stats, frame_id);
+    let (status, diagnostics) = view.messages(stats, frame_id, rates.as_ref().map(|r| &r[..]));
     let _ = pubs.status.publish(status);
-    let _ = pubs.diagnostics.publish(diagnostics);
+    if let Some(d) = diagnostics {
+        let _ = pubs.diagnostics.publish(d);
+    }
 }
 
 /// Sends this tick's report to the sequence follower and the later objects

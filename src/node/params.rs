@@ -398,7 +398,9 @@ node_params! {
     publish_on_input: bool = true, "", None, startup,
         "Event-driven output: a new master sample is projected and its target and wrench published at once, not at the next tick.";
     status_rate_hz: f64 = 20.0, "Hz", r(0.1, 1000.0), startup,
-        "Status and diagnostics rate.";
+        "Status rate (guidance_status).";
+    diagnostics_period_s: f64 = 1.0, "s", r(0.01, 60.0), startup,
+        "Period of /diagnostics (diagnostic_updater's default): the guidance, TF placement, and the loop's and the master input's rates as FrequencyStatus reports them; sent on the first status tick at or after each period.";
     master_timeout_s: f64 = 0.1, "s", r(0.001, 10.0), dynamic,
         "Master pose older than this is stale: the wrench ramps to zero.";
     watchdog_ramp_s: f64 = 0.2, "s", r(0.0, 10.0), dynamic,

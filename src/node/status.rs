@@ -115,16 +115,96 @@ pub(super) struct StatusView<'a> {
     pub(super) stamp: wire::Time,
     /// `use_sim_time` is set and no `/clock` has arrived.
     pub(super) clock_missing: bool,
+    /// The node's fully qualified name without its leading '/', the prefix
+    /// of the diagnostics' names (as diagnostic_updater names them).
+    pub(super) node: &'a str,
+}
+
+/// An input's or the loop's rate over a window, reported the way
+/// diagnostic_updater's `FrequencyStatus` does.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Frequency {
+    /// What is counted (`loop`, `master_pose`).
+    pub(super) what: &'static str,
+    /// Events in the window.
+    pub(super) window_events: u64,
+    /// Events since start-up.
+    pub(super) total_events: u64,
+    /// The window (s).
+    pub(super) window_s: f64,
+    /// The rate expected (Hz), if there is one (the loop's).
+    pub(super) expected_hz: Option<f64>,
+    /// No event in the window is an error (the loop), or a warning (an
+    /// input: no operator connected).
+    pub(super) required: bool,
+}
+
+/// The relative tolerance on an expected rate (diagnostic_updater's
+/// default).
+const RATE_TOLERANCE: f64 = 0.1;
+
+impl Frequency {
+    /// The rate in Hz over the window.
+    fn actual_hz(&self) -> f64 {
+        if self.window_s > 0.0 {
+            self.window_events as f64 / self.window_s
+        } else {
+            0.0
+        }
+    }
+
+    /// Its diagnostic status, named `<node>: <what> rate`.
+    fn status(&self, node: &str) -> wire::DiagnosticStatus {
+        let hz = self.actual_hz();
+        let (level, message) = match self.expected_hz {
+            _ if self.window_events == 0 => {
+                (if self.required { 2 } else { 1 }, "No events recorded.")
+            }
+            Some(e) if hz < e * (1.0 - RATE_TOLERANCE) => (1, "Frequency too low."),
+            Some(e) if hz > e * (1.0 + RATE_TOLERANCE) => (1, "Frequency too high."),
+            _ => (0, "Desired frequency met"),
+        };
+        let kv = |k: &str, v: String| wire::KeyValue {
+            key: k.into(),
+            value: v,
+        };
+        let mut values = vec![
+            kv("Events in window", self.window_events.to_string()),
+            kv("Events since startup", self.total_events.to_string()),
+            kv("Duration of window (s)", format!("{:.6}", self.window_s)),
+            kv("Actual frequency (Hz)", format!("{hz:.6}")),
+        ];
+        if let Some(e) = self.expected_hz {
+            values.push(kv("Target frequency (Hz)", format!("{e:.6}")));
+            values.push(kv(
+                "Minimum acceptable frequency (Hz)",
+                format!("{:.6}", e * (1.0 - RATE_TOLERANCE)),
+            ));
+            values.push(kv(
+                "Maximum acceptable frequency (Hz)",
+                format!("{:.6}", e * (1.0 + RATE_TOLERANCE)),
+            ));
+        }
+        wire::DiagnosticStatus {
+            level,
+            name: format!("{node}: {} rate", self.what),
+            message: message.into(),
+            hardware_id: "pmf".into(),
+            values,
+        }
+    }
 }
 
 impl StatusView<'_> {
-    /// `GuidanceStatus` and its `/diagnostics` twin (takes the period
-    /// window of `stats`).
+    /// `GuidanceStatus` and, when `rates` are given (a diagnostics tick),
+    /// its `/diagnostics` twin with those rates (takes the period window of
+    /// `stats`).
     pub(super) fn messages(
         &self,
         stats: &mut PeriodStats,
         frame_id: &str,
-    ) -> (wire::GuidanceStatus, wire::DiagnosticArray) {
+        rates: Option<&[Frequency]>,
+    ) -> (wire::GuidanceStatus, Option<wire::DiagnosticArray>) {
         let (mean, max) = stats.take_window();
         let (p50, p99) = (stats.quantile(0.5), stats.quantile(0.99));
         let periods = Periods {
@@ -138,7 +218,7 @@ impl StatusView<'_> {
             text = format!("{text}; {NO_CLOCK}");
         }
         let status = self.status(&text, &periods, frame_id);
-        let diagnostics = self.diagnostics(text, &periods);
+        let diagnostics = rates.map(|r| self.diagnostics(text, &periods, r));
         (status, diagnostics)
     }
 
@@ -205,7 +285,12 @@ impl StatusView<'_> {
 
     /// The `/diagnostics` twin of the status: the guidance (OK, WARN when
     /// stale or disconnected, ERROR when incompatible) and TF placement.
-    fn diagnostics(&self, text: String, periods: &Periods) -> wire::DiagnosticArray {
+    fn diagnostics(
+        &self,
+        text: String,
+        periods: &Periods,
+        rates: &[Frequency],
+    ) -> wire::DiagnosticArray {
         let (out, dof) = (self.out, self.dof);
         let Periods { mean, max, p99, .. } = *periods;
         let level = match out.state {
@@ -231,7 +316,7 @@ impl StatusView<'_> {
             status: vec![
                 wire::DiagnosticStatus {
                     level,
-                    name: "pmf_node: guidance".into(),
+                    name: format!("{}: guidance", self.node),
                     message: text,
                     hardware_id: "pmf".into(),
                     values: vec![
@@ -248,7 +333,10 @@ impl StatusView<'_> {
                     ],
                 },
                 self.tf_diagnostic(),
-            ],
+            ]
+            .into_iter()
+            .chain(rates.iter().map(|r| r.status(self.node)))
+            .collect(),
         }
     }
 
@@ -258,7 +346,7 @@ impl StatusView<'_> {
         let problems = self.tf_problems;
         wire::DiagnosticStatus {
             level: u8::from(!problems.is_empty()),
-            name: "pmf_node: tf".into(),
+            name: format!("{}: tf", self.node),
             message: match (self.tf_mapped, problems.len()) {
                 (0, _) => "no fixed object mapped to a TF frame".into(),
                 (n, 0) => {
