@@ -71,13 +71,18 @@ def arms(ros):
     # One after the other: two RustDDS participants started in the same
     # instant are sometimes not both discovered by Fast DDS (open, see the
     # module doc).
-    ready(ros, Solve, "/left/pmf/solve")
+    try:
+        ready(ros, Solve, "/left/pmf/solve")
+    except AssertionError:
+        stop(*left[:2])
+        raise
     right = start(common + ["-r", "__ns:=/right", "-r", "target_pose:=/servo/pose_cmd",
                             "-p", "status_rate_hz:=7.0", "--"], "right")
     time.sleep(0.5)
     yield {"left": left, "right": right}
-    for name, (proc, log, log_path) in (("left", left), ("right", right)):
-        rc = stop(proc, log)
+    # Both stopped before either is judged.
+    codes = [(name, stop(proc, log), log_path) for name, (proc, log, log_path) in (("left", left), ("right", right))]
+    for name, rc, log_path in codes:
         out = open(log_path).read()
         assert rc == 0, f"{name} exited with {rc}:\n{out[-3000:]}"
         assert " ERROR " not in out and "panicked" not in out, f"{name}'s output has an error:\n{out[-3000:]}"
@@ -213,6 +218,57 @@ def test_diagnostics_are_named_after_the_node_at_one_hertz_with_rates(arms):
         lis.close()
 
 
+READER = """
+import sys, rclpy
+from rclpy.node import Node
+from geometry_msgs.msg import PoseStamped
+rclpy.init()
+n = Node("pmf_stuck_reader")
+n.create_subscription(PoseStamped, sys.argv[1], lambda m: None, 10)
+print("ready", flush=True)
+rclpy.spin(n)
+"""
+
+
+def test_a_reliable_reader_that_stops_does_not_hold_up_the_loop(arms):
+    """A reliable default-QoS reader of the target in another process,
+    frozen (SIGSTOP: it acknowledges nothing): the loop keeps its period
+    and the other readers keep receiving at full rate."""
+    import sys
+    reader = subprocess.Popen([sys.executable, "-c", READER, "/left/target_pose"], stdout=subprocess.PIPE, text=True)
+    lis = Listener("pmf_stuck_listener", [
+        (PoseStamped, "/left/target_pose", qos_profile_sensor_data),
+        (GuidanceStatus, "/left/guidance_status", 10),
+    ])
+    try:
+        assert reader.stdout.readline().strip() == "ready"
+        master = lis.publisher("/left/master_pose")
+        assert wait_for(lambda: master.get_subscription_count() >= 1 and
+                        lis.node.count_subscribers("/left/target_pose") >= 2, timeout=30)
+        time.sleep(0.5)
+        reader.send_signal(signal.SIGSTOP)
+        got = lis.got
+        n0, t0 = len(got["/left/target_pose"]), time.monotonic()
+        while time.monotonic() - t0 < 3.0:
+            master.publish(master_pose(lis.node, 0.7))
+            time.sleep(0.002)
+        time.sleep(0.2)
+        received = len(got["/left/target_pose"]) - n0
+        last = got["/left/guidance_status"][-1]
+        print(f"frozen reliable reader: {received} targets to a live reader in 3 s; "
+              f"loop period p99 {1e3 * last.period_p99:.3f} ms, max {1e3 * last.period_max:.3f} ms, "
+              f"overruns {last.overruns}")
+        # A blocked write would hold the loop for the writer's blocking
+        # time (100 ms): the period and the live reader would show it.
+        assert last.period_p99 < 0.005, last
+        assert received > 1000, f"{received} targets in 3 s with a frozen reader"
+    finally:
+        reader.send_signal(signal.SIGCONT)
+        reader.kill()
+        reader.wait()
+        lis.close()
+
+
 def test_each_node_guides_its_own_master_and_the_remap_moves_the_output(arms):
     """/left/master_pose → /left/target_pose only; the right node's target
     on /servo/pose_cmd, read with rclpy's default QoS (reliable, depth 10)
@@ -310,6 +366,49 @@ def test_use_sim_time_stamps_what_the_node_writes_from_clock():
         rc = stop(proc, log)
     out = open(log_path).read()
     assert rc == 0 and " ERROR " not in out, out[-3000:]
+
+
+def test_qos_overrides_are_honoured_where_the_streams_are_made(ros):
+    """rclcpp's QoS override parameters: the target made best effort, the
+    master subscription reliable; shown read-only by the parameter services;
+    a bad one refused by name."""
+    path = params_file("qos", dict(UNLIMITED, task_file="config/tasks/painting.yaml"))
+    args = ["--ros-args", "-r", "__node:=pmf", "-r", "__ns:=/qos", "--params-file", path,
+            "-p", "qos_overrides./qos/target_pose.publisher.reliability:=best_effort",
+            "-p", "qos_overrides./qos/master_pose.subscription.reliability:=reliable"]
+    proc, log, log_path = start(args, "qos")
+    lis = Listener("pmf_qos_listener", [
+        (PoseStamped, "/qos/target_pose", qos_profile_sensor_data),
+        (PoseStamped, "/qos/target_pose_reliable", 10),
+    ])
+    lis.node.create_subscription(PoseStamped, "/qos/target_pose",
+                                 lambda m: lis.got["/qos/target_pose_reliable"].append(m), 10)
+    try:
+        r = call(ros, ready(ros, GetParameters, "/qos/pmf/get_parameters"),
+                 GetParameters.Request(names=["qos_overrides./qos/target_pose.publisher.reliability"]))
+        assert r.values[0].string_value == "best_effort", r.values
+        d = call(ros, ready(ros, DescribeParameters, "/qos/pmf/describe_parameters"),
+                 DescribeParameters.Request(names=["qos_overrides./qos/target_pose.publisher.reliability"]))
+        assert d.descriptors[0].read_only
+        # A best-effort writer to a reliable reader: this reliable master
+        # subscription would not match one; a reliable writer it does.
+        reliable_master = lis.node.create_publisher(PoseStamped, "/qos/master_pose", 10)
+        assert wait_for(lambda: reliable_master.get_subscription_count() >= 1, timeout=30)
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 1.5:
+            reliable_master.publish(master_pose(lis.node, 0.7))
+            time.sleep(0.002)
+        time.sleep(0.3)
+        assert len(lis.got["/qos/target_pose"]) > 100, len(lis.got["/qos/target_pose"])
+        assert not lis.got["/qos/target_pose_reliable"], "a reliable reader matched a best-effort writer"
+    finally:
+        lis.close()
+        rc = stop(proc, log)
+    out = open(log_path).read()
+    assert rc == 0 and " ERROR " not in out, out[-3000:]
+    bad = subprocess.run([BINARY, "--ros-args", "-p", "qos_overrides./t.publisher.reliability:=sometimes"],
+                         cwd=ROOT, capture_output=True, text=True, timeout=20)
+    assert bad.returncode == 1 and "qos_overrides./t.publisher.reliability" in bad.stderr, bad.stderr
 
 
 @pytest.mark.parametrize("args, named", [

@@ -5,7 +5,7 @@
 //! loop; it never waits for the state's owner.
 
 use futures::StreamExt;
-use ros2_client::{Node, Subscription};
+use ros2_client::{Node, QosProfile, Subscription};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -14,8 +14,9 @@ use super::convert::{check_name, master_from_wire, pose_from_wire};
 use super::feed::clutch_line;
 use super::guidance_loop::{guidance_loop, LoopPubs, Rates, TargetFrame};
 use super::params::NodeParams;
+use super::qos_overrides::{QosOverrides, Side};
 use super::ros::{loop_reliable_qos, loop_stream_qos, reliable_qos, stream_qos, topic, Logger};
-use super::rosargs::Names;
+use super::rosargs::{NameKind, Names};
 use super::tf_io::{tf_loop_qos, tf_qos, TF_TOPIC};
 use super::{wire, NodeState};
 use pmf::session::with_object_pose;
@@ -39,11 +40,38 @@ pub struct GuidanceIo {
 }
 
 impl GuidanceIo {
-    /// Creates the topics, publishers and subscribers named by `p`.
-    pub fn create(node: &mut Node, names: &Names, p: &NodeParams) -> Result<Self, String> {
-        let pose = ("geometry_msgs", "PoseStamped");
-        let sq = stream_qos(p.sensor_data_qos);
+    /// Creates the topics, publishers and subscribers named by `p`, with
+    /// the QoS `overrides` for the streams; also the `(topic, side)` of
+    /// each entity that takes overrides.
+    pub fn create(
+        node: &mut Node,
+        names: &Names,
+        p: &NodeParams,
+        overrides: &QosOverrides,
+    ) -> Result<(Self, Vec<(String, Side)>), String> {
+        let mut overridable = Vec::new();
+        let mut qos = |name: &str, side: Side, base: QosProfile| {
+            let full = names.resolve(NameKind::Topic, name);
+            let q = overrides.apply(&full, side, base);
+            overridable.push((full, side));
+            q
+        };
+        let sq = qos(
+            &p.master_pose_topic,
+            Side::Subscription,
+            stream_qos(p.sensor_data_qos),
+        );
+        let tq = qos(&p.target_pose_topic, Side::Publisher, loop_stream_qos());
+        let wq = qos(&p.wrench_topic, Side::Publisher, loop_stream_qos());
+        let stq = qos(&p.status_topic, Side::Publisher, loop_reliable_qos());
+        let fq = qos(&p.fixed_pose_topic, Side::Subscription, reliable_qos());
+        let pq = qos(
+            &p.operator_present_topic,
+            Side::Subscription,
+            reliable_qos(),
+        );
         let (rq, lq) = (reliable_qos(), loop_reliable_qos());
+        let pose = ("geometry_msgs", "PoseStamped");
         let t_master = topic(
             node,
             names,
@@ -52,19 +80,18 @@ impl GuidanceIo {
             pose,
             &sq,
         )?;
-        let oq = loop_stream_qos();
         let t_target = topic(
             node,
             names,
             "target_pose_topic",
             &p.target_pose_topic,
             pose,
-            &oq,
+            &tq,
         )?;
         let wrench = ("geometry_msgs", "WrenchStamped");
-        let t_wrench = topic(node, names, "wrench_topic", &p.wrench_topic, wrench, &oq)?;
+        let t_wrench = topic(node, names, "wrench_topic", &p.wrench_topic, wrench, &wq)?;
         let status = ("pmf_msgs", "GuidanceStatus");
-        let t_status = topic(node, names, "status_topic", &p.status_topic, status, &rq)?;
+        let t_status = topic(node, names, "status_topic", &p.status_topic, status, &stq)?;
         let markers = ("visualization_msgs", "MarkerArray");
         let t_markers = topic(node, names, "marker_topic", &p.marker_topic, markers, &rq)?;
         let t_fixed = topic(
@@ -73,7 +100,7 @@ impl GuidanceIo {
             "fixed_pose_topic",
             &p.fixed_pose_topic,
             pose,
-            &rq,
+            &fq,
         )?;
         let present = ("std_msgs", "Bool");
         let t_present = topic(
@@ -82,7 +109,7 @@ impl GuidanceIo {
             "operator_present_topic",
             &p.operator_present_topic,
             present,
-            &rq,
+            &pq,
         )?;
         let clock = ("rosgraph_msgs", "Clock");
         let t_clock = topic(node, names, "use_sim_time", "/clock", clock, &clock_qos())?;
@@ -105,13 +132,13 @@ impl GuidanceIo {
         };
         let pubs = LoopPubs {
             target: node
-                .create_publisher(&t_target, Some(oq.clone()))
+                .create_publisher(&t_target, Some(tq))
                 .map_err(e("target publisher"))?,
             wrench: node
-                .create_publisher(&t_wrench, Some(oq))
+                .create_publisher(&t_wrench, Some(wq))
                 .map_err(e("wrench publisher"))?,
             status: node
-                .create_publisher(&t_status, Some(lq.clone()))
+                .create_publisher(&t_status, Some(stq))
                 .map_err(e("status publisher"))?,
             diagnostics: node
                 .create_publisher(&t_diag, Some(lq.clone()))
@@ -121,16 +148,16 @@ impl GuidanceIo {
                 .map_err(e("marker publisher"))?,
             target_frame,
         };
-        Ok(GuidanceIo {
+        let io = GuidanceIo {
             pubs,
             master_sub: node
                 .create_subscription(&t_master, Some(sq))
                 .map_err(e("master subscription"))?,
             fixed_sub: node
-                .create_subscription(&t_fixed, Some(rq.clone()))
+                .create_subscription(&t_fixed, Some(fq))
                 .map_err(e("fixed pose subscription"))?,
             present_sub: node
-                .create_subscription(&t_present, Some(rq))
+                .create_subscription(&t_present, Some(pq))
                 .map_err(e("operator present subscription"))?,
             clock_sub: node
                 .create_subscription(&t_clock, Some(clock_qos()))
@@ -143,7 +170,8 @@ impl GuidanceIo {
             node: names.fully_qualified().trim_start_matches('/').to_string(),
             frame_id: p.frame_id.clone(),
             on_input: p.publish_on_input,
-        })
+        };
+        Ok((io, overridable))
     }
 
     /// Starts the subscriber tasks and the loop thread (which ends when

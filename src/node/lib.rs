@@ -16,6 +16,7 @@
 //! - [`tf_io`]: TF in (fixed objects placed from `/tf`, `/tf_static`) and
 //!   the target as a TF frame;
 //! - [`params`]: the typed parameter table; [`ros`]: QoS, logging;
+//!   [`qos_overrides`]: rclcpp's `qos_overrides.*` parameters;
 //! - [`rosargs`]: the ROS 2 command line and the names it makes;
 //! - [`owner`]: the thread that owns the shared state and runs the
 //!   commands everyone else sends it.
@@ -35,6 +36,7 @@ pub mod knobs;
 pub mod markers;
 pub mod owner;
 pub mod params;
+pub mod qos_overrides;
 pub mod ros;
 pub mod rosargs;
 pub mod run;

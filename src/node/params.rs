@@ -11,6 +11,7 @@ use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use ros2_client::parameters::{NumericRange, ParameterDescriptor};
 use ros2_client::ParameterValue;
 
+use super::qos_overrides::{self, QosOverrides};
 use super::rosargs::{Assignment, Names};
 use pmf::guidance::{GuidanceParams, JoinLimits, MotionLimits};
 use pmf::task::QUATERNION_NORM_TOL;
@@ -349,6 +350,8 @@ macro_rules! node_params {
                             .map_err(|e| format!("parameter '{name}' {e}"))?;
                         Ok(())
                     } )*
+                    // Kept apart ([`QosOverrides`]), read at start-up.
+                    n if n.starts_with(qos_overrides::PREFIX) => Ok(()),
                     _ => Err(format!("unknown parameter '{name}'")),
                 }
             }
@@ -508,6 +511,14 @@ pub fn validate(
     value: &ParameterValue,
     running: bool,
 ) -> Result<(), String> {
+    if name.starts_with(qos_overrides::PREFIX) {
+        if running {
+            return Err(format!(
+                "parameter '{name}' is read at start-up only (a QoS override); set it in the parameters file and restart"
+            ));
+        }
+        return qos_overrides::check(name, value);
+    }
     if let Some(d) = DEFINITIONS.iter().find(|d| d.name == name) {
         if running && !d.dynamic {
             return Err(format!(
@@ -548,8 +559,8 @@ pub fn load_sources(
     files: &[std::path::PathBuf],
     assignments: &[Assignment],
     names: &Names,
-) -> Result<NodeParams, String> {
-    let mut params = NodeParams::default();
+) -> Result<(NodeParams, QosOverrides), String> {
+    let mut params = (NodeParams::default(), QosOverrides::default());
     for path in files {
         apply_file(&mut params, path, names)?;
     }
@@ -565,16 +576,27 @@ pub fn load_sources(
         let v: serde_yaml::Value =
             serde_yaml::from_str(&a.value).map_err(|e| format!("{arg}: not a YAML value: {e}"))?;
         let pv = from_yaml(&v).ok_or_else(|| format!("{arg}: unsupported value"))?;
-        params
-            .set(&a.name, &pv)
-            .map_err(|e| format!("{arg}: {e}"))?;
+        set_one(&mut params, &a.name, pv).map_err(|e| format!("{arg}: {e}"))?;
     }
     Ok(params)
 }
 
+/// Sets one parameter read at start-up: a QoS override, or one of the table.
+fn set_one(
+    (params, overrides): &mut (NodeParams, QosOverrides),
+    name: &str,
+    value: ParameterValue,
+) -> Result<(), String> {
+    if name.starts_with(qos_overrides::PREFIX) {
+        overrides.insert(name, value)
+    } else {
+        params.set(name, &value)
+    }
+}
+
 /// Applies the sections of the parameters file `path` that name this node.
 fn apply_file(
-    params: &mut NodeParams,
+    params: &mut (NodeParams, QosOverrides),
     path: &std::path::Path,
     names: &Names,
 ) -> Result<(), String> {
@@ -599,7 +621,7 @@ fn apply_file(
         for (name, v) in flat {
             let pv = from_yaml(v)
                 .ok_or_else(|| format!("{file}: parameter '{name}' has an unsupported value"))?;
-            params.set(&name, &pv).map_err(|e| format!("{file}: {e}"))?;
+            set_one(params, &name, pv).map_err(|e| format!("{file}: {e}"))?;
         }
     }
     if !matched {

@@ -2,6 +2,7 @@
 //! parameters, the service servers, the guidance I/O, then waiting for
 //! SIGINT or SIGTERM and stopping in order.
 
+use ros2_client::parameters::ParameterDescriptor;
 use ros2_client::{Context, Node, NodeName, NodeOptions, ParameterValue};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -11,6 +12,7 @@ use super::dependents::DependentsOut;
 use super::guidance_io::GuidanceIo;
 use super::knobs;
 use super::params::{self, NodeParams};
+use super::qos_overrides::QosOverrides;
 use super::ros::{domain_id, localhost_only, server, service_name, Logger};
 use super::rosargs::{Assignment, Names};
 use super::sequence_io::{handle_next_step, SequenceIo};
@@ -33,14 +35,15 @@ pub struct RunOptions {
 
 /// Runs the node until SIGINT or SIGTERM.
 pub fn run(opts: RunOptions) -> Result<(), String> {
-    let params = params::load_sources(&opts.params_files, &opts.assignments, &opts.names)?;
+    let (params, overrides) =
+        params::load_sources(&opts.params_files, &opts.assignments, &opts.names)?;
     let shared = Arc::new(NodeState::new(params.clone()));
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
         .build()
         .map_err(|e| format!("tokio runtime: {e}"))?;
-    rt.block_on(serve(opts, params, shared))
+    rt.block_on(serve(opts, (params, overrides), shared))
 }
 
 /// The service servers.
@@ -236,7 +239,7 @@ fn shortened(name: &str) -> String {
 /// into `shared`.
 fn create_node(
     opts: &RunOptions,
-    params: &NodeParams,
+    (params, overrides): (&NodeParams, &QosOverrides),
     shared: &Arc<NodeState>,
 ) -> Result<(Node, Context, u16), String> {
     let domain = domain_id()?;
@@ -256,6 +259,12 @@ fn create_node(
     for (def, (name, value)) in params::DEFINITIONS.iter().zip(params.values()) {
         let descriptor = params::descriptor(def, &value);
         options = options.declare_parameter_with_descriptor(name, value, descriptor);
+    }
+    for (name, value) in overrides.entries() {
+        let mut d = ParameterDescriptor::from_value(name, value);
+        d.description = "QoS override (rclcpp's qos_overrides), read at start-up".into();
+        d.read_only = true;
+        options = options.declare_parameter_with_descriptor(name, value.clone(), d);
     }
     let (check, apply) = (shared.clone(), shared.clone());
     // The declarations are validated too, before the node runs: only after
@@ -282,12 +291,16 @@ fn create_node(
     Ok((node, context, domain))
 }
 
-async fn serve(opts: RunOptions, params: NodeParams, shared: Arc<NodeState>) -> Result<(), String> {
-    let (mut node, context, domain) = create_node(&opts, &params, &shared)?;
+async fn serve(
+    opts: RunOptions,
+    (params, overrides): (NodeParams, QosOverrides),
+    shared: Arc<NodeState>,
+) -> Result<(), String> {
+    let (mut node, context, domain) = create_node(&opts, (&params, &overrides), &shared)?;
     let names = &opts.names;
     let mapping = params.service_mapping.ros2_client();
     let servers = Servers::create(&mut node, names, mapping)?;
-    let io = GuidanceIo::create(&mut node, names, &params)?;
+    let (io, overridable) = GuidanceIo::create(&mut node, names, &params, &overrides)?;
     let tf_in = TfIn::create(&mut node, names)?;
     let objects_out = DependentsOut::create(&mut node, names)?;
     let sequences = SequenceIo::create(&mut node, names, mapping)?;
@@ -305,6 +318,13 @@ async fn serve(opts: RunOptions, params: NodeParams, shared: Arc<NodeState>) -> 
         if localhost_only() { " (localhost only)" } else { "" },
         params.service_mapping.name(),
     ));
+    let unused = overrides.unused(&overridable);
+    if !unused.is_empty() {
+        log.warn(&format!(
+            "QoS overrides for no entity of this node (ignored): {}",
+            unused.join(", ")
+        ));
+    }
     if !params.task_file.is_empty() {
         match services::load_task_file(&shared, &params.task_file) {
             Ok(m) => log.info(&m),
