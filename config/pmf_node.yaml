@@ -2,7 +2,7 @@
 # declared as a ROS parameter (list/get/set with `ros2 param` or rclpy);
 # values are validated at start-up and on every set. `pmf_node
 # --params-table` prints this table with types and ranges.
-pmf_node:
+/**:
   ros__parameters:
     # string: task (YAML, CLI format) made active at start-up; "" = none.
     task_file: "config/tasks/painting.yaml"
@@ -26,8 +26,10 @@ pmf_node:
     operator_present_topic: "operator_present"
     # double, Hz, [1, 10000], start-up only: guidance loop rate.
     loop_rate_hz: 1000.0
-    # double, Hz, [0.1, 1000], start-up only: status and /diagnostics rate.
+    # double, Hz, [0.1, 1000], start-up only: guidance_status rate.
     status_rate_hz: 20.0
+    # double, s, [0.01, 60], start-up only: /diagnostics period (diagnostic_updater's 1 s).
+    diagnostics_period_s: 1.0
     # double, s, [0.001, 10]: master pose older than this is stale.
     master_timeout_s: 0.1
     # double, s, [0, 10]: ramp-down time of the wrench once stale.
@@ -77,8 +79,12 @@ pmf_node:
     master_to_task: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
     # double[7], m and quaternion x y z w: mobile object frame in the tool frame (grasp).
     tool_to_mobile: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
-    # bool, start-up only: high-rate streams best effort depth 5 (false: reliable depth 100).
+    # bool, start-up only: the master pose subscription best effort depth 5
+    # (false: reliable depth 100); target and wrench are always published
+    # reliable without blocking.
     sensor_data_qos: true
+    # bool: stamps from /clock (rosgraph_msgs/Clock) instead of the wall clock.
+    use_sim_time: false
     # bool: guidance enabled at start-up (also the enable_guidance service).
     guidance_enabled: true
     # string array, "object=frame" entries: fixed objects placed from TF

@@ -165,13 +165,13 @@ class NodeProcess:
     """pmf_node started as a real process (before the clients), stopped by PID."""
 
     def __init__(self, params=None, name="pmf_node"):
-        base = yaml.safe_load(open(os.path.join(ROOT, "config", "pmf_node.yaml")))
-        base["pmf_node"]["ros__parameters"].update(params or {})
+        base = yaml.safe_load(open(os.path.join(ROOT, "config", "pmf_node.yaml")))["/**"]
+        base["ros__parameters"].update(params or {})
         out_dir = os.path.join(ROOT, "test", "out")
         os.makedirs(out_dir, exist_ok=True)
         self.params_file = os.path.join(out_dir, f"params_{os.getpid()}_{time.monotonic_ns()}.yaml")
         with open(self.params_file, "w") as f:
-            yaml.safe_dump({name: base["pmf_node"]}, f)
+            yaml.safe_dump({name: base}, f)
         self.log_path = self.params_file.replace(".yaml", ".log")
         self.log = open(self.log_path, "w")
         self.proc = subprocess.Popen([os.path.join(ROOT, "target", "release", "pmf_node"),

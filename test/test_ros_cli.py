@@ -245,23 +245,27 @@ def test_a_reliable_reader_that_stops_does_not_hold_up_the_loop(arms):
         master = lis.publisher("/left/master_pose")
         assert wait_for(lambda: master.get_subscription_count() >= 1 and
                         lis.node.count_subscribers("/left/target_pose") >= 2, timeout=30)
-        time.sleep(0.5)
-        reader.send_signal(signal.SIGSTOP)
         got = lis.got
-        n0, t0 = len(got["/left/target_pose"]), time.monotonic()
-        while time.monotonic() - t0 < 3.0:
-            master.publish(master_pose(lis.node, 0.7))
-            time.sleep(0.002)
-        time.sleep(0.2)
-        received = len(got["/left/target_pose"]) - n0
-        last = got["/left/guidance_status"][-1]
-        print(f"frozen reliable reader: {received} targets to a live reader in 3 s; "
-              f"loop period p99 {1e3 * last.period_p99:.3f} ms, max {1e3 * last.period_max:.3f} ms, "
-              f"overruns {last.overruns}")
+
+        def stream(seconds):
+            n0, t0 = len(got["/left/target_pose"]), time.monotonic()
+            while time.monotonic() - t0 < seconds:
+                master.publish(master_pose(lis.node, 0.7))
+                time.sleep(0.002)
+            time.sleep(0.2)
+            return len(got["/left/target_pose"]) - n0, got["/left/guidance_status"][-1]
+
+        live_n, live = stream(3.0)
+        reader.send_signal(signal.SIGSTOP)
+        frozen_n, frozen = stream(3.0)
+        print(f"reliable reader live: {live_n} targets to the other reader in 3 s, loop p99 "
+              f"{1e3 * live.period_p99:.3f} ms, overruns {live.overruns}; frozen: {frozen_n} targets, "
+              f"p99 {1e3 * frozen.period_p99:.3f} ms, window max {1e3 * frozen.period_max:.3f} ms, "
+              f"overruns {frozen.overruns}")
         # A blocked write would hold the loop for the writer's blocking
         # time (100 ms): the period and the live reader would show it.
-        assert last.period_p99 < 0.005, last
-        assert received > 1000, f"{received} targets in 3 s with a frozen reader"
+        assert frozen.period_p99 < 0.005 and frozen.period_max < 0.05, frozen
+        assert frozen_n > 0.7 * live_n, (frozen_n, live_n)
     finally:
         reader.send_signal(signal.SIGCONT)
         reader.kill()
@@ -279,7 +283,11 @@ def test_each_node_guides_its_own_master_and_the_remap_moves_the_output(arms):
         (PoseStamped, "/right/target_pose", qos_profile_sensor_data),
         (PoseStamped, "/servo/pose_cmd", 10),
         (PoseStamped, "/target_pose", qos_profile_sensor_data),
+        (WrenchStamped, "/left/guidance_wrench", 10),
+        (WrenchStamped, "/left/guidance_wrench_best_effort", qos_profile_sensor_data),
     ])
+    lis.node.create_subscription(WrenchStamped, "/left/guidance_wrench",
+                                 lambda m: lis.got["/left/guidance_wrench_best_effort"].append(m), qos_profile_sensor_data)
     # A reliable default-QoS reader of the left target too.
     lis.node.create_subscription(PoseStamped, "/left/target_pose",
                                  lambda m: lis.got["/left/target_pose_reliable"].append(m), 10)
@@ -296,7 +304,8 @@ def test_each_node_guides_its_own_master_and_the_remap_moves_the_output(arms):
             time.sleep(0.002)
         time.sleep(0.3)
         got = lis.got
-        for topic in ("/left/target_pose", "/left/target_pose_reliable", "/servo/pose_cmd"):
+        for topic in ("/left/target_pose", "/left/target_pose_reliable", "/servo/pose_cmd",
+                      "/left/guidance_wrench", "/left/guidance_wrench_best_effort"):
             assert len(got[topic]) > 100, f"{topic}: {len(got[topic])} targets"
         assert not got["/right/target_pose"], "the remapped target still went to /right/target_pose"
         assert not got["/target_pose"], "a target reached the root namespace"
