@@ -45,8 +45,8 @@ def start(args, tag):
     return proc, log, log_path
 
 
-def stop(proc, log):
-    proc.send_signal(signal.SIGTERM)
+def stop(proc, log, sig=signal.SIGTERM):
+    proc.send_signal(sig)
     try:
         rc = proc.wait(timeout=10)
     except subprocess.TimeoutExpired:
@@ -418,6 +418,36 @@ def test_qos_overrides_are_honoured_where_the_streams_are_made(ros):
     bad = subprocess.run([BINARY, "--ros-args", "-p", "qos_overrides./t.publisher.reliability:=sometimes"],
                          cwd=ROOT, capture_output=True, text=True, timeout=20)
     assert bad.returncode == 1 and "qos_overrides./t.publisher.reliability" in bad.stderr, bad.stderr
+
+
+@pytest.mark.parametrize("log_args, expect_info, expect_any", [
+    ([], True, True),
+    (["--log-level", "warn"], False, True),
+    (["--log-level", "pmf_log:=warn"], False, True),
+    (["--disable-stdout-logs"], False, False),
+])
+def test_log_levels_and_outputs_follow_the_ros_arguments(log_args, expect_info, expect_any):
+    """`--log-level` (global and for the node's logger) and
+    `--disable-stdout-logs` as rcl takes them; a task file that does not
+    exist makes a warning to look for."""
+    args = ["--ros-args", "-r", "__node:=pmf_log", "-r", "__ns:=/logs", "-p", "task_file:=/nonexistent.yaml"] + log_args
+    proc, log, log_path = start(args, "log")
+    time.sleep(2.0)
+    rc = stop(proc, log)
+    out = open(log_path).read()
+    assert rc == 0, out
+    assert (" INFO " in out) == expect_info, out
+    assert ("/nonexistent.yaml" in out) == expect_any, out
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_sigint_and_sigterm_stop_cleanly(sig):
+    proc, log, log_path = start(["--ros-args", "-r", "__ns:=/stops"], f"stop{int(sig)}")
+    time.sleep(2.0)
+    rc = stop(proc, log, sig)
+    out = open(log_path).read()
+    assert rc == 0 and "shutting down" in out, out
+    assert " ERROR " not in out and "panicked" not in out, out
 
 
 @pytest.mark.parametrize("args, named", [
