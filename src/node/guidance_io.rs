@@ -15,9 +15,11 @@ use super::feed::clutch_line;
 use super::guidance_loop::{guidance_loop, LoopPubs, Rates, TargetFrame};
 use super::params::NodeParams;
 use super::qos_overrides::{QosOverrides, Side};
-use super::ros::{loop_reliable_qos, loop_stream_qos, reliable_qos, stream_qos, topic, Logger};
+use super::ros::{
+    loop_reliable_qos, loop_stream_qos, publisher, reliable_qos, stream_qos, subscription, Logger,
+};
 use super::rosargs::{NameKind, Names};
-use super::tf_io::{tf_loop_qos, tf_qos, TF_TOPIC};
+use super::tf_io::{tf_loop_qos, TF_TOPIC};
 use super::{wire, NodeState};
 use pmf::session::with_object_pose;
 use pmf::stamp::Stamp;
@@ -49,119 +51,47 @@ impl GuidanceIo {
         p: &NodeParams,
         overrides: &QosOverrides,
     ) -> Result<(Self, Vec<(String, Side)>), String> {
-        let mut overridable = Vec::new();
-        let mut qos = |name: &str, side: Side, base: QosProfile| {
-            let full = names.resolve(NameKind::Topic, name);
-            let q = overrides.apply(&full, side, base);
-            overridable.push((full, side));
-            q
-        };
-        let sq = qos(
-            &p.master_pose_topic,
-            Side::Subscription,
-            stream_qos(p.sensor_data_qos),
-        );
-        let tq = qos(&p.target_pose_topic, Side::Publisher, loop_stream_qos());
-        let wq = qos(&p.wrench_topic, Side::Publisher, loop_stream_qos());
-        let stq = qos(&p.status_topic, Side::Publisher, loop_reliable_qos());
-        let fq = qos(&p.fixed_pose_topic, Side::Subscription, reliable_qos());
-        let pq = qos(
-            &p.operator_present_topic,
-            Side::Subscription,
-            reliable_qos(),
-        );
-        let (rq, lq) = (reliable_qos(), loop_reliable_qos());
+        let (q, overridable) = StreamQos::of(names, p, overrides);
+        let StreamQos {
+            master: sq,
+            target: tq,
+            wrench: wq,
+            status: stq,
+            fixed: fq,
+            present: pq,
+        } = q;
         let pose = ("geometry_msgs", "PoseStamped");
-        let t_master = topic(
-            node,
-            names,
-            "master_pose_topic",
-            &p.master_pose_topic,
-            pose,
-            &sq,
-        )?;
-        let t_target = topic(
-            node,
-            names,
-            "target_pose_topic",
-            &p.target_pose_topic,
-            pose,
-            &tq,
-        )?;
-        let wrench = ("geometry_msgs", "WrenchStamped");
-        let t_wrench = topic(node, names, "wrench_topic", &p.wrench_topic, wrench, &wq)?;
-        let status = ("pmf_msgs", "GuidanceStatus");
-        let t_status = topic(node, names, "status_topic", &p.status_topic, status, &stq)?;
-        let markers = ("visualization_msgs", "MarkerArray");
-        let t_markers = topic(node, names, "marker_topic", &p.marker_topic, markers, &rq)?;
-        let t_fixed = topic(
-            node,
-            names,
-            "fixed_pose_topic",
-            &p.fixed_pose_topic,
-            pose,
-            &fq,
-        )?;
-        let present = ("std_msgs", "Bool");
-        let t_present = topic(
-            node,
-            names,
-            "operator_present_topic",
-            &p.operator_present_topic,
-            present,
-            &pq,
-        )?;
-        let clock = ("rosgraph_msgs", "Clock");
-        let t_clock = topic(node, names, "use_sim_time", "/clock", clock, &clock_qos())?;
-        let diag = ("diagnostic_msgs", "DiagnosticArray");
-        let t_diag = topic(node, names, "diagnostics", "/diagnostics", diag, &rq)?;
-        let e = |what: &'static str| move |e| format!("{what}: {e:?}");
-        let target_frame = if p.target_frame_id.is_empty() {
-            None
-        } else {
-            let tf = ("tf2_msgs", "TFMessage");
-            let t_tf = topic(node, names, "target_frame_id", TF_TOPIC, tf, &tf_qos())?;
-            Some(TargetFrame {
-                publisher: node
-                    .create_publisher(&t_tf, Some(tf_loop_qos()))
-                    .map_err(e("/tf publisher"))?,
-                child: p.target_frame_id.clone(),
-                every: p.target_frame_decimation.max(1) as u64,
-                count: std::cell::Cell::new(0),
-            })
-        };
-        let pubs = LoopPubs {
-            target: node
-                .create_publisher(&t_target, Some(tq))
-                .map_err(e("target publisher"))?,
-            wrench: node
-                .create_publisher(&t_wrench, Some(wq))
-                .map_err(e("wrench publisher"))?,
-            status: node
-                .create_publisher(&t_status, Some(stq))
-                .map_err(e("status publisher"))?,
-            diagnostics: node
-                .create_publisher(&t_diag, Some(lq.clone()))
-                .map_err(e("diagnostics publisher"))?,
-            markers: node
-                .create_publisher(&t_markers, Some(lq))
-                .map_err(e("marker publisher"))?,
-            target_frame,
-        };
+        let pubs = loop_pubs(node, names, p, (tq, wq, stq))?;
         let io = GuidanceIo {
             pubs,
-            master_sub: node
-                .create_subscription(&t_master, Some(sq))
-                .map_err(e("master subscription"))?,
-            fixed_sub: node
-                .create_subscription(&t_fixed, Some(fq))
-                .map_err(e("fixed pose subscription"))?,
-            present_sub: node
-                .create_subscription(&t_present, Some(pq))
-                .map_err(e("operator present subscription"))?,
-            clock_sub: node
-                .create_subscription(&t_clock, Some(clock_qos()))
-                .map_err(e("/clock subscription"))?,
+            master_sub: subscription(
+                node,
+                names,
+                ("master_pose_topic", &p.master_pose_topic),
+                pose,
+                sq,
+            )?,
+            fixed_sub: subscription(
+                node,
+                names,
+                ("fixed_pose_topic", &p.fixed_pose_topic),
+                pose,
+                fq,
+            )?,
+            present_sub: subscription(
+                node,
+                names,
+                ("operator_present_topic", &p.operator_present_topic),
+                ("std_msgs", "Bool"),
+                pq,
+            )?,
+            clock_sub: subscription(
+                node,
+                names,
+                ("use_sim_time", "/clock"),
+                ("rosgraph_msgs", "Clock"),
+                clock_qos(),
+            )?,
             rates: Rates {
                 loop_hz: p.loop_rate_hz,
                 status_hz: p.status_rate_hz,
@@ -228,6 +158,114 @@ impl GuidanceIo {
                 (tasks, None)
             }
         }
+    }
+}
+
+/// The loop's publishers: target, wrench and status with their QoS (the
+/// overrides applied), diagnostics, markers, the target's TF frame.
+fn loop_pubs(
+    node: &mut Node,
+    names: &Names,
+    p: &NodeParams,
+    (tq, wq, stq): (QosProfile, QosProfile, QosProfile),
+) -> Result<LoopPubs, String> {
+    let lq = loop_reliable_qos();
+    let pose = ("geometry_msgs", "PoseStamped");
+    let target_frame = if p.target_frame_id.is_empty() {
+        None
+    } else {
+        let tf = ("tf2_msgs", "TFMessage");
+        Some(TargetFrame {
+            publisher: publisher(
+                node,
+                names,
+                ("target_frame_id", TF_TOPIC),
+                tf,
+                tf_loop_qos(),
+            )?,
+            child: p.target_frame_id.clone(),
+            every: p.target_frame_decimation.max(1) as u64,
+            count: std::cell::Cell::new(0),
+        })
+    };
+    Ok(LoopPubs {
+        target: publisher(
+            node,
+            names,
+            ("target_pose_topic", &p.target_pose_topic),
+            pose,
+            tq,
+        )?,
+        wrench: publisher(
+            node,
+            names,
+            ("wrench_topic", &p.wrench_topic),
+            ("geometry_msgs", "WrenchStamped"),
+            wq,
+        )?,
+        status: publisher(
+            node,
+            names,
+            ("status_topic", &p.status_topic),
+            ("pmf_msgs", "GuidanceStatus"),
+            stq,
+        )?,
+        diagnostics: publisher(
+            node,
+            names,
+            ("diagnostics", "/diagnostics"),
+            ("diagnostic_msgs", "DiagnosticArray"),
+            lq.clone(),
+        )?,
+        markers: publisher(
+            node,
+            names,
+            ("marker_topic", &p.marker_topic),
+            ("visualization_msgs", "MarkerArray"),
+            lq,
+        )?,
+        target_frame,
+    })
+}
+
+/// The QoS of each stream the overrides may change.
+struct StreamQos {
+    master: QosProfile,
+    target: QosProfile,
+    wrench: QosProfile,
+    status: QosProfile,
+    fixed: QosProfile,
+    present: QosProfile,
+}
+
+impl StreamQos {
+    /// The streams' QoS with `overrides` applied, and the `(topic, side)`
+    /// of each.
+    fn of(names: &Names, p: &NodeParams, overrides: &QosOverrides) -> (Self, Vec<(String, Side)>) {
+        let mut overridable = Vec::new();
+        let mut qos = |name: &str, side: Side, base: QosProfile| {
+            let full = names.resolve(NameKind::Topic, name);
+            let q = overrides.apply(&full, side, base);
+            overridable.push((full, side));
+            q
+        };
+        let q = StreamQos {
+            master: qos(
+                &p.master_pose_topic,
+                Side::Subscription,
+                stream_qos(p.sensor_data_qos),
+            ),
+            target: qos(&p.target_pose_topic, Side::Publisher, loop_stream_qos()),
+            wrench: qos(&p.wrench_topic, Side::Publisher, loop_stream_qos()),
+            status: qos(&p.status_topic, Side::Publisher, loop_reliable_qos()),
+            fixed: qos(&p.fixed_pose_topic, Side::Subscription, reliable_qos()),
+            present: qos(
+                &p.operator_present_topic,
+                Side::Subscription,
+                reliable_qos(),
+            ),
+        };
+        (q, overridable)
     }
 }
 

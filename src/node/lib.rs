@@ -15,7 +15,8 @@
 //!   mirrors; [`markers`]: the RViz view of a subspace;
 //! - [`tf_io`]: TF in (fixed objects placed from `/tf`, `/tf_static`) and
 //!   the target as a TF frame;
-//! - [`params`]: the typed parameter table; [`ros`]: QoS, logging;
+//! - [`params`]: the typed parameter table; [`param_files`]: parameters
+//!   files and `-p` at start-up; [`ros`]: QoS, logging;
 //!   [`qos_overrides`]: rclcpp's `qos_overrides.*` parameters;
 //! - [`rosargs`]: the ROS 2 command line and the names it makes;
 //! - [`owner`]: the thread that owns the shared state and runs the
@@ -35,6 +36,7 @@ pub mod guidance_loop;
 pub mod knobs;
 pub mod markers;
 pub mod owner;
+pub mod param_files;
 pub mod params;
 pub mod qos_overrides;
 pub mod ros;

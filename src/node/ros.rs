@@ -93,6 +93,35 @@ pub fn topic(
         .map_err(|e| format!("{key} '{name}' ({full}): {e:?}"))
 }
 
+/// A publisher of `T` on the topic `name` ([`topic`]), with `qos`.
+pub fn publisher<T: serde::Serialize>(
+    node: &mut Node,
+    names: &Names,
+    (key, name): (&str, &str),
+    ty: (&str, &str),
+    qos: QosProfile,
+) -> Result<ros2_client::Publisher<T>, String> {
+    let t = topic(node, names, key, name, ty, &qos)?;
+    node.create_publisher(&t, Some(qos))
+        .map_err(|e| format!("{key} '{name}' publisher: {e:?}"))
+}
+
+/// A subscription of `T` to the topic `name` ([`topic`]), with `qos`.
+pub fn subscription<T>(
+    node: &mut Node,
+    names: &Names,
+    (key, name): (&str, &str),
+    ty: (&str, &str),
+    qos: QosProfile,
+) -> Result<ros2_client::Subscription<T>, String>
+where
+    T: for<'de> serde::Deserialize<'de> + 'static,
+{
+    let t = topic(node, names, key, name, ty, &qos)?;
+    node.create_subscription(&t, Some(qos))
+        .map_err(|e| format!("{key} '{name}' subscription: {e:?}"))
+}
+
 /// The node's private service (or action) `~/base`, remapped.
 pub fn service_name(names: &Names, base: &str) -> Result<Name, String> {
     let full = names.resolve(NameKind::Service, &format!("~/{base}"));

@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 use super::dependents::DependentsOut;
 use super::guidance_io::GuidanceIo;
 use super::knobs;
+use super::param_files;
 use super::params::{self, NodeParams};
 use super::qos_overrides::QosOverrides;
 use super::ros::{domain_id, localhost_only, server, service_name, Logger};
@@ -36,7 +37,7 @@ pub struct RunOptions {
 /// Runs the node until SIGINT or SIGTERM.
 pub fn run(opts: RunOptions) -> Result<(), String> {
     let (params, overrides) =
-        params::load_sources(&opts.params_files, &opts.assignments, &opts.names)?;
+        param_files::load_sources(&opts.params_files, &opts.assignments, &opts.names)?;
     let shared = Arc::new(NodeState::new(params.clone()));
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
