@@ -162,27 +162,32 @@ def residuals(t, R, tr):
 # ---------- the node as a process ----------
 
 class NodeProcess:
-    """pmf_node started as a real process (before the clients), stopped by PID."""
+    """pmf_node started as a real process (before the clients), stopped by PID:
+    with `params` over config/pmf_node.yaml as node `name`, or with the
+    command line `args` as given (`tag` names its log in test/out)."""
 
-    def __init__(self, params=None, name="pmf_node"):
-        base = yaml.safe_load(open(os.path.join(ROOT, "config", "pmf_node.yaml")))["/**"]
-        base["ros__parameters"].update(params or {})
+    def __init__(self, params=None, name="pmf_node", args=None, tag="cli"):
         out_dir = os.path.join(ROOT, "test", "out")
         os.makedirs(out_dir, exist_ok=True)
-        self.params_file = os.path.join(out_dir, f"params_{os.getpid()}_{time.monotonic_ns()}.yaml")
-        with open(self.params_file, "w") as f:
-            yaml.safe_dump({name: base}, f)
-        self.log_path = self.params_file.replace(".yaml", ".log")
+        stem = os.path.join(out_dir, f"{'params' if args is None else tag}_{os.getpid()}_{time.monotonic_ns()}")
+        if args is None:
+            base = yaml.safe_load(open(os.path.join(ROOT, "config", "pmf_node.yaml")))["/**"]
+            base["ros__parameters"].update(params or {})
+            self.params_file = stem + ".yaml"
+            with open(self.params_file, "w") as f:
+                yaml.safe_dump({name: base}, f)
+            args = ["--params-file", self.params_file, "--name", name]
+        self.log_path = stem + ".log"
         self.log = open(self.log_path, "w")
-        self.proc = subprocess.Popen([os.path.join(ROOT, "target", "release", "pmf_node"),
-                                      "--params-file", self.params_file, "--name", name],
+        self.proc = subprocess.Popen([os.path.join(ROOT, "target", "release", "pmf_node")] + args,
                                      cwd=ROOT, stdout=self.log, stderr=subprocess.STDOUT)
 
     def alive(self):
         return self.proc.poll() is None
 
     def output(self):
-        self.log.flush()
+        if not self.log.closed:
+            self.log.flush()
         return open(self.log_path).read()
 
     def stop(self, sig=signal.SIGTERM, timeout=10.0):

@@ -21,7 +21,7 @@ import rclpy
 import yaml
 from conftest import call, client
 from geometry_msgs.msg import PoseStamped, WrenchStamped
-from pmf_helpers import ROOT, UNLIMITED, load_yaml, pose_to_rt, residuals, task_msg
+from pmf_helpers import ROOT, UNLIMITED, NodeProcess, load_yaml, pose_to_rt, residuals, task_msg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from pmf_msgs.msg import GuidanceStatus
 from pmf_msgs.srv import Solve
@@ -36,24 +36,8 @@ PAINTING = load_yaml("painting.yaml")
 
 
 def start(args, tag):
-    """pmf_node with `args`, its output in test/out/<tag>.log."""
-    out_dir = os.path.join(ROOT, "test", "out")
-    os.makedirs(out_dir, exist_ok=True)
-    log_path = os.path.join(out_dir, f"cli_{tag}_{os.getpid()}.log")
-    log = open(log_path, "w")
-    proc = subprocess.Popen([BINARY] + args, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
-    return proc, log, log_path
-
-
-def stop(proc, log, sig=signal.SIGTERM):
-    proc.send_signal(sig)
-    try:
-        rc = proc.wait(timeout=10)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        rc = proc.wait()
-    log.close()
-    return rc
+    """pmf_node with the command line `args`, its output in test/out."""
+    return NodeProcess(args=args, tag=f"cli_{tag}")
 
 
 @pytest.fixture(scope="module")
@@ -61,11 +45,7 @@ def arms(ros):
     """Two nodes, /left/pmf and /right/pmf, from one parameters file keyed
     `/**` (status at 20 Hz) with `-p` overriding it per node; the right
     one's target remapped to /servo/pose_cmd."""
-    params = {"/**": {"ros__parameters": dict(UNLIMITED, task_file="config/tasks/painting.yaml",
-                                               status_rate_hz=20.0)}}
-    path = os.path.join(ROOT, "test", "out", f"cli_params_{os.getpid()}.yaml")
-    with open(path, "w") as f:
-        yaml.safe_dump(params, f)
+    path = params_file("params", dict(UNLIMITED, task_file="config/tasks/painting.yaml", status_rate_hz=20.0))
     common = ["--ros-args", "-r", "__node:=pmf", "--params-file", path]
     left = start(common + ["-r", "__ns:=/left", "-p", "status_rate_hz:=5.0"], "left")
     # One after the other: two RustDDS participants started in the same
@@ -74,16 +54,16 @@ def arms(ros):
     try:
         ready(ros, Solve, "/left/pmf/solve")
     except AssertionError:
-        stop(*left[:2])
+        left.stop()
         raise
     right = start(common + ["-r", "__ns:=/right", "-r", "target_pose:=/servo/pose_cmd",
                             "-p", "status_rate_hz:=7.0", "--"], "right")
     time.sleep(0.5)
     yield {"left": left, "right": right}
     # Both stopped before either is judged.
-    codes = [(name, stop(proc, log), log_path) for name, (proc, log, log_path) in (("left", left), ("right", right))]
-    for name, rc, log_path in codes:
-        out = open(log_path).read()
+    codes = [(name, p.stop(), p) for name, p in (("left", left), ("right", right))]
+    for name, rc, p in codes:
+        out = p.output()
         assert rc == 0, f"{name} exited with {rc}:\n{out[-3000:]}"
         assert " ERROR " not in out and "panicked" not in out, f"{name}'s output has an error:\n{out[-3000:]}"
 
@@ -337,7 +317,7 @@ def test_use_sim_time_stamps_what_the_node_writes_from_clock():
     at t = 1000 s, targets and wrenches of an unstamped master and the
     status carry stamps near 1000 s, while the loop keeps its period."""
     path = params_file("sim", dict(UNLIMITED, task_file="config/tasks/painting.yaml", status_rate_hz=20.0))
-    proc, log, log_path = start(["--ros-args", "-r", "__node:=pmf", "-r", "__ns:=/sim",
+    node = start(["--ros-args", "-r", "__node:=pmf", "-r", "__ns:=/sim",
                                  "--params-file", path, "-p", "use_sim_time:=true"], "sim")
     lis = Listener("pmf_sim_listener", [
         (PoseStamped, "/sim/target_pose", qos_profile_sensor_data),
@@ -372,8 +352,8 @@ def test_use_sim_time_stamps_what_the_node_writes_from_clock():
         assert 0 < last.period_p99 < 0.01, last
     finally:
         lis.close()
-        rc = stop(proc, log)
-    out = open(log_path).read()
+        rc = node.stop()
+    out = node.output()
     assert rc == 0 and " ERROR " not in out, out[-3000:]
 
 
@@ -385,7 +365,7 @@ def test_qos_overrides_are_honoured_where_the_streams_are_made(ros):
     args = ["--ros-args", "-r", "__node:=pmf", "-r", "__ns:=/qos", "--params-file", path,
             "-p", "qos_overrides./qos/target_pose.publisher.reliability:=best_effort",
             "-p", "qos_overrides./qos/master_pose.subscription.reliability:=reliable"]
-    proc, log, log_path = start(args, "qos")
+    node = start(args, "qos")
     lis = Listener("pmf_qos_listener", [
         (PoseStamped, "/qos/target_pose", qos_profile_sensor_data),
         (PoseStamped, "/qos/target_pose_reliable", 10),
@@ -412,8 +392,8 @@ def test_qos_overrides_are_honoured_where_the_streams_are_made(ros):
         assert not lis.got["/qos/target_pose_reliable"], "a reliable reader matched a best-effort writer"
     finally:
         lis.close()
-        rc = stop(proc, log)
-    out = open(log_path).read()
+        rc = node.stop()
+    out = node.output()
     assert rc == 0 and " ERROR " not in out, out[-3000:]
     bad = subprocess.run([BINARY, "--ros-args", "-p", "qos_overrides./t.publisher.reliability:=sometimes"],
                          cwd=ROOT, capture_output=True, text=True, timeout=20)
@@ -431,10 +411,10 @@ def test_log_levels_and_outputs_follow_the_ros_arguments(log_args, expect_info, 
     `--disable-stdout-logs` as rcl takes them; a task file that does not
     exist makes a warning to look for."""
     args = ["--ros-args", "-r", "__node:=pmf_log", "-r", "__ns:=/logs", "-p", "task_file:=/nonexistent.yaml"] + log_args
-    proc, log, log_path = start(args, "log")
+    node = start(args, "log")
     time.sleep(2.0)
-    rc = stop(proc, log)
-    out = open(log_path).read()
+    rc = node.stop()
+    out = node.output()
     assert rc == 0, out
     assert (" INFO " in out) == expect_info, out
     assert ("/nonexistent.yaml" in out) == expect_any, out
@@ -442,10 +422,10 @@ def test_log_levels_and_outputs_follow_the_ros_arguments(log_args, expect_info, 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_sigint_and_sigterm_stop_cleanly(sig):
-    proc, log, log_path = start(["--ros-args", "-r", "__ns:=/stops"], f"stop{int(sig)}")
+    node = start(["--ros-args", "-r", "__ns:=/stops"], f"stop{int(sig)}")
     time.sleep(2.0)
-    rc = stop(proc, log, sig)
-    out = open(log_path).read()
+    rc = node.stop(sig)
+    out = node.output()
     assert rc == 0 and "shutting down" in out, out
     assert " ERROR " not in out and "panicked" not in out, out
 
@@ -582,7 +562,7 @@ def test_the_launch_files_command_line_starts_the_node(ros, installed):
     cmd = launch_command(installed, {"namespace": "arm", "name": "pmf_launched",
                                      "target_pose": "/servo/launched_cmd"})
     assert cmd[1:4] == ["--ros-args", "-r", "__node:=pmf_launched"] and cmd[-2:] == ["-r", "__ns:=/arm"], cmd
-    proc, log, log_path = start(cmd[1:], "launched")
+    node = start(cmd[1:], "launched")
     try:
         r = call(ros, ready(ros, GetParameters, "/arm/pmf_launched/get_parameters"),
                  GetParameters.Request(names=["task_file", "loop_rate_hz"]))
@@ -595,7 +575,7 @@ def test_the_launch_files_command_line_starts_the_node(ros, installed):
         assert wait_for(lambda: "/servo/launched_cmd" in dict(ros.get_topic_names_and_types())), topics
         assert "/arm/master_pose" in dict(ros.get_topic_names_and_types())
     finally:
-        rc = stop(proc, log)
-    out = open(log_path).read()
+        rc = node.stop()
+    out = node.output()
     assert rc == 0 and " ERROR " not in out, out[-3000:]
     assert "task 'painting' active" in out, out[-3000:]

@@ -12,7 +12,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::Duration;
 
-use super::ros::{topic, Logger};
+use super::ros::{publisher, Logger};
 use super::rosargs::Names;
 use super::status::now_stamp;
 use super::tf_io::{target_transform, tf_qos, TF_TOPIC};
@@ -33,12 +33,9 @@ pub struct DependentsOut {
 impl DependentsOut {
     /// A `/tf` writer.
     pub fn create(node: &mut Node, names: &Names) -> Result<Self, String> {
-        let q = tf_qos();
-        let t = topic(node, names, "tf", TF_TOPIC, ("tf2_msgs", "TFMessage"), &q)?;
+        let ty = ("tf2_msgs", "TFMessage");
         Ok(DependentsOut {
-            publisher: node
-                .create_publisher(&t, Some(q))
-                .map_err(|e| format!("/tf publisher (objects): {e:?}"))?,
+            publisher: publisher(node, names, ("tf (objects)", TF_TOPIC), ty, tf_qos())?,
         })
     }
 

@@ -271,12 +271,8 @@ impl StreamQos {
 
 /// QoS of `/clock` as rclcpp's time source reads it (best effort, depth 1:
 /// it takes reliable and best-effort publishers).
-fn clock_qos() -> ros2_client::QosProfile {
-    use ros2_client::qos::{Durability, History};
-    ros2_client::QosProfile::publisher_default()
-        .reliability_best_effort()
-        .durability(Durability::Volatile)
-        .history(History::KeepLast { depth: 1 })
+fn clock_qos() -> QosProfile {
+    stream_qos(true).history(ros2_client::qos::History::KeepLast { depth: 1 })
 }
 
 /// The `/clock` subscriber: the latest simulation time, for `use_sim_time`.

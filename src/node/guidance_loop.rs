@@ -324,9 +324,7 @@ impl Books {
             },
         ])
     }
-}
 
-impl Books {
     /// Logs a transition; period statistics restart with each guiding
     /// stretch.
     fn note(&mut self, out: &Output, ticker: &mut Ticker) {
@@ -421,6 +419,7 @@ fn publish_status(
     rates: Option<[Frequency; 2]>,
 ) {
     let (g, act) = (core.guided(), core.active());
+    let now = core.feed.now();
     let view = StatusView {
         out: &tick.out,
         task_name: &act.task_name,
@@ -434,8 +433,10 @@ fn publish_status(
         tf_mapped: g.tf_mapped,
         parameter_names: &act.parameter_names,
         parameters: core.parameters(),
-        stamp: now_stamp(core.feed),
-        clock_missing: g.use_sim_time && core.feed.now().is_none(),
+        stamp: now.map(|s| wire::Time::from(&s)).unwrap_or_default(),
+        // The node's clock is missing only while use_sim_time waits for
+        // its first /clock.
+        clock_missing: now.is_none(),
         node,
     };
     let (status, diagnostics) = view.messages(stats, frame_id, rates.as_ref().map(|r| &r[..]));
@@ -488,12 +489,12 @@ fn publish_streams(
     status_tick: bool,
     feed: &LoopFeed,
 ) {
-    let master_stamp = if stamp.is_zero() { None } else { Some(*stamp) };
+    // One read of the node's clock for both, when the master stamps nothing.
+    let node_now = stamp.is_zero().then(|| now_stamp(feed));
     if let Some(t) = out.target {
-        let stamp = master_stamp.map_or_else(
-            || now_stamp(feed),
-            |s| wire::Time::from(&s.delayed(out.target_delay)),
-        );
+        let stamp = node_now
+            .clone()
+            .unwrap_or_else(|| wire::Time::from(&stamp.delayed(out.target_delay)));
         if let Some(f) = &pubs.target_frame {
             let n = f.count.get();
             f.count.set(n + 1);
@@ -514,7 +515,7 @@ fn publish_streams(
     if out.state != State::Idle || status_tick {
         let _ = pubs.wrench.publish(wire::WrenchStamped {
             header: wire::Header {
-                stamp: master_stamp.map_or_else(|| now_stamp(feed), |s| wire::Time::from(&s)),
+                stamp: node_now.unwrap_or_else(|| wire::Time::from(stamp)),
                 frame_id: wrench_frame.to_string(),
             },
             wrench: wire::Wrench {

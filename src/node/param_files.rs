@@ -106,11 +106,8 @@ fn apply_file(
         }
     }
     if !matched {
-        log::warn!(
-            "{file}: no section names node {} (keys like '/**' or '{}')",
-            names.fully_qualified(),
-            names.fully_qualified()
-        );
+        let fqn = names.fully_qualified();
+        log::warn!("{file}: no section names node {fqn} (keys like '/**' or '{fqn}')");
     }
     Ok(())
 }

@@ -22,15 +22,6 @@ pub enum Side {
     Subscription,
 }
 
-impl Side {
-    fn name(self) -> &'static str {
-        match self {
-            Side::Publisher => "publisher",
-            Side::Subscription => "subscription",
-        }
-    }
-}
-
 /// The overrides given, in order (a later one for the same name wins).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct QosOverrides(Vec<(String, ParameterValue)>);
@@ -154,14 +145,18 @@ impl QosOverrides {
     }
 }
 
-/// The override parameter name for `topic`, `side` and `policy`.
-pub fn name(topic: &str, side: Side, policy: &str) -> String {
-    format!("{PREFIX}{topic}.{}.{policy}", side.name())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The override parameter name for `topic`, `side` and `policy`.
+    fn name(topic: &str, side: Side, policy: &str) -> String {
+        let side = match side {
+            Side::Publisher => "publisher",
+            Side::Subscription => "subscription",
+        };
+        format!("{PREFIX}{topic}.{side}.{policy}")
+    }
 
     #[test]
     fn overrides_apply_to_their_topic_and_side_only() {

@@ -432,30 +432,30 @@ pub(super) fn activate_with<R: Send + 'static>(
     also: impl FnOnce(&mut Shared, bool) -> R + Send + 'static,
 ) -> (wire::SetTaskResponse, R) {
     let sr = solve_response(&active.compiled, &active.report);
-    let Some(selected) = active.selected().map(solution_to_wire) else {
-        let reason = sr.message.clone();
-        let also = shared.with(move |st| {
-            st.session.install(active, reason);
-            also(st, false)
-        });
-        let message = format!("guidance stopped: {}", sr.message);
-        return (set_task_error(sr.code, message, 0), also);
+    let (r, reason) = match active.selected().map(solution_to_wire) {
+        Some(solution) => {
+            let r = wire::SetTaskResponse {
+                code: code::OK,
+                message: activation_message(&active),
+                branch: active.solution as u32,
+                solution_count: active.report.solutions.len() as u32,
+                solution,
+            };
+            (r, String::new())
+        }
+        None => {
+            let message = format!("guidance stopped: {}", sr.message);
+            (set_task_error(sr.code, message, 0), sr.message)
+        }
     };
-    let n = active.report.solutions.len();
-    let message = activation_message(&active);
-    let index = active.solution;
+    let ok = r.code == code::OK;
     let also = shared.with(move |st| {
-        st.session.install(active, "");
-        st.session.joinable = joinable;
-        also(st, true)
+        st.session.install(active, reason);
+        if ok {
+            st.session.joinable = joinable;
+        }
+        also(st, ok)
     });
-    let r = wire::SetTaskResponse {
-        code: code::OK,
-        message,
-        branch: index as u32,
-        solution_count: n as u32,
-        solution: selected,
-    };
     (r, also)
 }
 

@@ -13,7 +13,7 @@ pub(super) fn now_stamp(feed: &LoopFeed) -> wire::Time {
 }
 
 /// Said in the status while `use_sim_time` waits for its first `/clock`.
-pub(super) const NO_CLOCK: &str = "use_sim_time: no /clock received yet (stamps are zero)";
+const NO_CLOCK: &str = "use_sim_time: no /clock received yet (stamps are zero)";
 
 /// Loop period statistics: a fixed histogram (10 µs bins up to 50 ms), so
 /// recording allocates nothing.

@@ -14,7 +14,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use super::convert::{check_name, pose_from_wire, pose_to_wire};
-use super::ros::{reliable_qos, topic, Logger};
+use super::ros::{reliable_qos, subscription, Logger};
 use super::rosargs::Names;
 use super::{wire, NodeState, Shared};
 use pmf::session::{moved_task, with_object_poses, SessionError};
@@ -56,16 +56,15 @@ impl TfIn {
     /// Subscribes to `/tf` and `/tf_static`.
     pub fn create(node: &mut Node, names: &Names) -> Result<Self, String> {
         let ty = ("tf2_msgs", "TFMessage");
-        let (q, qs) = (tf_qos(), tf_static_qos());
-        let t = topic(node, names, "tf", TF_TOPIC, ty, &q)?;
-        let ts = topic(node, names, "tf_static", TF_STATIC_TOPIC, ty, &qs)?;
         Ok(TfIn {
-            tf: node
-                .create_subscription(&t, Some(q))
-                .map_err(|e| format!("/tf subscription: {e:?}"))?,
-            tf_static: node
-                .create_subscription(&ts, Some(qs))
-                .map_err(|e| format!("/tf_static subscription: {e:?}"))?,
+            tf: subscription(node, names, ("tf", TF_TOPIC), ty, tf_qos())?,
+            tf_static: subscription(
+                node,
+                names,
+                ("tf_static", TF_STATIC_TOPIC),
+                ty,
+                tf_static_qos(),
+            )?,
         })
     }
 
