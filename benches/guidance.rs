@@ -28,6 +28,7 @@ fn tick<'a>(m: &'a Isometry3<f64>, s: &'a pmf::Solution, t: f64) -> Input<'a> {
         present: true,
         dt: 1e-3,
         sample_time: t,
+        advance: true,
     }
 }
 

@@ -43,6 +43,7 @@ fn main() {
             present: true,
             dt,
             sample_time: t,
+            advance: true,
         };
         let out = step(&input, &gp, &mut mem);
         let (Some(target), Some(projected)) = (out.target, out.projected) else {

@@ -27,6 +27,8 @@ UNLIMITED = {
     "target_max_angular_speed": 0.0,
     "target_max_linear_accel": 0.0,
     "target_max_angular_accel": 0.0,
+    "target_max_linear_jerk": 0.0,
+    "target_max_angular_jerk": 0.0,
     "join_distance_m": 10.0,
     "join_angle_rad": 3.15,
 }

@@ -47,6 +47,7 @@ fn input<'a>(m: &'a Isometry3<f64>, s: &'a Solution) -> Input<'a> {
         present: true,
         dt: 0.001,
         sample_time: 0.0,
+        advance: true,
     }
 }
 
@@ -145,6 +146,7 @@ fn damping_acts_on_the_error_rate_only() {
         step(
             &Input {
                 sample_time: t,
+                advance: true,
                 ..input(m, &s)
             },
             &gp,
@@ -252,6 +254,7 @@ fn sweep_is_continuous(s: &Solution, path: impl Fn(f64) -> Isometry3<f64>, bound
         let m = path(i as f64 / n as f64);
         let inp = Input {
             sample_time: i as f64 * 1e-3,
+            advance: true,
             ..input(&m, s)
         };
         let out = step(&inp, &gp, &mut mem);
@@ -354,6 +357,7 @@ fn tick(
         age,
         enabled,
         sample_time: t,
+        advance: true,
         ..input(m, s)
     };
     let out = step(&inp, gp, mem);
@@ -469,6 +473,7 @@ fn engagement_events_blend_the_wrench_in_without_a_kick() {
         let inp = Input {
             present: false,
             sample_time: r.t,
+            advance: true,
             ..input(&m, &far)
         };
         let out = step(&inp, &gp, &mut mem);
@@ -580,6 +585,7 @@ fn clutch(
         &Input {
             present,
             sample_time: t,
+            advance: true,
             ..input(m, s)
         },
         gp,
@@ -719,6 +725,7 @@ fn the_energy_tank_keeps_a_stiff_wall_passive_on_a_simulated_device() {
             let out = step(
                 &Input {
                     sample_time: t,
+                    advance: true,
                     ..input(&m, wall)
                 },
                 &gp,

@@ -153,6 +153,7 @@ fn guidance_step_does_not_allocate() {
                 present: !(700..800).contains(&i),
                 dt: 1e-3,
                 sample_time: t,
+                advance: true,
             };
             let before = ALLOCS.load(Ordering::SeqCst);
             let out = step(&input, &gp, &mut mem);

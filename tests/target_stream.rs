@@ -7,7 +7,7 @@
 mod common;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use pmf::guidance::{step, GuidanceParams, Input, Memory, MotionLimits, Output, State};
+use pmf::guidance::{step, GuidanceParams, Input, Memory, MotionLimits, Output, Pacer, State};
 use pmf::task::Task;
 use pmf::{solve, Problem, Solution};
 use std::f64::consts::{FRAC_PI_2, TAU};
@@ -56,13 +56,18 @@ fn painting_moved(dx: f64, yaw: f64) -> (Problem, Solution) {
     solved(&task)
 }
 
-/// The published stream, checked as it comes: speed and acceleration
-/// against the limits (from the targets' own times), the largest of each.
+/// The published stream, checked as it comes, on its grid: one target per
+/// advancing step (`DT` apart), the way a robot that takes one target per
+/// cycle sees it and the way libfranka checks a Cartesian pose command:
+/// speed, acceleration and jerk as norms of finite differences, the
+/// rotation through the angle-axis of successive orientations. The
+/// largest of each (linear, then angular).
 struct Checker {
     limits: MotionLimits,
-    last: Option<(Isometry3<f64>, f64)>,
+    last: Option<Isometry3<f64>>,
     velocity: Option<(Vector3<f64>, Vector3<f64>)>,
-    worst: [f64; 4],
+    accel: Option<(Vector3<f64>, Vector3<f64>)>,
+    worst: [f64; 6],
 }
 
 impl Checker {
@@ -71,59 +76,79 @@ impl Checker {
             limits,
             last: None,
             velocity: None,
-            worst: [0.0; 4],
+            accel: None,
+            worst: [0.0; 6],
         }
     }
 
-    fn record(&mut self, out: &Output, sample_time: f64, what: &str) {
+    /// A step's output; `advanced`: the stream advanced at it (a new grid
+    /// sample), else the target must be the last one.
+    fn record(&mut self, out: &Output, advanced: bool, what: &str) {
         let Some(x) = out.target else {
             // No target published: the arm holds the last one, at rest.
-            self.velocity = Some((Vector3::zeros(), Vector3::zeros()));
+            self.last = None;
             return;
         };
-        let t = sample_time + out.target_delay;
-        if let Some((x0, t0)) = self.last {
-            let h = t - t0;
-            if h <= 0.0 {
-                // The same time again: the same target.
-                assert!(
-                    (x.translation.vector - x0.translation.vector).norm() < 1e-12
-                        && x.rotation.angle_to(&x0.rotation) < 1e-12,
-                    "{what}: the target moved without time passing"
-                );
-                return;
-            }
-            let v = (x.translation.vector - x0.translation.vector) / h;
-            let w = (x.rotation * x0.rotation.inverse()).scaled_axis() / h;
-            let (v0, w0) = self.velocity.unwrap_or((v, w));
-            let now = [v.norm(), w.norm(), (v - v0).norm() / h, (w - w0).norm() / h];
-            let l = &self.limits;
-            let bounds = [
-                l.linear_speed,
-                l.angular_speed,
-                l.linear_accel,
-                l.angular_accel,
-            ];
-            for (k, name) in [
-                "speed",
-                "angular speed",
-                "acceleration",
-                "angular acceleration",
-            ]
-            .iter()
-            .enumerate()
-            {
-                assert!(
-                    now[k] <= 1.01 * bounds[k],
-                    "{what} at t = {t:.4}: {name} {:.4} over the limit {}",
-                    now[k],
-                    bounds[k]
-                );
-                self.worst[k] = self.worst[k].max(now[k]);
-            }
-            self.velocity = Some((v, w));
+        let Some(x0) = self.last else {
+            self.last = Some(x);
+            self.velocity = None;
+            self.accel = None;
+            return;
+        };
+        if !advanced {
+            assert!(
+                (x.translation.vector - x0.translation.vector).norm() < 1e-12
+                    && x.rotation.angle_to(&x0.rotation) < 1e-12,
+                "{what}: the target moved without the stream advancing"
+            );
+            return;
         }
-        self.last = Some((x, t));
+        let h = DT;
+        let v = (x.translation.vector - x0.translation.vector) / h;
+        let w = (x.rotation * x0.rotation.inverse()).scaled_axis() / h;
+        let (v0, w0) = self
+            .velocity
+            .unwrap_or((Vector3::zeros(), Vector3::zeros()));
+        let (a, b) = ((v - v0) / h, (w - w0) / h);
+        let (a0, b0) = self.accel.unwrap_or((Vector3::zeros(), Vector3::zeros()));
+        let now = [
+            v.norm(),
+            w.norm(),
+            a.norm(),
+            b.norm(),
+            (a - a0).norm() / h,
+            (b - b0).norm() / h,
+        ];
+        let l = &self.limits;
+        let bounds = [
+            l.linear_speed,
+            l.angular_speed,
+            l.linear_accel,
+            l.angular_accel,
+            l.linear_jerk,
+            l.angular_jerk,
+        ];
+        let names = [
+            "speed",
+            "angular speed",
+            "acceleration",
+            "angular acceleration",
+            "jerk",
+            "angular jerk",
+        ];
+        for k in 0..6 {
+            assert!(
+                now[k] <= 1.01 * bounds[k],
+                "{what}: {} {:.4} over the limit {}",
+                names[k],
+                now[k],
+                bounds[k]
+            );
+            self.worst[k] = self.worst[k].max(now[k]);
+        }
+        self.velocity = Some((v, w));
+        self.accel = Some((a, b));
+        self.last = Some(x);
     }
 }
 
@@ -150,6 +175,7 @@ fn ticked(
         present,
         dt: DT,
         sample_time: t,
+        advance: true,
     };
     step(&input, gp, mem)
 }
@@ -184,7 +210,7 @@ fn a_fold_of_a_two_angle_family_is_travelled_within_the_limits() {
             let m = master(0.1, 0.2, 0.3, 0.4, 0.2, TAU * u);
             let t = i as f64 * DT;
             let o = tick(&mut mem, &gp, s, &m, t);
-            check.record(&o, t, "fold sweep");
+            check.record(&o, true, "fold sweep");
             assert_on(&problem, &o, "fold sweep");
             let p = o.projected.unwrap();
             if let Some(q) = prev {
@@ -242,13 +268,13 @@ fn fixed_object_steps_are_joined_within_the_limits_or_wait_for_the_operator() {
     for _ in 0..1000 {
         t += DT;
         let o = tick(&mut mem, &gp, &sa, &circle(t), t);
-        check.record(&o, t, "painting");
+        check.record(&o, true, "painting");
         assert_on(&pa, &o, "painting");
         note(&o);
     }
     let lagging = tick(&mut mem, &gp, &sa, &circle(t + DT), t + DT);
     t += DT;
-    check.record(&lagging, t, "painting");
+    check.record(&lagging, true, "painting");
     assert!(lagging.lag_distance > 1e-3, "the master outruns the limits");
     // 1 cm and 3°: joined.
     mem.engage();
@@ -256,7 +282,7 @@ fn fixed_object_steps_are_joined_within_the_limits_or_wait_for_the_operator() {
     for k in 0..1000 {
         t += DT;
         let o = tick(&mut mem, &gp, &sc, &circle(t), t);
-        check.record(&o, t, "wall stepped 1 cm, 3°");
+        check.record(&o, true, "wall stepped 1 cm, 3°");
         note(&o);
         match o.state {
             State::Joining => assert!(joined_at.is_none(), "joins once"),
@@ -275,7 +301,7 @@ fn fixed_object_steps_are_joined_within_the_limits_or_wait_for_the_operator() {
     for _ in 0..500 {
         t += DT;
         let o = tick(&mut mem, &gp, &sb, &circle(t), t);
-        check.record(&o, t, "wall stepped 5 cm, 30°");
+        check.record(&o, true, "wall stepped 5 cm, 30°");
         note(&o);
         assert_eq!(o.state, State::Disconnected);
         assert!(o.lag_distance > gp.join.distance || o.lag_angle > gp.join.angle);
@@ -294,14 +320,14 @@ fn fixed_object_steps_are_joined_within_the_limits_or_wait_for_the_operator() {
     for _ in 0..100 {
         t += DT;
         let o = ticked(&mut mem, &gp, &sb, &circle(t), t, true, false);
-        check.record(&o, t, "clutch released");
+        check.record(&o, true, "clutch released");
         assert_eq!(o.target, held.target, "held while released");
     }
     let mut guided = 0;
     for _ in 0..3000 {
         t += DT;
         let o = tick(&mut mem, &gp, &sb, &circle(t), t);
-        check.record(&o, t, "re-engaged");
+        check.record(&o, true, "re-engaged");
         note(&o);
         match o.state {
             State::Joining => assert_eq!(guided, 0, "joins once"),
@@ -346,14 +372,14 @@ fn task_switches_connect_or_wait_for_the_operator() {
     for _ in 0..500 {
         t += DT;
         let o = tick(&mut mem, &gp, &sa, &m, t);
-        check.record(&o, t, "painting");
+        check.record(&o, true, "painting");
         assert_on(&pa, &o, "painting");
     }
     mem.engage();
     for _ in 0..200 {
         t += DT;
         let o = tick(&mut mem, &gp, &sa, &m, t);
-        check.record(&o, t, "painting again");
+        check.record(&o, true, "painting again");
         assert_eq!(o.state, State::Guiding, "connected: no join");
         assert_on(&pa, &o, "painting again");
     }
@@ -361,20 +387,20 @@ fn task_switches_connect_or_wait_for_the_operator() {
     for _ in 0..200 {
         t += DT;
         let o = tick(&mut mem, &gp, &sb, &m, t);
-        check.record(&o, t, "switched to the cover");
+        check.record(&o, true, "switched to the cover");
         assert_eq!(o.state, State::Disconnected);
     }
     for _ in 0..50 {
         t += DT;
         let o = ticked(&mut mem, &gp, &sb, &m, t, false, true);
-        check.record(&o, t, "disabled");
+        check.record(&o, true, "disabled");
         assert_eq!(o.state, State::Disabled);
     }
     let mut guided = 0;
     for _ in 0..4000 {
         t += DT;
         let o = tick(&mut mem, &gp, &sb, &m, t);
-        check.record(&o, t, "enabled again");
+        check.record(&o, true, "enabled again");
         match o.state {
             State::Joining => assert_eq!(guided, 0, "joins once"),
             State::Guiding => {
@@ -419,6 +445,7 @@ fn ticks_between_irregular_samples_keep_the_stream_within_the_limits() {
         (rng >> 11) as f64 / (1u64 << 53) as f64
     };
     let mut phase = 0;
+    let mut pacer = Pacer::default();
     let mut last_step = 0.0;
     let mut sample: Option<(Isometry3<f64>, f64)> = None;
     let mut events: Vec<(f64, bool)> = Vec::new();
@@ -448,6 +475,11 @@ fn ticks_between_irregular_samples_keep_the_stream_within_the_limits() {
             sample = Some((circle(st), st));
         }
         let Some((m, st)) = sample else { continue };
+        let advance = if is_sample {
+            pacer.on_input()
+        } else {
+            pacer.on_tick()
+        };
         let input = Input {
             master: Some(&m),
             age: 0.0,
@@ -457,10 +489,11 @@ fn ticks_between_irregular_samples_keep_the_stream_within_the_limits() {
             present: !(3.5..3.6).contains(&w),
             dt: w - last_step,
             sample_time: st,
+            advance,
         };
         last_step = w;
         let o = step(&input, &gp, &mut mem);
-        check.record(&o, st, &format!("{:?} at {w}", o.state));
+        check.record(&o, advance, &format!("{:?} at {w}", o.state));
     }
 }
 
@@ -483,7 +516,7 @@ fn on_a_numeric_subspace_the_stream_moves_through_the_chart_within_the_limits() 
         let a = 6.0 * t;
         let m = Translation3::new(0.08 * a.sin(), 0.04 * a.cos() - 0.04, 0.02 * a.sin()) * base;
         let o = tick(&mut mem, &gp, &s, &m, t);
-        check.record(&o, t, "numeric chart");
+        check.record(&o, true, "numeric chart");
         assert_on(&problem, &o, "numeric chart");
     }
     println!(
@@ -519,14 +552,14 @@ fn samples_resuming_behind_the_paused_clock_are_followed_again() {
     for _ in 0..1000 {
         t += DT;
         let o = tick(&mut mem, &gp, &sa, &moving(t), t);
-        check.record(&o, t, "moving");
+        check.record(&o, true, "moving");
     }
     // 30 ms without a new sample: the ticks see the last one again.
     let (last, last_t) = (moving(t), t);
     for _ in 0..30 {
         t += DT;
         let o = ticked(&mut mem, &gp, &sa, &last, last_t, true, true);
-        check.record(&o, last_t, "paused");
+        check.record(&o, true, "paused");
     }
     // Samples again, stamped 25 ms late, the master still 5 cm away.
     let there = master(0.78, 0.15, 0.25, 0.0, FRAC_PI_2, 0.0);
@@ -534,7 +567,7 @@ fn samples_resuming_behind_the_paused_clock_are_followed_again() {
     for _ in 0..1500 {
         t += DT;
         let o = tick(&mut mem, &gp, &sa, &there, t - 0.025);
-        check.record(&o, t - 0.025, "resumed");
+        check.record(&o, true, "resumed");
         assert_on(&pa, &o, "resumed");
         out = Some(o);
     }

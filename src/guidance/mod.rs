@@ -25,7 +25,7 @@ mod tank;
 mod velocity;
 
 pub use params::GuidanceParams;
-pub use stream::{JoinLimits, MotionLimits, Stream};
+pub use stream::{JoinLimits, MotionLimits, Pacer, Stream, PAUSE_PERIODS};
 
 use nalgebra::{Isometry3, Translation3, Vector3};
 
@@ -118,6 +118,10 @@ pub struct Input<'a> {
     /// or its arrival). The error rate is taken between samples, not
     /// between ticks, so irregular arrival does not spike the damping.
     pub sample_time: f64,
+    /// The target stream advances by one period at this step (once per
+    /// period: at the tick, or at the master sample that came first in
+    /// it); else it only sees the new goal.
+    pub advance: bool,
 }
 
 /// What the step remembers between ticks: the warm start, the target
@@ -225,9 +229,10 @@ pub struct Output {
     pub lag_distance: f64,
     /// See [`Self::lag_distance`].
     pub lag_angle: f64,
-    /// The target's time minus the master sample's (s): 0 when it follows
-    /// a sample, the time held since when it stops without one.
-    pub target_delay: f64,
+    /// The target moves (or accelerates): the next one follows it by one
+    /// period on the trajectory (stamps advance by the period); at rest the
+    /// target may be stamped with the clock.
+    pub target_moving: bool,
     /// Force on the master, master base frame (N).
     pub force: Vector3<f64>,
     /// Torque on the master, master base frame (N·m).
@@ -324,6 +329,7 @@ fn saturate(v: Vector3<f64>, max: f64) -> Vector3<f64> {
 ///     present: true,
 ///     dt: 1e-3,
 ///     sample_time: 0.0,
+///     advance: true,
 /// };
 /// // The pull blends in over the engage ramp (0.3 s): step through it.
 /// let (gp, mut mem) = (GuidanceParams::default(), Memory::default());
@@ -341,6 +347,7 @@ pub fn step(input: &Input, p: &GuidanceParams, mem: &mut Memory) -> Output {
     let clock = Clock {
         sample_time: input.sample_time,
         dt: input.dt.max(0.0),
+        advance: input.advance,
         period: p.period,
     };
     let from_mobile = p.tool_to_mobile.inverse();
@@ -421,7 +428,7 @@ fn off(state: State, p: &GuidanceParams, mem: &Memory) -> Output {
         angle: 0.0,
         lag_distance: 0.0,
         lag_angle: 0.0,
-        target_delay: 0.0,
+        target_moving: false,
         tank_energy: mem.tank.energy(p.tank_capacity),
         stiffness_limit: stiffness_limit(p),
     }
@@ -445,7 +452,7 @@ fn held(
         torque: wrench.angular,
         lag_distance: held.map_or(0.0, |h| h.lag.0),
         lag_angle: held.map_or(0.0, |h| h.lag.1),
-        target_delay: held.map_or(0.0, |h| h.delay),
+        target_moving: held.is_some_and(|h| h.moving),
         ..off(state, p, mem)
     }
 }
@@ -533,7 +540,7 @@ fn follow(
         angle: error.angular.norm(),
         lag_distance: out.lag.0,
         lag_angle: out.lag.1,
-        target_delay: out.delay,
+        target_moving: out.moving,
         tank_energy: mem.tank.energy(p.tank_capacity),
         stiffness_limit: stiffness_limit(p),
     }

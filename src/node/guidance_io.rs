@@ -12,7 +12,8 @@ use std::time::{Duration, Instant};
 
 use super::convert::{check_name, master_from_wire, pose_from_wire};
 use super::feed::clutch_line;
-use super::guidance_loop::{guidance_loop, LoopPubs, Rates, TargetFrame};
+use super::guidance_loop::{guidance_loop, Rates};
+use super::loop_out::{LoopPubs, TargetFrame};
 use super::params::NodeParams;
 use super::qos_overrides::{QosOverrides, Side};
 use super::ros::{

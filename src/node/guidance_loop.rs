@@ -5,38 +5,16 @@
 //! its report goes out on a watch channel ([`super::NodeState::reports`]).
 
 use nalgebra::Isometry3;
-use ros2_client::Publisher;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use super::convert::{pose_to_wire, vector_to_wire};
 use super::feed::{ActiveCopy, Guided, LoopFeed};
+use super::loop_out::{publish_target, publish_wrench, wrench_due, LoopPubs, TargetStamps};
 use super::status::{now_stamp, Frequency, PeriodStats, StatusView};
-use super::tf_io::target_transform;
 use super::{wire, LoopReport, NodeState};
-use pmf::guidance::{step, Input, Memory, Output, State};
+use pmf::guidance::{step, Input, Memory, Output, Pacer, State};
 use pmf::stamp::{SampleClock, Stamp};
-
-/// The loop's publishers.
-pub(super) struct LoopPubs {
-    pub(super) target: Publisher<wire::PoseStamped>,
-    pub(super) wrench: Publisher<wire::WrenchStamped>,
-    pub(super) status: Publisher<wire::GuidanceStatus>,
-    pub(super) diagnostics: Publisher<wire::DiagnosticArray>,
-    pub(super) markers: Publisher<wire::MarkerArray>,
-    /// The target on `/tf`, when `target_frame_id` is set.
-    pub(super) target_frame: Option<TargetFrame>,
-}
-
-/// The target broadcast as a TF frame, every `every`th published target.
-pub(super) struct TargetFrame {
-    pub(super) publisher: Publisher<wire::TFMessage>,
-    pub(super) child: String,
-    pub(super) every: u64,
-    /// Targets published so far.
-    pub(super) count: std::cell::Cell<u64>,
-}
 
 /// Loop and status rates (Hz), and the diagnostics' period (s).
 #[derive(Debug, Clone, Copy)]
@@ -114,10 +92,10 @@ impl<'a> LoopCore<'a> {
         self.mem.parameters()
     }
 
-    /// Steps at `woke` on the newest snapshot and master sample. A new
-    /// task engages the memory anew (the wrench blends from its last
-    /// value).
-    pub(super) fn step(&mut self, woke: Instant) -> Tick {
+    /// Steps at `woke` on the newest snapshot and master sample, the
+    /// target stream advancing by one period when `advance`. A new task
+    /// engages the memory anew (the wrench blends from its last value).
+    pub(super) fn step(&mut self, woke: Instant, advance: bool) -> Tick {
         let dt = woke.duration_since(self.last_step).as_secs_f64();
         self.last_step = woke;
         self.guided = self.feed.guided.load_full();
@@ -149,6 +127,7 @@ impl<'a> LoopCore<'a> {
             present: self.feed.present.load(Ordering::Relaxed),
             dt,
             sample_time,
+            advance,
         };
         let out = step(&input, &g.gp, &mut self.mem);
         Tick {
@@ -366,6 +345,9 @@ pub(super) fn guidance_loop(
         rates_since: (Instant::now(), 0, state.feed.received()),
     };
     let mut ticker = Ticker::new(rates.loop_hz);
+    let mut pacer = Pacer::default();
+    let mut stamps = TargetStamps::default();
+    let period_ns = (1e9 / rates.loop_hz).round() as i64;
     while !stop.load(Ordering::Relaxed) {
         let (woke, ticked) = match ticker.wait(input) {
             Some((woke, tick_dt)) => {
@@ -374,22 +356,38 @@ pub(super) fn guidance_loop(
             }
             None => (Instant::now(), false),
         };
+        // One target per period: at the first sample's wake-up in it, or
+        // at the tick that ends it.
+        let advance = if ticked {
+            pacer.on_tick()
+        } else {
+            pacer.on_input()
+        };
         let status_tick = ticked && ticker.ticks.is_multiple_of(every.status);
-        let tick = core.step(woke);
+        let tick = core.step(woke, advance);
         let out = &tick.out;
         books.note(out, &mut ticker);
         let frames = (frame_id, core.guided().wrench_frame.as_str());
-        // While samples are answered as they come, a tick has nothing new
-        // to send unless the state moved on (stale ramp, clutch, disable).
+        // While samples are answered as they come, a tick has no wrench to
+        // send unless the state moved on (stale ramp, clutch, disable).
         let recent = books
             .answered
             .is_some_and(|t| woke.duration_since(t) < KEEP_ALIVE);
-        // A target held between samples (samples paused while it moved:
-        // it stops within the limits, stamped after the last sample) is
-        // new: it goes out, or the stream would skip a step.
-        let following = matches!(out.state, State::Guiding | State::Joining);
-        if !(ticked && recent && following && out.target_delay == 0.0) {
-            publish_streams(pubs, out, &tick.stamp, frames, status_tick, core.feed);
+        let target = out.target.filter(|_| advance);
+        let wrench = wrench_due(out, ticked, recent, status_tick);
+        if target.is_some() || wrench {
+            // One read of the node's clock for both.
+            let now = now_stamp(core.feed);
+            if let Some(t) = target {
+                let stamp = stamps.next(&now, out.target_moving, period_ns);
+                publish_target(pubs, &t, frame_id, stamp);
+            }
+            if wrench {
+                publish_wrench(pubs, out, (&tick.stamp, &now), frames.1);
+            }
+        }
+        if out.target.is_none() {
+            stamps.rest();
         }
         if !ticked {
             books.answered = Some(woke);
@@ -474,58 +472,6 @@ fn publish_markers(
     let _ = pubs.markers.publish(m);
 }
 
-/// The high-rate outputs of one tick: the target whenever there is one
-/// (guiding, joining, or held and stopping: stale, clutch released,
-/// aligning, disabled, disconnected), stamped with the master sample's
-/// stamp plus the target's delay after it (0 while it follows samples), and
-/// the wrench (every tick unless idle, then at the status rate), stamped
-/// with the master sample's stamp; `(task frame, wrench frame)`. A master
-/// that stamps nothing gets the node's clock ([`now_stamp`]).
-fn publish_streams(
-    pubs: &LoopPubs,
-    out: &Output,
-    stamp: &Stamp,
-    (frame_id, wrench_frame): (&str, &str),
-    status_tick: bool,
-    feed: &LoopFeed,
-) {
-    // One read of the node's clock for both, when the master stamps nothing.
-    let node_now = stamp.is_zero().then(|| now_stamp(feed));
-    if let Some(t) = out.target {
-        let stamp = node_now
-            .clone()
-            .unwrap_or_else(|| wire::Time::from(&stamp.delayed(out.target_delay)));
-        if let Some(f) = &pubs.target_frame {
-            let n = f.count.get();
-            f.count.set(n + 1);
-            if n.is_multiple_of(f.every) {
-                let _ =
-                    f.publisher
-                        .publish(target_transform(&t, frame_id, &f.child, stamp.clone()));
-            }
-        }
-        let _ = pubs.target.publish(wire::PoseStamped {
-            header: wire::Header {
-                stamp,
-                frame_id: frame_id.to_string(),
-            },
-            pose: pose_to_wire(&t),
-        });
-    }
-    if out.state != State::Idle || status_tick {
-        let _ = pubs.wrench.publish(wire::WrenchStamped {
-            header: wire::Header {
-                stamp: node_now.unwrap_or_else(|| wire::Time::from(stamp)),
-                frame_id: wrench_frame.to_string(),
-            },
-            wrench: wire::Wrench {
-                force: vector_to_wire(&out.force),
-                torque: vector_to_wire(&out.torque),
-            },
-        });
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -600,7 +546,7 @@ mod tests {
                 let mut ticker = Ticker::new(1000.0);
                 while !stop.load(Ordering::Relaxed) {
                     let woken = ticker.wait(Some(&wake_rx)).is_none();
-                    let tick = core.step(Instant::now());
+                    let tick = core.step(Instant::now(), true);
                     if woken {
                         let _ = seen_tx.send(tick);
                     }

@@ -34,6 +34,7 @@ pub mod feed;
 pub mod guidance_io;
 pub mod guidance_loop;
 pub mod knobs;
+pub mod loop_out;
 pub mod markers;
 pub mod owner;
 pub mod param_files;

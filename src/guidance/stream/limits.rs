@@ -38,6 +38,10 @@ pub struct MotionLimits {
     pub linear_accel: f64,
     /// Largest angular acceleration (rad/s²).
     pub angular_accel: f64,
+    /// Largest linear jerk (m/s³).
+    pub linear_jerk: f64,
+    /// Largest angular jerk (rad/s³).
+    pub angular_jerk: f64,
 }
 
 impl MotionLimits {
@@ -47,15 +51,20 @@ impl MotionLimits {
         angular_speed: 0.0,
         linear_accel: 0.0,
         angular_accel: 0.0,
+        linear_jerk: 0.0,
+        angular_jerk: 0.0,
     };
 
-    /// Each limit as a positive number or infinity.
-    pub(super) fn effective(&self) -> [f64; 4] {
+    /// Each limit as a positive number or infinity: speeds, accelerations,
+    /// jerks (linear, then angular).
+    pub(super) fn effective(&self) -> Lim {
         [
             self.linear_speed,
             self.angular_speed,
             self.linear_accel,
             self.angular_accel,
+            self.linear_jerk,
+            self.angular_jerk,
         ]
         .map(|x| if x > 0.0 { x } else { f64::INFINITY })
     }
@@ -64,13 +73,16 @@ impl MotionLimits {
 impl Default for MotionLimits {
     /// A cobot's Cartesian limits for a hand-guided task: 0.25 m/s, 1 rad/s,
     /// 2.5 m/s², 10 rad/s² (the same 0.1 s to full speed, linear and
-    /// angular).
+    /// angular), 1000 m/s³ and 4000 rad/s³ (2.5 ms to full acceleration;
+    /// the FR3's are 4500 and 8500).
     fn default() -> Self {
         MotionLimits {
             linear_speed: 0.25,
             angular_speed: 1.0,
             linear_accel: 2.5,
             angular_accel: 10.0,
+            linear_jerk: 1000.0,
+            angular_jerk: 4000.0,
         }
     }
 }
@@ -95,18 +107,57 @@ impl Default for JoinLimits {
     }
 }
 
+/// The limits as [`MotionLimits::effective`] gives them.
+pub(super) type Lim = [f64; 6];
+
 /// A parameter `(i, lo, hi)` whose range ends the subspace.
 pub(super) type Bound = (usize, f64, f64);
 
-/// The stopping speed over `dist` within the acceleration `accel` in steps
-/// of `h` (at `n a h` with `n` steps to go, which cover `a h² n (n + 1) /
-/// 2`).
-pub(super) fn braking(dist: f64, accel: f64, h: f64) -> f64 {
+/// The stopping speed over `dist` within the acceleration `accel` and the
+/// jerk `jerk` in steps of `h`: without a jerk limit, `n a h` with `n`
+/// steps to go (which cover `a h² n (n + 1) / 2`); with one, the speed a
+/// jerk-limited stop from zero acceleration covers `dist` from
+/// ([`jerk_stop_speed`]) at half the jerk (the stream's acceleration has to
+/// turn round first), over the distance left after one step at that speed
+/// (at least half of it: never zero short of the end); and never below
+/// the speed one step brings to rest.
+pub(super) fn braking(dist: f64, accel: f64, jerk: f64, h: f64) -> f64 {
     let ah = accel * h;
-    if ah.is_finite() {
-        0.5 * ah * ((1.0 + 8.0 * dist / (ah * h)).sqrt() - 1.0)
+    if !ah.is_finite() {
+        return f64::INFINITY;
+    }
+    let by_accel = 0.5 * ah * ((1.0 + 8.0 * dist / (ah * h)).sqrt() - 1.0);
+    if !jerk.is_finite() {
+        return by_accel;
+    }
+    let j = BRAKING_JERK_SHARE * jerk;
+    let first = jerk_stop_speed(dist, accel, j);
+    let by_jerk = jerk_stop_speed((dist - first * h).max(0.5 * dist), accel, j);
+    // A speed that one step takes to zero (the acceleration that takes, and
+    // its own return to zero, within the limits) stops where it is.
+    by_accel.min(by_jerk).max(ah.min(jerk * h * h))
+}
+
+/// Speeds (m/s, rad/s) this far over a stopping speed are within it
+/// (rounding).
+const STOP_SLACK: f64 = 1e-9;
+
+/// The share of the jerk limit [`braking`] plans a stop with.
+const BRAKING_JERK_SHARE: f64 = 0.5;
+
+/// The speed from which a stop with acceleration at most `a` and jerk at
+/// most `j`, starting at zero acceleration, covers `d` (continuous time):
+/// `d = v √(v / j)` while the acceleration peaks below `a` (`v ≤ a² / j`),
+/// `d = v² / 2a + v a / 2j` beyond.
+pub(super) fn jerk_stop_speed(d: f64, a: f64, j: f64) -> f64 {
+    if d <= 0.0 {
+        return 0.0;
+    }
+    if d <= a * a * a / (j * j) {
+        (d * d * j).cbrt()
     } else {
-        f64::INFINITY
+        let c = a * a / (2.0 * j);
+        -c + (c * c + 2.0 * a * d).sqrt()
     }
 }
 
@@ -144,7 +195,7 @@ pub(super) fn stoppable<F>(
     t: &Target,
     v: &Vector6<f64>,
     h: f64,
-    lim: &[f64; 4],
+    lim: &Lim,
 ) -> bool
 where
     F: Fn(&[f64]) -> Option<Isometry3<f64>>,
@@ -163,7 +214,11 @@ where
     if far(dl, lim[0], lim[2]) && far(da, lim[1], lim[3]) {
         return true;
     }
-    linear(v).norm() <= braking(dl, lim[2], h) && angular(v).norm() <= braking(da, lim[3], h)
+    // Within rounding of the stopping speed (a part the end does not move,
+    // as the translation of a family of rotations, stops at no distance).
+    let slack = STOP_SLACK;
+    linear(v).norm() <= braking(dl, lim[2], lim[4], h) + slack
+        && angular(v).norm() <= braking(da, lim[3], lim[5], h) + slack
 }
 
 /// `wanted` (parameter rate `rate`; `old` the current one) with its rate in
@@ -181,7 +236,7 @@ pub(super) fn toward_end<F>(
     old: &Vector6<f64>,
     (i, lo, hi): Bound,
     h: f64,
-    lim: &[f64; 4],
+    lim: &Lim,
 ) -> Vector6<f64>
 where
     F: Fn(&[f64]) -> Option<Isometry3<f64>>,
@@ -197,14 +252,14 @@ where
     let (dl, da) = separation(x, &at_end);
     let column: Vector6<f64> = j.column(i).into_owned();
     let (jl, ja) = (linear(&column).norm(), angular(&column).norm());
-    let cap = |d: f64, accel: f64, norm: f64| {
+    let cap = |d: f64, accel: f64, jerk: f64, norm: f64| {
         if norm > 0.0 {
-            braking(d, accel, h) / norm
+            braking(d, accel, jerk, h) / norm
         } else {
             f64::INFINITY
         }
     };
-    let most = cap(dl, lim[2], jl).min(cap(da, lim[3], ja));
+    let most = cap(dl, lim[2], lim[4], jl).min(cap(da, lim[3], lim[5], ja));
     if rate[i].abs() <= most {
         return wanted;
     }
@@ -225,7 +280,7 @@ pub(super) fn curving<F>(
     rate: &Vector6<f64>,
     wanted: &Vector6<f64>,
     lever: f64,
-    lim: &[f64; 4],
+    lim: &Lim,
 ) -> (Vector6<f64>, bool)
 where
     F: Fn(&[f64]) -> Option<Isometry3<f64>>,
@@ -290,33 +345,59 @@ pub(super) fn angular(v: &Vector6<f64>) -> Vector3<f64> {
     Vector3::new(v[3], v[4], v[5])
 }
 
-/// The largest ratio of the velocity `v` after `v_old` over `h` to a limit
-/// (speeds and accelerations, linear and angular): ≤ 1 within them all.
-pub(super) fn excess(v: &Vector6<f64>, v_old: &Vector6<f64>, h: f64, lim: &[f64; 4]) -> f64 {
-    let dv = v - v_old;
+/// The largest ratio of the velocity `v` after `v_old` (at acceleration
+/// `a_old`) over `h` to a limit (speeds, accelerations and jerks, linear
+/// and angular): ≤ 1 within them all.
+pub(super) fn excess(
+    v: &Vector6<f64>,
+    v_old: &Vector6<f64>,
+    a_old: &Vector6<f64>,
+    h: f64,
+    lim: &Lim,
+) -> f64 {
+    let a = (v - v_old) / h;
+    let da = a - a_old;
     [
         linear(v).norm() / lim[0],
         angular(v).norm() / lim[1],
-        linear(&dv).norm() / (lim[2] * h),
-        angular(&dv).norm() / (lim[3] * h),
+        linear(&a).norm() / lim[2],
+        angular(&a).norm() / lim[3],
+        linear(&da).norm() / (lim[4] * h),
+        angular(&da).norm() / (lim[5] * h),
     ]
     .into_iter()
     .fold(0.0, f64::max)
 }
 
+/// Steps over which a jerk-limited stream closes the last of a
+/// displacement (where its stopping speed would rise faster than its
+/// velocity can follow).
+const SETTLE_STEPS: f64 = 8.0;
+
 /// The scale on the displacement `d` still to go that gives the speed to
 /// cover it with: the speed limit, slowed to stop at the end within the
-/// acceleration limit in steps of `h` ([`braking`]), and no faster than
-/// arriving in this step.
-pub(super) fn reach(d: &Vector6<f64>, h: f64, lim: &[f64; 4]) -> f64 {
-    let part = |dist: f64, speed: f64, accel: f64| {
+/// acceleration and jerk limits in steps of `h` ([`braking`]), and no
+/// faster than arriving in this step (in [`SETTLE_STEPS`] steps with a
+/// jerk limit).
+pub(super) fn reach(d: &Vector6<f64>, h: f64, lim: &Lim) -> f64 {
+    let part = |dist: f64, speed: f64, accel: f64, jerk: f64| {
+        let settle = if jerk.is_finite() {
+            SETTLE_STEPS * h
+        } else {
+            h
+        };
         if dist > 0.0 {
-            speed.min(braking(dist, accel, h)).min(dist / h) / dist
+            speed.min(braking(dist, accel, jerk, h)).min(dist / settle) / dist
         } else {
             f64::INFINITY
         }
     };
-    let s = part(linear(d).norm(), lim[0], lim[2]).min(part(angular(d).norm(), lim[1], lim[3]));
+    let s = part(linear(d).norm(), lim[0], lim[2], lim[4]).min(part(
+        angular(d).norm(),
+        lim[1],
+        lim[3],
+        lim[5],
+    ));
     if s.is_finite() {
         s
     } else {
@@ -324,43 +405,92 @@ pub(super) fn reach(d: &Vector6<f64>, h: f64, lim: &[f64; 4]) -> f64 {
     }
 }
 
-/// The velocity after `v_old` over `h` nearest `wanted` within the limits:
-/// `v_pred + k (wanted − v_pred)` with the largest `k` in [0, 1] that keeps
-/// the change from `v_old` within the acceleration limits and the speeds
-/// within the speed limits. `v_pred` is the velocity the stream's momentum
-/// (its parameter rate kept) gives, on the subspace: on a curving subspace
-/// it has turned from `v_old`, and blending from it rather than from
-/// `v_old` keeps the result on the subspace's tangent (the turn is not
-/// scaled away).
+/// The largest `k` in [0, 1] with `|u + k w| ≤ r` (for `u`, `w` one part
+/// of a 6-vector); where even `k = 0` is outside, the `k` nearest inside.
+fn largest(u: Vector3<f64>, w: Vector3<f64>, r: f64) -> f64 {
+    let (ww, uw, uu) = (w.norm_squared(), u.dot(&w), u.norm_squared() - r * r);
+    if ww == 0.0 || !r.is_finite() {
+        return 1.0;
+    }
+    if uu > 0.0 {
+        return (-uw / ww).clamp(0.0, 1.0);
+    }
+    let disc = (uw * uw - ww * uu).max(0.0);
+    ((-uw + disc.sqrt()) / ww).clamp(0.0, 1.0)
+}
+
+/// The largest `k` in [0, 1] that keeps `u + k w` within `r_lin` in its
+/// linear part and `r_ang` in its angular part.
+fn largest_both(u: &Vector6<f64>, w: &Vector6<f64>, r_lin: f64, r_ang: f64) -> f64 {
+    largest(linear(u), linear(w), r_lin).min(largest(angular(u), angular(w), r_ang))
+}
+
+/// The acceleration (m/s² or rad/s²) toward a velocity `gap` away that can
+/// still turn to zero, at the jerk `jerk`, by the time the gap closes (it
+/// closes `a h` this step and `a² / 2j` more while the acceleration ramps
+/// down, with half a step of slack): at most `accel`, and no more than
+/// closing the gap in this step.
+fn approach(gap: f64, accel: f64, jerk: f64, h: f64) -> f64 {
+    let by_jerk = if jerk.is_finite() {
+        jerk * (-1.5 * h + (2.25 * h * h + 2.0 * gap / jerk).sqrt())
+    } else {
+        f64::INFINITY
+    };
+    accel.min(by_jerk).min(gap / h)
+}
+
+/// The velocity after `v_old` (at acceleration `a_old`) over `h` toward
+/// `wanted` within the limits. `v_pred` is the velocity the stream's
+/// momentum (its parameter rate kept) gives, on the subspace: on a curving
+/// subspace it has turned from `v_old`, and steering from it rather than
+/// from `v_old` keeps the result on the subspace's tangent. The
+/// acceleration asked for heads from `v_pred` toward `wanted`, as large as
+/// lets it ramp down by the time it gets there ([`approach`]; one rate for
+/// both parts, the slower one's, so they stay in step), then its change
+/// from `a_old` is cut to the jerk limits and the acceleration to the
+/// acceleration limits (along the same change, so both parts stay in step),
+/// and last the velocity to the speed limits.
 pub(super) fn limited(
     wanted: &Vector6<f64>,
-    v_old: &Vector6<f64>,
+    (v_old, a_old): (&Vector6<f64>, &Vector6<f64>),
     v_pred: &Vector6<f64>,
     h: f64,
-    lim: &[f64; 4],
+    lim: &Lim,
 ) -> Vector6<f64> {
-    let w = wanted - v_pred;
-    let c = v_pred - v_old;
-    // The largest k in [0, 1] with |u + k w| ≤ r (for u, w one part of each
-    // 6-vector); where even k = 0 is outside, the k nearest inside.
-    let largest = |u: Vector3<f64>, w: Vector3<f64>, r: f64| -> f64 {
-        let (ww, uw, uu) = (w.norm_squared(), u.dot(&w), u.norm_squared() - r * r);
-        if ww == 0.0 || !r.is_finite() {
-            return 1.0;
+    let gap = wanted - v_pred;
+    let rate = |g: Vector3<f64>, accel: f64, jerk: f64| {
+        let n = g.norm();
+        if n > 0.0 {
+            approach(n, accel, jerk, h) / n
+        } else {
+            f64::INFINITY
         }
-        if uu > 0.0 {
-            return (-uw / ww).clamp(0.0, 1.0);
-        }
-        let disc = (uw * uw - ww * uu).max(0.0);
-        ((-uw + disc.sqrt()) / ww).clamp(0.0, 1.0)
     };
-    let k = [
-        largest(linear(&c), linear(&w), lim[2] * h),
-        largest(angular(&c), angular(&w), lim[3] * h),
-        largest(linear(v_pred), linear(&w), lim[0]),
-        largest(angular(v_pred), angular(&w), lim[1]),
-    ]
-    .into_iter()
-    .fold(1.0, f64::min);
-    v_pred + w * k
+    let r = rate(linear(&gap), lim[2], lim[4]).min(rate(angular(&gap), lim[3], lim[5]));
+    let r = if r.is_finite() { r } else { 0.0 };
+    let turn = (v_pred - v_old) / h;
+    let change = turn + gap * r - a_old;
+    let k_jerk = largest_both(&Vector6::zeros(), &change, lim[4] * h, lim[5] * h);
+    let k_accel = largest_both(a_old, &change, lim[2], lim[3]);
+    let a = a_old + change * k_jerk.min(k_accel);
+    let v = v_old + a * h;
+    // The speed limits, last: the acceleration asked for ramps down as
+    // the velocity nears `wanted` (within them), so this cut is the rare one.
+    let cut = |part: Vector3<f64>, most: f64| {
+        let n = part.norm();
+        if n > most {
+            most / n
+        } else {
+            1.0
+        }
+    };
+    let (cl, ca) = (cut(linear(&v), lim[0]), cut(angular(&v), lim[1]));
+    Vector6::new(
+        v[0] * cl,
+        v[1] * cl,
+        v[2] * cl,
+        v[3] * ca,
+        v[4] * ca,
+        v[5] * ca,
+    )
 }

@@ -6,6 +6,16 @@
 //! an instance of them, so every target satisfies the task.
 //!
 //! Rules (docs/guidance.md, "Slave-safe targets"):
+//! - **One trajectory, one step per period.** The stream advances by
+//!   exactly one loop period each time it is told to (once per period, at
+//!   the tick or at the master sample that came first in it), whatever the
+//!   master samples did: their times only give the goal's velocity. So the
+//!   published targets, one per period, are samples of one trajectory on a
+//!   regular grid, and a consumer that takes one per cycle sees every limit
+//!   kept; no step catches up a missed one.
+//! - **Limits** are norms of the speed, acceleration and jerk, linear and
+//!   angular, on that grid: the velocity, the acceleration it took, and
+//!   that acceleration's change, per step.
 //! - **Tracking.** Each step the stream moves its parameters toward the
 //!   projection's, along the shortest parameter step (angles over a whole
 //!   turn wrap; a free rotation takes the equivalent rotation vector
@@ -23,13 +33,10 @@
 //!   is zero, and it joins only after the operator re-engages (clutch
 //!   released and engaged again, or guidance disabled and enabled).
 //! - **Held** (master stale, clutch released, aligning, disabled,
-//!   disconnected): the stream stops within the acceleration limits (along
-//!   the subspace when it is tracking one).
-//! - **Time.** The stream advances by the time between master samples
-//!   while following them (the published stamp is the sample's), by the
-//!   tick period when held without samples; after a gap longer than
-//!   [`super::MAX_SAMPLE_INTERVAL`] its velocity restarts from zero (the
-//!   arm held the last target meanwhile).
+//!   disconnected): the stream stops within the limits (along the subspace
+//!   when it is tracking one). Master samples that pause for more than
+//!   [`PAUSE_PERIODS`] periods stop moving the goal: the stream comes to
+//!   rest on the last one.
 //!
 //! No heap allocation.
 
@@ -39,6 +46,7 @@ mod step;
 
 use nalgebra::{Isometry3, Vector6};
 
+use super::{since, Since};
 use crate::manifold::{moved, twist_between};
 use crate::solution::{Params, Solution};
 use limits::separation;
@@ -54,16 +62,49 @@ pub struct Stream {
     params: Params,
     /// Its velocity (linear, then angular; task frame; per second).
     velocity: Vector6<f64>,
-    /// Its time (s, the master samples' clock).
-    clock: f64,
+    /// The acceleration its last step took (per second²).
+    accel: Vector6<f64>,
     mode: Mode,
-    /// The projected target at the last step (for its velocity), while
-    /// tracking.
-    goal_prev: Option<Isometry3<f64>>,
-    /// Time since the last new master sample (s).
+    /// The projected target at the last new master sample, and that
+    /// sample's time (for the goal's velocity), while tracking.
+    goal_prev: Option<(Isometry3<f64>, f64)>,
+    /// The goal's velocity between the last two master samples (zero once
+    /// they pause).
+    feed_forward: Vector6<f64>,
+    /// Time since the last new master sample (s, in steps).
     waiting: f64,
     /// The last master sample's time seen (a new one has another).
     last_seen: f64,
+}
+
+/// Master samples that pause for this many loop periods stop moving the
+/// goal (its velocity is taken as zero).
+pub const PAUSE_PERIODS: f64 = 3.0;
+
+/// Speeds (per second) and accelerations (per second²) below this are rest.
+const REST: f64 = 1e-12;
+
+/// When the stream advances: once per loop period, at its first step (a
+/// master sample's wake-up, or the tick that ends the period when none
+/// came), so that one target goes out per period whatever the samples do.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Pacer {
+    /// The stream advanced in the current period.
+    advanced: bool,
+}
+
+impl Pacer {
+    /// A step at a master sample's wake-up: it advances the stream unless
+    /// a step in this period did.
+    pub fn on_input(&mut self) -> bool {
+        !std::mem::replace(&mut self.advanced, true)
+    }
+
+    /// The step at the tick that ends a period: it advances the stream
+    /// unless a sample did in this period; the next period starts.
+    pub fn on_tick(&mut self) -> bool {
+        !std::mem::replace(&mut self.advanced, false)
+    }
 }
 
 /// What one step of the stream gives.
@@ -71,8 +112,9 @@ pub struct Stream {
 pub struct StreamOut {
     /// The target to publish.
     pub pose: Isometry3<f64>,
-    /// Its time minus the master sample's (s): 0 when it follows a sample.
-    pub delay: f64,
+    /// It moves (or accelerates): the next target follows it by one
+    /// period on the trajectory.
+    pub moving: bool,
     /// Joining a new subspace (off it, moving to it).
     pub joining: bool,
     /// Distance (m) and angle (rad) to the projected target, or (when
@@ -80,15 +122,18 @@ pub struct StreamOut {
     pub lag: (f64, f64),
 }
 
-/// A step's timing: the master sample's time, the time since the previous
-/// step, the loop period.
+/// A step's timing: the master sample's time, whether the stream advances
+/// this step, the loop period (its step).
 #[derive(Debug, Clone, Copy)]
 pub struct Clock {
     /// The master sample's time (s).
     pub sample_time: f64,
-    /// Time since the previous step (s).
+    /// Time since the previous step (s: the guidance law's ramps and
+    /// energy tank; the stream itself steps by `period`).
     pub dt: f64,
-    /// Loop period (s), the step after a gap.
+    /// The stream advances by one period (else it only sees the goal).
+    pub advance: bool,
+    /// Loop period (s): the stream's step.
     pub period: f64,
 }
 
@@ -107,30 +152,21 @@ impl Stream {
         if self.pose.is_none() {
             // The first target: where the projection is, at rest.
             self.start(goal, goal_params, clock.sample_time);
-            return self.out(goal, clock);
+            return self.out(goal);
         }
-        let Some(h) = self.advance_clock(clock) else {
-            return self.out(goal, clock);
-        };
-        if self.waiting > 0.0 {
-            // Samples paused: the stream stops meanwhile.
-            self.goal_prev = None;
-            self.brake(Some(sub), from_mobile, h, limits);
-            return self.out(goal, clock);
+        self.see_goal(goal, clock);
+        if !clock.advance {
+            return self.out(goal);
         }
+        let h = clock.period;
         match self.mode.clone() {
             Mode::Tracking => {
                 let delta = sub.param_step(&self.params, goal_params);
-                let ff = match self.goal_prev {
-                    Some(g) => twist_between(&g, goal) / h,
-                    None => Vector6::zeros(),
-                };
-                self.goal_prev = Some(*goal);
                 let target = Target {
                     delta: &delta,
                     pose: goal,
                     params: goal_params,
-                    feed_forward: ff,
+                    feed_forward: self.feed_forward,
                 };
                 self.step_along(sub, from_mobile, Some(target), h, limits);
             }
@@ -139,12 +175,37 @@ impl Stream {
                     self.pose = Some(to);
                     self.params = params;
                     self.mode = Mode::Tracking;
+                    self.goal_prev = None;
                 }
             }
             // Settled before (and a disconnected stream is held).
             Mode::Disconnected { .. } | Mode::Rejoin | Mode::RejoinForced => {}
         }
-        self.out(goal, clock)
+        self.out(goal)
+    }
+
+    /// The goal's velocity from the master samples: between the last two
+    /// (over their own times), zero after a gap or once they pause for
+    /// [`PAUSE_PERIODS`] periods of steps.
+    fn see_goal(&mut self, goal: &Isometry3<f64>, clock: Clock) {
+        let new = clock.sample_time.to_bits() != self.last_seen.to_bits();
+        self.last_seen = clock.sample_time;
+        if new {
+            self.feed_forward = match self.goal_prev {
+                Some((g, t)) => match since(t, clock.sample_time) {
+                    Since::Interval(dt) => twist_between(&g, goal) / dt,
+                    _ => Vector6::zeros(),
+                },
+                None => Vector6::zeros(),
+            };
+            self.goal_prev = Some((*goal, clock.sample_time));
+            self.waiting = 0.0;
+        } else if clock.advance {
+            self.waiting += clock.period;
+            if self.waiting > PAUSE_PERIODS * clock.period {
+                self.feed_forward = Vector6::zeros();
+            }
+        }
     }
 
     /// A held step (stale, clutch released, aligning, disabled): the stream
@@ -159,8 +220,9 @@ impl Stream {
     ) -> Option<StreamOut> {
         self.pose?;
         self.goal_prev = None;
-        if let Some(h) = self.advance_clock(clock) {
-            self.brake(sub, from_mobile, h, limits);
+        self.feed_forward = Vector6::zeros();
+        if clock.advance {
+            self.brake(sub, from_mobile, clock.period, limits);
         }
         let pose = self.pose?;
         let lag = match self.mode {
@@ -169,10 +231,15 @@ impl Stream {
         };
         Some(StreamOut {
             pose,
-            delay: self.clock - clock.sample_time,
+            moving: self.moving(),
             joining: false,
             lag,
         })
+    }
+
+    /// The stream moves or accelerates.
+    pub fn moving(&self) -> bool {
+        self.velocity.amax() > REST || self.accel.amax() > REST
     }
 
     /// One step of `h` toward rest (along `sub` while tracking it).
@@ -183,7 +250,9 @@ impl Stream {
         h: f64,
         limits: &MotionLimits,
     ) {
-        if self.velocity == Vector6::zeros() {
+        if !self.moving() {
+            self.velocity = Vector6::zeros();
+            self.accel = Vector6::zeros();
             return;
         }
         match (sub, &self.mode) {
@@ -216,18 +285,20 @@ impl Stream {
         self.pose = Some(*goal);
         self.params = params.iter().copied().collect();
         self.velocity = Vector6::zeros();
-        self.clock = time;
+        self.accel = Vector6::zeros();
+        self.feed_forward = Vector6::zeros();
         self.last_seen = time;
+        self.waiting = 0.0;
         self.mode = Mode::Tracking;
-        self.goal_prev = Some(*goal);
+        self.goal_prev = Some((*goal, time));
     }
 
     /// The output at this step, its lag measured to `goal`.
-    fn out(&self, goal: &Isometry3<f64>, clock: Clock) -> StreamOut {
+    fn out(&self, goal: &Isometry3<f64>) -> StreamOut {
         let pose = self.pose.unwrap_or(*goal);
         StreamOut {
             pose,
-            delay: self.clock - clock.sample_time,
+            moving: self.moving(),
             joining: matches!(self.mode, Mode::Joining { .. }),
             lag: separation(&pose, goal),
         }

@@ -1,17 +1,11 @@
 //! Where the stream is with respect to the subspace (tracking, joining,
-//! disconnected, about to rejoin), the transitions between those, and the
-//! stream's clock (the master samples' time, the ticks while they pause).
+//! disconnected, about to rejoin) and the transitions between those.
 
 use nalgebra::{Isometry3, Vector6};
 
 use super::limits::{separation, JoinLimits};
-use super::{Clock, Stream};
-use crate::guidance::{since, Since, MAX_SAMPLE_INTERVAL, MIN_SAMPLE_INTERVAL};
+use super::Stream;
 use crate::solution::{Params, Solution};
-
-/// Master samples that pause for this many loop periods while the stream
-/// moves: it stops within the limits meanwhile.
-const PAUSE_PERIODS: f64 = 3.0;
 
 /// A stream this close (m, rad) to the pose it joins has joined.
 pub(super) const JOINED: f64 = 1e-9;
@@ -42,12 +36,14 @@ impl Stream {
             self.mode = Mode::Rejoin;
         }
         self.goal_prev = None;
+        self.feed_forward = Vector6::zeros();
     }
 
     /// No target is published (no task, no solution): the arm holds the
     /// last one, so the stream restarts from rest, and joins what comes.
     pub fn stop(&mut self) {
         self.velocity = Vector6::zeros();
+        self.accel = Vector6::zeros();
         self.rejoin();
     }
 
@@ -118,56 +114,5 @@ impl Stream {
                 angle: f64::INFINITY,
             },
         };
-    }
-
-    /// The time this step advances the stream by (`None`: not at all), the
-    /// clock moved on: to a new master sample's time; or, when samples
-    /// paused for more than [`PAUSE_PERIODS`] loop periods, by the tick
-    /// (the stream then stops, within the limits). After a gap the
-    /// velocity restarts from zero (the arm held the last target). A new
-    /// sample ends a pause (if its time is behind the clock the pause ran
-    /// ahead of, the stream waits for the samples to catch up).
-    pub(super) fn advance_clock(&mut self, clock: Clock) -> Option<f64> {
-        // A new master sample (whatever its time) ends a pause: the clock
-        // no longer runs on the ticks, and the samples catch up with it.
-        let new = clock.sample_time.to_bits() != self.last_seen.to_bits();
-        self.last_seen = clock.sample_time;
-        if new {
-            self.waiting = 0.0;
-        }
-        match since(self.clock, clock.sample_time) {
-            Since::Interval(h) => {
-                self.clock = clock.sample_time;
-                Some(h)
-            }
-            Since::Gap if clock.sample_time > self.clock => {
-                self.restart(clock.sample_time);
-                Some(clock.period.max(MIN_SAMPLE_INTERVAL))
-            }
-            _ if new && clock.sample_time < self.clock - MAX_SAMPLE_INTERVAL => {
-                // The samples' clock jumped back (a restarted master, a
-                // stamp from another clock): restart from rest on it.
-                self.restart(clock.sample_time);
-                Some(clock.period.max(MIN_SAMPLE_INTERVAL))
-            }
-            _ if new => None,
-            _ => {
-                self.waiting += clock.dt;
-                if self.waiting > PAUSE_PERIODS * clock.period && clock.dt > 0.0 {
-                    self.clock += clock.dt;
-                    Some(clock.dt)
-                } else {
-                    None
-                }
-            }
-        }
-    }
-
-    /// The stream's clock set to `time`, its velocity to rest.
-    fn restart(&mut self, time: f64) {
-        self.clock = time;
-        self.waiting = 0.0;
-        self.velocity = Vector6::zeros();
-        self.goal_prev = None;
     }
 }

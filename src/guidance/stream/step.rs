@@ -7,7 +7,7 @@
 use nalgebra::{Isometry3, Matrix6, Vector6};
 
 use super::limits::{
-    angular, curving, excess, limited, linear, reach, stoppable, toward_end, weights, Bound,
+    angular, curving, excess, limited, linear, reach, stoppable, toward_end, weights, Bound, Lim,
     MotionLimits,
 };
 use super::{Stream, Target};
@@ -67,22 +67,23 @@ impl Stream {
     {
         let Some(x) = self.pose else { return };
         let lim = limits.effective();
-        let v_old = self.velocity;
+        let (v_old, a_old) = (self.velocity, self.accel);
         match &target {
             Some(t) => {
-                if let Some(v) = at_once(inst, bound, t, &x, &v_old, h, &lim) {
+                if let Some(v) = at_once(inst, bound, t, &x, (&v_old, &a_old), h, &lim) {
                     self.pose = Some(*t.pose);
                     self.params = t.params.iter().copied().collect();
-                    self.velocity = v;
+                    self.set_velocity(v, h);
                     return;
                 }
             }
-            None if v_old == Vector6::zeros() => return,
+            None if v_old == Vector6::zeros() && a_old == Vector6::zeros() => return,
             None => {}
         }
         let Some(j) = jacobian(inst, &x, q) else {
             // No instance around the current parameters: stop here.
             self.velocity = Vector6::zeros();
+            self.accel = Vector6::zeros();
             return;
         };
         let lever = if lim[0].is_finite() && lim[1].is_finite() {
@@ -101,11 +102,12 @@ impl Stream {
         };
         let (wanted, flat) = here.wanted(bound, &j, target.as_ref(), &v_old);
         let v_pred = here.momentum(&v_old, flat);
-        let v = limited(&wanted, &v_old, &v_pred, h, &lim);
+        let v = limited(&wanted, (&v_old, &a_old), &v_pred, h, &lim);
         let mut realise = Realise {
             here: &here,
             v,
             v_old,
+            a_old,
             best: None,
         };
         realise.run();
@@ -113,32 +115,42 @@ impl Stream {
             Some((_, qn, xn, va)) => {
                 self.pose = Some(xn);
                 self.params = qn;
-                self.velocity = va;
+                self.set_velocity(va, h);
             }
-            None => self.velocity = Vector6::zeros(),
+            None => {
+                self.velocity = Vector6::zeros();
+                self.accel = Vector6::zeros();
+            }
         }
+    }
+
+    /// The velocity after a step of `h`, and the acceleration it took.
+    fn set_velocity(&mut self, v: Vector6<f64>, h: f64) {
+        self.accel = (v - self.velocity) / h;
+        self.velocity = v;
     }
 }
 
 /// The velocity of a step onto the target `t` at once, when that is within
-/// the limits and leaves the stream moving with its target within one
-/// step's acceleration (so that it can stay with it: a static target must
-/// be arrived at slowly enough to stop on it).
+/// the limits and leaves the stream able to move on with its target in the
+/// next step (its velocity, from this step's, within the limits: a static
+/// target must be arrived at slowly enough to stop on it).
 fn at_once<F>(
     inst: &F,
     bound: Option<Bound>,
     t: &Target,
     x: &Isometry3<f64>,
-    v_old: &Vector6<f64>,
+    (v_old, a_old): (&Vector6<f64>, &Vector6<f64>),
     h: f64,
-    lim: &[f64; 4],
+    lim: &Lim,
 ) -> Option<Vector6<f64>>
 where
     F: Fn(&[f64]) -> Option<Isometry3<f64>>,
 {
     let v = twist_between(x, t.pose) / h;
-    (excess(&v, v_old, h, lim) <= 1.0
-        && excess(&v, &t.feed_forward, h, lim) <= 1.0
+    let a = (v - v_old) / h;
+    (excess(&v, v_old, a_old, h, lim) <= 1.0
+        && excess(&t.feed_forward, &v, &a, h, lim) <= 1.0
         && stoppable(inst, bound, t, &v, h, lim))
     .then_some(v)
 }
@@ -151,7 +163,7 @@ struct Here<'a, F> {
     x: Isometry3<f64>,
     q: &'a [f64],
     h: f64,
-    lim: [f64; 4],
+    lim: Lim,
     lever: f64,
     map: ToParams,
 }
@@ -240,13 +252,15 @@ where
 }
 
 /// The search for the parameter step whose instance moves at the limited
-/// velocity `v` (after `v_old`): the best candidate seen, scored by how far
-/// its velocity is from `v` (in steps of the acceleration budget) and far
-/// worse for any excess over a limit.
+/// velocity `v` (after `v_old`, at acceleration `a_old`): the best
+/// candidate seen, scored by how far its velocity is from `v` (in steps of
+/// the acceleration or jerk budget, the smaller) and far worse for any
+/// excess over a limit.
 struct Realise<'h, 'a, F> {
     here: &'h Here<'a, F>,
     v: Vector6<f64>,
     v_old: Vector6<f64>,
+    a_old: Vector6<f64>,
     best: Option<Candidate>,
 }
 
@@ -275,9 +289,11 @@ where
         let qn: Params = (0..q.len()).map(|i| q[i] + rate[i] * h * scale).collect();
         let xn = (self.here.inst)(&qn)?;
         let va = twist_between(x, &xn) / *h;
-        let over = (excess(&va, &self.v_old, *h, lim) - 1.0).max(0.0);
+        let over = (excess(&va, &self.v_old, &self.a_old, *h, lim) - 1.0).max(0.0);
         let d = va - self.v;
-        let miss = (linear(&d).norm() / (lim[2] * h)).max(angular(&d).norm() / (lim[3] * h));
+        let budget = |accel: f64, jerk: f64| (accel * h).min(jerk * h * h);
+        let miss = (linear(&d).norm() / budget(lim[2], lim[4]))
+            .max(angular(&d).norm() / budget(lim[3], lim[5]));
         let score = over * EXCESS_WEIGHT + miss;
         if self.best.as_ref().is_none_or(|b| score < b.0) {
             self.best = Some((score, qn, xn, va));
@@ -388,9 +404,12 @@ where
     F: Fn(&[f64]) -> Option<Isometry3<f64>>,
 {
     fn at(&mut self, scale: f64) -> Option<f64> {
-        let (v_old, h, lim) = (self.search.v_old, self.search.here.h, self.search.here.lim);
+        let (v_old, a_old) = (self.search.v_old, self.search.a_old);
+        let (h, lim) = (self.search.here.h, self.search.here.lim);
         let found = self.search.consider(&self.rate, scale);
-        Some(found.map_or(f64::INFINITY, |(va, _)| excess(&va, &v_old, h, &lim)))
+        Some(found.map_or(f64::INFINITY, |(va, _)| {
+            excess(&va, &v_old, &a_old, h, &lim)
+        }))
     }
 }
 

@@ -1,0 +1,130 @@
+//! What the loop publishes at high rate: its publishers, the target pose
+//! (and its TF frame) and the wrench, and the target's stamps: one
+//! trajectory, one period apart while it moves ([`TargetStamps`]).
+
+use ros2_client::Publisher;
+
+use super::convert::{pose_to_wire, vector_to_wire};
+use super::tf_io::target_transform;
+use super::wire;
+use pmf::guidance::{Output, State};
+use pmf::stamp::Stamp;
+
+/// The loop's publishers.
+pub(super) struct LoopPubs {
+    pub(super) target: Publisher<wire::PoseStamped>,
+    pub(super) wrench: Publisher<wire::WrenchStamped>,
+    pub(super) status: Publisher<wire::GuidanceStatus>,
+    pub(super) diagnostics: Publisher<wire::DiagnosticArray>,
+    pub(super) markers: Publisher<wire::MarkerArray>,
+    /// The target on `/tf`, when `target_frame_id` is set.
+    pub(super) target_frame: Option<TargetFrame>,
+}
+
+/// The target broadcast as a TF frame, every `every`th published target.
+pub(super) struct TargetFrame {
+    pub(super) publisher: Publisher<wire::TFMessage>,
+    pub(super) child: String,
+    pub(super) every: u64,
+    /// Targets published so far.
+    pub(super) count: std::cell::Cell<u64>,
+}
+
+/// The published targets' stamps. While the stream moves, each target is
+/// one period after the previous one on its trajectory, and is stamped so:
+/// the previous stamp plus the period, whatever the loop's timing did (a
+/// late tick does not stretch a step, so a consumer that checks its
+/// commands by their stamps sees the limits the stream keeps). At rest the
+/// target is stamped with the node's clock (never behind the last stamp),
+/// which brings the stamps back to it before the next motion.
+#[derive(Debug, Clone, Default)]
+pub(super) struct TargetStamps {
+    /// The last target's stamp (ns), and whether it was moving.
+    last: Option<(i64, bool)>,
+}
+
+impl TargetStamps {
+    /// The stamp of the next target (`moving`: it moves on from there), at
+    /// the node's clock `now`, a period of `period_ns`.
+    pub(super) fn next(&mut self, now: &wire::Time, moving: bool, period_ns: i64) -> wire::Time {
+        let now_ns = i64::from(now.sec) * 1_000_000_000 + i64::from(now.nanosec);
+        let ns = match self.last {
+            Some((last, true)) => last + period_ns,
+            Some((last, false)) => now_ns.max(last + 1),
+            None => now_ns,
+        };
+        self.last = Some((ns, moving));
+        let s = Stamp::from_nanos(ns.max(0) as u64);
+        wire::Time::from(&s)
+    }
+
+    /// No target goes out (none, or the stream restarts from rest).
+    pub(super) fn rest(&mut self) {
+        if let Some((_, moving)) = &mut self.last {
+            *moving = false;
+        }
+    }
+}
+
+/// The wrench of one step, stamped with the master sample's stamp (the
+/// node's clock `now` when the master stamps nothing); `frame` the wrench
+/// frame.
+pub(super) fn publish_wrench(
+    pubs: &LoopPubs,
+    out: &Output,
+    (stamp, now): (&Stamp, &wire::Time),
+    frame: &str,
+) {
+    let stamp = if stamp.is_zero() {
+        now.clone()
+    } else {
+        wire::Time::from(stamp)
+    };
+    let _ = pubs.wrench.publish(wire::WrenchStamped {
+        header: wire::Header {
+            stamp,
+            frame_id: frame.to_string(),
+        },
+        wrench: wire::Wrench {
+            force: vector_to_wire(&out.force),
+            torque: vector_to_wire(&out.torque),
+        },
+    });
+}
+
+/// The target `t` (task frame `frame_id`) stamped `stamp`, and every
+/// `every`th one as a TF frame.
+pub(super) fn publish_target(
+    pubs: &LoopPubs,
+    t: &nalgebra::Isometry3<f64>,
+    frame_id: &str,
+    stamp: wire::Time,
+) {
+    if let Some(f) = &pubs.target_frame {
+        let n = f.count.get();
+        f.count.set(n + 1);
+        if n.is_multiple_of(f.every) {
+            let _ = f
+                .publisher
+                .publish(target_transform(t, frame_id, &f.child, stamp.clone()));
+        }
+    }
+    let _ = pubs.target.publish(wire::PoseStamped {
+        header: wire::Header {
+            stamp,
+            frame_id: frame_id.to_string(),
+        },
+        pose: pose_to_wire(t),
+    });
+}
+
+/// Whether a step publishes its wrench: every sample's wake-up, and every
+/// tick unless a sample was answered recently while guiding (idle: at the
+/// status rate only).
+pub(super) fn wrench_due(out: &Output, ticked: bool, recent: bool, status_tick: bool) -> bool {
+    let following = matches!(out.state, State::Guiding | State::Joining);
+    if out.state == State::Idle {
+        return status_tick;
+    }
+    !(ticked && recent && following)
+}
