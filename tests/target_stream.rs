@@ -578,3 +578,98 @@ fn samples_resuming_behind_the_paused_clock_are_followed_again() {
         out.lag_distance
     );
 }
+
+/// Issue #25's scenario, in process: the master circles at 0.6 m/s (a
+/// 0.2 m circle) while turning the nozzle about the wall normal by ±0.8 rad
+/// (4.8 rad/s at most), both far over the limits, with samples at irregular
+/// times and 5 % of them lost, then stops. On the grid (one target per
+/// period, samples and ticks paced by `Pacer`) the stream keeps speed,
+/// acceleration and jerk within the limits; it stays near the unlimited
+/// projection (within the master's own circle: no drift), and is back on
+/// it once the master has stopped.
+#[test]
+fn a_circle_turning_faster_than_the_limits_stays_near_the_projection() {
+    let (pa, sa) = solved(&load("painting"));
+    let gp = GuidanceParams::default();
+    let mut mem = Memory::default();
+    let mut check = Checker::new(gp.limits);
+    let master_at = |t: f64| {
+        let t = t.min(5.0);
+        let turn = 0.8 * (6.0 * t).sin();
+        let q = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), turn)
+            * UnitQuaternion::from_euler_angles(0.0, FRAC_PI_2, 0.0);
+        let (y, z) = (0.1 + 0.1 * (6.0 * t).cos(), 0.5 + 0.1 * (6.0 * t).sin());
+        Isometry3::from_parts(Translation3::new(0.78, y, z), q)
+    };
+    let mut rng = 777u64;
+    let mut rnd = || {
+        rng = rng
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (rng >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut events: Vec<(f64, bool)> = Vec::new();
+    for k in 0..7000 {
+        let t = k as f64 * DT;
+        events.push((t + 0.0009, false));
+        if rnd() > 0.05 {
+            events.push((t + 0.0008 * rnd(), true));
+        }
+    }
+    events.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (mut pacer, mut sample, mut last) = (Pacer::default(), None, 0.0);
+    let (mut worst, mut worst_angle, mut out) = (0.0f64, 0.0f64, None);
+    for (w, is_sample) in events {
+        if is_sample {
+            sample = Some((master_at(w), w));
+        }
+        let Some((m, st)) = sample else { continue };
+        let advance = if is_sample {
+            pacer.on_input()
+        } else {
+            pacer.on_tick()
+        };
+        let input = Input {
+            master: Some(&m),
+            age: w - st,
+            subspace: Some(&sa),
+            incompatible: false,
+            enabled: true,
+            present: true,
+            dt: w - last,
+            sample_time: st,
+            advance,
+        };
+        last = w;
+        let o = step(&input, &gp, &mut mem);
+        check.record(&o, advance, &format!("circling at {w:.4}"));
+        assert_on(&pa, &o, "circling");
+        let (x, p) = (o.target.unwrap(), o.projected.unwrap());
+        let dev = (x.translation.vector - p.translation.vector).norm();
+        worst = worst.max(dev);
+        worst_angle = worst_angle.max(x.rotation.angle_to(&p.rotation));
+        // Within the master's circle (y in [0, 0.2], z in [0.4, 0.6]).
+        let (y, z) = (x.translation.y, x.translation.z);
+        assert!(
+            (-1e-9..=0.2 + 1e-9).contains(&y) && (0.4 - 1e-9..=0.6 + 1e-9).contains(&z),
+            "at {w:.4}: the target left the master's circle: y {y:.4}, z {z:.4}"
+        );
+        out = Some(o);
+    }
+    let out = out.unwrap();
+    println!(
+        "circle and turn: at most {:.4} m/s, {:.4} rad/s, {:.3} m/s², {:.3} rad/s², {:.1} m/s³, {:.1} rad/s³; \
+         {worst:.4} m and {worst_angle:.3} rad from the projection",
+        check.worst[0], check.worst[1], check.worst[2], check.worst[3], check.worst[4], check.worst[5]
+    );
+    assert!(worst < 0.2, "deviation {worst} m");
+    assert!(
+        out.lag_distance < 1e-9 && out.lag_angle < 1e-9,
+        "back on the projection: {} m, {} rad",
+        out.lag_distance,
+        out.lag_angle
+    );
+    let l = gp.limits;
+    assert!(check.worst[0] > 0.9 * l.linear_speed && check.worst[1] > 0.9 * l.angular_speed);
+    assert!(check.worst[4] > 0.5 * l.linear_jerk || check.worst[5] > 0.5 * l.angular_jerk);
+}

@@ -457,6 +457,17 @@ pub(super) fn limited(
     h: f64,
     lim: &Lim,
 ) -> Vector6<f64> {
+    // The velocity aimed for, within the speed limits (one scale for both
+    // parts): the acceleration ramps down as it nears it.
+    let within = |part: Vector3<f64>, most: f64| {
+        let n = part.norm();
+        if n > most {
+            most / n
+        } else {
+            1.0
+        }
+    };
+    let wanted = wanted * within(linear(wanted), lim[0]).min(within(angular(wanted), lim[1]));
     let gap = wanted - v_pred;
     let rate = |g: Vector3<f64>, accel: f64, jerk: f64| {
         let n = g.norm();
@@ -476,15 +487,7 @@ pub(super) fn limited(
     let v = v_old + a * h;
     // The speed limits, last: the acceleration asked for ramps down as
     // the velocity nears `wanted` (within them), so this cut is the rare one.
-    let cut = |part: Vector3<f64>, most: f64| {
-        let n = part.norm();
-        if n > most {
-            most / n
-        } else {
-            1.0
-        }
-    };
-    let (cl, ca) = (cut(linear(&v), lim[0]), cut(angular(&v), lim[1]));
+    let (cl, ca) = (within(linear(&v), lim[0]), within(angular(&v), lim[1]));
     Vector6::new(
         v[0] * cl,
         v[1] * cl,
