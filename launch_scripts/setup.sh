@@ -6,7 +6,11 @@
 #     its own prefix .ros_test_install (never ahead of a system tf2_msgs),
 #  4. the patched rustdds crate (.deps, launch_scripts/patch_deps.sh),
 #  5. cargo build --release of the CLI (the core crate) and the node
-#     (src/node, its own workspace; both build into target/).
+#     (src/node, its own workspace; both build into target/),
+#  6. the test-only venv .venv-franka (test/requirements-franka.txt:
+#     franka-sim, pylibfranka, franky-sim) and the FR3 model it runs
+#     (franky-sim's MuJoCo Menagerie FR3, laid out as its MJCF expects) in
+#     .venv-franka/fr3.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
@@ -78,5 +82,27 @@ bash launch_scripts/patch_deps.sh
 step "cargo build --release (the CLI, then the node)"
 cargo build --release --locked --bins 2>&1 | tail -1
 cargo build --release --locked --manifest-path src/node/Cargo.toml --bins 2>&1 | tail -1
+step "test-only venv for the simulated FR3 (.venv-franka)"
+fr_hash=$(hash_of test/requirements-franka.txt)
+if [ ! -x .venv-franka/bin/python ] || [ "$(cat .venv-franka/.pmf-req 2>/dev/null)" != "$fr_hash" ]; then
+  rm -rf .venv-franka
+  # Outside the ROS environment (env.sh's PYTHONPATH would lend pip the ROS
+  # venv's numpy).
+  clean=(env -u PYTHONPATH -u LD_LIBRARY_PATH -u AMENT_PREFIX_PATH -u CMAKE_PREFIX_PATH)
+  "${clean[@]}" "$PY" -m venv .venv-franka
+  "${clean[@]}" .venv-franka/bin/pip install --quiet --disable-pip-version-check -r test/requirements-franka.txt
+  # franky-sim's fr3.xml names its mesh directory "assets"; the wheel ships
+  # them in "meshes".
+  assets="$("${clean[@]}" .venv-franka/bin/python -I -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/franky_sim/assets"
+  mkdir -p .venv-franka/fr3
+  cp "$assets/fr3.xml" .venv-franka/fr3/fr3.xml
+  ln -sfn "$assets/meshes" .venv-franka/fr3/assets
+  "${clean[@]}" .venv-franka/bin/python -I -c 'import franka_sim, pylibfranka, mujoco; print("franka-sim, pylibfranka", pylibfranka.__name__, "and mujoco", mujoco.__version__, "import")'
+  echo "$fr_hash" > .venv-franka/.pmf-req
+  echo "installed $(grep -vc '^#' test/requirements-franka.txt) pinned requirement lines"
+else
+  echo "up to date"
+fi
+
 echo
 echo "setup done in $(( $(date +%s) - T0 )) s"

@@ -81,3 +81,24 @@ def connected_operator(node):
     o.wait_ready(node.output)
     yield o
     o.close()
+
+
+# Node parameters for tests that record the whole target stream: a deep
+# writer history, so that a reliable reader loses nothing.
+DEEP_TARGETS = {"qos_overrides./target_pose.publisher.depth": 2000}
+
+
+def target_recorder(op):
+    """Every target as (stamp ns, pose 7-tuple), reliably (a deep queue):
+    the body of a recorder fixture."""
+    from geometry_msgs.msg import PoseStamped
+    from grid_check import pose_tuple, stamp_ns
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    got = []
+    qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
+    sub = op.node.create_subscription(
+        PoseStamped, "target_pose", lambda m: got.append((stamp_ns(m), pose_tuple(m))), qos)
+    time.sleep(1.0)
+    yield got
+    op.node.destroy_subscription(sub)

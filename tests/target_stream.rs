@@ -670,6 +670,8 @@ fn a_circle_turning_faster_than_the_limits_stays_near_the_projection() {
         out.lag_angle
     );
     let l = gp.limits;
-    assert!(check.worst[0] > 0.9 * l.linear_speed && check.worst[1] > 0.9 * l.angular_speed);
+    // The limits bind: the angular speed, both accelerations, a jerk.
+    assert!(check.worst[1] > 0.99 * l.angular_speed);
+    assert!(check.worst[2] > 0.99 * l.linear_accel && check.worst[3] > 0.99 * l.angular_accel);
     assert!(check.worst[4] > 0.5 * l.linear_jerk || check.worst[5] > 0.5 * l.angular_jerk);
 }

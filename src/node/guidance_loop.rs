@@ -10,7 +10,9 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use super::feed::{ActiveCopy, Guided, LoopFeed};
-use super::loop_out::{publish_target, publish_wrench, wrench_due, LoopPubs, TargetStamps};
+use super::loop_out::{
+    master_or, publish_target, publish_wrench, wrench_due, LoopPubs, TargetStamps,
+};
 use super::status::{now_stamp, Frequency, PeriodStats, StatusView};
 use super::{wire, LoopReport, NodeState};
 use pmf::guidance::{step, Input, Memory, Output, Pacer, State};
@@ -357,12 +359,15 @@ pub(super) fn guidance_loop(
             None => (Instant::now(), false),
         };
         // One target per period: at the first sample's wake-up in it, or
-        // at the tick that ends it.
-        let advance = if ticked {
+        // at the tick that ends it. Without motion limits the target is
+        // the projection of each sample, published as it comes.
+        let unlimited = core.guided().gp.limits.is_none();
+        let paced = if ticked {
             pacer.on_tick()
         } else {
             pacer.on_input()
         };
+        let advance = paced || unlimited;
         let status_tick = ticked && ticker.ticks.is_multiple_of(every.status);
         let tick = core.step(woke, advance);
         let out = &tick.out;
@@ -379,7 +384,12 @@ pub(super) fn guidance_loop(
             // One read of the node's clock for both.
             let now = now_stamp(core.feed);
             if let Some(t) = target {
-                let stamp = stamps.next(&now, out.target_moving, period_ns);
+                let stamp = if unlimited {
+                    stamps.rest();
+                    master_or(&tick.stamp, &now)
+                } else {
+                    stamps.next(&now, out.target_moving, period_ns)
+                };
                 publish_target(pubs, &t, frame_id, stamp);
             }
             if wrench {

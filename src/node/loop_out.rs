@@ -75,14 +75,9 @@ pub(super) fn publish_wrench(
     (stamp, now): (&Stamp, &wire::Time),
     frame: &str,
 ) {
-    let stamp = if stamp.is_zero() {
-        now.clone()
-    } else {
-        wire::Time::from(stamp)
-    };
     let _ = pubs.wrench.publish(wire::WrenchStamped {
         header: wire::Header {
-            stamp,
+            stamp: master_or(stamp, now),
             frame_id: frame.to_string(),
         },
         wrench: wire::Wrench {
@@ -90,6 +85,16 @@ pub(super) fn publish_wrench(
             torque: vector_to_wire(&out.torque),
         },
     });
+}
+
+/// The master sample's stamp, or the node's clock `now` when the master
+/// stamps nothing.
+pub(super) fn master_or(stamp: &Stamp, now: &wire::Time) -> wire::Time {
+    if stamp.is_zero() {
+        now.clone()
+    } else {
+        wire::Time::from(stamp)
+    }
 }
 
 /// The target `t` (task frame `frame_id`) stamped `stamp`, and every

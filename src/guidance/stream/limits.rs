@@ -55,6 +55,12 @@ impl MotionLimits {
         angular_jerk: 0.0,
     };
 
+    /// No limit is set: the stream is the projection, and each target
+    /// belongs to the master sample it projects.
+    pub fn is_none(&self) -> bool {
+        self.effective().iter().all(|l| l.is_infinite())
+    }
+
     /// Each limit as a positive number or infinity: speeds, accelerations,
     /// jerks (linear, then angular).
     pub(super) fn effective(&self) -> Lim {
@@ -72,17 +78,20 @@ impl MotionLimits {
 
 impl Default for MotionLimits {
     /// A cobot's Cartesian limits for a hand-guided task: 0.25 m/s, 1 rad/s,
-    /// 2.5 m/s², 10 rad/s² (the same 0.1 s to full speed, linear and
-    /// angular), 1000 m/s³ and 4000 rad/s³ (2.5 ms to full acceleration;
-    /// the FR3's are 4500 and 8500).
+    /// 1.5 m/s², 3 rad/s² (0.17 s and 0.33 s to full speed), 1000 m/s³ and
+    /// 2000 rad/s³ (1.5 ms to full acceleration). Within the FR3's Cartesian
+    /// limits (3 m/s, 2.5 rad/s, 9 m/s², 17 rad/s², 4500 m/s³, 8500 rad/s³)
+    /// and, near its ready pose, its joints' (10 rad/s², 5000 rad/s³: a
+    /// turn of the flange is mostly one wrist joint's, and the elbow takes
+    /// both the linear and the angular acceleration).
     fn default() -> Self {
         MotionLimits {
             linear_speed: 0.25,
             angular_speed: 1.0,
-            linear_accel: 2.5,
-            angular_accel: 10.0,
+            linear_accel: 1.5,
+            angular_accel: 3.0,
             linear_jerk: 1000.0,
-            angular_jerk: 4000.0,
+            angular_jerk: 2000.0,
         }
     }
 }
@@ -134,8 +143,9 @@ pub(super) fn braking(dist: f64, accel: f64, jerk: f64, h: f64) -> f64 {
     let first = jerk_stop_speed(dist, accel, j);
     let by_jerk = jerk_stop_speed((dist - first * h).max(0.5 * dist), accel, j);
     // A speed that one step takes to zero (the acceleration that takes, and
-    // its own return to zero, within the limits) stops where it is.
-    by_accel.min(by_jerk).max(ah.min(jerk * h * h))
+    // its own return to zero, within the limits: `v / h` and `2 v / h²`)
+    // stops where it is.
+    by_accel.min(by_jerk).max(ah.min(0.5 * jerk * h * h))
 }
 
 /// Speeds (m/s, rad/s) this far over a stopping speed are within it

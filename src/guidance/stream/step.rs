@@ -44,6 +44,14 @@ const EXCESS_WEIGHT: f64 = 1e3;
 /// Jacobian loses rank, far below any rate it changes otherwise.
 const RATE_DAMPING: f64 = 1e-12;
 
+/// The most the speed toward a target is raised where the linearised step
+/// to it falls short of the pose's distance.
+const MAX_BOOST: f64 = 1e6;
+
+/// Within this (weighted) distance of its target the stream's speed comes
+/// from the pose's distance, not the linearised step's.
+const BOOST_WITHIN: f64 = 1e-4;
+
 /// Angular weight (m per rad) of the least-squares map from a velocity to
 /// parameters, when the speed limits do not give one.
 const DEFAULT_LEVER: f64 = 0.25;
@@ -196,7 +204,20 @@ where
                 for (i, dq) in t.delta.iter().enumerate() {
                     d += j.column(i) * *dq;
                 }
-                t.feed_forward + d * reach(&d, h, lim)
+                // The last of the way, the speed from the pose's own
+                // distance where the linearised step falls short of it (at
+                // a fold the parametrisation's speed grows without bound,
+                // and its Jacobian's step would only creep there).
+                let w = weights(self.lever);
+                let size = |v: &Vector6<f64>| v.component_mul(&w).dot(v).sqrt();
+                let whole = twist_between(x, t.pose);
+                let (lin, far) = (size(&d), size(&whole));
+                let boost = if lin > 0.0 && far <= BOOST_WITHIN {
+                    (far / lin).clamp(1.0, MAX_BOOST)
+                } else {
+                    1.0
+                };
+                t.feed_forward + d * (reach(&(d * boost), h, lim) * boost)
             }
             None => Vector6::zeros(),
         };

@@ -1,0 +1,127 @@
+"""Replays a target stream to a simulated Franka FR3 through libfranka.
+
+Runs in the test-only venv `.venv-franka` (franka-sim, pylibfranka,
+franky-sim; launch_scripts/setup.sh), inside the caller's private network
+namespace: starts franka-sim's server with the FCI's motion-limit checks
+(`--enforce-motion-limits`: libfranka's Cartesian and joint-side
+discontinuity and limit checks, applied to every command cycle), connects
+pylibfranka (Franka Robotics' binding of libfranka 0.21, the active-control
+path franka_ros2 uses), and commands the stream as a Cartesian pose motion,
+one pose per robot cycle, from the FR3's start pose: pose k is the start
+pose moved by the stream's displacement from its first pose (translation
+added, rotation R_k R_0^T applied in the base frame), so speeds,
+accelerations and jerks are the stream's.
+
+The simulator does not keep real time on two cores, and it need not: it
+judges each command cycle by itself, so the verdict is the same; its
+communication-constraint checks (lost cycles) are left off for that reason.
+
+Usage: franka_replay.py STREAM.json RESULT.json, where STREAM.json is a list
+of [x, y, z, qx, qy, qz, qw] on the 1 ms grid. RESULT.json gets
+{"ok", "cycles", "commanded", "error", "tracking_m", "tracking_rad",
+"wall_s"}."""
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def quat_to_matrix(q):
+    x, y, z, w = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def column_major(rot, pos):
+    m = np.eye(4)
+    m[:3, :3], m[:3, 3] = rot, pos
+    return list(m.T.reshape(16))
+
+
+def from_column_major(t):
+    m = np.array(t).reshape(4, 4).T
+    return m[:3, :3], m[:3, 3]
+
+
+def rotation_angle(r):
+    return math.acos(max(-1.0, min(1.0, (np.trace(r) - 1.0) / 2.0)))
+
+
+def start_server(log_path):
+    env = dict(os.environ)
+    env["FR3_MJCF"] = os.environ["PMF_FR3_MJCF"]
+    log = open(log_path, "w")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "franka_sim.run_server", "--no-gripper", "--enforce-motion-limits"],
+        stdout=log, stderr=subprocess.STDOUT, env=env)
+    from franka_sim.health_check import check_server
+
+    check_server(timeout=120)
+    return proc, log
+
+
+def replay(poses):
+    import pylibfranka as fr
+
+    robot = fr.Robot("127.0.0.1", fr.RealtimeConfig.kIgnore)
+    control = robot.start_cartesian_pose_control(fr.ControllerMode.CartesianImpedance)
+    state, _ = control.readOnce()
+    r_start, p_start = from_column_major(state.O_T_EE_c)
+    r0, p0 = quat_to_matrix(poses[0][3:]), np.array(poses[0][:3])
+    worst_m = worst_rad = 0.0
+    done = 0
+    try:
+        for k, pose in enumerate(poses):
+            rel = quat_to_matrix(pose[3:]) @ r0.T
+            rot, pos = rel @ r_start, p_start + (np.array(pose[:3]) - p0)
+            cmd = fr.CartesianPose(column_major(rot, pos))
+            last = k == len(poses) - 1
+            if last:
+                cmd.motion_finished = True
+            control.writeOnce(cmd)
+            done = k + 1
+            if not last:
+                state, _ = control.readOnce()
+                r_meas, p_meas = from_column_major(state.O_T_EE)
+                r_cmd, p_cmd = from_column_major(state.O_T_EE_c)
+                worst_m = max(worst_m, float(np.linalg.norm(p_meas - p_cmd)))
+                worst_rad = max(worst_rad, rotation_angle(r_meas @ r_cmd.T))
+        return {"ok": True, "cycles": done, "error": None, "tracking_m": worst_m, "tracking_rad": worst_rad}
+    except Exception as e:  # a reflex arrives as a ControlException
+        return {"ok": False, "cycles": done, "error": f"{type(e).__name__}: {e}",
+                "tracking_m": worst_m, "tracking_rad": worst_rad}
+
+
+def main():
+    stream_path, result_path = sys.argv[1], sys.argv[2]
+    with open(stream_path) as f:
+        poses = json.load(f)
+    server, log = start_server(result_path + ".server.log")
+    t0 = time.monotonic()
+    try:
+        result = replay(poses)
+    finally:
+        server.terminate()
+        try:
+            server.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            server.kill()
+        log.close()
+    result["commanded"] = len(poses)
+    result["wall_s"] = time.monotonic() - t0
+    with open(result_path, "w") as f:
+        json.dump(result, f)
+    print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()

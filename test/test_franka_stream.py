@@ -1,0 +1,223 @@
+"""Issue #25: the target stream a real arm accepts, through ROS and then a
+simulated Franka FR3 (franka-sim and pylibfranka in .venv-franka).
+
+The node runs its default configuration (painting task, the default
+target_max_* limits: 0.25 m/s, 1 rad/s, 1.5 m/s², 3 rad/s², 1000 m/s³,
+2000 rad/s³). An rclpy operator drives the scenario the issue measured: a
+0.2 m circle at 0.6 m/s while turning the nozzle ±0.8 rad about the wall
+normal (both over the limits), a 5 cm / 0.3 rad step, the clutch released
+and engaged again, a stale master (0.3 s without samples), the wall moved
+1 cm (joined), then still. Three runs: master samples stamped with the
+clock, stamped on a perfectly regular 1 ms grid, and with 5 % of them
+dropped.
+
+Each recorded /target_pose stream (a reliable reader, rclpy's default QoS
+kind; none may be lost) is checked on a 1 kHz grid by an independent
+checker with libfranka's definitions (test/grid_check.py): speed,
+acceleration and jerk within the node's limits (and so the FR3's) in every
+cycle. Then the grid is replayed to the simulated FR3 with its motion
+limits enforced, one pose per robot cycle: no reflex may occur. A
+negative control first shows the simulator does abort a stream with a
+5 cm step."""
+import json
+import math
+import os
+import random
+import subprocess
+import tempfile
+import threading
+import time
+
+import pytest
+from geometry_msgs.msg import PoseStamped
+from grid_check import FR3, NODE_DEFAULT, describe, figures, on_grid, over
+from pmf_msgs.msg import GuidanceStatus
+from pmf_operator import NOZZLE_DOWN_X, axis_quat, quat_mul
+from std_msgs.msg import Bool
+
+from conftest import DEEP_TARGETS, connected_operator, running_node, target_recorder
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+FRANKA_PY = os.path.join(ROOT, ".venv-franka", "bin", "python")
+FR3_MJCF = os.path.join(ROOT, ".venv-franka", "fr3", "fr3.xml")
+MARGIN = 1.01
+
+
+@pytest.fixture(scope="module")
+def pmf_node():
+    yield from running_node(DEEP_TARGETS)
+
+
+@pytest.fixture(scope="module")
+def op(ros, pmf_node):
+    yield from connected_operator(pmf_node)
+
+
+@pytest.fixture(scope="module")
+def recorder(op):
+    yield from target_recorder(op)
+
+
+def replay_to_fr3(grid, tag):
+    """Replays a grid of poses to the simulated FR3; its result."""
+    assert os.path.exists(FRANKA_PY), "no .venv-franka: run launch_scripts/setup.sh"
+    out = os.path.join(ROOT, "test", "out")
+    os.makedirs(out, exist_ok=True)
+    stream = os.path.join(out, f"fr3_{tag}.json")
+    result = stream.replace(".json", ".result.json")
+    with open(stream, "w") as f:
+        json.dump(grid, f)
+    # The franka venv's own Python, without the ROS environment.
+    env = {"PATH": "/usr/bin:/bin", "HOME": os.environ.get("HOME", "/tmp"), "PMF_FR3_MJCF": FR3_MJCF,
+           "MUJOCO_GL": "disable"}
+    run = subprocess.run([FRANKA_PY, os.path.join(ROOT, "test", "franka_replay.py"), stream, result],
+                         env=env, cwd=tempfile.gettempdir(), capture_output=True, text=True, timeout=900)
+    assert run.returncode == 0, f"franka replay failed:\n{run.stdout[-2000:]}\n{run.stderr[-3000:]}"
+    with open(result) as f:
+        return json.load(f)
+
+
+def test_the_simulated_fr3_aborts_a_stream_with_a_step():
+    """Negative control: the simulator's checks are on."""
+    rest = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+    stepped = [0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+    r = replay_to_fr3([rest] * 50 + [stepped] * 50, "control_step")
+    print(f"5 cm step: {r}")
+    assert not r["ok"] and "discontinuity" in r["error"], r
+
+
+def master_pose(t):
+    """The circle (0.2 m across, 6 rad/s: 0.6 m/s) with the nozzle turning
+    ±0.8 rad about the wall normal; 2 cm short of the wall."""
+    turn = axis_quat((1.0, 0.0, 0.0), 0.8 * math.sin(6.0 * t))
+    return (0.78, 0.1 + 0.1 * math.cos(6.0 * t), 0.5 + 0.1 * math.sin(6.0 * t)), quat_mul(turn, NOZZLE_DOWN_X)
+
+
+def stepped_pose(t):
+    """Still, then 5 cm and 0.3 rad away in one sample."""
+    (x, y, z), q = master_pose(2.0)
+    return (x, y + 0.05, z), quat_mul(axis_quat((1.0, 0.0, 0.0), 0.3), q)
+
+
+def scenario(op, stamps, drop, seed):
+    """Drives the issue's scenario at 1 kHz for 6.5 s: circle and turn
+    (0–2 s), a 5 cm / 0.3 rad step (2–2.6 s), the clutch released
+    (2.6–2.9 s, the master circling on) and engaged again, circle and turn
+    (2.9–3.6 s), stale (3.6–3.9 s), circle and turn with the wall moved
+    1 cm at 4.2 s (3.9–5 s), then still (5–6.5 s). `stamps`: "clock" or
+    "regular" (t0 + k ms); `drop`: the share of samples not sent."""
+    rng = random.Random(seed)
+    present = op.node.create_publisher(Bool, "operator_present", 10)
+    wall = threading.Timer(4.2, publish_wall, (op, 1.01))
+    t0 = time.monotonic()
+    clock0 = op.node.get_clock().now().nanoseconds
+    wall.start()
+    clutch = [(2.6, False), (2.9, True)]
+    k = 0
+    try:
+        while True:
+            t = time.monotonic() - t0
+            if t >= 6.5:
+                break
+            while clutch and t >= clutch[0][0]:
+                present.publish(Bool(data=clutch.pop(0)[1]))
+            if 3.6 <= t < 3.9:
+                pose = None
+            elif 2.0 <= t < 2.6:
+                pose = stepped_pose(t)
+            else:
+                pose = master_pose(min(t, 5.0))
+            if pose is not None and rng.random() >= drop:
+                m = PoseStamped()
+                m.header.frame_id = "master"
+                if stamps == "regular":
+                    ns = clock0 + k * 1_000_000
+                    m.header.stamp.sec, m.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+                else:
+                    m.header.stamp = op.node.get_clock().now().to_msg()
+                m.pose.position.x, m.pose.position.y, m.pose.position.z = pose[0]
+                (m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z,
+                 m.pose.orientation.w) = pose[1]
+                op.pub.publish(m)
+            k += 1
+            delay = t0 + k * 1e-3 - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+    finally:
+        wall.join()
+        op.node.destroy_publisher(present)
+
+
+def recorded_between(recorder, start_ns, end_ns, timeout=10.0):
+    """The recorded targets stamped from `start_ns` to `end_ns`, once one
+    stamped later has come in (the Python executor lags a 1 kHz stream: what
+    it delivers after a clear may be older; the node goes on publishing the
+    held target)."""
+    t0 = time.monotonic()
+    while not any(ns > end_ns for ns, _ in recorder[-50:]):
+        assert time.monotonic() - t0 < timeout, "no target after the scenario"
+        time.sleep(0.1)
+    return [(ns, p) for ns, p in list(recorder) if start_ns <= ns <= end_ns]
+
+
+def publish_wall(op, x):
+    m = PoseStamped()
+    m.header.frame_id = "wall"
+    m.pose.position.x = x
+    m.pose.orientation.w = 1.0
+    op.fixed_pub.publish(m)
+
+
+@pytest.mark.parametrize("stamps,drop", [("clock", 0.0), ("regular", 0.0), ("clock", 0.05)],
+                         ids=["clock-stamped", "regular-stamps", "5pc-dropped"])
+def test_the_scenario_keeps_the_limits_on_the_grid_and_the_fr3_accepts_it(op, recorder, stamps, drop):
+    # Back on the original wall, joined and at rest.
+    publish_wall(op, 1.0)
+    op.stream(0.5, lambda t: master_pose(0.0))
+    time.sleep(0.5)
+    start = op.last_status()
+    recorder.clear()
+    op.clear()
+    start_ns = op.node.get_clock().now().nanoseconds
+    scenario(op, stamps, drop, seed=25)
+    # Up to the end of the scenario (the master still since 5 s).
+    stream = recorded_between(recorder, start_ns, op.node.get_clock().now().nanoseconds)
+    with open(os.path.join(ROOT, "test", "out", f"stream_{stamps}_{int(drop * 100)}.json"), "w") as f:
+        json.dump(stream, f)
+    end = op.last_status()
+    ticks, overruns = end.ticks - start.ticks, end.overruns
+    with op.lock:
+        states = {m.state for _, m in op.statuses}
+        lags = [m.lag_distance for _, m in op.statuses if m.state == GuidanceStatus.GUIDING]
+        # The last status while the master still streamed (still since 5 s).
+        last = [m for _, m in op.statuses if m.state == GuidanceStatus.GUIDING][-1]
+    n = len({ns for ns, _ in stream})
+    span_ms = (max(ns for ns, _ in stream) - min(ns for ns, _ in stream)) / 1e6
+    # One target per loop tick (no task change, the master present or held:
+    # the target always goes out): as many targets as milliseconds their
+    # stamps span, but for ticks the loop missed on this loaded 2-core
+    # machine (its overruns; the motion itself must lose none, below).
+    print(f"{n} targets over {span_ms:.0f} ms of stamps; the loop: {ticks} ticks, {overruns} overruns")
+    assert n >= 0.9 * span_ms, f"{n} targets over {span_ms:.0f} ms"
+    for s in (GuidanceStatus.GUIDING, GuidanceStatus.CLUTCH_RELEASED, GuidanceStatus.STALE_INPUT,
+              GuidanceStatus.JOINING):
+        assert s in states, f"state {s} never seen: {states}"
+    # Successive targets of a motion are one period apart in their stamps: a
+    # gap is a lost target (the reader must lose none). (The first target
+    # of a motion is stamped with the clock, after the last one at rest.)
+    seq = sorted({ns: p for ns, p in stream}.items())
+    moving_gaps = [b[0] - a[0] for z, a, b in zip(seq, seq[1:], seq[2:])
+                   if z[1] != a[1] != b[1] and b[0] - a[0] > 1_500_000]
+    assert not moving_gaps, f"targets lost while moving: gaps {moving_gaps[:5]} ns"
+    grid = on_grid(stream)
+    worst = figures(grid)
+    print(f"{stamps}, {drop:.0%} dropped: {n} targets, {len(grid)} grid cycles; {describe(worst)}; "
+          f"lag behind the projection up to {max(lags) * 1e3:.1f} mm, {last.lag_distance:.1e} m at the end")
+    assert not over(worst, NODE_DEFAULT, MARGIN), f"over the node's limits: {over(worst, NODE_DEFAULT, MARGIN)}"
+    assert not over(worst, FR3), f"over the FR3's limits: {over(worst, FR3)}"
+    assert worst["speed"][0] > 0.9 * NODE_DEFAULT["speed"] and worst["angular speed"][0] > 0.9, "the limits bind"
+    assert last.lag_distance < 1e-6 and last.lag_angle < 1e-6, last
+    r = replay_to_fr3(grid, f"scenario_{stamps}_{int(drop * 100)}")
+    print(f"FR3: {r['cycles']} of {r['commanded']} cycles in {r['wall_s']:.0f} s, tracking within "
+          f"{r['tracking_m'] * 1e3:.2f} mm and {r['tracking_rad']:.4f} rad")
+    assert r["ok"] and r["cycles"] == len(grid), r
