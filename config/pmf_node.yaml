@@ -56,9 +56,9 @@
     # double, rad/s², [0, 1e5]: largest angular acceleration (0: no limit; FR3 joints: 10).
     target_max_angular_accel: 3.0
     # double, m/s³, [0, 1e6]: largest jerk of the target (0: no limit; FR3: 4500).
-    target_max_linear_jerk: 1000.0
+    target_max_linear_jerk: 500.0
     # double, rad/s³, [0, 1e7]: largest angular jerk (0: no limit; FR3: 8500, joints 5000).
-    target_max_angular_jerk: 2000.0
+    target_max_angular_jerk: 1000.0
     # double, m, [0, 10]: a new subspace (task, branch, re-solve) this near the
     # target is joined within the limits; farther, the target stops until the
     # operator re-engages (clutch or enable).

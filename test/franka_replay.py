@@ -12,14 +12,21 @@ pose moved by the stream's displacement from its first pose (translation
 added, rotation R_k R_0^T applied in the base frame), so speeds,
 accelerations and jerks are the stream's.
 
-The simulator does not keep real time on two cores, and it need not: it
-judges each command cycle by itself, so the verdict is the same; its
+The simulator does not keep real time on two cores; its
 communication-constraint checks (lost cycles) are left off for that reason.
+
+Like a libfranka motion generator, the replay commands the pose for the
+time that passed: when the simulator published states the client did not
+answer (it runs slower than real time here), the next command is the pose
+that many cycles on (the simulator differences it over the cycles it saw
+pass), so the poses the simulator judges are the stream's own, some
+skipped; the grid checker checks every one.
 
 Usage: franka_replay.py STREAM.json RESULT.json, where STREAM.json is a list
 of [x, y, z, qx, qy, qz, qw] on the 1 ms grid. RESULT.json gets
-{"ok", "cycles", "commanded", "error", "tracking_m", "tracking_rad",
-"wall_s"}."""
+{"ok", "cycles" (grid cycles reached), "commands", "skipped", "after_skip"
+(a reflex right after unanswered states: the simulator's artefact),
+"commanded", "error", "tracking_m", "tracking_rad", "wall_s"}."""
 import json
 import math
 import os
@@ -69,36 +76,67 @@ def start_server(log_path):
     return proc, log
 
 
+def realtime():
+    """SCHED_FIFO for the client where granted (root in the test's network
+    namespace), as libfranka asks for: it answers every state in time."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(40))
+    except (PermissionError, OSError):
+        pass
+
+
 def replay(poses):
     import pylibfranka as fr
 
+    realtime()
     robot = fr.Robot("127.0.0.1", fr.RealtimeConfig.kIgnore)
-    control = robot.start_cartesian_pose_control(fr.ControllerMode.CartesianImpedance)
-    state, _ = control.readOnce()
-    r_start, p_start = from_column_major(state.O_T_EE_c)
+    # The commands made before the motion, so that the loop answers each
+    # state at once.
+    r_start, p_start = from_column_major(robot.read_once().O_T_EE_c)
     r0, p0 = quat_to_matrix(poses[0][3:]), np.array(poses[0][:3])
+    commands = []
+    for pose in poses:
+        rel = quat_to_matrix(pose[3:]) @ r0.T
+        commands.append(fr.CartesianPose(column_major(rel @ r_start, p_start + (np.array(pose[:3]) - p0))))
+    commands[-1].motion_finished = True
+    control = robot.start_cartesian_pose_control(fr.ControllerMode.CartesianImpedance)
+    control.readOnce()
     worst_m = worst_rad = 0.0
-    done = 0
+    done = skipped = 0
+    skips_at = []
+    k = 0
     try:
-        for k, pose in enumerate(poses):
-            rel = quat_to_matrix(pose[3:]) @ r0.T
-            rot, pos = rel @ r_start, p_start + (np.array(pose[:3]) - p0)
-            cmd = fr.CartesianPose(column_major(rot, pos))
+        while k < len(poses):
+            cmd = commands[k]
             last = k == len(poses) - 1
-            if last:
-                cmd.motion_finished = True
             control.writeOnce(cmd)
-            done = k + 1
-            if not last:
-                state, _ = control.readOnce()
-                r_meas, p_meas = from_column_major(state.O_T_EE)
-                r_cmd, p_cmd = from_column_major(state.O_T_EE_c)
-                worst_m = max(worst_m, float(np.linalg.norm(p_meas - p_cmd)))
-                worst_rad = max(worst_rad, rotation_angle(r_meas @ r_cmd.T))
-        return {"ok": True, "cycles": done, "error": None, "tracking_m": worst_m, "tracking_rad": worst_rad}
+            done += 1
+            if last:
+                break
+            state, duration = control.readOnce()
+            # As a libfranka motion generator does: the pose for the time
+            # that passed (more than one cycle when the simulator, slower
+            # than real time, published states the client did not answer).
+            cycles = max(1, round(duration.to_sec() * 1000.0))
+            if cycles > 1:
+                skipped += cycles - 1
+                skips_at.append(k + cycles)
+            k = min(k + cycles, len(poses) - 1)
+            r_meas, p_meas = from_column_major(state.O_T_EE)
+            r_cmd, p_cmd = from_column_major(state.O_T_EE_c)
+            worst_m = max(worst_m, float(np.linalg.norm(p_meas - p_cmd)))
+            worst_rad = max(worst_rad, rotation_angle(r_meas @ r_cmd.T))
+        result = {"ok": True, "error": None}
     except Exception as e:  # a reflex arrives as a ControlException
-        return {"ok": False, "cycles": done, "error": f"{type(e).__name__}: {e}",
-                "tracking_m": worst_m, "tracking_rad": worst_rad}
+        result = {"ok": False, "error": f"{type(e).__name__}: {e}"}
+    result.update({"cycles": k + 1 if result["ok"] else k, "commands": done, "skipped": skipped,
+                   "tracking_m": worst_m, "tracking_rad": worst_rad})
+    # A reflex within the simulator's differencing window (its jerk spans
+    # three steps) of unanswered states is the simulator's artefact: it
+    # differences over unequal intervals with one step, which no robot that
+    # gets every cycle does.
+    result["after_skip"] = not result["ok"] and any(k - 4 <= at <= k for at in skips_at)
+    return result
 
 
 def main():

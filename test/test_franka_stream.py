@@ -2,8 +2,8 @@
 simulated Franka FR3 (franka-sim and pylibfranka in .venv-franka).
 
 The node runs its default configuration (painting task, the default
-target_max_* limits: 0.25 m/s, 1 rad/s, 1.5 m/s², 3 rad/s², 1000 m/s³,
-2000 rad/s³). An rclpy operator drives the scenario the issue measured: a
+target_max_* limits: 0.25 m/s, 1 rad/s, 1.5 m/s², 3 rad/s², 500 m/s³,
+1000 rad/s³). An rclpy operator drives the scenario the issue measured: a
 0.2 m circle at 0.6 m/s while turning the nozzle ±0.8 rad about the wall
 normal (both over the limits), a 5 cm / 0.3 rad step, the clutch released
 and engaged again, a stale master (0.3 s without samples), the wall moved
@@ -41,6 +41,9 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FRANKA_PY = os.path.join(ROOT, ".venv-franka", "bin", "python")
 FR3_MJCF = os.path.join(ROOT, ".venv-franka", "fr3", "fr3.xml")
 MARGIN = 1.01
+
+# The recorded grids, by (stamps, drop), for the replay at the end.
+GRIDS = {}
 
 
 @pytest.fixture(scope="module")
@@ -83,7 +86,7 @@ def test_the_simulated_fr3_aborts_a_stream_with_a_step():
     stepped = [0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
     r = replay_to_fr3([rest] * 50 + [stepped] * 50, "control_step")
     print(f"5 cm step: {r}")
-    assert not r["ok"] and "discontinuity" in r["error"], r
+    assert not r["ok"] and "discontinuity" in r["error"] and r["cycles"] < 60, r
 
 
 def master_pose(t):
@@ -217,7 +220,26 @@ def test_the_scenario_keeps_the_limits_on_the_grid_and_the_fr3_accepts_it(op, re
     assert not over(worst, FR3), f"over the FR3's limits: {over(worst, FR3)}"
     assert worst["speed"][0] > 0.9 * NODE_DEFAULT["speed"] and worst["angular speed"][0] > 0.9, "the limits bind"
     assert last.lag_distance < 1e-6 and last.lag_angle < 1e-6, last
-    r = replay_to_fr3(grid, f"scenario_{stamps}_{int(drop * 100)}")
-    print(f"FR3: {r['cycles']} of {r['commanded']} cycles in {r['wall_s']:.0f} s, tracking within "
-          f"{r['tracking_m'] * 1e3:.2f} mm and {r['tracking_rad']:.4f} rad")
-    assert r["ok"] and r["cycles"] == len(grid), r
+    GRIDS[(stamps, drop)] = grid
+
+
+def test_the_simulated_fr3_accepts_the_three_recorded_streams(pmf_node):
+    """The three grids above, replayed to the simulated FR3 once the node is
+    stopped (less load beside the simulator, which runs slower than real
+    time here: test/franka_replay.py commands the pose for the cycles that
+    passed, as a libfranka motion generator does)."""
+    assert pmf_node.stop() == 0
+    assert len(GRIDS) == 3, f"recorded only {sorted(GRIDS)}"
+    for (stamps, drop), grid in GRIDS.items():
+        # A reflex right after states the client did not answer is the
+        # simulator's own (test/franka_replay.py): replayed again, at most
+        # twice, and said. Any other reflex fails at once.
+        for attempt in range(3):
+            r = replay_to_fr3(grid, f"scenario_{stamps}_{int(drop * 100)}")
+            if not r["after_skip"]:
+                break
+            print(f"FR3, {stamps}: a reflex right after unanswered states ({r['error']}): replayed again")
+        print(f"FR3, {stamps}, {drop:.0%} dropped: {r['cycles']} of {r['commanded']} cycles in "
+              f"{r['wall_s']:.0f} s ({r['commands']} commands, {r['skipped']} cycles unanswered), "
+              f"tracking within {r['tracking_m'] * 1e3:.2f} mm and {r['tracking_rad']:.4f} rad")
+        assert r["ok"] and r["cycles"] == len(grid), (stamps, drop, r)

@@ -378,8 +378,12 @@ pub(super) fn guidance_loop(
         let recent = books
             .answered
             .is_some_and(|t| woke.duration_since(t) < KEEP_ALIVE);
-        let target = out.target.filter(|_| advance);
         let wrench = wrench_due(out, ticked, recent, status_tick);
+        // Paced: one target per period. Unlimited: each sample's projection
+        // as it comes, and the ticks' while no sample is (as the wrench).
+        let target = out
+            .target
+            .filter(|_| if unlimited { wrench } else { advance });
         if target.is_some() || wrench {
             // One read of the node's clock for both.
             let now = now_stamp(core.feed);

@@ -427,9 +427,9 @@ node_params! {
         "Largest acceleration of the published target (0: no limit).";
     target_max_angular_accel: f64 = 3.0, "rad/s²", r(0.0, 1.0e5), dynamic,
         "Largest angular acceleration of the published target (0: no limit); the FR3's joints allow 10 rad/s², which a turn of the flange nearly spends on one wrist joint, and the elbow takes the linear and angular parts together.";
-    target_max_linear_jerk: f64 = 1000.0, "m/s³", r(0.0, 1.0e6), dynamic,
-        "Largest jerk of the published target (0: no limit); the FR3 allows 4500, libfranka's limit for Cartesian pose commands.";
-    target_max_angular_jerk: f64 = 2000.0, "rad/s³", r(0.0, 1.0e7), dynamic,
+    target_max_linear_jerk: f64 = 500.0, "m/s³", r(0.0, 1.0e6), dynamic,
+        "Largest jerk of the published target (0: no limit); the FR3 allows 4500 at the flange and 5000 rad/s³ per joint, which the elbow reaches first.";
+    target_max_angular_jerk: f64 = 1000.0, "rad/s³", r(0.0, 1.0e7), dynamic,
         "Largest angular jerk of the published target (0: no limit); the FR3 allows 8500 at the flange and 5000 rad/s³ per joint.";
     join_distance_m: f64 = 0.02, "m", r(0.0, 10.0), dynamic,
         "A new subspace (task, branch, re-solve) within this of the target (and join_angle_rad) is joined within the limits; farther, the target stops and waits for the operator to re-engage (clutch or enable).";

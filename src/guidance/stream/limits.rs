@@ -78,20 +78,20 @@ impl MotionLimits {
 
 impl Default for MotionLimits {
     /// A cobot's Cartesian limits for a hand-guided task: 0.25 m/s, 1 rad/s,
-    /// 1.5 m/s², 3 rad/s² (0.17 s and 0.33 s to full speed), 1000 m/s³ and
-    /// 2000 rad/s³ (1.5 ms to full acceleration). Within the FR3's Cartesian
+    /// 1.5 m/s², 3 rad/s² (0.17 s and 0.33 s to full speed), 500 m/s³ and
+    /// 1000 rad/s³ (3 ms to full acceleration). Within the FR3's Cartesian
     /// limits (3 m/s, 2.5 rad/s, 9 m/s², 17 rad/s², 4500 m/s³, 8500 rad/s³)
     /// and, near its ready pose, its joints' (10 rad/s², 5000 rad/s³: a
     /// turn of the flange is mostly one wrist joint's, and the elbow takes
-    /// both the linear and the angular acceleration).
+    /// both the linear and the angular parts).
     fn default() -> Self {
         MotionLimits {
             linear_speed: 0.25,
             angular_speed: 1.0,
             linear_accel: 1.5,
             angular_accel: 3.0,
-            linear_jerk: 1000.0,
-            angular_jerk: 2000.0,
+            linear_jerk: 500.0,
+            angular_jerk: 1000.0,
         }
     }
 }
