@@ -62,26 +62,7 @@ fn benches(c: &mut Criterion) {
             UnitQuaternion::from_euler_angles(0.1, 1.4, 0.0),
         );
         if name == "painting.yaml" {
-            // Issue #25's operator: a 0.2 m circle at 0.6 m/s turning the
-            // nozzle ±0.8 rad about the wall normal: every tick limited (the
-            // speeds, and the accelerations and jerks where it turns).
-            let mut mem = Memory::default();
-            let mut k = 0u64;
-            c.bench_function("guidance/step/painting.yaml circle and turn (limiting)", |b| {
-                b.iter(|| {
-                    k += 1;
-                    let t = k as f64 * 1e-3;
-                    let q = UnitQuaternion::from_axis_angle(
-                        &nalgebra::Vector3::x_axis(),
-                        0.8 * (6.0 * t).sin(),
-                    ) * UnitQuaternion::from_euler_angles(0.0, std::f64::consts::FRAC_PI_2, 0.0);
-                    let m = Isometry3::from_parts(
-                        Translation3::new(0.78, 0.1 + 0.1 * (6.0 * t).cos(), 0.5 + 0.1 * (6.0 * t).sin()),
-                        q,
-                    );
-                    black_box(step(black_box(&tick(&m, &s, t)), &gp, &mut mem))
-                })
-            });
+            circle_and_turn(c, &s, &gp);
         }
         c.bench_function(&format!("guidance/baseline_project/{name}"), |b| {
             b.iter(|| black_box(s.project(black_box(&m), None)))
@@ -131,6 +112,37 @@ fn benches(c: &mut Criterion) {
             })
         });
     }
+}
+
+/// Issue #25's operator on the painting task: a 0.2 m circle at 0.6 m/s
+/// turning the nozzle ±0.8 rad about the wall normal, every tick limited
+/// (the speeds, and the accelerations and jerks where it turns).
+fn circle_and_turn(c: &mut Criterion, s: &pmf::Solution, gp: &GuidanceParams) {
+    let mut mem = Memory::default();
+    let mut k = 0u64;
+    c.bench_function(
+        "guidance/step/painting.yaml circle and turn (limiting)",
+        |b| {
+            b.iter(|| {
+                k += 1;
+                let t = k as f64 * 1e-3;
+                let q =
+                    UnitQuaternion::from_axis_angle(
+                        &nalgebra::Vector3::x_axis(),
+                        0.8 * (6.0 * t).sin(),
+                    ) * UnitQuaternion::from_euler_angles(0.0, std::f64::consts::FRAC_PI_2, 0.0);
+                let m = Isometry3::from_parts(
+                    Translation3::new(
+                        0.78,
+                        0.1 + 0.1 * (6.0 * t).cos(),
+                        0.5 + 0.1 * (6.0 * t).sin(),
+                    ),
+                    q,
+                );
+                black_box(step(black_box(&tick(&m, s, t)), gp, &mut mem))
+            })
+        },
+    );
 }
 
 criterion_group!(guidance, benches);

@@ -10,9 +10,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use super::feed::{ActiveCopy, Guided, LoopFeed};
-use super::loop_out::{
-    master_or, publish_target, publish_wrench, wrench_due, LoopPubs, TargetStamps,
-};
+use super::loop_out::{wrench_due, LoopPubs, Streams};
 use super::status::{now_stamp, Frequency, PeriodStats, StatusView};
 use super::{wire, LoopReport, NodeState};
 use pmf::guidance::{step, Input, Memory, Output, Pacer, State};
@@ -348,8 +346,7 @@ pub(super) fn guidance_loop(
     };
     let mut ticker = Ticker::new(rates.loop_hz);
     let mut pacer = Pacer::default();
-    let mut stamps = TargetStamps::default();
-    let period_ns = (1e9 / rates.loop_hz).round() as i64;
+    let mut streams = Streams::new(rates.loop_hz);
     while !stop.load(Ordering::Relaxed) {
         let (woke, ticked) = match ticker.wait(input) {
             Some((woke, tick_dt)) => {
@@ -384,25 +381,14 @@ pub(super) fn guidance_loop(
         let target = out
             .target
             .filter(|_| if unlimited { wrench } else { advance });
-        if target.is_some() || wrench {
-            // One read of the node's clock for both.
-            let now = now_stamp(core.feed);
-            if let Some(t) = target {
-                let stamp = if unlimited {
-                    stamps.rest();
-                    master_or(&tick.stamp, &now)
-                } else {
-                    stamps.next(&now, out.target_moving, period_ns)
-                };
-                publish_target(pubs, &t, frame_id, stamp);
-            }
-            if wrench {
-                publish_wrench(pubs, out, (&tick.stamp, &now), frames.1);
-            }
-        }
-        if out.target.is_none() {
-            stamps.rest();
-        }
+        streams.publish(
+            pubs,
+            (out, &tick.stamp),
+            frames,
+            (target, wrench),
+            unlimited,
+            core.feed,
+        );
         if !ticked {
             books.answered = Some(woke);
         }

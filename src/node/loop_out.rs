@@ -2,9 +2,12 @@
 //! (and its TF frame) and the wrench, and the target's stamps: one
 //! trajectory, one period apart while it moves ([`TargetStamps`]).
 
+use nalgebra::Isometry3;
 use ros2_client::Publisher;
 
 use super::convert::{pose_to_wire, vector_to_wire};
+use super::feed::LoopFeed;
+use super::status::now_stamp;
 use super::tf_io::target_transform;
 use super::wire;
 use pmf::guidance::{Output, State};
@@ -38,7 +41,7 @@ pub(super) struct TargetFrame {
 /// target is stamped with the node's clock (never behind the last stamp),
 /// which brings the stamps back to it before the next motion.
 #[derive(Debug, Clone, Default)]
-pub(super) struct TargetStamps {
+struct TargetStamps {
     /// The last target's stamp (ns), and whether it was moving.
     last: Option<(i64, bool)>,
 }
@@ -46,7 +49,7 @@ pub(super) struct TargetStamps {
 impl TargetStamps {
     /// The stamp of the next target (`moving`: it moves on from there), at
     /// the node's clock `now`, a period of `period_ns`.
-    pub(super) fn next(&mut self, now: &wire::Time, moving: bool, period_ns: i64) -> wire::Time {
+    fn next(&mut self, now: &wire::Time, moving: bool, period_ns: i64) -> wire::Time {
         let now_ns = i64::from(now.sec) * 1_000_000_000 + i64::from(now.nanosec);
         let ns = match self.last {
             Some((last, true)) => last + period_ns,
@@ -59,9 +62,57 @@ impl TargetStamps {
     }
 
     /// No target goes out (none, or the stream restarts from rest).
-    pub(super) fn rest(&mut self) {
+    fn rest(&mut self) {
         if let Some((_, moving)) = &mut self.last {
             *moving = false;
+        }
+    }
+}
+
+/// The loop's high-rate publishing: the target's stamps and period.
+pub(super) struct Streams {
+    stamps: TargetStamps,
+    period_ns: i64,
+}
+
+impl Streams {
+    pub(super) fn new(loop_hz: f64) -> Self {
+        Streams {
+            stamps: TargetStamps::default(),
+            period_ns: (1e9 / loop_hz).round() as i64,
+        }
+    }
+
+    /// Publishes a step's `target` (the stream's, stamped on its trajectory;
+    /// `unlimited`: the projection of the master sample stamped `master`)
+    /// and, when `wrench`, its wrench; `(task frame, wrench frame)`.
+    pub(super) fn publish(
+        &mut self,
+        pubs: &LoopPubs,
+        (out, master): (&Output, &Stamp),
+        (frame_id, wrench_frame): (&str, &str),
+        (target, wrench): (Option<Isometry3<f64>>, bool),
+        unlimited: bool,
+        feed: &LoopFeed,
+    ) {
+        if target.is_some() || wrench {
+            // One read of the node's clock for both.
+            let now = now_stamp(feed);
+            if let Some(t) = target {
+                let stamp = if unlimited {
+                    self.stamps.rest();
+                    master_or(master, &now)
+                } else {
+                    self.stamps.next(&now, out.target_moving, self.period_ns)
+                };
+                publish_target(pubs, &t, frame_id, stamp);
+            }
+            if wrench {
+                publish_wrench(pubs, out, (master, &now), wrench_frame);
+            }
+        }
+        if out.target.is_none() {
+            self.stamps.rest();
         }
     }
 }
@@ -69,12 +120,7 @@ impl TargetStamps {
 /// The wrench of one step, stamped with the master sample's stamp (the
 /// node's clock `now` when the master stamps nothing); `frame` the wrench
 /// frame.
-pub(super) fn publish_wrench(
-    pubs: &LoopPubs,
-    out: &Output,
-    (stamp, now): (&Stamp, &wire::Time),
-    frame: &str,
-) {
+fn publish_wrench(pubs: &LoopPubs, out: &Output, (stamp, now): (&Stamp, &wire::Time), frame: &str) {
     let _ = pubs.wrench.publish(wire::WrenchStamped {
         header: wire::Header {
             stamp: master_or(stamp, now),
@@ -89,7 +135,7 @@ pub(super) fn publish_wrench(
 
 /// The master sample's stamp, or the node's clock `now` when the master
 /// stamps nothing.
-pub(super) fn master_or(stamp: &Stamp, now: &wire::Time) -> wire::Time {
+fn master_or(stamp: &Stamp, now: &wire::Time) -> wire::Time {
     if stamp.is_zero() {
         now.clone()
     } else {
@@ -99,12 +145,7 @@ pub(super) fn master_or(stamp: &Stamp, now: &wire::Time) -> wire::Time {
 
 /// The target `t` (task frame `frame_id`) stamped `stamp`, and every
 /// `every`th one as a TF frame.
-pub(super) fn publish_target(
-    pubs: &LoopPubs,
-    t: &nalgebra::Isometry3<f64>,
-    frame_id: &str,
-    stamp: wire::Time,
-) {
+fn publish_target(pubs: &LoopPubs, t: &Isometry3<f64>, frame_id: &str, stamp: wire::Time) {
     if let Some(f) = &pubs.target_frame {
         let n = f.count.get();
         f.count.set(n + 1);
