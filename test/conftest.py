@@ -52,9 +52,10 @@ def call(ros, client, request, timeout=10.0, attempts=3):
 
 
 @pytest.fixture(scope="module")
-def pmf_node():
-    """The node with the default configuration (painting task active)."""
-    yield from running_node()
+def pmf_node(request):
+    """The node with the default configuration (painting task active), with
+    the test module's NODE_PARAMS over it when it has some."""
+    yield from running_node(getattr(request.module, "NODE_PARAMS", None))
 
 
 def running_node(params=None):
@@ -88,9 +89,10 @@ def connected_operator(node):
 DEEP_TARGETS = {"qos_overrides./target_pose.publisher.depth": 2000}
 
 
-def target_recorder(op):
-    """Every target as (stamp ns, pose 7-tuple), reliably (a deep queue):
-    the body of a recorder fixture."""
+@pytest.fixture(scope="module")
+def recorder(op):
+    """Every target as (stamp ns, pose 7-tuple), reliably (a deep queue; run
+    the node with DEEP_TARGETS)."""
     from geometry_msgs.msg import PoseStamped
     from grid_check import pose_tuple, stamp_ns
     from rclpy.qos import QoSProfile, ReliabilityPolicy

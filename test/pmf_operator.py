@@ -145,6 +145,15 @@ class Operator:
         self.node.destroy_node()
 
 
+def publish_wall(op, x):
+    """Publishes the painting wall's pose on `op`: at x, unturned."""
+    m = PoseStamped()
+    m.header.frame_id = "wall"
+    m.pose.position.x = x
+    m.pose.orientation.w = 1.0
+    op.fixed_pub.publish(m)
+
+
 def wobbly(t):
     """A wobbly curve off the wall: the nozzle 0.15–0.25 m short of x = 0.8,
     tilted, tracing a loop."""

@@ -32,10 +32,10 @@ import pytest
 from geometry_msgs.msg import PoseStamped
 from grid_check import FR3, NODE_DEFAULT, describe, figures, on_grid, over
 from pmf_msgs.msg import GuidanceStatus
-from pmf_operator import NOZZLE_DOWN_X, axis_quat, quat_mul
+from pmf_operator import NOZZLE_DOWN_X, axis_quat, publish_wall, quat_mul
 from std_msgs.msg import Bool
 
-from conftest import DEEP_TARGETS, connected_operator, running_node, target_recorder
+from conftest import DEEP_TARGETS
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FRANKA_PY = os.path.join(ROOT, ".venv-franka", "bin", "python")
@@ -46,19 +46,8 @@ MARGIN = 1.01
 GRIDS = {}
 
 
-@pytest.fixture(scope="module")
-def pmf_node():
-    yield from running_node(DEEP_TARGETS)
-
-
-@pytest.fixture(scope="module")
-def op(ros, pmf_node):
-    yield from connected_operator(pmf_node)
-
-
-@pytest.fixture(scope="module")
-def recorder(op):
-    yield from target_recorder(op)
+# The node's parameters (conftest's pmf_node): every target recorded.
+NODE_PARAMS = DEEP_TARGETS
 
 
 def replay_to_fr3(grid, tag):
@@ -161,14 +150,6 @@ def recorded_between(recorder, start_ns, end_ns, timeout=10.0):
         assert time.monotonic() - t0 < timeout, "no target after the scenario"
         time.sleep(0.1)
     return [(ns, p) for ns, p in list(recorder) if start_ns <= ns <= end_ns]
-
-
-def publish_wall(op, x):
-    m = PoseStamped()
-    m.header.frame_id = "wall"
-    m.pose.position.x = x
-    m.pose.orientation.w = 1.0
-    op.fixed_pub.publish(m)
 
 
 @pytest.mark.parametrize("stamps,drop", [("clock", 0.0), ("regular", 0.0), ("clock", 0.05)],

@@ -11,15 +11,13 @@ import math
 import threading
 import time
 
-import pytest
-from geometry_msgs.msg import PoseStamped
 from grid_check import NODE_DEFAULT, describe, figures, on_grid, over
 from pmf_helpers import load_yaml, pose_to_rt, residuals
 from pmf_msgs.msg import GuidanceStatus
-from pmf_operator import NOZZLE_DOWN_X
+from pmf_operator import NOZZLE_DOWN_X, publish_wall
 from std_msgs.msg import Bool
 
-from conftest import DEEP_TARGETS, connected_operator, running_node, target_recorder
+from conftest import DEEP_TARGETS
 
 PAINT = load_yaml("painting.yaml")
 MARGIN = 1.01
@@ -38,19 +36,8 @@ def circle(t):
     return (0.78, 0.1 + 0.1 * math.cos(5 * t), 0.3 + 0.1 * math.sin(5 * t)), NOZZLE_DOWN_X
 
 
-@pytest.fixture(scope="module")
-def pmf_node():
-    yield from running_node(DEEP_TARGETS)
-
-
-@pytest.fixture(scope="module")
-def op(ros, pmf_node):
-    yield from connected_operator(pmf_node)
-
-
-@pytest.fixture(scope="module")
-def recorder(op):
-    yield from target_recorder(op)
+# The node's parameters (conftest's pmf_node): every target recorded.
+NODE_PARAMS = DEEP_TARGETS
 
 
 def assert_within_limits(recorded, what):
@@ -60,15 +47,6 @@ def assert_within_limits(recorded, what):
     print(f"{what}: {len(grid)} grid cycles; {describe(worst)}")
     assert len(grid) > 100, f"{what}: only {len(grid)} grid cycles"
     assert not over(worst, NODE_DEFAULT, MARGIN), f"{what}: over the limits: {over(worst, NODE_DEFAULT, MARGIN)}"
-
-
-def publish_wall(op, x):
-    """Publishes the wall's pose: at x, unturned."""
-    m = PoseStamped()
-    m.header.frame_id = "wall"
-    m.pose.position.x = x
-    m.pose.orientation.w = 1.0
-    op.fixed_pub.publish(m)
 
 
 def circling_while_the_wall_moves(op, recorder, x):

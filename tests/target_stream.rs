@@ -152,6 +152,25 @@ impl Checker {
     }
 }
 
+/// Step events (time, a master sample's wake-up or else a tick) in time
+/// order, each with whether the stream advances at it (`Pacer`: once per
+/// period, at its first sample or at the tick that ends it).
+fn paced(mut events: Vec<(f64, bool)>) -> Vec<(f64, bool, bool)> {
+    events.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut pacer = Pacer::default();
+    events
+        .into_iter()
+        .map(|(w, is_sample)| {
+            let advance = if is_sample {
+                pacer.on_input()
+            } else {
+                pacer.on_tick()
+            };
+            (w, is_sample, advance)
+        })
+        .collect()
+}
+
 /// One tick at time `t` (a new master sample each tick).
 fn tick(mem: &mut Memory, gp: &GuidanceParams, s: &Solution, m: &Isometry3<f64>, t: f64) -> Output {
     ticked(mem, gp, s, m, t, true, true)
@@ -445,7 +464,6 @@ fn ticks_between_irregular_samples_keep_the_stream_within_the_limits() {
         (rng >> 11) as f64 / (1u64 << 53) as f64
     };
     let mut phase = 0;
-    let mut pacer = Pacer::default();
     let mut last_step = 0.0;
     let mut sample: Option<(Isometry3<f64>, f64)> = None;
     let mut events: Vec<(f64, bool)> = Vec::new();
@@ -456,8 +474,7 @@ fn ticks_between_irregular_samples_keep_the_stream_within_the_limits() {
             events.push((t + 0.0002 + 0.0006 * rnd(), true)); // sample arrival
         }
     }
-    events.sort_by(|a, b| a.0.total_cmp(&b.0));
-    for (w, is_sample) in events {
+    for (w, is_sample, advance) in paced(events) {
         let want = if w > 3.0 {
             2
         } else if w > 1.5 {
@@ -475,11 +492,6 @@ fn ticks_between_irregular_samples_keep_the_stream_within_the_limits() {
             sample = Some((circle(st), st));
         }
         let Some((m, st)) = sample else { continue };
-        let advance = if is_sample {
-            pacer.on_input()
-        } else {
-            pacer.on_tick()
-        };
         let input = Input {
             master: Some(&m),
             age: 0.0,
@@ -616,19 +628,13 @@ fn a_circle_turning_faster_than_the_limits_stays_near_the_projection() {
             events.push((t + 0.0008 * rnd(), true));
         }
     }
-    events.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let (mut pacer, mut sample, mut last) = (Pacer::default(), None, 0.0);
+    let (mut sample, mut last) = (None, 0.0);
     let (mut worst, mut worst_angle, mut out) = (0.0f64, 0.0f64, None);
-    for (w, is_sample) in events {
+    for (w, is_sample, advance) in paced(events) {
         if is_sample {
             sample = Some((master_at(w), w));
         }
         let Some((m, st)) = sample else { continue };
-        let advance = if is_sample {
-            pacer.on_input()
-        } else {
-            pacer.on_tick()
-        };
         let input = Input {
             master: Some(&m),
             age: w - st,
