@@ -74,11 +74,11 @@ def op(ros, pmf_node):
     yield from connected_operator(pmf_node)
 
 
-def connected_operator(node):
+def connected_operator(node, streams=True):
     """An rclpy operator connected to `node`: the body of an operator fixture."""
     from pmf_operator import Operator
 
-    o = Operator()
+    o = Operator(streams)
     o.wait_ready(node.output)
     yield o
     o.close()

@@ -7,10 +7,13 @@ namespace: starts franka-sim's server with the FCI's motion-limit checks
 discontinuity and limit checks, applied to every command cycle), connects
 pylibfranka (Franka Robotics' binding of libfranka 0.21, the active-control
 path franka_ros2 uses), and commands the stream as a Cartesian pose motion,
-one pose per robot cycle, from the FR3's start pose: pose k is the start
-pose moved by the stream's displacement from its first pose (translation
-added, rotation R_k R_0^T applied in the base frame), so speeds,
-accelerations and jerks are the stream's.
+one pose per robot cycle, from the FR3's start pose, the stream's tool
+frame mounted on the flange: the fixed rotation A = R_start R_0^T takes
+the task frame into the robot's base frame, and pose k is
+(A R_k, p_start + A (p_k - p_0)); a rotation keeps every norm, so speeds,
+accelerations and jerks are the stream's. (For the painting task the
+nozzle is the flange's axis and the wall a surface below it; the turn
+about the wall normal is then a turn about the flange axis.)
 
 The simulator does not keep real time on two cores; its
 communication-constraint checks (lost cycles) are left off for that reason.
@@ -94,10 +97,14 @@ def replay(poses):
     # state at once.
     r_start, p_start = from_column_major(robot.read_once().O_T_EE_c)
     r0, p0 = quat_to_matrix(poses[0][3:]), np.array(poses[0][:3])
+    # The stream's tool frame mounted on the flange: its first pose is the
+    # flange's start pose, so the rotation A = R_start R_0^T takes the
+    # task frame into the base frame (distances and angles kept).
+    a = r_start @ r0.T
     commands = []
     for pose in poses:
-        rel = quat_to_matrix(pose[3:]) @ r0.T
-        commands.append(fr.CartesianPose(column_major(rel @ r_start, p_start + (np.array(pose[:3]) - p0))))
+        rot = a @ quat_to_matrix(pose[3:])
+        commands.append(fr.CartesianPose(column_major(rot, p_start + a @ (np.array(pose[:3]) - p0))))
     commands[-1].motion_finished = True
     control = robot.start_cartesian_pose_control(fr.ControllerMode.CartesianImpedance)
     control.readOnce()

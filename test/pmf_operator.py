@@ -32,7 +32,10 @@ def axis_quat(axis, angle):
 class Operator:
     """An rclpy 'operator': publishes master poses, records what comes back."""
 
-    def __init__(self):
+    def __init__(self, streams=True):
+        """`streams`: also record the target and the wrench (best effort);
+        a test that records the targets itself leaves the Python process
+        less to take in at 1 kHz."""
         self.node = Node("pmf_test_operator")
         self.pub = self.node.create_publisher(PoseStamped, "master_pose", qos_profile_sensor_data)
         self.fixed_pub = self.node.create_publisher(PoseStamped, "fixed_object_poses",
@@ -40,10 +43,11 @@ class Operator:
         self.lock = threading.Lock()
         self.sent = {}
         self.targets, self.wrenches, self.statuses = [], [], []
-        self.node.create_subscription(PoseStamped, "target_pose", lambda m: self._rec(self.targets, m),
-                                      qos_profile_sensor_data)
-        self.node.create_subscription(WrenchStamped, "guidance_wrench", lambda m: self._rec(self.wrenches, m),
-                                      qos_profile_sensor_data)
+        if streams:
+            self.node.create_subscription(PoseStamped, "target_pose", lambda m: self._rec(self.targets, m),
+                                          qos_profile_sensor_data)
+            self.node.create_subscription(WrenchStamped, "guidance_wrench", lambda m: self._rec(self.wrenches, m),
+                                          qos_profile_sensor_data)
         self.node.create_subscription(GuidanceStatus, "guidance_status", lambda m: self._rec(self.statuses, m), 10)
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)

@@ -35,7 +35,7 @@ from pmf_msgs.msg import GuidanceStatus
 from pmf_operator import NOZZLE_DOWN_X, axis_quat, publish_wall, quat_mul
 from std_msgs.msg import Bool
 
-from conftest import DEEP_TARGETS
+from conftest import DEEP_TARGETS, connected_operator
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FRANKA_PY = os.path.join(ROOT, ".venv-franka", "bin", "python")
@@ -48,6 +48,13 @@ GRIDS = {}
 
 # The node's parameters (conftest's pmf_node): every target recorded.
 NODE_PARAMS = DEEP_TARGETS
+
+
+@pytest.fixture(scope="module")
+def op(ros, pmf_node):
+    """The operator without its own target and wrench readers: the recorder
+    is the one reader of the 1 kHz stream in this process."""
+    yield from connected_operator(pmf_node, streams=False)
 
 
 def replay_to_fr3(grid, tag):
@@ -140,14 +147,16 @@ def scenario(op, stamps, drop, seed):
         op.node.destroy_publisher(present)
 
 
-def recorded_between(recorder, start_ns, end_ns, timeout=10.0):
+def recorded_between(recorder, start_ns, end_ns, timeout=60.0):
     """The recorded targets stamped from `start_ns` to `end_ns`, once one
     stamped later has come in (the Python executor lags a 1 kHz stream: what
     it delivers after a clear may be older; the node goes on publishing the
     held target)."""
     t0 = time.monotonic()
     while not any(ns > end_ns for ns, _ in recorder[-50:]):
-        assert time.monotonic() - t0 < timeout, "no target after the scenario"
+        assert time.monotonic() - t0 < timeout, (
+            f"no target after the scenario in {timeout} s: {len(recorder)} recorded, the last stamped "
+            f"{(recorder[-1][0] - end_ns) / 1e9 if recorder else float('nan'):.3f} s from its end")
         time.sleep(0.1)
     return [(ns, p) for ns, p in list(recorder) if start_ns <= ns <= end_ns]
 
