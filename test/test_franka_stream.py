@@ -209,6 +209,10 @@ def test_the_scenario_keeps_the_limits_on_the_grid_and_the_fr3_accepts_it(op, re
     assert not over(worst, NODE_DEFAULT, MARGIN), f"over the node's limits: {over(worst, NODE_DEFAULT, MARGIN)}"
     assert not over(worst, FR3), f"over the FR3's limits: {over(worst, FR3)}"
     assert worst["speed"][0] > 0.9 * NODE_DEFAULT["speed"] and worst["angular speed"][0] > 0.9, "the limits bind"
+    # The deviation from the unlimited projection: what the limits force
+    # (the master's 0.2 m circle at 0.6 m/s and the 5 cm step), and none
+    # once the master is still.
+    assert max(lags) < 0.3, f"lag behind the projection up to {max(lags):.3f} m"
     assert last.lag_distance < 1e-6 and last.lag_angle < 1e-6, last
     GRIDS[(stamps, drop)] = grid
 
