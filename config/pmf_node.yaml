@@ -50,11 +50,11 @@
     # limit); it moves toward the projected target along the subspace.
     target_max_linear_speed: 0.25
     # double, rad/s, [0, 1000]: largest angular speed of the target (0: no limit).
-    target_max_angular_speed: 1.0
+    target_max_angular_speed: 0.8
     # double, m/s², [0, 1e4]: largest acceleration of the target (0: no limit).
-    target_max_linear_accel: 1.5
+    target_max_linear_accel: 1.0
     # double, rad/s², [0, 1e5]: largest angular acceleration (0: no limit; FR3 joints: 10).
-    target_max_angular_accel: 3.0
+    target_max_angular_accel: 2.0
     # double, m/s³, [0, 1e6]: largest jerk of the target (0: no limit; FR3: 4500).
     target_max_linear_jerk: 500.0
     # double, rad/s³, [0, 1e7]: largest angular jerk (0: no limit; FR3: 8500, joints 5000).

@@ -22,8 +22,8 @@ FR3 = {
 
 # The node's default target_max_* parameters.
 NODE_DEFAULT = {
-    "speed": 0.25, "acceleration": 1.5, "jerk": 500.0,
-    "angular speed": 1.0, "angular acceleration": 3.0, "angular jerk": 1000.0,
+    "speed": 0.25, "acceleration": 1.0, "jerk": 500.0,
+    "angular speed": 0.8, "angular acceleration": 2.0, "angular jerk": 1000.0,
 }
 
 

@@ -2,7 +2,7 @@
 simulated Franka FR3 (franka-sim and pylibfranka in .venv-franka).
 
 The node runs its default configuration (painting task, the default
-target_max_* limits: 0.25 m/s, 1 rad/s, 1.5 m/s², 3 rad/s², 500 m/s³,
+target_max_* limits: 0.25 m/s, 0.8 rad/s, 1 m/s², 2 rad/s², 500 m/s³,
 1000 rad/s³). An rclpy operator drives the scenario the issue measured: a
 0.2 m circle at 0.6 m/s while turning the nozzle ±0.8 rad about the wall
 normal (both over the limits), a 5 cm / 0.3 rad step, the clutch released
@@ -208,7 +208,12 @@ def test_the_scenario_keeps_the_limits_on_the_grid_and_the_fr3_accepts_it(op, re
           f"lag behind the projection up to {max(lags) * 1e3:.1f} mm, {last.lag_distance:.1e} m at the end")
     assert not over(worst, NODE_DEFAULT, MARGIN), f"over the node's limits: {over(worst, NODE_DEFAULT, MARGIN)}"
     assert not over(worst, FR3), f"over the FR3's limits: {over(worst, FR3)}"
-    assert worst["speed"][0] > 0.9 * NODE_DEFAULT["speed"] and worst["angular speed"][0] > 0.9, "the limits bind"
+    # The limits bind: the accelerations and jerks are reached, the speeds
+    # nearly (the turns come before full speed).
+    for k in ("acceleration", "angular acceleration", "jerk", "angular jerk"):
+        assert worst[k][0] > 0.99 * NODE_DEFAULT[k], f"{k} not reached: {worst[k][0]}"
+    for k in ("speed", "angular speed"):
+        assert worst[k][0] > 0.75 * NODE_DEFAULT[k], f"{k} not reached: {worst[k][0]}"
     # The deviation from the unlimited projection: what the limits force
     # (the master's 0.2 m circle at 0.6 m/s and the 5 cm step), and none
     # once the master is still.

@@ -1,5 +1,5 @@
 """The published target stream through ROS (issues #16, #25), with the
-default motion limits (0.25 m/s, 1 rad/s, 1.5 m/s², 3 rad/s², 500 m/s³,
+default motion limits (0.25 m/s, 0.8 rad/s, 1 m/s², 2 rad/s², 500 m/s³,
 1000 rad/s³): a master circling twice as fast as the target may move, the
 wall moved 1 cm (joined) and 10 cm (disconnected until the clutch is
 released and engaged again). Speed, acceleration and jerk are checked on a

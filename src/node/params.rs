@@ -421,11 +421,11 @@ node_params! {
         "Cut-off of the low-pass on the error rate the damping acts on (0: unfiltered); the rate restarts from zero after a gap of 50 ms.";
     target_max_linear_speed: f64 = 0.25, "m/s", r(0.0, 100.0), dynamic,
         "Largest speed of the published target (0: no limit); it moves toward the projected target along the subspace within the six target_max_* limits, as norms on the grid of its targets (one per loop period).";
-    target_max_angular_speed: f64 = 1.0, "rad/s", r(0.0, 1000.0), dynamic,
+    target_max_angular_speed: f64 = 0.8, "rad/s", r(0.0, 1000.0), dynamic,
         "Largest angular speed of the published target (0: no limit).";
-    target_max_linear_accel: f64 = 1.5, "m/s²", r(0.0, 1.0e4), dynamic,
+    target_max_linear_accel: f64 = 1.0, "m/s²", r(0.0, 1.0e4), dynamic,
         "Largest acceleration of the published target (0: no limit).";
-    target_max_angular_accel: f64 = 3.0, "rad/s²", r(0.0, 1.0e5), dynamic,
+    target_max_angular_accel: f64 = 2.0, "rad/s²", r(0.0, 1.0e5), dynamic,
         "Largest angular acceleration of the published target (0: no limit); the FR3's joints allow 10 rad/s², which a turn of the flange nearly spends on one wrist joint, and the elbow takes the linear and angular parts together.";
     target_max_linear_jerk: f64 = 500.0, "m/s³", r(0.0, 1.0e6), dynamic,
         "Largest jerk of the published target (0: no limit); the FR3 allows 4500 at the flange and 5000 rad/s³ per joint, which the elbow reaches first.";

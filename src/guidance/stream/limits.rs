@@ -77,9 +77,9 @@ impl MotionLimits {
 }
 
 impl Default for MotionLimits {
-    /// A cobot's Cartesian limits for a hand-guided task: 0.25 m/s, 1 rad/s,
-    /// 1.5 m/s², 3 rad/s² (0.17 s and 0.33 s to full speed), 500 m/s³ and
-    /// 1000 rad/s³ (3 ms to full acceleration). Within the FR3's Cartesian
+    /// A cobot's Cartesian limits for a hand-guided task: 0.25 m/s, 0.8 rad/s,
+    /// 1 m/s², 2 rad/s² (0.25 s and 0.4 s to full speed), 500 m/s³ and
+    /// 1000 rad/s³ (2 ms to full acceleration). Within the FR3's Cartesian
     /// limits (3 m/s, 2.5 rad/s, 9 m/s², 17 rad/s², 4500 m/s³, 8500 rad/s³)
     /// and, near its ready pose, its joints' (10 rad/s², 5000 rad/s³: a
     /// turn of the flange is mostly one wrist joint's, and the elbow takes
@@ -87,9 +87,9 @@ impl Default for MotionLimits {
     fn default() -> Self {
         MotionLimits {
             linear_speed: 0.25,
-            angular_speed: 1.0,
-            linear_accel: 1.5,
-            angular_accel: 3.0,
+            angular_speed: 0.8,
+            linear_accel: 1.0,
+            angular_accel: 2.0,
             linear_jerk: 500.0,
             angular_jerk: 1000.0,
         }
