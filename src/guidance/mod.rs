@@ -25,7 +25,7 @@ mod tank;
 mod velocity;
 
 pub use params::GuidanceParams;
-pub use stream::{JoinLimits, MotionLimits, Pacer, Stream, PAUSE_PERIODS};
+pub use stream::{JoinLimits, MotionLimits, Pacer, Stream};
 
 use nalgebra::{Isometry3, Translation3, Vector3};
 

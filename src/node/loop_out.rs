@@ -7,7 +7,6 @@ use ros2_client::Publisher;
 
 use super::convert::{pose_to_wire, vector_to_wire};
 use super::feed::LoopFeed;
-use super::status::now_stamp;
 use super::tf_io::target_transform;
 use super::wire;
 use pmf::guidance::{Output, State};
@@ -43,22 +42,20 @@ pub(super) struct TargetFrame {
 #[derive(Debug, Clone, Default)]
 struct TargetStamps {
     /// The last target's stamp (ns), and whether it was moving.
-    last: Option<(i64, bool)>,
+    last: Option<(u64, bool)>,
 }
 
 impl TargetStamps {
     /// The stamp of the next target (`moving`: it moves on from there), at
     /// the node's clock `now`, a period of `period_ns`.
-    fn next(&mut self, now: &wire::Time, moving: bool, period_ns: i64) -> wire::Time {
-        let now_ns = i64::from(now.sec) * 1_000_000_000 + i64::from(now.nanosec);
+    fn next(&mut self, now: &Stamp, moving: bool, period_ns: u64) -> Stamp {
         let ns = match self.last {
             Some((last, true)) => last + period_ns,
-            Some((last, false)) => now_ns.max(last + 1),
-            None => now_ns,
+            Some((last, false)) => now.nanos().max(last + 1),
+            None => now.nanos(),
         };
         self.last = Some((ns, moving));
-        let s = Stamp::from_nanos(ns.max(0) as u64);
-        wire::Time::from(&s)
+        Stamp::from_nanos(ns)
     }
 
     /// No target goes out (none, or the stream restarts from rest).
@@ -72,14 +69,14 @@ impl TargetStamps {
 /// The loop's high-rate publishing: the target's stamps and period.
 pub(super) struct Streams {
     stamps: TargetStamps,
-    period_ns: i64,
+    period_ns: u64,
 }
 
 impl Streams {
     pub(super) fn new(loop_hz: f64) -> Self {
         Streams {
             stamps: TargetStamps::default(),
-            period_ns: (1e9 / loop_hz).round() as i64,
+            period_ns: (1e9 / loop_hz).round() as u64,
         }
     }
 
@@ -96,8 +93,9 @@ impl Streams {
         feed: &LoopFeed,
     ) {
         if target.is_some() || wrench {
-            // One read of the node's clock for both.
-            let now = now_stamp(feed);
+            // One read of the node's clock for both (zero while sim time
+            // waits for its first /clock).
+            let now = feed.now().unwrap_or_default();
             if let Some(t) = target {
                 let stamp = if unlimited {
                     self.stamps.rest();
@@ -105,7 +103,7 @@ impl Streams {
                 } else {
                     self.stamps.next(&now, out.target_moving, self.period_ns)
                 };
-                publish_target(pubs, &t, frame_id, stamp);
+                publish_target(pubs, &t, frame_id, wire::Time::from(&stamp));
             }
             if wrench {
                 publish_wrench(pubs, out, (master, &now), wrench_frame);
@@ -120,10 +118,10 @@ impl Streams {
 /// The wrench of one step, stamped with the master sample's stamp (the
 /// node's clock `now` when the master stamps nothing); `frame` the wrench
 /// frame.
-fn publish_wrench(pubs: &LoopPubs, out: &Output, (stamp, now): (&Stamp, &wire::Time), frame: &str) {
+fn publish_wrench(pubs: &LoopPubs, out: &Output, (stamp, now): (&Stamp, &Stamp), frame: &str) {
     let _ = pubs.wrench.publish(wire::WrenchStamped {
         header: wire::Header {
-            stamp: master_or(stamp, now),
+            stamp: wire::Time::from(&master_or(stamp, now)),
             frame_id: frame.to_string(),
         },
         wrench: wire::Wrench {
@@ -135,11 +133,11 @@ fn publish_wrench(pubs: &LoopPubs, out: &Output, (stamp, now): (&Stamp, &wire::T
 
 /// The master sample's stamp, or the node's clock `now` when the master
 /// stamps nothing.
-fn master_or(stamp: &Stamp, now: &wire::Time) -> wire::Time {
+fn master_or(stamp: &Stamp, now: &Stamp) -> Stamp {
     if stamp.is_zero() {
-        now.clone()
+        *now
     } else {
-        wire::Time::from(stamp)
+        *stamp
     }
 }
 

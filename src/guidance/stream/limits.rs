@@ -226,9 +226,8 @@ where
     }
     // Within rounding of the stopping speed (a part the end does not move,
     // as the translation of a family of rotations, stops at no distance).
-    let slack = STOP_SLACK;
-    linear(v).norm() <= braking(dl, lim[2], lim[4], h) + slack
-        && angular(v).norm() <= braking(da, lim[3], lim[5], h) + slack
+    linear(v).norm() <= braking(dl, lim[2], lim[4], h) + STOP_SLACK
+        && angular(v).norm() <= braking(da, lim[3], lim[5], h) + STOP_SLACK
 }
 
 /// `wanted` (parameter rate `rate`; `old` the current one) with its rate in
@@ -330,6 +329,11 @@ where
         *wanted
     };
     (slowed, flat)
+}
+
+/// The size of the twist `v` in the metric of `weights` ([`weights`]).
+pub(super) fn weighted_norm(v: &Vector6<f64>, w: &Vector6<f64>) -> f64 {
+    v.component_mul(w).dot(v).sqrt()
 }
 
 /// The weights of a twist's parts in the least-squares metric: 1 on the

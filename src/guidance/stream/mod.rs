@@ -79,7 +79,7 @@ pub struct Stream {
 
 /// Master samples that pause for this many loop periods stop moving the
 /// goal (its velocity is taken as zero).
-pub const PAUSE_PERIODS: f64 = 3.0;
+const PAUSE_PERIODS: f64 = 3.0;
 
 /// Speeds (per second) and accelerations (per second²) below this are rest.
 const REST: f64 = 1e-12;

@@ -7,8 +7,8 @@
 use nalgebra::{Isometry3, Matrix6, Vector6};
 
 use super::limits::{
-    angular, curving, excess, limited, linear, reach, stoppable, toward_end, weights, Bound, Lim,
-    MotionLimits,
+    angular, curving, excess, limited, linear, reach, stoppable, toward_end, weighted_norm,
+    weights, Bound, Lim, MotionLimits,
 };
 use super::{Stream, Target};
 use crate::manifold::twist_between;
@@ -76,17 +76,20 @@ impl Stream {
         let Some(x) = self.pose else { return };
         let lim = limits.effective();
         let (v_old, a_old) = (self.velocity, self.accel);
-        match &target {
-            Some(t) => {
-                if let Some(v) = at_once(inst, bound, t, &x, (&v_old, &a_old), h, &lim) {
+        // The whole way to the target, once: the step at once, and the
+        // speed of the last of the way.
+        let whole = target.as_ref().map(|t| twist_between(&x, t.pose));
+        match (&target, &whole) {
+            (Some(t), Some(whole)) => {
+                if let Some(v) = at_once(inst, bound, t, whole, (&v_old, &a_old), h, &lim) {
                     self.pose = Some(*t.pose);
                     self.params = t.params.iter().copied().collect();
                     self.set_velocity(v, h);
                     return;
                 }
             }
-            None if v_old == Vector6::zeros() && a_old == Vector6::zeros() => return,
-            None => {}
+            _ if v_old == Vector6::zeros() && a_old == Vector6::zeros() => return,
+            _ => {}
         }
         let Some(j) = jacobian(inst, &x, q) else {
             // No instance around the current parameters: stop here.
@@ -108,7 +111,7 @@ impl Stream {
             lever,
             map: ToParams::new(&j, q.len(), lever),
         };
-        let (wanted, flat) = here.wanted(bound, &j, target.as_ref(), &v_old);
+        let (wanted, flat) = here.wanted(bound, &j, target.as_ref().zip(whole.as_ref()), &v_old);
         let v_pred = here.momentum(&v_old, flat);
         let v = limited(&wanted, (&v_old, &a_old), &v_pred, h, &lim);
         let mut realise = Realise {
@@ -139,15 +142,15 @@ impl Stream {
     }
 }
 
-/// The velocity of a step onto the target `t` at once, when that is within
-/// the limits and leaves the stream able to move on with its target in the
-/// next step (its velocity, from this step's, within the limits: a static
+/// The velocity of a step onto the target `t` (`whole` away) at once, when
+/// that is within the limits and leaves the stream able to move on with its
+/// target in the next step (its velocity, from this step's, within the limits: a static
 /// target must be arrived at slowly enough to stop on it).
 fn at_once<F>(
     inst: &F,
     bound: Option<Bound>,
     t: &Target,
-    x: &Isometry3<f64>,
+    whole: &Vector6<f64>,
     (v_old, a_old): (&Vector6<f64>, &Vector6<f64>),
     h: f64,
     lim: &Lim,
@@ -155,7 +158,7 @@ fn at_once<F>(
 where
     F: Fn(&[f64]) -> Option<Isometry3<f64>>,
 {
-    let v = twist_between(x, t.pose) / h;
+    let v = whole / h;
     let a = (v - v_old) / h;
     (excess(&v, v_old, a_old, h, lim) <= 1.0
         && excess(&t.feed_forward, &v, &a, h, lim) <= 1.0
@@ -194,12 +197,12 @@ where
         &self,
         bound: Option<Bound>,
         j: &Matrix6<f64>,
-        target: Option<&Target>,
+        target: Option<(&Target, &Vector6<f64>)>,
         v_old: &Vector6<f64>,
     ) -> (Vector6<f64>, bool) {
         let (x, q, h, lim) = (&self.x, self.q, self.h, &self.lim);
         let wanted = match target {
-            Some(t) => {
+            Some((t, whole)) => {
                 let mut d = Vector6::zeros();
                 for (i, dq) in t.delta.iter().enumerate() {
                     d += j.column(i) * *dq;
@@ -209,9 +212,7 @@ where
                 // a fold the parametrisation's speed grows without bound,
                 // and its Jacobian's step would only creep there).
                 let w = weights(self.lever);
-                let size = |v: &Vector6<f64>| v.component_mul(&w).dot(v).sqrt();
-                let whole = twist_between(x, t.pose);
-                let (lin, far) = (size(&d), size(&whole));
+                let (lin, far) = (weighted_norm(&d, &w), weighted_norm(whole, &w));
                 let boost = if lin > 0.0 && far <= BOOST_WITHIN {
                     (far / lin).clamp(1.0, MAX_BOOST)
                 } else {
@@ -255,7 +256,7 @@ where
         let momentum = self.rate(v_old);
         let ahead: Params = (0..q.len()).map(|i| q[i] + momentum[i] * h).collect();
         let w = weights(self.lever);
-        let size = |v: &Vector6<f64>| v.component_mul(&w).dot(v).sqrt();
+        let size = |v: &Vector6<f64>| weighted_norm(v, &w);
         let turned = if flat { None } else { (self.inst)(&ahead) };
         match turned {
             Some(y) if *v_old != Vector6::zeros() => {
