@@ -103,4 +103,4 @@ def recorder(op):
         PoseStamped, "target_pose", lambda m: got.append((stamp_ns(m), pose_tuple(m))), qos)
     time.sleep(1.0)
     yield got
-    op.node.destroy_subscription(sub)
+    op.destroy(sub)

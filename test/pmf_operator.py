@@ -2,6 +2,7 @@
 the demos: publishes master poses, records targets, wrenches and status;
 and the sequence follower (a simulated operator for task sequences)."""
 import math
+import queue
 import threading
 import time
 
@@ -51,6 +52,7 @@ class Operator:
         self.node.create_subscription(GuidanceStatus, "guidance_status", lambda m: self._rec(self.statuses, m), 10)
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
+        self._doomed = queue.Queue()
         self.running = True
         self.thread = threading.Thread(target=self._spin, daemon=True)
         self.thread.start()
@@ -58,6 +60,19 @@ class Operator:
     def _spin(self):
         while self.running:
             self.executor.spin_once(timeout_sec=0.01)
+            while not self._doomed.empty():
+                entity, done = self._doomed.get()
+                self.node.destroy_publisher(entity) or self.node.destroy_subscription(entity)
+                done.set()
+
+    def destroy(self, entity):
+        """Destroys one of the node's publishers or subscriptions between two
+        spins. Destroyed from another thread, an entity can go while the
+        executor builds its wait set, and the executor's thread dies with
+        InvalidHandle (then nothing more is recorded)."""
+        done = threading.Event()
+        self._doomed.put((entity, done))
+        assert done.wait(5.0), "the operator's spin thread did not destroy the entity"
 
     def _rec(self, lst, m):
         with self.lock:

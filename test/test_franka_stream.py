@@ -144,7 +144,7 @@ def scenario(op, stamps, drop, seed):
                 time.sleep(delay)
     finally:
         wall.join()
-        op.node.destroy_publisher(present)
+        op.destroy(present)
 
 
 def recorded_between(recorder, start_ns, end_ns, timeout=60.0):

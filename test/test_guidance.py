@@ -117,7 +117,7 @@ def test_markers_show_the_painting_plane(ros, op):
     t0 = time.monotonic()
     while not got and time.monotonic() - t0 < 3:
         time.sleep(0.05)
-    op.node.destroy_subscription(sub)
+    op.destroy(sub)
     assert got, "no MarkerArray received"
     ms = got[-1].markers
     plane = [m for m in ms if m.ns == "locus" and m.type == Marker.CUBE]
@@ -204,4 +204,4 @@ def test_clutch_holds_the_target_and_reengages_without_a_jump(ros, op):
         assert abs(np.hypot(last.y - held.y, last.z - held.z) - 0.05) < 1e-6, (last, held)
     finally:
         pub.publish(Bool(data=True))
-        op.node.destroy_publisher(pub)
+        op.destroy(pub)

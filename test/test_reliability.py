@@ -327,7 +327,7 @@ def test_master_publisher_dies_and_comes_back(ros, op):
     from rclpy.qos import qos_profile_sensor_data
     op.stream(0.3, wobbly)
     # The operator's publisher goes away entirely.
-    op.node.destroy_publisher(op.pub)
+    op.destroy(op.pub)
     try:
         s = op.wait_status(GuidanceStatus.STALE_INPUT)
         assert s.state == GuidanceStatus.STALE_INPUT

@@ -123,4 +123,4 @@ def test_a_small_wall_move_is_joined_and_a_large_one_waits_for_the_clutch(op, re
         op.stream(0.1, circle)
         pub.publish(Bool(data=True))
         op.stream(1.0, circle)
-        op.node.destroy_publisher(pub)
+        op.destroy(pub)
