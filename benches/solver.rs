@@ -1,7 +1,8 @@
 //! Solver benchmarks (criterion): one constraint, the 32-solution problem,
 //! the 3-2-1 tetrahedron (sequential pinning), a rigid set only the
 //! numeric stage solves (pin, sight line, face on a probe), a door on a
-//! hinge whose turn the certified search finds, the painting
+//! hinge whose turn the certified search finds, a peg in a hole with a
+//! dead branch (the face's open sense), the painting
 //! task, two mobile objects (tray, then cup) beside the first alone, and
 //! `project()` on an under-constrained subspace.
 //! Paper figures (C++ on a 3.4 GHz Pentium 4): 0.05 ms for one constraint,
@@ -42,6 +43,13 @@ fn benches(c: &mut Criterion) {
     c.bench_function("solve/tetrahedron_321 (point on point, line, plane)", |b| {
         b.iter(|| solve(black_box(&tetrahedron)).unwrap())
     });
+    // A dead branch (the faces' open sense): its rotational constraints
+    // rule it out, no search.
+    let peg = problem("peg_in_hole.yaml");
+    c.bench_function(
+        "solve/peg_in_hole (a dead branch of the face's sense)",
+        |b| b.iter(|| solve(black_box(&peg)).unwrap()),
+    );
     let door = problem("door_hinge.yaml");
     c.bench_function("solve/door_hinge (certified search, 2 poses)", |b| {
         b.iter(|| solve(black_box(&door)).unwrap())

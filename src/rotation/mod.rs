@@ -10,6 +10,7 @@
 //!   from the second on one of its two branches, valid on angular intervals.
 //! - [`RotFamily::Fixed`] (0): one rotation.
 
+pub(crate) mod bound;
 mod synthesis;
 
 pub use synthesis::{synthesize_into, Candidate, Candidates, SynthBuffers};

@@ -16,6 +16,7 @@ use crate::catalogue::Alternatives;
 use crate::combine::{Branch, Notes, Outcome, MAX_COMBINATION_ROUNDS};
 use crate::fundamental::{LocusKind, Sources, Translational};
 use crate::numeric::{Params, GOLDEN};
+use crate::rotation::bound::miss_bound;
 use crate::rotation::RotFamily;
 use crate::solution::{Solution, Status, TransSet};
 use crate::tol::MAX_BRANCH_TRANSLATIONAL;
@@ -93,6 +94,9 @@ impl<'a> BranchCtx<'a> {
     pub(super) fn conclude(&self, outcome: Outcome, ws: &mut Workspace, sink: &mut Sink) {
         match outcome {
             Outcome::Incompatible { conflict, reason } => {
+                if self.proven_incompatible(conflict, &reason, sink) {
+                    return;
+                }
                 // A rule decided with a tolerance: certify on the branch as
                 // it was before the rewriting.
                 let claim = Claim::Incompatible {
@@ -110,6 +114,19 @@ impl<'a> BranchCtx<'a> {
         }
     }
 
+    /// Rejects the branch as incompatible (sources `src`, `reason`) without
+    /// the numeric stage's search when its own rotational constraints,
+    /// before the rewriting, prove that every rotation misses one of them
+    /// by at least [`descent::NEARLY_SATISFIED`] ([`miss_bound`]): then that
+    /// search could find nothing. Whether it did.
+    fn proven_incompatible(&self, src: Sources, reason: &str, sink: &mut Sink) -> bool {
+        let proven = miss_bound(&self.original().rot) >= descent::NEARLY_SATISFIED;
+        if proven {
+            sink.reject(Status::Incompatible, src, reason);
+        }
+        proven
+    }
+
     /// Synthesises the solutions of the branch: rotational candidates, then
     /// each candidate's translational pieces.
     fn synthesize(&self, ws: &mut Workspace, sink: &mut Sink) {
@@ -124,6 +141,9 @@ impl<'a> BranchCtx<'a> {
             return;
         }
         if let Some(c) = ws.synthesize(&b.rot) {
+            if self.proven_incompatible(c.src, &c.reason, sink) {
+                return;
+            }
             // Near a degenerate configuration the synthesis (on the
             // rewritten constraints) can miss a rotation: the
             // incompatibility is claimed only when no pose is near.

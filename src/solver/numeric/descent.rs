@@ -455,4 +455,36 @@ mod tests {
             assert!(rotations_only(&rot) < 1e-9, "α = {alpha}");
         }
     }
+
+    /// The proven bound of a pair of rotational constraints never exceeds
+    /// the residual the rotation search reaches on them (an upper bound of
+    /// the best one): at 0, 1e-9 rad, 0.3 rad and π of incompatibility.
+    #[test]
+    fn the_miss_bound_is_below_what_the_rotation_search_reaches() {
+        use crate::rotation::bound::{miss_bound, tests::tagged};
+        use rand::{Rng, SeedableRng};
+        let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut unit = || {
+            Vector3::new(
+                g.gen_range(-1.0..1.0),
+                g.gen_range(-1.0..1.0),
+                g.gen_range(-1.0..1.0),
+            )
+            .normalize()
+        };
+        let mut proved = 0;
+        for case in 0..4000 {
+            let r = Rotation3::from_scaled_axis(unit() * 2.0);
+            let (ui, uj, vi, vj) = (unit(), unit(), unit(), unit());
+            let miss = [0.0, 1e-9, 0.3, std::f64::consts::PI][case % 4];
+            let ai = (angle_between(&(r * ui), &vi) + miss).min(std::f64::consts::PI);
+            let aj = (angle_between(&(r * uj), &vj) - miss).max(0.0);
+            let rot = [tagged(ui, vi, ai), tagged(uj, vj, aj)];
+            let (bound, reached) = (miss_bound(&rot), best_rotation_residual(&rot));
+            assert!(bound <= reached + 1e-12, "case {case}: {bound} > {reached}");
+            proved += usize::from(bound > 0.0);
+        }
+        // Large misses are proved.
+        assert!(proved > 100, "{proved}");
+    }
 }
