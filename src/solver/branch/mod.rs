@@ -14,7 +14,7 @@ use super::sink::{Claim, Pending, Sink};
 use super::Problem;
 use crate::catalogue::Alternatives;
 use crate::combine::{Branch, Notes, Outcome, MAX_COMBINATION_ROUNDS};
-use crate::fundamental::{LocusKind, Sources, Translational};
+use crate::fundamental::{LocusKind, Rotational, Sources, Tagged, Translational};
 use crate::numeric::{Params, GOLDEN};
 use crate::rotation::bound::miss_bound;
 use crate::rotation::RotFamily;
@@ -25,6 +25,16 @@ use crate::translation::{intersect_into, Pieces, TransFail};
 /// Tries of [`any_instance`] before a subspace is left without a
 /// representative (and fails verification).
 const INSTANCE_TRIES: usize = 64;
+
+/// A miss (radians) of the rewritten rotational constraints that proves a
+/// branch incompatible without a search, away from a degenerate
+/// configuration. There the rewriting is exact but for the choices its
+/// rules make with [`crate::tol::LINEAR_EPS`] (a sphere taken as tangent
+/// to a line it misses by 1e-9 m), which move a derived direction by at
+/// most √(2·1e-9 m · L) / L over a lever arm L: under 5e-3 rad for
+/// features from 0.1 mm. Twice that is clear of them; the 3-2-1 and pin
+/// branches users build miss by 0.3 rad typically.
+const REWRITTEN_MISS: f64 = 1e-2;
 
 /// One combined branch being synthesised, with what its solutions need.
 pub(super) struct BranchCtx<'a> {
@@ -94,7 +104,7 @@ impl<'a> BranchCtx<'a> {
     pub(super) fn conclude(&self, outcome: Outcome, ws: &mut Workspace, sink: &mut Sink) {
         match outcome {
             Outcome::Incompatible { conflict, reason } => {
-                if self.proven_incompatible(conflict, &reason, sink) {
+                if self.proven_incompatible(None, conflict, &reason, sink) {
                     return;
                 }
                 // A rule decided with a tolerance: certify on the branch as
@@ -115,12 +125,21 @@ impl<'a> BranchCtx<'a> {
     }
 
     /// Rejects the branch as incompatible (sources `src`, `reason`) without
-    /// the numeric stage's search when its own rotational constraints,
-    /// before the rewriting, prove that every rotation misses one of them
-    /// by at least [`descent::NEARLY_SATISFIED`] ([`miss_bound`]): then that
-    /// search could find nothing. Whether it did.
-    fn proven_incompatible(&self, src: Sources, reason: &str, sink: &mut Sink) -> bool {
-        let proven = miss_bound(&self.original().rot) >= descent::NEARLY_SATISFIED;
+    /// the numeric stage's search when that search could find nothing: its
+    /// own rotational constraints, before the rewriting, prove that every
+    /// rotation misses one of them by at least [`descent::NEARLY_SATISFIED`]
+    /// ([`miss_bound`], exact); or, away from a degenerate configuration,
+    /// the `rewritten` ones prove a miss of [`REWRITTEN_MISS`]. Whether it
+    /// did.
+    fn proven_incompatible(
+        &self,
+        rewritten: Option<&[Tagged<Rotational>]>,
+        src: Sources,
+        reason: &str,
+        sink: &mut Sink,
+    ) -> bool {
+        let proven = rewritten.is_some_and(|rot| self.certify && miss_bound(rot) >= REWRITTEN_MISS)
+            || miss_bound(&self.original().rot) >= descent::NEARLY_SATISFIED;
         if proven {
             sink.reject(Status::Incompatible, src, reason);
         }
@@ -141,7 +160,7 @@ impl<'a> BranchCtx<'a> {
             return;
         }
         if let Some(c) = ws.synthesize(&b.rot) {
-            if self.proven_incompatible(c.src, &c.reason, sink) {
+            if self.proven_incompatible(Some(&b.rot), c.src, &c.reason, sink) {
                 return;
             }
             // Near a degenerate configuration the synthesis (on the
