@@ -569,7 +569,15 @@ fn near_degenerate_sets_once_wrong() {
     // cylinders on the line the planes leave: the excess residuals saw
     // only the duplicated plane's (zero at every rotation), the search
     // took any rotation for a root, and the set was called incompatible.
-    let once = [(2_827_129_842_210_348_627u64, 5usize)];
+    // Two fixed lines 6.8e-9 rad from parallel, a plane at a distance from
+    // one and a point at a distance from the other: the cone of the plane's
+    // normal, built with the lines taken as parallel, was exact at its
+    // representative and missed by up to 1e-6 in a patch of its angles
+    // (found at 20 000 cases).
+    let once = [
+        (2_827_129_842_210_348_627u64, 5usize),
+        (14_704_792_005_902_494_908, 3),
+    ];
     let cat = catalogue();
     for (seed, n) in once {
         let mut r = rng(seed ^ 0xDE6E);

@@ -233,6 +233,7 @@ pub(crate) fn solve_validated(
     } else {
         None
     };
+    sink.spread_always = degenerate.is_some();
     for k in 0..count {
         enumerate::fill_branch(&alts, k, &mut b);
         combine(&mut b, &mut split, |outcome, b| {

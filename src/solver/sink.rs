@@ -43,6 +43,12 @@ pub(super) struct Sink {
     pub(super) diagnoses: Vec<Diagnosis>,
     /// Branches handed to the numeric stage.
     pub(super) pending: Vec<Pending>,
+    /// Whether every subspace is checked over its parameter range, not
+    /// only when its first checks are not clean to rounding: near a
+    /// degenerate configuration a closed form built from a tolerance's
+    /// decision (two lines 1e-8 rad apart taken as parallel) is exact at
+    /// its representative and drifts off one constraint with distance.
+    pub(super) spread_always: bool,
 }
 
 impl Sink {
@@ -52,6 +58,7 @@ impl Sink {
             solutions: Vec::with_capacity(n),
             diagnoses: Vec::new(),
             pending: Vec::new(),
+            spread_always: false,
         }
     }
 

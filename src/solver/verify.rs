@@ -67,11 +67,16 @@ impl Sink {
             Some(r) => res.max(r),
             None => res,
         };
-        if worst > SUSPECT_RESIDUAL && sol.dof() > 0 {
+        if (worst > SUSPECT_RESIDUAL || self.spread_always) && sol.dof() > 0 {
             // Not clean to rounding: an ill-conditioned subspace (near a
             // degenerate configuration) can drift off the constraints away
             // from its representative. Check it over its parameter range.
-            worst = worst.max(spread_residual(problem, sol));
+            let samples = if self.spread_always {
+                DEGENERATE_SPREAD_SAMPLES
+            } else {
+                SPREAD_SAMPLES
+            };
+            worst = worst.max(spread_residual(problem, sol, samples));
         }
         let finite = sol
             .representative
@@ -119,11 +124,18 @@ const SUSPECT_RESIDUAL: f64 = 1e-12;
 /// regions of its parameters, which a few samples can miss.
 const SPREAD_SAMPLES: usize = 128;
 
-/// The largest residual of a subspace at instances spread from its
-/// representative (those that exist).
-fn spread_residual(problem: &Problem, sol: &Solution) -> f64 {
+/// Instances checked of every subspace of a near-degenerate solve: a
+/// closed form built from a tolerance's decision can be exact at its
+/// representative and miss by 1e-6 in a patch of its parameters a tenth
+/// of a radian wide (two lines 7e-9 rad apart taken as parallel; 128
+/// samples saw 5e-8 of it).
+const DEGENERATE_SPREAD_SAMPLES: usize = 1024;
+
+/// The largest residual of a subspace at `samples` instances spread from
+/// its representative (those that exist).
+fn spread_residual(problem: &Problem, sol: &Solution, samples: usize) -> f64 {
     let mut worst: f64 = 0.0;
-    for k in 1..=SPREAD_SAMPLES {
+    for k in 1..=samples {
         let shift = |i: usize| std::f64::consts::PI * (2.0 * crate::numeric::golden(k, i) - 1.0);
         if let Some(r) = moved_residual(problem, sol, shift) {
             worst = worst.max(r);
