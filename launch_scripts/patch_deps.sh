@@ -17,7 +17,11 @@
 #    not 64 (taken samples stay cached: 64 large requests held ~450 MB);
 #  - a departed writer's unfinished fragment assembly is dropped with it;
 #  - writer status events have room for 256, not 4 (match events of
-#    several clients arriving at once were dropped).
+#    several clients arriving at once were dropped);
+#  - the local endpoints' SEDP data is written again 1 s, 3 s and 7 s after
+#    the start: a Fast DDS participant started in the same instant as two
+#    RustDDS ones sometimes acknowledged the first copies without adding
+#    the endpoints, and never saw the node or its services.
 #  ros2-client
 #  - a service server can tell whether a client's reply reader is matched,
 #    and address a reply to that reader alone;

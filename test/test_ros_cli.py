@@ -5,14 +5,16 @@ output read by a reliable default-QoS subscriber (as MoveIt Servo and
 Cartesian controllers subscribe), a malformed argument refused, and a
 clean SIGTERM.
 
-Open: started in the same instant, one of two nodes is sometimes (about
-one run in two) never discovered by rclpy within 30 s; started one after
-the other they always are. The fixture starts them one after the other
-until that is understood."""
+Both nodes start in the same instant, as a launch file starts two arms:
+then Fast DDS once lost about one start in five (fixed in the patched
+RustDDS, which writes the endpoints' discovery data again after the
+start; docs/reliability.md); a test repeats that start with a fresh rclpy
+participant each time."""
 
 import os
 import signal
 import subprocess
+import sys
 import threading
 import time
 
@@ -48,17 +50,15 @@ def arms(ros):
     path = params_file("params", dict(UNLIMITED, task_file="config/tasks/painting.yaml", status_rate_hz=20.0))
     common = ["--ros-args", "-r", "__node:=pmf", "--params-file", path]
     left = start(common + ["-r", "__ns:=/left", "-p", "status_rate_hz:=5.0"], "left")
-    # One after the other: two RustDDS participants started in the same
-    # instant are sometimes not both discovered by Fast DDS (open, see the
-    # module doc).
-    try:
-        ready(ros, Solve, "/left/pmf/solve")
-    except AssertionError:
-        left.stop()
-        raise
     right = start(common + ["-r", "__ns:=/right", "-r", "target_pose:=/servo/pose_cmd",
                             "-p", "status_rate_hz:=7.0", "--"], "right")
-    time.sleep(0.5)
+    try:
+        for ns in ("left", "right"):
+            ready(ros, Solve, f"/{ns}/pmf/solve")
+    except AssertionError:
+        left.stop()
+        right.stop()
+        raise
     yield {"left": left, "right": right}
     # Both stopped before either is judged.
     codes = [(name, p.stop(), p) for name, p in (("left", left), ("right", right))]
@@ -124,6 +124,35 @@ def ready(ros, srv_type, name):
     c = client(ros, srv_type, name)
     assert c.wait_for_service(timeout_sec=30), f"{name} not available"
     return c
+
+
+def test_two_nodes_and_a_client_started_in_the_same_instant_all_meet():
+    """A launch file's start, eight times: an rclpy participant in a
+    process of its own and, at once, two pmf nodes
+    (`same_instant_probe.py`); each time both solve services become
+    available to it and both nodes are in its graph, and both nodes exit
+    0. Fast DDS used to lose such starts for good: it acknowledged the
+    discovery data of a node's endpoints and never added them (without the
+    fix this test failed in both of two runs, at its 2nd and 1st trial).
+    The patched RustDDS writes that data again 1, 3 and 7 s after the
+    start, so such a start is found at about 1 s (12 of 24 trials in three
+    runs with the fix)."""
+    import json
+
+    path = params_file("same_instant", dict(UNLIMITED, task_file="config/tasks/painting.yaml"))
+    probe = os.path.join(ROOT, "test", "same_instant_probe.py")
+    after = []
+    for trial in range(8):
+        stem = os.path.join(ROOT, "test", "out", f"cli_same_instant_{os.getpid()}_{trial}")
+        out = subprocess.run([sys.executable, probe, BINARY, path, stem], capture_output=True, text=True,
+                             timeout=60, cwd=ROOT)
+        assert out.returncode == 0, out.stderr[-2000:]
+        got = json.loads(out.stdout.strip().splitlines()[-1])
+        assert sorted(got["found"]) == ["l", "r"], f"trial {trial}: services found {got}"
+        assert got["listed"] == ["/l", "/r"], f"trial {trial}: nodes in the graph {got}"
+        assert got["exit"] == [0, 0], f"trial {trial}: {got}"
+        after.append(max(got["found"].values()))
+    print("both services found after (s):", after)
 
 
 def test_each_namespace_answers_its_own_solve(ros, arms):
