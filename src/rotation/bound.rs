@@ -9,8 +9,16 @@
 //! constraint held within `r` (θ within `r` of its α), those six
 //! inequalities would hold with the α's and a slack of 2r: where the α's
 //! break one by δ, every rotation misses one of the two constraints by at
-//! least δ/2. No tolerance is involved; the bound only sees pairs, so a
-//! conflict of three constraints that every pair allows gives 0.
+//! least δ/2.
+//!
+//! A rotation also keeps the determinant of three mobile vectors. If each
+//! `R uₖ` is within αₖ + r of `vₖ` (a chord of at most αₖ + r), the
+//! determinant of the `R uₖ` differs from that of the `vₖ` by at most the
+//! sum of the chords (multilinear, unit columns), so a difference Δ of the
+//! two determinants proves a miss of (Δ − Σαₖ)/3: three faces of a box on
+//! three faces of a corner with their senses open, the mirrored branches
+//! (each pair of normals allowed, the handedness not: Δ = 2). No tolerance
+//! is involved.
 
 use std::f64::consts::TAU;
 
@@ -22,11 +30,21 @@ use crate::geometry::angle_between;
 pub(crate) fn miss_bound(rot: &[Tagged<Rotational>]) -> f64 {
     let mut bound = 0.0f64;
     for (k, a) in rot.iter().enumerate() {
-        for b in &rot[k + 1..] {
+        for (l, b) in rot.iter().enumerate().skip(k + 1) {
             bound = bound.max(pair_bound(&a.c, &b.c));
+            for c in &rot[l + 1..] {
+                bound = bound.max(triple_bound(&a.c, &b.c, &c.c));
+            }
         }
     }
     bound
+}
+
+/// The bound of three constraints from the determinant a rotation keeps.
+fn triple_bound(a: &Rotational, b: &Rotational, c: &Rotational) -> f64 {
+    let mobile = a.um.dot(&b.um.cross(&c.um));
+    let fixed = a.uf.dot(&b.uf.cross(&c.uf));
+    ((mobile - fixed).abs() - (a.alpha + b.alpha + c.alpha)).max(0.0) / 3.0
 }
 
 /// The bound of one pair of constraints.
@@ -71,6 +89,17 @@ pub(crate) mod tests {
         let (a, n) = (Vector3::z(), Vector3::new(0.3, -0.2, 0.9));
         let rot = [tagged(a, n, 0.0), tagged(a, -n, 0.0)];
         assert!((miss_bound(&rot) - FRAC_PI_2).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_box_mirrored_into_a_corner_misses_by_two_thirds() {
+        // Each pair of normals can be turned onto its pair of faces; all
+        // three only with the handedness kept.
+        let (x, y, z) = (Vector3::x(), Vector3::y(), Vector3::z());
+        let kept = [tagged(x, y, 0.0), tagged(y, z, 0.0), tagged(z, x, 0.0)];
+        assert_eq!(miss_bound(&kept), 0.0);
+        let mirrored = [tagged(x, y, 0.0), tagged(y, z, 0.0), tagged(z, -x, 0.0)];
+        assert!((miss_bound(&mirrored) - 2.0 / 3.0).abs() < 1e-15);
     }
 
     #[test]

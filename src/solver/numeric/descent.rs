@@ -456,9 +456,11 @@ mod tests {
         }
     }
 
-    /// The proven bound of a pair of rotational constraints never exceeds
-    /// the residual the rotation search reaches on them (an upper bound of
-    /// the best one): at 0, 1e-9 rad, 0.3 rad and π of incompatibility.
+    /// The proven bound of two or three rotational constraints never
+    /// exceeds the residual the rotation search reaches on them (an upper
+    /// bound of the best one): at 0, 1e-9 rad, 0.3 rad and π of
+    /// incompatibility, and for three parallelisms with one fixed vector
+    /// reversed (a mirrored frame, which only the determinant sees).
     #[test]
     fn the_miss_bound_is_below_what_the_rotation_search_reaches() {
         use crate::rotation::bound::{miss_bound, tests::tagged};
@@ -472,7 +474,7 @@ mod tests {
             )
             .normalize()
         };
-        let mut proved = 0;
+        let (mut proved, mut proved_three) = (0, 0);
         for case in 0..4000 {
             let r = Rotation3::from_scaled_axis(unit() * 2.0);
             let (ui, uj, vi, vj) = (unit(), unit(), unit(), unit());
@@ -483,8 +485,27 @@ mod tests {
             let (bound, reached) = (miss_bound(&rot), best_rotation_residual(&rot));
             assert!(bound <= reached + 1e-12, "case {case}: {bound} > {reached}");
             proved += usize::from(bound > 0.0);
+            // Three parallelisms at R, the third's fixed vector turned by
+            // `miss` (reversed at π), and its angle set to `ai`.
+            let uk = unit();
+            let vk =
+                Rotation3::from_axis_angle(&Unit::new_normalize(uk.cross(&vi)), miss) * (r * uk);
+            let three = [
+                tagged(ui, r * ui, 0.0),
+                tagged(uj, r * uj, 0.0),
+                tagged(uk, vk, ai.min(0.2)),
+            ];
+            let (bound, reached) = (miss_bound(&three), best_rotation_residual(&three));
+            assert!(
+                bound <= reached + 1e-12,
+                "case {case}, three: {bound} > {reached}"
+            );
+            proved_three += usize::from(bound > 0.0);
         }
         // Large misses are proved.
-        assert!(proved > 100, "{proved}");
+        assert!(
+            proved > 100 && proved_three > 100,
+            "{proved} {proved_three}"
+        );
     }
 }
