@@ -2,7 +2,8 @@
 //! the 3-2-1 tetrahedron (sequential pinning), a rigid set only the
 //! numeric stage solves (pin, sight line, face on a probe), a door on a
 //! hinge whose turn the certified search finds, a peg in a hole with a
-//! dead branch (the face's open sense), the painting
+//! dead branch (the face's open sense), a box in a corner with four
+//! mirrored ones, the painting
 //! task, two mobile objects (tray, then cup) beside the first alone, and
 //! `project()` on an under-constrained subspace.
 //! Paper figures (C++ on a 3.4 GHz Pentium 4): 0.05 ms for one constraint,
@@ -49,6 +50,13 @@ fn benches(c: &mut Criterion) {
     c.bench_function(
         "solve/peg_in_hole (a dead branch of the face's sense)",
         |b| b.iter(|| solve(black_box(&peg)).unwrap()),
+    );
+    // Four dead branches that every pair of constraints allows (the
+    // mirrored ones): the determinant rules them out.
+    let corner = problem("box_in_corner.yaml");
+    c.bench_function(
+        "solve/box_in_corner (senses open: 4 poses, 4 mirrored branches)",
+        |b| b.iter(|| solve(black_box(&corner)).unwrap()),
     );
     let door = problem("door_hinge.yaml");
     c.bench_function("solve/door_hinge (certified search, 2 poses)", |b| {
