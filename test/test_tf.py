@@ -188,8 +188,13 @@ def test_the_target_is_broadcast_as_a_decimated_frame(ros, op, tf):
             before = max(x for x in ns if x < t)
             after = min(x for x in ns if x > before)
             assert t - before < (after - before) + 100_000_000, (s, t - before, after - before)
+    # Without motion limits a target held on ticks while samples pause
+    # (over 5 ms: the Python stream stalls under load) is that sample's
+    # projection and keeps its stamp, so a frame can repeat the previous
+    # one's (gap 0: 149 of about 380 frames in one CI run): the decimation
+    # shows in the gaps between distinct stamps.
     gaps = np.diff(positions)
-    assert np.median(gaps) == DECIMATION, np.bincount(gaps)[:12]
+    assert np.median(gaps[gaps > 0]) == DECIMATION, np.bincount(gaps)[:12]
     same = 0
     for f, s in zip(frames, stamps):
         if s in targets:
