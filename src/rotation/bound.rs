@@ -26,7 +26,7 @@ use crate::fundamental::{Rotational, Tagged};
 use crate::geometry::angle_between;
 
 /// A lower bound (radians) on the largest residual of `rot` at any
-/// rotation: 0 when no pair of constraints proves more.
+/// rotation: 0 when no pair or triple of constraints proves more.
 pub(crate) fn miss_bound(rot: &[Tagged<Rotational>]) -> f64 {
     let mut bound = 0.0f64;
     for (k, a) in rot.iter().enumerate() {

@@ -68,8 +68,8 @@ impl Sink {
             None => res,
         };
         if (worst > SUSPECT_RESIDUAL || self.spread_always) && sol.dof() > 0 {
-            // Not clean to rounding: an ill-conditioned subspace (near a
-            // degenerate configuration) can drift off the constraints away
+            // Not clean to rounding, or a near-degenerate solve: an
+            // ill-conditioned subspace can drift off the constraints away
             // from its representative. Check it over its parameter range.
             let samples = if self.spread_always {
                 DEGENERATE_SPREAD_SAMPLES

@@ -486,7 +486,8 @@ mod tests {
             assert!(bound <= reached + 1e-12, "case {case}: {bound} > {reached}");
             proved += usize::from(bound > 0.0);
             // Three parallelisms at R, the third's fixed vector turned by
-            // `miss` (reversed at π), and its angle set to `ai`.
+            // `miss` (reversed at π), and its angle set to `ai` (at most
+            // 0.2 rad).
             let uk = unit();
             let vk =
                 Rotation3::from_axis_angle(&Unit::new_normalize(uk.cross(&vi)), miss) * (r * uk);
