@@ -38,6 +38,21 @@ struct Tally {
     numeric: usize,
 }
 
+impl Tally {
+    /// Adds `o`'s counts to these.
+    fn add(&mut self, o: &Tally) {
+        self.cases += o.cases;
+        self.contained += o.contained;
+        self.not_decoupled += o.not_decoupled;
+        self.partial += o.partial;
+        self.dof_checked += o.dof_checked;
+        self.dof_ill_conditioned += o.dof_ill_conditioned;
+        self.instances += o.instances;
+        self.complete += o.complete;
+        self.numeric += o.numeric;
+    }
+}
+
 /// Checks one problem whose constraints `x` satisfies. Returns Err with a
 /// description on a real failure. `generic`: also compare the DOF with the
 /// Jacobian's rank (meaningless at a degenerate configuration).
@@ -338,6 +353,53 @@ fn practical_configurations() {
     }
     assert!(failures.is_empty(), "{} wrong answers", failures.len());
     assert!(unanswered.is_empty(), "{} unanswered", unanswered.len());
+}
+
+/// The practical configurations' redundant twins: one or two extra
+/// constraints X* satisfies (redundant where the configuration is rigid),
+/// every fixed element moved 1e-11 m as CAD rounding leaves it (far inside
+/// the 1e-9 promise). None may be answered wrong, and 99.5 % must be
+/// answered with X* among the solutions (the others are honest: a branch
+/// left `not_decoupled`).
+#[test]
+fn practical_configurations_with_redundant_extras() {
+    let mut unanswered = Vec::new();
+    let mut failures = Vec::new();
+    let mut total = Tally::default();
+    for (k, (name, gen)) in practical::configurations().into_iter().enumerate() {
+        let mut tally = Tally::default();
+        for seed in 0..cases_from_env(40) as u64 {
+            let mut r = rng(100_000 * (k as u64 + 1) + seed);
+            let (clean, x) = gen(&mut r);
+            let extra = with_extras(&mut r, &clean, &x, 1 + seed as usize % 2);
+            let pb = rounded(&mut r, &extra, 1e-11);
+            let before = tally.contained;
+            if let Err(e) = check(&pb, &x, &mut tally, &mut r) {
+                failures.push(format!("{name} seed {seed}: {e}"));
+            } else if tally.contained == before {
+                let why = solve(&pb)
+                    .map(|r| format!("{:?}", r.diagnoses))
+                    .unwrap_or_default();
+                unanswered.push(format!("{name} seed {seed}: {why}"));
+            }
+        }
+        println!("{name} (redundant twin): {tally:?}");
+        total.add(&tally);
+    }
+    println!(
+        "redundant twins: {} cases, {} answered, {} complete",
+        total.cases, total.contained, total.complete
+    );
+    for f in failures.iter().chain(unanswered.iter()).take(20) {
+        println!("NOT SOLVED {f}");
+    }
+    assert!(failures.is_empty(), "{} wrong answers", failures.len());
+    assert!(
+        total.contained * 1000 >= 995 * total.cases,
+        "{} unanswered of {}",
+        unanswered.len(),
+        total.cases
+    );
 }
 
 /// Instances of [`practical_configurations`] beyond its default count that

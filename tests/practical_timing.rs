@@ -1,11 +1,37 @@
 //! Wall-clock figures of the practical configurations (a measurement, it
 //! checks nothing; the oracle checks their answers): per configuration,
 //! the median, 90th percentile and slowest solve of `PMF_CASES` (40)
-//! instances, each the mean of 5 solves. Run with
+//! instances, each the mean of 5 solves; beside it the same instances'
+//! redundant twins (one or two extra constraints X* satisfies, fixed
+//! points moved 1e-11 m). Run with
 //! `cargo test --release --test practical_timing -- --ignored --nocapture`.
 mod common;
-use common::{practical, rng};
+use common::{practical, rng, rounded, with_extras};
 use pmf::solver::solve;
+use pmf::Problem;
+
+/// Mean solve time of `pb` over a few solves, µs.
+fn time(pb: &Problem) -> f64 {
+    let reps = 5;
+    let t0 = std::time::Instant::now();
+    for _ in 0..reps {
+        std::hint::black_box(solve(pb).ok());
+    }
+    t0.elapsed().as_secs_f64() * 1e6 / reps as f64
+}
+
+/// Median, 90th percentile, slowest (with its seed).
+fn summary(mut t: Vec<(f64, u64)>) -> String {
+    t.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let m = t.len();
+    format!(
+        "{:>8.1} {:>8.1} {:>8.1} (seed {:>2})",
+        t[m / 2].0,
+        t[m * 9 / 10].0,
+        t[m - 1].0,
+        t[m - 1].1
+    )
+}
 
 #[test]
 #[ignore]
@@ -14,26 +40,79 @@ fn practical_timing() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(40);
+    println!("          clean: p50 p90 max µs          redundant twin: p50 p90 max µs");
+    let only: Option<usize> = std::env::var("PMF_K").ok().and_then(|v| v.parse().ok());
     for (k, (name, gen)) in practical::configurations().into_iter().enumerate() {
-        let mut t = Vec::new();
+        if only.is_some_and(|o| o != k) {
+            continue;
+        }
+        let (mut clean, mut twin) = (Vec::new(), Vec::new());
         for seed in 0..n {
             let mut r = rng(100_000 * (k as u64 + 1) + seed);
-            let (pb, _) = gen(&mut r);
-            let reps = 5;
-            let t0 = std::time::Instant::now();
-            for _ in 0..reps {
-                std::hint::black_box(solve(&pb).ok());
-            }
-            t.push((t0.elapsed().as_secs_f64() * 1e6 / reps as f64, seed));
+            let (pb, x) = gen(&mut r);
+            clean.push((time(&pb), seed));
+            let extra = with_extras(&mut r, &pb, &x, 1 + seed as usize % 2);
+            twin.push((time(&rounded(&mut r, &extra, 1e-11)), seed));
         }
-        t.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let m = t.len();
+        println!("{k:2} {}   {}  {name}", summary(clean), summary(twin));
+    }
+}
+
+/// One redundant twin, described: `PMF_K=… PMF_SEED=… cargo test --release
+/// --test practical_timing twin -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn twin() {
+    let var = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u64>().ok());
+    let (k, seed) = (var("PMF_K").unwrap_or(0), var("PMF_SEED").unwrap_or(0));
+    let (name, gen) = practical::configurations()[k as usize];
+    let mut r = rng(100_000 * (k + 1) + seed);
+    let (pb, x) = gen(&mut r);
+    let extra = with_extras(&mut r, &pb, &x, 1 + seed as usize % 2);
+    let twin = rounded(&mut r, &extra, 1e-11);
+    println!(
+        "{name}: clean {:.1} µs, twin {:.1} µs",
+        time(&pb),
+        time(&twin)
+    );
+    for c in &twin.constraints[pb.constraints.len()..] {
         println!(
-            "{k:2} {:>9.1} {:>9.1} {:>9.1} µs (seed {})  {name}",
-            t[m / 2].0,
-            t[m * 9 / 10].0,
-            t[m - 1].0,
-            t[m - 1].1
+            "extra {c:?} {:?} {:?}",
+            twin.mobile[c.mobile], twin.fixed[c.fixed]
         );
+    }
+    for _ in 0..var("PMF_REPS").unwrap_or(0) {
+        std::hint::black_box(solve(&twin).ok());
+    }
+    let rep = solve(&twin).unwrap();
+    println!(
+        "status {:?} complete {} redundant {:?}",
+        rep.status, rep.complete, rep.redundant
+    );
+    for s in &rep.solutions {
+        println!(
+            "solution {} dof {}: {:?}",
+            s.method(),
+            s.dof(),
+            s.describe()
+        );
+    }
+    for d in &rep.diagnoses {
+        println!("diagnosis {:?} {:?}: {}", d.status, d.constraints, d.reason);
+    }
+}
+
+/// One clean configuration, described (as [`twin`]).
+#[test]
+#[ignore]
+fn clean() {
+    let var = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u64>().ok());
+    let (k, seed) = (var("PMF_K").unwrap_or(0), var("PMF_SEED").unwrap_or(0));
+    let (name, gen) = practical::configurations()[k as usize];
+    let (pb, _) = gen(&mut rng(100_000 * (k + 1) + seed));
+    let rep = solve(&pb).unwrap();
+    println!("{name}: status {:?} complete {}", rep.status, rep.complete);
+    for d in &rep.diagnoses {
+        println!("diagnosis {:?} {:?}: {}", d.status, d.constraints, d.reason);
     }
 }

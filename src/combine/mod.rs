@@ -76,6 +76,9 @@ pub enum Outcome {
         conflict: Sources,
         /// Why.
         reason: String,
+        /// How far apart (metres) the loci of the two rewritten constraints
+        /// in conflict are, when the rule measured it (else 0).
+        miss: f64,
     },
 }
 
@@ -102,7 +105,11 @@ pub fn combine_in_place(b: &mut Branch, split: &mut Vec<Branch>) -> Outcome {
         match pin_points(&b.trans) {
             Pinning::None => break,
             Pinning::Incompatible { conflict, reason } => {
-                return Outcome::Incompatible { conflict, reason }
+                return Outcome::Incompatible {
+                    conflict,
+                    reason,
+                    miss: 0.0,
+                }
             }
             Pinning::Pinned {
                 point,
@@ -114,7 +121,11 @@ pub fn combine_in_place(b: &mut Branch, split: &mut Vec<Branch>) -> Outcome {
     }
     match combine_rotational(b) {
         Ok(()) => Outcome::Alive,
-        Err((conflict, reason)) => Outcome::Incompatible { conflict, reason },
+        Err((conflict, reason)) => Outcome::Incompatible {
+            conflict,
+            reason,
+            miss: 0.0,
+        },
     }
 }
 
@@ -133,10 +144,11 @@ fn apply_first_rule(b: &mut Branch, split: &mut Vec<Branch>) -> Result<bool, Out
                     b.redundant.extend(removed.src.iter());
                     b.log.push(why);
                 }
-                Rule::Incompatible(reason) => {
+                Rule::Incompatible { reason, miss } => {
                     return Err(Outcome::Incompatible {
                         conflict: src,
                         reason,
+                        miss,
                     });
                 }
                 Rule::Substitute { remove, alts, why } => {

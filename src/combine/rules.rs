@@ -30,8 +30,14 @@ pub(super) enum Rule {
     None,
     /// Drop the constraint at this position (0: first, 1: second).
     Redundant(usize, &'static str),
-    /// No solution.
-    Incompatible(String),
+    /// No solution: why, and by how much (metres) the pair's own loci
+    /// miss each other (0 when the rule does not measure it).
+    Incompatible {
+        /// Why.
+        reason: String,
+        /// How far apart the loci the pair allows are (metres).
+        miss: f64,
+    },
     /// Replace both (or one) by new constraints; each alternative is a
     /// branch.
     Substitute {
@@ -114,6 +120,14 @@ fn angles_from_sin(u: Dir, v: Dir, s: f64) -> Option<Rots> {
     }
 }
 
+/// An incompatibility whose loci miss by `miss` metres.
+fn incompatible(reason: impl Into<String>, miss: f64) -> Rule {
+    Rule::Incompatible {
+        reason: reason.into(),
+        miss,
+    }
+}
+
 /// The mobile point a translational constraint acts on, if it acts on one.
 pub(super) fn mobile_point(t: &Translational) -> Option<Point3<f64>> {
     match t {
@@ -149,6 +163,12 @@ fn line_line_intersection(a: &Line, b: &Line) -> Option<Point3<f64>> {
     same_point(&pa, &pb).then_some(pa)
 }
 
+/// The distance between two lines that are not parallel.
+fn skew_distance(a: &Line, b: &Line) -> f64 {
+    let n = a.dir.cross(&b.dir);
+    (b.point - a.point).dot(&n).abs() / n.norm()
+}
+
 fn plane_plane_line(a: &Plane, b: &Plane) -> Option<Line> {
     let d = a.normal.cross(&b.normal);
     if d.norm() < ANGULAR_EPS {
@@ -182,11 +202,13 @@ fn same_point_rule(a: &Translational, b: &Translational) -> Rule {
     use Translational::*;
     match (a, b) {
         (PointPoint { pf, r, .. }, other) if *r < LINEAR_EPS => {
-            if pinned_residual(other, pf) < LINEAR_EPS {
+            let miss = pinned_residual(other, pf);
+            if miss < LINEAR_EPS {
                 Rule::Redundant(1, "mobile point pinned: the other constraint holds there")
             } else {
-                Rule::Incompatible(
-                    "a mobile point is pinned where another constraint on it fails".into(),
+                incompatible(
+                    "a mobile point is pinned where another constraint on it fails",
+                    miss,
                 )
             }
         }
@@ -202,7 +224,10 @@ fn same_point_rule(a: &Translational, b: &Translational) -> Rule {
             None if s.signed_distance(&p.point).abs() < LINEAR_EPS => {
                 Rule::Redundant(1, "one point on the same plane twice")
             }
-            None => Rule::Incompatible("one mobile point on two parallel planes".into()),
+            None => incompatible(
+                "one mobile point on two parallel planes",
+                s.signed_distance(&p.point).abs(),
+            ),
         },
         (PointLine { pm, lf, r }, PointPlane { pf, .. }) if *r < LINEAR_EPS => {
             match line_plane_point(lf, pf) {
@@ -217,8 +242,9 @@ fn same_point_rule(a: &Translational, b: &Translational) -> Rule {
                 None if pf.signed_distance(&lf.point).abs() < LINEAR_EPS => {
                     Rule::Redundant(1, "point on a line that lies in the plane")
                 }
-                None => Rule::Incompatible(
-                    "one mobile point on a line parallel to a plane it is not in".into(),
+                None => incompatible(
+                    "one mobile point on a line parallel to a plane it is not in",
+                    pf.signed_distance(&lf.point).abs(),
                 ),
             }
         }
@@ -226,10 +252,11 @@ fn same_point_rule(a: &Translational, b: &Translational) -> Rule {
             if *r1 < LINEAR_EPS && *r2 < LINEAR_EPS =>
         {
             if parallel(&l1.dir, &l2.dir) {
-                if l1.distance_to(&l2.point) < LINEAR_EPS {
+                let apart = l1.distance_to(&l2.point);
+                if apart < LINEAR_EPS {
                     Rule::Redundant(1, "one point on the same line twice")
                 } else {
-                    Rule::Incompatible("one mobile point on two parallel lines".into())
+                    incompatible("one mobile point on two parallel lines", apart)
                 }
             } else {
                 match line_line_intersection(l1, l2) {
@@ -241,7 +268,9 @@ fn same_point_rule(a: &Translational, b: &Translational) -> Rule {
                         },
                         "one point on two lines: at their intersection",
                     ),
-                    None => Rule::Incompatible("one mobile point on two skew lines".into()),
+                    None => {
+                        incompatible("one mobile point on two skew lines", skew_distance(l1, l2))
+                    }
                 }
             }
         }
@@ -255,7 +284,6 @@ fn same_point_rule(a: &Translational, b: &Translational) -> Rule {
 fn pinned_rule(p: &Point3<f64>, a: &Point3<f64>, b: &Translational) -> Rule {
     use Translational::*;
     let sub = |alts, why| implied(alts, why);
-    let incompatible = |why: &str| Rule::Incompatible(why.to_string());
     match b {
         PointPoint { pm: q, pf: bf, r } => pinned_and_point_distance(p, a, q, bf, *r),
         PointPlane { pm: q, pf } => {
@@ -266,14 +294,17 @@ fn pinned_rule(p: &Point3<f64>, a: &Point3<f64>, b: &Translational) -> Rule {
                     Rots::from_iter([rc]),
                     "pinned point + point on plane: implicit angle",
                 ),
-                None => incompatible("pinned point too far from the plane"),
+                None => incompatible("pinned point too far from the plane", h.abs() - v.norm()),
             }
         }
         PointLine { pm: q, lf, r } if lf.distance_to(a) < LINEAR_EPS => {
             let v = q - p;
             match angles_from_sin(dir(v), lf.dir, r / v.norm()) {
                 Some(alts) => sub(alts, "pinned point on a line + point–line distance"),
-                None => incompatible("pinned point: distance to its line cannot be reached"),
+                None => incompatible(
+                    "pinned point: distance to its line cannot be reached",
+                    r - v.norm(),
+                ),
             }
         }
         LinePoint { lm, pf, r } if lm.distance_to(p) < LINEAR_EPS => {
@@ -282,12 +313,18 @@ fn pinned_rule(p: &Point3<f64>, a: &Point3<f64>, b: &Translational) -> Rule {
                 return if *r < LINEAR_EPS {
                     Rule::Redundant(1, "line through the pinned point contains it")
                 } else {
-                    incompatible("line through the pinned point cannot keep a distance to it")
+                    incompatible(
+                        "line through the pinned point cannot keep a distance to it",
+                        *r,
+                    )
                 };
             }
             match angles_from_sin(lm.dir, dir(w), r / w.norm()) {
                 Some(alts) => sub(alts, "line through pinned point + line–point distance"),
-                None => incompatible("line through the pinned point cannot reach the distance"),
+                None => incompatible(
+                    "line through the pinned point cannot reach the distance",
+                    r - w.norm(),
+                ),
             }
         }
         PlanePoint { pm, pf } => {
@@ -297,7 +334,7 @@ fn pinned_rule(p: &Point3<f64>, a: &Point3<f64>, b: &Translational) -> Rule {
                 return if h.abs() < LINEAR_EPS {
                     Rule::Redundant(1, "mobile plane through the pinned point")
                 } else {
-                    incompatible("mobile plane misses the pinned point")
+                    incompatible("mobile plane misses the pinned point", h.abs())
                 };
             }
             match angle_from_cos(pm.normal, dir(w), h / w.norm()) {
@@ -305,7 +342,10 @@ fn pinned_rule(p: &Point3<f64>, a: &Point3<f64>, b: &Translational) -> Rule {
                     Rots::from_iter([rc]),
                     "pinned point + plane through point: implicit angle",
                 ),
-                None => incompatible("mobile plane cannot reach the fixed point"),
+                None => incompatible(
+                    "mobile plane cannot reach the fixed point",
+                    h.abs() - w.norm(),
+                ),
             }
         }
         _ => Rule::None,
@@ -328,8 +368,9 @@ fn pinned_and_point_distance(
         return if (dm - r).abs() < LINEAR_EPS {
             Rule::Redundant(1, "distance already fixed by the pinned point")
         } else {
-            Rule::Incompatible(
-                "pinned point: distance to the other fixed point cannot match".into(),
+            incompatible(
+                "pinned point: distance to the other fixed point cannot match",
+                (dm - r).abs(),
             )
         };
     }
@@ -340,8 +381,9 @@ fn pinned_and_point_distance(
                 "two pinned points: the segments coincide",
             )
         } else {
-            Rule::Incompatible(
-                "two point coincidences between segments of different lengths".into(),
+            incompatible(
+                "two point coincidences between segments of different lengths",
+                (dm - df).abs(),
             )
         };
     }
@@ -351,7 +393,11 @@ fn pinned_and_point_distance(
             Rots::from_iter([rc]),
             "pinned point + point distance: implicit angle",
         ),
-        None => Rule::Incompatible("pinned point: segment lengths cannot match".into()),
+        // The triangle inequality fails: by this much.
+        None => incompatible(
+            "pinned point: segment lengths cannot match",
+            (r - dm - df).max((dm - df).abs() - r),
+        ),
     }
 }
 
@@ -426,10 +472,13 @@ fn two_points_on_parallel_planes(p: &Point3<f64>, s: &Plane, q: &Point3<f64>, pl
             [rc],
             "two points on parallel planes: implicit angle acos(df/dm)",
         ),
-        None => Rule::Incompatible(format!(
-            "points {dm} m apart cannot lie on parallel planes {} m apart",
-            df.abs()
-        )),
+        None => incompatible(
+            format!(
+                "points {dm} m apart cannot lie on parallel planes {} m apart",
+                df.abs()
+            ),
+            df.abs() - dm,
+        ),
     }
 }
 
@@ -449,7 +498,7 @@ fn two_fixed_points_on_parallel_mobile_planes(
         return if dm.abs() < LINEAR_EPS {
             Rule::Redundant(1, "the same fixed point on the same mobile plane twice")
         } else {
-            Rule::Incompatible("one fixed point on two parallel mobile planes".into())
+            incompatible("one fixed point on two parallel mobile planes", dm.abs())
         };
     }
     match angle_from_cos(n, dir(w), dm / df) {
@@ -457,10 +506,13 @@ fn two_fixed_points_on_parallel_mobile_planes(
             [rc],
             "two fixed points on parallel mobile planes: implicit angle",
         ),
-        None => Rule::Incompatible(format!(
-            "fixed points {df} m apart cannot lie on mobile planes {} m apart",
-            dm.abs()
-        )),
+        None => incompatible(
+            format!(
+                "fixed points {df} m apart cannot lie on mobile planes {} m apart",
+                dm.abs()
+            ),
+            dm.abs() - df,
+        ),
     }
 }
 
@@ -510,7 +562,10 @@ fn point_on_line_parallel_to_plane_and_point_on_plane(
             [rc],
             "point on a line parallel to a plane + point on the plane",
         ),
-        None => Rule::Incompatible("points too close for line and plane apart".into()),
+        None => incompatible(
+            "points too close for line and plane apart",
+            h.abs() - v.norm(),
+        ),
     }
 }
 

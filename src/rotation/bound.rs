@@ -19,15 +19,58 @@
 //! three faces of a corner with their senses open, the mirrored branches
 //! (each pair of normals allowed, the handedness not: Δ = 2). No tolerance
 //! is involved.
+//!
+//! A constraint whose angle α is small (an axis on an axis, the segment of
+//! two pinned points) nearly fixes `R u` at `v`: the rotations that fix it
+//! exactly are one circle, R(t) = Rot(v, t) R₀. Along it, the largest
+//! residual of the others, g(t), changes at most as fast as t (each moved
+//! vector turns at most that fast), so samples of g with their spacing
+//! bound its minimum δ from below. A rotation within `r` of every
+//! constraint is at most α + r from the circle, where every other residual
+//! is at most 2r + α: so r ≥ (δ − α)/2. Three point contacts whose third
+//! contact falls on the wrong side of the first two are proven dead this
+//! way, where pairs and triples see nothing.
 
-use std::f64::consts::TAU;
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+use nalgebra::{Rotation3, Vector3};
 
 use crate::fundamental::{Rotational, Tagged};
 use crate::geometry::angle_between;
 
+/// A constraint is a pivot of [`circle_bound`] when its angle (or its
+/// supplement) is below this: a wider cone leaves the bound (δ − α)/2 with
+/// little to prove.
+const PIVOT_ANGLE: f64 = 0.1;
+
+/// What rounding leaves in an angle of [`circle_bound`] (radians): taken
+/// off the bound, so a set that holds exactly proves nothing.
+const ROUNDING: f64 = 1e-14;
+
+/// Intervals of the circle's parameter sampled first.
+const CIRCLE_START: usize = 32;
+
+/// Most evaluations of the residual along one circle (a root, where δ = 0,
+/// would refine without end).
+const CIRCLE_BUDGET: usize = 512;
+
 /// A lower bound (radians) on the largest residual of `rot` at any
-/// rotation: 0 when no pair or triple of constraints proves more.
+/// rotation: 0 when no pair, triple or circle of constraints proves more.
+#[cfg(test)]
 pub(crate) fn miss_bound(rot: &[Tagged<Rotational>]) -> f64 {
+    bound_towards(rot, f64::INFINITY)
+}
+
+/// Whether every rotation misses a constraint of `rot` by at least `goal`
+/// radians ([`miss_bound`] ≥ `goal`, found with no more work than that
+/// needs).
+pub(crate) fn proves_miss(rot: &[Tagged<Rotational>], goal: f64) -> bool {
+    bound_towards(rot, goal) >= goal
+}
+
+/// A lower bound as [`miss_bound`], which may stop early once it is at
+/// least `goal` or cannot reach it.
+fn bound_towards(rot: &[Tagged<Rotational>], goal: f64) -> f64 {
     let mut bound = 0.0f64;
     for (k, a) in rot.iter().enumerate() {
         for (l, b) in rot.iter().enumerate().skip(k + 1) {
@@ -37,7 +80,96 @@ pub(crate) fn miss_bound(rot: &[Tagged<Rotational>]) -> f64 {
             }
         }
     }
+    if rot.len() >= 3 {
+        for (k, a) in rot.iter().enumerate() {
+            if bound >= goal {
+                break;
+            }
+            let others = rot.iter().enumerate().filter(|&(l, _)| l != k);
+            bound = bound.max(circle_bound(&a.c, others.map(|(_, c)| &c.c), goal));
+        }
+    }
     bound
+}
+
+/// The bound of the others along the circle of rotations that fix pivot
+/// `a` exactly (0 when `a` is no pivot): (δ − α)/2, δ the proven minimum of
+/// their largest residual along it, refined no further than `goal` needs.
+fn circle_bound<'a>(
+    a: &Rotational,
+    others: impl Iterator<Item = &'a Rotational>,
+    goal: f64,
+) -> f64 {
+    // The pivot's target: v, or −v for an angle near π.
+    let (v, alpha) = if a.alpha <= FRAC_PI_2 {
+        (a.uf.into_inner(), a.alpha)
+    } else {
+        (-a.uf.into_inner(), PI - a.alpha)
+    };
+    if alpha >= PIVOT_ANGLE {
+        return 0.0;
+    }
+    let r0 = Rotation3::rotation_between(&a.um, &v).unwrap_or_else(|| {
+        // Opposite: half a turn about any axis perpendicular to them.
+        let axis = a.um.cross(&Vector3::x()).try_normalize(1e-6);
+        let axis = axis.unwrap_or_else(|| a.um.cross(&Vector3::y()).normalize());
+        Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(axis), PI)
+    });
+    // Each other constraint along the circle: R(t) R₀ u = w∥ + w⊥ cos t + (v × w) sin t.
+    let moved: arrayvec::ArrayVec<_, 16> = others
+        .take(16)
+        .map(|c| {
+            let w = r0 * c.um.into_inner();
+            let along = v * v.dot(&w);
+            (along, w - along, v.cross(&w), c.uf.into_inner(), c.alpha)
+        })
+        .collect();
+    let g = |t: f64| {
+        let (s, c) = t.sin_cos();
+        moved
+            .iter()
+            .map(|(along, perp, side, uf, alpha)| {
+                (angle_between(&(along + perp * c + side * s), uf) - alpha).abs()
+            })
+            .fold(0.0, f64::max)
+    };
+    let target = 2.0 * goal + alpha + ROUNDING;
+    (proven_minimum(g, target) - alpha - ROUNDING).max(0.0) / 2.0
+}
+
+/// A lower bound on the minimum over a turn of `g`, which changes at most
+/// as fast as its argument: the smallest of `g(t) − h` over intervals
+/// `t ± h`, refined where that is smallest until it is within half the
+/// smallest value seen, or proves `target`, or a value below `target` is
+/// seen (or the budget is spent).
+fn proven_minimum(g: impl Fn(f64) -> f64, target: f64) -> f64 {
+    let h = PI / CIRCLE_START as f64;
+    let mut cells: arrayvec::ArrayVec<(f64, f64, f64), { 2 * CIRCLE_BUDGET }> = (0..CIRCLE_START)
+        .map(|i| {
+            let t = -PI + h * (2 * i + 1) as f64;
+            (t, h, g(t))
+        })
+        .collect();
+    let mut evaluations = CIRCLE_START;
+    let mut seen = cells.iter().map(|c| c.2).fold(f64::INFINITY, f64::min);
+    loop {
+        let (i, lower) = cells
+            .iter()
+            .enumerate()
+            .map(|(i, &(_, h, m))| (i, m - h))
+            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+        let decided = lower >= target || seen < target;
+        if decided || lower >= 0.5 * seen || evaluations + 2 > CIRCLE_BUDGET || seen <= 0.0 {
+            return lower.max(0.0);
+        }
+        let (t, h, _) = cells.swap_remove(i);
+        for t in [t - h / 2.0, t + h / 2.0] {
+            let m = g(t);
+            seen = seen.min(m);
+            cells.push((t, h / 2.0, m));
+        }
+        evaluations += 2;
+    }
 }
 
 /// The bound of three constraints from the determinant a rotation keeps.
@@ -99,7 +231,54 @@ pub(crate) mod tests {
         let kept = [tagged(x, y, 0.0), tagged(y, z, 0.0), tagged(z, x, 0.0)];
         assert_eq!(miss_bound(&kept), 0.0);
         let mirrored = [tagged(x, y, 0.0), tagged(y, z, 0.0), tagged(z, -x, 0.0)];
-        assert!((miss_bound(&mirrored) - 2.0 / 3.0).abs() < 1e-15);
+        let [a, b, c] = [0, 1, 2].map(|i| mirrored[i].c);
+        assert!((triple_bound(&a, &b, &c) - 2.0 / 3.0).abs() < 1e-15);
+        // The circle of any pivot proves more: along it the two others
+        // miss by π/2 at best (the bound is half that, less its steps).
+        let m = miss_bound(&mirrored);
+        assert!(
+            (2.0 / 3.0..=std::f64::consts::FRAC_PI_4).contains(&m),
+            "{m}"
+        );
+    }
+
+    #[test]
+    fn two_cones_met_at_different_turns_of_an_axis_are_proven_on_its_circle() {
+        // R z = z exactly: R turns about z. x must make a fixed angle with
+        // a, which it does at the turn 0.3; y one with b, at −0.5. Each
+        // pair (and the triple) has common rotations; the circle has none.
+        let (x, y, z) = (Vector3::x(), Vector3::y(), Vector3::z());
+        let turn = |t: f64| Rotation3::from_axis_angle(&Vector3::z_axis(), t);
+        let (a, b) = (Vector3::new(0.3, 0.5, 0.8), Vector3::new(-0.6, 0.2, 0.7));
+        let (a, b) = (a.normalize(), b.normalize());
+        let (aa, ab) = (
+            angle_between(&(turn(0.3) * x), &a),
+            angle_between(&(turn(-0.5) * y), &b),
+        );
+        let rot = [tagged(z, z, 0.0), tagged(x, a, aa), tagged(y, b, ab)];
+        let c: Vec<_> = rot.iter().map(|t| t.c).collect();
+        let pairs = [(0, 1), (0, 2), (1, 2)].map(|(i, j)| pair_bound(&c[i], &c[j]));
+        let seen = pairs
+            .into_iter()
+            .fold(triple_bound(&c[0], &c[1], &c[2]), f64::max);
+        assert_eq!(seen, 0.0);
+        // The largest residual along the circle, densely sampled: the bound
+        // is at most half its minimum, and proves a good share of it.
+        let g = |t: f64| {
+            let r = turn(t);
+            (angle_between(&(r * x), &a) - aa)
+                .abs()
+                .max((angle_between(&(r * y), &b) - ab).abs())
+        };
+        let delta = (0..100_000)
+            .map(|i| g(-PI + TAU * i as f64 / 100_000.0))
+            .fold(f64::INFINITY, f64::min);
+        let bound = miss_bound(&rot);
+        assert!(delta > 0.05, "{delta}");
+        assert!(
+            bound <= delta / 2.0 && bound >= 0.2 * delta,
+            "{bound} against {delta}"
+        );
     }
 
     #[test]

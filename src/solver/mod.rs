@@ -166,6 +166,33 @@ pub fn validate(problem: &Problem) -> Result<(), SolveError> {
     Ok(())
 }
 
+/// The task's characteristic length (metres): the largest of the
+/// diagonals of the boxes around its fixed points and around its mobile
+/// points (the points of lines and planes included) and of its distance
+/// values.
+pub(crate) fn extent(problem: &Problem) -> f64 {
+    fn diagonal<'a>(elements: impl Iterator<Item = &'a Element>) -> f64 {
+        let (mut lo, mut hi) = (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        );
+        for e in elements {
+            let p = e.anchor().coords;
+            lo = lo.inf(&p);
+            hi = hi.sup(&p);
+        }
+        (hi - lo).norm()
+    }
+    let values = problem
+        .constraints
+        .iter()
+        .filter(|c| c.relation == catalogue::Relation::Distance)
+        .map(|c| c.value.abs());
+    values
+        .fold(diagonal(problem.fixed.iter()), f64::max)
+        .max(diagonal(problem.mobile.iter()))
+}
+
 /// Largest residual of any input constraint at `pose`.
 pub fn max_residual(problem: &Problem, pose: &Isometry3<f64>) -> f64 {
     largest(problem, |c, m, f| catalogue::residual(c, m, f, pose))

@@ -6,7 +6,9 @@ use nalgebra::Isometry3;
 
 use super::sink::Sink;
 use super::{max_residual, max_residual_at, Problem};
+use crate::catalogue;
 use crate::fundamental::Sources;
+use crate::numeric::Params;
 use crate::solution::{Solution, Status};
 use crate::tol::VERIFY_TOL;
 
@@ -59,7 +61,7 @@ impl Sink {
     fn check_last(&mut self, problem: &Problem, polish: Option<Polish>) -> Option<f64> {
         let sol = self.solutions.last_mut()?;
         let mut res = max_residual(problem, &sol.representative);
-        if let Some(polish) = polish.filter(|_| res > SUSPECT_RESIDUAL) {
+        if let Some(polish) = polish.filter(|_| res > POLISH_RESIDUAL) {
             res = polished(problem, sol, res, polish);
         }
         sol.residual = res;
@@ -67,10 +69,10 @@ impl Sink {
             Some(r) => res.max(r),
             None => res,
         };
-        if (worst > SUSPECT_RESIDUAL || self.spread_always) && sol.dof() > 0 {
-            // Not clean to rounding, or a near-degenerate solve: an
-            // ill-conditioned subspace can drift off the constraints away
-            // from its representative. Check it over its parameter range.
+        if sol.dof() > 0 && (self.spread_always || suspect(problem, sol)) {
+            // Not clean, or a near-degenerate solve: an ill-conditioned
+            // subspace can drift off the constraints away from its
+            // representative. Check it over its parameter range.
             let samples = if self.spread_always {
                 DEGENERATE_SPREAD_SAMPLES
             } else {
@@ -87,6 +89,35 @@ impl Sink {
             .all(|x| x.is_finite());
         Some(if finite { worst } else { f64::INFINITY })
     }
+}
+
+/// Whether subspace `sol` is not clean at its representative or its
+/// first instance: a constraint its closed form holds by construction
+/// misses by more than rounding ([`SUSPECT_RESIDUAL`]), or one a rule
+/// found redundant misses by more than the input's own rounding
+/// ([`SUSPECT_REDUNDANT`]). Evaluated only when the plain check passed.
+fn suspect(problem: &Problem, sol: &Solution) -> bool {
+    let (own, redundant) = split_residual(problem, sol, &sol.representative);
+    let (own_i, redundant_i) = (0..2)
+        .find_map(|k| sol.instance(&moved(sol, |i| offset(k, i))))
+        .map(|x| split_residual(problem, sol, &x))
+        .unwrap_or_default();
+    own.max(own_i) > SUSPECT_RESIDUAL || redundant.max(redundant_i) > SUSPECT_REDUNDANT
+}
+
+/// The largest residual at `x` of the constraints `sol` does not list as
+/// redundant, and of those it does.
+fn split_residual(problem: &Problem, sol: &Solution, x: &Isometry3<f64>) -> (f64, f64) {
+    let (mut own, mut redundant) = (0.0f64, 0.0f64);
+    for (i, c) in problem.constraints.iter().enumerate() {
+        let r = catalogue::residual(c, &problem.mobile[c.mobile], &problem.fixed[c.fixed], x);
+        if sol.redundant.binary_search(&i).is_ok() {
+            redundant = redundant.max(r);
+        } else {
+            own = own.max(r);
+        }
+    }
+    (own, redundant)
 }
 
 /// `sol` (a single pose, residual `res`) replaced by its polish when that
@@ -113,10 +144,23 @@ pub(super) type Polish<'a> = &'a dyn Fn(&Isometry3<f64>) -> Isometry3<f64>;
 /// The note of a pose that [`Sink::accept_last_polished`] polished.
 const POLISHED_POSE: &str = "pose polished by a damped Gauss–Newton descent on the branch's equations (ill-conditioned near a degenerate configuration)";
 
-/// A residual above this at a subspace's representative or first instance
-/// is not rounding (which leaves about 1e-15 per metre of coordinate): the
-/// subspace is then checked at [`SPREAD_OFFSETS`] as well.
+/// A residual above this at a subspace's representative or first instance,
+/// of a constraint its closed form holds by construction, is not rounding
+/// (which leaves about 1e-15 per metre of coordinate): the subspace is
+/// then checked at [`SPREAD_SAMPLES`] instances as well.
 const SUSPECT_RESIDUAL: f64 = 1e-12;
+
+/// A single pose whose residual is above this is polished: below it the
+/// residual is the input's own (fixed elements off by CAD rounding do not
+/// meet exactly), which a descent would only share out among the
+/// constraints, far inside [`VERIFY_TOL`].
+const POLISH_RESIDUAL: f64 = 1e-10;
+
+/// The same for a constraint a rule dropped as redundant within its
+/// tolerance: it keeps the residual the input gave it (fixed elements off
+/// by CAD rounding, 1e-11 m, do not meet exactly), the same along the
+/// subspace; a fifth of [`VERIFY_TOL`] is not such rounding.
+const SUSPECT_REDUNDANT: f64 = 1e-10;
 
 /// Instances of a suspect subspace checked (spread over a turn and over a
 /// few metres in each parameter by a golden-ratio sequence): an
@@ -152,26 +196,32 @@ fn instance_residual(problem: &Problem, sol: &Solution) -> Option<f64> {
     if sol.dof() == 0 {
         return None;
     }
-    (0..2).find_map(|k| {
-        moved_residual(problem, sol, |i| {
-            let sign = if (i + k).is_multiple_of(2) {
-                1.0
-            } else {
-                VERIFY_ALTERNATE
-            };
-            VERIFY_OFFSET * (1.0 + k as f64) * sign
-        })
-    })
+    (0..2).find_map(|k| moved_residual(problem, sol, |i| offset(k, i)))
+}
+
+/// The shift of parameter `i` in the `k`-th try of [`instance_residual`].
+fn offset(k: usize, i: usize) -> f64 {
+    let sign = if (i + k).is_multiple_of(2) {
+        1.0
+    } else {
+        VERIFY_ALTERNATE
+    };
+    VERIFY_OFFSET * (1.0 + k as f64) * sign
 }
 
 /// The largest residual of the subspace's instance at its representative's
 /// parameters, parameter `i` moved by `shift(i)`: `None` where that
 /// instance does not exist.
 fn moved_residual(problem: &Problem, sol: &Solution, shift: impl Fn(usize) -> f64) -> Option<f64> {
+    sol.instance_parts(&moved(sol, shift))
+        .map(|(r, t)| max_residual_at(problem, &r, &t))
+}
+
+/// The representative's parameters, parameter `i` moved by `shift(i)`.
+fn moved(sol: &Solution, shift: impl Fn(usize) -> f64) -> Params {
     let mut p = sol.representative_params.clone();
     for (i, x) in p.iter_mut().enumerate() {
         *x += shift(i);
     }
-    sol.instance_parts(&p)
-        .map(|(r, t)| max_residual_at(problem, &r, &t))
+    p
 }

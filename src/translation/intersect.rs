@@ -107,11 +107,21 @@ pub fn intersect_into(
         // One locus: it is its own intersection.
         return push(out, single(first));
     }
+    let mut all: ArrayVec<Locus, 16> = ArrayVec::new();
+    for l in std::iter::once(first).chain(loci) {
+        all.try_push(l).map_err(|_| TransFail::TooMany)?;
+    }
     let mut lin = ArrayVec::new();
     let mut kept = ArrayVec::new();
-    collect(std::iter::once(first).chain(loci), &mut lin, &mut kept)?;
+    collect(all.iter().copied(), &mut lin, &mut kept)?;
     let affine = reduce_linear(&lin)?;
-    intersect_affine(affine, &kept, out)
+    intersect_affine(affine, &kept, out)?;
+    for piece in out.iter_mut() {
+        if let Piece::Point(p) = piece {
+            *p = super::polish::polish_point(*p, &all);
+        }
+    }
+    Ok(())
 }
 
 /// The piece of translations that one locus allows.

@@ -6,6 +6,7 @@
 //! arrays (see [`crate::tol::MAX_BRANCH_TRANSLATIONAL`]).
 
 mod intersect;
+mod polish;
 
 pub use intersect::{excess_residuals, intersect_into};
 

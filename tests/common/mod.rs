@@ -482,3 +482,36 @@ pub fn scaled(pb: &Problem, x: &Isometry3<f64>, s: f64) -> (Problem, Isometry3<f
     let y = Isometry3::from_parts(Translation3::from(x.translation.vector * s), x.rotation);
     (out, y)
 }
+
+/// `pb` with `n` extra constraints that `x` satisfies, each between a
+/// mobile element already in the problem and a new fixed one: redundant
+/// when the problem is rigid (it may cut other solutions off, never `x`).
+pub fn with_extras(r: &mut Rng8, pb: &Problem, x: &Isometry3<f64>, n: usize) -> Problem {
+    let cat = catalogue();
+    let mut out = pb.clone();
+    for _ in 0..n {
+        let mi = r.gen_range(0..out.mobile.len());
+        let mk = out.mobile[mi].kind();
+        let specs: Vec<_> = cat.iter().filter(|s| s.1 == mk).collect();
+        let &(rel, _, fk) = specs[r.gen_range(0..specs.len())];
+        let f0 = element(r, fk);
+        let (f, value, sense, side) = make_satisfied(r, rel, &out.mobile[mi], f0, x);
+        out.fixed.push(f);
+        let mut c = Constraint::new(rel, mi, out.fixed.len() - 1, value);
+        c.sense = sense;
+        c.side = side;
+        out.constraints.push(c);
+    }
+    out
+}
+
+/// `pb` with every fixed element's point moved `by` metres in a random
+/// direction, as CAD rounding leaves it (directions unchanged).
+pub fn rounded(r: &mut Rng8, pb: &Problem, by: f64) -> Problem {
+    let mut out = pb.clone();
+    for f in &mut out.fixed {
+        let p = point_of(f) + unit(r) * by;
+        *f = with_point(f, p);
+    }
+    out
+}

@@ -16,7 +16,7 @@ use crate::catalogue::Alternatives;
 use crate::combine::{Branch, Notes, Outcome, MAX_COMBINATION_ROUNDS};
 use crate::fundamental::{LocusKind, Rotational, Sources, Tagged, Translational};
 use crate::numeric::{Params, GOLDEN};
-use crate::rotation::bound::miss_bound;
+use crate::rotation::bound::proves_miss;
 use crate::rotation::RotFamily;
 use crate::solution::{Solution, Status, TransSet};
 use crate::tol::MAX_BRANCH_TRANSLATIONAL;
@@ -35,6 +35,19 @@ const INSTANCE_TRIES: usize = 64;
 /// features from 0.1 mm. Twice that is clear of them; the 3-2-1 and pin
 /// branches users build miss by 0.3 rad typically.
 const REWRITTEN_MISS: f64 = 1e-2;
+
+/// A gap between the loci of two rewritten translational constraints a
+/// rule found in conflict, relative to the task's extent
+/// ([`super::extent`]), that proves a branch incompatible without a search,
+/// away from a degenerate configuration. The rules' decisions with
+/// [`crate::tol::LINEAR_EPS`] move a derived point by at most
+/// √(2·1e-9 m · L) over a length L (a sphere taken as tangent to a line it
+/// misses): under 1e-2 L for every L from 20 µm. The dead side of a
+/// distance to a face misses by twice the distance.
+const REWRITTEN_GAP: f64 = 1e-2;
+
+/// The smallest gap that proves anything (metres), whatever the extent.
+const SMALLEST_GAP: f64 = 1e-6;
 
 /// One combined branch being synthesised, with what its solutions need.
 pub(super) struct BranchCtx<'a> {
@@ -103,8 +116,12 @@ impl<'a> BranchCtx<'a> {
     /// Acts on what combination concluded about the branch.
     pub(super) fn conclude(&self, outcome: Outcome, ws: &mut Workspace, sink: &mut Sink) {
         match outcome {
-            Outcome::Incompatible { conflict, reason } => {
-                if self.proven_incompatible(None, conflict, &reason, sink) {
+            Outcome::Incompatible {
+                conflict,
+                reason,
+                miss,
+            } => {
+                if self.proven_incompatible(None, miss, conflict, &reason, sink) {
                     return;
                 }
                 // A rule decided with a tolerance: certify on the branch as
@@ -128,18 +145,26 @@ impl<'a> BranchCtx<'a> {
     /// the numeric stage's search when that search could find nothing: its
     /// own rotational constraints, before the rewriting, prove that every
     /// rotation misses one of them by at least [`descent::NEARLY_SATISFIED`]
-    /// ([`miss_bound`], exact); or, away from a degenerate configuration,
-    /// the `rewritten` ones prove a miss of [`REWRITTEN_MISS`]. Whether it
-    /// did.
+    /// ([`proves_miss`], exact); or, away from a degenerate configuration,
+    /// the `rewritten` rotational ones prove a miss of [`REWRITTEN_MISS`],
+    /// or the two rewritten translational constraints in conflict miss
+    /// each other by `gap` metres, at least [`REWRITTEN_GAP`] of the task's
+    /// extent. Whether it did.
     fn proven_incompatible(
         &self,
         rewritten: Option<&[Tagged<Rotational>]>,
+        gap: f64,
         src: Sources,
         reason: &str,
         sink: &mut Sink,
     ) -> bool {
-        let proven = rewritten.is_some_and(|rot| self.certify && miss_bound(rot) >= REWRITTEN_MISS)
-            || miss_bound(&self.original().rot) >= descent::NEARLY_SATISFIED;
+        let wide = || {
+            gap.is_finite()
+                && gap >= (REWRITTEN_GAP * super::extent(self.problem)).max(SMALLEST_GAP)
+        };
+        let proven = self.certify
+            && (rewritten.is_some_and(|rot| proves_miss(rot, REWRITTEN_MISS)) || wide())
+            || proves_miss(&self.original().rot, descent::NEARLY_SATISFIED);
         if proven {
             sink.reject(Status::Incompatible, src, reason);
         }
@@ -160,7 +185,7 @@ impl<'a> BranchCtx<'a> {
             return;
         }
         if let Some(c) = ws.synthesize(&b.rot) {
-            if self.proven_incompatible(Some(&b.rot), c.src, &c.reason, sink) {
+            if self.proven_incompatible(Some(&b.rot), 0.0, c.src, &c.reason, sink) {
                 return;
             }
             // Near a degenerate configuration the synthesis (on the
@@ -434,6 +459,15 @@ impl<'a> BranchCtx<'a> {
                         "for the rotation these constraints fix, the translational loci do not meet",
                     ),
                 };
+                if let (None, TransFail::Inconsistent { residual, .. }) = (note, e) {
+                    // A closed-form rotation away from a degenerate
+                    // configuration, where a translational constraint
+                    // misses by a share of the task's extent: no nearby
+                    // rotation can mend that.
+                    if self.proven_incompatible(None, residual.abs(), src, reason, sink) {
+                        return;
+                    }
+                }
                 // Near a degenerate configuration the rotation can be off
                 // by more than the translation tolerates: polish it on the
                 // branch's equations as decomposed (the rewritten ones may

@@ -49,8 +49,11 @@ const POLISH_ITERATIONS: usize = 200;
 const DIFF_STEP: f64 = 1e-7;
 
 /// A branch polished to this residual (metres or radians) is solved again
-/// at the polished rotation.
-pub const POLISHED_RESIDUAL: f64 = 1e-11;
+/// at the polished rotation, and a descent that reaches it found a root:
+/// above what CAD rounding leaves (fixed elements off by 1e-11 m do not
+/// meet exactly, and no pose does better than their misfit), a fifth of
+/// the verification's tolerance.
+pub const POLISHED_RESIDUAL: f64 = 1e-10;
 
 /// The pose a descent on branch `b`'s equations reaches from `start` (also
 /// from translations at the branch's fixed elements), and its largest
@@ -124,6 +127,9 @@ pub(in crate::solver) struct Roots {
     pub(in crate::solver) best: f64,
     /// The distinct poses polished below [`POLISHED_RESIDUAL`].
     pub(in crate::solver) poses: ArrayVec<Isometry3<f64>, MAX_ROOTS>,
+    /// Poses that came within [`NEARLY_SATISFIED`] without reaching
+    /// [`POLISHED_RESIDUAL`], with their residuals.
+    pub(in crate::solver) nearly: ArrayVec<(f64, Isometry3<f64>), MAX_ROOTS>,
 }
 
 /// Rotation `k` of the spread the searches start from: about an axis and
@@ -146,7 +152,7 @@ pub(in crate::solver) fn branch_roots(
 ) -> Roots {
     let mut found = Roots {
         best: f64::INFINITY,
-        poses: ArrayVec::new(),
+        ..Roots::default()
     };
     let spread = (0..starts).map(|k| {
         if k == 0 {
@@ -160,6 +166,9 @@ pub(in crate::solver) fn branch_roots(
     for start in first.copied().into_iter().chain(spread) {
         let (res, x) = branch_polish(b, &start);
         found.best = found.best.min(res);
+        if (POLISHED_RESIDUAL..NEARLY_SATISFIED).contains(&res) && !found.nearly.is_full() {
+            found.nearly.push((res, x));
+        }
         if res < POLISHED_RESIDUAL {
             let known = found.poses.iter().any(|y| {
                 (y.translation.vector - x.translation.vector).norm() < SAME_ROOT
@@ -474,7 +483,7 @@ mod tests {
             )
             .normalize()
         };
-        let (mut proved, mut proved_three) = (0, 0);
+        let (mut proved, mut proved_three, mut proved_circle) = (0, 0, 0);
         for case in 0..4000 {
             let r = Rotation3::from_scaled_axis(unit() * 2.0);
             let (ui, uj, vi, vj) = (unit(), unit(), unit(), unit());
@@ -502,11 +511,28 @@ mod tests {
                 "case {case}, three: {bound} > {reached}"
             );
             proved_three += usize::from(bound > 0.0);
+            // A pivot nearly held (up to 0.05 rad) and two cones, each met
+            // at its own turn about the pivot's fixed vector.
+            let (up, vp, ua, va, ub, vb) = (unit(), unit(), unit(), unit(), unit(), unit());
+            let rp = Rotation3::rotation_between(&up, &vp).unwrap();
+            let turn = |t: f64| Rotation3::from_axis_angle(&Unit::new_normalize(vp), t) * rp;
+            let (ta, tb) = (miss * 0.5, -miss * 0.7);
+            let circle = [
+                tagged(up, vp, 0.05 * (case % 3) as f64 / 2.0),
+                tagged(ua, va, angle_between(&(turn(ta) * ua), &va)),
+                tagged(ub, vb, angle_between(&(turn(tb) * ub), &vb)),
+            ];
+            let (bound, reached) = (miss_bound(&circle), best_rotation_residual(&circle));
+            assert!(
+                bound <= reached + 1e-12,
+                "case {case}, circle: {bound} > {reached}"
+            );
+            proved_circle += usize::from(bound > 0.0);
         }
         // Large misses are proved.
         assert!(
-            proved > 100 && proved_three > 100,
-            "{proved} {proved_three}"
+            proved > 100 && proved_three > 100 && proved_circle > 100,
+            "{proved} {proved_three} {proved_circle}"
         );
     }
 }

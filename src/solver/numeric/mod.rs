@@ -81,23 +81,24 @@ pub(in crate::solver) fn run(
     let mut original = Branch::default();
     for (searched, k) in branches.into_iter().enumerate() {
         let group = || pending.iter().filter(|p| p.branch == k);
-        let (new, found) = if searched < NUMERIC_BRANCHES {
+        let (new, reached, found) = if searched < NUMERIC_BRANCHES {
             fill_branch(alts, k, &mut original);
             let near = group().find_map(|p| p.near);
             search(problem, &original, near.as_ref(), reference, sink)
         } else {
             let why = format!("; not searched numerically (the budget of {NUMERIC_BRANCHES} branches a solve was spent)");
-            (0, why)
+            (0, f64::INFINITY, why)
         };
         for p in group() {
             let why = match p.claim {
-                Claim::Incompatible { nearly } if new == 0 && nearly >= descent::NEARLY_SATISFIED => {
+                Claim::Incompatible { nearly } if new == 0 && nearly.min(reached) >= descent::NEARLY_SATISFIED => {
                     sink.reject(Status::Incompatible, p.src, p.reason.clone());
                     continue;
                 }
                 Claim::Incompatible { nearly } if new == 0 => format!(
-                    "{}, but a pose satisfies this branch within {nearly:.1e}: near a degenerate configuration this is not proven",
-                    p.reason
+                    "{}, but a pose satisfies this branch's equations within {:.1e}: the incompatibility is not proven",
+                    p.reason,
+                    nearly.min(reached)
                 ),
                 Claim::Incompatible { .. } => format!(
                     "{}, but the numeric stage found poses of this branch that no other solution holds: near a degenerate configuration this is not proven",
@@ -112,21 +113,33 @@ pub(in crate::solver) fn run(
 
 /// Searches branch `original` (from `near`, if given), adding to `sink`
 /// every new pose it finds (isolated, or a subspace in its chart, with its
-/// representative nearest `reference`), verified: how many it kept, and
-/// what to add to the branch's diagnosis.
+/// representative nearest `reference`), verified: how many it kept, the
+/// smallest largest residual of the branch's equations it reached away
+/// from every solution (infinite when it came no nearer than
+/// [`descent::NEARLY_SATISFIED`]), and what to add to the branch's
+/// diagnosis.
 fn search(
     problem: &Problem,
     original: &Branch,
     near: Option<&Isometry3<f64>>,
     reference: &Isometry3<f64>,
     sink: &mut Sink,
-) -> (usize, String) {
+) -> (usize, f64, String) {
     let roots = descent::branch_roots(original, near, NUMERIC_STARTS, true);
     let (mut isolated, mut subspaces) = (0, 0);
+    // Near poses that no solution holds: a root withheld by verification,
+    // or a descent that stopped short of one.
+    let mut reached = roots
+        .nearly
+        .iter()
+        .filter(|(_, x)| !covered(&sink.solutions, x))
+        .map(|&(r, _)| r)
+        .fold(f64::INFINITY, f64::min);
     for x in &roots.poses {
         if covered(&sink.solutions, x) {
             continue;
         }
+        reached = reached.min(descent::POLISHED_RESIDUAL);
         let notes = Notes::from_slice(&[NUMERIC]);
         let before = sink.solutions.len() + 1;
         match Manifold::at(original.clone(), *x) {
@@ -153,7 +166,7 @@ fn search(
     if subspaces > 0 {
         found += &format!("; the numeric stage described {subspaces} subspace(s) in local charts, others may be missing");
     }
-    (isolated + subspaces, found)
+    (isolated + subspaces, reached, found)
 }
 
 /// Whether pose `x` is one of `sols` or on one of their subspaces.
