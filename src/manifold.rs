@@ -27,10 +27,11 @@ use crate::numeric::Params;
 /// Most equations of one branch (three per constraint at most).
 pub const MAX_EQUATIONS: usize = 3 * Sources::CAPACITY;
 
-/// Half-width of the chart in each parameter (metres or radians along a
-/// tangent direction): far enough to move a hand-guided tool over a
-/// working region, near enough that the correction along the row space
-/// stays well-conditioned on the curvatures of point–line–plane loci.
+/// Half-width of the chart in each parameter (radians, or the task's
+/// length along a translation: see [`Manifold::at`]): far enough to move
+/// a hand-guided tool over a working region, near enough that the
+/// correction along the row space stays well-conditioned on the
+/// curvatures of point–line–plane loci.
 pub const CHART_RADIUS: f64 = 1.0;
 
 /// Gauss–Newton iterations of the correction onto the subspace (it
@@ -127,16 +128,18 @@ pub fn equations(
             push(angle_between(&w, &c.c.uf) - c.c.alpha);
         }
     }
+    // Lengths in the task's unit, so that they weigh like the angles.
+    let k = 1.0 / b.unit();
     for c in &b.trans {
         match c.c.locus(r) {
-            Locus::Plane { n: nn, c } => push(nn.dot(t) - c),
+            Locus::Plane { n: nn, c } => push(k * (nn.dot(t) - c)),
             Locus::Line { p, d } => {
                 let off = (t - p) - d * d.dot(&(t - p));
-                (0..3).for_each(|k| push(off[k]));
+                (0..3).for_each(|i| push(k * off[i]));
             }
-            Locus::Point { p } => (0..3).for_each(|k| push(t[k] - p[k])),
-            Locus::Sphere { c, r } => push((t - c).norm() - r),
-            Locus::Cylinder { a, d, r } => push((t - a).cross(&d).norm() - r),
+            Locus::Point { p } => (0..3).for_each(|i| push(k * (t[i] - p[i]))),
+            Locus::Sphere { c, r } => push(k * ((t - c).norm() - r)),
+            Locus::Cylinder { a, d, r } => push(k * ((t - a).cross(&d).norm() - r)),
         }
     }
     n
@@ -174,13 +177,20 @@ pub struct Manifold {
     /// coordinates at `base` (`chord[i][a]`: equation `i`, coordinate
     /// `dof + a`), for the chord steps of the correction.
     chord: Vec<[f64; 6]>,
+    /// The unit of the translational coordinates (metres): a twist is
+    /// `(length · t, ω)` in the chart's coordinates.
+    length: f64,
 }
 
 impl Manifold {
     /// The subspace of `eqs` through `base` (where they hold), or `None`
-    /// when the equations leave no freedom there (an isolated pose).
+    /// when the equations leave no freedom there (an isolated pose). Its
+    /// coordinates measure translations in the branch's unit
+    /// ([`Branch::unit`], the task's extent: the chart, and its rank test,
+    /// are then the same at every scale of the task).
     pub fn at(eqs: Branch, base: Isometry3<f64>) -> Option<Self> {
-        let (m, j) = jacobian(&eqs, &base);
+        let length = eqs.unit();
+        let (m, j) = jacobian(&eqs, &base, length);
         let (dof, basis) = tangent_basis(&j);
         if dof == 0 {
             return None;
@@ -203,7 +213,22 @@ impl Manifold {
             basis,
             dof,
             chord,
+            length,
         })
+    }
+
+    /// The unit of the translational coordinates (metres).
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+
+    /// The twist of chart coordinates `u`.
+    fn twist(&self, u: &Vector6<f64>) -> Vector6<f64> {
+        let mut d = self.basis * u;
+        for k in 0..3 {
+            d[k] *= self.length;
+        }
+        d
     }
 
     /// Degrees of freedom.
@@ -231,7 +256,11 @@ impl Manifold {
     /// own offset (exact to first order; a target on the subspace is its
     /// own projection). `hint` is not needed: the target is the warm start.
     pub fn project(&self, target: &Isometry3<f64>) -> Option<(Params, Isometry3<f64>)> {
-        let d = self.basis.transpose() * twist_between(&self.base, target);
+        let mut w = twist_between(&self.base, target);
+        for k in 0..3 {
+            w[k] /= self.length;
+        }
+        let d = self.basis.transpose() * w;
         let mut p = Params::new();
         for i in 0..self.dof {
             p.push(d[i].clamp(-CHART_RADIUS, CHART_RADIUS));
@@ -249,7 +278,7 @@ impl Manifold {
         let c = 6 - self.dof;
         let mut coords = *lambda0;
         coords.as_mut_slice()[..self.dof].copy_from_slice(p);
-        let at = |coords: &Vector6<f64>| moved(&self.base, &(self.basis * coords));
+        let at = |coords: &Vector6<f64>| moved(&self.base, &self.twist(coords));
         let (mut f, mut fp, mut fm) = (
             [0.0; MAX_EQUATIONS],
             [0.0; MAX_EQUATIONS],
@@ -266,7 +295,7 @@ impl Manifold {
                 coords = before;
                 break;
             }
-            if now < CHART_DONE || now > CHORD_RATE * last {
+            if now < self.done() || now > CHORD_RATE * last {
                 break;
             }
             (last, before) = (now, coords);
@@ -277,7 +306,7 @@ impl Manifold {
         }
         for _ in 0..CHART_ITERATIONS {
             let m = equations_at(&self.eqs, &at(&coords), &mut f);
-            if largest(&f[..m]) < CHART_DONE {
+            if largest(&f[..m]) < self.done() {
                 break;
             }
             // Normal equations on the row-space coordinates (c × c, padded
@@ -310,14 +339,21 @@ impl Manifold {
         let x = at(&coords);
         let m = equations_at(&self.eqs, &x, &mut f);
         let finite = x.translation.vector.iter().all(|v| v.is_finite());
-        (finite && largest(&f[..m]) < CHART_TOL).then_some(x)
+        (finite && largest(&f[..m]) < CHART_TOL * self.length.recip().min(1.0)).then_some(x)
+    }
+
+    /// [`CHART_DONE`] on the equations, whose lengths are in the task's
+    /// unit: metres and radians both held to it.
+    fn done(&self) -> f64 {
+        CHART_DONE * self.length.recip().min(1.0)
     }
 }
 
-/// The number `m` of `eqs` and their Jacobian at `x` on twists (central
-/// differences), with at least six rows (zero rows added below the `m`),
-/// so that its SVD gives the whole of V.
-fn jacobian(eqs: &Branch, x: &Isometry3<f64>) -> (usize, DMatrix<f64>) {
+/// The number `m` of `eqs` and their Jacobian at `x` on twists whose
+/// translations are in units of `length` (central differences), with at
+/// least six rows (zero rows added below the `m`), so that its SVD gives
+/// the whole of V.
+fn jacobian(eqs: &Branch, x: &Isometry3<f64>, length: f64) -> (usize, DMatrix<f64>) {
     let (mut f, mut fp, mut fm) = (
         [0.0; MAX_EQUATIONS],
         [0.0; MAX_EQUATIONS],
@@ -326,10 +362,11 @@ fn jacobian(eqs: &Branch, x: &Isometry3<f64>) -> (usize, DMatrix<f64>) {
     let m = equations_at(eqs, x, &mut f);
     let mut j = DMatrix::<f64>::zeros(m.max(6), 6);
     for a in 0..6 {
+        let unit = if a < 3 { length } else { 1.0 };
         let mut d = Vector6::zeros();
-        d[a] = DIFF_STEP;
+        d[a] = DIFF_STEP * unit;
         equations_at(eqs, &moved(x, &d), &mut fp);
-        d[a] = -DIFF_STEP;
+        d[a] = -DIFF_STEP * unit;
         equations_at(eqs, &moved(x, &d), &mut fm);
         for i in 0..m {
             j[(i, a)] = (fp[i] - fm[i]) / (2.0 * DIFF_STEP);

@@ -63,6 +63,20 @@ fn check_with(
     r: &mut Rng8,
     generic: bool,
 ) -> Result<(), String> {
+    check_dof_at(pb, x, tally, r, generic, (pb, x))
+}
+
+/// [`check_with`], the DOF expected from the Jacobian of `dof_at` (the
+/// same problem at unit scale: its rank threshold is in metres and
+/// radians).
+fn check_dof_at(
+    pb: &Problem,
+    x: &Isometry3<f64>,
+    tally: &mut Tally,
+    r: &mut Rng8,
+    generic: bool,
+    dof_at: (&Problem, &Isometry3<f64>),
+) -> Result<(), String> {
     // Projection finds the nearest pose to about 1e-8 rad (the optimum of
     // a smooth score): at coordinates of 100 m that is 1e-6 m.
     let scale = pb
@@ -147,7 +161,7 @@ fn check_with(
             }
         }
     }
-    let dof_expected = jacobian_dof(pb, x);
+    let dof_expected = jacobian_dof(dof_at.0, dof_at.1);
     let hit = rep.solutions.iter().find(|s| {
         if s.dof() == 0 {
             near(&s.representative, x)
@@ -321,6 +335,112 @@ fn random_sets_of_two_to_six() {
         "{} of {} answered",
         tally.contained,
         tally.cases
+    );
+}
+
+/// Random sets of 2–6 (as [`random_sets_of_two_to_six`]) with every length
+/// scaled by 1e-3, 1, 1e2 and 1e4: a similarity keeps every solution, so
+/// every scale must be answered as well as unit scale, none wrong.
+#[test]
+fn random_sets_at_four_scales() {
+    let cat = catalogue();
+    let scales = [1e-3, 1.0, 1e2, 1e4];
+    let tallies: Vec<_> = scales
+        .iter()
+        .map(|_| std::cell::RefCell::new(Tally::default()))
+        .collect();
+    let failures = std::cell::RefCell::new(Vec::new());
+    let mut runner = runner(cases_from_env(400) / 4);
+    let res = runner.run(&(0u64..u64::MAX, 2usize..=6), |(seed, n)| {
+        let mut r = rng(seed);
+        let specs: Vec<_> = (0..n).map(|_| cat[r.gen_range(0..cat.len())]).collect();
+        let (pb, x) = build(&mut r, &specs, true);
+        for (k, &s) in scales.iter().enumerate() {
+            let (at, y) = scaled(&pb, &x, s);
+            let mut r = rng(seed ^ 0x5ca1e);
+            let tally = &mut tallies[k].borrow_mut();
+            let before = tally.contained;
+            if let Err(e) = check_dof_at(&at, &y, tally, &mut r, true, (&pb, &x)) {
+                failures
+                    .borrow_mut()
+                    .push(format!("seed {seed} n {n} scale {s:e}: {e}"));
+            } else if tally.contained == before && std::env::var("PMF_LIST_UNANSWERED").is_ok() {
+                println!("UNANSWERED seed {seed} n {n} scale {s:e}");
+            }
+        }
+        Ok(())
+    });
+    res.unwrap();
+    let tallies: Vec<Tally> = tallies.into_iter().map(|t| t.into_inner()).collect();
+    let failures = failures.into_inner();
+    for (s, t) in scales.iter().zip(&tallies) {
+        println!(
+            "scale {s:e}: {} cases, {} answered, {} complete, {} not decoupled, {} partial",
+            t.cases, t.contained, t.complete, t.not_decoupled, t.partial
+        );
+    }
+    for f in failures.iter().take(10) {
+        println!("FAILURE {f}");
+    }
+    assert!(failures.is_empty(), "{} failures", failures.len());
+    // Where the answer is a numeric subspace (a curve without closed form),
+    // whether its local charts reach X* depends on where the search started:
+    // a few cases either way at every scale.
+    for (s, t) in scales.iter().zip(&tallies) {
+        assert!(
+            t.contained * 100 >= 99 * t.cases,
+            "scale {s:e}: {} of {} answered",
+            t.contained,
+            t.cases
+        );
+    }
+}
+
+/// Consistent sets of 7–12 constraints (X* satisfies them all by
+/// construction; most are over-constrained, with redundant constraints).
+/// None may be answered wrong; a solve refused for opening more than
+/// `MAX_BRANCHES` branches is counted, not failed.
+#[test]
+fn consistent_sets_of_seven_to_twelve() {
+    let cat = catalogue();
+    let tally = std::cell::RefCell::new(Tally::default());
+    let (failures, refused) = (std::cell::RefCell::new(Vec::new()), std::cell::Cell::new(0));
+    let mut runner = runner(cases_from_env(400) / 4);
+    let res = runner.run(&(0u64..u64::MAX, 7usize..=12), |(seed, n)| {
+        let mut r = rng(seed);
+        let specs: Vec<_> = (0..n).map(|_| cat[r.gen_range(0..cat.len())]).collect();
+        let (pb, x) = build(&mut r, &specs, true);
+        if let Err(pmf::SolveError::TooManyBranches { .. }) = solve(&pb) {
+            refused.set(refused.get() + 1);
+            return Ok(());
+        }
+        if let Err(e) = check(&pb, &x, &mut tally.borrow_mut(), &mut r) {
+            failures
+                .borrow_mut()
+                .push(format!("seed {seed} n {n} {specs:?}: {e}"));
+        }
+        Ok(())
+    });
+    res.unwrap();
+    let (t, failures) = (tally.into_inner(), failures.into_inner());
+    println!(
+        "sets of 7–12: {} cases ({} refused: too many branches), {} answered, {} complete, {} not decoupled, {} partial",
+        t.cases + refused.get(),
+        refused.get(),
+        t.contained,
+        t.complete,
+        t.not_decoupled,
+        t.partial
+    );
+    for f in failures.iter().take(10) {
+        println!("FAILURE {f}");
+    }
+    assert!(failures.is_empty(), "{} failures", failures.len());
+    assert!(
+        t.contained * 100 >= 95 * t.cases,
+        "{} of {} answered",
+        t.contained,
+        t.cases
     );
 }
 
@@ -682,6 +802,10 @@ fn replay() {
             build(&mut r, &specs, true)
         };
         (pb, x, r)
+    };
+    let (pb, x) = match std::env::var("PMF_SCALE").ok().and_then(|v| v.parse().ok()) {
+        Some(s) => scaled(&pb, &x, s),
+        None => (pb, x),
     };
     println!("{pb:#?}\nX* = {x:?}");
     for c in &pb.constraints {

@@ -51,6 +51,10 @@ fn practical_timing() {
             let mut r = rng(100_000 * (k as u64 + 1) + seed);
             let (pb, x) = gen(&mut r);
             clean.push((time(&pb), seed));
+            if std::env::var_os("PMF_CLEAN_ONLY").is_some() {
+                twin.push((0.0, seed));
+                continue;
+            }
             let extra = with_extras(&mut r, &pb, &x, 1 + seed as usize % 2);
             twin.push((time(&rounded(&mut r, &extra, 1e-11)), seed));
         }

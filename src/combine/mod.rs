@@ -48,10 +48,24 @@ pub struct Branch {
     pub redundant: SmallVec<[usize; 4]>,
     /// How the rewriting went, for the report.
     pub log: Notes,
+    /// The task's characteristic length (metres; 0 stands for 1 m): the
+    /// numeric stage measures its translational equations in it, so its
+    /// searches do not depend on the task's scale.
+    pub length: f64,
 }
 
 impl Branch {
-    /// Empties the branch, keeping its storage.
+    /// The unit of the translational equations (metres): [`Self::length`],
+    /// or 1 m where it is not set.
+    pub fn unit(&self) -> f64 {
+        if self.length.is_finite() && self.length > 0.0 {
+            self.length
+        } else {
+            1.0
+        }
+    }
+
+    /// Empties the branch, keeping its storage (and its length).
     pub fn clear(&mut self) {
         self.trans.clear();
         self.rot.clear();

@@ -563,8 +563,11 @@ impl Solution {
                     q.w
                 ),
                 format!(
-                    "chart origin t = [{:.6}, {:.6}, {:.6}]; parameters along its tangent directions, valid within ±{CHART_RADIUS}",
-                    b.translation.vector.x, b.translation.vector.y, b.translation.vector.z
+                    "chart origin t = [{:.6}, {:.6}, {:.6}]; parameters along its tangent directions (translations in units of {:.6} m), valid within ±{CHART_RADIUS}",
+                    b.translation.vector.x,
+                    b.translation.vector.y,
+                    b.translation.vector.z,
+                    m.length()
                 ),
             );
         }

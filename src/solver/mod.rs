@@ -254,7 +254,11 @@ pub(crate) fn solve_validated(
     let reference = opts.reference.unwrap_or_else(Isometry3::identity);
     let mut sink = sink::Sink::with_capacity(2 * count.min(64));
     let mut ws = enumerate::Workspace::new(count > 1);
-    let (mut b, mut split) = (Branch::default(), Vec::new());
+    let mut b = Branch {
+        length: extent(problem),
+        ..Branch::default()
+    };
+    let mut split = Vec::new();
     let degenerate = if problem.constraints.len() > 1 {
         numeric::degenerate::near_degenerate(problem)
     } else {

@@ -69,7 +69,8 @@ impl Sink {
             Some(r) => res.max(r),
             None => res,
         };
-        if sol.dof() > 0 && (self.spread_always || suspect(problem, sol)) {
+        let unclean = || worst > SUSPECT_RESIDUAL && suspect(problem, sol);
+        if sol.dof() > 0 && (self.spread_always || unclean()) {
             // Not clean, or a near-degenerate solve: an ill-conditioned
             // subspace can drift off the constraints away from its
             // representative. Check it over its parameter range.
@@ -95,7 +96,8 @@ impl Sink {
 /// first instance: a constraint its closed form holds by construction
 /// misses by more than rounding ([`SUSPECT_RESIDUAL`]), or one a rule
 /// found redundant misses by more than the input's own rounding
-/// ([`SUSPECT_REDUNDANT`]). Evaluated only when the plain check passed.
+/// ([`SUSPECT_REDUNDANT`]). Evaluated only where the plain check found
+/// more than rounding.
 fn suspect(problem: &Problem, sol: &Solution) -> bool {
     let (own, redundant) = split_residual(problem, sol, &sol.representative);
     let (own_i, redundant_i) = (0..2)

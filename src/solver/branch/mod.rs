@@ -87,7 +87,10 @@ impl<'a> BranchCtx<'a> {
     /// decisions near a degenerate configuration are approximate): its
     /// equations are the input constraints'.
     fn original(&self) -> Branch {
-        let mut original = Branch::default();
+        let mut original = Branch {
+            length: self.b.length,
+            ..Branch::default()
+        };
         super::enumerate::fill_branch(self.origin.0, self.origin.1, &mut original);
         original
     }

@@ -79,14 +79,14 @@ pub(in crate::solver) fn branch_polish(
     }));
     let mut best = (f64::INFINITY, *start);
     for x in starts {
-        let quick = descend_with(&eval, x, QUICK_ITERATIONS);
+        let quick = descend_with(&eval, x, QUICK_ITERATIONS, b.unit());
         if quick.0 > GROSS {
             if quick.0 < best.0 {
                 best = quick;
             }
             continue;
         }
-        let polished = descend_with(&eval, quick.1, POLISH_ITERATIONS);
+        let polished = descend_with(&eval, quick.1, POLISH_ITERATIONS, b.unit());
         if polished.0 < best.0 {
             best = polished;
         }
@@ -111,7 +111,7 @@ pub(in crate::solver) fn polish_pose(b: &Branch, x: &Isometry3<f64>) -> Isometry
         let r = x.rotation.to_rotation_matrix();
         equations(b, &r, &x.translation.vector, out)
     };
-    descend_with(&eval, *x, POSE_POLISH_ITERATIONS).1
+    descend_with(&eval, *x, POSE_POLISH_ITERATIONS, b.unit()).1
 }
 
 /// Most distinct poses [`branch_roots`] keeps.
@@ -284,14 +284,21 @@ const STARTS_ENOUGH: f64 = 1e-3;
 /// Tenfold increases of the damping tried before a descent stops.
 const DAMPING_TRIES: usize = 8;
 
-/// [`levenberg_marquardt`] over poses (a twist: translation, then rotation
-/// vector).
+/// [`levenberg_marquardt`] over poses (a twist: translation in units of
+/// `unit` metres, the equations' own, then rotation vector).
 fn descend_with(
     eval: &impl Fn(&Isometry3<f64>, &mut [f64; MAX_EQUATIONS]) -> usize,
     x: Isometry3<f64>,
     iterations: usize,
+    unit: f64,
 ) -> (f64, Isometry3<f64>) {
-    let apply = |x: &Isometry3<f64>, d: &[f64]| moved(x, &Vector6::from_column_slice(d));
+    let apply = |x: &Isometry3<f64>, d: &[f64]| {
+        let mut d = Vector6::from_column_slice(d);
+        for k in 0..3 {
+            d[k] *= unit;
+        }
+        moved(x, &d)
+    };
     levenberg_marquardt(eval, &apply, 6, x, iterations)
 }
 

@@ -78,7 +78,10 @@ pub(in crate::solver) fn run(
     let mut branches: Vec<usize> = pending.iter().map(|p| p.branch).collect();
     branches.sort_unstable();
     branches.dedup();
-    let mut original = Branch::default();
+    let mut original = Branch {
+        length: super::extent(problem),
+        ..Branch::default()
+    };
     for (searched, k) in branches.into_iter().enumerate() {
         let group = || pending.iter().filter(|p| p.branch == k);
         let (new, reached, found) = if searched < NUMERIC_BRANCHES {
