@@ -56,7 +56,16 @@ fn practical_timing() {
                 continue;
             }
             let extra = with_extras(&mut r, &pb, &x, 1 + seed as usize % 2);
-            twin.push((time(&rounded(&mut r, &extra, 1e-11)), seed));
+            let rounded = rounded(&mut r, &extra, 1e-11);
+            let t = time(&rounded);
+            twin.push((t, seed));
+            // PMF_SLOW=µs: why the twins slower than that took long.
+            let slow: Option<f64> = std::env::var("PMF_SLOW").ok().and_then(|v| v.parse().ok());
+            if slow.is_some_and(|s| t > s) {
+                for d in solve(&rounded).map(|r| r.diagnoses).unwrap_or_default() {
+                    println!("SLOW {k} {seed} {t:.0} µs: {:?} {}", d.status, d.reason);
+                }
+            }
         }
         println!("{k:2} {}   {}  {name}", summary(clean), summary(twin));
     }

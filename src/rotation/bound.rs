@@ -30,6 +30,14 @@
 //! is at most 2r + α: so r ≥ (δ − α)/2. Three point contacts whose third
 //! contact falls on the wrong side of the first two are proven dead this
 //! way, where pairs and triples see nothing.
+//!
+//! Any constraint, whatever its angle, is held exactly by the rotations
+//! R(s, t) = Rot(v, s) R_w Rot(u, t) (R_w takes u onto one vector w of its
+//! cone): a torus of them. Along it the others' largest residual changes
+//! at most by |ds| + |dt|, so cells of the torus bound its minimum δ, and
+//! a rotation within `r` of every constraint is within `r` of the torus:
+//! r ≥ δ/2. Three cones whose pairs each meet but not all three are
+//! proven dead this way.
 
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
@@ -53,6 +61,12 @@ const CIRCLE_START: usize = 32;
 /// Most evaluations of the residual along one circle (a root, where δ = 0,
 /// would refine without end).
 const CIRCLE_BUDGET: usize = 512;
+
+/// Cells of the torus of [`cone_bound`] along each parameter at first.
+const TORUS_START: usize = 8;
+
+/// Most evaluations of the residual over one torus.
+const TORUS_BUDGET: usize = 4096;
 
 /// A lower bound (radians) on the largest residual of `rot` at any
 /// rotation: 0 when no pair, triple or circle of constraints proves more.
@@ -85,11 +99,89 @@ fn bound_towards(rot: &[Tagged<Rotational>], goal: f64) -> f64 {
             if bound >= goal {
                 break;
             }
-            let others = rot.iter().enumerate().filter(|&(l, _)| l != k);
-            bound = bound.max(circle_bound(&a.c, others.map(|(_, c)| &c.c), goal));
+            let others = || rot.iter().enumerate().filter(move |&(l, _)| l != k);
+            bound = bound.max(circle_bound(&a.c, others().map(|(_, c)| &c.c), goal));
+            if bound < goal && goal.is_finite() {
+                bound = bound.max(cone_bound(&a.c, others().map(|(_, c)| &c.c), goal));
+            }
         }
     }
     bound
+}
+
+/// A rotation taking unit `a` onto unit `b` (half a turn about a
+/// perpendicular axis when they are opposite).
+fn turning(a: &Vector3<f64>, b: &Vector3<f64>) -> Rotation3<f64> {
+    Rotation3::rotation_between(a, b).unwrap_or_else(|| {
+        let axis = a.cross(&Vector3::x()).try_normalize(1e-6);
+        let axis = axis.unwrap_or_else(|| a.cross(&Vector3::y()).normalize());
+        Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(axis), PI)
+    })
+}
+
+/// `w` turned by `t` about unit `axis` (Rodrigues).
+fn about(axis: &Vector3<f64>, w: &Vector3<f64>, t: f64) -> Vector3<f64> {
+    let (s, c) = t.sin_cos();
+    let along = axis * axis.dot(w);
+    along + (w - along) * c + axis.cross(w) * s
+}
+
+/// The bound of the others over the torus of rotations that hold `a`
+/// exactly: δ/2, δ the proven minimum of their largest residual on it,
+/// refined no further than `goal` needs (0 without a goal: the search is
+/// for deciding a dead branch, not for measuring).
+fn cone_bound<'a>(a: &Rotational, others: impl Iterator<Item = &'a Rotational>, goal: f64) -> f64 {
+    let (u, v) = (a.um.into_inner(), a.uf.into_inner());
+    let w = about(&crate::geometry::any_perpendicular(&a.uf), &v, a.alpha);
+    let rw = turning(&u, &w);
+    let others: arrayvec::ArrayVec<_, 16> = others.take(16).collect();
+    let g = |s: f64, t: f64| {
+        others
+            .iter()
+            .map(|c| {
+                let moved = about(&v, &(rw * about(&u, &c.um, t)), s);
+                (angle_between(&moved, &c.uf) - c.alpha).abs()
+            })
+            .fold(0.0, f64::max)
+    };
+    let target = 2.0 * goal + ROUNDING;
+    (proven_minimum_2d(g, target) - ROUNDING).max(0.0) / 2.0
+}
+
+/// A lower bound on the minimum over a torus of `g`, which changes at most
+/// by |ds| + |dt|: the smallest of `g − 2h` over cells of half-width `h`,
+/// refined where that is smallest until it proves `target` or a value
+/// below `target` is seen (or the budget is spent).
+fn proven_minimum_2d(g: impl Fn(f64, f64) -> f64, target: f64) -> f64 {
+    let h = PI / TORUS_START as f64;
+    let centre = |i: usize| -PI + h * (2 * i + 1) as f64;
+    let mut cells: Vec<(f64, f64, f64, f64)> = Vec::with_capacity(TORUS_BUDGET);
+    for i in 0..TORUS_START {
+        for j in 0..TORUS_START {
+            let (s, t) = (centre(i), centre(j));
+            cells.push((s, t, h, g(s, t)));
+        }
+    }
+    let mut evaluations = cells.len();
+    let mut seen = cells.iter().map(|c| c.3).fold(f64::INFINITY, f64::min);
+    loop {
+        let (i, lower) = cells
+            .iter()
+            .enumerate()
+            .map(|(i, &(_, _, h, m))| (i, m - 2.0 * h))
+            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+        if lower >= target || seen < target || evaluations + 4 > TORUS_BUDGET {
+            return lower.max(0.0);
+        }
+        let (s, t, h, _) = cells.swap_remove(i);
+        let q = h / 2.0;
+        for (ds, dt) in [(-q, -q), (-q, q), (q, -q), (q, q)] {
+            let m = g(s + ds, t + dt);
+            seen = seen.min(m);
+            cells.push((s + ds, t + dt, q, m));
+        }
+        evaluations += 4;
+    }
 }
 
 /// The bound of the others along the circle of rotations that fix pivot
@@ -109,12 +201,7 @@ fn circle_bound<'a>(
     if alpha >= PIVOT_ANGLE {
         return 0.0;
     }
-    let r0 = Rotation3::rotation_between(&a.um, &v).unwrap_or_else(|| {
-        // Opposite: half a turn about any axis perpendicular to them.
-        let axis = a.um.cross(&Vector3::x()).try_normalize(1e-6);
-        let axis = axis.unwrap_or_else(|| a.um.cross(&Vector3::y()).normalize());
-        Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(axis), PI)
-    });
+    let r0 = turning(&a.um, &v);
     // Each other constraint along the circle: R(t) R₀ u = w∥ + w⊥ cos t + (v × w) sin t.
     let moved: arrayvec::ArrayVec<_, 16> = others
         .take(16)

@@ -124,7 +124,10 @@ impl<'a> BranchCtx<'a> {
                 reason,
                 miss,
             } => {
-                if self.proven_incompatible(None, miss, conflict, &reason, sink) {
+                // Whatever the rules rewrote so far holds on any solution
+                // of the branch: its rotational constraints may prove it.
+                let rot = Some(&self.b.rot[..]);
+                if self.proven_incompatible(rot, miss, conflict, &reason, sink) {
                     return;
                 }
                 // A rule decided with a tolerance: certify on the branch as

@@ -479,7 +479,7 @@ mod tests {
     /// reversed (a mirrored frame, which only the determinant sees).
     #[test]
     fn the_miss_bound_is_below_what_the_rotation_search_reaches() {
-        use crate::rotation::bound::{miss_bound, tests::tagged};
+        use crate::rotation::bound::{miss_bound, proves_miss, tests::tagged};
         use rand::{Rng, SeedableRng};
         let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let mut unit = || {
@@ -490,7 +490,7 @@ mod tests {
             )
             .normalize()
         };
-        let (mut proved, mut proved_three, mut proved_circle) = (0, 0, 0);
+        let (mut proved, mut proved_three, mut proved_circle, mut proved_torus) = (0, 0, 0, 0);
         for case in 0..4000 {
             let r = Rotation3::from_scaled_axis(unit() * 2.0);
             let (ui, uj, vi, vj) = (unit(), unit(), unit(), unit());
@@ -535,11 +535,25 @@ mod tests {
                 "case {case}, circle: {bound} > {reached}"
             );
             proved_circle += usize::from(bound > 0.0);
+            // Three cones, each met by its own rotation (turned from R by
+            // `miss`): whenever a miss of 0.01 is proven, no rotation does
+            // better.
+            let turn = |k: f64| Rotation3::from_scaled_axis(vp * miss * k) * r;
+            let cones = [
+                tagged(ua, va, angle_between(&(r * ua), &va)),
+                tagged(ub, vb, angle_between(&(turn(0.6) * ub), &vb)),
+                tagged(up, vp, angle_between(&(turn(-0.9) * up), &vp).max(0.2)),
+            ];
+            if proves_miss(&cones, 0.01) {
+                let reached = best_rotation_residual(&cones);
+                assert!(reached >= 0.01 - 1e-12, "case {case}, cones: {reached}");
+                proved_torus += 1;
+            }
         }
         // Large misses are proved.
         assert!(
-            proved > 100 && proved_three > 100 && proved_circle > 100,
-            "{proved} {proved_three} {proved_circle}"
+            proved > 100 && proved_three > 100 && proved_circle > 100 && proved_torus > 20,
+            "{proved} {proved_three} {proved_circle} {proved_torus}"
         );
     }
 }
