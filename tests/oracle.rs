@@ -330,12 +330,27 @@ fn random_sets_of_two_to_six() {
     assert!(failures.is_empty(), "{} failures", failures.len());
     // Answered: X* among the solutions (issue #11 asks 99.5 %; 99.75 % at
     // 20 000 cases).
+    assert_answered(&tally, 995, "random sets");
+}
+
+/// Asserts that at least `per_mille` of `t`'s cases were answered with X*.
+fn assert_answered(t: &Tally, per_mille: usize, what: &str) {
     assert!(
-        tally.contained * 1000 >= 995 * tally.cases,
-        "{} of {} answered",
-        tally.contained,
-        tally.cases
+        t.contained * 1000 >= per_mille * t.cases,
+        "{what}: {} of {} answered",
+        t.contained,
+        t.cases
     );
+}
+
+/// The random set of `n` constraints of `seed` (specs from the catalogue,
+/// mobile elements sometimes shared), its specs, and X*.
+fn random_set(seed: u64, n: usize) -> (Problem, Isometry3<f64>, Rng8) {
+    let cat = catalogue();
+    let mut r = rng(seed);
+    let specs: Vec<_> = (0..n).map(|_| cat[r.gen_range(0..cat.len())]).collect();
+    let (pb, x) = build(&mut r, &specs, true);
+    (pb, x, r)
 }
 
 /// Random sets of 2–6 (as [`random_sets_of_two_to_six`]) with every length
@@ -343,7 +358,6 @@ fn random_sets_of_two_to_six() {
 /// every scale must be answered as well as unit scale, none wrong.
 #[test]
 fn random_sets_at_four_scales() {
-    let cat = catalogue();
     let scales = [1e-3, 1.0, 1e2, 1e4];
     let tallies: Vec<_> = scales
         .iter()
@@ -352,9 +366,7 @@ fn random_sets_at_four_scales() {
     let failures = std::cell::RefCell::new(Vec::new());
     let mut runner = runner(cases_from_env(400) / 4);
     let res = runner.run(&(0u64..u64::MAX, 2usize..=6), |(seed, n)| {
-        let mut r = rng(seed);
-        let specs: Vec<_> = (0..n).map(|_| cat[r.gen_range(0..cat.len())]).collect();
-        let (pb, x) = build(&mut r, &specs, true);
+        let (pb, x, _) = random_set(seed, n);
         for (k, &s) in scales.iter().enumerate() {
             let (at, y) = scaled(&pb, &x, s);
             let mut r = rng(seed ^ 0x5ca1e);
@@ -387,12 +399,7 @@ fn random_sets_at_four_scales() {
     // whether its local charts reach X* depends on where the search started:
     // a few cases either way at every scale.
     for (s, t) in scales.iter().zip(&tallies) {
-        assert!(
-            t.contained * 100 >= 99 * t.cases,
-            "scale {s:e}: {} of {} answered",
-            t.contained,
-            t.cases
-        );
+        assert_answered(t, 990, &format!("scale {s:e}"));
     }
 }
 
@@ -402,14 +409,11 @@ fn random_sets_at_four_scales() {
 /// `MAX_BRANCHES` branches is counted, not failed.
 #[test]
 fn consistent_sets_of_seven_to_twelve() {
-    let cat = catalogue();
     let tally = std::cell::RefCell::new(Tally::default());
     let (failures, refused) = (std::cell::RefCell::new(Vec::new()), std::cell::Cell::new(0));
     let mut runner = runner(cases_from_env(400) / 4);
     let res = runner.run(&(0u64..u64::MAX, 7usize..=12), |(seed, n)| {
-        let mut r = rng(seed);
-        let specs: Vec<_> = (0..n).map(|_| cat[r.gen_range(0..cat.len())]).collect();
-        let (pb, x) = build(&mut r, &specs, true);
+        let (pb, x, mut r) = random_set(seed, n);
         if let Err(pmf::SolveError::TooManyBranches { .. }) = solve(&pb) {
             refused.set(refused.get() + 1);
             return Ok(());
@@ -417,7 +421,7 @@ fn consistent_sets_of_seven_to_twelve() {
         if let Err(e) = check(&pb, &x, &mut tally.borrow_mut(), &mut r) {
             failures
                 .borrow_mut()
-                .push(format!("seed {seed} n {n} {specs:?}: {e}"));
+                .push(format!("seed {seed} n {n}: {e}"));
         }
         Ok(())
     });
@@ -436,12 +440,7 @@ fn consistent_sets_of_seven_to_twelve() {
         println!("FAILURE {f}");
     }
     assert!(failures.is_empty(), "{} failures", failures.len());
-    assert!(
-        t.contained * 100 >= 95 * t.cases,
-        "{} of {} answered",
-        t.contained,
-        t.cases
-    );
+    assert_answered(&t, 950, "sets of 7–12");
 }
 
 /// The configurations users build (point contacts, pins, axes, faces,
@@ -449,13 +448,27 @@ fn consistent_sets_of_seven_to_twelve() {
 /// among the solutions.
 #[test]
 fn practical_configurations() {
-    let mut unanswered = Vec::new();
-    let mut failures = Vec::new();
+    let (_, failures, unanswered) = practical_suite("", |_, pb, _, _| pb);
+    assert!(failures.is_empty(), "{} wrong answers", failures.len());
+    assert!(unanswered.is_empty(), "{} unanswered", unanswered.len());
+}
+
+/// Every practical configuration, `cases_from_env(40)` instances each,
+/// each problem passed through `make(rng, problem, X*, seed)` and checked:
+/// the tally over all, the wrong answers and the unanswered (printed, up
+/// to 20).
+fn practical_suite(
+    label: &str,
+    make: impl Fn(&mut Rng8, Problem, &Isometry3<f64>, u64) -> Problem,
+) -> (Tally, Vec<String>, Vec<String>) {
+    let (mut unanswered, mut failures) = (Vec::new(), Vec::new());
+    let mut total = Tally::default();
     for (k, (name, gen)) in practical::configurations().into_iter().enumerate() {
         let mut tally = Tally::default();
         for seed in 0..cases_from_env(40) as u64 {
             let mut r = rng(100_000 * (k as u64 + 1) + seed);
-            let (pb, x) = gen(&mut r);
+            let (clean, x) = gen(&mut r);
+            let pb = make(&mut r, clean, &x, seed);
             let before = tally.contained;
             if let Err(e) = check(&pb, &x, &mut tally, &mut r) {
                 failures.push(format!("{name} seed {seed}: {e}"));
@@ -466,13 +479,13 @@ fn practical_configurations() {
                 unanswered.push(format!("{name} seed {seed}: {why}"));
             }
         }
-        println!("{name}: {tally:?}");
+        println!("{name}{label}: {tally:?}");
+        total.add(&tally);
     }
     for f in failures.iter().chain(unanswered.iter()).take(20) {
         println!("NOT SOLVED {f}");
     }
-    assert!(failures.is_empty(), "{} wrong answers", failures.len());
-    assert!(unanswered.is_empty(), "{} unanswered", unanswered.len());
+    (total, failures, unanswered)
 }
 
 /// The practical configurations' redundant twins: one or two extra
@@ -483,43 +496,16 @@ fn practical_configurations() {
 /// left `not_decoupled`).
 #[test]
 fn practical_configurations_with_redundant_extras() {
-    let mut unanswered = Vec::new();
-    let mut failures = Vec::new();
-    let mut total = Tally::default();
-    for (k, (name, gen)) in practical::configurations().into_iter().enumerate() {
-        let mut tally = Tally::default();
-        for seed in 0..cases_from_env(40) as u64 {
-            let mut r = rng(100_000 * (k as u64 + 1) + seed);
-            let (clean, x) = gen(&mut r);
-            let extra = with_extras(&mut r, &clean, &x, 1 + seed as usize % 2);
-            let pb = rounded(&mut r, &extra, 1e-11);
-            let before = tally.contained;
-            if let Err(e) = check(&pb, &x, &mut tally, &mut r) {
-                failures.push(format!("{name} seed {seed}: {e}"));
-            } else if tally.contained == before {
-                let why = solve(&pb)
-                    .map(|r| format!("{:?}", r.diagnoses))
-                    .unwrap_or_default();
-                unanswered.push(format!("{name} seed {seed}: {why}"));
-            }
-        }
-        println!("{name} (redundant twin): {tally:?}");
-        total.add(&tally);
-    }
+    let (total, failures, _) = practical_suite(" (redundant twin)", |r, clean, x, seed| {
+        let extra = with_extras(r, &clean, x, 1 + seed as usize % 2);
+        rounded(r, &extra, 1e-11)
+    });
     println!(
         "redundant twins: {} cases, {} answered, {} complete",
         total.cases, total.contained, total.complete
     );
-    for f in failures.iter().chain(unanswered.iter()).take(20) {
-        println!("NOT SOLVED {f}");
-    }
     assert!(failures.is_empty(), "{} wrong answers", failures.len());
-    assert!(
-        total.contained * 1000 >= 995 * total.cases,
-        "{} unanswered of {}",
-        unanswered.len(),
-        total.cases
-    );
+    assert_answered(&total, 995, "redundant twins");
 }
 
 /// Instances of [`practical_configurations`] beyond its default count that

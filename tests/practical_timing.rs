@@ -71,8 +71,9 @@ fn practical_timing() {
     }
 }
 
-/// One redundant twin, described: `PMF_K=… PMF_SEED=… cargo test --release
-/// --test practical_timing twin -- --ignored --nocapture`.
+/// One redundant twin, described (and its clean configuration's
+/// diagnoses): `PMF_K=… PMF_SEED=… cargo test --release --test
+/// practical_timing twin -- --ignored --nocapture`.
 #[test]
 #[ignore]
 fn twin() {
@@ -97,6 +98,12 @@ fn twin() {
     for _ in 0..var("PMF_REPS").unwrap_or(0) {
         std::hint::black_box(solve(&twin).ok());
     }
+    for d in &solve(&pb).unwrap().diagnoses {
+        println!(
+            "clean: diagnosis {:?} {:?}: {}",
+            d.status, d.constraints, d.reason
+        );
+    }
     let rep = solve(&twin).unwrap();
     println!(
         "status {:?} complete {} redundant {:?}",
@@ -110,21 +117,6 @@ fn twin() {
             s.describe()
         );
     }
-    for d in &rep.diagnoses {
-        println!("diagnosis {:?} {:?}: {}", d.status, d.constraints, d.reason);
-    }
-}
-
-/// One clean configuration, described (as [`twin`]).
-#[test]
-#[ignore]
-fn clean() {
-    let var = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u64>().ok());
-    let (k, seed) = (var("PMF_K").unwrap_or(0), var("PMF_SEED").unwrap_or(0));
-    let (name, gen) = practical::configurations()[k as usize];
-    let (pb, _) = gen(&mut rng(100_000 * (k + 1) + seed));
-    let rep = solve(&pb).unwrap();
-    println!("{name}: status {:?} complete {}", rep.status, rep.complete);
     for d in &rep.diagnoses {
         println!("diagnosis {:?} {:?}: {}", d.status, d.constraints, d.reason);
     }
