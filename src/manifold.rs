@@ -180,6 +180,8 @@ pub struct Manifold {
     /// The unit of the translational coordinates (metres): a twist is
     /// `(length · t, ω)` in the chart's coordinates.
     length: f64,
+    /// How many of the equations are rotational (they come first).
+    rotational_rows: usize,
 }
 
 impl Manifold {
@@ -208,10 +210,15 @@ impl Manifold {
             })
             .collect();
         Some(Manifold {
-            eqs,
             base,
             basis,
             dof,
+            rotational_rows: eqs
+                .rot
+                .iter()
+                .map(|c| if c.c.is_parallel() { 3 } else { 1 })
+                .sum(),
+            eqs,
             chord,
             length,
         })
@@ -289,13 +296,13 @@ impl Manifold {
         let (mut last, mut before) = (f64::INFINITY, coords);
         for _ in 0..CHORD_ITERATIONS {
             let m = equations_at(&self.eqs, &at(&coords), &mut f);
-            let now = largest(&f[..m]);
+            let now = self.misfit(&f[..m]);
             if now > last {
                 // The step made it worse: back to where it started.
                 coords = before;
                 break;
             }
-            if now < self.done() || now > CHORD_RATE * last {
+            if now < CHART_DONE || now > CHORD_RATE * last {
                 break;
             }
             (last, before) = (now, coords);
@@ -306,7 +313,7 @@ impl Manifold {
         }
         for _ in 0..CHART_ITERATIONS {
             let m = equations_at(&self.eqs, &at(&coords), &mut f);
-            if largest(&f[..m]) < self.done() {
+            if self.misfit(&f[..m]) < CHART_DONE {
                 break;
             }
             // Normal equations on the row-space coordinates (c × c, padded
@@ -339,13 +346,14 @@ impl Manifold {
         let x = at(&coords);
         let m = equations_at(&self.eqs, &x, &mut f);
         let finite = x.translation.vector.iter().all(|v| v.is_finite());
-        (finite && largest(&f[..m]) < CHART_TOL * self.length.recip().min(1.0)).then_some(x)
+        (finite && self.misfit(&f[..m]) < CHART_TOL).then_some(x)
     }
 
-    /// [`CHART_DONE`] on the equations, whose lengths are in the task's
-    /// unit: metres and radians both held to it.
-    fn done(&self) -> f64 {
-        CHART_DONE * self.length.recip().min(1.0)
+    /// The largest of the equations `f` in metres and radians (their
+    /// lengths are in the task's unit: the rotational rows come first).
+    fn misfit(&self, f: &[f64]) -> f64 {
+        let rows = self.rotational_rows.min(f.len());
+        largest(&f[..rows]).max(self.length * largest(&f[rows..]))
     }
 }
 

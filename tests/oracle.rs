@@ -757,6 +757,49 @@ fn near_degenerate_sets_once_wrong() {
     }
 }
 
+/// Wall-clock figures (a measurement, it checks nothing): random consistent
+/// sets of 2–6 and of 7–12 constraints, `PMF_ORACLE_CASES` (2000) each,
+/// each the mean of 3 solves: median, 90th and 99th percentile, slowest
+/// (µs). `cargo test --release --test oracle timing -- --ignored
+/// --nocapture`.
+#[test]
+#[ignore]
+fn timing() {
+    for (lo, hi) in [(2usize, 6usize), (7, 12)] {
+        let mut t = Vec::new();
+        for seed in 0..cases_from_env(2000) as u64 {
+            let n = lo + (seed as usize % (hi - lo + 1));
+            let (pb, _, _) = random_set(seed, n);
+            let t0 = std::time::Instant::now();
+            for _ in 0..3 {
+                std::hint::black_box(solve(&pb).ok());
+            }
+            let us = t0.elapsed().as_secs_f64() * 1e6 / 3.0;
+            t.push(us);
+            // PMF_SLOW=µs: why the sets slower than that took long.
+            let slow: Option<f64> = std::env::var("PMF_SLOW").ok().and_then(|v| v.parse().ok());
+            if slow.is_some_and(|s| us > s) {
+                for d in solve(&pb).map(|r| r.diagnoses).unwrap_or_default() {
+                    println!(
+                        "SLOW n {n} seed {seed} {us:.0} µs: {:?} {}",
+                        d.status, d.reason
+                    );
+                }
+            }
+        }
+        t.sort_by(f64::total_cmp);
+        let q = |f: f64| t[((t.len() - 1) as f64 * f) as usize];
+        println!(
+            "sets of {lo}–{hi}: p50 {:.1} µs, p90 {:.1}, p99 {:.1}, slowest {:.1} ({} sets)",
+            q(0.5),
+            q(0.9),
+            q(0.99),
+            q(1.0),
+            t.len()
+        );
+    }
+}
+
 /// Replays one random set: `PMF_SEED=… PMF_N=… cargo test --test oracle replay -- --ignored --nocapture`
 /// (`PMF_DEGENERATE=1` for one of [`near_degenerate_sets`]; `PMF_PRACTICAL=k`
 /// and no `PMF_N` for seed `PMF_SEED` of the k-th (from 0) of
