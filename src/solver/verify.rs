@@ -152,17 +152,17 @@ const POLISHED_POSE: &str = "pose polished by a damped Gauss–Newton descent on
 /// then checked at [`SPREAD_SAMPLES`] instances as well.
 const SUSPECT_RESIDUAL: f64 = 1e-12;
 
-/// A single pose whose residual is above this is polished: below it the
-/// residual is the input's own (fixed elements off by CAD rounding do not
-/// meet exactly), which a descent would only share out among the
-/// constraints, far inside [`VERIFY_TOL`].
-const POLISH_RESIDUAL: f64 = 1e-10;
-
 /// The same for a constraint a rule dropped as redundant within its
 /// tolerance: it keeps the residual the input gave it (fixed elements off
 /// by CAD rounding, 1e-11 m, do not meet exactly), the same along the
 /// subspace; a fifth of [`VERIFY_TOL`] is not such rounding.
 const SUSPECT_REDUNDANT: f64 = 1e-10;
+
+/// A single pose whose residual is above this is polished: below it the
+/// residual is the input's own (fixed elements off by CAD rounding do not
+/// meet exactly), which a descent would only share out among the
+/// constraints, far inside [`VERIFY_TOL`].
+const POLISH_RESIDUAL: f64 = 1e-10;
 
 /// Instances of a suspect subspace checked (spread over a turn and over a
 /// few metres in each parameter by a golden-ratio sequence): an
