@@ -76,14 +76,15 @@ pub(crate) fn miss_bound(rot: &[Tagged<Rotational>]) -> f64 {
 }
 
 /// Whether every rotation misses a constraint of `rot` by at least `goal`
-/// radians ([`miss_bound`] ≥ `goal`, found with no more work than that
-/// needs).
+/// radians: a pair, triple, circle or torus proves it, found with no more
+/// work than that needs.
 pub(crate) fn proves_miss(rot: &[Tagged<Rotational>], goal: f64) -> bool {
     bound_towards(rot, goal) >= goal
 }
 
-/// A lower bound as [`miss_bound`], which may stop early once it is at
-/// least `goal` or cannot reach it.
+/// A lower bound (radians) on the largest residual of `rot` at any
+/// rotation, which may stop early once it is at least `goal` or cannot
+/// reach it (the torus only with a finite goal).
 fn bound_towards(rot: &[Tagged<Rotational>], goal: f64) -> f64 {
     let mut bound = 0.0f64;
     for (k, a) in rot.iter().enumerate() {
