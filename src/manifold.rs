@@ -188,10 +188,12 @@ impl Manifold {
     /// The subspace of `eqs` through `base` (where they hold), or `None`
     /// when the equations leave no freedom there (an isolated pose). Its
     /// coordinates measure translations in the branch's unit
-    /// ([`Branch::unit`], the task's extent: the chart, and its rank test,
-    /// are then the same at every scale of the task).
+    /// ([`Branch::unit`], the task's extent), or in metres for a task
+    /// smaller than a metre: the chart, and its rank test, are then the same
+    /// at every larger scale of the task, and a small task's chart is not
+    /// narrowed (its reach is set by its turns, ±1 rad, not by its size).
     pub fn at(eqs: Branch, base: Isometry3<f64>) -> Option<Self> {
-        let length = eqs.unit();
+        let length = eqs.unit().max(1.0);
         let (m, j) = jacobian(&eqs, &base, length);
         let (dof, basis) = tangent_basis(&j);
         if dof == 0 {
@@ -346,14 +348,22 @@ impl Manifold {
         let x = at(&coords);
         let m = equations_at(&self.eqs, &x, &mut f);
         let finite = x.translation.vector.iter().all(|v| v.is_finite());
-        (finite && self.misfit(&f[..m]) < CHART_TOL).then_some(x)
+        // A correction that went further than the chart is wide reached
+        // another sheet of the subspace (past a fold, or a whole turn
+        // round): not this chart's point at `p`.
+        let strayed = (self.dof..6)
+            .map(|k| (coords[k] - lambda0[k]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+            > CHART_RADIUS;
+        (finite && !strayed && self.misfit(&f[..m]) < CHART_TOL).then_some(x)
     }
 
     /// The largest of the equations `f` in metres and radians (their
     /// lengths are in the task's unit: the rotational rows come first).
     fn misfit(&self, f: &[f64]) -> f64 {
         let rows = self.rotational_rows.min(f.len());
-        largest(&f[..rows]).max(self.length * largest(&f[rows..]))
+        largest(&f[..rows]).max(self.eqs.unit() * largest(&f[rows..]))
     }
 }
 
