@@ -146,43 +146,9 @@ fn cone_bound<'a>(a: &Rotational, others: impl Iterator<Item = &'a Rotational>, 
             .fold(0.0, f64::max)
     };
     let target = 2.0 * goal + ROUNDING;
-    (proven_minimum_2d(g, target) - ROUNDING).max(0.0) / 2.0
-}
-
-/// A lower bound on the minimum over a torus of `g`, which changes at most
-/// by |ds| + |dt|: the smallest of `g − 2h` over cells of half-width `h`,
-/// refined where that is smallest until it proves `target` or a value
-/// below `target` is seen (or the budget is spent).
-fn proven_minimum_2d(g: impl Fn(f64, f64) -> f64, target: f64) -> f64 {
-    let h = PI / TORUS_START as f64;
-    let centre = |i: usize| -PI + h * (2 * i + 1) as f64;
-    let mut cells: Vec<(f64, f64, f64, f64)> = Vec::with_capacity(TORUS_BUDGET);
-    for i in 0..TORUS_START {
-        for j in 0..TORUS_START {
-            let (s, t) = (centre(i), centre(j));
-            cells.push((s, t, h, g(s, t)));
-        }
-    }
-    let mut evaluations = cells.len();
-    let mut seen = cells.iter().map(|c| c.3).fold(f64::INFINITY, f64::min);
-    loop {
-        let (i, lower) = cells
-            .iter()
-            .enumerate()
-            .map(|(i, &(_, _, h, m))| (i, m - 2.0 * h))
-            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
-        if lower >= target || seen < target || evaluations + 4 > TORUS_BUDGET {
-            return lower.max(0.0);
-        }
-        let (s, t, h, _) = cells.swap_remove(i);
-        let q = h / 2.0;
-        for (ds, dt) in [(-q, -q), (-q, q), (q, -q), (q, q)] {
-            let m = g(s + ds, t + dt);
-            seen = seen.min(m);
-            cells.push((s + ds, t + dt, q, m));
-        }
-        evaluations += 4;
-    }
+    let g = |[s, t]: [f64; 2]| g(s, t);
+    let delta = proven_minimum(g, TORUS_START, TORUS_BUDGET, target, false);
+    (delta - ROUNDING).max(0.0) / 2.0
 }
 
 /// The bound of the others along the circle of rotations that fix pivot
@@ -222,41 +188,62 @@ fn circle_bound<'a>(
             .fold(0.0, f64::max)
     };
     let target = 2.0 * goal + alpha + ROUNDING;
-    (proven_minimum(g, target) - alpha - ROUNDING).max(0.0) / 2.0
+    let g = |[t]: [f64; 1]| g(t);
+    let delta = proven_minimum(g, CIRCLE_START, CIRCLE_BUDGET, target, true);
+    (delta - alpha - ROUNDING).max(0.0) / 2.0
 }
 
-/// A lower bound on the minimum over a turn of `g`, which changes at most
-/// as fast as its argument: the smallest of `g(t) − h` over intervals
-/// `t ± h`, refined where that is smallest until it is within half the
-/// smallest value seen, or proves `target`, or a value below `target` is
-/// seen (or the budget is spent).
-fn proven_minimum(g: impl Fn(f64) -> f64, target: f64) -> f64 {
-    let h = PI / CIRCLE_START as f64;
-    let mut cells: arrayvec::ArrayVec<(f64, f64, f64), { 2 * CIRCLE_BUDGET }> = (0..CIRCLE_START)
-        .map(|i| {
-            let t = -PI + h * (2 * i + 1) as f64;
-            (t, h, g(t))
-        })
-        .collect();
-    let mut evaluations = CIRCLE_START;
+/// A lower bound on the minimum of `g` over the `D`-torus [−π, π)^D, where
+/// `g` changes at most by the sum of its arguments' changes: the smallest
+/// of `g − D·h` over cells of half-width `h` about their centres, from
+/// `start`^D cells, each time splitting the cell where that is smallest
+/// into 2^D, until it proves `target` or a value below `target` is seen,
+/// or `budget` evaluations are spent; when `precise`, also once it is
+/// within half the smallest value seen (or that value is 0).
+fn proven_minimum<const D: usize>(
+    g: impl Fn([f64; D]) -> f64,
+    start: usize,
+    budget: usize,
+    target: f64,
+    precise: bool,
+) -> f64 {
+    let h = PI / start as f64;
+    let mut cells: Vec<([f64; D], f64, f64)> = Vec::with_capacity(budget);
+    for index in 0..start.pow(D as u32) {
+        // Dimension 0 is the most significant digit of `index`.
+        let centre: [f64; D] = std::array::from_fn(|i| {
+            let digit = index / start.pow((D - 1 - i) as u32) % start;
+            -PI + h * (2 * digit + 1) as f64
+        });
+        cells.push((centre, h, g(centre)));
+    }
+    let mut evaluations = cells.len();
     let mut seen = cells.iter().map(|c| c.2).fold(f64::INFINITY, f64::min);
+    let children = 1usize << D;
     loop {
         let (i, lower) = cells
             .iter()
             .enumerate()
-            .map(|(i, &(_, h, m))| (i, m - h))
+            .map(|(i, &(_, h, m))| (i, m - D as f64 * h))
             .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
         let decided = lower >= target || seen < target;
-        if decided || lower >= 0.5 * seen || evaluations + 2 > CIRCLE_BUDGET || seen <= 0.0 {
+        let close = precise && (lower >= 0.5 * seen || seen <= 0.0);
+        if decided || close || evaluations + children > budget {
             return lower.max(0.0);
         }
-        let (t, h, _) = cells.swap_remove(i);
-        for t in [t - h / 2.0, t + h / 2.0] {
-            let m = g(t);
+        let (centre, h, _) = cells.swap_remove(i);
+        let q = h / 2.0;
+        for signs in 0..children {
+            // Child `signs`: bit D − 1 − i set moves dimension i up.
+            let child: [f64; D] = std::array::from_fn(|i| {
+                let up = signs >> (D - 1 - i) & 1 == 1;
+                centre[i] + if up { q } else { -q }
+            });
+            let m = g(child);
             seen = seen.min(m);
-            cells.push((t, h / 2.0, m));
+            cells.push((child, q, m));
         }
-        evaluations += 2;
+        evaluations += children;
     }
 }
 

@@ -279,7 +279,7 @@ pub(crate) fn solve_validated(
         numeric::near_degenerate(offset, count, &mut sink);
     }
     if !sink.pending.is_empty() {
-        numeric::run(problem, &alts, &reference, &mut sink);
+        numeric::run(problem, &alts, &reference, b.length, &mut sink);
     }
     Ok(report::finish(sink))
 }

@@ -164,10 +164,7 @@ impl<'a> BranchCtx<'a> {
         reason: &str,
         sink: &mut Sink,
     ) -> bool {
-        let wide = || {
-            gap.is_finite()
-                && gap >= (REWRITTEN_GAP * super::extent(self.problem)).max(SMALLEST_GAP)
-        };
+        let wide = || gap.is_finite() && gap >= (REWRITTEN_GAP * self.b.length).max(SMALLEST_GAP);
         let proven = self.certify
             && (rewritten.is_some_and(|rot| proves_miss(rot, REWRITTEN_MISS)) || wide())
             || proves_miss(&self.original().rot, descent::NEARLY_SATISFIED);

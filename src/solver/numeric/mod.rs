@@ -66,12 +66,14 @@ pub(in crate::solver) fn near_degenerate(offset: f64, count: usize, sink: &mut S
     }
 }
 
-/// Runs the numeric stage on the branches handed to it.
+/// Runs the numeric stage on the branches handed to it (`length`: the
+/// task's extent, [`super::extent`], the unit of its equations).
 #[cold]
 pub(in crate::solver) fn run(
     problem: &Problem,
     alts: &[Alternatives],
     reference: &Isometry3<f64>,
+    length: f64,
     sink: &mut Sink,
 ) {
     let pending = std::mem::take(&mut sink.pending);
@@ -79,7 +81,7 @@ pub(in crate::solver) fn run(
     branches.sort_unstable();
     branches.dedup();
     let mut original = Branch {
-        length: super::extent(problem),
+        length,
         ..Branch::default()
     };
     for (searched, k) in branches.into_iter().enumerate() {
