@@ -18,6 +18,10 @@
 #  - a departed writer's unfinished fragment assembly is dropped with it;
 #  - writer status events have room for 256, not 4 (match events of
 #    several clients arriving at once were dropped);
+#  - a reliable writer sends a HEARTBEAT 10 ms after new data (then at
+#    20, 40 … up to 100 ms while a reader is behind): the HEARTBEAT it
+#    piggybacks on a DATA is lost with it, and the periodic one came up to
+#    1 s later, so a lost reply took about a second to repair;
 #  - the local endpoints' SEDP data is written again 1 s, 3 s and 7 s after
 #    the start: a Fast DDS participant started in the same instant as two
 #    RustDDS ones sometimes acknowledged the first copies without adding
