@@ -22,6 +22,9 @@
 #    20, 40 … up to 100 ms while a reader is behind): the HEARTBEAT it
 #    piggybacks on a DATA is lost with it, and the periodic one came up to
 #    1 s later, so a lost reply took about a second to repair;
+#  - a Reliable reader asks each Fast DDS writer it heard from (or matched)
+#    in the last 10 s for a HEARTBEAT every 50 ms: Fast DDS writers send
+#    one only every 3 s, so a lost request waited up to 3 s;
 #  - the local endpoints' SEDP data is written again 1 s, 3 s and 7 s after
 #    the start: a Fast DDS participant started in the same instant as two
 #    RustDDS ones sometimes acknowledged the first copies without adding
