@@ -11,8 +11,10 @@
 #  - a DATA_FRAG's inline QoS was written with a stray byte, so every
 #    fragmented service reply (> ~64 kB: replies carry the request's sample
 #    identity as inline QoS) was malformed and stalled the client's reader;
-#  - 8 kB fragments instead of 256 B, so repairing a lost datagram takes
-#    milliseconds, not seconds;
+#  - 1 kB fragments instead of 256 B, and repair rounds of 64 kB instead
+#    of 8 fragments, so repairing a lost datagram takes milliseconds, not
+#    seconds, and a fragment fits one 1500-byte Ethernet frame (8 kB ones
+#    were 6 IP fragments: at 20 % loss a 1.1 MB reply took 32 s);
 #  - a topic without resource limits keeps its history depth of samples,
 #    not 64 (taken samples stay cached: 64 large requests held ~450 MB);
 #  - a departed writer's unfinished fragment assembly is dropped with it;
