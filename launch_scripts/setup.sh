@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # One-time (idempotent, quick when up to date) setup:
+#  0. nftables (Debian package) for the lossy-link tests,
 #  1. a project-local Python venv (.venv) with the pinned ROS 2 Jazzy wheels,
 #  2. the pmf_msgs interface package built from msg/ into .ros_install,
 #  3. tf2_msgs/TFMessage for the rclpy tests, built from test/interfaces into
@@ -17,6 +18,17 @@ cd "$ROOT"
 T0=$(date +%s)
 step() { printf '\n== setup: %s  (t = %ss)\n' "$*" "$(( $(date +%s) - T0 ))"; }
 hash_of() { cat "$@" | sha256sum | cut -d' ' -f1; }
+
+step "nftables (the lossy-link tests drop packets with it, test/test_lossy_link.py)"
+if command -v nft >/dev/null; then
+  echo "up to date"
+elif command -v apt-get >/dev/null && [ "$(id -u)" = 0 ]; then
+  apt-get install -y -qq nftables >/dev/null 2>&1 \
+    || { apt-get update -qq >/dev/null 2>&1 && apt-get install -y -qq nftables >/dev/null; }
+  echo "installed $(nft --version)"
+else
+  echo "nft is missing and cannot be installed here (needs root and apt-get): test_lossy_link.py will fail" >&2
+fi
 
 PY="${PMF_PYTHON:-python3}"
 step "Python venv with pinned ROS 2 Jazzy wheels (.venv)"
