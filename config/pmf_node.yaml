@@ -101,3 +101,6 @@
     target_frame_id: "pmf_target"
     # integer, [1, 1000], start-up only: broadcast every Nth target (10 at 1 kHz = 100 Hz).
     target_frame_decimation: 10
+    # integer, bytes, [65536, 1e9], start-up only: a larger incoming message
+    # or request is refused by DDS before it is assembled (nothing of it held).
+    max_incoming_message_bytes: 1048576

@@ -4,7 +4,8 @@ one with 100 000 (5.6 MB) must arrive whole, every pose on the solution
 subspace, and a large reply must not break the service for any client
 (before the rustdds patch in launch_scripts/, no reply over ~64 kB ever
 arrived and every client connected at the time lost the service). Clients
-that send 7 MB requests and vanish must not make the node's memory grow."""
+that send 7 MB requests and vanish must not make the node's memory grow: a
+request over max_incoming_message_bytes is refused before it is assembled."""
 import subprocess
 import sys
 import time
@@ -127,23 +128,42 @@ def rss_mb(pid):
 
 
 def test_memory_stays_flat_over_100_clients_that_send_7_mb_and_vanish(ros, solve_client, pmf_node):
-    """Each client sends a 7 MB request (refused: the name is too long) and
-    exits without a goodbye. The node keeps at most its request history
-    (10 samples) of them: RSS rises over the first ones, then stays flat
-    (before the rustdds patch: +8 to 10 MB for every client, for good)."""
+    """Each client sends a 7 MB request and exits without a goodbye. A request
+    over max_incoming_message_bytes (1 MiB) is refused by DDS before it is
+    assembled, so the node's RSS stays where it started (before the size
+    limit: a plateau of 240–265 MB, ten requests per service history; before
+    the rustdds patch's history bound: +8 to 10 MB for every client, for
+    good)."""
     pid = pmf_node.proc.pid
+    start = rss_mb(pid)
     seen = []
     for batch in range(25):
         procs = [subprocess.Popen([sys.executable, "-c", VANISHING_CLIENT], cwd=ROOT) for _ in range(4)]
         for p in procs:
             assert p.wait(timeout=120) == 0
         seen.append(rss_mb(pid))
-    print("node RSS (MB) after every 4 vanished clients: " + " ".join(f"{m:.0f}" for m in seen))
-    # Four at a time keep more assemblies in flight than one (a client that
-    # exits mid-transfer leaves one until its participant is gone): the
-    # plateau is reached by the 40th client and moves by a request or a few
-    # (7 MB each) after. Before, the 60 clients from the 40th to the 100th
-    # added about 540 MB.
-    after_40, after_100 = seen[9], seen[-1]
-    assert after_100 - after_40 < 100, f"RSS grew from {after_40:.0f} MB to {after_100:.0f} MB"
+    print(f"node RSS (MB) at the start {start:.0f}, after every 4 vanished clients: "
+          + " ".join(f"{m:.0f}" for m in seen))
+    # The allocator keeps some of what passing fragments used: tens of MB,
+    # never a request's worth per client.
+    assert max(seen) - start < 60, f"RSS grew from {start:.0f} MB to {max(seen):.0f} MB"
+    assert "refused unread" in pmf_node.output()
     assert call(ros, solve_client, sampled(load_yaml("painting.yaml"), 0)).code == Solve.Response.OK
+
+
+def test_a_request_over_the_size_limit_gets_no_reply_and_the_service_goes_on(ros, solve_client, pmf_node):
+    """A 2 MB request (over the 1 MiB default) is refused by DDS, unread:
+    the client gets no reply, the node logs the refusal once, and the next
+    request of the same client is answered (the refused sample is marked not
+    available, so it holds nothing back)."""
+    t = load_yaml("painting.yaml")
+    req = sampled(t, 0)
+    req.task.name = "n" * 2_000_000
+    fut = solve_client.call_async(req)
+    rclpy.spin_until_future_complete(ros, fut, timeout_sec=3.0)
+    assert not fut.done(), "a request over the limit was answered"
+    solve_client.remove_pending_request(fut)
+    r = call(ros, solve_client, sampled(t, 0))
+    assert r.code == Solve.Response.OK
+    refusals = [line for line in pmf_node.output().splitlines() if "a sample of 2000" in line and "refused unread" in line]
+    assert len(refusals) == 1, refusals

@@ -467,6 +467,8 @@ node_params! {
         "How every service of the node (its own and the parameter services) pairs replies with requests: 'enhanced' for rmw_fastrtps clients (rclpy and rclcpp on Fast DDS, the ROS 2 default), 'cyclone' for rmw_cyclonedds clients. Topics work with both.";
     target_frame_decimation: i64 = 10, "", r(1.0, 1000.0), startup,
         "Broadcast every Nth published target on /tf (1: every target, the loop rate; 10 at 1 kHz: 100 Hz).";
+    max_incoming_message_bytes: i64 = 1_048_576, "bytes", r(65_536.0, 1.0e9), startup,
+        "Largest message or request the node takes from DDS: a larger one is refused before it is assembled, so none of it is held (the sample is marked not available, which ends its repair, and logged once). A valid request, even a task at every limit (64 constraints, 256 elements, 256-byte names), is a few hundred kB.";
 }
 
 impl From<&NodeParams> for GuidanceParams {

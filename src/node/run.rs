@@ -202,7 +202,7 @@ fn solve_answer(req: &wire::SolveRequest) -> (wire::SolveResponse, String) {
 }
 
 /// A task answering `server`'s requests with `handle` on the shared state,
-/// logging `line` of each request and its answer.
+/// logging `line` of each request and its answer, and how long `handle` took.
 fn answering<Req, Resp>(
     server: ros2_client::Server<Req, Resp>,
     shared: &Arc<NodeState>,
@@ -217,8 +217,10 @@ where
 {
     let shared = shared.clone();
     tokio::spawn(serve_requests(server, log.clone(), name, move |req| {
+        let t0 = Instant::now();
         let resp = handle(&shared, req);
-        let l = line(req, &resp);
+        let took = t0.elapsed().as_secs_f64() * 1e6;
+        let l = format!("{} (in {took:.1} µs)", line(req, &resp));
         (resp, l)
     }))
 }
@@ -244,6 +246,7 @@ fn create_node(
     shared: &Arc<NodeState>,
 ) -> Result<(Node, Context, u16), String> {
     let domain = domain_id()?;
+    rustdds::set_max_assembled_sample_bytes(params.max_incoming_message_bytes.max(0) as usize);
     let mut builder = rustdds::DomainParticipantBuilder::new(domain);
     if localhost_only() {
         builder = builder.with_only_networks([std::net::IpAddr::from([127, 0, 0, 1])]);
