@@ -18,6 +18,10 @@
 #  - a topic without resource limits keeps its history depth of samples,
 #    not 64 (taken samples stay cached: 64 large requests held ~450 MB);
 #  - a departed writer's unfinished fragment assembly is dropped with it;
+#  - a sample of a Volatile topic is dropped from the topic cache as soon as
+#    its only local reader took it (requests were held to the history depth);
+#  - set_max_assembled_sample_bytes: a fragmented sample over the limit is
+#    refused before it is assembled (marked not available, logged once);
 #  - writer status events have room for 256, not 4 (match events of
 #    several clients arriving at once were dropped);
 #  - a reliable writer sends a HEARTBEAT 10 ms after new data (then at
