@@ -169,7 +169,13 @@ def test_clutch_holds_the_target_and_reengages_without_a_jump(ros, op):
     pub = op.node.create_publisher(Bool, "operator_present", 10)
     cl = client(ros, SetBool, "/pmf_node/operator_present")
     try:
-        time.sleep(0.5)
+        # A volatile sample published before the node's reader is matched
+        # reaches nobody: wait for the match, not a fixed time.
+        t0 = time.monotonic()
+        while pub.get_subscription_count() == 0 and time.monotonic() - t0 < 10:
+            time.sleep(0.05)
+        assert pub.get_subscription_count() > 0, "the node's operator_present reader never matched"
+        time.sleep(0.2)
         here = ((0.78, 0.2, 0.4), (0.0, 0.7071067811865476, 0.0, 0.7071067811865476))
         away = ((0.7, 0.4, 0.3), (0.0, 0.7071067811865476, 0.0, 0.7071067811865476))
         op.stream(0.5, lambda t: here)

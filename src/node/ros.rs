@@ -128,6 +128,14 @@ pub fn service_name(names: &Names, base: &str) -> Result<Name, String> {
     Name::parse(&full).map_err(|e| format!("service {base} ({full}): {e:?}"))
 }
 
+/// Requests a service keeps before its loop takes them: a burst of 200
+/// requests at once, or a 200 Hz storm while the node is held up for a
+/// second, is queued, not cut to the last ten (the ROS default depth, which
+/// dropped requests unanswered). Taken requests are not kept (the rustdds
+/// patch), so the queue holds memory only while requests wait: at most this
+/// many times `max_incoming_message_bytes`.
+pub const REQUEST_QUEUE: usize = 256;
+
 /// A reliable service server of type `package/type_name` at `name`.
 pub fn server<Req, Resp>(
     node: &mut Node,
@@ -140,13 +148,15 @@ where
     Req: ros2_client::Message + Clone + 'static,
     Resp: ros2_client::Message + 'static,
 {
-    let qos = reliable_qos();
+    let requests = reliable_qos().history(History::KeepLast {
+        depth: REQUEST_QUEUE,
+    });
     node.create_server::<Req, Resp>(
         mapping,
         name,
         &ServiceTypeName::new(package, type_name),
-        qos.clone(),
-        qos,
+        requests,
+        reliable_qos(),
     )
     .map_err(|e| format!("{type_name} service {name:?}: {e:?}"))
 }

@@ -182,6 +182,11 @@ pub fn placed_from_tf(
     task: Task,
     compiled: Compiled,
 ) -> Result<(Task, Compiled, String), String> {
+    // Nothing is mapped to TF (the loop's snapshot says so, lock-free): no
+    // hand-off to the state's owner.
+    if shared.feed.guided.load().tf_mapped == 0 {
+        return Ok((task, compiled, String::new()));
+    }
     let names: Vec<String> = task.fixed.iter().map(|o| o.name.clone()).collect();
     let poses = shared.with(move |st| mapped_poses(st, |o| names.iter().any(|n| n == o)).0);
     let moves: Vec<(&str, Isometry3<f64>)> = poses.iter().map(|(o, p)| (o.as_str(), *p)).collect();
