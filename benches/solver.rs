@@ -4,8 +4,9 @@
 //! hinge whose turn the certified search finds, a peg in a hole with a
 //! dead branch (the face's open sense), a box in a corner with four
 //! mirrored ones, the painting
-//! task, two mobile objects (tray, then cup) beside the first alone, and
-//! `project()` on an under-constrained subspace.
+//! task, six point contacts (3-2-1) beside their redundant twin and a
+//! ten-constraint block, two mobile objects (tray, then cup) beside the
+//! first alone, and `project()` on an under-constrained subspace.
 //! Paper figures (C++ on a 3.4 GHz Pentium 4): 0.05 ms for one constraint,
 //! 1.5 ms for the 32-solution problem.
 
@@ -17,9 +18,12 @@ use pmf::task::Task;
 use std::path::Path;
 
 fn problem(name: &str) -> Problem {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("config/tasks")
-        .join(name);
+    problem_in("config/tasks", name)
+}
+
+/// A task of the benchmarks' own (`benches/tasks`), or a shipped one.
+fn problem_in(dir: &str, name: &str) -> Problem {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir).join(name);
     Task::load(&path).unwrap().compile(name).unwrap().problem
 }
 
@@ -58,6 +62,26 @@ fn benches(c: &mut Criterion) {
         "solve/box_in_corner (senses open: 4 poses, 4 mirrored branches)",
         |b| b.iter(|| solve(black_box(&corner)).unwrap()),
     );
+    // A clean practical configuration, its redundant twin (two extra
+    // constraints, CAD rounding), and ten consistent constraints on one
+    // block (issue #27: redundancy at the cost of the clean case).
+    for (name, row) in [
+        (
+            "six_points_321.yaml",
+            "solve/six_points_321 (clean, 4 poses)",
+        ),
+        (
+            "six_points_321_redundant.yaml",
+            "solve/six_points_321_redundant (+2 redundant, 1e-11 rounding)",
+        ),
+        (
+            "block_ten_constraints.yaml",
+            "solve/block_ten_constraints (10 consistent constraints, 2 poses)",
+        ),
+    ] {
+        let p = problem_in("benches/tasks", name);
+        c.bench_function(row, |b| b.iter(|| solve(black_box(&p)).unwrap()));
+    }
     let door = problem("door_hinge.yaml");
     c.bench_function("solve/door_hinge (certified search, 2 poses)", |b| {
         b.iter(|| solve(black_box(&door)).unwrap())

@@ -15,6 +15,8 @@ git worktree add -q --detach "$WT" "$BASE"
 trap 'git worktree remove --force "$WT"' EXIT
 cp benches/solver.rs "$WT/benches/solver.rs"
 cp config/tasks/*.yaml "$WT/config/tasks/"
+mkdir -p "$WT/benches/tasks"
+cp benches/tasks/*.yaml "$WT/benches/tasks/"
 run() {
   (cd "$1" && CARGO_TARGET_DIR="$ROOT/target/bench-$2" cargo bench --bench solver -- \
     --warm-up-time 1 --measurement-time 3 "$FILTER" 2>/dev/null |
