@@ -553,9 +553,16 @@ mod tests {
                 }
             })
         };
-        let (n, mut while_busy) = (1000u64, 0u64);
+        // At least 1000 samples, and on until 100 of them arrived while
+        // the owner was busy (how often it is depends on the scheduler: 90
+        // of the first 1000 once, with other tests on both cores).
+        let (n, most, mut while_busy, mut sent) = (1000u64, 10_000u64, 0u64, 0u64);
         let start = Instant::now();
-        for i in 1..=n {
+        for i in 1..=most {
+            if i > n && while_busy >= n / 10 {
+                break;
+            }
+            sent = i;
             let msg = master(i);
             while_busy += u64::from(state.owner_busy());
             assert_eq!(store_master(&state, &msg), Ok(i));
@@ -580,12 +587,12 @@ mod tests {
         let busy = writer.join().unwrap();
         looping.join().unwrap();
         eprintln!(
-            "{while_busy} of {n} samples arrived while the state's owner was busy; {busy} updates"
+            "{while_busy} of {sent} samples arrived while the state's owner was busy; {busy} updates"
         );
         assert!(busy > 0);
         assert!(
             while_busy >= n / 10,
-            "only {while_busy} of {n} samples arrived while the state's owner was busy"
+            "only {while_busy} of {sent} samples arrived while the state's owner was busy"
         );
     }
 }
