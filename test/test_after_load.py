@@ -26,7 +26,10 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.qos import QoSProfile
 from test_large_replies import VANISHING_CLIENT
 
-NODE_PARAMS = UNLIMITED
+# The master goes stale only after 1 s without a pose: this process's 1 kHz
+# stream (Python, two cores shared with the node) can stall for 0.1 s, the
+# default, and the stale ramp would then scale the wrenches compared here.
+NODE_PARAMS = dict(UNLIMITED, master_timeout_s=1.0)
 STORM_HZ, STORM_S = 200.0, 2.0
 
 KILLED_MID_CALL = """
@@ -206,7 +209,7 @@ def test_force_limits_cut_and_restored_take_effect_at_once_after_load(ros, op, p
         t = time.monotonic()
         time.sleep(0.2)
         f0, m0 = force_torque(wrenches_after(op, t)[-1][1])
-        assert abs(np.linalg.norm(f0) - 10.0) < 1e-9, f0
+        assert abs(np.linalg.norm(f0) - 10.0) < 1e-9, f0  # saturated
         for limits, zero in (((0.0, 0.0), True), ((10.0, 1.0), False)):
             r = call(ros, setter, SetParameters.Request(
                 parameters=[double("max_force", limits[0]), double("max_torque", limits[1])]))
@@ -220,14 +223,9 @@ def test_force_limits_cut_and_restored_take_effect_at_once_after_load(ros, op, p
             if zero:
                 assert all(not f.any() and not m.any() for f, m in seen), "a wrench over a zero limit"
                 continue
-            # Exactly the wrench before; a hiccup of this process's 1 kHz
-            # stream (over master_timeout_s) may start the stale ramp, which
-            # scales it down, never turns or raises it.
-            same = [np.allclose(f, f0, atol=1e-9) and np.allclose(m, m0, atol=1e-9) for f, m in seen]
-            assert sum(same) >= 0.9 * len(same), f"{len(same) - sum(same)} of {len(same)} wrenches differ"
+            # Exactly the wrench before.
             for f, m in seen:
-                assert np.linalg.norm(f) <= 10.0 + 1e-9 and np.allclose(np.cross(f, f0), 0.0, atol=1e-9), (f, f0)
-            assert same[-1], seen[-1]
+                assert np.allclose(f, f0, atol=1e-9) and np.allclose(m, m0, atol=1e-9), (f, f0, m, m0)
     finally:
         stop.set()
         holder.join()
