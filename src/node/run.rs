@@ -6,7 +6,7 @@ use ros2_client::parameters::ParameterDescriptor;
 use ros2_client::{Context, Node, NodeName, NodeOptions, ParameterValue};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use super::dependents::DependentsOut;
 use super::guidance_io::GuidanceIo;
@@ -113,7 +113,8 @@ impl Servers {
                 self.solve,
                 log.clone(),
                 "solve",
-                solve_answer,
+                services::handle_solve,
+                solve_line,
             )),
             answering(
                 self.set_task,
@@ -187,22 +188,18 @@ impl Servers {
     }
 }
 
-/// A `solve` request answered, with its log line (how long it took).
-fn solve_answer(req: &wire::SolveRequest) -> (wire::SolveResponse, String) {
-    let t0 = Instant::now();
-    let resp = services::handle_solve(req);
-    let line = format!(
-        "'{}': code {} in {:.1} µs: {}",
+/// The log line of a `solve` request and its answer.
+fn solve_line(req: &wire::SolveRequest, resp: &wire::SolveResponse) -> String {
+    format!(
+        "'{}': code {}: {}",
         shortened(&req.task.name),
         resp.code,
-        t0.elapsed().as_secs_f64() * 1e6,
         resp.message
-    );
-    (resp, line)
+    )
 }
 
 /// A task answering `server`'s requests with `handle` on the shared state,
-/// logging `line` of each request and its answer, and how long `handle` took.
+/// logging `line` of each request and its answer ([`serve_requests`]).
 fn answering<Req, Resp>(
     server: ros2_client::Server<Req, Resp>,
     shared: &Arc<NodeState>,
@@ -216,13 +213,13 @@ where
     Resp: ros2_client::Message + Send + Sync + 'static,
 {
     let shared = shared.clone();
-    tokio::spawn(serve_requests(server, log.clone(), name, move |req| {
-        let t0 = Instant::now();
-        let resp = handle(&shared, req);
-        let took = t0.elapsed().as_secs_f64() * 1e6;
-        let l = format!("{} (in {took:.1} µs)", line(req, &resp));
-        (resp, l)
-    }))
+    tokio::spawn(serve_requests(
+        server,
+        log.clone(),
+        name,
+        move |req| handle(&shared, req),
+        line,
+    ))
 }
 
 /// A name as the log shows it: at most 64 characters (a request may carry

@@ -25,7 +25,8 @@ use pmf::task::{Compiled, Task};
 pub const REPLY_MATCH_WAIT: Duration = Duration::from_secs(1);
 
 /// Receives requests on `server` until it closes, answers each with
-/// `handle` (which also returns the log line) and logs failures to reply.
+/// `handle`, logs `line` of the request and its answer with how long
+/// `handle` took, and logs failures to reply.
 ///
 /// A Fast DDS client names its reply reader in the request (the related
 /// sample identity carries the reader's GUID: rmw_fastrtps's convention).
@@ -39,7 +40,8 @@ pub async fn serve_requests<Req, Resp>(
     server: ros2_client::Server<Req, Resp>,
     log: Arc<Logger>,
     name: &'static str,
-    handle: impl Fn(&Req) -> (Resp, String),
+    handle: impl Fn(&Req) -> Resp,
+    line: impl Fn(&Req, &Resp) -> String,
 ) where
     Req: ros2_client::Message + Send + Sync + 'static,
     Resp: ros2_client::Message + Send + Sync + 'static,
@@ -49,8 +51,10 @@ pub async fn serve_requests<Req, Resp>(
     while let Some(r) = requests.next().await {
         match r {
             Ok((id, req)) => {
-                let (resp, line) = handle(&req);
-                log.info(&format!("{name}: {line}"));
+                let t0 = std::time::Instant::now();
+                let resp = handle(&req);
+                let took = t0.elapsed().as_secs_f64() * 1e6;
+                log.info(&format!("{name}: {} (in {took:.1} µs)", line(&req, &resp)));
                 let reader = rustdds::GUID::from(id.writer_gid);
                 if !reader.entity_id.kind().is_reader() {
                     send(&server, id, resp, None, &log, name).await;
