@@ -1,6 +1,7 @@
 """Helpers for the rclpy tests: task files to pmf_msgs, and an independent
 numpy checker of every constraint at a pose (written from the constraint
 definitions, not from the solver)."""
+import json
 import math
 import os
 import signal
@@ -159,6 +160,24 @@ def residuals(t, R, tr):
         else:
             out.append(abs(th - float(c["value"])))
     return out
+
+
+# ---------- figures a test module reports ----------
+
+class Figures:
+    """Figures a test module reports (not asserts): each printed, and all of
+    this run's written to test/out/`name` as they come."""
+
+    def __init__(self, name):
+        self.path = os.path.join(ROOT, "test", "out", name)
+        self.figures = {}
+
+    def record(self, key, value):
+        self.figures[key] = value
+        os.makedirs(os.path.dirname(self.path), exist_ok=True)
+        with open(self.path, "w") as f:
+            json.dump(self.figures, f, indent=2)
+        print(f"{key}: {json.dumps(value)}")
 
 
 # ---------- the node as a process ----------

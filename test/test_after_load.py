@@ -57,11 +57,7 @@ def make_tasks():
     return a, b
 
 
-TASKS = make_tasks()
-
-
-def tasks():
-    return TASKS
+TWO_TASKS = make_tasks()
 
 
 def answer_of(r):
@@ -89,7 +85,7 @@ def storm_client(ros, pmf_node):
 
 @pytest.fixture(scope="module")
 def fresh_answers(ros, storm_client):
-    return [answer_of(call(ros, storm_client, SetTask.Request(task=t))) for t in tasks()]
+    return [answer_of(call(ros, storm_client, SetTask.Request(task=t))) for t in TWO_TASKS]
 
 
 @pytest.fixture(scope="module")
@@ -109,7 +105,7 @@ def loaded(ros, op, pmf_node, fresh_answers):
         assert not r.results[0].successful
     solver = ros.create_client(Solve, "/pmf_node/solve", qos_profile=QoSProfile(depth=1000))
     assert solver.wait_for_service(timeout_sec=20)
-    futures = [solver.call_async(Solve.Request(task=tasks()[k % 2])) for k in range(200)]
+    futures = [solver.call_async(Solve.Request(task=TWO_TASKS[k % 2])) for k in range(200)]
     end = time.monotonic() + 60
     while not all(f.done() for f in futures) and time.monotonic() < end:
         rclpy.spin_once(ros, timeout_sec=0.05)
@@ -130,7 +126,7 @@ def storm(ros, c, seconds, hz):
     t0 = time.monotonic()
     k = 0
     while time.monotonic() - t0 < seconds:
-        f = c.call_async(SetTask.Request(task=tasks()[k % 2]))
+        f = c.call_async(SetTask.Request(task=TWO_TASKS[k % 2]))
         f.add_done_callback(lambda _f, i=k: done.setdefault(i, time.monotonic()))
         sent.append((time.monotonic(), f))
         k += 1
@@ -193,7 +189,7 @@ def test_force_limits_cut_and_restored_take_effect_at_once_after_load(ros, op, p
     drained, it would be cut until the operator gave energy back: that is
     the passivity the tank exists for, and `tank_energy` in the status
     shows it)."""
-    call(ros, storm_client, SetTask.Request(task=tasks()[0]))
+    call(ros, storm_client, SetTask.Request(task=TWO_TASKS[0]))
     setter = client(ros, SetParameters, "/pmf_node/set_parameters")
     still = wobbly(0.0)
     stop = threading.Event()

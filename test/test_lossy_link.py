@@ -16,9 +16,9 @@ import subprocess
 import sys
 
 import pytest
-from pmf_helpers import ROOT
+from pmf_helpers import ROOT, Figures
 
-OUT = os.path.join(ROOT, "test", "out", "lossy_link.json")
+record = Figures("lossy_link.json").record
 TOL = 1e-9
 
 
@@ -38,14 +38,6 @@ def run(mode, loss, mtu=None, timeout=600):
     record(f"{mode} at {loss} % loss" + (f", MTU {mtu}" if mtu else ""), figures)
     assert figures["node_exit"] == 0
     return figures
-
-
-def record(key, value):
-    os.makedirs(os.path.dirname(OUT), exist_ok=True)
-    figures = json.load(open(OUT)) if os.path.exists(OUT) else {}
-    figures[key] = value
-    json.dump(figures, open(OUT, "w"), indent=2)
-    print(f"{key}: {json.dumps(value)}")
 
 
 def test_solve_calls_at_5_percent_loss_against_an_rclpy_server():

@@ -13,14 +13,14 @@ import pytest
 from conftest import call, client, running_node
 from geometry_msgs.msg import PoseStamped
 import pmf_helpers
-from pmf_helpers import ROOT, NodeProcess, load_yaml, pose_to_rt, residuals, task_msg
+from pmf_helpers import ROOT, Figures, NodeProcess, load_yaml, pose_to_rt, residuals, task_msg
 from pmf_msgs.msg import GuidanceStatus
 from pmf_msgs.srv import SetTask, Solve
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from pmf_operator import Operator, wobbly
 
-FIGURES = {}
+record = Figures("reliability.json").record
 # A tick may be late, never starved: the node's own largest loop period
 # (GuidanceStatus.period_max, per status window) must stay below this under
 # solve load. Jitter itself is reported, not asserted: on this 2-core VM,
@@ -28,14 +28,6 @@ FIGURES = {}
 # itself under 0.1 ms (the whole VM is descheduled), so the bound is set to
 # catch starvation by service work, not scheduling noise.
 MAX_TICK_GAP_S = 0.25
-
-
-def record(key, value):
-    FIGURES[key] = value
-    out = os.path.join(ROOT, "test", "out", "reliability.json")
-    os.makedirs(os.path.dirname(out), exist_ok=True)
-    json.dump(FIGURES, open(out, "w"), indent=2)
-    print(f"{key}: {value}")
 
 
 @pytest.fixture(scope="module")
