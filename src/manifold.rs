@@ -145,6 +145,15 @@ pub fn equations(
     n
 }
 
+/// How many rows [`equations`] writes for `b`'s rotational constraints
+/// (its first rows): three for a parallelism, one for an angle.
+fn rotational_rows(b: &Branch) -> usize {
+    b.rot
+        .iter()
+        .map(|c| if c.c.is_parallel() { 3 } else { 1 })
+        .sum()
+}
+
 /// [`equations`] at the pose `x`.
 pub fn equations_at(b: &Branch, x: &Isometry3<f64>, out: &mut [f64; MAX_EQUATIONS]) -> usize {
     equations(
@@ -215,11 +224,7 @@ impl Manifold {
             base,
             basis,
             dof,
-            rotational_rows: eqs
-                .rot
-                .iter()
-                .map(|c| if c.c.is_parallel() { 3 } else { 1 })
-                .sum(),
+            rotational_rows: rotational_rows(&eqs),
             eqs,
             chord,
             length,

@@ -765,6 +765,8 @@ fn near_degenerate_sets_once_wrong() {
 #[test]
 #[ignore]
 fn timing() {
+    // PMF_SLOW=µs: why the sets slower than that took long.
+    let slow: Option<f64> = std::env::var("PMF_SLOW").ok().and_then(|v| v.parse().ok());
     for (lo, hi) in [(2usize, 6usize), (7, 12)] {
         let mut t = Vec::new();
         for seed in 0..cases_from_env(2000) as u64 {
@@ -776,8 +778,6 @@ fn timing() {
             }
             let us = t0.elapsed().as_secs_f64() * 1e6 / 3.0;
             t.push(us);
-            // PMF_SLOW=µs: why the sets slower than that took long.
-            let slow: Option<f64> = std::env::var("PMF_SLOW").ok().and_then(|v| v.parse().ok());
             if slow.is_some_and(|s| us > s) {
                 for d in solve(&pb).map(|r| r.diagnoses).unwrap_or_default() {
                     println!(
