@@ -97,10 +97,14 @@
     # string, start-up only: how services pair replies with requests,
     # "enhanced" (rmw_fastrtps clients) or "cyclone" (rmw_cyclonedds clients).
     service_mapping: "enhanced"
+    # string, start-up only: the transport, "dds", "zenoh" (rmw_zenoh's
+    # protocol; ZENOH_SESSION_CONFIG_URI / ZENOH_CONFIG_OVERRIDE apply) or
+    # "auto" (zenoh when RMW_IMPLEMENTATION=rmw_zenoh_cpp).
+    middleware: "auto"
     # string, start-up only: the target broadcast on /tf as this frame ("" = off).
     target_frame_id: "pmf_target"
     # integer, [1, 1000], start-up only: broadcast every Nth target (10 at 1 kHz = 100 Hz).
     target_frame_decimation: 10
     # integer, bytes, [65536, 1e9], start-up only: a larger incoming message
-    # or request is refused by DDS before it is assembled (nothing of it held).
+    # or request is refused before it is assembled (nothing of it held).
     max_incoming_message_bytes: 1048576

@@ -6,8 +6,8 @@
 //! `pmf/<first object>` (the pose they were solved for), so both come in
 //! one message.
 
+use super::bus::{Delivery, Node, Publisher};
 use nalgebra::Isometry3;
-use ros2_client::{Node, Publisher};
 use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::Duration;
@@ -35,7 +35,13 @@ impl DependentsOut {
     pub fn create(node: &mut Node, names: &Names) -> Result<Self, String> {
         let ty = ("tf2_msgs", "TFMessage");
         Ok(DependentsOut {
-            publisher: publisher(node, names, ("tf (objects)", TF_TOPIC), ty, tf_qos())?,
+            publisher: publisher(
+                node,
+                names,
+                ("tf (objects)", TF_TOPIC),
+                ty,
+                (tf_qos(), Delivery::Lossy),
+            )?,
         })
     }
 

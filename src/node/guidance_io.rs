@@ -4,8 +4,9 @@
 //! stores each valid sample in the loop's single slot and then wakes the
 //! loop; it never waits for the state's owner.
 
+use super::bus::{Delivery, Node, Subscription};
 use futures::StreamExt;
-use ros2_client::{Node, QosProfile, Subscription};
+use ros2_client::QosProfile;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -182,7 +183,7 @@ fn loop_pubs(
                 names,
                 ("target_frame_id", TF_TOPIC),
                 tf,
-                tf_loop_qos(),
+                (tf_loop_qos(), Delivery::Lossy),
             )?,
             child: p.target_frame_id.clone(),
             every: p.target_frame_decimation.max(1) as u64,
@@ -195,35 +196,35 @@ fn loop_pubs(
             names,
             ("target_pose_topic", &p.target_pose_topic),
             pose,
-            tq,
+            (tq, Delivery::Stream),
         )?,
         wrench: publisher(
             node,
             names,
             ("wrench_topic", &p.wrench_topic),
             ("geometry_msgs", "WrenchStamped"),
-            wq,
+            (wq, Delivery::Stream),
         )?,
         status: publisher(
             node,
             names,
             ("status_topic", &p.status_topic),
             ("pmf_msgs", "GuidanceStatus"),
-            stq,
+            (stq, Delivery::Lossy),
         )?,
         diagnostics: publisher(
             node,
             names,
             ("diagnostics", "/diagnostics"),
             ("diagnostic_msgs", "DiagnosticArray"),
-            lq.clone(),
+            (lq.clone(), Delivery::Lossy),
         )?,
         markers: publisher(
             node,
             names,
             ("marker_topic", &p.marker_topic),
             ("visualization_msgs", "MarkerArray"),
-            lq,
+            (lq, Delivery::Lossy),
         )?,
         target_frame,
     })

@@ -28,6 +28,7 @@
 //! change. Every request is answered: bad content gets a non-OK code and a
 //! message naming the field, and the node keeps serving.
 
+pub mod bus;
 pub mod convert;
 pub mod dependents;
 pub mod feed;
@@ -44,10 +45,13 @@ pub mod ros;
 pub mod rosargs;
 pub mod run;
 pub mod sequence_io;
+pub mod sequence_zenoh;
 pub mod services;
 pub mod status;
 pub mod tf_io;
 pub mod wire;
+pub mod zenoh_session;
+pub mod zenoh_types;
 
 use nalgebra::Isometry3;
 use std::sync::Arc;

@@ -2,8 +2,8 @@
 //! (and its TF frame) and the wrench, and the target's stamps: one
 //! trajectory, one period apart while it moves ([`TargetStamps`]).
 
+use super::bus::Publisher;
 use nalgebra::Isometry3;
-use ros2_client::Publisher;
 
 use super::convert::{pose_to_wire, vector_to_wire};
 use super::feed::LoopFeed;

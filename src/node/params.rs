@@ -11,6 +11,7 @@ use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use ros2_client::parameters::{NumericRange, ParameterDescriptor};
 use ros2_client::ParameterValue;
 
+use super::bus::Middleware;
 use super::qos_overrides;
 use pmf::guidance::{GuidanceParams, JoinLimits, MotionLimits};
 use pmf::task::QUATERNION_NORM_TOL;
@@ -255,10 +256,10 @@ pub enum ServiceMapping {
 
 impl ServiceMapping {
     /// ros2-client's name for it.
-    pub fn ros2_client(self) -> ros2_client::ServiceMapping {
+    pub fn ros2_client(self) -> ros2_client::dds::ServiceMapping {
         match self {
-            ServiceMapping::Enhanced => ros2_client::ServiceMapping::Enhanced,
-            ServiceMapping::Cyclone => ros2_client::ServiceMapping::Cyclone,
+            ServiceMapping::Enhanced => ros2_client::dds::ServiceMapping::Enhanced,
+            ServiceMapping::Cyclone => ros2_client::dds::ServiceMapping::Cyclone,
         }
     }
 
@@ -465,6 +466,8 @@ node_params! {
         "The target pose is also broadcast on /tf as this frame (child of frame_id). Empty: not broadcast.";
     service_mapping: ServiceMapping = ServiceMapping::Enhanced, "", None, startup,
         "How every service of the node (its own and the parameter services) pairs replies with requests: 'enhanced' for rmw_fastrtps clients (rclpy and rclcpp on Fast DDS, the ROS 2 default), 'cyclone' for rmw_cyclonedds clients. Topics work with both.";
+    middleware: Middleware = Middleware::Auto, "", None, startup,
+        "The transport: 'dds' (RTPS, as rmw_fastrtps and rmw_cyclonedds), 'zenoh' (rmw_zenoh's protocol: a peer of the Zenoh router at tcp/localhost:7447 unless ZENOH_SESSION_CONFIG_URI or ZENOH_CONFIG_OVERRIDE say otherwise), or 'auto': zenoh when RMW_IMPLEMENTATION=rmw_zenoh_cpp, dds otherwise.";
     target_frame_decimation: i64 = 10, "", r(1.0, 1000.0), startup,
         "Broadcast every Nth published target on /tf (1: every target, the loop rate; 10 at 1 kHz: 100 Hz).";
     max_incoming_message_bytes: i64 = 1_048_576, "bytes", r(65_536.0, 1.0e9), startup,
@@ -561,6 +564,7 @@ pub fn descriptor(d: &ParamDef, value: &ParameterValue) -> ParameterDescriptor {
     };
     let additional_constraints = match (d.name, d.kind) {
         ("service_mapping", _) => "one of: enhanced, cyclone".to_string(),
+        ("middleware", _) => "one of: auto, dds, zenoh".to_string(),
         (_, "double array") => format!("7 values: {}", d.unit),
         (_, "string array") if d.name == "fixed_object_frames" => {
             "entries 'object=frame', each object once".to_string()

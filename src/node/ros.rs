@@ -2,13 +2,12 @@
 //! id, discovery range, QoS profiles, topics and services by their
 //! resolved names ([`super::rosargs`]), and a logger to stdout and `/rosout`.
 
+use ros2_client::dds::ServiceMapping;
 use ros2_client::qos::{Durability, History, WhenFull};
-use ros2_client::ros2::LogLevel;
-use ros2_client::{
-    rosout, MessageTypeName, Name, Node, QosProfile, ServiceMapping, ServiceTypeName,
-};
-use std::sync::Arc;
+use ros2_client::{MessageTypeName, Name, QosProfile, ServiceTypeName};
 
+pub use super::bus::Logger;
+use super::bus::{Delivery, Node, Publisher, Server, Subscription};
 use super::rosargs::{NameKind, Names};
 
 /// Reads `ROS_DOMAIN_ID` (default 0).
@@ -76,50 +75,47 @@ pub fn stream_qos(sensor_data: bool) -> QosProfile {
     }
 }
 
-/// The topic `name` (the value of parameter `key`, named in errors) of type
-/// `package/type_name`, resolved in the node's namespace and remapped
-/// ([`Names::resolve`]).
-pub fn topic(
-    node: &mut Node,
-    names: &Names,
-    key: &str,
-    name: &str,
-    (package, type_name): (&str, &str),
-    qos: &QosProfile,
-) -> Result<rustdds::Topic, String> {
+/// The topic `name` (the value of parameter `key`, named in errors),
+/// resolved in the node's namespace and remapped ([`Names::resolve`]).
+fn topic_name(names: &Names, key: &str, name: &str) -> Result<Name, String> {
     let full = names.resolve(NameKind::Topic, name);
-    let parsed = Name::parse(&full).map_err(|e| format!("{key} '{name}' ({full}): {e:?}"))?;
-    node.create_topic(&parsed, MessageTypeName::new(package, type_name), qos)
-        .map_err(|e| format!("{key} '{name}' ({full}): {e:?}"))
+    Name::parse(&full).map_err(|e| format!("{key} '{name}' ({full}): {e:?}"))
 }
 
-/// A publisher of `T` on the topic `name` ([`topic`]), with `qos`.
+/// A publisher of `T` on the topic `name` (the value of parameter `key`)
+/// of type `package/type_name`, with `qos` and, over Zenoh, `delivery`.
 pub fn publisher<T: serde::Serialize>(
     node: &mut Node,
     names: &Names,
     (key, name): (&str, &str),
-    ty: (&str, &str),
-    qos: QosProfile,
-) -> Result<ros2_client::Publisher<T>, String> {
-    let t = topic(node, names, key, name, ty, &qos)?;
-    node.create_publisher(&t, Some(qos))
-        .map_err(|e| format!("{key} '{name}' publisher: {e:?}"))
+    (package, type_name): (&str, &str),
+    (qos, delivery): (QosProfile, Delivery),
+) -> Result<Publisher<T>, String> {
+    let topic = topic_name(names, key, name)?;
+    node.publisher(
+        &topic,
+        MessageTypeName::new(package, type_name),
+        qos,
+        delivery,
+    )
+    .map_err(|e| format!("{key} '{name}' {e}"))
 }
 
-/// A subscription of `T` to the topic `name` ([`topic`]), with `qos`.
+/// A subscription of `T` to the topic `name` (the value of parameter
+/// `key`) of type `package/type_name`, with `qos`.
 pub fn subscription<T>(
     node: &mut Node,
     names: &Names,
     (key, name): (&str, &str),
-    ty: (&str, &str),
+    (package, type_name): (&str, &str),
     qos: QosProfile,
-) -> Result<ros2_client::Subscription<T>, String>
+) -> Result<Subscription<T>, String>
 where
     T: for<'de> serde::Deserialize<'de> + 'static,
 {
-    let t = topic(node, names, key, name, ty, &qos)?;
-    node.create_subscription(&t, Some(qos))
-        .map_err(|e| format!("{key} '{name}' subscription: {e:?}"))
+    let topic = topic_name(names, key, name)?;
+    node.subscription(&topic, MessageTypeName::new(package, type_name), qos)
+        .map_err(|e| format!("{key} '{name}' {e}"))
 }
 
 /// The node's private service (or action) `~/base`, remapped.
@@ -143,7 +139,7 @@ pub fn server<Req, Resp>(
     name: &Name,
     package: &str,
     type_name: &str,
-) -> Result<ros2_client::Server<Req, Resp>, String>
+) -> Result<Server<Req, Resp>, String>
 where
     Req: ros2_client::Message + Clone + 'static,
     Resp: ros2_client::Message + 'static,
@@ -151,36 +147,10 @@ where
     let requests = reliable_qos().history(History::KeepLast {
         depth: REQUEST_QUEUE,
     });
-    node.create_server::<Req, Resp>(
-        mapping,
+    node.server::<Req, Resp>(
+        (mapping, requests, reliable_qos()),
         name,
         &ServiceTypeName::new(package, type_name),
-        requests,
-        reliable_qos(),
     )
-    .map_err(|e| format!("{type_name} service {name:?}: {e:?}"))
-}
-
-/// Logs to stdout and `/rosout`.
-pub struct Logger {
-    node: Arc<Node>,
-}
-
-impl Logger {
-    /// A logger publishing on `node`'s `/rosout`.
-    pub fn new(node: Arc<Node>) -> Self {
-        Logger { node }
-    }
-
-    /// Logs at level INFO.
-    pub fn info(&self, msg: &str) {
-        log::info!("{msg}");
-        rosout!(*self.node, LogLevel::Info, "{}", msg);
-    }
-
-    /// Logs at level WARN.
-    pub fn warn(&self, msg: &str) {
-        log::warn!("{msg}");
-        rosout!(*self.node, LogLevel::Warn, "{}", msg);
-    }
+    .map_err(|e| format!("{type_name} service {name:?}: {e}"))
 }

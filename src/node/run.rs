@@ -2,12 +2,14 @@
 //! parameters, the service servers, the guidance I/O, then waiting for
 //! SIGINT or SIGTERM and stopping in order.
 
+use ros2_client::dds::Spinner;
 use ros2_client::parameters::ParameterDescriptor;
-use ros2_client::{Context, Node, NodeName, NodeOptions, ParameterValue};
+use ros2_client::{NodeName, NodeOptions, ParameterValue};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
+use super::bus::{Context, Middleware, Node, Server};
 use super::dependents::DependentsOut;
 use super::guidance_io::GuidanceIo;
 use super::knobs;
@@ -49,14 +51,14 @@ pub fn run(opts: RunOptions) -> Result<(), String> {
 
 /// The service servers.
 struct Servers {
-    solve: ros2_client::Server<wire::SolveRequest, wire::SolveResponse>,
-    set_task: ros2_client::Server<wire::SetTaskRequest, wire::SetTaskResponse>,
-    clear_task: ros2_client::Server<wire::TriggerRequest, wire::TriggerResponse>,
-    enable: ros2_client::Server<wire::SetBoolRequest, wire::SetBoolResponse>,
-    present: ros2_client::Server<wire::SetBoolRequest, wire::SetBoolResponse>,
-    instance: ros2_client::Server<wire::InstanceRequest, wire::InstanceResponse>,
-    project: ros2_client::Server<wire::ProjectRequest, wire::ProjectResponse>,
-    next_step: ros2_client::Server<wire::TriggerRequest, wire::TriggerResponse>,
+    solve: Server<wire::SolveRequest, wire::SolveResponse>,
+    set_task: Server<wire::SetTaskRequest, wire::SetTaskResponse>,
+    clear_task: Server<wire::TriggerRequest, wire::TriggerResponse>,
+    enable: Server<wire::SetBoolRequest, wire::SetBoolResponse>,
+    present: Server<wire::SetBoolRequest, wire::SetBoolResponse>,
+    instance: Server<wire::InstanceRequest, wire::InstanceResponse>,
+    project: Server<wire::ProjectRequest, wire::ProjectResponse>,
+    next_step: Server<wire::TriggerRequest, wire::TriggerResponse>,
 }
 
 impl Servers {
@@ -64,7 +66,7 @@ impl Servers {
     fn create(
         node: &mut Node,
         names: &Names,
-        mapping: ros2_client::ServiceMapping,
+        mapping: ros2_client::dds::ServiceMapping,
     ) -> Result<Self, String> {
         let private = |base: &str| service_name(names, base);
         Ok(Servers {
@@ -201,12 +203,12 @@ fn solve_line(req: &wire::SolveRequest, resp: &wire::SolveResponse) -> String {
 /// A task answering `server`'s requests with `handle` on the shared state,
 /// logging `line` of each request and its answer ([`serve_requests`]).
 fn answering<Req, Resp>(
-    server: ros2_client::Server<Req, Resp>,
+    server: Server<Req, Resp>,
     shared: &Arc<NodeState>,
     log: &Arc<Logger>,
     name: &'static str,
-    handle: impl Fn(&NodeState, &Req) -> Resp + Send + 'static,
-    line: impl Fn(&Req, &Resp) -> String + Send + 'static,
+    handle: impl Fn(&NodeState, &Req) -> Resp + Send + Sync + 'static,
+    line: impl Fn(&Req, &Resp) -> String + Send + Sync + 'static,
 ) -> tokio::task::JoinHandle<()>
 where
     Req: ros2_client::Message + Send + Sync + 'static,
@@ -234,25 +236,24 @@ fn shortened(name: &str) -> String {
     }
 }
 
-/// The ROS node on a participant in `ROS_DOMAIN_ID` (loopback only when
-/// asked), with every parameter declared, validated on set and mirrored
-/// into `shared`.
+/// The ROS node on a DDS participant in `ROS_DOMAIN_ID` (loopback only
+/// when asked) or a Zenoh session (the `middleware` parameter), with every
+/// parameter declared, validated on set and mirrored into `shared`.
 fn create_node(
     opts: &RunOptions,
     (params, overrides): (&NodeParams, &QosOverrides),
     shared: &Arc<NodeState>,
 ) -> Result<(Node, Context, u16), String> {
     let domain = domain_id()?;
-    rustdds::set_max_assembled_sample_bytes(params.max_incoming_message_bytes.max(0) as usize);
-    let mut builder = rustdds::DomainParticipantBuilder::new(domain);
-    if localhost_only() {
-        builder = builder.with_only_networks([std::net::IpAddr::from([127, 0, 0, 1])]);
-    }
-    let dp = builder
-        .build()
-        .map_err(|e| format!("DDS participant: {e:?}"))?;
-    let context =
-        Context::from_domain_participant(dp).map_err(|e| format!("ROS context: {e:?}"))?;
+    let max_bytes = params.max_incoming_message_bytes.max(0) as usize;
+    let rmw = std::env::var("RMW_IMPLEMENTATION").ok();
+    let context = match params.middleware.resolve(rmw.as_deref()) {
+        Middleware::Zenoh => Context::zenoh(domain, max_bytes)?,
+        _ => {
+            rustdds::set_max_assembled_sample_bytes(max_bytes);
+            Context::dds(domain, localhost_only())?
+        }
+    };
     let mut options = NodeOptions::new()
         .enable_rosout(opts.rosout)
         .start_parameter_services(true)
@@ -285,9 +286,7 @@ fn create_node(
     let names = &opts.names;
     let node_name = NodeName::new(&names.namespace, &names.node)
         .map_err(|e| format!("node name {}: {e:?}", names.fully_qualified()))?;
-    let node = context
-        .new_node(node_name, options)
-        .map_err(|e| format!("node: {e:?}"))?;
+    let node = context.new_node(node_name, options)?;
     running.store(true, Ordering::SeqCst);
     Ok((node, context, domain))
 }
@@ -305,17 +304,18 @@ async fn serve(
     let tf_in = TfIn::create(&mut node, names)?;
     let objects_out = DependentsOut::create(&mut node, names)?;
     let sequences = SequenceIo::create(&mut node, names, mapping)?;
-    let spinner = node.spinner().map_err(|e| format!("spinner: {e:?}"))?;
+    let spinner = match &mut node {
+        Node::Dds(n) => Some(n.spinner().map_err(|e| format!("spinner: {e:?}"))?),
+        Node::Zenoh(_) => None,
+    };
     let node = Arc::new(node);
     let log = Arc::new(Logger::new(node.clone()));
-    let spin_task = tokio::spawn(async move {
-        if let Err(e) = spinner.spin().await {
-            log::error!("spinner stopped: {e:?}");
-        }
-    });
+    let stop = Arc::new(AtomicBool::new(false));
+    let spin = spin(&node, spinner, &stop);
     let n = names.fully_qualified();
     log.info(&format!(
-        "pmf_node up as {n}: domain {domain}{}, services {n}/solve, {n}/set_task, {n}/clear_task, {n}/enable_guidance, {n}/operator_present, {n}/instance, {n}/project, {n}/next_step; action {n}/follow_sequence ({} service mapping)",
+        "pmf_node up as {n} on {}: domain {domain}{}, services {n}/solve, {n}/set_task, {n}/clear_task, {n}/enable_guidance, {n}/operator_present, {n}/instance, {n}/project, {n}/next_step; action {n}/follow_sequence ({} service mapping)",
+        transport(&node),
         if localhost_only() { " (localhost only)" } else { "" },
         params.service_mapping.name(),
     ));
@@ -333,7 +333,6 @@ async fn serve(
         }
     }
     let mut tasks = servers.spawn(&shared, &log, &node);
-    let stop = Arc::new(AtomicBool::new(false));
     let (io_tasks, loop_thread) = io.start(shared.clone(), log.clone(), stop.clone());
     tasks.extend(io_tasks);
     tasks.push(tokio::spawn(tf_in.follow(shared.clone(), log.clone())));
@@ -354,15 +353,75 @@ async fn serve(
     for t in tasks {
         let _ = t.await;
     }
-    // Dropping the last node handle tells the spinner to stop.
+    // Dropping the last node handle tells the DDS spinner to stop.
     drop(log);
     drop(node);
-    let _ = tokio::time::timeout(Duration::from_secs(1), spin_task).await;
+    spin.stop().await;
     // The participant goes last: every reader and writer (the parameter
     // services', /rosout's) is removed while its event loop still runs,
     // instead of logging "Cannot remove Writer … Disconnected" each.
     drop(context);
     Ok(())
+}
+
+/// What serves the node's parameter services in the background: the DDS
+/// spinner task, or the thread that polls the Zenoh parameter server.
+enum Spin {
+    Dds(tokio::task::JoinHandle<()>),
+    Zenoh(std::thread::JoinHandle<()>),
+}
+
+/// How often the Zenoh parameter server looks for requests.
+const PARAMETER_POLL: Duration = Duration::from_millis(5);
+
+/// Starts serving `node`'s parameter services: the DDS `spinner`, or a
+/// thread polling the Zenoh parameter server until `stop`.
+fn spin(node: &Arc<Node>, spinner: Option<Spinner>, stop: &Arc<AtomicBool>) -> Spin {
+    match spinner {
+        Some(spinner) => Spin::Dds(tokio::spawn(async move {
+            if let Err(e) = spinner.spin().await {
+                log::error!("spinner stopped: {e:?}");
+            }
+        })),
+        None => {
+            let (node, stop) = (node.clone(), stop.clone());
+            Spin::Zenoh(std::thread::spawn(move || {
+                if let Node::Zenoh(n) = &*node {
+                    if let Some(p) = n.parameter_server() {
+                        p.spin(PARAMETER_POLL, || stop.load(Ordering::SeqCst));
+                    }
+                }
+            }))
+        }
+    }
+}
+
+impl Spin {
+    /// Waits (at most a second) for the background serving to end.
+    async fn stop(self) {
+        match self {
+            Spin::Dds(task) => {
+                let _ = tokio::time::timeout(Duration::from_secs(1), task).await;
+            }
+            Spin::Zenoh(thread) => {
+                let _ = tokio::task::spawn_blocking(move || thread.join()).await;
+            }
+        }
+    }
+}
+
+/// The transport as the start-up line names it.
+fn transport(node: &Node) -> String {
+    match node {
+        Node::Dds(_) => "DDS".into(),
+        Node::Zenoh(_) => format!(
+            "Zenoh (session config: {})",
+            std::env::var("ZENOH_SESSION_CONFIG_URI").unwrap_or_else(|_| format!(
+                "rmw_zenoh's default, router {}",
+                super::zenoh_session::DEFAULT_ROUTER
+            ))
+        ),
+    }
 }
 
 /// Waits for SIGINT or SIGTERM (non-interactive shells ignore SIGINT for

@@ -9,15 +9,15 @@
 //! clears the task (zero wrench). `set_task` or `clear_task` during a goal
 //! ends it (ABORTED).
 
-use ros2_client::action::{
-    ActionServerQosPolicies, AsyncActionServer, ExecutingGoalHandle, GoalEndStatus, GoalId,
-};
-use ros2_client::{ActionTypeName, Node, ServiceMapping};
+use ros2_client::action::{ActionServerQosPolicies, AsyncActionServer, GoalEndStatus, GoalId};
+use ros2_client::dds::ServiceMapping;
+use ros2_client::ActionTypeName;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use super::bus::Node;
 use super::convert::{pose_to_wire, task_from_wire};
 use super::ros::{reliable_qos, service_name, Logger};
 use super::rosargs::Names;
@@ -60,14 +60,26 @@ type Server = AsyncActionServer<
 type Current = Arc<Mutex<Option<(GoalId, Arc<AtomicBool>)>>>;
 
 /// The action server.
-pub struct SequenceIo {
-    server: Arc<Server>,
+pub enum SequenceIo {
+    /// Over DDS: ros2-client's action server.
+    Dds(Arc<Server>),
+    /// Over Zenoh: the goal protocol on the action's services and topics
+    /// ([`super::sequence_zenoh`]).
+    Zenoh(super::sequence_zenoh::ZenohActions),
 }
 
 impl SequenceIo {
     /// The action `~/follow_sequence`.
     pub fn create(node: &mut Node, names: &Names, mapping: ServiceMapping) -> Result<Self, String> {
         let name = service_name(names, "follow_sequence")?;
+        let ty = ActionTypeName::new("pmf_msgs", "FollowSequence");
+        let node = match node {
+            Node::Dds(n) => n,
+            Node::Zenoh(n) => {
+                return super::sequence_zenoh::ZenohActions::create(n, &name, &ty)
+                    .map(SequenceIo::Zenoh)
+            }
+        };
         let qos = ActionServerQosPolicies {
             goal_service: reliable_qos(),
             result_service: reliable_qos(),
@@ -79,16 +91,9 @@ impl SequenceIo {
                 .history(ros2_client::qos::History::KeepLast { depth: 1 }),
         };
         let server = node
-            .create_action_server(
-                mapping,
-                &name,
-                &ActionTypeName::new("pmf_msgs", "FollowSequence"),
-                qos,
-            )
+            .create_action_server(mapping, &name, &ty, qos)
             .map_err(|e| format!("follow_sequence action: {e:?}"))?;
-        Ok(SequenceIo {
-            server: Arc::new(AsyncActionServer::new(server)),
-        })
+        Ok(SequenceIo::Dds(Arc::new(AsyncActionServer::new(server))))
     }
 
     /// The goal and cancel tasks.
@@ -97,15 +102,19 @@ impl SequenceIo {
         shared: Arc<NodeState>,
         log: Arc<Logger>,
     ) -> Vec<tokio::task::JoinHandle<()>> {
+        let server = match self {
+            SequenceIo::Dds(server) => server,
+            SequenceIo::Zenoh(actions) => return vec![tokio::spawn(actions.serve(shared, log))],
+        };
         let current: Current = Arc::new(Mutex::new(None));
         vec![
             tokio::spawn(receive_goals(
-                self.server.clone(),
+                server.clone(),
                 shared,
                 log.clone(),
                 current.clone(),
             )),
-            tokio::spawn(receive_cancels(self.server, log, current)),
+            tokio::spawn(receive_cancels(server, log, current)),
         ]
     }
 }
@@ -148,8 +157,13 @@ async fn receive_goals(
         let (server, shared, log, current) =
             (server.clone(), shared.clone(), log.clone(), current.clone());
         tokio::spawn(async move {
-            let (status, result) =
-                follow(&server, executing.clone(), &goal, &shared, &log, &cancel).await;
+            let feedback = |fb| {
+                let (server, handle) = (server.clone(), executing.clone());
+                async move {
+                    let _ = server.publish_feedback(handle, fb).await;
+                }
+            };
+            let (status, result) = follow(feedback, &goal, &shared, &log, &cancel).await;
             shared.with(|st| st.sequence = None);
             *current.lock().unwrap_or_else(|p| p.into_inner()) = None;
             log.info(&format!(
@@ -330,10 +344,10 @@ fn look(
     }
 }
 
-/// Guides through every step: the end status and result.
-async fn follow(
-    server: &Server,
-    handle: ExecutingGoalHandle<wire::FollowSequenceGoal>,
+/// Guides through every step, sending `feedback` on the way: the end
+/// status and result.
+pub(super) async fn follow<F: std::future::Future<Output = ()>>(
+    feedback: impl Fn(wire::FollowSequenceFeedback) -> F,
     goal: &wire::FollowSequenceGoal,
     shared: &NodeState,
     log: &Logger,
@@ -388,8 +402,7 @@ async fn follow(
             let done = dwell.observe(step, guiding.map(|r| (r.distance, r.angle)), next, dt);
             if now.duration_since(fed) >= FEEDBACK_EVERY || done {
                 fed = now;
-                let feedback = feedback(k, n, dof, report, dwell.held);
-                let _ = server.publish_feedback(handle.clone(), feedback).await;
+                feedback(feedback_of(k, n, dof, report, dwell.held)).await;
             }
             if done {
                 let reached = report.and_then(|r| r.mobile);
@@ -409,7 +422,7 @@ async fn follow(
 }
 
 /// The feedback of step `k` of `n` (its DOF) as the loop last reported it.
-fn feedback(
+fn feedback_of(
     k: usize,
     n: usize,
     dof: u32,

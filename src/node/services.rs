@@ -7,6 +7,7 @@ use nalgebra::Isometry3;
 use std::sync::Arc;
 use std::time::Duration;
 
+use super::bus::Server;
 use super::convert::{
     multi_from_wire, pose_to_wire, solution_to_wire, status_code, task_from_wire,
 };
@@ -19,6 +20,7 @@ use pmf::session::{Active, Selection, SessionError};
 use pmf::solution::Status;
 use pmf::solver::SolveReport;
 use pmf::task::{Compiled, Task};
+use ros2_client::dds::Server as DdsServer;
 
 /// Longest wait for a client's reply reader to be matched before its reply
 /// is sent anyway (to every matched reader).
@@ -27,6 +29,41 @@ pub const REPLY_MATCH_WAIT: Duration = Duration::from_secs(1);
 /// Receives requests on `server` until it closes, answers each with
 /// `handle`, logs `line` of the request and its answer with how long
 /// `handle` took, and logs failures to reply.
+pub async fn serve_requests<Req, Resp>(
+    server: Server<Req, Resp>,
+    log: Arc<Logger>,
+    name: &'static str,
+    handle: impl Fn(&Req) -> Resp + Sync,
+    line: impl Fn(&Req, &Resp) -> String + Sync,
+) where
+    Req: ros2_client::Message + Send + Sync + 'static,
+    Resp: ros2_client::Message + Send + Sync + 'static,
+{
+    let answer = |req: &Req| {
+        let t0 = std::time::Instant::now();
+        let resp = handle(req);
+        let took = t0.elapsed().as_secs_f64() * 1e6;
+        log.info(&format!("{name}: {} (in {took:.1} µs)", line(req, &resp)));
+        resp
+    };
+    match server {
+        Server::Dds(server) => serve_dds(server, &log, name, answer).await,
+        Server::Zenoh(server) => loop {
+            // A Zenoh reply goes to the querier alone.
+            match server.async_receive_request().await {
+                Ok((id, req)) => {
+                    if let Err(e) = server.send_response(id, answer(&req)) {
+                        log.warn(&format!("{name}: response not sent: {e:?}"));
+                    }
+                }
+                Err(ros2_client::ServiceError::NoReply) => break,
+                Err(e) => log.warn(&format!("{name}: bad request: {e:?}")),
+            }
+        },
+    }
+}
+
+/// [`serve_requests`] over DDS.
 ///
 /// A Fast DDS client names its reply reader in the request (the related
 /// sample identity carries the reader's GUID: rmw_fastrtps's convention).
@@ -36,12 +73,11 @@ pub const REPLY_MATCH_WAIT: Duration = Duration::from_secs(1);
 /// own reply behind ten of others'. A reply to a reader not matched yet
 /// would reach nobody, which is the race ROS 2's own servers have with a
 /// new client.
-pub async fn serve_requests<Req, Resp>(
-    server: ros2_client::Server<Req, Resp>,
-    log: Arc<Logger>,
+async fn serve_dds<Req, Resp>(
+    server: DdsServer<Req, Resp>,
+    log: &Arc<Logger>,
     name: &'static str,
-    handle: impl Fn(&Req) -> Resp,
-    line: impl Fn(&Req, &Resp) -> String,
+    answer: impl Fn(&Req) -> Resp + Sync,
 ) where
     Req: ros2_client::Message + Send + Sync + 'static,
     Resp: ros2_client::Message + Send + Sync + 'static,
@@ -51,15 +87,12 @@ pub async fn serve_requests<Req, Resp>(
     while let Some(r) = requests.next().await {
         match r {
             Ok((id, req)) => {
-                let t0 = std::time::Instant::now();
-                let resp = handle(&req);
-                let took = t0.elapsed().as_secs_f64() * 1e6;
-                log.info(&format!("{name}: {} (in {took:.1} µs)", line(&req, &resp)));
+                let resp = answer(&req);
                 let reader = rustdds::GUID::from(id.writer_gid);
                 if !reader.entity_id.kind().is_reader() {
-                    send(&server, id, resp, None, &log, name).await;
+                    send(&server, id, resp, None, log, name).await;
                 } else if server.reply_reader_matched(reader) {
-                    send(&server, id, resp, Some(reader), &log, name).await;
+                    send(&server, id, resp, Some(reader), log, name).await;
                 } else {
                     // A new client: wait for its reader beside the loop,
                     // so other clients' replies do not wait with it.
@@ -82,7 +115,7 @@ pub async fn serve_requests<Req, Resp>(
 
 /// Sends `resp` to `reader` alone, or to every matched reply reader.
 async fn send<Req, Resp>(
-    server: &ros2_client::Server<Req, Resp>,
+    server: &DdsServer<Req, Resp>,
     id: ros2_client::service::RmwRequestId,
     resp: Resp,
     reader: Option<rustdds::GUID>,
@@ -99,10 +132,7 @@ async fn send<Req, Resp>(
 
 /// Waits up to [`REPLY_MATCH_WAIT`] for `reader` to be matched with the
 /// reply writer: whether it is.
-async fn wait_for_reader<Req, Resp>(
-    server: &ros2_client::Server<Req, Resp>,
-    reader: rustdds::GUID,
-) -> bool
+async fn wait_for_reader<Req, Resp>(server: &DdsServer<Req, Resp>, reader: rustdds::GUID) -> bool
 where
     Req: ros2_client::Message + 'static,
     Resp: ros2_client::Message + 'static,

@@ -5,11 +5,11 @@
 //! diagnostics and the log. TF out (the target as a frame) is published by
 //! the guidance loop ([`target_transform`]).
 
+use super::bus::{Node, Subscription};
 use futures::StreamExt;
 use nalgebra::Isometry3;
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::QosProfile;
-use ros2_client::{Node, Subscription};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 

@@ -9,31 +9,33 @@
 //!   at once — the Rust baseline beside pmf_node.
 //!
 //! The pose stays on the painting task's wall, so pmf_node's targets are
-//! the master poses themselves. Run inside the private network namespace.
+//! the master poses themselves. Over DDS, or over Zenoh when
+//! `RMW_IMPLEMENTATION=rmw_zenoh_cpp` (a peer of the router at
+//! tcp/localhost:7447, as pmf_node). Run inside the private network
+//! namespace.
 
 use futures::StreamExt;
-use pmf_node::ros::{domain_id, localhost_only, stream_qos, topic};
+use pmf_node::bus::{Context, Delivery, Middleware, Node, Publisher, Subscription};
+use pmf_node::ros::{domain_id, localhost_only, publisher, stream_qos, subscription};
 use pmf_node::rosargs::{Names, RosArgs};
 use pmf_node::wire::{Point, Pose, PoseStamped, Quaternion, Time};
-use ros2_client::{Context, Node, NodeName, NodeOptions};
+use ros2_client::{NodeName, NodeOptions};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-/// A node in `ROS_DOMAIN_ID` (loopback only when asked), as pmf_node does.
+/// A node in `ROS_DOMAIN_ID` on the transport `RMW_IMPLEMENTATION` names
+/// (loopback only when asked), as pmf_node does.
 fn node(name: &str) -> Node {
-    let mut builder = rustdds::DomainParticipantBuilder::new(domain_id().expect("ROS_DOMAIN_ID"));
-    if localhost_only() {
-        builder = builder.with_only_networks([std::net::IpAddr::from([127, 0, 0, 1])]);
+    let domain = domain_id().expect("ROS_DOMAIN_ID");
+    let rmw = std::env::var("RMW_IMPLEMENTATION").ok();
+    let context = match Middleware::Auto.resolve(rmw.as_deref()) {
+        Middleware::Zenoh => Context::zenoh(domain, 1 << 20),
+        _ => Context::dds(domain, localhost_only()),
     }
-    let dp = builder.build().expect("DDS participant");
-    let context = Context::from_domain_participant(dp).expect("ROS context");
-    context
-        .new_node(
-            NodeName::new("/", name).expect("node name"),
-            NodeOptions::new(),
-        )
-        .expect("node")
+    .expect("ROS context");
+    let name = NodeName::new("/", name).expect("node name");
+    context.new_node(name, NodeOptions::new()).expect("node")
 }
 
 fn now_stamp() -> Time {
@@ -71,33 +73,27 @@ fn master(k: u64, stamp: Time) -> PoseStamped {
     }
 }
 
-/// A spinning node `name` publishing PoseStamped on `out` and subscribed
-/// to `inp` (sensor-data QoS, as pmf_node's streams).
+/// A node `name` (spinning, over DDS) publishing PoseStamped on `out` and
+/// subscribed to `inp` (sensor-data QoS, as pmf_node's streams; over
+/// Zenoh the stream delivery, as pmf_node's targets).
 fn endpoints(
     name: &str,
     out: &str,
     inp: &str,
-) -> (
-    Arc<Node>,
-    ros2_client::Publisher<PoseStamped>,
-    ros2_client::Subscription<PoseStamped>,
-) {
+) -> (Arc<Node>, Publisher<PoseStamped>, Subscription<PoseStamped>) {
     let mut n = node(name);
     let qos = stream_qos(true);
     let pose = ("geometry_msgs", "PoseStamped");
     let names = Names::new(name, &RosArgs::default());
-    let t_out = topic(&mut n, &names, "out", out, pose, &qos).expect("topic");
-    let t_in = topic(&mut n, &names, "in", inp, pose, &qos).expect("topic");
-    let publisher = n
-        .create_publisher::<PoseStamped>(&t_out, Some(qos.clone()))
-        .expect("publisher");
-    let subscription = n
-        .create_subscription::<PoseStamped>(&t_in, Some(qos))
-        .expect("subscription");
-    let spinner = n.spinner().expect("spinner");
-    tokio::spawn(async move {
-        let _ = spinner.spin().await;
-    });
+    let delivery = (qos.clone(), Delivery::Stream);
+    let publisher = publisher(&mut n, &names, ("out", out), pose, delivery).expect("publisher");
+    let subscription = subscription(&mut n, &names, ("in", inp), pose, qos).expect("subscription");
+    if let Node::Dds(d) = &mut n {
+        let spinner = d.spinner().expect("spinner");
+        tokio::spawn(async move {
+            let _ = spinner.spin().await;
+        });
+    }
     (Arc::new(n), publisher, subscription)
 }
 
