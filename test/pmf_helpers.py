@@ -185,9 +185,10 @@ class Figures:
 class NodeProcess:
     """pmf_node started as a real process (before the clients), stopped by PID:
     with `params` over config/pmf_node.yaml as node `name`, or with the
-    command line `args` as given (`tag` names its log in test/out)."""
+    command line `args` as given (`tag` names its log in test/out), with
+    `env` over the environment."""
 
-    def __init__(self, params=None, name="pmf_node", args=None, tag="cli"):
+    def __init__(self, params=None, name="pmf_node", args=None, tag="cli", env=None):
         out_dir = os.path.join(ROOT, "test", "out")
         os.makedirs(out_dir, exist_ok=True)
         stem = os.path.join(out_dir, f"{'params' if args is None else tag}_{os.getpid()}_{time.monotonic_ns()}")
@@ -201,7 +202,8 @@ class NodeProcess:
         self.log_path = stem + ".log"
         self.log = open(self.log_path, "w")
         self.proc = subprocess.Popen([os.path.join(ROOT, "target", "release", "pmf_node")] + args,
-                                     cwd=ROOT, stdout=self.log, stderr=subprocess.STDOUT)
+                                     cwd=ROOT, stdout=self.log, stderr=subprocess.STDOUT,
+                                     env=dict(os.environ, **(env or {})))
 
     def alive(self):
         return self.proc.poll() is None

@@ -81,10 +81,12 @@ fn init_logging(ros: &RosArgs, node: &str) {
         }
         .to_string()
     };
+    // The DDS and Zenoh crates' own logs, only when asked; tracing's spans
+    // (ros2-client's rosout writes one per line) never.
     let external = if ros.external_lib_logs {
-        "rustdds=error,ros2_client=warn"
+        "rustdds=error,ros2_client=warn,zenoh=warn,tracing=off"
     } else {
-        "rustdds=off,ros2_client=off"
+        "rustdds=off,ros2_client=off,zenoh=off,tracing=off"
     };
     let mut filter = match &ros.log_level {
         Some(l) => format!("{},{external}", level(l)),

@@ -319,6 +319,9 @@ async fn serve(
         if localhost_only() { " (localhost only)" } else { "" },
         params.service_mapping.name(),
     ));
+    if let Some(warning) = router_warning(&context) {
+        log.warn(&warning);
+    }
     let unused = overrides.unused(&overridable);
     if !unused.is_empty() {
         log.warn(&format!(
@@ -408,6 +411,19 @@ impl Spin {
             }
         }
     }
+}
+
+/// Over Zenoh with no router connected, what that means (rmw_zenoh's nodes
+/// find each other through the router's gossip).
+fn router_warning(context: &Context) -> Option<String> {
+    use ros2_client::zenoh::zenoh_crate::Wait;
+    let Context::Zenoh(c) = context else {
+        return None;
+    };
+    let routers = c.session().info().routers_zid().wait().count();
+    (routers == 0).then(|| {
+        "Zenoh: no router connected (rmw_zenoh's default is one at tcp/localhost:7447: ros2 run rmw_zenoh_cpp rmw_zenohd); peers that reach this node directly are served, others once a router is up".to_string()
+    })
 }
 
 /// The transport as the start-up line names it.

@@ -1,0 +1,185 @@
+"""A raw rmw_zenoh peer for the tests: eclipse-zenoh (no rclpy context, no
+rmw) that speaks ROS 2 the way rmw_zenoh's design document
+(docs/design.md in ros2/rmw_zenoh) defines it, written from that document:
+
+- a topic or service is the key expression
+  `<domain_id>/<fully qualified name without its leading />/<DDS type name>/<type hash>`,
+  the type hash being REP-2016's, as rosidl generated it (read here from the
+  installed type descriptions, share/<pkg>/<msg|srv|action>/<Type>.json);
+- every publication, request and reply carries a 33-byte attachment: the
+  sequence number (int64 little-endian), the source timestamp (ns since the
+  UNIX epoch, int64 little-endian), the GID's length (one byte, 16) and the
+  16-byte GID; a reply echoes the request's sequence number and GID;
+- a request is a `get` with the target ALL_COMPLETE; a service server is a
+  complete queryable;
+- the graph is liveliness tokens
+  `@ros2_lv/<domain>/<session id>/<node id>/<entity id>/<kind>/<enclave>/<namespace>/<node name>[/<name>/<type>/<hash>/<qos>]`,
+  names mangled with `/` → `%`.
+
+Payloads are CDR with its encapsulation header, as rmw serializes them:
+rclpy.serialization, from the interface definitions (no node code)."""
+import json
+import os
+import secrets
+import struct
+import threading
+import time
+
+import numpy as np
+import zenoh
+from geometry_msgs.msg import PoseStamped
+from pmf_operator import wobbly
+from rclpy.serialization import deserialize_message, serialize_message
+
+ROUTER = "tcp/127.0.0.1:7447"
+
+
+def config(mode, listen=None, connect=None):
+    """A Zenoh config: `mode` ("router", "peer"), with multicast scouting off
+    (rmw_zenoh's default: peers meet through the router)."""
+    c = zenoh.Config()
+    c.insert_json5("mode", json.dumps(mode))
+    c.insert_json5("scouting/multicast/enabled", "false")
+    if listen:
+        c.insert_json5("listen/endpoints", json.dumps(listen))
+    if connect:
+        c.insert_json5("connect/endpoints", json.dumps(connect))
+    return c
+
+
+def router(endpoint=ROUTER):
+    """A router-mode session in this process: what rmw_zenohd runs."""
+    return zenoh.open(config("router", listen=[endpoint]))
+
+
+def type_hash(ros_type):
+    """REP-2016 hash of `pkg/kind/Type` from rosidl's type description (an
+    action's or service's parts, `Type_SendGoal` …, are in `Type`'s)."""
+    pkg, kind, name = ros_type.split("/")
+    for file in (name, name.split("_")[0]):
+        for prefix in os.environ["AMENT_PREFIX_PATH"].split(os.pathsep):
+            path = os.path.join(prefix, "share", pkg, kind, file + ".json")
+            if os.path.isfile(path):
+                with open(path) as f:
+                    hashes = json.load(f)["type_hashes"]
+                return next(h["hash_string"] for h in hashes if h["type_name"] == ros_type)
+    raise FileNotFoundError(f"share/{ros_type}.json")
+
+
+def dds_type(ros_type):
+    pkg, kind, name = ros_type.split("/")
+    return f"{pkg}::{kind}::dds_::{name}_"
+
+
+def key(name, ros_type, domain=0):
+    """The key expression of topic or service `name` (fully qualified)."""
+    return f"{domain}/{name.lstrip('/')}/{dds_type(ros_type)}/{type_hash(ros_type)}"
+
+
+def attachment(seq, gid):
+    return struct.pack("<qqB", seq, time.time_ns(), 16) + gid
+
+
+def parse_attachment(raw):
+    assert len(raw) == 33 and raw[16] == 16, raw.hex()
+    seq, stamp = struct.unpack("<qq", raw[:16])
+    return seq, stamp, raw[17:]
+
+
+def mangle(name):
+    return name.replace("/", "%")
+
+
+class Peer:
+    """A peer session connected to the router, as an rmw_zenoh node's."""
+
+    def __init__(self, endpoint=ROUTER, domain=0):
+        self.session = zenoh.open(config("peer", listen=["tcp/127.0.0.1:0"], connect=[endpoint]))
+        self.domain = domain
+        self.gid = secrets.token_bytes(16)
+        self.seq = 0
+        self.lock = threading.Lock()
+
+    def close(self):
+        self.session.close()
+
+    def _next(self):
+        with self.lock:
+            self.seq += 1
+            return self.seq
+
+    def call(self, name, srv_type, request, response_cls, timeout=10.0):
+        """Calls service `name` of type `pkg/srv/Type`: the response, after
+        checking its attachment echoes the request's."""
+        seq = self._next()
+        replies = self.session.get(
+            key(name, srv_type, self.domain), payload=serialize_message(request),
+            attachment=attachment(seq, self.gid), target=zenoh.QueryTarget.ALL_COMPLETE,
+            timeout=timeout)
+        for reply in replies:
+            assert reply.ok is not None, f"{name}: error reply {reply.err.payload.to_bytes()!r}"
+            rseq, _, rgid = parse_attachment(reply.ok.attachment.to_bytes())
+            assert (rseq, rgid) == (seq, self.gid), f"{name}: reply attachment {rseq} {rgid.hex()}"
+            return deserialize_message(reply.ok.payload.to_bytes(), response_cls)
+        raise AssertionError(f"{name}: no reply in {timeout} s")
+
+    def publisher(self, name, msg_type, stream=True):
+        """A publisher on topic `name` of `pkg/msg/Type`; a stream is sent
+        with real-time priority, express, dropped on congestion."""
+        opts = dict(priority=zenoh.Priority.REAL_TIME, express=True,
+                    congestion_control=zenoh.CongestionControl.DROP) if stream else {}
+        pub = self.session.declare_publisher(key(name, msg_type, self.domain), **opts)
+        gid = secrets.token_bytes(16)
+        counter = iter(range(1, 1 << 62))
+
+        def put(msg):
+            pub.put(serialize_message(msg), attachment=attachment(next(counter), gid))
+        return put
+
+    def subscribe(self, name, msg_type, msg_cls):
+        """Collects every message on topic `name`: a list of
+        (arrival monotonic time, message, attachment fields), growing."""
+        got = []
+
+        def on_sample(sample):
+            fields = parse_attachment(sample.attachment.to_bytes())
+            got.append((time.monotonic(), deserialize_message(sample.payload.to_bytes(), msg_cls), fields))
+        sub = self.session.declare_subscriber(key(name, msg_type, self.domain), on_sample)
+        return sub, got
+
+    def graph(self, timeout=3.0):
+        """Every entity token in the domain: dicts of the token's fields."""
+        out = []
+        for reply in self.session.liveliness().get(f"@ros2_lv/{self.domain}/**", timeout=timeout):
+            if reply.ok is None:
+                continue
+            parts = str(reply.ok.key_expr).split("/")
+            e = dict(zip(["admin", "domain", "session", "node_id", "entity_id", "kind", "enclave",
+                          "namespace", "node"], parts[:9]))
+            if len(parts) > 9:
+                e.update(zip(["name", "type", "hash", "qos"], parts[9:13]))
+            out.append(e)
+        return out
+
+
+def master_msg(pos, quat, ns):
+    m = PoseStamped()
+    m.header.frame_id = "master"
+    m.header.stamp.sec, m.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+    m.pose.position.x, m.pose.position.y, m.pose.position.z = pos
+    (m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w) = quat
+    return m
+
+
+def stream(put, seconds, rate=1000.0):
+    """The wobbly curve at `rate`: stamp → (send time, master position)."""
+    sent, t0 = {}, time.monotonic()
+    nxt = t0
+    while time.monotonic() - t0 < seconds:
+        pos, quat = wobbly(time.monotonic() - t0)
+        ns = time.time_ns()
+        sent[divmod(ns, 1_000_000_000)] = (time.monotonic(), np.array(pos))
+        put(master_msg(pos, quat, ns))
+        nxt += 1.0 / rate
+        time.sleep(max(0.0, nxt - time.monotonic()))
+    return sent
