@@ -64,9 +64,10 @@ def pmf_node(router):
 def peer(pmf_node):
     p = zenoh_peer.Peer()
     t0 = time.monotonic()
-    while not any(e["kind"] == "SS" and e.get("name") == "%pmf_node%solve" for e in p.graph(timeout=1.0)):
+    while not any(e["kind"] == "SS" and e.get("name") == "%pmf_node%solve" for e in p.graph()):
         assert pmf_node.alive(), pmf_node.output()[-3000:]
         assert time.monotonic() - t0 < 20, "the node's solve service never appeared in the graph"
+        time.sleep(0.05)
     yield p
     p.close()
 
@@ -103,8 +104,18 @@ ENDPOINTS = [("SS", f"/pmf_node/{s}", t) for s, t in [
 ]
 
 
+def wanted(kind, name, ros_type):
+    return kind, mangle(name), dds_type(ros_type), type_hash(ros_type)
+
+
 def test_the_graph_shows_the_node_and_every_endpoint_as_rmw_zenoh_names_them(peer):
-    graph = peer.graph()
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 10:
+        graph = peer.graph()
+        have = {(e["kind"], e.get("name"), e.get("type"), e.get("hash")) for e in graph}
+        if all(wanted(*e) in have for e in ENDPOINTS):
+            break
+        time.sleep(0.05)
     nodes = [e for e in graph if e["kind"] == "NN"]
     assert [(e["namespace"], e["node"], e["enclave"]) for e in nodes] == [("%", "pmf_node", "%")], nodes
     session, node_id = nodes[0]["session"], nodes[0]["node_id"]
@@ -112,8 +123,7 @@ def test_the_graph_shows_the_node_and_every_endpoint_as_rmw_zenoh_names_them(pee
     assert all(e["node"] == "pmf_node" and e["namespace"] == "%" for e in mine)
     have = {(e["kind"], e["name"], e["type"], e["hash"]) for e in mine}
     for kind, name, ros_type in ENDPOINTS:
-        want = (kind, mangle(name), dds_type(ros_type), type_hash(ros_type))
-        assert want in have, f"no {kind} token for {name} ({ros_type}) with rosidl's hash"
+        assert wanted(kind, name, ros_type) in have, f"no {kind} token for {name} ({ros_type}) with rosidl's hash"
     assert len({e["entity_id"] for e in mine}) == len(mine), "entity ids repeat"
     record("graph", {"entities": len(mine), "checked": len(ENDPOINTS)})
 
@@ -302,23 +312,24 @@ def test_the_rust_probe_over_zenoh_times_master_to_target(peer):
     assert figures["sent"] > 2000 and figures["answered"] > 0.5 * figures["sent"], figures
 
 
-def lossy(loss, timeout=600):
-    """zenoh_scenario.py at `loss` % in a namespace of its own: its figures."""
+def lossy(loss, udp=False, timeout=600):
+    """zenoh_scenario.py at `loss` % in a namespace of its own (with `udp`,
+    a UDP link beside TCP): its figures."""
     if shutil.which("nft") is None:
         pytest.fail("nft (Debian package nftables) is missing: launch_scripts/setup.sh installs it")
     cmd = ["unshare", "-n", "--", "bash", "-c", 'ip link set lo up && exec "$@"', "bash",
-           sys.executable, os.path.join(ROOT, "test", "zenoh_scenario.py"), str(loss)]
+           sys.executable, os.path.join(ROOT, "test", "zenoh_scenario.py"), str(loss)] + (["udp"] if udp else [])
     p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=timeout)
     assert p.returncode == 0, f"scenario at {loss} % failed:\n{p.stdout[-3000:]}\n{p.stderr[-3000:]}"
     figures = json.loads(p.stdout.strip().splitlines()[-1])
-    record(f"lossy link at {loss} %", figures)
+    record(f"lossy link at {loss} %" + (", UDP link beside TCP" if udp else ", TCP"), figures)
     assert figures["node_exit"] == 0
     return figures
 
 
-@pytest.mark.parametrize("loss", [5, 20])
-def test_over_a_lossy_link_services_are_all_answered_and_targets_stay_on_the_task(loss):
-    f = lossy(loss)
+@pytest.mark.parametrize("loss,udp", [(5, False), (20, False), (20, True)])
+def test_over_a_lossy_link_services_are_all_answered_and_targets_stay_on_the_task(loss, udp):
+    f = lossy(loss, udp)
     for name in ("solve", "set_task", "parameter_round_trips"):
         assert f[name]["lost"] == 0 and f[name]["wrong"] == 0, (name, f[name])
     g = f["guide"]

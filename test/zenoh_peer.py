@@ -32,11 +32,17 @@ from pmf_operator import wobbly
 from rclpy.serialization import deserialize_message, serialize_message
 
 ROUTER = "tcp/127.0.0.1:7447"
+# A link over UDP beside TCP: best-effort samples take it (two links per
+# session), so a lost packet holds back no later sample.
+UDP_ROUTER = "udp/127.0.0.1:7447"
+UDP_OVERRIDE = ('connect/endpoints=["tcp/localhost:7447","udp/localhost:7447"];'
+                'listen/endpoints=["tcp/localhost:0","udp/localhost:0"];transport/unicast/max_links=2')
 
 
-def config(mode, listen=None, connect=None):
+def config(mode, listen=None, connect=None, udp=False):
     """A Zenoh config: `mode` ("router", "peer"), with multicast scouting off
-    (rmw_zenoh's default: peers meet through the router)."""
+    (rmw_zenoh's default: peers meet through the router); with `udp`, two
+    links per session."""
     c = zenoh.Config()
     c.insert_json5("mode", json.dumps(mode))
     c.insert_json5("scouting/multicast/enabled", "false")
@@ -44,12 +50,14 @@ def config(mode, listen=None, connect=None):
         c.insert_json5("listen/endpoints", json.dumps(listen))
     if connect:
         c.insert_json5("connect/endpoints", json.dumps(connect))
+    if udp:
+        c.insert_json5("transport/unicast/max_links", "2")
     return c
 
 
-def router(endpoint=ROUTER):
-    """A router-mode session in this process: what rmw_zenohd runs."""
-    return zenoh.open(config("router", listen=[endpoint]))
+def router(udp=False):
+    """A router-mode session in this process, where rmw_zenohd listens."""
+    return zenoh.open(config("router", listen=[ROUTER] + ([UDP_ROUTER] if udp else []), udp=udp))
 
 
 def type_hash(ros_type):
@@ -93,12 +101,17 @@ def mangle(name):
 class Peer:
     """A peer session connected to the router, as an rmw_zenoh node's."""
 
-    def __init__(self, endpoint=ROUTER, domain=0):
-        self.session = zenoh.open(config("peer", listen=["tcp/127.0.0.1:0"], connect=[endpoint]))
+    def __init__(self, udp=False, domain=0):
+        listen = ["tcp/127.0.0.1:0"] + (["udp/127.0.0.1:0"] if udp else [])
+        connect = [ROUTER] + ([UDP_ROUTER] if udp else [])
+        self.session = zenoh.open(config("peer", listen=listen, connect=connect, udp=udp))
         self.domain = domain
         self.gid = secrets.token_bytes(16)
         self.seq = 0
         self.lock = threading.Lock()
+        self.tokens = set()
+        self.graph_sub = self.session.liveliness().declare_subscriber(
+            f"@ros2_lv/{domain}/**", self._on_token, history=True)
 
     def close(self):
         self.session.close()
@@ -125,8 +138,9 @@ class Peer:
 
     def publisher(self, name, msg_type, stream=True):
         """A publisher on topic `name` of `pkg/msg/Type`; a stream is sent
-        with real-time priority, express, dropped on congestion."""
-        opts = dict(priority=zenoh.Priority.REAL_TIME, express=True,
+        with real-time priority, express, best effort, dropped on
+        congestion (as a remote operator's master would be)."""
+        opts = dict(priority=zenoh.Priority.REAL_TIME, express=True, reliability=zenoh.Reliability.BEST_EFFORT,
                     congestion_control=zenoh.CongestionControl.DROP) if stream else {}
         pub = self.session.declare_publisher(key(name, msg_type, self.domain), **opts)
         gid = secrets.token_bytes(16)
@@ -147,13 +161,15 @@ class Peer:
         sub = self.session.declare_subscriber(key(name, msg_type, self.domain), on_sample)
         return sub, got
 
-    def graph(self, timeout=3.0):
-        """Every entity token in the domain: dicts of the token's fields."""
+    def graph(self):
+        """Every entity token in the domain now, as a graph cache keeps them
+        (rmw_zenoh's: the tokens alive when it started, then each put and
+        delete): dicts of the token's fields."""
         out = []
-        for reply in self.session.liveliness().get(f"@ros2_lv/{self.domain}/**", timeout=timeout):
-            if reply.ok is None:
-                continue
-            parts = str(reply.ok.key_expr).split("/")
+        with self.lock:
+            tokens = sorted(self.tokens)
+        for token in tokens:
+            parts = token.split("/")
             e = dict(zip(["admin", "domain", "session", "node_id", "entity_id", "kind", "enclave",
                           "namespace", "node"], parts[:9]))
             if len(parts) > 9:
@@ -161,6 +177,12 @@ class Peer:
             out.append(e)
         return out
 
+    def _on_token(self, sample):
+        with self.lock:
+            if sample.kind == zenoh.SampleKind.PUT:
+                self.tokens.add(str(sample.key_expr))
+            else:
+                self.tokens.discard(str(sample.key_expr))
 
 def master_msg(pos, quat, ns):
     m = PoseStamped()

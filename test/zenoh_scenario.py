@@ -7,7 +7,9 @@ time and each sent once: 100 solve calls, 20 set_task calls, 20 parameter
 set+get round trips; then 3 s of master poses at 1 kHz with the targets,
 wrenches and status that arrive. Prints one JSON line of figures, last.
 
-Usage: python zenoh_scenario.py LOSS
+Usage: python zenoh_scenario.py LOSS [udp]
+  udp: every session with a UDP link beside TCP (ZENOH_CONFIG_OVERRIDE for
+       the node), which the best-effort streams take
 """
 import json
 import os
@@ -92,16 +94,20 @@ def guide(peer):
 
 
 def main():
-    loss = int(sys.argv[1])
+    loss, udp = int(sys.argv[1]), sys.argv[2:] == ["udp"]
     stop_loss()
-    router = zenoh_peer.router()
-    node = NodeProcess(UNLIMITED, env={"RMW_IMPLEMENTATION": "rmw_zenoh_cpp"})
-    peer = zenoh_peer.Peer()
+    router = zenoh_peer.router(udp)
+    env = {"RMW_IMPLEMENTATION": "rmw_zenoh_cpp"}
+    if udp:
+        env["ZENOH_CONFIG_OVERRIDE"] = zenoh_peer.UDP_OVERRIDE
+    node = NodeProcess(UNLIMITED, env=env)
+    peer = zenoh_peer.Peer(udp)
     figures = {}
     try:
         t0 = time.monotonic()
-        while not any(e.get("name") == "%pmf_node%solve" for e in peer.graph(timeout=1.0)):
+        while not any(e.get("name") == "%pmf_node%solve" for e in peer.graph()):
             assert node.alive() and time.monotonic() - t0 < 20, node.output()[-3000:]
+            time.sleep(0.05)
         peer.call("/pmf_node/solve", "pmf_msgs/srv/Solve", Solve.Request(task=task_msg(PAINT)), Solve.Response)
         start_loss(loss)
         for name, call, n in [("solve", lambda k: solve_ok(peer), 100), ("set_task", lambda k: set_task_ok(peer), 20),

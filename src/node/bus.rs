@@ -78,7 +78,9 @@ impl ParamType for Middleware {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Delivery {
     /// The high-rate streams (target, wrench): real-time priority, sent at
-    /// once (express), and dropped, never queued, when the link is full.
+    /// once (express), best effort (over an unreliable link, UDP, when the
+    /// session has one: a lost packet delays no later sample), and dropped,
+    /// never queued, when the link is full.
     Stream,
     /// Everything else the loop or a task writes (status, diagnostics,
     /// markers, TF): data priority, batched, dropped when the link is full,
@@ -93,11 +95,13 @@ impl Delivery {
                 priority: zn::Priority::RealTime,
                 congestion_control: zn::CongestionControl::Drop,
                 express: true,
+                reliability: zn::Reliability::BestEffort,
             },
             Delivery::Lossy => zn::PublisherOptions {
                 priority: zn::Priority::Data,
                 congestion_control: zn::CongestionControl::Drop,
                 express: false,
+                reliability: zn::Reliability::Reliable,
             },
         }
     }
