@@ -30,6 +30,8 @@ from pmf_msgs.msg import GuidanceStatus
 from pmf_msgs.srv import SetTask, Solve
 from rcl_interfaces.msg import Log, Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters
+from builtin_interfaces.msg import Time
+from test_tf import BASE, PLACED, WALL, transform
 from tf2_msgs.msg import TFMessage
 from unique_identifier_msgs.msg import UUID
 from zenoh_peer import dds_type, mangle, stream, type_hash
@@ -53,7 +55,20 @@ def router():
 
 
 @pytest.fixture(scope="module")
-def pmf_node(router):
+def static_base(router):
+    """world -> base on /tf_static, put once before the node starts: the
+    node, a late subscriber, must still get it (transient local)."""
+    p = zenoh_peer.Peer()
+    try:
+        put = p.publisher("/tf_static", "tf2_msgs/msg/TFMessage", stream=False, transient_local=True)
+        put(transform("world", "base", BASE, Time(sec=1)))
+        yield p
+    finally:
+        p.close()
+
+
+@pytest.fixture(scope="module")
+def pmf_node(router, static_base):
     proc = NodeProcess(UNLIMITED, env={"RMW_IMPLEMENTATION": "rmw_zenoh_cpp"})
     yield proc
     rc = proc.stop()
@@ -240,6 +255,43 @@ def test_parameters_are_read_and_set_and_a_bad_value_is_refused(peer):
     r = peer.call("/pmf_node/set_parameters", "rcl_interfaces/srv/SetParameters",
                   SetParameters.Request(parameters=[double("max_force", before)]), SetParameters.Response)
     assert r.results[0].successful
+
+
+def test_tf_static_from_before_the_start_and_tf_place_a_mapped_object(peer):
+    status_sub, statuses = peer.subscribe("/guidance_status", "pmf_msgs/msg/GuidanceStatus", GuidanceStatus)
+    frames = Parameter(name="fixed_object_frames", value=ParameterValue(
+        type=ParameterType.PARAMETER_STRING_ARRAY, string_array_value=["wall=wall_link"]))
+    r = peer.call("/pmf_node/set_parameters", "rcl_interfaces/srv/SetParameters",
+                  SetParameters.Request(parameters=[frames]), SetParameters.Response)
+    assert r.results[0].successful, r.results[0].reason
+    r = peer.call("/pmf_node/set_task", "pmf_msgs/srv/SetTask", SetTask.Request(task=task_msg(PAINT)),
+                  SetTask.Response)
+    assert r.code == 0, r.message
+    tf = peer.publisher("/tf", "tf2_msgs/msg/TFMessage", stream=False)
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 10:
+        tf(transform("base", "wall_link", WALL, Time(sec=2)))
+        time.sleep(0.1)
+        if statuses and not statuses[-1][1].tf_problems and statuses[-1][0] > t0 + 0.2:
+            break
+    assert statuses and not statuses[-1][1].tf_problems, statuses[-1][1].tf_problems if statuses else "no status"
+    sub, got = peer.subscribe("/target_pose", "geometry_msgs/msg/PoseStamped", PoseStamped)
+    put = peer.publisher("/master_pose", "geometry_msgs/msg/PoseStamped")
+    time.sleep(0.3)
+    stream(put, 1.0)
+    targets = [m for _, m, _ in got][-200:]
+    assert len(targets) > 100
+    for m in targets:
+        R, t = pose_to_rt(m.pose)
+        assert max(residuals(PLACED, R, t)) < TOL, "the target is not on the wall TF placed"
+        assert max(residuals(PAINT, R, t)) > 1e-3, "the wall did not move"
+    empty = Parameter(name="fixed_object_frames", value=ParameterValue(
+        type=ParameterType.PARAMETER_STRING_ARRAY, string_array_value=[]))
+    r = peer.call("/pmf_node/set_parameters", "rcl_interfaces/srv/SetParameters",
+                  SetParameters.Request(parameters=[empty]), SetParameters.Response)
+    assert r.results[0].successful, r.results[0].reason
+    for s in (sub, status_sub):
+        s.undeclare()
 
 
 class Goal:

@@ -27,6 +27,7 @@ import time
 
 import numpy as np
 import zenoh
+import zenoh.ext
 from geometry_msgs.msg import PoseStamped
 from pmf_operator import wobbly
 from rclpy.serialization import deserialize_message, serialize_message
@@ -46,6 +47,8 @@ def config(mode, listen=None, connect=None, udp=False):
     c = zenoh.Config()
     c.insert_json5("mode", json.dumps(mode))
     c.insert_json5("scouting/multicast/enabled", "false")
+    # As rmw_zenoh's configurations: transient-local publishers need it.
+    c.insert_json5("timestamping/enabled", "true")
     if listen:
         c.insert_json5("listen/endpoints", json.dumps(listen))
     if connect:
@@ -136,13 +139,21 @@ class Peer:
             return deserialize_message(reply.ok.payload.to_bytes(), response_cls)
         raise AssertionError(f"{name}: no reply in {timeout} s")
 
-    def publisher(self, name, msg_type, stream=True):
+    def publisher(self, name, msg_type, stream=True, transient_local=False):
         """A publisher on topic `name` of `pkg/msg/Type`; a stream is sent
         with real-time priority, express, best effort, dropped on
-        congestion (as a remote operator's master would be)."""
+        congestion (as a remote operator's master would be); a
+        transient-local one keeps its last sample for late subscriptions
+        (an advanced publisher's cache, as rmw_zenoh makes one)."""
         opts = dict(priority=zenoh.Priority.REAL_TIME, express=True, reliability=zenoh.Reliability.BEST_EFFORT,
                     congestion_control=zenoh.CongestionControl.DROP) if stream else {}
-        pub = self.session.declare_publisher(key(name, msg_type, self.domain), **opts)
+        k = key(name, msg_type, self.domain)
+        if transient_local:
+            pub = zenoh.ext.declare_advanced_publisher(self.session, k, cache=zenoh.ext.CacheConfig(1),
+                                                       publisher_detection=True, **opts)
+        else:
+            pub = self.session.declare_publisher(k, **opts)
+        self.keep = getattr(self, "keep", []) + [pub]
         gid = secrets.token_bytes(16)
         counter = iter(range(1, 1 << 62))
 

@@ -4,7 +4,8 @@
 //! and `ZENOH_CONFIG_OVERRIDE` (`key=value;…`, JSON5 values) is applied on
 //! top of either. The default is rmw_zenoh's: a peer that connects to the
 //! router at `tcp/localhost:7447`, listens on a loopback port, finds other
-//! peers by the router's gossip (no multicast) and timestamps its samples.
+//! peers by the router's gossip (no multicast) and timestamps its samples
+//! (always: transient-local publishers need it).
 
 use ros2_client::zenoh::zenoh_crate::Config;
 
@@ -53,6 +54,14 @@ pub fn config_from(
             c
         }
     };
+    // Transient-local publishers (the action's status) keep their samples
+    // in a timestamped cache; rmw_zenoh's configurations enable it too.
+    insert(
+        &mut config,
+        "timestamping/enabled",
+        r#"{ router: true, peer: true, client: true }"#,
+        "the session config",
+    )?;
     insert(
         &mut config,
         "transport/link/rx/max_message_size",
