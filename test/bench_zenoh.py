@@ -2,8 +2,9 @@
 over Zenoh (a router-mode session on tcp/localhost:7447), each timed by the
 Rust client (examples/latency_probe: master → target latency at 1 kHz) and
 a Python client (rclpy over DDS, the raw rmw_zenoh peer of zenoh_peer.py
-over Zenoh): master → target latency and samples lost at 1 kHz, and the
-solve round trip. Run through launch_scripts/bench.sh (private network
+over Zenoh): master → target latency and the samples without a target of
+their own (lost, or coalesced with the next one in the same loop wake-up) at
+1 kHz, and the solve round trip. Run through launch_scripts/bench.sh (private network
 namespace); the table goes to stdout and test/out/bench_zenoh.json."""
 import json
 import os
@@ -35,7 +36,7 @@ def rust_probe(env):
                        timeout=120, env=dict(os.environ, **env))
     f = json.loads(p.stdout.strip().splitlines()[-1])
     return {"latency_p50_us": f["p50_us"], "latency_p99_us": f["p99_us"], "sent": f["sent"],
-            "lost": f["sent"] - f["answered"]}
+            "unanswered": f["sent"] - f["answered"]}
 
 
 def first_latencies(sent, arrivals):
@@ -69,7 +70,7 @@ def zenoh_python():
 
 def stream_row(sent, lat):
     p50, p99 = quantiles(lat)
-    return {"latency_p50_us": p50, "latency_p99_us": p99, "sent": len(sent), "lost": len(sent) - len(lat)}
+    return {"latency_p50_us": p50, "latency_p99_us": p99, "sent": len(sent), "unanswered": len(sent) - len(lat)}
 
 
 def dds_python():
@@ -133,7 +134,7 @@ def main():
     out = os.path.join(ROOT, "test", "out", "bench_zenoh.json")
     os.makedirs(os.path.dirname(out), exist_ok=True)
     json.dump(rows, open(out, "w"), indent=2)
-    keys = ["transport", "client", "sent", "lost", "latency_p50_us", "latency_p99_us", "solve_p50_us", "solve_p99_us"]
+    keys = ["transport", "client", "sent", "unanswered", "latency_p50_us", "latency_p99_us", "solve_p50_us", "solve_p99_us"]
     print("| " + " | ".join(keys) + " |")
     print("|" + "---|" * len(keys))
     for r in rows:
