@@ -119,6 +119,14 @@ ENDPOINTS = [("SS", f"/pmf_node/{s}", t) for s, t in [
 ]
 
 
+def test_the_nodes_type_hash_table_is_what_rosidl_computed():
+    """src/node/zenoh_types.rs, which the node registers, against the type
+    descriptions rosidl wrote for msg/ and the pinned wheels."""
+    p = subprocess.run([sys.executable, os.path.join(ROOT, "launch_scripts", "zenoh_type_hashes.py"), "--check"],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stdout + p.stderr
+
+
 def wanted(kind, name, ros_type):
     return kind, mangle(name), dds_type(ros_type), type_hash(ros_type)
 
