@@ -19,6 +19,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import zenoh_peer  # noqa: E402
 from pmf_helpers import ROOT, UNLIMITED, NodeProcess, load_yaml, task_msg  # noqa: E402
 from pmf_msgs.srv import Solve  # noqa: E402
+from pmf_operator import stream_wobbly  # noqa: E402
 
 SECONDS = float(os.environ.get("PMF_BENCH_SECONDS", "5"))
 CALLS = 200
@@ -54,7 +55,7 @@ def zenoh_python():
         sub, got = peer.subscribe("/target_pose", "geometry_msgs/msg/PoseStamped", PoseStamped)
         put = peer.publisher("/master_pose", "geometry_msgs/msg/PoseStamped")
         time.sleep(1.0)
-        sent = zenoh_peer.stream(put, SECONDS)
+        sent = stream_wobbly(put, SECONDS)
         time.sleep(0.3)
         lat = first_latencies(sent, [(at, (m.header.stamp.sec, m.header.stamp.nanosec)) for at, m, _ in got])
         sub.undeclare()
@@ -95,7 +96,7 @@ def dds_python():
             rclpy.spin_once(n, timeout_sec=0.01)
     t = threading.Thread(target=spin)
     t.start()
-    sent = zenoh_peer.stream(pub.publish, SECONDS)
+    sent = stream_wobbly(pub.publish, SECONDS)
     time.sleep(0.3)
     spinning[0] = False
     t.join()

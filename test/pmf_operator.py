@@ -6,14 +6,13 @@ import queue
 import threading
 import time
 
+import numpy as np
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from pmf_msgs.msg import GuidanceStatus
 from pmf_msgs.srv import Instance
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
-
-import numpy as np
 
 NOZZLE_DOWN_X = (0.0, math.sin(math.pi / 4), 0.0, math.cos(math.pi / 4))  # tool z along world +x
 
@@ -277,3 +276,29 @@ class Follower:
     def __exit__(self, *exc):
         self.stop.set()
         self.thread.join()
+
+
+def master_msg(pos, quat, ns, cls=PoseStamped):
+    """A master pose (`cls`: rclpy's PoseStamped, or another binding's type
+    of the same fields) at `pos`, `quat` (x y z w), stamped `ns`."""
+    m = cls()
+    m.header.frame_id = "master"
+    m.header.stamp.sec, m.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+    m.pose.position.x, m.pose.position.y, m.pose.position.z = pos
+    (m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w) = quat
+    return m
+
+
+def stream_wobbly(put, seconds, rate=1000.0, cls=PoseStamped):
+    """Puts the wobbly curve's master poses at `rate` for `seconds`: stamp
+    (sec, nanosec) → (send time, master position)."""
+    sent, t0 = {}, time.monotonic()
+    nxt = t0
+    while time.monotonic() - t0 < seconds:
+        pos, quat = wobbly(time.monotonic() - t0)
+        ns = time.time_ns()
+        sent[divmod(ns, 1_000_000_000)] = (time.monotonic(), np.array(pos))
+        put(master_msg(pos, quat, ns, cls))
+        nxt += 1.0 / rate
+        time.sleep(max(0.0, nxt - time.monotonic()))
+    return sent

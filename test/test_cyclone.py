@@ -23,7 +23,7 @@ from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 from pmf_helpers import UNLIMITED, load_yaml, pose_to_rt, residuals, task_msg
-from pmf_operator import wobbly
+from pmf_operator import stream_wobbly
 
 PAINT = load_yaml("painting.yaml")
 PoseStamped = msg_type("geometry_msgs/PoseStamped")
@@ -60,29 +60,6 @@ def streams(dp):
     return w, targets, wrenches, status
 
 
-def master_msg(pos, quat, stamp_ns):
-    m = PoseStamped()
-    m.header.frame_id = "master"
-    m.header.stamp.sec, m.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
-    m.pose.position.x, m.pose.position.y, m.pose.position.z = pos
-    (m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w) = quat
-    return m
-
-
-def stream(writer, seconds, rate=500.0):
-    """Publishes the wobbly curve: stamp → master position."""
-    sent, t0 = {}, time.monotonic()
-    nxt = t0
-    while time.monotonic() - t0 < seconds:
-        pos, quat = wobbly(time.monotonic() - t0)
-        ns = time.time_ns()
-        writer.write(master_msg(pos, quat, ns))
-        sent[divmod(ns, 1_000_000_000)] = np.array(pos)
-        nxt += 1.0 / rate
-        time.sleep(max(0.0, nxt - time.monotonic()))
-    return sent
-
-
 def latest_status(reader, pred, timeout=5.0):
     t0, last = time.monotonic(), None
     while time.monotonic() - t0 < timeout:
@@ -99,7 +76,7 @@ def test_master_poses_in_targets_wrenches_and_status_out(streams):
     targets.take(N=5000)
     wrenches.take(N=5000)
     status.take(N=200)
-    sent = stream(w, 2.0)
+    sent = stream_wobbly(w.write, 2.0, rate=500.0, cls=PoseStamped)
     # The wrenches received while the master streamed: 0.1 s after it
     # stops the node says stale and ramps the wrench down to zero.
     pulls = wrenches.take(N=5000)
@@ -114,7 +91,7 @@ def test_master_poses_in_targets_wrenches_and_status_out(streams):
         key = (m.header.stamp.sec, m.header.stamp.nanosec)
         if key in sent:
             # The projection onto the wall's plane keeps the in-plane position.
-            pos = sent[key]
+            pos = sent[key][1]
             assert abs(t[1] - pos[1]) < 1e-9 and abs(t[2] - pos[2]) < 1e-9
             matched += 1
     assert matched > 0.5 * len(got), f"{matched} of {len(got)} targets carry a master sample's stamp"
@@ -209,7 +186,7 @@ def test_enable_guidance_through_the_cyclone_service_mapping(dp, streams):
     enable = CycloneClient(dp, "/pmf_node/enable_guidance", "std_srvs/SetBool")
     r = enable.call(data=False)
     assert r.success and r.message == "guidance disabled", r
-    feeder = threading.Thread(target=stream, args=(w, 1.0))
+    feeder = threading.Thread(target=stream_wobbly, args=(w.write, 1.0, 500.0, PoseStamped))
     feeder.start()
     s = latest_status(status, lambda s: s.state == STATUS_DISABLED)
     feeder.join()

@@ -18,23 +18,23 @@ import threading
 import time
 import uuid
 
-import numpy as np
 import pytest
 import zenoh_peer
 from action_msgs.msg import GoalInfo, GoalStatusArray
 from action_msgs.srv import CancelGoal
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from pmf_helpers import ROOT, UNLIMITED, Figures, NodeProcess, load_yaml, pose_to_rt, residuals, task_msg
 from pmf_msgs.action import FollowSequence
 from pmf_msgs.msg import GuidanceStatus
 from pmf_msgs.srv import SetTask, Solve
+from pmf_operator import stream_wobbly
 from rcl_interfaces.msg import Log, Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters
-from builtin_interfaces.msg import Time
 from test_tf import BASE, PLACED, WALL, transform
 from tf2_msgs.msg import TFMessage
 from unique_identifier_msgs.msg import UUID
-from zenoh_peer import dds_type, mangle, stream, type_hash
+from zenoh_peer import dds_type, mangle, type_hash
 
 record = Figures("zenoh.json").record
 PAINT = load_yaml("painting.yaml")
@@ -184,7 +184,7 @@ def test_master_poses_at_1_khz_in_targets_wrenches_status_and_tf_out(peer):
         ("/tf", "tf2_msgs/msg/TFMessage", TFMessage)]}
     put = peer.publisher("/master_pose", "geometry_msgs/msg/PoseStamped")
     time.sleep(0.5)
-    sent = stream(put, 3.0)
+    sent = stream_wobbly(put, 3.0)
     time.sleep(0.3)
     targets, wrenches, statuses, tfs = (list(subs[n][1]) for n in
                                         ("/target_pose", "/guidance_wrench", "/guidance_status", "/tf"))
@@ -286,7 +286,7 @@ def test_tf_static_from_before_the_start_and_tf_place_a_mapped_object(peer):
     sub, got = peer.subscribe("/target_pose", "geometry_msgs/msg/PoseStamped", PoseStamped)
     put = peer.publisher("/master_pose", "geometry_msgs/msg/PoseStamped")
     time.sleep(0.3)
-    stream(put, 1.0)
+    stream_wobbly(put, 1.0)
     targets = [m for _, m, _ in got][-200:]
     assert len(targets) > 100
     for m in targets:

@@ -25,11 +25,8 @@ import struct
 import threading
 import time
 
-import numpy as np
 import zenoh
 import zenoh.ext
-from geometry_msgs.msg import PoseStamped
-from pmf_operator import wobbly
 from rclpy.serialization import deserialize_message, serialize_message
 
 ROUTER = "tcp/127.0.0.1:7447"
@@ -194,25 +191,3 @@ class Peer:
                 self.tokens.add(str(sample.key_expr))
             else:
                 self.tokens.discard(str(sample.key_expr))
-
-def master_msg(pos, quat, ns):
-    m = PoseStamped()
-    m.header.frame_id = "master"
-    m.header.stamp.sec, m.header.stamp.nanosec = divmod(ns, 1_000_000_000)
-    m.pose.position.x, m.pose.position.y, m.pose.position.z = pos
-    (m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w) = quat
-    return m
-
-
-def stream(put, seconds, rate=1000.0):
-    """The wobbly curve at `rate`: stamp → (send time, master position)."""
-    sent, t0 = {}, time.monotonic()
-    nxt = t0
-    while time.monotonic() - t0 < seconds:
-        pos, quat = wobbly(time.monotonic() - t0)
-        ns = time.time_ns()
-        sent[divmod(ns, 1_000_000_000)] = (time.monotonic(), np.array(pos))
-        put(master_msg(pos, quat, ns))
-        nxt += 1.0 / rate
-        time.sleep(max(0.0, nxt - time.monotonic()))
-    return sent

@@ -18,7 +18,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import zenoh_peer  # noqa: E402
-from zenoh_peer import stream  # noqa: E402
+from pmf_operator import stream_wobbly  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from lossy_scenario import start_loss, stop_loss, summary  # noqa: E402
 from pmf_helpers import UNLIMITED, NodeProcess, load_yaml, pose_to_rt, residuals, task_msg  # noqa: E402
@@ -76,7 +76,7 @@ def guide(peer):
     statuses = peer.subscribe("/guidance_status", "pmf_msgs/msg/GuidanceStatus", GuidanceStatus)
     put = peer.publisher("/master_pose", "geometry_msgs/msg/PoseStamped")
     time.sleep(0.5)
-    sent = stream(put, 3.0)
+    sent = stream_wobbly(put, 3.0)
     time.sleep(0.5)
     got, st = list(targets[1]), list(statuses[1])
     firsts = {}
