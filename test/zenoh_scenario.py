@@ -4,8 +4,8 @@ tcp/localhost:7447 (rmw_zenohd's place), the node as a peer of it, and this
 process's raw rmw_zenoh peer (zenoh_peer.py). After discovery, nftables drops
 LOSS % of all IP packets at random (lossy_scenario.start_loss). Then, one at a
 time and each sent once: 100 solve calls, 20 set_task calls, 20 parameter
-set+get round trips; then 3 s of master poses at 1 kHz with the targets,
-wrenches and status that arrive. Prints one JSON line of figures, last.
+set+get round trips; then 3 s of master poses at 1 kHz with the targets and
+status that arrive. Prints one JSON line of figures, last.
 
 Usage: python zenoh_scenario.py LOSS [udp]
   udp: every session with a UDP link beside TCP (ZENOH_CONFIG_OVERRIDE for
@@ -28,8 +28,10 @@ from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa:
 from rcl_interfaces.srv import GetParameters, SetParameters  # noqa: E402
 
 PAINT = load_yaml("painting.yaml")
-# One attempt per call: what is lost must be repaired by the transport.
-ONE_CALL_S = 20.0
+# One attempt per call: what is lost must be repaired by the transport. Over
+# TCP at 20 % loss a link can miss its 10 s lease and reconnect (once in one
+# run, a call took 20 s), so a call waits 30 s before it counts as lost.
+ONE_CALL_S = 30.0
 
 
 def timed(call, n):
