@@ -209,11 +209,14 @@ def test_the_scenario_keeps_the_limits_on_the_grid_and_the_fr3_accepts_it(op, re
     assert not over(worst, NODE_DEFAULT, MARGIN), f"over the node's limits: {over(worst, NODE_DEFAULT, MARGIN)}"
     assert not over(worst, FR3), f"over the FR3's limits: {over(worst, FR3)}"
     # The limits bind: the accelerations and jerks are reached, the speeds
-    # nearly (the turns come before full speed).
+    # nearly: the fastest move is the 5 cm / 0.3 rad step, which from rest
+    # peaks at sqrt(a d) under the acceleration limit a (0.224 m/s, 0.775
+    # rad/s), and the turns come before full speed (one CI run: 0.1875 m/s).
     for k in ("acceleration", "angular acceleration", "jerk", "angular jerk"):
         assert worst[k][0] > 0.99 * NODE_DEFAULT[k], f"{k} not reached: {worst[k][0]}"
-    for k in ("speed", "angular speed"):
-        assert worst[k][0] > 0.75 * NODE_DEFAULT[k], f"{k} not reached: {worst[k][0]}"
+    for k, (a, d) in (("speed", ("acceleration", 0.05)), ("angular speed", ("angular acceleration", 0.3))):
+        reachable = min(NODE_DEFAULT[k], math.sqrt(NODE_DEFAULT[a] * d))
+        assert worst[k][0] > 0.75 * reachable, f"{k} not reached: {worst[k][0]}"
     # The deviation from the unlimited projection: what the limits force
     # (the master's 0.2 m circle at 0.6 m/s and the 5 cm step), and none
     # once the master is still.
