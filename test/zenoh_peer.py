@@ -37,10 +37,16 @@ UDP_OVERRIDE = ('connect/endpoints=["tcp/localhost:7447","udp/localhost:7447"];'
                 'listen/endpoints=["tcp/localhost:0","udp/localhost:0"];transport/unicast/max_links=2')
 
 
-def config(mode, listen=None, connect=None, udp=False):
+# A link lease for lossy links: rmw_zenoh's 10 s closes a session whose TCP
+# link stalls longer (at 20 % loss, TCP's backoff can), and the calls in
+# flight are lost with it.
+LOSSY_LEASE_MS = 60_000
+
+
+def config(mode, listen=None, connect=None, udp=False, lease_ms=None):
     """A Zenoh config: `mode` ("router", "peer"), with multicast scouting off
     (rmw_zenoh's default: peers meet through the router); with `udp`, two
-    links per session."""
+    links per session; with `lease_ms`, that link lease."""
     c = zenoh.Config()
     c.insert_json5("mode", json.dumps(mode))
     c.insert_json5("scouting/multicast/enabled", "false")
@@ -52,12 +58,14 @@ def config(mode, listen=None, connect=None, udp=False):
         c.insert_json5("connect/endpoints", json.dumps(connect))
     if udp:
         c.insert_json5("transport/unicast/max_links", "2")
+    if lease_ms:
+        c.insert_json5("transport/link/tx/lease", str(lease_ms))
     return c
 
 
-def router(udp=False):
+def router(udp=False, lease_ms=None):
     """A router-mode session in this process, where rmw_zenohd listens."""
-    return zenoh.open(config("router", listen=[ROUTER] + ([UDP_ROUTER] if udp else []), udp=udp))
+    return zenoh.open(config("router", listen=[ROUTER] + ([UDP_ROUTER] if udp else []), udp=udp, lease_ms=lease_ms))
 
 
 def type_hash(ros_type):
@@ -101,10 +109,10 @@ def mangle(name):
 class Peer:
     """A peer session connected to the router, as an rmw_zenoh node's."""
 
-    def __init__(self, udp=False, domain=0):
+    def __init__(self, udp=False, domain=0, lease_ms=None):
         listen = ["tcp/127.0.0.1:0"] + (["udp/127.0.0.1:0"] if udp else [])
         connect = [ROUTER] + ([UDP_ROUTER] if udp else [])
-        self.session = zenoh.open(config("peer", listen=listen, connect=connect, udp=udp))
+        self.session = zenoh.open(config("peer", listen=listen, connect=connect, udp=udp, lease_ms=lease_ms))
         self.domain = domain
         self.gid = secrets.token_bytes(16)
         self.seq = 0

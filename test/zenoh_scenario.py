@@ -2,7 +2,8 @@
 namespace of its own (only loopback): a router-mode session on
 tcp/localhost:7447 (rmw_zenohd's place), the node as a peer of it, and this
 process's raw rmw_zenoh peer (zenoh_peer.py). After discovery, nftables drops
-LOSS % of all IP packets at random (lossy_scenario.start_loss). Then, one at a
+LOSS % of all IP packets at random (lossy_scenario.start_loss). Every session
+has a 60 s link lease (the README's lossy-link setting). Then, one at a
 time and each sent once: 100 solve calls, 20 set_task calls, 20 parameter
 set+get round trips; then 3 s of master poses at 1 kHz with the targets and
 status that arrive. Prints one JSON line of figures, last.
@@ -28,10 +29,10 @@ from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa:
 from rcl_interfaces.srv import GetParameters, SetParameters  # noqa: E402
 
 PAINT = load_yaml("painting.yaml")
-# One attempt per call: what is lost must be repaired by the transport. Over
-# TCP at 20 % loss a link can miss its 10 s lease and reconnect (once in one
-# run, a call took 20 s), so a call waits 30 s before it counts as lost.
-ONE_CALL_S = 30.0
+# One attempt per call: what is lost must be repaired by the transport. Every
+# session has the lossy-link lease (zenoh_peer.LOSSY_LEASE_MS); a TCP link
+# that stalls through its backoff delays a call by tens of seconds at most.
+ONE_CALL_S = 60.0
 
 
 def timed(call, n):
@@ -98,12 +99,11 @@ def guide(peer):
 def main():
     loss, udp = int(sys.argv[1]), sys.argv[2:] == ["udp"]
     stop_loss()
-    router = zenoh_peer.router(udp)
-    env = {"RMW_IMPLEMENTATION": "rmw_zenoh_cpp"}
-    if udp:
-        env["ZENOH_CONFIG_OVERRIDE"] = zenoh_peer.UDP_OVERRIDE
-    node = NodeProcess(UNLIMITED, env=env)
-    peer = zenoh_peer.Peer(udp)
+    lease = zenoh_peer.LOSSY_LEASE_MS
+    router = zenoh_peer.router(udp, lease)
+    override = f"transport/link/tx/lease={lease}" + (";" + zenoh_peer.UDP_OVERRIDE if udp else "")
+    node = NodeProcess(UNLIMITED, env={"RMW_IMPLEMENTATION": "rmw_zenoh_cpp", "ZENOH_CONFIG_OVERRIDE": override})
+    peer = zenoh_peer.Peer(udp, lease_ms=lease)
     figures = {}
     try:
         t0 = time.monotonic()
