@@ -92,6 +92,12 @@ def pose_to_rt(pose):
     return quat_to_matrix([q.x, q.y, q.z, q.w]), np.array([pose.position.x, pose.position.y, pose.position.z])
 
 
+def transform_to_rt(transform):
+    """geometry_msgs/Transform → (R, t)."""
+    q, v = transform.rotation, transform.translation
+    return quat_to_matrix([q.x, q.y, q.z, q.w]), np.array([v.x, v.y, v.z])
+
+
 def _world_elements(t):
     """Fixed elements in the world frame: id → (kind, point, unit dir)."""
     out = {}

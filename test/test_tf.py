@@ -17,7 +17,7 @@ import rclpy
 from conftest import call, client, running_node
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import TransformStamped
-from pmf_helpers import UNLIMITED, load_yaml, pose_to_rt, quat_to_matrix, residuals, task_msg
+from pmf_helpers import UNLIMITED, load_yaml, pose_to_rt, quat_to_matrix, residuals, task_msg, transform_to_rt
 from pmf_msgs.srv import SetTask
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
@@ -204,9 +204,7 @@ def test_the_target_is_broadcast_as_a_decimated_frame(ros, op, tf):
             assert abs(abs(q.x * p.orientation.x + q.y * p.orientation.y + q.z * p.orientation.z
                            + q.w * p.orientation.w) - 1.0) < 1e-12
             same += 1
-        R = quat_to_matrix([f.transform.rotation.x, f.transform.rotation.y, f.transform.rotation.z,
-                            f.transform.rotation.w])
-        t = np.array([f.transform.translation.x, f.transform.translation.y, f.transform.translation.z])
+        R, t = transform_to_rt(f.transform)
         assert max(residuals(PLACED, R, t)) < 1e-9
     assert same > 0.2 * len(frames), f"only {same} of {len(frames)} frames matched a received target"
 

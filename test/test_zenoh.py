@@ -24,7 +24,8 @@ from action_msgs.msg import GoalInfo, GoalStatusArray
 from action_msgs.srv import CancelGoal
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, WrenchStamped
-from pmf_helpers import ROOT, UNLIMITED, Figures, NodeProcess, load_yaml, pose_to_rt, residuals, task_msg
+from pmf_helpers import (ROOT, UNLIMITED, Figures, NodeProcess, load_yaml, pose_to_rt, residuals, task_msg,
+                         transform_to_rt)
 from pmf_msgs.action import FollowSequence
 from pmf_msgs.msg import GuidanceStatus
 from pmf_msgs.srv import SetTask, Solve
@@ -217,8 +218,7 @@ def test_master_poses_at_1_khz_in_targets_wrenches_status_and_tf_out(peer):
     frames = [tr for _, m, _ in tfs for tr in m.transforms if tr.child_frame_id == "pmf_target"]
     assert frames and all(tr.header.frame_id == "world" for tr in frames)
     for tr in frames:
-        R, t = pose_to_rt(type("P", (), {"orientation": tr.transform.rotation,
-                                          "position": tr.transform.translation})())
+        R, t = transform_to_rt(tr.transform)
         assert max(residuals(PAINT, R, t)) < TOL
     lat_ms = sorted(x * 1e3 for x in lat)
     last = guiding[-1]

@@ -172,14 +172,6 @@ pub enum Node {
 }
 
 impl Node {
-    /// Which transport it runs on.
-    pub fn middleware(&self) -> Middleware {
-        match self {
-            Node::Dds(_) => Middleware::Dds,
-            Node::Zenoh(_) => Middleware::Zenoh,
-        }
-    }
-
     /// A publisher of `T` on `name` (resolved) of type `ty`, with `qos`
     /// and, over Zenoh, `delivery`.
     pub fn publisher<T: serde::Serialize>(

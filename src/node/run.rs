@@ -432,10 +432,7 @@ fn transport(node: &Node) -> String {
         Node::Dds(_) => "DDS".into(),
         Node::Zenoh(_) => format!(
             "Zenoh (session config: {})",
-            std::env::var("ZENOH_SESSION_CONFIG_URI").unwrap_or_else(|_| format!(
-                "rmw_zenoh's default, router {}",
-                super::zenoh_session::DEFAULT_ROUTER
-            ))
+            super::zenoh_session::config_source()
         ),
     }
 }

@@ -163,15 +163,8 @@ async fn receive_goals(
                     let _ = server.publish_feedback(handle, fb).await;
                 }
             };
-            let (status, result) = follow(feedback, &goal, &shared, &log, &cancel).await;
-            shared.with(|st| st.sequence = None);
+            let (status, result) = follow_to_end(feedback, &goal, &shared, &log, &cancel).await;
             *current.lock().unwrap_or_else(|p| p.into_inner()) = None;
-            log.info(&format!(
-                "follow_sequence: {} after {} step(s): {}",
-                result_name(result.code),
-                result.steps_completed,
-                result.message
-            ));
             if let Err(e) = server.send_result_response(executing, status, result).await {
                 log.warn(&format!("follow_sequence: result not sent: {e:?}"));
             }
@@ -344,9 +337,29 @@ fn look(
     }
 }
 
+/// [`follow`], then no sequence runs any more, and the end is logged: the
+/// end status and result (over DDS and Zenoh alike).
+pub(super) async fn follow_to_end<F: std::future::Future<Output = ()>>(
+    feedback: impl Fn(wire::FollowSequenceFeedback) -> F,
+    goal: &wire::FollowSequenceGoal,
+    shared: &NodeState,
+    log: &Logger,
+    cancel: &AtomicBool,
+) -> (GoalEndStatus, wire::FollowSequenceResult) {
+    let (status, result) = follow(feedback, goal, shared, log, cancel).await;
+    shared.with(|st| st.sequence = None);
+    log.info(&format!(
+        "follow_sequence: {} after {} step(s): {}",
+        result_name(result.code),
+        result.steps_completed,
+        result.message
+    ));
+    (status, result)
+}
+
 /// Guides through every step, sending `feedback` on the way: the end
 /// status and result.
-pub(super) async fn follow<F: std::future::Future<Output = ()>>(
+async fn follow<F: std::future::Future<Output = ()>>(
     feedback: impl Fn(wire::FollowSequenceFeedback) -> F,
     goal: &wire::FollowSequenceGoal,
     shared: &NodeState,

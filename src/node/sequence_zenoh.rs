@@ -5,7 +5,7 @@
 //! (at once for a goal that ended, UNKNOWN for one never seen), cancel
 //! marks the running goal, and every change republishes the status list.
 //! The steps are followed by the same code as over DDS
-//! ([`super::sequence_io::follow`]).
+//! ([`super::sequence_io::follow_to_end`]).
 
 use ros2_client::action::GoalEndStatus;
 use ros2_client::action_msgs::{CancelGoalResponseEnum, GoalInfo, GoalStatus, GoalStatusEnum};
@@ -18,7 +18,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use super::bus::Logger;
-use super::sequence_io::follow;
+use super::sequence_io::follow_to_end;
 use super::{wire, NodeState};
 
 type Server = zn::ActionServer<
@@ -99,17 +99,13 @@ impl ZenohActions {
                         let _ = server.publish_feedback(goal_id, fb);
                         std::future::ready(())
                     };
-                    let (status, result) = follow(feedback, &goal, &shared, &log, &cancel).await;
-                    shared.with(|st| st.sequence = None);
+                    let (status, result) =
+                        follow_to_end(feedback, &goal, &shared, &log, &cancel).await;
                     let _ = ended.send((goal_id, status, result));
                 });
             }
             while let Ok((goal_id, status, result)) = ended.try_recv() {
                 if let Some(g) = goals.iter_mut().find(|g| g.info.goal_id == goal_id) {
-                    log.info(&format!(
-                        "follow_sequence: {:?} after {} step(s): {}",
-                        status, result.steps_completed, result.message
-                    ));
                     g.status = match status {
                         GoalEndStatus::Succeeded => GoalStatusEnum::Succeeded,
                         GoalEndStatus::Canceled => GoalStatusEnum::Canceled,

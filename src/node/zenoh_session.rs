@@ -32,9 +32,26 @@ const RMW_ZENOH_DEFAULTS: &[(&str, &str)] = &[
 /// it takes is `max_message_bytes` (the `max_incoming_message_bytes`
 /// parameter) unless the file or the override says otherwise.
 pub fn config(max_message_bytes: usize) -> Result<Config, String> {
-    let file = std::env::var("ZENOH_SESSION_CONFIG_URI").ok();
     let overrides = std::env::var("ZENOH_CONFIG_OVERRIDE").ok();
-    config_from(file.as_deref(), overrides.as_deref(), max_message_bytes)
+    config_from(
+        config_file().as_deref(),
+        overrides.as_deref(),
+        max_message_bytes,
+    )
+}
+
+/// The file `ZENOH_SESSION_CONFIG_URI` names, if it names one.
+fn config_file() -> Option<String> {
+    std::env::var("ZENOH_SESSION_CONFIG_URI")
+        .ok()
+        .map(|f| f.trim().to_string())
+        .filter(|f| !f.is_empty())
+}
+
+/// Where the session's configuration comes from, as the start-up line
+/// says it.
+pub fn config_source() -> String {
+    config_file().unwrap_or_else(|| format!("rmw_zenoh's default, router {DEFAULT_ROUTER}"))
 }
 
 /// [`config`] from the two variables' values.
