@@ -20,6 +20,7 @@ use arrayvec::ArrayVec;
 use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
 
 use super::least_squares::{eigen_range, least_squares, Fit, Row, EIGEN_ROUNDING};
+use super::unique::{self, wrapped, Unique, Verdict};
 use crate::fundamental::Translational;
 use crate::geometry::{plane_basis, Line};
 
@@ -72,6 +73,13 @@ pub struct Family<'a> {
     /// Rotational conditions `angle(R u, v) = α` that also hold (a cell
     /// where one fails by more than its radius is excluded).
     pub also: &'a [crate::fundamental::Rotational],
+    /// The unit angular velocity of each parameter at parameters `p`
+    /// (`∂R/∂pᵢ = [ωᵢ]×·R`); each turns by at most the radius over a cell.
+    pub omega: &'a dyn Fn(&[f64; 2]) -> [Vector3<f64>; 2],
+    /// The parameters of a rotation of the family.
+    pub params: &'a dyn Fn(&Rotation3<f64>) -> Option<[f64; 2]>,
+    /// The task's extent (metres): the unit of translations.
+    pub length: f64,
 }
 
 /// Takes a rotation to a root near it (thoroughly when asked), or `None`.
@@ -137,6 +145,7 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
         roots: Vec::new(),
         tests: 0,
     };
+    let mut proven: Vec<Unique> = Vec::new();
     while let Some(c) = stack.pop() {
         found.tests += 1;
         if found.tests > BUDGET[d] {
@@ -147,8 +156,36 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
         let off = |a: &crate::fundamental::Rotational| {
             (crate::geometry::angle_between(&(r * a.um.into_inner()), &a.uf) - a.alpha).abs()
         };
-        if fam.also.iter().any(|a| off(a) > w + SLACK) || excluded(&r, w, trans) {
+        if fam.also.iter().any(|a| off(a) > w + SLACK) {
             continue;
+        }
+        match conditions(&r, w, trans).region() {
+            Region::Empty => continue,
+            // Every translation of the cell near a root proven alone.
+            Region::Ball(t, rho) if proven.iter().any(|u| u.holds(&c.centre, &c.half, &t, rho)) => {
+                continue
+            }
+            Region::Ball(t, rho) => match unique::test(fam, trans, &c.centre, &c.half, &t, rho) {
+                Verdict::Empty => continue,
+                Verdict::Alone => {
+                    let inside = |x: &Rotation3<f64>| {
+                        (fam.params)(x).is_some_and(|p| {
+                            (0..fam.dims).all(|i| wrapped(p[i] - c.centre[i]).abs() <= c.half[i])
+                        })
+                    };
+                    if found.roots.iter().any(inside) {
+                        continue;
+                    }
+                    if let Some(x) = polish(&r, false).filter(inside) {
+                        let t = translation_guess(&x, trans);
+                        proven.extend(unique::around(fam, trans, &x, &t));
+                        found.roots.push(x);
+                        continue;
+                    }
+                }
+                Verdict::Open => {}
+            },
+            Region::Open => {}
         }
         let nearest = |roots: &[Rotation3<f64>]| {
             roots
@@ -165,6 +202,8 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
             if let Some(x) = polish(&r, last) {
                 if !found.roots.iter().any(|y| angle(y, &x) < SAME_ROOT) {
                     found.roots.push(x);
+                    let t = translation_guess(&x, trans);
+                    proven.extend(unique::around(fam, trans, &x, &t));
                 }
                 if nearest(&found.roots) + w <= NEIGHBOURHOOD {
                     continue;
@@ -237,10 +276,22 @@ impl Conditions {
     }
 }
 
+/// What the widened conditions of a cell leave of the translations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Region {
+    /// None: no rotation of the cell admits a translation (proven).
+    Empty,
+    /// Every translation admitted is within the radius of the point.
+    Ball(Vector3<f64>, f64),
+    /// Not bounded by the test.
+    Open,
+}
+
 /// Whether no rotation within angle `w` of `r0` admits a translation
 /// satisfying every constraint of `trans` (true only when proven).
-pub fn excluded(r0: &Rotation3<f64>, w: f64, trans: &[Translational]) -> bool {
-    conditions(r0, w, trans).excluded()
+#[cfg(test)]
+fn excluded(r0: &Rotation3<f64>, w: f64, trans: &[Translational]) -> bool {
+    conditions(r0, w, trans).region() == Region::Empty
 }
 
 /// The translation that best satisfies the linear conditions of `trans`
@@ -452,30 +503,36 @@ impl Conditions {
     /// Whether the widened rows and shells cannot meet: the weighted least
     /// squares of the rows exceeds what widened rows allow, or a shell
     /// misses the region the rows leave.
-    fn excluded(&self) -> bool {
+    fn region(&self) -> Region {
         let rows = &self.rows;
         if rows.is_empty() {
-            return false;
+            return Region::Open;
         }
         // A solution t within the box makes each |a·t − b|/δ ≤ 1, so
         // Σ (a·t − b)²/δ² ≤ m.
         let allowed = rows.len() as f64 * (1.0 + ALLOWED_MARGIN);
         let Some(fit) = self.fit() else {
-            return false;
+            return Region::Open;
         };
         if fit.value > allowed {
-            return true;
+            return Region::Empty;
         }
         // The rows leave t within ρ of t̂ along the directions they fix;
         // with one direction v unfixed, anywhere on t̂ + s v (|s| ≤ T).
         let rho = ((allowed - fit.value).max(0.0) / fit.lowest).sqrt();
-        match fit.fixed.len() {
-            3 => self.ball_excluded(&fit, rho),
+        let empty = match fit.fixed.len() {
+            3 if !self.ball_excluded(&fit, rho) => return Region::Ball(fit.t, rho),
+            3 => true,
             2 => {
                 let v = fit.fixed[0].cross(&fit.fixed[1]).normalize();
                 self.tube_excluded(&fit, &v, rho)
             }
             _ => self.slab_excluded(&fit, rho),
+        };
+        if empty {
+            Region::Empty
+        } else {
+            Region::Open
         }
     }
 
@@ -610,6 +667,9 @@ mod tests {
             rot: &|p| Rotation3::from_axis_angle(&Vector3::z_axis(), p[0]),
             radius: &|h| h[0],
             also: &[],
+            omega: &|_| [Vector3::z(), Vector3::zeros()],
+            params: &|r| Some([r.scaled_axis().z, 0.0]),
+            length: 1.0,
         }
     }
 

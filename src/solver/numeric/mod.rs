@@ -24,6 +24,7 @@ pub(super) mod descent;
 pub(super) mod excess;
 mod least_squares;
 pub(super) mod roots;
+mod unique;
 
 use nalgebra::Isometry3;
 

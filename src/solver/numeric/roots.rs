@@ -3,7 +3,7 @@
 //! cell it leaves, and the roots that are on this family.
 
 use arrayvec::ArrayVec;
-use nalgebra::Rotation3;
+use nalgebra::{Rotation3, Vector3};
 
 use super::certified::{self, search, translation_guess, Family};
 use super::descent;
@@ -59,11 +59,24 @@ pub(in crate::solver) fn certified_roots(
     };
     // Turning by at most h₀ about one axis and h₁ about another (unused
     // half-widths are 0) moves the rotation by at most h₀ + h₁.
+    // ∂R/∂θ = [axis]×R; over a cone, ∂R/∂φ = [v]×R and ∂R/∂ψ = [R u]×R.
+    let omega = |p: &[f64; 2]| match searched {
+        RotFamily::Axis { axis, .. } => [axis.into_inner(), Vector3::zeros()],
+        RotFamily::Cone { u, v, .. } => [v.into_inner(), rot(p) * u.into_inner()],
+        _ => [Vector3::zeros(); 2],
+    };
+    let params = |r: &Rotation3<f64>| {
+        let (q, _) = searched.project(r, None)?;
+        Some([q[0], q.get(1).copied().unwrap_or(0.0)])
+    };
     let family = Family {
         dims,
         rot: &rot,
         radius: &|h| h[0] + h[1],
         also: &also,
+        omega: &omega,
+        params: &params,
+        length: b.length,
     };
     let mut polish = |rc: &Rotation3<f64>, thorough| polish_root(b, fam, trans, rc, thorough);
     let found = search(&family, trans, &mut polish)?;
