@@ -3,11 +3,16 @@
 //! translation satisfying every translational constraint of a branch.
 //! Branch and prune over the parameters: a cell is excluded when the
 //! translational loci, each widened by how far it can move while the
-//! rotation stays within the cell, cannot meet ([`excluded`]). Small cells
-//! far from every root found are polished from their centre (by the
-//! caller), every root found lets the cells within [`NEIGHBOURHOOD`] of it
-//! go, and the rest is halved down to [`RESOLUTION`]; a cell there with no
-//! root near proves nothing.
+//! rotation stays within the cell, cannot meet (the zero-order test,
+//! [`Conditions`]). A cell they leave within a ball of translations goes
+//! to the first-order test ([`super::unique`]): the Krawczyk operator
+//! excludes it, or proves it holds at most one root (found from its
+//! centre or already known), and each root found is proven alone in a
+//! region about it, whose cells go at once. Small cells far from every
+//! root found are polished from their centre (by the caller), every root
+//! found lets the cells within [`NEIGHBOURHOOD`] of it go, and the rest
+//! is halved down to [`RESOLUTION`]; a cell there with no root near
+//! proves nothing.
 //!
 //! The guarantee, when the search finishes: every rotation of the family
 //! where the loci meet is within [`NEIGHBOURHOOD`] of a returned root. The
@@ -20,7 +25,7 @@ use arrayvec::ArrayVec;
 use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
 
 use super::least_squares::{eigen_range, least_squares, Fit, Row, EIGEN_ROUNDING};
-use super::unique::{self, wrapped, Unique, Verdict};
+use super::unique::{keep, settled, Unique};
 use crate::fundamental::Translational;
 use crate::geometry::{plane_basis, Line};
 
@@ -120,27 +125,8 @@ const POLISH_AWAY: f64 = 1e-2;
 /// of a root found; a small cell far from every root found is polished
 /// from its centre, and a root within reach is kept.
 pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Option<Found> {
-    use std::f64::consts::PI;
     let d = fam.dims - 1;
-    let split = [FIRST_SPLIT, FIRST_SPLIT_2D][d];
-    let h = PI / split as f64;
-    let at = |i: usize| -PI + h * (2 * i + 1) as f64;
-    let mut stack: Vec<Cell> = Vec::new();
-    for i in 0..split {
-        if fam.dims == 1 {
-            stack.push(Cell {
-                centre: [at(i), 0.0],
-                half: [h, 0.0],
-            });
-        } else {
-            for j in 0..split {
-                stack.push(Cell {
-                    centre: [at(i), at(j)],
-                    half: [h, h],
-                });
-            }
-        }
-    }
+    let mut stack = first_cells(fam.dims);
     let mut found = Found {
         roots: Vec::new(),
         tests: 0,
@@ -161,30 +147,16 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
         }
         match conditions(&r, w, trans).region() {
             Region::Empty => continue,
-            // Every translation of the cell near a root proven alone.
-            Region::Ball(t, rho) if proven.iter().any(|u| u.holds(&c.centre, &c.half, &t, rho)) => {
-                continue
-            }
-            Region::Ball(t, rho) => match unique::test(fam, trans, &c.centre, &c.half, &t, rho) {
-                Verdict::Empty => continue,
-                Verdict::Alone => {
-                    let inside = |x: &Rotation3<f64>| {
-                        (fam.params)(x).is_some_and(|p| {
-                            (0..fam.dims).all(|i| wrapped(p[i] - c.centre[i]).abs() <= c.half[i])
-                        })
-                    };
-                    if found.roots.iter().any(inside) {
+            Region::Ball(t, rho) => {
+                match settled(fam, trans, (&c, &r, &t, rho), &found.roots, &proven, polish) {
+                    Some(None) => continue,
+                    Some(Some(x)) => {
+                        keep(fam, trans, x, &mut found.roots, &mut proven);
                         continue;
                     }
-                    if let Some(x) = polish(&r, false).filter(inside) {
-                        let t = translation_guess(&x, trans);
-                        proven.extend(unique::around(fam, trans, &x, &t));
-                        found.roots.push(x);
-                        continue;
-                    }
+                    None => {}
                 }
-                Verdict::Open => {}
-            },
+            }
             Region::Open => {}
         }
         let nearest = |roots: &[Rotation3<f64>]| {
@@ -201,9 +173,7 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
             // Any root polished is kept: it lets the cells around it go.
             if let Some(x) = polish(&r, last) {
                 if !found.roots.iter().any(|y| angle(y, &x) < SAME_ROOT) {
-                    found.roots.push(x);
-                    let t = translation_guess(&x, trans);
-                    proven.extend(unique::around(fam, trans, &x, &t));
+                    keep(fam, trans, x, &mut found.roots, &mut proven);
                 }
                 if nearest(&found.roots) + w <= NEIGHBOURHOOD {
                     continue;
@@ -227,6 +197,31 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
         }
     }
     Some(found)
+}
+
+/// The first split of the parameters' box `[−π, π)ᵈ`.
+fn first_cells(dims: usize) -> Vec<Cell> {
+    use std::f64::consts::PI;
+    let split = [FIRST_SPLIT, FIRST_SPLIT_2D][dims - 1];
+    let h = PI / split as f64;
+    let at = |i: usize| -PI + h * (2 * i + 1) as f64;
+    let mut cells = Vec::with_capacity(split.pow(dims as u32));
+    for i in 0..split {
+        if dims == 1 {
+            cells.push(Cell {
+                centre: [at(i), 0.0],
+                half: [h, 0.0],
+            });
+        } else {
+            for j in 0..split {
+                cells.push(Cell {
+                    centre: [at(i), at(j)],
+                    half: [h, h],
+                });
+            }
+        }
+    }
+    cells
 }
 
 /// The angle (radians) between two rotations, accurate near zero.
@@ -285,13 +280,6 @@ enum Region {
     Ball(Vector3<f64>, f64),
     /// Not bounded by the test.
     Open,
-}
-
-/// Whether no rotation within angle `w` of `r0` admits a translation
-/// satisfying every constraint of `trans` (true only when proven).
-#[cfg(test)]
-fn excluded(r0: &Rotation3<f64>, w: f64, trans: &[Translational]) -> bool {
-    conditions(r0, w, trans).region() == Region::Empty
 }
 
 /// The translation that best satisfies the linear conditions of `trans`

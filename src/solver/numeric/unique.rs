@@ -17,9 +17,10 @@
 //! most `w·|v|`, and each parameter's angular velocity turns by at most
 //! `w` (a constant axis, or `R·u` for a cone's second angle).
 
-use nalgebra::{DMatrix, DVector, Rotation3, Vector3};
+use arrayvec::ArrayVec;
+use nalgebra::{Rotation3, SMatrix, SVector, Vector3};
 
-use super::certified::Family;
+use super::certified::{translation_guess, Cell, Family, Polish};
 use crate::fundamental::Translational;
 use crate::geometry::plane_basis;
 
@@ -45,6 +46,9 @@ const FIRST_RADIUS: f64 = 1e-7;
 
 /// The largest half-width tried.
 const LAST_RADIUS: f64 = 0.5;
+
+/// Scalar equations a system holds at most (beyond, no test).
+const MAX_EQUATIONS: usize = 40;
 
 /// Newton steps from the polished root before the proof.
 const REFINE: usize = 4;
@@ -113,11 +117,15 @@ fn equations(
     trans: &[Translational],
     p: &[f64; 2],
     t: &Vector3<f64>,
-) -> Option<Vec<Equation>> {
+) -> Option<ArrayVec<Equation, MAX_EQUATIONS>> {
+    // Every constraint gives at most three equations; one more for a dummy.
+    if 3 * trans.len() + fam.also.len() >= MAX_EQUATIONS {
+        return None;
+    }
     let r = (fam.rot)(p);
     let omega = (fam.omega)(p);
     let turn = |v: &Vector3<f64>| [omega[0].cross(v), omega[1].cross(v)];
-    let mut eqs = Vec::with_capacity(8);
+    let mut eqs: ArrayVec<Equation, MAX_EQUATIONS> = ArrayVec::new();
     // n·(R v) + n·t − b, n fixed: its parameter entries change by 2w|v|.
     let mut fixed_normal = |n: Vector3<f64>, v: &Vector3<f64>, b: f64| {
         let rv = r * v;
@@ -260,32 +268,52 @@ fn shell(du: &[Vector3<f64>; 2], u: &Vector3<f64>, v: f64, d: f64) -> Equation {
     }
 }
 
-/// The row of the scaled system `(p, t/L)` and its value.
-fn row(e: &Equation, dims: usize, length: f64) -> (DVector<f64>, f64) {
-    let n = dims + 3;
+/// Unknowns of every system: the translation in units of the extent,
+/// then the parameters (a single one leaves the last unknown a dummy,
+/// `x₄ = 0`, on its own row).
+const N: usize = 5;
+
+type Vector5 = SVector<f64, N>;
+type Matrix5 = SMatrix<f64, N, N>;
+
+/// The index of parameter `i` among the unknowns.
+const P: usize = 3;
+
+/// The row of the scaled system and its value.
+fn row(e: &Equation, length: f64) -> (Vector5, f64) {
     let unit = if e.metric { length } else { 1.0 };
-    let mut v = DVector::zeros(n);
-    for i in 0..dims {
-        v[i] = e.dp[i] / unit;
-    }
+    let mut v = Vector5::zeros();
     for k in 0..3 {
-        v[dims + k] = e.dt[k];
+        v[k] = e.dt[k];
+    }
+    for i in 0..2 {
+        v[P + i] = e.dp[i] / unit;
     }
     (v, e.f / unit)
 }
 
-/// A square choice of `n` equations among `eqs`, well conditioned (each
-/// the scaled row furthest from the span of those chosen before), or
-/// `None` when they do not fix every unknown.
-fn choose(eqs: &[Equation], dims: usize, length: f64) -> Option<Vec<usize>> {
-    let n = dims + 3;
-    let rows: Vec<DVector<f64>> = eqs.iter().map(|e| row(e, dims, length).0).collect();
+/// The dummy unknown's row over one parameter.
+fn dummy() -> Equation {
+    Equation {
+        f: 0.0,
+        dp: [0.0, 1.0],
+        dt: Vector3::zeros(),
+        change: Change::default(),
+        metric: false,
+    }
+}
+
+/// A square choice among `eqs` (each the scaled row furthest from the
+/// span of those chosen before), or `None` when they do not fix every
+/// unknown.
+fn choose(eqs: &[Equation], length: f64) -> Option<ArrayVec<usize, N>> {
+    let rows: ArrayVec<Vector5, MAX_EQUATIONS> = eqs.iter().map(|e| row(e, length).0).collect();
     let top = rows.iter().map(|r| r.norm()).fold(0.0, f64::max);
-    let mut basis: Vec<DVector<f64>> = Vec::with_capacity(n);
-    let mut chosen = Vec::with_capacity(n);
-    for _ in 0..n {
-        let rest = |r: &DVector<f64>| {
-            let mut x = r.clone();
+    let mut basis: ArrayVec<Vector5, N> = ArrayVec::new();
+    let mut chosen: ArrayVec<usize, N> = ArrayVec::new();
+    for _ in 0..N {
+        let rest = |r: &Vector5| {
+            let mut x = *r;
             for b in &basis {
                 x -= b * b.dot(&x);
             }
@@ -296,7 +324,7 @@ fn choose(eqs: &[Equation], dims: usize, length: f64) -> Option<Vec<usize>> {
             .enumerate()
             .filter(|(k, _)| !chosen.contains(k))
             .map(|(k, r)| (k, rest(r)))
-            .max_by(|a, b| a.1.norm().total_cmp(&b.1.norm()))?;
+            .max_by(|a, b| a.1.norm_squared().total_cmp(&b.1.norm_squared()))?;
         if x.norm() <= CHOICE_EPS * top {
             return None;
         }
@@ -310,12 +338,12 @@ fn choose(eqs: &[Equation], dims: usize, length: f64) -> Option<Vec<usize>> {
 /// inverse `y`, `I − y·J`, the Newton step `y·F`, and the equations (for
 /// the bounds on their change).
 struct System {
-    y: DMatrix<f64>,
-    residual: DMatrix<f64>,
-    step: DVector<f64>,
-    eqs: Vec<Equation>,
-    dims: usize,
+    y: Matrix5,
+    residual: Matrix5,
+    step: Vector5,
+    eqs: [Equation; N],
     length: f64,
+    dims: usize,
 }
 
 impl System {
@@ -326,53 +354,66 @@ impl System {
         trans: &[Translational],
         p: &[f64; 2],
         t: &Vector3<f64>,
-        pick: &mut Option<Vec<usize>>,
+        pick: &mut Option<ArrayVec<usize, N>>,
     ) -> Option<System> {
-        let (dims, length) = (fam.dims, fam.length);
-        let n = dims + 3;
-        let all = equations(fam, trans, p, t)?;
-        if pick.is_none() {
-            *pick = Some(choose(&all, dims, length)?);
+        let length = fam.length;
+        let mut all = equations(fam, trans, p, t)?;
+        if fam.dims == 1 {
+            all.try_push(dummy()).ok()?;
         }
-        let eqs: Vec<Equation> = pick.as_ref()?.iter().map(|&k| all[k]).collect();
-        let mut j = DMatrix::zeros(n, n);
-        let mut f = DVector::zeros(n);
+        if pick.is_none() {
+            *pick = Some(choose(&all, length)?);
+        }
+        let chosen = pick.as_ref()?;
+        let eqs: [Equation; N] = std::array::from_fn(|i| all[chosen[i]]);
+        let mut j = Matrix5::zeros();
+        let mut f = Vector5::zeros();
         for (i, e) in eqs.iter().enumerate() {
-            let (v, fk) = row(e, dims, length);
+            let (v, fk) = row(e, length);
             j.set_row(i, &v.transpose());
             f[i] = fk;
         }
-        let y = j.clone().try_inverse()?;
+        let y = j.try_inverse()?;
         Some(System {
-            residual: DMatrix::identity(n, n) - &y * &j,
-            step: &y * &f,
+            residual: Matrix5::identity() - y * j,
+            step: y * f,
             y,
             eqs,
-            dims,
             length,
+            dims: fam.dims,
         })
     }
 
     /// Over the box of half-widths `rad` (scaled unknowns) about this
     /// point, `(|I − y·J₀| + |y|·B)·rad`, `B` bounding the change of the
-    /// Jacobian: every root `x` of the box has `|x − x₀ + y·F|` at most
-    /// this, componentwise (the Krawczyk operator).
-    fn spread(&self, rad: &DVector<f64>, w: f64) -> DVector<f64> {
-        let (dims, n) = (self.dims, self.dims + 3);
+    /// Jacobian where the rotation turns by at most `w`: every root `x` of
+    /// the box has `|x − x₀ + y·F|` at most this, componentwise (the
+    /// Krawczyk operator).
+    fn spread(&self, rad: &Vector5, w: f64) -> Vector5 {
         // The translation's radius in metres (the box's diagonal).
-        let rho = self.length * (0..3).map(|k| rad[dims + k].powi(2)).sum::<f64>().sqrt();
-        let mut b = DMatrix::zeros(n, n);
+        let rho = self.length * rad.fixed_rows::<3>(0).norm();
+        let mut b = Matrix5::zeros();
         for (i, e) in self.eqs.iter().enumerate() {
             let c = &e.change;
             let unit = if e.metric { self.length } else { 1.0 };
             let dp = (c.pw * w + c.pr * rho + c.pwr * w * rho) / unit;
             let dt = c.tw * w + c.tr * rho;
-            for j in 0..n {
-                b[(i, j)] = if j < dims { dp } else { dt };
+            for j in 0..P + self.dims {
+                b[(i, j)] = if j < P { dt } else { dp };
             }
         }
         (self.residual.abs() + self.y.abs() * b) * rad
     }
+}
+
+/// The half-widths of a box: `t` over the translation (scaled), `h` over
+/// the parameters (the dummy's 1).
+fn half_widths(fam: &Family, t: f64, h: &[f64; 2]) -> Vector5 {
+    Vector5::from_fn(|i, _| match i {
+        0..P => t,
+        _ if i - P < fam.dims => h[i - P],
+        _ => 1.0,
+    })
 }
 
 /// What the first-order test says of a box.
@@ -402,13 +443,12 @@ pub fn test(
     let Some(sys) = System::at(fam, trans, c, t, &mut None) else {
         return Verdict::Open;
     };
-    let (dims, n) = (fam.dims, fam.dims + 3);
-    let rad = DVector::from_fn(n, |i, _| if i < dims { h[i] } else { rho / fam.length });
+    let rad = half_widths(fam, rho / fam.length, h);
     let spread = sys.spread(&rad, (fam.radius)(h));
-    if (0..n).any(|i| sys.step[i].abs() > (rad[i] + spread[i]) * (1.0 + MARGIN) + TINY) {
+    if (0..N).any(|i| sys.step[i].abs() > (rad[i] + spread[i]) * (1.0 + MARGIN) + TINY) {
         return Verdict::Empty;
     }
-    if (0..n).all(|i| spread[i] < CONTRACTION * rad[i]) {
+    if (0..N).all(|i| spread[i] < CONTRACTION * rad[i]) {
         return Verdict::Alone;
     }
     Verdict::Open
@@ -430,20 +470,17 @@ pub fn around(
 /// proven: none when there is no square system, the Jacobian is
 /// singular, or nothing contracts.
 pub fn prove(fam: &Family, trans: &[Translational], p: [f64; 2], t: Vector3<f64>) -> Vec<Unique> {
-    let (dims, length) = (fam.dims, fam.length);
-    let n = dims + 3;
+    let length = fam.length;
     let (mut p, mut t) = (p, t);
     let mut pick = None;
     let Some(mut sys) = System::at(fam, trans, &p, &t, &mut pick) else {
         return Vec::new();
     };
     for _ in 0..REFINE {
-        for i in 0..dims {
-            p[i] -= sys.step[i];
+        for (i, q) in p.iter_mut().take(fam.dims).enumerate() {
+            *q -= sys.step[P + i];
         }
-        for k in 0..3 {
-            t[k] -= sys.step[dims + k] * length;
-        }
+        t -= sys.step.fixed_rows::<3>(0) * length;
         match System::at(fam, trans, &p, &t, &mut pick) {
             Some(next) => sys = next,
             None => return Vec::new(),
@@ -456,12 +493,12 @@ pub fn prove(fam: &Family, trans: &[Translational], p: [f64; 2], t: Vector3<f64>
         let mut best = None;
         let mut r = FIRST_RADIUS;
         while r <= LAST_RADIUS {
-            let rad = DVector::from_fn(n, |i, _| if i < dims { r } else { mu * r });
-            let w = (fam.radius)(&[r, if dims == 2 { r } else { 0.0 }]);
+            let rad = half_widths(fam, mu * r, &[r, r]);
+            let w = (fam.radius)(&[r, if fam.dims == 2 { r } else { 0.0 }]);
             let spread = sys.spread(&rad, w);
             // A contraction that maps the box into itself: one root in it.
-            let into = (0..n).all(|i| sys.step[i].abs() + spread[i] <= rad[i]);
-            if !(into && (0..n).all(|i| spread[i] < CONTRACTION * rad[i])) {
+            let into = (0..N).all(|i| sys.step[i].abs() + spread[i] <= rad[i]);
+            if !(into && (0..N).all(|i| spread[i] < CONTRACTION * rad[i])) {
                 break;
             }
             best = Some(Unique {
@@ -475,6 +512,54 @@ pub fn prove(fam: &Family, trans: &[Translational], p: [f64; 2], t: Vector3<f64>
         proven.extend(best);
     }
     proven
+}
+
+/// A cell, its centre's rotation, and the ball (centre, radius) that holds
+/// every translation its conditions admit.
+pub type Bounded<'a> = (&'a Cell, &'a Rotation3<f64>, &'a Vector3<f64>, f64);
+
+/// A new root `x`, and the regions proven to hold it alone.
+pub fn keep(
+    fam: &Family,
+    trans: &[Translational],
+    x: Rotation3<f64>,
+    roots: &mut Vec<Rotation3<f64>>,
+    proven: &mut Vec<Unique>,
+) {
+    proven.extend(around(fam, trans, &x, &translation_guess(&x, trans)));
+    roots.push(x);
+}
+
+/// Whether the first-order test settles a cell (`Some`, with a root
+/// found in it): it lies in a region proven to hold one root alone, or
+/// holds no root ([`unique::test`]), or at most one, known or found from
+/// its centre by `polish`.
+pub fn settled(
+    fam: &Family,
+    trans: &[Translational],
+    (c, r, t, rho): Bounded,
+    roots: &[Rotation3<f64>],
+    proven: &[Unique],
+    polish: &mut Polish,
+) -> Option<Option<Rotation3<f64>>> {
+    if proven.iter().any(|u| u.holds(&c.centre, &c.half, t, rho)) {
+        return Some(None);
+    }
+    match test(fam, trans, &c.centre, &c.half, t, rho) {
+        Verdict::Empty => Some(None),
+        Verdict::Alone => {
+            let inside = |x: &Rotation3<f64>| {
+                (fam.params)(x).is_some_and(|p| {
+                    (0..fam.dims).all(|i| wrapped(p[i] - c.centre[i]).abs() <= c.half[i])
+                })
+            };
+            if roots.iter().any(inside) {
+                return Some(None);
+            }
+            polish(r, false).filter(inside).map(Some)
+        }
+        Verdict::Open => None,
+    }
 }
 
 #[cfg(test)]
