@@ -39,6 +39,8 @@
 //! r ≥ δ/2. Three cones whose pairs each meet but not all three are
 //! proven dead this way.
 
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use nalgebra::{Rotation3, Vector3};
@@ -64,6 +66,10 @@ const CIRCLE_BUDGET: usize = 512;
 
 /// Cells of the torus of [`cone_bound`] along each parameter at first.
 const TORUS_START: usize = 8;
+
+/// Most evaluations of the zero-order search over one torus, before the
+/// first-order one.
+const ZERO_ORDER_BUDGET: usize = 1024;
 
 /// Most evaluations of the residual over one torus.
 const TORUS_BUDGET: usize = 4096;
@@ -135,20 +141,169 @@ fn cone_bound<'a>(a: &Rotational, others: impl Iterator<Item = &'a Rotational>, 
     let (u, v) = (a.um.into_inner(), a.uf.into_inner());
     let w = about(&crate::geometry::any_perpendicular(&a.uf), &v, a.alpha);
     let rw = turning(&u, &w);
-    let others: arrayvec::ArrayVec<_, 16> = others.take(16).collect();
-    let g = |s: f64, t: f64| {
-        others
-            .iter()
-            .map(|c| {
-                let moved = about(&v, &(rw * about(&u, &c.um, t)), s);
-                (angle_between(&moved, &c.uf) - c.alpha).abs()
-            })
-            .fold(0.0, f64::max)
-    };
+    // Each other mobile vector turned by t about u, then by R_w: the parts
+    // along u, across it, and u × it, each turned by R_w.
+    let turned: arrayvec::ArrayVec<_, 16> = others
+        .take(16)
+        .map(|c| {
+            let along = u * u.dot(&c.um);
+            let parts = [along, c.um.into_inner() - along, u.cross(&c.um)];
+            (parts.map(|x| rw * x), c.uf.into_inner(), c.alpha)
+        })
+        .collect();
     let target = 2.0 * goal + ROUNDING;
-    let g = |[s, t]: [f64; 2]| g(s, t);
-    let delta = proven_minimum(g, TORUS_START, TORUS_BUDGET, target, false);
+    // The largest residual at (s, t), and a lower bound on it over the
+    // cell of half-width h there: the zero-order one, or the first-order
+    // one of the residuals' smooth forms ([`first_order`]).
+    let g = |[s, t]: [f64; 2], h: f64, first: bool| {
+        let ((ss, cs), (st, ct)) = (s.sin_cos(), t.sin_cos());
+        let turn = |x: Vector3<f64>| {
+            let on = v * v.dot(&x);
+            on + (x - on) * cs + v.cross(&x) * ss
+        };
+        let moved: arrayvec::ArrayVec<Vector3<f64>, 16> = turned
+            .iter()
+            .map(|([along, perp, side], _, _)| turn(along + perp * ct + side * st))
+            .collect();
+        let value = moved
+            .iter()
+            .zip(&turned)
+            .map(|(m, (_, uf, alpha))| (angle_between(m, uf) - alpha).abs())
+            .fold(0.0f64, f64::max);
+        let zero = value - 2.0 * h;
+        // Wide cells keep the zero-order bound (the remainder 2h² would
+        // swamp the first-order one), as do cells it already decides.
+        if !first || h > FIRST_ORDER_WIDTH || zero >= target || value < target {
+            return (value, zero);
+        }
+        let mut pieces: arrayvec::ArrayVec<Piece, 96> = arrayvec::ArrayVec::new();
+        for (m, ([_, perp, side], uf, alpha)) in moved.iter().zip(&turned) {
+            let dt = turn(side * ct - perp * st);
+            smooth_forms(m, &[v.cross(m), dt], uf, *alpha, &mut pieces);
+        }
+        (value, zero.max(first_order(&pieces, h, target)))
+    };
+    // The zero-order search first (cheap: it settles most tori, a root
+    // seen or a wide miss), then the first-order one.
+    let zero = |x: [f64; 2], h: f64| g(x, h, false);
+    let (mut delta, seen) = proven_minimum(zero, TORUS_START, ZERO_ORDER_BUDGET, target, false);
+    if delta < target && seen >= target {
+        let first = |x: [f64; 2], h: f64| g(x, h, true);
+        delta = proven_minimum(first, TORUS_START, TORUS_BUDGET, target, false).0;
+    }
     (delta - ROUNDING).max(0.0) / 2.0
+}
+
+/// Below this angle (or its supplement) a constraint's smooth form is its
+/// chord (`cos` is too flat there); above, `cos`.
+const PARALLEL: f64 = 1e-3;
+
+/// Pieces [`first_order`] combines at most (the highest over the cell).
+const LIVE_PIECES: usize = 12;
+
+/// Cells of [`cone_bound`] wider than this (half-width, radians) keep the
+/// zero-order bound.
+const FIRST_ORDER_WIDTH: f64 = 0.1;
+
+/// A linear lower bound `a + g·d` on a residual near a cell's centre.
+type Piece = (f64, [f64; 2]);
+
+/// The smooth forms of the residual `|∠(m, v) − α|` of a moved vector `m`
+/// (its derivatives `dm` over the two parameters), each at most the
+/// residual and each a linear function of `m` (so within `2h²` of its
+/// linearisation over a cell of half-width `h`, every second derivative
+/// of `m` being at most 1): `±(m·v − cos α)` (cos is 1-Lipschitz), or near
+/// a parallelism `±(mₖ − wₖ) − α'` (the chord to `w = ±v` is at most the
+/// angle).
+fn smooth_forms(
+    m: &Vector3<f64>,
+    dm: &[Vector3<f64>; 2],
+    v: &Vector3<f64>,
+    alpha: f64,
+    pieces: &mut arrayvec::ArrayVec<Piece, 96>,
+) {
+    let mut push = |a: f64, g: [f64; 2], off: f64| {
+        if pieces.remaining_capacity() >= 2 {
+            pieces.push((a - off, g));
+            pieces.push((-a - off, [-g[0], -g[1]]));
+        }
+    };
+    let near = alpha.min(PI - alpha);
+    if near < PARALLEL {
+        let w = if alpha <= FRAC_PI_2 { *v } else { -v };
+        for k in 0..3 {
+            push(m[k] - w[k], [dm[0][k], dm[1][k]], near);
+        }
+    } else {
+        push(m.dot(v) - alpha.cos(), [dm[0].dot(v), dm[1].dot(v)], 0.0);
+    }
+}
+
+/// A lower bound over the box `|dᵢ| ≤ h` of the largest of the linear
+/// `pieces`, less the `2h²` each is off its residual. Any weights λ ≥ 0
+/// summing to 1 bound it by `Σ λᵢ aᵢ − h·|Σ λᵢ gᵢ|₁` (LP duality), and the
+/// best weights rest on one piece, two (then the bound is concave and
+/// piecewise linear in λ: largest at an end or where a component of the
+/// combined slope vanishes), or three whose slopes surround 0: so the best
+/// of those is the least of the largest piece over the box. It stops once
+/// the bound reaches `target`, or when it cannot.
+fn first_order(pieces: &[Piece], h: f64, target: f64) -> f64 {
+    let low = |(a, g): &Piece| a - h * (g[0].abs() + g[1].abs());
+    let high = |(a, g): &Piece| a + h * (g[0].abs() + g[1].abs());
+    let remainder = 2.0 * h * h;
+    // Enough to prove the target, and the most the pieces can give (the
+    // largest of them at the centre).
+    let enough = target + remainder;
+    let top = pieces.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
+    let mut best = pieces.iter().map(low).fold(f64::NEG_INFINITY, f64::max);
+    if best >= enough || top < enough {
+        return best - remainder;
+    }
+    // Only a piece that can exceed the best somewhere in the box matters;
+    // of those, the highest (any subset bounds the largest from below).
+    let mut live: arrayvec::ArrayVec<Piece, 96> =
+        pieces.iter().filter(|p| high(p) > best).copied().collect();
+    if live.len() > LIVE_PIECES {
+        live.select_nth_unstable_by(LIVE_PIECES, |p, q| high(q).total_cmp(&high(p)));
+        live.truncate(LIVE_PIECES);
+    }
+    for (k, (ai, gi)) in live.iter().enumerate() {
+        for (aj, gj) in &live[k + 1..] {
+            let at = |l: f64| {
+                let g = [l * gi[0] + (1.0 - l) * gj[0], l * gi[1] + (1.0 - l) * gj[1]];
+                l * ai + (1.0 - l) * aj - h * (g[0].abs() + g[1].abs())
+            };
+            best = best.max(at(0.0)).max(at(1.0));
+            for c in 0..2 {
+                let den = gj[c] - gi[c];
+                let l = if den != 0.0 { gj[c] / den } else { -1.0 };
+                if (0.0..=1.0).contains(&l) {
+                    best = best.max(at(l));
+                }
+            }
+        }
+    }
+    if best >= enough {
+        return best - remainder;
+    }
+    // Three pieces whose slopes surround 0: λ, their barycentric weights
+    // of the origin, combine them to a constant.
+    let cross = |a: &[f64; 2], b: &[f64; 2]| a[0] * b[1] - a[1] * b[0];
+    for (k, (ai, gi)) in live.iter().enumerate() {
+        for (l, (aj, gj)) in live.iter().enumerate().skip(k + 1) {
+            for (ak, gk) in &live[l + 1..] {
+                let w = [cross(gj, gk), cross(gk, gi), cross(gi, gj)];
+                let sum = w[0] + w[1] + w[2];
+                if sum != 0.0 && w.iter().all(|x| x * sum >= 0.0) {
+                    best = best.max((w[0] * ai + w[1] * aj + w[2] * ak) / sum);
+                }
+            }
+        }
+        if best >= enough {
+            break;
+        }
+    }
+    best - remainder
 }
 
 /// The bound of the others along the circle of rotations that fix pivot
@@ -188,62 +343,98 @@ fn circle_bound<'a>(
             .fold(0.0, f64::max)
     };
     let target = 2.0 * goal + alpha + ROUNDING;
-    let g = |[t]: [f64; 1]| g(t);
-    let delta = proven_minimum(g, CIRCLE_START, CIRCLE_BUDGET, target, true);
+    let g = |[t]: [f64; 1], h: f64| {
+        let m = g(t);
+        (m, m - h)
+    };
+    let (delta, _) = proven_minimum(g, CIRCLE_START, CIRCLE_BUDGET, target, true);
     (delta - alpha - ROUNDING).max(0.0) / 2.0
 }
 
-/// A lower bound on the minimum of `g` over the `D`-torus [−π, π)^D, where
-/// `g` changes at most by the sum of its arguments' changes: the smallest
-/// of `g − D·h` over cells of half-width `h` about their centres, from
+/// A lower bound on the minimum of a function over the `D`-torus
+/// [−π, π)^D, `g` giving its value at a cell's centre and a lower bound
+/// over the cell of half-width `h` (`g − D·h` where it changes at most by
+/// the sum of its arguments' changes): the smallest bound over cells, from
 /// `start`^D cells, each time splitting the cell where that is smallest
 /// into 2^D, until it proves `target` or a value below `target` is seen,
 /// or `budget` evaluations are spent; when `precise`, also once it is
-/// within half the smallest value seen (or that value is 0).
+/// within half the smallest value seen (or that value is 0). With the
+/// smallest value seen.
 fn proven_minimum<const D: usize>(
-    g: impl Fn([f64; D]) -> f64,
+    g: impl Fn([f64; D], f64) -> (f64, f64),
     start: usize,
     budget: usize,
     target: f64,
     precise: bool,
-) -> f64 {
+) -> (f64, f64) {
     let h = PI / start as f64;
-    let mut cells: Vec<([f64; D], f64, f64)> = Vec::with_capacity(budget);
+    // Cells by their lower bound, the smallest first.
+    let mut cells: BinaryHeap<Lowest<D>> = BinaryHeap::with_capacity(budget);
+    // Evaluates a cell and keeps it: its value at the centre.
+    let visit = |centre: [f64; D], h: f64, cells: &mut BinaryHeap<Lowest<D>>| {
+        let (m, lower) = g(centre, h);
+        cells.push(Lowest { lower, centre, h });
+        m
+    };
+    let mut seen = f64::INFINITY;
     for index in 0..start.pow(D as u32) {
         // Dimension 0 is the most significant digit of `index`.
         let centre: [f64; D] = std::array::from_fn(|i| {
             let digit = index / start.pow((D - 1 - i) as u32) % start;
             -PI + h * (2 * digit + 1) as f64
         });
-        cells.push((centre, h, g(centre)));
+        seen = seen.min(visit(centre, h, &mut cells));
     }
     let mut evaluations = cells.len();
-    let mut seen = cells.iter().map(|c| c.2).fold(f64::INFINITY, f64::min);
     let children = 1usize << D;
     loop {
-        let (i, lower) = cells
-            .iter()
-            .enumerate()
-            .map(|(i, &(_, h, m))| (i, m - D as f64 * h))
-            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+        let Some(cell) = cells.pop() else {
+            return (0.0, seen);
+        };
+        let lower = cell.lower;
         let decided = lower >= target || seen < target;
         let close = precise && (lower >= 0.5 * seen || seen <= 0.0);
         if decided || close || evaluations + children > budget {
-            return lower.max(0.0);
+            return (lower.max(0.0), seen);
         }
-        let (centre, h, _) = cells.swap_remove(i);
-        let q = h / 2.0;
+        let q = cell.h / 2.0;
         for signs in 0..children {
             // Child `signs`: bit D − 1 − i set moves dimension i up.
             let child: [f64; D] = std::array::from_fn(|i| {
                 let up = signs >> (D - 1 - i) & 1 == 1;
-                centre[i] + if up { q } else { -q }
+                cell.centre[i] + if up { q } else { -q }
             });
-            let m = g(child);
-            seen = seen.min(m);
-            cells.push((child, q, m));
+            seen = seen.min(visit(child, q, &mut cells));
         }
         evaluations += children;
+    }
+}
+
+/// A cell of [`proven_minimum`], ordered so that the heap's top is the
+/// cell of the smallest lower bound (NaN last).
+struct Lowest<const D: usize> {
+    lower: f64,
+    centre: [f64; D],
+    h: f64,
+}
+
+impl<const D: usize> PartialEq for Lowest<D> {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+
+impl<const D: usize> Eq for Lowest<D> {}
+
+impl<const D: usize> PartialOrd for Lowest<D> {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl<const D: usize> Ord for Lowest<D> {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other.lower.total_cmp(&self.lower)
     }
 }
 

@@ -6,8 +6,12 @@
 use nalgebra::Isometry3;
 
 use super::Diagnosis;
-use crate::fundamental::Sources;
+use crate::fundamental::{Rotational, Sources, Tagged};
+use crate::rotation::bound::proves_miss;
 use crate::solution::{Solution, Status};
+
+/// Rotational sets a solve remembers the bound of.
+const REMEMBERED_MISSES: usize = 64;
 
 /// What the symbolic stage concluded about a branch it hands over.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,6 +53,11 @@ pub(super) struct Sink {
     /// decision (two lines 1e-8 rad apart taken as parallel) is exact at
     /// its representative and drifts off one constraint with distance.
     pub(super) spread_always: bool,
+    /// Rotational sets already bounded in this solve, with the goal and
+    /// whether it was proven: branches that share their rotational
+    /// constraints (the alternatives of translational ones) are decided
+    /// once.
+    misses: Vec<(Vec<Rotational>, f64, bool)>,
 }
 
 impl Sink {
@@ -59,7 +68,25 @@ impl Sink {
             diagnoses: Vec::new(),
             pending: Vec::new(),
             spread_always: false,
+            misses: Vec::new(),
         }
+    }
+
+    /// Whether every rotation misses a constraint of `rot` by at least
+    /// `goal` ([`proves_miss`]), decided once a solve for each set.
+    pub(super) fn proves_miss(&mut self, rot: &[Tagged<Rotational>], goal: f64) -> bool {
+        let same = |(set, g, _): &&(Vec<Rotational>, f64, bool)| {
+            *g == goal && set.len() == rot.len() && set.iter().zip(rot).all(|(a, b)| *a == b.c)
+        };
+        if let Some((_, _, proven)) = self.misses.iter().find(same) {
+            return *proven;
+        }
+        let proven = proves_miss(rot, goal);
+        if self.misses.len() < REMEMBERED_MISSES {
+            self.misses
+                .push((rot.iter().map(|t| t.c).collect(), goal, proven));
+        }
+        proven
     }
 
     /// Records a branch (or a part of one) without solution: `status` is

@@ -16,7 +16,6 @@ use crate::catalogue::Alternatives;
 use crate::combine::{Branch, Notes, Outcome, MAX_COMBINATION_ROUNDS};
 use crate::fundamental::{LocusKind, Rotational, Sources, Tagged, Translational};
 use crate::numeric::{Params, GOLDEN};
-use crate::rotation::bound::proves_miss;
 use crate::rotation::RotFamily;
 use crate::solution::{Solution, Status, TransSet};
 use crate::tol::MAX_BRANCH_TRANSLATIONAL;
@@ -151,7 +150,7 @@ impl<'a> BranchCtx<'a> {
     /// the numeric stage's search when that search could find nothing: its
     /// own rotational constraints, before the rewriting, prove that every
     /// rotation misses one of them by at least [`descent::NEARLY_SATISFIED`]
-    /// ([`proves_miss`], exact); or, away from a degenerate configuration,
+    /// ([`Sink::proves_miss`], exact); or, away from a degenerate configuration,
     /// the `rewritten` rotational ones prove a miss of [`REWRITTEN_MISS`],
     /// or the two rewritten translational constraints in conflict miss
     /// each other by `gap` metres, at least [`REWRITTEN_GAP`] of the task's
@@ -166,8 +165,8 @@ impl<'a> BranchCtx<'a> {
     ) -> bool {
         let wide = || gap.is_finite() && gap >= (REWRITTEN_GAP * self.b.length).max(SMALLEST_GAP);
         let proven = self.certify
-            && (rewritten.is_some_and(|rot| proves_miss(rot, REWRITTEN_MISS)) || wide())
-            || proves_miss(&self.original().rot, descent::NEARLY_SATISFIED);
+            && (rewritten.is_some_and(|rot| sink.proves_miss(rot, REWRITTEN_MISS)) || wide())
+            || sink.proves_miss(&self.original().rot, descent::NEARLY_SATISFIED);
         if proven {
             sink.reject(Status::Incompatible, src, reason);
         }

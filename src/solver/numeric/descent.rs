@@ -491,6 +491,7 @@ mod tests {
             .normalize()
         };
         let (mut proved, mut proved_three, mut proved_circle, mut proved_torus) = (0, 0, 0, 0);
+        let mut proved_close = 0;
         for case in 0..4000 {
             let r = Rotation3::from_scaled_axis(unit() * 2.0);
             let (ui, uj, vi, vj) = (unit(), unit(), unit(), unit());
@@ -549,11 +550,31 @@ mod tests {
                 assert!(reached >= 0.01 - 1e-12, "case {case}, cones: {reached}");
                 proved_torus += 1;
             }
+            // The same turned by 0.002 of `miss`, and a miss of 2e-5 to
+            // prove (the first-order bound of the torus takes part).
+            let near = |k: f64| Rotation3::from_scaled_axis(vp * miss * 0.002 * k) * r;
+            let close = [
+                tagged(ua, va, angle_between(&(r * ua), &va)),
+                tagged(ub, vb, angle_between(&(near(0.6) * ub), &vb)),
+                tagged(up, vp, angle_between(&(near(-0.9) * up), &vp).max(0.2)),
+            ];
+            if proves_miss(&close, 2e-5) {
+                let reached = best_rotation_residual(&close);
+                assert!(
+                    reached >= 2e-5 - 1e-12,
+                    "case {case}, close cones: {reached}"
+                );
+                proved_close += 1;
+            }
         }
         // Large misses are proved.
         assert!(
-            proved > 100 && proved_three > 100 && proved_circle > 100 && proved_torus > 20,
-            "{proved} {proved_three} {proved_circle} {proved_torus}"
+            proved > 100
+                && proved_three > 100
+                && proved_circle > 100
+                && proved_torus > 20
+                && proved_close > 10,
+            "{proved} {proved_three} {proved_circle} {proved_torus} {proved_close}"
         );
     }
 }
