@@ -24,8 +24,8 @@
 use arrayvec::ArrayVec;
 use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
 
-use super::least_squares::{eigen_range, least_squares, Fit, Row, EIGEN_ROUNDING};
-use super::unique::{keep, settled, Unique};
+use super::least_squares::{eigen_range, least_squares, within_on_line, Fit, Row, EIGEN_ROUNDING};
+use super::unique::{keep, settled_all, Unique};
 use crate::fundamental::Translational;
 use crate::geometry::{plane_basis, Line};
 
@@ -55,6 +55,9 @@ const ALLOWED_MARGIN: f64 = 1e-9;
 /// Linear rows one test holds (every constraint gives at most three, each
 /// pair of spheres one more).
 const MAX_ROWS: usize = 40;
+
+/// Balls of translations a cell's region is described by at most.
+const MAX_BALLS: usize = 4;
 
 /// A box of rotation parameters: its centre and half-widths.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -147,14 +150,16 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
         }
         match conditions(&r, w, trans).region() {
             Region::Empty => continue,
-            Region::Ball(t, rho) => {
-                match settled(fam, trans, (&c, &r, &t, rho), &found.roots, &proven, polish) {
-                    Some(None) => continue,
-                    Some(Some(x)) => {
+            Region::Balls(balls) => {
+                let cell = (&c, &r, &balls[..]);
+                let (all, new) = settled_all(fam, trans, cell, &found.roots, &proven, polish);
+                for x in new {
+                    if !found.roots.iter().any(|y| angle(y, &x) < SAME_ROOT) {
                         keep(fam, trans, x, &mut found.roots, &mut proven);
-                        continue;
                     }
-                    None => {}
+                }
+                if all {
+                    continue;
                 }
             }
             Region::Open => {}
@@ -272,12 +277,13 @@ impl Conditions {
 }
 
 /// What the widened conditions of a cell leave of the translations.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 enum Region {
     /// None: no rotation of the cell admits a translation (proven).
     Empty,
-    /// Every translation admitted is within the radius of the point.
-    Ball(Vector3<f64>, f64),
+    /// Every translation admitted is within one of these balls (centre,
+    /// radius).
+    Balls(ArrayVec<(Vector3<f64>, f64), MAX_BALLS>),
     /// Not bounded by the test.
     Open,
 }
@@ -509,11 +515,26 @@ impl Conditions {
         // with one direction v unfixed, anywhere on t̂ + s v (|s| ≤ T).
         let rho = ((allowed - fit.value).max(0.0) / fit.lowest).sqrt();
         let empty = match fit.fixed.len() {
-            3 if !self.ball_excluded(&fit, rho) => return Region::Ball(fit.t, rho),
+            3 if !self.ball_excluded(&fit, rho) => {
+                return Region::Balls([(fit.t, rho)].into_iter().collect())
+            }
             3 => true,
             2 => {
                 let v = fit.fixed[0].cross(&fit.fixed[1]).normalize();
-                self.tube_excluded(&fit, &v, rho)
+                match self.tube_intervals(&fit, &v, rho) {
+                    Some(parts) if parts.is_empty() => true,
+                    // Each piece of the tube within a ball.
+                    Some(parts) if parts.iter().all(|(lo, hi)| (hi - lo).is_finite()) => {
+                        let ball = |(lo, hi): &(f64, f64)| {
+                            (fit.t + v * (0.5 * (lo + hi)), rho.hypot(0.5 * (hi - lo)))
+                        };
+                        if parts.len() <= MAX_BALLS {
+                            return Region::Balls(parts.iter().map(ball).collect());
+                        }
+                        false
+                    }
+                    _ => false,
+                }
             }
             _ => self.slab_excluded(&fit, rho),
         };
@@ -568,48 +589,47 @@ impl Conditions {
         })
     }
 
-    /// A tube of radius ρ about the line t̂ + s v (|s| ≤ T).
-    fn tube_excluded(&self, fit: &Fit, v: &Vector3<f64>, rho: f64) -> bool {
-        // A tube about the line: the values of s each shell allows
-        // (the distance is 1-Lipschitz in t), intersected.
-        let mut allowed_s: ArrayVec<(f64, f64), 8> = ArrayVec::new();
+    /// The values of `s` where the tube of radius ρ about the line
+    /// `t̂ + s v` (|s| ≤ T) meets every shell (the distance is 1-Lipschitz
+    /// in t): intervals, none when it meets none, `None` when there are
+    /// more than it keeps (nothing is proven then).
+    fn tube_intervals(&self, fit: &Fit, v: &Vector3<f64>, rho: f64) -> Option<Intervals> {
+        let mut allowed_s = Intervals::new();
         allowed_s.push((-self.bound, self.bound));
         for (s, _) in &self.shells {
             let (q, qv) = (s.perp(fit.t - s.c), s.perp(*v));
             let within = |radius: f64| within_on_line(&q, &qv, radius);
             let outer = within(s.r + s.delta + rho);
             let inner = within(s.r - s.delta - rho);
-            let mut next: ArrayVec<(f64, f64), 8> = ArrayVec::new();
+            let mut next = Intervals::new();
             for &(lo, hi) in &allowed_s {
                 let Some((a, b)) = outer else { continue };
                 let (lo, hi) = (lo.max(a), hi.min(b));
                 if lo > hi {
                     continue;
                 }
-                match inner {
-                    // Outside the open hole (c, d) only.
-                    Some((c, d)) => {
-                        for (x, y) in [(lo, hi.min(c)), (lo.max(d), hi)] {
-                            if x <= y && !next.is_full() {
-                                next.push((x, y));
-                            }
-                        }
-                    }
-                    None => {
-                        if !next.is_full() {
-                            next.push((lo, hi));
-                        }
+                // Outside the open hole (c, d) only.
+                let parts = match inner {
+                    Some((c, d)) => [(lo, hi.min(c)), (lo.max(d), hi)],
+                    None => [(lo, hi), (1.0, 0.0)],
+                };
+                for (x, y) in parts {
+                    if x <= y {
+                        next.try_push((x, y)).ok()?;
                     }
                 }
             }
-            if next.is_empty() {
-                return true;
-            }
             allowed_s = next;
+            if allowed_s.is_empty() {
+                break;
+            }
         }
-        false
+        Some(allowed_s)
     }
 }
+
+/// Intervals of a parameter.
+type Intervals = ArrayVec<(f64, f64), 8>;
 
 impl Shell {
     /// `x` without its component along the axis (a sphere: `x`).
@@ -619,24 +639,6 @@ impl Shell {
             None => x,
         }
     }
-}
-
-/// The `s` where `|q + s·qv| ≤ radius`: an interval, or `None` when there
-/// is none (`qv = 0`: every `s` or none).
-fn within_on_line(q: &Vector3<f64>, qv: &Vector3<f64>, radius: f64) -> Option<(f64, f64)> {
-    if radius < 0.0 {
-        return None;
-    }
-    let (a, b, c) = (qv.norm_squared(), q.dot(qv), q.norm_squared());
-    if a == 0.0 {
-        return (c <= radius * radius).then_some((f64::NEG_INFINITY, f64::INFINITY));
-    }
-    let disc = b * b - a * (c - radius * radius);
-    if disc < 0.0 {
-        return None;
-    }
-    let root = disc.sqrt();
-    Some(((-b - root) / a, (-b + root) / a))
 }
 
 #[cfg(test)]

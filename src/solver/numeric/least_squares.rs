@@ -1,5 +1,6 @@
 //! The weighted least squares the certified search's exclusion test runs
-//! on its widened linear rows, with closed-form 3×3 eigenvalues.
+//! on its widened linear rows, with closed-form 3×3 eigenvalues, and where
+//! a line passes within a distance of a point.
 
 use arrayvec::ArrayVec;
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
@@ -116,6 +117,28 @@ pub(super) fn eigen_range(m: &Matrix3<f64>) -> (f64, f64) {
     let hi = q + 2.0 * p * phi.cos();
     let lo = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
     (lo, hi)
+}
+
+/// The `s` where `|q + s·qv| ≤ radius`: an interval, or `None` when there
+/// is none (`qv = 0`: every `s` or none).
+pub(super) fn within_on_line(
+    q: &Vector3<f64>,
+    qv: &Vector3<f64>,
+    radius: f64,
+) -> Option<(f64, f64)> {
+    if radius < 0.0 {
+        return None;
+    }
+    let (a, b, c) = (qv.norm_squared(), q.dot(qv), q.norm_squared());
+    if a == 0.0 {
+        return (c <= radius * radius).then_some((f64::NEG_INFINITY, f64::INFINITY));
+    }
+    let disc = b * b - a * (c - radius * radius);
+    if disc < 0.0 {
+        return None;
+    }
+    let root = disc.sqrt();
+    Some(((-b - root) / a, (-b + root) / a))
 }
 
 #[cfg(test)]

@@ -22,6 +22,7 @@ pub(super) mod certified;
 pub(super) mod degenerate;
 pub(super) mod descent;
 pub(super) mod excess;
+mod jacobian;
 mod least_squares;
 pub(super) mod roots;
 mod unique;

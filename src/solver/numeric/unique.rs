@@ -18,11 +18,13 @@
 //! `w` (a constant axis, or `R·u` for a cone's second angle).
 
 use arrayvec::ArrayVec;
-use nalgebra::{Rotation3, SMatrix, SVector, Vector3};
+use nalgebra::{Rotation3, SVector, Vector3};
 
 use super::certified::{translation_guess, Cell, Family, Polish};
+use super::jacobian::{
+    change_row, dummy, equations, row, Equation, Matrix5, Vector5, MAX_EQUATIONS, N, P,
+};
 use crate::fundamental::Translational;
-use crate::geometry::plane_basis;
 
 /// The contraction the proof asks for: κ at most this, leaving the rest
 /// to the rounding of its evaluation.
@@ -46,9 +48,6 @@ const FIRST_RADIUS: f64 = 1e-7;
 
 /// The largest half-width tried.
 const LAST_RADIUS: f64 = 0.5;
-
-/// Scalar equations a system holds at most (beyond, no test).
-const MAX_EQUATIONS: usize = 40;
 
 /// Newton steps from the polished root before the proof.
 const REFINE: usize = 4;
@@ -82,225 +81,6 @@ impl Unique {
 pub fn wrapped(a: f64) -> f64 {
     use std::f64::consts::PI;
     PI - (PI - a).rem_euclid(2.0 * PI)
-}
-
-/// How the gradient of one equation can change over a box where the
-/// rotation turns by at most `w` and the translation moves by at most `ρ`
-/// (metres): each parameter's entry by `pw·w + pr·ρ + pwr·w·ρ`, the
-/// translation's part (its norm) by `tw·w + tr·ρ`.
-#[derive(Debug, Clone, Copy, Default)]
-struct Change {
-    pw: f64,
-    pr: f64,
-    pwr: f64,
-    tw: f64,
-    tr: f64,
-}
-
-/// One scalar equation at a point: its value, its gradient over the
-/// parameters and the translation, how that can change, and whether it is
-/// a length (else a cosine).
-#[derive(Debug, Clone, Copy)]
-struct Equation {
-    f: f64,
-    dp: [f64; 2],
-    dt: Vector3<f64>,
-    change: Change,
-    metric: bool,
-}
-
-/// The equations of `trans` and of the family's extra conditions at
-/// parameters `p` and translation `t`, or `None` when one has no bound
-/// here (a line at a positive distance from a point).
-fn equations(
-    fam: &Family,
-    trans: &[Translational],
-    p: &[f64; 2],
-    t: &Vector3<f64>,
-) -> Option<ArrayVec<Equation, MAX_EQUATIONS>> {
-    // Every constraint gives at most three equations; one more for a dummy.
-    if 3 * trans.len() + fam.also.len() >= MAX_EQUATIONS {
-        return None;
-    }
-    let r = (fam.rot)(p);
-    let omega = (fam.omega)(p);
-    let turn = |v: &Vector3<f64>| [omega[0].cross(v), omega[1].cross(v)];
-    let mut eqs: ArrayVec<Equation, MAX_EQUATIONS> = ArrayVec::new();
-    // n·(R v) + n·t − b, n fixed: its parameter entries change by 2w|v|.
-    let mut fixed_normal = |n: Vector3<f64>, v: &Vector3<f64>, b: f64| {
-        let rv = r * v;
-        let d = turn(&rv);
-        eqs.push(Equation {
-            f: n.dot(&(rv + t)) - b,
-            dp: [n.dot(&d[0]), n.dot(&d[1])],
-            dt: n,
-            change: Change {
-                pw: 2.0 * v.norm(),
-                ..Change::default()
-            },
-            metric: true,
-        });
-    };
-    for c in trans {
-        match *c {
-            Translational::PointPlane { pm, pf } => {
-                let n = pf.normal.into_inner();
-                fixed_normal(n, &pm.coords, n.dot(&pf.point.coords));
-            }
-            Translational::PointPoint { pm, pf, r: d } if d < crate::tol::LINEAR_EPS => {
-                for e in [Vector3::x(), Vector3::y(), Vector3::z()] {
-                    fixed_normal(e, &pm.coords, e.dot(&pf.coords));
-                }
-            }
-            Translational::PointLine { pm, lf, r: d } if d < crate::tol::LINEAR_EPS => {
-                let (e1, e2) = plane_basis(&lf.dir);
-                for e in [e1, e2] {
-                    fixed_normal(e, &pm.coords, e.dot(&lf.point.coords));
-                }
-            }
-            _ => {}
-        }
-    }
-    for c in trans {
-        match *c {
-            Translational::PlanePoint { pm, pf } => {
-                let n = pm.normal.into_inner();
-                eqs.push(turning_normal(
-                    &r,
-                    &turn,
-                    &n,
-                    &pf.coords,
-                    n.dot(&pm.point.coords),
-                    t,
-                ));
-            }
-            Translational::LinePoint { lm, pf, r: d } if d < crate::tol::LINEAR_EPS => {
-                let (e1, e2) = plane_basis(&lm.dir);
-                for e in [e1, e2] {
-                    eqs.push(turning_normal(
-                        &r,
-                        &turn,
-                        &e,
-                        &pf.coords,
-                        e.dot(&lm.point.coords),
-                        t,
-                    ));
-                }
-            }
-            Translational::LinePoint { .. } => return None,
-            Translational::PointPoint { pm, pf, r: d } if d >= crate::tol::LINEAR_EPS => {
-                let u = r * pm.coords + t - pf.coords;
-                eqs.push(shell(&turn(&(r * pm.coords)), &u, pm.coords.norm(), d));
-            }
-            Translational::PointLine { pm, lf, r: d } if d >= crate::tol::LINEAR_EPS => {
-                let along = lf.dir.into_inner();
-                let perp = |x: Vector3<f64>| x - along * along.dot(&x);
-                let u = perp(r * pm.coords + t - lf.point.coords);
-                eqs.push(shell(&turn(&(r * pm.coords)), &u, pm.coords.norm(), d));
-            }
-            _ => {}
-        }
-    }
-    for a in fam.also {
-        let d = turn(&(r * a.um.into_inner()));
-        let uf = a.uf.into_inner();
-        eqs.push(Equation {
-            f: (r * a.um.into_inner()).dot(&uf) - a.alpha.cos(),
-            dp: [d[0].dot(&uf), d[1].dot(&uf)],
-            dt: Vector3::zeros(),
-            change: Change {
-                pw: 2.0,
-                ..Change::default()
-            },
-            metric: false,
-        });
-    }
-    Some(eqs)
-}
-
-/// `(R n)·(t − q) + b`, `n` turning with the rotation: its parameter
-/// entries `(ω × R n)·(t − q)` change by `2w(|t − q| + ρ) + ρ`, its
-/// translation part `R n` by `w`.
-fn turning_normal(
-    r: &Rotation3<f64>,
-    turn: &dyn Fn(&Vector3<f64>) -> [Vector3<f64>; 2],
-    n: &Vector3<f64>,
-    q: &Vector3<f64>,
-    b: f64,
-    t: &Vector3<f64>,
-) -> Equation {
-    let rn = r * n;
-    let d = turn(&rn);
-    let off = t - q;
-    Equation {
-        f: rn.dot(&off) + b,
-        dp: [d[0].dot(&off), d[1].dot(&off)],
-        dt: rn,
-        change: Change {
-            pw: 2.0 * off.norm(),
-            pr: 1.0,
-            pwr: 2.0,
-            tw: 1.0,
-            tr: 0.0,
-        },
-        metric: true,
-    }
-}
-
-/// `(|u|² − d²)/(2d)` for `u` the point's offset from the sphere's centre
-/// or the cylinder's axis (`du`: its derivatives over the parameters,
-/// `v`: the point's distance from the mobile origin). `u` moves by at most
-/// `w·v + ρ`, so the parameter entries `u·du/d` change by `((w·v + ρ)·v +
-/// 2w·|u|·v)/d` and the translation part `u/d` by `(w·v + ρ)/d`.
-fn shell(du: &[Vector3<f64>; 2], u: &Vector3<f64>, v: f64, d: f64) -> Equation {
-    Equation {
-        f: (u.norm_squared() - d * d) / (2.0 * d),
-        dp: [u.dot(&du[0]) / d, u.dot(&du[1]) / d],
-        dt: u / d,
-        change: Change {
-            pw: (v * v + 2.0 * u.norm() * v) / d,
-            pr: v / d,
-            pwr: 0.0,
-            tw: v / d,
-            tr: 1.0 / d,
-        },
-        metric: true,
-    }
-}
-
-/// Unknowns of every system: the translation in units of the extent,
-/// then the parameters (a single one leaves the last unknown a dummy,
-/// `x₄ = 0`, on its own row).
-const N: usize = 5;
-
-type Vector5 = SVector<f64, N>;
-type Matrix5 = SMatrix<f64, N, N>;
-
-/// The index of parameter `i` among the unknowns.
-const P: usize = 3;
-
-/// The row of the scaled system and its value.
-fn row(e: &Equation, length: f64) -> (Vector5, f64) {
-    let unit = if e.metric { length } else { 1.0 };
-    let mut v = Vector5::zeros();
-    for k in 0..3 {
-        v[k] = e.dt[k];
-    }
-    for i in 0..2 {
-        v[P + i] = e.dp[i] / unit;
-    }
-    (v, e.f / unit)
-}
-
-/// The dummy unknown's row over one parameter.
-fn dummy() -> Equation {
-    Equation {
-        f: 0.0,
-        dp: [0.0, 1.0],
-        dt: Vector3::zeros(),
-        change: Change::default(),
-        metric: false,
-    }
 }
 
 /// A square choice among `eqs` (each the scaled row furthest from the
@@ -391,19 +171,66 @@ impl System {
     /// Krawczyk operator).
     fn spread(&self, rad: &Vector5, w: f64) -> Vector5 {
         // The translation's radius in metres (the box's diagonal).
-        let rho = self.length * rad.fixed_rows::<3>(0).norm();
         let mut b = Matrix5::zeros();
         for (i, e) in self.eqs.iter().enumerate() {
-            let c = &e.change;
-            let unit = if e.metric { self.length } else { 1.0 };
-            let dp = (c.pw * w + c.pr * rho + c.pwr * w * rho) / unit;
-            let dt = c.tw * w + c.tr * rho;
-            for j in 0..P + self.dims {
-                b[(i, j)] = if j < P { dt } else { dp };
-            }
+            b.set_row(
+                i,
+                &change_row(e, self.length, self.dims, w, rad).transpose(),
+            );
         }
         (self.residual.abs() + self.y.abs() * b) * rad
     }
+}
+
+/// The first-order exclusion when the equations do not make a square
+/// system (fewer than the unknowns: a two-parameter family with one
+/// condition beyond the translation's): a combination `y` of them that
+/// cancels the translation's columns leaves, for any root `x` of the box,
+/// `|y·F₀| ≤ Σⱼ |(y·J₀)ⱼ|·radⱼ + Σᵢ |yᵢ|·(Bᵢ·rad)` (the mean value form).
+/// Whether some `y` breaks it.
+fn eliminated(eqs: &[Equation], length: f64, dims: usize, w: f64, rad: &Vector5) -> bool {
+    let rows: ArrayVec<(Vector5, f64), MAX_EQUATIONS> =
+        eqs.iter().map(|e| row(e, length)).collect();
+    let m = rows.len();
+    if m <= 3 {
+        return false;
+    }
+    // An orthonormal basis of the translation's columns (in Rᵐ).
+    let mut basis: ArrayVec<SVector<f64, MAX_EQUATIONS>, 3> = ArrayVec::new();
+    for k in 0..3 {
+        let mut col =
+            SVector::<f64, MAX_EQUATIONS>::from_fn(|i, _| if i < m { rows[i].0[k] } else { 0.0 });
+        for b in &basis {
+            col -= b * b.dot(&col);
+        }
+        if let Some(unit) = col.try_normalize(CHOICE_EPS) {
+            basis.push(unit);
+        }
+    }
+    let slack: ArrayVec<f64, MAX_EQUATIONS> = eqs
+        .iter()
+        .map(|e| change_row(e, length, dims, w, rad).dot(rad))
+        .collect();
+    (0..m).any(|i| {
+        // The i-th equation less its part along the translation's columns.
+        let mut y = SVector::<f64, MAX_EQUATIONS>::zeros();
+        y[i] = 1.0;
+        for b in &basis {
+            y -= b * b[i];
+        }
+        if y.norm() < 0.1 {
+            return false;
+        }
+        let (mut value, mut grad) = (0.0, Vector5::zeros());
+        let mut moved = 0.0;
+        for (k, (v, f)) in rows.iter().enumerate() {
+            value += y[k] * f;
+            grad += v * y[k];
+            moved += y[k].abs() * slack[k];
+        }
+        let reach = grad.abs().dot(rad) + moved;
+        value.abs() > reach * (1.0 + MARGIN) + TINY
+    })
 }
 
 /// The half-widths of a box: `t` over the translation (scaled), `h` over
@@ -440,16 +267,22 @@ pub fn test(
     t: &Vector3<f64>,
     rho: f64,
 ) -> Verdict {
-    let Some(sys) = System::at(fam, trans, c, t, &mut None) else {
+    let rad = half_widths(fam, rho / fam.length, h);
+    let w = (fam.radius)(h);
+    let Some(all) = equations(fam, trans, c, t) else {
         return Verdict::Open;
     };
-    let rad = half_widths(fam, rho / fam.length, h);
-    let spread = sys.spread(&rad, (fam.radius)(h));
-    if (0..N).any(|i| sys.step[i].abs() > (rad[i] + spread[i]) * (1.0 + MARGIN) + TINY) {
-        return Verdict::Empty;
+    if let Some(sys) = System::at(fam, trans, c, t, &mut None) {
+        let spread = sys.spread(&rad, w);
+        if (0..N).any(|i| sys.step[i].abs() > (rad[i] + spread[i]) * (1.0 + MARGIN) + TINY) {
+            return Verdict::Empty;
+        }
+        if (0..N).all(|i| spread[i] < CONTRACTION * rad[i]) {
+            return Verdict::Alone;
+        }
     }
-    if (0..N).all(|i| spread[i] < CONTRACTION * rad[i]) {
-        return Verdict::Alone;
+    if eliminated(&all, fam.length, fam.dims, w, &rad) {
+        return Verdict::Empty;
     }
     Verdict::Open
 }
@@ -514,6 +347,34 @@ pub fn prove(fam: &Family, trans: &[Translational], p: [f64; 2], t: Vector3<f64>
     proven
 }
 
+/// A ball of translations: centre, radius (metres).
+pub type Ball = (Vector3<f64>, f64);
+
+/// [`settled`] over each ball of a cell's translations,
+/// a root placed in a ball only when there is one: whether every ball
+/// is settled, and the roots found.
+pub fn settled_all(
+    fam: &Family,
+    trans: &[Translational],
+    (c, r, balls): (&Cell, &Rotation3<f64>, &[Ball]),
+    roots: &[Rotation3<f64>],
+    proven: &[Unique],
+    polish: &mut Polish,
+) -> (bool, ArrayVec<Rotation3<f64>, 4>) {
+    let mut new = ArrayVec::new();
+    let one = balls.len() == 1;
+    let all = balls.iter().all(|(t, rho)| {
+        match settled(fam, trans, (c, r, t, *rho), roots, proven, one, polish) {
+            Some(x) => {
+                new.extend(x);
+                true
+            }
+            None => false,
+        }
+    });
+    (all, new)
+}
+
 /// A cell, its centre's rotation, and the ball (centre, radius) that holds
 /// every translation its conditions admit.
 pub type Bounded<'a> = (&'a Cell, &'a Rotation3<f64>, &'a Vector3<f64>, f64);
@@ -532,14 +393,15 @@ pub fn keep(
 
 /// Whether the first-order test settles a cell (`Some`, with a root
 /// found in it): it lies in a region proven to hold one root alone, or
-/// holds no root ([`unique::test`]), or at most one, known or found from
-/// its centre by `polish`.
-pub fn settled(
+/// holds no root ([`test`]), or (when `alone`: its translations are all
+/// in this ball) at most one, known or found from its centre by `polish`.
+fn settled(
     fam: &Family,
     trans: &[Translational],
     (c, r, t, rho): Bounded,
     roots: &[Rotation3<f64>],
     proven: &[Unique],
+    alone: bool,
     polish: &mut Polish,
 ) -> Option<Option<Rotation3<f64>>> {
     if proven.iter().any(|u| u.holds(&c.centre, &c.half, t, rho)) {
@@ -547,7 +409,7 @@ pub fn settled(
     }
     match test(fam, trans, &c.centre, &c.half, t, rho) {
         Verdict::Empty => Some(None),
-        Verdict::Alone => {
+        Verdict::Alone if alone => {
             let inside = |x: &Rotation3<f64>| {
                 (fam.params)(x).is_some_and(|p| {
                     (0..fam.dims).all(|i| wrapped(p[i] - c.centre[i]).abs() <= c.half[i])
@@ -558,7 +420,7 @@ pub fn settled(
             }
             polish(r, false).filter(inside).map(Some)
         }
-        Verdict::Open => None,
+        Verdict::Alone | Verdict::Open => None,
     }
 }
 
