@@ -18,7 +18,9 @@
 //!    a near-degenerate problem: `numeric/degenerate.rs`), once every branch
 //!    is done (DESIGN.md 3.9, 3.10): the multi-start descent
 //!    (`numeric/descent.rs`), the certified search (`numeric/certified.rs`,
-//!    its exclusion test's least squares in `numeric/least_squares.rs`) and
+//!    its exclusion test's least squares in `numeric/least_squares.rs`, its
+//!    first-order test in `numeric/unique.rs` on the equations of
+//!    `numeric/jacobian.rs`) and
 //!    its driver over a branch's rotational family (`numeric/roots.rs`), and
 //!    the roots of the equations a family leaves over (`numeric/excess.rs`).
 
