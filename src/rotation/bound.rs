@@ -295,7 +295,12 @@ fn first_order(pieces: &[Piece], h: f64, target: f64) -> f64 {
                 let w = [cross(gj, gk), cross(gk, gi), cross(gi, gj)];
                 let sum = w[0] + w[1] + w[2];
                 if sum != 0.0 && w.iter().all(|x| x * sum >= 0.0) {
-                    best = best.max((w[0] * ai + w[1] * aj + w[2] * ak) / sum);
+                    // The slope they leave, to rounding (nearly parallel
+                    // slopes make it large): taken off as for any weights.
+                    let l = w.map(|x| x / sum);
+                    let slope = [0, 1].map(|c| l[0] * gi[c] + l[1] * gj[c] + l[2] * gk[c]);
+                    let value = l[0] * ai + l[1] * aj + l[2] * ak;
+                    best = best.max(value - h * (slope[0].abs() + slope[1].abs()));
                 }
             }
         }
@@ -477,6 +482,72 @@ pub(crate) mod tests {
                 alpha,
             },
             src: Sources::default(),
+        }
+    }
+
+    /// Three parallelisms and a perpendicularity that one rotation holds
+    /// to rounding (a random set at ×1e4 the first-order torus once called
+    /// dead): no miss is proven.
+    #[test]
+    fn a_set_held_to_rounding_proves_no_miss() {
+        let v = |x: [f64; 3]| Vector3::from(x);
+        let rot = [
+            tagged(
+                v([
+                    0.22130625526213896,
+                    -0.20091855763959188,
+                    0.9542825968118013,
+                ]),
+                v([-0.5739497216695488, 0.09889392355096001, 0.8128971084215667]),
+                0.0,
+            ),
+            tagged(
+                v([-0.761886567654677, 0.6390848271796501, 0.1053538879023078]),
+                v([-0.04212153953517194, 0.922509699738318, -0.3836686458337524]),
+                0.0,
+            ),
+            tagged(
+                v([
+                    -0.43019990110027123,
+                    0.09297039139620597,
+                    0.8979334894172024,
+                ]),
+                v([-0.6843098824583581, 0.6379172620965242, 0.3532443226565752]),
+                0.0,
+            ),
+            tagged(
+                v([
+                    0.22130625526213896,
+                    -0.20091855763959188,
+                    0.9542825968118013,
+                ]),
+                v([
+                    -0.7923824731566055,
+                    0.18345895228281592,
+                    -0.5817841773901323,
+                ]),
+                std::f64::consts::FRAC_PI_2,
+            ),
+        ];
+        assert!(!proves_miss(&rot, 1e-6));
+        assert!(!proves_miss(&rot, 1e-2));
+        // The same shape at random: three parallelisms and a cone, all held
+        // by one rotation (the fixed vectors computed from it, so rounded).
+        use rand::{Rng, SeedableRng};
+        let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut unit = || {
+            let x: [f64; 3] = std::array::from_fn(|_| g.gen_range(-1.0..1.0));
+            Vector3::from(x).normalize()
+        };
+        for case in 0..150 {
+            let r = Rotation3::from_scaled_axis(unit() * 2.5);
+            let (a, b, c, d, e) = (unit(), unit(), unit(), unit(), unit());
+            let mut held = vec![tagged(a, r * a, 0.0), tagged(b, r * b, 0.0)];
+            held.push(tagged(c, -(r * c), PI));
+            held.push(tagged(d, e, angle_between(&(r * d), &e)));
+            for goal in [1e-6, 1e-2] {
+                assert!(!proves_miss(&held, goal), "case {case}, goal {goal}");
+            }
         }
     }
 
