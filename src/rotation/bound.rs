@@ -71,8 +71,9 @@ const TORUS_START: usize = 8;
 /// first-order one.
 const ZERO_ORDER_BUDGET: usize = 1024;
 
-/// Most evaluations of the residual over one torus.
-const TORUS_BUDGET: usize = 4096;
+/// Most evaluations of the first-order search over one torus, after the
+/// zero-order one.
+const FIRST_ORDER_BUDGET: usize = 1024;
 
 /// A lower bound (radians) on the largest residual of `rot` at any
 /// rotation: 0 when no pair, triple or circle of constraints proves more.
@@ -189,7 +190,7 @@ fn cone_bound<'a>(a: &Rotational, others: impl Iterator<Item = &'a Rotational>, 
     let (mut delta, seen) = proven_minimum(zero, TORUS_START, ZERO_ORDER_BUDGET, target, false);
     if delta < target && seen >= target {
         let first = |x: [f64; 2], h: f64| g(x, h, true);
-        delta = proven_minimum(first, TORUS_START, TORUS_BUDGET, target, false).0;
+        delta = proven_minimum(first, TORUS_START, FIRST_ORDER_BUDGET, target, false).0;
     }
     (delta - ROUNDING).max(0.0) / 2.0
 }
@@ -212,9 +213,10 @@ type Piece = (f64, [f64; 2]);
 /// (its derivatives `dm` over the two parameters), each at most the
 /// residual and each a linear function of `m` (so within `2h²` of its
 /// linearisation over a cell of half-width `h`, every second derivative
-/// of `m` being at most 1): `±(m·v − cos α)` (cos is 1-Lipschitz), or near
-/// a parallelism `±(mₖ − wₖ) − α'` (the chord to `w = ±v` is at most the
-/// angle).
+/// of `m` being at most 1): `±(m·v − cos α)` (cos is 1-Lipschitz; not at
+/// a parallelism, where it is flat), and for a narrow cone (α' = min(α,
+/// π − α) below [`PIVOT_ANGLE`]) `±(mₖ − wₖ) − α'` (the chord to `w = ±v`
+/// is at most the angle).
 fn smooth_forms(
     m: &Vector3<f64>,
     dm: &[Vector3<f64>; 2],
@@ -229,12 +231,14 @@ fn smooth_forms(
         }
     };
     let near = alpha.min(PI - alpha);
-    if near < PARALLEL {
+    if near < PIVOT_ANGLE {
+        // Outside a narrow cone the chord's components tell the miss.
         let w = if alpha <= FRAC_PI_2 { *v } else { -v };
         for k in 0..3 {
             push(m[k] - w[k], [dm[0][k], dm[1][k]], near);
         }
-    } else {
+    }
+    if near >= PARALLEL {
         push(m.dot(v) - alpha.cos(), [dm[0].dot(v), dm[1].dot(v)], 0.0);
     }
 }
