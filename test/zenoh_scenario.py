@@ -33,6 +33,8 @@ PAINT = load_yaml("painting.yaml")
 # session has the lossy-link lease (zenoh_peer.LOSSY_LEASE_MS); a TCP link
 # that stalls through its backoff delays a call by tens of seconds at most.
 ONE_CALL_S = 60.0
+# How long the guidance figures wait for the stream's statuses (s).
+STATUS_WAIT_S = 20.0
 
 
 def timed(call, n):
@@ -81,6 +83,13 @@ def guide(peer):
     time.sleep(0.5)
     sent = stream_wobbly(put, 3.0)
     time.sleep(0.5)
+    # Statuses are reliable, over TCP: at 20 % loss a stalled connection
+    # (retransmission back-off) can hold those of the whole stream for
+    # seconds; wait for them (the lease is 60 s).
+    deadline = time.monotonic() + STATUS_WAIT_S
+    while time.monotonic() < deadline and not any(
+            s.state == GuidanceStatus.GUIDING for _, s, _ in list(statuses[1])):
+        time.sleep(0.1)
     got, st = list(targets[1]), list(statuses[1])
     firsts = {}
     for arrived, m, _ in got:
