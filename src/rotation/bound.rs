@@ -129,7 +129,11 @@ fn turning(a: &Vector3<f64>, b: &Vector3<f64>) -> Rotation3<f64> {
 
 /// `w` turned by `t` about unit `axis` (Rodrigues).
 fn about(axis: &Vector3<f64>, w: &Vector3<f64>, t: f64) -> Vector3<f64> {
-    let (s, c) = t.sin_cos();
+    turned_by(axis, w, t.sin_cos())
+}
+
+/// `w` turned about unit `axis` by the angle of sine and cosine `(s, c)`.
+fn turned_by(axis: &Vector3<f64>, w: &Vector3<f64>, (s, c): (f64, f64)) -> Vector3<f64> {
     let along = axis * axis.dot(w);
     along + (w - along) * c + axis.cross(w) * s
 }
@@ -157,11 +161,8 @@ fn cone_bound<'a>(a: &Rotational, others: impl Iterator<Item = &'a Rotational>, 
     // cell of half-width h there: the zero-order one, or the first-order
     // one of the residuals' smooth forms ([`first_order`]).
     let g = |[s, t]: [f64; 2], h: f64, first: bool| {
-        let ((ss, cs), (st, ct)) = (s.sin_cos(), t.sin_cos());
-        let turn = |x: Vector3<f64>| {
-            let on = v * v.dot(&x);
-            on + (x - on) * cs + v.cross(&x) * ss
-        };
+        let (about_v, (st, ct)) = (s.sin_cos(), t.sin_cos());
+        let turn = |x: Vector3<f64>| turned_by(&v, &x, about_v);
         let moved: arrayvec::ArrayVec<Vector3<f64>, 16> = turned
             .iter()
             .map(|([along, perp, side], _, _)| turn(along + perp * ct + side * st))
@@ -196,7 +197,8 @@ fn cone_bound<'a>(a: &Rotational, others: impl Iterator<Item = &'a Rotational>, 
 }
 
 /// Below this angle (or its supplement) a constraint's smooth form is its
-/// chord (`cos` is too flat there); above, `cos`.
+/// chord alone (`cos` is too flat there); above, `cos` too
+/// ([`smooth_forms`]).
 const PARALLEL: f64 = 1e-3;
 
 /// Pieces [`first_order`] combines at most (the highest over the cell).

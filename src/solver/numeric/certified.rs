@@ -57,7 +57,7 @@ const ALLOWED_MARGIN: f64 = 1e-9;
 const MAX_ROWS: usize = 40;
 
 /// Balls of translations a cell's region is described by at most.
-const MAX_BALLS: usize = 4;
+pub(super) const MAX_BALLS: usize = 4;
 
 /// A box of rotation parameters: its centre and half-widths.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -81,9 +81,10 @@ pub struct Family<'a> {
     /// Rotational conditions `angle(R u, v) = α` that also hold (a cell
     /// where one fails by more than its radius is excluded).
     pub also: &'a [crate::fundamental::Rotational],
-    /// The unit angular velocity of each parameter at parameters `p`
-    /// (`∂R/∂pᵢ = [ωᵢ]×·R`); each turns by at most the radius over a cell.
-    pub omega: &'a dyn Fn(&[f64; 2]) -> [Vector3<f64>; 2],
+    /// The unit angular velocity of each parameter at a rotation `R` of
+    /// the family (`∂R/∂pᵢ = [ωᵢ]×·R`); each turns by at most the radius
+    /// over a cell.
+    pub omega: &'a dyn Fn(&Rotation3<f64>) -> [Vector3<f64>; 2],
     /// The parameters of a rotation of the family.
     pub params: &'a dyn Fn(&Rotation3<f64>) -> Option<[f64; 2]>,
     /// The task's extent (metres): the unit of translations.
@@ -108,7 +109,7 @@ pub struct Found {
 pub const NEIGHBOURHOOD: f64 = 1e-5;
 
 /// Two polished roots this near (radians) are one.
-const SAME_ROOT: f64 = 1e-9;
+pub(super) const SAME_ROOT: f64 = 1e-9;
 
 /// A cell not excluded at this radius (radians) or less, and far from
 /// every root known, is polished from its centre.
@@ -154,9 +155,7 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
                 let cell = (&c, &r, &balls[..]);
                 let (all, new) = settled_all(fam, trans, cell, &found.roots, &proven, polish);
                 for x in new {
-                    if !found.roots.iter().any(|y| angle(y, &x) < SAME_ROOT) {
-                        keep(fam, trans, x, &mut found.roots, &mut proven);
-                    }
+                    keep(fam, trans, x, &mut found.roots, &mut proven);
                 }
                 if all {
                     continue;
@@ -177,9 +176,7 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
         if (w <= POLISH_RADIUS && nearest(&found.roots) > POLISH_AWAY) || last {
             // Any root polished is kept: it lets the cells around it go.
             if let Some(x) = polish(&r, last) {
-                if !found.roots.iter().any(|y| angle(y, &x) < SAME_ROOT) {
-                    keep(fam, trans, x, &mut found.roots, &mut proven);
-                }
+                keep(fam, trans, x, &mut found.roots, &mut proven);
                 if nearest(&found.roots) + w <= NEIGHBOURHOOD {
                     continue;
                 }
@@ -494,9 +491,11 @@ impl Conditions {
         }
     }
 
-    /// Whether the widened rows and shells cannot meet: the weighted least
-    /// squares of the rows exceeds what widened rows allow, or a shell
-    /// misses the region the rows leave.
+    /// What the widened rows and shells leave of the translations: none
+    /// when the weighted least squares of the rows exceeds what widened rows
+    /// allow or a shell misses the region the rows leave; else the ball the
+    /// rows leave, or the pieces of their tube the shells leave, each
+    /// within a ball; else nothing bounded.
     fn region(&self) -> Region {
         let rows = &self.rows;
         if rows.is_empty() {
@@ -521,17 +520,17 @@ impl Conditions {
             3 => true,
             2 => {
                 let v = fit.fixed[0].cross(&fit.fixed[1]).normalize();
+                let bounded = |parts: &Intervals| {
+                    parts.len() <= MAX_BALLS && parts.iter().all(|(lo, hi)| (hi - lo).is_finite())
+                };
                 match self.tube_intervals(&fit, &v, rho) {
                     Some(parts) if parts.is_empty() => true,
                     // Each piece of the tube within a ball.
-                    Some(parts) if parts.iter().all(|(lo, hi)| (hi - lo).is_finite()) => {
+                    Some(parts) if bounded(&parts) => {
                         let ball = |(lo, hi): &(f64, f64)| {
                             (fit.t + v * (0.5 * (lo + hi)), rho.hypot(0.5 * (hi - lo)))
                         };
-                        if parts.len() <= MAX_BALLS {
-                            return Region::Balls(parts.iter().map(ball).collect());
-                        }
-                        false
+                        return Region::Balls(parts.iter().map(ball).collect());
                     }
                     _ => false,
                 }

@@ -41,21 +41,21 @@ pub(super) struct Equation {
     pub(super) metric: bool,
 }
 
-/// The equations of `trans` and of the family's extra conditions at
-/// parameters `p` and translation `t`, or `None` when one has no bound
-/// here (a line at a positive distance from a point).
+/// The equations of `trans` and of the family's extra conditions at the
+/// family's rotation `r` and translation `t`, or `None` when one has no
+/// bound here (a line at a positive distance from a point) or there are
+/// more than a system holds.
 pub(super) fn equations(
     fam: &Family,
     trans: &[Translational],
-    p: &[f64; 2],
+    r: &Rotation3<f64>,
     t: &Vector3<f64>,
 ) -> Option<ArrayVec<Equation, MAX_EQUATIONS>> {
     // Every constraint gives at most three equations; one more for a dummy.
     if 3 * trans.len() + fam.also.len() >= MAX_EQUATIONS {
         return None;
     }
-    let r = (fam.rot)(p);
-    let omega = (fam.omega)(p);
+    let omega = (fam.omega)(r);
     let turn = |v: &Vector3<f64>| [omega[0].cross(v), omega[1].cross(v)];
     let mut eqs: ArrayVec<Equation, MAX_EQUATIONS> = ArrayVec::new();
     // n·(R v) + n·t − b, n fixed: its parameter entries change by 2w|v|.
@@ -73,8 +73,7 @@ pub(super) fn equations(
             metric: true,
         }
     };
-    let turning =
-        |n: Vector3<f64>, q: &Vector3<f64>, b: f64| turning_normal(&r, &turn, &n, q, b, t);
+    let turning = |n: Vector3<f64>, q: &Vector3<f64>, b: f64| turning_normal(r, &turn, &n, q, b, t);
     let zero = |d: f64| d < crate::tol::LINEAR_EPS;
     for c in trans {
         match *c {

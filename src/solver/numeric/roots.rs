@@ -60,9 +60,9 @@ pub(in crate::solver) fn certified_roots(
     // Turning by at most h₀ about one axis and h₁ about another (unused
     // half-widths are 0) moves the rotation by at most h₀ + h₁.
     // ∂R/∂θ = [axis]×R; over a cone, ∂R/∂φ = [v]×R and ∂R/∂ψ = [R u]×R.
-    let omega = |p: &[f64; 2]| match searched {
+    let omega = |r: &Rotation3<f64>| match searched {
         RotFamily::Axis { axis, .. } => [axis.into_inner(), Vector3::zeros()],
-        RotFamily::Cone { u, v, .. } => [v.into_inner(), rot(p) * u.into_inner()],
+        RotFamily::Cone { u, v, .. } => [v.into_inner(), r * u.into_inner()],
         _ => [Vector3::zeros(); 2],
     };
     let params = |r: &Rotation3<f64>| {

@@ -1,26 +1,31 @@
-//! The first-order test of the certified search (DESIGN.md 3.10): a proof
-//! that a root it found is the only one in a region around it, so that the
-//! cells inside go at once instead of being halved down to
-//! [`super::certified::NEIGHBOURHOOD`] (the zero-order exclusion cannot
-//! exclude a cell that holds a root, nor easily its neighbours).
+//! The first-order test of the certified search (DESIGN.md 3.10): a cell
+//! excluded, or proven to hold at most one root, and a root found proven
+//! the only one in a region around it, so that the cells inside go at once
+//! instead of being halved down to [`super::certified::NEIGHBOURHOOD`] (the
+//! zero-order exclusion cannot exclude a cell that holds a root, nor easily
+//! its neighbours).
 //!
 //! The unknowns are the family's parameters `p` and the translation in
 //! units of the task's extent, `s = t/L`; the equations are a square
 //! choice among the translational constraints' scalar equations (and the
-//! family's extra rotational condition). For `g(x) = x − Y·F(x)`, `Y` the
-//! inverse of the Jacobian at the root, and the box `X` of half-width `r`
-//! (max norm) about it, `‖I − Y·J(x)‖ ≤ ‖I − Y·J(x₀)‖ + ‖Y‖·sup‖J(x) −
-//! J(x₀)‖ = κ`: with κ < 1, `g` contracts `X`, so two roots in `X` are one
-//! (the Krawczyk test in its norm form), and `‖Y·F(x₀)‖ ≤ (1 − κ)·r`
-//! proves that one exists. The change of the Jacobian over `X` is bounded
-//! from exact geometry: a rotation by at most `w` moves a vector `v` by at
-//! most `w·|v|`, and each parameter's angular velocity turns by at most
-//! `w` (a constant axis, or `R·u` for a cone's second angle).
+//! family's extra rotational condition, [`super::jacobian`]). With `Y` the
+//! inverse of the Jacobian at a box's centre `x₀` and `B` a bound on how
+//! far the Jacobian moves over the box of half-widths `rad`, every root `x`
+//! of the box has `|x − x₀ + Y·F(x₀)| ≤ (|I − Y·J(x₀)| + |Y|·B)·rad`
+//! componentwise (the Krawczyk operator): a Newton step further than that
+//! excludes the box, a right side below `rad` makes `x − Y·F(x)` contract
+//! it (two roots in it are one), and with the step added still within
+//! `rad` the box maps into itself (one root exists). Without a square
+//! system, combinations that cancel the translation give the mean-value
+//! exclusion ([`eliminated`]). `B` comes from exact geometry: a rotation by
+//! at most `w` moves a vector `v` by at most `w·|v|`, and each parameter's
+//! angular velocity turns by at most `w` (a constant axis, or `R·u` for a
+//! cone's second angle).
 
 use arrayvec::ArrayVec;
 use nalgebra::{Rotation3, SVector, Vector3};
 
-use super::certified::{translation_guess, Cell, Family, Polish};
+use super::certified::{angle, translation_guess, Cell, Family, Polish, MAX_BALLS, SAME_ROOT};
 use super::jacobian::{
     change_row, dummy, equations, row, Equation, Matrix5, Vector5, MAX_EQUATIONS, N, P,
 };
@@ -126,23 +131,28 @@ struct System {
     dims: usize,
 }
 
+/// The equations of a system at the family's rotation `r` and translation
+/// `t`: [`equations`], and over one parameter the dummy's, last.
+fn system_equations(
+    fam: &Family,
+    trans: &[Translational],
+    r: &Rotation3<f64>,
+    t: &Vector3<f64>,
+) -> Option<ArrayVec<Equation, MAX_EQUATIONS>> {
+    let mut all = equations(fam, trans, r, t)?;
+    if fam.dims == 1 {
+        all.try_push(dummy()).ok()?;
+    }
+    Some(all)
+}
+
 impl System {
-    /// The system at parameters `p`, translation `t`, of the equations
-    /// `pick` (chosen here when `None`).
-    fn at(
-        fam: &Family,
-        trans: &[Translational],
-        p: &[f64; 2],
-        t: &Vector3<f64>,
-        pick: &mut Option<ArrayVec<usize, N>>,
-    ) -> Option<System> {
+    /// The system of the equations `pick` (chosen here when `None`) among
+    /// `all` ([`system_equations`] at a point).
+    fn of(fam: &Family, all: &[Equation], pick: &mut Option<ArrayVec<usize, N>>) -> Option<System> {
         let length = fam.length;
-        let mut all = equations(fam, trans, p, t)?;
-        if fam.dims == 1 {
-            all.try_push(dummy()).ok()?;
-        }
         if pick.is_none() {
-            *pick = Some(choose(&all, length)?);
+            *pick = Some(choose(all, length)?);
         }
         let chosen = pick.as_ref()?;
         let eqs: [Equation; N] = std::array::from_fn(|i| all[chosen[i]]);
@@ -170,7 +180,6 @@ impl System {
     /// the box has `|x − x₀ + y·F|` at most this, componentwise (the
     /// Krawczyk operator).
     fn spread(&self, rad: &Vector5, w: f64) -> Vector5 {
-        // The translation's radius in metres (the box's diagonal).
         let mut b = Matrix5::zeros();
         for (i, e) in self.eqs.iter().enumerate() {
             b.set_row(
@@ -254,25 +263,18 @@ pub enum Verdict {
     Open,
 }
 
-/// The first-order test of the cell with centre `c` and half-widths `h`
-/// whose translations are all within `rho` (metres) of `t`: by the
-/// Krawczyk operator at `(c, t)`, the box holds no root when a Newton step
-/// leaves it further than the operator can bring it back, and at most one
-/// when the operator contracts it.
-pub fn test(
-    fam: &Family,
-    trans: &[Translational],
-    c: &[f64; 2],
-    h: &[f64; 2],
-    t: &Vector3<f64>,
-    rho: f64,
-) -> Verdict {
-    let rad = half_widths(fam, rho / fam.length, h);
-    let w = (fam.radius)(h);
-    let Some(all) = equations(fam, trans, c, t) else {
+/// The first-order test of the cell `c` (its centre's rotation `r`) whose
+/// translations are all within `rho` (metres) of `t`: by the Krawczyk
+/// operator at the centre, the box holds no root when a Newton step leaves
+/// it further than the operator can bring it back, and at most one when
+/// the operator contracts it; without a square system, by [`eliminated`].
+fn test(fam: &Family, trans: &[Translational], (c, r, t, rho): Bounded) -> Verdict {
+    let rad = half_widths(fam, rho / fam.length, &c.half);
+    let w = (fam.radius)(&c.half);
+    let Some(all) = system_equations(fam, trans, r, t) else {
         return Verdict::Open;
     };
-    if let Some(sys) = System::at(fam, trans, c, t, &mut None) {
+    if let Some(sys) = System::of(fam, &all, &mut None) {
         let spread = sys.spread(&rad, w);
         if (0..N).any(|i| sys.step[i].abs() > (rad[i] + spread[i]) * (1.0 + MARGIN) + TINY) {
             return Verdict::Empty;
@@ -281,7 +283,9 @@ pub fn test(
             return Verdict::Alone;
         }
     }
-    if eliminated(&all, fam.length, fam.dims, w, &rad) {
+    // Without the dummy's row.
+    let real = &all[..all.len() - usize::from(fam.dims == 1)];
+    if eliminated(real, fam.length, fam.dims, w, &rad) {
         return Verdict::Empty;
     }
     Verdict::Open
@@ -306,7 +310,10 @@ pub fn prove(fam: &Family, trans: &[Translational], p: [f64; 2], t: Vector3<f64>
     let length = fam.length;
     let (mut p, mut t) = (p, t);
     let mut pick = None;
-    let Some(mut sys) = System::at(fam, trans, &p, &t, &mut pick) else {
+    let at = |p: &[f64; 2], t: &Vector3<f64>, pick: &mut Option<ArrayVec<usize, N>>| {
+        System::of(fam, &system_equations(fam, trans, &(fam.rot)(p), t)?, pick)
+    };
+    let Some(mut sys) = at(&p, &t, &mut pick) else {
         return Vec::new();
     };
     for _ in 0..REFINE {
@@ -314,7 +321,7 @@ pub fn prove(fam: &Family, trans: &[Translational], p: [f64; 2], t: Vector3<f64>
             *q -= sys.step[P + i];
         }
         t -= sys.step.fixed_rows::<3>(0) * length;
-        match System::at(fam, trans, &p, &t, &mut pick) {
+        match at(&p, &t, &mut pick) {
             Some(next) => sys = next,
             None => return Vec::new(),
         }
@@ -360,7 +367,7 @@ pub fn settled_all(
     roots: &[Rotation3<f64>],
     proven: &[Unique],
     polish: &mut Polish,
-) -> (bool, ArrayVec<Rotation3<f64>, 4>) {
+) -> (bool, ArrayVec<Rotation3<f64>, MAX_BALLS>) {
     let mut new = ArrayVec::new();
     let one = balls.len() == 1;
     let all = balls.iter().all(|(t, rho)| {
@@ -379,7 +386,8 @@ pub fn settled_all(
 /// every translation its conditions admit.
 pub type Bounded<'a> = (&'a Cell, &'a Rotation3<f64>, &'a Vector3<f64>, f64);
 
-/// A new root `x`, and the regions proven to hold it alone.
+/// A root `x`, unless it is one of `roots` already, and the regions
+/// proven to hold it alone.
 pub fn keep(
     fam: &Family,
     trans: &[Translational],
@@ -387,6 +395,9 @@ pub fn keep(
     roots: &mut Vec<Rotation3<f64>>,
     proven: &mut Vec<Unique>,
 ) {
+    if roots.iter().any(|y| angle(y, &x) < SAME_ROOT) {
+        return;
+    }
     proven.extend(around(fam, trans, &x, &translation_guess(&x, trans)));
     roots.push(x);
 }
@@ -407,7 +418,7 @@ fn settled(
     if proven.iter().any(|u| u.holds(&c.centre, &c.half, t, rho)) {
         return Some(None);
     }
-    match test(fam, trans, &c.centre, &c.half, t, rho) {
+    match test(fam, trans, (c, r, t, rho)) {
         Verdict::Empty => Some(None),
         Verdict::Alone if alone => {
             let inside = |x: &Rotation3<f64>| {
