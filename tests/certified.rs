@@ -6,8 +6,13 @@
 //! distance is a condition on θ alone, with a few roots. The solver must
 //! return exactly the poses of those roots, say the list is complete, and
 //! call the set incompatible (complete too) when the point is out of reach.
+//! And a sight line held in a face beside a look-at (two angles: the
+//! family's sibling branch holds a curve of poses, this one none), whose
+//! empty branch must be proven so, against a brute-force sweep.
 
-use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+mod common;
+
+use nalgebra::{Isometry3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
 use pmf::{solve, Constraint, Element, Line, Plane, Problem, Relation, Status};
 use std::f64::consts::PI;
 
@@ -184,4 +189,153 @@ fn a_door_whose_handle_cannot_reach_the_point_is_proven_incompatible() {
         report.diagnoses
     );
     assert!(report.complete, "{:?}", report.diagnoses);
+}
+
+/// The poses of a look-at twin (a sight line `(o, d)` through a target
+/// `tp`, a point `p` at distance `rho` from `q`, a face of normal `nm`
+/// parallel to a line `l`, the sight in a plane of normal `np`), swept
+/// without the solver: `R d` over the whole circle normal to `np` (`n`
+/// steps), the turn about it where `R nm ⊥ l` in closed form, then the
+/// two places along the sight where the distance holds.
+struct LookAt {
+    o: Vector3<f64>,
+    d: Vector3<f64>,
+    tp: Vector3<f64>,
+    p: Vector3<f64>,
+    q: Vector3<f64>,
+    rho: f64,
+    nm: Vector3<f64>,
+    l: Vector3<f64>,
+    np: Vector3<f64>,
+}
+
+impl LookAt {
+    fn of(pb: &Problem) -> LookAt {
+        let find = |rel: Relation, pick: &dyn Fn(&Element, &Element) -> bool| {
+            pb.constraints
+                .iter()
+                .find(|c| c.relation == rel && pick(&pb.mobile[c.mobile], &pb.fixed[c.fixed]))
+                .unwrap()
+        };
+        let sight = find(Relation::Coincident, &|m, f| {
+            matches!((m, f), (Element::Line(_), Element::Point(_)))
+        });
+        let dist = find(Relation::Distance, &|m, f| {
+            matches!((m, f), (Element::Point(_), Element::Point(_)))
+        });
+        let par = find(Relation::Parallel, &|_, _| true);
+        let held = find(Relation::Coincident, &|m, f| {
+            matches!((m, f), (Element::Line(_), Element::Plane(_)))
+        });
+        let (Element::Line(s), Element::Point(tp)) =
+            (pb.mobile[sight.mobile], pb.fixed[sight.fixed])
+        else {
+            unreachable!()
+        };
+        let (Element::Point(p), Element::Point(q)) = (pb.mobile[dist.mobile], pb.fixed[dist.fixed])
+        else {
+            unreachable!()
+        };
+        let (Element::Plane(face), Element::Line(l)) = (pb.mobile[par.mobile], pb.fixed[par.fixed])
+        else {
+            unreachable!()
+        };
+        let Element::Plane(wall) = pb.fixed[held.fixed] else {
+            unreachable!()
+        };
+        LookAt {
+            o: s.point.coords,
+            d: s.dir.into_inner(),
+            tp: tp.coords,
+            p: p.coords,
+            q: q.coords,
+            rho: dist.value,
+            nm: face.normal.into_inner(),
+            l: l.dir.into_inner(),
+            np: wall.normal.into_inner(),
+        }
+    }
+
+    fn sweep(&self, n: usize) -> Vec<Isometry3<f64>> {
+        let e1 = self.np.cross(&Vector3::new(0.3, -0.7, 0.2)).normalize();
+        let e2 = self.np.cross(&e1);
+        let mut out = Vec::new();
+        for i in 0..n {
+            let a = 2.0 * PI * i as f64 / n as f64;
+            let w = Unit::new_normalize(e1 * a.cos() + e2 * a.sin());
+            let r0 = Rotation3::rotation_between(&self.d, &w).unwrap();
+            let m = r0 * self.nm;
+            let (along, across) = (m.dot(&w), m - w.into_inner() * m.dot(&w));
+            // (Rot(w, b) m)·l = c + A cos b + B sin b.
+            let (c, ca, cb) = (
+                along * w.dot(&self.l),
+                across.dot(&self.l),
+                w.cross(&m).dot(&self.l),
+            );
+            let x = -c / ca.hypot(cb);
+            if x.abs() > 1.0 {
+                continue;
+            }
+            for b in [cb.atan2(ca) + x.acos(), cb.atan2(ca) - x.acos()] {
+                let r = Rotation3::from_axis_angle(&w, b) * r0;
+                // The mobile point at λ along the sight: v − λ w from q.
+                let v = self.tp - self.q + r * (self.p - self.o);
+                let foot = v.dot(&w);
+                let gap2 = self.rho * self.rho - (v - w.into_inner() * foot).norm_squared();
+                if gap2 < 0.0 {
+                    continue;
+                }
+                for lam in [foot - gap2.sqrt(), foot + gap2.sqrt()] {
+                    let t = self.tp - r * self.o - w.into_inner() * lam;
+                    out.push(Isometry3::from_parts(
+                        Translation3::from(t),
+                        UnitQuaternion::from_rotation_matrix(&r),
+                    ));
+                }
+            }
+        }
+        out
+    }
+}
+
+#[test]
+fn a_sight_held_in_a_face_has_its_empty_branch_proven_empty() {
+    use common::{practical, rng, rounded, with_extras};
+    // The look-at configuration's redundant twin (seed 320 of the
+    // practical timing): its sight also lies in a fixed plane.
+    let (name, gen) = practical::configurations()[9];
+    assert!(name.starts_with("look-at"));
+    let mut r = rng(100_000 * 10 + 320);
+    let (clean, x) = gen(&mut r);
+    let extra = with_extras(&mut r, &clean, &x, 1);
+    let pb = rounded(&mut r, &extra, 1e-11);
+    let report = solve(&pb).unwrap();
+    assert!(report.complete, "{:?}", report.diagnoses);
+    assert!(
+        report
+            .diagnoses
+            .iter()
+            .any(|d| d.status == Status::Incompatible && d.reason.contains("certified search")),
+        "{:?}",
+        report.diagnoses
+    );
+    let swept = LookAt::of(&pb).sweep(4000);
+    assert!(swept.len() > 1000, "{}", swept.len());
+    assert!(swept.iter().any(|y| common::same_pose(y, &x, 1e-2)));
+    for y in &swept {
+        assert!(common::max_residual(&pb, y) < 1e-9);
+        // Where the sight touches the sphere the translation moves as a
+        // square root of the rotation's rounding: 1e-5.
+        assert!(
+            report.solutions.iter().any(|s| s
+                .project(y, None)
+                .is_some_and(|(_, z)| common::same_pose(&z, y, 1e-5))),
+            "pose {y:?} not in {:?}",
+            report
+                .solutions
+                .iter()
+                .map(|s| s.describe())
+                .collect::<Vec<_>>()
+        );
+    }
 }

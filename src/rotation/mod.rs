@@ -73,6 +73,22 @@ pub struct TwoAngle {
     pub intervals: Intervals,
 }
 
+impl TwoAngle {
+    /// How far rotation `R` is on the sibling's side (the family of the
+    /// other sign): `sign·∂g/∂ψ`, with `g(R) = (R u₂)·v₂` the second
+    /// constraint's cosine and `∂R/∂ψ = [R u₁]×R`, so
+    /// `∂g/∂ψ = ((R u₁) × (R u₂))·v₂`. On this family it is at most zero
+    /// (zero at a fold), on the sibling at least zero; it is 2-Lipschitz in
+    /// the angle of `R` (each turned vector moves by at most that angle).
+    pub fn sibling_side(&self, r: &Rotation3<f64>) -> f64 {
+        let (u1, u2) = (
+            r * self.first.um.into_inner(),
+            r * self.second.um.into_inner(),
+        );
+        self.sign * u1.cross(&u2).dot(&self.second.uf)
+    }
+}
+
 impl RotFamily {
     /// The valid intervals of a 1-DOF family's parameter (`None` for the
     /// other families).

@@ -387,4 +387,56 @@ mod tests {
         let again = fam.instance(&p).unwrap();
         assert!((again.matrix() - r.matrix()).norm() < 1e-10);
     }
+
+    #[test]
+    fn a_two_angle_family_lies_on_its_own_side_and_its_sibling_on_the_other() {
+        use rand::{Rng, SeedableRng};
+        let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let unit = |g: &mut rand_chacha::ChaCha8Rng| {
+            let v = Vector3::new(
+                g.gen_range(-1.0..1.0),
+                g.gen_range(-1.0..1.0),
+                g.gen_range(-1.0..1.0),
+            );
+            Unit::new_normalize(v)
+        };
+        let mut families = 0;
+        for _ in 0..200 {
+            let x = Rotation3::new(Vector3::new(
+                g.gen_range(-3.0..3.0),
+                g.gen_range(-1.0..1.0),
+                0.4,
+            ));
+            let (u1, u2) = (unit(&mut g), unit(&mut g));
+            let (v1, v2) = (unit(&mut g), unit(&mut g));
+            let angle = |u: &Dir, v: &Dir| angle_between(&(x * u.into_inner()), v);
+            let cs = [
+                tag(Rotational::new(u1, v1, angle(&u1, &v1))),
+                tag(Rotational::new(u2, v2, angle(&u2, &v2))),
+            ];
+            let s = synthesize(&cs);
+            let two: Vec<_> = s
+                .candidates
+                .iter()
+                .filter_map(|c| match &c.family {
+                    RotFamily::TwoAngle(t) => Some(t.clone()),
+                    _ => None,
+                })
+                .collect();
+            let [a, b] = &two[..] else { continue };
+            families += 1;
+            for (own, sibling) in [(a, b), (b, a)] {
+                let fam = RotFamily::TwoAngle(own.clone());
+                for i in 0..64 {
+                    let phi = -3.1 + 0.097 * i as f64;
+                    let Some(r) = fam.instance(&[phi]) else {
+                        continue;
+                    };
+                    assert!(own.sibling_side(&r) <= 1e-12, "{}", own.sibling_side(&r));
+                    assert!(sibling.sibling_side(&r) >= -1e-12);
+                }
+            }
+        }
+        assert!(families > 150, "{families}");
+    }
 }

@@ -81,6 +81,10 @@ pub struct Family<'a> {
     /// Rotational conditions `angle(R u, v) = α` that also hold (a cell
     /// where one fails by more than its radius is excluded).
     pub also: &'a [crate::fundamental::Rotational],
+    /// Whether every rotation within an angle `w` of `R` is off the
+    /// family though it may meet `also` (on a two-angle family's sibling:
+    /// the cone searched holds both).
+    pub off: &'a dyn Fn(&Rotation3<f64>, f64) -> bool,
     /// The unit angular velocity of each parameter at a rotation `R` of
     /// the family (`∂R/∂pᵢ = [ωᵢ]×·R`); each turns by at most the radius
     /// over a cell.
@@ -146,7 +150,7 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
         let off = |a: &crate::fundamental::Rotational| {
             (crate::geometry::angle_between(&(r * a.um.into_inner()), &a.uf) - a.alpha).abs()
         };
-        if fam.also.iter().any(|a| off(a) > w + SLACK) {
+        if fam.also.iter().any(|a| off(a) > w + SLACK) || (fam.off)(&r, w) {
             continue;
         }
         match conditions(&r, w, trans).region() {
@@ -513,25 +517,33 @@ impl Conditions {
         // The rows leave t within ρ of t̂ along the directions they fix;
         // with one direction v unfixed, anywhere on t̂ + s v (|s| ≤ T).
         let rho = ((allowed - fit.value).max(0.0) / fit.lowest).sqrt();
+        let bounded = |parts: &Intervals| {
+            parts.len() <= MAX_BALLS && parts.iter().all(|(lo, hi)| (hi - lo).is_finite())
+        };
+        // Each piece of a tube about t̂ + s v, of radius ρ', within a ball.
+        let balls = |parts: &Intervals, v: &Vector3<f64>, radius: f64| {
+            let ball = |(lo, hi): &(f64, f64)| {
+                (fit.t + v * (0.5 * (lo + hi)), radius.hypot(0.5 * (hi - lo)))
+            };
+            Region::Balls(parts.iter().map(ball).collect())
+        };
         let empty = match fit.fixed.len() {
-            3 if !self.ball_excluded(&fit, rho) => {
-                return Region::Balls([(fit.t, rho)].into_iter().collect())
-            }
-            3 => true,
+            3 if self.ball_excluded(&fit, rho) => true,
+            3 => match self.weak_tube(allowed - fit.value, rho) {
+                // Rows nearly dependent leave a long ball: the tube
+                // along their weakest direction is tested instead.
+                Some((v, radius)) => match self.tube_intervals(&fit, &v, radius, rho) {
+                    Some(parts) if parts.is_empty() => true,
+                    Some(parts) if bounded(&parts) => return balls(&parts, &v, radius),
+                    _ => return Region::Balls([(fit.t, rho)].into_iter().collect()),
+                },
+                None => return Region::Balls([(fit.t, rho)].into_iter().collect()),
+            },
             2 => {
                 let v = fit.fixed[0].cross(&fit.fixed[1]).normalize();
-                let bounded = |parts: &Intervals| {
-                    parts.len() <= MAX_BALLS && parts.iter().all(|(lo, hi)| (hi - lo).is_finite())
-                };
-                match self.tube_intervals(&fit, &v, rho) {
+                match self.tube_intervals(&fit, &v, rho, self.bound) {
                     Some(parts) if parts.is_empty() => true,
-                    // Each piece of the tube within a ball.
-                    Some(parts) if bounded(&parts) => {
-                        let ball = |(lo, hi): &(f64, f64)| {
-                            (fit.t + v * (0.5 * (lo + hi)), rho.hypot(0.5 * (hi - lo)))
-                        };
-                        return Region::Balls(parts.iter().map(ball).collect());
-                    }
+                    Some(parts) if bounded(&parts) => return balls(&parts, &v, rho),
                     _ => false,
                 }
             }
@@ -588,13 +600,44 @@ impl Conditions {
         })
     }
 
+    /// Where a ball that the weighted rows leave, of radius ρ about t̂
+    /// (`spare = allowed − value`, so `xᵀNx ≤ spare` for `x = t − t̂`), is
+    /// thin: its weakest direction `v`, and the radius of the tube about
+    /// `t̂ + s v` (|s| ≤ ρ) that holds it (from the second-smallest
+    /// eigenvalue of N, widened by what rounding can turn `v` by), when
+    /// that tube is thinner than the ball.
+    fn weak_tube(&self, spare: f64, rho: f64) -> Option<(Vector3<f64>, f64)> {
+        let mut n = Matrix3::zeros();
+        for r in &self.rows {
+            let a = r.a / r.delta;
+            n += a * a.transpose();
+        }
+        let eig = nalgebra::SymmetricEigen::new(n);
+        let mut order = [0, 1, 2];
+        order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
+        let [low, mid, top] = order.map(|i| eig.eigenvalues[i]);
+        let second = mid - EIGEN_ROUNDING * top;
+        if !(second > low && second > 0.0) {
+            return None;
+        }
+        let turned = EIGEN_ROUNDING * top / (second - low);
+        let radius = (spare.max(0.0) / second).sqrt() + turned * rho;
+        (radius < 0.5 * rho).then(|| (eig.eigenvectors.column(order[0]).into_owned(), radius))
+    }
+
     /// The values of `s` where the tube of radius ρ about the line
-    /// `t̂ + s v` (|s| ≤ T) meets every shell (the distance is 1-Lipschitz
-    /// in t): intervals, none when it meets none, `None` when there are
-    /// more than it keeps (nothing is proven then).
-    fn tube_intervals(&self, fit: &Fit, v: &Vector3<f64>, rho: f64) -> Option<Intervals> {
+    /// `t̂ + s v` (|s| ≤ `span`) meets every shell (the distance is
+    /// 1-Lipschitz in t): intervals, none when it meets none, `None` when
+    /// there are more than it keeps (nothing is proven then).
+    fn tube_intervals(
+        &self,
+        fit: &Fit,
+        v: &Vector3<f64>,
+        rho: f64,
+        span: f64,
+    ) -> Option<Intervals> {
         let mut allowed_s = Intervals::new();
-        allowed_s.push((-self.bound, self.bound));
+        allowed_s.push((-span, span));
         for (s, _) in &self.shells {
             let (q, qv) = (s.perp(fit.t - s.c), s.perp(*v));
             let within = |radius: f64| within_on_line(&q, &qv, radius);
@@ -656,6 +699,7 @@ mod tests {
             rot: &|p| Rotation3::from_axis_angle(&Vector3::z_axis(), p[0]),
             radius: &|h| h[0],
             also: &[],
+            off: &|_, _| false,
             omega: &|_| [Vector3::z(), Vector3::zeros()],
             params: &|r| Some([r.scaled_axis().z, 0.0]),
             length: 1.0,

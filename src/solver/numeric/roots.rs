@@ -13,6 +13,10 @@ use crate::fundamental::{Rotational, Translational};
 use crate::rotation::RotFamily;
 use crate::tol::CONSISTENCY_EPS;
 
+/// Margin on the side test of a two-angle family's cells (rounding of
+/// one cross and one dot product of unit vectors).
+const SIDE_SLACK: f64 = 1e-12;
+
 /// Largest Gauss–Newton step (radians) of a certified search's polish.
 const POLISH_STEP: f64 = 0.05;
 
@@ -69,11 +73,18 @@ pub(in crate::solver) fn certified_roots(
         let (q, _) = searched.project(r, None)?;
         Some([q[0], q.get(1).copied().unwrap_or(0.0)])
     };
+    // The cone holds the sibling two-angle family too: a cell wholly on
+    // its side holds none of this family's rotations.
+    let off = |r: &Rotation3<f64>, w: f64| match fam {
+        RotFamily::TwoAngle(two) => two.sibling_side(r) > 2.0 * w + SIDE_SLACK,
+        _ => false,
+    };
     let family = Family {
         dims,
         rot: &rot,
         radius: &|h| h[0] + h[1],
         also: &also,
+        off: &off,
         omega: &omega,
         params: &params,
         length: b.length,

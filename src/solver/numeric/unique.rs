@@ -467,6 +467,7 @@ mod tests {
             omega: &|_| [Vector3::z(), Vector3::zeros()],
             radius: &|h| h[0],
             also: &[],
+            off: &|_, _| false,
             params: &|r| Some([r.scaled_axis().z, 0.0]),
             length: 1.0,
         }
