@@ -43,16 +43,22 @@ const NEWTON_ITERATIONS: usize = 4;
 /// Two roots closer than this (radians or metres) are one root.
 pub const SAME_ROOT: f64 = 1e-9;
 
-/// The bracket `[a, b]` narrowed onto a maximum of `f` by golden section.
+/// The bracket `[a, b]` narrowed onto a maximum of `f` by golden section
+/// (one evaluation an iteration: the interior point kept is the next
+/// bracket's other one, as `GOLDEN² = 1 − GOLDEN`).
 pub fn golden_section(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> (f64, f64) {
     let g = GOLDEN;
+    let (mut m1, mut m2) = (b - g * (b - a), a + g * (b - a));
+    let (mut f1, mut f2) = (f(m1), f(m2));
     for _ in 0..GOLDEN_ITERATIONS {
-        let m1 = b - g * (b - a);
-        let m2 = a + g * (b - a);
-        if f(m1) > f(m2) {
-            b = m2;
+        if f1 > f2 {
+            (b, m2, f2) = (m2, m1, f1);
+            m1 = b - g * (b - a);
+            f1 = f(m1);
         } else {
-            a = m1;
+            (a, m1, f1) = (m1, m2, f2);
+            m2 = a + g * (b - a);
+            f2 = f(m2);
         }
     }
     (a, b)

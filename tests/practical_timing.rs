@@ -95,10 +95,26 @@ fn twin() {
             twin.mobile[c.mobile], twin.fixed[c.fixed]
         );
     }
+    // PMF_REPS=n: n more solves of the twin (of the clean problem with
+    // PMF_CLEAN), for a profiler.
+    let profiled = if std::env::var_os("PMF_CLEAN").is_some() {
+        &pb
+    } else {
+        &twin
+    };
     for _ in 0..var("PMF_REPS").unwrap_or(0) {
-        std::hint::black_box(solve(&twin).ok());
+        std::hint::black_box(solve(profiled).ok());
     }
-    for d in &solve(&pb).unwrap().diagnoses {
+    let clean = solve(&pb).unwrap();
+    for s in &clean.solutions {
+        println!(
+            "clean: solution {} dof {} notes {:?}",
+            s.method(),
+            s.dof(),
+            s.notes.to_vec()
+        );
+    }
+    for d in &clean.diagnoses {
         println!(
             "clean: diagnosis {:?} {:?}: {}",
             d.status, d.constraints, d.reason

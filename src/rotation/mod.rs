@@ -90,6 +90,18 @@ impl TwoAngle {
 }
 
 impl RotFamily {
+    /// Whether rotation `r` is surely more than `tol` radians from every
+    /// rotation of the family, by a cheap test (false when it cannot
+    /// tell): a two-angle family's rotations are on their own side
+    /// ([`TwoAngle::sibling_side`] at most zero, 2-Lipschitz), so one at
+    /// `s` on the sibling's side is at least `s/2` from them.
+    pub fn surely_farther(&self, r: &Rotation3<f64>, tol: f64) -> bool {
+        match self {
+            RotFamily::TwoAngle(two) => two.sibling_side(r) > 4.0 * tol + SIDE_ROUNDING,
+            _ => false,
+        }
+    }
+
     /// The valid intervals of a 1-DOF family's parameter (`None` for the
     /// other families).
     pub fn intervals(&self) -> Option<&[(f64, f64)]> {
@@ -127,6 +139,10 @@ const PROJECTION_POLISH_STEPS: usize = 3;
 /// A two-angle family whose single interval is this close to 2π long
 /// covers the whole turn: projection may then wrap around it.
 const FULL_TURN_SLACK: f64 = 1e-12;
+
+/// What rounding can leave of [`TwoAngle::sibling_side`] at a rotation of
+/// the family (one cross and one dot product of unit vectors).
+const SIDE_ROUNDING: f64 = 1e-12;
 
 /// Samples per interval a two-angle projection starts from, before the
 /// walk along the family shortens its step where the rotation turns fast.

@@ -83,6 +83,11 @@ fn dedupe(sols: &mut Vec<Solution>) {
     let holds = |o: &Solution, x: &Isometry3<f64>| {
         o.project(x, None).is_some_and(|(_, p)| same_pose(&p, x))
     };
+    // Cheap first: a representative surely off the other's family.
+    let off = |o: &Solution, x: &Isometry3<f64>| {
+        o.rotation
+            .surely_farther(&x.rotation.to_rotation_matrix(), SAME_POSE_TOL)
+    };
     let same = |o: &Solution, s: &Solution| {
         if s.dof() == 0 {
             return same_pose(&o.representative, &s.representative);
@@ -98,7 +103,9 @@ fn dedupe(sols: &mut Vec<Solution>) {
             // pieces can swap along the family).
             return true;
         }
-        holds(o, &s.representative)
+        !off(o, &s.representative)
+            && !off(s, &o.representative)
+            && holds(o, &s.representative)
             && holds(s, &o.representative)
             && away_instance(s).is_some_and(|x| holds(o, &x))
     };
