@@ -78,6 +78,10 @@ fn benches(c: &mut Criterion) {
             "block_ten_constraints.yaml",
             "solve/block_ten_constraints (10 consistent constraints, 2 poses)",
         ),
+        (
+            "pinned_two_distances.yaml",
+            "solve/pinned_two_distances (ball joint and two distances: two-angle, 2 subspaces)",
+        ),
     ] {
         let p = problem_in("benches/tasks", name);
         c.bench_function(row, |b| b.iter(|| solve(black_box(&p)).unwrap()));

@@ -56,6 +56,15 @@ const ALLOWED_MARGIN: f64 = 1e-9;
 /// pair of spheres one more).
 const MAX_ROWS: usize = 40;
 
+/// A long ball is tested as a tube only when the tube's radius is at most
+/// its radius over √ of this (the middle eigenvalue this many times the
+/// smallest).
+const TUBE_GAIN: f64 = 4.0;
+
+/// How far (radians, relative to the largest eigenvalue over the gap)
+/// rounding can turn the weakest eigenvector found from cross products.
+const EIGENVECTOR_ROUNDING: f64 = 1e-10;
+
 /// Balls of translations a cell's region is described by at most.
 pub(super) const MAX_BALLS: usize = 4;
 
@@ -612,17 +621,24 @@ impl Conditions {
             let a = r.a / r.delta;
             n += a * a.transpose();
         }
-        let eig = nalgebra::SymmetricEigen::new(n);
-        let mut order = [0, 1, 2];
-        order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
-        let [low, mid, top] = order.map(|i| eig.eigenvalues[i]);
-        let second = mid - EIGEN_ROUNDING * top;
-        if !(second > low && second > 0.0) {
+        // The tube is thinner only when the middle eigenvalue is well
+        // above the smallest; its eigenvector is then the largest cross
+        // product of two rows of N − λ₁I (rank two).
+        let (low, top) = eigen_range(&n);
+        let second = n.trace() - low - top - EIGEN_ROUNDING * top;
+        if !(second > 0.0 && second >= TUBE_GAIN * low.max(0.0)) {
             return None;
         }
-        let turned = EIGEN_ROUNDING * top / (second - low);
+        let m = n - Matrix3::identity() * low;
+        let rows = [0, 1, 2].map(|i| m.row(i).transpose());
+        let v = [(0, 1), (0, 2), (1, 2)]
+            .map(|(i, j)| rows[i].cross(&rows[j]))
+            .into_iter()
+            .max_by(|a, b| a.norm_squared().total_cmp(&b.norm_squared()))?
+            .try_normalize(0.0)?;
+        let turned = EIGENVECTOR_ROUNDING * top / (second - low.max(0.0));
         let radius = (spare.max(0.0) / second).sqrt() + turned * rho;
-        (radius < 0.5 * rho).then(|| (eig.eigenvectors.column(order[0]).into_owned(), radius))
+        (radius < rho / TUBE_GAIN.sqrt()).then_some((v, radius))
     }
 
     /// The values of `s` where the tube of radius ρ about the line
