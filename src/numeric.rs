@@ -46,11 +46,21 @@ pub const SAME_ROOT: f64 = 1e-9;
 /// The bracket `[a, b]` narrowed onto a maximum of `f` by golden section
 /// (one evaluation an iteration: the interior point kept is the next
 /// bracket's other one, as `GOLDEN² = 1 − GOLDEN`).
-pub fn golden_section(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> (f64, f64) {
+pub fn golden_section(f: &impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
+    golden_section_n(f, a, b, GOLDEN_ITERATIONS)
+}
+
+/// [`golden_section`] for `iterations`.
+fn golden_section_n(
+    f: &impl Fn(f64) -> f64,
+    mut a: f64,
+    mut b: f64,
+    iterations: usize,
+) -> (f64, f64) {
     let g = GOLDEN;
     let (mut m1, mut m2) = (b - g * (b - a), a + g * (b - a));
     let (mut f1, mut f2) = (f(m1), f(m2));
-    for _ in 0..GOLDEN_ITERATIONS {
+    for _ in 0..iterations {
         if f1 > f2 {
             (b, m2, f2) = (m2, m1, f1);
             m1 = b - g * (b - a);
@@ -74,7 +84,20 @@ pub fn golden_section(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> (f64, 
 /// assert!((x - 0.3).abs() < 1e-9);
 /// ```
 pub fn refine_max(f: &impl Fn(f64) -> f64, x0: f64, half: f64, lo: f64, hi: f64) -> f64 {
-    let (a, b) = golden_section(f, (x0 - half).max(lo), (x0 + half).min(hi));
+    refine_max_in(f, (x0, half), lo, hi, GOLDEN_ITERATIONS)
+}
+
+/// [`refine_max`] with `iterations` of golden section (fewer when a
+/// polish of the caller's own follows: its Newton steps start within
+/// `2·half·GOLDEN^iterations` of the maximum).
+pub fn refine_max_in(
+    f: &impl Fn(f64) -> f64,
+    (x0, half): (f64, f64),
+    lo: f64,
+    hi: f64,
+    iterations: usize,
+) -> f64 {
+    let (a, b) = golden_section_n(f, (x0 - half).max(lo), (x0 + half).min(hi), iterations);
     let mut x = 0.5 * (a + b);
     let h = NEWTON_STEP;
     for _ in 0..NEWTON_ITERATIONS {

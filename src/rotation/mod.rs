@@ -22,7 +22,7 @@ use std::sync::Arc;
 
 use crate::fundamental::Rotational;
 use crate::geometry::{angle_between, any_perpendicular, rot, rotation_between, Dir};
-use crate::numeric::{refine_max, BestSample, Params};
+use crate::numeric::{refine_max_in, BestSample, Params};
 use crate::tol::ANGULAR_EPS;
 
 /// Valid angular intervals of a 1-DOF family parameter, radians, each
@@ -71,6 +71,50 @@ pub struct TwoAngle {
     pub sign: f64,
     /// Where φ is valid.
     pub intervals: Intervals,
+    /// The second constraint's turn coefficients along φ.
+    pub turn: Turn,
+}
+
+/// The coefficients `(A, B, C)` of the second constraint of a two-angle
+/// family, `(Rot(u₁, ψ) u₂)·z = A cos ψ + B sin ψ + C` with
+/// `z = (Rot(v₁, φ)·Rα)ᵀ v₂`, as functions of φ: each is linear in
+/// `(1, cos φ, sin φ)` (z is), so they are kept as those three weights.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Turn {
+    /// Weights of `A`, `B`, `C` on `(1, cos φ, sin φ)`.
+    w: [[f64; 3]; 3],
+}
+
+impl Turn {
+    /// The coefficients for constraints `first` (its cone `Rot(v₁, φ)·Rα`)
+    /// and `second`.
+    pub fn of(first: &Rotational, second: &Rotational, ralpha: &Rotation3<f64>) -> Turn {
+        // Rot(v₁, −φ) v₂ = k(k·v₂) + cos φ (v₂ − k(k·v₂)) − sin φ (k × v₂).
+        let (k, x) = (first.uf.into_inner(), second.uf.into_inner());
+        let along = k * k.dot(&x);
+        let back = ralpha.inverse();
+        let z = [back * along, back * (x - along), back * -k.cross(&x)];
+        // A = (w − (k·w)k)·z, B = (k × w)·z, C = (k·w)(k·z) for k = u₁, w = u₂.
+        let (k, w) = (first.um.into_inner(), second.um.into_inner());
+        let rows = [w - k * k.dot(&w), k.cross(&w), k * k.dot(&w)];
+        Turn {
+            w: rows.map(|l| z.map(|zj| l.dot(&zj))),
+        }
+    }
+
+    /// `(A, B, C)` at φ.
+    pub fn at(&self, phi: f64) -> (f64, f64, f64) {
+        let (s, c) = phi.sin_cos();
+        let f = |w: &[f64; 3]| w[0] + w[1] * c + w[2] * s;
+        (f(&self.w[0]), f(&self.w[1]), f(&self.w[2]))
+    }
+
+    /// The discriminant of the second constraint (angle α₂) at φ: ≥ 0
+    /// where the family is valid.
+    pub fn discriminant(&self, phi: f64, alpha: f64) -> f64 {
+        let (a, b, c) = self.at(phi);
+        a * a + b * b - (alpha.cos() - c).powi(2)
+    }
 }
 
 impl TwoAngle {
@@ -147,6 +191,10 @@ const SIDE_ROUNDING: f64 = 1e-12;
 /// Samples per interval a two-angle projection starts from, before the
 /// walk along the family shortens its step where the rotation turns fast.
 const PROJECTION_SAMPLES: usize = 64;
+
+/// Golden-section iterations of a two-angle projection's refinement
+/// before its Newton steps and polish: 0.618²⁴ ≈ 1e-5 of the bracket.
+const PROJECTION_GOLDEN: usize = 24;
 
 /// Largest rotation (radians) between neighbouring samples of a two-angle
 /// projection's walk: where ψ turns fast with φ (its second constraint's
@@ -309,11 +357,10 @@ impl RotFamily {
             second,
             ralpha,
             sign,
+            turn,
             ..
         } = &**two;
-        let m = rot(&first.uf, phi) * ralpha;
-        let z = m.inverse() * second.uf.into_inner();
-        let (a, b, c) = turn_coefficients(&first.um, &second.um.into_inner(), &z);
+        let (a, b, c) = turn.at(phi);
         let rho = a.hypot(b);
         if rho < ANGULAR_EPS {
             return None;
@@ -323,20 +370,7 @@ impl RotFamily {
             return None;
         }
         let psi = b.atan2(a) + sign * x.clamp(-1.0, 1.0).acos();
-        Some(m * rot(&first.um, psi))
-    }
-
-    /// Discriminant of the second constraint at φ (≥ 0 where valid).
-    pub(crate) fn two_angle_discriminant(
-        first: &Rotational,
-        second: &Rotational,
-        ralpha: &Rotation3<f64>,
-        phi: f64,
-    ) -> f64 {
-        let m = rot(&first.uf, phi) * ralpha;
-        let z = m.inverse() * second.uf.into_inner();
-        let (a, b, c) = turn_coefficients(&first.um, &second.um.into_inner(), &z);
-        a * a + b * b - (second.alpha.cos() - c).powi(2)
+        Some(rot(&first.uf, phi) * ralpha * rot(&first.um, psi))
     }
 
     /// The nearest rotation of the family to `target` (geodesic distance),
@@ -405,7 +439,13 @@ impl RotFamily {
                     } else {
                         (lo, hi)
                     };
-                    let phi = refine_max(&score, h, WARM_START_HALF_WIDTH, lo, hi);
+                    let phi = refine_max_in(
+                        &score,
+                        (h, WARM_START_HALF_WIDTH),
+                        lo,
+                        hi,
+                        PROJECTION_GOLDEN,
+                    );
                     let phi = self.polish_two_angle(phi, target);
                     return self
                         .two_angle_at(phi)
@@ -421,7 +461,7 @@ impl RotFamily {
                 } else {
                     interval
                 };
-                let phi = refine_max(&score, c.x, c.step, lo, hi);
+                let phi = refine_max_in(&score, (c.x, c.step), lo, hi, PROJECTION_GOLDEN);
                 let mut phi = self.polish_two_angle(phi, target);
                 if full {
                     // Refined across the turn's seam: back into its range.

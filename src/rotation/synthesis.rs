@@ -10,7 +10,7 @@ use smallvec::SmallVec;
 use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
 
-use super::{cone_base, solve_turn, turn_coefficients, Intervals, RotFamily, TwoAngle};
+use super::{cone_base, solve_turn, turn_coefficients, Intervals, RotFamily, Turn, TwoAngle};
 use crate::fundamental::{Rotational, Sources, Tagged};
 use crate::geometry::{angle_between, rot, rotation_between, Dir};
 use crate::numeric::{bisect, roots_on};
@@ -59,7 +59,8 @@ fn two_angle_intervals(
     second: &Rotational,
     ralpha: &Rotation3<f64>,
 ) -> Intervals {
-    let f = |phi: f64| RotFamily::two_angle_discriminant(first, second, ralpha, phi);
+    let turn = Turn::of(first, second, ralpha);
+    let f = |phi: f64| turn.discriminant(phi, second.alpha);
     let n = ROOT_SAMPLES;
     let samples: Vec<f64> = (0..n).map(|i| f(-PI + TAU * i as f64 / n as f64)).collect();
     let mut out = Intervals::new();
@@ -73,7 +74,7 @@ fn two_angle_intervals(
     let mut open: Option<f64> = None;
     for k in 0..n {
         let (a, b) = (at(k), at(k + 1));
-        let (fa, fb) = (f(a), f(b));
+        let (fa, fb) = (samples[(start + k) % n], samples[(start + k + 1) % n]);
         if fa < 0.0 && fb >= 0.0 {
             open = Some(bisect(&f, a, b));
         } else if fa >= 0.0 && fb < 0.0 {
@@ -259,6 +260,7 @@ fn apply_to_cone(
                 ralpha,
                 sign,
                 intervals: intervals.clone(),
+                turn: Turn::of(f0, c, &ralpha),
             }))
         }));
     }
@@ -386,6 +388,34 @@ mod tests {
         assert!((angle_between(&(r * u.into_inner()), &v) - 0.7).abs() < 1e-12);
         let again = fam.instance(&p).unwrap();
         assert!((again.matrix() - r.matrix()).norm() < 1e-10);
+    }
+
+    #[test]
+    fn turn_weights_give_the_coefficients_of_the_turned_cone() {
+        use rand::{Rng, SeedableRng};
+        let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let unit = |g: &mut rand_chacha::ChaCha8Rng| {
+            let v = Vector3::new(
+                g.gen_range(-1.0..1.0),
+                g.gen_range(-1.0..1.0),
+                g.gen_range(-1.0..1.0),
+            );
+            Unit::new_normalize(v)
+        };
+        for _ in 0..100 {
+            let first = Rotational::new(unit(&mut g), unit(&mut g), g.gen_range(0.0..3.0));
+            let second = Rotational::new(unit(&mut g), unit(&mut g), g.gen_range(0.0..3.0));
+            let ralpha = cone_base(&first.um, &first.uf, first.alpha);
+            let turn = Turn::of(&first, &second, &ralpha);
+            for i in 0..16 {
+                let phi = -3.0 + 0.4 * i as f64;
+                let m = crate::geometry::rot(&first.uf, phi) * ralpha;
+                let z = m.inverse() * second.uf.into_inner();
+                let (a, b, c) = turn_coefficients(&first.um, &second.um.into_inner(), &z);
+                let (a2, b2, c2) = turn.at(phi);
+                assert!((a - a2).abs() + (b - b2).abs() + (c - c2).abs() < 1e-14);
+            }
+        }
     }
 
     #[test]
