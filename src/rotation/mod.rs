@@ -192,6 +192,9 @@ const SIDE_ROUNDING: f64 = 1e-12;
 /// walk along the family shortens its step where the rotation turns fast.
 const PROJECTION_SAMPLES: usize = 64;
 
+/// The share of the allowed gap a two-angle walk's next step aims at.
+const WALK_AIM: f64 = 0.8;
+
 /// Golden-section iterations of a two-angle projection's refinement
 /// before its Newton steps and polish: 0.618²⁴ ≈ 1e-5 of the bracket.
 const PROJECTION_GOLDEN: usize = 24;
@@ -520,7 +523,7 @@ impl RotFamily {
             } else {
                 PROJECTION_MIN_STEP.max((hi - cur.0) / PROJECTION_WALK_BUDGET as f64)
             };
-            let next = walk_step(&at, &cur, step.min(hi - cur.0), min_step, hi);
+            let (next, room) = walk_step(&at, &cur, step.min(hi - cur.0), min_step, hi);
             let h = next.0 - cur.0;
             // `cur` is a local maximum between its neighbours.
             let before = prev.map_or(f64::NEG_INFINITY, |(_, s)| s);
@@ -530,7 +533,16 @@ impl RotFamily {
             }
             prev = Some((cur.0, cur.2));
             cur = next;
-            step = (2.0 * h).min(coarse);
+            // The next step from how much of the allowed gap this one
+            // took (the gap grows about linearly with the step): most
+            // steps then take one evaluation. One taken at the smallest
+            // step over a larger gap (a fast turn, a gap's edge) doubles.
+            let grow = if room >= 1.0 {
+                (WALK_AIM * room).clamp(0.5, 2.0)
+            } else {
+                2.0
+            };
+            step = (h * grow).min(coarse);
             if h <= 0.0 {
                 break;
             }
@@ -634,14 +646,15 @@ fn off_target(s: f64) -> f64 {
 /// The next sample of the walk after `cur` (through `at`), a step of at
 /// most `h`, halved until neighbouring rotations are within
 /// [`PROJECTION_MAX_GAP`] and within half the nearer one's angle to the
-/// target, or down to `min_step`; never a sliver before `hi`.
+/// target, or down to `min_step`; never a sliver before `hi`. With it, the
+/// allowed gap over the gap taken (∞ for none).
 fn walk_step(
     at: &impl Fn(f64) -> WalkSample,
     cur: &WalkSample,
     mut h: f64,
     min_step: f64,
     hi: f64,
-) -> WalkSample {
+) -> (WalkSample, f64) {
     loop {
         // No sliver of a step left before the end (a sample there would
         // bracket nothing).
@@ -664,7 +677,12 @@ fn walk_step(
         };
         let allowed = PROJECTION_MAX_GAP.min(0.5 * off_target(cur.2).min(off_target(s)));
         if gap <= allowed || h <= min_step {
-            return (x, r, s);
+            let room = if gap > 0.0 {
+                allowed / gap
+            } else {
+                f64::INFINITY
+            };
+            return ((x, r, s), room);
         }
         h *= 0.5;
     }
