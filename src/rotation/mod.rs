@@ -83,6 +83,17 @@ pub struct TwoAngle {
 pub struct Turn {
     /// Weights of `A`, `B`, `C` on `(1, cos φ, sin φ)`.
     w: [[f64; 3]; 3],
+    /// `cos α₂`.
+    cos_alpha: f64,
+}
+
+/// The rotation about `axis` whose angle has cosine `c` and sine `s`
+/// (Rodrigues: `c·I + (1 − c)·k kᵀ + s·[k]×`).
+fn rot_cs(axis: &Dir, c: f64, s: f64) -> Rotation3<f64> {
+    let k = axis.into_inner();
+    let m =
+        nalgebra::Matrix3::identity() * c + k * k.transpose() * (1.0 - c) + k.cross_matrix() * s;
+    Rotation3::from_matrix_unchecked(m)
 }
 
 impl Turn {
@@ -99,21 +110,27 @@ impl Turn {
         let rows = [w - k * k.dot(&w), k.cross(&w), k * k.dot(&w)];
         Turn {
             w: rows.map(|l| z.map(|zj| l.dot(&zj))),
+            cos_alpha: second.alpha.cos(),
         }
     }
 
     /// `(A, B, C)` at φ.
     pub fn at(&self, phi: f64) -> (f64, f64, f64) {
         let (s, c) = phi.sin_cos();
+        self.at_cs(c, s)
+    }
+
+    /// `(A, B, C)` at the φ of cosine `c` and sine `s`.
+    fn at_cs(&self, c: f64, s: f64) -> (f64, f64, f64) {
         let f = |w: &[f64; 3]| w[0] + w[1] * c + w[2] * s;
         (f(&self.w[0]), f(&self.w[1]), f(&self.w[2]))
     }
 
-    /// The discriminant of the second constraint (angle α₂) at φ: ≥ 0
-    /// where the family is valid.
-    pub fn discriminant(&self, phi: f64, alpha: f64) -> f64 {
+    /// The discriminant of the second constraint at φ: ≥ 0 where the
+    /// family is valid.
+    pub fn discriminant(&self, phi: f64) -> f64 {
         let (a, b, c) = self.at(phi);
-        a * a + b * b - (alpha.cos() - c).powi(2)
+        a * a + b * b - (self.cos_alpha - c).powi(2)
     }
 }
 
@@ -357,23 +374,27 @@ impl RotFamily {
         };
         let TwoAngle {
             first,
-            second,
             ralpha,
             sign,
             turn,
             ..
         } = &**two;
-        let (a, b, c) = turn.at(phi);
-        let rho = a.hypot(b);
+        // ψ = β + sign·γ with cos β = A/ρ, sin β = B/ρ, cos γ = x: its
+        // cosine and sine from theirs, without the angles.
+        let (sp, cp) = phi.sin_cos();
+        let (a, b, c) = turn.at_cs(cp, sp);
+        let rho = (a * a + b * b).sqrt();
         if rho < ANGULAR_EPS {
             return None;
         }
-        let x = (second.alpha.cos() - c) / rho;
+        let x = (turn.cos_alpha - c) / rho;
         if x.abs() > 1.0 + COS_ROUNDING {
             return None;
         }
-        let psi = b.atan2(a) + sign * x.clamp(-1.0, 1.0).acos();
-        Some(rot(&first.uf, phi) * ralpha * rot(&first.um, psi))
+        let (cg, sg) = (x.clamp(-1.0, 1.0), (1.0 - x * x).max(0.0).sqrt() * sign);
+        let (cb, sb) = (a / rho, b / rho);
+        let turned = rot_cs(&first.um, cb * cg - sb * sg, sb * cg + cb * sg);
+        Some(rot_cs(&first.uf, cp, sp) * ralpha * turned)
     }
 
     /// The nearest rotation of the family to `target` (geodesic distance),

@@ -60,7 +60,7 @@ fn two_angle_intervals(
     ralpha: &Rotation3<f64>,
 ) -> Intervals {
     let turn = Turn::of(first, second, ralpha);
-    let f = |phi: f64| turn.discriminant(phi, second.alpha);
+    let f = |phi: f64| turn.discriminant(phi);
     let n = ROOT_SAMPLES;
     let samples: Vec<f64> = (0..n).map(|i| f(-PI + TAU * i as f64 / n as f64)).collect();
     let mut out = Intervals::new();
