@@ -261,8 +261,9 @@ const WARM_START_HALF_WIDTH: f64 = 0.2;
 /// apart), or −∞ where the family has no rotation: the score a two-angle
 /// projection maximises.
 fn trace_score(r: Option<&Rotation3<f64>>, target: &Rotation3<f64>) -> f64 {
+    // trace(Rᵀ T) = Σ Rᵢⱼ Tᵢⱼ.
     r.map_or(f64::NEG_INFINITY, |r| {
-        (r.inverse() * target).matrix().trace()
+        r.matrix().component_mul(target.matrix()).sum()
     })
 }
 
@@ -696,7 +697,8 @@ fn walk_step(
             // can be next to it).
             _ => f64::INFINITY,
         };
-        let allowed = PROJECTION_MAX_GAP.min(0.5 * off_target(cur.2).min(off_target(s)));
+        // The nearer one's angle: acos falls as the score rises.
+        let allowed = PROJECTION_MAX_GAP.min(0.5 * off_target(cur.2.max(s)));
         if gap <= allowed || h <= min_step {
             let room = if gap > 0.0 {
                 allowed / gap
