@@ -118,11 +118,15 @@ pub fn combine_in_place(b: &mut Branch, split: &mut Vec<Branch>) -> Outcome {
         // finitely many points, then rewrite again.
         match pin_points(&b.trans) {
             Pinning::None => break,
-            Pinning::Incompatible { conflict, reason } => {
+            Pinning::Incompatible {
+                conflict,
+                reason,
+                miss,
+            } => {
                 return Outcome::Incompatible {
                     conflict,
                     reason,
-                    miss: 0.0,
+                    miss,
                 }
             }
             Pinning::Pinned {

@@ -26,7 +26,7 @@ use smallvec::SmallVec;
 use super::rules::{mobile_point, same_point};
 use crate::fundamental::{Locus, Sources, Tagged, Translational};
 use crate::tol::LINEAR_EPS;
-use crate::translation::{intersect_into, Piece, Pieces, TransFail};
+use crate::translation::{gap, intersect_into, Piece, Pieces, TransFail};
 
 /// Most loci on one mobile point considered at once (its own constraints
 /// and the rigidity spheres).
@@ -59,6 +59,9 @@ pub(super) enum Pinning {
         conflict: Sources,
         /// Why.
         reason: String,
+        /// How far apart (metres) the two loci of a conflict of two are
+        /// ([`gap`]; 0 for more).
+        miss: f64,
     },
 }
 
@@ -161,9 +164,15 @@ pub(super) fn pin_points(trans: &[Tagged<Translational>]) -> Pinning {
             }
             Ok(_) => {}
             Err(TransFail::Empty | TransFail::Inconsistent { .. }) => {
+                let kept = minimal_conflict(&loci);
+                let miss = match kept[..] {
+                    [(a, _), (b, _)] => gap(&a, &b),
+                    _ => 0.0,
+                };
                 return Pinning::Incompatible {
-                    conflict: minimal_conflict(&loci),
+                    conflict: kept.iter().fold(Sources::default(), |s, l| s.union(&l.1)),
                     reason: "the loci of one mobile point (its constraints, and spheres about the points already pinned) do not meet".into(),
+                    miss,
                 };
             }
             Err(_) => {}
@@ -187,8 +196,8 @@ fn fails(loci: &[(Locus, Sources)]) -> bool {
 }
 
 /// A minimal subset of failing loci (deletion filter: a locus is dropped
-/// when the others still fail without it), as input constraints.
-fn minimal_conflict(loci: &Loci) -> Sources {
+/// when the others still fail without it).
+fn minimal_conflict(loci: &Loci) -> Loci {
     let mut kept = loci.clone();
     let mut k = 0;
     while k < kept.len() {
@@ -200,7 +209,7 @@ fn minimal_conflict(loci: &Loci) -> Sources {
             k += 1;
         }
     }
-    kept.iter().fold(Sources::default(), |s, l| s.union(&l.1))
+    kept
 }
 
 #[cfg(test)]
@@ -347,10 +356,12 @@ mod tests {
                 2,
             ),
         ];
-        let Pinning::Incompatible { conflict, .. } = pin_points(&trans) else {
+        let Pinning::Incompatible { conflict, miss, .. } = pin_points(&trans) else {
             panic!("not incompatible")
         };
         assert_eq!(conflict.indices(), vec![0, 1]);
+        // Radii 1 m and 3 m about one centre: 2 m apart.
+        assert!((miss - 2.0).abs() < 1e-12, "miss {miss}");
     }
 
     #[test]
@@ -374,9 +385,11 @@ mod tests {
                 1,
             ),
         ];
-        let Pinning::Incompatible { conflict, .. } = pin_points(&trans) else {
+        let Pinning::Incompatible { conflict, miss, .. } = pin_points(&trans) else {
             panic!("not incompatible")
         };
         assert_eq!(conflict.indices(), vec![0, 1]);
+        // The axis is 2 m from the cylinder about the other line.
+        assert!((miss - 2.0).abs() < 1e-12, "miss {miss}");
     }
 }

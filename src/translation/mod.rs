@@ -5,9 +5,11 @@
 //! its own parameters. No heap allocation: everything lives in fixed-size
 //! arrays (see [`crate::tol::MAX_BRANCH_TRANSLATIONAL`]).
 
+mod gap;
 mod intersect;
 mod polish;
 
+pub use gap::gap;
 pub use intersect::{excess_residuals, intersect_into};
 
 use arrayvec::ArrayVec;
