@@ -79,6 +79,10 @@ fn benches(c: &mut Criterion) {
             "solve/block_ten_constraints (10 consistent constraints, 2 poses)",
         ),
         (
+            "tetrahedron_dead_branch.yaml",
+            "solve/tetrahedron_dead_branch (3-2-1, a dead branch missing by 4.5 mrad, 2 poses)",
+        ),
+        (
             "pinned_two_distances.yaml",
             "solve/pinned_two_distances (ball joint and two distances: two-angle, 2 subspaces)",
         ),

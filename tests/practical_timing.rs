@@ -105,6 +105,9 @@ fn twin() {
     for _ in 0..var("PMF_REPS").unwrap_or(0) {
         std::hint::black_box(solve(profiled).ok());
     }
+    if std::env::var_os("PMF_DUMP").is_some() {
+        println!("clean problem: {pb:?}\nX* {x:?}");
+    }
     let clean = solve(&pb).unwrap();
     for s in &clean.solutions {
         println!(

@@ -42,9 +42,11 @@ fn check(name: &str, problem: &Problem, n: usize, all: bool) {
 
 #[test]
 fn shipped_tasks_give_samples_on_their_subspaces() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/tasks");
-    let mut names: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
+    // The shipped tasks and those only the benchmarks use.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut names: Vec<_> = ["config/tasks", "benches/tasks"]
+        .iter()
+        .flat_map(|dir| std::fs::read_dir(root.join(dir)).unwrap())
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == "yaml"))
         .collect();

@@ -18,22 +18,33 @@ use crate::fundamental::{LocusKind, Rotational, Sources, Tagged, Translational};
 use crate::numeric::{Params, GOLDEN};
 use crate::rotation::RotFamily;
 use crate::solution::{Solution, Status, TransSet};
-use crate::tol::MAX_BRANCH_TRANSLATIONAL;
+use crate::tol::{CONSISTENCY_EPS, MAX_BRANCH_TRANSLATIONAL};
 use crate::translation::{intersect_into, Pieces, TransFail};
 
 /// Tries of [`any_instance`] before a subspace is left without a
 /// representative (and fails verification).
 const INSTANCE_TRIES: usize = 64;
 
-/// A miss (radians) of the rewritten rotational constraints that proves a
-/// branch incompatible without a search, away from a degenerate
-/// configuration. There the rewriting is exact but for the choices its
-/// rules make with [`crate::tol::LINEAR_EPS`] (a sphere taken as tangent
-/// to a line it misses by 1e-9 m), which move a derived direction by at
-/// most √(2·1e-9 m · L) / L over a lever arm L: under 5e-3 rad for
-/// features from 0.1 mm. Twice that is clear of them; the 3-2-1 and pin
-/// branches users build miss by 0.3 rad typically.
+/// The largest miss (radians) of the rewritten rotational constraints
+/// needed to prove a branch incompatible without a search, away from a
+/// degenerate configuration ([`BranchCtx::rewritten_miss`] asks less of
+/// a task whose features are long). There the rewriting is exact but for
+/// the choices its rules make with [`crate::tol::LINEAR_EPS`] (a sphere
+/// taken as tangent to a line it misses by 1e-9 m), which move a derived
+/// direction by at most √(2·1e-9 m · L) / L over a lever arm L: under
+/// 5e-3 rad for features from 0.1 mm. Twice that is clear of them; the
+/// 3-2-1 and pin branches users build miss by 0.3 rad typically.
 const REWRITTEN_MISS: f64 = 1e-2;
+
+/// The least miss (radians) that proves a branch incompatible: above the
+/// rules' relative decisions (an arccosine's argument clamped within
+/// [`crate::tol::ANGULAR_EPS`] of 1 moves an angle by √(2·1e-9) < 5e-5).
+const REWRITTEN_MISS_FLOOR: f64 = 1e-4;
+
+/// The share of the task's extent by which a closed-form root may move
+/// when a line–quadric discriminant within its relative tolerance (1e-12)
+/// is taken as a tangency: √1e-12.
+const DISCRIMINANT_MOVE: f64 = 1e-6;
 
 /// A gap between the loci of two rewritten translational constraints a
 /// rule found in conflict, relative to the task's extent
@@ -164,13 +175,32 @@ impl<'a> BranchCtx<'a> {
         sink: &mut Sink,
     ) -> bool {
         let wide = || gap.is_finite() && gap >= (REWRITTEN_GAP * self.b.length).max(SMALLEST_GAP);
+        let miss = || self.rewritten_miss();
         let proven = self.certify
-            && (rewritten.is_some_and(|rot| sink.proves_miss(rot, REWRITTEN_MISS)) || wide())
+            && (wide() || rewritten.is_some_and(|rot| sink.proves_miss(rot, miss())))
             || sink.proves_miss(&self.original().rot, descent::NEARLY_SATISFIED);
         if proven {
             sink.reject(Status::Incompatible, src, reason);
         }
         proven
+    }
+
+    /// The miss of the rewritten rotational constraints that proves this
+    /// branch incompatible: [`REWRITTEN_MISS`] at most, less where the
+    /// task's features are long against its extent `E`. A rule's decision
+    /// with a tolerance (a sphere within 2·r·[`CONSISTENCY_EPS`] of tangent
+    /// to a plane taken as touching it, a discriminant within rounding of
+    /// zero) moves a derived point by at most √(2·E·1e-8) or 1e-6·E; over
+    /// a lever arm of at least the smallest feature `ℓ`
+    /// ([`super::smallest_feature`]) that turns a derived direction by that
+    /// over `ℓ`. Twice that, and never below [`REWRITTEN_MISS_FLOOR`].
+    fn rewritten_miss(&self) -> f64 {
+        let e = self.b.length;
+        let moved = (2.0 * e * CONSISTENCY_EPS)
+            .sqrt()
+            .max(DISCRIMINANT_MOVE * e);
+        let feature = super::smallest_feature(self.problem);
+        (2.0 * moved / feature).clamp(REWRITTEN_MISS_FLOOR, REWRITTEN_MISS)
     }
 
     /// Synthesises the solutions of the branch: rotational candidates, then
