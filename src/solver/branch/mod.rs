@@ -46,10 +46,12 @@ const REWRITTEN_MISS_FLOOR: f64 = 1e-4;
 /// is taken as a tangency: √1e-12.
 const DISCRIMINANT_MOVE: f64 = 1e-6;
 
-/// A gap between the loci of two rewritten translational constraints a
-/// rule found in conflict, relative to the task's extent
-/// ([`super::extent`]), that proves a branch incompatible without a search,
-/// away from a degenerate configuration. The rules' decisions with
+/// The largest gap between the loci of two rewritten translational
+/// constraints a rule found in conflict, relative to the task's extent
+/// ([`super::extent`]), needed to prove a branch incompatible without a
+/// search, away from a degenerate configuration
+/// ([`BranchCtx::rewritten_gap`] asks less of a task whose features are
+/// long). The rules' decisions with
 /// [`crate::tol::LINEAR_EPS`] move a derived point by at most
 /// √(2·1e-9 m · L) over a length L (a sphere taken as tangent to a line it
 /// misses): under 1e-2 L for every L from 20 µm. The dead side of a
@@ -161,11 +163,11 @@ impl<'a> BranchCtx<'a> {
     /// the numeric stage's search when that search could find nothing: its
     /// own rotational constraints, before the rewriting, prove that every
     /// rotation misses one of them by at least [`descent::NEARLY_SATISFIED`]
-    /// ([`Sink::proves_miss`], exact); or, away from a degenerate configuration,
-    /// the `rewritten` rotational ones prove a miss of [`REWRITTEN_MISS`],
-    /// or the two rewritten translational constraints in conflict miss
-    /// each other by `gap` metres, at least [`REWRITTEN_GAP`] of the task's
-    /// extent. Whether it did.
+    /// ([`Sink::proves_miss`], exact); or, away from a degenerate
+    /// configuration, the two rewritten translational constraints in
+    /// conflict miss each other by `gap` metres, at least
+    /// [`Self::rewritten_gap`], or the `rewritten` rotational ones prove a
+    /// miss of [`Self::rewritten_miss`]. Whether it did.
     fn proven_incompatible(
         &self,
         rewritten: Option<&[Tagged<Rotational>]>,
@@ -174,7 +176,7 @@ impl<'a> BranchCtx<'a> {
         reason: &str,
         sink: &mut Sink,
     ) -> bool {
-        let wide = || gap.is_finite() && gap >= (REWRITTEN_GAP * self.b.length).max(SMALLEST_GAP);
+        let wide = || gap.is_finite() && gap >= self.rewritten_gap();
         let miss = || self.rewritten_miss();
         let proven = self.certify
             && (wide() || rewritten.is_some_and(|rot| sink.proves_miss(rot, miss())))
@@ -185,22 +187,39 @@ impl<'a> BranchCtx<'a> {
         proven
     }
 
-    /// The miss of the rewritten rotational constraints that proves this
-    /// branch incompatible: [`REWRITTEN_MISS`] at most, less where the
-    /// task's features are long against its extent `E`. A rule's decision
-    /// with a tolerance (a sphere within 2·r·[`CONSISTENCY_EPS`] of tangent
-    /// to a plane taken as touching it, a discriminant within rounding of
-    /// zero) moves a derived point by at most √(2·E·1e-8) or 1e-6·E; over
-    /// a lever arm of at least the smallest feature `ℓ`
-    /// ([`super::smallest_feature`]) that turns a derived direction by that
-    /// over `ℓ`. Twice that, and never below [`REWRITTEN_MISS_FLOOR`].
-    fn rewritten_miss(&self) -> f64 {
+    /// How far a rule's decision with a tolerance can move what the
+    /// rewriting derives, with the task's smallest feature `ℓ`
+    /// ([`super::smallest_feature`]): a sphere within 2·r·[`CONSISTENCY_EPS`]
+    /// of tangent to a plane taken as touching it, or a discriminant within
+    /// rounding of zero, moves a derived point by at most √(2·E·1e-8) or
+    /// 1e-6·E (`E` the task's extent); over a lever arm of at least `ℓ`
+    /// that turns a derived direction by that over `ℓ`. (metres, `ℓ`)
+    fn tolerance_moves(&self) -> (f64, f64) {
         let e = self.b.length;
         let moved = (2.0 * e * CONSISTENCY_EPS)
             .sqrt()
             .max(DISCRIMINANT_MOVE * e);
-        let feature = super::smallest_feature(self.problem);
+        (moved, super::smallest_feature(self.problem))
+    }
+
+    /// The miss of the rewritten rotational constraints that proves this
+    /// branch incompatible: twice the turn [`Self::tolerance_moves`] can
+    /// give a derived direction, between [`REWRITTEN_MISS_FLOOR`] and
+    /// [`REWRITTEN_MISS`].
+    fn rewritten_miss(&self) -> f64 {
+        let (moved, feature) = self.tolerance_moves();
         (2.0 * moved / feature).clamp(REWRITTEN_MISS_FLOOR, REWRITTEN_MISS)
+    }
+
+    /// The gap between two rewritten translational loci that proves this
+    /// branch incompatible: twice what [`Self::tolerance_moves`] can move a
+    /// derived point, directly or through a turned direction over the
+    /// extent `E`, between [`SMALLEST_GAP`] and [`REWRITTEN_GAP`]·E.
+    fn rewritten_gap(&self) -> f64 {
+        let e = self.b.length;
+        let (moved, feature) = self.tolerance_moves();
+        (2.0 * moved * (1.0 + e / feature))
+            .clamp(SMALLEST_GAP, (REWRITTEN_GAP * e).max(SMALLEST_GAP))
     }
 
     /// Synthesises the solutions of the branch: rotational candidates, then
