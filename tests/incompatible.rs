@@ -170,3 +170,107 @@ fn a_dead_branch_missing_by_milliradians_is_named_and_the_live_poses_kept() {
     let proven = nearest - lever * std::f64::consts::PI / steps as f64;
     assert!(proven > 1e-4, "the dead branch reaches the wall: {nearest}");
 }
+
+/// A live branch stays live where the rules decide a near-tangency with a
+/// tolerance (the thresholds that prove dead branches follow the task's
+/// features: they must not kill it). A tetrahedron placed 3-2-1 at a
+/// sampled pose X*, its rail tilted ε from tangent to the sphere about
+/// the seat, so the rail meets that sphere at X*'s edge point and again
+/// 2·r·ε away: for ε from 1e-9 to 1e-5 the rules may merge the two roots
+/// (within their discriminant's rounding) and move the pin by up to r·ε.
+/// Every other case the wall is tangent to the face point's circle too.
+/// Every answer verifies, and a complete one holds a pose near X*: within
+/// 2·r·ε, and as far again as a tangency's conditioning lets a pose hold
+/// every constraint within the promise.
+#[test]
+fn a_live_branch_near_a_tangency_is_kept() {
+    use rand::Rng;
+    let mut rng = common::rng(27);
+    let mut checked = 0;
+    for case in 0..300 {
+        let x = common::pose(&mut rng);
+        let (apex, edge, face) = (
+            common::vec3(&mut rng, 1.0),
+            common::vec3(&mut rng, 1.0),
+            common::vec3(&mut rng, 1.0),
+        );
+        let r = (edge - apex).norm();
+        if r < 0.2 || (face - apex).norm() < 0.2 || (face - edge).norm() < 0.2 {
+            continue;
+        }
+        let (seat, on_rail, on_wall) = (
+            x * Point3::from(apex),
+            x * Point3::from(edge),
+            x * Point3::from(face),
+        );
+        let n = (on_rail - seat).normalize();
+        let tangent = n.cross(&common::unit(&mut rng)).normalize();
+        let eps: f64 = [1e-9, 1e-8, 1e-7, 3e-7, 1e-6, 3e-6, 1e-5][case % 7];
+        // Tilted towards the seat: the second meeting is 2·r·ε along it.
+        let dir = tangent * eps.cos() - n * eps.sin();
+        // Every other case, the wall is tangent to the circle the face
+        // point can take about the seat–edge axis: the rotation is then a
+        // double root too, and a moved pin leaves the rewritten rotational
+        // constraints missing by about the pin's move over the lever.
+        let wall = if case % 2 == 0 {
+            common::unit(&mut rng)
+        } else {
+            let radial = (on_wall - seat) - n * n.dot(&(on_wall - seat));
+            (radial.normalize() + n * rng.gen_range(-1.0..1.0)).normalize()
+        };
+        let pb = Problem {
+            mobile: [apex, edge, face]
+                .map(|p| Element::Point(Point3::from(p)))
+                .to_vec(),
+            fixed: vec![
+                Element::Point(seat),
+                Element::Line(Line::new(on_rail, dir).unwrap()),
+                Element::Plane(Plane::new(on_wall, wall).unwrap()),
+            ],
+            constraints: (0..3)
+                .map(|k| Constraint::new(Relation::Coincident, k, k, 0.0))
+                .collect(),
+        };
+        assert!(common::max_residual(&pb, &x) < 1e-12);
+        let report = solve(&pb).unwrap();
+        for s in &report.solutions {
+            let res = common::max_residual(&pb, &s.representative);
+            assert!(
+                res < 1e-9,
+                "case {case} ε {eps:e}: a pose with residual {res:e}"
+            );
+        }
+        if !report.complete {
+            continue;
+        }
+        let apart = |s: &pmf::Solution| {
+            let d = s.representative.inverse() * x;
+            d.translation.vector.norm() + d.rotation.angle()
+        };
+        let nearest = report
+            .solutions
+            .iter()
+            .map(apart)
+            .fold(f64::INFINITY, f64::min);
+        // At a tangency a pose √(lever · miss) from the double root holds
+        // every constraint within the promise (the rail near the seat's
+        // sphere); behind two nested ones (the wall near the face point's
+        // circle too) the fourth root.
+        let lever = (face - apex).norm().max(r);
+        let miss = (2.0 * r * eps + 1e-9) / lever;
+        let slack = 4.0
+            * lever
+            * if case % 2 == 0 {
+                miss.sqrt()
+            } else {
+                miss.sqrt().sqrt()
+            };
+        assert!(
+            nearest < 2.0 * r * eps + slack,
+            "case {case} ε {eps:e}: complete, but no pose near X* (nearest {nearest:e}); {:?}",
+            report.diagnoses
+        );
+        checked += 1;
+    }
+    assert!(checked > 150, "only {checked} complete answers");
+}

@@ -195,32 +195,24 @@ pub(crate) fn extent(problem: &Problem) -> f64 {
         .max(diagonal(problem.mobile.iter()))
 }
 
-/// The task's smallest feature (metres): the shortest distance above
+/// The task's smallest lever (metres): the shortest distance above
 /// [`crate::tol::LINEAR_EPS`] between two points of one side (mobile or
-/// fixed), from a point to a line or a plane of its side, or a distance
-/// value; infinite when there is none. The lever arm over which a moved
-/// derived point turns a derived direction is at least this.
+/// fixed); infinite when there is none. The rules derive directions
+/// between points of one side (two pinned points, a pin and a fixed point
+/// a mobile line passes through), so a moved derived point turns a
+/// derived direction over a lever of at least this; distances to lines
+/// and planes, and distance values, enter the derived angles' sines and
+/// cosines, not as levers.
 pub(crate) fn smallest_feature(problem: &Problem) -> f64 {
     let mut least = f64::INFINITY;
-    let mut note = |d: f64| {
-        if d > crate::tol::LINEAR_EPS {
-            least = least.min(d);
-        }
-    };
-    for c in &problem.constraints {
-        if c.relation == catalogue::Relation::Distance {
-            note(c.value.abs());
-        }
-    }
     for side in [&problem.mobile, &problem.fixed] {
         for (i, a) in side.iter().enumerate() {
             let Element::Point(p) = a else { continue };
-            for (j, b) in side.iter().enumerate() {
-                match b {
-                    Element::Point(q) if j > i => note((q - p).norm()),
-                    Element::Line(l) => note(l.distance_to(p)),
-                    Element::Plane(f) => note(f.signed_distance(p).abs()),
-                    Element::Point(_) => {}
+            for b in &side[i + 1..] {
+                let Element::Point(q) = b else { continue };
+                let d = (q - p).norm();
+                if d > crate::tol::LINEAR_EPS {
+                    least = least.min(d);
                 }
             }
         }
