@@ -26,7 +26,9 @@ use smallvec::SmallVec;
 use super::rules::{mobile_point, same_point};
 use crate::fundamental::{Locus, Sources, Tagged, Translational};
 use crate::tol::LINEAR_EPS;
-use crate::translation::{gap, intersect_into, Piece, Pieces, TransFail};
+use crate::translation::{
+    conflict_gap, intersect_into, minimal_conflict, Piece, Pieces, TransFail,
+};
 
 /// Most loci on one mobile point considered at once (its own constraints
 /// and the rigidity spheres).
@@ -164,11 +166,8 @@ pub(super) fn pin_points(trans: &[Tagged<Translational>]) -> Pinning {
             }
             Ok(_) => {}
             Err(TransFail::Empty | TransFail::Inconsistent { .. }) => {
-                let kept = minimal_conflict(&loci);
-                let miss = match kept[..] {
-                    [(a, _), (b, _)] => gap(&a, &b),
-                    _ => 0.0,
-                };
+                let kept = minimal_conflict(&loci, |l| l.0);
+                let miss = conflict_gap(&kept, |l| l.0);
                 return Pinning::Incompatible {
                     conflict: kept.iter().fold(Sources::default(), |s, l| s.union(&l.1)),
                     reason: "the loci of one mobile point (its constraints, and spheres about the points already pinned) do not meet".into(),
@@ -185,31 +184,6 @@ pub(super) fn pin_points(trans: &[Tagged<Translational>]) -> Pinning {
 fn meet(loci: &[(Locus, Sources)]) -> Result<Pieces, TransFail> {
     let mut out = Pieces::new();
     intersect_into(loci.iter().map(|l| l.0), &mut out).map(|()| out)
-}
-
-/// Whether these loci provably do not meet.
-fn fails(loci: &[(Locus, Sources)]) -> bool {
-    matches!(
-        meet(loci),
-        Err(TransFail::Empty | TransFail::Inconsistent { .. })
-    )
-}
-
-/// A minimal subset of failing loci (deletion filter: a locus is dropped
-/// when the others still fail without it).
-fn minimal_conflict(loci: &Loci) -> Loci {
-    let mut kept = loci.clone();
-    let mut k = 0;
-    while k < kept.len() {
-        let mut without = kept.clone();
-        without.remove(k);
-        if without.len() >= 2 && fails(&without) {
-            kept = without;
-        } else {
-            k += 1;
-        }
-    }
-    kept
 }
 
 #[cfg(test)]

@@ -8,8 +8,10 @@
 //! [`ANGULAR_EPS`]): two planes that close to parallel are a gap apart,
 //! not meeting far away, as the intersection treats them.
 
+use arrayvec::ArrayVec;
 use nalgebra::Vector3;
 
+use super::{intersect_into, Piece, Pieces, TransFail};
 use crate::fundamental::Locus;
 use crate::tol::ANGULAR_EPS;
 
@@ -100,10 +102,148 @@ pub fn gap(a: &Locus, b: &Locus) -> f64 {
     }
 }
 
+/// Whether these loci provably do not meet (their intersection is empty,
+/// or overdetermined and inconsistent).
+fn fails<T>(items: &[T], locus: &impl Fn(&T) -> Locus) -> bool {
+    let mut out = Pieces::new();
+    matches!(
+        intersect_into(items.iter().map(locus), &mut out),
+        Err(TransFail::Empty | TransFail::Inconsistent { .. })
+    )
+}
+
+/// A minimal subset of failing `items` (deletion filter: one is dropped
+/// when the others, at least two, still fail without it), with the loci
+/// `locus` gives them.
+pub fn minimal_conflict<T: Clone, const N: usize>(
+    items: &ArrayVec<T, N>,
+    locus: impl Fn(&T) -> Locus,
+) -> ArrayVec<T, N> {
+    let mut kept = items.clone();
+    let mut k = 0;
+    while k < kept.len() {
+        let mut without = kept.clone();
+        without.remove(k);
+        if without.len() >= 2 && fails(&without, &locus) {
+            kept = without;
+        } else {
+            k += 1;
+        }
+    }
+    kept
+}
+
+/// How far apart the loci of a minimal conflict are, on the scale of
+/// [`gap`] (twice how far each would have to move for them to meet): a
+/// pair's gap, a triple's [`triple_gap`]; 0 for more.
+pub fn conflict_gap<T>(kept: &[T], locus: impl Fn(&T) -> Locus) -> f64 {
+    match kept {
+        [a, b] => gap(&locus(a), &locus(b)),
+        [a, b, c] => triple_gap(&locus(a), &locus(b), &locus(c)),
+        _ => 0.0,
+    }
+}
+
+/// Samples of a circle or an ellipse for [`piece_apart`]; between two,
+/// the distance to a locus changes by at most the largest semi-axis times
+/// π / this.
+const CURVE_SAMPLES: usize = 256;
+
+/// How much farther from the intersection of two surfaces than from
+/// either a point can be, to first order (for moves small beside their
+/// radii): 1 / sin(θ/2) for surfaces meeting at the angle θ between their
+/// normals (θ ≤ π/2 taken on the acute side), the half-diagonal of the
+/// rhombus where two slabs of half-width δ cross. The least angle along
+/// the intersection is taken; none for other kinds, or surfaces tangent.
+fn crossing_factor(a: &Locus, b: &Locus) -> Option<f64> {
+    use Locus::*;
+    let (a, b) = if rank(a) <= rank(b) { (a, b) } else { (b, a) };
+    // |cos θ| at the most tangent point of the intersection.
+    let cos = match (a, b) {
+        (Plane { n, .. }, Plane { n: m, .. }) => n.dot(m).abs(),
+        (Plane { n, c }, Sphere { c: s, r }) => ((n.dot(s) - c) / r).abs(),
+        (Plane { n, c }, Cylinder { a, d, r }) if n.dot(d).abs() <= ANGULAR_EPS => {
+            ((n.dot(a) - c) / r).abs()
+        }
+        (Plane { n, .. }, Cylinder { d, .. }) => (1.0 - n.dot(d).powi(2)).max(0.0).sqrt(),
+        (Sphere { c, r }, Sphere { c: k, r: s }) => {
+            ((r * r + s * s - (c - k).norm_squared()) / (2.0 * r * s)).abs()
+        }
+        _ => return None,
+    };
+    let half = ((1.0 - cos.min(1.0)) / 2.0).sqrt();
+    (half > 1e-6).then(|| 1.0 / half)
+}
+
+/// A lower bound on the distance between piece `p` of an intersection and
+/// locus `l`: exact for a point or a line, sampled with its Lipschitz
+/// margin for a circle or an ellipse; none for surfaces.
+fn piece_apart(p: &Piece, l: &Locus) -> Option<f64> {
+    let curve = |c: V, a: f64, b: f64, e1: V, e2: V| {
+        let least = (0..CURVE_SAMPLES)
+            .map(|k| {
+                let (s, co) = (std::f64::consts::TAU * k as f64 / CURVE_SAMPLES as f64).sin_cos();
+                distance_to(l, &(c + e1 * (a * co) + e2 * (b * s)))
+            })
+            .fold(f64::INFINITY, f64::min);
+        (least - a.max(b) * std::f64::consts::PI / CURVE_SAMPLES as f64).max(0.0)
+    };
+    match *p {
+        Piece::Point(x) => Some(distance_to(l, &x)),
+        Piece::Line { o, d } => Some(gap(&Locus::Line { p: o, d }, l)),
+        Piece::Circle { c, r, e1, e2 } => Some(curve(c, r, r, e1, e2)),
+        Piece::Ellipse { c, a, b, e1, e2 } => Some(curve(c, a, b, e1, e2)),
+        _ => None,
+    }
+}
+
+/// The crossing factor's margin for curved surfaces: their slabs' crossing
+/// is a rhombus to first order only.
+const CURVATURE_MARGIN: f64 = 2.0;
+
+/// The first order holds for moves up to this share of the surfaces'
+/// radii; a triple measured farther is not measured.
+const FLAT_SHARE: f64 = 0.1;
+
+/// How far apart three loci that fail together (each pair meeting) are,
+/// on the scale of [`gap`]: a point within δ of two surfaces crossing
+/// with factor κ ([`crossing_factor`]) is within κ·δ of their
+/// intersection, so it is within δ of the third only if δ·(1 + κ) reaches
+/// the intersection's distance `D` from it; twice D / (1 + 2κ) (the
+/// [`CURVATURE_MARGIN`]), the best of the three ways to pair them (0 when
+/// none is measured, or the move is not small beside the radii:
+/// [`FLAT_SHARE`]).
+fn triple_gap(a: &Locus, b: &Locus, c: &Locus) -> f64 {
+    let mut best = 0.0f64;
+    for (p, q, third) in [(a, b, c), (a, c, b), (b, c, a)] {
+        let Some(kappa) = crossing_factor(p, q) else {
+            continue;
+        };
+        let mut pieces = Pieces::new();
+        if intersect_into([*p, *q].into_iter(), &mut pieces).is_err() || pieces.is_empty() {
+            continue;
+        }
+        let apart = pieces
+            .iter()
+            .map(|x| piece_apart(x, third))
+            .try_fold(f64::INFINITY, |m, d| d.map(|d| m.min(d)));
+        // The rhombus holds while the move to the intersection is small
+        // beside the surfaces' radii.
+        let radius = |l: &Locus| match l {
+            Locus::Sphere { r, .. } | Locus::Cylinder { r, .. } => *r,
+            _ => f64::INFINITY,
+        };
+        let flat = FLAT_SHARE * radius(p).min(radius(q));
+        if let Some(d) = apart.filter(|d| kappa * d / (1.0 + kappa) <= flat) {
+            best = best.max(2.0 * d / (1.0 + CURVATURE_MARGIN * kappa));
+        }
+    }
+    best
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::translation::{intersect_into, Pieces};
     use rand::{Rng, SeedableRng};
 
     fn v(x: f64, y: f64, z: f64) -> V {
@@ -257,6 +397,68 @@ mod tests {
     }
 
     #[test]
+    fn three_loci_that_fail_together_are_measured_through_two_of_them() {
+        // Two perpendicular faces meet in the z axis, 2 m from a sphere:
+        // a crossing factor of √2.
+        let x0 = Locus::Plane { n: V::x(), c: 0.0 };
+        let y0 = Locus::Plane { n: V::y(), c: 0.0 };
+        let ball = Locus::Sphere {
+            c: v(3.0, 0.0, 0.0),
+            r: 1.0,
+        };
+        let want = 2.0 * 2.0 / (1.0 + CURVATURE_MARGIN * 2f64.sqrt());
+        for (a, b, c) in [(x0, y0, ball), (ball, x0, y0), (y0, ball, x0)] {
+            assert!((triple_gap(&a, &b, &c) - want).abs() < 1e-12);
+        }
+        // Three faces through one point meet.
+        let z0 = Locus::Plane { n: V::z(), c: 0.0 };
+        assert_eq!(triple_gap(&x0, &y0, &z0), 0.0);
+    }
+
+    #[test]
+    fn a_point_near_three_loci_that_fail_together_is_half_their_gap_from_one() {
+        let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let mut measured = 0;
+        for case in 0..6000u32 {
+            let kinds = [
+                (case % 3) as u8 + 1,
+                (case / 3 % 3) as u8 + 1,
+                (case / 9 % 4) as u8 + 1,
+            ];
+            let [a, b, c] = kinds.map(|k| locus(&mut g, k));
+            let loci = [a, b, c];
+            let meets = |x: &[Locus]| intersect_into(x.iter().copied(), &mut Pieces::new()).is_ok();
+            if meets(&loci) || !meets(&[a, b]) || !meets(&[a, c]) || !meets(&[b, c]) {
+                continue;
+            }
+            let w = triple_gap(&a, &b, &c);
+            if w == 0.0 {
+                continue;
+            }
+            measured += 1;
+            // Points on each pair's intersection, and jittered about them:
+            // none is within w / 2 of all three.
+            for (p, q) in [(a, b), (a, c), (b, c)] {
+                let mut pieces = Pieces::new();
+                intersect_into([p, q].into_iter(), &mut pieces).unwrap();
+                for piece in &pieces {
+                    for _ in 0..100 {
+                        let t: Vec<f64> =
+                            (0..piece.dof()).map(|_| g.gen_range(-4.0..4.0)).collect();
+                        let x = piece.at(&t) + near(&mut g) * w;
+                        let worst = loci.iter().map(|l| distance_to(l, &x)).fold(0.0, f64::max);
+                        assert!(
+                            worst >= w / 2.0 - 1e-12,
+                            "{loci:?}: gap {w}, a point within {worst}"
+                        );
+                    }
+                }
+            }
+        }
+        assert!(measured > 100, "only {measured} triples measured");
+    }
+
+    #[test]
     fn a_gap_is_no_wider_than_any_two_points_and_zero_where_the_intersection_meets() {
         let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let mut apart = 0;
@@ -280,7 +482,7 @@ mod tests {
             let mut out = Pieces::new();
             match intersect_into([a, b].into_iter(), &mut out) {
                 Ok(()) => assert!(w < 1e-7, "{a:?} {b:?} meet, gap {w}"),
-                Err(crate::translation::TransFail::Unsupported { .. }) => {}
+                Err(TransFail::Unsupported { .. }) => {}
                 Err(e) => {
                     assert!(w > 0.0, "{a:?} {b:?}: {e:?}, gap 0");
                     apart += 1;

@@ -9,7 +9,7 @@ mod gap;
 mod intersect;
 mod polish;
 
-pub use gap::gap;
+pub use gap::{conflict_gap, gap, minimal_conflict};
 pub use intersect::{excess_residuals, intersect_into};
 
 use arrayvec::ArrayVec;

@@ -5,6 +5,7 @@
 
 mod structure;
 
+use arrayvec::ArrayVec;
 use nalgebra::{Isometry3, Rotation3};
 use smallvec::SmallVec;
 
@@ -14,12 +15,12 @@ use super::sink::{Claim, Pending, Sink};
 use super::Problem;
 use crate::catalogue::Alternatives;
 use crate::combine::{Branch, Notes, Outcome, MAX_COMBINATION_ROUNDS};
-use crate::fundamental::{LocusKind, Rotational, Sources, Tagged, Translational};
+use crate::fundamental::{Locus, LocusKind, Rotational, Sources, Tagged, Translational};
 use crate::numeric::{Params, GOLDEN};
 use crate::rotation::RotFamily;
 use crate::solution::{Solution, Status, TransSet};
 use crate::tol::{CONSISTENCY_EPS, MAX_BRANCH_TRANSLATIONAL};
-use crate::translation::{intersect_into, Pieces, TransFail};
+use crate::translation::{conflict_gap, intersect_into, minimal_conflict, Pieces, TransFail};
 
 /// Tries of [`any_instance`] before a subspace is left without a
 /// representative (and fails verification).
@@ -510,12 +511,21 @@ impl<'a> BranchCtx<'a> {
                         "for the rotation these constraints fix, the translational loci do not meet",
                     ),
                 };
-                if let (None, TransFail::Inconsistent { residual, .. }) = (note, e) {
+                if note.is_none() {
                     // A closed-form rotation away from a degenerate
                     // configuration, where a translational constraint
-                    // misses by a share of the task's extent: no nearby
+                    // misses by a share of the task's extent (or two loci
+                    // of a minimal conflict are that far apart): no nearby
                     // rotation can mend that.
-                    if self.proven_incompatible(None, residual.abs(), src, reason, sink) {
+                    let gap = match e {
+                        TransFail::Inconsistent { residual, .. } => residual.abs(),
+                        _ => {
+                            let loci: ArrayVec<Locus, MAX_BRANCH_TRANSLATIONAL> =
+                                trans.iter().map(|t| t.locus(r)).collect();
+                            conflict_gap(&minimal_conflict(&loci, |l| *l), |l| *l)
+                        }
+                    };
+                    if self.proven_incompatible(None, gap, src, reason, sink) {
                         return;
                     }
                 }
