@@ -517,15 +517,7 @@ impl<'a> BranchCtx<'a> {
                     // misses by a share of the task's extent (or two loci
                     // of a minimal conflict are that far apart): no nearby
                     // rotation can mend that.
-                    let gap = match e {
-                        TransFail::Inconsistent { residual, .. } => residual.abs(),
-                        _ => {
-                            let loci: ArrayVec<Locus, MAX_BRANCH_TRANSLATIONAL> =
-                                trans.iter().map(|t| t.locus(r)).collect();
-                            conflict_gap(&minimal_conflict(&loci, |l| *l), |l| *l)
-                        }
-                    };
-                    if self.proven_incompatible(None, gap, src, reason, sink) {
+                    if self.proven_incompatible(None, miss_at(trans, r, e), src, reason, sink) {
                         return;
                     }
                 }
@@ -561,6 +553,20 @@ impl<'a> BranchCtx<'a> {
                 "too many translational constraints",
                 sink,
             ),
+        }
+    }
+}
+
+/// How far (metres) the translational loci of `trans` at rotation `r`
+/// miss each other, as intersecting them failed (`e`): the residual of an
+/// inconsistent one, else the gap of a minimal conflict among them.
+fn miss_at(trans: &TransSet, r: &Rotation3<f64>, e: TransFail) -> f64 {
+    match e {
+        TransFail::Inconsistent { residual, .. } => residual.abs(),
+        _ => {
+            let loci: ArrayVec<Locus, MAX_BRANCH_TRANSLATIONAL> =
+                trans.iter().map(|t| t.locus(r)).collect();
+            conflict_gap(&minimal_conflict(&loci, |l| *l), |l| *l)
         }
     }
 }
