@@ -204,20 +204,21 @@ pub(crate) fn extent(problem: &Problem) -> f64 {
 /// and planes, and distance values, enter the derived angles' sines and
 /// cosines, not as levers.
 pub(crate) fn smallest_feature(problem: &Problem) -> f64 {
+    let zero = crate::tol::LINEAR_EPS * crate::tol::LINEAR_EPS;
     let mut least = f64::INFINITY;
     for side in [&problem.mobile, &problem.fixed] {
         for (i, a) in side.iter().enumerate() {
             let Element::Point(p) = a else { continue };
             for b in &side[i + 1..] {
                 let Element::Point(q) = b else { continue };
-                let d = (q - p).norm();
-                if d > crate::tol::LINEAR_EPS {
+                let d = (q - p).norm_squared();
+                if d > zero {
                     least = least.min(d);
                 }
             }
         }
     }
-    least
+    least.sqrt()
 }
 
 /// Largest residual of any input constraint at `pose`.

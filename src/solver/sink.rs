@@ -58,6 +58,9 @@ pub(super) struct Sink {
     /// constraints (the alternatives of translational ones) are decided
     /// once.
     misses: Vec<(Vec<Rotational>, f64, bool)>,
+    /// The task's smallest lever ([`super::smallest_feature`]), once a
+    /// dead branch has asked for it.
+    pub(super) feature: Option<f64>,
 }
 
 impl Sink {
@@ -69,6 +72,7 @@ impl Sink {
             pending: Vec::new(),
             spread_always: false,
             misses: Vec::new(),
+            feature: None,
         }
     }
 

@@ -28,7 +28,7 @@ const INSTANCE_TRIES: usize = 64;
 
 /// The largest miss (radians) of the rewritten rotational constraints
 /// needed to prove a branch incompatible without a search, away from a
-/// degenerate configuration ([`BranchCtx::rewritten_miss`] asks less of
+/// degenerate configuration ([`rewritten_miss`] asks less of
 /// a task whose features are long). There the rewriting is exact but for
 /// the choices its rules make with [`crate::tol::LINEAR_EPS`] (a sphere
 /// taken as tangent to a line it misses by 1e-9 m), which move a derived
@@ -168,7 +168,7 @@ impl<'a> BranchCtx<'a> {
     /// configuration, the two rewritten translational constraints in
     /// conflict miss each other by `gap` metres, at least
     /// [`Self::rewritten_gap`], or the `rewritten` rotational ones prove a
-    /// miss of [`Self::rewritten_miss`]. Whether it did.
+    /// miss of [`rewritten_miss`]. Whether it did.
     fn proven_incompatible(
         &self,
         rewritten: Option<&[Tagged<Rotational>]>,
@@ -177,11 +177,11 @@ impl<'a> BranchCtx<'a> {
         reason: &str,
         sink: &mut Sink,
     ) -> bool {
-        let wide = || gap.is_finite() && gap >= self.rewritten_gap();
-        let miss = || self.rewritten_miss();
-        let proven = self.certify
-            && (wide() || rewritten.is_some_and(|rot| sink.proves_miss(rot, miss())))
-            || sink.proves_miss(&self.original().rot, descent::NEARLY_SATISFIED);
+        let proven = self.certify && {
+            let moves = self.tolerance_moves(sink);
+            gap.is_finite() && gap >= self.rewritten_gap(moves)
+                || rewritten.is_some_and(|rot| sink.proves_miss(rot, rewritten_miss(moves)))
+        } || sink.proves_miss(&self.original().rot, descent::NEARLY_SATISFIED);
         if proven {
             sink.reject(Status::Incompatible, src, reason);
         }
@@ -189,36 +189,31 @@ impl<'a> BranchCtx<'a> {
     }
 
     /// How far a rule's decision with a tolerance can move what the
-    /// rewriting derives, with the task's smallest feature `ℓ`
-    /// ([`super::smallest_feature`]): a sphere within 2·r·[`CONSISTENCY_EPS`]
-    /// of tangent to a plane taken as touching it, or a discriminant within
-    /// rounding of zero, moves a derived point by at most √(2·E·1e-8) or
-    /// 1e-6·E (`E` the task's extent); over a lever arm of at least `ℓ`
-    /// that turns a derived direction by that over `ℓ`. (metres, `ℓ`)
-    fn tolerance_moves(&self) -> (f64, f64) {
+    /// rewriting derives, with the task's smallest lever `ℓ`
+    /// ([`super::smallest_feature`], found once a solve): a sphere within
+    /// 2·r·[`CONSISTENCY_EPS`] of tangent to a plane taken as touching it,
+    /// or a discriminant within rounding of zero, moves a derived point by
+    /// at most √(2·E·1e-8) or 1e-6·E (`E` the task's extent); over a lever
+    /// arm of at least `ℓ` that turns a derived direction by that over
+    /// `ℓ`. (metres, `ℓ`)
+    fn tolerance_moves(&self, sink: &mut Sink) -> (f64, f64) {
         let e = self.b.length;
         let moved = (2.0 * e * CONSISTENCY_EPS)
             .sqrt()
             .max(DISCRIMINANT_MOVE * e);
-        (moved, super::smallest_feature(self.problem))
-    }
-
-    /// The miss of the rewritten rotational constraints that proves this
-    /// branch incompatible: twice the turn [`Self::tolerance_moves`] can
-    /// give a derived direction, between [`REWRITTEN_MISS_FLOOR`] and
-    /// [`REWRITTEN_MISS`].
-    fn rewritten_miss(&self) -> f64 {
-        let (moved, feature) = self.tolerance_moves();
-        (2.0 * moved / feature).clamp(REWRITTEN_MISS_FLOOR, REWRITTEN_MISS)
+        let feature = *sink
+            .feature
+            .get_or_insert_with(|| super::smallest_feature(self.problem));
+        (moved, feature)
     }
 
     /// The gap between two rewritten translational loci that proves this
-    /// branch incompatible: twice what [`Self::tolerance_moves`] can move a
-    /// derived point, directly or through a turned direction over the
-    /// extent `E`, between [`SMALLEST_GAP`] and [`REWRITTEN_GAP`]·E.
-    fn rewritten_gap(&self) -> f64 {
+    /// branch incompatible: twice what a tolerance decision can move a
+    /// derived point (`moves`, [`Self::tolerance_moves`]), directly or
+    /// through a turned direction over the extent `E`, between
+    /// [`SMALLEST_GAP`] and [`REWRITTEN_GAP`]·E.
+    fn rewritten_gap(&self, (moved, feature): (f64, f64)) -> f64 {
         let e = self.b.length;
-        let (moved, feature) = self.tolerance_moves();
         (2.0 * moved * (1.0 + e / feature))
             .clamp(SMALLEST_GAP, (REWRITTEN_GAP * e).max(SMALLEST_GAP))
     }
@@ -555,6 +550,14 @@ impl<'a> BranchCtx<'a> {
             ),
         }
     }
+}
+
+/// The miss of the rewritten rotational constraints that proves a branch
+/// incompatible: twice the turn a tolerance decision can give a derived
+/// direction (`moves`, [`BranchCtx::tolerance_moves`]), between
+/// [`REWRITTEN_MISS_FLOOR`] and [`REWRITTEN_MISS`].
+fn rewritten_miss((moved, feature): (f64, f64)) -> f64 {
+    (2.0 * moved / feature).clamp(REWRITTEN_MISS_FLOOR, REWRITTEN_MISS)
 }
 
 /// How far (metres) the translational loci of `trans` at rotation `r`
