@@ -61,8 +61,8 @@ pub(super) enum Pinning {
         conflict: Sources,
         /// Why.
         reason: String,
-        /// How far apart (metres) the two loci of a conflict of two are
-        /// ([`gap`]; 0 for more).
+        /// How far apart (metres) the loci of the conflict are, when it
+        /// holds two or three ([`conflict_gap`]; 0 for more).
         miss: f64,
     },
 }

@@ -148,6 +148,13 @@ impl TwoAngle {
         );
         self.sign * u1.cross(&u2).dot(&self.second.uf)
     }
+
+    /// Whether every rotation within an angle `w` of `R` is on the
+    /// sibling's side, so none is of this family: the side test at `R`
+    /// beyond what `w` can change it by (2-Lipschitz) and its rounding.
+    pub fn off_within(&self, r: &Rotation3<f64>, w: f64) -> bool {
+        self.sibling_side(r) > 2.0 * w + SIDE_ROUNDING
+    }
 }
 
 impl RotFamily {
@@ -155,10 +162,11 @@ impl RotFamily {
     /// rotation of the family, by a cheap test (false when it cannot
     /// tell): a two-angle family's rotations are on their own side
     /// ([`TwoAngle::sibling_side`] at most zero, 2-Lipschitz), so one at
-    /// `s` on the sibling's side is at least `s/2` from them.
+    /// `s` on the sibling's side is at least `s/2` from them; asked off
+    /// within `2·tol` ([`TwoAngle::off_within`]), a margin of 2.
     pub fn surely_farther(&self, r: &Rotation3<f64>, tol: f64) -> bool {
         match self {
-            RotFamily::TwoAngle(two) => two.sibling_side(r) > 4.0 * tol + SIDE_ROUNDING,
+            RotFamily::TwoAngle(two) => two.off_within(r, 2.0 * tol),
             _ => false,
         }
     }

@@ -390,18 +390,21 @@ mod tests {
         assert!((again.matrix() - r.matrix()).norm() < 1e-10);
     }
 
+    /// A random unit vector.
+    fn unit(g: &mut rand_chacha::ChaCha8Rng) -> Dir {
+        use rand::Rng;
+        let v = Vector3::new(
+            g.gen_range(-1.0..1.0),
+            g.gen_range(-1.0..1.0),
+            g.gen_range(-1.0..1.0),
+        );
+        Unit::new_normalize(v)
+    }
+
     #[test]
     fn turn_weights_give_the_coefficients_of_the_turned_cone() {
         use rand::{Rng, SeedableRng};
         let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        let unit = |g: &mut rand_chacha::ChaCha8Rng| {
-            let v = Vector3::new(
-                g.gen_range(-1.0..1.0),
-                g.gen_range(-1.0..1.0),
-                g.gen_range(-1.0..1.0),
-            );
-            Unit::new_normalize(v)
-        };
         for _ in 0..100 {
             let first = Rotational::new(unit(&mut g), unit(&mut g), g.gen_range(0.0..3.0));
             let second = Rotational::new(unit(&mut g), unit(&mut g), g.gen_range(0.0..3.0));
@@ -422,14 +425,6 @@ mod tests {
     fn a_two_angle_family_lies_on_its_own_side_and_its_sibling_on_the_other() {
         use rand::{Rng, SeedableRng};
         let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-        let unit = |g: &mut rand_chacha::ChaCha8Rng| {
-            let v = Vector3::new(
-                g.gen_range(-1.0..1.0),
-                g.gen_range(-1.0..1.0),
-                g.gen_range(-1.0..1.0),
-            );
-            Unit::new_normalize(v)
-        };
         let mut families = 0;
         for _ in 0..200 {
             let x = Rotation3::new(Vector3::new(

@@ -538,15 +538,16 @@ impl Conditions {
         };
         let empty = match fit.fixed.len() {
             3 if self.ball_excluded(&fit, rho) => true,
-            3 => match self.weak_tube(allowed - fit.value, rho) {
-                // Rows nearly dependent leave a long ball: the tube
-                // along their weakest direction is tested instead.
-                Some((v, radius)) => match self.tube_intervals(&fit, &v, radius, rho) {
-                    Some(parts) if parts.is_empty() => true,
-                    Some(parts) if bounded(&parts) => return balls(&parts, &v, radius),
-                    _ => return Region::Balls([(fit.t, rho)].into_iter().collect()),
-                },
-                None => return Region::Balls([(fit.t, rho)].into_iter().collect()),
+            // Rows nearly dependent leave a long ball: the tube along
+            // their weakest direction is tested instead.
+            3 => match self
+                .weak_tube(allowed - fit.value, rho)
+                .and_then(|(v, radius)| {
+                    Some((v, radius, self.tube_intervals(&fit, &v, radius, rho)?))
+                }) {
+                Some((_, _, parts)) if parts.is_empty() => true,
+                Some((v, radius, parts)) if bounded(&parts) => return balls(&parts, &v, radius),
+                _ => return Region::Balls([(fit.t, rho)].into_iter().collect()),
             },
             2 => {
                 let v = fit.fixed[0].cross(&fit.fixed[1]).normalize();

@@ -13,10 +13,6 @@ use crate::fundamental::{Rotational, Translational};
 use crate::rotation::RotFamily;
 use crate::tol::CONSISTENCY_EPS;
 
-/// Margin on the side test of a two-angle family's cells (rounding of
-/// one cross and one dot product of unit vectors).
-const SIDE_SLACK: f64 = 1e-12;
-
 /// Largest Gauss–Newton step (radians) of a certified search's polish.
 const POLISH_STEP: f64 = 0.05;
 
@@ -76,7 +72,7 @@ pub(in crate::solver) fn certified_roots(
     // The cone holds the sibling two-angle family too: a cell wholly on
     // its side holds none of this family's rotations.
     let off = |r: &Rotation3<f64>, w: f64| match fam {
-        RotFamily::TwoAngle(two) => two.sibling_side(r) > 2.0 * w + SIDE_SLACK,
+        RotFamily::TwoAngle(two) => two.off_within(r, w),
         _ => false,
     };
     let family = Family {
