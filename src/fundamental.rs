@@ -155,6 +155,9 @@ pub enum LocusKind {
     Circle,
     /// An ellipse.
     Ellipse,
+    /// A loop of the curve where a cylinder meets a sphere or another
+    /// cylinder.
+    Curve,
     /// A subspace described numerically, in a local chart (its DOF are the
     /// chart's, not the piece's).
     Numeric,
@@ -166,7 +169,7 @@ impl LocusKind {
         match self {
             LocusKind::Free => 3,
             LocusKind::Plane | LocusKind::Sphere | LocusKind::Cylinder => 2,
-            LocusKind::Line | LocusKind::Circle | LocusKind::Ellipse => 1,
+            LocusKind::Line | LocusKind::Circle | LocusKind::Ellipse | LocusKind::Curve => 1,
             LocusKind::Point | LocusKind::Numeric => 0,
         }
     }
@@ -184,6 +187,7 @@ impl LocusKind {
             LocusKind::Cylinder => "cylinder",
             LocusKind::Circle => "circle",
             LocusKind::Ellipse => "ellipse",
+            LocusKind::Curve => "curve",
             LocusKind::Numeric => "numeric chart",
         }
     }

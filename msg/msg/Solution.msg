@@ -12,7 +12,8 @@ geometry_msgs/Pose pose
 # Readable descriptions of the rotational and translational parts.
 string rotation
 string translation
-# Kind of translational locus: free, plane, line, point, sphere, cylinder, circle, ellipse.
+# Kind of translational locus: free, plane, line, point, sphere, cylinder, circle, ellipse, curve
+# (a loop where a cylinder meets a sphere or a second cylinder).
 string locus
 # How it was found: "symbolic" (rewriting rules and closed forms) or
 # "numeric" (the numeric stage: the certified search along a rotational

@@ -153,7 +153,7 @@ fn piece_marker(header: &Header, piece: &Piece) -> Option<Marker> {
             [2.0 * r, 2.0 * r, 2.0],
             c.clone(),
         ),
-        Piece::Circle { .. } | Piece::Ellipse { .. } => strip(
+        Piece::Circle { .. } | Piece::Ellipse { .. } | Piece::Curve(_) => strip(
             (0..=CURVE_SEGMENTS)
                 .map(|i| p(&piece.at(&[std::f64::consts::TAU * i as f64 / CURVE_SEGMENTS as f64])))
                 .collect(),
@@ -162,7 +162,7 @@ fn piece_marker(header: &Header, piece: &Piece) -> Option<Marker> {
     })
 }
 
-/// Segments of the polyline that draws a circle or an ellipse.
+/// Segments of the polyline that draws a circle, an ellipse or a curve.
 const CURVE_SEGMENTS: usize = 64;
 
 /// The target's tool z axis as an arrow.

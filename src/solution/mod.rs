@@ -543,6 +543,7 @@ impl Solution {
             ],
             LocusKind::Cylinder => vec![len("s"), ang("phi_t")],
             LocusKind::Circle | LocusKind::Ellipse => vec![ang("phi_t")],
+            LocusKind::Curve => vec![ang("psi_t")],
             LocusKind::Numeric => vec![],
         });
         v

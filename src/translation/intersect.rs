@@ -10,6 +10,7 @@ use arrayvec::ArrayVec;
 use nalgebra::{Unit, Vector3};
 use std::f64::consts::{PI, TAU};
 
+use super::curve::{loops_into, Quadric as Quad};
 use super::{Piece, Pieces, TransFail};
 use crate::fundamental::Locus;
 use crate::geometry::plane_basis;
@@ -47,47 +48,16 @@ struct Lin {
 }
 
 #[derive(Clone, Copy)]
-enum Quad {
-    Sphere { c: V, r: f64 },
-    Cylinder { a: V, d: V, r: f64 },
-}
-
-#[derive(Clone, Copy)]
 struct QuadAt {
     q: Quad,
     which: usize,
-}
-
-impl Quad {
-    /// Signed distance of `t` from the surface (metres).
-    fn residual(&self, t: &V) -> f64 {
-        match self {
-            Quad::Sphere { c, r } => (t - c).norm() - r,
-            Quad::Cylinder { a, d, r } => (t - a).cross(d).norm() - r,
-        }
-    }
-
-    /// `a s² + b s + c` for `t = o + s u`: the squared form.
-    fn on_line(&self, o: &V, u: &V) -> (f64, f64, f64) {
-        match self {
-            Quad::Sphere { c, r } => {
-                let w = o - c;
-                (u.dot(u), 2.0 * u.dot(&w), w.dot(&w) - r * r)
-            }
-            Quad::Cylinder { a, d, r } => {
-                let w = (o - a).cross(d);
-                let v = u.cross(d);
-                (v.dot(&v), 2.0 * v.dot(&w), w.dot(&w) - r * r)
-            }
-        }
-    }
 }
 
 fn unit(v: V) -> V {
     Unit::new_normalize(v).into_inner()
 }
 
-fn push<T, const N: usize>(v: &mut ArrayVec<T, N>, x: T) -> Result<(), TransFail> {
+pub(super) fn push<T, const N: usize>(v: &mut ArrayVec<T, N>, x: T) -> Result<(), TransFail> {
     v.try_push(x).map_err(|_| TransFail::TooMany)
 }
 
@@ -512,14 +482,52 @@ fn intersect_affine(aff: Affine, quads: &[QuadAt], out: &mut Pieces) -> Result<(
                     Quad::Cylinder { a, d, r } => cylinder(a, d, r),
                 },
             ),
-            [_, second, ..] => {
-                // A sphere with cylinders, or cylinders with skew axes:
-                // a space curve without closed form.
-                Err(TransFail::Unsupported {
-                    which: second.which,
-                })
-            }
+            _ => space_curves(quads, out),
         },
+    }
+}
+
+/// Two quadrics or more and no linear locus: the loops where a cylinder
+/// meets a sphere, or a second cylinder (their differences were linear
+/// otherwise), then the points where further quadrics cross them.
+fn space_curves(quads: &[QuadAt], out: &mut Pieces) -> Result<(), TransFail> {
+    let is_cylinder = |q: &QuadAt| matches!(q.q, Quad::Cylinder { .. });
+    let Some(base) = quads.iter().position(is_cylinder) else {
+        return Err(TransFail::Unsupported {
+            which: quads[1].which,
+        });
+    };
+    // A sphere cuts the rulings best (α = 1), else the next cylinder.
+    let cut = (0..quads.len())
+        .find(|&i| i != base && !is_cylinder(&quads[i]))
+        .or_else(|| (0..quads.len()).find(|&i| i != base))
+        .expect("two quadrics or more");
+    let Quad::Cylinder { a, d, r } = quads[base].q else {
+        unreachable!("chosen as a cylinder")
+    };
+    let mut loops = Pieces::new();
+    loops_into((a, d, r), quads[cut].q, quads[cut].which, &mut loops)?;
+    let mut rest: ArrayVec<QuadAt, 16> = ArrayVec::new();
+    rest.extend(
+        (0..quads.len())
+            .filter(|&i| i != base && i != cut)
+            .map(|i| quads[i]),
+    );
+    let start = out.len();
+    let mut last_err = TransFail::Empty;
+    for piece in loops {
+        let found = match piece {
+            Piece::Point(p) => check_point(p, &rest).and_then(|p| push(out, Piece::Point(p))),
+            curve => curve_pieces(curve, &rest, out),
+        };
+        if let Err(e) = found {
+            last_err = e;
+        }
+    }
+    if out.len() == start {
+        Err(last_err)
+    } else {
+        Ok(())
     }
 }
 

@@ -5,10 +5,12 @@
 //! its own parameters. No heap allocation: everything lives in fixed-size
 //! arrays (see [`crate::tol::MAX_BRANCH_TRANSLATIONAL`]).
 
+mod curve;
 mod gap;
 mod intersect;
 mod polish;
 
+pub use curve::{Curve, Quadric, Run};
 pub use gap::{conflict_gap, gap, minimal_conflict};
 pub use intersect::{excess_residuals, intersect_into};
 
@@ -87,6 +89,9 @@ pub enum Piece {
         /// Minor-axis unit vector.
         e2: V,
     },
+    /// A loop of the curve where a cylinder meets a sphere or a second
+    /// cylinder (1 DOF: the angle ψ, see [`Curve`]).
+    Curve(Curve),
 }
 
 /// Bisection steps for the nearest point of an ellipse: each halves the
@@ -199,6 +204,7 @@ impl Piece {
             Piece::Cylinder { .. } => LocusKind::Cylinder,
             Piece::Circle { .. } => LocusKind::Circle,
             Piece::Ellipse { .. } => LocusKind::Ellipse,
+            Piece::Curve(_) => LocusKind::Curve,
         }
     }
 
@@ -223,6 +229,7 @@ impl Piece {
             }
             Piece::Circle { c, r, e1, e2 } => c + (e1 * p[0].cos() + e2 * p[0].sin()) * r,
             Piece::Ellipse { c, a, b, e1, e2 } => c + e1 * (a * p[0].cos()) + e2 * (b * p[0].sin()),
+            Piece::Curve(ref curve) => curve.at(p[0]),
         }
     }
 
@@ -258,6 +265,7 @@ impl Piece {
                 let (x, y) = (w.dot(&e1), w.dot(&e2));
                 p.push(ellipse_nearest_angle(a, b, x, y));
             }
+            Piece::Curve(ref curve) => p.push(curve.nearest(t)),
         }
         let at = self.at(&p);
         (p, at)
@@ -290,6 +298,7 @@ impl Piece {
                 v(e1),
                 v(e2)
             ),
+            Piece::Curve(curve) => curve.describe(),
         }
     }
 }

@@ -123,14 +123,15 @@ fn concentric_spheres_of_different_radii_are_inconsistent() {
 }
 
 #[test]
-fn a_sphere_with_a_skew_cylinder_has_no_closed_form() {
+fn a_sphere_with_a_cylinder_it_misses_is_empty() {
     let cyl = Locus::Cylinder {
         a: V::new(0.0, 0.0, 5.0),
         d: V::x(),
         r: 1.0,
     };
+    // The axis passes 5 from the centre: 3 between the surfaces.
     let e = run(&[sphere([0.0, 0.0, 0.0], 1.0), cyl]).unwrap_err();
-    assert!(matches!(e, TransFail::Unsupported { which: 1 }), "{e:?}");
+    assert_eq!(e, TransFail::Empty);
 }
 
 #[test]

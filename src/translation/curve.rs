@@ -1,0 +1,582 @@
+//! The space curve where a cylinder meets a sphere or a second cylinder
+//! whose axis is not parallel to its own (DESIGN.md 3.5), in closed form.
+//!
+//! Each ruling of the cylinder, `a + r u(φ) + s d`, meets the other
+//! quadric where a quadratic `α s² + β(φ) s + γ(φ)` vanishes (α does not
+//! depend on φ: 1 for a sphere, `|d × d'|²` for a cylinder). Its
+//! discriminant is a trigonometric polynomial of degree 2 in φ, so it
+//! changes sign at most four times around the cylinder, and the curve has
+//! at most two components, each of one of two shapes ([`Run`]):
+//! - where the discriminant is positive all the way round, two loops,
+//!   one on each root;
+//! - where it is positive on an arc of φ, a loop over that arc, out along
+//!   the larger root and back along the smaller one, the two joining
+//!   where the discriminant vanishes (the ruling touches the quadric).
+//!
+//! A loop's parameter ψ runs over one turn: on the whole turn φ = ψ; on an
+//! arc φ = mid − half·cos ψ, with the larger root where sin ψ ≥ 0. The
+//! square root of the discriminant then grows like |ψ| at the ends of the
+//! arc, so the point moves smoothly through them.
+
+use arrayvec::ArrayVec;
+use nalgebra::{Unit, Vector3};
+use std::f64::consts::{PI, TAU};
+
+use super::{Piece, Pieces, TransFail};
+use crate::geometry::plane_basis;
+use crate::numeric::{refine_max, roots_on, SAME_ROOT};
+use crate::tol::{ANGULAR_EPS, LINEAR_EPS, ROOT_SAMPLES};
+
+type V = Vector3<f64>;
+
+/// Samples of ψ for the nearest point of a loop to a translation: each
+/// sampled local minimum of the distance starts a golden-section and
+/// Newton refinement. A loop is the cut of a quadric of degree 2 along the
+/// rulings, so its distance to a point has few minima; 64 samples put one
+/// in the basin of each.
+const PROJECT_SAMPLES: usize = 64;
+
+/// A discriminant within this share of its terms' size is rounding of
+/// zero: 64 ulps of the terms leave the cancellation of `b² − 4ac` room.
+const DISC_ROUNDING: f64 = 64.0 * f64::EPSILON;
+
+/// A quadric the loci of a translation can be: the surface a curve's
+/// rulings are cut by, and the loci a curve is intersected with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Quadric {
+    /// `|t − c| = r`.
+    Sphere {
+        /// Centre.
+        c: V,
+        /// Radius.
+        r: f64,
+    },
+    /// `|(t − a) × d| = r`.
+    Cylinder {
+        /// Axis point.
+        a: V,
+        /// Unit axis direction.
+        d: V,
+        /// Radius.
+        r: f64,
+    },
+}
+
+impl Quadric {
+    /// Signed distance of `t` from the surface (metres).
+    pub fn residual(&self, t: &V) -> f64 {
+        match self {
+            Quadric::Sphere { c, r } => (t - c).norm() - r,
+            Quadric::Cylinder { a, d, r } => (t - a).cross(d).norm() - r,
+        }
+    }
+
+    /// `a s² + b s + c` for `t = o + s u`: the squared form.
+    pub fn on_line(&self, o: &V, u: &V) -> (f64, f64, f64) {
+        match self {
+            Quadric::Sphere { c, r } => {
+                let w = o - c;
+                (u.dot(u), 2.0 * u.dot(&w), w.dot(&w) - r * r)
+            }
+            Quadric::Cylinder { a, d, r } => {
+                let w = (o - a).cross(d);
+                let v = u.cross(d);
+                (v.dot(&v), 2.0 * v.dot(&w), w.dot(&w) - r * r)
+            }
+        }
+    }
+}
+
+/// Which part of the cut a loop of a [`Curve`] runs along.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Run {
+    /// φ = ψ over the whole turn, on the larger root (`upper`) or the
+    /// smaller one.
+    Turn {
+        /// The larger root.
+        upper: bool,
+    },
+    /// φ = lo·(1 + cos ψ)/2 + hi·(1 − cos ψ)/2 over the arc `[lo, hi]`
+    /// where the ruling meets the quadric (exactly `lo` and `hi` at its
+    /// ends): the larger root where sin ψ ≥ 0, the smaller one on the way
+    /// back.
+    Arc {
+        /// Start of the arc (radians).
+        lo: f64,
+        /// Its end (radians, within a turn of `lo`).
+        hi: f64,
+        /// The discriminant at the two ends as computed (zero but for the
+        /// rounding of the ends' angles), taken off along the arc so the
+        /// two roots meet exactly there: the loop closes.
+        ends: (f64, f64),
+    },
+}
+
+/// One closed loop of the curve where the cylinder `(a, d, r)` meets the
+/// quadric `q` (1 DOF: the angle ψ).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Curve {
+    /// Axis point of the cylinder.
+    pub a: V,
+    /// Unit axis direction.
+    pub d: V,
+    /// Radial unit vector at φ = 0 (the other one is `d × e1`).
+    pub e1: V,
+    /// Radius.
+    pub r: f64,
+    /// The quadric cutting the rulings.
+    pub q: Quadric,
+    /// Which part of the cut this loop is.
+    pub run: Run,
+}
+
+impl Curve {
+    /// The foot of the ruling at angle φ.
+    fn ruling(&self, phi: f64) -> V {
+        let e2 = self.d.cross(&self.e1);
+        let (s, c) = phi.sin_cos();
+        self.a + (self.e1 * c + e2 * s) * self.r
+    }
+
+    /// The translation at ψ.
+    pub fn at(&self, psi: f64) -> V {
+        let (phi, upper, off) = match self.run {
+            Run::Turn { upper } => (psi, upper, 0.0),
+            Run::Arc { lo, hi, ends } => {
+                let (w0, w1) = (0.5 * (1.0 + psi.cos()), 0.5 * (1.0 - psi.cos()));
+                (
+                    lo * w0 + hi * w1,
+                    psi.sin() >= 0.0,
+                    ends.0 * w0 + ends.1 * w1,
+                )
+            }
+        };
+        let o = self.ruling(phi);
+        let (a, b, c) = self.q.on_line(&o, &self.d);
+        let sq = (b * b - 4.0 * a * c - off).max(0.0).sqrt();
+        let s = (-b + if upper { sq } else { -sq }) / (2.0 * a);
+        o + self.d * s
+    }
+
+    /// The discriminant of the quadratic along the ruling at φ.
+    fn discriminant(&self, phi: f64) -> f64 {
+        let (a, b, c) = self.q.on_line(&self.ruling(phi), &self.d);
+        b * b - 4.0 * a * c
+    }
+
+    /// The angle ψ of the loop's point nearest `t`: the best of
+    /// [`PROJECT_SAMPLES`], refined.
+    pub fn nearest(&self, t: &V) -> f64 {
+        let f = |psi: f64| -(self.at(psi) - t).norm_squared();
+        let step = TAU / PROJECT_SAMPLES as f64;
+        let psi = |i: usize| -PI + step * i as f64;
+        let mut v = [0.0; PROJECT_SAMPLES];
+        for (i, x) in v.iter_mut().enumerate() {
+            *x = f(psi(i));
+        }
+        // Each sampled local minimum of the distance is refined: on a long
+        // loop the nearest sample can lie on the wrong side of it.
+        let mut best = (f64::NEG_INFINITY, 0.0);
+        for i in 0..PROJECT_SAMPLES {
+            let (prev, next) = (
+                v[(i + PROJECT_SAMPLES - 1) % PROJECT_SAMPLES],
+                v[(i + 1) % PROJECT_SAMPLES],
+            );
+            if v[i] >= prev && v[i] >= next {
+                let x = refine_max(&f, psi(i), step, psi(i) - step, psi(i) + step);
+                let fx = f(x);
+                if fx > best.0 {
+                    best = (fx, x);
+                }
+            }
+        }
+        // Back into one turn.
+        (best.1 + PI).rem_euclid(TAU) - PI
+    }
+
+    /// A short description (world frame, metres).
+    pub fn describe(&self) -> String {
+        let v = |x: &V| format!("[{:.6}, {:.6}, {:.6}]", x.x, x.y, x.z);
+        let by = match self.q {
+            Quadric::Sphere { c, r } => format!("sphere centre {} radius {r:.6}", v(&c)),
+            Quadric::Cylinder { a, d, r } => format!(
+                "cylinder axis through {} along {} radius {r:.6}",
+                v(&a),
+                v(&d)
+            ),
+        };
+        let run = match self.run {
+            Run::Turn { upper: true } => "the far loop".to_string(),
+            Run::Turn { upper: false } => "the near loop".to_string(),
+            Run::Arc { lo, hi, .. } => format!("the loop over φ from {lo:.6} to {hi:.6} rad"),
+        };
+        format!(
+            "{run} of the curve where the cylinder axis through {} along {} radius {:.6} meets the {by}",
+            v(&self.a),
+            v(&self.d),
+            self.r
+        )
+    }
+}
+
+/// The loops where the cylinder `(a, d, r)` meets `q`, written into `out`
+/// (points where a ruling only touches `q` and no loop passes). `Empty`
+/// where they do not meet; `Unsupported` when `q` is a cylinder whose axis
+/// is parallel to `d` (its difference with this one is linear and is taken
+/// before, see `difference_quadrics`).
+pub(super) fn loops_into(
+    (a, d, r): (V, V, f64),
+    q: Quadric,
+    which: usize,
+    out: &mut Pieces,
+) -> Result<(), TransFail> {
+    let (e1, _) = plane_basis(&Unit::new_unchecked(d));
+    let base = Curve {
+        a,
+        d,
+        e1,
+        r,
+        q,
+        run: Run::Turn { upper: true },
+    };
+    let alpha = q.on_line(&a, &d).0;
+    if alpha < ANGULAR_EPS * ANGULAR_EPS {
+        return Err(TransFail::Unsupported { which });
+    }
+    // Half the chord the quadric cuts from the ruling at φ (metres), and
+    // minus half the root's distance outside where it misses: a length,
+    // so a touching ruling is told from a missing one on the scale of
+    // lengths, and a sign change is a simple root of the discriminant.
+    // Zero within the rounding of the discriminant's terms: a tangency
+    // is decided to the square root of rounding, as no double can do better.
+    let half_chord = |phi: f64| {
+        let (_, b, c) = q.on_line(&base.ruling(phi), &d);
+        let disc = b * b - 4.0 * alpha * c;
+        if disc.abs() <= DISC_ROUNDING * (b * b + (4.0 * alpha * c).abs()) {
+            0.0
+        } else {
+            disc.signum() * disc.abs().sqrt() / (2.0 * alpha)
+        }
+    };
+    let mut widest = f64::NEG_INFINITY;
+    let mut narrowest = f64::INFINITY;
+    for i in 0..ROOT_SAMPLES {
+        let h = half_chord(-PI + TAU * i as f64 / ROOT_SAMPLES as f64);
+        widest = widest.max(h);
+        narrowest = narrowest.min(h);
+    }
+    if widest.abs().max(narrowest.abs()) <= LINEAR_EPS {
+        // Tangent along the whole turn: one loop, the two roots as one.
+        return super::intersect::push(out, Piece::Curve(base));
+    }
+    if widest < 0.0 && narrowest < -LINEAR_EPS && widest < -narrowest * SAME_ROOT {
+        return Err(TransFail::Empty);
+    }
+    let mut roots = if narrowest > LINEAR_EPS {
+        ArrayVec::new()
+    } else {
+        roots_on(&half_chord, -PI, PI, ROOT_SAMPLES)
+    };
+    roots.sort_by(f64::total_cmp);
+    if roots.len() > 1 && roots[roots.len() - 1] - roots[0] > TAU - SAME_ROOT {
+        // The same root at both ends of the turn.
+        roots.pop();
+    }
+    if roots.is_empty() {
+        if narrowest < 0.0 {
+            return Err(TransFail::Empty);
+        }
+        for upper in [false, true] {
+            super::intersect::push(
+                out,
+                Piece::Curve(Curve {
+                    run: Run::Turn { upper },
+                    ..base
+                }),
+            )?;
+        }
+        return Ok(());
+    }
+    let start = out.len();
+    let n = roots.len();
+    for i in 0..n {
+        let lo = roots[i];
+        let hi = if i + 1 < n {
+            roots[i + 1]
+        } else {
+            roots[0] + TAU
+        };
+        let mid = 0.5 * (lo + hi);
+        if half_chord(mid) > 0.0 {
+            let run = Run::Arc {
+                lo,
+                hi,
+                ends: (base.discriminant(lo), base.discriminant(hi)),
+            };
+            super::intersect::push(out, Piece::Curve(Curve { run, ..base }))?;
+        } else {
+            // Where the ruling at `lo` only touches the quadric and the cut
+            // is empty on both sides: a point.
+            let before = if i > 0 {
+                roots[i - 1]
+            } else {
+                roots[n - 1] - TAU
+            };
+            if n == 1 || half_chord(0.5 * (before + lo)) <= 0.0 {
+                let o = base.ruling(lo);
+                let (_, b, _) = q.on_line(&o, &d);
+                super::intersect::push(out, Piece::Point(o - d * (b / (2.0 * alpha))))?;
+            }
+        }
+    }
+    if out.len() == start {
+        Err(TransFail::Empty)
+    } else {
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fundamental::Locus;
+    use crate::translation::intersect_into;
+    use rand::{Rng, SeedableRng};
+
+    fn unit(rng: &mut impl Rng) -> V {
+        loop {
+            let v = V::new(
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+            );
+            if v.norm() > 0.1 && v.norm() < 1.0 {
+                return v.normalize();
+            }
+        }
+    }
+
+    fn residual(l: &Locus, t: &V) -> f64 {
+        match l {
+            Locus::Sphere { c, r } => (t - c).norm() - r,
+            Locus::Cylinder { a, d, r } => (t - a).cross(d).norm() - r,
+            _ => unreachable!("quadrics only"),
+        }
+    }
+
+    /// A cylinder through `x` and a sphere or a second cylinder through it.
+    fn pair_through(x: &V, rng: &mut impl Rng) -> [Locus; 2] {
+        let d = unit(rng);
+        let r = rng.gen_range(0.05..1.5);
+        // The axis passes at distance r from x.
+        let off = unit(rng).cross(&d).normalize();
+        let a = x - off * r + d * rng.gen_range(-1.0..1.0);
+        let other = if rng.gen_bool(0.5) {
+            let c = x + unit(rng) * rng.gen_range(0.1..2.0);
+            Locus::Sphere {
+                c,
+                r: (x - c).norm(),
+            }
+        } else {
+            let d2 = unit(rng);
+            let r2 = rng.gen_range(0.05..1.5);
+            let off2 = unit(rng).cross(&d2).normalize();
+            Locus::Cylinder {
+                a: x - off2 * r2 + d2 * rng.gen_range(-1.0..1.0),
+                d: d2,
+                r: r2,
+            }
+        };
+        [Locus::Cylinder { a, d, r }, other]
+    }
+
+    fn distance_to_pieces(pieces: &Pieces, t: &V) -> f64 {
+        pieces
+            .iter()
+            .map(|p| (p.project(t).1 - t).norm())
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Every loop's points lie on both surfaces, the loops are closed and
+    /// continuous, the sampled point is on one of them, and so is every
+    /// point where a ruling of the cylinder meets the other surface (found
+    /// here independently, by the quadratic along random rulings).
+    #[test]
+    fn the_loops_hold_the_whole_cut_and_nothing_else() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(27);
+        let mut checked = 0;
+        for case in 0..1500 {
+            let x = V::new(
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+            );
+            let loci = pair_through(&x, &mut rng);
+            let mut pieces = Pieces::new();
+            intersect_into(loci.iter().copied(), &mut pieces)
+                .unwrap_or_else(|e| panic!("case {case}: {e:?} for {loci:?}"));
+            assert!(
+                distance_to_pieces(&pieces, &x) < 1e-9,
+                "case {case}: the sampled point is off the loops"
+            );
+            for piece in &pieces {
+                let n = 2048;
+                let pts: Vec<V> = (0..=n)
+                    .map(|i| piece.at(&[-PI + TAU * i as f64 / n as f64]))
+                    .collect();
+                for t in &pts {
+                    for l in &loci {
+                        assert!(
+                            residual(l, t).abs() < 1e-9,
+                            "case {case}: a loop point is off a surface"
+                        );
+                    }
+                }
+                let steps: Vec<f64> = pts.windows(2).map(|w| (w[1] - w[0]).norm()).collect();
+                let mean = steps.iter().sum::<f64>() / n as f64;
+                let widest = steps.iter().copied().fold(0.0, f64::max);
+                assert!(
+                    widest < 40.0 * mean.max(1e-12),
+                    "case {case}: a loop jumps ({widest} against {mean})"
+                );
+                assert!(
+                    (pts[0] - pts[n]).norm() < 1e-9,
+                    "case {case}: a loop is not closed: {piece:?} {} {}",
+                    pts[0],
+                    pts[n]
+                );
+            }
+            let Locus::Cylinder { a, d, r } = loci[0] else {
+                unreachable!()
+            };
+            let (e1, e2) = plane_basis(&Unit::new_unchecked(d));
+            let q = match loci[1] {
+                Locus::Sphere { c, r } => Quadric::Sphere { c, r },
+                Locus::Cylinder { a, d, r } => Quadric::Cylinder { a, d, r },
+                _ => unreachable!(),
+            };
+            for _ in 0..50 {
+                let phi: f64 = rng.gen_range(-PI..PI);
+                let o = a + (e1 * phi.cos() + e2 * phi.sin()) * r;
+                let (qa, qb, qc) = q.on_line(&o, &d);
+                let disc = qb * qb - 4.0 * qa * qc;
+                if disc < 0.0 {
+                    continue;
+                }
+                for s in [
+                    (-qb - disc.sqrt()) / (2.0 * qa),
+                    (-qb + disc.sqrt()) / (2.0 * qa),
+                ] {
+                    let t = o + d * s;
+                    // Near a fold the root itself is only as precise as
+                    // the square root of rounding.
+                    let tol = if disc > 1e-6 { 1e-8 } else { 1e-5 };
+                    assert!(
+                        distance_to_pieces(&pieces, &t) < tol,
+                        "case {case}: a point of the cut is missing: {t} at {phi} s {s} disc {disc}, {} away, {pieces:?}",
+                        distance_to_pieces(&pieces, &t)
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 20_000, "only {checked} points of cuts checked");
+    }
+
+    /// Special positions: a sphere centred on the axis cuts two circles,
+    /// or one where its radius is the cylinder's; a sphere touching the
+    /// cylinder from outside meets it at one point; one that misses it
+    /// does not meet it.
+    #[test]
+    fn special_positions_give_circles_one_point_or_nothing() {
+        let cyl = Locus::Cylinder {
+            a: V::zeros(),
+            d: V::z(),
+            r: 1.0,
+        };
+        let mut pieces = Pieces::new();
+        let sphere = |c: V, r: f64| Locus::Sphere { c, r };
+        intersect_into(
+            [cyl, sphere(V::new(0.0, 0.0, 0.3), 2.0)].into_iter(),
+            &mut pieces,
+        )
+        .unwrap();
+        assert_eq!(pieces.len(), 2);
+        for p in &pieces {
+            for k in 0..16 {
+                let t = p.at(&[k as f64]);
+                assert!(((t.z - 0.3).abs() - 3.0f64.sqrt()).abs() < 1e-9, "{t}");
+            }
+        }
+        intersect_into(
+            [cyl, sphere(V::new(0.0, 0.0, 0.3), 1.0)].into_iter(),
+            &mut pieces,
+        )
+        .unwrap();
+        assert_eq!(pieces.len(), 1, "{pieces:?}");
+        assert!((pieces[0].at(&[1.0]).z - 0.3).abs() < 1e-6);
+        intersect_into(
+            [cyl, sphere(V::new(3.0, 0.0, 0.3), 2.0)].into_iter(),
+            &mut pieces,
+        )
+        .unwrap();
+        let [Piece::Point(p)] = pieces.as_slice() else {
+            panic!("not one point: {pieces:?}");
+        };
+        assert!((p - V::new(1.0, 0.0, 0.3)).norm() < 1e-6, "{p}");
+        assert_eq!(
+            intersect_into(
+                [cyl, sphere(V::new(3.5, 0.0, 0.3), 2.0)].into_iter(),
+                &mut pieces
+            ),
+            Err(TransFail::Empty)
+        );
+    }
+
+    /// A third quadric crossing the loops: the points where it does, each
+    /// on all three surfaces, the sampled one among them.
+    #[test]
+    fn a_third_quadric_crossing_the_loops_gives_points() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(72);
+        for case in 0..300 {
+            let x = V::new(
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+            );
+            let [first, second] = pair_through(&x, &mut rng);
+            let c = x + unit(&mut rng) * rng.gen_range(0.1..2.0);
+            let third = match second {
+                Locus::Sphere { .. } => {
+                    let [other, _] = pair_through(&x, &mut rng);
+                    other
+                }
+                _ => Locus::Sphere {
+                    c,
+                    r: (x - c).norm(),
+                },
+            };
+            let loci = [first, second, third];
+            let mut pieces = Pieces::new();
+            if intersect_into(loci.iter().copied(), &mut pieces).is_err() {
+                panic!("case {case}: no intersection for {loci:?}");
+            }
+            assert!(
+                pieces.iter().all(|p| matches!(p, Piece::Point(_))),
+                "case {case}: {pieces:?}"
+            );
+            assert!(
+                distance_to_pieces(&pieces, &x) < 1e-8,
+                "case {case}: the sampled point is missing"
+            );
+            for p in &pieces {
+                for l in &loci {
+                    assert!(
+                        residual(l, &p.at(&[])).abs() < 1e-9,
+                        "case {case}: a point is off a surface"
+                    );
+                }
+            }
+        }
+    }
+}
