@@ -66,6 +66,14 @@ pub fn configurations() -> Vec<Config> {
             hinge_and_stop,
         ),
         ("pin in slot (point on line, face on face)", pin_in_slot),
+        (
+            "tip at a reach and a clearance, attitude held (axis and face parallel, distances to a point and a line)",
+            reach_and_clearance_held,
+        ),
+        (
+            "tip at a reach and a clearance, axis held parallel (distances to a point and a line)",
+            reach_and_clearance_about_axis,
+        ),
     ]
 }
 
@@ -143,6 +151,15 @@ impl Builder {
         let p = self.world_point(m);
         let f = Point3::from(vec3(r, 1.0));
         self.add(Relation::Distance, m, Element::Point(f), (p - f).norm());
+    }
+
+    /// Mobile point `m` at its X* distance from a random fixed line.
+    fn distance_to_line(&mut self, r: &mut Rng8, m: usize) {
+        let p = self.world_point(m);
+        let l = Line::new(Point3::from(vec3(r, 1.0)), unit(r)).unwrap();
+        let w = p - l.point;
+        let off = w - l.dir.into_inner() * w.dot(&l.dir);
+        self.add(Relation::Distance, m, Element::Line(l), off.norm());
     }
 
     fn done(self) -> (Problem, Isometry3<f64>) {
@@ -413,5 +430,45 @@ fn pin_and_two_faces(r: &mut Rng8) -> (Problem, Isometry3<f64>) {
     b.on_plane(q, pl);
     let pl = plane_through(&b, s, unit(r));
     b.on_plane(s, pl);
+    b.done()
+}
+
+/// A tool's axis held parallel to a fixed axis (sense either), its tip at
+/// its X* distances from a fixed point and from a fixed line: the tip's
+/// sphere and cylinder meet in a space curve.
+fn reach_and_clearance(b: &mut Builder, r: &mut Rng8) -> usize {
+    let o = Point3::from(vec3(r, 0.5));
+    let axis = b.mobile(Element::Line(Line::new(o, unit(r)).unwrap()));
+    let Element::Line(aw) = b.world(axis) else {
+        unreachable!()
+    };
+    let guide = Line::new(Point3::from(vec3(r, 1.0)), aw.dir.into_inner()).unwrap();
+    b.add(Relation::Parallel, axis, Element::Line(guide), 0.0);
+    let tip = b.point(r);
+    b.distance_to_point(r, tip);
+    b.distance_to_line(r, tip);
+    tip
+}
+
+/// [`reach_and_clearance`] with a face of the tool parallel to a fixed
+/// face as well: the attitude is held (up to the senses), 1 DOF a branch.
+fn reach_and_clearance_held(r: &mut Rng8) -> (Problem, Isometry3<f64>) {
+    let mut b = Builder::new(r);
+    reach_and_clearance(&mut b, r);
+    let face = b.mobile(Element::Plane(
+        Plane::new(Point3::from(vec3(r, 0.5)), unit(r)).unwrap(),
+    ));
+    let Element::Plane(fw) = b.world(face) else {
+        unreachable!()
+    };
+    let datum = Plane::new(Point3::from(vec3(r, 1.0)), fw.normal.into_inner()).unwrap();
+    b.add(Relation::Parallel, face, Element::Plane(datum), 0.0);
+    b.done()
+}
+
+/// [`reach_and_clearance`] alone: the tool turns about its axis, 2 DOF.
+fn reach_and_clearance_about_axis(r: &mut Rng8) -> (Problem, Isometry3<f64>) {
+    let mut b = Builder::new(r);
+    reach_and_clearance(&mut b, r);
     b.done()
 }

@@ -32,6 +32,15 @@ const DENSE_STRUCTURE_SAMPLES: usize = 96;
 /// sampling missed it.
 const VALID_REGION_STARTS: usize = 6;
 
+/// How far off a rotation found by descent (radians, along each
+/// parameter of the family) the loci must still meet for it to stand for
+/// the family. At an isolated rotation a residual growing linearly, or as
+/// the square of the offset (a tangency), is then 1e-3 or 1e-6 times its
+/// slope: beyond the intersection's tolerance (1e-8 m) for slopes of
+/// 1e-2 m or more. A region of the family narrower than this is left to the
+/// numeric stage.
+const SPREAD_STEP: f64 = 1e-3;
+
 /// Sampling stops once this many rotations had an intersection with
 /// discrete pieces (the count of pieces can only be confirmed, not
 /// improved, by more of them).
@@ -72,10 +81,16 @@ impl BranchCtx<'_> {
         };
         if kinds.is_empty() && failure.is_none() {
             // No sample met the region of the family where the loci meet:
-            // search for it on the branch's equations.
+            // search for it on the branch's equations. What the descent
+            // finds is a structure of the family only where the loci still
+            // meet a little way off along every parameter: else the
+            // rotation is isolated (a condition on the rotation that held
+            // there), and the family is left to the numeric stage.
             if let Some((p, pieces)) = self.find_valid_rotation(fam, trans) {
-                kinds.extend(pieces.iter().map(Piece::kind));
-                valid = Some(p);
+                if spreads(fam, trans, &p) {
+                    kinds.extend(pieces.iter().map(Piece::kind));
+                    valid = Some(p);
+                }
             }
         }
         (kinds, valid, failure)
@@ -129,6 +144,22 @@ impl BranchCtx<'_> {
         }
         None
     }
+}
+
+/// Whether the translational loci meet at rotations of `fam` a
+/// [`SPREAD_STEP`] off `p`, on one side or the other, along each of its
+/// parameters.
+fn spreads(fam: &RotFamily, trans: &TransSet, p: &Params) -> bool {
+    let mut pieces = Pieces::new();
+    (0..p.len()).all(|i| {
+        [SPREAD_STEP, -SPREAD_STEP].iter().any(|step| {
+            let mut q = p.clone();
+            q[i] += step;
+            fam.instance(&q).is_some_and(|r| {
+                intersect_into(trans.iter().map(|c| c.locus(&r)), &mut pieces).is_ok()
+            })
+        })
+    })
 }
 
 /// Deterministic, well-spread sample parameters for a rotational family
