@@ -86,6 +86,10 @@ fn benches(c: &mut Criterion) {
             "pinned_two_distances.yaml",
             "solve/pinned_two_distances (ball joint and two distances: two-angle, 2 subspaces)",
         ),
+        (
+            "nozzle_reach_clearance.yaml",
+            "solve/nozzle_reach_clearance (held attitude, tip on a sphere and a cylinder: 1 curve)",
+        ),
     ] {
         let p = problem_in("benches/tasks", name);
         c.bench_function(row, |b| b.iter(|| solve(black_box(&p)).unwrap()));

@@ -22,10 +22,11 @@ use arrayvec::ArrayVec;
 use nalgebra::{Unit, Vector3};
 use std::f64::consts::{PI, TAU};
 
+use super::intersect::push;
 use super::{Piece, Pieces, TransFail};
 use crate::geometry::plane_basis;
-use crate::numeric::{refine_max, roots_on, SAME_ROOT};
-use crate::tol::{ANGULAR_EPS, LINEAR_EPS, ROOT_SAMPLES};
+use crate::numeric::{bisect, refine_max_in, SAME_ROOT};
+use crate::tol::{ANGULAR_EPS, ROOT_WIDTH};
 
 type V = Vector3<f64>;
 
@@ -35,6 +36,18 @@ type V = Vector3<f64>;
 /// rulings, so its distance to a point has few minima; 64 samples put one
 /// in the basin of each.
 const PROJECT_SAMPLES: usize = 64;
+
+/// Golden-section steps before the Newton steps of the nearest point's
+/// refinement: they bring the bracket of one sample step each side to
+/// 3e-4 of it, where Newton converges at once.
+const PROJECT_GOLDEN: usize = 16;
+
+/// Gauss–Newton steps at most in the nearest point's polish.
+const POLISH_STEPS: usize = 4;
+
+/// Step of the central difference for a loop's tangent (radians): near
+/// the cube root of the machine epsilon.
+const TANGENT_STEP: f64 = 1e-6;
 
 /// A discriminant within this share of its terms' size is rounding of
 /// zero: 64 ulps of the terms leave the cancellation of `b² − 4ac` room.
@@ -133,8 +146,13 @@ pub struct Curve {
 impl Curve {
     /// The foot of the ruling at angle φ.
     fn ruling(&self, phi: f64) -> V {
-        let e2 = self.d.cross(&self.e1);
         let (s, c) = phi.sin_cos();
+        self.ruling_at(c, s)
+    }
+
+    /// The foot of the ruling at the angle of cosine `c` and sine `s`.
+    fn ruling_at(&self, c: f64, s: f64) -> V {
+        let e2 = self.d.cross(&self.e1);
         self.a + (self.e1 * c + e2 * s) * self.r
     }
 
@@ -170,6 +188,10 @@ impl Curve {
         let f = |psi: f64| -(self.at(psi) - t).norm_squared();
         let step = TAU / PROJECT_SAMPLES as f64;
         let psi = |i: usize| -PI + step * i as f64;
+        let refine = |x: f64| {
+            let x = refine_max_in(&f, (x, step), x - step, x + step, PROJECT_GOLDEN);
+            self.polish_nearest(x, t)
+        };
         let mut v = [0.0; PROJECT_SAMPLES];
         for (i, x) in v.iter_mut().enumerate() {
             *x = f(psi(i));
@@ -183,7 +205,7 @@ impl Curve {
                 v[(i + 1) % PROJECT_SAMPLES],
             );
             if v[i] >= prev && v[i] >= next {
-                let x = refine_max(&f, psi(i), step, psi(i) - step, psi(i) + step);
+                let x = refine(psi(i));
                 let fx = f(x);
                 if fx > best.0 {
                     best = (fx, x);
@@ -192,6 +214,24 @@ impl Curve {
         }
         // Back into one turn.
         (best.1 + PI).rem_euclid(TAU) - PI
+    }
+
+    /// Gauss–Newton steps on `at(ψ) − t` from ψ near a nearest point
+    /// (the tangent by central differences): each squares the error where
+    /// the point is on the loop).
+    fn polish_nearest(&self, mut psi: f64, t: &V) -> f64 {
+        let mut miss = (self.at(psi) - t).norm();
+        for _ in 0..POLISH_STEPS {
+            let h = TANGENT_STEP;
+            let tangent = (self.at(psi + h) - self.at(psi - h)) / (2.0 * h);
+            let next = psi - tangent.dot(&(self.at(psi) - t)) / tangent.norm_squared();
+            let m = (self.at(next) - t).norm();
+            if m.is_nan() || m >= miss {
+                break;
+            }
+            (psi, miss) = (next, m);
+        }
+        psi
     }
 
     /// A short description (world frame, metres).
@@ -219,6 +259,159 @@ impl Curve {
     }
 }
 
+/// The discriminant along the rulings, a trigonometric polynomial of
+/// degree 2: `k0 + k1 cos φ + k2 sin φ + k3 cos 2φ + k4 sin 2φ`, its
+/// coefficients exact (to rounding) from eight samples.
+struct Disc {
+    k: [f64; 5],
+    /// Bound on |p''| over the turn.
+    m2: f64,
+}
+
+impl Disc {
+    /// From the discriminant of `curve`'s quadratic at eight angles, with
+    /// the rounding floor of its values (their terms' size times
+    /// [`DISC_ROUNDING`]).
+    fn of(curve: &Curve) -> (Disc, f64) {
+        let mut k = [0.0; 5];
+        let mut terms: f64 = 0.0;
+        // cos and sin of −π + jπ/4.
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let cs = [
+            (-1.0, 0.0),
+            (-h, -h),
+            (0.0, -1.0),
+            (h, -h),
+            (1.0, 0.0),
+            (h, h),
+            (0.0, 1.0),
+            (-h, h),
+        ];
+        for (c1, s1) in cs {
+            let (a, b, c) = curve.q.on_line(&curve.ruling_at(c1, s1), &curve.d);
+            let v = b * b - 4.0 * a * c;
+            terms = terms.max(b * b + (4.0 * a * c).abs());
+            let (c2, s2) = (c1 * c1 - s1 * s1, 2.0 * s1 * c1);
+            k[0] += v / 8.0;
+            for (kk, w) in k[1..].iter_mut().zip([c1, s1, c2, s2]) {
+                *kk += v * w / 4.0;
+            }
+        }
+        let m2 = k[1].abs() + k[2].abs() + 4.0 * (k[3].abs() + k[4].abs());
+        (Disc { k, m2 }, DISC_ROUNDING * terms)
+    }
+
+    /// The root in `[lo, hi]`, where the value changes sign and the slope
+    /// does not vanish: Newton steps, kept inside the bracket by halving
+    /// where one would leave it.
+    fn root_in(&self, mut lo: f64, mut hi: f64) -> f64 {
+        let rising = self.value(hi) > self.value(lo);
+        let mut x = 0.5 * (lo + hi);
+        for _ in 0..ROOT_STEPS {
+            let (p, dp) = self.at(x);
+            if p == 0.0 {
+                return x;
+            }
+            if (p > 0.0) == rising {
+                hi = x;
+            } else {
+                lo = x;
+            }
+            let next = x - p / dp;
+            let next = if next > lo && next < hi {
+                next
+            } else {
+                0.5 * (lo + hi)
+            };
+            if (next - x).abs() <= ROOT_WIDTH {
+                return next;
+            }
+            x = next;
+        }
+        x
+    }
+
+    /// Value and slope at φ.
+    fn at(&self, phi: f64) -> (f64, f64) {
+        let k = &self.k;
+        let (s, c) = phi.sin_cos();
+        let (s2, c2) = (2.0 * s * c, c * c - s * s);
+        (
+            k[0] + k[1] * c + k[2] * s + k[3] * c2 + k[4] * s2,
+            -k[1] * s + k[2] * c + 2.0 * (k[4] * c2 - k[3] * s2),
+        )
+    }
+
+    fn value(&self, phi: f64) -> f64 {
+        self.at(phi).0
+    }
+
+    /// Its roots over one turn, sorted: where it changes sign, and where
+    /// it touches zero to within `zero`. Cells of the turn are excluded by
+    /// a second-order bound at their middle; a cell where the slope cannot
+    /// vanish holds at most one root, found by bisection; others are
+    /// halved down to [`TOUCH_WIDTH`], where an extremum within `zero` of
+    /// zero is a touching root.
+    fn roots(&self, zero: f64) -> ArrayVec<f64, 8> {
+        let mut out: ArrayVec<f64, 8> = ArrayVec::new();
+        let mut cells: ArrayVec<(f64, f64), 64> = ArrayVec::new();
+        let n = 8;
+        cells.extend((0..n).map(|i| {
+            (
+                -PI + TAU * i as f64 / n as f64,
+                -PI + TAU * (i + 1) as f64 / n as f64,
+            )
+        }));
+        let f = |phi: f64| self.value(phi);
+        // Roots closer than `apart` are one (touching ones are placed to
+        // the width of their cell).
+        let push = |x: f64, apart: f64, out: &mut ArrayVec<f64, 8>| {
+            if !out.iter().any(|o| (o - x).abs() < apart) {
+                let _ = out.try_push(x);
+            }
+        };
+        while let Some((lo, hi)) = cells.pop() {
+            let (h, mid) = (hi - lo, 0.5 * (lo + hi));
+            let (p, dp) = self.at(mid);
+            if p.abs() > dp.abs() * 0.5 * h + self.m2 * h * h / 8.0 + zero {
+                continue;
+            }
+            let (pl, ph) = (f(lo), f(hi));
+            let crosses = (pl < 0.0) != (ph < 0.0);
+            if dp.abs() > 0.5 * self.m2 * h {
+                // Monotone on the cell.
+                if crosses {
+                    push(self.root_in(lo, hi), SAME_ROOT, &mut out);
+                }
+            } else if h < TOUCH_WIDTH || cells.is_full() {
+                // Within rounding of zero near an extremum, roots a cell
+                // apart (a sign change in rounding) are one touching root.
+                if p.abs() <= zero {
+                    push(mid, 4.0 * TOUCH_WIDTH, &mut out);
+                } else if crosses {
+                    push(bisect(&f, lo, hi), SAME_ROOT, &mut out);
+                }
+            } else {
+                cells.push((lo, mid));
+                cells.push((mid, hi));
+            }
+        }
+        out.sort_by(f64::total_cmp);
+        out
+    }
+}
+
+/// Cells of the turn narrower than this (radians) are not halved further
+/// when searching the discriminant's roots: an extremum within rounding of
+/// zero there is a touching root, placed to this width (the point it gives
+/// is then on both surfaces to the square of it).
+const TOUCH_WIDTH: f64 = 1e-7;
+
+/// Newton steps at most for a simple root of the discriminant (each
+/// squares the error once near it; halvings where a step would leave the
+/// bracket).
+const ROOT_STEPS: usize = 60;
+
 /// The loops where the cylinder `(a, d, r)` meets `q`, written into `out`
 /// (points where a ruling only touches `q` and no loop passes). `Empty`
 /// where they do not meet; `Unsupported` when `q` is a cylinder whose axis
@@ -243,51 +436,18 @@ pub(super) fn loops_into(
     if alpha < ANGULAR_EPS * ANGULAR_EPS {
         return Err(TransFail::Unsupported { which });
     }
-    // Half the chord the quadric cuts from the ruling at φ (metres), and
-    // minus half the root's distance outside where it misses: a length,
-    // so a touching ruling is told from a missing one on the scale of
-    // lengths, and a sign change is a simple root of the discriminant.
-    // Zero within the rounding of the discriminant's terms: a tangency
-    // is decided to the square root of rounding, as no double can do better.
-    let half_chord = |phi: f64| {
-        let (_, b, c) = q.on_line(&base.ruling(phi), &d);
-        let disc = b * b - 4.0 * alpha * c;
-        if disc.abs() <= DISC_ROUNDING * (b * b + (4.0 * alpha * c).abs()) {
-            0.0
-        } else {
-            disc.signum() * disc.abs().sqrt() / (2.0 * alpha)
-        }
-    };
-    let mut widest = f64::NEG_INFINITY;
-    let mut narrowest = f64::INFINITY;
-    for i in 0..ROOT_SAMPLES {
-        let h = half_chord(-PI + TAU * i as f64 / ROOT_SAMPLES as f64);
-        widest = widest.max(h);
-        narrowest = narrowest.min(h);
-    }
-    if widest.abs().max(narrowest.abs()) <= LINEAR_EPS {
+    let (disc, zero) = Disc::of(&base);
+    if disc.k.iter().all(|k| k.abs() <= zero) {
         // Tangent along the whole turn: one loop, the two roots as one.
-        return super::intersect::push(out, Piece::Curve(base));
+        return push(out, Piece::Curve(base));
     }
-    if widest < 0.0 && narrowest < -LINEAR_EPS && widest < -narrowest * SAME_ROOT {
-        return Err(TransFail::Empty);
-    }
-    let mut roots = if narrowest > LINEAR_EPS {
-        ArrayVec::new()
-    } else {
-        roots_on(&half_chord, -PI, PI, ROOT_SAMPLES)
-    };
-    roots.sort_by(f64::total_cmp);
-    if roots.len() > 1 && roots[roots.len() - 1] - roots[0] > TAU - SAME_ROOT {
-        // The same root at both ends of the turn.
-        roots.pop();
-    }
+    let roots = disc.roots(zero);
     if roots.is_empty() {
-        if narrowest < 0.0 {
+        if disc.value(0.0) < 0.0 {
             return Err(TransFail::Empty);
         }
         for upper in [false, true] {
-            super::intersect::push(
+            push(
                 out,
                 Piece::Curve(Curve {
                     run: Run::Turn { upper },
@@ -306,14 +466,13 @@ pub(super) fn loops_into(
         } else {
             roots[0] + TAU
         };
-        let mid = 0.5 * (lo + hi);
-        if half_chord(mid) > 0.0 {
+        if disc.value(0.5 * (lo + hi)) > 0.0 {
             let run = Run::Arc {
                 lo,
                 hi,
                 ends: (base.discriminant(lo), base.discriminant(hi)),
             };
-            super::intersect::push(out, Piece::Curve(Curve { run, ..base }))?;
+            push(out, Piece::Curve(Curve { run, ..base }))?;
         } else {
             // Where the ruling at `lo` only touches the quadric and the cut
             // is empty on both sides: a point.
@@ -322,10 +481,10 @@ pub(super) fn loops_into(
             } else {
                 roots[n - 1] - TAU
             };
-            if n == 1 || half_chord(0.5 * (before + lo)) <= 0.0 {
+            if n == 1 || disc.value(0.5 * (before + lo)) <= 0.0 {
                 let o = base.ruling(lo);
                 let (_, b, _) = q.on_line(&o, &d);
-                super::intersect::push(out, Piece::Point(o - d * (b / (2.0 * alpha))))?;
+                push(out, Piece::Point(o - d * (b / (2.0 * alpha))))?;
             }
         }
     }
