@@ -45,19 +45,24 @@ pub(super) struct Equation {
 /// family's rotation `r` and translation `t`, or `None` when one has no
 /// bound here (a line at a positive distance from a point) or there are
 /// more than a system holds.
-pub(super) fn equations(
+///
+/// Written into `eqs` (cleared first), so the caller's buffer is filled in
+/// place: the certified search builds them once a cell, and a returned
+/// array of them would be copied each time.
+pub(super) fn equations_into(
     fam: &Family,
     trans: &[Translational],
     r: &Rotation3<f64>,
     t: &Vector3<f64>,
-) -> Option<ArrayVec<Equation, MAX_EQUATIONS>> {
+    eqs: &mut ArrayVec<Equation, MAX_EQUATIONS>,
+) -> Option<()> {
+    eqs.clear();
     // Every constraint gives at most three equations; one more for a dummy.
     if 3 * trans.len() + fam.also.len() >= MAX_EQUATIONS {
         return None;
     }
     let omega = (fam.omega)(r);
     let turn = |v: &Vector3<f64>| [omega[0].cross(v), omega[1].cross(v)];
-    let mut eqs: ArrayVec<Equation, MAX_EQUATIONS> = ArrayVec::new();
     // n·(R v) + n·t − b, n fixed: its parameter entries change by 2w|v|.
     let fixed = |n: Vector3<f64>, v: &Vector3<f64>, b: f64| {
         let rv = r * v;
@@ -129,7 +134,7 @@ pub(super) fn equations(
             metric: false,
         });
     }
-    Some(eqs)
+    Some(())
 }
 
 /// `(R n)·(t − q) + b`, `n` turning with the rotation: its parameter

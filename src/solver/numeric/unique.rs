@@ -23,11 +23,11 @@
 //! cone's second angle).
 
 use arrayvec::ArrayVec;
-use nalgebra::{Rotation3, SVector, Vector3};
+use nalgebra::{Rotation3, Vector3};
 
 use super::certified::{angle, translation_guess, Cell, Family, Polish, MAX_BALLS, SAME_ROOT};
 use super::jacobian::{
-    change_row, dummy, equations, row, Equation, Matrix5, Vector5, MAX_EQUATIONS, N, P,
+    change_row, dummy, equations_into, row, Equation, Matrix5, Vector5, MAX_EQUATIONS, N, P,
 };
 use crate::fundamental::Translational;
 
@@ -132,19 +132,23 @@ struct System {
 }
 
 /// The equations of a system at the family's rotation `r` and translation
-/// `t`: [`equations`], and over one parameter the dummy's, last.
+/// `t`, into `all`: [`equations_into`], and over one parameter the
+/// dummy's, last.
 fn system_equations(
     fam: &Family,
     trans: &[Translational],
-    r: &Rotation3<f64>,
-    t: &Vector3<f64>,
-) -> Option<ArrayVec<Equation, MAX_EQUATIONS>> {
-    let mut all = equations(fam, trans, r, t)?;
+    (r, t): (&Rotation3<f64>, &Vector3<f64>),
+    all: &mut Equations,
+) -> Option<()> {
+    equations_into(fam, trans, r, t, all)?;
     if fam.dims == 1 {
         all.try_push(dummy()).ok()?;
     }
-    Some(all)
+    Some(())
 }
+
+/// A buffer of equations at one point.
+type Equations = ArrayVec<Equation, MAX_EQUATIONS>;
 
 impl System {
     /// The system of the equations `pick` (chosen here when `None`) among
@@ -204,38 +208,50 @@ fn eliminated(eqs: &[Equation], length: f64, dims: usize, w: f64, rad: &Vector5)
     if m <= 3 {
         return false;
     }
-    // An orthonormal basis of the translation's columns (in Rᵐ).
-    let mut basis: ArrayVec<SVector<f64, MAX_EQUATIONS>, 3> = ArrayVec::new();
+    // An orthonormal basis of the translation's columns (in Rᵐ: only the
+    // first m entries of each are used, so nothing longer is built).
+    let dot = |a: &[f64], b: &[f64]| a[..m].iter().zip(&b[..m]).map(|(x, y)| x * y).sum::<f64>();
+    let mut basis = [[0.0; MAX_EQUATIONS]; 3];
+    let mut found = 0;
     for k in 0..3 {
-        let mut col =
-            SVector::<f64, MAX_EQUATIONS>::from_fn(|i, _| if i < m { rows[i].0[k] } else { 0.0 });
-        for b in &basis {
-            col -= b * b.dot(&col);
+        let (done, rest) = basis.split_at_mut(found);
+        let col = &mut rest[0];
+        for (c, (v, _)) in col.iter_mut().zip(&rows) {
+            *c = v[k];
         }
-        if let Some(unit) = col.try_normalize(CHOICE_EPS) {
-            basis.push(unit);
+        for b in done.iter() {
+            let d = dot(b, col);
+            for (c, x) in col[..m].iter_mut().zip(b) {
+                *c -= x * d;
+            }
+        }
+        let norm = dot(col, col).sqrt();
+        if norm > CHOICE_EPS {
+            for c in &mut col[..m] {
+                *c /= norm;
+            }
+            found += 1;
         }
     }
+    let basis = &basis[..found];
     let slack: ArrayVec<f64, MAX_EQUATIONS> = eqs
         .iter()
         .map(|e| change_row(e, length, dims, w, rad).dot(rad))
         .collect();
     (0..m).any(|i| {
         // The i-th equation less its part along the translation's columns.
-        let mut y = SVector::<f64, MAX_EQUATIONS>::zeros();
-        y[i] = 1.0;
-        for b in &basis {
-            y -= b * b[i];
-        }
-        if y.norm() < 0.1 {
+        let y =
+            |k: usize| f64::from(u8::from(k == i)) - basis.iter().map(|b| b[k] * b[i]).sum::<f64>();
+        if (0..m).map(|k| y(k).powi(2)).sum::<f64>() < 0.01 {
             return false;
         }
         let (mut value, mut grad) = (0.0, Vector5::zeros());
         let mut moved = 0.0;
         for (k, (v, f)) in rows.iter().enumerate() {
-            value += y[k] * f;
-            grad += v * y[k];
-            moved += y[k].abs() * slack[k];
+            let yk = y(k);
+            value += yk * f;
+            grad += v * yk;
+            moved += yk.abs() * slack[k];
         }
         let reach = grad.abs().dot(rad) + moved;
         value.abs() > reach * (1.0 + MARGIN) + TINY
@@ -271,9 +287,10 @@ pub enum Verdict {
 fn test(fam: &Family, trans: &[Translational], (c, r, t, rho): Bounded) -> Verdict {
     let rad = half_widths(fam, rho / fam.length, &c.half);
     let w = (fam.radius)(&c.half);
-    let Some(all) = system_equations(fam, trans, r, t) else {
+    let mut all = Equations::new();
+    if system_equations(fam, trans, (r, t), &mut all).is_none() {
         return Verdict::Open;
-    };
+    }
     if let Some(sys) = System::of(fam, &all, &mut None) {
         let spread = sys.spread(&rad, w);
         if (0..N).any(|i| sys.step[i].abs() > (rad[i] + spread[i]) * (1.0 + MARGIN) + TINY) {
@@ -310,8 +327,10 @@ pub fn prove(fam: &Family, trans: &[Translational], p: [f64; 2], t: Vector3<f64>
     let length = fam.length;
     let (mut p, mut t) = (p, t);
     let mut pick = None;
-    let at = |p: &[f64; 2], t: &Vector3<f64>, pick: &mut Option<ArrayVec<usize, N>>| {
-        System::of(fam, &system_equations(fam, trans, &(fam.rot)(p), t)?, pick)
+    let mut all = Equations::new();
+    let mut at = |p: &[f64; 2], t: &Vector3<f64>, pick: &mut Option<ArrayVec<usize, N>>| {
+        system_equations(fam, trans, (&(fam.rot)(p), t), &mut all)?;
+        System::of(fam, &all, pick)
     };
     let Some(mut sys) = at(&p, &t, &mut pick) else {
         return Vec::new();
