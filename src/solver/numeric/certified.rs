@@ -149,6 +149,9 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
         tests: 0,
     };
     let mut proven: Vec<Unique> = Vec::new();
+    // One buffer for every cell's conditions (filled in place: a returned
+    // one would be copied each time).
+    let mut k = Conditions::default();
     while let Some(c) = stack.pop() {
         found.tests += 1;
         if found.tests > BUDGET[d] {
@@ -162,7 +165,8 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
         if fam.also.iter().any(|a| off(a) > w + SLACK) || (fam.off)(&r, w) {
             continue;
         }
-        match conditions(&r, w, trans).region() {
+        conditions_into(&r, w, trans, &mut k);
+        match k.region() {
             Region::Empty => continue,
             Region::Balls(balls) => {
                 let cell = (&c, &r, &balls[..]);
@@ -301,17 +305,19 @@ enum Region {
 /// The translation that best satisfies the linear conditions of `trans`
 /// at rotation `r0` (a start for a polish; zero when they fix nothing).
 pub fn translation_guess(r0: &Rotation3<f64>, trans: &[Translational]) -> Vector3<f64> {
-    let k = conditions(r0, RESOLUTION[0], trans);
+    let mut k = Conditions::default();
+    conditions_into(r0, RESOLUTION[0], trans, &mut k);
     least_squares(&k.rows, &Matrix3::identity(), 0.0).map_or(Vector3::zeros(), |f| f.t)
 }
 
 /// The rows and shells of `trans` for the rotations within angle `w` of
 /// `r0`, widened.
-fn conditions(r0: &Rotation3<f64>, w: f64, trans: &[Translational]) -> Conditions {
-    let mut k = Conditions {
-        bound: f64::INFINITY,
-        ..Conditions::default()
-    };
+fn conditions_into(r0: &Rotation3<f64>, w: f64, trans: &[Translational], k: &mut Conditions) {
+    k.rows.clear();
+    k.turns.clear();
+    k.shells.clear();
+    k.limits.clear();
+    k.bound = f64::INFINITY;
     for c in trans {
         match *c {
             Translational::PointPlane { pm, pf } => {
@@ -336,7 +342,6 @@ fn conditions(r0: &Rotation3<f64>, w: f64, trans: &[Translational]) -> Condition
     }
     k.spheres_to_rows();
     k.bound_rows();
-    k
 }
 
 impl Conditions {
