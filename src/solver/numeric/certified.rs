@@ -143,7 +143,13 @@ const POLISH_AWAY: f64 = 1e-2;
 /// from its centre, and a root within reach is kept.
 pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Option<Found> {
     let d = fam.dims - 1;
-    let mut stack = first_cells(fam.dims);
+    // Each cell with whether a polish from it or from a cell holding it
+    // came to nothing new (a root known already, or none): its parts are
+    // not polished again before the resolution, where it is thorough.
+    let mut stack: Vec<(Cell, bool)> = first_cells(fam.dims)
+        .into_iter()
+        .map(|c| (c, false))
+        .collect();
     let mut found = Found {
         roots: Vec::new(),
         tests: 0,
@@ -152,7 +158,7 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
     // One buffer for every cell's conditions (filled in place: a returned
     // one would be copied each time).
     let mut k = Conditions::default();
-    while let Some(c) = stack.pop() {
+    while let Some((c, mut tried)) = stack.pop() {
         found.tests += 1;
         if found.tests > BUDGET[d] {
             return None;
@@ -190,14 +196,16 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
             continue;
         }
         let last = 2.0 * c.half.iter().fold(0.0f64, |a, &b| a.max(b)) <= RESOLUTION[d];
-        if (w <= POLISH_RADIUS && nearest(&found.roots) > POLISH_AWAY) || last {
+        if (!tried && w <= POLISH_RADIUS && nearest(&found.roots) > POLISH_AWAY) || last {
             // Any root polished is kept: it lets the cells around it go.
+            let known = found.roots.len();
             if let Some(x) = polish(&r, last) {
                 keep(fam, trans, x, &mut found.roots, &mut proven);
                 if nearest(&found.roots) + w <= NEIGHBOURHOOD {
                     continue;
                 }
             }
+            tried = found.roots.len() == known;
         }
         if last {
             // Not excluded, and no root near: nothing is proven.
@@ -212,7 +220,7 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
             let mut half = c;
             half.half[k] *= 0.5;
             half.centre[k] += sign * half.half[k];
-            stack.push(half);
+            stack.push((half, tried));
         }
     }
     Some(found)

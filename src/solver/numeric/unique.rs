@@ -378,7 +378,9 @@ pub type Ball = (Vector3<f64>, f64);
 
 /// [`settled`] over each ball of a cell's translations,
 /// a root placed in a ball only when there is one: whether every ball
-/// is settled, and the roots found.
+/// is settled, and the roots found (also those a polish reached outside
+/// the cell: real roots, which let the cells about them go at once
+/// instead of being polished towards them again).
 pub fn settled_all(
     fam: &Family,
     trans: &[Translational],
@@ -390,13 +392,9 @@ pub fn settled_all(
     let mut new = ArrayVec::new();
     let one = balls.len() == 1;
     let all = balls.iter().all(|(t, rho)| {
-        match settled(fam, trans, (c, r, t, *rho), roots, proven, one, polish) {
-            Some(x) => {
-                new.extend(x);
-                true
-            }
-            None => false,
-        }
+        let (done, found) = settled(fam, trans, (c, r, t, *rho), roots, proven, one, polish);
+        new.extend(found);
+        done
     });
     (all, new)
 }
@@ -421,10 +419,12 @@ pub fn keep(
     roots.push(x);
 }
 
-/// Whether the first-order test settles a cell (`Some`, with a root
-/// found in it): it lies in a region proven to hold one root alone, or
+/// Whether the first-order test settles a cell, and a root a polish
+/// found: the cell lies in a region proven to hold one root alone, or
 /// holds no root ([`test`]), or (when `alone`: its translations are all
-/// in this ball) at most one, known or found from its centre by `polish`.
+/// in this ball) at most one, known or found from its centre by `polish`
+/// (a root the polish reaches outside the cell is returned, the cell not
+/// settled).
 fn settled(
     fam: &Family,
     trans: &[Translational],
@@ -433,12 +433,12 @@ fn settled(
     proven: &[Unique],
     alone: bool,
     polish: &mut Polish,
-) -> Option<Option<Rotation3<f64>>> {
+) -> (bool, Option<Rotation3<f64>>) {
     if proven.iter().any(|u| u.holds(&c.centre, &c.half, t, rho)) {
-        return Some(None);
+        return (true, None);
     }
     match test(fam, trans, (c, r, t, rho)) {
-        Verdict::Empty => Some(None),
+        Verdict::Empty => (true, None),
         Verdict::Alone if alone => {
             let inside = |x: &Rotation3<f64>| {
                 (fam.params)(x).is_some_and(|p| {
@@ -446,11 +446,14 @@ fn settled(
                 })
             };
             if roots.iter().any(inside) {
-                return Some(None);
+                return (true, None);
             }
-            polish(r, false).filter(inside).map(Some)
+            match polish(r, false) {
+                Some(x) => (inside(&x), Some(x)),
+                None => (false, None),
+            }
         }
-        Verdict::Alone | Verdict::Open => None,
+        Verdict::Alone | Verdict::Open => (false, None),
     }
 }
 
