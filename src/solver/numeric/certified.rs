@@ -176,10 +176,21 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
             Region::Empty => continue,
             Region::Balls(balls) => {
                 let cell = (&c, &r, &balls[..]);
-                let (all, new) = settled_all(fam, trans, cell, &found.roots, &proven, polish);
+                // Polished (counted), unless this cell's polishes came to
+                // nothing new before.
+                let mut polished = false;
+                let mut counted = |x: &Rotation3<f64>, thorough| {
+                    polished = true;
+                    polish(x, thorough)
+                };
+                let mut skip = |_: &Rotation3<f64>, _| None;
+                let p: &mut Polish = if tried { &mut skip } else { &mut counted };
+                let (all, new) = settled_all(fam, trans, cell, &found.roots, &proven, p);
+                let known = found.roots.len();
                 for x in new {
                     keep(fam, trans, x, &mut found.roots, &mut proven);
                 }
+                tried |= polished && found.roots.len() == known;
                 if all {
                     continue;
                 }
