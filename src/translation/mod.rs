@@ -2,7 +2,8 @@
 //! translation `t` (planes, lines, points, spheres, cylinders) are
 //! intersected ([`intersect_into`], in `intersect.rs`) into *pieces*: the
 //! connected components of the allowed translations, each a [`Piece`] with
-//! its own parameters. No heap allocation: everything lives in fixed-size
+//! its own parameters (a cylinder and a sphere or a second cylinder give
+//! the loops of a space curve, [`Curve`], in `curve.rs`). No heap allocation: everything lives in fixed-size
 //! arrays (see [`crate::tol::MAX_BRANCH_TRANSLATIONAL`]).
 
 mod curve;
