@@ -245,10 +245,20 @@ impl Curve {
                 v(&d)
             ),
         };
+        // Where a user can see it: the side of the axis it keeps to, or the
+        // two points where the rulings only touch the quadric (its ends).
         let run = match self.run {
-            Run::Turn { upper: true } => "the far loop".to_string(),
-            Run::Turn { upper: false } => "the near loop".to_string(),
-            Run::Arc { lo, hi, .. } => format!("the loop over φ from {lo:.6} to {hi:.6} rad"),
+            Run::Turn { upper: true } => {
+                "the loop round the axis on the side its direction points to".to_string()
+            }
+            Run::Turn { upper: false } => {
+                "the loop round the axis on the side opposite its direction".to_string()
+            }
+            Run::Arc { .. } => format!(
+                "the loop between {} and {}",
+                v(&self.at(0.0)),
+                v(&self.at(PI))
+            ),
         };
         format!(
             "{run} of the curve where the cylinder axis through {} along {} radius {:.6} meets the {by}",
