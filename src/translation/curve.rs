@@ -22,7 +22,7 @@ use arrayvec::ArrayVec;
 use nalgebra::{Unit, Vector3};
 use std::f64::consts::{PI, TAU};
 
-use super::intersect::push;
+use super::intersect::{found_since, push};
 use super::{Piece, Pieces, TransFail};
 use crate::geometry::plane_basis;
 use crate::numeric::{bisect, refine_max_in, SAME_ROOT};
@@ -498,11 +498,7 @@ pub(super) fn loops_into(
             }
         }
     }
-    if out.len() == start {
-        Err(TransFail::Empty)
-    } else {
-        Ok(())
-    }
+    found_since(out, start, TransFail::Empty)
 }
 
 #[cfg(test)]

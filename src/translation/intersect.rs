@@ -57,6 +57,16 @@ fn unit(v: V) -> V {
     Unit::new_normalize(v).into_inner()
 }
 
+/// `Ok` where pieces were written into `out` after `start`, else `err`
+/// (the last reason a candidate failed).
+pub(super) fn found_since(out: &Pieces, start: usize, err: TransFail) -> Result<(), TransFail> {
+    if out.len() == start {
+        Err(err)
+    } else {
+        Ok(())
+    }
+}
+
 pub(super) fn push<T, const N: usize>(v: &mut ArrayVec<T, N>, x: T) -> Result<(), TransFail> {
     v.try_push(x).map_err(|_| TransFail::TooMany)
 }
@@ -422,11 +432,7 @@ fn line_pieces(o: V, u: V, quads: &[QuadAt], out: &mut Pieces) -> Result<(), Tra
             Err(e) => last_err = e,
         }
     }
-    if out.len() == start {
-        Err(last_err)
-    } else {
-        Ok(())
-    }
+    found_since(out, start, last_err)
 }
 
 /// Points of a closed curve `curve(φ)` that lie on the first quadric,
@@ -461,11 +467,7 @@ fn curve_pieces(curve: Piece, quads: &[QuadAt], out: &mut Pieces) -> Result<(), 
             Err(e) => last_err = e,
         }
     }
-    if out.len() == start {
-        Err(last_err)
-    } else {
-        Ok(())
-    }
+    found_since(out, start, last_err)
 }
 
 fn intersect_affine(aff: Affine, quads: &[QuadAt], out: &mut Pieces) -> Result<(), TransFail> {
@@ -524,11 +526,7 @@ fn space_curves(quads: &[QuadAt], out: &mut Pieces) -> Result<(), TransFail> {
             last_err = e;
         }
     }
-    if out.len() == start {
-        Err(last_err)
-    } else {
-        Ok(())
-    }
+    found_since(out, start, last_err)
 }
 
 /// The plane through `o` with unit normal `m`, intersected with the quadrics.
@@ -624,11 +622,7 @@ fn plane_parallel_cylinder(
             last_err = e;
         }
     }
-    if out.len() == start {
-        Err(last_err)
-    } else {
-        Ok(())
-    }
+    found_since(out, start, last_err)
 }
 
 #[cfg(test)]
