@@ -120,19 +120,69 @@ pub fn refine_max_in(
     }
 }
 
-/// A root of `f` in `[a, b]` where `f(a)` and `f(b)` have opposite signs.
+/// A root of `f` in `[a, b]` where `f(a)` and `f(b)` have opposite signs,
+/// to a bracket narrower than [`ROOT_WIDTH`]: Illinois steps (regula
+/// falsi that halves the value kept twice on one side), with a bisection
+/// step whenever three steps have not halved the bracket, and bisection
+/// alone once a value is not finite. Near a simple root it converges as
+/// fast as the secant; at worst it takes three steps per halving.
+///
+/// ```
+/// let x = pmf::numeric::bisect(&|x: f64| x.cos() - x, 0.0, 1.0);
+/// assert!((x.cos() - x).abs() < 1e-14);
+/// ```
 pub fn bisect(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
-    let fa0 = f(a);
+    let (mut fa, mut fb) = (f(a), f(b));
+    let neg = fa < 0.0;
+    let mut secant = fa.is_finite() && fb.is_finite() && (fb < 0.0) != neg;
+    // The bracket's width three steps ago, the steps since, and which
+    // side the last Illinois step moved (0 after a bisection).
+    let (mut checkpoint, mut steps, mut side) = ((b - a).abs(), 0, 0);
     for _ in 0..BISECTION_ITERATIONS {
-        if (b - a).abs() < ROOT_WIDTH {
+        let width = (b - a).abs();
+        if width < ROOT_WIDTH {
             break;
         }
-        let m = 0.5 * (a + b);
-        if (f(m) < 0.0) == (fa0 < 0.0) {
-            a = m;
-        } else {
-            b = m;
+        let mut halve = !secant;
+        if steps == 3 {
+            halve |= width > 0.5 * checkpoint;
+            (checkpoint, steps) = (width, 0);
         }
+        let mid = 0.5 * (a + b);
+        let m = if halve {
+            mid
+        } else {
+            let x = (a * fb - b * fa) / (fb - fa);
+            if x.is_finite() && (x - a) * (x - b) < 0.0 {
+                x
+            } else {
+                halve = true;
+                mid
+            }
+        };
+        let fm = f(m);
+        if fm == 0.0 {
+            return m;
+        }
+        secant &= fm.is_finite();
+        let moved = if (fm < 0.0) == neg {
+            (a, fa) = (m, fm);
+            -1
+        } else {
+            (b, fb) = (m, fm);
+            1
+        };
+        if !halve && side == moved {
+            // The same side twice: halve the other's value, so the next
+            // step lands beyond the root.
+            if moved == -1 {
+                fb *= 0.5;
+            } else {
+                fa *= 0.5;
+            }
+        }
+        side = if halve { 0 } else { moved };
+        steps += 1;
     }
     0.5 * (a + b)
 }

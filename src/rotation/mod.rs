@@ -12,6 +12,7 @@
 
 pub(crate) mod bound;
 mod synthesis;
+mod two_angle;
 
 pub use synthesis::{synthesize_into, Candidate, Candidates, SynthBuffers};
 
@@ -22,7 +23,7 @@ use std::sync::Arc;
 
 use crate::fundamental::Rotational;
 use crate::geometry::{angle_between, any_perpendicular, rot, rotation_between, Dir};
-use crate::numeric::{refine_max_in, BestSample, Params};
+use crate::numeric::Params;
 use crate::tol::ANGULAR_EPS;
 
 /// Valid angular intervals of a 1-DOF family parameter, radians, each
@@ -87,6 +88,18 @@ pub struct Turn {
     cos_alpha: f64,
 }
 
+/// The cosine and sine of `phi`, from those of `phi/2` (which the
+/// two-angle projection works in: one evaluation gives both).
+fn cos_sin_halved(phi: f64) -> (f64, f64) {
+    let (sh, ch) = (0.5 * phi).sin_cos();
+    doubled(ch, sh)
+}
+
+/// The cosine and sine of twice the angle of cosine `c` and sine `s`.
+fn doubled(c: f64, s: f64) -> (f64, f64) {
+    (1.0 - 2.0 * s * s, 2.0 * s * c)
+}
+
 /// The rotation about `axis` whose angle has cosine `c` and sine `s`
 /// (Rodrigues: `c·I + (1 − c)·k kᵀ + s·[k]×`).
 fn rot_cs(axis: &Dir, c: f64, s: f64) -> Rotation3<f64> {
@@ -135,6 +148,32 @@ impl Turn {
 }
 
 impl TwoAngle {
+    /// The cosine and sine of ψ at the φ of cosine `cp` and sine `sp`, or
+    /// `None` where the family has no rotation. With `A cos ψ + B sin ψ =
+    /// cos α₂ − C =: x` and `ρ² = A² + B²`, ψ = β + sign·γ where
+    /// `(cos β, sin β) = (A, B)/ρ` and `(cos γ, sin γ) = (x, √(ρ² − x²))/ρ`,
+    /// so `(cos ψ, sin ψ) = (A x ∓ B w, B x ± A w)/ρ²` with `w = √(ρ² − x²)`:
+    /// no angle, one root and one division.
+    fn psi_cs(&self, cp: f64, sp: f64) -> Option<(f64, f64)> {
+        let (a, b, c) = self.turn.at_cs(cp, sp);
+        let r2 = a * a + b * b;
+        if r2 < ANGULAR_EPS * ANGULAR_EPS {
+            return None;
+        }
+        let x = self.turn.cos_alpha - c;
+        let d = r2 - x * x;
+        let (x, w) = if d >= 0.0 {
+            (x, d.sqrt())
+        } else if x * x <= r2 * (1.0 + COS_ROUNDING).powi(2) {
+            // Rounded past a fold: ψ at the fold, |x| = ρ.
+            (r2.sqrt().copysign(x), 0.0)
+        } else {
+            return None;
+        };
+        let (w, inv) = (w * self.sign, 1.0 / r2);
+        Some(((a * x - b * w) * inv, (b * x + a * w) * inv))
+    }
+
     /// How far rotation `R` is on the sibling's side (the family of the
     /// other sign): `sign·∂g/∂ψ`, with `g(R) = (R u₂)·v₂` the second
     /// constraint's cosine and `∂R/∂ψ = [R u₁]×R`, so
@@ -198,13 +237,6 @@ impl RotFamily {
     }
 }
 
-/// Central-difference step of the projection polish (radians).
-const PROJECTION_DIFF_STEP: f64 = 1e-7;
-
-/// Gauss–Newton steps of the projection polish (quadratic convergence from
-/// the 1e-8 rad the score leaves: two suffice, three bound it).
-const PROJECTION_POLISH_STEPS: usize = 3;
-
 /// A two-angle family whose single interval is this close to 2π long
 /// covers the whole turn: projection may then wrap around it.
 const FULL_TURN_SLACK: f64 = 1e-12;
@@ -213,67 +245,10 @@ const FULL_TURN_SLACK: f64 = 1e-12;
 /// the family (one cross and one dot product of unit vectors).
 const SIDE_ROUNDING: f64 = 1e-12;
 
-/// Samples per interval a two-angle projection starts from, before the
-/// walk along the family shortens its step where the rotation turns fast.
-const PROJECTION_SAMPLES: usize = 64;
-
-/// The share of the allowed gap a two-angle walk's next step aims at.
-const WALK_AIM: f64 = 0.8;
-
-/// Golden-section iterations of a two-angle projection's refinement
-/// before its Newton steps and polish: 0.618²⁴ ≈ 1e-5 of the bracket.
-const PROJECTION_GOLDEN: usize = 24;
-
-/// Largest rotation (radians) between neighbouring samples of a two-angle
-/// projection's walk: where ψ turns fast with φ (its second constraint's
-/// turn coefficients nearly vanish) a uniform grid of 64 steps over a turn
-/// can step over the nearest rotation's narrow peak of the trace score.
-const PROJECTION_MAX_GAP: f64 = 0.05;
-
-/// Smallest step (radians of φ) of that walk: below it the family turns
-/// faster than the walk follows, and it steps on.
-const PROJECTION_MIN_STEP: f64 = 1e-7;
-
-/// Samples a two-angle projection's walk takes on one interval at its
-/// finest: beyond them (a family that turns fast all along, ψ spinning
-/// where its second constraint nearly degenerates) the smallest step
-/// grows to what is left of the interval over this many.
-const PROJECTION_WALK_BUDGET: usize = 2048;
-
-/// The local maxima of the walk's score that a projection refines (the
-/// best after refinement is kept).
-const PROJECTION_CANDIDATES: usize = 3;
-
 /// The cosine of ψ may round this far beyond ±1 at an interval end, where
 /// the discriminant is zero; it is clamped there instead of rejected. Much
 /// tighter than [`ANGULAR_EPS`]: beyond it φ is outside the interval.
 const COS_ROUNDING: f64 = 1e-12;
-
-/// A warm-start parameter this far outside its interval (radians) still
-/// belongs to it (intervals ends are bisected to [`crate::tol::ROOT_WIDTH`]).
-const HINT_SLACK: f64 = 1e-9;
-
-/// At an interval end the discriminant may round below zero: the warm
-/// start steps inside by [`INSET_FIRST`], ten times more each try, up to
-/// [`INSET_LAST`] (radians).
-const INSET_FIRST: f64 = 1e-12;
-/// See [`INSET_FIRST`].
-const INSET_LAST: f64 = 1e-4;
-
-/// Half-width (radians) of the bracket around a warm start: wide enough to
-/// follow a master moving 0.2 rad between ticks, narrow enough to stay on
-/// the tracked local optimum.
-const WARM_START_HALF_WIDTH: f64 = 0.2;
-
-/// The trace of `r⁻¹·target` (3 when they agree, 1 + 2 cos θ at angle θ
-/// apart), or −∞ where the family has no rotation: the score a two-angle
-/// projection maximises.
-fn trace_score(r: Option<&Rotation3<f64>>, target: &Rotation3<f64>) -> f64 {
-    // trace(Rᵀ T) = Σ Rᵢⱼ Tᵢⱼ.
-    r.map_or(f64::NEG_INFINITY, |r| {
-        r.matrix().component_mul(target.matrix()).sum()
-    })
-}
 
 /// The whole parameter range of an axis family.
 const FULL_TURN: [(f64, f64); 1] = [(-PI, PI)];
@@ -381,29 +356,9 @@ impl RotFamily {
         let RotFamily::TwoAngle(two) = self else {
             return None;
         };
-        let TwoAngle {
-            first,
-            ralpha,
-            sign,
-            turn,
-            ..
-        } = &**two;
-        // ψ = β + sign·γ with cos β = A/ρ, sin β = B/ρ, cos γ = x: its
-        // cosine and sine from theirs, without the angles.
-        let (sp, cp) = phi.sin_cos();
-        let (a, b, c) = turn.at_cs(cp, sp);
-        let rho = (a * a + b * b).sqrt();
-        if rho < ANGULAR_EPS {
-            return None;
-        }
-        let x = (turn.cos_alpha - c) / rho;
-        if x.abs() > 1.0 + COS_ROUNDING {
-            return None;
-        }
-        let (cg, sg) = (x.clamp(-1.0, 1.0), (1.0 - x * x).max(0.0).sqrt() * sign);
-        let (cb, sb) = (a / rho, b / rho);
-        let turned = rot_cs(&first.um, cb * cg - sb * sg, sb * cg + cb * sg);
-        Some(rot_cs(&first.uf, cp, sp) * ralpha * turned)
+        let (cp, sp) = cos_sin_halved(phi);
+        let (c, s) = two.psi_cs(cp, sp)?;
+        Some(rot_cs(&two.first.uf, cp, sp) * two.ralpha * rot_cs(&two.first.um, c, s))
     }
 
     /// The nearest rotation of the family to `target` (geodesic distance),
@@ -435,185 +390,8 @@ impl RotFamily {
                 Some((p, rot(axis, th) * r0))
             }
             RotFamily::Cone { u, v, ralpha } => Some(project_cone(u, v, ralpha, target)),
-            RotFamily::TwoAngle(two) => self.project_two_angle(&two.intervals, target, hint),
+            RotFamily::TwoAngle(two) => self.project_two_angle(two, target, hint),
         }
-    }
-
-    /// [`Self::project`] on a two-angle family valid on `intervals`: the
-    /// best of a coarse sampling of the trace score, refined; or, with a
-    /// hint, the local optimum tracked from it.
-    fn project_two_angle(
-        &self,
-        intervals: &Intervals,
-        target: &Rotation3<f64>,
-        hint: Option<&[f64]>,
-    ) -> Option<(Params, Rotation3<f64>)> {
-        let score = |phi: f64| trace_score(self.two_angle_at(phi).as_ref(), target);
-        let full = intervals.len() == 1 && intervals[0].1 - intervals[0].0 >= TAU - FULL_TURN_SLACK;
-        if let Some(&h) = hint.and_then(|h| h.first()) {
-            // Warm start: track the local optimum from the previous
-            // parameter (continuous, no jump to another local
-            // optimum), within the interval that holds it.
-            if let Some(&(lo, hi)) = intervals
-                .iter()
-                .find(|(lo, hi)| *lo - HINT_SLACK <= h && h <= *hi + HINT_SLACK)
-            {
-                // At an interval end the discriminant may round below
-                // zero: step inside.
-                let mut h = h.clamp(lo, hi);
-                let mut inset = INSET_FIRST;
-                while !score(h).is_finite() && inset < INSET_LAST {
-                    h = h.clamp(lo + inset, hi - inset);
-                    inset *= 10.0;
-                }
-                if score(h).is_finite() {
-                    let (lo, hi) = if full {
-                        (f64::NEG_INFINITY, f64::INFINITY)
-                    } else {
-                        (lo, hi)
-                    };
-                    let phi = refine_max_in(
-                        &score,
-                        (h, WARM_START_HALF_WIDTH),
-                        lo,
-                        hi,
-                        PROJECTION_GOLDEN,
-                    );
-                    let phi = self.polish_two_angle(phi, target);
-                    return self
-                        .two_angle_at(phi)
-                        .map(|r| (Params::from_iter([phi]), r));
-                }
-            }
-        }
-        let mut found: Option<(f64, f64)> = None;
-        for &interval in intervals {
-            for c in self.two_angle_peaks(interval, target) {
-                let (lo, hi) = if full {
-                    (f64::NEG_INFINITY, f64::INFINITY)
-                } else {
-                    interval
-                };
-                let phi = refine_max_in(&score, (c.x, c.step), lo, hi, PROJECTION_GOLDEN);
-                let mut phi = self.polish_two_angle(phi, target);
-                if full {
-                    // Refined across the turn's seam: back into its range.
-                    phi = interval.0 + (phi - interval.0).rem_euclid(TAU);
-                }
-                let s = score(phi);
-                if s.is_finite() && found.is_none_or(|(_, b)| s > b) {
-                    found = Some((phi, s));
-                }
-            }
-        }
-        let (phi, _) = found?;
-        self.two_angle_at(phi)
-            .map(|r| (Params::from_iter([phi]), r))
-    }
-
-    /// The best [`PROJECTION_CANDIDATES`] local maxima of `score` along a
-    /// two-angle family on `interval` of the trace score against `target`,
-    /// each with the half-width of the bracket around it: a walk from the
-    /// interval's start whose step (at most 1/[`PROJECTION_SAMPLES`] of the
-    /// interval) halves until neighbouring rotations are within
-    /// [`PROJECTION_MAX_GAP`] and within half the nearer one's angle to
-    /// `target` (near it, where ψ turns fast, the family can loop past it
-    /// between two samples that are both close).
-    fn two_angle_peaks(
-        &self,
-        (lo, hi): (f64, f64),
-        target: &Rotation3<f64>,
-    ) -> ArrayVec<BestSample, PROJECTION_CANDIDATES> {
-        let at = |x: f64| {
-            let r = self.two_angle_at(x);
-            let s = trace_score(r.as_ref(), target);
-            (x, r, s)
-        };
-        let mut peaks: ArrayVec<BestSample, PROJECTION_CANDIDATES> = ArrayVec::new();
-        let mut keep = |x: f64, score: f64, step: f64| {
-            let c = BestSample {
-                x,
-                score,
-                step,
-                interval: (lo, hi),
-            };
-            keep_peak(&mut peaks, c);
-        };
-        let coarse = (hi - lo) / PROJECTION_SAMPLES as f64;
-        // (φ, score) of the sample before `cur`, which is (φ, rotation,
-        // score).
-        let mut prev: Option<(f64, f64)> = None;
-        let mut cur = at(lo);
-        let mut step = coarse;
-        let mut taken = 0usize;
-        while cur.0 < hi {
-            taken += 1;
-            let min_step = if taken < PROJECTION_WALK_BUDGET {
-                PROJECTION_MIN_STEP
-            } else {
-                PROJECTION_MIN_STEP.max((hi - cur.0) / PROJECTION_WALK_BUDGET as f64)
-            };
-            let (next, room) = walk_step(&at, &cur, step.min(hi - cur.0), min_step, hi);
-            let h = next.0 - cur.0;
-            // `cur` is a local maximum between its neighbours.
-            let before = prev.map_or(f64::NEG_INFINITY, |(_, s)| s);
-            if cur.2 >= before && cur.2 >= next.2 {
-                let back = prev.map_or(h, |(x, _)| cur.0 - x);
-                keep(cur.0, cur.2, back.max(h));
-            }
-            prev = Some((cur.0, cur.2));
-            cur = next;
-            // The next step from how much of the allowed gap this one
-            // took (the gap grows about linearly with the step): most
-            // steps then take one evaluation. One taken at the smallest
-            // step over a larger gap (a fast turn, a gap's edge) doubles.
-            let grow = if room >= 1.0 {
-                (WALK_AIM * room).clamp(0.5, 2.0)
-            } else {
-                2.0
-            };
-            step = (h * grow).min(coarse);
-            if h <= 0.0 {
-                break;
-            }
-        }
-        if prev.is_none_or(|(_, s)| cur.2 >= s) {
-            let back = prev.map_or(coarse, |(x, _)| cur.0 - x);
-            keep(cur.0, cur.2, back);
-        }
-        peaks
-    }
-
-    /// Gauss–Newton on the rotation vector between the family at φ and
-    /// `target`, from `phi`: the trace score's optimum is flat (an error
-    /// δφ costs only δφ²), so it fixes φ to about 1e-8 rad; this residual is
-    /// linear in δφ and fixes it to rounding. Keeps `phi` if a step does not
-    /// bring the family closer.
-    fn polish_two_angle(&self, mut phi: f64, target: &Rotation3<f64>) -> f64 {
-        let h = PROJECTION_DIFF_STEP;
-        let dist = |p: f64| {
-            self.two_angle_at(p)
-                .map(|r| (r.inverse() * target).scaled_axis())
-        };
-        for _ in 0..PROJECTION_POLISH_STEPS {
-            let (Some(e0), Some(ep), Some(em)) = (dist(phi), dist(phi + h), dist(phi - h)) else {
-                break;
-            };
-            let j = (ep - em) / (2.0 * h);
-            let jj = j.norm_squared();
-            if jj < crate::tol::UNDERFLOW_GUARD {
-                break;
-            }
-            let step = j.dot(&e0) / jj;
-            if !step.is_finite() {
-                break;
-            }
-            match dist(phi - step) {
-                Some(e1) if e1.norm() < e0.norm() => phi -= step,
-                _ => break,
-            }
-        }
-        phi
     }
 
     /// A short description: kind, axes and intervals.
@@ -658,84 +436,5 @@ impl RotFamily {
                 )
             }
         }
-    }
-}
-/// A sample of a two-angle family's walk: φ, the rotation there (none in a
-/// gap of the family) and its trace score against the target.
-type WalkSample = (f64, Option<Rotation3<f64>>, f64);
-
-/// The angle to the target of a rotation of trace score `s`.
-fn off_target(s: f64) -> f64 {
-    if s.is_finite() {
-        ((s - 1.0) / 2.0).clamp(-1.0, 1.0).acos()
-    } else {
-        f64::INFINITY
-    }
-}
-
-/// The next sample of the walk after `cur` (through `at`), a step of at
-/// most `h`, halved until neighbouring rotations are within
-/// [`PROJECTION_MAX_GAP`] and within half the nearer one's angle to the
-/// target, or down to `min_step`; never a sliver before `hi`. With it, the
-/// allowed gap over the gap taken (∞ for none).
-fn walk_step(
-    at: &impl Fn(f64) -> WalkSample,
-    cur: &WalkSample,
-    mut h: f64,
-    min_step: f64,
-    hi: f64,
-) -> (WalkSample, f64) {
-    loop {
-        // No sliver of a step left before the end (a sample there would
-        // bracket nothing).
-        let x = if h >= 0.75 * (hi - cur.0) {
-            hi
-        } else {
-            cur.0 + h
-        };
-        let (x, r, s) = at(x);
-        let gap = match (&cur.1, &r) {
-            // 2 sin(θ/2) of the turn between them (their matrices'
-            // Frobenius distance over √2): angle_to's acos rounds to NaN
-            // near zero.
-            (Some(a), Some(b)) => (a.matrix() - b.matrix()).norm() / std::f64::consts::SQRT_2,
-            (None, None) => 0.0,
-            // Into or out of a gap where the family has no rotation: its
-            // edge is found as finely as a fast turn (the nearest rotation
-            // can be next to it).
-            _ => f64::INFINITY,
-        };
-        // The nearer one's angle: acos falls as the score rises.
-        let allowed = PROJECTION_MAX_GAP.min(0.5 * off_target(cur.2.max(s)));
-        if gap <= allowed || h <= min_step {
-            let room = if gap > 0.0 {
-                allowed / gap
-            } else {
-                f64::INFINITY
-            };
-            return ((x, r, s), room);
-        }
-        h *= 0.5;
-    }
-}
-
-/// Keeps `c` among the best `peaks` by score: in a free place, or instead
-/// of the worst when it is better (a non-finite score is never kept).
-fn keep_peak(peaks: &mut ArrayVec<BestSample, PROJECTION_CANDIDATES>, c: BestSample) {
-    if !c.score.is_finite() {
-        return;
-    }
-    if peaks.is_full() {
-        let (k, worst) = peaks
-            .iter()
-            .enumerate()
-            .min_by(|a, b| a.1.score.total_cmp(&b.1.score))
-            .map(|(k, w)| (k, w.score))
-            .unwrap_or((0, f64::INFINITY));
-        if c.score > worst {
-            peaks[k] = c;
-        }
-    } else {
-        peaks.push(c);
     }
 }

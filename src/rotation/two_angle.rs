@@ -1,0 +1,603 @@
+//! The nearest rotation of a [`RotFamily::TwoAngle`] family to a target,
+//! computed in unit quaternions.
+//!
+//! The family is `q(φ) = a(φ) ⊗ qα ⊗ b(ψ(φ))`, with
+//! `a = cos φ/2 + sin φ/2·v₁` and `b = cos ψ/2 + sin ψ/2·u₁`. This is
+//! bilinear in the half-angles' cosines and sines `(α₀, α₁)` and
+//! `(β₀, β₁)`:
+//! - `q = Σ αᵢ βⱼ eᵢ ⊗ qα ⊗ fⱼ`, where `e = (1, v₁)` and `f = (1, u₁)`;
+//! - its dot product with the target quaternion is a weighted sum of four
+//!   products, and the trace score is `4 (q·q_T)² − 1`.
+//!
+//! Two samples' rotations are apart by a chord that follows from the
+//! half-angle differences `δ` (of φ) and `ε` (of ψ) alone:
+//! `cos θ/2 = |cos δ cos ε − k sin δ sin ε|` with `k = v₁·(Rα u₁)`, so
+//! `sin² θ/2 = (sin δ cos ε + k cos δ sin ε)² + (1 − k²) sin² ε`, with no
+//! cancellation when the samples are close. A sample thus costs one sine
+//! and cosine and a few dozen flops, not two rotation matrices, their
+//! products and an arc cosine.
+
+use arrayvec::ArrayVec;
+use nalgebra::{Quaternion, Rotation3, UnitQuaternion, Vector3};
+use std::f64::consts::TAU;
+
+use super::{doubled, Intervals, RotFamily, TwoAngle, FULL_TURN_SLACK};
+use crate::numeric::{refine_max_in, BestSample, Params};
+
+/// Central-difference step of the projection polish (radians).
+const PROJECTION_DIFF_STEP: f64 = 1e-7;
+
+/// Gauss–Newton steps of the projection polish (quadratic convergence from
+/// the 1e-8 rad the score leaves: two suffice, three bound it).
+const PROJECTION_POLISH_STEPS: usize = 3;
+
+/// Samples per interval a two-angle projection starts from, before the
+/// walk along the family shortens its step where the rotation turns fast.
+const PROJECTION_SAMPLES: usize = 64;
+
+/// The share of the allowed gap a two-angle walk's next step aims at.
+const WALK_AIM: f64 = 0.8;
+
+/// Golden-section iterations of a two-angle projection's refinement
+/// before its Newton steps and polish: 0.618²⁴ ≈ 1e-5 of the bracket.
+const PROJECTION_GOLDEN: usize = 24;
+
+/// Largest chord `2 sin(θ/2)` between the rotations of neighbouring
+/// samples of a two-angle projection's walk: where ψ turns fast with φ
+/// (its second constraint's turn coefficients nearly vanish) a uniform
+/// grid of 64 steps over a turn can step over the nearest rotation's
+/// narrow peak of the trace score.
+const PROJECTION_MAX_GAP: f64 = 0.2;
+
+/// Smallest step (radians of φ) of that walk: below it the family turns
+/// faster than the walk follows, and it steps on.
+const PROJECTION_MIN_STEP: f64 = 1e-7;
+
+/// Samples a two-angle projection's walk takes on one interval at its
+/// finest: beyond them (a family that turns fast all along, ψ spinning
+/// where its second constraint nearly degenerates) the smallest step
+/// grows to what is left of the interval over this many.
+const PROJECTION_WALK_BUDGET: usize = 2048;
+
+/// The local maxima of the walk's score that a projection refines (the
+/// best after refinement is kept).
+const PROJECTION_CANDIDATES: usize = 3;
+
+/// A warm-start parameter this far outside its interval (radians) still
+/// belongs to it (intervals ends are bisected to [`crate::tol::ROOT_WIDTH`]).
+const HINT_SLACK: f64 = 1e-9;
+
+/// At an interval end the discriminant may round below zero: the warm
+/// start steps inside by [`INSET_FIRST`], ten times more each try, up to
+/// [`INSET_LAST`] (radians).
+const INSET_FIRST: f64 = 1e-12;
+/// See [`INSET_FIRST`].
+const INSET_LAST: f64 = 1e-4;
+
+/// Half-width (radians) of the bracket around a warm start: wide enough to
+/// follow a master moving 0.2 rad between ticks, narrow enough to stay on
+/// the tracked local optimum.
+const WARM_START_HALF_WIDTH: f64 = 0.2;
+
+/// The cosines and sines of φ/2 and ψ/2 at one sample (the second pair's
+/// sign is either: a quaternion and its negation are one rotation).
+type Halves = [[f64; 2]; 2];
+
+/// A sample of a two-angle family's walk.
+#[derive(Debug, Clone, Copy)]
+struct Sample {
+    /// The parameter φ.
+    phi: f64,
+    /// Its half-angles, or `None` in a gap of the family.
+    halves: Option<Halves>,
+    /// The trace score `trace(R⁻¹·target)` (3 at the target, 1 + 2 cos θ
+    /// at an angle θ from it), −∞ in a gap.
+    score: f64,
+}
+
+/// A two-angle family seen from one target rotation (see the module's
+/// documentation).
+struct Seen<'a> {
+    two: &'a TwoAngle,
+    /// `eᵢ ⊗ qα ⊗ fⱼ`.
+    basis: [[Quaternion<f64>; 2]; 2],
+    /// Their dot products with the target quaternion.
+    towards: [[f64; 2]; 2],
+    /// The target quaternion.
+    target: Quaternion<f64>,
+    /// `k = v₁·(Rα u₁)`.
+    k: f64,
+    /// `1 − k² = |v₁ × Rα u₁|²`.
+    off: f64,
+}
+
+impl<'a> Seen<'a> {
+    fn new(two: &'a TwoAngle, target: &Rotation3<f64>) -> Self {
+        let target = *UnitQuaternion::from_rotation_matrix(target).quaternion();
+        let qa = *UnitQuaternion::from_rotation_matrix(&two.ralpha).quaternion();
+        let e = [
+            Quaternion::identity(),
+            Quaternion::from_imag(two.first.uf.into_inner()),
+        ];
+        let f = [
+            Quaternion::identity(),
+            Quaternion::from_imag(two.first.um.into_inner()),
+        ];
+        let basis = e.map(|ei| f.map(|fj| ei * qa * fj));
+        let towards = basis.map(|row| row.map(|b| b.dot(&target)));
+        let turned = two.ralpha * two.first.um.into_inner();
+        let uf = two.first.uf.into_inner();
+        Seen {
+            two,
+            basis,
+            towards,
+            target,
+            k: uf.dot(&turned),
+            off: uf.cross(&turned).norm_squared(),
+        }
+    }
+
+    /// The half-angles at φ, or `None` where the family has no rotation.
+    /// Valid exactly where [`RotFamily::instance`] is (the same cosine and
+    /// sine of φ decide).
+    fn halves(&self, phi: f64) -> Option<Halves> {
+        let (sh, ch) = (0.5 * phi).sin_cos();
+        let (cp, sp) = doubled(ch, sh);
+        let (c, s) = self.two.psi_cs(cp, sp)?;
+        Some([[ch, sh], half(c, s)])
+    }
+
+    /// `q·q_T` at half-angles `h`.
+    fn dot(&self, [a, b]: &Halves) -> f64 {
+        let w = &self.towards;
+        a[0] * (w[0][0] * b[0] + w[0][1] * b[1]) + a[1] * (w[1][0] * b[0] + w[1][1] * b[1])
+    }
+
+    fn sample(&self, phi: f64) -> Sample {
+        let halves = self.halves(phi);
+        let score = halves.map_or(f64::NEG_INFINITY, |h| {
+            let d = self.dot(&h);
+            4.0 * d * d - 1.0
+        });
+        Sample { phi, halves, score }
+    }
+
+    fn score(&self, phi: f64) -> f64 {
+        self.sample(phi).score
+    }
+
+    /// The chord `2 sin(θ/2)` between two samples' rotations (their
+    /// matrices' Frobenius distance over √2): 0 between two gaps, ∞ into
+    /// or out of one.
+    fn gap(&self, x: &Sample, y: &Sample) -> f64 {
+        match (&x.halves, &y.halves) {
+            (Some([a, b]), Some([a2, b2])) => {
+                let (cd, sd) = (a[0] * a2[0] + a[1] * a2[1], a[0] * a2[1] - a[1] * a2[0]);
+                let (ce, se) = (b[0] * b2[0] + b[1] * b2[1], b[0] * b2[1] - b[1] * b2[0]);
+                let along = sd * ce + self.k * cd * se;
+                2.0 * (along * along + self.off * se * se).sqrt()
+            }
+            (None, None) => 0.0,
+            _ => f64::INFINITY,
+        }
+    }
+
+    /// The vector part of `q⁻¹ ⊗ q_T` on its positive side: `sin(θ/2)`
+    /// times the axis from the family's rotation at φ to the target.
+    fn residual(&self, phi: f64) -> Option<Vector3<f64>> {
+        let [a, b] = self.halves(phi)?;
+        let bs = &self.basis;
+        let q =
+            (bs[0][0] * b[0] + bs[0][1] * b[1]) * a[0] + (bs[1][0] * b[0] + bs[1][1] * b[1]) * a[1];
+        let r = q.conjugate() * self.target;
+        Some(if r.w < 0.0 { -r.imag() } else { r.imag() })
+    }
+
+    /// Gauss–Newton on [`Self::residual`] from `phi`: the trace score's
+    /// optimum is flat (an error δφ costs only δφ²), so it fixes φ to about
+    /// 1e-8 rad; this residual is linear in δφ and fixes it to rounding.
+    /// Keeps `phi` if a step does not bring the family closer.
+    fn polish(&self, mut phi: f64) -> f64 {
+        let h = PROJECTION_DIFF_STEP;
+        for _ in 0..PROJECTION_POLISH_STEPS {
+            let (Some(e0), Some(ep), Some(em)) = (
+                self.residual(phi),
+                self.residual(phi + h),
+                self.residual(phi - h),
+            ) else {
+                break;
+            };
+            let j = (ep - em) / (2.0 * h);
+            let jj = j.norm_squared();
+            if jj < crate::tol::UNDERFLOW_GUARD {
+                break;
+            }
+            let step = j.dot(&e0) / jj;
+            if !step.is_finite() {
+                break;
+            }
+            match self.residual(phi - step) {
+                Some(e1) if e1.norm() < e0.norm() => phi -= step,
+                _ => break,
+            }
+        }
+        phi
+    }
+
+    /// The best [`PROJECTION_CANDIDATES`] local maxima of the trace score
+    /// on `interval`, each with the half-width of the bracket around it: a
+    /// walk from the interval's start whose step (at most
+    /// 1/[`PROJECTION_SAMPLES`] of the interval) halves until neighbouring
+    /// rotations are within [`PROJECTION_MAX_GAP`] and within
+    /// `sin(θ/2) ≤ θ/2` of the nearer one's angle θ to the target (near
+    /// it, where ψ turns fast, the family can loop past it between two
+    /// samples that are both close).
+    fn peaks(&self, (lo, hi): (f64, f64)) -> ArrayVec<BestSample, PROJECTION_CANDIDATES> {
+        let mut peaks: ArrayVec<BestSample, PROJECTION_CANDIDATES> = ArrayVec::new();
+        let mut keep = |x: f64, score: f64, step: f64| {
+            let c = BestSample {
+                x,
+                score,
+                step,
+                interval: (lo, hi),
+            };
+            keep_peak(&mut peaks, c);
+        };
+        let coarse = (hi - lo) / PROJECTION_SAMPLES as f64;
+        // (φ, score) of the sample before `cur`.
+        let mut prev: Option<(f64, f64)> = None;
+        let mut cur = self.sample(lo);
+        let mut step = coarse;
+        let mut taken = 0usize;
+        while cur.phi < hi {
+            taken += 1;
+            let min_step = if taken < PROJECTION_WALK_BUDGET {
+                PROJECTION_MIN_STEP
+            } else {
+                PROJECTION_MIN_STEP.max((hi - cur.phi) / PROJECTION_WALK_BUDGET as f64)
+            };
+            let (next, room) = self.walk_step(&cur, step.min(hi - cur.phi), min_step, hi);
+            let h = next.phi - cur.phi;
+            // `cur` is a local maximum between its neighbours.
+            let before = prev.map_or(f64::NEG_INFINITY, |(_, s)| s);
+            if cur.score >= before && cur.score >= next.score {
+                let back = prev.map_or(h, |(x, _)| cur.phi - x);
+                keep(cur.phi, cur.score, back.max(h));
+            }
+            prev = Some((cur.phi, cur.score));
+            cur = next;
+            // The next step from how much of the allowed gap this one
+            // took (the gap grows about linearly with the step): most
+            // steps then take one evaluation. One taken at the smallest
+            // step over a larger gap (a fast turn, a gap's edge) doubles.
+            let grow = if room >= 1.0 {
+                (WALK_AIM * room).clamp(0.5, 2.0)
+            } else {
+                2.0
+            };
+            step = (h * grow).min(coarse);
+            if h <= 0.0 {
+                break;
+            }
+        }
+        if prev.is_none_or(|(_, s)| cur.score >= s) {
+            let back = prev.map_or(coarse, |(x, _)| cur.phi - x);
+            keep(cur.phi, cur.score, back);
+        }
+        peaks
+    }
+
+    /// The next sample of the walk after `cur`, a step of at most `h`,
+    /// halved until neighbouring rotations are within
+    /// [`PROJECTION_MAX_GAP`] and within the nearer one's `sin(θ/2)` of the
+    /// target, or down to `min_step`; never a sliver before `hi`. With it,
+    /// the allowed gap over the gap taken (∞ for none).
+    fn walk_step(&self, cur: &Sample, mut h: f64, min_step: f64, hi: f64) -> (Sample, f64) {
+        loop {
+            // No sliver of a step left before the end (a sample there
+            // would bracket nothing).
+            let x = if h >= 0.75 * (hi - cur.phi) {
+                hi
+            } else {
+                cur.phi + h
+            };
+            let next = self.sample(x);
+            let gap = self.gap(cur, &next);
+            // sin²(θ/2) = 1 − (q·q_T)² = (3 − score)/4 of the nearer one
+            // (∞ from a gap's −∞ score).
+            let near = (0.25 * (3.0 - cur.score.max(next.score))).max(0.0).sqrt();
+            let allowed = PROJECTION_MAX_GAP.min(near);
+            if gap <= allowed || h <= min_step {
+                let room = if gap > 0.0 {
+                    allowed / gap
+                } else {
+                    f64::INFINITY
+                };
+                return (next, room);
+            }
+            h *= 0.5;
+        }
+    }
+}
+
+/// The cosine and sine of half the angle of cosine `c` and sine `s`, up
+/// to sign: `(1 + c, s)` and `(s, 1 − c)` both point along them, and the
+/// longer one is well rounded.
+fn half(c: f64, s: f64) -> [f64; 2] {
+    let v = if c >= 0.0 { [1.0 + c, s] } else { [s, 1.0 - c] };
+    let inv = 1.0 / (v[0] * v[0] + v[1] * v[1]).sqrt();
+    [v[0] * inv, v[1] * inv]
+}
+
+impl RotFamily {
+    /// [`Self::project`] on the two-angle family `two`: the best of a walk
+    /// along the trace score, refined; or, with a hint, the local optimum
+    /// tracked from it.
+    pub(super) fn project_two_angle(
+        &self,
+        two: &TwoAngle,
+        target: &Rotation3<f64>,
+        hint: Option<&[f64]>,
+    ) -> Option<(Params, Rotation3<f64>)> {
+        let intervals: &Intervals = &two.intervals;
+        let seen = Seen::new(two, target);
+        let score = |phi: f64| seen.score(phi);
+        let full = intervals.len() == 1 && intervals[0].1 - intervals[0].0 >= TAU - FULL_TURN_SLACK;
+        if let Some(&h) = hint.and_then(|h| h.first()) {
+            // Warm start: track the local optimum from the previous
+            // parameter (continuous, no jump to another local
+            // optimum), within the interval that holds it.
+            if let Some(&(lo, hi)) = intervals
+                .iter()
+                .find(|(lo, hi)| *lo - HINT_SLACK <= h && h <= *hi + HINT_SLACK)
+            {
+                // At an interval end the discriminant may round below
+                // zero: step inside.
+                let mut h = h.clamp(lo, hi);
+                let mut inset = INSET_FIRST;
+                while !score(h).is_finite() && inset < INSET_LAST {
+                    h = h.clamp(lo + inset, hi - inset);
+                    inset *= 10.0;
+                }
+                if score(h).is_finite() {
+                    let (lo, hi) = if full {
+                        (f64::NEG_INFINITY, f64::INFINITY)
+                    } else {
+                        (lo, hi)
+                    };
+                    let phi = refine_max_in(
+                        &score,
+                        (h, WARM_START_HALF_WIDTH),
+                        lo,
+                        hi,
+                        PROJECTION_GOLDEN,
+                    );
+                    let phi = seen.polish(phi);
+                    return self
+                        .two_angle_at(phi)
+                        .map(|r| (Params::from_iter([phi]), r));
+                }
+            }
+        }
+        let mut found: Option<(f64, f64)> = None;
+        // The nearest by sin(θ/2), which still tells rotations 1e-9 rad
+        // from the target apart, where the trace has rounded to 3.
+        let mut consider = |phi: f64| {
+            if let Some(e) = seen.residual(phi).map(|e| e.norm()) {
+                if found.is_none_or(|(_, b)| e < b) {
+                    found = Some((phi, e));
+                }
+            }
+        };
+        for &interval in intervals {
+            if !full {
+                // At a fold the score falls like √(end − φ): a refinement
+                // that stops an ulp inside loses 1e-7 of it.
+                consider(interval.0);
+                consider(interval.1);
+            }
+            for c in seen.peaks(interval) {
+                let (lo, hi) = if full {
+                    (f64::NEG_INFINITY, f64::INFINITY)
+                } else {
+                    interval
+                };
+                let phi = refine_max_in(&score, (c.x, c.step), lo, hi, PROJECTION_GOLDEN);
+                let mut phi = seen.polish(phi);
+                if full {
+                    // Refined across the turn's seam: back into its range.
+                    phi = interval.0 + (phi - interval.0).rem_euclid(TAU);
+                }
+                consider(phi);
+            }
+        }
+        let (phi, _) = found?;
+        self.two_angle_at(phi)
+            .map(|r| (Params::from_iter([phi]), r))
+    }
+}
+
+/// Keeps `c` among the best `peaks` by score: in a free place, or instead
+/// of the worst when it is better (a non-finite score is never kept).
+fn keep_peak(peaks: &mut ArrayVec<BestSample, PROJECTION_CANDIDATES>, c: BestSample) {
+    if !c.score.is_finite() {
+        return;
+    }
+    if peaks.is_full() {
+        let (k, worst) = peaks
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.score.total_cmp(&b.1.score))
+            .map(|(k, w)| (k, w.score))
+            .unwrap_or((0, f64::INFINITY));
+        if c.score > worst {
+            peaks[k] = c;
+        }
+    } else {
+        peaks.push(c);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fundamental::{Rotational, Sources, Tagged};
+    use crate::geometry::{angle_between, Dir};
+    use crate::rotation::{synthesize_into, Candidates, SynthBuffers};
+    use nalgebra::Unit;
+    use rand::{Rng, SeedableRng};
+    use std::sync::Arc;
+
+    type Rng8 = rand_chacha::ChaCha8Rng;
+
+    fn unit(g: &mut Rng8) -> Dir {
+        Unit::new_normalize(Vector3::new(
+            g.gen_range(-1.0..1.0),
+            g.gen_range(-1.0..1.0),
+            g.gen_range(-1.0..1.0),
+        ))
+    }
+
+    fn rotation(g: &mut Rng8) -> Rotation3<f64> {
+        Rotation3::new(unit(g).into_inner() * g.gen_range(0.0..3.1))
+    }
+
+    /// The two-angle families through rotation `x` of two angle
+    /// constraints; `near` tilts the second's vectors to within that
+    /// angle of the first's (ψ then turns fast with φ where the second's
+    /// turn coefficients nearly vanish).
+    fn families(g: &mut Rng8, x: &Rotation3<f64>, near: Option<f64>) -> Vec<Arc<TwoAngle>> {
+        let (u1, v1) = (unit(g), unit(g));
+        let (u2, v2) = match near {
+            None => (unit(g), unit(g)),
+            Some(w) => {
+                let tilt = |d: &Dir, g: &mut Rng8| {
+                    Unit::new_normalize(d.into_inner() + unit(g).into_inner() * w)
+                };
+                (tilt(&u1, g), tilt(&v1, g))
+            }
+        };
+        let angle = |u: &Dir, v: &Dir| angle_between(&(x * u.into_inner()), v);
+        let tag = |c| Tagged {
+            c,
+            src: Sources::one(0),
+        };
+        let cs = [
+            tag(Rotational::new(u1, v1, angle(&u1, &v1))),
+            tag(Rotational::new(u2, v2, angle(&u2, &v2))),
+        ];
+        let mut out = Candidates::new();
+        let _ = synthesize_into(&cs, &mut out, &mut SynthBuffers::default());
+        out.iter()
+            .filter_map(|c| match &c.family {
+                RotFamily::TwoAngle(t) => Some(t.clone()),
+                _ => None,
+            })
+            .collect()
+    }
+
+    fn chord(a: &Rotation3<f64>, b: &Rotation3<f64>) -> f64 {
+        (a.matrix() - b.matrix()).norm() / std::f64::consts::SQRT_2
+    }
+
+    #[test]
+    fn the_quaternion_view_agrees_with_the_rotation_matrices() {
+        let mut g = Rng8::seed_from_u64(3);
+        let mut checked = 0;
+        for case in 0..300 {
+            let x = rotation(&mut g);
+            let near = (case % 3 == 0).then_some(1e-3);
+            for two in families(&mut g, &x, near) {
+                let fam = RotFamily::TwoAngle(two.clone());
+                let target = rotation(&mut g);
+                let seen = Seen::new(&two, &target);
+                for i in 0..200 {
+                    let phi = -3.1 + 0.031 * i as f64;
+                    let (s, r) = (seen.sample(phi), fam.instance(&[phi]));
+                    assert_eq!(s.halves.is_some(), r.is_some(), "φ {phi}");
+                    let Some(r) = r else { continue };
+                    let trace = (r.inverse() * target).matrix().trace();
+                    assert!((s.score - trace).abs() < 1e-12, "{} {trace}", s.score);
+                    let half = (r.inverse() * target).angle() / 2.0;
+                    let e = seen.residual(phi).unwrap().norm();
+                    assert!((e - half.sin()).abs() < 1e-12, "{e} {half}");
+                    for dphi in [1e-9, 1e-5, 0.01, 0.3] {
+                        let (t, rt) = (seen.sample(phi + dphi), fam.instance(&[phi + dphi]));
+                        let Some(rt) = rt else { continue };
+                        let (got, want) = (seen.gap(&s, &t), chord(&r, &rt));
+                        assert!(
+                            (got - want).abs() < 1e-11 + 1e-9 * want,
+                            "gap {got} against {want} at δφ {dphi}"
+                        );
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert!(checked > 100_000, "{checked}");
+    }
+
+    /// The best trace score of a sweep of `n` samples over each interval,
+    /// and where.
+    fn swept(fam: &RotFamily, two: &TwoAngle, target: &Rotation3<f64>, n: usize) -> (f64, f64) {
+        let mut best = (f64::NEG_INFINITY, f64::NAN);
+        for &(lo, hi) in &two.intervals {
+            for i in 0..=n {
+                let phi = (lo + (hi - lo) * i as f64 / n as f64).min(hi);
+                if let Some(r) = fam.instance(&[phi]) {
+                    let t = (r.inverse() * target).matrix().trace();
+                    if t > best.0 {
+                        best = (t, phi);
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn the_projection_is_the_nearest_rotation_of_the_family() {
+        let mut g = Rng8::seed_from_u64(7);
+        let (mut far, mut on) = (0, 0);
+        for case in 0..600 {
+            let x = rotation(&mut g);
+            let near = match case % 4 {
+                0 => Some(1e-2),
+                1 => Some(1e-4),
+                _ => None,
+            };
+            for two in families(&mut g, &x, near) {
+                let fam = RotFamily::TwoAngle(two.clone());
+                // X on its own family (its side of the sibling test), and
+                // a target anywhere.
+                if two.sibling_side(&x) <= 1e-12 {
+                    on += 1;
+                    let (_, r) = fam.project(&x, None).expect("X on the family");
+                    let miss = chord(&r, &x);
+                    assert!(
+                        miss < 1e-9,
+                        "case {case} {near:?}: {miss} {}",
+                        fam.describe()
+                    );
+                }
+                let target = rotation(&mut g);
+                let Some((p, r)) = fam.project(&target, None) else {
+                    panic!("case {case} {near:?}: no projection on {}", fam.describe());
+                };
+                let got = (r.inverse() * target).matrix().trace();
+                let (best, at) = swept(&fam, &two, &target, 20_000);
+                // At a fold (an interval's end) the rotation moves like
+                // √(end − φ): one ulp of φ there moves it by 1e-8.
+                assert!(
+                    got >= best - 1e-7,
+                    "case {case} {near:?}: score {got} at {p:?} < {best} at {at} on {}",
+                    fam.describe()
+                );
+                let again = fam.instance(&p).unwrap();
+                assert!(chord(&again, &r) < 1e-12);
+                far += 1;
+            }
+        }
+        assert!(far > 1000 && on > 500, "{far} {on}");
+    }
+}
