@@ -23,6 +23,7 @@ pub mod solver;
 pub mod stamp;
 pub mod tol;
 pub mod translation;
+pub(crate) mod trig;
 
 pub use catalogue::{Constraint, Relation, Sense, Side};
 pub use geometry::{Element, ElementKind, Line, Plane};

@@ -28,7 +28,10 @@ use crate::tol::ANGULAR_EPS;
 
 /// Valid angular intervals of a 1-DOF family parameter, radians, each
 /// `(lo, hi)` with `lo < hi`, inside `[−π, π + 2π)`.
-pub type Intervals = ArrayVec<(f64, f64), 8>;
+pub type Intervals = ArrayVec<(f64, f64), INTERVALS>;
+
+/// The most valid intervals a 1-DOF family parameter has.
+const INTERVALS: usize = 8;
 
 /// A rotational solution subspace.
 #[derive(Debug, Clone, PartialEq)]

@@ -13,8 +13,9 @@ use std::sync::Arc;
 use super::{cone_base, solve_turn, turn_coefficients, Intervals, RotFamily, Turn, TwoAngle};
 use crate::fundamental::{Rotational, Sources, Tagged};
 use crate::geometry::{angle_between, rot, rotation_between, Dir};
-use crate::numeric::{bisect, roots_on};
+use crate::numeric::roots_on;
 use crate::tol::{ANGULAR_EPS, CONSISTENCY_EPS, ROOT_SAMPLES};
+use crate::trig::{TrigQuadratic, DISC_ROUNDING};
 
 /// Samples per interval to decide that a two-angle family satisfies a third
 /// angle throughout (redundant).
@@ -53,35 +54,61 @@ pub struct Candidate {
     pub redundant: Vec<usize>,
 }
 
-/// Valid intervals of a [`RotFamily::TwoAngle`] parameter.
+/// Valid intervals of a [`RotFamily::TwoAngle`] parameter: where the
+/// second constraint's discriminant `A² + B² − (cos α₂ − C)²`, a
+/// trigonometric polynomial of degree 2 in φ, is at least zero, between
+/// its roots ([`TrigQuadratic::roots`]). An interval runs across a root
+/// where the discriminant only touches zero; where it touches zero from
+/// below, the single rotation there is left out (a family of no extent).
 fn two_angle_intervals(
     first: &Rotational,
     second: &Rotational,
     ralpha: &Rotation3<f64>,
 ) -> Intervals {
     let turn = Turn::of(first, second, ralpha);
-    let f = |phi: f64| turn.discriminant(phi);
-    let n = ROOT_SAMPLES;
-    let samples: Vec<f64> = (0..n).map(|i| f(-PI + TAU * i as f64 / n as f64)).collect();
+    let (disc, terms) = TrigQuadratic::sampled(|cp, sp| {
+        let (a, b, c) = turn.at_cs(cp, sp);
+        let x = turn.cos_alpha - c;
+        (a * a + b * b - x * x, a * a + b * b + x * x)
+    });
+    let zero = DISC_ROUNDING * terms;
+    let roots = disc.roots(zero);
     let mut out = Intervals::new();
-    if samples.iter().all(|&d| d >= 0.0) {
-        out.push((-PI, PI));
+    if roots.is_empty() {
+        if disc.value(0.0) >= 0.0 {
+            out.push((-PI, PI));
+        }
         return out;
     }
-    // Start the scan at a negative sample so no interval wraps.
-    let start = samples.iter().position(|&d| d < 0.0).unwrap_or(0);
-    let at = |k: usize| -PI + TAU * (start + k) as f64 / n as f64;
-    let mut open: Option<f64> = None;
-    for k in 0..n {
-        let (a, b) = (at(k), at(k + 1));
-        let (fa, fb) = (samples[(start + k) % n], samples[(start + k + 1) % n]);
-        if fa < 0.0 && fb >= 0.0 {
-            open = Some(bisect(&f, a, b));
-        } else if fa >= 0.0 && fb < 0.0 {
-            if let Some(lo) = open.take() {
-                let _ = out.try_push((lo, bisect(&f, a, b)));
+    let n = roots.len();
+    // Arcs between neighbouring roots (the last across the turn's seam)
+    // where the discriminant is positive, joined across touching roots.
+    for i in 0..n {
+        let lo = roots[i];
+        let hi = if i + 1 < n {
+            roots[i + 1]
+        } else {
+            roots[0] + TAU
+        };
+        if disc.value(0.5 * (lo + hi)) <= 0.0 {
+            continue;
+        }
+        match out.last_mut() {
+            Some(last) if last.1 == lo => last.1 = hi,
+            _ => {
+                let _ = out.try_push((lo, hi));
             }
         }
+    }
+    // The first arc joined to the last across the seam's touching root.
+    if out.len() > 1 && out[0].0 + TAU == out[out.len() - 1].1 {
+        let first = out.remove(0);
+        let last = out.len() - 1;
+        out[last].1 = first.1 + TAU;
+    }
+    if out.len() == 1 && out[0].1 - out[0].0 >= TAU {
+        // Positive all round but for touching roots.
+        out[0] = (-PI, PI);
     }
     out
 }

@@ -42,6 +42,11 @@ const WALK_AIM: f64 = 0.8;
 /// before its Newton steps and polish: 0.618²⁴ ≈ 1e-5 of the bracket.
 const PROJECTION_GOLDEN: usize = 24;
 
+/// Golden-section iterations of a refinement whose bracket stays off the
+/// interval's ends, where the score is smooth and Newton steps converge
+/// from 0.618¹² ≈ 3e-3 of the bracket.
+const PROJECTION_GOLDEN_SMOOTH: usize = 12;
+
 /// Largest chord `2 sin(θ/2)` between the rotations of neighbouring
 /// samples of a two-angle projection's walk: where ψ turns fast with φ
 /// (its second constraint's turn coefficients nearly vanish) a uniform
@@ -232,7 +237,12 @@ impl<'a> Seen<'a> {
     /// `sin(θ/2) ≤ θ/2` of the nearer one's angle θ to the target (near
     /// it, where ψ turns fast, the family can loop past it between two
     /// samples that are both close).
-    fn peaks(&self, (lo, hi): (f64, f64)) -> ArrayVec<BestSample, PROJECTION_CANDIDATES> {
+    ///
+    /// With them, the largest chord between neighbouring samples (∞ into
+    /// or out of a gap): the trace score's `cos(θ/2)` is ½-Lipschitz in
+    /// the arc, so between any two neighbours it exceeds the better one by
+    /// at most a quarter of their arc.
+    fn peaks(&self, (lo, hi): (f64, f64)) -> (ArrayVec<BestSample, PROJECTION_CANDIDATES>, f64) {
         let mut peaks: ArrayVec<BestSample, PROJECTION_CANDIDATES> = ArrayVec::new();
         let mut keep = |x: f64, score: f64, step: f64| {
             let c = BestSample {
@@ -243,12 +253,12 @@ impl<'a> Seen<'a> {
             };
             keep_peak(&mut peaks, c);
         };
-        let coarse = (hi - lo) / PROJECTION_SAMPLES as f64;
+        let coarse = (hi - lo).min(TAU / PROJECTION_SAMPLES as f64);
         // (φ, score) of the sample before `cur`.
         let mut prev: Option<(f64, f64)> = None;
         let mut cur = self.sample(lo);
         let mut step = coarse;
-        let mut taken = 0usize;
+        let (mut taken, mut widest) = (0usize, 0.0f64);
         while cur.phi < hi {
             taken += 1;
             let min_step = if taken < PROJECTION_WALK_BUDGET {
@@ -257,6 +267,7 @@ impl<'a> Seen<'a> {
                 PROJECTION_MIN_STEP.max((hi - cur.phi) / PROJECTION_WALK_BUDGET as f64)
             };
             let (next, room) = self.walk_step(&cur, step.min(hi - cur.phi), min_step, hi);
+            widest = widest.max(self.gap(&cur, &next));
             let h = next.phi - cur.phi;
             // `cur` is a local maximum between its neighbours.
             let before = prev.map_or(f64::NEG_INFINITY, |(_, s)| s);
@@ -284,7 +295,7 @@ impl<'a> Seen<'a> {
             let back = prev.map_or(coarse, |(x, _)| cur.phi - x);
             keep(cur.phi, cur.score, back);
         }
-        peaks
+        (peaks, widest)
     }
 
     /// The next sample of the walk after `cur`, a step of at most `h`,
@@ -389,20 +400,40 @@ impl RotFamily {
                 }
             }
         };
-        for &interval in intervals {
+        let walked: ArrayVec<_, { super::INTERVALS }> =
+            intervals.iter().map(|&iv| (iv, seen.peaks(iv))).collect();
+        // A peak whose cos(θ/2) plus half the widest chord (twice what
+        // the Lipschitz bound allows: a chord is shorter than its arc)
+        // stays below the best sample's cannot hold the nearest rotation:
+        // it is not refined.
+        let cos_half = |score: f64| (0.25 * (score + 1.0)).max(0.0).sqrt();
+        let best_seen = walked
+            .iter()
+            .flat_map(|(_, (peaks, _))| peaks.iter().map(|c| c.score))
+            .fold(f64::NEG_INFINITY, f64::max);
+        for (interval, (peaks, widest)) in walked {
             if !full {
                 // At a fold the score falls like √(end − φ): a refinement
                 // that stops an ulp inside loses 1e-7 of it.
                 consider(interval.0);
                 consider(interval.1);
             }
-            for c in seen.peaks(interval) {
+            let worth = |c: &BestSample| cos_half(c.score) + 0.5 * widest >= cos_half(best_seen);
+            for c in peaks.iter().filter(|c| worth(c)) {
                 let (lo, hi) = if full {
                     (f64::NEG_INFINITY, f64::INFINITY)
                 } else {
                     interval
                 };
-                let phi = refine_max_in(&score, (c.x, c.step), lo, hi, PROJECTION_GOLDEN);
+                // Near a fold the score has a square-root edge Newton does
+                // not follow: there golden section does the work.
+                let fold = !full && (c.x - c.step <= interval.0 || c.x + c.step >= interval.1);
+                let golden = if fold {
+                    PROJECTION_GOLDEN
+                } else {
+                    PROJECTION_GOLDEN_SMOOTH
+                };
+                let phi = refine_max_in(&score, (c.x, c.step), lo, hi, golden);
                 let mut phi = seen.polish(phi);
                 if full {
                     // Refined across the turn's seam: back into its range.

@@ -18,15 +18,15 @@
 //! square root of the discriminant then grows like |ψ| at the ends of the
 //! arc, so the point moves smoothly through them.
 
-use arrayvec::ArrayVec;
 use nalgebra::{Unit, Vector3};
 use std::f64::consts::{PI, TAU};
 
 use super::intersect::{found_since, push};
 use super::{Piece, Pieces, TransFail};
 use crate::geometry::plane_basis;
-use crate::numeric::{bisect, refine_max_in, SAME_ROOT};
-use crate::tol::{ANGULAR_EPS, ROOT_WIDTH};
+use crate::numeric::refine_max_in;
+use crate::tol::ANGULAR_EPS;
+use crate::trig::{TrigQuadratic, DISC_ROUNDING};
 
 type V = Vector3<f64>;
 
@@ -48,10 +48,6 @@ const POLISH_STEPS: usize = 4;
 /// Step of the central difference for a loop's tangent (radians): near
 /// the cube root of the machine epsilon.
 const TANGENT_STEP: f64 = 1e-6;
-
-/// A discriminant within this share of its terms' size is rounding of
-/// zero: 64 ulps of the terms leave the cancellation of `b² − 4ac` room.
-const DISC_ROUNDING: f64 = 64.0 * f64::EPSILON;
 
 /// A quadric the loci of a translation can be: the surface a curve's
 /// rulings are cut by, and the loci a curve is intersected with.
@@ -158,18 +154,23 @@ impl Curve {
 
     /// The translation at ψ.
     pub fn at(&self, psi: f64) -> V {
-        let (phi, upper, off) = match self.run {
-            Run::Turn { upper } => (psi, upper, 0.0),
+        let (s, c) = psi.sin_cos();
+        self.at_cs(c, s)
+    }
+
+    /// The translation at the ψ of cosine `c` and sine `s`.
+    fn at_cs(&self, c: f64, s: f64) -> V {
+        let (o, upper, off) = match self.run {
+            Run::Turn { upper } => (self.ruling_at(c, s), upper, 0.0),
             Run::Arc { lo, hi, ends } => {
-                let (w0, w1) = (0.5 * (1.0 + psi.cos()), 0.5 * (1.0 - psi.cos()));
+                let (w0, w1) = (0.5 * (1.0 + c), 0.5 * (1.0 - c));
                 (
-                    lo * w0 + hi * w1,
-                    psi.sin() >= 0.0,
+                    self.ruling(lo * w0 + hi * w1),
+                    s >= 0.0,
                     ends.0 * w0 + ends.1 * w1,
                 )
             }
         };
-        let o = self.ruling(phi);
         let (a, b, c) = self.q.on_line(&o, &self.d);
         let sq = (b * b - 4.0 * a * c - off).max(0.0).sqrt();
         let s = (-b + if upper { sq } else { -sq }) / (2.0 * a);
@@ -192,9 +193,14 @@ impl Curve {
             let x = refine_max_in(&f, (x, step), x - step, x + step, PROJECT_GOLDEN);
             self.polish_nearest(x, t)
         };
+        // The samples' cosines and sines by turning the first by the step
+        // (64 turns add a few ulps: a sample only has to fall in a basin).
+        let (ss, cs) = step.sin_cos();
+        let (mut c, mut s) = (-1.0, 0.0);
         let mut v = [0.0; PROJECT_SAMPLES];
-        for (i, x) in v.iter_mut().enumerate() {
-            *x = f(psi(i));
+        for x in v.iter_mut() {
+            *x = -(self.at_cs(c, s) - t).norm_squared();
+            (c, s) = (c * cs - s * ss, s * cs + c * ss);
         }
         // Each sampled local minimum of the distance is refined: on a long
         // loop the nearest sample can lie on the wrong side of it.
@@ -269,158 +275,16 @@ impl Curve {
     }
 }
 
-/// The discriminant along the rulings, a trigonometric polynomial of
-/// degree 2: `k0 + k1 cos φ + k2 sin φ + k3 cos 2φ + k4 sin 2φ`, its
-/// coefficients exact (to rounding) from eight samples.
-struct Disc {
-    k: [f64; 5],
-    /// Bound on |p''| over the turn.
-    m2: f64,
+/// The discriminant along the rulings of `curve`, a trigonometric
+/// polynomial of degree 2, with the rounding floor of its values (their
+/// terms' size times [`DISC_ROUNDING`]).
+fn discriminant_of(curve: &Curve) -> (TrigQuadratic, f64) {
+    let (disc, terms) = TrigQuadratic::sampled(|c1, s1| {
+        let (a, b, c) = curve.q.on_line(&curve.ruling_at(c1, s1), &curve.d);
+        (b * b - 4.0 * a * c, b * b + (4.0 * a * c).abs())
+    });
+    (disc, DISC_ROUNDING * terms)
 }
-
-impl Disc {
-    /// From the discriminant of `curve`'s quadratic at eight angles, with
-    /// the rounding floor of its values (their terms' size times
-    /// [`DISC_ROUNDING`]).
-    fn of(curve: &Curve) -> (Disc, f64) {
-        let mut k = [0.0; 5];
-        let mut terms: f64 = 0.0;
-        // cos and sin of −π + jπ/4.
-        let h = std::f64::consts::FRAC_1_SQRT_2;
-        let cs = [
-            (-1.0, 0.0),
-            (-h, -h),
-            (0.0, -1.0),
-            (h, -h),
-            (1.0, 0.0),
-            (h, h),
-            (0.0, 1.0),
-            (-h, h),
-        ];
-        for (c1, s1) in cs {
-            let (a, b, c) = curve.q.on_line(&curve.ruling_at(c1, s1), &curve.d);
-            let v = b * b - 4.0 * a * c;
-            terms = terms.max(b * b + (4.0 * a * c).abs());
-            let (c2, s2) = (c1 * c1 - s1 * s1, 2.0 * s1 * c1);
-            k[0] += v / 8.0;
-            for (kk, w) in k[1..].iter_mut().zip([c1, s1, c2, s2]) {
-                *kk += v * w / 4.0;
-            }
-        }
-        let m2 = k[1].abs() + k[2].abs() + 4.0 * (k[3].abs() + k[4].abs());
-        (Disc { k, m2 }, DISC_ROUNDING * terms)
-    }
-
-    /// The root in `[lo, hi]`, where the value changes sign and the slope
-    /// does not vanish: Newton steps, kept inside the bracket by halving
-    /// where one would leave it.
-    fn root_in(&self, mut lo: f64, mut hi: f64) -> f64 {
-        let rising = self.value(hi) > self.value(lo);
-        let mut x = 0.5 * (lo + hi);
-        for _ in 0..ROOT_STEPS {
-            let (p, dp) = self.at(x);
-            if p == 0.0 {
-                return x;
-            }
-            if (p > 0.0) == rising {
-                hi = x;
-            } else {
-                lo = x;
-            }
-            let next = x - p / dp;
-            let next = if next > lo && next < hi {
-                next
-            } else {
-                0.5 * (lo + hi)
-            };
-            if (next - x).abs() <= ROOT_WIDTH {
-                return next;
-            }
-            x = next;
-        }
-        x
-    }
-
-    /// Value and slope at φ.
-    fn at(&self, phi: f64) -> (f64, f64) {
-        let k = &self.k;
-        let (s, c) = phi.sin_cos();
-        let (s2, c2) = (2.0 * s * c, c * c - s * s);
-        (
-            k[0] + k[1] * c + k[2] * s + k[3] * c2 + k[4] * s2,
-            -k[1] * s + k[2] * c + 2.0 * (k[4] * c2 - k[3] * s2),
-        )
-    }
-
-    fn value(&self, phi: f64) -> f64 {
-        self.at(phi).0
-    }
-
-    /// Its roots over one turn, sorted: where it changes sign, and where
-    /// it touches zero to within `zero`. Cells of the turn are excluded by
-    /// a second-order bound at their middle; a cell where the slope cannot
-    /// vanish holds at most one root, found by bisection; others are
-    /// halved down to [`TOUCH_WIDTH`], where an extremum within `zero` of
-    /// zero is a touching root.
-    fn roots(&self, zero: f64) -> ArrayVec<f64, 8> {
-        let mut out: ArrayVec<f64, 8> = ArrayVec::new();
-        let mut cells: ArrayVec<(f64, f64), 64> = ArrayVec::new();
-        let n = 8;
-        cells.extend((0..n).map(|i| {
-            (
-                -PI + TAU * i as f64 / n as f64,
-                -PI + TAU * (i + 1) as f64 / n as f64,
-            )
-        }));
-        let f = |phi: f64| self.value(phi);
-        // Roots closer than `apart` are one (touching ones are placed to
-        // the width of their cell).
-        let push = |x: f64, apart: f64, out: &mut ArrayVec<f64, 8>| {
-            if !out.iter().any(|o| (o - x).abs() < apart) {
-                let _ = out.try_push(x);
-            }
-        };
-        while let Some((lo, hi)) = cells.pop() {
-            let (h, mid) = (hi - lo, 0.5 * (lo + hi));
-            let (p, dp) = self.at(mid);
-            if p.abs() > dp.abs() * 0.5 * h + self.m2 * h * h / 8.0 + zero {
-                continue;
-            }
-            let (pl, ph) = (f(lo), f(hi));
-            let crosses = (pl < 0.0) != (ph < 0.0);
-            if dp.abs() > 0.5 * self.m2 * h {
-                // Monotone on the cell.
-                if crosses {
-                    push(self.root_in(lo, hi), SAME_ROOT, &mut out);
-                }
-            } else if h < TOUCH_WIDTH || cells.is_full() {
-                // Within rounding of zero near an extremum, roots a cell
-                // apart (a sign change in rounding) are one touching root.
-                if p.abs() <= zero {
-                    push(mid, 4.0 * TOUCH_WIDTH, &mut out);
-                } else if crosses {
-                    push(bisect(&f, lo, hi), SAME_ROOT, &mut out);
-                }
-            } else {
-                cells.push((lo, mid));
-                cells.push((mid, hi));
-            }
-        }
-        out.sort_by(f64::total_cmp);
-        out
-    }
-}
-
-/// Cells of the turn narrower than this (radians) are not halved further
-/// when searching the discriminant's roots: an extremum within rounding of
-/// zero there is a touching root, placed to this width (the point it gives
-/// is then on both surfaces to the square of it).
-const TOUCH_WIDTH: f64 = 1e-7;
-
-/// Newton steps at most for a simple root of the discriminant (each
-/// squares the error once near it; halvings where a step would leave the
-/// bracket).
-const ROOT_STEPS: usize = 60;
 
 /// The loops where the cylinder `(a, d, r)` meets `q`, written into `out`
 /// (points where a ruling only touches `q` and no loop passes). `Empty`
@@ -446,8 +310,8 @@ pub(super) fn loops_into(
     if alpha < ANGULAR_EPS * ANGULAR_EPS {
         return Err(TransFail::Unsupported { which });
     }
-    let (disc, zero) = Disc::of(&base);
-    if disc.k.iter().all(|k| k.abs() <= zero) {
+    let (disc, zero) = discriminant_of(&base);
+    if disc.vanishes_within(zero) {
         // Tangent along the whole turn: one loop, the two roots as one.
         return push(out, Piece::Curve(base));
     }

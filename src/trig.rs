@@ -1,0 +1,174 @@
+//! Trigonometric polynomials of degree 2 in one angle, and their roots
+//! over a turn: a discriminant along a family of lines or rotations
+//! (`translation::curve`'s rulings, a two-angle family's second
+//! constraint) is one.
+
+use arrayvec::ArrayVec;
+use std::f64::consts::{PI, TAU};
+
+use crate::numeric::{bisect, SAME_ROOT};
+use crate::tol::ROOT_WIDTH;
+
+/// A discriminant within this share of its terms' size is rounding of
+/// zero: 64 ulps of the terms leave the cancellation of a difference of
+/// squares (`b² − 4ac`, `A² + B² − (cos α − C)²`) room.
+pub const DISC_ROUNDING: f64 = 64.0 * f64::EPSILON;
+
+/// A trigonometric polynomial of degree 2,
+/// `k0 + k1 cos φ + k2 sin φ + k3 cos 2φ + k4 sin 2φ`, its coefficients
+/// exact (to rounding) from eight samples.
+pub struct TrigQuadratic {
+    k: [f64; 5],
+    /// Bound on |p''| over the turn.
+    m2: f64,
+}
+
+impl TrigQuadratic {
+    /// From `f` at the eight angles `−π + jπ/4`, given their cosine and
+    /// sine, exact (to rounding) for a polynomial of degree 2; `f` returns
+    /// the value and the size of its terms, the largest of which comes
+    /// back beside it (for a rounding floor).
+    pub fn sampled(f: impl Fn(f64, f64) -> (f64, f64)) -> (TrigQuadratic, f64) {
+        let mut k = [0.0; 5];
+        let mut terms: f64 = 0.0;
+        // cos and sin of −π + jπ/4.
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let cs = [
+            (-1.0, 0.0),
+            (-h, -h),
+            (0.0, -1.0),
+            (h, -h),
+            (1.0, 0.0),
+            (h, h),
+            (0.0, 1.0),
+            (-h, h),
+        ];
+        for (c1, s1) in cs {
+            let (v, size) = f(c1, s1);
+            terms = terms.max(size);
+            let (c2, s2) = (c1 * c1 - s1 * s1, 2.0 * s1 * c1);
+            k[0] += v / 8.0;
+            for (kk, w) in k[1..].iter_mut().zip([c1, s1, c2, s2]) {
+                *kk += v * w / 4.0;
+            }
+        }
+        let m2 = k[1].abs() + k[2].abs() + 4.0 * (k[3].abs() + k[4].abs());
+        (TrigQuadratic { k, m2 }, terms)
+    }
+
+    /// Whether every coefficient is within `zero` of zero.
+    pub fn vanishes_within(&self, zero: f64) -> bool {
+        self.k.iter().all(|k| k.abs() <= zero)
+    }
+
+    /// The root in `[lo, hi]`, where the value changes sign and the slope
+    /// does not vanish: Newton steps, kept inside the bracket by halving
+    /// where one would leave it.
+    fn root_in(&self, mut lo: f64, mut hi: f64) -> f64 {
+        let rising = self.value(hi) > self.value(lo);
+        let mut x = 0.5 * (lo + hi);
+        for _ in 0..ROOT_STEPS {
+            let (p, dp) = self.at(x);
+            if p == 0.0 {
+                return x;
+            }
+            if (p > 0.0) == rising {
+                hi = x;
+            } else {
+                lo = x;
+            }
+            let next = x - p / dp;
+            let next = if next > lo && next < hi {
+                next
+            } else {
+                0.5 * (lo + hi)
+            };
+            if (next - x).abs() <= ROOT_WIDTH {
+                return next;
+            }
+            x = next;
+        }
+        x
+    }
+
+    /// Value and slope at φ.
+    pub fn at(&self, phi: f64) -> (f64, f64) {
+        let k = &self.k;
+        let (s, c) = phi.sin_cos();
+        let (s2, c2) = (2.0 * s * c, c * c - s * s);
+        (
+            k[0] + k[1] * c + k[2] * s + k[3] * c2 + k[4] * s2,
+            -k[1] * s + k[2] * c + 2.0 * (k[4] * c2 - k[3] * s2),
+        )
+    }
+
+    /// Value at φ.
+    pub fn value(&self, phi: f64) -> f64 {
+        self.at(phi).0
+    }
+
+    /// Its roots over one turn, sorted: where it changes sign, and where
+    /// it touches zero to within `zero`. Cells of the turn are excluded by
+    /// a second-order bound at their middle; a cell where the slope cannot
+    /// vanish holds at most one root, found by bisection; others are
+    /// halved down to [`TOUCH_WIDTH`], where an extremum within `zero` of
+    /// zero is a touching root.
+    pub fn roots(&self, zero: f64) -> ArrayVec<f64, 8> {
+        let mut out: ArrayVec<f64, 8> = ArrayVec::new();
+        let mut cells: ArrayVec<(f64, f64), 64> = ArrayVec::new();
+        let n = 8;
+        cells.extend((0..n).map(|i| {
+            (
+                -PI + TAU * i as f64 / n as f64,
+                -PI + TAU * (i + 1) as f64 / n as f64,
+            )
+        }));
+        let f = |phi: f64| self.value(phi);
+        // Roots closer than `apart` are one (touching ones are placed to
+        // the width of their cell).
+        let push = |x: f64, apart: f64, out: &mut ArrayVec<f64, 8>| {
+            if !out.iter().any(|o| (o - x).abs() < apart) {
+                let _ = out.try_push(x);
+            }
+        };
+        while let Some((lo, hi)) = cells.pop() {
+            let (h, mid) = (hi - lo, 0.5 * (lo + hi));
+            let (p, dp) = self.at(mid);
+            if p.abs() > dp.abs() * 0.5 * h + self.m2 * h * h / 8.0 + zero {
+                continue;
+            }
+            let (pl, ph) = (f(lo), f(hi));
+            let crosses = (pl < 0.0) != (ph < 0.0);
+            if dp.abs() > 0.5 * self.m2 * h {
+                // Monotone on the cell.
+                if crosses {
+                    push(self.root_in(lo, hi), SAME_ROOT, &mut out);
+                }
+            } else if h < TOUCH_WIDTH || cells.is_full() {
+                // Within rounding of zero near an extremum, roots a cell
+                // apart (a sign change in rounding) are one touching root.
+                if p.abs() <= zero {
+                    push(mid, 4.0 * TOUCH_WIDTH, &mut out);
+                } else if crosses {
+                    push(bisect(&f, lo, hi), SAME_ROOT, &mut out);
+                }
+            } else {
+                cells.push((lo, mid));
+                cells.push((mid, hi));
+            }
+        }
+        out.sort_by(f64::total_cmp);
+        out
+    }
+}
+
+/// Cells of the turn narrower than this (radians) are not halved further
+/// when searching the discriminant's roots: an extremum within rounding of
+/// zero there is a touching root, placed to this width (the point it gives
+/// is then on both surfaces to the square of it).
+const TOUCH_WIDTH: f64 = 1e-7;
+
+/// Newton steps at most for a simple root of the discriminant (each
+/// squares the error once near it; halvings where a step would leave the
+/// bracket).
+const ROOT_STEPS: usize = 60;
