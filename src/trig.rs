@@ -31,19 +31,7 @@ impl TrigQuadratic {
     pub fn sampled(f: impl Fn(f64, f64) -> (f64, f64)) -> (TrigQuadratic, f64) {
         let mut k = [0.0; 5];
         let mut terms: f64 = 0.0;
-        // cos and sin of −π + jπ/4.
-        let h = std::f64::consts::FRAC_1_SQRT_2;
-        let cs = [
-            (-1.0, 0.0),
-            (-h, -h),
-            (0.0, -1.0),
-            (h, -h),
-            (1.0, 0.0),
-            (h, h),
-            (0.0, 1.0),
-            (-h, h),
-        ];
-        for (c1, s1) in cs {
+        for (c1, s1) in EIGHTHS {
             let (v, size) = f(c1, s1);
             terms = terms.max(size);
             let (c2, s2) = (c1 * c1 - s1 * s1, 2.0 * s1 * c1);
@@ -93,8 +81,13 @@ impl TrigQuadratic {
 
     /// Value and slope at φ.
     pub fn at(&self, phi: f64) -> (f64, f64) {
-        let k = &self.k;
         let (s, c) = phi.sin_cos();
+        self.at_cs(c, s)
+    }
+
+    /// Value and slope at the φ of cosine `c` and sine `s`.
+    fn at_cs(&self, c: f64, s: f64) -> (f64, f64) {
+        let k = &self.k;
         let (s2, c2) = (2.0 * s * c, c * c - s * s);
         (
             k[0] + k[1] * c + k[2] * s + k[3] * c2 + k[4] * s2,
@@ -115,14 +108,21 @@ impl TrigQuadratic {
     /// zero is a touching root.
     pub fn roots(&self, zero: f64) -> ArrayVec<f64, 8> {
         let mut out: ArrayVec<f64, 8> = ArrayVec::new();
-        let mut cells: ArrayVec<(f64, f64), 64> = ArrayVec::new();
-        let n = 8;
-        cells.extend((0..n).map(|i| {
-            (
-                -PI + TAU * i as f64 / n as f64,
-                -PI + TAU * (i + 1) as f64 / n as f64,
-            )
-        }));
+        // The cells' ends carry their cosine, sine and value: a cell's
+        // middle is its ends' bisector (no sine or cosine), and is shared
+        // by the two halves.
+        let end = |phi: f64, c: f64, s: f64| End {
+            phi,
+            c,
+            s,
+            p: self.at_cs(c, s).0,
+        };
+        let ends: [End; 9] = std::array::from_fn(|i| {
+            let (c, s) = EIGHTHS[i % 8];
+            end(-PI + TAU * i as f64 / 8.0, c, s)
+        });
+        let mut cells: ArrayVec<(End, End), 64> = ArrayVec::new();
+        cells.extend(ends.windows(2).map(|w| (w[0], w[1])));
         let f = |phi: f64| self.value(phi);
         // Roots closer than `apart` are one (touching ones are placed to
         // the width of their cell).
@@ -132,17 +132,24 @@ impl TrigQuadratic {
             }
         };
         while let Some((lo, hi)) = cells.pop() {
-            let (h, mid) = (hi - lo, 0.5 * (lo + hi));
-            let (p, dp) = self.at(mid);
+            let (h, mid) = (hi.phi - lo.phi, 0.5 * (lo.phi + hi.phi));
+            let (cm, sm) = if h > BISECTOR_WIDTH {
+                let (c, s) = (lo.c + hi.c, lo.s + hi.s);
+                let inv = 1.0 / (c * c + s * s).sqrt();
+                (c * inv, s * inv)
+            } else {
+                let (s, c) = mid.sin_cos();
+                (c, s)
+            };
+            let (p, dp) = self.at_cs(cm, sm);
             if p.abs() > dp.abs() * 0.5 * h + self.m2 * h * h / 8.0 + zero {
                 continue;
             }
-            let (pl, ph) = (f(lo), f(hi));
-            let crosses = (pl < 0.0) != (ph < 0.0);
+            let crosses = (lo.p < 0.0) != (hi.p < 0.0);
             if dp.abs() > 0.5 * self.m2 * h {
                 // Monotone on the cell.
                 if crosses {
-                    push(self.root_in(lo, hi), SAME_ROOT, &mut out);
+                    push(self.root_in(lo.phi, hi.phi), SAME_ROOT, &mut out);
                 }
             } else if h < TOUCH_WIDTH || cells.is_full() {
                 // Within rounding of zero near an extremum, roots a cell
@@ -150,17 +157,54 @@ impl TrigQuadratic {
                 if p.abs() <= zero {
                     push(mid, 4.0 * TOUCH_WIDTH, &mut out);
                 } else if crosses {
-                    push(bisect(&f, lo, hi), SAME_ROOT, &mut out);
+                    push(bisect(&f, lo.phi, hi.phi), SAME_ROOT, &mut out);
                 }
             } else {
-                cells.push((lo, mid));
-                cells.push((mid, hi));
+                let m = End {
+                    phi: mid,
+                    c: cm,
+                    s: sm,
+                    p,
+                };
+                cells.push((lo, m));
+                cells.push((m, hi));
             }
         }
         out.sort_by(f64::total_cmp);
         out
     }
 }
+
+/// One end of a cell of [`TrigQuadratic::roots`]: its angle, the angle's
+/// cosine and sine, and the value there.
+#[derive(Debug, Clone, Copy)]
+struct End {
+    phi: f64,
+    c: f64,
+    s: f64,
+    p: f64,
+}
+
+/// Cosines and sines of `−π + jπ/4`, j = 0…7.
+const EIGHTHS: [(f64, f64); 8] = {
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    [
+        (-1.0, 0.0),
+        (-h, -h),
+        (0.0, -1.0),
+        (h, -h),
+        (1.0, 0.0),
+        (h, h),
+        (0.0, 1.0),
+        (-h, h),
+    ]
+};
+
+/// Cells wider than this (radians) take their middle's cosine and sine
+/// from the bisector of their ends' (a rounding of an ulp a level); the
+/// narrower ones, where that would have added up over 10 levels, from
+/// the angle.
+const BISECTOR_WIDTH: f64 = 1e-3;
 
 /// Cells of the turn narrower than this (radians) are not halved further
 /// when searching the discriminant's roots: an extremum within rounding of

@@ -202,13 +202,16 @@ impl TwoAngle {
 impl RotFamily {
     /// Whether rotation `r` is surely more than `tol` radians from every
     /// rotation of the family, by a cheap test (false when it cannot
-    /// tell): a two-angle family's rotations are on their own side
+    /// tell): a fixed rotation's angle to it beyond `2·tol`; a two-angle family's rotations are on their own side
     /// ([`TwoAngle::sibling_side`] at most zero, 2-Lipschitz), so one at
     /// `s` on the sibling's side is at least `s/2` from them; asked off
     /// within `2·tol` ([`TwoAngle::off_within`]), a margin of 2.
     pub fn surely_farther(&self, r: &Rotation3<f64>, tol: f64) -> bool {
         match self {
             RotFamily::TwoAngle(two) => two.off_within(r, 2.0 * tol),
+            // The one rotation, by the same margin (its angle rounds to
+            // 1.5e-8 rad near zero).
+            RotFamily::Fixed(f) => f.angle_to(r) > 2.0 * tol + ANGLE_ROUNDING,
             _ => false,
         }
     }
@@ -243,6 +246,10 @@ impl RotFamily {
 /// A two-angle family whose single interval is this close to 2π long
 /// covers the whole turn: projection may then wrap around it.
 const FULL_TURN_SLACK: f64 = 1e-12;
+
+/// What rounding leaves of `Rotation3::angle_to` between two rotations
+/// that agree: √(2ε) from its arc cosine.
+const ANGLE_ROUNDING: f64 = 1.5e-8;
 
 /// What rounding can leave of [`TwoAngle::sibling_side`] at a rotation of
 /// the family (one cross and one dot product of unit vectors).

@@ -35,12 +35,12 @@ type V = Vector3<f64>;
 /// Newton refinement. A loop is the cut of a quadric of degree 2 along the
 /// rulings, so its distance to a point has few minima; 64 samples put one
 /// in the basin of each.
-const PROJECT_SAMPLES: usize = 64;
+const PROJECT_SAMPLES: usize = 32;
 
 /// Golden-section steps before the Newton steps of the nearest point's
 /// refinement: they bring the bracket of one sample step each side to
 /// 3e-4 of it, where Newton converges at once.
-const PROJECT_GOLDEN: usize = 16;
+const PROJECT_GOLDEN: usize = 8;
 
 /// Gauss–Newton steps at most in the nearest point's polish.
 const POLISH_STEPS: usize = 4;
@@ -607,5 +607,45 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The nearest point of a loop to a point anywhere is at least as near
+    /// as the best of a dense sweep of the loop, and a point on the loop
+    /// is its own nearest.
+    #[test]
+    fn the_nearest_point_of_a_loop_beats_a_dense_sweep() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(41);
+        let mut loops = 0;
+        for case in 0..400 {
+            let x = unit(&mut rng) * rng.gen_range(0.0..1.0);
+            let loci = pair_through(&x, &mut rng);
+            let mut pieces = Pieces::new();
+            intersect_into(loci.iter().copied(), &mut pieces)
+                .unwrap_or_else(|e| panic!("case {case}: {e:?} for {loci:?}"));
+            for piece in &pieces {
+                let Piece::Curve(curve) = piece else { continue };
+                loops += 1;
+                let n = 20_000;
+                let sweep: Vec<V> = (0..=n)
+                    .map(|i| curve.at(-PI + TAU * i as f64 / n as f64))
+                    .collect();
+                let on = sweep[rng.gen_range(0..n)];
+                let miss = (curve.at(curve.nearest(&on)) - on).norm();
+                assert!(miss < 1e-9, "case {case}: a loop point {miss} from itself");
+                for _ in 0..4 {
+                    let t = x + unit(&mut rng) * rng.gen_range(0.0..2.0);
+                    let got = (curve.at(curve.nearest(&t)) - t).norm();
+                    let best = sweep
+                        .iter()
+                        .map(|p| (p - t).norm())
+                        .fold(f64::INFINITY, f64::min);
+                    assert!(
+                        got <= best + 1e-12,
+                        "case {case}: {got} against the sweep's {best}"
+                    );
+                }
+            }
+        }
+        assert!(loops > 200, "{loops}");
     }
 }
