@@ -59,7 +59,8 @@ pub struct Candidate {
 /// trigonometric polynomial of degree 2 in φ, is at least zero, between
 /// its roots ([`TrigQuadratic::roots`]). An interval runs across a root
 /// where the discriminant only touches zero; where it touches zero from
-/// below, the single rotation there is left out (a family of no extent).
+/// below, the single rotation there is left out (a family of no extent),
+/// and so are intervals narrower than [`NARROWEST_INTERVAL`].
 fn two_angle_intervals(
     first: &Rotational,
     second: &Rotational,
@@ -110,8 +111,16 @@ fn two_angle_intervals(
         // Positive all round but for touching roots.
         out[0] = (-PI, PI);
     }
+    out.retain(|(lo, hi)| *hi - *lo >= NARROWEST_INTERVAL);
     out
 }
+
+/// Two-angle intervals narrower than this (radians) are left out: such an
+/// arc between two close roots is where the second constraint's turn
+/// nearly vanishes (its mobile vector nearly the first's, ψ barely
+/// determined), a family too ill-conditioned to project onto; the
+/// 64-sample scan the roots replaced did not see them either.
+const NARROWEST_INTERVAL: f64 = 1e-3;
 
 /// Candidates, stored inline while there are few.
 pub type Candidates = SmallVec<[Candidate; 2]>;
