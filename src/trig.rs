@@ -95,6 +95,23 @@ impl TrigQuadratic {
         )
     }
 
+    /// The arcs between neighbouring `roots` (sorted, over one turn, as
+    /// [`Self::roots`] gives them; the last arc runs across the seam to
+    /// the first root plus 2π), each with whether the polynomial is
+    /// positive inside (at its middle).
+    pub fn arcs<'a>(&'a self, roots: &'a [f64]) -> impl Iterator<Item = (f64, f64, bool)> + 'a {
+        let n = roots.len();
+        (0..n).map(move |i| {
+            let lo = roots[i];
+            let hi = if i + 1 < n {
+                roots[i + 1]
+            } else {
+                roots[0] + TAU
+            };
+            (lo, hi, self.value(0.5 * (lo + hi)) > 0.0)
+        })
+    }
+
     /// Value at φ.
     pub fn value(&self, phi: f64) -> f64 {
         self.at(phi).0

@@ -81,17 +81,10 @@ fn two_angle_intervals(
         }
         return out;
     }
-    let n = roots.len();
     // Arcs between neighbouring roots (the last across the turn's seam)
     // where the discriminant is positive, joined across touching roots.
-    for i in 0..n {
-        let lo = roots[i];
-        let hi = if i + 1 < n {
-            roots[i + 1]
-        } else {
-            roots[0] + TAU
-        };
-        if disc.value(0.5 * (lo + hi)) <= 0.0 {
+    for (lo, hi, positive) in disc.arcs(&roots) {
+        if !positive {
             continue;
         }
         match out.last_mut() {

@@ -33,13 +33,15 @@ type V = Vector3<f64>;
 /// Samples of ψ for the nearest point of a loop to a translation: each
 /// sampled local minimum of the distance starts a golden-section and
 /// Newton refinement. A loop is the cut of a quadric of degree 2 along the
-/// rulings, so its distance to a point has few minima; 64 samples put one
-/// in the basin of each.
+/// rulings, so its distance to a point has few minima; 32 samples put one
+/// in the basin of each (`the_nearest_point_of_a_loop_beats_a_dense_sweep`
+/// passes at 32 over ten times its cases, fails at 3).
 const PROJECT_SAMPLES: usize = 32;
 
 /// Golden-section steps before the Newton steps of the nearest point's
 /// refinement: they bring the bracket of one sample step each side to
-/// 3e-4 of it, where Newton converges at once.
+/// 2e-2 of it, where Newton and the polish converge (the distance along a
+/// loop is smooth).
 const PROJECT_GOLDEN: usize = 8;
 
 /// Gauss–Newton steps at most in the nearest point's polish.
@@ -333,14 +335,8 @@ pub(super) fn loops_into(
     }
     let start = out.len();
     let n = roots.len();
-    for i in 0..n {
-        let lo = roots[i];
-        let hi = if i + 1 < n {
-            roots[i + 1]
-        } else {
-            roots[0] + TAU
-        };
-        if disc.value(0.5 * (lo + hi)) > 0.0 {
+    for (i, (lo, hi, positive)) in disc.arcs(&roots).enumerate() {
+        if positive {
             let run = Run::Arc {
                 lo,
                 hi,
