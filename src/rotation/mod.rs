@@ -142,11 +142,13 @@ impl Turn {
         (f(&self.w[0]), f(&self.w[1]), f(&self.w[2]))
     }
 
-    /// The discriminant of the second constraint at φ: ≥ 0 where the
-    /// family is valid.
-    pub fn discriminant(&self, phi: f64) -> f64 {
-        let (a, b, c) = self.at(phi);
-        a * a + b * b - (self.cos_alpha - c).powi(2)
+    /// The discriminant `A² + B² − (cos α₂ − C)²` of the second constraint
+    /// at the φ of cosine `cp` and sine `sp` (at least zero where the
+    /// family is valid), with the size of its terms (for a rounding floor).
+    fn discriminant_cs(&self, cp: f64, sp: f64) -> (f64, f64) {
+        let (a, b, c) = self.at_cs(cp, sp);
+        let (r2, x) = (a * a + b * b, self.cos_alpha - c);
+        (r2 - x * x, r2 + x * x)
     }
 }
 

@@ -67,11 +67,7 @@ fn two_angle_intervals(
     ralpha: &Rotation3<f64>,
 ) -> Intervals {
     let turn = Turn::of(first, second, ralpha);
-    let (disc, terms) = TrigQuadratic::sampled(|cp, sp| {
-        let (a, b, c) = turn.at_cs(cp, sp);
-        let x = turn.cos_alpha - c;
-        (a * a + b * b - x * x, a * a + b * b + x * x)
-    });
+    let (disc, terms) = TrigQuadratic::sampled(|cp, sp| turn.discriminant_cs(cp, sp));
     let zero = DISC_ROUNDING * terms;
     let roots = disc.roots(zero);
     let mut out = Intervals::new();

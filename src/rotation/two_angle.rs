@@ -31,8 +31,9 @@ const PROJECTION_DIFF_STEP: f64 = 1e-7;
 /// the 1e-8 rad the score leaves: two suffice, three bound it).
 const PROJECTION_POLISH_STEPS: usize = 3;
 
-/// Samples per interval a two-angle projection starts from, before the
-/// walk along the family shortens its step where the rotation turns fast.
+/// Samples per turn a two-angle projection's walk starts from (at least
+/// one step an interval), before it shortens its step where the rotation
+/// turns fast.
 const PROJECTION_SAMPLES: usize = 64;
 
 /// The share of the allowed gap a two-angle walk's next step aims at.
@@ -232,7 +233,7 @@ impl<'a> Seen<'a> {
     /// The best [`PROJECTION_CANDIDATES`] local maxima of the trace score
     /// on `interval`, each with the half-width of the bracket around it: a
     /// walk from the interval's start whose step (at most
-    /// 1/[`PROJECTION_SAMPLES`] of the interval) halves until neighbouring
+    /// 1/[`PROJECTION_SAMPLES`] of a turn) halves until neighbouring
     /// rotations are within [`PROJECTION_MAX_GAP`] and within
     /// `sin(θ/2) ≤ θ/2` of the nearer one's angle θ to the target (near
     /// it, where ψ turns fast, the family can loop past it between two
@@ -266,8 +267,8 @@ impl<'a> Seen<'a> {
             } else {
                 PROJECTION_MIN_STEP.max((hi - cur.phi) / PROJECTION_WALK_BUDGET as f64)
             };
-            let (next, room) = self.walk_step(&cur, step.min(hi - cur.phi), min_step, hi);
-            widest = widest.max(self.gap(&cur, &next));
+            let (next, gap, room) = self.walk_step(&cur, step.min(hi - cur.phi), min_step, hi);
+            widest = widest.max(gap);
             let h = next.phi - cur.phi;
             // `cur` is a local maximum between its neighbours.
             let before = prev.map_or(f64::NEG_INFINITY, |(_, s)| s);
@@ -302,8 +303,8 @@ impl<'a> Seen<'a> {
     /// halved until neighbouring rotations are within
     /// [`PROJECTION_MAX_GAP`] and within the nearer one's `sin(θ/2)` of the
     /// target, or down to `min_step`; never a sliver before `hi`. With it,
-    /// the allowed gap over the gap taken (∞ for none).
-    fn walk_step(&self, cur: &Sample, mut h: f64, min_step: f64, hi: f64) -> (Sample, f64) {
+    /// the gap taken and the allowed gap over it (∞ for none).
+    fn walk_step(&self, cur: &Sample, mut h: f64, min_step: f64, hi: f64) -> (Sample, f64, f64) {
         loop {
             // No sliver of a step left before the end (a sample there
             // would bracket nothing).
@@ -324,7 +325,7 @@ impl<'a> Seen<'a> {
                 } else {
                     f64::INFINITY
                 };
-                return (next, room);
+                return (next, gap, room);
             }
             h *= 0.5;
         }

@@ -196,7 +196,7 @@ impl Curve {
             self.polish_nearest(x, t)
         };
         // The samples' cosines and sines by turning the first by the step
-        // (64 turns add a few ulps: a sample only has to fall in a basin).
+        // (32 turns add a few ulps: a sample only has to fall in a basin).
         let (ss, cs) = step.sin_cos();
         let (mut c, mut s) = (-1.0, 0.0);
         let mut v = [0.0; PROJECT_SAMPLES];
