@@ -142,6 +142,13 @@ impl Turn {
         (f(&self.w[0]), f(&self.w[1]), f(&self.w[2]))
     }
 
+    /// `(A′, B′, C′)`, the derivatives along φ, at the φ of cosine `c` and
+    /// sine `s`.
+    fn rate_cs(&self, c: f64, s: f64) -> (f64, f64, f64) {
+        let f = |w: &[f64; 3]| w[2] * c - w[1] * s;
+        (f(&self.w[0]), f(&self.w[1]), f(&self.w[2]))
+    }
+
     /// The discriminant `A² + B² − (cos α₂ − C)²` of the second constraint
     /// at the φ of cosine `cp` and sine `sp` (at least zero where the
     /// family is valid), with the size of its terms (for a rounding floor).
@@ -177,6 +184,17 @@ impl TwoAngle {
         };
         let (w, inv) = (w * self.sign, 1.0 / r2);
         Some(((a * x - b * w) * inv, (b * x + a * w) * inv))
+    }
+
+    /// [`Self::psi_cs`] with ψ's rate `dψ/dφ` along the family:
+    /// differentiating `A cos ψ + B sin ψ = cos α₂ − C` gives
+    /// `ψ′ (B cos ψ − A sin ψ) = −(A′ cos ψ + B′ sin ψ + C′)`, and the
+    /// factor is `−w` (signed), zero at a fold, where ψ′ is infinite.
+    fn psi_cs_rate(&self, cp: f64, sp: f64) -> Option<(f64, f64, f64)> {
+        let (c, s) = self.psi_cs(cp, sp)?;
+        let (a, b, _) = self.turn.at_cs(cp, sp);
+        let (da, db, dc) = self.turn.rate_cs(cp, sp);
+        Some((c, s, (da * c + db * s + dc) / (a * s - b * c)))
     }
 
     /// How far rotation `R` is on the sibling's side (the family of the

@@ -9,20 +9,25 @@
 //! - its dot product with the target quaternion is a weighted sum of four
 //!   products, and the trace score is `4 (q·q_T)² − 1`.
 //!
+//! The walk needs no half-angle: `(q·q_T)² = αᵀW ββᵀ Wᵀα` with `ααᵀ =
+//! ½ (I + cos φ E₁ + sin φ E₂)` (and so for β), so the score is a bilinear
+//! form `uᵀGv − 1` in `u = (1, cos φ, sin φ)` and `v = (1, cos ψ, sin ψ)`.
 //! Two samples' rotations are apart by a chord that follows from the
 //! half-angle differences `δ` (of φ) and `ε` (of ψ) alone:
 //! `cos θ/2 = |cos δ cos ε − k sin δ sin ε|` with `k = v₁·(Rα u₁)`, so
-//! `sin² θ/2 = (sin δ cos ε + k cos δ sin ε)² + (1 − k²) sin² ε`, with no
-//! cancellation when the samples are close. A sample thus costs one sine
-//! and cosine and a few dozen flops, not two rotation matrices, their
-//! products and an arc cosine.
+//! `sin² θ/2 = (sin δ cos ε + k cos δ sin ε)² + (1 − k²) sin² ε`, whose
+//! squares and products `sin δ cos δ = ½ sin 2δ` follow from the samples'
+//! full angles, with no cancellation when they are close. The walk's
+//! steps are a turn's 64th halved or doubled, whose cosines and sines
+//! follow from each other, and it turns φ by them: a sample costs one
+//! square root and one division (ψ's), and no sine, cosine or half-angle.
 
 use arrayvec::ArrayVec;
 use nalgebra::{Quaternion, Rotation3, UnitQuaternion, Vector3};
 use std::f64::consts::TAU;
 
 use super::{doubled, Intervals, RotFamily, TwoAngle, FULL_TURN_SLACK};
-use crate::numeric::{refine_max_in, BestSample, Params};
+use crate::numeric::{bisect, refine_max_in, BestSample, Params};
 
 /// Central-difference step of the projection polish (radians).
 const PROJECTION_DIFF_STEP: f64 = 1e-7;
@@ -94,11 +99,53 @@ type Halves = [[f64; 2]; 2];
 struct Sample {
     /// The parameter φ.
     phi: f64,
-    /// Its half-angles, or `None` in a gap of the family.
-    halves: Option<Halves>,
+    /// Its cosine and sine.
+    phi_cs: [f64; 2],
+    /// The cosine and sine of ψ, or `None` in a gap of the family.
+    psi_cs: Option<[f64; 2]>,
     /// The trace score `trace(R⁻¹·target)` (3 at the target, 1 + 2 cos θ
     /// at an angle θ from it), −∞ in a gap.
     score: f64,
+}
+
+/// A step of the walk with its cosine and sine.
+#[derive(Debug, Clone, Copy)]
+struct Step {
+    h: f64,
+    cs: [f64; 2],
+}
+
+impl Step {
+    fn new(h: f64) -> Self {
+        let (s, c) = h.sin_cos();
+        Step { h, cs: [c, s] }
+    }
+
+    /// Half this step (`cos h/2 = √((1 + cos h)/2)`, `sin h/2 = sin h /
+    /// (2 cos h/2)`: steps stay below a quarter turn).
+    fn halved(&self) -> Self {
+        let [c, s] = self.cs;
+        let ch = (0.5 * (1.0 + c)).sqrt();
+        Step {
+            h: 0.5 * self.h,
+            cs: [ch, 0.5 * s / ch],
+        }
+    }
+
+    fn doubled(&self) -> Self {
+        let [c, s] = self.cs;
+        let (c2, s2) = doubled(c, s);
+        Step {
+            h: 2.0 * self.h,
+            cs: [c2, s2],
+        }
+    }
+
+    /// The cosine and sine of φ + h from those of φ.
+    fn turn(&self, [c, s]: [f64; 2]) -> [f64; 2] {
+        let [ch, sh] = self.cs;
+        [c * ch - s * sh, s * ch + c * sh]
+    }
 }
 
 /// A two-angle family seen from one target rotation (see the module's
@@ -111,6 +158,8 @@ struct Seen<'a> {
     towards: [[f64; 2]; 2],
     /// The target quaternion.
     target: Quaternion<f64>,
+    /// The score's bilinear form `G` (see the module's documentation).
+    form: [[f64; 3]; 3],
     /// `k = v₁·(Rα u₁)`.
     k: f64,
     /// `1 − k² = |v₁ × Rα u₁|²`.
@@ -133,10 +182,23 @@ impl<'a> Seen<'a> {
         let towards = basis.map(|row| row.map(|b| b.dot(&target)));
         let turned = two.ralpha * two.first.um.into_inner();
         let uf = two.first.uf.into_inner();
+        // G_ab = ⟨E_a, W E_b Wᵀ⟩ with E₀ = I, E₁ = diag(1, −1), E₂ the swap.
+        let w = &towards;
+        let webw = |i: usize, k: usize| {
+            let (a, b) = (w[i][0] * w[k][0], w[i][1] * w[k][1]);
+            [a + b, a - b, w[i][0] * w[k][1] + w[i][1] * w[k][0]]
+        };
+        let (m00, m11, m01, m10) = (webw(0, 0), webw(1, 1), webw(0, 1), webw(1, 0));
+        let form = [
+            [0, 1, 2].map(|b| m00[b] + m11[b]),
+            [0, 1, 2].map(|b| m00[b] - m11[b]),
+            [0, 1, 2].map(|b| m01[b] + m10[b]),
+        ];
         Seen {
             two,
             basis,
             towards,
+            form,
             target,
             k: uf.dot(&turned),
             off: uf.cross(&turned).norm_squared(),
@@ -153,35 +215,103 @@ impl<'a> Seen<'a> {
         Some([[ch, sh], half(c, s)])
     }
 
-    /// `q·q_T` at half-angles `h`.
-    fn dot(&self, [a, b]: &Halves) -> f64 {
-        let w = &self.towards;
-        a[0] * (w[0][0] * b[0] + w[0][1] * b[1]) + a[1] * (w[1][0] * b[0] + w[1][1] * b[1])
+    /// The sample at φ (its cosine and sine from φ/2's, as
+    /// [`RotFamily::instance`] takes them).
+    fn sample(&self, phi: f64) -> Sample {
+        let (sh, ch) = (0.5 * phi).sin_cos();
+        let (c, s) = doubled(ch, sh);
+        self.sample_cs(phi, [c, s])
     }
 
-    fn sample(&self, phi: f64) -> Sample {
-        let halves = self.halves(phi);
-        let score = halves.map_or(f64::NEG_INFINITY, |h| {
-            let d = self.dot(&h);
-            4.0 * d * d - 1.0
+    /// The sample at φ of cosine and sine `phi_cs`.
+    fn sample_cs(&self, phi: f64, phi_cs: [f64; 2]) -> Sample {
+        let psi_cs = self.two.psi_cs(phi_cs[0], phi_cs[1]).map(|(c, s)| [c, s]);
+        let score = psi_cs.map_or(f64::NEG_INFINITY, |[c, s]| {
+            let g = &self.form;
+            let gv = g.map(|row| row[0] + row[1] * c + row[2] * s);
+            gv[0] + gv[1] * phi_cs[0] + gv[2] * phi_cs[1] - 1.0
         });
-        Sample { phi, halves, score }
+        Sample {
+            phi,
+            phi_cs,
+            psi_cs,
+            score,
+        }
     }
 
     fn score(&self, phi: f64) -> f64 {
         self.sample(phi).score
     }
 
-    /// The chord `2 sin(θ/2)` between two samples' rotations (their
-    /// matrices' Frobenius distance over √2): 0 between two gaps, ∞ into
-    /// or out of one.
-    fn gap(&self, x: &Sample, y: &Sample) -> f64 {
-        match (&x.halves, &y.halves) {
-            (Some([a, b]), Some([a2, b2])) => {
-                let (cd, sd) = (a[0] * a2[0] + a[1] * a2[1], a[0] * a2[1] - a[1] * a2[0]);
-                let (ce, se) = (b[0] * b2[0] + b[1] * b2[1], b[0] * b2[1] - b[1] * b2[0]);
-                let along = sd * ce + self.k * cd * se;
-                2.0 * (along * along + self.off * se * se).sqrt()
+    /// `d·d′`, an eighth of the trace score's derivative along φ, with
+    /// `d = αᵀWβ` (see the module's documentation), `α′ = ½ α⊥` and
+    /// `β′ = ½ ψ′ β⊥`: unchanged by the sign of `β`; NaN in a gap.
+    fn slope(&self, phi: f64) -> f64 {
+        let (sh, ch) = (0.5 * phi).sin_cos();
+        let (cp, sp) = doubled(ch, sh);
+        let Some((c, s, rate)) = self.two.psi_cs_rate(cp, sp) else {
+            return f64::NAN;
+        };
+        let b = half(c, s);
+        let w = &self.towards;
+        let wb = [
+            w[0][0] * b[0] + w[0][1] * b[1],
+            w[1][0] * b[0] + w[1][1] * b[1],
+        ];
+        let wt = [
+            w[0][1] * b[0] - w[0][0] * b[1],
+            w[1][1] * b[0] - w[1][0] * b[1],
+        ];
+        let d = ch * wb[0] + sh * wb[1];
+        let along = ch * wb[1] - sh * wb[0] + rate * (ch * wt[0] + sh * wt[1]);
+        0.5 * d * along
+    }
+
+    /// The local maximum of the trace score next to the walk's peak `c`
+    /// on `(lo, hi)`: the root of its [`Self::slope`] between `c` and the
+    /// neighbour it rises toward, by Illinois steps to rounding (the slope
+    /// is linear in the error where the score is flat, so no polish
+    /// follows); `None` where the slope does not change sign there.
+    fn climb(&self, c: &BestSample, (lo, hi): (f64, f64)) -> Option<f64> {
+        let g0 = self.slope(c.x);
+        if g0 == 0.0 {
+            return Some(c.x);
+        }
+        let end = if g0 > 0.0 {
+            (c.x + c.step).min(hi)
+        } else {
+            (c.x - c.step).max(lo)
+        };
+        let g1 = self.slope(end);
+        if g1 == 0.0 {
+            return Some(end);
+        }
+        let crossed = g0.is_finite() && g1.is_finite() && (g0 > 0.0) != (g1 > 0.0);
+        crossed.then(|| bisect(&|x| self.slope(x), c.x, end))
+    }
+
+    /// The squared chord `4 sin²(θ/2)` between two samples' rotations
+    /// (their matrices' squared Frobenius distance over 2), for samples
+    /// less than half a turn of φ apart: 0 between two gaps, ∞ into or out
+    /// of one.
+    fn gap2(&self, x: &Sample, y: &Sample) -> f64 {
+        let cross = |[c, s]: [f64; 2], [c2, s2]: [f64; 2]| (c * c2 + s * s2, c * s2 - s * c2);
+        match (x.psi_cs, y.psi_cs) {
+            (Some(p), Some(q)) => {
+                // 2δ and 2ε are the differences of φ and of ψ.
+                let (c2d, s2d) = cross(x.phi_cs, y.phi_cs);
+                let (c2e, s2e) = cross(p, q);
+                let (sdcd, cd2) = (0.5 * s2d, 0.5 * (1.0 + c2d));
+                let sd2 = sdcd * sdcd / cd2;
+                let se2 = if c2e >= 0.0 {
+                    0.5 * s2e * s2e / (1.0 + c2e)
+                } else {
+                    0.5 * (1.0 - c2e)
+                };
+                let (ce2, sece) = (1.0 - se2, 0.5 * s2e);
+                let k = self.k;
+                let along2 = sd2 * ce2 + 2.0 * k * sdcd * sece + k * k * cd2 * se2;
+                4.0 * (along2 + self.off * se2).max(0.0)
             }
             (None, None) => 0.0,
             _ => f64::INFINITY,
@@ -254,12 +384,12 @@ impl<'a> Seen<'a> {
             };
             keep_peak(&mut peaks, c);
         };
-        let coarse = (hi - lo).min(TAU / PROJECTION_SAMPLES as f64);
+        let coarse = Step::new((hi - lo).min(TAU / PROJECTION_SAMPLES as f64));
         // (φ, score) of the sample before `cur`.
         let mut prev: Option<(f64, f64)> = None;
         let mut cur = self.sample(lo);
         let mut step = coarse;
-        let (mut taken, mut widest) = (0usize, 0.0f64);
+        let (mut taken, mut widest2) = (0usize, 0.0f64);
         while cur.phi < hi {
             taken += 1;
             let min_step = if taken < PROJECTION_WALK_BUDGET {
@@ -267,8 +397,8 @@ impl<'a> Seen<'a> {
             } else {
                 PROJECTION_MIN_STEP.max((hi - cur.phi) / PROJECTION_WALK_BUDGET as f64)
             };
-            let (next, gap, room) = self.walk_step(&cur, step.min(hi - cur.phi), min_step, hi);
-            widest = widest.max(gap);
+            let (next, gap2, room2, used) = self.walk_step(&cur, step, min_step, hi);
+            widest2 = widest2.max(gap2);
             let h = next.phi - cur.phi;
             // `cur` is a local maximum between its neighbours.
             let before = prev.map_or(f64::NEG_INFINITY, |(_, s)| s);
@@ -278,56 +408,69 @@ impl<'a> Seen<'a> {
             }
             prev = Some((cur.phi, cur.score));
             cur = next;
-            // The next step from how much of the allowed gap this one
-            // took (the gap grows about linearly with the step): most
-            // steps then take one evaluation. One taken at the smallest
-            // step over a larger gap (a fast turn, a gap's edge) doubles.
-            let grow = if room >= 1.0 {
-                (WALK_AIM * room).clamp(0.5, 2.0)
+            // The next step doubles when this one took less than
+            // [`WALK_AIM`] of half the allowed gap (the gap grows about
+            // linearly with the step), or was taken at the smallest step
+            // over a larger gap (a fast turn, a gap's edge); else it
+            // stays: most steps then take one evaluation.
+            let grow = room2 < 1.0 || room2 * WALK_AIM * WALK_AIM >= 4.0;
+            step = if !grow {
+                used
+            } else if 2.0 * used.h >= coarse.h {
+                coarse
             } else {
-                2.0
+                used.doubled()
             };
-            step = (h * grow).min(coarse);
             if h <= 0.0 {
                 break;
             }
         }
         if prev.is_none_or(|(_, s)| cur.score >= s) {
-            let back = prev.map_or(coarse, |(x, _)| cur.phi - x);
+            let back = prev.map_or(coarse.h, |(x, _)| cur.phi - x);
             keep(cur.phi, cur.score, back);
         }
-        (peaks, widest)
+        (peaks, widest2.sqrt())
     }
 
-    /// The next sample of the walk after `cur`, a step of at most `h`,
-    /// halved until neighbouring rotations are within
+    /// The next sample of the walk after `cur`, a step of at most
+    /// `step`, halved until neighbouring rotations are within
     /// [`PROJECTION_MAX_GAP`] and within the nearer one's `sin(θ/2)` of the
     /// target, or down to `min_step`; never a sliver before `hi`. With it,
-    /// the gap taken and the allowed gap over it (∞ for none).
-    fn walk_step(&self, cur: &Sample, mut h: f64, min_step: f64, hi: f64) -> (Sample, f64, f64) {
+    /// the squared gap taken, the squared ratio of the allowed gap to it
+    /// (∞ for none), and the step taken.
+    fn walk_step(
+        &self,
+        cur: &Sample,
+        mut step: Step,
+        min_step: f64,
+        hi: f64,
+    ) -> (Sample, f64, f64, Step) {
+        let left = hi - cur.phi;
+        if step.h > left {
+            step = Step::new(left);
+        }
         loop {
             // No sliver of a step left before the end (a sample there
             // would bracket nothing).
-            let x = if h >= 0.75 * (hi - cur.phi) {
-                hi
+            let next = if step.h >= 0.75 * left {
+                self.sample(hi)
             } else {
-                cur.phi + h
+                self.sample_cs(cur.phi + step.h, step.turn(cur.phi_cs))
             };
-            let next = self.sample(x);
-            let gap = self.gap(cur, &next);
+            let gap2 = self.gap2(cur, &next);
             // sin²(θ/2) = 1 − (q·q_T)² = (3 − score)/4 of the nearer one
             // (∞ from a gap's −∞ score).
-            let near = (0.25 * (3.0 - cur.score.max(next.score))).max(0.0).sqrt();
-            let allowed = PROJECTION_MAX_GAP.min(near);
-            if gap <= allowed || h <= min_step {
-                let room = if gap > 0.0 {
-                    allowed / gap
+            let near2 = (0.25 * (3.0 - cur.score.max(next.score))).max(0.0);
+            let allowed2 = (PROJECTION_MAX_GAP * PROJECTION_MAX_GAP).min(near2);
+            if gap2 <= allowed2 || step.h <= min_step {
+                let room2 = if gap2 > 0.0 {
+                    allowed2 / gap2
                 } else {
                     f64::INFINITY
                 };
-                return (next, gap, room);
+                return (next, gap2, room2, step);
             }
-            h *= 0.5;
+            step = step.halved();
         }
     }
 }
@@ -426,16 +569,18 @@ impl RotFamily {
                 } else {
                     interval
                 };
-                // Near a fold the score has a square-root edge Newton does
-                // not follow: there golden section does the work.
+                // Where the slope does not cross toward the neighbour (a
+                // fold's square-root edge, where it is infinite), golden
+                // section and Newton steps do the work.
                 let fold = !full && (c.x - c.step <= interval.0 || c.x + c.step >= interval.1);
                 let golden = if fold {
                     PROJECTION_GOLDEN
                 } else {
                     PROJECTION_GOLDEN_SMOOTH
                 };
-                let phi = refine_max_in(&score, (c.x, c.step), lo, hi, golden);
-                let mut phi = seen.polish(phi);
+                let mut phi = seen.climb(c, (lo, hi)).unwrap_or_else(|| {
+                    seen.polish(refine_max_in(&score, (c.x, c.step), lo, hi, golden))
+                });
                 if full {
                     // Refined across the turn's seam: back into its range.
                     phi = interval.0 + (phi - interval.0).rem_euclid(TAU);
@@ -546,7 +691,7 @@ mod tests {
                 for i in 0..200 {
                     let phi = -3.1 + 0.031 * i as f64;
                     let (s, r) = (seen.sample(phi), fam.instance(&[phi]));
-                    assert_eq!(s.halves.is_some(), r.is_some(), "φ {phi}");
+                    assert_eq!(s.psi_cs.is_some(), r.is_some(), "φ {phi}");
                     let Some(r) = r else { continue };
                     let trace = (r.inverse() * target).matrix().trace();
                     assert!((s.score - trace).abs() < 1e-12, "{} {trace}", s.score);
@@ -556,7 +701,7 @@ mod tests {
                     for dphi in [1e-9, 1e-5, 0.01, 0.3] {
                         let (t, rt) = (seen.sample(phi + dphi), fam.instance(&[phi + dphi]));
                         let Some(rt) = rt else { continue };
-                        let (got, want) = (seen.gap(&s, &t), chord(&r, &rt));
+                        let (got, want) = (seen.gap2(&s, &t).sqrt(), chord(&r, &rt));
                         assert!(
                             (got - want).abs() < 1e-11 + 1e-9 * want,
                             "gap {got} against {want} at δφ {dphi}"
@@ -567,6 +712,77 @@ mod tests {
             }
         }
         assert!(checked > 100_000, "{checked}");
+    }
+
+    /// The walk's steps, halved, doubled and turned by, keep their
+    /// cosines and sines to about an ulp a step.
+    #[test]
+    fn a_walk_turns_by_its_steps_exactly() {
+        let coarse = Step::new(TAU / PROJECTION_SAMPLES as f64);
+        let mut step = coarse;
+        let (mut phi, mut cs) = (-3.0f64, [(-3.0f64).cos(), (-3.0f64).sin()]);
+        for i in 0..3000 {
+            step = match i % 7 {
+                0 | 3 if step.h > 1e-7 => step.halved(),
+                5 if step.h < coarse.h => step.doubled(),
+                _ => step,
+            };
+            let (s, c) = step.h.sin_cos();
+            assert!((step.cs[0] - c).abs() < 1e-15 && (step.cs[1] - s).abs() < 1e-15);
+            cs = step.turn(cs);
+            phi += step.h;
+            let e = (cs[0] - phi.cos()).hypot(cs[1] - phi.sin());
+            // About an ulp a step, as φ itself rounds.
+            assert!(
+                e < 1e-15 + 4e-16 * i as f64,
+                "{e} after {i} steps at φ {phi}"
+            );
+        }
+        assert!(phi > -2.9, "{phi}");
+    }
+
+    /// The slope the refinement climbs is an eighth of the trace score's
+    /// derivative, differenced here from the rotation matrices (five-point
+    /// differences at two steps, compared where they agree: away from
+    /// folds and fast turns, where a difference can follow).
+    #[test]
+    fn the_slope_is_the_derivative_of_the_trace_score() {
+        let mut g = Rng8::seed_from_u64(5);
+        let mut checked = 0;
+        for case in 0..200 {
+            let x = rotation(&mut g);
+            let near = (case % 3 == 0).then_some(1e-3);
+            for two in families(&mut g, &x, near) {
+                let fam = RotFamily::TwoAngle(two.clone());
+                let target = rotation(&mut g);
+                let seen = Seen::new(&two, &target);
+                let trace = |phi: f64| {
+                    fam.instance(&[phi])
+                        .map(|r| (r.inverse() * target).matrix().trace())
+                };
+                let diff = |phi: f64, h: f64| {
+                    let [tp, tm, tpp, tmm] = [h, -h, 2.0 * h, -2.0 * h].map(|e| trace(phi + e));
+                    Some((8.0 * (tp? - tm?) - (tpp? - tmm?)) / (12.0 * h) / 8.0)
+                };
+                for i in 0..200 {
+                    let phi = -3.1 + 0.031 * i as f64;
+                    let got = seen.slope(phi);
+                    let (Some(coarse), Some(want)) = (diff(phi, 2e-3), diff(phi, 1e-3)) else {
+                        continue;
+                    };
+                    assert!(got.is_finite(), "slope {got} at φ {phi}");
+                    if (coarse - want).abs() > 1e-9 + 1e-7 * want.abs() {
+                        continue;
+                    }
+                    assert!(
+                        (got - want).abs() < 1e-8 + 1e-6 * want.abs(),
+                        "slope {got} against {want} at φ {phi}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 20_000, "{checked}");
     }
 
     /// The best trace score of a sweep of `n` samples over each interval,
