@@ -36,6 +36,12 @@ const PROJECTION_DIFF_STEP: f64 = 1e-7;
 /// the 1e-8 rad the score leaves: two suffice, three bound it).
 const PROJECTION_POLISH_STEPS: usize = 3;
 
+/// Below this `sin(θ/2)` from the target a climbed peak is polished too:
+/// near a fold, where ψ turns fast, the slope's rounding leaves 1e-9 of
+/// it, which the polish's residual (zero on the family) removes; farther,
+/// the polish's differenced Jacobian would cost the climb's precision.
+const POLISH_BELOW: f64 = 1e-4;
+
 /// Samples per turn a two-angle projection's walk starts from (at least
 /// one step an interval), before it shortens its step where the rotation
 /// turns fast.
@@ -84,11 +90,27 @@ const HINT_SLACK: f64 = 1e-9;
 const INSET_FIRST: f64 = 1e-12;
 /// See [`INSET_FIRST`].
 const INSET_LAST: f64 = 1e-4;
+/// Bisections of the last inset step toward the end (a thousandth of it).
+const INSET_BISECTIONS: usize = 10;
 
 /// Half-width (radians) of the bracket around a warm start: wide enough to
 /// follow a master moving 0.2 rad between ticks, narrow enough to stay on
 /// the tracked local optimum.
 const WARM_START_HALF_WIDTH: f64 = 0.2;
+
+/// The first probe (radians) uphill from a warm start: a master moves
+/// less than that between most ticks, so the slope changes sign there and
+/// the root is bracketed at once.
+const TRACK_FIRST: f64 = 1e-3;
+
+/// How far inside an interval's end (radians) the slope is probed: there
+/// the discriminant is 1e-9 of its scale, far above its rounding, and the
+/// slope's sign is the score's.
+const FOLD_PROBE: f64 = 1e-9;
+
+/// How much farther each next probe uphill goes (1e-3, 8e-3, 6.4e-2, then
+/// the bracket's end).
+const TRACK_GROWTH: f64 = 8.0;
 
 /// The cosines and sines of φ/2 and ψ/2 at one sample (the second pair's
 /// sign is either: a quaternion and its negation are one rotation).
@@ -267,27 +289,124 @@ impl<'a> Seen<'a> {
         0.5 * d * along
     }
 
-    /// The local maximum of the trace score next to the walk's peak `c`
-    /// on `(lo, hi)`: the root of its [`Self::slope`] between `c` and the
-    /// neighbour it rises toward, by Illinois steps to rounding (the slope
-    /// is linear in the error where the score is flat, so no polish
-    /// follows); `None` where the slope does not change sign there.
-    fn climb(&self, c: &BestSample, (lo, hi): (f64, f64)) -> Option<f64> {
-        let g0 = self.slope(c.x);
+    /// The nearest local maximum of the trace score uphill from `x0`
+    /// within `reach` of it on `(lo, hi)` ([`Self::along`] the way its
+    /// slope points).
+    fn uphill(&self, x0: f64, (first, reach): (f64, f64), (lo, hi): (f64, f64)) -> Uphill {
+        let x0 = off_the_ends(x0, (lo, hi));
+        let g0 = self.slope(x0);
         if g0 == 0.0 {
-            return Some(c.x);
+            return Uphill::Root(x0);
         }
-        let end = if g0 > 0.0 {
-            (c.x + c.step).min(hi)
+        if g0.is_nan() {
+            return Uphill::Lost;
+        }
+        let dir = if g0 > 0.0 { 1.0 } else { -1.0 };
+        self.along(x0, dir, (first, reach), (lo, hi))
+    }
+
+    /// The first local maximum of the trace score going from `x0` the way
+    /// of `dir` (±1), within `reach` on `(lo, hi)`: probes a step `first`
+    /// away, then ×[`TRACK_GROWTH`] farther (a root next to `x0` is not
+    /// stepped over to one beyond), and takes the root of the
+    /// [`Self::slope`] between the last probe where the score rose and the
+    /// first after it where it falls, by Illinois steps to rounding (the
+    /// slope is linear in the error where the score is flat).
+    /// [`Uphill::End`] where it still rises at `lo` or `hi` (a fold's
+    /// square-root edge, where the slope is infinite).
+    fn along(&self, x0: f64, dir: f64, (first, reach): (f64, f64), (lo, hi): (f64, f64)) -> Uphill {
+        let x0 = off_the_ends(x0, (lo, hi));
+        let limit = if dir > 0.0 {
+            (x0 + reach).min(hi)
         } else {
-            (c.x - c.step).max(lo)
+            (x0 - reach).max(lo)
         };
-        let g1 = self.slope(end);
-        if g1 == 0.0 {
-            return Some(end);
+        let g0 = self.slope(x0);
+        let mut rising = (dir * g0 > 0.0).then_some(x0);
+        let (mut last, mut d) = (x0, first);
+        loop {
+            let x = if (limit - x0).abs() <= d {
+                limit
+            } else {
+                x0 + dir * d
+            };
+            let end = x == limit && (x == lo || x == hi);
+            // At an interval's end (a fold) the slope is infinite, of
+            // either sign as the discriminant rounds: it is taken
+            // [`FOLD_PROBE`] inside, where its sign is the score's.
+            let x = if end {
+                match self.inside(x - dir * FOLD_PROBE, (lo, hi)) {
+                    Some(x) if (x - last) * dir > 0.0 => x,
+                    _ if rising.is_some() => return Uphill::End(limit),
+                    _ => return Uphill::Lost,
+                }
+            } else {
+                x
+            };
+            let g = dir * self.slope(x);
+            if g.is_nan() {
+                return Uphill::Lost;
+            }
+            if g > 0.0 {
+                rising = Some(x);
+            } else if let Some(r) = rising {
+                if g == 0.0 {
+                    return Uphill::Root(x);
+                }
+                return Uphill::Root(bisect(&|x| self.slope(x), r, x));
+            }
+            if end {
+                return if rising.is_some() {
+                    Uphill::End(limit)
+                } else {
+                    Uphill::Lost
+                };
+            }
+            if x == limit {
+                return Uphill::Lost;
+            }
+            (last, d) = (x, d * TRACK_GROWTH);
         }
-        let crossed = g0.is_finite() && g1.is_finite() && (g0 > 0.0) != (g1 > 0.0);
-        crossed.then(|| bisect(&|x| self.slope(x), c.x, end))
+    }
+
+    /// `x` on `[lo, hi]` where the family has a rotation: at an interval
+    /// end the discriminant may round below zero, so it steps inside by
+    /// [`INSET_FIRST`], ten times more each try, up to [`INSET_LAST`].
+    /// Then the last of those steps is bisected [`INSET_BISECTIONS`]
+    /// times toward the end: at a fold the score falls like the square
+    /// root of the distance to it.
+    fn inside(&self, x: f64, (lo, hi): (f64, f64)) -> Option<f64> {
+        let valid = |x: f64| self.score(x).is_finite();
+        let (mut x, mut outer) = (x.clamp(lo, hi), None);
+        let mut inset = INSET_FIRST;
+        while !valid(x) && inset < INSET_LAST {
+            outer = Some(x);
+            x = x.clamp(lo + inset, hi - inset);
+            inset *= 10.0;
+        }
+        if !valid(x) {
+            return None;
+        }
+        if let Some(mut out) = outer {
+            for _ in 0..INSET_BISECTIONS {
+                let mid = 0.5 * (x + out);
+                if valid(mid) {
+                    x = mid;
+                } else {
+                    out = mid;
+                }
+            }
+        }
+        Some(x)
+    }
+
+    /// `phi`, polished where the family passes within [`POLISH_BELOW`] of
+    /// the target.
+    fn finish(&self, phi: f64) -> f64 {
+        match self.residual(phi) {
+            Some(e) if e.norm() <= POLISH_BELOW => self.polish(phi),
+            _ => phi,
+        }
     }
 
     /// The squared chord `4 sin²(θ/2)` between two samples' rotations
@@ -475,6 +594,28 @@ impl<'a> Seen<'a> {
     }
 }
 
+/// `x`, or [`FOLD_PROBE`] inside `(lo, hi)` where it is closer to an end
+/// (where the slope's sign is not to be trusted).
+fn off_the_ends(x: f64, (lo, hi): (f64, f64)) -> f64 {
+    if x - lo < FOLD_PROBE {
+        lo + FOLD_PROBE
+    } else if hi - x < FOLD_PROBE {
+        hi - FOLD_PROBE
+    } else {
+        x
+    }
+}
+
+/// Where [`Seen::uphill`] ends.
+enum Uphill {
+    /// At a root of the slope: a local maximum of the score.
+    Root(f64),
+    /// At the end of the interval it rose to.
+    End(f64),
+    /// Nowhere within its reach.
+    Lost,
+}
+
 /// The cosine and sine of half the angle of cosine `c` and sine `s`, up
 /// to sign: `(1 + c, s)` and `(s, 1 − c)` both point along them, and the
 /// longer one is well rounded.
@@ -506,28 +647,31 @@ impl RotFamily {
                 .iter()
                 .find(|(lo, hi)| *lo - HINT_SLACK <= h && h <= *hi + HINT_SLACK)
             {
-                // At an interval end the discriminant may round below
-                // zero: step inside.
-                let mut h = h.clamp(lo, hi);
-                let mut inset = INSET_FIRST;
-                while !score(h).is_finite() && inset < INSET_LAST {
-                    h = h.clamp(lo + inset, hi - inset);
-                    inset *= 10.0;
-                }
-                if score(h).is_finite() {
+                if let Some(h) = seen.inside(h, (lo, hi)) {
+                    let interval = (lo, hi);
                     let (lo, hi) = if full {
                         (f64::NEG_INFINITY, f64::INFINITY)
                     } else {
                         (lo, hi)
                     };
-                    let phi = refine_max_in(
-                        &score,
-                        (h, WARM_START_HALF_WIDTH),
-                        lo,
-                        hi,
-                        PROJECTION_GOLDEN,
-                    );
-                    let phi = seen.polish(phi);
+                    // The tracked optimum: the slope's root uphill, or the
+                    // interval's end it rises to.
+                    let tracked =
+                        match seen.uphill(h, (TRACK_FIRST, WARM_START_HALF_WIDTH), (lo, hi)) {
+                            Uphill::Root(x) => Some(seen.finish(x)),
+                            Uphill::End(x) => seen.inside(x, interval),
+                            Uphill::Lost => None,
+                        };
+                    let phi = match tracked {
+                        Some(x) => x,
+                        None => seen.polish(refine_max_in(
+                            &score,
+                            (h, WARM_START_HALF_WIDTH),
+                            lo,
+                            hi,
+                            PROJECTION_GOLDEN,
+                        )),
+                    };
                     return self
                         .two_angle_at(phi)
                         .map(|r| (Params::from_iter([phi]), r));
@@ -578,9 +722,20 @@ impl RotFamily {
                 } else {
                     PROJECTION_GOLDEN_SMOOTH
                 };
-                let mut phi = seen.climb(c, (lo, hi)).unwrap_or_else(|| {
-                    seen.polish(refine_max_in(&score, (c.x, c.step), lo, hi, golden))
-                });
+                let first = c.step / (TRACK_GROWTH * TRACK_GROWTH);
+                let refined = || seen.polish(refine_max_in(&score, (c.x, c.step), lo, hi, golden));
+                let mut phi = match seen.uphill(c.x, (first, c.step), (lo, hi)) {
+                    Uphill::Root(x) => seen.finish(x),
+                    // Rising to the interval's end (a fold): the end, or
+                    // a higher maximum between the probes before it.
+                    Uphill::End(x) => {
+                        if let Some(end) = seen.inside(x, interval) {
+                            consider(end);
+                        }
+                        refined()
+                    }
+                    Uphill::Lost => refined(),
+                };
                 if full {
                     // Refined across the turn's seam: back into its range.
                     phi = interval.0 + (phi - interval.0).rem_euclid(TAU);
@@ -712,6 +867,43 @@ mod tests {
             }
         }
         assert!(checked > 100_000, "{checked}");
+    }
+
+    /// A warm start near the nearest rotation's parameter tracks back to
+    /// it: from a parameter 1e-4 or 1e-2 rad off (inside its interval),
+    /// the projection is as near as the cold one.
+    #[test]
+    fn a_warm_start_tracks_back_to_the_nearest_rotation() {
+        let mut g = Rng8::seed_from_u64(11);
+        let mut checked = 0;
+        for case in 0..300 {
+            let x = rotation(&mut g);
+            let near = (case % 3 == 0).then_some(1e-3);
+            for two in families(&mut g, &x, near) {
+                let fam = RotFamily::TwoAngle(two.clone());
+                let target = rotation(&mut g);
+                let Some((p, r)) = fam.project(&target, None) else {
+                    continue;
+                };
+                let score = |r: &Rotation3<f64>| (r.inverse() * target).matrix().trace();
+                for d in [1e-4, -1e-4, 1e-2, -1e-2] {
+                    let h = p[0] + d;
+                    if fam.instance(&[h]).is_none() {
+                        continue;
+                    }
+                    let (_, r2) = fam.project(&target, Some(&[h])).expect("a warm start");
+                    assert!(
+                        score(&r2) >= score(&r) - 1e-7,
+                        "case {case}: from {h} (the nearest at {}) {} < {}",
+                        p[0],
+                        score(&r2),
+                        score(&r)
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 1500, "{checked}");
     }
 
     /// The walk's steps, halved, doubled and turned by, keep their
