@@ -828,44 +828,57 @@ mod tests {
             .collect()
     }
 
+    /// Runs `check` on the families of `n` random cases (a third of them
+    /// near-degenerate, 1e-3), with a random target each: `(case, family,
+    /// as a RotFamily, target)`.
+    fn each_family(
+        seed: u64,
+        n: usize,
+        mut check: impl FnMut(usize, &TwoAngle, &RotFamily, &Rotation3<f64>),
+    ) {
+        let mut g = Rng8::seed_from_u64(seed);
+        for case in 0..n {
+            let x = rotation(&mut g);
+            let near = (case % 3 == 0).then_some(1e-3);
+            for two in families(&mut g, &x, near) {
+                let fam = RotFamily::TwoAngle(two.clone());
+                let target = rotation(&mut g);
+                check(case, &two, &fam, &target);
+            }
+        }
+    }
+
     fn chord(a: &Rotation3<f64>, b: &Rotation3<f64>) -> f64 {
         (a.matrix() - b.matrix()).norm() / std::f64::consts::SQRT_2
     }
 
     #[test]
     fn the_quaternion_view_agrees_with_the_rotation_matrices() {
-        let mut g = Rng8::seed_from_u64(3);
         let mut checked = 0;
-        for case in 0..300 {
-            let x = rotation(&mut g);
-            let near = (case % 3 == 0).then_some(1e-3);
-            for two in families(&mut g, &x, near) {
-                let fam = RotFamily::TwoAngle(two.clone());
-                let target = rotation(&mut g);
-                let seen = Seen::new(&two, &target);
-                for i in 0..200 {
-                    let phi = -3.1 + 0.031 * i as f64;
-                    let (s, r) = (seen.sample(phi), fam.instance(&[phi]));
-                    assert_eq!(s.psi_cs.is_some(), r.is_some(), "φ {phi}");
-                    let Some(r) = r else { continue };
-                    let trace = (r.inverse() * target).matrix().trace();
-                    assert!((s.score - trace).abs() < 1e-12, "{} {trace}", s.score);
-                    let half = (r.inverse() * target).angle() / 2.0;
-                    let e = seen.residual(phi).unwrap().norm();
-                    assert!((e - half.sin()).abs() < 1e-12, "{e} {half}");
-                    for dphi in [1e-9, 1e-5, 0.01, 0.3] {
-                        let (t, rt) = (seen.sample(phi + dphi), fam.instance(&[phi + dphi]));
-                        let Some(rt) = rt else { continue };
-                        let (got, want) = (seen.gap2(&s, &t).sqrt(), chord(&r, &rt));
-                        assert!(
-                            (got - want).abs() < 1e-11 + 1e-9 * want,
-                            "gap {got} against {want} at δφ {dphi}"
-                        );
-                        checked += 1;
-                    }
+        each_family(3, 300, |_, two, fam, target| {
+            let seen = Seen::new(two, target);
+            for i in 0..200 {
+                let phi = -3.1 + 0.031 * i as f64;
+                let (s, r) = (seen.sample(phi), fam.instance(&[phi]));
+                assert_eq!(s.psi_cs.is_some(), r.is_some(), "φ {phi}");
+                let Some(r) = r else { continue };
+                let trace = (r.inverse() * target).matrix().trace();
+                assert!((s.score - trace).abs() < 1e-12, "{} {trace}", s.score);
+                let half = (r.inverse() * target).angle() / 2.0;
+                let e = seen.residual(phi).unwrap().norm();
+                assert!((e - half.sin()).abs() < 1e-12, "{e} {half}");
+                for dphi in [1e-9, 1e-5, 0.01, 0.3] {
+                    let (t, rt) = (seen.sample(phi + dphi), fam.instance(&[phi + dphi]));
+                    let Some(rt) = rt else { continue };
+                    let (got, want) = (seen.gap2(&s, &t).sqrt(), chord(&r, &rt));
+                    assert!(
+                        (got - want).abs() < 1e-11 + 1e-9 * want,
+                        "gap {got} against {want} at δφ {dphi}"
+                    );
+                    checked += 1;
                 }
             }
-        }
+        });
         assert!(checked > 100_000, "{checked}");
     }
 
@@ -874,35 +887,28 @@ mod tests {
     /// the projection is as near as the cold one.
     #[test]
     fn a_warm_start_tracks_back_to_the_nearest_rotation() {
-        let mut g = Rng8::seed_from_u64(11);
         let mut checked = 0;
-        for case in 0..300 {
-            let x = rotation(&mut g);
-            let near = (case % 3 == 0).then_some(1e-3);
-            for two in families(&mut g, &x, near) {
-                let fam = RotFamily::TwoAngle(two.clone());
-                let target = rotation(&mut g);
-                let Some((p, r)) = fam.project(&target, None) else {
+        each_family(11, 300, |case, _, fam, target| {
+            let Some((p, r)) = fam.project(target, None) else {
+                return;
+            };
+            let score = |r: &Rotation3<f64>| (r.inverse() * target).matrix().trace();
+            for d in [1e-4, -1e-4, 1e-2, -1e-2] {
+                let h = p[0] + d;
+                if fam.instance(&[h]).is_none() {
                     continue;
-                };
-                let score = |r: &Rotation3<f64>| (r.inverse() * target).matrix().trace();
-                for d in [1e-4, -1e-4, 1e-2, -1e-2] {
-                    let h = p[0] + d;
-                    if fam.instance(&[h]).is_none() {
-                        continue;
-                    }
-                    let (_, r2) = fam.project(&target, Some(&[h])).expect("a warm start");
-                    assert!(
-                        score(&r2) >= score(&r) - 1e-7,
-                        "case {case}: from {h} (the nearest at {}) {} < {}",
-                        p[0],
-                        score(&r2),
-                        score(&r)
-                    );
-                    checked += 1;
                 }
+                let (_, r2) = fam.project(target, Some(&[h])).expect("a warm start");
+                assert!(
+                    score(&r2) >= score(&r) - 1e-7,
+                    "case {case}: from {h} (the nearest at {}) {} < {}",
+                    p[0],
+                    score(&r2),
+                    score(&r)
+                );
+                checked += 1;
             }
-        }
+        });
         assert!(checked > 1500, "{checked}");
     }
 
@@ -939,41 +945,34 @@ mod tests {
     /// folds and fast turns, where a difference can follow).
     #[test]
     fn the_slope_is_the_derivative_of_the_trace_score() {
-        let mut g = Rng8::seed_from_u64(5);
         let mut checked = 0;
-        for case in 0..200 {
-            let x = rotation(&mut g);
-            let near = (case % 3 == 0).then_some(1e-3);
-            for two in families(&mut g, &x, near) {
-                let fam = RotFamily::TwoAngle(two.clone());
-                let target = rotation(&mut g);
-                let seen = Seen::new(&two, &target);
-                let trace = |phi: f64| {
-                    fam.instance(&[phi])
-                        .map(|r| (r.inverse() * target).matrix().trace())
+        each_family(5, 200, |_, two, fam, target| {
+            let seen = Seen::new(two, target);
+            let trace = |phi: f64| {
+                fam.instance(&[phi])
+                    .map(|r| (r.inverse() * target).matrix().trace())
+            };
+            let diff = |phi: f64, h: f64| {
+                let [tp, tm, tpp, tmm] = [h, -h, 2.0 * h, -2.0 * h].map(|e| trace(phi + e));
+                Some((8.0 * (tp? - tm?) - (tpp? - tmm?)) / (12.0 * h) / 8.0)
+            };
+            for i in 0..200 {
+                let phi = -3.1 + 0.031 * i as f64;
+                let got = seen.slope(phi);
+                let (Some(coarse), Some(want)) = (diff(phi, 2e-3), diff(phi, 1e-3)) else {
+                    continue;
                 };
-                let diff = |phi: f64, h: f64| {
-                    let [tp, tm, tpp, tmm] = [h, -h, 2.0 * h, -2.0 * h].map(|e| trace(phi + e));
-                    Some((8.0 * (tp? - tm?) - (tpp? - tmm?)) / (12.0 * h) / 8.0)
-                };
-                for i in 0..200 {
-                    let phi = -3.1 + 0.031 * i as f64;
-                    let got = seen.slope(phi);
-                    let (Some(coarse), Some(want)) = (diff(phi, 2e-3), diff(phi, 1e-3)) else {
-                        continue;
-                    };
-                    assert!(got.is_finite(), "slope {got} at φ {phi}");
-                    if (coarse - want).abs() > 1e-9 + 1e-7 * want.abs() {
-                        continue;
-                    }
-                    assert!(
-                        (got - want).abs() < 1e-8 + 1e-6 * want.abs(),
-                        "slope {got} against {want} at φ {phi}"
-                    );
-                    checked += 1;
+                assert!(got.is_finite(), "slope {got} at φ {phi}");
+                if (coarse - want).abs() > 1e-9 + 1e-7 * want.abs() {
+                    continue;
                 }
+                assert!(
+                    (got - want).abs() < 1e-8 + 1e-6 * want.abs(),
+                    "slope {got} against {want} at φ {phi}"
+                );
+                checked += 1;
             }
-        }
+        });
         assert!(checked > 20_000, "{checked}");
     }
 
