@@ -24,7 +24,7 @@ use std::f64::consts::{PI, TAU};
 use super::intersect::{found_since, push};
 use super::{Piece, Pieces, TransFail};
 use crate::geometry::plane_basis;
-use crate::numeric::refine_max_in;
+use crate::numeric::{bisect, refine_max_in};
 use crate::tol::ANGULAR_EPS;
 use crate::trig::{TrigQuadratic, DISC_ROUNDING};
 
@@ -46,6 +46,16 @@ const PROJECT_GOLDEN: usize = 8;
 
 /// Gauss–Newton steps at most in the nearest point's polish.
 const POLISH_STEPS: usize = 4;
+
+/// The nearest point's first probe from a sample, a share of the sample
+/// step, and how much farther each next probe goes.
+const DESCENT_FIRST: f64 = 64.0;
+/// See [`DESCENT_FIRST`].
+const DESCENT_GROWTH: f64 = 8.0;
+
+/// Below this share of its terms' size the root's discriminant is too
+/// small for its square root's derivative (an arc's ends).
+const RATE_FLOOR: f64 = 1e-6;
 
 /// Step of the central difference for a loop's tangent (radians): near
 /// the cube root of the machine epsilon.
@@ -93,6 +103,30 @@ impl Quadric {
                 let w = (o - a).cross(d);
                 let v = u.cross(d);
                 (v.dot(&v), 2.0 * v.dot(&w), w.dot(&w) - r * r)
+            }
+        }
+    }
+}
+
+impl Quadric {
+    /// [`Self::on_line`] with the derivatives of its `b` and `c` as `o`
+    /// moves at velocity `v` (`a` depends on `u` only).
+    fn on_line_rate(&self, o: &V, u: &V, v: &V) -> ((f64, f64, f64), (f64, f64)) {
+        match self {
+            Quadric::Sphere { c, r } => {
+                let w = o - c;
+                (
+                    (u.dot(u), 2.0 * u.dot(&w), w.dot(&w) - r * r),
+                    (2.0 * u.dot(v), 2.0 * w.dot(v)),
+                )
+            }
+            Quadric::Cylinder { a, d, r } => {
+                let (w, uv) = ((o - a).cross(d), u.cross(d));
+                let dw = v.cross(d);
+                (
+                    (uv.dot(&uv), 2.0 * uv.dot(&w), w.dot(&w) - r * r),
+                    (2.0 * uv.dot(&dw), 2.0 * w.dot(&dw)),
+                )
             }
         }
     }
@@ -179,6 +213,41 @@ impl Curve {
         o + self.d * s
     }
 
+    /// The translation at ψ with its derivative along ψ, or `None` where
+    /// the root's square root nearly vanishes (an arc's ends, where the
+    /// point moves smoothly but its derivative is a ratio of vanishing
+    /// terms).
+    fn at_rate(&self, psi: f64) -> Option<(V, V)> {
+        let (s, c) = psi.sin_cos();
+        let (phi, rate, upper, off, off_rate) = match self.run {
+            Run::Turn { upper } => (psi, 1.0, upper, 0.0, 0.0),
+            Run::Arc { lo, hi, ends } => {
+                let (w0, w1) = (0.5 * (1.0 + c), 0.5 * (1.0 - c));
+                (
+                    lo * w0 + hi * w1,
+                    0.5 * (hi - lo) * s,
+                    s >= 0.0,
+                    ends.0 * w0 + ends.1 * w1,
+                    0.5 * (ends.1 - ends.0) * s,
+                )
+            }
+        };
+        let (sp, cp) = phi.sin_cos();
+        let e2 = self.d.cross(&self.e1);
+        let o = self.a + (self.e1 * cp + e2 * sp) * self.r;
+        let v = (e2 * cp - self.e1 * sp) * (self.r * rate);
+        let ((a, b, cq), (db, dcq)) = self.q.on_line_rate(&o, &self.d, &v);
+        let disc = b * b - 4.0 * a * cq - off;
+        if disc <= RATE_FLOOR * (b * b + (4.0 * a * cq).abs()) {
+            return None;
+        }
+        let sq = disc.sqrt();
+        let dsq = (2.0 * b * db - 4.0 * a * dcq - off_rate) / (2.0 * sq);
+        let sign = if upper { 1.0 } else { -1.0 };
+        let (root, root_rate) = ((-b + sign * sq) / (2.0 * a), (-db + sign * dsq) / (2.0 * a));
+        Some((o + self.d * root, v + self.d * root_rate))
+    }
+
     /// The discriminant of the quadratic along the ruling at φ.
     fn discriminant(&self, phi: f64) -> f64 {
         let (a, b, c) = self.q.on_line(&self.ruling(phi), &self.d);
@@ -192,8 +261,10 @@ impl Curve {
         let step = TAU / PROJECT_SAMPLES as f64;
         let psi = |i: usize| -PI + step * i as f64;
         let refine = |x: f64| {
-            let x = refine_max_in(&f, (x, step), x - step, x + step, PROJECT_GOLDEN);
-            self.polish_nearest(x, t)
+            self.descend(x, step, t).unwrap_or_else(|| {
+                let x = refine_max_in(&f, (x, step), x - step, x + step, PROJECT_GOLDEN);
+                self.polish_nearest(x, t)
+            })
         };
         // The samples' cosines and sines by turning the first by the step
         // (32 turns add a few ulps: a sample only has to fall in a basin).
@@ -222,6 +293,40 @@ impl Curve {
         }
         // Back into one turn.
         (best.1 + PI).rem_euclid(TAU) - PI
+    }
+
+    /// The local minimum of the distance to `t` next to the sample `x0`:
+    /// the root of its slope `T·(p − t)` (`T` the tangent) between probes
+    /// a 64th of `step`, then ×8 out to `step`, on the side the distance
+    /// falls toward (a root next to `x0` is not stepped over), by Illinois
+    /// steps to rounding (the slope is linear in the error even where the
+    /// distance is zero). `None` where the slope is not defined (near an
+    /// arc's ends) or keeps its sign within a step.
+    fn descend(&self, x0: f64, step: f64, t: &V) -> Option<f64> {
+        let slope = |psi: f64| self.at_rate(psi).map(|(p, v)| v.dot(&(p - t)));
+        let g0 = slope(x0)?;
+        if g0 == 0.0 {
+            return Some(x0);
+        }
+        let dir = if g0 > 0.0 { -1.0 } else { 1.0 };
+        let (mut last, mut reach) = (x0, step / DESCENT_FIRST);
+        loop {
+            let d = reach.min(step);
+            reach *= DESCENT_GROWTH;
+            let x = x0 + dir * d;
+            let g = slope(x)?;
+            if g == 0.0 {
+                return Some(x);
+            }
+            if (g > 0.0) != (g0 > 0.0) {
+                let root = bisect(&|y| slope(y).unwrap_or(f64::NAN), last, x);
+                return slope(root).is_some().then_some(root);
+            }
+            if d >= step {
+                return None;
+            }
+            last = x;
+        }
     }
 
     /// Gauss–Newton steps on `at(ψ) − t` from ψ near a nearest point
@@ -605,43 +710,80 @@ mod tests {
         }
     }
 
-    /// The nearest point of a loop to a point anywhere is at least as near
-    /// as the best of a dense sweep of the loop, and a point on the loop
-    /// is its own nearest.
-    #[test]
-    fn the_nearest_point_of_a_loop_beats_a_dense_sweep() {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(41);
-        let mut loops = 0;
-        for case in 0..400 {
+    /// Runs `check` on the loops where two random loci through a random
+    /// point `x` meet, in `n` cases: `(case, x, loop, rng)`.
+    fn each_loop(
+        seed: u64,
+        n: usize,
+        mut check: impl FnMut(usize, &V, &Curve, &mut rand_chacha::ChaCha8Rng),
+    ) {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        for case in 0..n {
             let x = unit(&mut rng) * rng.gen_range(0.0..1.0);
             let loci = pair_through(&x, &mut rng);
             let mut pieces = Pieces::new();
             intersect_into(loci.iter().copied(), &mut pieces)
                 .unwrap_or_else(|e| panic!("case {case}: {e:?} for {loci:?}"));
             for piece in &pieces {
-                let Piece::Curve(curve) = piece else { continue };
-                loops += 1;
-                let n = 20_000;
-                let sweep: Vec<V> = (0..=n)
-                    .map(|i| curve.at(-PI + TAU * i as f64 / n as f64))
-                    .collect();
-                let on = sweep[rng.gen_range(0..n)];
-                let miss = (curve.at(curve.nearest(&on)) - on).norm();
-                assert!(miss < 1e-9, "case {case}: a loop point {miss} from itself");
-                for _ in 0..4 {
-                    let t = x + unit(&mut rng) * rng.gen_range(0.0..2.0);
-                    let got = (curve.at(curve.nearest(&t)) - t).norm();
-                    let best = sweep
-                        .iter()
-                        .map(|p| (p - t).norm())
-                        .fold(f64::INFINITY, f64::min);
-                    assert!(
-                        got <= best + 1e-12,
-                        "case {case}: {got} against the sweep's {best}"
-                    );
+                if let Piece::Curve(curve) = piece {
+                    check(case, &x, curve, &mut rng);
                 }
             }
         }
+    }
+
+    /// A loop's analytic tangent is the derivative of its points
+    /// (a central difference), and its point is [`Curve::at`]'s.
+    #[test]
+    fn the_tangent_is_the_derivative_of_the_loop() {
+        let mut checked = 0;
+        each_loop(43, 200, |case, _, curve, _| {
+            for i in 0..100 {
+                let psi = -3.1 + 0.062 * i as f64;
+                let Some((p, v)) = curve.at_rate(psi) else {
+                    continue;
+                };
+                assert!((p - curve.at(psi)).norm() < 1e-12, "case {case}");
+                let h = 1e-5;
+                let want = (curve.at(psi + h) - curve.at(psi - h)) / (2.0 * h);
+                assert!(
+                    (v - want).norm() < 1e-5 * (1.0 + want.norm()),
+                    "case {case} ψ {psi}: {v:?} against {want:?}"
+                );
+                checked += 1;
+            }
+        });
+        assert!(checked > 5000, "{checked}");
+    }
+
+    /// The nearest point of a loop to a point anywhere is at least as near
+    /// as the best of a dense sweep of the loop, and a point on the loop
+    /// is its own nearest.
+    #[test]
+    fn the_nearest_point_of_a_loop_beats_a_dense_sweep() {
+        let mut loops = 0;
+        each_loop(41, 400, |case, x, curve, rng| {
+            loops += 1;
+            let n = 20_000;
+            let sweep: Vec<V> = (0..=n)
+                .map(|i| curve.at(-PI + TAU * i as f64 / n as f64))
+                .collect();
+            let on = sweep[rng.gen_range(0..n)];
+            let miss = (curve.at(curve.nearest(&on)) - on).norm();
+            assert!(miss < 1e-9, "case {case}: a loop point {miss} from itself");
+            for _ in 0..4 {
+                let t = x + unit(rng) * rng.gen_range(0.0..2.0);
+                let got = (curve.at(curve.nearest(&t)) - t).norm();
+                let best = sweep
+                    .iter()
+                    .map(|p| (p - t).norm())
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    got <= best + 1e-12,
+                    "case {case}: {got} against the sweep's {best}"
+                );
+            }
+        });
         assert!(loops > 200, "{loops}");
     }
 }
