@@ -290,8 +290,14 @@ impl<'a> Seen<'a> {
     }
 
     /// The nearest local maximum of the trace score uphill from `x0`
-    /// within `reach` of it on `(lo, hi)` ([`Self::along`] the way its
-    /// slope points).
+    /// (the way its slope points) within `reach` of it on `(lo, hi)`:
+    /// probes a step `first` away, then ×[`TRACK_GROWTH`] farther (a root
+    /// next to `x0` is not stepped over to one beyond), and takes the root
+    /// of the [`Self::slope`] between the last probe where the score rose
+    /// and the first where it falls, by Illinois steps to rounding (the
+    /// slope is linear in the error where the score is flat).
+    /// [`Uphill::End`] where it still rises at `lo` or `hi` (a fold's
+    /// square-root edge, where the slope is infinite).
     fn uphill(&self, x0: f64, (first, reach): (f64, f64), (lo, hi): (f64, f64)) -> Uphill {
         let x0 = off_the_ends(x0, (lo, hi));
         let g0 = self.slope(x0);
@@ -302,28 +308,13 @@ impl<'a> Seen<'a> {
             return Uphill::Lost;
         }
         let dir = if g0 > 0.0 { 1.0 } else { -1.0 };
-        self.along(x0, dir, (first, reach), (lo, hi))
-    }
-
-    /// The first local maximum of the trace score going from `x0` the way
-    /// of `dir` (±1), within `reach` on `(lo, hi)`: probes a step `first`
-    /// away, then ×[`TRACK_GROWTH`] farther (a root next to `x0` is not
-    /// stepped over to one beyond), and takes the root of the
-    /// [`Self::slope`] between the last probe where the score rose and the
-    /// first after it where it falls, by Illinois steps to rounding (the
-    /// slope is linear in the error where the score is flat).
-    /// [`Uphill::End`] where it still rises at `lo` or `hi` (a fold's
-    /// square-root edge, where the slope is infinite).
-    fn along(&self, x0: f64, dir: f64, (first, reach): (f64, f64), (lo, hi): (f64, f64)) -> Uphill {
-        let x0 = off_the_ends(x0, (lo, hi));
         let limit = if dir > 0.0 {
             (x0 + reach).min(hi)
         } else {
             (x0 - reach).max(lo)
         };
-        let g0 = self.slope(x0);
-        let mut rising = (dir * g0 > 0.0).then_some(x0);
-        let (mut last, mut d) = (x0, first);
+        // The last probe where the score rose.
+        let (mut rising, mut d) = (x0, first);
         loop {
             let x = if (limit - x0).abs() <= d {
                 limit
@@ -336,9 +327,8 @@ impl<'a> Seen<'a> {
             // [`FOLD_PROBE`] inside, where its sign is the score's.
             let x = if end {
                 match self.inside(x - dir * FOLD_PROBE, (lo, hi)) {
-                    Some(x) if (x - last) * dir > 0.0 => x,
-                    _ if rising.is_some() => return Uphill::End(limit),
-                    _ => return Uphill::Lost,
+                    Some(x) if (x - rising) * dir > 0.0 => x,
+                    _ => return Uphill::End(limit),
                 }
             } else {
                 x
@@ -347,25 +337,19 @@ impl<'a> Seen<'a> {
             if g.is_nan() {
                 return Uphill::Lost;
             }
-            if g > 0.0 {
-                rising = Some(x);
-            } else if let Some(r) = rising {
-                if g == 0.0 {
-                    return Uphill::Root(x);
-                }
-                return Uphill::Root(bisect(&|x| self.slope(x), r, x));
+            if g == 0.0 {
+                return Uphill::Root(x);
+            }
+            if g < 0.0 {
+                return Uphill::Root(bisect(&|x| self.slope(x), rising, x));
             }
             if end {
-                return if rising.is_some() {
-                    Uphill::End(limit)
-                } else {
-                    Uphill::Lost
-                };
+                return Uphill::End(limit);
             }
             if x == limit {
                 return Uphill::Lost;
             }
-            (last, d) = (x, d * TRACK_GROWTH);
+            (rising, d) = (x, d * TRACK_GROWTH);
         }
     }
 

@@ -92,6 +92,18 @@ impl Quadric {
         }
     }
 
+    /// The derivatives of [`Self::on_line`]'s `b` and `c` as `o` moves at
+    /// velocity `v` (its `a` depends on `u` only).
+    fn on_line_rate(&self, o: &V, u: &V, v: &V) -> (f64, f64) {
+        match self {
+            Quadric::Sphere { c, .. } => (2.0 * u.dot(v), 2.0 * (o - c).dot(v)),
+            Quadric::Cylinder { a, d, .. } => {
+                let dw = v.cross(d);
+                (2.0 * u.cross(d).dot(&dw), 2.0 * (o - a).cross(d).dot(&dw))
+            }
+        }
+    }
+
     /// `a s² + b s + c` for `t = o + s u`: the squared form.
     pub fn on_line(&self, o: &V, u: &V) -> (f64, f64, f64) {
         match self {
@@ -108,28 +120,18 @@ impl Quadric {
     }
 }
 
-impl Quadric {
-    /// [`Self::on_line`] with the derivatives of its `b` and `c` as `o`
-    /// moves at velocity `v` (`a` depends on `u` only).
-    fn on_line_rate(&self, o: &V, u: &V, v: &V) -> ((f64, f64, f64), (f64, f64)) {
-        match self {
-            Quadric::Sphere { c, r } => {
-                let w = o - c;
-                (
-                    (u.dot(u), 2.0 * u.dot(&w), w.dot(&w) - r * r),
-                    (2.0 * u.dot(v), 2.0 * w.dot(v)),
-                )
-            }
-            Quadric::Cylinder { a, d, r } => {
-                let (w, uv) = ((o - a).cross(d), u.cross(d));
-                let dw = v.cross(d);
-                (
-                    (uv.dot(&uv), 2.0 * uv.dot(&w), w.dot(&w) - r * r),
-                    (2.0 * uv.dot(&dw), 2.0 * w.dot(&dw)),
-                )
-            }
-        }
-    }
+/// Where a [`Curve`] is at one ψ, before the root along its ruling.
+struct Stance {
+    /// The cosine and sine of the ruling's angle φ.
+    phi_cs: (f64, f64),
+    /// The larger root.
+    upper: bool,
+    /// What is taken off the discriminant (see [`Run::Arc`]).
+    off: f64,
+    /// `dφ/dψ`.
+    phi_rate: f64,
+    /// The offset's rate along ψ.
+    off_rate: f64,
 }
 
 /// Which part of the cut a loop of a [`Curve`] runs along.
@@ -194,22 +196,40 @@ impl Curve {
         self.at_cs(c, s)
     }
 
-    /// The translation at the ψ of cosine `c` and sine `s`.
-    fn at_cs(&self, c: f64, s: f64) -> V {
-        let (o, upper, off) = match self.run {
-            Run::Turn { upper } => (self.ruling_at(c, s), upper, 0.0),
+    /// Where the loop is at the ψ of cosine `c` and sine `s`: its ruling,
+    /// which root it takes and what is taken off the discriminant (see
+    /// [`Run`]), with the rates along ψ of the ruling's angle and of that
+    /// offset.
+    fn stance(&self, c: f64, s: f64) -> Stance {
+        match self.run {
+            Run::Turn { upper } => Stance {
+                phi_cs: (c, s),
+                upper,
+                off: 0.0,
+                phi_rate: 1.0,
+                off_rate: 0.0,
+            },
             Run::Arc { lo, hi, ends } => {
                 let (w0, w1) = (0.5 * (1.0 + c), 0.5 * (1.0 - c));
-                (
-                    self.ruling(lo * w0 + hi * w1),
-                    s >= 0.0,
-                    ends.0 * w0 + ends.1 * w1,
-                )
+                let (sp, cp) = (lo * w0 + hi * w1).sin_cos();
+                Stance {
+                    phi_cs: (cp, sp),
+                    upper: s >= 0.0,
+                    off: ends.0 * w0 + ends.1 * w1,
+                    phi_rate: 0.5 * (hi - lo) * s,
+                    off_rate: 0.5 * (ends.1 - ends.0) * s,
+                }
             }
-        };
+        }
+    }
+
+    /// The translation at the ψ of cosine `c` and sine `s`.
+    fn at_cs(&self, c: f64, s: f64) -> V {
+        let st = self.stance(c, s);
+        let o = self.ruling_at(st.phi_cs.0, st.phi_cs.1);
         let (a, b, c) = self.q.on_line(&o, &self.d);
-        let sq = (b * b - 4.0 * a * c - off).max(0.0).sqrt();
-        let s = (-b + if upper { sq } else { -sq }) / (2.0 * a);
+        let sq = (b * b - 4.0 * a * c - st.off).max(0.0).sqrt();
+        let s = (-b + if st.upper { sq } else { -sq }) / (2.0 * a);
         o + self.d * s
     }
 
@@ -219,31 +239,20 @@ impl Curve {
     /// terms).
     fn at_rate(&self, psi: f64) -> Option<(V, V)> {
         let (s, c) = psi.sin_cos();
-        let (phi, rate, upper, off, off_rate) = match self.run {
-            Run::Turn { upper } => (psi, 1.0, upper, 0.0, 0.0),
-            Run::Arc { lo, hi, ends } => {
-                let (w0, w1) = (0.5 * (1.0 + c), 0.5 * (1.0 - c));
-                (
-                    lo * w0 + hi * w1,
-                    0.5 * (hi - lo) * s,
-                    s >= 0.0,
-                    ends.0 * w0 + ends.1 * w1,
-                    0.5 * (ends.1 - ends.0) * s,
-                )
-            }
-        };
-        let (sp, cp) = phi.sin_cos();
+        let st = self.stance(c, s);
+        let (cp, sp) = st.phi_cs;
+        let o = self.ruling_at(cp, sp);
         let e2 = self.d.cross(&self.e1);
-        let o = self.a + (self.e1 * cp + e2 * sp) * self.r;
-        let v = (e2 * cp - self.e1 * sp) * (self.r * rate);
-        let ((a, b, cq), (db, dcq)) = self.q.on_line_rate(&o, &self.d, &v);
-        let disc = b * b - 4.0 * a * cq - off;
+        let v = (e2 * cp - self.e1 * sp) * (self.r * st.phi_rate);
+        let (a, b, cq) = self.q.on_line(&o, &self.d);
+        let (db, dcq) = self.q.on_line_rate(&o, &self.d, &v);
+        let disc = b * b - 4.0 * a * cq - st.off;
         if disc <= RATE_FLOOR * (b * b + (4.0 * a * cq).abs()) {
             return None;
         }
         let sq = disc.sqrt();
-        let dsq = (2.0 * b * db - 4.0 * a * dcq - off_rate) / (2.0 * sq);
-        let sign = if upper { 1.0 } else { -1.0 };
+        let dsq = (2.0 * b * db - 4.0 * a * dcq - st.off_rate) / (2.0 * sq);
+        let sign = if st.upper { 1.0 } else { -1.0 };
         let (root, root_rate) = ((-b + sign * sq) / (2.0 * a), (-db + sign * dsq) / (2.0 * a));
         Some((o + self.d * root, v + self.d * root_rate))
     }
