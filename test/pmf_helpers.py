@@ -21,6 +21,17 @@ SENSES = {"either": 0, "aligned": 1, "opposed": 2}
 SIDES = {"either": 0, "positive": 1, "negative": 2}
 
 
+def abrupt_env():
+    """The environment for an rclpy process a test ends without its goodbye
+    (os._exit, SIGKILL): Fast DDS over UDP only. Such a process can die
+    holding a shared-memory port's mutex in /dev/shm, and the next Fast DDS
+    participant that writes to that port waits on it for good
+    (eProsima/Fast-DDS#1144; once in CI a vanishing client hung for 120 s).
+    Over UDP it leaves nothing behind, as a client on another machine would;
+    the node (rustdds) speaks only UDP, so what it sees is the same."""
+    return dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="UDPv4")
+
+
 # Node parameters for tests of the guidance law itself: the published
 # target is the projection (no motion limits) and joins any new subspace.
 UNLIMITED = {

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 import rclpy
 from conftest import call, client
-from pmf_helpers import ROOT, UNLIMITED, load_yaml, task_msg
+from pmf_helpers import ROOT, UNLIMITED, abrupt_env, load_yaml, task_msg
 from pmf_msgs.srv import SetTask, Solve
 from pmf_operator import wobbly
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
@@ -92,7 +92,7 @@ def fresh_answers(ros, storm_client):
 def loaded(ros, op, pmf_node, fresh_answers):
     """The hostile run, once for the module."""
     for _ in range(3):
-        procs = [subprocess.Popen([sys.executable, "-c", VANISHING_CLIENT], cwd=ROOT) for _ in range(4)]
+        procs = [subprocess.Popen([sys.executable, "-c", VANISHING_CLIENT], cwd=ROOT, env=abrupt_env()) for _ in range(4)]
         for p in procs:
             assert p.wait(timeout=120) == 0
     for _ in range(2):
@@ -111,7 +111,8 @@ def loaded(ros, op, pmf_node, fresh_answers):
         rclpy.spin_once(ros, timeout_sec=0.05)
     assert all(f.done() and f.result().code == Solve.Response.OK for f in futures)
     for _ in range(4):
-        p = subprocess.Popen([sys.executable, "-c", KILLED_MID_CALL], cwd=ROOT, stdout=subprocess.PIPE, text=True)
+        p = subprocess.Popen([sys.executable, "-c", KILLED_MID_CALL], cwd=ROOT, stdout=subprocess.PIPE, text=True,
+                             env=abrupt_env())
         assert p.stdout.readline().strip() == "sent"
         p.send_signal(signal.SIGKILL)
         p.wait()

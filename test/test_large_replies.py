@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import rclpy
 from conftest import call
-from pmf_helpers import ROOT, load_yaml, pose_to_rt, residuals, task_msg
+from pmf_helpers import ROOT, abrupt_env, load_yaml, pose_to_rt, residuals, task_msg
 from pmf_msgs.srv import Solve
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
@@ -138,7 +138,7 @@ def test_memory_stays_flat_over_100_clients_that_send_7_mb_and_vanish(ros, solve
     start = rss_mb(pid)
     seen = []
     for batch in range(25):
-        procs = [subprocess.Popen([sys.executable, "-c", VANISHING_CLIENT], cwd=ROOT) for _ in range(4)]
+        procs = [subprocess.Popen([sys.executable, "-c", VANISHING_CLIENT], cwd=ROOT, env=abrupt_env()) for _ in range(4)]
         for p in procs:
             assert p.wait(timeout=120) == 0
         seen.append(rss_mb(pid))

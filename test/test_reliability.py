@@ -13,7 +13,7 @@ import pytest
 from conftest import call, client, running_node
 from geometry_msgs.msg import PoseStamped
 import pmf_helpers
-from pmf_helpers import ROOT, Figures, NodeProcess, load_yaml, pose_to_rt, residuals, task_msg
+from pmf_helpers import ROOT, Figures, NodeProcess, abrupt_env, load_yaml, pose_to_rt, residuals, task_msg
 from pmf_msgs.msg import GuidanceStatus
 from pmf_msgs.srv import SetTask, Solve
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
@@ -355,7 +355,7 @@ def test_client_disappearing_mid_request(ros, solve_client):
             "c.call_async(Solve.Request(task=task_msg(load_yaml('thirty_two.yaml')))); "
             "import os; os._exit(0)")
     for _ in range(3):
-        subprocess.run([sys.executable, "-c", code], cwd=ROOT, timeout=60)
+        subprocess.run([sys.executable, "-c", code], cwd=ROOT, timeout=60, env=abrupt_env())
     still_serving(ros, solve_client)
 
 

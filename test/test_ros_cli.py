@@ -23,7 +23,7 @@ import rclpy
 import yaml
 from conftest import call, client
 from geometry_msgs.msg import PoseStamped, WrenchStamped
-from pmf_helpers import ROOT, UNLIMITED, NodeProcess, load_yaml, pose_to_rt, residuals, task_msg
+from pmf_helpers import ROOT, UNLIMITED, NodeProcess, abrupt_env, load_yaml, pose_to_rt, residuals, task_msg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from pmf_msgs.msg import GuidanceStatus
 from pmf_msgs.srv import Solve
@@ -244,7 +244,8 @@ def test_a_reliable_reader_that_stops_does_not_hold_up_the_loop(arms):
     frozen (SIGSTOP: it acknowledges nothing): the loop keeps its period
     and the other readers keep receiving at full rate."""
     import sys
-    reader = subprocess.Popen([sys.executable, "-c", READER, "/left/target_pose"], stdout=subprocess.PIPE, text=True)
+    reader = subprocess.Popen([sys.executable, "-c", READER, "/left/target_pose"], stdout=subprocess.PIPE, text=True,
+                              env=abrupt_env())
     lis = Listener("pmf_stuck_listener", [
         (PoseStamped, "/left/target_pose", qos_profile_sensor_data),
         (GuidanceStatus, "/left/guidance_status", 10),
