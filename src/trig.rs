@@ -49,31 +49,36 @@ impl TrigQuadratic {
         self.k.iter().all(|k| k.abs() <= zero)
     }
 
-    /// The root in `[lo, hi]`, where the value changes sign and the slope
-    /// does not vanish: Newton steps, kept inside the bracket by halving
-    /// where one would leave it.
-    fn root_in(&self, mut lo: f64, mut hi: f64) -> f64 {
-        let rising = self.value(hi) > self.value(lo);
-        let mut x = 0.5 * (lo + hi);
+    /// The root between the ends `lo` and `hi` of a cell, where the value
+    /// changes sign and the slope does not vanish, from its middle (of
+    /// cosine and sine `mid`): Newton steps, kept inside the bracket by
+    /// halving where one would leave it, the cosine and sine turned along
+    /// by each small step ([`turned`]).
+    fn root_in(&self, lo: &End, mid: (f64, f64), hi: &End) -> f64 {
+        let rising = hi.p > lo.p;
+        let (mut a, mut b) = (lo.phi, hi.phi);
+        let mut x = 0.5 * (a + b);
+        let (mut c, mut s) = mid;
         for _ in 0..ROOT_STEPS {
-            let (p, dp) = self.at(x);
+            let (p, dp) = self.at_cs(c, s);
             if p == 0.0 {
                 return x;
             }
             if (p > 0.0) == rising {
-                hi = x;
+                b = x;
             } else {
-                lo = x;
+                a = x;
             }
             let next = x - p / dp;
-            let next = if next > lo && next < hi {
+            let next = if next > a && next < b {
                 next
             } else {
-                0.5 * (lo + hi)
+                0.5 * (a + b)
             };
             if (next - x).abs() <= ROOT_WIDTH {
                 return next;
             }
+            (c, s) = turned(c, s, next - x, next);
             x = next;
         }
         x
@@ -166,7 +171,7 @@ impl TrigQuadratic {
             if dp.abs() > 0.5 * self.m2 * h {
                 // Monotone on the cell.
                 if crosses {
-                    push(self.root_in(lo.phi, hi.phi), SAME_ROOT, &mut out);
+                    push(self.root_in(&lo, (cm, sm), &hi), SAME_ROOT, &mut out);
                 }
             } else if h < TOUCH_WIDTH || cells.is_full() {
                 // Within rounding of zero near an extremum, roots a cell
@@ -190,6 +195,23 @@ impl TrigQuadratic {
         out.sort_by(f64::total_cmp);
         out
     }
+}
+
+/// Steps shorter than this (radians) turn a cosine and sine by the
+/// Taylor series of the step's (to its 7th power: the first term left
+/// out is below 1e-21 of one), longer ones take them from the angle.
+const TAYLOR_STEP: f64 = 1e-2;
+
+/// The cosine and sine of `phi = φ + h` from `c` and `s`, φ's.
+fn turned(c: f64, s: f64, h: f64, phi: f64) -> (f64, f64) {
+    if h.abs() >= TAYLOR_STEP {
+        let (s, c) = phi.sin_cos();
+        return (c, s);
+    }
+    let h2 = h * h;
+    let ch = 1.0 - h2 / 2.0 * (1.0 - h2 / 12.0 * (1.0 - h2 / 30.0));
+    let sh = h * (1.0 - h2 / 6.0 * (1.0 - h2 / 20.0 * (1.0 - h2 / 42.0)));
+    (c * ch - s * sh, s * ch + c * sh)
 }
 
 /// One end of a cell of [`TrigQuadratic::roots`]: its angle, the angle's
@@ -233,3 +255,27 @@ const TOUCH_WIDTH: f64 = 1e-7;
 /// squares the error once near it; halvings where a step would leave the
 /// bracket).
 const ROOT_STEPS: usize = 60;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// A cosine and sine turned by a step are those of the angle plus the
+    /// step, to a few ulps, on both sides of the Taylor bound.
+    #[test]
+    fn a_turned_cosine_and_sine_are_the_sums() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for _ in 0..100_000 {
+            let phi = rng.gen_range(-PI..PI);
+            let h = rng.gen_range(-1.0..1.0) * 10f64.powi(rng.gen_range(-12..0));
+            let (s, c) = phi.sin_cos();
+            let (tc, ts) = turned(c, s, h, phi + h);
+            let (ws, wc) = (phi + h).sin_cos();
+            assert!(
+                (tc - wc).abs() < 4e-16 && (ts - ws).abs() < 4e-16,
+                "φ {phi} h {h}: ({tc}, {ts}) against ({wc}, {ws})"
+            );
+        }
+    }
+}

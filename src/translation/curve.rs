@@ -92,18 +92,6 @@ impl Quadric {
         }
     }
 
-    /// The derivatives of [`Self::on_line`]'s `b` and `c` as `o` moves at
-    /// velocity `v` (its `a` depends on `u` only).
-    fn on_line_rate(&self, o: &V, u: &V, v: &V) -> (f64, f64) {
-        match self {
-            Quadric::Sphere { c, .. } => (2.0 * u.dot(v), 2.0 * (o - c).dot(v)),
-            Quadric::Cylinder { a, d, .. } => {
-                let dw = v.cross(d);
-                (2.0 * u.cross(d).dot(&dw), 2.0 * (o - a).cross(d).dot(&dw))
-            }
-        }
-    }
-
     /// `a s² + b s + c` for `t = o + s u`: the squared form.
     pub fn on_line(&self, o: &V, u: &V) -> (f64, f64, f64) {
         match self {
@@ -117,6 +105,31 @@ impl Quadric {
                 (v.dot(&v), 2.0 * v.dot(&w), w.dot(&w) - r * r)
             }
         }
+    }
+}
+
+/// A quadric cut along the rulings `o(c, s) = a + c·r e1 + s·r e2` of one
+/// cylinder (axis `d`), in forms fixed over the turn: the vector `w` the
+/// quadratic is made of is affine in the ruling angle's cosine and sine,
+/// `w = w0 + c w1 + s w2`, and the quadratic is `α s² + 2 g·w s + w·w − ρ²`
+/// ([`Quadric::on_line`]'s, with the cross products taken once).
+struct RulingForms {
+    /// `w`'s constant, cosine and sine terms.
+    w: [V; 3],
+    /// `b` is twice its dot product with `w`.
+    g: V,
+    /// The leading coefficient.
+    alpha: f64,
+    /// The quadric's squared radius.
+    rr: f64,
+}
+
+impl RulingForms {
+    /// The quadratic's coefficients along the ruling of cosine `c` and
+    /// sine `s`.
+    fn on_ruling(&self, c: f64, s: f64) -> (f64, f64, f64) {
+        let w = self.w[0] + self.w[1] * c + self.w[2] * s;
+        (self.alpha, 2.0 * self.g.dot(&w), w.dot(&w) - self.rr)
     }
 }
 
@@ -233,19 +246,53 @@ impl Curve {
         o + self.d * s
     }
 
+    /// The cut's quadratic along every ruling, in [`RulingForms`].
+    fn ruling_forms(&self) -> RulingForms {
+        let (re1, re2) = (self.e1 * self.r, self.d.cross(&self.e1) * self.r);
+        let (w, g, rr) = match self.q {
+            Quadric::Sphere { c, r } => ([self.a - c, re1, re2], self.d, r * r),
+            Quadric::Cylinder { a, d, r } => (
+                [(self.a - a).cross(&d), re1.cross(&d), re2.cross(&d)],
+                self.d.cross(&d),
+                r * r,
+            ),
+        };
+        RulingForms {
+            w,
+            g,
+            alpha: g.dot(&g),
+            rr,
+        }
+    }
+
+    /// The squared distance from `t` of the translation at the ψ of
+    /// cosine `c` and sine `s`: [`Self::at_cs`]'s point, from `forms`.
+    fn distance_squared_cs(&self, forms: &RulingForms, c: f64, s: f64, t: &V) -> f64 {
+        let st = self.stance(c, s);
+        let (cp, sp) = st.phi_cs;
+        let (a, b, cq) = forms.on_ruling(cp, sp);
+        let sq = (b * b - 4.0 * a * cq - st.off).max(0.0).sqrt();
+        let root = (-b + if st.upper { sq } else { -sq }) / (2.0 * a);
+        let e2 = self.d.cross(&self.e1);
+        (self.a - t + (self.e1 * cp + e2 * sp) * self.r + self.d * root).norm_squared()
+    }
+
     /// The translation at ψ with its derivative along ψ, or `None` where
     /// the root's square root nearly vanishes (an arc's ends, where the
     /// point moves smoothly but its derivative is a ratio of vanishing
     /// terms).
-    fn at_rate(&self, psi: f64) -> Option<(V, V)> {
+    fn at_rate(&self, forms: &RulingForms, psi: f64) -> Option<(V, V)> {
         let (s, c) = psi.sin_cos();
         let st = self.stance(c, s);
         let (cp, sp) = st.phi_cs;
-        let o = self.ruling_at(cp, sp);
         let e2 = self.d.cross(&self.e1);
+        let o = self.a + (self.e1 * cp + e2 * sp) * self.r;
         let v = (e2 * cp - self.e1 * sp) * (self.r * st.phi_rate);
-        let (a, b, cq) = self.q.on_line(&o, &self.d);
-        let (db, dcq) = self.q.on_line_rate(&o, &self.d, &v);
+        let [w0, w1, w2] = &forms.w;
+        let w = w0 + w1 * cp + w2 * sp;
+        let dw = (w2 * cp - w1 * sp) * st.phi_rate;
+        let (a, b, cq) = (forms.alpha, 2.0 * forms.g.dot(&w), w.dot(&w) - forms.rr);
+        let (db, dcq) = (2.0 * forms.g.dot(&dw), 2.0 * w.dot(&dw));
         let disc = b * b - 4.0 * a * cq - st.off;
         if disc <= RATE_FLOOR * (b * b + (4.0 * a * cq).abs()) {
             return None;
@@ -267,10 +314,11 @@ impl Curve {
     /// [`PROJECT_SAMPLES`], refined.
     pub fn nearest(&self, t: &V) -> f64 {
         let f = |psi: f64| -(self.at(psi) - t).norm_squared();
+        let forms = self.ruling_forms();
         let step = TAU / PROJECT_SAMPLES as f64;
         let psi = |i: usize| -PI + step * i as f64;
         let refine = |x: f64| {
-            self.descend(x, step, t).unwrap_or_else(|| {
+            self.descend(&forms, x, step, t).unwrap_or_else(|| {
                 let x = refine_max_in(&f, (x, step), x - step, x + step, PROJECT_GOLDEN);
                 self.polish_nearest(x, t)
             })
@@ -281,7 +329,7 @@ impl Curve {
         let (mut c, mut s) = (-1.0, 0.0);
         let mut v = [0.0; PROJECT_SAMPLES];
         for x in v.iter_mut() {
-            *x = -(self.at_cs(c, s) - t).norm_squared();
+            *x = -self.distance_squared_cs(&forms, c, s, t);
             (c, s) = (c * cs - s * ss, s * cs + c * ss);
         }
         // Each sampled local minimum of the distance is refined: on a long
@@ -311,8 +359,8 @@ impl Curve {
     /// steps to rounding (the slope is linear in the error even where the
     /// distance is zero). `None` where the slope is not defined (near an
     /// arc's ends) or keeps its sign within a step.
-    fn descend(&self, x0: f64, step: f64, t: &V) -> Option<f64> {
-        let slope = |psi: f64| self.at_rate(psi).map(|(p, v)| v.dot(&(p - t)));
+    fn descend(&self, forms: &RulingForms, x0: f64, step: f64, t: &V) -> Option<f64> {
+        let slope = |psi: f64| self.at_rate(forms, psi).map(|(p, v)| v.dot(&(p - t)));
         let g0 = slope(x0)?;
         if g0 == 0.0 {
             return Some(x0);
@@ -747,9 +795,10 @@ mod tests {
     fn the_tangent_is_the_derivative_of_the_loop() {
         let mut checked = 0;
         each_loop(43, 200, |case, _, curve, _| {
+            let forms = curve.ruling_forms();
             for i in 0..100 {
                 let psi = -3.1 + 0.062 * i as f64;
-                let Some((p, v)) = curve.at_rate(psi) else {
+                let Some((p, v)) = curve.at_rate(&forms, psi) else {
                     continue;
                 };
                 assert!((p - curve.at(psi)).norm() < 1e-12, "case {case}");
@@ -763,6 +812,37 @@ mod tests {
             }
         });
         assert!(checked > 5000, "{checked}");
+    }
+
+    /// The distances the nearest point's samples take from the ruling
+    /// forms are those of the loop's points: to rounding, or where the
+    /// root's square root nearly vanishes (an arc's ends) to the square
+    /// root of rounding over α (which is small where the two axes are near
+    /// parallel): samples only pick the basins the refinement starts in.
+    #[test]
+    fn the_ruling_forms_give_the_loops_points() {
+        let (mut checked, mut to_rounding) = (0, 0);
+        each_loop(47, 200, |case, x, curve, rng| {
+            let forms = curve.ruling_forms();
+            for i in 0..64 {
+                let psi = -PI + TAU * i as f64 / 64.0;
+                let (s, c) = psi.sin_cos();
+                let t = x + unit(rng) * rng.gen_range(0.0..2.0);
+                let want = (curve.at_cs(c, s) - t).norm();
+                let got = curve.distance_squared_cs(&forms, c, s, &t).sqrt();
+                assert!(
+                    (got - want).abs() < 1e-5,
+                    "case {case} ψ {psi}: {got} against {want}"
+                );
+                checked += 1;
+                to_rounding += usize::from((got - want).abs() < 1e-13 * (1.0 + want));
+            }
+        });
+        assert!(checked > 10_000, "{checked}");
+        assert!(
+            to_rounding > checked * 95 / 100,
+            "{to_rounding} of {checked}"
+        );
     }
 
     /// The nearest point of a loop to a point anywhere is at least as near
