@@ -103,6 +103,17 @@ fn dedupe(sols: &mut Vec<Solution>) {
             // pieces can swap along the family).
             return true;
         }
+        if s.rotation.dof() == 0
+            && s.manifold.is_none()
+            && o.manifold.is_none()
+            && s.rotation == o.rotation
+            && s.component != o.component
+            && *s.trans == *o.trans
+        {
+            // Two pieces of one translational intersection at one
+            // rotation: its components, apart by construction.
+            return false;
+        }
         !off(o, &s.representative)
             && !off(s, &o.representative)
             && holds(o, &s.representative)

@@ -443,8 +443,9 @@ impl Curve {
 /// polynomial of degree 2, with the rounding floor of its values (their
 /// terms' size times [`DISC_ROUNDING`]).
 fn discriminant_of(curve: &Curve) -> (TrigQuadratic, f64) {
+    let forms = curve.ruling_forms();
     let (disc, terms) = TrigQuadratic::sampled(|c1, s1| {
-        let (a, b, c) = curve.q.on_line(&curve.ruling_at(c1, s1), &curve.d);
+        let (a, b, c) = forms.on_ruling(c1, s1);
         (b * b - 4.0 * a * c, b * b + (4.0 * a * c).abs())
     });
     (disc, DISC_ROUNDING * terms)
