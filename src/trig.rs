@@ -122,6 +122,16 @@ impl TrigQuadratic {
         self.at(phi).0
     }
 
+    /// Whether it stays farther than `zero` from zero over the whole turn,
+    /// on one side: its constant term outweighs the amplitudes of its two
+    /// harmonics (`|k1 cos φ + k2 sin φ| ≤ √(k1² + k2²)`), with room for
+    /// their rounding.
+    fn keeps_its_sign(&self, zero: f64) -> bool {
+        let k = &self.k;
+        let swing = k[1].hypot(k[2]) + k[3].hypot(k[4]);
+        k[0].abs() - swing > zero + 4.0 * f64::EPSILON * (k[0].abs() + swing)
+    }
+
     /// Its roots over one turn, sorted: where it changes sign, and where
     /// it touches zero to within `zero`. Cells of the turn are excluded by
     /// a second-order bound at their middle; a cell where the slope cannot
@@ -130,6 +140,9 @@ impl TrigQuadratic {
     /// zero is a touching root.
     pub fn roots(&self, zero: f64) -> ArrayVec<f64, 8> {
         let mut out: ArrayVec<f64, 8> = ArrayVec::new();
+        if self.keeps_its_sign(zero) {
+            return out;
+        }
         // The cells' ends carry their cosine, sine and value: a cell's
         // middle is its ends' bisector (no sine or cosine), and is shared
         // by the two halves.
@@ -260,6 +273,35 @@ const ROOT_STEPS: usize = 60;
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+
+    /// A polynomial said to keep its sign stays on one side of zero,
+    /// farther than the floor, over a dense sweep; one that changes sign
+    /// is never said to.
+    #[test]
+    fn one_said_to_keep_its_sign_keeps_it() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let (mut kept, mut crossing) = (0, 0);
+        for _ in 0..2000 {
+            let mut k = [0.0; 5];
+            k.iter_mut().for_each(|x| *x = rng.gen_range(-1.0..1.0));
+            k[0] *= 3.0;
+            let p = TrigQuadratic { k, m2: 0.0 };
+            let zero = 1e-3;
+            let values: Vec<f64> = (0..4000)
+                .map(|i| p.value(-PI + TAU * i as f64 / 4000.0))
+                .collect();
+            let changes = values.iter().any(|v| *v > 0.0) && values.iter().any(|v| *v < 0.0);
+            if p.keeps_its_sign(zero) {
+                kept += 1;
+                assert!(values.iter().all(|v| v.abs() > zero) && !changes, "{k:?}");
+            }
+            crossing += usize::from(changes);
+        }
+        assert!(
+            kept > 200 && crossing > 200,
+            "{kept} kept, {crossing} crossing"
+        );
+    }
 
     /// A cosine and sine turned by a step are those of the angle plus the
     /// step, to a few ulps, on both sides of the Taylor bound.

@@ -215,6 +215,17 @@ impl Solution {
         (piece.dof() == self.trans_dof).then_some(piece)
     }
 
+    /// Whether [`Self::nearest_piece_at`] finds a piece at `r` (whatever
+    /// the translation), without projecting onto the pieces.
+    fn has_piece_at(&self, r: &Rotation3<f64>) -> bool {
+        if self.rotation.dof() == 0 {
+            return self.piece_at(r).is_some();
+        }
+        let mut pieces = Pieces::new();
+        intersect_into(self.trans.iter().map(|x| x.locus(r)), &mut pieces).is_ok()
+            && pieces.iter().any(|p| p.dof() == self.trans_dof)
+    }
+
     /// The piece at `r` nearest to translation `t`. Where the rotation
     /// varies, the number and order of discrete pieces (points on a curve)
     /// can change with it, so a subspace is projected onto the nearest one;
@@ -397,9 +408,7 @@ impl Solution {
         let ranges = self.rotation.intervals()?;
         let score = |phi: f64| -> f64 {
             match self.rotation.instance(&[phi]) {
-                Some(r) if self.nearest_piece_at(&r, tt).is_some() => {
-                    (r.inverse() * rt).matrix().trace()
-                }
+                Some(r) if self.has_piece_at(&r) => (r.inverse() * rt).matrix().trace(),
                 _ => f64::NEG_INFINITY,
             }
         };
