@@ -129,9 +129,34 @@ fn dedupe(sols: &mut Vec<Solution>) {
     let near = |a: &(usize, Vector3<f64>), b: &(usize, Vector3<f64>)| {
         a.0 == b.0 && (a.0 > 0 || (a.1 - b.1).norm_squared() < SAME_POSE_TOL * SAME_POSE_TOL)
     };
+    // Poses can only be near poses whose x is within the tolerance of
+    // theirs: they meet only their neighbours in x order (32 poses are
+    // then not 496 pairs).
+    let mut by_x: Vec<usize> = (0..sols.len()).filter(|&i| keys[i].0 == 0).collect();
+    by_x.sort_by(|&i, &j| keys[i].1.x.total_cmp(&keys[j].1.x));
+    let mut rank = vec![0; sols.len()];
+    for (k, &i) in by_x.iter().enumerate() {
+        rank[i] = k;
+    }
     let mut keep: Vec<bool> = Vec::with_capacity(sols.len());
     for i in 0..sols.len() {
-        let dup = (0..i).any(|j| keep[j] && near(&keys[j], &keys[i]) && same(&sols[j], &sols[i]));
+        let x = keys[i].1.x;
+        let dup_of =
+            |j: usize| j < i && keep[j] && near(&keys[j], &keys[i]) && same(&sols[j], &sols[i]);
+        let dup = if keys[i].0 == 0 {
+            let (below, above) = (&by_x[..rank[i]], &by_x[rank[i] + 1..]);
+            below
+                .iter()
+                .rev()
+                .take_while(|&&j| x - keys[j].1.x <= SAME_POSE_TOL)
+                .any(|&j| dup_of(j))
+                || above
+                    .iter()
+                    .take_while(|&&j| keys[j].1.x - x <= SAME_POSE_TOL)
+                    .any(|&j| dup_of(j))
+        } else {
+            (0..i).any(dup_of)
+        };
         keep.push(!dup);
     }
     if keep.iter().all(|&k| k) {
@@ -186,5 +211,64 @@ impl SolveReport {
             }
         }
         (!self.solutions.is_empty()).then_some(best.1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Translation3, UnitQuaternion};
+    use rand::{Rng, SeedableRng};
+
+    /// Poses with copies (moved by less than the tolerance, on either
+    /// side, in any order) keep the first of each group, in order: what
+    /// comparing every pair keeps.
+    #[test]
+    fn copies_of_a_pose_keep_the_first_and_the_order() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for case in 0..200 {
+            let n = rng.gen_range(1..12);
+            let distinct: Vec<Isometry3<f64>> = (0..n)
+                .map(|_| {
+                    // Some share their x, so x alone does not tell them apart.
+                    let x = if rng.gen_bool(0.3) {
+                        0.5
+                    } else {
+                        rng.gen_range(-1.0..1.0)
+                    };
+                    Isometry3::from_parts(
+                        Translation3::new(x, rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0)),
+                        UnitQuaternion::from_euler_angles(rng.gen(), rng.gen(), rng.gen()),
+                    )
+                })
+                .collect();
+            let mut poses = Vec::new();
+            for _ in 0..3 * n {
+                let mut x = distinct[rng.gen_range(0..n)];
+                x.translation.vector.x += rng.gen_range(-0.3..0.3) * SAME_POSE_TOL;
+                poses.push(x);
+            }
+            let want: Vec<Isometry3<f64>> =
+                poses
+                    .iter()
+                    .enumerate()
+                    .fold(Vec::new(), |mut kept, (i, x)| {
+                        if !poses[..i]
+                            .iter()
+                            .any(|y| same_pose(y, x) && kept.contains(y))
+                        {
+                            kept.push(*x);
+                        }
+                        kept
+                    });
+            let mut sols: Vec<Solution> = poses
+                .iter()
+                .map(|x| Solution::pinned(x, Vec::new(), Default::default()))
+                .collect();
+            dedupe(&mut sols);
+            let got: Vec<Isometry3<f64>> = sols.iter().map(|s| s.representative).collect();
+            assert_eq!(got, want, "case {case}");
+            assert!(got.len() <= n, "case {case}");
+        }
     }
 }
