@@ -130,20 +130,26 @@ fn dedupe(sols: &mut Vec<Solution>) {
         a.0 == b.0 && (a.0 > 0 || (a.1 - b.1).norm_squared() < SAME_POSE_TOL * SAME_POSE_TOL)
     };
     // Poses can only be near poses whose x is within the tolerance of
-    // theirs: they meet only their neighbours in x order (32 poses are
-    // then not 496 pairs).
-    let mut by_x: Vec<usize> = (0..sols.len()).filter(|&i| keys[i].0 == 0).collect();
-    by_x.sort_by(|&i, &j| keys[i].1.x.total_cmp(&keys[j].1.x));
-    let mut rank = vec![0; sols.len()];
-    for (k, &i) in by_x.iter().enumerate() {
-        rank[i] = k;
+    // theirs: from `SORTED_FROM` solutions on they meet only their
+    // neighbours in x order (32 poses are then not 496 pairs); below, the
+    // order costs more than the pairs.
+    let sorted = sols.len() >= SORTED_FROM;
+    let mut by_x: Vec<usize> = Vec::new();
+    let mut rank = Vec::new();
+    if sorted {
+        by_x.extend((0..sols.len()).filter(|&i| keys[i].0 == 0));
+        by_x.sort_by(|&i, &j| keys[i].1.x.total_cmp(&keys[j].1.x));
+        rank.resize(sols.len(), 0);
+        for (k, &i) in by_x.iter().enumerate() {
+            rank[i] = k;
+        }
     }
     let mut keep: Vec<bool> = Vec::with_capacity(sols.len());
     for i in 0..sols.len() {
         let x = keys[i].1.x;
         let dup_of =
             |j: usize| j < i && keep[j] && near(&keys[j], &keys[i]) && same(&sols[j], &sols[i]);
-        let dup = if keys[i].0 == 0 {
+        let dup = if sorted && keys[i].0 == 0 {
             let (below, above) = (&by_x[..rank[i]], &by_x[rank[i] + 1..]);
             below
                 .iter()
@@ -179,6 +185,10 @@ fn away_instance(s: &Solution) -> Option<Isometry3<f64>> {
         s.instance(&p)
     })
 }
+
+/// From this many solutions on, [`dedupe`] compares a pose only with its
+/// neighbours in x order.
+const SORTED_FROM: usize = 12;
 
 /// Parameter steps (radians or metres) [`away_instance`] tries, in order.
 const AWAY_STEPS: [f64; 6] = [0.3, -0.3, 0.1, -0.1, 0.03, -0.03];
@@ -222,7 +232,8 @@ mod tests {
 
     /// Poses with copies (moved by less than the tolerance, on either
     /// side, in any order) keep the first of each group, in order: what
-    /// comparing every pair keeps.
+    /// comparing every pair keeps, below [`SORTED_FROM`] solutions and
+    /// from it on.
     #[test]
     fn copies_of_a_pose_keep_the_first_and_the_order() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
