@@ -17,7 +17,7 @@ use crate::manifold::{Manifold, CHART_RADIUS};
 pub use crate::numeric::Params;
 use crate::numeric::{best_on_intervals, refine_max};
 use crate::rotation::RotFamily;
-use crate::translation::{intersect_into, Piece, Pieces};
+use crate::translation::{intersect_into, Piece, Pieces, TransFail};
 
 /// A parameter this far outside its valid range (radians) is still in it
 /// (range ends are bisected to [`crate::tol::ROOT_WIDTH`]).
@@ -210,9 +210,15 @@ impl Solution {
             return None;
         }
         let mut pieces = Pieces::new();
-        intersect_into(self.trans.iter().map(|t| t.locus(r)), &mut pieces).ok()?;
+        self.intersect_at(r, &mut pieces).ok()?;
         let piece = *pieces.get(self.component)?;
         (piece.dof() == self.trans_dof).then_some(piece)
+    }
+
+    /// The pieces of this solution's translational intersection at
+    /// rotation `r`, written into `out`.
+    fn intersect_at(&self, r: &Rotation3<f64>, out: &mut Pieces) -> Result<(), TransFail> {
+        intersect_into(self.trans.iter().map(|t| t.locus(r)), out)
     }
 
     /// Whether [`Self::nearest_piece_at`] finds a piece at `r` (whatever
@@ -222,7 +228,7 @@ impl Solution {
             return self.piece_at(r).is_some();
         }
         let mut pieces = Pieces::new();
-        intersect_into(self.trans.iter().map(|x| x.locus(r)), &mut pieces).is_ok()
+        self.intersect_at(r, &mut pieces).is_ok()
             && pieces.iter().any(|p| p.dof() == self.trans_dof)
     }
 
@@ -235,7 +241,7 @@ impl Solution {
             return self.piece_at(r);
         }
         let mut pieces = Pieces::new();
-        intersect_into(self.trans.iter().map(|x| x.locus(r)), &mut pieces).ok()?;
+        self.intersect_at(r, &mut pieces).ok()?;
         if let [only] = pieces.as_slice() {
             return (only.dof() == self.trans_dof).then_some(*only);
         }

@@ -114,6 +114,9 @@ impl Quadric {
 /// `w = w0 + c w1 + s w2`, and the quadratic is `α s² + 2 g·w s + w·w − ρ²`
 /// ([`Quadric::on_line`]'s, with the cross products taken once).
 struct RulingForms {
+    /// The ruling's foot `o`'s constant, cosine and sine terms
+    /// (`a`, `r e1`, `r e2`).
+    foot: [V; 3],
     /// `w`'s constant, cosine and sine terms.
     w: [V; 3],
     /// `b` is twice its dot product with `w`.
@@ -125,12 +128,22 @@ struct RulingForms {
 }
 
 impl RulingForms {
+    /// The foot of the ruling of cosine `c` and sine `s`.
+    fn foot_at(&self, c: f64, s: f64) -> V {
+        affine(&self.foot, c, s)
+    }
+
     /// The quadratic's coefficients along the ruling of cosine `c` and
     /// sine `s`.
     fn on_ruling(&self, c: f64, s: f64) -> (f64, f64, f64) {
-        let w = self.w[0] + self.w[1] * c + self.w[2] * s;
+        let w = affine(&self.w, c, s);
         (self.alpha, 2.0 * self.g.dot(&w), w.dot(&w) - self.rr)
     }
+}
+
+/// `t0 + c t1 + s t2`.
+fn affine([t0, t1, t2]: &[V; 3], c: f64, s: f64) -> V {
+    t0 + t1 * c + t2 * s
 }
 
 /// Where a [`Curve`] is at one ψ, before the root along its ruling.
@@ -145,6 +158,15 @@ struct Stance {
     phi_rate: f64,
     /// The offset's rate along ψ.
     off_rate: f64,
+}
+
+impl Stance {
+    /// The root this stance takes of `a s² + b s + c` (with the offset
+    /// taken off its discriminant).
+    fn root(&self, (a, b, c): (f64, f64, f64)) -> f64 {
+        let sq = (b * b - 4.0 * a * c - self.off).max(0.0).sqrt();
+        (-b + if self.upper { sq } else { -sq }) / (2.0 * a)
+    }
 }
 
 /// Which part of the cut a loop of a [`Curve`] runs along.
@@ -240,10 +262,7 @@ impl Curve {
     fn at_cs(&self, c: f64, s: f64) -> V {
         let st = self.stance(c, s);
         let o = self.ruling_at(st.phi_cs.0, st.phi_cs.1);
-        let (a, b, c) = self.q.on_line(&o, &self.d);
-        let sq = (b * b - 4.0 * a * c - st.off).max(0.0).sqrt();
-        let s = (-b + if st.upper { sq } else { -sq }) / (2.0 * a);
-        o + self.d * s
+        o + self.d * st.root(self.q.on_line(&o, &self.d))
     }
 
     /// The cut's quadratic along every ruling, in [`RulingForms`].
@@ -258,6 +277,7 @@ impl Curve {
             ),
         };
         RulingForms {
+            foot: [self.a, re1, re2],
             w,
             g,
             alpha: g.dot(&g),
@@ -270,11 +290,8 @@ impl Curve {
     fn distance_squared_cs(&self, forms: &RulingForms, c: f64, s: f64, t: &V) -> f64 {
         let st = self.stance(c, s);
         let (cp, sp) = st.phi_cs;
-        let (a, b, cq) = forms.on_ruling(cp, sp);
-        let sq = (b * b - 4.0 * a * cq - st.off).max(0.0).sqrt();
-        let root = (-b + if st.upper { sq } else { -sq }) / (2.0 * a);
-        let e2 = self.d.cross(&self.e1);
-        (self.a - t + (self.e1 * cp + e2 * sp) * self.r + self.d * root).norm_squared()
+        let root = st.root(forms.on_ruling(cp, sp));
+        (forms.foot_at(cp, sp) - t + self.d * root).norm_squared()
     }
 
     /// The translation at ψ with its derivative along ψ, or `None` where
@@ -285,12 +302,10 @@ impl Curve {
         let (s, c) = psi.sin_cos();
         let st = self.stance(c, s);
         let (cp, sp) = st.phi_cs;
-        let e2 = self.d.cross(&self.e1);
-        let o = self.a + (self.e1 * cp + e2 * sp) * self.r;
-        let v = (e2 * cp - self.e1 * sp) * (self.r * st.phi_rate);
-        let [w0, w1, w2] = &forms.w;
-        let w = w0 + w1 * cp + w2 * sp;
-        let dw = (w2 * cp - w1 * sp) * st.phi_rate;
+        let o = forms.foot_at(cp, sp);
+        let v = (forms.foot[2] * cp - forms.foot[1] * sp) * st.phi_rate;
+        let w = affine(&forms.w, cp, sp);
+        let dw = (forms.w[2] * cp - forms.w[1] * sp) * st.phi_rate;
         let (a, b, cq) = (forms.alpha, 2.0 * forms.g.dot(&w), w.dot(&w) - forms.rr);
         let (db, dcq) = (2.0 * forms.g.dot(&dw), 2.0 * w.dot(&dw));
         let disc = b * b - 4.0 * a * cq - st.off;
