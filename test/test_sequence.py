@@ -164,14 +164,27 @@ def test_a_manual_step_completes_on_next_step(ros, op, action):
     goal = FollowSequence.Goal(steps=[step_msg(STEPS[0], advance=SequenceStep.ADVANCE_MANUAL)])
     with Follower(ros, op, feedback):
         handle = send(ros, action, goal, feedback)
-        t0 = time.monotonic()
-        # Held at the pose well past any dwell: a manual step waits.
-        while time.monotonic() - t0 < 1.5:
-            rclpy.spin_once(ros, timeout_sec=0.05)
-        assert feedback and feedback[-1].dwell > 0.5 and feedback[-1].step == 0
-        r = call(ros, nxt, Trigger.Request())
-        assert r.success and "steps[0]" in r.message, r.message
-        res = result_of(ros, handle)
+        res = None
+        try:
+            # Held at the pose well past the 0.3 s a dwell step needs (by the
+            # node's own dwell count, so a slow machine only takes longer):
+            # a manual step waits.
+            deadline = time.monotonic() + 30
+            while not (feedback and feedback[-1].dwell > 0.6) and time.monotonic() < deadline:
+                rclpy.spin_once(ros, timeout_sec=0.05)
+            assert feedback and feedback[-1].dwell > 0.6 and feedback[-1].step == 0, feedback[-1:]
+            result = handle.get_result_async()
+            rclpy.spin_until_future_complete(ros, result, timeout_sec=0.5)
+            assert not result.done(), "a manual step completed without next_step"
+            r = call(ros, nxt, Trigger.Request())
+            assert r.success and "steps[0]" in r.message, r.message
+            rclpy.spin_until_future_complete(ros, result, timeout_sec=60)
+            assert result.done(), "no result after next_step"
+            res = result.result()
+        finally:
+            # A failure above leaves no goal running into the next test.
+            if res is None:
+                rclpy.spin_until_future_complete(ros, handle.cancel_goal_async(), timeout_sec=10)
     assert res.result.code == SUCCEEDED and res.result.steps_completed == 1
     R, t = pose_to_rt(res.result.reached[0])
     assert max(residuals(STEPS[0], R, t)) < 1e-9
