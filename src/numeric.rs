@@ -131,8 +131,16 @@ pub fn refine_max_in(
 /// let x = pmf::numeric::bisect(&|x: f64| x.cos() - x, 0.0, 1.0);
 /// assert!((x.cos() - x).abs() < 1e-14);
 /// ```
-pub fn bisect(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
-    let (mut fa, mut fb) = (f(a), f(b));
+pub fn bisect(f: &impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+    bisect_from(f, (a, f(a)), (b, f(b)))
+}
+
+/// [`bisect`] from ends whose values `f(a)`, `f(b)` are known.
+pub fn bisect_from(
+    f: &impl Fn(f64) -> f64,
+    (mut a, mut fa): (f64, f64),
+    (mut b, mut fb): (f64, f64),
+) -> f64 {
     let neg = fa < 0.0;
     let mut secant = fa.is_finite() && fb.is_finite() && (fb < 0.0) != neg;
     // The bracket's width three steps ago, the steps since, and which

@@ -17,7 +17,7 @@ use crate::manifold::{Manifold, CHART_RADIUS};
 pub use crate::numeric::Params;
 use crate::numeric::{best_on_intervals, refine_max};
 use crate::rotation::RotFamily;
-use crate::translation::{intersect_into, Piece, Pieces, TransFail};
+use crate::translation::{intersect_into, Piece, Pieces, Projection, TransFail};
 
 /// A parameter this far outside its valid range (radians) is still in it
 /// (range ends are bisected to [`crate::tol::ROOT_WIDTH`]).
@@ -107,6 +107,10 @@ impl std::ops::Deref for TransSet {
         }
     }
 }
+
+/// A piece of a solution's translational intersection at one rotation,
+/// with a translation's projection onto it where choosing it took one.
+type NearPiece = (Piece, Option<Projection>);
 
 /// One solution: a pose (DOF 0) or a subspace of poses.
 #[derive(Debug, Clone)]
@@ -232,26 +236,30 @@ impl Solution {
             && pieces.iter().any(|p| p.dof() == self.trans_dof)
     }
 
-    /// The piece at `r` nearest to translation `t`. Where the rotation
-    /// varies, the number and order of discrete pieces (points on a curve)
-    /// can change with it, so a subspace is projected onto the nearest one;
-    /// a fixed rotation keeps its own piece.
-    fn nearest_piece_at(&self, r: &Rotation3<f64>, t: &nalgebra::Vector3<f64>) -> Option<Piece> {
+    /// The piece at `r` nearest to translation `t`, with `t`'s projection
+    /// onto it where choosing it took one (more than one piece). Where the
+    /// rotation varies, the number and order of discrete pieces (points on
+    /// a curve) can change with it, so a subspace is projected onto the
+    /// nearest one; a fixed rotation keeps its own piece.
+    fn nearest_piece_at(&self, r: &Rotation3<f64>, t: &Vector3<f64>) -> Option<NearPiece> {
         if self.rotation.dof() == 0 {
-            return self.piece_at(r);
+            return self.piece_at(r).map(|p| (p, None));
         }
         let mut pieces = Pieces::new();
         self.intersect_at(r, &mut pieces).ok()?;
         if let [only] = pieces.as_slice() {
-            return (only.dof() == self.trans_dof).then_some(*only);
+            return (only.dof() == self.trans_dof).then_some((*only, None));
         }
         pieces
             .iter()
             .filter(|p| p.dof() == self.trans_dof)
-            .map(|p| (p.project(t).1 - t).norm_squared())
-            .zip(pieces.iter().filter(|p| p.dof() == self.trans_dof))
-            .min_by(|a, b| a.0.total_cmp(&b.0))
-            .map(|(_, p)| *p)
+            .map(|p| (*p, p.project(t)))
+            .min_by(|a, b| {
+                (a.1 .1 - t)
+                    .norm_squared()
+                    .total_cmp(&(b.1 .1 - t).norm_squared())
+            })
+            .map(|(p, proj)| (p, Some(proj)))
     }
 
     /// The pose for free parameters `p` (rotational ones first, then
@@ -275,7 +283,7 @@ impl Solution {
             return None;
         }
         let r = self.rotation.instance(&p[..rd])?;
-        let t = self.nearest_piece_at(&r, near)?.at(&p[rd..]);
+        let t = self.nearest_piece_at(&r, near)?.0.at(&p[rd..]);
         t.iter().all(|x| x.is_finite()).then(|| pose(&r, &t))
     }
 
@@ -388,14 +396,14 @@ impl Solution {
         }
         let rt = target.rotation.to_rotation_matrix();
         let tt = target.translation.vector;
-        let (mut p, r, piece) = match self.rotation.project(&rt, hint) {
+        let (mut p, r, (piece, projected)) = match self.rotation.project(&rt, hint) {
             Some((p, r)) => match self.nearest_piece_at(&r, &tt) {
-                Some(piece) => (p, r, piece),
+                Some(near) => (p, r, near),
                 None => self.project_valid_rotation(&rt, &tt)?,
             },
             None => self.project_valid_rotation(&rt, &tt)?,
         };
-        let (pt, t) = piece.project(&target.translation.vector);
+        let (pt, t) = projected.unwrap_or_else(|| piece.project(&tt));
         p.try_extend_from_slice(&pt).ok()?;
         // Far outside the numerical range (coordinates near 1e300) the
         // arithmetic can overflow: no answer rather than a non-finite one.
@@ -410,7 +418,7 @@ impl Solution {
         &self,
         rt: &Rotation3<f64>,
         tt: &nalgebra::Vector3<f64>,
-    ) -> Option<(Params, Rotation3<f64>, Piece)> {
+    ) -> Option<(Params, Rotation3<f64>, NearPiece)> {
         let ranges = self.rotation.intervals()?;
         let score = |phi: f64| -> f64 {
             match self.rotation.instance(&[phi]) {

@@ -24,9 +24,10 @@ use std::f64::consts::{PI, TAU};
 use super::intersect::{found_since, push};
 use super::{Piece, Pieces, TransFail};
 use crate::geometry::plane_basis;
-use crate::numeric::{bisect, refine_max_in};
+use crate::numeric::{bisect_from, refine_max_in};
 use crate::tol::ANGULAR_EPS;
 use crate::trig::{TrigQuadratic, DISC_ROUNDING};
+use std::cell::Cell;
 
 type V = Vector3<f64>;
 
@@ -286,12 +287,28 @@ impl Curve {
     }
 
     /// The squared distance from `t` of the translation at the ψ of
-    /// cosine `c` and sine `s`: [`Self::at_cs`]'s point, from `forms`.
-    fn distance_squared_cs(&self, forms: &RulingForms, c: f64, s: f64, t: &V) -> f64 {
+    /// cosine `c` and sine `s` ([`Self::at_cs`]'s point, from `forms`),
+    /// and on an arc that at −ψ: the same ruling's other root (an arc's
+    /// ruling angle depends on cos ψ only).
+    fn distances_squared_cs(
+        &self,
+        forms: &RulingForms,
+        c: f64,
+        s: f64,
+        t: &V,
+    ) -> (f64, Option<f64>) {
         let st = self.stance(c, s);
         let (cp, sp) = st.phi_cs;
-        let root = st.root(forms.on_ruling(cp, sp));
-        (forms.foot_at(cp, sp) - t + self.d * root).norm_squared()
+        let q = forms.on_ruling(cp, sp);
+        let foot = forms.foot_at(cp, sp) - t;
+        let at = |st: &Stance| (foot + self.d * st.root(q)).norm_squared();
+        let mirror = matches!(self.run, Run::Arc { .. }).then(|| {
+            at(&Stance {
+                upper: !st.upper,
+                ..st
+            })
+        });
+        (at(&st), mirror)
     }
 
     /// The translation at ψ with its derivative along ψ, or `None` where
@@ -333,8 +350,8 @@ impl Curve {
         let step = TAU / PROJECT_SAMPLES as f64;
         let psi = |i: usize| -PI + step * i as f64;
         let refine = |x: f64| {
-            self.descend(&forms, x, step, t).unwrap_or_else(|| {
-                let x = refine_max_in(&f, (x, step), x - step, x + step, PROJECT_GOLDEN);
+            self.descend(&forms, x, step, t).unwrap_or_else(|half| {
+                let x = refine_max_in(&f, (x, half), x - half, x + half, PROJECT_GOLDEN);
                 self.polish_nearest(x, t)
             })
         };
@@ -342,9 +359,19 @@ impl Curve {
         // (32 turns add a few ulps: a sample only has to fall in a basin).
         let (ss, cs) = step.sin_cos();
         let (mut c, mut s) = (-1.0, 0.0);
+        // On an arc, samples i and n − i (at ψ and −ψ) share a ruling.
+        let half = PROJECT_SAMPLES / 2;
+        let n = match self.run {
+            Run::Arc { .. } => half + 1,
+            Run::Turn { .. } => PROJECT_SAMPLES,
+        };
         let mut v = [0.0; PROJECT_SAMPLES];
-        for x in v.iter_mut() {
-            *x = -self.distance_squared_cs(&forms, c, s, t);
+        for i in 0..n {
+            let (here, mirror) = self.distances_squared_cs(&forms, c, s, t);
+            v[i] = -here;
+            if let Some(m) = mirror.filter(|_| i > 0 && i < half) {
+                v[PROJECT_SAMPLES - i] = -m;
+            }
             (c, s) = (c * cs - s * ss, s * cs + c * ss);
         }
         // Each sampled local minimum of the distance is refined: on a long
@@ -372,32 +399,62 @@ impl Curve {
     /// a 64th of `step`, then ×8 out to `step`, on the side the distance
     /// falls toward (a root next to `x0` is not stepped over), by Illinois
     /// steps to rounding (the slope is linear in the error even where the
-    /// distance is zero). `None` where the slope is not defined (near an
-    /// arc's ends) or keeps its sign within a step.
-    fn descend(&self, forms: &RulingForms, x0: f64, step: f64, t: &V) -> Option<f64> {
+    /// distance is zero). From an arc's end, where the slope is not
+    /// defined, it starts a 64th of `step` off it. Where it cannot (the
+    /// slope not defined at a probe, or keeping its sign within a step),
+    /// the half-width around `x0` that holds the minimum: a 64th of `step`
+    /// at an arc's end the distance rises from on both sides, else `step`.
+    fn descend(&self, forms: &RulingForms, x0: f64, step: f64, t: &V) -> Result<f64, f64> {
         let slope = |psi: f64| self.at_rate(forms, psi).map(|(p, v)| v.dot(&(p - t)));
-        let g0 = slope(x0)?;
+        let (x0, g0) = match slope(x0) {
+            Some(g) => (x0, g),
+            // At an arc's end, where two of the samples fall, the slope is
+            // not defined: start a probe off it, on a side the distance
+            // falls toward.
+            None => {
+                let h = step / DESCENT_FIRST;
+                match (slope(x0 + h), slope(x0 - h)) {
+                    (Some(g), _) if g < 0.0 => (x0 + h, g),
+                    (_, Some(g)) if g > 0.0 => (x0 - h, g),
+                    (Some(_), Some(_)) => return Err(h),
+                    _ => return Err(step),
+                }
+            }
+        };
         if g0 == 0.0 {
-            return Some(x0);
+            return Ok(x0);
         }
         let dir = if g0 > 0.0 { -1.0 } else { 1.0 };
-        let (mut last, mut reach) = (x0, step / DESCENT_FIRST);
+        let (mut last, mut reach) = ((x0, g0), step / DESCENT_FIRST);
         loop {
             let d = reach.min(step);
             reach *= DESCENT_GROWTH;
             let x = x0 + dir * d;
-            let g = slope(x)?;
+            let Some(g) = slope(x) else {
+                return Err(step);
+            };
             if g == 0.0 {
-                return Some(x);
+                return Ok(x);
             }
             if (g > 0.0) != (g0 > 0.0) {
-                let root = bisect(&|y| slope(y).unwrap_or(f64::NAN), last, x);
-                return slope(root).is_some().then_some(root);
+                // The root lies between values the slope had; where it had
+                // none at a step (an arc's end nearby), it must have one
+                // at the root too.
+                let undefined = Cell::new(false);
+                let at = |y| {
+                    slope(y).unwrap_or_else(|| {
+                        undefined.set(true);
+                        f64::NAN
+                    })
+                };
+                let root = bisect_from(&at, last, (x, g));
+                let defined = !undefined.get() || slope(root).is_some();
+                return if defined { Ok(root) } else { Err(step) };
             }
             if d >= step {
-                return None;
+                return Err(step);
             }
-            last = x;
+            last = (x, g);
         }
     }
 
@@ -831,7 +888,8 @@ mod tests {
     }
 
     /// The distances the nearest point's samples take from the ruling
-    /// forms are those of the loop's points: to rounding, or where the
+    /// forms are those of the loop's points (on an arc, the mirrored
+    /// sample's too): to rounding, or where the
     /// root's square root nearly vanishes (an arc's ends) to the square
     /// root of rounding over α (which is small where the two axes are near
     /// parallel): samples only pick the basins the refinement starts in.
@@ -844,14 +902,20 @@ mod tests {
                 let psi = -PI + TAU * i as f64 / 64.0;
                 let (s, c) = psi.sin_cos();
                 let t = x + unit(rng) * rng.gen_range(0.0..2.0);
-                let want = (curve.at_cs(c, s) - t).norm();
-                let got = curve.distance_squared_cs(&forms, c, s, &t).sqrt();
-                assert!(
-                    (got - want).abs() < 1e-5,
-                    "case {case} ψ {psi}: {got} against {want}"
-                );
-                checked += 1;
-                to_rounding += usize::from((got - want).abs() < 1e-13 * (1.0 + want));
+                let (here, mirror) = curve.distances_squared_cs(&forms, c, s, &t);
+                let arc = matches!(curve.run, Run::Arc { .. });
+                assert_eq!(mirror.is_some(), arc, "case {case}");
+                let mirrored = mirror.map(|m| (m, -s));
+                for (got, s) in [(here, s)].into_iter().chain(mirrored) {
+                    let want = (curve.at_cs(c, s) - t).norm();
+                    let got = got.sqrt();
+                    assert!(
+                        (got - want).abs() < 1e-5,
+                        "case {case} ψ {psi}: {got} against {want}"
+                    );
+                    checked += 1;
+                    to_rounding += usize::from((got - want).abs() < 1e-13 * (1.0 + want));
+                }
             }
         });
         assert!(checked > 10_000, "{checked}");

@@ -23,6 +23,10 @@ use crate::tol::LINEAR_EPS;
 
 type V = Vector3<f64>;
 
+/// A translation projected onto a [`Piece`]: the piece's parameters there
+/// and the point.
+pub type Projection = (ArrayVec<f64, 3>, V);
+
 /// The set of translations allowed for one rotation: one connected piece.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Piece {
@@ -235,7 +239,7 @@ impl Piece {
     }
 
     /// The nearest translation of the piece to `t`, with its parameters.
-    pub fn project(&self, t: &V) -> (ArrayVec<f64, 3>, V) {
+    pub fn project(&self, t: &V) -> Projection {
         let mut p = ArrayVec::new();
         match *self {
             Piece::Free => p.extend([t.x, t.y, t.z]),
