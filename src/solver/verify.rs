@@ -8,9 +8,10 @@ use super::sink::Sink;
 use super::{max_residual, max_residual_at, Problem};
 use crate::catalogue;
 use crate::fundamental::Sources;
+use crate::geometry::Element;
 use crate::numeric::Params;
 use crate::solution::{Solution, Status};
-use crate::tol::VERIFY_TOL;
+use crate::tol::{LINEAR_EPS, VERIFY_TOL};
 
 /// How far (in each parameter, radians or metres) the extra instance of a
 /// subspace is from its representative: far enough to leave the
@@ -94,32 +95,35 @@ impl Sink {
 
 /// Whether subspace `sol` is not clean at its representative or its
 /// first instance: a constraint its closed form holds by construction
-/// misses by more than rounding ([`SUSPECT_RESIDUAL`]), or one a rule
-/// found redundant misses by more than the input's own rounding
-/// ([`SUSPECT_REDUNDANT`]). Evaluated only where the plain check found
-/// more than rounding.
+/// misses by more than rounding ([`SUSPECT_RESIDUAL`]), or one that carries
+/// the input's own residual misses by more than the input's rounding
+/// ([`SUSPECT_REDUNDANT`]). Those are the constraints a rule found
+/// redundant, and those on a mobile point the subspace does not move (at
+/// the same world position at both poses: pinned where its loci met within
+/// a tolerance, four spheres through one point of fixed points off by CAD
+/// rounding, or on the axis of the rotation about pinned points).
+/// Evaluated only where the plain check found more than rounding.
 fn suspect(problem: &Problem, sol: &Solution) -> bool {
-    let (own, redundant) = split_residual(problem, sol, &sol.representative);
-    let (own_i, redundant_i) = (0..2)
-        .find_map(|k| sol.instance(&moved(sol, |i| offset(k, i))))
-        .map(|x| split_residual(problem, sol, &x))
-        .unwrap_or_default();
-    own.max(own_i) > SUSPECT_RESIDUAL || redundant.max(redundant_i) > SUSPECT_REDUNDANT
-}
-
-/// The largest residual at `x` of the constraints `sol` does not list as
-/// redundant, and of those it does.
-fn split_residual(problem: &Problem, sol: &Solution, x: &Isometry3<f64>) -> (f64, f64) {
-    let (mut own, mut redundant) = (0.0f64, 0.0f64);
+    let rep = &sol.representative;
+    let x = (0..2).find_map(|k| sol.instance(&moved(sol, |i| offset(k, i))));
+    let (mut own, mut carried) = (0.0f64, 0.0f64);
     for (i, c) in problem.constraints.iter().enumerate() {
-        let r = catalogue::residual(c, &problem.mobile[c.mobile], &problem.fixed[c.fixed], x);
-        if sol.redundant.binary_search(&i).is_ok() {
-            redundant = redundant.max(r);
+        let (m, f) = (&problem.mobile[c.mobile], &problem.fixed[c.fixed]);
+        let r = catalogue::residual(c, m, f, rep);
+        let (r, still) = match &x {
+            Some(x) => {
+                let still = matches!(m, Element::Point(q) if (rep * q - x * q).norm() < LINEAR_EPS);
+                (r.max(catalogue::residual(c, m, f, x)), still)
+            }
+            None => (r, false),
+        };
+        if still || sol.redundant.binary_search(&i).is_ok() {
+            carried = carried.max(r);
         } else {
             own = own.max(r);
         }
     }
-    (own, redundant)
+    own > SUSPECT_RESIDUAL || carried > SUSPECT_REDUNDANT
 }
 
 /// `sol` (a single pose, residual `res`) replaced by its polish when that
@@ -153,9 +157,10 @@ const POLISHED_POSE: &str = "pose polished by a damped Gauss–Newton descent on
 const SUSPECT_RESIDUAL: f64 = 1e-12;
 
 /// The same for a constraint a rule dropped as redundant within its
-/// tolerance: it keeps the residual the input gave it (fixed elements off
-/// by CAD rounding, 1e-11 m, do not meet exactly), the same along the
-/// subspace; a fifth of [`VERIFY_TOL`] is not such rounding.
+/// tolerance, or one on a point the subspace does not move: it
+/// keeps the residual the input gave it (fixed elements off by CAD
+/// rounding, 1e-11 m, do not meet exactly), the same along the subspace;
+/// a fifth of [`VERIFY_TOL`] is not such rounding.
 const SUSPECT_REDUNDANT: f64 = 1e-10;
 
 /// A single pose whose residual is above this is polished: below it the
@@ -226,4 +231,65 @@ fn moved(sol: &Solution, shift: impl Fn(usize) -> f64) -> Params {
         *x += shift(i);
     }
     p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{solve, Constraint, Relation};
+    use nalgebra::Point3;
+
+    /// A point at distances from four fixed points (the fourth off by CAD
+    /// rounding): any rotation about the pinned point, which the subspace
+    /// does not move.
+    fn four_spheres(rounding: f64) -> (Problem, Solution) {
+        let at = Point3::new(0.3, -0.2, 0.5);
+        let centres = [
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(0.0, 1.2, 0.1),
+            Point3::new(-0.4, 0.1, 1.3),
+            Point3::new(0.7, 0.9, -0.8),
+        ];
+        let mut problem = Problem {
+            mobile: vec![Element::Point(Point3::new(0.1, 0.1, 0.0))],
+            fixed: centres.iter().map(|c| Element::Point(*c)).collect(),
+            constraints: Vec::new(),
+        };
+        for (j, c) in centres.iter().enumerate() {
+            let d = (at - c).norm() + if j == 3 { rounding } else { 0.0 };
+            problem
+                .constraints
+                .push(Constraint::new(Relation::Distance, 0, j, d));
+        }
+        let report = solve(&problem).unwrap();
+        assert_eq!(report.solutions.len(), 1, "{report:?}");
+        let sol = report.solutions[0].clone();
+        assert_eq!(sol.dof(), 3);
+        (problem, sol)
+    }
+
+    /// The input's own residual on a point the subspace does not move is
+    /// carried, not a sign of an ill-conditioned closed form; beyond the
+    /// input's rounding it is; on a point that moves, any is.
+    #[test]
+    fn a_residual_the_subspace_carries_is_not_suspect() {
+        let (problem, sol) = four_spheres(1e-11);
+        let res = max_residual(&problem, &sol.representative);
+        assert!(res > SUSPECT_RESIDUAL && res < SUSPECT_REDUNDANT, "{res:e}");
+        assert!(!suspect(&problem, &sol));
+        let (problem, sol) = four_spheres(1e-9);
+        assert!(suspect(&problem, &sol));
+        // A second mobile point, which the rotations move, 1e-11 off a
+        // distance at the representative.
+        let (mut problem, sol) = four_spheres(0.0);
+        let q = Point3::new(0.6, -0.3, 0.2);
+        let e = Point3::new(-1.0, -1.0, 0.0);
+        let d = (sol.representative * q - e).norm() + 1e-11;
+        problem.mobile.push(Element::Point(q));
+        problem.fixed.push(Element::Point(e));
+        problem
+            .constraints
+            .push(Constraint::new(Relation::Distance, 1, 4, d));
+        assert!(suspect(&problem, &sol));
+    }
 }
