@@ -2,7 +2,7 @@
 //! input constraint where it is built, before it can be returned; what
 //! fails is withheld and reported, never returned wrong.
 
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Point3, Vector3};
 
 use super::sink::Sink;
 use super::{max_residual, max_residual_at, Problem};
@@ -11,7 +11,7 @@ use crate::fundamental::Sources;
 use crate::geometry::Element;
 use crate::numeric::Params;
 use crate::solution::{Solution, Status};
-use crate::tol::{LINEAR_EPS, VERIFY_TOL};
+use crate::tol::{ANGULAR_EPS, LINEAR_EPS, VERIFY_TOL};
 
 /// How far (in each parameter, radians or metres) the extra instance of a
 /// subspace is from its representative: far enough to leave the
@@ -98,11 +98,11 @@ impl Sink {
 /// misses by more than rounding ([`SUSPECT_RESIDUAL`]), or one that carries
 /// the input's own residual misses by more than the input's rounding
 /// ([`SUSPECT_REDUNDANT`]). Those are the constraints a rule found
-/// redundant, and those on a mobile point the subspace does not move (at
-/// the same world position at both poses: pinned where its loci met within
-/// a tolerance, four spheres through one point of fixed points off by CAD
-/// rounding, or on the axis of the rotation about pinned points).
-/// Evaluated only where the plain check found more than rounding.
+/// redundant, and those on a mobile element the subspace does not move
+/// ([`unmoved`] at both poses: a point pinned where its loci met within a
+/// tolerance, four spheres through one point of fixed points off by CAD
+/// rounding; a peg's axis on the axis it turns about). Evaluated only
+/// where the plain check found more than rounding.
 fn suspect(problem: &Problem, sol: &Solution) -> bool {
     let rep = &sol.representative;
     let x = (0..2).find_map(|k| sol.instance(&moved(sol, |i| offset(k, i))));
@@ -112,7 +112,7 @@ fn suspect(problem: &Problem, sol: &Solution) -> bool {
         let r = catalogue::residual(c, m, f, rep);
         let (r, still) = match &x {
             Some(x) => {
-                let still = matches!(m, Element::Point(q) if (rep * q - x * q).norm() < LINEAR_EPS);
+                let still = unmoved(m, rep, x);
                 (r.max(catalogue::residual(c, m, f, x)), still)
             }
             None => (r, false),
@@ -124,6 +124,18 @@ fn suspect(problem: &Problem, sol: &Solution) -> bool {
         }
     }
     own > SUSPECT_RESIDUAL || carried > SUSPECT_REDUNDANT
+}
+
+/// Whether mobile element `m` is where it was at pose `a` at pose `b`
+/// too: its point, and its direction or normal.
+fn unmoved(m: &Element, a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
+    let at = |p: &Point3<f64>| (a * p - b * p).norm() < LINEAR_EPS;
+    let turned = |v: &Vector3<f64>| (a * v - b * v).norm() < ANGULAR_EPS;
+    match m {
+        Element::Point(p) => at(p),
+        Element::Line(l) => at(&l.point) && turned(&l.dir),
+        Element::Plane(p) => at(&p.point) && turned(&p.normal),
+    }
 }
 
 /// `sol` (a single pose, residual `res`) replaced by its polish when that
@@ -157,7 +169,7 @@ const POLISHED_POSE: &str = "pose polished by a damped Gauss–Newton descent on
 const SUSPECT_RESIDUAL: f64 = 1e-12;
 
 /// The same for a constraint a rule dropped as redundant within its
-/// tolerance, or one on a point the subspace does not move: it
+/// tolerance, or one on an element the subspace does not move: it
 /// keeps the residual the input gave it (fixed elements off by CAD
 /// rounding, 1e-11 m, do not meet exactly), the same along the subspace;
 /// a fifth of [`VERIFY_TOL`] is not such rounding.
@@ -237,7 +249,6 @@ fn moved(sol: &Solution, shift: impl Fn(usize) -> f64) -> Params {
 mod tests {
     use super::*;
     use crate::{solve, Constraint, Relation};
-    use nalgebra::Point3;
 
     /// A point at distances from four fixed points (the fourth off by CAD
     /// rounding): any rotation about the pinned point, which the subspace
@@ -291,5 +302,35 @@ mod tests {
             .constraints
             .push(Constraint::new(Relation::Distance, 1, 4, d));
         assert!(suspect(&problem, &sol));
+    }
+
+    /// A turn about an axis leaves the elements on it where they were:
+    /// a line along it, a plane across it through a point of it, a point
+    /// of it; not those off it.
+    #[test]
+    fn a_turn_leaves_what_is_on_its_axis_unmoved() {
+        use crate::geometry::{Line, Plane};
+        use nalgebra::{Translation3, UnitQuaternion};
+        let axis = Vector3::new(0.3, -0.5, 0.8).normalize();
+        let on = Point3::new(0.2, 0.1, -0.4);
+        let about = |angle: f64| {
+            let r = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle);
+            Translation3::from(on.coords) * r * Translation3::from(-on.coords)
+        };
+        let (a, b) = (about(0.4), about(-1.3));
+        let line = |p: Point3<f64>, d: Vector3<f64>| Element::Line(Line::new(p, d).unwrap());
+        let plane = |p: Point3<f64>, n: Vector3<f64>| Element::Plane(Plane::new(p, n).unwrap());
+        let off = on + Vector3::new(0.5, 0.2, 0.1);
+        for (m, still) in [
+            (Element::Point(on + axis * 0.7), true),
+            (Element::Point(off), false),
+            (line(on - axis * 0.2, axis), true),
+            (line(on, axis + Vector3::x() * 1e-3), false),
+            (line(off, axis), false),
+            (plane(on + axis, axis), true),
+            (plane(off, axis), false),
+        ] {
+            assert_eq!(unmoved(&m, &a, &b), still, "{m:?}");
+        }
     }
 }
