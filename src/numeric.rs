@@ -386,6 +386,20 @@ pub fn roots_on(
     hi: f64,
     samples: usize,
 ) -> ArrayVec<f64, MAX_ROOTS> {
+    let step = (hi - lo) / samples as f64;
+    roots_from(f, lo, hi, samples, |i| f(lo + step * i as f64))
+}
+
+/// [`roots_on`] from the samples' values `at(i)` (`f` at
+/// `lo + i (hi − lo)/samples`, `i` from 0 to `samples`, each asked once),
+/// however they were computed: `f` refines.
+pub fn roots_from(
+    f: &impl Fn(f64) -> f64,
+    lo: f64,
+    hi: f64,
+    samples: usize,
+    at: impl Fn(usize) -> f64,
+) -> ArrayVec<f64, MAX_ROOTS> {
     let mut out: ArrayVec<f64, MAX_ROOTS> = ArrayVec::new();
     let step = (hi - lo) / samples as f64;
     let x = |i: usize| lo + step * i as f64;
@@ -394,9 +408,9 @@ pub fn roots_on(
             let _ = out.try_push(v);
         }
     };
-    let (mut fp, mut fc) = (f64::NAN, f(x(0)));
+    let (mut fp, mut fc) = (f64::NAN, at(0));
     for i in 0..=samples {
-        let fnx = if i < samples { f(x(i + 1)) } else { f64::NAN };
+        let fnx = if i < samples { at(i + 1) } else { f64::NAN };
         if fc == 0.0 {
             push(x(i), &mut out);
         } else if fc.is_finite() && fnx.is_finite() && (fc < 0.0) != (fnx < 0.0) && fnx != 0.0 {
@@ -405,7 +419,12 @@ pub fn roots_on(
         // A local minimum of |f| without a sign change around it.
         if i > 0 && i < samples && fp.is_finite() && fc.is_finite() && fnx.is_finite() {
             let (a, m, b) = (fp.abs(), fc.abs(), fnx.abs());
-            if m <= a && m <= b && (fp < 0.0) == (fnx < 0.0) && (fp < 0.0) == (fc < 0.0) {
+            if m <= a
+                && m <= b
+                && (fp < 0.0) == (fnx < 0.0)
+                && (fp < 0.0) == (fc < 0.0)
+                && !dips_short(f, (x(i), step), (a, m, b), fc < 0.0)
+            {
                 // Extremum of f towards zero: above zero means two close
                 // roots, at zero a touching one.
                 let sgn = if fc < 0.0 { -1.0 } else { 1.0 };
@@ -425,6 +444,34 @@ pub fn roots_on(
     }
     out
 }
+
+/// Whether `|f|`, sampled `(a, m, b)` at `x − step`, `x`, `x + step`
+/// (one sign, negative or not, `m` the least), stays well away from zero
+/// there: a shallow hump (its neighbours within [`SHALLOW`] times `m`) at
+/// whose parabola's vertex `f` keeps its sign, at least half of `m` and
+/// well above a touching root's [`TOUCHING_ROOT_EPS`]. A close pair of
+/// roots or a touching one between the samples pulls the vertex through
+/// or to zero, or makes the dip deep beside `m` (a sharp one, which the
+/// parabola does not follow, is searched); a hump that only turns back
+/// stays near `m`. One evaluation instead of a golden-section search.
+fn dips_short(
+    f: &impl Fn(f64) -> f64,
+    (x, step): (f64, f64),
+    (a, m, b): (f64, f64, f64),
+    negative: bool,
+) -> bool {
+    let curvature = a - 2.0 * m + b;
+    if a.max(b) > SHALLOW * m || curvature <= 0.0 || !curvature.is_finite() {
+        return false;
+    }
+    let vertex = x + 0.5 * step * (a - b) / curvature;
+    let fv = if negative { -f(vertex) } else { f(vertex) };
+    fv >= 0.5 * m && fv > 2.0 * TOUCHING_ROOT_EPS
+}
+
+/// How far above its least sample `m` a hump's neighbours may be for
+/// [`dips_short`] to read it from its parabola.
+const SHALLOW: f64 = 4.0;
 
 /// A minimum of `|f|` this close to zero counts as a touching (double)
 /// root in [`roots_on`]: a fifth of the verification tolerance
@@ -487,6 +534,48 @@ mod tests {
     fn bisect_finds_the_sign_change() {
         let r = bisect(&|x: f64| x.cos(), 0.0, 3.0);
         assert!((r - std::f64::consts::FRAC_PI_2).abs() < 1e-13);
+    }
+
+    /// Between samples that keep one sign, a close pair of roots, a
+    /// touching root and a sharp dip through zero are each found (the
+    /// parabola through the samples does not pass for them), and a hump
+    /// that only turns back gives none, from one evaluation at its
+    /// parabola's vertex; from given samples as from `f`'s own.
+    #[test]
+    fn a_hump_is_read_from_its_parabola_and_a_dip_is_searched() {
+        let r = 0.3137;
+        let pair = |x: f64| (x - r) * (x - r) - 1e-8;
+        let touching = |x: f64| 5.0 * (x - r) * (x - r);
+        let sharp = |x: f64| ((x - r) * (x - r) + 1e-12).sqrt() * 1e3 - 2e-3;
+        let hump = |x: f64| 0.5 + (x - r) * (x - r);
+        // A lopsided V just below a sample, whose parabola's vertex lands
+        // far up its gentler side (a near-tangent residual's).
+        let v_at = 0.2997;
+        let lopsided = |x: f64| {
+            let d = x - v_at;
+            let slope = if d > 0.0 { 3e3 } else { -1e3 };
+            slope * d - 1e-4
+        };
+        let step = 2.0 / 40.0;
+        let at = |i: usize| -1.0 + step * i as f64;
+        // The nearest sample is off the root, and every sample is of one sign.
+        assert!((0..=40).all(|i| pair(at(i)) > 0.0 && sharp(at(i)) > 0.0));
+        let found = |f: &dyn Fn(f64) -> f64| roots_on(&|x| f(x), -1.0, 1.0, 40);
+        let pair_roots = found(&pair);
+        assert_eq!(pair_roots.len(), 2, "{pair_roots:?}");
+        assert!(pair_roots.iter().all(|x| pair(*x).abs() < 1e-15));
+        let t = found(&touching);
+        assert!(t.len() == 1 && (t[0] - r).abs() < 1e-6, "{t:?}");
+        let sharp_roots = found(&sharp);
+        assert_eq!(sharp_roots.len(), 2, "{sharp_roots:?}");
+        assert!(found(&hump).is_empty());
+        let v_roots = found(&lopsided);
+        assert_eq!(v_roots.len(), 2, "{v_roots:?}");
+        assert!(v_roots.iter().all(|x| lopsided(*x).abs() < 1e-12));
+        let (a, m, b) = (hump(at(25)), hump(at(26)), hump(at(27)));
+        assert!(m < a && m < b && dips_short(&hump, (at(26), step), (a, m, b), false));
+        let given = roots_from(&pair, -1.0, 1.0, 40, |i| pair(at(i)));
+        assert_eq!(given.as_slice(), pair_roots.as_slice());
     }
 
     #[test]

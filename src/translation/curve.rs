@@ -286,29 +286,43 @@ impl Curve {
         }
     }
 
-    /// The squared distance from `t` of the translation at the ψ of
-    /// cosine `c` and sine `s` ([`Self::at_cs`]'s point, from `forms`),
-    /// and on an arc that at −ψ: the same ruling's other root (an arc's
-    /// ruling angle depends on cos ψ only).
-    fn distances_squared_cs(
+    /// The loop's points at the `n` angles ψ = −π + 2πi/`n` (`n` even),
+    /// less `origin`, handed to `each` with their index `i` (not in order):
+    /// from the ruling forms, the samples' cosines and sines turned by the
+    /// step (`n` turns add a few ulps per turn: a sample only has to fall
+    /// in a basin or on a side of a root), and on an arc both roots of a
+    /// ruling at once (ψ and −ψ share it: its angle depends on cos ψ only).
+    pub(super) fn sampled(&self, n: usize, origin: &V, each: impl FnMut(usize, V)) {
+        self.sampled_with(&self.ruling_forms(), n, origin, each);
+    }
+
+    /// [`Self::sampled`] with the loop's ruling forms.
+    fn sampled_with(
         &self,
         forms: &RulingForms,
-        c: f64,
-        s: f64,
-        t: &V,
-    ) -> (f64, Option<f64>) {
-        let st = self.stance(c, s);
-        let (cp, sp) = st.phi_cs;
-        let q = forms.on_ruling(cp, sp);
-        let foot = forms.foot_at(cp, sp) - t;
-        let at = |st: &Stance| (foot + self.d * st.root(q)).norm_squared();
-        let mirror = matches!(self.run, Run::Arc { .. }).then(|| {
-            at(&Stance {
-                upper: !st.upper,
-                ..st
-            })
-        });
-        (at(&st), mirror)
+        n: usize,
+        origin: &V,
+        mut each: impl FnMut(usize, V),
+    ) {
+        let (ss, cs) = (TAU / n as f64).sin_cos();
+        let (mut c, mut s) = (-1.0, 0.0);
+        let half = n / 2;
+        let arc = matches!(self.run, Run::Arc { .. });
+        for i in 0..if arc { half + 1 } else { n } {
+            let st = self.stance(c, s);
+            let (cp, sp) = st.phi_cs;
+            let q = forms.on_ruling(cp, sp);
+            let foot = forms.foot_at(cp, sp) - origin;
+            each(i, foot + self.d * st.root(q));
+            if arc && i > 0 && i < half {
+                let other = Stance {
+                    upper: !st.upper,
+                    ..st
+                };
+                each(n - i, foot + self.d * other.root(q));
+            }
+            (c, s) = (c * cs - s * ss, s * cs + c * ss);
+        }
     }
 
     /// The translation at ψ with its derivative along ψ, or `None` where
@@ -355,25 +369,8 @@ impl Curve {
                 self.polish_nearest(x, t)
             })
         };
-        // The samples' cosines and sines by turning the first by the step
-        // (32 turns add a few ulps: a sample only has to fall in a basin).
-        let (ss, cs) = step.sin_cos();
-        let (mut c, mut s) = (-1.0, 0.0);
-        // On an arc, samples i and n − i (at ψ and −ψ) share a ruling.
-        let half = PROJECT_SAMPLES / 2;
-        let n = match self.run {
-            Run::Arc { .. } => half + 1,
-            Run::Turn { .. } => PROJECT_SAMPLES,
-        };
         let mut v = [0.0; PROJECT_SAMPLES];
-        for i in 0..n {
-            let (here, mirror) = self.distances_squared_cs(&forms, c, s, t);
-            v[i] = -here;
-            if let Some(m) = mirror.filter(|_| i > 0 && i < half) {
-                v[PROJECT_SAMPLES - i] = -m;
-            }
-            (c, s) = (c * cs - s * ss, s * cs + c * ss);
-        }
+        self.sampled_with(&forms, PROJECT_SAMPLES, t, |i, p| v[i] = -p.norm_squared());
         // Each sampled local minimum of the distance is refined: on a long
         // loop the nearest sample can lie on the wrong side of it.
         let mut best = (f64::NEG_INFINITY, 0.0);
@@ -887,36 +884,29 @@ mod tests {
         assert!(checked > 5000, "{checked}");
     }
 
-    /// The distances the nearest point's samples take from the ruling
-    /// forms are those of the loop's points (on an arc, the mirrored
-    /// sample's too): to rounding, or where the
-    /// root's square root nearly vanishes (an arc's ends) to the square
-    /// root of rounding over α (which is small where the two axes are near
-    /// parallel): samples only pick the basins the refinement starts in.
+    /// The loop's samples from the ruling forms (every index once, on an
+    /// arc half of them mirrored) are its points at their angles, less the
+    /// origin: to rounding, or where the root's square root nearly
+    /// vanishes (an arc's ends) to the square root of rounding over α
+    /// (which is small where the two axes are near parallel): samples only
+    /// pick the basins and sides the refinements start from.
     #[test]
     fn the_ruling_forms_give_the_loops_points() {
         let (mut checked, mut to_rounding) = (0, 0);
         each_loop(47, 200, |case, x, curve, rng| {
-            let forms = curve.ruling_forms();
-            for i in 0..64 {
+            let t = x + unit(rng) * rng.gen_range(0.0..2.0);
+            let mut seen = [false; 64];
+            curve.sampled(64, &t, |i, p| {
+                assert!(!seen[i], "case {case}: sample {i} twice");
+                seen[i] = true;
                 let psi = -PI + TAU * i as f64 / 64.0;
-                let (s, c) = psi.sin_cos();
-                let t = x + unit(rng) * rng.gen_range(0.0..2.0);
-                let (here, mirror) = curve.distances_squared_cs(&forms, c, s, &t);
-                let arc = matches!(curve.run, Run::Arc { .. });
-                assert_eq!(mirror.is_some(), arc, "case {case}");
-                let mirrored = mirror.map(|m| (m, -s));
-                for (got, s) in [(here, s)].into_iter().chain(mirrored) {
-                    let want = (curve.at_cs(c, s) - t).norm();
-                    let got = got.sqrt();
-                    assert!(
-                        (got - want).abs() < 1e-5,
-                        "case {case} ψ {psi}: {got} against {want}"
-                    );
-                    checked += 1;
-                    to_rounding += usize::from((got - want).abs() < 1e-13 * (1.0 + want));
-                }
-            }
+                let want = curve.at(psi) - t;
+                let miss = (p - want).norm();
+                assert!(miss < 1e-5, "case {case} ψ {psi}: {p:?} against {want:?}");
+                checked += 1;
+                to_rounding += usize::from(miss < 1e-13 * (1.0 + want.norm()));
+            });
+            assert!(seen.iter().all(|&s| s), "case {case}: {seen:?}");
         });
         assert!(checked > 10_000, "{checked}");
         assert!(

@@ -14,7 +14,7 @@ use super::curve::{loops_into, Quadric as Quad};
 use super::{Piece, Pieces, TransFail};
 use crate::fundamental::Locus;
 use crate::geometry::plane_basis;
-use crate::numeric::roots_on;
+use crate::numeric::roots_from;
 use crate::tol::{ANGULAR_EPS, CONSISTENCY_EPS, LINEAR_EPS, ROOT_SAMPLES};
 
 type V = Vector3<f64>;
@@ -444,15 +444,22 @@ fn curve_pieces(curve: Piece, quads: &[QuadAt], out: &mut Pieces) -> Result<(), 
     };
     let at = |phi: f64| curve.at(&[phi]);
     let f = |phi: f64| first.q.residual(&at(phi));
+    // The samples at −π + 2πi/n, once: a space curve's from its ruling
+    // forms.
     let n = ROOT_SAMPLES;
-    let mut max_abs: f64 = 0.0;
-    for i in 0..n {
-        max_abs = max_abs.max(f(TAU * i as f64 / n as f64).abs());
+    let mut v = [0.0; ROOT_SAMPLES];
+    match curve {
+        Piece::Curve(ref c) => c.sampled(n, &V::zeros(), |i, p| v[i] = first.q.residual(&p)),
+        _ => {
+            for (i, x) in v.iter_mut().enumerate() {
+                *x = f(-PI + TAU * i as f64 / n as f64);
+            }
+        }
     }
-    if max_abs < CONSISTENCY_EPS {
+    if v.iter().fold(0.0f64, |m, x| m.max(x.abs())) < CONSISTENCY_EPS {
         return curve_pieces(curve, rest, out);
     }
-    let roots = roots_on(&f, -PI, PI, n);
+    let roots = roots_from(&f, -PI, PI, n, |i| v[i % n]);
     let mut last_err = TransFail::Empty;
     for phi in roots {
         match check_point(at(phi), rest) {
