@@ -90,6 +90,18 @@ fn benches(c: &mut Criterion) {
             "nozzle_reach_clearance.yaml",
             "solve/nozzle_reach_clearance (held attitude, tip on a sphere and a cylinder: 1 curve)",
         ),
+        (
+            "point_three_distances.yaml",
+            "solve/point_three_distances (clean trilateration, 2 subspaces)",
+        ),
+        (
+            "point_four_distances.yaml",
+            "solve/point_four_distances (+1 distance, 1e-11 rounding, 1 subspace)",
+        ),
+        (
+            "peg_in_hole_redundant.yaml",
+            "solve/peg_in_hole_redundant (+1 redundant point on the axis, 1e-11 rounding)",
+        ),
     ] {
         let p = problem_in("benches/tasks", name);
         c.bench_function(row, |b| b.iter(|| solve(black_box(&p)).unwrap()));
