@@ -253,13 +253,12 @@ impl Solution {
         pieces
             .iter()
             .filter(|p| p.dof() == self.trans_dof)
-            .map(|p| (*p, p.project(t)))
-            .min_by(|a, b| {
-                (a.1 .1 - t)
-                    .norm_squared()
-                    .total_cmp(&(b.1 .1 - t).norm_squared())
+            .map(|p| {
+                let proj = p.project(t);
+                ((proj.1 - t).norm_squared(), *p, proj)
             })
-            .map(|(p, proj)| (p, Some(proj)))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, p, proj)| (p, Some(proj)))
     }
 
     /// The pose for free parameters `p` (rotational ones first, then
