@@ -19,9 +19,10 @@ use arrayvec::ArrayVec;
 use nalgebra::{Point3, Unit, Vector3};
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use crate::fundamental::{Rotational, Translational};
+use crate::fundamental::{Locus, Rotational, Translational};
 use crate::geometry::{Dir, Line, Plane};
 use crate::tol::{ANGULAR_EPS, LINEAR_EPS};
+use crate::translation::{intersect_into, Piece, Pieces, TransFail};
 
 /// The outcome of one pairwise rule.
 #[allow(clippy::large_enum_variant)] // returned by value, without allocation, on the hot path
@@ -327,6 +328,9 @@ fn pinned_rule(p: &Point3<f64>, a: &Point3<f64>, b: &Translational) -> Rule {
                 ),
             }
         }
+        LinePoint { lm, pf, r } if *r < LINEAR_EPS => {
+            fixed_point_on_a_mobile_line_off_the_pin(p, a, lm, pf)
+        }
         PlanePoint { pm, pf } => {
             let w = pf - a;
             let h = (pm.point - p).dot(&pm.normal);
@@ -349,6 +353,57 @@ fn pinned_rule(p: &Point3<f64>, a: &Point3<f64>, b: &Translational) -> Rule {
             }
         }
         _ => Rule::None,
+    }
+}
+
+/// A mobile point `p` pinned at `a`, a fixed point `f` on a mobile line
+/// `lm` that misses `p`: the point of `lm` that sits at `f` is as far from
+/// `p` as `f` is from `a`, so it is one of the (at most two) points where
+/// the sphere about `p` of radius `|f − a|` meets `lm` (mobile frame), and
+/// the rotation takes the vector from `p` to it onto `f − a`: one
+/// parallelism per point, one branch each.
+fn fixed_point_on_a_mobile_line_off_the_pin(
+    p: &Point3<f64>,
+    a: &Point3<f64>,
+    lm: &Line,
+    f: &Point3<f64>,
+) -> Rule {
+    let w = f - a;
+    let off = lm.distance_to(p);
+    let miss = || {
+        incompatible("the mobile line cannot reach the fixed point: it misses the pinned point by more than the point is from the pin", off - w.norm())
+    };
+    if w.norm() < LINEAR_EPS {
+        return miss();
+    }
+    let sphere = Locus::Sphere {
+        c: p.coords,
+        r: w.norm(),
+    };
+    let line = Locus::Line {
+        p: lm.point.coords,
+        d: lm.dir.into_inner(),
+    };
+    let mut at = Pieces::new();
+    match intersect_into([sphere, line].into_iter(), &mut at) {
+        Ok(()) => {
+            let alts: Option<Rots> = at
+                .iter()
+                .map(|x| match x {
+                    Piece::Point(x) => Some(Rotational::new(dir(x - p.coords), dir(w), 0.0)),
+                    _ => None,
+                })
+                .collect();
+            match alts {
+                Some(alts) if !alts.is_empty() => implied(
+                    alts,
+                    "pinned point + fixed point on a mobile line off it: the line's point at the fixed point",
+                ),
+                _ => Rule::None,
+            }
+        }
+        Err(TransFail::Empty | TransFail::Inconsistent { .. }) => miss(),
+        Err(_) => Rule::None,
     }
 }
 

@@ -1,6 +1,6 @@
 //! The paper's rules (§2.2) with their expected outcomes.
 use super::*;
-use crate::geometry::Plane;
+use crate::geometry::{Line, Plane};
 use nalgebra::{Point3, Vector3};
 use std::f64::consts::FRAC_PI_2;
 
@@ -171,4 +171,69 @@ fn pinned_point_and_point_distance_give_the_law_of_cosines_angle() {
     ]);
     let b = alive(&out);
     assert!((b.rot[0].c.alpha - FRAC_PI_2).abs() < 1e-12);
+}
+
+fn fixed_point_on_mobile_line(
+    o: [f64; 3],
+    d: [f64; 3],
+    pf: [f64; 3],
+    src: usize,
+) -> Tagged<Translational> {
+    Tagged {
+        c: Translational::LinePoint {
+            lm: Line::new(Point3::from(o), Vector3::from(d)).unwrap(),
+            pf: Point3::from(pf),
+            r: 0.0,
+        },
+        src: Sources::one(src),
+    }
+}
+
+#[test]
+fn a_fixed_point_on_a_mobile_line_off_the_pin_turns_the_line_s_two_points_onto_it() {
+    // P = A = origin; the line y = 1 (z = 0) is 1 from P; F = (0, 0, √2)
+    // is √2 from A: the line's points (±1, 1, 0), √2 from P, go to F.
+    let out = run(vec![
+        point_point([0.0; 3], [0.0; 3], 0.0, 0),
+        fixed_point_on_mobile_line([0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 2f64.sqrt()], 1),
+    ]);
+    assert_eq!(out.len(), 2, "{out:?}");
+    let mut xs: Vec<f64> = out
+        .iter()
+        .map(|(o, b)| {
+            assert!(matches!(o, Outcome::Alive), "{o:?}");
+            assert!(b
+                .trans
+                .iter()
+                .all(|t| matches!(t.c, Translational::PointPoint { .. })));
+            let rc = &b.rot[0].c;
+            assert!(rc.is_parallel());
+            assert!((rc.uf.into_inner() - Vector3::z()).norm() < 1e-12);
+            // The rotated vector is the one from P to a point of the line √2 away.
+            let u = rc.um.into_inner() * 2f64.sqrt();
+            assert!((u.y - 1.0).abs() < 1e-12 && u.z.abs() < 1e-12, "{u:?}");
+            u.x
+        })
+        .collect();
+    xs.sort_by(f64::total_cmp);
+    assert!(
+        (xs[0] + 1.0).abs() < 1e-12 && (xs[1] - 1.0).abs() < 1e-12,
+        "{xs:?}"
+    );
+}
+
+#[test]
+fn a_mobile_line_farther_from_the_pin_than_the_fixed_point_is_incompatible() {
+    // The line is 1 from P; F is 0.5 from A: no point of the line can reach it.
+    let out = run(vec![
+        point_point([0.0; 3], [0.0; 3], 0.0, 0),
+        fixed_point_on_mobile_line([0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.5], 1),
+    ]);
+    match &out[..] {
+        [(Outcome::Incompatible { conflict, miss, .. }, _)] => {
+            assert_eq!(conflict.iter().collect::<Vec<_>>(), vec![0, 1]);
+            assert!((miss - 0.5).abs() < 1e-12, "{miss}");
+        }
+        other => panic!("{other:?}"),
+    }
 }
