@@ -12,6 +12,7 @@ use crate::combine::Branch;
 use crate::fundamental::{Rotational, Translational};
 use crate::rotation::RotFamily;
 use crate::tol::CONSISTENCY_EPS;
+use crate::translation::excess_residuals;
 
 /// Largest Gauss–Newton step (radians) of a certified search's polish.
 const POLISH_STEP: f64 = 0.05;
@@ -35,10 +36,10 @@ pub(in crate::solver) fn certified_roots(
     // A two-angle family is searched over the cone of its first
     // constraint, with its second as a condition on the cells.
     let (cone, also): (Option<RotFamily>, ArrayVec<Rotational, 1>) = match fam {
-        // A cone is searched only to prove it holds no root: where it
-        // holds isolated ones, the search over two parameters costs more
-        // than its budget allows (the multi-start stage finds them).
-        RotFamily::Cone { .. } if expected => return None,
+        // Where the loci leave one condition on the rotation, a cone holds
+        // a curve of roots, not isolated ones: the search over its two
+        // parameters cannot end (the numeric stage describes the curve).
+        RotFamily::Cone { .. } if expected && conditions(fam, trans) < 2 => return None,
         RotFamily::Cone { .. } | RotFamily::Axis { .. } => (None, ArrayVec::new()),
         RotFamily::TwoAngle(two) => (
             Some(RotFamily::Cone {
@@ -103,6 +104,17 @@ pub(in crate::solver) fn certified_roots(
         }
     }
     Some(ours)
+}
+
+/// How many conditions the loci of `trans` leave on a generic rotation of
+/// `fam` (the equations left over once the others fix what they can of
+/// the translation, [`excess_residuals`]); 0 where that is not known.
+fn conditions(fam: &RotFamily, trans: &[Translational]) -> usize {
+    // Parameters away from the family's special rotations.
+    const GENERIC: [f64; 2] = [0.6180339887, 2.2360679775];
+    fam.instance(&GENERIC[..fam.dof()])
+        .and_then(|r| excess_residuals(trans.iter().map(|t| t.locus(&r))))
+        .map_or(0, |e| e.len())
 }
 
 /// A rotation near `rc` where the branch's equations hold: Gauss–Newton
