@@ -39,6 +39,11 @@ impl Sources {
         Sources(self.0 | other.0)
     }
 
+    /// Whether input constraint `i` is among them.
+    pub fn contains(&self, i: usize) -> bool {
+        i < Self::CAPACITY && self.0 >> i & 1 == 1
+    }
+
     /// The indices, ascending.
     pub fn indices(&self) -> Vec<usize> {
         self.iter().collect()

@@ -22,10 +22,10 @@ use smallvec::SmallVec;
 use std::f64::consts::PI;
 
 use crate::fundamental::{Rotational, Sources, Tagged, Translational};
-use crate::tol::ANGULAR_EPS;
+use crate::tol::{ANGULAR_EPS, LINEAR_EPS};
 use nalgebra::Point3;
 use pinning::{pin_points, Pinning};
-use rules::{parallel, rule, Addition, Rule};
+use rules::{mobile_point, oriented, parallel, rule, Addition, Rule};
 
 /// Upper bound on rewriting steps in one branch (a safety net: every step
 /// removes a translational constraint, so a branch with n of them needs at
@@ -52,6 +52,10 @@ pub struct Branch {
     /// numeric stage measures its translational equations in it, so its
     /// searches do not depend on the task's scale.
     pub length: f64,
+    /// The input is near a degenerate configuration (DESIGN.md 3.9): its
+    /// parallelisms may be a tolerance's decision, so a rule that takes
+    /// one for exact over a long lever ([`orient`]) does not apply.
+    pub near_degenerate: bool,
 }
 
 impl Branch {
@@ -109,6 +113,7 @@ pub fn combine_in_place(b: &mut Branch, split: &mut Vec<Branch>) -> Outcome {
                 constraints: all_sources(b),
             };
         }
+        orient(b);
         match apply_first_rule(b, split) {
             Err(incompatible) => return incompatible,
             Ok(true) => continue,
@@ -147,6 +152,60 @@ pub fn combine_in_place(b: &mut Branch, split: &mut Vec<Branch>) -> Outcome {
     }
 }
 
+/// Rewrites each fixed point on a mobile plane or line whose normal or
+/// direction a parallelism of the branch orients ([`oriented`]) as a
+/// mobile point on a locus of fixed direction, on the sources of both:
+/// the point of another constraint where there is one (a pinned point
+/// first, then one on a plane, then one on a line), so that the rules
+/// compare the two on one point (one point on two parallel planes is the
+/// same plane or none, with no angle to derive).
+fn orient(b: &mut Branch) {
+    if b.near_degenerate {
+        return;
+    }
+    for i in 0..b.trans.len() {
+        if !matches!(
+            b.trans[i].c,
+            Translational::PlanePoint { .. } | Translational::LinePoint { .. }
+        ) {
+            continue;
+        }
+        let on_line = |x: &Point3<f64>| match &b.trans[i].c {
+            Translational::LinePoint { lm, .. } => lm.distance_to(x) < LINEAR_EPS,
+            _ => true,
+        };
+        let x = b
+            .trans
+            .iter()
+            .filter_map(|o| Some((held_by(&o.c), mobile_point(&o.c)?)))
+            .filter(|(_, x)| on_line(x))
+            .min_by_key(|(rank, _)| *rank)
+            .map(|(_, x)| x);
+        let Some((c, src)) = b
+            .rot
+            .iter()
+            .find_map(|r| oriented(&b.trans[i].c, &r.c, x).map(|c| (c, r.src)))
+        else {
+            continue;
+        };
+        b.trans[i].c = c;
+        b.trans[i].src = b.trans[i].src.union(&src);
+        b.log
+            .push("a parallelism orients a mobile plane or line: a fixed point on it is a locus that does not turn");
+    }
+}
+
+/// How firmly a constraint holds its mobile point, for [`orient`]'s
+/// choice: pinned (0), on a plane (1), on a line (2), else (3).
+fn held_by(t: &Translational) -> u8 {
+    match t {
+        Translational::PointPoint { r, .. } if *r < LINEAR_EPS => 0,
+        Translational::PointPlane { .. } => 1,
+        Translational::PointLine { r, .. } if *r < LINEAR_EPS => 2,
+        _ => 3,
+    }
+}
+
 /// Applies the first pairwise rule that fires (in pair order): whether one
 /// did, or the incompatibility it found.
 fn apply_first_rule(b: &mut Branch, split: &mut Vec<Branch>) -> Result<bool, Outcome> {
@@ -159,7 +218,7 @@ fn apply_first_rule(b: &mut Branch, split: &mut Vec<Branch>) -> Result<bool, Out
                 Rule::Redundant(k, why) => {
                     let idx = if k == 0 { i } else { j };
                     let removed = b.trans.remove(idx);
-                    b.redundant.extend(removed.src.iter());
+                    mark_redundant(b, removed.src);
                     b.log.push(why);
                 }
                 Rule::Incompatible { reason, miss } => {
@@ -247,6 +306,17 @@ fn push_addition(b: &mut Branch, add: &Addition, src: &Sources) {
     }
 }
 
+/// Records as redundant the input constraints behind a fundamental
+/// constraint just dropped (`src`) that no constraint left in the branch
+/// still carries: one a rule derived from several inputs (an angle from
+/// a pinned point and a plane, a fixed point's locus oriented by a
+/// parallelism) names them all, though the others still hold the branch.
+fn mark_redundant(b: &mut Branch, src: Sources) {
+    let left = all_sources(b);
+    b.redundant
+        .extend(src.iter().filter(|&i| !left.contains(i)));
+}
+
 fn all_sources(b: &Branch) -> Sources {
     let mut s = Sources::default();
     for t in &b.trans {
@@ -276,7 +346,7 @@ fn combine_rotational(b: &mut Branch) -> Result<(), (Sources, String)> {
                 let slack = x.um.cross(&y.um).norm() + x.uf.cross(&y.uf).norm();
                 if (ay - x.alpha).abs() < ANGULAR_EPS + slack {
                     let r = b.rot.remove(j);
-                    b.redundant.extend(r.src.iter());
+                    mark_redundant(b, r.src);
                     b.log
                         .push("redundant: the same angle between the same vectors");
                     continue;

@@ -96,10 +96,22 @@ fn dir(v: Vector3<f64>) -> Dir {
     Unit::new_normalize(v)
 }
 
+/// Cosines this near ±1 stand for the angle 0 or π: a cosine derived
+/// from a ratio of lengths (a few dozen operations, each rounded) carries
+/// up to about 1e-14 of rounding, which `acos` would turn into an angle
+/// of up to 1.4e-7 rad (`acos(1 − δ) ≈ √(2δ)`), far above
+/// [`ANGULAR_EPS`]: the same angle derived twice would then differ by
+/// it. The lengths the cosine came from (`d·cos α`) move by `d·1e-13` at
+/// most; the angle, by 4.5e-7 rad at most (inside the 1e-6 rad a pose is
+/// told apart by).
+const COS_ROUNDING: f64 = 1e-13;
+
 /// `a(u, v, acos(c))` for a cosine that may fall slightly outside [−1, 1].
 fn angle_from_cos(u: Dir, v: Dir, c: f64) -> Option<Rotational> {
     if c.abs() > 1.0 + ANGULAR_EPS {
         None
+    } else if c.abs() > 1.0 - COS_ROUNDING {
+        Some(Rotational::new(u, v, if c > 0.0 { 0.0 } else { PI }))
     } else {
         Some(Rotational::new(u, v, c.clamp(-1.0, 1.0).acos()))
     }
@@ -453,6 +465,67 @@ fn pinned_and_point_distance(
             "pinned point: segment lengths cannot match",
             (r - dm - df).max((dm - df).abs() - r),
         ),
+    }
+}
+
+/// A direction this near the parallelism's mobile vector (radians) is
+/// the same vector, rounded, and an angle this small is a parallelism:
+/// [`oriented`] then takes the world direction for exact. Over a lever of 1e3 m the rewritten locus is then off by
+/// 1e-10 m at most; a direction merely parallel within [`ANGULAR_EPS`]
+/// (1e-9 rad: 1e-7 m over 100 m) is left to the loci that turn.
+const SAME_DIRECTION: f64 = 1e-13;
+
+/// A fixed point on a mobile plane (or at a distance from a mobile line)
+/// whose normal (direction) the parallelism `rc` turns onto a known world
+/// direction `N`: the same constraint as a mobile point `x` on a fixed
+/// plane of normal `N` (at that distance from the fixed line through the
+/// fixed point along `N`), a locus that no longer turns with the rotation.
+/// Any mobile point will do for a plane (`N·R x = n·x` once `R n = N`),
+/// any point of the line for a line: `x` when it is one (a point other
+/// constraints already hold, so that the rules meet them on one point),
+/// else the element's own point. `None` for any other pair.
+pub(super) fn oriented(
+    t: &Translational,
+    rc: &Rotational,
+    x: Option<Point3<f64>>,
+) -> Option<Translational> {
+    // A parallelism, not an angle below the tolerance (1.7e-10 rad
+    // between two faces is 2.5e-8 m over 150 m).
+    if rc.alpha.abs() >= SAME_DIRECTION {
+        return None;
+    }
+    let world = |v: &Dir| {
+        (v.cross(&rc.um).norm() < SAME_DIRECTION).then(|| {
+            if v.dot(&rc.um) > 0.0 {
+                rc.uf
+            } else {
+                -rc.uf
+            }
+        })
+    };
+    match *t {
+        Translational::PlanePoint { pm, pf } => world(&pm.normal).map(|normal| {
+            let x = x.unwrap_or(pm.point);
+            let up = pm.normal.dot(&(x - pm.point));
+            Translational::PointPlane {
+                pm: x,
+                pf: Plane {
+                    point: pf + normal.into_inner() * up,
+                    normal,
+                },
+            }
+        }),
+        Translational::LinePoint { lm, pf, r } => world(&lm.dir).map(|dir| {
+            let x = x
+                .filter(|x| lm.distance_to(x) < LINEAR_EPS)
+                .unwrap_or(lm.point);
+            Translational::PointLine {
+                pm: x,
+                lf: Line { point: pf, dir },
+                r,
+            }
+        }),
+        _ => None,
     }
 }
 

@@ -237,3 +237,61 @@ fn a_mobile_line_farther_from_the_pin_than_the_fixed_point_is_incompatible() {
         other => panic!("{other:?}"),
     }
 }
+
+/// A branch whose mobile plane (through the origin, normal z) a
+/// parallelism keeps level (input 2): the mobile point (0, 0, 0.5) on the
+/// fixed plane z = 0 (input 0), and fixed point `q` on the mobile plane
+/// (input 1).
+fn level_plane_through(q: [f64; 3]) -> Vec<(Outcome, Branch)> {
+    let z = Vector3::z_axis();
+    let mut start = Branch {
+        trans: vec![
+            point_plane([0.0, 0.0, 0.5], pp([0.0; 3], [0.0, 0.0, 1.0]), 0),
+            Tagged {
+                c: Translational::PlanePoint {
+                    pm: pp([0.0; 3], [0.0, 0.0, 1.0]),
+                    pf: Point3::from(q),
+                },
+                src: Sources::one(1),
+            },
+        ]
+        .into(),
+        rot: vec![Tagged {
+            c: Rotational::new(z, z, 0.0),
+            src: Sources::one(2),
+        }]
+        .into(),
+        ..Branch::default()
+    };
+    let mut out = Vec::new();
+    combine(&mut start, &mut Vec::new(), |o, b| out.push((o, b.clone())));
+    out
+}
+
+#[test]
+fn a_fixed_point_on_a_mobile_plane_a_parallelism_levels_is_a_plane_that_does_not_turn() {
+    // The point puts the mobile plane at z = −0.5, the fixed point at z = 1:
+    // no rotation about z reconciles them, which the loci (one of them
+    // turning with the rotation) alone leave to a search.
+    match &level_plane_through([3.0, 4.0, 1.0])[..] {
+        [(Outcome::Incompatible { conflict, miss, .. }, _)] => {
+            assert_eq!(conflict.indices(), vec![0, 1, 2]);
+            // Taken on the other constraint's point: one point on two
+            // parallel planes 1.5 apart.
+            assert!((miss - 1.5).abs() < 1e-12, "{miss}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn a_level_plane_through_its_fixed_point_names_only_the_repeated_height_redundant() {
+    // The fixed point at z = −0.5: both fix the same height; the angle the
+    // pair implies is the parallelism again. Only the second height is
+    // redundant: the parallelism and the first still hold the branch.
+    let out = level_plane_through([3.0, 4.0, -0.5]);
+    let b = alive(&out);
+    assert_eq!(b.trans.len(), 1);
+    assert_eq!(b.rot.len(), 1);
+    assert_eq!(b.redundant.to_vec(), vec![1]);
+}
