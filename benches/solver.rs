@@ -102,6 +102,10 @@ fn benches(c: &mut Criterion) {
             "peg_in_hole_redundant.yaml",
             "solve/peg_in_hole_redundant (+1 redundant point on the axis, 1e-11 rounding)",
         ),
+        (
+            "face_height_and_point.yaml",
+            "solve/face_height_and_point (a face at a height and a distance: 2 dead branches, 2 subspaces)",
+        ),
     ] {
         let p = problem_in("benches/tasks", name);
         c.bench_function(row, |b| b.iter(|| solve(black_box(&p)).unwrap()));

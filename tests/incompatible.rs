@@ -274,3 +274,52 @@ fn a_live_branch_near_a_tangency_is_kept() {
     }
     assert!(checked > 150, "only {checked} complete answers");
 }
+
+/// A mobile face (through its origin, normal z) 0.2 from the floor z = 0
+/// and `reach` from the point (1, 2, 1): the face is level, so its height
+/// is 0.2 (or −0.2) and the point's distance to it is 0.8 or 1.2 (or 1.2,
+/// 0.8 below the floor), whatever the turn about z.
+fn face_above_floor_at_a_distance_from_a_point(reach: f64) -> Problem {
+    Problem {
+        mobile: vec![Element::Plane(
+            Plane::new(Point3::origin(), Vector3::z()).unwrap(),
+        )],
+        fixed: vec![
+            Element::Plane(Plane::new(Point3::origin(), Vector3::z()).unwrap()),
+            point(1.0, 2.0, 1.0),
+        ],
+        constraints: vec![
+            Constraint::new(Relation::Distance, 0, 0, 0.2),
+            Constraint::new(Relation::Distance, 0, 1, reach),
+        ],
+    }
+}
+
+#[test]
+fn a_level_face_too_near_a_point_above_the_floor_is_proven_incompatible() {
+    // Each branch's loci are two parallel planes of translations (one of
+    // them the fixed point's on the turning face): apart at every turn,
+    // which the rules see once the face's parallelism orients it.
+    let pb = face_above_floor_at_a_distance_from_a_point(0.5);
+    assert_incompatible(&pb, "a level face 0.5 from a point 1 above the floor");
+}
+
+#[test]
+fn a_level_face_at_the_point_s_distance_is_every_turn_and_slide_of_one_height() {
+    let pb = face_above_floor_at_a_distance_from_a_point(0.8);
+    let r = solve(&pb).unwrap();
+    assert_eq!(r.status, Status::UnderConstrained, "{:?}", r.diagnoses);
+    assert!(r.complete, "{:?}", r.diagnoses);
+    assert!(!r.solutions.is_empty());
+    for s in &r.solutions {
+        assert_eq!(s.dof(), 3, "{:?}", s.describe());
+        // Spread instances: the face is at height 0.2 and level in each.
+        for k in 0..16 {
+            let p: Vec<f64> = (0..3).map(|i| ((k * 3 + i) as f64 * 0.7).sin() * 2.0).collect();
+            let Some(x) = s.instance(&p) else { continue };
+            assert!(common::max_residual(&pb, &x) < 1e-9, "{:?} at {p:?}", s.describe());
+            assert!(((x * Point3::origin()).z - 0.2).abs() < 1e-9);
+            assert!((x * Vector3::z()).cross(&Vector3::z()).norm() < 1e-9);
+        }
+    }
+}
