@@ -115,9 +115,10 @@ fn benches(c: &mut Criterion) {
         b.iter(|| solve(black_box(&door)).unwrap())
     });
     let numeric = problem("pin_sight_touch.yaml");
-    c.bench_function("solve/pin_sight_touch (numeric stage, 2 poses)", |b| {
-        b.iter(|| solve(black_box(&numeric)).unwrap())
-    });
+    c.bench_function(
+        "solve/pin_sight_touch (a pin and a sight line in closed form, 2 poses)",
+        |b| b.iter(|| solve(black_box(&numeric)).unwrap()),
+    );
     c.bench_function("solve/painting", |b| {
         b.iter(|| solve(black_box(&painting)).unwrap())
     });

@@ -315,9 +315,15 @@ fn a_level_face_at_the_point_s_distance_is_every_turn_and_slide_of_one_height() 
         assert_eq!(s.dof(), 3, "{:?}", s.describe());
         // Spread instances: the face is at height 0.2 and level in each.
         for k in 0..16 {
-            let p: Vec<f64> = (0..3).map(|i| ((k * 3 + i) as f64 * 0.7).sin() * 2.0).collect();
+            let p: Vec<f64> = (0..3)
+                .map(|i| ((k * 3 + i) as f64 * 0.7).sin() * 2.0)
+                .collect();
             let Some(x) = s.instance(&p) else { continue };
-            assert!(common::max_residual(&pb, &x) < 1e-9, "{:?} at {p:?}", s.describe());
+            assert!(
+                common::max_residual(&pb, &x) < 1e-9,
+                "{:?} at {p:?}",
+                s.describe()
+            );
             assert!(((x * Point3::origin()).z - 0.2).abs() < 1e-9);
             assert!((x * Vector3::z()).cross(&Vector3::z()).norm() < 1e-9);
         }

@@ -2,9 +2,12 @@ name: pin_sight_touch
 description: >-
   A part pinned at its corner P (a fixed seat), its sight line L through a
   fixed target point S, and its top face touching a fixed probe tip T.
-  0 DOF, several poses; the rewriting rules leave the rotation and the
-  translation coupled (the face must reach the probe for the rotation the
-  pin and the sight line leave), so the numeric stage finds the poses.
+  0 DOF, 2 poses, complete: the pin turns the sight line's target into a
+  parallelism (the sight line's point at the target is where the sphere
+  about the corner of the target's distance from the seat meets the line)
+  and the probe into an angle (the face's height over the corner), so the
+  rules solve it in closed form (until 2026-12-24 the numeric stage found
+  the poses, without proof).
   Built from the pose q = [0.102598, 0.205196, 0.307794, 0.923381],
   t = [0.4, 0.1, 0.3], which is among them.
 mobile:
