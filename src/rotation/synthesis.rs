@@ -50,8 +50,12 @@ pub fn unit_vectors_with_dots(a: &Dir, ca: f64, b: &Dir, cb: f64) -> ArrayVec<Di
 pub struct Candidate {
     /// The family.
     pub family: RotFamily,
-    /// Rotational constraints found redundant on the way (input indices).
+    /// Rotational constraints found redundant on the way (input indices):
+    /// the sources of each constraint the family did not need, but for
+    /// those a constraint it needed carries too.
     pub redundant: Vec<usize>,
+    /// The sources of the constraints the family was built from.
+    needed: Sources,
 }
 
 /// Valid intervals of a [`RotFamily::TwoAngle`] parameter: where the
@@ -139,6 +143,7 @@ pub fn synthesize_into(
         out.push(Candidate {
             family: RotFamily::Free,
             redundant: vec![],
+            needed: Sources::default(),
         });
         return None;
     };
@@ -158,6 +163,7 @@ pub fn synthesize_into(
     out.push(Candidate {
         family: initial,
         redundant: vec![],
+        needed: first.src,
     });
     let mut used = first.src;
     for c in ordered {
@@ -167,10 +173,17 @@ pub fn synthesize_into(
             apply(&cand.family, &f0, &c.c, &mut buf.fams);
             for family in buf.fams.drain(..) {
                 let mut redundant = cand.redundant.clone();
+                let mut needed = cand.needed;
                 if family == cand.family {
                     redundant.extend(c.src.iter());
+                } else {
+                    needed = needed.union(&c.src);
                 }
-                buf.next.push(Candidate { family, redundant });
+                buf.next.push(Candidate {
+                    family,
+                    redundant,
+                    needed,
+                });
             }
         }
         std::mem::swap(out, &mut buf.next);
@@ -180,6 +193,10 @@ pub fn synthesize_into(
                 "the rotational constraints admit no common rotation".into(),
             ));
         }
+    }
+    for cand in out.iter_mut() {
+        let needed = cand.needed;
+        cand.redundant.retain(|&i| !needed.contains(i));
     }
     None
 }
@@ -488,5 +505,28 @@ mod tests {
             }
         }
         assert!(families > 150, "{families}");
+    }
+
+    #[test]
+    fn a_constraint_the_family_does_not_need_names_only_its_own_sources() {
+        // R z = z (input 0), then an angle derived from inputs 0 and 1 that
+        // the axis family holds throughout: only input 1 is redundant;
+        // input 0 built the family.
+        let z = Vector3::z_axis();
+        let a = 0.4f64;
+        let v = Unit::new_normalize(Vector3::new(a.sin(), 0.0, a.cos()));
+        let cs = [
+            tag(Rotational::new(z, z, 0.0)),
+            Tagged {
+                c: Rotational::new(z, v, a),
+                src: Sources::one(0).union(&Sources::one(1)),
+            },
+        ];
+        let s = synthesize(&cs);
+        let [c] = &s.candidates[..] else {
+            panic!("{s:?}")
+        };
+        assert!(matches!(c.family, RotFamily::Axis { .. }), "{:?}", c.family);
+        assert_eq!(c.redundant, vec![1]);
     }
 }

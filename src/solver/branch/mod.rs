@@ -246,7 +246,14 @@ impl<'a> BranchCtx<'a> {
         let trans = TransSet::new(&cs);
         for cand in ws.cands.iter() {
             let mut redundant: Vec<usize> = b.redundant.to_vec();
-            redundant.extend_from_slice(&cand.redundant);
+            // A rotational constraint the family did not need names its
+            // sources, but for those a translational constraint of the
+            // branch still carries.
+            let carried = b
+                .trans
+                .iter()
+                .fold(Sources::default(), |s, t| s.union(&t.src));
+            redundant.extend(cand.redundant.iter().filter(|&&i| !carried.contains(i)));
             redundant.sort_unstable();
             redundant.dedup();
             match &cand.family {
