@@ -470,9 +470,10 @@ fn pinned_and_point_distance(
 
 /// A direction this near the parallelism's mobile vector (radians) is
 /// the same vector, rounded, and an angle this small is a parallelism:
-/// [`oriented`] then takes the world direction for exact. Over a lever of 1e3 m the rewritten locus is then off by
-/// 1e-10 m at most; a direction merely parallel within [`ANGULAR_EPS`]
-/// (1e-9 rad: 1e-7 m over 100 m) is left to the loci that turn.
+/// [`oriented`] then takes the world direction for exact. Over a lever of
+/// 1e3 m the rewritten locus is then off by 1e-10 m at most; a direction
+/// merely parallel within [`ANGULAR_EPS`] (1e-9 rad: 1e-7 m over 100 m)
+/// is left to the loci that turn.
 const SAME_DIRECTION: f64 = 1e-13;
 
 /// A fixed point on a mobile plane (or at a distance from a mobile line)

@@ -244,15 +244,15 @@ impl<'a> BranchCtx<'a> {
         }
         let cs: SmallVec<[Translational; 4]> = b.trans.iter().map(|t| t.c).collect();
         let trans = TransSet::new(&cs);
+        // A rotational constraint a candidate's family did not need names
+        // its sources, but for those a translational constraint of the
+        // branch still carries.
+        let carried = b
+            .trans
+            .iter()
+            .fold(Sources::default(), |s, t| s.union(&t.src));
         for cand in ws.cands.iter() {
             let mut redundant: Vec<usize> = b.redundant.to_vec();
-            // A rotational constraint the family did not need names its
-            // sources, but for those a translational constraint of the
-            // branch still carries.
-            let carried = b
-                .trans
-                .iter()
-                .fold(Sources::default(), |s, t| s.union(&t.src));
             redundant.extend(cand.redundant.iter().filter(|&&i| !carried.contains(i)));
             redundant.sort_unstable();
             redundant.dedup();
