@@ -321,6 +321,28 @@ impl Translational {
         }
     }
 
+    /// The same constraint with the roles of the objects exchanged: it
+    /// holds at pose `(R, t)` exactly when this one holds at the inverse
+    /// pose `(Rᵀ, −Rᵀt)`, which places the fixed object in the mobile one's
+    /// frame. A point on a plane becomes a plane through a point, a point
+    /// near a line a line near a point; a fixed direction becomes a
+    /// mobile one, so what turns with `R` here is still there.
+    pub fn exchanged(&self) -> Translational {
+        match *self {
+            Translational::PointPoint { pm, pf, r } => {
+                Translational::PointPoint { pm: pf, pf: pm, r }
+            }
+            Translational::PointLine { pm, lf, r } => {
+                Translational::LinePoint { lm: lf, pf: pm, r }
+            }
+            Translational::LinePoint { lm, pf, r } => {
+                Translational::PointLine { pm: pf, lf: lm, r }
+            }
+            Translational::PointPlane { pm, pf } => Translational::PlanePoint { pm: pf, pf: pm },
+            Translational::PlanePoint { pm, pf } => Translational::PointPlane { pm: pf, pf: pm },
+        }
+    }
+
     /// The kind of [`Self::locus`] (the same at every rotation).
     pub fn locus_kind(&self) -> LocusKind {
         self.locus(&Rotation3::identity()).kind()

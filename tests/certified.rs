@@ -339,3 +339,166 @@ fn a_sight_held_in_a_face_has_its_empty_branch_proven_empty() {
         );
     }
 }
+
+/// A frame of three rods (mobile lines): the first through a ring at
+/// `rings[0]`, the second through a ring at `rings[1]`, the third lying on a
+/// table (`table`). Each rod through a ring is two equations on the
+/// translation, the rod on the table one on the rotation and one on the
+/// translation: isolated poses, none in closed form.
+struct Rods {
+    rods: [(Point3<f64>, Vector3<f64>); 3],
+    rings: [Point3<f64>; 2],
+    table: (Point3<f64>, Vector3<f64>),
+}
+
+impl Rods {
+    /// The rods at pose `x`, the rings at the given points along the
+    /// first two, the table through the third, tilted about it.
+    fn at(x: &Isometry3<f64>) -> Rods {
+        let rods = [
+            (
+                Point3::new(-0.34, -0.51, -0.58),
+                Vector3::new(-0.20, -0.94, 0.26),
+            ),
+            (
+                Point3::new(0.55, -0.22, -0.19),
+                Vector3::new(0.03, -0.52, 0.85),
+            ),
+            (
+                Point3::new(-0.15, 0.20, 0.75),
+                Vector3::new(0.35, 0.93, 0.11),
+            ),
+        ]
+        .map(|(o, d)| (o, d.normalize()));
+        let on = |(o, d): (Point3<f64>, Vector3<f64>), s: f64| x * (o + d * s);
+        let across = (x * rods[2].1)
+            .cross(&Vector3::new(0.1, -0.2, 1.0))
+            .normalize();
+        Rods {
+            rods,
+            rings: [on(rods[0], 0.7), on(rods[1], -0.4)],
+            table: (on(rods[2], 0.3), across),
+        }
+    }
+
+    fn problem(&self) -> Problem {
+        let line = |(o, d): (Point3<f64>, Vector3<f64>)| Element::Line(Line::new(o, d).unwrap());
+        Problem {
+            mobile: self.rods.iter().map(|&r| line(r)).collect(),
+            fixed: vec![
+                Element::Point(self.rings[0]),
+                Element::Point(self.rings[1]),
+                Element::Plane(Plane::new(self.table.0, self.table.1).unwrap()),
+            ],
+            constraints: (0..3)
+                .map(|k| Constraint::new(Relation::Coincident, k, k, 0.0))
+                .collect(),
+        }
+    }
+
+    /// The equations at pose `x`, written from the definitions: each
+    /// ring on its rod (`(p − X o) × X d = 0`), the third rod's point and
+    /// direction in the table.
+    fn equations(&self, x: &Isometry3<f64>) -> Vec<f64> {
+        let mut g = Vec::with_capacity(8);
+        for (ring, &(o, d)) in self.rings.iter().zip(&self.rods) {
+            g.extend((ring - x * o).cross(&(x * d)).iter());
+        }
+        let ((o, d), (q, n)) = (self.rods[2], self.table);
+        g.push(n.dot(&(x * o - q)));
+        g.push(n.dot(&(x * d)));
+        g
+    }
+
+    /// Every pose a damped Gauss–Newton reaches from `starts` random
+    /// poses (residual below 1e-11), one of each: an independent sample of
+    /// the roots, not a proof.
+    fn roots_by_descent(&self, starts: usize) -> Vec<Isometry3<f64>> {
+        let mut r = common::rng(7);
+        let mut out: Vec<Isometry3<f64>> = Vec::new();
+        for _ in 0..starts {
+            let mut x = common::pose(&mut r);
+            for _ in 0..200 {
+                let g = nalgebra::DVector::from_vec(self.equations(&x));
+                let mut j = nalgebra::DMatrix::zeros(g.len(), 6);
+                for k in 0..6 {
+                    let mut dx = [0.0; 6];
+                    dx[k] = 1e-7;
+                    let gk = nalgebra::DVector::from_vec(self.equations(&nudged(&x, &dx)));
+                    j.set_column(k, &((gk - &g) / 1e-7));
+                }
+                let jt = j.transpose();
+                let a = &jt * &j + nalgebra::DMatrix::identity(6, 6) * 1e-9;
+                let Some(step) = a.cholesky().map(|c| c.solve(&(-(&jt * &g)))) else {
+                    break;
+                };
+                let step: Vec<f64> = step.iter().map(|v| v.clamp(-0.3, 0.3)).collect();
+                x = nudged(&x, &step.try_into().unwrap());
+            }
+            let worst = self
+                .equations(&x)
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()));
+            if worst < 1e-11 && !out.iter().any(|y| same_pose(y, &x)) {
+                out.push(x);
+            }
+        }
+        out
+    }
+}
+
+/// Pose `x` moved by `dx` (translation, then a turn by the rotation vector).
+fn nudged(x: &Isometry3<f64>, dx: &[f64; 6]) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::from(x.translation.vector + Vector3::new(dx[0], dx[1], dx[2])),
+        UnitQuaternion::from_scaled_axis(Vector3::new(dx[3], dx[4], dx[5])) * x.rotation,
+    )
+}
+
+#[test]
+fn three_rods_through_two_rings_and_on_a_table_have_every_root_proven() {
+    for (k, axis) in [
+        Vector3::new(-0.66, 0.39, -0.05),
+        Vector3::new(0.2, 0.9, -0.4),
+        Vector3::new(0.0, 0.0, 1.0),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let x = Isometry3::from_parts(
+            Translation3::new(0.37, 0.96, -0.01),
+            UnitQuaternion::from_scaled_axis(axis * (1.0 + 0.4 * k as f64)),
+        );
+        let rods = Rods::at(&x);
+        let pb = rods.problem();
+        let report = solve(&pb).unwrap();
+        // Proven: the certified search left no interval of the rotation
+        // undecided (before, the loci that turn with the rods left every
+        // translation open along them, and the list was not complete).
+        assert!(report.complete, "case {k}: {:?}", report.diagnoses);
+        let poses: Vec<Isometry3<f64>> =
+            report.solutions.iter().map(|s| s.representative).collect();
+        assert!(report.solutions.iter().all(|s| s.dof() == 0), "case {k}");
+        for y in &poses {
+            let worst = rods.equations(y).iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(worst < 1e-9, "case {k}: {y:?} misses by {worst:e}");
+            assert!(common::max_residual(&pb, y) < 1e-9, "case {k}");
+        }
+        assert!(
+            poses.iter().any(|y| same_pose(y, &x)),
+            "case {k}: X* missing"
+        );
+        let sampled = rods.roots_by_descent(300);
+        assert!(
+            sampled.len() >= 2,
+            "case {k}: {} roots sampled",
+            sampled.len()
+        );
+        for y in &sampled {
+            assert!(
+                poses.iter().any(|p| same_pose(p, y)),
+                "case {k}: a root the descent reached is missing: {y:?}"
+            );
+        }
+    }
+}

@@ -267,6 +267,58 @@ mod tests {
         unit(g) * g.gen_range(0.0..1.5)
     }
 
+    /// A constraint with the objects' roles exchanged holds as far at the
+    /// inverse pose as the constraint at the pose: every kind, at random
+    /// poses (its locus's distance from the translation is the constraint's
+    /// residual in metres, the same in either object's frame).
+    #[test]
+    fn an_exchanged_constraint_is_as_far_from_holding_at_the_inverse_pose() {
+        use crate::fundamental::Translational;
+        use crate::geometry::{Line, Plane};
+        use nalgebra::{Point3, Rotation3};
+        let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for _ in 0..200 {
+            let p = |g: &mut rand_chacha::ChaCha8Rng| Point3::from(near(g));
+            let line = |g: &mut rand_chacha::ChaCha8Rng| Line::new(p(g), unit(g)).unwrap();
+            let plane = |g: &mut rand_chacha::ChaCha8Rng| Plane::new(p(g), unit(g)).unwrap();
+            let r = g.gen_range(0.0..1.0);
+            let all = [
+                Translational::PointPoint {
+                    pm: p(&mut g),
+                    pf: p(&mut g),
+                    r,
+                },
+                Translational::PointLine {
+                    pm: p(&mut g),
+                    lf: line(&mut g),
+                    r,
+                },
+                Translational::LinePoint {
+                    lm: line(&mut g),
+                    pf: p(&mut g),
+                    r,
+                },
+                Translational::PointPlane {
+                    pm: p(&mut g),
+                    pf: plane(&mut g),
+                },
+                Translational::PlanePoint {
+                    pm: plane(&mut g),
+                    pf: p(&mut g),
+                },
+            ];
+            let rot = Rotation3::from_scaled_axis(unit(&mut g) * g.gen_range(0.0..3.1));
+            let t = near(&mut g);
+            for c in all {
+                let here = distance_to(&c.locus(&rot), &t);
+                let there =
+                    distance_to(&c.exchanged().locus(&rot.inverse()), &-(rot.inverse() * t));
+                assert!((here - there).abs() < 1e-12, "{c:?}: {here} vs {there}");
+                assert_eq!(c.exchanged().exchanged(), c);
+            }
+        }
+    }
+
     /// A random locus of each kind, about the origin.
     fn locus(g: &mut impl Rng, kind: u8) -> Locus {
         match kind {

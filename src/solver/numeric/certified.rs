@@ -65,6 +65,10 @@ const TUBE_GAIN: f64 = 4.0;
 /// rounding can turn the weakest eigenvector found from cross products.
 const EIGENVECTOR_ROUNDING: f64 = 1e-10;
 
+/// Boxes of translations the subdivided test ([`Conditions::boxes_excluded`])
+/// tests at most before it gives up.
+const BOX_BUDGET: usize = 256;
+
 /// Balls of translations a cell's region is described by at most.
 pub(super) const MAX_BALLS: usize = 4;
 
@@ -158,6 +162,11 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
     // One buffer for every cell's conditions (filled in place: a returned
     // one would be copied each time).
     let mut k = Conditions::default();
+    // The constraints seen from the mobile object, for cells whose loci
+    // turn ([`excluded_exchanged`]).
+    let exchanged: Vec<Translational> = trans.iter().map(Translational::exchanged).collect();
+    let mut kx = Conditions::default();
+    let mut boxes = Boxes::new();
     while let Some((c, mut tried)) = stack.pop() {
         found.tests += 1;
         if found.tests > BUDGET[d] {
@@ -172,7 +181,17 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
             continue;
         }
         conditions_into(&r, w, trans, &mut k);
-        match k.region() {
+        let region = k.region();
+        if region == Region::Open && k.boxes_excluded(&mut boxes) {
+            continue;
+        }
+        if region != Region::Empty
+            && k.turning()
+            && excluded_exchanged(&r, w, &exchanged, &mut kx, &mut boxes)
+        {
+            continue;
+        }
+        match region {
             Region::Empty => continue,
             Region::Balls(balls) => {
                 let cell = (&c, &r, &balls[..]);
@@ -236,6 +255,33 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
     }
     Some(found)
 }
+
+/// Whether the cell of rotations within angle `w` of `r` is excluded by
+/// the constraints `exchanged` ([`Translational::exchanged`]) at the
+/// inverse rotations: the same test in the mobile object's frame, where
+/// the loci that turn in the fixed frame stand still. A locus that turns
+/// is widened by how far it sweeps over every translation the others
+/// allow, which is unbounded where they leave a direction free; in the
+/// other frame it is widened by its own extent only.
+fn excluded_exchanged(
+    r: &Rotation3<f64>,
+    w: f64,
+    exchanged: &[Translational],
+    k: &mut Conditions,
+    boxes: &mut Boxes,
+) -> bool {
+    conditions_into(&r.inverse(), w, exchanged, k);
+    match k.region() {
+        Region::Empty => true,
+        Region::Open => k.boxes_excluded(boxes),
+        Region::Balls(_) => false,
+    }
+}
+
+/// The boxes of translations the subdivided test has still to test, in
+/// the order it splits them: each a centre and half-widths in the test's
+/// frame.
+type Boxes = std::collections::VecDeque<(Vector3<f64>, Vector3<f64>)>;
 
 /// The first split of the parameters' box `[−π, π)ᵈ`.
 fn first_cells(dims: usize) -> Vec<Cell> {
@@ -301,6 +347,14 @@ impl Conditions {
         }
     }
 
+    /// Whether a row or a shell turns over the cell.
+    fn turning(&self) -> bool {
+        self.turns
+            .iter()
+            .chain(self.shells.iter().map(|(_, t)| t))
+            .any(|&t| t > 0.0)
+    }
+
     fn row(&mut self, a: Vector3<f64>, b: f64, delta: f64, turn: f64) {
         if !self.rows.is_full() {
             self.rows.push(Row { a, b, delta });
@@ -360,6 +414,7 @@ fn conditions_into(r0: &Rotation3<f64>, w: f64, trans: &[Translational], k: &mut
         }
     }
     k.spheres_to_rows();
+    k.cylinders_to_rows();
     k.bound_rows();
 }
 
@@ -484,6 +539,90 @@ impl Conditions {
             let db = s1.delta * (2.0 * s1.c.norm() + s1.delta)
                 + s0.delta * (2.0 * s0.c.norm() + s0.delta);
             self.row(a, b, db, 2.0 * (s0.delta + s1.delta));
+        }
+    }
+
+    /// Whether no translation within the bound meets every widened row and
+    /// shell, by halving boxes of translations (breadth first, at most
+    /// [`BOX_BUDGET`] tests): a box goes when one row or one shell misses
+    /// it. The frame's third axis is the first row's normal, so a box
+    /// starts as that row's slab. For loci the rows do not bound (the
+    /// cylinders of points near lines, a plane beside them), whose
+    /// intersection the other tests cannot judge.
+    fn boxes_excluded(&self, boxes: &mut Boxes) -> bool {
+        let top = self.bound;
+        if !top.is_finite() {
+            return false;
+        }
+        let mut start = (Vector3::zeros(), Vector3::repeat(top));
+        let e3 = match self.rows.first() {
+            Some(row) if row.a.norm() > 0.0 => {
+                let n = row.a.norm();
+                start.0.z = row.b / n;
+                start.1.z = row.delta / n;
+                row.a / n
+            }
+            _ => Vector3::z(),
+        };
+        let (e1, e2) = plane_basis(&nalgebra::Unit::new_unchecked(e3));
+        let frame = Matrix3::from_columns(&[e1, e2, e3]);
+        boxes.clear();
+        boxes.push_back(start);
+        let mut tests = 0;
+        while let Some((m, h)) = boxes.pop_front() {
+            tests += 1;
+            if tests > BOX_BUDGET {
+                return false;
+            }
+            let c = frame * m;
+            let rho = h.norm();
+            let out = c.norm() - rho > top
+                || self.rows.iter().any(|row| {
+                    let spread = (frame.transpose() * row.a).abs().dot(&h);
+                    (row.a.dot(&c) - row.b).abs() > row.delta + spread
+                })
+                || self.shells.iter().any(|(s, _)| {
+                    let q = s.perp(c - s.c).norm();
+                    q - rho > s.r + s.delta || q + rho < s.r - s.delta
+                });
+            if out {
+                continue;
+            }
+            let k = h.imax();
+            let mut half = h;
+            half[k] *= 0.5;
+            for sign in [1.0, -1.0] {
+                let mut centre = m;
+                centre[k] += sign * half[k];
+                boxes.push_back((centre, half));
+            }
+        }
+        true
+    }
+
+    /// The plane of each pair of cylinders about one direction `d` that
+    /// does not turn over the box (the first about it with each other
+    /// one): with `P` the projection across `d`,
+    /// `2P(c₁ − c₀)·t = r₀² − r₁² − |Pc₀|² + |Pc₁|²`.
+    fn cylinders_to_rows(&mut self) {
+        let fixed_axis =
+            |(s, turn): &(Shell, f64)| s.axis.filter(|_| *turn == 0.0).map(|d| (*s, d));
+        let cylinders: ArrayVec<(Shell, Vector3<f64>), 16> =
+            self.shells.iter().filter_map(fixed_axis).collect();
+        for (j, (s1, d1)) in cylinders.iter().enumerate() {
+            let Some((s0, d)) = cylinders[..j].iter().find(|(_, d0)| d0 == d1 || *d0 == -d1) else {
+                continue;
+            };
+            let across = |v: Vector3<f64>| v - d * d.dot(&v);
+            let (p0, p1) = (across(s0.c), across(s1.c));
+            let a = 2.0 * (p1 - p0);
+            let b = s0.r * s0.r - s1.r * s1.r - p0.norm_squared() + p1.norm_squared();
+            // |ΔPc| ≤ |Δc| ≤ δ: b moves as for two spheres; a moves by
+            // |Δa| ≤ 2(δ₀ + δ₁) across d, where |Pt| ≤ |Pc₀| + r₀ + δ₀.
+            let db = s1.delta * (2.0 * p1.norm() + s1.delta)
+                + s0.delta * (2.0 * p0.norm() + s0.delta)
+                + 2.0 * (s0.delta + s1.delta) * (p0.norm() + s0.r + s0.delta);
+            self.row(a, b, db, 0.0);
         }
     }
 
@@ -745,6 +884,71 @@ mod tests {
             params: &|r| Some([r.scaled_axis().z, 0.0]),
             length: 1.0,
         }
+    }
+
+    /// A fixed line along z through `(x, 0, 0)` that a mobile point at
+    /// (0.1, 0.2, 0) is `r` from.
+    fn near_z(x: f64, r: f64) -> Translational {
+        let lf = Line::new(Point3::new(x, 0.0, 0.0), Vector3::z()).unwrap();
+        Translational::PointLine {
+            pm: Point3::new(0.1, 0.2, 0.0),
+            lf,
+            r,
+        }
+    }
+
+    /// Two cylinders about parallel axes 3 apart, of radii 1 and 1.5, and
+    /// the plane z = 0: they never meet, which only the plane of the
+    /// cylinders' difference shows (the other row leaves a plane of
+    /// translations).
+    #[test]
+    fn two_parallel_cylinders_that_miss_are_excluded_by_their_difference() {
+        let mut k = Conditions::default();
+        let floor = Translational::PointPlane {
+            pm: Point3::new(0.3, 0.0, 0.0),
+            pf: Plane::new(Point3::origin(), Vector3::z()).unwrap(),
+        };
+        let apart = [near_z(0.0, 1.0), near_z(3.0, 1.5), floor];
+        let close = [near_z(0.0, 1.0), near_z(2.0, 1.5), floor];
+        conditions_into(&Rotation3::identity(), 1e-3, &apart, &mut k);
+        assert_eq!(k.rows.len(), 2);
+        assert_eq!(k.region(), Region::Empty);
+        // Radii 1 and 1.5 about axes 2 apart meet: not excluded.
+        conditions_into(&Rotation3::identity(), 1e-3, &close, &mut k);
+        assert_ne!(k.region(), Region::Empty);
+    }
+
+    /// Three cylinders about the axes x, y and z, of radius `r`, and the
+    /// plane z = 0.5 (a point on them all is at `(±a, ±a, 0.5)` with
+    /// `a² + 0.25 = r²`, `2a² = r²`): they meet for `r = √0.5` and nowhere
+    /// for `r = 0.6`, which no row shows (the cylinders' axes cross); the
+    /// boxes decide.
+    #[test]
+    fn cylinders_about_crossing_axes_that_miss_are_excluded_by_boxes() {
+        let about = |d: Vector3<f64>, r: f64| Translational::PointLine {
+            pm: Point3::origin(),
+            lf: Line::new(Point3::origin(), d).unwrap(),
+            r,
+        };
+        let plane = Plane::new(Point3::new(0.0, 0.0, 0.5), Vector3::z()).unwrap();
+        let set = |r: f64| {
+            [
+                about(Vector3::x(), r),
+                about(Vector3::y(), r),
+                about(Vector3::z(), r),
+                Translational::PointPlane {
+                    pm: Point3::origin(),
+                    pf: plane,
+                },
+            ]
+        };
+        let mut k = Conditions::default();
+        let mut boxes = Boxes::new();
+        conditions_into(&Rotation3::identity(), 1e-9, &set(0.6), &mut k);
+        assert_eq!(k.region(), Region::Open);
+        assert!(k.boxes_excluded(&mut boxes));
+        conditions_into(&Rotation3::identity(), 1e-9, &set(0.5f64.sqrt()), &mut k);
+        assert!(!k.boxes_excluded(&mut boxes));
     }
 
     /// A mobile point at (1, 0, 0) turning about z, on the fixed plane
