@@ -123,7 +123,15 @@ fn suspect(problem: &Problem, sol: &Solution) -> bool {
             own = own.max(r);
         }
     }
-    own > SUSPECT_RESIDUAL || carried > SUSPECT_REDUNDANT
+    // Where the input holds redundant constraints, those it was built
+    // from hold only as well as the input's own rounding lets them: the
+    // rules merged them with the redundant ones within a tolerance.
+    let rounding = if sol.redundant.is_empty() {
+        SUSPECT_RESIDUAL
+    } else {
+        SUSPECT_REDUNDANT
+    };
+    own > rounding || carried > SUSPECT_REDUNDANT
 }
 
 /// Whether mobile element `m` is where it was at pose `a` at pose `b`
@@ -165,7 +173,10 @@ const POLISHED_POSE: &str = "pose polished by a damped Gauss–Newton descent on
 /// A residual above this at a subspace's representative or first instance,
 /// of a constraint its closed form holds by construction, is not rounding
 /// (which leaves about 1e-15 per metre of coordinate): the subspace is
-/// then checked at [`SPREAD_SAMPLES`] instances as well.
+/// then checked at [`SPREAD_SAMPLES`] instances as well. Beside a
+/// constraint named redundant the bound is [`SUSPECT_REDUNDANT`]: the
+/// rules merged the two within a tolerance, so the input's own rounding
+/// reaches both.
 const SUSPECT_RESIDUAL: f64 = 1e-12;
 
 /// The same for a constraint a rule dropped as redundant within its
