@@ -103,6 +103,14 @@ fn benches(c: &mut Criterion) {
             "solve/peg_in_hole_redundant (+1 redundant point on the axis, 1e-11 rounding)",
         ),
         (
+            "pin_in_slot.yaml",
+            "solve/pin_in_slot (clean: a slide and a turn, a dead branch)",
+        ),
+        (
+            "pin_in_slot_redundant.yaml",
+            "solve/pin_in_slot_redundant (+1 redundant point on the floor, 1e-11 rounding)",
+        ),
+        (
             "face_height_and_point.yaml",
             "solve/face_height_and_point (a face at a height and a distance: 2 dead branches, 2 subspaces)",
         ),
