@@ -164,7 +164,7 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
     let mut k = Conditions::default();
     // The constraints seen from the mobile object, for cells whose loci
     // turn ([`excluded_exchanged`]).
-    let exchanged: Vec<Translational> = trans.iter().map(Translational::exchanged).collect();
+    let mut exchanged: Vec<Translational> = Vec::new();
     let mut kx = Conditions::default();
     let mut boxes = Boxes::new();
     while let Some((c, mut tried)) = stack.pop() {
@@ -185,11 +185,13 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
         if region == Region::Open && k.boxes_excluded(&mut boxes) {
             continue;
         }
-        if region != Region::Empty
-            && k.turning()
-            && excluded_exchanged(&r, w, &exchanged, &mut kx, &mut boxes)
-        {
-            continue;
+        if region != Region::Empty && k.turning() {
+            if exchanged.is_empty() {
+                exchanged.extend(trans.iter().map(Translational::exchanged));
+            }
+            if excluded_exchanged(&r, w, &exchanged, &mut kx, &mut boxes) {
+                continue;
+            }
         }
         match region {
             Region::Empty => continue,
@@ -605,15 +607,21 @@ impl Conditions {
     /// one): with `P` the projection across `d`,
     /// `2P(c₁ − c₀)·t = r₀² − r₁² − |Pc₀|² + |Pc₁|²`.
     fn cylinders_to_rows(&mut self) {
-        let fixed_axis =
-            |(s, turn): &(Shell, f64)| s.axis.filter(|_| *turn == 0.0).map(|d| (*s, d));
-        let cylinders: ArrayVec<(Shell, Vector3<f64>), 16> =
-            self.shells.iter().filter_map(fixed_axis).collect();
-        for (j, (s1, d1)) in cylinders.iter().enumerate() {
-            let Some((s0, d)) = cylinders[..j].iter().find(|(_, d0)| d0 == d1 || *d0 == -d1) else {
+        // The axis of shell k when it is a cylinder whose axis stands still.
+        let fixed_axis = |shells: &[(Shell, f64)], k: usize| match shells[k] {
+            (s, 0.0) => s.axis,
+            _ => None,
+        };
+        for j in 1..self.shells.len() {
+            let Some(d1) = fixed_axis(&self.shells, j) else {
                 continue;
             };
-            let across = |v: Vector3<f64>| v - d * d.dot(&v);
+            let same = |d0: Vector3<f64>| d0 == d1 || d0 == -d1;
+            let Some(i) = (0..j).find(|&i| fixed_axis(&self.shells, i).is_some_and(same)) else {
+                continue;
+            };
+            let (s0, s1) = (self.shells[i].0, self.shells[j].0);
+            let across = |v: Vector3<f64>| v - d1 * d1.dot(&v);
             let (p0, p1) = (across(s0.c), across(s1.c));
             let a = 2.0 * (p1 - p0);
             let b = s0.r * s0.r - s1.r * s1.r - p0.norm_squared() + p1.norm_squared();
