@@ -18,15 +18,21 @@ pub(super) const MAX_EQUATIONS: usize = 40;
 
 /// How the gradient of one equation can change over a box where the
 /// rotation turns by at most `w` and the translation moves by at most `ρ`
-/// (metres): each parameter's entry by `pw·w + pr·ρ + pwr·w·ρ`, the
-/// translation's part (its norm) by `tw·w + tr·ρ`.
+/// (metres): each parameter's entry by `pw·w + pr·ρ + pwr·w·ρ + prr·ρ² +
+/// pwrr·w·ρ²`, the translation's part (its norm) by `tw·w + tr·ρ +
+/// twr·w·ρ + tww·w² + twwr·w²·ρ`.
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Change {
     pw: f64,
     pr: f64,
     pwr: f64,
+    prr: f64,
+    pwrr: f64,
     tw: f64,
     tr: f64,
+    twr: f64,
+    tww: f64,
+    twwr: f64,
 }
 
 /// One scalar equation at a point: its value, its gradient over the
@@ -42,8 +48,7 @@ pub(super) struct Equation {
 }
 
 /// The equations of `trans` and of the family's extra conditions at the
-/// family's rotation `r` and translation `t`, or `None` when one has no
-/// bound here (a line at a positive distance from a point) or there are
+/// family's rotation `r` and translation `t`, or `None` when there are
 /// more than a system holds.
 ///
 /// Written into `eqs` (cleared first), so the caller's buffer is filled in
@@ -107,7 +112,9 @@ pub(super) fn equations_into(
                     eqs.push(turning(e, &pf.coords, e.dot(&lm.point.coords)));
                 }
             }
-            Translational::LinePoint { .. } => return None,
+            Translational::LinePoint { lm, pf, r: d } => {
+                eqs.push(line_at_distance(r, &turn, &lm, &pf, d, t));
+            }
             Translational::PointPoint { pm, pf, r: d } => {
                 let u = r * pm.coords + t - pf.coords;
                 eqs.push(shell(&turn(&(r * pm.coords)), &u, pm.coords.norm(), d));
@@ -160,7 +167,55 @@ fn turning_normal(
             pr: 1.0,
             pwr: 2.0,
             tw: 1.0,
-            tr: 0.0,
+            ..Change::default()
+        },
+        metric: true,
+    }
+}
+
+/// `(|g|² − d²)/(2d)` for a fixed point `pf` at distance `d` from a mobile
+/// line `(p, dir)`: `g = Eᵀ(t − pf) + Eᵀ(R p)` with `E = R·[e₁ e₂]` across
+/// the line, so `|g|` is the point's distance from it.
+///
+/// Over the box `E` turns by at most `w` (a 2-norm), `x = t − pf` moves by
+/// `ρ` (|x| ≤ o + ρ, o = |x₀|), so `g` moves by `δg ≤ w(o + ρ) + ρ`. The
+/// translation part `E g/d` then changes by `(w(G + δg) + δg)/d` (G =
+/// |g₀|), and each parameter's entry `gᵀhᵢ/d`, with `hᵢ = −Eᵀ(ωᵢ × x)`
+/// (|hᵢ| ≤ o + ρ; it moves by `2w(o + ρ) + ρ`, ωᵢ turning by `w` too), by
+/// `(δg·(o + ρ) + G·(2w(o + ρ) + ρ))/d`: expanded into [`Change`]'s terms.
+fn line_at_distance(
+    r: &Rotation3<f64>,
+    turn: &dyn Fn(&Vector3<f64>) -> [Vector3<f64>; 2],
+    lm: &crate::geometry::Line,
+    pf: &nalgebra::Point3<f64>,
+    d: f64,
+    t: &Vector3<f64>,
+) -> Equation {
+    let (e1, e2) = plane_basis(&lm.dir);
+    let x = t - pf.coords;
+    let across = [r * e1, r * e2];
+    let g = across.map(|e| e.dot(&x) + e.dot(&(r * lm.point.coords)));
+    let (o, big_g) = (x.norm(), g[0].hypot(g[1]));
+    let h = |i: usize| across.map(|e| turn(&e)[i].dot(&x));
+    let (h0, h1) = (h(0), h(1));
+    Equation {
+        f: (g[0] * g[0] + g[1] * g[1] - d * d) / (2.0 * d),
+        dp: [
+            (g[0] * h0[0] + g[1] * h0[1]) / d,
+            (g[0] * h1[0] + g[1] * h1[1]) / d,
+        ],
+        dt: (across[0] * g[0] + across[1] * g[1]) / d,
+        change: Change {
+            pw: (o * o + 2.0 * big_g * o) / d,
+            pr: (o + big_g) / d,
+            pwr: 2.0 * (o + big_g) / d,
+            prr: 1.0 / d,
+            pwrr: 1.0 / d,
+            tw: (big_g + o) / d,
+            tr: 1.0 / d,
+            twr: 2.0 / d,
+            tww: o / d,
+            twwr: 1.0 / d,
         },
         metric: true,
     }
@@ -179,9 +234,9 @@ fn shell(du: &[Vector3<f64>; 2], u: &Vector3<f64>, v: f64, d: f64) -> Equation {
         change: Change {
             pw: (v * v + 2.0 * u.norm() * v) / d,
             pr: v / d,
-            pwr: 0.0,
             tw: v / d,
             tr: 1.0 / d,
+            ..Change::default()
         },
         metric: true,
     }
@@ -229,11 +284,105 @@ pub(super) fn change_row(e: &Equation, length: f64, dims: usize, w: f64, rad: &V
     let rho = length * rad.fixed_rows::<3>(0).norm();
     let c = &e.change;
     let unit = if e.metric { length } else { 1.0 };
-    let dp = (c.pw * w + c.pr * rho + c.pwr * w * rho) / unit;
-    let dt = c.tw * w + c.tr * rho;
+    let dp = (c.pw * w + c.pr * rho + c.pwr * w * rho + (c.prr + c.pwrr * w) * rho * rho) / unit;
+    let dt = c.tw * w + c.tr * rho + c.twr * w * rho + (c.tww + c.twwr * rho) * w * w;
     Vector5::from_fn(|j, _| match j {
         0..P => dt,
         _ if j - P < dims => dp,
         _ => 0.0,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Line;
+    use nalgebra::{Point3, Unit};
+    use rand::{Rng, SeedableRng};
+
+    type Rng8 = rand_chacha::ChaCha8Rng;
+
+    fn unit(g: &mut Rng8) -> Unit<Vector3<f64>> {
+        loop {
+            let v = Vector3::from_fn(|_, _| g.gen_range(-1.0..1.0));
+            if (0.2..1.0).contains(&v.norm()) {
+                return Unit::new_normalize(v);
+            }
+        }
+    }
+
+    /// A fixed point at a distance from a mobile line turning over a cone
+    /// (`R = Rot(v, φ)·Rot(u, ψ)`): at points of random boxes (turns only,
+    /// moves only, both; corners and inside), its gradient stays within
+    /// [`change_row`]'s bound of the centre's, and somewhere comes near it
+    /// (a bound far looser than the geometry would prove little).
+    #[test]
+    fn a_line_s_distance_from_a_point_changes_within_its_bound() {
+        let mut g = Rng8::seed_from_u64(3);
+        let mut worst: f64 = 0.0;
+        for case in 0..300 {
+            let (u, v) = (unit(&mut g), unit(&mut g));
+            let rot = |p: &[f64; 2]| {
+                Rotation3::from_axis_angle(&v, p[0]) * Rotation3::from_axis_angle(&u, p[1])
+            };
+            let point = |g: &mut Rng8, s: f64| Point3::from(unit(g).into_inner() * s);
+            let lm = Line::new(point(&mut g, 0.7), unit(&mut g).into_inner()).unwrap();
+            let pf = point(&mut g, 1.3);
+            let d = g.gen_range(0.1..1.5);
+            let p0 = [g.gen_range(-3.0..3.0), g.gen_range(-3.0..3.0)];
+            let t0 = unit(&mut g).into_inner();
+            let mut h = [g.gen_range(0.0..0.3), g.gen_range(0.0..0.3)];
+            let mut rho = g.gen_range(0.0..0.5);
+            match case % 3 {
+                0 => rho = 0.0,
+                1 => h = [0.0, 0.0],
+                _ => {}
+            }
+            let at = |p: &[f64; 2], t: &Vector3<f64>| {
+                let r = rot(p);
+                let om = [v.into_inner(), r * u.into_inner()];
+                let turn = |x: &Vector3<f64>| [om[0].cross(x), om[1].cross(x)];
+                line_at_distance(&r, &turn, &lm, &pf, d, t)
+            };
+            let e0 = at(&p0, &t0);
+            let side = rho / 3f64.sqrt();
+            let rad = Vector5::new(side, side, side, h[0], h[1]);
+            let bound = change_row(&e0, 1.0, 2, h[0] + h[1], &rad);
+            for k in 0..40 {
+                let mut s = || match k % 2 {
+                    0 => g.gen_range(-1.0..1.0),
+                    _ if g.gen_bool(0.5) => 1.0,
+                    _ => -1.0,
+                };
+                let p = [p0[0] + h[0] * s(), p0[1] + h[1] * s()];
+                let t = t0
+                    + unit(&mut g).into_inner()
+                        * rho
+                        * if k % 2 == 0 {
+                            g.gen_range(0.0..1.0)
+                        } else {
+                            1.0
+                        };
+                let e = at(&p, &t);
+                let moved = [
+                    (e.dt - e0.dt).norm(),
+                    (e.dp[0] - e0.dp[0]).abs(),
+                    (e.dp[1] - e0.dp[1]).abs(),
+                ];
+                for (m, b) in moved.into_iter().zip([bound[0], bound[P], bound[P + 1]]) {
+                    assert!(m <= b + 1e-12, "case {case}: moved {m:e} past {b:e}");
+                    worst = worst.max(m / (b + 1e-12));
+                }
+            }
+            // The value is the distance's: (|g|² − d²)/(2d), zero on it.
+            let r0 = rot(&p0);
+            let on_line = r0 * lm.point.coords + t0;
+            let dist = (pf.coords - on_line)
+                .cross(&(r0 * lm.dir.into_inner()))
+                .norm();
+            assert!((e0.f - (dist * dist - d * d) / (2.0 * d)).abs() < 1e-12);
+        }
+        assert!(worst > 0.2, "the bound is never approached: {worst}");
+        println!("largest share of the bound taken: {worst:.2}");
+    }
 }
