@@ -66,8 +66,10 @@ const TUBE_GAIN: f64 = 4.0;
 const EIGENVECTOR_ROUNDING: f64 = 1e-10;
 
 /// Boxes of translations the subdivided test ([`Conditions::boxes_excluded`])
-/// tests at most before it gives up.
+/// tests at most on one cell before it gives up, and over one search (about
+/// a millisecond: past it, the cells are only halved).
 const BOX_BUDGET: usize = 256;
+const SEARCH_BOXES: usize = 16_384;
 
 /// Cells wider than this (radians) are halved before the boxes are tried:
 /// their loci are widened too far for boxes to part what the other tests
@@ -172,7 +174,7 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
     // turn ([`excluded_exchanged`]).
     let mut exchanged: Vec<Translational> = Vec::new();
     let mut kx = Conditions::default();
-    let mut boxes = Boxes::new();
+    let mut boxes = Boxes::new(SEARCH_BOXES);
     while let Some((c, mut tried)) = stack.pop() {
         found.tests += 1;
         if found.tests > BUDGET[d] {
@@ -281,15 +283,27 @@ fn excluded_exchanged(
     conditions_into(&r.inverse(), w, exchanged, k);
     match k.region() {
         Region::Empty => true,
-        Region::Open => k.boxes_excluded(boxes),
+        Region::Open => w <= BOX_RADIUS && k.boxes_excluded(boxes),
         Region::Balls(_) => false,
     }
 }
 
 /// The boxes of translations the subdivided test has still to test, in
-/// the order it splits them: each a centre and half-widths in the test's
-/// frame.
-type Boxes = std::collections::VecDeque<(Vector3<f64>, Vector3<f64>)>;
+/// the order it splits them (each a centre and half-widths in the test's
+/// frame), and how many it may still test in this search.
+struct Boxes {
+    queue: std::collections::VecDeque<(Vector3<f64>, Vector3<f64>)>,
+    left: usize,
+}
+
+impl Boxes {
+    fn new(left: usize) -> Self {
+        Boxes {
+            queue: std::collections::VecDeque::new(),
+            left,
+        }
+    }
+}
 
 /// The first split of the parameters' box `[−π, π)ᵈ`.
 fn first_cells(dims: usize) -> Vec<Cell> {
@@ -574,14 +588,15 @@ impl Conditions {
         };
         let (e1, e2) = plane_basis(&nalgebra::Unit::new_unchecked(e3));
         let frame = Matrix3::from_columns(&[e1, e2, e3]);
-        boxes.clear();
-        boxes.push_back(start);
+        boxes.queue.clear();
+        boxes.queue.push_back(start);
         let mut tests = 0;
-        while let Some((m, h)) = boxes.pop_front() {
+        while let Some((m, h)) = boxes.queue.pop_front() {
             tests += 1;
-            if tests > BOX_BUDGET {
+            if tests > BOX_BUDGET || boxes.left == 0 {
                 return false;
             }
+            boxes.left -= 1;
             let c = frame * m;
             let rho = h.norm();
             let out = c.norm() - rho > top
@@ -602,7 +617,7 @@ impl Conditions {
             for sign in [1.0, -1.0] {
                 let mut centre = m;
                 centre[k] += sign * half[k];
-                boxes.push_back((centre, half));
+                boxes.queue.push_back((centre, half));
             }
         }
         true
@@ -957,7 +972,7 @@ mod tests {
             ]
         };
         let mut k = Conditions::default();
-        let mut boxes = Boxes::new();
+        let mut boxes = Boxes::new(SEARCH_BOXES);
         conditions_into(&Rotation3::identity(), 1e-9, &set(0.6), &mut k);
         assert_eq!(k.region(), Region::Open);
         assert!(k.boxes_excluded(&mut boxes));
