@@ -190,10 +190,10 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
         }
         conditions_into(&r, w, trans, &mut k);
         let region = k.region();
-        if region == Region::Open && w <= BOX_RADIUS && k.boxes_excluded(&mut boxes) {
+        if k.excluded(&region, w, &mut boxes) {
             continue;
         }
-        if region != Region::Empty && k.turning() {
+        if k.turning() {
             if exchanged.is_empty() {
                 exchanged.extend(trans.iter().map(Translational::exchanged));
             }
@@ -201,30 +201,26 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
                 continue;
             }
         }
-        match region {
-            Region::Empty => continue,
-            Region::Balls(balls) => {
-                let cell = (&c, &r, &balls[..]);
-                // Polished (counted), unless this cell's polishes came to
-                // nothing new before.
-                let mut polished = false;
-                let mut counted = |x: &Rotation3<f64>, thorough| {
-                    polished = true;
-                    polish(x, thorough)
-                };
-                let mut skip = |_: &Rotation3<f64>, _| None;
-                let p: &mut Polish = if tried { &mut skip } else { &mut counted };
-                let (all, new) = settled_all(fam, trans, cell, &found.roots, &proven, p);
-                let known = found.roots.len();
-                for x in new {
-                    keep(fam, trans, x, &mut found.roots, &mut proven);
-                }
-                tried |= polished && found.roots.len() == known;
-                if all {
-                    continue;
-                }
+        if let Region::Balls(balls) = region {
+            let cell = (&c, &r, &balls[..]);
+            // Polished (counted), unless this cell's polishes came to
+            // nothing new before.
+            let mut polished = false;
+            let mut counted = |x: &Rotation3<f64>, thorough| {
+                polished = true;
+                polish(x, thorough)
+            };
+            let mut skip = |_: &Rotation3<f64>, _| None;
+            let p: &mut Polish = if tried { &mut skip } else { &mut counted };
+            let (all, new) = settled_all(fam, trans, cell, &found.roots, &proven, p);
+            let known = found.roots.len();
+            for x in new {
+                keep(fam, trans, x, &mut found.roots, &mut proven);
             }
-            Region::Open => {}
+            tried |= polished && found.roots.len() == known;
+            if all {
+                continue;
+            }
         }
         let nearest = |roots: &[Rotation3<f64>]| {
             roots
@@ -281,11 +277,7 @@ fn excluded_exchanged(
     boxes: &mut Boxes,
 ) -> bool {
     conditions_into(&r.inverse(), w, exchanged, k);
-    match k.region() {
-        Region::Empty => true,
-        Region::Open => w <= BOX_RADIUS && k.boxes_excluded(boxes),
-        Region::Balls(_) => false,
-    }
+    k.excluded(&k.region(), w, boxes)
 }
 
 /// The boxes of translations the subdivided test has still to test, in
@@ -366,6 +358,17 @@ impl Conditions {
     fn limit(&mut self, a: Vector3<f64>, b: f64, turn: f64) {
         if !self.limits.is_full() {
             self.limits.push((a, b, turn));
+        }
+    }
+
+    /// Whether the cell (radius `w`) whose conditions leave `region` is
+    /// excluded: nothing left, or an open region that the boxes part
+    /// ([`Self::boxes_excluded`], on cells no wider than [`BOX_RADIUS`]).
+    fn excluded(&self, region: &Region, w: f64, boxes: &mut Boxes) -> bool {
+        match region {
+            Region::Empty => true,
+            Region::Open => w <= BOX_RADIUS && self.boxes_excluded(boxes),
+            Region::Balls(_) => false,
         }
     }
 

@@ -194,7 +194,9 @@ fn line_at_distance(
     let (e1, e2) = plane_basis(&lm.dir);
     let x = t - pf.coords;
     let across = [r * e1, r * e2];
-    let g = across.map(|e| e.dot(&x) + e.dot(&(r * lm.point.coords)));
+    // (R eₖ)·(t − pf + R p) = (R eₖ)·(t − pf) + eₖ·p.
+    let from_line = x + r * lm.point.coords;
+    let g = across.map(|e| e.dot(&from_line));
     let (o, big_g) = (x.norm(), g[0].hypot(g[1]));
     let h = |i: usize| across.map(|e| turn(&e)[i].dot(&x));
     let (h0, h1) = (h(0), h(1));
