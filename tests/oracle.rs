@@ -819,6 +819,13 @@ fn replay() {
         println!("{name} seed {seed}");
         let mut r = rng(100_000 * (k as u64 + 1) + seed);
         let (pb, x) = gen(&mut r);
+        // PMF_TWIN: its redundant twin, as `practical_configurations_with_redundant_extras`.
+        let pb = if std::env::var("PMF_TWIN").is_ok() {
+            let extra = with_extras(&mut r, &pb, &x, 1 + seed as usize % 2);
+            rounded(&mut r, &extra, 1e-11)
+        } else {
+            pb
+        };
         (pb, x, r)
     } else {
         let n: usize = std::env::var("PMF_N").unwrap().parse().unwrap();
@@ -841,6 +848,20 @@ fn replay() {
         println!("residual at X*: {:e}", residual(&pb, c, &x));
     }
     let rep = solve(&pb).unwrap();
+    // PMF_REPS=N: solve N times more, timed (for a profiler).
+    if let Some(reps) = std::env::var("PMF_REPS")
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok())
+    {
+        let t0 = std::time::Instant::now();
+        for _ in 0..reps {
+            std::hint::black_box(solve(&pb).ok());
+        }
+        println!(
+            "{:.1} µs a solve",
+            t0.elapsed().as_secs_f64() * 1e6 / f64::from(reps)
+        );
+    }
     if std::env::var("PMF_OTHER_REFERENCE").is_ok() {
         let other = pose(&mut r);
         let b = pmf::solve_with(

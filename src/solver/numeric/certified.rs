@@ -46,6 +46,12 @@ const FIRST_SPLIT_2D: usize = 16;
 /// Relative margin added to every widening: rounding of the evaluation.
 const SLACK: f64 = 1e-12;
 
+/// Loci that miss by less than this (relative to the task's extent) meet
+/// for the search: far inside the 1e-9 promise, far above the rounding
+/// CAD data carries (a redundant constraint off by 1e-11 m is consistent,
+/// and the branch holding it is not proven incompatible).
+const MISS_ALLOWED: f64 = 1e-10;
+
 /// The tightest row's widening is at least this fraction of the loosest's.
 const WEIGHT_SPREAD: f64 = 1e-4;
 
@@ -108,7 +114,9 @@ pub struct Family<'a> {
     pub off: &'a dyn Fn(&Rotation3<f64>, f64) -> bool,
     /// The unit angular velocity of each parameter at a rotation `R` of
     /// the family (`∂R/∂pᵢ = [ωᵢ]×·R`); each turns by at most the radius
-    /// over a cell.
+    /// over a cell, and the cell's rotations about its centre's `R` are
+    /// `Rot(ω₀, δ₀)·Rot(ω₁, δ₁)·R` (an axis: `Rot(a, δ)·R`; a cone
+    /// `Rot(v, φ)·A·Rot(u, ψ)`: `Rot(v, δφ)·Rot(R u, δψ)·R`).
     pub omega: &'a dyn Fn(&Rotation3<f64>) -> [Vector3<f64>; 2],
     /// The parameters of a rotation of the family.
     pub params: &'a dyn Fn(&Rotation3<f64>) -> Option<[f64; 2]>,
@@ -182,13 +190,16 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
         }
         let r = (fam.rot)(&c.centre);
         let w = (fam.radius)(&c.half);
+        let sweep = Sweep::of(fam, &c, r, w);
         let off = |a: &crate::fundamental::Rotational| {
-            (crate::geometry::angle_between(&(r * a.um.into_inner()), &a.uf) - a.alpha).abs()
+            let rum = r * a.um.into_inner();
+            (crate::geometry::angle_between(&rum, &a.uf) - a.alpha).abs()
+                > sweep.moved(&rum) + SLACK
         };
-        if fam.also.iter().any(|a| off(a) > w + SLACK) || (fam.off)(&r, w) {
+        if fam.also.iter().any(off) || (fam.off)(&r, w) {
             continue;
         }
-        conditions_into(&r, w, trans, &mut k);
+        conditions_into(&sweep, trans, fam.length * MISS_ALLOWED, &mut k);
         let region = k.region();
         if k.excluded(&region, w, &mut boxes) {
             continue;
@@ -197,7 +208,12 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
             if exchanged.is_empty() {
                 exchanged.extend(trans.iter().map(Translational::exchanged));
             }
-            if excluded_exchanged(&r, w, &exchanged, &mut kx, &mut boxes) {
+            if excluded_exchanged(
+                &sweep,
+                (&exchanged, fam.length * MISS_ALLOWED),
+                &mut kx,
+                &mut boxes,
+            ) {
                 continue;
             }
         }
@@ -262,7 +278,7 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
     Some(found)
 }
 
-/// Whether the cell of rotations within angle `w` of `r` is excluded by
+/// Whether the cell of rotations `sweep` is excluded by
 /// the constraints `exchanged` ([`Translational::exchanged`]) at the
 /// inverse rotations: the same test in the mobile object's frame, where
 /// the loci that turn in the fixed frame stand still. A locus that turns
@@ -270,14 +286,13 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
 /// allow, which is unbounded where they leave a direction free; in the
 /// other frame it is widened by its own extent only.
 fn excluded_exchanged(
-    r: &Rotation3<f64>,
-    w: f64,
-    exchanged: &[Translational],
+    sweep: &Sweep,
+    (exchanged, allowed): (&[Translational], f64),
     k: &mut Conditions,
     boxes: &mut Boxes,
 ) -> bool {
-    conditions_into(&r.inverse(), w, exchanged, k);
-    k.excluded(&k.region(), w, boxes)
+    conditions_into(&sweep.inverse(), exchanged, allowed, k);
+    k.excluded(&k.region(), sweep.w, boxes)
 }
 
 /// The boxes of translations the subdivided test has still to test, in
@@ -404,13 +419,84 @@ enum Region {
 /// at rotation `r0` (a start for a polish; zero when they fix nothing).
 pub fn translation_guess(r0: &Rotation3<f64>, trans: &[Translational]) -> Vector3<f64> {
     let mut k = Conditions::default();
-    conditions_into(r0, RESOLUTION[0], trans, &mut k);
+    conditions_into(&Sweep::within(*r0, RESOLUTION[0]), trans, 0.0, &mut k);
     least_squares(&k.rows, &Matrix3::identity(), 0.0).map_or(Vector3::zeros(), |f| f.t)
 }
 
-/// The rows and shells of `trans` for the rotations within angle `w` of
-/// `r0`, widened.
-fn conditions_into(r0: &Rotation3<f64>, w: f64, trans: &[Translational], k: &mut Conditions) {
+/// The rotations of a cell, as its loci are widened over them: the
+/// centre's rotation `r`, a bound `w` on the angle of the others from it,
+/// and each parameter's angular velocity at the centre times the
+/// parameter's half-width (`None`: only `w` is known).
+#[derive(Debug, Clone, Copy)]
+struct Sweep {
+    r: Rotation3<f64>,
+    w: f64,
+    axes: Option<[Vector3<f64>; 2]>,
+}
+
+/// What a cell's rotations leave beyond the first order, per `w²|v|`: a
+/// rotation of the cell is `Rot(ω₀, δ₀)·Rot(ω₁, δ₁)·R` with `|δ₀| + |δ₁| ≤
+/// w` (the axes at the centre's rotation `R`: [`Family::omega`]), so
+/// `R' v − R v` is `sin δ₀ ω₀ × Rv + sin δ₁ ω₁ × Rv` and terms of at most
+/// `(δ₀²/2 + δ₁²/2 + |δ₀δ₁|)|v|` (`(1 − cos δ)` for each turn, and the
+/// first turn of the second's move); the inverses likewise, the two turns
+/// exchanged ([`Sweep::inverse`]).
+const CURVATURE: f64 = 0.5;
+
+impl Sweep {
+    /// The rotations within angle `w` of `r`.
+    fn within(r: Rotation3<f64>, w: f64) -> Self {
+        Sweep { r, w, axes: None }
+    }
+
+    /// The rotations of cell `c` of `fam` (`r` its centre's, `w` its
+    /// radius).
+    fn of(fam: &Family, c: &Cell, r: Rotation3<f64>, w: f64) -> Self {
+        let [o0, o1] = (fam.omega)(&r);
+        let axes = Some([o0 * c.half[0], o1 * c.half[1]]);
+        Sweep { r, w, axes }
+    }
+
+    /// The same rotations inverted (`R` ↦ `Rᵀ`, within the same angle):
+    /// `∂Rᵀ/∂pᵢ = −[Rᵀωᵢ]×·Rᵀ`.
+    fn inverse(&self) -> Self {
+        let r = self.r.inverse();
+        let axes = self.axes.map(|a| a.map(|x| r * x));
+        Sweep { r, axes, ..*self }
+    }
+
+    /// A bound on how far `R v` moves over the cell, from `rv = r·v`: at
+    /// most `w|v|`, and at most `Σ hᵢ|ωᵢ × rv|` plus what the turns leave
+    /// beyond the first order, [`CURVATURE`]`·w²|v|`.
+    fn moved(&self, rv: &Vector3<f64>) -> f64 {
+        let plain = self.w * rv.norm();
+        match self.axes {
+            None => plain,
+            Some([a0, a1]) => {
+                let first = a0.cross(rv).norm() + a1.cross(rv).norm();
+                plain.min(first + CURVATURE * self.w * plain)
+            }
+        }
+    }
+
+    /// A bound on how far `n·(R v)` moves over the cell (`n` fixed), as
+    /// [`Self::moved`].
+    fn moved_along(&self, rv: &Vector3<f64>, n: &Vector3<f64>) -> f64 {
+        let plain = self.w * rv.norm() * n.norm();
+        match self.axes {
+            None => plain,
+            Some([a0, a1]) => {
+                let first = a0.cross(rv).dot(n).abs() + a1.cross(rv).dot(n).abs();
+                plain.min(first + CURVATURE * self.w * plain)
+            }
+        }
+    }
+}
+
+/// The rows and shells of `trans` for the rotations of `sweep`, widened,
+/// and each by `allowed` more (metres: loci that miss by less meet).
+fn conditions_into(sweep: &Sweep, trans: &[Translational], allowed: f64, k: &mut Conditions) {
+    let r0 = &sweep.r;
     k.rows.clear();
     k.turns.clear();
     k.shells.clear();
@@ -420,10 +506,11 @@ fn conditions_into(r0: &Rotation3<f64>, w: f64, trans: &[Translational], k: &mut
         match *c {
             Translational::PointPlane { pm, pf } => {
                 let n = pf.normal.into_inner();
+                let p = r0 * pm.coords;
                 k.row(
                     n,
-                    n.dot(&(pf.point.coords - r0 * pm.coords)),
-                    w * pm.coords.norm(),
+                    n.dot(&(pf.point.coords - p)),
+                    sweep.moved_along(&p, &n),
                     0.0,
                 );
             }
@@ -431,13 +518,25 @@ fn conditions_into(r0: &Rotation3<f64>, w: f64, trans: &[Translational], k: &mut
                 // (R n)·t = (R n)·pf − n·p: the normal turns with R.
                 let n = r0 * pm.normal.into_inner();
                 let b = n.dot(&pf.coords) - pm.normal.dot(&pm.point.coords);
-                k.row(n, b, w * pf.coords.norm(), w);
+                k.row(n, b, sweep.moved_along(&n, &pf.coords), sweep.moved(&n));
             }
-            Translational::PointPoint { pm, pf, r } => k.point_point(r0, w, &pm, &pf, r),
-            Translational::PointLine { pm, lf, r } => k.point_line(r0, w, &pm, &lf, r),
-            Translational::LinePoint { lm, pf, r } => k.line_point(r0, w, &lm, &pf, r),
+            Translational::PointPoint { pm, pf, r } => k.point_point(sweep, &pm, &pf, r),
+            Translational::PointLine { pm, lf, r } => k.point_line(sweep, &pm, &lf, r),
+            Translational::LinePoint { lm, pf, r } => k.line_point(sweep, &lm, &pf, r),
         }
     }
+    // A point within `allowed` of a locus is on it moved by as much (a
+    // shell's centre moved, as its rows from pairs assume).
+    for r in k.rows.iter_mut() {
+        r.delta += allowed * r.a.norm();
+    }
+    for (s, _) in k.shells.iter_mut() {
+        s.delta += allowed;
+    }
+    for (a, b, _) in k.limits.iter_mut() {
+        *b += allowed * a.norm();
+    }
+    k.bound += 2.0 * allowed;
     k.spheres_to_rows();
     k.cylinders_to_rows();
     k.bound_rows();
@@ -446,19 +545,13 @@ fn conditions_into(r0: &Rotation3<f64>, w: f64, trans: &[Translational], k: &mut
 impl Conditions {
     /// A point at distance `r` from a fixed point: three rows (`r` ≈ 0) or
     /// a sphere, and a bound on `|t|`.
-    fn point_point(
-        &mut self,
-        r0: &Rotation3<f64>,
-        w: f64,
-        pm: &Point3<f64>,
-        pf: &Point3<f64>,
-        r: f64,
-    ) {
-        let c = pf.coords - r0 * pm.coords;
-        let delta = w * pm.coords.norm();
+    fn point_point(&mut self, sweep: &Sweep, pm: &Point3<f64>, pf: &Point3<f64>, r: f64) {
+        let p = sweep.r * pm.coords;
+        let c = pf.coords - p;
+        let delta = sweep.moved(&p);
         if r < crate::tol::LINEAR_EPS {
             for e in [Vector3::x(), Vector3::y(), Vector3::z()] {
-                self.row(e, e.dot(&c), delta, 0.0);
+                self.row(e, e.dot(&c), sweep.moved_along(&p, &e), 0.0);
             }
             self.bound = self.bound.min(c.norm() + r + 3f64.sqrt() * delta);
         } else {
@@ -479,13 +572,14 @@ impl Conditions {
 
     /// A point at distance `r` from a fixed line: two rows (`r` ≈ 0) or a
     /// cylinder, with limits across the line.
-    fn point_line(&mut self, r0: &Rotation3<f64>, w: f64, pm: &Point3<f64>, lf: &Line, r: f64) {
-        let a = lf.point.coords - r0 * pm.coords;
-        let delta = w * pm.coords.norm();
+    fn point_line(&mut self, sweep: &Sweep, pm: &Point3<f64>, lf: &Line, r: f64) {
+        let p = sweep.r * pm.coords;
+        let a = lf.point.coords - p;
+        let delta = sweep.moved(&p);
         if r < crate::tol::LINEAR_EPS {
             let (e1, e2) = plane_basis(&lf.dir);
-            self.row(e1, e1.dot(&a), delta, 0.0);
-            self.row(e2, e2.dot(&a), delta, 0.0);
+            self.row(e1, e1.dot(&a), sweep.moved_along(&p, &e1), 0.0);
+            self.row(e2, e2.dot(&a), sweep.moved_along(&p, &e2), 0.0);
         } else if !self.shells.is_full() {
             let axis = Some(lf.dir.into_inner());
             self.shells.push((
@@ -499,46 +593,43 @@ impl Conditions {
             ));
             let (e1, e2) = plane_basis(&lf.dir);
             for e in [e1, e2] {
-                self.limit(e, e.dot(&a).abs() + delta + r, 0.0);
+                self.limit(e, e.dot(&a).abs() + sweep.moved_along(&p, &e) + r, 0.0);
             }
         }
     }
 
     /// A line at distance `r` from a fixed point: two turning rows (`r` ≈
     /// 0) or a turning cylinder, with limits across it.
-    fn line_point(&mut self, r0: &Rotation3<f64>, w: f64, lm: &Line, pf: &Point3<f64>, r: f64) {
+    fn line_point(&mut self, sweep: &Sweep, lm: &Line, pf: &Point3<f64>, r: f64) {
         // The line through pf − R p along R d.
-        let a = pf.coords - r0 * lm.point.coords;
+        let r0 = &sweep.r;
+        let p = r0 * lm.point.coords;
+        let a = pf.coords - p;
         let (e1, e2) = plane_basis(&lm.dir);
-        let p = lm.point.coords.norm();
         if r < crate::tol::LINEAR_EPS {
             for e in [e1, e2] {
                 let n = r0 * e;
-                self.row(
-                    n,
-                    n.dot(&pf.coords) - e.dot(&lm.point.coords),
-                    w * pf.coords.norm(),
-                    w,
-                );
+                let b = n.dot(&pf.coords) - e.dot(&lm.point.coords);
+                self.row(n, b, sweep.moved_along(&n, &pf.coords), sweep.moved(&n));
             }
         } else if !self.shells.is_full() {
             // |(t − a)×d| moves by |Δa| + |t − a|·|Δd|, |t − a| ≤ T + |a|.
-            let axis = Some(r0 * lm.dir.into_inner());
-            let delta = w * (p + a.norm());
+            let d = r0 * lm.dir.into_inner();
+            let turn = sweep.moved(&d);
             self.shells.push((
                 Shell {
                     c: a,
-                    axis,
+                    axis: Some(d),
                     r,
-                    delta,
+                    delta: sweep.moved(&p) + turn * a.norm(),
                 },
-                w,
+                turn,
             ));
             // |(R e)·t| ≤ |(R e)·pf| + |e·p| + r.
             for e in [e1, e2] {
                 let n = r0 * e;
-                let b = n.dot(&pf.coords).abs() + w * pf.coords.norm();
-                self.limit(n, b + e.dot(&lm.point.coords).abs() + r, w);
+                let b = n.dot(&pf.coords).abs() + sweep.moved_along(&n, &pf.coords);
+                self.limit(n, b + e.dot(&lm.point.coords).abs() + r, sweep.moved(&n));
             }
         }
     }
@@ -718,9 +809,10 @@ impl Conditions {
         if fit.value > allowed {
             return Region::Empty;
         }
-        // The rows leave t within ρ of t̂ along the directions they fix;
-        // with one direction v unfixed, anywhere on t̂ + s v (|s| ≤ T).
-        let rho = ((allowed - fit.value).max(0.0) / fit.lowest).sqrt();
+        // The rows leave t within ρ of the minimiser along the directions
+        // they fix, so within ρ + off of t̂; with one direction v unfixed,
+        // anywhere on t̂ + s v (|s| ≤ T).
+        let rho = ((allowed - fit.value).max(0.0) / fit.lowest).sqrt() + fit.off;
         let bounded = |parts: &Intervals| {
             parts.len() <= MAX_BALLS && parts.iter().all(|(lo, hi)| (hi - lo).is_finite())
         };
@@ -736,7 +828,7 @@ impl Conditions {
             // Rows nearly dependent leave a long ball: the tube along
             // their weakest direction is tested instead.
             3 => match self
-                .weak_tube(allowed - fit.value, rho)
+                .weak_tube(allowed - fit.value, rho, fit.off)
                 .and_then(|(v, radius)| {
                     Some((v, radius, self.tube_intervals(&fit, &v, radius, rho)?))
                 }) {
@@ -806,12 +898,13 @@ impl Conditions {
     }
 
     /// Where a ball that the weighted rows leave, of radius ρ about t̂
-    /// (`spare = allowed − value`, so `xᵀNx ≤ spare` for `x = t − t̂`), is
-    /// thin: its weakest direction `v`, and the radius of the tube about
-    /// `t̂ + s v` (|s| ≤ ρ) that holds it (from the second-smallest
-    /// eigenvalue of N, widened by what rounding can turn `v` by), when
-    /// that tube is thinner than the ball.
-    fn weak_tube(&self, spare: f64, rho: f64) -> Option<(Vector3<f64>, f64)> {
+    /// (`spare = allowed − value`, so `xᵀNx ≤ spare` for `x = t − t*`,
+    /// the minimiser `t*` within `off` of t̂), is thin: its weakest
+    /// direction `v`, and the radius of the tube about `t̂ + s v` (|s| ≤ ρ)
+    /// that holds it (from the second-smallest eigenvalue of N, widened by
+    /// what rounding can turn `v` by, and by `off`), when that tube is
+    /// thinner than the ball.
+    fn weak_tube(&self, spare: f64, rho: f64, off: f64) -> Option<(Vector3<f64>, f64)> {
         let mut n = Matrix3::zeros();
         for r in &self.rows {
             let a = r.a / r.delta;
@@ -833,7 +926,7 @@ impl Conditions {
             .max_by(|a, b| a.norm_squared().total_cmp(&b.norm_squared()))?
             .try_normalize(0.0)?;
         let turned = EIGENVECTOR_ROUNDING * top / (second - low.max(0.0));
-        let radius = (spare.max(0.0) / second).sqrt() + turned * rho;
+        let radius = (spare.max(0.0) / second).sqrt() + turned * rho + off;
         (radius < rho / TUBE_GAIN.sqrt()).then_some((v, radius))
     }
 
@@ -942,11 +1035,21 @@ mod tests {
         };
         let apart = [near_z(0.0, 1.0), near_z(3.0, 1.5), floor];
         let close = [near_z(0.0, 1.0), near_z(2.0, 1.5), floor];
-        conditions_into(&Rotation3::identity(), 1e-3, &apart, &mut k);
+        conditions_into(
+            &Sweep::within(Rotation3::identity(), 1e-3),
+            &apart,
+            0.0,
+            &mut k,
+        );
         assert_eq!(k.rows.len(), 2);
         assert_eq!(k.region(), Region::Empty);
         // Radii 1 and 1.5 about axes 2 apart meet: not excluded.
-        conditions_into(&Rotation3::identity(), 1e-3, &close, &mut k);
+        conditions_into(
+            &Sweep::within(Rotation3::identity(), 1e-3),
+            &close,
+            0.0,
+            &mut k,
+        );
         assert_ne!(k.region(), Region::Empty);
     }
 
@@ -976,10 +1079,20 @@ mod tests {
         };
         let mut k = Conditions::default();
         let mut boxes = Boxes::new(SEARCH_BOXES);
-        conditions_into(&Rotation3::identity(), 1e-9, &set(0.6), &mut k);
+        conditions_into(
+            &Sweep::within(Rotation3::identity(), 1e-9),
+            &set(0.6),
+            0.0,
+            &mut k,
+        );
         assert_eq!(k.region(), Region::Open);
         assert!(k.boxes_excluded(&mut boxes));
-        conditions_into(&Rotation3::identity(), 1e-9, &set(0.5f64.sqrt()), &mut k);
+        conditions_into(
+            &Sweep::within(Rotation3::identity(), 1e-9),
+            &set(0.5f64.sqrt()),
+            0.0,
+            &mut k,
+        );
         assert!(!k.boxes_excluded(&mut boxes));
     }
 
@@ -1051,5 +1164,99 @@ mod tests {
             .unwrap()
             .roots
             .is_empty());
+    }
+}
+
+#[cfg(test)]
+mod sweep_tests {
+    use super::*;
+    use nalgebra::Unit;
+    use rand::{Rng, SeedableRng};
+
+    type Rng8 = rand_chacha::ChaCha8Rng;
+
+    fn unit(g: &mut Rng8) -> Unit<Vector3<f64>> {
+        loop {
+            let v = Vector3::from_fn(|_, _| g.gen_range(-1.0..1.0));
+            if (0.2..1.0).contains(&v.norm()) {
+                return Unit::new_normalize(v);
+            }
+        }
+    }
+
+    /// Over random cells of a cone (`R = Rot(v, φ)·B·Rot(u, ψ)`) and of an
+    /// axis (`Rot(v, θ)·B`), wide and narrow, `R v` and `n·(R v)` move from
+    /// the centre's by no more than [`Sweep::moved`] and
+    /// [`Sweep::moved_along`], and `Rᵀ v` likewise by the inverse sweep's;
+    /// somewhere the bounds are reached, and on a third of the cells at
+    /// least they are a tenth tighter than `w|v|`.
+    #[test]
+    fn a_cell_s_vectors_move_within_the_sweep_s_bounds() {
+        let mut g = Rng8::seed_from_u64(11);
+        let (mut worst, mut tighter, mut cells) = (0.0f64, 0, 0);
+        for case in 0..600 {
+            let (u, v) = (unit(&mut g), unit(&mut g));
+            let b = Rotation3::from_axis_angle(&unit(&mut g), g.gen_range(-3.0..3.0));
+            let dims = 1 + case % 2;
+            let rot = |p: &[f64; 2]| {
+                let second = if dims == 2 { p[1] } else { 0.0 };
+                Rotation3::from_axis_angle(&v, p[0]) * b * Rotation3::from_axis_angle(&u, second)
+            };
+            let omega = |r: &Rotation3<f64>| match dims {
+                2 => [v.into_inner(), r * u.into_inner()],
+                _ => [v.into_inner(), Vector3::zeros()],
+            };
+            let fam = Family {
+                dims,
+                rot: &rot,
+                radius: &|h| h[0] + h[1],
+                also: &[],
+                off: &|_, _| false,
+                omega: &omega,
+                params: &|_| None,
+                length: 1.0,
+            };
+            let scale = [0.5, 0.05, 1e-3][(case / 2) % 3];
+            let mut half = [g.gen_range(0.0..scale), g.gen_range(0.0..scale)];
+            half[1] *= (dims - 1) as f64;
+            let c = Cell {
+                centre: [g.gen_range(-3.0..3.0), g.gen_range(-3.0..3.0)],
+                half,
+            };
+            let r0 = rot(&c.centre);
+            let sweep = Sweep::of(&fam, &c, r0, half[0] + half[1]);
+            let x = unit(&mut g).into_inner() * g.gen_range(0.1..2.0);
+            let n = unit(&mut g).into_inner();
+            for inverse in [false, true] {
+                let s = if inverse { sweep.inverse() } else { sweep };
+                let at = |r: Rotation3<f64>| if inverse { r.inverse() } else { r };
+                let centre = at(r0) * x;
+                let (bound, along) = (s.moved(&centre), s.moved_along(&centre, &n));
+                cells += 1;
+                tighter += usize::from(bound < 0.9 * s.w * x.norm());
+                for k in 0..80 {
+                    let mut t = || match k % 2 {
+                        0 => g.gen_range(-1.0..1.0),
+                        _ if g.gen_bool(0.5) => 1.0,
+                        _ => -1.0,
+                    };
+                    let p = [c.centre[0] + half[0] * t(), c.centre[1] + half[1] * t()];
+                    let d = at(rot(&p)) * x - centre;
+                    let (m, m_n) = (d.norm(), d.dot(&n).abs());
+                    assert!(
+                        m <= bound * (1.0 + 1e-12) + 1e-15,
+                        "case {case}: {m:e} past {bound:e}"
+                    );
+                    assert!(
+                        m_n <= along * (1.0 + 1e-12) + 1e-15,
+                        "case {case}: {m_n:e} past {along:e}"
+                    );
+                    worst = worst.max(m / bound.max(1e-300));
+                }
+            }
+        }
+        assert!(worst > 0.8, "the bound is never approached: {worst}");
+        assert!(tighter * 3 > cells, "tighter on {tighter} of {cells} cells");
+        println!("largest share of the bound taken: {worst:.3}; tighter than w|v| on {tighter} of {cells}");
     }
 }

@@ -5,8 +5,10 @@
 use arrayvec::ArrayVec;
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
-/// Eigenvalues of the weighted normal matrix below this fraction of the
-/// largest are directions the linear rows do not fix.
+/// Singular values of the weighted rows below this fraction of the
+/// largest are directions they do not fix (rounding leaves them about
+/// `ε` of the largest: far below this; rows weighted 10⁶ apart, as a
+/// locus that does not move beside one that does, stay far above).
 const RANK_EPS: f64 = 1e-10;
 
 /// A weighted normal matrix whose eigenvalues are this far apart or less
@@ -28,10 +30,15 @@ pub(super) struct Row {
 /// The weighted least-squares fit of rows within the directions `p`
 /// projects on.
 pub(super) struct Fit {
-    /// Σ ((p a)·t̂ − b)²/δ'² at the minimiser t̂.
+    /// A lower bound on the least Σ ((p a)·t − b)²/δ'² (its value at t̂,
+    /// less what rounding can leave of the minimum: [`least_squares`]).
     pub(super) value: f64,
+    /// The minimiser found, `t̂`.
     pub(super) t: Vector3<f64>,
-    /// The directions the weighted rows fix (eigenvalue above
+    /// A bound on its distance to the true minimiser, along the
+    /// directions fixed.
+    pub(super) off: f64,
+    /// The directions the weighted rows fix (singular value above
     /// [`RANK_EPS`] of the largest).
     pub(super) fixed: ArrayVec<Vector3<f64>, 3>,
     /// The smallest eigenvalue along them.
@@ -50,56 +57,150 @@ pub(super) fn least_squares(rows: &[Row], p: &Matrix3<f64>, bound: f64) -> Optio
                 0.0
             }
     };
+    // The weighted rows: a·t = c for each.
+    let weighted: ArrayVec<(Vector3<f64>, f64), MAX_WEIGHTED> = rows
+        .iter()
+        .take(MAX_WEIGHTED)
+        .map(|r| {
+            let d = widened(r);
+            (p * r.a / d, r.b / d)
+        })
+        .collect();
     let (mut n, mut g) = (Matrix3::zeros(), Vector3::zeros());
-    for r in rows {
-        let d = widened(r);
-        let a = p * r.a / d;
+    for (a, c) in &weighted {
         n += a * a.transpose();
-        g += a * (r.b / d);
+        g += a * *c;
     }
     let (low, top) = eigen_range(&n);
     if !(top > 0.0 && top.is_finite()) {
         return None;
     }
-    let mut fit = Fit {
-        value: 0.0,
-        t: Vector3::zeros(),
-        fixed: ArrayVec::new(),
-        lowest: f64::INFINITY,
-    };
     // Well-conditioned (the common case): Cholesky, the eigenvalues in
     // closed form (the smallest lowered by its rounding: ρ only grows).
-    if low > WELL_CONDITIONED * top {
-        if let Some(ch) = n.cholesky() {
-            fit.t = ch.solve(&g);
-            fit.lowest = low - EIGEN_ROUNDING * top;
-            fit.fixed.extend([Vector3::x(), Vector3::y(), Vector3::z()]);
-            fit.value = rows
-                .iter()
-                .map(|r| (((p * r.a).dot(&fit.t) - r.b) / widened(r)).powi(2))
-                .sum();
-            return Some(fit);
+    // Else the normal matrix has lost what its weak directions are (its
+    // eigenvectors there can be off by any angle): the singular values of
+    // the rows themselves, triangulated.
+    let cholesky = (low > WELL_CONDITIONED * top)
+        .then(|| n.cholesky())
+        .flatten();
+    let (t, fixed, lowest) = match cholesky {
+        Some(ch) => {
+            let mut t = ch.solve(&g);
+            for _ in 0..REFINEMENTS {
+                t -= ch.solve(&gradient(&weighted, &t).0);
+            }
+            let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
+            (t, axes.into(), low - EIGEN_ROUNDING * top)
         }
-    }
-    let eig = SymmetricEigen::new(n);
-    let top = eig.eigenvalues.max();
-    for i in 0..3 {
-        let (l, v) = (eig.eigenvalues[i], eig.eigenvectors.column(i).into_owned());
-        if l > RANK_EPS * top {
-            fit.t += v * (v.dot(&g) / l);
-            fit.lowest = fit.lowest.min(l);
-            fit.fixed.push(v);
-        }
-    }
-    fit.value = rows
-        .iter()
-        .map(|r| (((p * r.a).dot(&fit.t) - r.b) / widened(r)).powi(2))
-        .sum();
-    Some(fit)
+        None => singular(&weighted)?,
+    };
+    // What rounding leaves of the minimiser: with `r` the gradient at t̂
+    // along the directions fixed, the true one is within `|r|/λ` of t̂ and
+    // the minimum at most `|r|²/λ` below the value at t̂. Along a
+    // direction not fixed the value can still fall, by at most twice the
+    // gradient there times how far t moves (`|t| ≤ bound`; unbounded: no
+    // bound on the minimum).
+    let (r, slop) = gradient(&weighted, &t);
+    let along: Vector3<f64> = fixed.iter().map(|v| v * v.dot(&r)).sum();
+    let miss = along.norm() + slop;
+    let across = (r - along).norm() + if fixed.len() < 3 { slop } else { 0.0 };
+    let falls = match across {
+        0.0 => 0.0,
+        _ if bound > 0.0 => 2.0 * (bound + t.norm()) * across,
+        _ => f64::INFINITY,
+    };
+    let value: f64 = weighted.iter().map(|(a, c)| (a.dot(&t) - c).powi(2)).sum();
+    Some(Fit {
+        value: value - miss * miss / lowest - falls,
+        t,
+        off: miss / lowest,
+        fixed,
+        lowest,
+    })
 }
 
-/// The smallest and largest eigenvalues of a symmetric 3×3 matrix, in
-/// closed form (trigonometric; absolute error a few ulps of the largest).
+/// Rows one fit weighs at most (as many as a test holds).
+const MAX_WEIGHTED: usize = 48;
+
+/// Refinements of the Cholesky solution (each one more solve).
+const REFINEMENTS: usize = 1;
+
+/// Rounding of a gradient `Σ a(a·t − c)`, relative to `Σ |a|(|a||t| + |c|)`.
+const GRADIENT_ROUNDING: f64 = 1e-15;
+
+/// The gradient `Σ a(a·t − c)` of half the weighted squares at `t`, and
+/// a bound on its rounding.
+fn gradient(weighted: &[(Vector3<f64>, f64)], t: &Vector3<f64>) -> (Vector3<f64>, f64) {
+    let (mut r, mut size) = (Vector3::zeros(), 0.0);
+    for (a, c) in weighted {
+        r += a * (a.dot(t) - c);
+        size += a.norm() * (a.norm() * t.norm() + c.abs());
+    }
+    (r, GRADIENT_ROUNDING * size)
+}
+
+/// The least squares of ill-conditioned weighted rows: triangulated by
+/// Givens rotations (`R t = z` holds their squares), then by the singular
+/// value decomposition of `R`, whose right vectors are accurate to
+/// rounding over the gap between singular values (not its square). The
+/// minimiser over the directions fixed (singular value above
+/// [`RANK_EPS`] of the largest), those directions, and the smallest
+/// eigenvalue along them, lowered by its rounding.
+fn singular(
+    weighted: &[(Vector3<f64>, f64)],
+) -> Option<(Vector3<f64>, ArrayVec<Vector3<f64>, 3>, f64)> {
+    let (mut r, mut z) = (Matrix3::<f64>::zeros(), Vector3::<f64>::zeros());
+    for &(a, c) in weighted {
+        let (mut x, mut y) = (a, c);
+        for k in 0..3 {
+            if x[k] == 0.0 {
+                continue;
+            }
+            let h = r[(k, k)].hypot(x[k]);
+            let (cs, sn) = (r[(k, k)] / h, x[k] / h);
+            for j in k..3 {
+                let (u, v) = (r[(k, j)], x[j]);
+                r[(k, j)] = cs * u + sn * v;
+                x[j] = cs * v - sn * u;
+            }
+            let (u, v) = (z[k], y);
+            z[k] = cs * u + sn * v;
+            y = cs * v - sn * u;
+        }
+    }
+    let svd = r.svd(true, true);
+    let (u, vt) = (svd.u?, svd.v_t?);
+    let largest = svd.singular_values.max();
+    let (mut t, mut fixed, mut least) = (Vector3::zeros(), ArrayVec::new(), f64::INFINITY);
+    for i in 0..3 {
+        let s = svd.singular_values[i];
+        if s > RANK_EPS * largest {
+            let v = vt.row(i).transpose();
+            t += v * (u.column(i).dot(&z) / s);
+            fixed.push(v);
+            least = least.min(s);
+        }
+    }
+    let lowest = (least - SINGULAR_ROUNDING * largest).powi(2);
+    (!fixed.is_empty()).then_some((t, fixed, lowest))
+}
+
+/// What the singular values of triangulated rows may be off by, relative
+/// to the largest (rounding: a few hundred ulps).
+const SINGULAR_ROUNDING: f64 = 1e-13;
+
+/// Below this `1 − r²` (two eigenvalues nearly equal against their
+/// spread) the trigonometric form's arccosine amplifies the rounding of
+/// `r` past [`EIGEN_ROUNDING`]: its error is about `ε·p / √(1 − r²)`, so
+/// √ε of the largest eigenvalue at a double root.
+const TRIGONOMETRIC_LIMIT: f64 = 1e-5;
+
+/// The smallest and largest eigenvalues of a symmetric 3×3 matrix (absolute
+/// error a few ulps of the largest): in closed form (trigonometric), or,
+/// near a double eigenvalue, where that form loses half the digits (the
+/// normal matrix of two rows, or of rows weighted 10⁴ apart, has two
+/// eigenvalues near 0 beside a large one), by the iterative
+/// decomposition.
 pub(super) fn eigen_range(m: &Matrix3<f64>) -> (f64, f64) {
     let off = m[(0, 1)].powi(2) + m[(0, 2)].powi(2) + m[(1, 2)].powi(2);
     let d = [m[(0, 0)], m[(1, 1)], m[(2, 2)]];
@@ -113,6 +214,10 @@ pub(super) fn eigen_range(m: &Matrix3<f64>) -> (f64, f64) {
     let p = (p2 / 6.0).sqrt();
     let b = (m - Matrix3::identity() * q) / p;
     let r = (b.determinant() / 2.0).clamp(-1.0, 1.0);
+    if 1.0 - r * r < TRIGONOMETRIC_LIMIT {
+        let e = SymmetricEigen::new(*m).eigenvalues;
+        return (e.min(), e.max());
+    }
     let phi = r.acos() / 3.0;
     let hi = q + 2.0 * p * phi.cos();
     let lo = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
@@ -168,5 +273,158 @@ mod tests {
             eigen_range(&Matrix3::from_diagonal(&Vector3::new(2.0, 0.5, 1.0))),
             (0.5, 2.0)
         );
+    }
+
+    /// Normal matrices of rows weighted far apart, or of two rows (a large
+    /// eigenvalue, and one or two near 0): the smallest is found to a few
+    /// ulps of the largest, never above the true one by more (the
+    /// trigonometric form alone found 3.4e3 for an exact 0 beside 4.5e12,
+    /// and so proved a region empty that held a solution).
+    #[test]
+    fn the_smallest_eigenvalue_beside_a_large_one_is_accurate() {
+        let mut seed = 11u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut worst: f64 = 0.0;
+        for k in 0..3000 {
+            let mut unit = || Vector3::new(next(), next(), next()).normalize();
+            let (u, v, w) = (unit(), unit(), unit());
+            let top = 10f64.powf(12.0 * (next() + 0.5));
+            let small = top * 10f64.powf(-16.0 * (next() + 0.5));
+            let least = [0.0, small * 1e-3][k % 2];
+            // Exact: orthonormal axes from u, v, w.
+            let e1 = u;
+            let e2 = (v - e1 * e1.dot(&v)).normalize();
+            let e3 = e1.cross(&e2);
+            let _ = w;
+            let m = e1 * e1.transpose() * top
+                + e2 * e2.transpose() * small
+                + e3 * e3.transpose() * least;
+            let (lo, hi) = eigen_range(&m);
+            let err = (lo - least).abs() / top;
+            worst = worst.max(err);
+            assert!(
+                err < 1e-13,
+                "case {k}: {lo:e} for {least:e} beside {top:e} and {small:e}"
+            );
+            assert!((hi - top).abs() < 1e-13 * top);
+        }
+        println!("worst error of the smallest, per the largest: {worst:e}");
+    }
+
+    /// Two rows weighted 10⁴ apart (a point on a plane that does not move
+    /// beside one that does, seen from the mobile object) and fitted
+    /// again within the directions they fix: the fit finds the line they
+    /// meet on (value 0), where through the normal matrix's eigenvectors
+    /// it found a point 0.07 m off with value 2.7e7, and so proved a
+    /// cell empty that held a solution.
+    #[test]
+    fn rows_weighted_far_apart_are_fitted_where_they_meet() {
+        let rows = [
+            Row {
+                a: Vector3::new(0.1371873723701692, -0.46838921690441654, 0.872806488489766),
+                b: 1.1294630562537956e-1,
+                delta: 1.0662040508472703e-9,
+            },
+            Row {
+                a: Vector3::new(
+                    -0.5977949651708779,
+                    -0.3114111567662464,
+                    -0.7386909171350742,
+                ),
+                b: -9.852823241298159e-3,
+                delta: 1.0662040508472703e-5,
+            },
+        ];
+        let first = least_squares(&rows, &Matrix3::identity(), 0.0).unwrap();
+        assert_eq!(first.fixed.len(), 2);
+        let mut p = Matrix3::zeros();
+        for v in &first.fixed {
+            p += v * v.transpose();
+        }
+        let fit = least_squares(&rows, &p, 3.57).unwrap();
+        assert_eq!(fit.fixed.len(), 2);
+        assert!(fit.value < 1e-6, "{}", fit.value);
+        for r in &rows {
+            assert!((r.a.dot(&fit.t) - r.b).abs() < 1e-3 * r.delta);
+        }
+        assert!(fit.off < 1e-6, "{}", fit.off);
+    }
+
+    /// The contract the exclusion test relies on, over random rows a
+    /// point `t*` (`|t*| ≤ T`) satisfies within their widenings, the
+    /// widenings spread up to 10⁹ apart and the normals up to nearly
+    /// parallel: the fit (again within the directions it fixes, with the
+    /// rest bounded by `T`, as the search does) never exceeds what the
+    /// rows allow, and `t*` is within ρ of t̂ along the directions fixed.
+    /// Dropping a direction of rows weighted far apart (a singular value
+    /// below 10⁻⁵ of the largest, as the normal matrix's rank decision at
+    /// 10⁻¹⁰ of its eigenvalues did) without bounding how far the value
+    /// can fall along it breaks it (case 6: value 520 over 3).
+    #[test]
+    fn a_point_the_widened_rows_hold_is_never_excluded() {
+        let mut seed = 5u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut projected = 0;
+        for case in 0..20_000 {
+            let m = 2 + case % 5;
+            let bound = 0.5 + 4.0 * next();
+            let unit = |next: &mut dyn FnMut() -> f64| {
+                Vector3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize()
+            };
+            let t_star = unit(&mut next) * bound * next();
+            let base = unit(&mut next);
+            let rows: Vec<Row> = (0..m)
+                .map(|k| {
+                    // Some rows nearly parallel to the first.
+                    let a = match k % 3 {
+                        1 => (base + unit(&mut next) * 10f64.powf(-6.0 * next())).normalize(),
+                        _ => unit(&mut next),
+                    };
+                    let delta = 10f64.powf(-9.0 * next());
+                    let b = a.dot(&t_star) + (2.0 * next() - 1.0) * delta;
+                    Row { a, b, delta }
+                })
+                .collect();
+            let first = least_squares(&rows, &Matrix3::identity(), 0.0).unwrap();
+            let fit = if first.fixed.len() == 3 {
+                first
+            } else {
+                projected += 1;
+                let mut p = Matrix3::zeros();
+                for v in &first.fixed {
+                    p += v * v.transpose();
+                }
+                least_squares(&rows, &p, bound).unwrap()
+            };
+            let allowed = m as f64 * (1.0 + 1e-9);
+            assert!(
+                fit.value <= allowed,
+                "case {case}: value {:e} over {allowed}",
+                fit.value
+            );
+            let rho = ((allowed - fit.value) / fit.lowest).sqrt() + fit.off;
+            let x = t_star - fit.t;
+            let across: f64 = fit
+                .fixed
+                .iter()
+                .map(|v| v.dot(&x).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            assert!(
+                across <= rho * (1.0 + 1e-9),
+                "case {case}: t* {across:e} from t̂, past {rho:e}"
+            );
+        }
+        assert!(projected > 1000, "only {projected} fits were projected");
     }
 }
