@@ -1170,19 +1170,8 @@ mod tests {
 #[cfg(test)]
 mod sweep_tests {
     use super::*;
-    use nalgebra::Unit;
-    use rand::{Rng, SeedableRng};
-
-    type Rng8 = rand_chacha::ChaCha8Rng;
-
-    fn unit(g: &mut Rng8) -> Unit<Vector3<f64>> {
-        loop {
-            let v = Vector3::from_fn(|_, _| g.gen_range(-1.0..1.0));
-            if (0.2..1.0).contains(&v.norm()) {
-                return Unit::new_normalize(v);
-            }
-        }
-    }
+    use crate::solver::numeric::draws::{rng, unit};
+    use rand::Rng;
 
     /// Over random cells of a cone (`R = Rot(v, φ)·B·Rot(u, ψ)`) and of an
     /// axis (`Rot(v, θ)·B`), wide and narrow, `R v` and `n·(R v)` move from
@@ -1192,7 +1181,7 @@ mod sweep_tests {
     /// least they are a tenth tighter than `w|v|`.
     #[test]
     fn a_cell_s_vectors_move_within_the_sweep_s_bounds() {
-        let mut g = Rng8::seed_from_u64(11);
+        let mut g = rng(11);
         let (mut worst, mut tighter, mut cells) = (0.0f64, 0, 0);
         for case in 0..600 {
             let (u, v) = (unit(&mut g), unit(&mut g));

@@ -299,19 +299,9 @@ pub(super) fn change_row(e: &Equation, length: f64, dims: usize, w: f64, rad: &V
 mod tests {
     use super::*;
     use crate::geometry::Line;
-    use nalgebra::{Point3, Unit};
-    use rand::{Rng, SeedableRng};
-
-    type Rng8 = rand_chacha::ChaCha8Rng;
-
-    fn unit(g: &mut Rng8) -> Unit<Vector3<f64>> {
-        loop {
-            let v = Vector3::from_fn(|_, _| g.gen_range(-1.0..1.0));
-            if (0.2..1.0).contains(&v.norm()) {
-                return Unit::new_normalize(v);
-            }
-        }
-    }
+    use crate::solver::numeric::draws::{rng, unit, Rng8};
+    use nalgebra::Point3;
+    use rand::Rng;
 
     /// A fixed point at a distance from a mobile line turning over a cone
     /// (`R = Rot(v, φ)·Rot(u, ψ)`): at points of random boxes (turns only,
@@ -320,7 +310,7 @@ mod tests {
     /// (a bound far looser than the geometry would prove little).
     #[test]
     fn a_line_s_distance_from_a_point_changes_within_its_bound() {
-        let mut g = Rng8::seed_from_u64(3);
+        let mut g = rng(3);
         let mut worst: f64 = 0.0;
         for case in 0..300 {
             let (u, v) = (unit(&mut g), unit(&mut g));

@@ -249,16 +249,13 @@ pub(super) fn within_on_line(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::solver::numeric::draws::{rng, unit};
+    use rand::Rng;
 
     #[test]
     fn closed_form_eigenvalues_agree_with_the_iterative_ones() {
-        let mut seed = 7u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut g = rng(7);
+        let mut next = || g.gen_range(-0.5..0.5);
         for _ in 0..200 {
             let a = Matrix3::from_fn(|_, _| next());
             let m = a * a.transpose();
@@ -282,25 +279,16 @@ mod tests {
     /// and so proved a region empty that held a solution).
     #[test]
     fn the_smallest_eigenvalue_beside_a_large_one_is_accurate() {
-        let mut seed = 11u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut g = rng(11);
         let mut worst: f64 = 0.0;
         for k in 0..3000 {
-            let mut unit = || Vector3::new(next(), next(), next()).normalize();
-            let (u, v, w) = (unit(), unit(), unit());
-            let top = 10f64.powf(12.0 * (next() + 0.5));
-            let small = top * 10f64.powf(-16.0 * (next() + 0.5));
+            let top = 10f64.powf(g.gen_range(-6.0..6.0));
+            let small = top * 10f64.powf(g.gen_range(-16.0..0.0));
             let least = [0.0, small * 1e-3][k % 2];
-            // Exact: orthonormal axes from u, v, w.
-            let e1 = u;
-            let e2 = (v - e1 * e1.dot(&v)).normalize();
+            // Orthonormal axes.
+            let e1 = unit(&mut g).into_inner();
+            let e2 = e1.cross(&unit(&mut g)).normalize();
             let e3 = e1.cross(&e2);
-            let _ = w;
             let m = e1 * e1.transpose() * top
                 + e2 * e2.transpose() * small
                 + e3 * e3.transpose() * least;
@@ -364,34 +352,28 @@ mod tests {
     /// Dropping a direction of rows weighted far apart (a singular value
     /// below 10⁻⁵ of the largest, as the normal matrix's rank decision at
     /// 10⁻¹⁰ of its eigenvalues did) without bounding how far the value
-    /// can fall along it breaks it (case 6: value 520 over 3).
+    /// can fall along it breaks it (case 67: value 1.1e4 over 4).
     #[test]
     fn a_point_the_widened_rows_hold_is_never_excluded() {
-        let mut seed = 5u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut g = rng(5);
         let mut projected = 0;
         for case in 0..20_000 {
             let m = 2 + case % 5;
-            let bound = 0.5 + 4.0 * next();
-            let unit = |next: &mut dyn FnMut() -> f64| {
-                Vector3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize()
-            };
-            let t_star = unit(&mut next) * bound * next();
-            let base = unit(&mut next);
+            let bound = g.gen_range(0.5..4.5);
+            let t_star = unit(&mut g).into_inner() * bound * g.gen_range(0.0..1.0);
+            let base = unit(&mut g).into_inner();
             let rows: Vec<Row> = (0..m)
                 .map(|k| {
                     // Some rows nearly parallel to the first.
                     let a = match k % 3 {
-                        1 => (base + unit(&mut next) * 10f64.powf(-6.0 * next())).normalize(),
-                        _ => unit(&mut next),
+                        1 => {
+                            let tilt = 10f64.powf(g.gen_range(-6.0..0.0));
+                            (base + unit(&mut g).into_inner() * tilt).normalize()
+                        }
+                        _ => unit(&mut g).into_inner(),
                     };
-                    let delta = 10f64.powf(-9.0 * next());
-                    let b = a.dot(&t_star) + (2.0 * next() - 1.0) * delta;
+                    let delta = 10f64.powf(g.gen_range(-9.0..0.0));
+                    let b = a.dot(&t_star) + g.gen_range(-1.0..1.0) * delta;
                     Row { a, b, delta }
                 })
                 .collect();

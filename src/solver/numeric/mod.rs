@@ -188,6 +188,30 @@ fn covered(sols: &[Solution], x: &Isometry3<f64>) -> bool {
     })
 }
 
+/// Random draws the numeric stage's tests share.
+#[cfg(test)]
+pub(super) mod draws {
+    use nalgebra::{Unit, Vector3};
+    use rand::{Rng, SeedableRng};
+
+    pub type Rng8 = rand_chacha::ChaCha8Rng;
+
+    /// A generator from `seed`.
+    pub fn rng(seed: u64) -> Rng8 {
+        Rng8::seed_from_u64(seed)
+    }
+
+    /// A direction, uniform (a point of the cube's shell 0.2–1 normalised).
+    pub fn unit(g: &mut Rng8) -> Unit<Vector3<f64>> {
+        loop {
+            let v = Vector3::from_fn(|_, _| g.gen_range(-1.0..1.0));
+            if (0.2..1.0).contains(&v.norm()) {
+                return Unit::new_normalize(v);
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
