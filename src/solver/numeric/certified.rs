@@ -22,9 +22,11 @@
 //! condition dropped (a full buffer) only weakens a test.
 
 use arrayvec::ArrayVec;
-use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
+use nalgebra::{Matrix3, Point3, Rotation3, UnitQuaternion, Vector3};
 
-use super::least_squares::{eigen_range, least_squares, within_on_line, Fit, Row, EIGEN_ROUNDING};
+use super::least_squares::{
+    eigen_middle, eigen_range, least_squares, within_on_line, Fit, Row, EIGEN_ROUNDING,
+};
 use super::unique::{keep, settled_all, Unique};
 use crate::fundamental::Translational;
 use crate::geometry::{plane_basis, Line};
@@ -36,6 +38,13 @@ const RESOLUTION: [f64; 2] = [1e-8, 1e-7];
 /// Most cell tests a search makes before it gives up (its budget), over
 /// one parameter and over two.
 const BUDGET: [usize; 2] = [20_000, 12_000];
+
+/// A search that has found this many roots and proven none alone gives
+/// up: they lie on a curve, or where the first-order test cannot separate
+/// them, and each would be cut out at [`NEIGHBOURHOOD`] (over the random
+/// sets of 2–6 no search finished with more than 7 unproven roots; 7
+/// ran out of budget with over 32, one of them 200, at 40 ms).
+const UNPROVEN_ROOTS: usize = 16;
 
 /// The first split of the whole turn.
 const FIRST_SPLIT: usize = 64;
@@ -183,9 +192,10 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
     let mut exchanged: Vec<Translational> = Vec::new();
     let mut kx = Conditions::default();
     let mut boxes = Boxes::new(SEARCH_BOXES);
+    let near = Near::default();
     while let Some((c, mut tried)) = stack.pop() {
         found.tests += 1;
-        if found.tests > BUDGET[d] {
+        if found.tests > BUDGET[d] || (found.roots.len() >= UNPROVEN_ROOTS && proven.is_empty()) {
             return None;
         }
         let r = (fam.rot)(&c.centre);
@@ -238,11 +248,15 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
                 continue;
             }
         }
+        // The angle to the nearest root, taken again only once one is added.
+        let centre = UnitQuaternion::from_rotation_matrix(&r);
+        let memo = std::cell::Cell::new((usize::MAX, f64::INFINITY));
         let nearest = |roots: &[Rotation3<f64>]| {
-            roots
-                .iter()
-                .map(|x| angle(x, &r))
-                .fold(f64::INFINITY, f64::min)
+            if memo.get().0 != roots.len() {
+                near.sync(roots);
+                memo.set((roots.len(), near.nearest(&centre)));
+            }
+            memo.get().1
         };
         if nearest(&found.roots) + w <= NEIGHBOURHOOD {
             continue;
@@ -293,6 +307,38 @@ fn excluded_exchanged(
 ) -> bool {
     conditions_into(&sweep.inverse(), exchanged, allowed, k);
     k.excluded(&k.region(), sweep.w, boxes)
+}
+
+/// The roots a search found, as quaternions (filled as they come): the
+/// one nearest a rotation is the one whose quaternion is most nearly
+/// parallel to its, one dot product each, and only its angle is taken.
+#[derive(Default)]
+struct Near {
+    quats: std::cell::RefCell<Vec<UnitQuaternion<f64>>>,
+}
+
+impl Near {
+    fn sync(&self, roots: &[Rotation3<f64>]) {
+        let mut quats = self.quats.borrow_mut();
+        let known = quats.len();
+        quats.extend(
+            roots[known..]
+                .iter()
+                .map(UnitQuaternion::from_rotation_matrix),
+        );
+    }
+
+    /// The angle from `q` to the nearest root (infinite: none).
+    fn nearest(&self, q: &UnitQuaternion<f64>) -> f64 {
+        let quats = self.quats.borrow();
+        let best = quats.iter().max_by(|a, b| {
+            a.coords
+                .dot(&q.coords)
+                .abs()
+                .total_cmp(&b.coords.dot(&q.coords).abs())
+        });
+        best.map_or(f64::INFINITY, |b| crate::geometry::rotation_distance(b, q))
+    }
 }
 
 /// The boxes of translations the subdivided test has still to test, in
@@ -914,7 +960,7 @@ impl Conditions {
         // above the smallest; its eigenvector is then the largest cross
         // product of two rows of N − λ₁I (rank two).
         let (low, top) = eigen_range(&n);
-        let second = n.trace() - low - top - EIGEN_ROUNDING * top;
+        let second = eigen_middle(&n, low, top) - EIGEN_ROUNDING * top;
         if !(second > 0.0 && second >= TUBE_GAIN * low.max(0.0)) {
             return None;
         }
