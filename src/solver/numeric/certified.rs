@@ -36,8 +36,11 @@ use crate::geometry::{plane_basis, Line};
 const RESOLUTION: [f64; 2] = [1e-8, 1e-7];
 
 /// Most cell tests a search makes before it gives up (its budget), over
-/// one parameter and over two.
-const BUDGET: [usize; 2] = [20_000, 12_000];
+/// one parameter and over two. Over the random sets of 2–6, of 7–12, the
+/// near-degenerate ones and the practical twins, no one-parameter search
+/// that finished took more than 4 864 (one over 3 000); the two-parameter
+/// budget binds (one finished at 11 846).
+const BUDGET: [usize; 2] = [8_000, 12_000];
 
 /// A search that has found this many roots and proven none alone gives
 /// up: they lie on a curve, or where the first-order test cannot separate

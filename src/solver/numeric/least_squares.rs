@@ -3,7 +3,7 @@
 //! a line passes within a distance of a point.
 
 use arrayvec::ArrayVec;
-use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
 /// Singular values of the weighted rows below this fraction of the
 /// largest are directions they do not fix (rounding leaves them about
@@ -141,8 +141,7 @@ fn gradient(weighted: &[(Vector3<f64>, f64)], t: &Vector3<f64>) -> (Vector3<f64>
 
 /// The least squares of ill-conditioned weighted rows: triangulated by
 /// Givens rotations (`R t = z` holds their squares), then by the singular
-/// value decomposition of `R`, whose right vectors are accurate to
-/// rounding over the gap between singular values (not its square). The
+/// value decomposition of `R` ([`one_sided_jacobi`]). The
 /// minimiser over the directions fixed (singular value above
 /// [`RANK_EPS`] of the largest), those directions, and the smallest
 /// eigenvalue along them, lowered by its rounding.
@@ -156,7 +155,7 @@ fn singular(
             if x[k] == 0.0 {
                 continue;
             }
-            let h = r[(k, k)].hypot(x[k]);
+            let h = (r[(k, k)] * r[(k, k)] + x[k] * x[k]).sqrt();
             let (cs, sn) = (r[(k, k)] / h, x[k] / h);
             for j in k..3 {
                 let (u, v) = (r[(k, j)], x[j]);
@@ -168,16 +167,16 @@ fn singular(
             y = cs * v - sn * u;
         }
     }
-    let svd = r.svd(true, true);
-    let (u, vt) = (svd.u?, svd.v_t?);
-    let largest = svd.singular_values.max();
+    // R = B Vᵀ with B's columns orthogonal, of lengths the singular values.
+    let (b, v) = one_sided_jacobi(&r);
+    let sigma = [0, 1, 2].map(|i| b.column(i).norm());
+    let largest = sigma.iter().copied().fold(0.0, f64::max);
     let (mut t, mut fixed, mut least) = (Vector3::zeros(), ArrayVec::new(), f64::INFINITY);
-    for i in 0..3 {
-        let s = svd.singular_values[i];
+    for (i, &s) in sigma.iter().enumerate() {
         if s > RANK_EPS * largest {
-            let v = vt.row(i).transpose();
-            t += v * (u.column(i).dot(&z) / s);
-            fixed.push(v);
+            let vi = v.column(i).into_owned();
+            t += vi * (b.column(i).dot(&z) / (s * s));
+            fixed.push(vi);
             least = least.min(s);
         }
     }
@@ -188,6 +187,44 @@ fn singular(
 /// What the singular values of triangulated rows may be off by, relative
 /// to the largest (rounding: a few hundred ulps).
 const SINGULAR_ROUNDING: f64 = 1e-13;
+
+/// `R = B Vᵀ` with `V` orthogonal and `B`'s columns orthogonal (their
+/// lengths `R`'s singular values, their directions over `V`'s columns its
+/// right singular vectors) by one-sided Jacobi rotations of `R`'s columns:
+/// accurate to rounding over the gaps between singular values, not their
+/// squares (as through the eigenvectors of `RᵀR`).
+fn one_sided_jacobi(r: &Matrix3<f64>) -> (Matrix3<f64>, Matrix3<f64>) {
+    // Columns as arrays: each rotation turns two of B's and two of V's.
+    let mut b: [Vector3<f64>; 3] = [0, 1, 2].map(|i| r.column(i).into_owned());
+    let mut v: [Vector3<f64>; 3] = [Vector3::x(), Vector3::y(), Vector3::z()];
+    // Columns orthogonal to rounding of the largest's square are done
+    // (else a column at rounding's size would turn for ever).
+    let floor = f64::EPSILON * f64::EPSILON * r.norm_squared();
+    for _ in 0..JACOBI_SWEEPS {
+        let mut rotated = false;
+        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
+            let (alpha, beta) = (b[p].norm_squared(), b[q].norm_squared());
+            let gamma = b[p].dot(&b[q]);
+            if gamma.abs() <= f64::EPSILON * (alpha * beta).sqrt() + floor {
+                continue;
+            }
+            rotated = true;
+            let zeta = (beta - alpha) / (2.0 * gamma);
+            let t = zeta.signum() / (zeta.abs() + (zeta * zeta + 1.0).sqrt());
+            let c = 1.0 / (t * t + 1.0).sqrt();
+            let s = c * t;
+            for m in [&mut b, &mut v] {
+                let (cp, cq) = (m[p], m[q]);
+                m[p] = cp * c - cq * s;
+                m[q] = cp * s + cq * c;
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    (Matrix3::from_columns(&b), Matrix3::from_columns(&v))
+}
 
 /// Below this `1 − r²` (two eigenvalues nearly equal against their
 /// spread) the trigonometric form's arccosine amplifies the rounding of
@@ -201,8 +238,8 @@ const TRIGONOMETRIC_LIMIT: f64 = 1e-5;
 /// normal matrix of two rows, or of rows weighted 10⁴ apart, has two
 /// eigenvalues near 0 beside a large one), so there the smallest is kept
 /// only when no eigenvalue lies below it less [`EIGEN_ROUNDING`] (the
-/// shifted matrix's pivots, [`below`]), else taken from the iterative
-/// decomposition.
+/// shifted matrix's pivots, [`below`]), else taken from Jacobi rotations
+/// ([`jacobi`]).
 pub(super) fn eigen_range(m: &Matrix3<f64>) -> (f64, f64) {
     let off = m[(0, 1)].powi(2) + m[(0, 2)].powi(2) + m[(1, 2)].powi(2);
     let d = [m[(0, 0)], m[(1, 1)], m[(2, 2)]];
@@ -221,24 +258,65 @@ pub(super) fn eigen_range(m: &Matrix3<f64>) -> (f64, f64) {
     let lo = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
     if 1.0 - r * r < TRIGONOMETRIC_LIMIT && below(m, lo - EIGEN_ROUNDING * hi.abs(), hi) != Some(0)
     {
-        let e = SymmetricEigen::new(*m).eigenvalues;
-        return (e.min(), e.max());
+        let e = jacobi(m);
+        return (e[0], e[2]);
     }
     (lo, hi)
+}
+
+/// Sweeps of [`jacobi`] at most (it converges quadratically: three or
+/// four on a 3×3).
+const JACOBI_SWEEPS: usize = 8;
+
+/// The eigenvalues of a symmetric 3×3 matrix, ascending, by cyclic Jacobi
+/// rotations (each exact to rounding of the matrix's size; off-diagonal
+/// entries are driven below rounding of the diagonal's): no eigenvectors,
+/// so a few hundred flops.
+fn jacobi(m: &Matrix3<f64>) -> [f64; 3] {
+    let mut a = *m;
+    for _ in 0..JACOBI_SWEEPS {
+        let off = a[(0, 1)].powi(2) + a[(0, 2)].powi(2) + a[(1, 2)].powi(2);
+        let diag = a[(0, 0)].powi(2) + a[(1, 1)].powi(2) + a[(2, 2)].powi(2);
+        if off <= f64::EPSILON * f64::EPSILON * diag {
+            break;
+        }
+        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
+            let apq = a[(p, q)];
+            if apq == 0.0 {
+                continue;
+            }
+            // The rotation zeroing a_pq: t = tan of its angle, the smaller root.
+            let theta = (a[(q, q)] - a[(p, p)]) / (2.0 * apq);
+            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+            let c = 1.0 / (t * t + 1.0).sqrt();
+            let s = t * c;
+            a[(p, p)] -= t * apq;
+            a[(q, q)] += t * apq;
+            a[(p, q)] = 0.0;
+            a[(q, p)] = 0.0;
+            let k = 3 - p - q;
+            let (akp, akq) = (a[(k, p)], a[(k, q)]);
+            a[(k, p)] = c * akp - s * akq;
+            a[(p, k)] = a[(k, p)];
+            a[(k, q)] = s * akp + c * akq;
+            a[(q, k)] = a[(k, q)];
+        }
+    }
+    let mut e = [a[(0, 0)], a[(1, 1)], a[(2, 2)]];
+    e.sort_by(f64::total_cmp);
+    e
 }
 
 /// The middle eigenvalue of a symmetric 3×3 matrix whose smallest and
 /// largest are `low` and `top` ([`eigen_range`]), as accurately: the
 /// trace's rest where no more than one eigenvalue lies below it less
-/// [`EIGEN_ROUNDING`] ([`below`]), else from the iterative decomposition.
+/// [`EIGEN_ROUNDING`] ([`below`]), else from Jacobi rotations.
 pub(super) fn eigen_middle(m: &Matrix3<f64>, low: f64, top: f64) -> f64 {
     let mid = m.trace() - low - top;
     if below(m, mid - EIGEN_ROUNDING * top.abs(), top) == Some(1) {
         return mid;
     }
-    let mut e = SymmetricEigen::new(*m).eigenvalues;
-    e.as_mut_slice().sort_by(f64::total_cmp);
-    e[1]
+    jacobi(m)[1]
 }
 
 /// How many eigenvalues of the symmetric `m` lie below `s` (Sylvester's
@@ -298,10 +376,11 @@ pub(super) fn within_on_line(
 mod tests {
     use super::*;
     use crate::solver::numeric::draws::{rng, unit};
+    use nalgebra::SymmetricEigen;
     use rand::Rng;
 
     #[test]
-    fn closed_form_eigenvalues_agree_with_the_iterative_ones() {
+    fn closed_form_and_jacobi_eigenvalues_agree_with_the_iterative_ones() {
         let mut g = rng(7);
         let mut next = || g.gen_range(-0.5..0.5);
         for _ in 0..200 {
@@ -313,6 +392,11 @@ mod tests {
                 (lo - e.min()).abs() < 1e-12 && (hi - e.max()).abs() < 1e-12,
                 "{lo} {hi} {e}"
             );
+            let mut sorted = e;
+            sorted.as_mut_slice().sort_by(f64::total_cmp);
+            for (j, x) in jacobi(&m).iter().zip(sorted.iter()) {
+                assert!((j - x).abs() < 1e-14, "Jacobi {j} for {x}");
+            }
         }
         assert_eq!(
             eigen_range(&Matrix3::from_diagonal(&Vector3::new(2.0, 0.5, 1.0))),
