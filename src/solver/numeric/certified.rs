@@ -283,8 +283,8 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
             }
             return None;
         }
-        // Halve the widest side.
-        let k = usize::from(fam.dims == 2 && c.half[1] > c.half[0]);
+        // Halve the side that moves the loci most.
+        let k = usize::from(fam.dims == 2 && split_second(&sweep, trans));
         for sign in [1.0, -1.0] {
             let mut half = c;
             half.half[k] *= 0.5;
@@ -293,6 +293,36 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
         }
     }
     Some(found)
+}
+
+/// Whether a two-parameter cell is better halved across its second
+/// parameter: its turn moves the mobile elements of `trans` further over
+/// the cell than the first's does (each `hᵢ|ωᵢ × Rv|`, summed).
+fn split_second(sweep: &Sweep, trans: &[Translational]) -> bool {
+    let Some([a0, a1]) = sweep.axes else {
+        return false;
+    };
+    let (mut m0, mut m1) = (0.0, 0.0);
+    let mut add = |v: &Vector3<f64>| {
+        let rv = sweep.r * v;
+        m0 += a0.cross(&rv).norm();
+        m1 += a1.cross(&rv).norm();
+    };
+    for c in trans {
+        match c {
+            Translational::PointPlane { pm, .. }
+            | Translational::PointPoint { pm, .. }
+            | Translational::PointLine { pm, .. } => add(&pm.coords),
+            Translational::PlanePoint { pm, pf } => {
+                add(&(pm.normal.into_inner() * pf.coords.norm()))
+            }
+            Translational::LinePoint { lm, pf, .. } => {
+                add(&lm.point.coords);
+                add(&(lm.dir.into_inner() * pf.coords.norm()));
+            }
+        }
+    }
+    m1 > m0
 }
 
 /// Whether the cell of rotations `sweep` is excluded by
