@@ -95,6 +95,11 @@ const SEARCH_BOXES: usize = 16_384;
 /// faster).
 const BOX_RADIUS: f64 = 1e-2;
 
+/// Cells wider than this (radians) skip the first-order test: over the
+/// random sets of 2–6 it excluded 53 of 9 498 two-parameter cells of the
+/// first split (radius 0.39) and proved none to hold one root alone.
+const FIRST_ORDER_RADIUS: f64 = 0.3;
+
 /// Balls of translations a cell's region is described by at most.
 pub(super) const MAX_BALLS: usize = 4;
 
@@ -230,7 +235,7 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
                 continue;
             }
         }
-        if let Region::Balls(balls) = region {
+        if let (Region::Balls(balls), true) = (region, w <= FIRST_ORDER_RADIUS) {
             let cell = (&c, &r, &balls[..]);
             // Polished (counted), unless this cell's polishes came to
             // nothing new before.
