@@ -200,7 +200,7 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
     let mut exchanged: Vec<Translational> = Vec::new();
     let mut kx = Conditions::default();
     let mut boxes = Boxes::new(SEARCH_BOXES);
-    let near = Near::default();
+    let mut near = Near::default();
     while let Some((c, mut tried)) = stack.pop() {
         found.tests += 1;
         if found.tests > BUDGET[d] || (found.roots.len() >= UNPROVEN_ROOTS && proven.is_empty()) {
@@ -257,14 +257,12 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
             }
         }
         // The angle to the nearest root, taken again only once one is added.
-        let centre = UnitQuaternion::from_rotation_matrix(&r);
-        let memo = std::cell::Cell::new((usize::MAX, f64::INFINITY));
-        let nearest = |roots: &[Rotation3<f64>]| {
-            if memo.get().0 != roots.len() {
-                near.sync(roots);
-                memo.set((roots.len(), near.nearest(&centre)));
+        let mut memo = (0, f64::INFINITY);
+        let mut nearest = |roots: &[Rotation3<f64>]| {
+            if memo.0 != roots.len() {
+                memo = (roots.len(), near.nearest(roots, &r));
             }
-            memo.get().1
+            memo.1
         };
         if nearest(&found.roots) + w <= NEIGHBOURHOOD {
             continue;
@@ -352,30 +350,28 @@ fn excluded_exchanged(
 /// parallel to its, one dot product each, and only its angle is taken.
 #[derive(Default)]
 struct Near {
-    quats: std::cell::RefCell<Vec<UnitQuaternion<f64>>>,
+    quats: Vec<UnitQuaternion<f64>>,
 }
 
 impl Near {
-    fn sync(&self, roots: &[Rotation3<f64>]) {
-        let mut quats = self.quats.borrow_mut();
-        let known = quats.len();
-        quats.extend(
+    /// The angle from `r` to the nearest of `roots` (infinite: none), the
+    /// roots found since the last call taken in first.
+    fn nearest(&mut self, roots: &[Rotation3<f64>], r: &Rotation3<f64>) -> f64 {
+        let known = self.quats.len();
+        self.quats.extend(
             roots[known..]
                 .iter()
                 .map(UnitQuaternion::from_rotation_matrix),
         );
-    }
-
-    /// The angle from `q` to the nearest root (infinite: none).
-    fn nearest(&self, q: &UnitQuaternion<f64>) -> f64 {
-        let quats = self.quats.borrow();
-        let best = quats.iter().max_by(|a, b| {
-            a.coords
-                .dot(&q.coords)
-                .abs()
-                .total_cmp(&b.coords.dot(&q.coords).abs())
-        });
-        best.map_or(f64::INFINITY, |b| crate::geometry::rotation_distance(b, q))
+        if self.quats.is_empty() {
+            return f64::INFINITY;
+        }
+        let q = UnitQuaternion::from_rotation_matrix(r);
+        let parallel = |a: &UnitQuaternion<f64>| a.coords.dot(&q.coords).abs();
+        self.quats
+            .iter()
+            .max_by(|a, b| parallel(a).total_cmp(&parallel(b)))
+            .map_or(f64::INFINITY, |b| crate::geometry::rotation_distance(b, &q))
     }
 }
 

@@ -169,14 +169,14 @@ fn singular(
     }
     // R = B Vᵀ with B's columns orthogonal, of lengths the singular values.
     let (b, v) = one_sided_jacobi(&r);
-    let sigma = [0, 1, 2].map(|i| b.column(i).norm());
+    let sigma = b.map(|c| c.norm());
     let largest = sigma.iter().copied().fold(0.0, f64::max);
     let (mut t, mut fixed, mut least) = (Vector3::zeros(), ArrayVec::new(), f64::INFINITY);
-    for (i, &s) in sigma.iter().enumerate() {
+    for i in 0..3 {
+        let s = sigma[i];
         if s > RANK_EPS * largest {
-            let vi = v.column(i).into_owned();
-            t += vi * (b.column(i).dot(&z) / (s * s));
-            fixed.push(vi);
+            t += v[i] * (b[i].dot(&z) / (s * s));
+            fixed.push(v[i]);
             least = least.min(s);
         }
     }
@@ -188,13 +188,13 @@ fn singular(
 /// to the largest (rounding: a few hundred ulps).
 const SINGULAR_ROUNDING: f64 = 1e-13;
 
-/// `R = B Vᵀ` with `V` orthogonal and `B`'s columns orthogonal (their
-/// lengths `R`'s singular values, their directions over `V`'s columns its
-/// right singular vectors) by one-sided Jacobi rotations of `R`'s columns:
-/// accurate to rounding over the gaps between singular values, not their
-/// squares (as through the eigenvectors of `RᵀR`).
-fn one_sided_jacobi(r: &Matrix3<f64>) -> (Matrix3<f64>, Matrix3<f64>) {
-    // Columns as arrays: each rotation turns two of B's and two of V's.
+/// The columns of `B` and `V` with `R = B Vᵀ`, `V` orthogonal and `B`'s
+/// columns orthogonal (their lengths `R`'s singular values, `V`'s columns
+/// its right singular vectors), by one-sided Jacobi rotations of `R`'s
+/// columns: accurate to rounding over the gaps between singular values,
+/// not their squares (as through the eigenvectors of `RᵀR`).
+fn one_sided_jacobi(r: &Matrix3<f64>) -> ([Vector3<f64>; 3], [Vector3<f64>; 3]) {
+    // Each rotation turns two of B's columns and the same two of V's.
     let mut b: [Vector3<f64>; 3] = [0, 1, 2].map(|i| r.column(i).into_owned());
     let mut v: [Vector3<f64>; 3] = [Vector3::x(), Vector3::y(), Vector3::z()];
     // Columns orthogonal to rounding of the largest's square are done
@@ -223,7 +223,7 @@ fn one_sided_jacobi(r: &Matrix3<f64>) -> (Matrix3<f64>, Matrix3<f64>) {
             break;
         }
     }
-    (Matrix3::from_columns(&b), Matrix3::from_columns(&v))
+    (b, v)
 }
 
 /// Below this `1 − r²` (two eigenvalues nearly equal against their
