@@ -760,7 +760,7 @@ fn near_degenerate_sets_once_wrong() {
 /// Wall-clock figures (a measurement, it checks nothing): random consistent
 /// sets of 2–6 and of 7–12 constraints, `PMF_ORACLE_CASES` (2000) each,
 /// each the mean of 3 solves: median, 90th and 99th percentile, slowest
-/// (µs). `cargo test --release --test oracle timing -- --ignored
+/// (µs), over every set and over the answers claimed complete. `cargo test --release --test oracle timing -- --ignored
 /// --nocapture`.
 #[test]
 #[ignore]
@@ -768,17 +768,22 @@ fn timing() {
     // PMF_SLOW=µs: why the sets slower than that took long.
     let slow: Option<f64> = std::env::var("PMF_SLOW").ok().and_then(|v| v.parse().ok());
     for (lo, hi) in [(2usize, 6usize), (7, 12)] {
-        let mut t = Vec::new();
+        let (mut t, mut certain) = (Vec::new(), Vec::new());
         for seed in 0..cases_from_env(2000) as u64 {
             let n = lo + (seed as usize % (hi - lo + 1));
             let (pb, _, _) = random_set(seed, n);
             let t0 = std::time::Instant::now();
+            let mut complete = false;
             for _ in 0..3 {
-                std::hint::black_box(solve(&pb).ok());
+                complete = std::hint::black_box(solve(&pb).ok()).is_some_and(|r| r.complete);
             }
             let us = t0.elapsed().as_secs_f64() * 1e6 / 3.0;
             t.push(us);
+            if complete {
+                certain.push(us);
+            }
             if slow.is_some_and(|s| us > s) {
+                println!("SLOW n {n} seed {seed} {us:.0} µs: complete {complete}");
                 for d in solve(&pb).map(|r| r.diagnoses).unwrap_or_default() {
                     println!(
                         "SLOW n {n} seed {seed} {us:.0} µs: {:?} {}",
@@ -787,16 +792,18 @@ fn timing() {
                 }
             }
         }
-        t.sort_by(f64::total_cmp);
-        let q = |f: f64| t[((t.len() - 1) as f64 * f) as usize];
-        println!(
-            "sets of {lo}–{hi}: p50 {:.1} µs, p90 {:.1}, p99 {:.1}, slowest {:.1} ({} sets)",
-            q(0.5),
-            q(0.9),
-            q(0.99),
-            q(1.0),
-            t.len()
-        );
+        for (t, which) in [(&mut t, "sets"), (&mut certain, "complete answers")] {
+            t.sort_by(f64::total_cmp);
+            let q = |f: f64| t[((t.len() - 1) as f64 * f) as usize];
+            println!(
+                "{which} of {lo}–{hi}: p50 {:.1} µs, p90 {:.1}, p99 {:.1}, slowest {:.1} ({} sets)",
+                q(0.5),
+                q(0.9),
+                q(0.99),
+                q(1.0),
+                t.len()
+            );
+        }
     }
 }
 

@@ -12,7 +12,10 @@
 //! root found are polished from their centre (by the caller), every root
 //! found lets the cells within [`NEIGHBOURHOOD`] of it go, and the rest
 //! is halved down to [`RESOLUTION`]; a cell there with no root near
-//! proves nothing.
+//! proves nothing. Over a two-angle family (a cone whose rotations also
+//! meet a second angle) a cell is first narrowed to the band about the
+//! second angle's curve that holds its rotations of the family
+//! ([`Band`]), and its loci are widened by how far that band turns them.
 //!
 //! The guarantee, when the search finishes: every rotation of the family
 //! where the loci meet is within [`NEIGHBOURHOOD`] of a returned root. The
@@ -201,7 +204,7 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
     let mut kx = Conditions::default();
     let mut boxes = Boxes::new(SEARCH_BOXES);
     let mut near = Near::default();
-    while let Some((c, mut tried)) = stack.pop() {
+    'cells: while let Some((c, mut tried)) = stack.pop() {
         found.tests += 1;
         if found.tests > BUDGET[d] || (found.roots.len() >= UNPROVEN_ROOTS && proven.is_empty()) {
             return None;
@@ -217,6 +220,24 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
         if fam.also.iter().any(off) || (fam.off)(&r, w) {
             continue;
         }
+        // The cell narrowed to where its rotations meet the family's
+        // rotational condition, once again if that narrowed it.
+        let (mut c, mut r, mut w, mut cell) = (c, r, w, sweep);
+        let mut band = None;
+        for pass in 0..2 {
+            let Band::On { sweep, within } = Band::of(fam, &c, &r, w) else {
+                continue 'cells;
+            };
+            band = sweep;
+            if pass == 1 || (0..2).all(|i| within.half[i] > NARROWED * c.half[i]) {
+                break;
+            }
+            c = within;
+            r = (fam.rot)(&c.centre);
+            w = (fam.radius)(&c.half);
+            cell = Sweep::of(fam, &c, r, w);
+        }
+        let sweep = band.unwrap_or(cell);
         conditions_into(&sweep, trans, fam.length * MISS_ALLOWED, &mut k);
         let region = k.region();
         if k.excluded(&region, w, &mut boxes) {
@@ -287,7 +308,7 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
             return None;
         }
         // Halve the side that moves the loci most.
-        let k = usize::from(fam.dims == 2 && split_second(&sweep, trans));
+        let k = usize::from(fam.dims == 2 && split_second(&cell, trans));
         for sign in [1.0, -1.0] {
             let mut half = c;
             half.half[k] *= 0.5;
@@ -512,6 +533,95 @@ struct Sweep {
     r: Rotation3<f64>,
     w: f64,
     axes: Option<[Vector3<f64>; 2]>,
+}
+
+/// Where a two-parameter cell's rotations of the family lie when they
+/// also meet a rotational condition `F(R) = uf·(R um) − cos α = 0`
+/// ([`Family::also`]: a two-angle family searched over the cone of its
+/// first constraint).
+enum Band {
+    /// No rotation of the cell meets it.
+    Missed,
+    /// Those that do lie in the cell `within` (a part of it), and turn
+    /// within `sweep` when that is tighter than the cell's.
+    On { sweep: Option<Sweep>, within: Cell },
+}
+
+/// A cell whose band leaves a side at most this share of it is searched
+/// as the band's part of it.
+const NARROWED: f64 = 0.75;
+
+impl Band {
+    /// Over a cone cell (centre `c`, parameters `δ` from it, `|δ₀| + |δ₁|
+    /// ≤ w`), `F` is its value `f₀` and gradient `g` at the centre plus at
+    /// most `w²/2`: each of its second derivatives is a triple product of
+    /// unit vectors (`∂R/∂φ = [v]×R`, `∂R/∂ψ = [Ru]×R`, and `∂(Ru)/∂φ = v ×
+    /// Ru`), at most 1. So where `F = 0` the parameters are `δ* + a n + s τ`
+    /// (`n = g/|g|`, `τ` across it, `δ* = −f₀ n/|g|`) with `|a| ≤ w²/(2|g|)`
+    /// and `|s| ≤ h₀|τ₀| + h₁|τ₁|`: a band along the curve `F = 0`, whose
+    /// rotations are swept from the one at `c + δ*` by turns about `n₀ω₀ +
+    /// n₁ω₁` and `τ₀ω₀ + τ₁ω₁` (the first order of the cone's two turns).
+    fn of(fam: &Family, c: &Cell, r: &Rotation3<f64>, w: f64) -> Band {
+        let all = Band::On {
+            sweep: None,
+            within: *c,
+        };
+        let Some(a) = fam.also.first().filter(|_| fam.dims == 2) else {
+            return all;
+        };
+        let [o0, o1] = (fam.omega)(r);
+        let (um, uf) = (r * a.um.into_inner(), a.uf.into_inner());
+        let f0 = uf.dot(&um) - a.alpha.cos();
+        let g = [uf.dot(&o0.cross(&um)), uf.dot(&o1.cross(&um))];
+        let norm = g[0].hypot(g[1]);
+        let e = 0.5 * w * w + SLACK;
+        if norm <= 0.0 || !norm.is_finite() {
+            return all;
+        }
+        let (n, tau) = ([g[0] / norm, g[1] / norm], [-g[1] / norm, g[0] / norm]);
+        // The band's distance from the centre against the cell's reach
+        // across it.
+        let across = c.half[0] * n[0].abs() + c.half[1] * n[1].abs();
+        let (depth, half) = (e / norm, f0.abs() / norm);
+        if half > across + depth {
+            return Band::Missed;
+        }
+        let along = c.half[0] * tau[0].abs() + c.half[1] * tau[1].abs();
+        let centre = [
+            c.centre[0] - f0 / norm * n[0],
+            c.centre[1] - f0 / norm * n[1],
+        ];
+        // The band's bounding box, within the cell.
+        let mut within = *c;
+        for i in 0..2 {
+            let reach = depth * n[i].abs() + along * tau[i].abs();
+            let lo = (centre[i] - reach).max(c.centre[i] - c.half[i]);
+            let hi = (centre[i] + reach).min(c.centre[i] + c.half[i]);
+            within.centre[i] = 0.5 * (lo + hi);
+            within.half[i] = (0.5 * (hi - lo)).max(0.0);
+        }
+        let wb = depth * (n[0].abs() + n[1].abs()) + along * (tau[0].abs() + tau[1].abs());
+        if wb >= w {
+            return Band::On {
+                sweep: None,
+                within,
+            };
+        }
+        let rb = (fam.rot)(&centre);
+        let [p0, p1] = (fam.omega)(&rb);
+        let sweep = Sweep {
+            r: rb,
+            w: wb,
+            axes: Some([
+                (p0 * n[0] + p1 * n[1]) * depth,
+                (p0 * tau[0] + p1 * tau[1]) * along,
+            ]),
+        };
+        Band::On {
+            sweep: Some(sweep),
+            within,
+        }
+    }
 }
 
 /// What a cell's rotations leave beyond the first order, per `w²|v|`: a
@@ -1327,5 +1437,119 @@ mod sweep_tests {
         assert!(worst > 0.8, "the bound is never approached: {worst}");
         assert!(tighter * 3 > cells, "tighter on {tighter} of {cells} cells");
         println!("largest share of the bound taken: {worst:.3}; tighter than w|v| on {tighter} of {cells}");
+    }
+
+    /// Over random cone cells crossed by the curve of a second angle
+    /// (through a rotation of the cell, so never missed), every rotation
+    /// of the cell on the curve (roots of `F` along lines of constant φ
+    /// and of constant ψ, by bisection) lies in the band's part of the
+    /// cell and moves a vector from the band's centre by no more than the
+    /// band's sweep allows; the band is narrower than the cell on many
+    /// cells, and its bound is approached.
+    #[test]
+    fn a_second_angle_s_rotations_lie_within_the_band() {
+        let mut g = rng(12);
+        let (mut worst, mut narrower, mut shrunk, mut points) = (0.0f64, 0, 0, 0);
+        for case in 0..400 {
+            let (u, v) = (unit(&mut g), unit(&mut g));
+            let b = Rotation3::from_axis_angle(&unit(&mut g), g.gen_range(-3.0..3.0));
+            let rot = |p: &[f64; 2]| {
+                Rotation3::from_axis_angle(&v, p[0]) * b * Rotation3::from_axis_angle(&u, p[1])
+            };
+            let scale = [0.4, 0.05, 1e-3][case % 3];
+            let half = [g.gen_range(0.1..1.0) * scale, g.gen_range(0.1..1.0) * scale];
+            let c = Cell {
+                centre: [g.gen_range(-3.0..3.0), g.gen_range(-3.0..3.0)],
+                half,
+            };
+            let on = [
+                c.centre[0] + half[0] * g.gen_range(-1.0..1.0),
+                c.centre[1] + half[1] * g.gen_range(-1.0..1.0),
+            ];
+            let (um, uf) = (unit(&mut g), unit(&mut g));
+            let alpha = crate::geometry::angle_between(&(rot(&on) * um.into_inner()), &uf);
+            let also = [crate::fundamental::Rotational { um, uf, alpha }];
+            let omega = |r: &Rotation3<f64>| [v.into_inner(), r * u.into_inner()];
+            let fam = Family {
+                dims: 2,
+                rot: &rot,
+                radius: &|h| h[0] + h[1],
+                also: &also,
+                off: &|_, _| false,
+                omega: &omega,
+                params: &|_| None,
+                length: 1.0,
+            };
+            let r0 = rot(&c.centre);
+            let (sweep, within) = match Band::of(&fam, &c, &r0, half[0] + half[1]) {
+                Band::Missed => panic!("case {case}: a cell the curve crosses is missed"),
+                Band::On { sweep, within } => (sweep, within),
+            };
+            let inside = |p: &[f64; 2]| {
+                (0..2).all(|i| {
+                    (p[i] - within.centre[i]).abs() <= within.half[i] * (1.0 + 1e-9) + 1e-15
+                })
+            };
+            assert!(
+                inside(&on),
+                "case {case}: the curve's point is outside the band's part"
+            );
+            narrower += usize::from(sweep.is_some());
+            shrunk += usize::from((0..2).any(|i| within.half[i] < NARROWED * half[i]));
+            let f = |p: &[f64; 2]| uf.dot(&(rot(p) * um.into_inner())) - alpha.cos();
+            let x = unit(&mut g).into_inner() * g.gen_range(0.1..2.0);
+            let centre = sweep.map(|s| s.r * x);
+            let bound = match (sweep, centre) {
+                (Some(s), Some(c)) => s.moved(&c),
+                _ => f64::INFINITY,
+            };
+            // Roots along 24 lines across each parameter.
+            for k in 0..48 {
+                let (i, s) = (k % 2, -1.0 + 2.0 * (k / 2) as f64 / 23.0);
+                let at = |t: f64| {
+                    let mut p = c.centre;
+                    p[i] += half[i] * s;
+                    p[1 - i] += half[1 - i] * t;
+                    p
+                };
+                let steps = 64;
+                for j in 0..steps {
+                    let (mut lo, mut hi) = (
+                        -1.0 + 2.0 * j as f64 / steps as f64,
+                        -1.0 + 2.0 * (j + 1) as f64 / steps as f64,
+                    );
+                    if f(&at(lo)).signum() == f(&at(hi)).signum() {
+                        continue;
+                    }
+                    for _ in 0..60 {
+                        let mid = 0.5 * (lo + hi);
+                        if f(&at(mid)).signum() == f(&at(lo)).signum() {
+                            lo = mid;
+                        } else {
+                            hi = mid;
+                        }
+                    }
+                    assert!(
+                        inside(&at(lo)),
+                        "case {case}: a point of the curve outside the band's part"
+                    );
+                    points += 1;
+                    let Some(centre) = centre else { continue };
+                    let m = (rot(&at(lo)) * x - centre).norm();
+                    assert!(
+                        m <= bound * (1.0 + 1e-9) + 1e-14,
+                        "case {case}: {m:e} past {bound:e}"
+                    );
+                    worst = worst.max(m / bound.max(1e-300));
+                }
+            }
+        }
+        assert!(narrower > 150, "narrower on {narrower} cells");
+        assert!(
+            shrunk > 100,
+            "a part narrower than the cell on {shrunk} cells"
+        );
+        assert!(worst > 0.3, "the bound is never approached: {worst}");
+        println!("sweep narrower on {narrower} of 400 cells, part narrower on {shrunk}; {points} points; largest share of the bound taken: {worst:.3}");
     }
 }
