@@ -221,15 +221,16 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
             continue;
         }
         // The cell narrowed to where its rotations meet the family's
-        // rotational condition, once again if that narrowed it.
+        // rotational condition, again while that narrows it.
         let (mut c, mut r, mut w, mut cell) = (c, r, w, sweep);
         let mut band = None;
-        for pass in 0..2 {
+        for pass in 0..NARROWING_PASSES {
             let Band::On { sweep, within } = Band::of(fam, &c, &r, w) else {
                 continue 'cells;
             };
             band = sweep;
-            if pass == 1 || (0..2).all(|i| within.half[i] > NARROWED * c.half[i]) {
+            if pass + 1 == NARROWING_PASSES || (0..2).all(|i| within.half[i] > NARROWED * c.half[i])
+            {
                 break;
             }
             c = within;
@@ -548,8 +549,11 @@ enum Band {
 }
 
 /// A cell whose band leaves a side at most this share of it is searched
-/// as the band's part of it.
-const NARROWED: f64 = 0.75;
+/// as the band's part of it, narrowed again up to [`NARROWING_PASSES`]
+/// times in all (over the random sets of 2–6, 0.75 and two passes: p99
+/// 3.3 ms; 0.9 and four: 2.9 ms).
+const NARROWED: f64 = 0.9;
+const NARROWING_PASSES: usize = 4;
 
 impl Band {
     /// Over a cone cell (centre `c`, parameters `δ` from it, `|δ₀| + |δ₁|
