@@ -30,7 +30,7 @@ use nalgebra::{Matrix3, Point3, Rotation3, UnitQuaternion, Vector3};
 use super::least_squares::{
     eigen_middle, eigen_range, least_squares, within_on_line, Fit, Row, EIGEN_ROUNDING,
 };
-use super::unique::{keep, settled_all, Unique};
+use super::unique::{keep, newton_root, settled_all, Unique};
 use crate::fundamental::Translational;
 use crate::geometry::{plane_basis, Line};
 
@@ -257,6 +257,10 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
                 continue;
             }
         }
+        let hints: ArrayVec<Vector3<f64>, MAX_BALLS> = match &region {
+            Region::Balls(balls) => balls.iter().map(|b| b.0).collect(),
+            _ => ArrayVec::new(),
+        };
         if let (Region::Balls(balls), true) = (region, w <= FIRST_ORDER_RADIUS) {
             let cell = (&c, &r, &balls[..]);
             // Polished (counted), unless this cell's polishes came to
@@ -297,6 +301,16 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
                 keep(fam, trans, x, &mut found.roots, &mut proven);
                 if nearest(&found.roots) + w <= NEIGHBOURHOOD {
                     continue;
+                }
+            }
+            // The polish went elsewhere: Newton's method on the family
+            // from the translations the cell admits.
+            for t in &hints {
+                if let Some(x) = newton_root(fam, trans, c.centre, *t) {
+                    keep(fam, trans, x, &mut found.roots, &mut proven);
+                    if nearest(&found.roots) + w <= NEIGHBOURHOOD {
+                        continue 'cells;
+                    }
                 }
             }
             tried = found.roots.len() == known;
@@ -1358,6 +1372,42 @@ mod tests {
             .unwrap()
             .roots
             .is_empty());
+    }
+}
+
+#[cfg(test)]
+mod newton_tests {
+    use super::*;
+    use crate::solver::numeric::unique::tests::turning;
+
+    /// A polish that always lands on the same root (as a descent over every
+    /// rotation can, from cells near another) leaves the other to Newton's
+    /// method on the family from the translations a cell admits: the
+    /// search finishes with both (without it, a cell at the resolution
+    /// beside the second has no root near, and it gives up).
+    #[test]
+    fn a_root_the_polish_does_not_reach_is_found_by_newton_s_method() {
+        let delta = 0.3;
+        let fam = Family {
+            dims: 1,
+            rot: &|p| Rotation3::from_axis_angle(&Vector3::z_axis(), p[0]),
+            radius: &|h| h[0],
+            also: &[],
+            off: &|_, _| false,
+            omega: &|_| [Vector3::z(), Vector3::zeros()],
+            params: &|r| Some([r.scaled_axis().z, 0.0]),
+            length: 1.0,
+        };
+        let one = Rotation3::from_axis_angle(&Vector3::z_axis(), delta);
+        let mut polish = |_: &Rotation3<f64>, _| Some(one);
+        let found = search(&fam, &turning(delta), &mut polish).expect("the search gives up");
+        let mut at: Vec<f64> = found.roots.iter().map(|r| r.scaled_axis().z).collect();
+        at.sort_by(f64::total_cmp);
+        assert_eq!(at.len(), 2, "{at:?}");
+        assert!(
+            (at[0] + delta).abs() < 1e-12 && (at[1] - delta).abs() < 1e-12,
+            "{at:?}"
+        );
     }
 }
 

@@ -325,26 +325,9 @@ pub fn around(
 /// singular, or nothing contracts.
 pub fn prove(fam: &Family, trans: &[Translational], p: [f64; 2], t: Vector3<f64>) -> Vec<Unique> {
     let length = fam.length;
-    let (mut p, mut t) = (p, t);
-    let mut pick = None;
-    let mut all = Equations::new();
-    let mut at = |p: &[f64; 2], t: &Vector3<f64>, pick: &mut Option<ArrayVec<usize, N>>| {
-        system_equations(fam, trans, (&(fam.rot)(p), t), &mut all)?;
-        System::of(fam, &all, pick)
-    };
-    let Some(mut sys) = at(&p, &t, &mut pick) else {
+    let Some((p, t, sys, _)) = refined(fam, trans, (p, t), REFINE) else {
         return Vec::new();
     };
-    for _ in 0..REFINE {
-        for (i, q) in p.iter_mut().take(fam.dims).enumerate() {
-            *q -= sys.step[P + i];
-        }
-        t -= sys.step.fixed_rows::<3>(0) * length;
-        match at(&p, &t, &mut pick) {
-            Some(next) => sys = next,
-            None => return Vec::new(),
-        }
-    }
     let mut proven = Vec::new();
     for k in 0..WEIGHTS {
         // The translations' half-width: μ·L a radian of the parameters'.
@@ -371,6 +354,61 @@ pub fn prove(fam: &Family, trans: &[Translational], p: [f64; 2], t: Vector3<f64>
         proven.extend(best);
     }
     proven
+}
+
+/// `steps` Newton steps on a square choice of the equations (the same
+/// throughout) from parameters `p` and translation `t`: where they end,
+/// the system there, and the largest residual of its equations (units of
+/// the extent for a translational one); `None` without a square system.
+fn refined(
+    fam: &Family,
+    trans: &[Translational],
+    (mut p, mut t): ([f64; 2], Vector3<f64>),
+    steps: usize,
+) -> Option<([f64; 2], Vector3<f64>, System, f64)> {
+    let mut pick = None;
+    let mut all = Equations::new();
+    let mut at = |p: &[f64; 2], t: &Vector3<f64>, pick: &mut Option<ArrayVec<usize, N>>| {
+        system_equations(fam, trans, (&(fam.rot)(p), t), &mut all)?;
+        let worst = all
+            .iter()
+            .map(|e| row(e, fam.length).1.abs())
+            .fold(0.0, f64::max);
+        Some((System::of(fam, &all, pick)?, worst))
+    };
+    let (mut sys, mut worst) = at(&p, &t, &mut pick)?;
+    for _ in 0..steps {
+        for (i, q) in p.iter_mut().take(fam.dims).enumerate() {
+            *q -= sys.step[P + i];
+        }
+        t -= sys.step.fixed_rows::<3>(0) * fam.length;
+        (sys, worst) = at(&p, &t, &mut pick)?;
+    }
+    Some((p, t, sys, worst))
+}
+
+/// Steps of [`newton_root`]: quadratic convergence from a cell at the
+/// search's polish radius, or at its resolution.
+const NEWTON_STEPS: usize = 8;
+
+/// Where every equation holds to this (units of the extent, or radians),
+/// Newton's method has reached a root: the residual the polish accepts
+/// ([`super::descent::POLISHED_RESIDUAL`]).
+const NEWTON_RESIDUAL: f64 = super::descent::POLISHED_RESIDUAL;
+
+/// The root Newton's method on the family's parameters and the
+/// translation reaches from parameters `p` and translation `t` (a cell's
+/// centre and the centre of the one ball its translations are in), when
+/// every equation holds there: for a cell the polish (a descent on the
+/// branch's equations over every rotation) takes to another root.
+pub fn newton_root(
+    fam: &Family,
+    trans: &[Translational],
+    p: [f64; 2],
+    t: Vector3<f64>,
+) -> Option<Rotation3<f64>> {
+    let (p, _, _, worst) = refined(fam, trans, (p, t), NEWTON_STEPS)?;
+    (worst <= NEWTON_RESIDUAL).then(|| (fam.rot)(&p))
 }
 
 /// A ball of translations: centre, radius (metres).
@@ -458,14 +496,14 @@ fn settled(
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use crate::geometry::Plane;
     use nalgebra::Point3;
 
     /// A point at (1, 0, 0) turning about z onto the plane x = cos δ, the
     /// translation pinned to zero: roots at θ = ±δ.
-    fn turning(delta: f64) -> Vec<Translational> {
+    pub(in crate::solver::numeric) fn turning(delta: f64) -> Vec<Translational> {
         let plane =
             |p: [f64; 3], n: [f64; 3]| Plane::new(Point3::from(p), Vector3::from(n)).unwrap();
         let mut trans: Vec<Translational> = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
@@ -515,6 +553,31 @@ mod tests {
                 assert!(u.holds(&[delta, 0.0], &[u.r / 2.0, 0.0], &Vector3::zeros(), 0.0));
                 assert!(!u.holds(&[-delta, 0.0], &[1e-9, 0.0], &Vector3::zeros(), 0.0));
             }
+        }
+    }
+
+    #[test]
+    fn newton_s_method_reaches_the_root_near_its_start_and_only_a_root() {
+        let delta = 0.3;
+        for (start, root) in [(0.35, delta), (-0.2, -delta), (-0.45, -delta)] {
+            let x = newton_root(&about_z(), &turning(delta), [start, 0.0], Vector3::zeros())
+                .unwrap_or_else(|| panic!("from {start}: no root"));
+            assert!(
+                (x.scaled_axis().z - root).abs() < 1e-12,
+                "from {start}: {x:?}"
+            );
+        }
+        // The plane beyond the point's reach: no root, none claimed.
+        let mut far = turning(delta);
+        far[3] = Translational::PointPlane {
+            pm: Point3::new(1.0, 0.0, 0.0),
+            pf: Plane::new(Point3::new(1.2, 0.0, 0.0), Vector3::x()).unwrap(),
+        };
+        for start in [0.0, 0.3, 2.0] {
+            assert_eq!(
+                newton_root(&about_z(), &far, [start, 0.0], Vector3::zeros()),
+                None
+            );
         }
     }
 
