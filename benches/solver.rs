@@ -114,6 +114,10 @@ fn benches(c: &mut Criterion) {
             "face_height_and_point.yaml",
             "solve/face_height_and_point (a face at a height and a distance: 2 dead branches, 2 subspaces)",
         ),
+        (
+            "rail_gap_height.yaml",
+            "solve/rail_gap_height (two-angle certified searches, 16 poses)",
+        ),
     ] {
         let p = problem_in("benches/tasks", name);
         c.bench_function(row, |b| b.iter(|| solve(black_box(&p)).unwrap()));
