@@ -229,7 +229,8 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
                 continue 'cells;
             };
             band = sweep;
-            if pass + 1 == NARROWING_PASSES || (0..2).all(|i| within.half[i] > NARROWED * c.half[i])
+            if pass + 1 == NARROWING_PASSES
+                || (0..fam.dims).all(|i| within.half[i] > NARROWED * c.half[i])
             {
                 break;
             }
