@@ -1207,7 +1207,7 @@ mod tests {
         Rotation3::from_axis_angle(&Vector3::z_axis(), th)
     }
 
-    fn about_z() -> Family<'static> {
+    pub(super) fn about_z() -> Family<'static> {
         Family {
             dims: 1,
             rot: &|p| Rotation3::from_axis_angle(&Vector3::z_axis(), p[0]),
@@ -1346,8 +1346,13 @@ mod tests {
         for root in [-third, third] {
             assert!(found.roots.iter().any(|r| angle(r, &rot_z(root)) < 1e-12));
         }
-        // A polish that finds nothing proves nothing.
-        assert_eq!(search(&about_z(), &trans, &mut |_, _| None), None);
+        // A polish that finds nothing leaves the roots to Newton's method
+        // on the family, from the translations the cells admit.
+        let found = search(&about_z(), &trans, &mut |_, _| None).unwrap();
+        assert_eq!(found.roots.len(), 2, "{found:?}");
+        for root in [-third, third] {
+            assert!(found.roots.iter().any(|r| angle(r, &rot_z(root)) < 1e-12));
+        }
         // The plane moved to x = 2: no root, and no polish asked for.
         let mut far = trans;
         far[3] = on_x(2.0);
@@ -1378,6 +1383,7 @@ mod tests {
 
 #[cfg(test)]
 mod newton_tests {
+    use super::tests::about_z;
     use super::*;
     use crate::solver::numeric::unique::tests::turning;
 
@@ -1389,16 +1395,7 @@ mod newton_tests {
     #[test]
     fn a_root_the_polish_does_not_reach_is_found_by_newton_s_method() {
         let delta = 0.3;
-        let fam = Family {
-            dims: 1,
-            rot: &|p| Rotation3::from_axis_angle(&Vector3::z_axis(), p[0]),
-            radius: &|h| h[0],
-            also: &[],
-            off: &|_, _| false,
-            omega: &|_| [Vector3::z(), Vector3::zeros()],
-            params: &|r| Some([r.scaled_axis().z, 0.0]),
-            length: 1.0,
-        };
+        let fam = about_z();
         let one = Rotation3::from_axis_angle(&Vector3::z_axis(), delta);
         let mut polish = |_: &Rotation3<f64>, _| Some(one);
         let found = search(&fam, &turning(delta), &mut polish).expect("the search gives up");
