@@ -760,8 +760,8 @@ fn near_degenerate_sets_once_wrong() {
 /// Wall-clock figures (a measurement, it checks nothing): random consistent
 /// sets of 2–6 and of 7–12 constraints, `PMF_ORACLE_CASES` (2000) each,
 /// each the mean of 3 solves: median, 90th and 99th percentile, slowest
-/// (µs), over every set and over the answers claimed complete. `cargo test --release --test oracle timing -- --ignored
-/// --nocapture`.
+/// (µs), over every set and over the answers claimed complete. `cargo
+/// test --release --test oracle timing -- --ignored --nocapture`.
 #[test]
 #[ignore]
 fn timing() {

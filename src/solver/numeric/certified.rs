@@ -258,11 +258,7 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
                 continue;
             }
         }
-        let hints: ArrayVec<Vector3<f64>, MAX_BALLS> = match &region {
-            Region::Balls(balls) => balls.iter().map(|b| b.0).collect(),
-            _ => ArrayVec::new(),
-        };
-        if let (Region::Balls(balls), true) = (region, w <= FIRST_ORDER_RADIUS) {
+        if let (Region::Balls(balls), true) = (&region, w <= FIRST_ORDER_RADIUS) {
             let cell = (&c, &r, &balls[..]);
             // Polished (counted), unless this cell's polishes came to
             // nothing new before.
@@ -306,7 +302,11 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
             }
             // The polish went elsewhere: Newton's method on the family
             // from the translations the cell admits.
-            for t in &hints {
+            let balls = match &region {
+                Region::Balls(balls) => &balls[..],
+                _ => &[],
+            };
+            for (t, _) in balls {
                 if let Some(x) = newton_root(fam, trans, c.centre, *t) {
                     keep(fam, trans, x, &mut found.roots, &mut proven);
                     if nearest(&found.roots) + w <= NEIGHBOURHOOD {
@@ -1201,13 +1201,14 @@ impl Shell {
 mod tests {
     use super::*;
     use crate::geometry::Plane;
+    use crate::solver::numeric::unique::tests::turning;
     use nalgebra::Point3;
 
     fn rot_z(th: f64) -> Rotation3<f64> {
         Rotation3::from_axis_angle(&Vector3::z_axis(), th)
     }
 
-    pub(super) fn about_z() -> Family<'static> {
+    fn about_z() -> Family<'static> {
         Family {
             dims: 1,
             rot: &|p| Rotation3::from_axis_angle(&Vector3::z_axis(), p[0]),
@@ -1379,13 +1380,6 @@ mod tests {
             .roots
             .is_empty());
     }
-}
-
-#[cfg(test)]
-mod newton_tests {
-    use super::tests::about_z;
-    use super::*;
-    use crate::solver::numeric::unique::tests::turning;
 
     /// A polish that always lands on the same root (as a descent over every
     /// rotation can, from cells near another) leaves the other to Newton's
@@ -1550,11 +1544,8 @@ mod sweep_tests {
             shrunk += usize::from((0..2).any(|i| within.half[i] < NARROWED * half[i]));
             let f = |p: &[f64; 2]| uf.dot(&(rot(p) * um.into_inner())) - alpha.cos();
             let x = unit(&mut g).into_inner() * g.gen_range(0.1..2.0);
-            let centre = sweep.map(|s| s.r * x);
-            let bound = match (sweep, centre) {
-                (Some(s), Some(c)) => s.moved(&c),
-                _ => f64::INFINITY,
-            };
+            // The vector at the band's centre, and how far it may move.
+            let probe = sweep.map(|s| (s.r * x, s.moved(&(s.r * x))));
             // Roots along 24 lines across each parameter.
             for k in 0..48 {
                 let (i, s) = (k % 2, -1.0 + 2.0 * (k / 2) as f64 / 23.0);
@@ -1586,7 +1577,9 @@ mod sweep_tests {
                         "case {case}: a point of the curve outside the band's part"
                     );
                     points += 1;
-                    let Some(centre) = centre else { continue };
+                    let Some((centre, bound)) = probe else {
+                        continue;
+                    };
                     let m = (rot(&at(lo)) * x - centre).norm();
                     assert!(
                         m <= bound * (1.0 + 1e-9) + 1e-14,

@@ -358,8 +358,9 @@ pub fn prove(fam: &Family, trans: &[Translational], p: [f64; 2], t: Vector3<f64>
 
 /// `steps` Newton steps on a square choice of the equations (the same
 /// throughout) from parameters `p` and translation `t`: where they end,
-/// the system there, and the largest residual of its equations (units of
-/// the extent for a translational one); `None` without a square system.
+/// the system there, and the largest residual of every equation there
+/// (units of the extent for a translational one); `None` without a square
+/// system.
 fn refined(
     fam: &Family,
     trans: &[Translational],
@@ -370,20 +371,21 @@ fn refined(
     let mut all = Equations::new();
     let mut at = |p: &[f64; 2], t: &Vector3<f64>, pick: &mut Option<ArrayVec<usize, N>>| {
         system_equations(fam, trans, (&(fam.rot)(p), t), &mut all)?;
-        let worst = all
-            .iter()
-            .map(|e| row(e, fam.length).1.abs())
-            .fold(0.0, f64::max);
-        Some((System::of(fam, &all, pick)?, worst))
+        System::of(fam, &all, pick)
     };
-    let (mut sys, mut worst) = at(&p, &t, &mut pick)?;
+    let mut sys = at(&p, &t, &mut pick)?;
     for _ in 0..steps {
         for (i, q) in p.iter_mut().take(fam.dims).enumerate() {
             *q -= sys.step[P + i];
         }
         t -= sys.step.fixed_rows::<3>(0) * fam.length;
-        (sys, worst) = at(&p, &t, &mut pick)?;
+        sys = at(&p, &t, &mut pick)?;
     }
+    // `all` holds the equations at the last point.
+    let worst = all
+        .iter()
+        .map(|e| row(e, fam.length).1.abs())
+        .fold(0.0, f64::max);
     Some((p, t, sys, worst))
 }
 
@@ -398,7 +400,7 @@ const NEWTON_RESIDUAL: f64 = super::descent::POLISHED_RESIDUAL;
 
 /// The root Newton's method on the family's parameters and the
 /// translation reaches from parameters `p` and translation `t` (a cell's
-/// centre and the centre of the one ball its translations are in), when
+/// centre and the centre of a ball its translations are in), when
 /// every equation holds there: for a cell the polish (a descent on the
 /// branch's equations over every rotation) takes to another root.
 pub fn newton_root(
