@@ -222,17 +222,33 @@ impl TwoAngle {
 impl RotFamily {
     /// Whether rotation `r` is surely more than `tol` radians from every
     /// rotation of the family, by a cheap test (false when it cannot
-    /// tell): a fixed rotation's angle to it beyond `2·tol`; a two-angle family's rotations are on their own side
-    /// ([`TwoAngle::sibling_side`] at most zero, 2-Lipschitz), so one at
-    /// `s` on the sibling's side is at least `s/2` from them; asked off
-    /// within `2·tol` ([`TwoAngle::off_within`]), a margin of 2.
+    /// tell), each with a margin of 2:
+    /// - a fixed rotation: its angle to `r` beyond `2·tol` (plus its
+    ///   rounding: it rounds to 1.5e-8 rad near zero);
+    /// - an angle the family holds (`R u` at α from `v`: an axis family's
+    ///   `r0⁻¹·axis` at 0 from the axis, a cone's, each of a two-angle
+    ///   family's two) missed at `r` by more than `2·tol`: the angle moves
+    ///   by at most the angle `r` turns by;
+    /// - a two-angle family's rotations are on their own side
+    ///   ([`TwoAngle::sibling_side`] at most zero, 2-Lipschitz), so one at
+    ///   `s` on the sibling's side is at least `s/2` from them; asked off
+    ///   within `2·tol` ([`TwoAngle::off_within`]).
     pub fn surely_farther(&self, r: &Rotation3<f64>, tol: f64) -> bool {
+        let beyond = 2.0 * tol + ANGLE_ROUNDING;
+        let misses = |u: &Vector3<f64>, v: &Vector3<f64>, alpha: f64| {
+            (angle_between(&(r * u), v) - alpha).abs() > beyond
+        };
         match self {
-            RotFamily::TwoAngle(two) => two.off_within(r, 2.0 * tol),
-            // The one rotation, by the same margin (its angle rounds to
-            // 1.5e-8 rad near zero).
-            RotFamily::Fixed(f) => f.angle_to(r) > 2.0 * tol + ANGLE_ROUNDING,
-            _ => false,
+            RotFamily::TwoAngle(two) => {
+                let held = |c: &Rotational| misses(&c.um, &c.uf, c.alpha);
+                two.off_within(r, 2.0 * tol) || held(&two.first) || held(&two.second)
+            }
+            RotFamily::Fixed(f) => f.angle_to(r) > beyond,
+            RotFamily::Axis { r0, axis } => misses(&(r0.inverse() * axis.into_inner()), axis, 0.0),
+            RotFamily::Cone { u, v, ralpha } => {
+                misses(u, v, angle_between(&(ralpha * u.into_inner()), v))
+            }
+            RotFamily::Free => false,
         }
     }
 

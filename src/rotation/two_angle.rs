@@ -978,6 +978,50 @@ mod tests {
         best
     }
 
+    /// [`RotFamily::surely_farther`] never says so of a rotation within
+    /// the tolerance of one of the family (its promise), and says so of
+    /// most rotations a tenth of a radian off one (what `dedupe` uses it
+    /// for): two-angle, axis and cone families.
+    #[test]
+    fn a_rotation_surely_farther_is_beyond_the_tolerance_from_the_family() {
+        let tol = 1e-6;
+        let mut g = Rng8::seed_from_u64(41);
+        let (mut asked, mut told) = (0usize, 0usize);
+        for case in 0..300 {
+            let x = rotation(&mut g);
+            let mut fams: Vec<(RotFamily, Rotation3<f64>)> = Vec::new();
+            for two in families(&mut g, &x, (case % 3 == 0).then_some(1e-3)) {
+                for &(lo, hi) in two.intervals.iter() {
+                    let fam = RotFamily::TwoAngle(two.clone());
+                    let phi = g.gen_range(lo..=hi);
+                    if let Some(on) = fam.instance(&[phi]) {
+                        fams.push((fam, on));
+                    }
+                }
+            }
+            let axis = RotFamily::Axis {
+                r0: rotation(&mut g),
+                axis: unit(&mut g),
+            };
+            let cone = RotFamily::Cone {
+                u: unit(&mut g),
+                v: unit(&mut g),
+                ralpha: rotation(&mut g),
+            };
+            let (th, ps) = (g.gen_range(-3.0..3.0), g.gen_range(-3.0..3.0));
+            fams.push((axis.clone(), axis.instance(&[th]).unwrap()));
+            fams.push((cone.clone(), cone.instance(&[th, ps]).unwrap()));
+            for (fam, on) in &fams {
+                let near = Rotation3::new(unit(&mut g).into_inner() * 0.9 * tol) * on;
+                assert!(!fam.surely_farther(&near, tol), "case {case}: {fam:?}");
+                let far = Rotation3::new(unit(&mut g).into_inner() * 0.1) * on;
+                asked += 1;
+                told += usize::from(fam.surely_farther(&far, tol));
+            }
+        }
+        assert!(10 * told >= 9 * asked, "told {told} of {asked}");
+    }
+
     #[test]
     fn the_projection_is_the_nearest_rotation_of_the_family() {
         let mut g = Rng8::seed_from_u64(7);

@@ -5,8 +5,10 @@ use nalgebra::{Isometry3, Vector3};
 
 use super::sink::Sink;
 use super::SolveReport;
+use crate::rotation::RotFamily;
 use crate::solution::{Solution, Status};
 use crate::tol::LINEAR_EPS;
+use crate::translation::distance_to;
 
 /// The report of a solve: duplicates removed, diagnoses sorted and
 /// deduplicated, the overall status and the conflicting and redundant
@@ -83,10 +85,22 @@ fn dedupe(sols: &mut Vec<Solution>) {
     let holds = |o: &Solution, x: &Isometry3<f64>| {
         o.project(x, None).is_some_and(|(_, p)| same_pose(&p, x))
     };
-    // Cheap first: a representative surely off the other's family.
+    // Cheap first: a representative surely off the other's family, or,
+    // where that is one rotation, off a locus of its translations there
+    // (the distance to a locus is exact: more than twice the tolerance is
+    // beyond any pose of the other's pieces).
     let off = |o: &Solution, x: &Isometry3<f64>| {
-        o.rotation
-            .surely_farther(&x.rotation.to_rotation_matrix(), SAME_POSE_TOL)
+        let r = x.rotation.to_rotation_matrix();
+        if o.rotation.surely_farther(&r, SAME_POSE_TOL) {
+            return true;
+        }
+        let (RotFamily::Fixed(at), None) = (&o.rotation, &o.manifold) else {
+            return false;
+        };
+        let t = x.translation.vector;
+        o.trans
+            .iter()
+            .any(|c| distance_to(&c.locus(at), &t) > 2.0 * SAME_POSE_TOL)
     };
     let same = |o: &Solution, s: &Solution| {
         if s.dof() == 0 {

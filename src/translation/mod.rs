@@ -12,7 +12,7 @@ mod intersect;
 mod polish;
 
 pub use curve::{Curve, Quadric, Run};
-pub use gap::{conflict_gap, gap, minimal_conflict};
+pub use gap::{conflict_gap, distance_to, gap, minimal_conflict};
 pub use intersect::{excess_residuals, intersect_into};
 
 use arrayvec::ArrayVec;
