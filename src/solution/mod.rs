@@ -121,6 +121,9 @@ pub struct Solution {
     pub(crate) trans: TransSet,
     /// Which piece of the translational intersection.
     pub component: usize,
+    /// At a fixed rotation, that piece (the intersection computed once:
+    /// every instance and projection is on it).
+    pub(crate) fixed_piece: Option<Piece>,
     /// Translational DOF (generic).
     pub trans_dof: usize,
     /// Kind of the translational locus (generic).
@@ -156,6 +159,7 @@ impl Solution {
             rotation: RotFamily::Fixed(x.rotation.to_rotation_matrix()),
             trans: TransSet::new(&[at]),
             component: 0,
+            fixed_piece: None,
             trans_dof: 0,
             locus_kind: LocusKind::Point,
             redundant,
@@ -212,6 +216,11 @@ impl Solution {
     pub fn piece_at(&self, r: &Rotation3<f64>) -> Option<Piece> {
         if self.manifold.is_some() {
             return None;
+        }
+        if let (Some(piece), RotFamily::Fixed(at)) = (&self.fixed_piece, &self.rotation) {
+            if at == r {
+                return Some(*piece);
+            }
         }
         let mut pieces = Pieces::new();
         self.intersect_at(r, &mut pieces).ok()?;

@@ -495,6 +495,7 @@ impl<'a> BranchCtx<'a> {
                         notes,
                     ));
                     // The rotation is fixed: project onto this piece directly.
+                    sol.fixed_piece = Some(*piece);
                     let (pt, t) = piece.project(&self.reference.translation.vector);
                     sol.representative = crate::solution::pose(r, &t);
                     sol.representative_params = pt.iter().copied().collect();
@@ -599,6 +600,7 @@ fn unverified(
         rotation: fam.clone(),
         trans: trans.clone(),
         component,
+        fixed_piece: None,
         trans_dof: kind.dof(),
         locus_kind: kind,
         redundant: redundant.to_vec(),
