@@ -79,20 +79,34 @@ const FIRST_ORDER_BUDGET: usize = 1024;
 /// rotation: 0 when no pair, triple or circle of constraints proves more.
 #[cfg(test)]
 pub(crate) fn miss_bound(rot: &[Tagged<Rotational>]) -> f64 {
-    bound_towards(rot, f64::INFINITY)
+    bound_towards(rot, f64::INFINITY, || false)
 }
 
 /// Whether every rotation misses a constraint of `rot` by at least `goal`
 /// radians: a pair, triple, circle or torus proves it, found with no more
 /// work than that needs.
+#[cfg(test)]
 pub(crate) fn proves_miss(rot: &[Tagged<Rotational>], goal: f64) -> bool {
-    bound_towards(rot, goal) >= goal
+    proves_miss_unless(rot, goal, || false)
+}
+
+/// [`proves_miss`], asking `held` before the tori whether some rotation
+/// holds every constraint within `goal`: no bound passes such a witness,
+/// so the answer is then no, without the tori's searches (which would
+/// spend their budgets refining cells around it: milliseconds).
+pub(crate) fn proves_miss_unless(
+    rot: &[Tagged<Rotational>],
+    goal: f64,
+    held: impl FnOnce() -> bool,
+) -> bool {
+    bound_towards(rot, goal, held) >= goal
 }
 
 /// A lower bound (radians) on the largest residual of `rot` at any
 /// rotation, which may stop early once it is at least `goal` or cannot
-/// reach it (the torus only with a finite goal).
-fn bound_towards(rot: &[Tagged<Rotational>], goal: f64) -> f64 {
+/// reach it (the torus only with a finite goal, and not once `held` finds
+/// a rotation within `goal` of every constraint).
+fn bound_towards(rot: &[Tagged<Rotational>], goal: f64, held: impl FnOnce() -> bool) -> f64 {
     let mut bound = 0.0f64;
     for (k, a) in rot.iter().enumerate() {
         for (l, b) in rot.iter().enumerate().skip(k + 1) {
@@ -102,17 +116,29 @@ fn bound_towards(rot: &[Tagged<Rotational>], goal: f64) -> f64 {
             }
         }
     }
-    if rot.len() >= 3 {
-        for (k, a) in rot.iter().enumerate() {
-            if bound >= goal {
-                break;
-            }
-            let others = || rot.iter().enumerate().filter(move |&(l, _)| l != k);
-            bound = bound.max(circle_bound(&a.c, others().map(|(_, c)| &c.c), goal));
-            if bound < goal && goal.is_finite() {
-                bound = bound.max(cone_bound(&a.c, others().map(|(_, c)| &c.c), goal));
-            }
+    if rot.len() < 3 {
+        return bound;
+    }
+    let others = |k: usize| {
+        rot.iter()
+            .enumerate()
+            .filter(move |&(l, _)| l != k)
+            .map(|(_, c)| &c.c)
+    };
+    for (k, a) in rot.iter().enumerate() {
+        if bound >= goal {
+            return bound;
         }
+        bound = bound.max(circle_bound(&a.c, others(k), goal));
+    }
+    if bound >= goal || !goal.is_finite() || held() {
+        return bound;
+    }
+    for (k, a) in rot.iter().enumerate() {
+        if bound >= goal {
+            break;
+        }
+        bound = bound.max(cone_bound(&a.c, others(k), goal));
     }
     bound
 }

@@ -5,9 +5,10 @@
 
 use nalgebra::Isometry3;
 
+use super::numeric::descent;
 use super::Diagnosis;
 use crate::fundamental::{Rotational, Sources, Tagged};
-use crate::rotation::bound::proves_miss;
+use crate::rotation::bound::proves_miss_unless;
 use crate::solution::{Solution, Status};
 
 /// Rotational sets a solve remembers the bound of.
@@ -77,7 +78,8 @@ impl Sink {
     }
 
     /// Whether every rotation misses a constraint of `rot` by at least
-    /// `goal` ([`proves_miss`]), decided once a solve for each set.
+    /// `goal` ([`proves_miss_unless`]: not where a descent finds a rotation
+    /// that holds them all within it), decided once a solve for each set.
     pub(super) fn proves_miss(&mut self, rot: &[Tagged<Rotational>], goal: f64) -> bool {
         let same = |(set, g, _): &&(Vec<Rotational>, f64, bool)| {
             *g == goal && set.len() == rot.len() && set.iter().zip(rot).all(|(a, b)| *a == b.c)
@@ -85,7 +87,7 @@ impl Sink {
         if let Some((_, _, proven)) = self.misses.iter().find(same) {
             return *proven;
         }
-        let proven = proves_miss(rot, goal);
+        let proven = proves_miss_unless(rot, goal, || descent::rotation_within(rot, goal));
         if self.misses.len() < REMEMBERED_MISSES {
             self.misses
                 .push((rot.iter().map(|t| t.c).collect(), goal, proven));

@@ -315,6 +315,39 @@ const ROTATION_GROSS: f64 = 0.1;
 /// starts: an incompatibility of rotational constraints is proven only when
 /// it is at least [`NEARLY_SATISFIED`].
 pub(in crate::solver) fn best_rotation_residual(rot: &[Tagged<Rotational>]) -> f64 {
+    best_rotation_residual_until(
+        rot,
+        NEARLY_SATISFIED * STARTS_ENOUGH,
+        POLISH_ITERATIONS,
+        ROTATION_STARTS,
+    )
+}
+
+/// Whether the search of [`best_rotation_residual`] finds a rotation that
+/// holds every constraint of `rot` within `goal` radians (it stops at the
+/// first); false for more constraints than it evaluates.
+pub(in crate::solver) fn rotation_within(rot: &[Tagged<Rotational>], goal: f64) -> bool {
+    rot.len() <= MAX_EQUATIONS
+        && best_rotation_residual_until(rot, goal, WITNESS_ITERATIONS, WITNESS_STARTS) < goal
+}
+
+/// The polish of [`rotation_within`]: a witness is a root of the
+/// constraints, which Levenberg–Marquardt reaches in a few steps from its
+/// basin; a set that misses would descend toward its least miss for all of
+/// [`POLISH_ITERATIONS`].
+const WITNESS_ITERATIONS: usize = 20;
+
+/// Starts of [`rotation_within`].
+const WITNESS_STARTS: usize = 4;
+
+/// [`best_rotation_residual`], stopping at the first start below `enough`,
+/// each polished for at most `polish` iterations.
+fn best_rotation_residual_until(
+    rot: &[Tagged<Rotational>],
+    enough: f64,
+    polish: usize,
+    starts: usize,
+) -> f64 {
     let eval = |r: &Rotation3<f64>, out: &mut [f64; MAX_EQUATIONS]| {
         for (k, c) in rot.iter().take(MAX_EQUATIONS).enumerate() {
             out[k] = angle_between(&(r * c.c.um.into_inner()), &c.c.uf) - c.c.alpha;
@@ -322,20 +355,21 @@ pub(in crate::solver) fn best_rotation_residual(rot: &[Tagged<Rotational>]) -> f
         rot.len().min(MAX_EQUATIONS)
     };
     let mut best = f64::INFINITY;
-    for k in 0..ROTATION_STARTS {
+    for k in 0..starts {
         let quick = descend_rotation(&eval, spread_rotation(k), QUICK_ITERATIONS);
         let got = if quick.0 > ROTATION_GROSS {
             quick.0
         } else {
-            descend_rotation(&eval, quick.1, POLISH_ITERATIONS).0
+            descend_rotation(&eval, quick.1, polish).0
         };
         best = best.min(got);
-        if best < NEARLY_SATISFIED * STARTS_ENOUGH {
+        if best < enough {
             break;
         }
     }
     best
 }
+
 /// [`levenberg_marquardt`] over rotations (a rotation vector, applied on
 /// the left).
 fn descend_rotation(
@@ -470,6 +504,49 @@ mod tests {
             assert!(best < 1e-9, "α = {alpha}: {best:e}");
             assert!(rotations_only(&rot) < 1e-9, "α = {alpha}");
         }
+    }
+
+    /// A witness of [`rotation_within`] gives the answer the bounds alone
+    /// give: nine to eleven angles held by one rotation (exact or off by
+    /// 1e-9 rad) are never proven to miss, found so by the witness; the
+    /// same with one angle off by 0.05 rad find no witness, and the tori
+    /// prove them where they did without it.
+    #[test]
+    fn a_witness_rotation_leaves_the_proof_of_a_miss_as_it_was() {
+        use crate::rotation::bound::{proves_miss, proves_miss_unless, tests::tagged};
+        use rand::{Rng, SeedableRng};
+        let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(23);
+        let mut unit = || {
+            let x: [f64; 3] = std::array::from_fn(|_| g.gen_range(-1.0..1.0));
+            Vector3::from(x).normalize()
+        };
+        let (mut witnessed, mut proven) = (0, 0);
+        for case in 0..40 {
+            let r = Rotation3::from_scaled_axis(unit() * 2.5);
+            let mut rot: Vec<_> = (0..9 + case % 3)
+                .map(|_| {
+                    let (u, v) = (unit(), unit());
+                    tagged(u, v, angle_between(&(r * u), &v) + 1e-9 * (case % 2) as f64)
+                })
+                .collect();
+            let goal = NEARLY_SATISFIED;
+            assert!(rotation_within(&rot, goal), "case {case}");
+            assert!(!proves_miss_unless(&rot, goal, || rotation_within(
+                &rot, goal
+            )));
+            witnessed += 1;
+            let off = rot[0].c.alpha + if rot[0].c.alpha < 1.0 { 0.05 } else { -0.05 };
+            rot[0] = tagged(rot[0].c.um.into_inner(), rot[0].c.uf.into_inner(), off);
+            assert!(
+                !rotation_within(&rot, goal),
+                "case {case}: a witness of a miss"
+            );
+            let with = proves_miss_unless(&rot, goal, || rotation_within(&rot, goal));
+            assert_eq!(with, proves_miss(&rot, goal), "case {case}");
+            proven += usize::from(with);
+        }
+        assert_eq!(witnessed, 40);
+        assert!(proven >= 36, "{proven} of 40 misses proven");
     }
 
     /// The proven bound of two or three rotational constraints never
