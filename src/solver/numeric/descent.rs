@@ -13,7 +13,7 @@
 //! solve it decides never pays for them.
 
 use nalgebra::{
-    DMatrix, DVector, Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6,
+    DMatrix, DVector, Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6,
 };
 
 use arrayvec::ArrayVec;
@@ -315,39 +315,6 @@ const ROTATION_GROSS: f64 = 0.1;
 /// starts: an incompatibility of rotational constraints is proven only when
 /// it is at least [`NEARLY_SATISFIED`].
 pub(in crate::solver) fn best_rotation_residual(rot: &[Tagged<Rotational>]) -> f64 {
-    best_rotation_residual_until(
-        rot,
-        NEARLY_SATISFIED * STARTS_ENOUGH,
-        POLISH_ITERATIONS,
-        ROTATION_STARTS,
-    )
-}
-
-/// Whether the search of [`best_rotation_residual`] finds a rotation that
-/// holds every constraint of `rot` within `goal` radians (it stops at the
-/// first); false for more constraints than it evaluates.
-pub(in crate::solver) fn rotation_within(rot: &[Tagged<Rotational>], goal: f64) -> bool {
-    rot.len() <= MAX_EQUATIONS
-        && best_rotation_residual_until(rot, goal, WITNESS_ITERATIONS, WITNESS_STARTS) < goal
-}
-
-/// The polish of [`rotation_within`]: a witness is a root of the
-/// constraints, which Levenberg–Marquardt reaches in a few steps from its
-/// basin; a set that misses would descend toward its least miss for all of
-/// [`POLISH_ITERATIONS`].
-const WITNESS_ITERATIONS: usize = 20;
-
-/// Starts of [`rotation_within`].
-const WITNESS_STARTS: usize = 4;
-
-/// [`best_rotation_residual`], stopping at the first start below `enough`,
-/// each polished for at most `polish` iterations.
-fn best_rotation_residual_until(
-    rot: &[Tagged<Rotational>],
-    enough: f64,
-    polish: usize,
-    starts: usize,
-) -> f64 {
     let eval = |r: &Rotation3<f64>, out: &mut [f64; MAX_EQUATIONS]| {
         for (k, c) in rot.iter().take(MAX_EQUATIONS).enumerate() {
             out[k] = angle_between(&(r * c.c.um.into_inner()), &c.c.uf) - c.c.alpha;
@@ -355,19 +322,93 @@ fn best_rotation_residual_until(
         rot.len().min(MAX_EQUATIONS)
     };
     let mut best = f64::INFINITY;
-    for k in 0..starts {
+    for k in 0..ROTATION_STARTS {
         let quick = descend_rotation(&eval, spread_rotation(k), QUICK_ITERATIONS);
         let got = if quick.0 > ROTATION_GROSS {
             quick.0
         } else {
-            descend_rotation(&eval, quick.1, polish).0
+            descend_rotation(&eval, quick.1, POLISH_ITERATIONS).0
         };
         best = best.min(got);
-        if best < enough {
+        if best < NEARLY_SATISFIED * STARTS_ENOUGH {
             break;
         }
     }
     best
+}
+
+/// Whether a rotation holds every constraint of `rot` within `goal`
+/// radians: [`descend_angles`] from [`WITNESS_STARTS`] spread rotations,
+/// stopping at the first that does.
+pub(in crate::solver) fn rotation_within(rot: &[Tagged<Rotational>], goal: f64) -> bool {
+    (0..WITNESS_STARTS)
+        .any(|k| descend_angles(rot, spread_rotation(k), WITNESS_ITERATIONS).0 < goal)
+}
+
+/// Starts of [`rotation_within`].
+const WITNESS_STARTS: usize = 4;
+
+/// Steps of each start of [`rotation_within`]: a witness is a root of the
+/// angles, which the descent reaches in a few from its basin (one, from
+/// near it, for a parallelism).
+const WITNESS_ITERATIONS: usize = 20;
+
+/// Levenberg–Marquardt over rotations on the angles of `rot` (residuals
+/// `∠(R u, v) − α`) with their exact gradients: a small turn `δ` applied
+/// on the left moves `∠(R u, v)` by `−δ·n/|n|`, `n = R u × v` (a unit row,
+/// so from near a parallelism's root one step turns `R u` onto `v`; a row
+/// is left out where `n` vanishes). Fixed-size normal equations, no
+/// allocation: the largest absolute residual reached, and where.
+fn descend_angles(
+    rot: &[Tagged<Rotational>],
+    mut r: Rotation3<f64>,
+    iterations: usize,
+) -> (f64, Rotation3<f64>) {
+    let residual = |r: &Rotation3<f64>, c: &Rotational| {
+        let a = r * c.um.into_inner();
+        (a, angle_between(&a, &c.uf) - c.alpha)
+    };
+    let cost = |r: &Rotation3<f64>| rot.iter().map(|c| residual(r, &c.c).1.powi(2)).sum::<f64>();
+    let mut c0 = cost(&r);
+    let mut lambda = LM_START;
+    for _ in 0..iterations {
+        let (mut jtj, mut jtr) = (Matrix3::<f64>::zeros(), Vector3::<f64>::zeros());
+        for c in rot {
+            let (a, e) = residual(&r, &c.c);
+            let n = a.cross(&c.c.uf);
+            let s = n.norm();
+            if s < crate::tol::UNDERFLOW_GUARD {
+                continue;
+            }
+            let g = -n / s;
+            jtj += g * g.transpose();
+            jtr += g * e;
+        }
+        let mut improved = false;
+        for _ in 0..DAMPING_TRIES {
+            let mu = lambda * (jtj.trace() / 3.0).max(LM_FLOOR);
+            let Some(inv) = (jtj + Matrix3::identity() * mu).try_inverse() else {
+                break;
+            };
+            let y = Rotation3::new(-(inv * jtr)) * r;
+            let c1 = cost(&y);
+            if c1 < c0 {
+                (r, c0) = (y, c1);
+                lambda = (lambda * LM_SHRINK).max(LM_MIN);
+                improved = true;
+                break;
+            }
+            lambda *= LM_GROW;
+        }
+        if !improved || c0 < LM_FLOOR {
+            break;
+        }
+    }
+    let worst = rot
+        .iter()
+        .map(|c| residual(&r, &c.c).1.abs())
+        .fold(0.0, f64::max);
+    (worst, r)
 }
 
 /// [`levenberg_marquardt`] over rotations (a rotation vector, applied on
