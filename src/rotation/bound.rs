@@ -125,20 +125,19 @@ fn bound_towards(rot: &[Tagged<Rotational>], goal: f64, held: impl FnOnce() -> b
             .filter(move |&(l, _)| l != k)
             .map(|(_, c)| &c.c)
     };
-    for (k, a) in rot.iter().enumerate() {
-        if bound >= goal {
-            return bound;
-        }
-        bound = bound.max(circle_bound(&a.c, others(k), goal));
-    }
-    if bound >= goal || !goal.is_finite() || held() {
-        return bound;
-    }
+    // Asked once, before the first torus.
+    let mut held = Some(held);
     for (k, a) in rot.iter().enumerate() {
         if bound >= goal {
             break;
         }
-        bound = bound.max(cone_bound(&a.c, others(k), goal));
+        bound = bound.max(circle_bound(&a.c, others(k), goal));
+        if bound < goal && goal.is_finite() {
+            if held.take().is_some_and(|held| held()) {
+                break;
+            }
+            bound = bound.max(cone_bound(&a.c, others(k), goal));
+        }
     }
     bound
 }
