@@ -54,6 +54,12 @@ const DESCENT_FIRST: f64 = 64.0;
 /// See [`DESCENT_FIRST`].
 const DESCENT_GROWTH: f64 = 8.0;
 
+/// The most loops a space curve has: a cylinder's cut by a sphere or
+/// another cylinder is where the discriminant of a quadratic along the
+/// rulings (a trigonometric quadratic in the ruling's angle, at most four
+/// roots) is positive, on at most two arcs, or all round (two turns).
+pub(crate) const MOST_LOOPS: usize = 2;
+
 /// Below this share of its terms' size the root's discriminant is too
 /// small for its square root's derivative (an arc's ends).
 const RATE_FLOOR: f64 = 1e-6;
@@ -672,6 +678,11 @@ mod tests {
             let mut pieces = Pieces::new();
             intersect_into(loci.iter().copied(), &mut pieces)
                 .unwrap_or_else(|e| panic!("case {case}: {e:?} for {loci:?}"));
+            assert!(
+                pieces.len() <= MOST_LOOPS,
+                "case {case}: {} loops",
+                pieces.len()
+            );
             assert!(
                 distance_to_pieces(&pieces, &x) < 1e-9,
                 "case {case}: the sampled point is off the loops"

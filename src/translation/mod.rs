@@ -11,6 +11,7 @@ mod gap;
 mod intersect;
 mod polish;
 
+pub(crate) use curve::MOST_LOOPS;
 pub use curve::{Curve, Quadric, Run};
 pub use gap::{conflict_gap, distance_to, gap, minimal_conflict};
 pub use intersect::{excess_residuals, intersect_into};

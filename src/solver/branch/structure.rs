@@ -13,7 +13,7 @@ use crate::numeric::{golden, Params};
 use crate::rotation::RotFamily;
 use crate::solution::TransSet;
 use crate::solver::numeric::descent;
-use crate::translation::{intersect_into, Piece, Pieces, TransFail};
+use crate::translation::{intersect_into, Piece, Pieces, TransFail, MOST_LOOPS};
 
 /// Rotations sampled along a family to find the generic structure of its
 /// translational intersection (how many pieces, of which kind). 24 spread
@@ -45,6 +45,12 @@ const SPREAD_STEP: f64 = 1e-3;
 /// discrete pieces (the count of pieces can only be confirmed, not
 /// improved, by more of them).
 const STRUCTURE_ENOUGH: usize = 8;
+
+/// Whether `pieces` are as many loops of a space curve as it can have
+/// ([`MOST_LOOPS`]): no other rotation shows more (sampling stops).
+fn all_loops(pieces: &Pieces) -> bool {
+    pieces.len() >= MOST_LOOPS && pieces.iter().all(|p| matches!(p, Piece::Curve(_)))
+}
 
 impl BranchCtx<'_> {
     /// The generic structure of the translational intersection along
@@ -223,7 +229,7 @@ fn sample_structure(
                     at = p.clone();
                 }
                 found += 1;
-                if !discrete || found >= STRUCTURE_ENOUGH {
+                if !discrete || found >= STRUCTURE_ENOUGH || all_loops(pieces) {
                     break;
                 }
             }
