@@ -211,31 +211,45 @@ fn levenberg_marquardt<X: Copy>(
         jacobian_into(eval, apply, &x, &mut j, (&mut rp, &mut rm));
         let jtj = j.transpose() * &j;
         let jtr = j.transpose() * DVector::from_column_slice(&r[..n]);
-        let mut improved = false;
-        for _ in 0..DAMPING_TRIES {
-            let mu = lambda * (jtj.trace() / dim as f64).max(LM_FLOOR);
+        let improved = damped(&mut lambda, jtj.trace() / dim as f64, |mu| {
             let damped = &jtj + DMatrix::<f64>::identity(dim, dim) * mu;
-            let Some(step) = damped.lu().solve(&(-&jtr)) else {
-                break;
-            };
+            let step = damped.lu().solve(&(-&jtr))?;
             let y = apply(&x, step.as_slice());
             eval(&y, &mut rp);
             let c1 = cost(&rp[..n]);
-            if c1 < c0 {
+            let better = c1 < c0;
+            if better {
                 x = y;
                 r[..n].copy_from_slice(&rp[..n]);
                 c0 = c1;
-                lambda = (lambda * LM_SHRINK).max(LM_MIN);
-                improved = true;
-                break;
             }
-            lambda *= LM_GROW;
-        }
+            Some(better)
+        });
         if !improved || c0 < LM_FLOOR {
             break;
         }
     }
     (r[..n].iter().map(|v| v.abs()).fold(0.0, f64::max), x)
+}
+
+/// The damping of a Levenberg–Marquardt step: `step(μ)` with
+/// `μ = λ·max(scale, floor)` (`scale` the mean diagonal of JᵀJ), λ ten
+/// times larger after each step that does not improve, up to
+/// [`DAMPING_TRIES`], and smaller after one that does; whether one did.
+/// `step` takes the step when it improves, and is `None` where the damped
+/// system cannot be solved.
+fn damped(lambda: &mut f64, scale: f64, mut step: impl FnMut(f64) -> Option<bool>) -> bool {
+    for _ in 0..DAMPING_TRIES {
+        match step(*lambda * scale.max(LM_FLOOR)) {
+            None => return false,
+            Some(true) => {
+                *lambda = (*lambda * LM_SHRINK).max(LM_MIN);
+                return true;
+            }
+            Some(false) => *lambda *= LM_GROW,
+        }
+    }
+    false
 }
 
 /// The Jacobian of the equations `eval` at `x` along the `j.ncols()`
@@ -384,22 +398,16 @@ fn descend_angles(
             jtj += g * g.transpose();
             jtr += g * e;
         }
-        let mut improved = false;
-        for _ in 0..DAMPING_TRIES {
-            let mu = lambda * (jtj.trace() / 3.0).max(LM_FLOOR);
-            let Some(inv) = (jtj + Matrix3::identity() * mu).try_inverse() else {
-                break;
-            };
+        let improved = damped(&mut lambda, jtj.trace() / 3.0, |mu| {
+            let inv = (jtj + Matrix3::identity() * mu).try_inverse()?;
             let y = Rotation3::new(-(inv * jtr)) * r;
             let c1 = cost(&y);
-            if c1 < c0 {
+            let better = c1 < c0;
+            if better {
                 (r, c0) = (y, c1);
-                lambda = (lambda * LM_SHRINK).max(LM_MIN);
-                improved = true;
-                break;
             }
-            lambda *= LM_GROW;
-        }
+            Some(better)
+        });
         if !improved || c0 < LM_FLOOR {
             break;
         }
