@@ -147,6 +147,9 @@ pub(super) fn pin_points(trans: &[Tagged<Translational>]) -> Pinning {
                 return Pinning::None;
             }
         }
+        if crosses_in_a_curve(&loci) {
+            continue;
+        }
         match meet(&loci) {
             Ok(at) if !at.is_empty() && at.iter().all(|x| matches!(x, Piece::Point(_))) => {
                 let src = loci.iter().fold(Sources::default(), |s, l| s.union(&l.1));
@@ -179,6 +182,31 @@ pub(super) fn pin_points(trans: &[Tagged<Translational>]) -> Pinning {
     }
     Pinning::None
 }
+
+/// Whether the loci are a sphere and a cylinder that surely cross in a
+/// curve (neither pin the point nor miss): the sphere's distances from
+/// the axis span `[δ − R, δ + R]` (`δ` its centre's), and the cylinder's
+/// radius lies inside that by more than [`CROSSING_MARGIN`] of their sizes,
+/// far from the tangencies where the cut is points or nothing (those, and
+/// every other set, are intersected).
+fn crosses_in_a_curve(loci: &[(Locus, Sources)]) -> bool {
+    let (sphere, cylinder) = match loci {
+        [(s @ Locus::Sphere { .. }, _), (c @ Locus::Cylinder { .. }, _)]
+        | [(c @ Locus::Cylinder { .. }, _), (s @ Locus::Sphere { .. }, _)] => (s, c),
+        _ => return false,
+    };
+    let (Locus::Sphere { c, r: big }, Locus::Cylinder { a, d, r }) = (sphere, cylinder) else {
+        return false;
+    };
+    let delta = (c - a).cross(d).norm();
+    let margin = CROSSING_MARGIN * (big + r + delta);
+    delta - big + margin < *r && *r < delta + big - margin
+}
+
+/// How far inside the span of its distances from the axis (a share of
+/// the sizes) a sphere must cut a cylinder for [`crosses_in_a_curve`]:
+/// far beyond the intersection's own tolerances (1e-8 of them).
+const CROSSING_MARGIN: f64 = 1e-6;
 
 /// The intersection of the loci.
 fn meet(loci: &[(Locus, Sources)]) -> Result<Pieces, TransFail> {
@@ -214,6 +242,59 @@ mod tests {
             Pinning::Pinned { at, .. } => at.to_vec(),
             other => panic!("not pinned: {other:?}"),
         }
+    }
+
+    /// A sphere and a cylinder said to cross in a curve do (their meet is
+    /// loops of a space curve, never points or nothing); at the two
+    /// tangencies, and just inside them, they are intersected instead.
+    #[test]
+    fn a_sphere_and_a_cylinder_said_to_cross_meet_in_loops() {
+        use rand::{Rng, SeedableRng};
+        let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut crossing = 0;
+        for case in 0..2000 {
+            let v = |g: &mut rand_chacha::ChaCha8Rng| {
+                Vector3::new(
+                    g.gen_range(-1.0..1.0),
+                    g.gen_range(-1.0..1.0),
+                    g.gen_range(-1.0..1.0),
+                )
+            };
+            let (c, a, d) = (v(&mut g), v(&mut g), v(&mut g).normalize());
+            let (big, r) = (g.gen_range(0.05..2.0), g.gen_range(0.05..2.0));
+            let loci = [
+                (Locus::Sphere { c, r: big }, Sources::one(0)),
+                (Locus::Cylinder { a, d, r }, Sources::one(1)),
+            ];
+            if crosses_in_a_curve(&loci) {
+                crossing += 1;
+                let pieces = meet(&loci).unwrap_or_else(|e| panic!("case {case}: {e:?}"));
+                assert!(!pieces.is_empty(), "case {case}");
+                assert!(
+                    pieces.iter().all(|p| matches!(p, Piece::Curve(_))),
+                    "case {case}: {pieces:?}"
+                );
+            }
+            // Tangent from outside and from inside, and 1e-9 within.
+            let delta = (c - a).cross(&d).norm();
+            for touch in [delta - big, delta + big].into_iter().filter(|&t| t > 0.01) {
+                for off in [0.0, 1e-9, -1e-9] {
+                    let tangent = [
+                        loci[0],
+                        (
+                            Locus::Cylinder {
+                                a,
+                                d,
+                                r: touch + off,
+                            },
+                            Sources::one(1),
+                        ),
+                    ];
+                    assert!(!crosses_in_a_curve(&tangent), "case {case}");
+                }
+            }
+        }
+        assert!(crossing > 500, "{crossing} crossing of 2000");
     }
 
     #[test]
