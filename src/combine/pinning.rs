@@ -190,13 +190,10 @@ pub(super) fn pin_points(trans: &[Tagged<Translational>]) -> Pinning {
 /// far from the tangencies where the cut is points or nothing (those, and
 /// every other set, are intersected).
 fn crosses_in_a_curve(loci: &[(Locus, Sources)]) -> bool {
-    let (sphere, cylinder) = match loci {
-        [(s @ Locus::Sphere { .. }, _), (c @ Locus::Cylinder { .. }, _)]
-        | [(c @ Locus::Cylinder { .. }, _), (s @ Locus::Sphere { .. }, _)] => (s, c),
+    let (c, big, a, d, r) = match loci {
+        [(Locus::Sphere { c, r: big }, _), (Locus::Cylinder { a, d, r }, _)]
+        | [(Locus::Cylinder { a, d, r }, _), (Locus::Sphere { c, r: big }, _)] => (c, big, a, d, r),
         _ => return false,
-    };
-    let (Locus::Sphere { c, r: big }, Locus::Cylinder { a, d, r }) = (sphere, cylinder) else {
-        return false;
     };
     let delta = (c - a).cross(d).norm();
     let margin = CROSSING_MARGIN * (big + r + delta);

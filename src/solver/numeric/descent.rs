@@ -569,7 +569,7 @@ mod tests {
             let x: [f64; 3] = std::array::from_fn(|_| g.gen_range(-1.0..1.0));
             Vector3::from(x).normalize()
         };
-        let (mut witnessed, mut proven) = (0, 0);
+        let mut proven = 0;
         for case in 0..40 {
             let r = Rotation3::from_scaled_axis(unit() * 2.5);
             let mut rot: Vec<_> = (0..9 + case % 3)
@@ -583,7 +583,6 @@ mod tests {
             assert!(!proves_miss_unless(&rot, goal, || rotation_within(
                 &rot, goal
             )));
-            witnessed += 1;
             let off = rot[0].c.alpha + if rot[0].c.alpha < 1.0 { 0.05 } else { -0.05 };
             rot[0] = tagged(rot[0].c.um.into_inner(), rot[0].c.uf.into_inner(), off);
             assert!(
@@ -594,7 +593,6 @@ mod tests {
             assert_eq!(with, proves_miss(&rot, goal), "case {case}");
             proven += usize::from(with);
         }
-        assert_eq!(witnessed, 40);
         assert!(proven >= 36, "{proven} of 40 misses proven");
     }
 
