@@ -526,6 +526,68 @@ pub fn best_on_intervals(
     best.score.is_finite().then_some(best)
 }
 
+/// [`best_on_intervals`] of `score` where `valid` holds (−∞ elsewhere),
+/// asking `valid`, the costly part, in order of decreasing score until it
+/// holds: the same sample (the first of equals), after as few of its calls
+/// as the scores allow. At most `N` samples are held; beyond them every
+/// sample is asked in turn, as [`best_on_intervals`] does.
+pub fn best_valid_on_intervals<const N: usize>(
+    score: &impl Fn(f64) -> f64,
+    valid: &impl Fn(f64) -> bool,
+    intervals: &[(f64, f64)],
+    samples: usize,
+) -> Option<BestSample> {
+    let at = |k: u32, i: u32| {
+        let (lo, hi) = intervals[k as usize];
+        let step = (hi - lo) / samples as f64;
+        (lo + step * i as f64, step, (lo, hi))
+    };
+    // (score, interval, sample) of every sample with a finite score.
+    let mut seen: ArrayVec<(f64, u32, u32), N> = ArrayVec::new();
+    for k in 0..intervals.len() as u32 {
+        for i in 0..=samples as u32 {
+            let s = score(at(k, i).0);
+            if s > f64::NEG_INFINITY && seen.try_push((s, k, i)).is_err() {
+                let masked = |x: f64| {
+                    if valid(x) {
+                        score(x)
+                    } else {
+                        f64::NEG_INFINITY
+                    }
+                };
+                return best_on_intervals(&masked, intervals, samples);
+            }
+        }
+    }
+    seen.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then((a.1, a.2).cmp(&(b.1, b.2))));
+    seen.iter().find_map(|&(score, k, i)| {
+        let (x, step, interval) = at(k, i);
+        valid(x).then_some(BestSample {
+            x,
+            score,
+            step,
+            interval,
+        })
+    })
+}
+
+/// The last point where `valid` holds on the way from `good` (where it
+/// holds) to `bad` (where it does not), by bisection to `width`.
+pub fn edge(mut valid: impl FnMut(f64) -> bool, mut good: f64, mut bad: f64, width: f64) -> f64 {
+    while (bad - good).abs() > width {
+        let m = 0.5 * (good + bad);
+        if m == good || m == bad {
+            break;
+        }
+        if valid(m) {
+            good = m;
+        } else {
+            bad = m;
+        }
+    }
+    good
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -583,6 +645,54 @@ mod tests {
         let roots = roots_on(&|x: f64| (x - 0.2) * (x - 0.2), -1.0, 1.0, 64);
         assert_eq!(roots.len(), 1);
         assert!((roots[0] - 0.2).abs() < 1e-6);
+    }
+
+    /// Asked in order of its scores, `valid` gives the sample the masked
+    /// scores' best would, the same way round (the first of equals), and
+    /// is asked less; with too little room it asks every sample in turn.
+    #[test]
+    fn the_best_valid_sample_is_the_best_of_the_masked_scores() {
+        use std::cell::Cell;
+        let intervals = [(-3.0, -1.0), (-0.5, 2.5)];
+        for k in 0..40 {
+            let (a, b) = (0.37 * k as f64, 1.3 * k as f64);
+            let score = |x: f64| (x - a).cos() + 0.3 * (3.0 * x).sin();
+            let holds = |x: f64| (5.0 * x + b).sin() > 0.6 - 0.05 * k as f64;
+            let asked = Cell::new(0usize);
+            let valid = |x: f64| {
+                asked.set(asked.get() + 1);
+                holds(x)
+            };
+            let masked = |x: f64| {
+                if holds(x) {
+                    score(x)
+                } else {
+                    f64::NEG_INFINITY
+                }
+            };
+            let want = best_on_intervals(&masked, &intervals, 64);
+            let got = best_valid_on_intervals::<130>(&score, &valid, &intervals, 64);
+            assert_eq!(got, want, "k {k}");
+            assert!(asked.get() < 130, "k {k}: {} asked", asked.get());
+            let few = best_valid_on_intervals::<10>(&score, &valid, &intervals, 64);
+            assert_eq!(few, want, "k {k}, little room");
+        }
+        // Equal scores: the first sample, as best_on_intervals keeps.
+        let flat = best_valid_on_intervals::<20>(&|_| 1.0, &|x| x > 0.25, &[(0.0, 1.0)], 8);
+        assert_eq!(flat.map(|b| b.x), Some(0.375));
+        assert!(best_valid_on_intervals::<20>(&|_| 1.0, &|_| false, &[(0.0, 1.0)], 8).is_none());
+    }
+
+    #[test]
+    fn the_edge_is_the_last_valid_point_within_the_width() {
+        for (good, bad) in [(0.0, 1.0), (1.0, 0.0), (0.3, 0.3 + 1e-9)] {
+            let valid = |x: f64| (x - 0.3) * (good - 0.3) > 0.0 || x == 0.3;
+            let x = edge(valid, good, bad, 1e-12);
+            assert!(valid(x) && (x - 0.3).abs() <= 1e-12, "{good} {bad}: {x}");
+        }
+        // With no width, bisection ends where the bracket no longer halves.
+        let x = edge(|x| x <= 1.0, 0.0, 2.0, 0.0);
+        assert!(x <= 1.0 && 1.0 - x <= f64::EPSILON, "{x}");
     }
 
     #[test]

@@ -31,7 +31,7 @@ use crate::tol::ANGULAR_EPS;
 pub type Intervals = ArrayVec<(f64, f64), INTERVALS>;
 
 /// The most valid intervals a 1-DOF family parameter has.
-const INTERVALS: usize = 8;
+pub(crate) const INTERVALS: usize = 8;
 
 /// A rotational solution subspace.
 #[derive(Debug, Clone, PartialEq)]

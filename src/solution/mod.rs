@@ -15,13 +15,24 @@ use crate::combine::Notes;
 use crate::fundamental::{LocusKind, Translational};
 use crate::manifold::{Manifold, CHART_RADIUS};
 pub use crate::numeric::Params;
-use crate::numeric::{best_on_intervals, refine_max};
+use crate::numeric::{best_valid_on_intervals, edge, refine_max};
 use crate::rotation::RotFamily;
 use crate::translation::{intersect_into, Piece, Pieces, Projection, TransFail};
 
 /// A parameter this far outside its valid range (radians) is still in it
 /// (range ends are bisected to [`crate::tol::ROOT_WIDTH`]).
 const PARAM_SLACK: f64 = 1e-9;
+
+/// Where the nearest rotation of a solution has no translation, the
+/// nearest that has one is taken this far (radians) inside the edge where
+/// its translation ends ([`Solution::project`]): at the edge itself the
+/// loci only touch, within the tolerance (a residual of 1e-10, for which
+/// verification checks the subspace at 128 more instances); 1e-9 rad
+/// inside they already cross.
+const EDGE_INSET: f64 = 1e-7;
+
+/// That edge is bisected to this width (radians).
+const EDGE_WIDTH: f64 = 1e-8;
 
 /// Steps a knob's travel is scanned in over a finite range
 /// ([`Solution::knob_range`]).
@@ -420,22 +431,47 @@ impl Solution {
     }
 
     /// For 1-DOF rotational families whose nearest rotation has no
-    /// translation: the nearest rotation among those that have one
-    /// (sampling and golden-section refinement on the valid samples).
+    /// translation: the nearest rotation among those that have one. The
+    /// samples' translations are sought in order of their rotations'
+    /// nearness until one has one (each is an intersection of the loci);
+    /// the nearest rotation about that sample is then taken where it has a
+    /// translation, else the edge toward it where the translation ends.
     fn project_valid_rotation(
         &self,
         rt: &Rotation3<f64>,
         tt: &nalgebra::Vector3<f64>,
     ) -> Option<(Params, Rotation3<f64>, NearPiece)> {
+        const HELD: usize = (crate::tol::ROOT_SAMPLES + 1) * crate::rotation::INTERVALS;
         let ranges = self.rotation.intervals()?;
-        let score = |phi: f64| -> f64 {
-            match self.rotation.instance(&[phi]) {
-                Some(r) if self.has_piece_at(&r) => (r.inverse() * rt).matrix().trace(),
-                _ => f64::NEG_INFINITY,
+        let trace = |phi: f64| -> f64 {
+            self.rotation
+                .instance(&[phi])
+                .map_or(f64::NEG_INFINITY, |r| (r.inverse() * rt).matrix().trace())
+        };
+        let valid = |phi: f64| {
+            self.rotation
+                .instance(&[phi])
+                .is_some_and(|r| self.has_piece_at(&r))
+        };
+        let best =
+            best_valid_on_intervals::<HELD>(&trace, &valid, ranges, crate::tol::ROOT_SAMPLES)?;
+        // Every sample nearer than the best has no translation, so the
+        // nearest rotation that has one is within a step of it: the peak
+        // of the trace there, else the edge of the translations on the way
+        // to it (the trace rises toward it).
+        let (x, h) = (best.x, best.step);
+        let peak = refine_max(&trace, x, h, x - h, x + h);
+        let phi = if valid(peak) {
+            peak
+        } else {
+            let e = edge(&valid, x, peak, EDGE_WIDTH);
+            let inside = e + (x - e).signum() * EDGE_INSET.min((x - e).abs());
+            if valid(inside) {
+                inside
+            } else {
+                e
             }
         };
-        let best = best_on_intervals(&score, ranges, crate::tol::ROOT_SAMPLES)?;
-        let phi = refine_max(&score, best.x, best.step, f64::NEG_INFINITY, f64::INFINITY);
         let r = self.rotation.instance(&[phi])?;
         let piece = self.nearest_piece_at(&r, tt)?;
         let mut p = Params::new();
@@ -507,18 +543,10 @@ impl Solution {
                     return limit;
                 }
             }
-            let Some(mut b) = bad else {
+            let Some(b) = bad else {
                 return good;
             };
-            while (b - good).abs() > KNOB_WIDTH {
-                let m = 0.5 * (good + b);
-                if valid(m) {
-                    good = m;
-                } else {
-                    b = m;
-                }
-            }
-            good
+            edge(&mut valid, good, b, KNOB_WIDTH)
         };
         Some((end(lo), end(hi)))
     }
@@ -622,4 +650,61 @@ pub fn pose(r: &Rotation3<f64>, t: &nalgebra::Vector3<f64>) -> Isometry3<f64> {
         Translation3::from(*t),
         UnitQuaternion::from_rotation_matrix(r),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::geometry::{Line, Plane};
+    use crate::solver::{max_residual, solve};
+    use crate::{Constraint, Element, Problem, Relation};
+    use nalgebra::{Isometry3, Point3, Vector3};
+    use std::f64::consts::{FRAC_PI_3, PI};
+
+    /// Turning about z with a point `A` at the origin on the plane z = 0
+    /// and 0.5 from the origin, and `B` = (1, 0, 0) on the plane x = 0:
+    /// the translation is `(−cos θ, ±√(¼ − cos² θ), 0)`, which exists only
+    /// where |cos θ| ≤ ½. The identity's nearest rotation of that family,
+    /// θ = 0, has none; the nearest that has one is θ = ±π/3. Upside down
+    /// (the line opposed) every rotation is π from the identity.
+    #[test]
+    fn the_nearest_rotation_with_a_translation_is_within_its_edge() {
+        let (o, x, z) = (Point3::origin(), Vector3::x(), Vector3::z());
+        let axis = Line::new(o, z).unwrap();
+        let problem = Problem {
+            mobile: vec![
+                Element::Line(axis),
+                Element::Point(o),
+                Element::Point(Point3::new(1.0, 0.0, 0.0)),
+            ],
+            fixed: vec![
+                Element::Line(axis),
+                Element::Plane(Plane::new(o, z).unwrap()),
+                Element::Point(o),
+                Element::Plane(Plane::new(o, x).unwrap()),
+            ],
+            constraints: vec![
+                Constraint::new(Relation::Parallel, 0, 0, 0.0),
+                Constraint::new(Relation::Coincident, 1, 1, 0.0),
+                Constraint::new(Relation::Distance, 1, 2, 0.5),
+                Constraint::new(Relation::Coincident, 2, 3, 0.0),
+            ],
+        };
+        let report = solve(&problem).unwrap();
+        let mut upright = 0;
+        for s in &report.solutions {
+            assert_eq!(s.dof(), 1, "{:?}", s.describe());
+            let (_, pose) = s.project(&Isometry3::identity(), None).unwrap();
+            assert!(max_residual(&problem, &pose) < 1e-12, "{pose}");
+            let angle = pose.rotation.angle();
+            if (pose.rotation * z - z).norm() < 1e-12 {
+                upright += 1;
+                // At the edge, or at most 2e-7 rad inside it.
+                let within = FRAC_PI_3 - 1e-12..=FRAC_PI_3 + 2e-7;
+                assert!(within.contains(&angle), "angle {angle}");
+            } else {
+                assert!((angle - PI).abs() < 1e-9, "angle {angle}");
+            }
+        }
+        assert_eq!(upright, 1, "{:?}", report.solutions.len());
+    }
 }
