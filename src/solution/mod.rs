@@ -5,7 +5,7 @@ use arrayvec::ArrayVec;
 use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::Serialize;
 use std::f64::consts::TAU;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 mod sampling;
 
@@ -17,18 +17,22 @@ use crate::manifold::{Manifold, CHART_RADIUS};
 pub use crate::numeric::Params;
 use crate::numeric::{best_valid_on_intervals, edge, refine_max};
 use crate::rotation::RotFamily;
-use crate::translation::{intersect_into, Piece, Pieces, Projection, TransFail};
+use crate::translation::{
+    distance_to, intersect_into, MovedLoops, Piece, Pieces, Projection, TransFail,
+};
 
 /// A parameter this far outside its valid range (radians) is still in it
 /// (range ends are bisected to [`crate::tol::ROOT_WIDTH`]).
 const PARAM_SLACK: f64 = 1e-9;
 
 /// Where the nearest rotation of a solution has no translation, the
-/// nearest that has one is taken this far (radians) inside the edge where
-/// its translation ends ([`Solution::project`]): at the edge itself the
-/// loci only touch, within the tolerance (a residual of 1e-10, for which
-/// verification checks the subspace at 128 more instances); 1e-9 rad
-/// inside they already cross.
+/// nearest that has one is at the edge where its translation ends, or
+/// this far (radians) inside it, whichever the loci hold better
+/// ([`Solution::project`]): at the edge itself the loci can only touch,
+/// within the tolerance (a residual of 1e-10, for which verification
+/// checks the subspace at 128 more instances), and 1e-9 rad inside they
+/// cross; or the translation turns so fast there (a tangency, at a scale
+/// of 1e4 m) that a step inside is less precise than the edge.
 const EDGE_INSET: f64 = 1e-7;
 
 /// That edge is bisected to this width (radians).
@@ -95,7 +99,16 @@ pub(crate) enum TransSet {
     /// None or one.
     Inline(ArrayVec<Translational, 1>),
     /// Several, shared by the branch's solutions.
-    Shared(Arc<[Translational]>),
+    Shared(Arc<SharedTrans>),
+}
+
+/// Several translational constraints, and their loops where they are all
+/// on one mobile point and meet in loops (built once, when first asked
+/// for: a branch found dead before needs none).
+#[derive(Debug)]
+pub(crate) struct SharedTrans {
+    trans: Box<[Translational]>,
+    loops: OnceLock<Option<MovedLoops>>,
 }
 
 impl TransSet {
@@ -103,8 +116,27 @@ impl TransSet {
     pub(crate) fn new(ts: &[Translational]) -> Self {
         match ts {
             [] | [_] => TransSet::Inline(ts.iter().copied().collect()),
-            _ => TransSet::Shared(ts.into()),
+            _ => TransSet::Shared(Arc::new(SharedTrans {
+                trans: ts.into(),
+                loops: OnceLock::new(),
+            })),
         }
+    }
+
+    /// The pieces of the intersection of these constraints' loci at
+    /// rotation `r`, written into `out` (cleared first).
+    pub(crate) fn intersect_at(
+        &self,
+        r: &Rotation3<f64>,
+        out: &mut Pieces,
+    ) -> Result<(), TransFail> {
+        if let TransSet::Shared(shared) = self {
+            if let Some(loops) = shared.loops.get_or_init(|| MovedLoops::of(&shared.trans)) {
+                loops.at(r, out);
+                return Ok(());
+            }
+        }
+        intersect_into(self.iter().map(|t| t.locus(r)), out)
     }
 }
 
@@ -114,7 +146,7 @@ impl std::ops::Deref for TransSet {
     fn deref(&self) -> &[Translational] {
         match self {
             TransSet::Inline(v) => v,
-            TransSet::Shared(v) => v,
+            TransSet::Shared(v) => &v.trans,
         }
     }
 }
@@ -242,7 +274,7 @@ impl Solution {
     /// The pieces of this solution's translational intersection at
     /// rotation `r`, written into `out`.
     fn intersect_at(&self, r: &Rotation3<f64>, out: &mut Pieces) -> Result<(), TransFail> {
-        intersect_into(self.trans.iter().map(|t| t.locus(r)), out)
+        self.trans.intersect_at(r, out)
     }
 
     /// Whether [`Self::nearest_piece_at`] finds a piece at `r` (whatever
@@ -461,19 +493,33 @@ impl Solution {
         // to it (the trace rises toward it).
         let (x, h) = (best.x, best.step);
         let peak = refine_max(&trace, x, h, x - h, x + h);
-        let phi = if valid(peak) {
-            peak
+        let mut candidates: ArrayVec<f64, 2> = ArrayVec::new();
+        if valid(peak) {
+            candidates.push(peak);
         } else {
+            // The edge, and a little inside it (where the loci may cross
+            // rather than touch), whichever the loci hold better.
             let e = edge(&valid, x, peak, EDGE_WIDTH);
             let inside = e + (x - e).signum() * EDGE_INSET.min((x - e).abs());
-            if valid(inside) {
-                inside
-            } else {
-                e
+            if inside != e && valid(inside) {
+                candidates.push(inside);
             }
-        };
-        let r = self.rotation.instance(&[phi])?;
-        let piece = self.nearest_piece_at(&r, tt)?;
+            candidates.push(e);
+        }
+        let (_, phi, r, piece) = candidates
+            .into_iter()
+            .filter_map(|phi| {
+                let r = self.rotation.instance(&[phi])?;
+                let (piece, projected) = self.nearest_piece_at(&r, tt)?;
+                let projected = projected.unwrap_or_else(|| piece.project(tt));
+                let miss = self
+                    .trans
+                    .iter()
+                    .map(|c| distance_to(&c.locus(&r), &projected.1))
+                    .fold(0.0, f64::max);
+                Some((miss, phi, r, (piece, Some(projected))))
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))?;
         let mut p = Params::new();
         p.push(phi);
         Some((p, r, piece))

@@ -91,6 +91,14 @@ pub enum Quadric {
 }
 
 impl Quadric {
+    /// The same quadric moved by `v`.
+    pub fn moved(&self, v: &V) -> Quadric {
+        match *self {
+            Quadric::Sphere { c, r } => Quadric::Sphere { c: c + v, r },
+            Quadric::Cylinder { a, d, r } => Quadric::Cylinder { a: a + v, d, r },
+        }
+    }
+
     /// Signed distance of `t` from the surface (metres).
     pub fn residual(&self, t: &V) -> f64 {
         match self {
@@ -220,6 +228,15 @@ pub struct Curve {
 }
 
 impl Curve {
+    /// The same loop moved by `v` (its parameter ψ unchanged).
+    pub fn moved(&self, v: &V) -> Curve {
+        Curve {
+            a: self.a + v,
+            q: self.q.moved(v),
+            ..*self
+        }
+    }
+
     /// The foot of the ruling at angle φ.
     fn ruling(&self, phi: f64) -> V {
         let (s, c) = phi.sin_cos();

@@ -9,12 +9,14 @@
 mod curve;
 mod gap;
 mod intersect;
+mod moved;
 mod polish;
 
 pub(crate) use curve::MOST_LOOPS;
 pub use curve::{Curve, Quadric, Run};
 pub use gap::{conflict_gap, distance_to, gap, minimal_conflict};
 pub use intersect::{excess_residuals, intersect_into};
+pub use moved::MovedLoops;
 
 use arrayvec::ArrayVec;
 use nalgebra::Vector3;

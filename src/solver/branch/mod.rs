@@ -20,7 +20,7 @@ use crate::numeric::{Params, GOLDEN};
 use crate::rotation::RotFamily;
 use crate::solution::{Solution, Status, TransSet};
 use crate::tol::{CONSISTENCY_EPS, MAX_BRANCH_TRANSLATIONAL};
-use crate::translation::{conflict_gap, intersect_into, minimal_conflict, Pieces, TransFail};
+use crate::translation::{conflict_gap, minimal_conflict, Pieces, TransFail};
 
 /// Tries of [`any_instance`] before a subspace is left without a
 /// representative (and fails verification).
@@ -480,7 +480,7 @@ impl<'a> BranchCtx<'a> {
         sink: &mut Sink,
     ) {
         let mut pieces = Pieces::new();
-        match intersect_into(trans.iter().map(|t| t.locus(r)), &mut pieces) {
+        match trans.intersect_at(r, &mut pieces) {
             Ok(()) => {
                 let fam = RotFamily::Fixed(*r);
                 for (component, piece) in pieces.iter().enumerate() {

@@ -13,7 +13,7 @@ use crate::numeric::{golden, Params};
 use crate::rotation::RotFamily;
 use crate::solution::TransSet;
 use crate::solver::numeric::descent;
-use crate::translation::{intersect_into, Piece, Pieces, TransFail, MOST_LOOPS};
+use crate::translation::{Piece, Pieces, TransFail, MOST_LOOPS};
 
 /// Rotations sampled along a family to find the generic structure of its
 /// translational intersection (how many pieces, of which kind). 24 spread
@@ -119,9 +119,7 @@ impl BranchCtx<'_> {
     ) -> Option<(Params, Pieces)> {
         let pieces_at = |r: &Rotation3<f64>| {
             let mut pieces = Pieces::new();
-            intersect_into(trans.iter().map(|c| c.locus(r)), &mut pieces)
-                .ok()
-                .map(|()| pieces)
+            trans.intersect_at(r, &mut pieces).ok().map(|()| pieces)
         };
         self.descend_onto(fam, pieces_at)
             .map(|(q, _, pieces)| (q, pieces))
@@ -161,9 +159,8 @@ fn spreads(fam: &RotFamily, trans: &TransSet, p: &Params) -> bool {
         [SPREAD_STEP, -SPREAD_STEP].iter().any(|step| {
             let mut q = p.clone();
             q[i] += step;
-            fam.instance(&q).is_some_and(|r| {
-                intersect_into(trans.iter().map(|c| c.locus(&r)), &mut pieces).is_ok()
-            })
+            fam.instance(&q)
+                .is_some_and(|r| trans.intersect_at(&r, &mut pieces).is_ok())
         })
     })
 }
@@ -207,7 +204,7 @@ fn family_samples(
 /// the family is sampled densely before anything is concluded.
 fn sample_structure(
     fam: &RotFamily,
-    trans: &[Translational],
+    trans: &TransSet,
     bufs: &mut [Pieces; 2],
 ) -> (Option<usize>, Option<TransFail>, Params) {
     let mut best: Option<usize> = None;
@@ -220,7 +217,7 @@ fn sample_structure(
         }
         let Some(r) = fam.instance(&p) else { continue };
         let cur = best.map_or(0, |b| 1 - b);
-        match intersect_into(trans.iter().map(|t| t.locus(&r)), &mut bufs[cur]) {
+        match trans.intersect_at(&r, &mut bufs[cur]) {
             Ok(()) => {
                 let pieces = &bufs[cur];
                 let discrete = pieces.len() > 1 || pieces.iter().any(|x| x.dof() == 0);
