@@ -91,6 +91,10 @@ fn benches(c: &mut Criterion) {
             "solve/nozzle_reach_clearance (held attitude, tip on a sphere and a cylinder: 1 curve)",
         ),
         (
+            "nozzle_axis_reach_clearance.yaml",
+            "solve/nozzle_axis_reach_clearance (axis held, tip off it on a sphere and a cylinder: loops moved with the rotation)",
+        ),
+        (
             "point_three_distances.yaml",
             "solve/point_three_distances (clean trilateration, 2 subspaces)",
         ),

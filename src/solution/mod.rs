@@ -132,8 +132,7 @@ impl TransSet {
     ) -> Result<(), TransFail> {
         if let TransSet::Shared(shared) = self {
             if let Some(loops) = shared.loops.get_or_init(|| MovedLoops::of(&shared.trans)) {
-                loops.at(r, out);
-                return Ok(());
+                return loops.at(r, out);
             }
         }
         intersect_into(self.iter().map(|t| t.locus(r)), out)

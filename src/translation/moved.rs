@@ -3,55 +3,76 @@
 
 use nalgebra::{Rotation3, Vector3};
 
-use super::{intersect_into, Piece, Pieces};
+use super::{intersect_into, Piece, Pieces, TransFail};
 use crate::fundamental::Translational;
+use crate::tol::LINEAR_EPS;
 
 /// The translational intersection of two or more constraints all on one
-/// mobile point `pm`, where it is loops of a space curve (a reach and a
-/// clearance of a tool's tip). The point's world position is `t + R·pm`,
-/// so at a rotation `R` the loci are those at the identity moved by
-/// `pm − R·pm`, and so are their loops: each rotation moves the loops
-/// built at the identity instead of building them again.
+/// mobile point `pm`, each a sphere or a cylinder of its positions and
+/// one a cylinder (a reach and a clearance of a tool's tip): loops of a
+/// space curve, the points where further quadrics cut them, or nothing.
+/// The point's world position is `t + R·pm`, so at a rotation `R` the
+/// loci are those at the identity moved by `pm − R·pm`, and so is their
+/// intersection: each rotation moves the one built at the identity
+/// instead of building it again.
 #[derive(Debug, Clone)]
 pub struct MovedLoops {
     /// The mobile point.
     pm: Vector3<f64>,
-    /// The loops at the identity.
-    loops: Pieces,
+    /// The intersection at the identity.
+    loops: Result<Pieces, TransFail>,
 }
 
 impl MovedLoops {
-    /// The loops of `trans`, where there are two constraints or more, all
-    /// on one mobile point, and their loci meet in loops.
+    /// The intersection of `trans`, where its constraints are as above.
     pub fn of(trans: &[Translational]) -> Option<Self> {
         if trans.len() < 2 {
             return None;
         }
-        let point = |t: &Translational| match t {
-            Translational::PointPoint { pm, .. }
-            | Translational::PointLine { pm, .. }
-            | Translational::PointPlane { pm, .. } => Some(pm.coords),
-            Translational::LinePoint { .. } | Translational::PlanePoint { .. } => None,
+        // The mobile point of a sphere or a cylinder, and whether it is a
+        // cylinder.
+        let quadric = |t: &Translational| match *t {
+            Translational::PointPoint { pm, r, .. } if r >= LINEAR_EPS => Some((pm.coords, false)),
+            Translational::PointLine { pm, r, .. } if r >= LINEAR_EPS => Some((pm.coords, true)),
+            _ => None,
         };
-        let pm = point(&trans[0])?;
-        if !trans.iter().all(|t| point(t) == Some(pm)) {
+        let (pm, _) = quadric(&trans[0])?;
+        let mut cylinder = false;
+        for t in trans {
+            let (p, c) = quadric(t)?;
+            if p != pm {
+                return None;
+            }
+            cylinder |= c;
+        }
+        if !cylinder {
             return None;
         }
-        let mut loops = Pieces::new();
+        let mut pieces = Pieces::new();
         let identity = Rotation3::identity();
-        intersect_into(trans.iter().map(|t| t.locus(&identity)), &mut loops).ok()?;
-        let curves = !loops.is_empty() && loops.iter().all(|p| matches!(p, Piece::Curve(_)));
-        curves.then_some(MovedLoops { pm, loops })
+        let loops =
+            intersect_into(trans.iter().map(|t| t.locus(&identity)), &mut pieces).map(|()| pieces);
+        // Loops and points move with the loci (a line's or a plane's
+        // origin, nearest the world's, would not).
+        let moves = |p: &Piece| matches!(p, Piece::Curve(_) | Piece::Point(_));
+        match &loops {
+            Ok(pieces) if !pieces.iter().all(moves) => None,
+            _ => Some(MovedLoops { pm, loops }),
+        }
     }
 
-    /// The loops at rotation `r`, written into `out` (cleared first).
-    pub fn at(&self, r: &Rotation3<f64>, out: &mut Pieces) {
-        let v = self.pm - r * self.pm;
+    /// The intersection at rotation `r`, written into `out` (cleared
+    /// first).
+    pub fn at(&self, r: &Rotation3<f64>, out: &mut Pieces) -> Result<(), TransFail> {
         out.clear();
-        out.extend(self.loops.iter().map(|p| match p {
+        let pieces = self.loops.as_ref().map_err(|e| *e)?;
+        let v = self.pm - r * self.pm;
+        out.extend(pieces.iter().map(|p| match p {
             Piece::Curve(c) => Piece::Curve(c.moved(&v)),
+            Piece::Point(x) => Piece::Point(x + v),
             other => *other,
         }));
+        Ok(())
     }
 }
 
@@ -82,7 +103,7 @@ mod tests {
     fn the_moved_loops_are_the_loops_of_the_loci_at_each_rotation() {
         let trans = reach_and_clearance(Point3::new(0.4, -0.2, 0.7));
         let loops = MovedLoops::of(&trans).expect("two loops");
-        assert_eq!(loops.loops.len(), 2);
+        assert_eq!(loops.loops.as_ref().map(|l| l.len()), Ok(2));
         let (mut moved, mut fresh) = (Pieces::new(), Pieces::new());
         for k in 0..50 {
             let axis = Unit::new_normalize(Vector3::new(
@@ -91,7 +112,7 @@ mod tests {
                 0.3 + 0.01 * k as f64,
             ));
             let r = Rotation3::from_axis_angle(&axis, 0.37 * k as f64 - 3.0);
-            loops.at(&r, &mut moved);
+            loops.at(&r, &mut moved).unwrap();
             intersect_into(trans.iter().map(|t| t.locus(&r)), &mut fresh).unwrap();
             assert_eq!(moved.len(), fresh.len(), "rotation {k}");
             for piece in &moved {
@@ -106,7 +127,8 @@ mod tests {
         }
     }
 
-    /// Constraints on two points, or loci that meet in no loop, are
+    /// Constraints on two points, on a plane, or on spheres alone (whose
+    /// intersection has an origin that does not move with the loci) are
     /// intersected at each rotation as before.
     #[test]
     fn only_loops_of_one_point_are_moved() {
@@ -122,5 +144,14 @@ mod tests {
         };
         assert!(MovedLoops::of(&[plane(Vector3::x()), plane(Vector3::y())]).is_none());
         assert!(MovedLoops::of(&reach_and_clearance(pm)[..1]).is_none());
+        let sphere = |c: [f64; 3]| Translational::PointPoint {
+            pm,
+            pf: Point3::from(c),
+            r: 1.0,
+        };
+        assert!(MovedLoops::of(&[sphere([0.0; 3]), sphere([1.0, 0.0, 0.0])]).is_none());
+        let mut on_plane = reach_and_clearance(pm);
+        on_plane.push(plane(Vector3::z()));
+        assert!(MovedLoops::of(&on_plane).is_none());
     }
 }
