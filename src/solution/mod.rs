@@ -102,9 +102,10 @@ pub(crate) enum TransSet {
     Shared(Arc<SharedTrans>),
 }
 
-/// Several translational constraints, and their loops where they are all
-/// on one mobile point and meet in loops (built once, when first asked
-/// for: a branch found dead before needs none).
+/// Several translational constraints, and their intersection moved with
+/// the rotation where they are spheres and cylinders of one mobile point
+/// ([`MovedLoops`]: built once, when first asked for; a branch found dead
+/// before needs none).
 #[derive(Debug)]
 pub(crate) struct SharedTrans {
     trans: Box<[Translational]>,
@@ -499,8 +500,9 @@ impl Solution {
             // The edge, and a little inside it (where the loci may cross
             // rather than touch), whichever the loci hold better.
             let e = edge(&valid, x, peak, EDGE_WIDTH);
+            // (One without a translation has no nearest piece below.)
             let inside = e + (x - e).signum() * EDGE_INSET.min((x - e).abs());
-            if inside != e && valid(inside) {
+            if inside != e {
                 candidates.push(inside);
             }
             candidates.push(e);

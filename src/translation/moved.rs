@@ -3,9 +3,11 @@
 
 use nalgebra::{Rotation3, Vector3};
 
+use arrayvec::ArrayVec;
+
 use super::{intersect_into, Piece, Pieces, TransFail};
-use crate::fundamental::Translational;
-use crate::tol::LINEAR_EPS;
+use crate::fundamental::{Locus, Translational};
+use crate::tol::MAX_BRANCH_TRANSLATIONAL;
 
 /// The translational intersection of two or more constraints all on one
 /// mobile point `pm`, each a sphere or a cylinder of its positions and
@@ -29,29 +31,30 @@ impl MovedLoops {
         if trans.len() < 2 {
             return None;
         }
-        // The mobile point of a sphere or a cylinder, and whether it is a
-        // cylinder.
-        let quadric = |t: &Translational| match *t {
-            Translational::PointPoint { pm, r, .. } if r >= LINEAR_EPS => Some((pm.coords, false)),
-            Translational::PointLine { pm, r, .. } if r >= LINEAR_EPS => Some((pm.coords, true)),
+        let point = |t: &Translational| match t {
+            Translational::PointPoint { pm, .. } | Translational::PointLine { pm, .. } => {
+                Some(pm.coords)
+            }
             _ => None,
         };
-        let (pm, _) = quadric(&trans[0])?;
-        let mut cylinder = false;
-        for t in trans {
-            let (p, c) = quadric(t)?;
-            if p != pm {
-                return None;
-            }
-            cylinder |= c;
+        let pm = point(&trans[0])?;
+        if !trans.iter().all(|t| point(t) == Some(pm)) {
+            return None;
         }
-        if !cylinder {
+        // Their loci at the identity, each a sphere or a cylinder (not a
+        // point or a line, at a zero distance), one a cylinder.
+        let identity = Rotation3::identity();
+        let mut loci: ArrayVec<Locus, MAX_BRANCH_TRANSLATIONAL> = ArrayVec::new();
+        for t in trans {
+            loci.try_push(t.locus(&identity)).ok()?;
+        }
+        let quadric = |l: &Locus| matches!(l, Locus::Sphere { .. } | Locus::Cylinder { .. });
+        let cylinder = |l: &Locus| matches!(l, Locus::Cylinder { .. });
+        if !loci.iter().all(quadric) || !loci.iter().any(cylinder) {
             return None;
         }
         let mut pieces = Pieces::new();
-        let identity = Rotation3::identity();
-        let loops =
-            intersect_into(trans.iter().map(|t| t.locus(&identity)), &mut pieces).map(|()| pieces);
+        let loops = intersect_into(loci.iter().copied(), &mut pieces).map(|()| pieces);
         // Loops and points move with the loci (a line's or a plane's
         // origin, nearest the world's, would not).
         let moves = |p: &Piece| matches!(p, Piece::Curve(_) | Piece::Point(_));
