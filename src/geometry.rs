@@ -191,6 +191,23 @@ impl Element {
         }
     }
 
+    /// The element with every length multiplied by `s` (its point moved
+    /// toward the origin, its direction or normal kept).
+    pub fn scaled(&self, s: f64) -> Element {
+        let point = |p: &Point3<f64>| Point3::from(p.coords * s);
+        match self {
+            Element::Point(p) => Element::Point(point(p)),
+            Element::Line(l) => Element::Line(Line {
+                point: point(&l.point),
+                ..*l
+            }),
+            Element::Plane(p) => Element::Plane(Plane {
+                point: point(&p.point),
+                ..*p
+            }),
+        }
+    }
+
     /// The element moved by `iso`.
     pub fn transformed(&self, iso: &Isometry3<f64>) -> Element {
         match self {

@@ -19,6 +19,15 @@ pub const ANGULAR_EPS: f64 = 1e-9;
 /// constraint. Solutions are verified against it before they are returned.
 pub const RESIDUAL_TOL: f64 = 1e-9;
 
+/// Up to this extent (metres: [`crate::solver::extent`], the largest
+/// diagonal of a task's elements) residuals in metres are held to
+/// [`RESIDUAL_TOL`] itself; beyond it, to that share of the extent over
+/// this length (1e-10 of it): a double carries 1e-16 of a coordinate per
+/// rounding, so no absolute bound holds at every scale, and a set scaled
+/// by 1e4 then keeps the answers it has at unit scale. Angles are held to
+/// [`RESIDUAL_TOL`] radians at every scale.
+pub const RESIDUAL_LENGTH: f64 = 10.0;
+
 /// The solver's own verification accepts at most this residual: half of
 /// [`RESIDUAL_TOL`], so the promise still holds when the pose is checked by
 /// another evaluation of the constraints with its own rounding.

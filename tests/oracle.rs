@@ -14,10 +14,12 @@ use rand::Rng;
 
 const RESIDUAL: f64 = 1e-9;
 
-/// Beyond this distance from the origin (metres) a pose's residual is
+/// Beyond this distance from the origin (metres, in a task of extent up to
+/// `RESIDUAL_LENGTH`; in that share of its extent beyond) a pose's residual is
 /// checked relative to it (1e-12 of the distance): a subspace instance can
 /// lie far out where a line meets a nearly parallel plane, and doubles at
-/// 20 km carry 4e-12 m per rounding.
+/// 20 km carry 4e-12 m per rounding (a representative too: a numeric
+/// chart's projection of the reference can lie there).
 const FAR: f64 = 1e3;
 const POSE_TOL: f64 = 1e-6;
 
@@ -94,6 +96,18 @@ fn check_dof_at(
         let rot = |x: &Isometry3<f64>| Isometry3::from_parts(Default::default(), x.rotation);
         same_pose(a, b, POSE_TOL * scale) && same_pose(&rot(a), &rot(b), POSE_TOL)
     };
+    // Residuals in metres are held to RESIDUAL up to a task of
+    // RESIDUAL_LENGTH, beyond to RESIDUAL of its extent over that length
+    // (the promise at every scale): measured on the task so scaled.
+    let unit = (extent(pb) / pmf::tol::RESIDUAL_LENGTH).max(1.0);
+    let (unit_pb, _) = scaled(pb, x, 1.0 / unit);
+    let max_residual = |_: &Problem, y: &Isometry3<f64>| {
+        let y = Isometry3::from_parts((y.translation.vector / unit).into(), y.rotation);
+        common::max_residual(&unit_pb, &y)
+    };
+    // Far from the origin, relative to the distance (see FAR).
+    let allowed =
+        |y: &Isometry3<f64>| RESIDUAL * (y.translation.vector.norm() / unit / FAR).max(1.0);
     tally.cases += 1;
     let rep = solve(pb).map_err(|e| format!("solve failed: {e}"))?;
     tally.complete += usize::from(rep.complete);
@@ -110,7 +124,7 @@ fn check_dof_at(
     // Every returned pose satisfies every constraint.
     for (k, s) in rep.solutions.iter().enumerate() {
         let res = max_residual(pb, &s.representative);
-        if res > RESIDUAL {
+        if res > allowed(&s.representative) {
             return Err(format!(
                 "solution {k} representative residual {res:e}: {:?}",
                 s.describe()
@@ -136,7 +150,7 @@ fn check_dof_at(
                 if let Some(y) = s.instance(&p) {
                     tally.instances += 1;
                     let res = max_residual(pb, &y);
-                    if res > RESIDUAL * (y.translation.vector.norm() / FAR).max(1.0) {
+                    if res > allowed(&y) {
                         return Err(format!(
                             "solution {k} instance {p:?} residual {res:e}: {:?}",
                             s.describe()
@@ -367,11 +381,22 @@ fn random_sets_at_four_scales() {
     let mut runner = runner(cases_from_env(400) / 4);
     let res = runner.run(&(0u64..u64::MAX, 2usize..=6), |(seed, n)| {
         let (pb, x, _) = random_set(seed, n);
+        // PMF_LIST_SCALE_INCOMPLETE: the sets complete at unit scale and
+        // not at another.
+        let mut complete_at_one = false;
         for (k, &s) in scales.iter().enumerate() {
             let (at, y) = scaled(&pb, &x, s);
             let mut r = rng(seed ^ 0x5ca1e);
             let tally = &mut tallies[k].borrow_mut();
             let before = tally.contained;
+            if std::env::var_os("PMF_LIST_SCALE_INCOMPLETE").is_some() {
+                let complete = solve(&at).is_ok_and(|rep| rep.complete);
+                if s == 1.0 {
+                    complete_at_one = complete;
+                } else if complete_at_one && !complete {
+                    println!("SCALE-INCOMPLETE seed {seed} n {n} scale {s:e}");
+                }
+            }
             if let Err(e) = check_dof_at(&at, &y, tally, &mut r, true, (&pb, &x)) {
                 failures
                     .borrow_mut()

@@ -293,6 +293,7 @@ pub(crate) fn solve_validated(
         None
     };
     sink.spread_always = degenerate.is_some();
+    sink.unit = sink::Unit::new(problem, b.length);
     b.near_degenerate = degenerate.is_some();
     for k in 0..count {
         enumerate::fill_branch(&alts, k, &mut b);

@@ -6,7 +6,7 @@
 use nalgebra::Isometry3;
 
 use super::numeric::descent;
-use super::Diagnosis;
+use super::{Constraint, Diagnosis, Problem};
 use crate::fundamental::{Rotational, Sources, Tagged};
 use crate::rotation::bound::proves_miss_unless;
 use crate::solution::{Solution, Status};
@@ -62,6 +62,50 @@ pub(super) struct Sink {
     /// The task's smallest lever ([`super::smallest_feature`]), once a
     /// dead branch has asked for it.
     pub(super) feature: Option<f64>,
+    /// The problem verification measures residuals on, when the task is
+    /// larger than [`crate::tol::RESIDUAL_LENGTH`]: its lengths divided
+    /// by a power of two (exactly), so the tolerances are shares of its
+    /// extent ([`Unit::new`]).
+    pub(super) unit: Option<Unit>,
+}
+
+/// A problem with its lengths divided by `scale`, a power of two, and
+/// that factor.
+#[derive(Debug)]
+pub(super) struct Unit {
+    pub(super) problem: Problem,
+    pub(super) scale: f64,
+}
+
+impl Unit {
+    /// For a task of extent `length` beyond
+    /// [`crate::tol::RESIDUAL_LENGTH`]: `problem` divided by the smallest
+    /// power of two at least `length / RESIDUAL_LENGTH` (its roundings
+    /// then are the input's, exactly scaled). `None` for smaller tasks.
+    pub(super) fn new(problem: &Problem, length: f64) -> Option<Unit> {
+        let ratio = length / crate::tol::RESIDUAL_LENGTH;
+        if !(ratio > 1.0 && ratio.is_finite()) {
+            return None;
+        }
+        let scale = 2f64.powi(ratio.log2().ceil() as i32);
+        let inv = 1.0 / scale;
+        let problem = Problem {
+            mobile: problem.mobile.iter().map(|e| e.scaled(inv)).collect(),
+            fixed: problem.fixed.iter().map(|e| e.scaled(inv)).collect(),
+            constraints: problem
+                .constraints
+                .iter()
+                .map(|c| match c.relation {
+                    crate::Relation::Distance => Constraint {
+                        value: c.value * inv,
+                        ..*c
+                    },
+                    _ => *c,
+                })
+                .collect(),
+        };
+        Some(Unit { problem, scale })
+    }
 }
 
 impl Sink {
@@ -74,6 +118,7 @@ impl Sink {
             spread_always: false,
             misses: Vec::new(),
             feature: None,
+            unit: None,
         }
     }
 

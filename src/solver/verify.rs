@@ -4,7 +4,7 @@
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
-use super::sink::Sink;
+use super::sink::{Sink, Unit};
 use super::{max_residual, max_residual_at, Problem};
 use crate::catalogue;
 use crate::fundamental::Sources;
@@ -60,17 +60,23 @@ impl Sink {
     /// instance (infinite when the representative is not finite); records
     /// the representative's residual.
     fn check_last(&mut self, problem: &Problem, polish: Option<Polish>) -> Option<f64> {
+        let m = Measure::of(problem, self.unit.as_ref());
         let sol = self.solutions.last_mut()?;
-        let mut res = max_residual(problem, &sol.representative);
+        let mut res = m.residual(&sol.representative);
         if let Some(polish) = polish.filter(|_| res > POLISH_RESIDUAL) {
-            res = polished(problem, sol, res, polish);
+            res = polished(m, sol, res, polish);
         }
-        sol.residual = res;
-        let mut worst = match instance_residual(problem, sol) {
+        // Reported in metres and radians, as the input states them.
+        sol.residual = if m.inv == 1.0 {
+            res
+        } else {
+            max_residual(problem, &sol.representative)
+        };
+        let mut worst = match instance_residual(m, sol) {
             Some(r) => res.max(r),
             None => res,
         };
-        let unclean = || worst > SUSPECT_RESIDUAL && suspect(problem, sol);
+        let unclean = || worst > SUSPECT_RESIDUAL && suspect(m, sol);
         if sol.dof() > 0 && (self.spread_always || unclean()) {
             // Not clean, or a near-degenerate solve: an ill-conditioned
             // subspace can drift off the constraints away from its
@@ -80,7 +86,7 @@ impl Sink {
             } else {
                 SPREAD_SAMPLES
             };
-            worst = worst.max(spread_residual(problem, sol, samples));
+            worst = worst.max(spread_residual(m, sol, samples));
         }
         let finite = sol
             .representative
@@ -103,9 +109,12 @@ impl Sink {
 /// tolerance, four spheres through one point of fixed points off by CAD
 /// rounding; a peg's axis on the axis it turns about). Evaluated only
 /// where the plain check found more than rounding.
-fn suspect(problem: &Problem, sol: &Solution) -> bool {
-    let rep = &sol.representative;
-    let x = (0..2).find_map(|k| sol.instance(&moved(sol, |i| offset(k, i))));
+fn suspect(m: Measure, sol: &Solution) -> bool {
+    let problem = m.problem;
+    let rep = &m.pose(&sol.representative);
+    let x = (0..2)
+        .find_map(|k| sol.instance(&moved(sol, |i| offset(k, i))))
+        .map(|x| m.pose(&x));
     let (mut own, mut carried) = (0.0f64, 0.0f64);
     for (i, c) in problem.constraints.iter().enumerate() {
         let (m, f) = (&problem.mobile[c.mobile], &problem.fixed[c.fixed]);
@@ -149,12 +158,12 @@ fn unmoved(m: &Element, a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
 /// `sol` (a single pose, residual `res`) replaced by its polish when that
 /// is nearer the constraints: the residual kept.
 #[cold]
-fn polished(problem: &Problem, sol: &mut Solution, res: f64, polish: Polish) -> f64 {
+fn polished(m: Measure, sol: &mut Solution, res: f64, polish: Polish) -> f64 {
     if sol.dof() > 0 {
         return res;
     }
     let y = polish(&sol.representative);
-    let ry = max_residual(problem, &y);
+    let ry = m.residual(&y);
     if ry >= res {
         return res;
     }
@@ -207,11 +216,11 @@ const DEGENERATE_SPREAD_SAMPLES: usize = 1024;
 
 /// The largest residual of a subspace at `samples` instances spread from
 /// its representative (those that exist).
-fn spread_residual(problem: &Problem, sol: &Solution, samples: usize) -> f64 {
+fn spread_residual(m: Measure, sol: &Solution, samples: usize) -> f64 {
     let mut worst: f64 = 0.0;
     for k in 1..=samples {
         let shift = |i: usize| std::f64::consts::PI * (2.0 * crate::numeric::golden(k, i) - 1.0);
-        if let Some(r) = moved_residual(problem, sol, shift) {
+        if let Some(r) = moved_residual(m, sol, shift) {
             worst = worst.max(r);
         }
     }
@@ -222,11 +231,11 @@ fn spread_residual(problem: &Problem, sol: &Solution, samples: usize) -> f64 {
 /// instance with every parameter moved (a second if the first falls
 /// outside the valid region). `None` for a single pose, or when neither
 /// instance exists.
-fn instance_residual(problem: &Problem, sol: &Solution) -> Option<f64> {
+fn instance_residual(m: Measure, sol: &Solution) -> Option<f64> {
     if sol.dof() == 0 {
         return None;
     }
-    (0..2).find_map(|k| moved_residual(problem, sol, |i| offset(k, i)))
+    (0..2).find_map(|k| moved_residual(m, sol, |i| offset(k, i)))
 }
 
 /// The shift of parameter `i` in the `k`-th try of [`instance_residual`].
@@ -242,9 +251,42 @@ fn offset(k: usize, i: usize) -> f64 {
 /// The largest residual of the subspace's instance at its representative's
 /// parameters, parameter `i` moved by `shift(i)`: `None` where that
 /// instance does not exist.
-fn moved_residual(problem: &Problem, sol: &Solution, shift: impl Fn(usize) -> f64) -> Option<f64> {
+fn moved_residual(m: Measure, sol: &Solution, shift: impl Fn(usize) -> f64) -> Option<f64> {
     sol.instance_parts(&moved(sol, shift))
-        .map(|(r, t)| max_residual_at(problem, &r, &t))
+        .map(|(r, t)| max_residual_at(m.problem, &r, &(t * m.inv)))
+}
+
+/// What verification measures residuals on: the problem, or its
+/// [`Unit`] copy with a pose's translation divided as its lengths are
+/// (`inv`: 1, or the inverse of a power of two).
+#[derive(Clone, Copy)]
+struct Measure<'a> {
+    problem: &'a Problem,
+    inv: f64,
+}
+
+impl<'a> Measure<'a> {
+    fn of(problem: &'a Problem, unit: Option<&'a Unit>) -> Self {
+        match unit {
+            Some(u) => Measure {
+                problem: &u.problem,
+                inv: 1.0 / u.scale,
+            },
+            None => Measure { problem, inv: 1.0 },
+        }
+    }
+
+    /// `x` as a pose of [`Self::problem`].
+    fn pose(&self, x: &Isometry3<f64>) -> Isometry3<f64> {
+        let mut y = *x;
+        y.translation.vector *= self.inv;
+        y
+    }
+
+    /// The largest residual of the problem at `x`.
+    fn residual(&self, x: &Isometry3<f64>) -> f64 {
+        max_residual(self.problem, &self.pose(x))
+    }
 }
 
 /// The representative's parameters, parameter `i` moved by `shift(i)`.
@@ -265,15 +307,27 @@ mod tests {
     /// rounding): any rotation about the pinned point, which the subspace
     /// does not move.
     fn four_spheres(rounding: f64) -> (Problem, Solution) {
-        let at = Point3::new(0.3, -0.2, 0.5);
+        let problem = four_spheres_at(1.0, rounding);
+        let report = solve(&problem).unwrap();
+        assert_eq!(report.solutions.len(), 1, "{report:?}");
+        let sol = report.solutions[0].clone();
+        assert_eq!(sol.dof(), 3);
+        (problem, sol)
+    }
+
+    /// [`four_spheres`]' problem with every length multiplied by `scale`
+    /// (the fourth distance still off by `rounding`).
+    fn four_spheres_at(scale: f64, rounding: f64) -> Problem {
+        let at = Point3::new(0.3, -0.2, 0.5) * scale;
         let centres = [
             Point3::new(1.0, 0.0, 0.0),
             Point3::new(0.0, 1.2, 0.1),
             Point3::new(-0.4, 0.1, 1.3),
             Point3::new(0.7, 0.9, -0.8),
-        ];
+        ]
+        .map(|c| c * scale);
         let mut problem = Problem {
-            mobile: vec![Element::Point(Point3::new(0.1, 0.1, 0.0))],
+            mobile: vec![Element::Point(Point3::new(0.1, 0.1, 0.0) * scale)],
             fixed: centres.iter().map(|c| Element::Point(*c)).collect(),
             constraints: Vec::new(),
         };
@@ -283,11 +337,52 @@ mod tests {
                 .constraints
                 .push(Constraint::new(Relation::Distance, 0, j, d));
         }
-        let report = solve(&problem).unwrap();
-        assert_eq!(report.solutions.len(), 1, "{report:?}");
-        let sol = report.solutions[0].clone();
-        assert_eq!(sol.dof(), 3);
-        (problem, sol)
+        problem
+    }
+
+    /// Beyond a task of 10 m, residuals in metres are shares of its
+    /// extent: the four spheres at ×1e4 (extent 3.4e4 m), the fourth
+    /// distance off by 1e4 times what is CAD rounding at unit scale, are
+    /// answered (each pose puts the point where the spheres meet, the
+    /// residual reported in metres, 1e4 times the unit scale's), and a
+    /// misfit of 1e-8 of the extent is withheld at both scales. (The
+    /// rules' own decisions are still absolute: at ×1e4 the rounded loci
+    /// do not meet within 1e-9 m, so the numeric stage describes the pin
+    /// in local charts.)
+    #[test]
+    fn a_large_task_is_verified_in_shares_of_its_extent() {
+        let (p, at) = (Point3::new(0.1, 0.1, 0.0), Point3::new(0.3, -0.2, 0.5));
+        for rounding in [0.0, 1e-11, 1e-10] {
+            let one = solve(&four_spheres_at(1.0, rounding)).unwrap();
+            let large = solve(&four_spheres_at(1e4, 1e4 * rounding)).unwrap();
+            assert_eq!(one.solutions.len(), 1);
+            assert!(
+                !large.solutions.is_empty(),
+                "{rounding:e}: {:?}",
+                large.diagnoses
+            );
+            let r1 = one.solutions[0].residual;
+            for s in &large.solutions {
+                assert_eq!(s.dof(), 3);
+                let miss = (s.representative * (p * 1e4) - at * 1e4).norm();
+                assert!(miss < 1e-9 * 3.4e4, "{miss:e}");
+                assert!(s.residual <= 2e4 * r1.max(1e-15), "{:e} {r1:e}", s.residual);
+                assert!(s.residual >= 0.5e4 * r1, "{:e} {r1:e}", s.residual);
+            }
+        }
+        for rounding in [1e-8, 1e-7] {
+            for scale in [1.0, 1e4] {
+                let r = solve(&four_spheres_at(scale, scale * rounding)).unwrap();
+                assert!(r.solutions.is_empty(), "{rounding:e} ×{scale:e}");
+            }
+        }
+        assert!(Unit::new(&four_spheres_at(1.0, 0.0), 3.4).is_none());
+        let unit = Unit::new(&four_spheres_at(1e4, 0.0), 3.4e4).unwrap();
+        assert_eq!(unit.scale, 4096.0);
+        assert_eq!(
+            unit.problem.fixed[1],
+            Element::Point(Point3::new(0.0, 1.2, 0.1) * (1e4 / 4096.0))
+        );
     }
 
     /// The input's own residual on a point the subspace does not move is
@@ -298,9 +393,9 @@ mod tests {
         let (problem, sol) = four_spheres(1e-11);
         let res = max_residual(&problem, &sol.representative);
         assert!(res > SUSPECT_RESIDUAL && res < SUSPECT_REDUNDANT, "{res:e}");
-        assert!(!suspect(&problem, &sol));
+        assert!(!suspect(Measure::of(&problem, None), &sol));
         let (problem, sol) = four_spheres(1e-9);
-        assert!(suspect(&problem, &sol));
+        assert!(suspect(Measure::of(&problem, None), &sol));
         // A second mobile point, which the rotations move, 1e-11 off a
         // distance at the representative.
         let (mut problem, sol) = four_spheres(0.0);
@@ -312,7 +407,7 @@ mod tests {
         problem
             .constraints
             .push(Constraint::new(Relation::Distance, 1, 4, d));
-        assert!(suspect(&problem, &sol));
+        assert!(suspect(Measure::of(&problem, None), &sol));
     }
 
     /// A turn about an axis leaves the elements on it where they were:
