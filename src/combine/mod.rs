@@ -11,9 +11,12 @@
 //! The rules themselves, and their precedence, are in `rules.rs`; the
 //! paper's worked cases are the tests in `tests.rs`.
 //!
-//! Every substitution removes at least one translational constraint, so the
-//! translational round terminates; it is also bounded by
-//! [`MAX_COMBINATION_ROUNDS`].
+//! Every substitution removes at least one translational constraint and
+//! adds at most one, a point on a line only where it removed two; the
+//! one that removes just one (a point on the second of two lines, rails)
+//! adds a point on a plane. So twice the translational constraints plus
+//! those on a line fall at each step, and the translational round
+//! terminates; it is also bounded by [`MAX_COMBINATION_ROUNDS`].
 
 mod pinning;
 mod rules;
@@ -303,6 +306,10 @@ fn push_addition(b: &mut Branch, add: &Addition, src: &Sources) {
     match *add {
         Addition::Trans(c) => b.trans.push(Tagged { c, src: *src }),
         Addition::Rot(c) => b.rot.push(Tagged { c, src: *src }),
+        Addition::Both(t, r) => {
+            b.trans.push(Tagged { c: t, src: *src });
+            b.rot.push(Tagged { c: r, src: *src });
+        }
     }
 }
 

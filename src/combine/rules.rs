@@ -9,11 +9,14 @@
 //!    ([`pinned_rule`]): the other becomes a constraint on the rotated vector
 //!    between them;
 //! 3. constraints on *different* elements ([`pair_rule`]): the paper's two
-//!    points on parallel planes, its dual, two points on one line, …
+//!    points on parallel planes, its dual, two points on one line, two
+//!    points on two lines (rails) and its dual, a point on a line and one
+//!    at a distance from it and its dual, …
 //!
 //! A rule returns no change, a redundancy, an incompatibility, or a
-//! substitution. Every substitution removes a translational constraint (the
-//! termination argument of [`super::combine_in_place`]).
+//! substitution. Every substitution removes a translational constraint;
+//! the rails' adds a point on a plane for the point on a line it removes
+//! (the termination argument of [`super`]).
 
 use arrayvec::ArrayVec;
 use nalgebra::{Point3, Unit, Vector3};
@@ -52,11 +55,14 @@ pub(super) enum Rule {
 }
 
 /// One alternative of a substitution: every rule adds one translational or
-/// one rotational constraint.
+/// one rotational constraint, or (two points on two lines) both.
 #[derive(Debug, Clone, Copy)]
 pub(super) enum Addition {
     Trans(Translational),
     Rot(Rotational),
+    /// Both: a constraint on a line that becomes one on a plane through
+    /// it once a rotational constraint holds.
+    Both(Translational, Rotational),
 }
 
 /// The alternatives of a substitution (at most two: a sense or an angle
@@ -572,6 +578,62 @@ fn pair_rule(a: &Translational, b: &Translational) -> Rule {
         ) if *r1 < LINEAR_EPS && *r2 < LINEAR_EPS && same_line(l1, l2) => {
             two_mobile_points_on_one_fixed_line(p, q, l1)
         }
+        (
+            PointLine {
+                pm: p,
+                lf: l1,
+                r: r1,
+            },
+            PointLine {
+                pm: q,
+                lf: l2,
+                r: r2,
+            },
+        ) if *r1 < LINEAR_EPS && same_line(l1, l2) => {
+            mobile_point_on_a_fixed_line_and_one_at_a_distance(p, q, *r2, l1)
+        }
+        (
+            LinePoint {
+                lm: l1,
+                pf: a,
+                r: r1,
+            },
+            LinePoint {
+                lm: l2,
+                pf: b,
+                r: r2,
+            },
+        ) if *r1 < LINEAR_EPS && same_line(l1, l2) => {
+            fixed_point_on_a_mobile_line_and_one_at_a_distance(l1, a, b, *r2)
+        }
+        (
+            PointLine {
+                pm: p,
+                lf: l1,
+                r: r1,
+            },
+            PointLine {
+                pm: q,
+                lf: l2,
+                r: r2,
+            },
+        ) if *r1 < LINEAR_EPS && *r2 < LINEAR_EPS => {
+            two_mobile_points_on_two_fixed_lines(p, l1, q, l2)
+        }
+        (
+            LinePoint {
+                lm: l1,
+                pf: a,
+                r: r1,
+            },
+            LinePoint {
+                lm: l2,
+                pf: b,
+                r: r2,
+            },
+        ) if *r1 < LINEAR_EPS && *r2 < LINEAR_EPS => {
+            two_fixed_points_on_two_mobile_lines(l1, a, l2, b)
+        }
         (PointLine { pm: p, lf, r }, PointPlane { pm: q, pf })
             if *r < LINEAR_EPS && lf.dir.dot(&pf.normal).abs() < ANGULAR_EPS =>
         {
@@ -673,6 +735,195 @@ fn two_mobile_points_on_one_fixed_line(p: &Point3<f64>, q: &Point3<f64>, l: &Lin
         ],
         "two mobile points on one fixed line: their segment is along it",
     )
+}
+
+/// Mobile point `p` on fixed line `l`, mobile point `q` at distance `r`
+/// from it: the segment `pq` is at the angle θ to the line with
+/// `sin θ = r/|pq|` (θ or π − θ), and `q`'s distance follows from it.
+fn mobile_point_on_a_fixed_line_and_one_at_a_distance(
+    p: &Point3<f64>,
+    q: &Point3<f64>,
+    r: f64,
+    l: &Line,
+) -> Rule {
+    let v = q - p;
+    let dm = v.norm();
+    if dm < LINEAR_EPS {
+        // `q` is `p`: on the line and at a distance from it.
+        return incompatible(
+            "one mobile point on a fixed line and at a distance from it",
+            r,
+        );
+    }
+    match angles_from_sin(dir(v), l.dir, r / dm) {
+        Some(rots) => implied(
+            rots,
+            "mobile point on a fixed line, another at a distance from it: the segment's angle to the line",
+        ),
+        None => incompatible(
+            format!("points {dm} m apart cannot be {r} m apart across a line"),
+            r - dm,
+        ),
+    }
+}
+
+/// Fixed point `a` on mobile line `l`, fixed point `b` at distance `r`
+/// from it: the line is at the angle θ to `ab` with `sin θ = r/|ab|`
+/// (θ or π − θ), and `b`'s distance follows from it.
+fn fixed_point_on_a_mobile_line_and_one_at_a_distance(
+    l: &Line,
+    a: &Point3<f64>,
+    b: &Point3<f64>,
+    r: f64,
+) -> Rule {
+    let w = b - a;
+    let df = w.norm();
+    if df < LINEAR_EPS {
+        return incompatible(
+            "one fixed point on a mobile line and at a distance from it",
+            r,
+        );
+    }
+    match angles_from_sin(l.dir, dir(w), r / df) {
+        Some(rots) => implied(
+            rots,
+            "fixed point on a mobile line, another at a distance from it: the line's angle to them",
+        ),
+        None => incompatible(
+            format!("fixed points {df} m apart cannot be {r} m apart across a line"),
+            r - df,
+        ),
+    }
+}
+
+/// Mobile points `p` on fixed line `l1`, `q` on another fixed line `l2`
+/// (a rod's ends on two rails). Their segment `v = q − p`, turned, is a
+/// difference of points of the lines. Crossing lines: those span the
+/// plane across `n = l1 × l2` at `h = n·(c₂ − c₁)`, so `n·Rv = h`, the
+/// angle `acos(h/|v|)` to `n`; given it, `q` on `l2` is `q` on the plane
+/// through `l2` along `n` (the segment's component along `n` is then
+/// right), which meets `p`'s line once. Parallel lines: `Rv` is the
+/// offset `w` across them plus `±√(|v|² − |w|²)` along them, two fixed
+/// directions, and `q`'s line follows from `p`'s.
+fn two_mobile_points_on_two_fixed_lines(
+    p: &Point3<f64>,
+    l1: &Line,
+    q: &Point3<f64>,
+    l2: &Line,
+) -> Rule {
+    let v = q - p;
+    let dm = v.norm();
+    match rails(dm, l1, l2) {
+        Rails::Crossing { n, h, across } => match angle_from_cos(dir(v), n, h / dm) {
+            Some(rc) => across_rails(
+                Translational::PointPlane {
+                    pm: *q,
+                    pf: across,
+                },
+                rc,
+                "two mobile points on two crossing fixed lines: the segment's angle to their common normal",
+            ),
+            None => incompatible(
+                format!("points {dm} m apart cannot lie on lines {} m apart", h.abs()),
+                h.abs() - dm,
+            ),
+        },
+        Rails::Parallel(dirs) => implied(
+            dirs.iter().map(|&u| Rotational::new(dir(v), u, 0.0)),
+            "two mobile points on two parallel fixed lines: the segment's direction",
+        ),
+        Rails::Apart(miss) => incompatible(
+            format!("points {dm} m apart cannot lie on parallel lines farther apart"),
+            miss,
+        ),
+    }
+}
+
+/// The dual of [`two_mobile_points_on_two_fixed_lines`]: fixed points `a`
+/// on mobile line `l1`, `b` on mobile line `l2`, with the roles of the
+/// frames exchanged (the constraint on `R⁻¹(b − a)` is one on `R`'s
+/// mobile vector against `b − a`).
+fn two_fixed_points_on_two_mobile_lines(
+    l1: &Line,
+    a: &Point3<f64>,
+    l2: &Line,
+    b: &Point3<f64>,
+) -> Rule {
+    let w = b - a;
+    let df = w.norm();
+    match rails(df, l1, l2) {
+        Rails::Crossing { n, h, across } => match angle_from_cos(n, dir(w), h / df) {
+            Some(rc) => across_rails(
+                Translational::PlanePoint { pm: across, pf: *b },
+                rc,
+                "two fixed points on two crossing mobile lines: their common normal's angle to the points",
+            ),
+            None => incompatible(
+                format!("fixed points {df} m apart cannot lie on mobile lines {} m apart", h.abs()),
+                h.abs() - df,
+            ),
+        },
+        Rails::Parallel(dirs) => implied(
+            dirs.iter().map(|&u| Rotational::new(u, dir(w), 0.0)),
+            "two fixed points on two parallel mobile lines: the lines' direction to them",
+        ),
+        Rails::Apart(miss) => incompatible(
+            format!("fixed points {df} m apart cannot lie on parallel mobile lines farther apart"),
+            miss,
+        ),
+    }
+}
+
+/// The second line's constraint replaced by the plane `across`, with the
+/// angle `rc` that makes the two equivalent.
+fn across_rails(t: Translational, rc: Rotational, why: &'static str) -> Rule {
+    Rule::Substitute {
+        remove: [false, true],
+        alts: Additions::from_iter([Addition::Both(t, rc)]),
+        why,
+    }
+}
+
+/// What two lines (of one frame) leave a segment of length `len` between
+/// them, in that frame (see [`two_mobile_points_on_two_fixed_lines`]).
+enum Rails {
+    /// Crossing lines: the segment's component along their common normal
+    /// `n` is `h`; `across` is the plane through the second line along
+    /// `n`.
+    Crossing { n: Dir, h: f64, across: Plane },
+    /// Parallel lines: the segment is one of these directions.
+    Parallel(ArrayVec<Dir, 2>),
+    /// Parallel lines farther apart than the segment is long, by this.
+    Apart(f64),
+}
+
+fn rails(len: f64, l1: &Line, l2: &Line) -> Rails {
+    let cross = l1.dir.cross(&l2.dir);
+    let gap = l2.point - l1.point;
+    if cross.norm() >= ANGULAR_EPS {
+        let n = dir(cross);
+        let across = Plane {
+            point: l2.point,
+            normal: dir(n.cross(&l2.dir)),
+        };
+        return Rails::Crossing {
+            n,
+            h: n.dot(&gap),
+            across,
+        };
+    }
+    // Parallel: the offset across them, and what is left along them.
+    let w = gap - l1.dir.into_inner() * l1.dir.dot(&gap);
+    let along2 = len * len - w.norm_squared();
+    if along2 < -2.0 * len * LINEAR_EPS {
+        return Rails::Apart(w.norm() - len);
+    }
+    let along = along2.max(0.0).sqrt();
+    if along < LINEAR_EPS {
+        return Rails::Parallel(ArrayVec::from_iter([dir(w)]));
+    }
+    let u = l1.dir.into_inner() * along;
+    Rails::Parallel(ArrayVec::from_iter([dir(w + u), dir(w - u)]))
 }
 
 /// Mobile point `p` on fixed line `lf` parallel to fixed plane `pf`, mobile

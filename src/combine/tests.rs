@@ -295,3 +295,231 @@ fn a_level_plane_through_its_fixed_point_names_only_the_repeated_height_redundan
     assert_eq!(b.rot.len(), 1);
     assert_eq!(b.redundant.to_vec(), vec![1]);
 }
+
+/// Rails and a line through points (two points on two lines, a point on
+/// a line and one at a distance from it, and their duals), solved end to
+/// end from a pose sampled at random that satisfies them by construction.
+mod rails {
+    use crate::geometry::{Element, Line};
+    use crate::solver::max_residual;
+    use crate::{solve, Constraint, Problem, Relation, SolveReport, Status};
+    use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+    use rand::{Rng, SeedableRng};
+
+    type Rng8 = rand_chacha::ChaCha8Rng;
+
+    fn v(g: &mut Rng8) -> Vector3<f64> {
+        Vector3::new(
+            g.gen_range(-1.0..1.0),
+            g.gen_range(-1.0..1.0),
+            g.gen_range(-1.0..1.0),
+        )
+    }
+
+    fn line(p: Point3<f64>, d: Vector3<f64>) -> Line {
+        Line::new(p, d).unwrap()
+    }
+
+    fn pose(g: &mut Rng8) -> Isometry3<f64> {
+        let axis = Unit::new_normalize(v(g));
+        Isometry3::from_parts(
+            Translation3::from(v(g)),
+            UnitQuaternion::from_axis_angle(&axis, g.gen_range(-3.0..3.0)),
+        )
+    }
+
+    /// The answer is complete, in closed form, of `dof`, holds `x`, and
+    /// every solution and some instances of each satisfy every
+    /// constraint; the rule `why` made it so.
+    fn holds(pb: &Problem, x: &Isometry3<f64>, dof: usize, why: &str) -> SolveReport {
+        let rep = holds_near_degenerate(pb, x, dof, why);
+        assert!(rep.complete, "{:?}", rep.diagnoses);
+        rep
+    }
+
+    /// [`holds`], not claimed complete: near a degenerate configuration
+    /// (lines parallel to rounding) the rules decide with a tolerance.
+    fn holds_near_degenerate(
+        pb: &Problem,
+        x: &Isometry3<f64>,
+        dof: usize,
+        why: &str,
+    ) -> SolveReport {
+        assert!(max_residual(pb, x) < 1e-12);
+        let rep = solve(pb).unwrap();
+        assert!(!rep.solutions.is_empty());
+        let mut near = false;
+        for s in &rep.solutions {
+            assert_eq!(s.method(), "symbolic", "{:?}", s.describe());
+            assert_eq!(s.dof(), dof, "{:?}", s.describe());
+            assert!(s.notes.iter().any(|n| n.starts_with(why)), "{:?}", s.notes);
+            assert!(max_residual(pb, &s.representative) < 1e-9);
+            for k in 0..8 {
+                let p: Vec<f64> = (0..dof).map(|i| 0.37 * (k + i) as f64 - 1.1).collect();
+                if let Some(y) = s.instance(&p) {
+                    assert!(max_residual(pb, &y) < 1e-9, "{:?}", s.describe());
+                }
+            }
+            if let Some((_, y)) = s.project(x, None) {
+                let twist = (y.translation.vector - x.translation.vector).norm()
+                    + y.rotation.angle_to(&x.rotation);
+                near |= twist < 1e-7;
+            }
+        }
+        assert!(near, "X* is in no solution");
+        rep
+    }
+
+    #[test]
+    fn a_rod_s_ends_on_two_crossing_rails_are_at_an_angle_to_their_normal() {
+        let mut g = Rng8::seed_from_u64(11);
+        for _ in 0..60 {
+            let x = pose(&mut g);
+            let (p, q) = (Point3::from(v(&mut g)), Point3::from(v(&mut g)));
+            let pb = Problem {
+                mobile: vec![Element::Point(p), Element::Point(q)],
+                fixed: vec![
+                    Element::Line(line(x * p, v(&mut g))),
+                    Element::Line(line(x * q, v(&mut g))),
+                ],
+                constraints: vec![
+                    Constraint::new(Relation::Coincident, 0, 0, 0.0),
+                    Constraint::new(Relation::Coincident, 1, 1, 0.0),
+                ],
+            };
+            let rep = holds(&pb, &x, 2, "two mobile points on two crossing fixed lines");
+            // Rails farther apart than the rod is long: incompatible.
+            let (Element::Line(l1), Element::Line(l2)) = (pb.fixed[0], pb.fixed[1]) else {
+                unreachable!()
+            };
+            let n = l1.dir.cross(&l2.dir).normalize();
+            let h = n.dot(&(l2.point - l1.point));
+            let mut apart = pb.clone();
+            apart.fixed[1] = Element::Line(line(
+                l2.point + n * (((q - p).norm() + 0.01) * h.signum() - h),
+                l2.dir.into_inner(),
+            ));
+            let far = solve(&apart).unwrap();
+            assert_eq!(far.status, Status::Incompatible, "{far:?}");
+            assert!(far.complete && rep.complete);
+        }
+    }
+
+    #[test]
+    fn a_rod_s_ends_on_two_parallel_rails_keep_its_direction() {
+        let mut g = Rng8::seed_from_u64(12);
+        for k in 0..60 {
+            let x = pose(&mut g);
+            let (p, q) = (Point3::from(v(&mut g)), Point3::from(v(&mut g)));
+            let d = v(&mut g);
+            // Exactly parallel, or as CAD rounding leaves it.
+            let d2 = if k % 2 == 0 { d } else { d + v(&mut g) * 1e-12 };
+            let pb = Problem {
+                mobile: vec![Element::Point(p), Element::Point(q)],
+                fixed: vec![
+                    Element::Line(line(x * p, d)),
+                    Element::Line(line(x * q, d2)),
+                ],
+                constraints: vec![
+                    Constraint::new(Relation::Coincident, 0, 0, 0.0),
+                    Constraint::new(Relation::Coincident, 1, 1, 0.0),
+                ],
+            };
+            let why = "two mobile points on two parallel fixed lines";
+            if k % 2 == 0 {
+                holds(&pb, &x, 2, why);
+            } else {
+                holds_near_degenerate(&pb, &x, 2, why);
+            }
+        }
+    }
+
+    #[test]
+    fn two_fixed_points_on_two_mobile_lines_fix_their_normal_s_angle() {
+        let mut g = Rng8::seed_from_u64(13);
+        for k in 0..80 {
+            let x = pose(&mut g);
+            let (m1, m2) = (
+                line(Point3::from(v(&mut g)), v(&mut g)),
+                line(Point3::from(v(&mut g)), v(&mut g)),
+            );
+            let m2 = if k % 2 == 0 {
+                m2
+            } else {
+                line(m2.point, m1.dir.into_inner())
+            };
+            let on = |l: &Line, s: f64| x * (l.point + l.dir.into_inner() * s);
+            let pb = Problem {
+                mobile: vec![Element::Line(m1), Element::Line(m2)],
+                fixed: vec![Element::Point(on(&m1, 0.3)), Element::Point(on(&m2, -0.6))],
+                constraints: vec![
+                    Constraint::new(Relation::Coincident, 0, 0, 0.0),
+                    Constraint::new(Relation::Coincident, 1, 1, 0.0),
+                ],
+            };
+            let why = if k % 2 == 0 {
+                "two fixed points on two crossing mobile lines"
+            } else {
+                "two fixed points on two parallel mobile lines"
+            };
+            holds(&pb, &x, 2, why);
+        }
+    }
+
+    #[test]
+    fn a_point_on_a_line_and_one_at_a_distance_from_it_fix_their_angle() {
+        let mut g = Rng8::seed_from_u64(14);
+        for _ in 0..60 {
+            let x = pose(&mut g);
+            let (p, q) = (Point3::from(v(&mut g)), Point3::from(v(&mut g)));
+            let l = line(x * p, v(&mut g));
+            let r = l.distance_to(&(x * q));
+            let pb = Problem {
+                mobile: vec![Element::Point(p), Element::Point(q)],
+                fixed: vec![Element::Line(l)],
+                constraints: vec![
+                    Constraint::new(Relation::Coincident, 0, 0, 0.0),
+                    Constraint::new(Relation::Distance, 1, 0, r),
+                ],
+            };
+            holds(
+                &pb,
+                &x,
+                3,
+                "mobile point on a fixed line, another at a distance",
+            );
+            // A distance beyond the points' own: incompatible, complete.
+            let mut far = pb.clone();
+            far.constraints[1].value = (q - p).norm() + 0.01;
+            let rep = solve(&far).unwrap();
+            assert_eq!(rep.status, Status::Incompatible, "{rep:?}");
+            assert!(rep.complete);
+        }
+    }
+
+    #[test]
+    fn a_line_through_a_point_and_at_a_distance_from_another_fixes_its_angle() {
+        let mut g = Rng8::seed_from_u64(15);
+        for _ in 0..60 {
+            let x = pose(&mut g);
+            let m = line(Point3::from(v(&mut g)), v(&mut g));
+            let a = x * (m.point + m.dir.into_inner() * 0.4);
+            let b = Point3::from(v(&mut g));
+            let r = m.transformed(&x).distance_to(&b);
+            let pb = Problem {
+                mobile: vec![Element::Line(m)],
+                fixed: vec![Element::Point(a), Element::Point(b)],
+                constraints: vec![
+                    Constraint::new(Relation::Coincident, 0, 0, 0.0),
+                    Constraint::new(Relation::Distance, 0, 1, r),
+                ],
+            };
+            holds(
+                &pb,
+                &x,
+                3,
+                "fixed point on a mobile line, another at a distance",
+            );
+        }
+    }
+}
