@@ -178,7 +178,8 @@ fn cone_bound<'a>(a: &Rotational, others: impl Iterator<Item = &'a Rotational>, 
         .map(|c| {
             let along = u * u.dot(&c.um);
             let parts = [along, c.um.into_inner() - along, u.cross(&c.um)];
-            (parts.map(|x| rw * x), c.uf.into_inner(), c.alpha)
+            let half = (0.5 * c.alpha).sin_cos();
+            (parts.map(|x| rw * x), c.uf.into_inner(), c.alpha, half)
         })
         .collect();
     let target = 2.0 * goal + ROUNDING;
@@ -190,12 +191,14 @@ fn cone_bound<'a>(a: &Rotational, others: impl Iterator<Item = &'a Rotational>, 
         let turn = |x: Vector3<f64>| turned_by(&v, &x, about_v);
         let moved: arrayvec::ArrayVec<Vector3<f64>, 16> = turned
             .iter()
-            .map(|([along, perp, side], _, _)| turn(along + perp * ct + side * st))
+            .map(|([along, perp, side], ..)| turn(along + perp * ct + side * st))
             .collect();
+        // Each residual by its chord, at most the angle and as
+        // Lipschitz, without an arctangent.
         let value = moved
             .iter()
             .zip(&turned)
-            .map(|(m, (_, uf, alpha))| (angle_between(m, uf) - alpha).abs())
+            .map(|(m, (_, uf, _, half))| residual_chord(m, uf, *half))
             .fold(0.0f64, f64::max);
         let zero = value - 2.0 * h;
         // Wide cells keep the zero-order bound (the remainder 2h² would
@@ -204,7 +207,7 @@ fn cone_bound<'a>(a: &Rotational, others: impl Iterator<Item = &'a Rotational>, 
             return (value, zero);
         }
         let mut pieces: arrayvec::ArrayVec<Piece, 96> = arrayvec::ArrayVec::new();
-        for (m, ([_, perp, side], uf, alpha)) in moved.iter().zip(&turned) {
+        for (m, ([_, perp, side], uf, alpha, _)) in moved.iter().zip(&turned) {
             let dt = turn(side * ct - perp * st);
             smooth_forms(m, &[v.cross(m), dt], uf, *alpha, &mut pieces);
         }
@@ -219,6 +222,15 @@ fn cone_bound<'a>(a: &Rotational, others: impl Iterator<Item = &'a Rotational>, 
         delta = proven_minimum(first, TORUS_START, FIRST_ORDER_BUDGET, target, false).0;
     }
     (delta - ROUNDING).max(0.0) / 2.0
+}
+
+/// `2 sin(|θ − α|/2)` for unit `m` at the angle θ from unit `v`, with
+/// `half` the sine and cosine of α/2: the chord from `m` to the cone of
+/// angle α about `v` in their plane, at most `|θ − α|` and 1-Lipschitz in
+/// it (so in `m`'s turns), from `|m ∓ v| = 2 sin(θ/2), 2 cos(θ/2)`: exact
+/// to rounding near 0 and π, where `acos` or `1 − cos` are not.
+fn residual_chord(m: &Vector3<f64>, v: &Vector3<f64>, (sh, ch): (f64, f64)) -> f64 {
+    ((m - v).norm() * ch - (m + v).norm() * sh).abs()
 }
 
 /// Below this angle (or its supplement) a constraint's smooth form is its
@@ -654,5 +666,44 @@ pub(crate) mod tests {
         let (u, v) = (Vector3::x(), Vector3::y());
         let rot = [tagged(u, v, 0.4), tagged(u, v, 0.7)];
         assert!((miss_bound(&rot) - 0.15).abs() < 1e-15);
+    }
+
+    /// A residual's chord is `2 sin(|θ − α|/2)` (at most the angle, to
+    /// rounding near 0 and π as well), on random and on nearly parallel
+    /// and opposite vectors.
+    #[test]
+    fn a_residual_s_chord_is_twice_the_sine_of_its_half_angle() {
+        use rand::{Rng, SeedableRng};
+        let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let unit = |g: &mut rand_chacha::ChaCha8Rng| {
+            Vector3::new(
+                g.gen_range(-1.0..1.0),
+                g.gen_range(-1.0..1.0),
+                g.gen_range(-1.0..1.0),
+            )
+            .normalize()
+        };
+        for k in 0..4000 {
+            let v = unit(&mut g);
+            let m = match k % 3 {
+                0 => unit(&mut g),
+                // Within 1e-9 … 1e-3 rad of ±v.
+                _ => {
+                    let off = unit(&mut g) * 10f64.powf(g.gen_range(-9.0..-3.0));
+                    let sign = if k % 3 == 1 { 1.0 } else { -1.0 };
+                    (v * sign + off).normalize()
+                }
+            };
+            let alpha = match k % 4 {
+                0 => 0.0,
+                1 => PI,
+                _ => g.gen_range(0.0..PI),
+            };
+            let theta = angle_between(&m, &v);
+            let chord = residual_chord(&m, &v, (0.5 * alpha).sin_cos());
+            let expected = 2.0 * (0.5 * (theta - alpha).abs()).sin();
+            assert!((chord - expected).abs() < 1e-15, "{chord:e} {expected:e}");
+            assert!(chord <= (theta - alpha).abs() + 1e-15);
+        }
     }
 }
