@@ -130,17 +130,54 @@ struct Sample {
     score: f64,
 }
 
-/// A step of the walk with its cosine and sine.
+/// A step of the walk with its cosine and sine, and what the chord
+/// between two samples a step apart takes from it ([`PhiChord`]).
 #[derive(Debug, Clone, Copy)]
 struct Step {
     h: f64,
     cs: [f64; 2],
+    phi: PhiChord,
+}
+
+/// What the chord between two samples takes from the difference `2δ` of
+/// their φ, of cosine and sine `(c, s)`: `sin δ cos δ`, `cos² δ`, `sin² δ`
+/// (the last a division: worked out once a step, not once a sample).
+#[derive(Debug, Clone, Copy)]
+struct PhiChord {
+    sdcd: f64,
+    cd2: f64,
+    sd2: f64,
+}
+
+impl PhiChord {
+    fn of([c, s]: [f64; 2]) -> Self {
+        let (sdcd, cd2) = (0.5 * s, 0.5 * (1.0 + c));
+        PhiChord {
+            sdcd,
+            cd2,
+            sd2: sdcd * sdcd / cd2,
+        }
+    }
+
+    /// Between samples of cosines and sines `x` and `y` of φ.
+    fn between(x: [f64; 2], y: [f64; 2]) -> Self {
+        let ([c, s], [c2, s2]) = (x, y);
+        PhiChord::of([c * c2 + s * s2, c * s2 - s * c2])
+    }
 }
 
 impl Step {
     fn new(h: f64) -> Self {
         let (s, c) = h.sin_cos();
-        Step { h, cs: [c, s] }
+        Step::of(h, [c, s])
+    }
+
+    fn of(h: f64, cs: [f64; 2]) -> Self {
+        Step {
+            h,
+            cs,
+            phi: PhiChord::of(cs),
+        }
     }
 
     /// Half this step (`cos h/2 = √((1 + cos h)/2)`, `sin h/2 = sin h /
@@ -148,19 +185,13 @@ impl Step {
     fn halved(&self) -> Self {
         let [c, s] = self.cs;
         let ch = (0.5 * (1.0 + c)).sqrt();
-        Step {
-            h: 0.5 * self.h,
-            cs: [ch, 0.5 * s / ch],
-        }
+        Step::of(0.5 * self.h, [ch, 0.5 * s / ch])
     }
 
     fn doubled(&self) -> Self {
         let [c, s] = self.cs;
         let (c2, s2) = doubled(c, s);
-        Step {
-            h: 2.0 * self.h,
-            cs: [c2, s2],
-        }
+        Step::of(2.0 * self.h, [c2, s2])
     }
 
     /// The cosine and sine of φ + h from those of φ.
@@ -398,14 +429,17 @@ impl<'a> Seen<'a> {
     /// less than half a turn of φ apart: 0 between two gaps, ∞ into or out
     /// of one.
     fn gap2(&self, x: &Sample, y: &Sample) -> f64 {
+        self.gap2_by(x, y, || PhiChord::between(x.phi_cs, y.phi_cs))
+    }
+
+    /// [`Self::gap2`], with what φ's difference gives to it (`phi`).
+    fn gap2_by(&self, x: &Sample, y: &Sample, phi: impl Fn() -> PhiChord) -> f64 {
         let cross = |[c, s]: [f64; 2], [c2, s2]: [f64; 2]| (c * c2 + s * s2, c * s2 - s * c2);
         match (x.psi_cs, y.psi_cs) {
             (Some(p), Some(q)) => {
                 // 2δ and 2ε are the differences of φ and of ψ.
-                let (c2d, s2d) = cross(x.phi_cs, y.phi_cs);
+                let PhiChord { sdcd, cd2, sd2 } = phi();
                 let (c2e, s2e) = cross(p, q);
-                let (sdcd, cd2) = (0.5 * s2d, 0.5 * (1.0 + c2d));
-                let sd2 = sdcd * sdcd / cd2;
                 let se2 = if c2e >= 0.0 {
                     0.5 * s2e * s2e / (1.0 + c2e)
                 } else {
@@ -500,7 +534,7 @@ impl<'a> Seen<'a> {
             } else {
                 PROJECTION_MIN_STEP.max((hi - cur.phi) / PROJECTION_WALK_BUDGET as f64)
             };
-            let (next, gap2, room2, used) = self.walk_step(&cur, step, min_step, hi);
+            let (next, gap2, grow, used) = self.walk_step(&cur, step, min_step, hi);
             widest2 = widest2.max(gap2);
             let h = next.phi - cur.phi;
             // `cur` is a local maximum between its neighbours.
@@ -511,12 +545,8 @@ impl<'a> Seen<'a> {
             }
             prev = Some((cur.phi, cur.score));
             cur = next;
-            // The next step doubles when this one took less than
-            // [`WALK_AIM`] of half the allowed gap (the gap grows about
-            // linearly with the step), or was taken at the smallest step
-            // over a larger gap (a fast turn, a gap's edge); else it
-            // stays: most steps then take one evaluation.
-            let grow = room2 < 1.0 || room2 * WALK_AIM * WALK_AIM >= 4.0;
+            // The step grows where the last one had room ([`Self::walk_step`]);
+            // else it stays: most steps then take one evaluation.
             step = if !grow {
                 used
             } else if 2.0 * used.h >= coarse.h {
@@ -539,15 +569,15 @@ impl<'a> Seen<'a> {
     /// `step`, halved until neighbouring rotations are within
     /// [`PROJECTION_MAX_GAP`] and within the nearer one's `sin(θ/2)` of the
     /// target, or down to `min_step`; never a sliver before `hi`. With it,
-    /// the squared gap taken, the squared ratio of the allowed gap to it
-    /// (∞ for none), and the step taken.
+    /// the squared gap taken, whether the next step may grow, and the step
+    /// taken.
     fn walk_step(
         &self,
         cur: &Sample,
         mut step: Step,
         min_step: f64,
         hi: f64,
-    ) -> (Sample, f64, f64, Step) {
+    ) -> (Sample, f64, bool, Step) {
         let left = hi - cur.phi;
         if step.h > left {
             step = Step::new(left);
@@ -555,23 +585,26 @@ impl<'a> Seen<'a> {
         loop {
             // No sliver of a step left before the end (a sample there
             // would bracket nothing).
-            let next = if step.h >= 0.75 * left {
-                self.sample(hi)
+            let (next, gap2) = if step.h >= 0.75 * left {
+                let next = self.sample(hi);
+                (next, self.gap2(cur, &next))
             } else {
-                self.sample_cs(cur.phi + step.h, step.turn(cur.phi_cs))
+                let next = self.sample_cs(cur.phi + step.h, step.turn(cur.phi_cs));
+                (next, self.gap2_by(cur, &next, || step.phi))
             };
-            let gap2 = self.gap2(cur, &next);
             // sin²(θ/2) = 1 − (q·q_T)² = (3 − score)/4 of the nearer one
             // (∞ from a gap's −∞ score).
             let near2 = (0.25 * (3.0 - cur.score.max(next.score))).max(0.0);
             let allowed2 = (PROJECTION_MAX_GAP * PROJECTION_MAX_GAP).min(near2);
             if gap2 <= allowed2 || step.h <= min_step {
-                let room2 = if gap2 > 0.0 {
-                    allowed2 / gap2
-                } else {
-                    f64::INFINITY
-                };
-                return (next, gap2, room2, step);
+                // The next step doubles when this one took less than
+                // [`WALK_AIM`] of half the allowed gap (the gap grows
+                // about linearly with the step), or was taken at the
+                // smallest step over a larger gap (a fast turn, a gap's
+                // edge): the squared ratio of allowed gap to gap below 1
+                // or at least 4/AIM², compared without dividing.
+                let grow = allowed2 < gap2 || allowed2 * WALK_AIM * WALK_AIM >= 4.0 * gap2;
+                return (next, gap2, grow, step);
             }
             step = step.halved();
         }
