@@ -95,6 +95,10 @@ fn benches(c: &mut Criterion) {
             "solve/nozzle_axis_reach_clearance (axis held, tip off it on a sphere and a cylinder: loops moved with the rotation)",
         ),
         (
+            "rod_on_two_rails.yaml",
+            "solve/rod_on_two_rails (two ends on two skew rails: the rod's angle to their normal, 2 DOF)",
+        ),
+        (
             "point_three_distances.yaml",
             "solve/point_three_distances (clean trilateration, 2 subspaces)",
         ),
