@@ -561,9 +561,7 @@ fn pair_rule(a: &Translational, b: &Translational) -> Rule {
                 pf: b,
                 r: r2,
             },
-        ) if *r1 < LINEAR_EPS && *r2 < LINEAR_EPS && same_line(l1, l2) => {
-            two_fixed_points_on_one_mobile_line(l1, a, b)
-        }
+        ) => fixed_points_near_mobile_lines((l1, a, *r1), (l2, b, *r2)),
         (
             PointLine {
                 pm: p,
@@ -575,71 +573,49 @@ fn pair_rule(a: &Translational, b: &Translational) -> Rule {
                 lf: l2,
                 r: r2,
             },
-        ) if *r1 < LINEAR_EPS && *r2 < LINEAR_EPS && same_line(l1, l2) => {
-            two_mobile_points_on_one_fixed_line(p, q, l1)
-        }
-        (
-            PointLine {
-                pm: p,
-                lf: l1,
-                r: r1,
-            },
-            PointLine {
-                pm: q,
-                lf: l2,
-                r: r2,
-            },
-        ) if *r1 < LINEAR_EPS && same_line(l1, l2) => {
-            mobile_point_on_a_fixed_line_and_one_at_a_distance(p, q, *r2, l1)
-        }
-        (
-            LinePoint {
-                lm: l1,
-                pf: a,
-                r: r1,
-            },
-            LinePoint {
-                lm: l2,
-                pf: b,
-                r: r2,
-            },
-        ) if *r1 < LINEAR_EPS && same_line(l1, l2) => {
-            fixed_point_on_a_mobile_line_and_one_at_a_distance(l1, a, b, *r2)
-        }
-        (
-            PointLine {
-                pm: p,
-                lf: l1,
-                r: r1,
-            },
-            PointLine {
-                pm: q,
-                lf: l2,
-                r: r2,
-            },
-        ) if *r1 < LINEAR_EPS && *r2 < LINEAR_EPS => {
-            two_mobile_points_on_two_fixed_lines(p, l1, q, l2)
-        }
-        (
-            LinePoint {
-                lm: l1,
-                pf: a,
-                r: r1,
-            },
-            LinePoint {
-                lm: l2,
-                pf: b,
-                r: r2,
-            },
-        ) if *r1 < LINEAR_EPS && *r2 < LINEAR_EPS => {
-            two_fixed_points_on_two_mobile_lines(l1, a, l2, b)
-        }
+        ) => mobile_points_near_fixed_lines((p, l1, *r1), (q, l2, *r2)),
         (PointLine { pm: p, lf, r }, PointPlane { pm: q, pf })
             if *r < LINEAR_EPS && lf.dir.dot(&pf.normal).abs() < ANGULAR_EPS =>
         {
             point_on_line_parallel_to_plane_and_point_on_plane(p, lf, q, pf)
         }
         _ => Rule::None,
+    }
+}
+
+/// Mobile points `p`, `q` at distances `r1`, `r2` from fixed lines `l1`,
+/// `l2`, the first on its line: both on one line, the second at a
+/// distance from it, or both on two lines (rails).
+fn mobile_points_near_fixed_lines(
+    (p, l1, r1): (&Point3<f64>, &Line, f64),
+    (q, l2, r2): (&Point3<f64>, &Line, f64),
+) -> Rule {
+    if r1 >= LINEAR_EPS {
+        return Rule::None;
+    }
+    match (same_line(l1, l2), r2 < LINEAR_EPS) {
+        (true, true) => two_mobile_points_on_one_fixed_line(p, q, l1),
+        (true, false) => mobile_point_on_a_fixed_line_and_one_at_a_distance(p, q, r2, l1),
+        (false, true) => two_mobile_points_on_two_fixed_lines(p, l1, q, l2),
+        (false, false) => Rule::None,
+    }
+}
+
+/// The dual of [`mobile_points_near_fixed_lines`]: fixed points `a`, `b`
+/// at distances `r1`, `r2` from mobile lines `l1`, `l2`, the first on its
+/// line.
+fn fixed_points_near_mobile_lines(
+    (l1, a, r1): (&Line, &Point3<f64>, f64),
+    (l2, b, r2): (&Line, &Point3<f64>, f64),
+) -> Rule {
+    if r1 >= LINEAR_EPS {
+        return Rule::None;
+    }
+    match (same_line(l1, l2), r2 < LINEAR_EPS) {
+        (true, true) => two_fixed_points_on_one_mobile_line(l1, a, b),
+        (true, false) => fixed_point_on_a_mobile_line_and_one_at_a_distance(l1, a, b, r2),
+        (false, true) => two_fixed_points_on_two_mobile_lines(l1, a, l2, b),
+        (false, false) => Rule::None,
     }
 }
 
