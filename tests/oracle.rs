@@ -99,7 +99,7 @@ fn check_dof_at(
     // Residuals in metres are held to RESIDUAL up to a task of
     // RESIDUAL_LENGTH, beyond to RESIDUAL of its extent over that length
     // (the promise at every scale): measured on the task so scaled.
-    let unit = (extent(pb) / pmf::tol::RESIDUAL_LENGTH).max(1.0);
+    let unit = (pmf::solver::extent(pb) / pmf::tol::RESIDUAL_LENGTH).max(1.0);
     let (unit_pb, _) = scaled(pb, x, 1.0 / unit);
     let max_residual = |_: &Problem, y: &Isometry3<f64>| {
         let y = Isometry3::from_parts((y.translation.vector / unit).into(), y.rotation);

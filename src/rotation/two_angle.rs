@@ -161,9 +161,13 @@ impl PhiChord {
 
     /// Between samples of cosines and sines `x` and `y` of φ.
     fn between(x: [f64; 2], y: [f64; 2]) -> Self {
-        let ([c, s], [c2, s2]) = (x, y);
-        PhiChord::of([c * c2 + s * s2, c * s2 - s * c2])
+        PhiChord::of(difference(x, y))
     }
+}
+
+/// The cosine and sine of `b − a` from those of `a` and `b`.
+fn difference([c, s]: [f64; 2], [c2, s2]: [f64; 2]) -> [f64; 2] {
+    [c * c2 + s * s2, c * s2 - s * c2]
 }
 
 impl Step {
@@ -434,12 +438,11 @@ impl<'a> Seen<'a> {
 
     /// [`Self::gap2`], with what φ's difference gives to it (`phi`).
     fn gap2_by(&self, x: &Sample, y: &Sample, phi: impl Fn() -> PhiChord) -> f64 {
-        let cross = |[c, s]: [f64; 2], [c2, s2]: [f64; 2]| (c * c2 + s * s2, c * s2 - s * c2);
         match (x.psi_cs, y.psi_cs) {
             (Some(p), Some(q)) => {
                 // 2δ and 2ε are the differences of φ and of ψ.
                 let PhiChord { sdcd, cd2, sd2 } = phi();
-                let (c2e, s2e) = cross(p, q);
+                let [c2e, s2e] = difference(p, q);
                 let se2 = if c2e >= 0.0 {
                     0.5 * s2e * s2e / (1.0 + c2e)
                 } else {

@@ -60,6 +60,30 @@ pub struct Problem {
     pub constraints: Vec<Constraint>,
 }
 
+impl Problem {
+    /// The problem with every length multiplied by `s`: its elements'
+    /// points and its distance values (directions, normals and angles
+    /// kept). A similarity keeps every solution, its translation scaled by
+    /// `s`.
+    pub fn scaled(&self, s: f64) -> Problem {
+        Problem {
+            mobile: self.mobile.iter().map(|e| e.scaled(s)).collect(),
+            fixed: self.fixed.iter().map(|e| e.scaled(s)).collect(),
+            constraints: self
+                .constraints
+                .iter()
+                .map(|c| match c.relation {
+                    catalogue::Relation::Distance => Constraint {
+                        value: c.value * s,
+                        ..*c
+                    },
+                    _ => *c,
+                })
+                .collect(),
+        }
+    }
+}
+
 /// Why a problem could not be solved at all.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
@@ -172,7 +196,7 @@ pub fn validate(problem: &Problem) -> Result<(), SolveError> {
 /// diagonals of the boxes around its fixed points and around its mobile
 /// points (the points of lines and planes included) and of its distance
 /// values.
-pub(crate) fn extent(problem: &Problem) -> f64 {
+pub fn extent(problem: &Problem) -> f64 {
     fn diagonal<'a>(elements: impl Iterator<Item = &'a Element>) -> f64 {
         let (mut lo, mut hi) = (
             Vector3::repeat(f64::INFINITY),

@@ -6,7 +6,7 @@
 use nalgebra::Isometry3;
 
 use super::numeric::descent;
-use super::{Constraint, Diagnosis, Problem};
+use super::{Diagnosis, Problem};
 use crate::fundamental::{Rotational, Sources, Tagged};
 use crate::rotation::bound::proves_miss_unless;
 use crate::solution::{Solution, Status};
@@ -88,22 +88,7 @@ impl Unit {
             return None;
         }
         let scale = 2f64.powi(ratio.log2().ceil() as i32);
-        let inv = 1.0 / scale;
-        let problem = Problem {
-            mobile: problem.mobile.iter().map(|e| e.scaled(inv)).collect(),
-            fixed: problem.fixed.iter().map(|e| e.scaled(inv)).collect(),
-            constraints: problem
-                .constraints
-                .iter()
-                .map(|c| match c.relation {
-                    crate::Relation::Distance => Constraint {
-                        value: c.value * inv,
-                        ..*c
-                    },
-                    _ => *c,
-                })
-                .collect(),
-        };
+        let problem = problem.scaled(1.0 / scale);
         Some(Unit { problem, scale })
     }
 }

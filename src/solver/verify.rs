@@ -2,7 +2,7 @@
 //! input constraint where it is built, before it can be returned; what
 //! fails is withheld and reported, never returned wrong.
 
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Point3, Rotation3, Vector3};
 
 use super::sink::{Sink, Unit};
 use super::{max_residual, max_residual_at, Problem};
@@ -253,7 +253,7 @@ fn offset(k: usize, i: usize) -> f64 {
 /// instance does not exist.
 fn moved_residual(m: Measure, sol: &Solution, shift: impl Fn(usize) -> f64) -> Option<f64> {
     sol.instance_parts(&moved(sol, shift))
-        .map(|(r, t)| max_residual_at(m.problem, &r, &(t * m.inv)))
+        .map(|(r, t)| m.residual_at(&r, &t))
 }
 
 /// What verification measures residuals on: the problem, or its
@@ -286,6 +286,11 @@ impl<'a> Measure<'a> {
     /// The largest residual of the problem at `x`.
     fn residual(&self, x: &Isometry3<f64>) -> f64 {
         max_residual(self.problem, &self.pose(x))
+    }
+
+    /// [`Self::residual`] at the pose `(r, t)`.
+    fn residual_at(&self, r: &Rotation3<f64>, t: &Vector3<f64>) -> f64 {
+        max_residual_at(self.problem, r, &(t * self.inv))
     }
 }
 

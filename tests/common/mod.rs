@@ -459,53 +459,9 @@ pub fn redirected(e: &Element, d: Vector3<f64>) -> Element {
 }
 
 /// The problem and pose scaled by `s` (lengths only; angles unchanged).
-/// The task's extent (metres), as the solver promises its residuals
-/// relative to it: the largest of the diagonals of the boxes around the
-/// fixed and around the mobile elements' points and of the distance
-/// values.
-pub fn extent(pb: &Problem) -> f64 {
-    let diagonal = |es: &[Element]| {
-        let points: Vec<_> = es
-            .iter()
-            .map(|e| match e {
-                Element::Point(p) => p.coords,
-                Element::Line(l) => l.point.coords,
-                Element::Plane(p) => p.point.coords,
-            })
-            .collect();
-        let lo = points.iter().fold(points[0], |a, b| a.inf(b));
-        let hi = points.iter().fold(points[0], |a, b| a.sup(b));
-        (hi - lo).norm()
-    };
-    pb.constraints
-        .iter()
-        .filter(|c| c.relation == Relation::Distance)
-        .map(|c| c.value)
-        .fold(diagonal(&pb.fixed).max(diagonal(&pb.mobile)), f64::max)
-}
-
 pub fn scaled(pb: &Problem, x: &Isometry3<f64>, s: f64) -> (Problem, Isometry3<f64>) {
-    let scale = |e: &Element| match e {
-        Element::Point(p) => Element::Point(Point3::from(p.coords * s)),
-        Element::Line(l) => Element::Line(Line {
-            point: Point3::from(l.point.coords * s),
-            ..*l
-        }),
-        Element::Plane(p) => Element::Plane(Plane {
-            point: Point3::from(p.point.coords * s),
-            ..*p
-        }),
-    };
-    let mut out = pb.clone();
-    out.mobile = pb.mobile.iter().map(scale).collect();
-    out.fixed = pb.fixed.iter().map(scale).collect();
-    for c in &mut out.constraints {
-        if c.relation == Relation::Distance {
-            c.value *= s;
-        }
-    }
     let y = Isometry3::from_parts(Translation3::from(x.translation.vector * s), x.rotation);
-    (out, y)
+    (pb.scaled(s), y)
 }
 
 /// `pb` with `n` extra constraints that `x` satisfies, each between a
