@@ -343,6 +343,54 @@ impl Translational {
         }
     }
 
+    /// The same constraint with the mobile object's frame moved by `−m`
+    /// and the fixed object's by `−f`, each line's and plane's point taken
+    /// nearest its frame's new origin: it holds at `(R, t)` exactly when
+    /// this one holds at `(R, t − R m + f)`, so at the same rotations.
+    pub fn shifted(&self, m: &Vector3<f64>, f: &Vector3<f64>) -> Translational {
+        let point = |p: &Point3<f64>, by: &Vector3<f64>| Point3::from(p.coords - by);
+        let line = |l: &Line, by: &Vector3<f64>| {
+            let p = l.point.coords - by;
+            let d = l.dir.into_inner();
+            Line {
+                point: Point3::from(p - d * d.dot(&p)),
+                dir: l.dir,
+            }
+        };
+        let plane = |pl: &Plane, by: &Vector3<f64>| {
+            let n = pl.normal.into_inner();
+            Plane {
+                point: Point3::from(n * n.dot(&(pl.point.coords - by))),
+                normal: pl.normal,
+            }
+        };
+        match *self {
+            Translational::PointPoint { pm, pf, r } => Translational::PointPoint {
+                pm: point(&pm, m),
+                pf: point(&pf, f),
+                r,
+            },
+            Translational::PointLine { pm, lf, r } => Translational::PointLine {
+                pm: point(&pm, m),
+                lf: line(&lf, f),
+                r,
+            },
+            Translational::LinePoint { lm, pf, r } => Translational::LinePoint {
+                lm: line(&lm, m),
+                pf: point(&pf, f),
+                r,
+            },
+            Translational::PointPlane { pm, pf } => Translational::PointPlane {
+                pm: point(&pm, m),
+                pf: plane(&pf, f),
+            },
+            Translational::PlanePoint { pm, pf } => Translational::PlanePoint {
+                pm: plane(&pm, m),
+                pf: point(&pf, f),
+            },
+        }
+    }
+
     /// The kind of [`Self::locus`] (the same at every rotation).
     pub fn locus_kind(&self) -> LocusKind {
         self.locus(&Rotation3::identity()).kind()

@@ -268,11 +268,12 @@ mod tests {
     }
 
     /// A constraint with the objects' roles exchanged holds as far at the
-    /// inverse pose as the constraint at the pose: every kind, at random
-    /// poses (its locus's distance from the translation is the constraint's
-    /// residual in metres, the same in either object's frame).
+    /// inverse pose as the constraint at the pose, and one with each
+    /// frame moved as far at the translation moved to match: every kind,
+    /// at random poses (its locus's distance from the translation is the
+    /// constraint's residual in metres, the same in either object's frame).
     #[test]
-    fn an_exchanged_constraint_is_as_far_from_holding_at_the_inverse_pose() {
+    fn an_exchanged_or_shifted_constraint_is_as_far_from_holding() {
         use crate::fundamental::Translational;
         use crate::geometry::{Line, Plane};
         use nalgebra::{Point3, Rotation3};
@@ -309,12 +310,16 @@ mod tests {
             ];
             let rot = Rotation3::from_scaled_axis(unit(&mut g) * g.gen_range(0.0..3.1));
             let t = near(&mut g);
+            let (m, f) = (near(&mut g), near(&mut g));
             for c in all {
                 let here = distance_to(&c.locus(&rot), &t);
                 let there =
                     distance_to(&c.exchanged().locus(&rot.inverse()), &-(rot.inverse() * t));
                 assert!((here - there).abs() < 1e-12, "{c:?}: {here} vs {there}");
                 assert_eq!(c.exchanged().exchanged(), c);
+                // Each frame moved: as far at t − f + R m.
+                let shifted = distance_to(&c.shifted(&m, &f).locus(&rot), &(t - f + rot * m));
+                assert!((here - shifted).abs() < 1e-12, "{c:?}: {here} vs {shifted}");
             }
         }
     }

@@ -28,7 +28,8 @@ use arrayvec::ArrayVec;
 use nalgebra::{Matrix3, Point3, Rotation3, UnitQuaternion, Vector3};
 
 use super::least_squares::{
-    eigen_middle, eigen_range, least_squares, within_on_line, Fit, Row, EIGEN_ROUNDING,
+    eigen_middle, eigen_range, four_rows_miss, least_squares, within_on_line, Fit, Row,
+    EIGEN_ROUNDING,
 };
 use super::unique::{keep, newton_root, settled_all, Unique};
 use crate::fundamental::Translational;
@@ -183,6 +184,12 @@ const POLISH_AWAY: f64 = 1e-2;
 /// from its centre, and a root within reach is kept.
 pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Option<Found> {
     let d = fam.dims - 1;
+    let f = pivot(trans);
+    let centred: Vec<Translational> = trans
+        .iter()
+        .map(|c| c.shifted(&Vector3::zeros(), &f))
+        .collect();
+    let trans = &centred[..];
     // Each cell with whether a polish from it or from a cell holding it
     // came to nothing new (a root known already, or none): its parts are
     // not polished again before the resolution, where it is thorough.
@@ -323,8 +330,15 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
             }
             return None;
         }
-        // Halve the side that moves the loci most.
-        let k = usize::from(fam.dims == 2 && split_second(&cell, trans));
+        // Halve the side that moves the loci most, but never a side at the
+        // resolution already (a band can leave one far narrower).
+        let done = |h: f64| 2.0 * h <= RESOLUTION[d];
+        let k = match c.half {
+            _ if fam.dims == 1 => 0,
+            [h, _] if done(h) => 1,
+            [_, h] if done(h) => 0,
+            _ => usize::from(split_second(&cell, trans)),
+        };
         for sign in [1.0, -1.0] {
             let mut half = c;
             half.half[k] *= 0.5;
@@ -333,6 +347,48 @@ pub fn search(fam: &Family, trans: &[Translational], polish: &mut Polish) -> Opt
         }
     }
     Some(found)
+}
+
+/// Where the fixed frame is best moved for the search (the rotations
+/// where the loci meet are the same wherever it is,
+/// [`Translational::shifted`]): a mobile plane or line through a fixed
+/// point turns about the fixed origin, so its rows are widened by the
+/// point's distance from it. The fixed point a mobile point is pinned to
+/// (a pinned translation is then the same at every rotation of a cell),
+/// else the centre of the fixed points, else of the fixed lines' and
+/// planes' points nearest the origin.
+fn pivot(trans: &[Translational]) -> Vector3<f64> {
+    let pin = trans.iter().find_map(|c| match c {
+        Translational::PointPoint { pf, r, .. } if *r < crate::tol::LINEAR_EPS => Some(pf.coords),
+        _ => None,
+    });
+    if let Some(pin) = pin {
+        return pin;
+    }
+    let foot_l = |l: &Line| {
+        let (p, d) = (l.point.coords, l.dir.into_inner());
+        p - d * d.dot(&p)
+    };
+    let foot_p =
+        |pl: &crate::geometry::Plane| pl.normal.into_inner() * pl.normal.dot(&pl.point.coords);
+    // Sums and counts of the points, and of the lines' and planes' feet.
+    let (mut sum, mut n) = ([Vector3::zeros(); 2], [0.0f64; 2]);
+    for c in trans {
+        let (v, i) = match c {
+            Translational::PointPoint { pf, .. }
+            | Translational::LinePoint { pf, .. }
+            | Translational::PlanePoint { pf, .. } => (pf.coords, 0),
+            Translational::PointLine { lf, .. } => (foot_l(lf), 1),
+            Translational::PointPlane { pf, .. } => (foot_p(pf), 1),
+        };
+        sum[i] += v;
+        n[i] += 1.0;
+    }
+    match n {
+        [k, _] if k > 0.0 => sum[0] / k,
+        [_, k] if k > 0.0 => sum[1] / k,
+        _ => Vector3::zeros(),
+    }
 }
 
 /// Whether a two-parameter cell is better halved across its second
@@ -1008,6 +1064,9 @@ impl Conditions {
         let rows = &self.rows;
         if rows.is_empty() {
             return Region::Open;
+        }
+        if four_rows_miss(rows, self.bound) {
+            return Region::Empty;
         }
         // A solution t within the box makes each |a·t − b|/δ ≤ 1, so
         // Σ (a·t − b)²/δ² ≤ m.

@@ -372,6 +372,46 @@ pub(super) fn within_on_line(
     Some(((-b - root) / a, (-b + root) / a))
 }
 
+/// The most rows [`four_rows_miss`] takes four at a time (70 sets of
+/// four).
+const FOUR_ROWS_UP_TO: usize = 8;
+
+/// Whether four of `rows` leave no translation `|t| ≤ bound` (`bound`
+/// infinite: none known): the combination `y` of their `a` that cancels
+/// `t` (each the cofactor of the other three) has `|y·b|` above what the
+/// widenings allow, `Σ|yᵢ|δᵢ` (Farkas). In three dimensions, slabs that
+/// have no common point always have four that have none (Helly), and for
+/// four this test is exact; the weighted least squares allows up to `√m`
+/// times as much (its `Σ (a·t − b)²/δ² ≤ m`). At most [`FOUR_ROWS_UP_TO`]
+/// rows; in floating point with a relative margin of [`EIGEN_ROUNDING`].
+pub(super) fn four_rows_miss(rows: &[Row], bound: f64) -> bool {
+    let m = rows.len();
+    if !(4..=FOUR_ROWS_UP_TO).contains(&m) {
+        return false;
+    }
+    let det = |i: usize, j: usize, k: usize| rows[i].a.dot(&rows[j].a.cross(&rows[k].a));
+    let miss = |idx: [usize; 4]| {
+        let [i, j, k, l] = idx;
+        let y = [det(j, k, l), -det(i, k, l), det(i, j, l), -det(i, j, k)];
+        let (mut lhs, mut allowed, mut size) = (0.0, 0.0, 0.0);
+        let mut cancel = Vector3::zeros();
+        for (r, yr) in idx.iter().map(|&r| &rows[r]).zip(y) {
+            lhs += yr * r.b;
+            allowed += yr.abs() * r.delta;
+            size += yr.abs() * (r.b.abs() + r.delta + r.a.norm());
+            cancel += r.a * yr;
+        }
+        // What rounding leaves of the cancellation, over |t| ≤ bound.
+        let left = if bound.is_finite() {
+            cancel.norm() * bound
+        } else {
+            0.0
+        };
+        size > 0.0 && lhs.abs() > allowed + left + EIGEN_ROUNDING * size
+    };
+    (0..m).any(|i| (i + 1..m).any(|j| (j + 1..m).any(|k| (k + 1..m).any(|l| miss([i, j, k, l])))))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -444,6 +484,66 @@ mod tests {
             assert!((hi - top).abs() < 1e-7 * top);
         }
         println!("farthest below the smallest, per the largest: {worst:e}");
+    }
+
+    /// Four to eight rows that a point `t*` holds (some nearly parallel
+    /// to the first, widenings 1e-9 … 1, `t*` within the bound or none
+    /// known) are never called a miss; rows off by what the least squares
+    /// allows and Farkas does not are.
+    #[test]
+    fn four_rows_miss_only_where_no_translation_meets_them() {
+        let mut g = rng(17);
+        for case in 0..20_000 {
+            let m = 4 + case % 5;
+            let bound = g.gen_range(0.5..4.5);
+            let t_star = unit(&mut g).into_inner() * bound * g.gen_range(0.0..1.0);
+            let base = unit(&mut g).into_inner();
+            let rows: Vec<Row> = (0..m)
+                .map(|k| {
+                    let a = match k % 3 {
+                        1 => {
+                            let tilt = 10f64.powf(g.gen_range(-6.0..0.0));
+                            (base + unit(&mut g).into_inner() * tilt).normalize()
+                        }
+                        _ => unit(&mut g).into_inner() * g.gen_range(0.5..2.0),
+                    };
+                    let delta = 10f64.powf(g.gen_range(-9.0..0.0));
+                    let b = a.dot(&t_star) + g.gen_range(-1.0..1.0) * delta;
+                    Row { a, b, delta }
+                })
+                .collect();
+            let known = if case % 2 == 0 { bound } else { f64::INFINITY };
+            assert!(!four_rows_miss(&rows, known), "case {case}: {rows:?}");
+        }
+        // The faces of a tetrahedron (normals summing to 0), all at 0.4
+        // beyond t = 0, one widened by 1 and three by 0.1: the combination
+        // (1, 1, 1, 1) leaves 1.6 against 1.3, so no t meets them; the
+        // least squares allows 2·|(1, 0.1, 0.1, 0.1)| = 2.03.
+        let n = [
+            Vector3::new(1.0, 1.0, 1.0),
+            Vector3::new(1.0, -1.0, -1.0),
+            Vector3::new(-1.0, 1.0, -1.0),
+            Vector3::new(-1.0, -1.0, 1.0),
+        ];
+        let rows: Vec<Row> = n
+            .iter()
+            .zip([1.0, 0.1, 0.1, 0.1])
+            .map(|(a, delta)| Row {
+                a: a.normalize(),
+                b: 0.4,
+                delta,
+            })
+            .collect();
+        assert!(four_rows_miss(&rows, f64::INFINITY));
+        let fit = least_squares(&rows, &Matrix3::identity(), 0.0).unwrap();
+        assert!(
+            fit.value <= 4.0,
+            "the least squares excludes it too: {}",
+            fit.value
+        );
+        // At 0.3 beyond: 1.2 against 1.3, t = 0.3 n₀ + … exists.
+        let near: Vec<Row> = rows.iter().map(|r| Row { b: 0.3, ..*r }).collect();
+        assert!(!four_rows_miss(&near, f64::INFINITY));
     }
 
     /// Two rows weighted 10⁴ apart (a point on a plane that does not move

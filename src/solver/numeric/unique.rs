@@ -25,7 +25,9 @@
 use arrayvec::ArrayVec;
 use nalgebra::{Rotation3, Vector3};
 
-use super::certified::{angle, translation_guess, Cell, Family, Polish, MAX_BALLS, SAME_ROOT};
+use super::certified::{
+    angle, translation_guess, Cell, Family, Polish, MAX_BALLS, NEIGHBOURHOOD, SAME_ROOT,
+};
 use super::jacobian::{
     change_row, dummy, equations_into, row, Equation, Matrix5, Vector5, MAX_EQUATIONS, N, P,
 };
@@ -308,14 +310,20 @@ fn test(fam: &Family, trans: &[Translational], (c, r, t, rho): Bounded) -> Verdi
     Verdict::Open
 }
 
-/// [`prove`] about the root `x` (its translation near `t`).
+/// [`prove`] about the root `x` (its translation near `t`): only the
+/// regions about `x` itself. From a translation `t` far from the root's,
+/// Newton's steps can reach another root, and a region proven about that
+/// one would let the cells about a root never found go as settled (a
+/// look-at set lost one of its roots so).
 pub fn around(
     fam: &Family,
     trans: &[Translational],
     x: &Rotation3<f64>,
     t: &Vector3<f64>,
 ) -> Vec<Unique> {
-    (fam.params)(x).map_or_else(Vec::new, |p| prove(fam, trans, p, *t))
+    let mut proven = (fam.params)(x).map_or_else(Vec::new, |p| prove(fam, trans, p, *t));
+    proven.retain(|u| angle(&(fam.rot)(&u.p), x) <= NEIGHBOURHOOD);
+    proven
 }
 
 /// The largest regions about the root near parameters `p` (and
@@ -556,6 +564,23 @@ pub(super) mod tests {
                 assert!(!u.holds(&[-delta, 0.0], &[1e-9, 0.0], &Vector3::zeros(), 0.0));
             }
         }
+    }
+
+    /// Asked about a rotation whose Newton steps reach another root (here
+    /// one that is no root, 0.05 rad from −δ), [`around`] proves no region:
+    /// one about −δ would let the cells about it go as settled though
+    /// that root is never kept. About a root itself, it proves one.
+    #[test]
+    fn a_region_is_proven_only_about_the_root_asked_about() {
+        let delta = 0.5;
+        let rot = |th: f64| Rotation3::from_axis_angle(&Vector3::z_axis(), th);
+        let trans = turning(delta);
+        // Newton's steps from there do reach −δ, proven alone.
+        assert!(!prove(&about_z(), &trans, [-0.9 * delta, 0.0], Vector3::zeros()).is_empty());
+        let off = around(&about_z(), &trans, &rot(-0.9 * delta), &Vector3::zeros());
+        assert!(off.is_empty(), "{off:?}");
+        let on = around(&about_z(), &trans, &rot(-delta), &Vector3::zeros());
+        assert!(!on.is_empty() && on.iter().all(|u| (u.p[0] + delta).abs() < 1e-12));
     }
 
     #[test]
