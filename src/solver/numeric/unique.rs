@@ -496,6 +496,12 @@ fn settled(
             if roots.iter().any(inside) {
                 return (true, None);
             }
+            // Newton's method from the centre first: the operator contracts
+            // the box, so it converges to the root there is, if any, at a
+            // fraction of a descent's cost.
+            if let Some(x) = newton_root(fam, trans, c.centre, *t) {
+                return (inside(&x), Some(x));
+            }
             match polish(r, false) {
                 Some(x) => (inside(&x), Some(x)),
                 None => (false, None),
