@@ -99,6 +99,10 @@ fn benches(c: &mut Criterion) {
             "solve/rod_on_two_rails (two ends on two skew rails: the rod's angle to their normal, 2 DOF)",
         ),
         (
+            "edge_face_axis_twelve_poses.yaml",
+            "solve/edge_face_axis_twelve_poses (a cone of rotations searched whole: 12 poses, complete)",
+        ),
+        (
             "point_three_distances.yaml",
             "solve/point_three_distances (clean trilateration, 2 subspaces)",
         ),

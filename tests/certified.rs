@@ -502,3 +502,39 @@ fn three_rods_through_two_rings_and_on_a_table_have_every_root_proven() {
         }
     }
 }
+
+/// The benchmark's edge in a face, point on a face, face at a distance
+/// from a point and axis through a pin (`benches/tasks/
+/// edge_face_axis_twelve_poses.yaml`): a cone of rotations the rules
+/// leave whole, searched over both its parameters. Each of the 12 poses
+/// returned holds every constraint (checked by the tests' own
+/// evaluation), they are distinct, the reference pose the task was built
+/// from is one of them, and the list is proven complete.
+#[test]
+fn an_edge_in_a_face_with_an_axis_through_a_pin_has_twelve_poses_all_proven() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("benches/tasks/edge_face_axis_twelve_poses.yaml");
+    let task = pmf::task::Task::load(&path).unwrap();
+    let compiled = task.compile("edge_face_axis_twelve_poses.yaml").unwrap();
+    let (pb, x) = (&compiled.problem, compiled.reference.unwrap());
+    assert!(common::max_residual(pb, &x) < 1e-12);
+    let rep = solve(pb).unwrap();
+    assert!(rep.complete, "{:?}", rep.diagnoses);
+    assert_eq!(rep.status, Status::WellConstrained, "{:?}", rep.diagnoses);
+    let poses: Vec<Isometry3<f64>> = rep
+        .solutions
+        .iter()
+        .map(|s| s.instance(&[]).unwrap())
+        .collect();
+    assert_eq!(poses.len(), 12);
+    for (k, p) in poses.iter().enumerate() {
+        assert!(common::max_residual(pb, p) < 1e-9, "pose {k}: {p:?}");
+        for q in &poses[..k] {
+            assert!(!same_pose(p, q), "pose {k} twice");
+        }
+    }
+    assert!(
+        poses.iter().any(|p| same_pose(p, &x)),
+        "the reference is missing"
+    );
+}
