@@ -486,6 +486,33 @@ mod tests {
         println!("farthest below the smallest, per the largest: {worst:e}");
     }
 
+    /// `m` rows that `t_star` holds within their widenings (1e-9 … 1), some
+    /// nearly parallel to the first; of lengths 0.5 … 2 when `scaled`,
+    /// else unit.
+    fn rows_held_by(
+        g: &mut crate::solver::numeric::draws::Rng8,
+        m: usize,
+        t_star: &Vector3<f64>,
+        scaled: bool,
+    ) -> Vec<Row> {
+        let base = unit(g).into_inner();
+        (0..m)
+            .map(|k| {
+                let a = match k % 3 {
+                    1 => {
+                        let tilt = 10f64.powf(g.gen_range(-6.0..0.0));
+                        (base + unit(g).into_inner() * tilt).normalize()
+                    }
+                    _ if scaled => unit(g).into_inner() * g.gen_range(0.5..2.0),
+                    _ => unit(g).into_inner(),
+                };
+                let delta = 10f64.powf(g.gen_range(-9.0..0.0));
+                let b = a.dot(t_star) + g.gen_range(-1.0..1.0) * delta;
+                Row { a, b, delta }
+            })
+            .collect()
+    }
+
     /// Four to eight rows that a point `t*` holds (some nearly parallel
     /// to the first, widenings 1e-9 … 1, `t*` within the bound or none
     /// known) are never called a miss; rows off by what the least squares
@@ -497,21 +524,7 @@ mod tests {
             let m = 4 + case % 5;
             let bound = g.gen_range(0.5..4.5);
             let t_star = unit(&mut g).into_inner() * bound * g.gen_range(0.0..1.0);
-            let base = unit(&mut g).into_inner();
-            let rows: Vec<Row> = (0..m)
-                .map(|k| {
-                    let a = match k % 3 {
-                        1 => {
-                            let tilt = 10f64.powf(g.gen_range(-6.0..0.0));
-                            (base + unit(&mut g).into_inner() * tilt).normalize()
-                        }
-                        _ => unit(&mut g).into_inner() * g.gen_range(0.5..2.0),
-                    };
-                    let delta = 10f64.powf(g.gen_range(-9.0..0.0));
-                    let b = a.dot(&t_star) + g.gen_range(-1.0..1.0) * delta;
-                    Row { a, b, delta }
-                })
-                .collect();
+            let rows = rows_held_by(&mut g, m, &t_star, true);
             let known = if case % 2 == 0 { bound } else { f64::INFINITY };
             assert!(!four_rows_miss(&rows, known), "case {case}: {rows:?}");
         }
@@ -603,22 +616,7 @@ mod tests {
             let m = 2 + case % 5;
             let bound = g.gen_range(0.5..4.5);
             let t_star = unit(&mut g).into_inner() * bound * g.gen_range(0.0..1.0);
-            let base = unit(&mut g).into_inner();
-            let rows: Vec<Row> = (0..m)
-                .map(|k| {
-                    // Some rows nearly parallel to the first.
-                    let a = match k % 3 {
-                        1 => {
-                            let tilt = 10f64.powf(g.gen_range(-6.0..0.0));
-                            (base + unit(&mut g).into_inner() * tilt).normalize()
-                        }
-                        _ => unit(&mut g).into_inner(),
-                    };
-                    let delta = 10f64.powf(g.gen_range(-9.0..0.0));
-                    let b = a.dot(&t_star) + g.gen_range(-1.0..1.0) * delta;
-                    Row { a, b, delta }
-                })
-                .collect();
+            let rows = rows_held_by(&mut g, m, &t_star, false);
             let first = least_squares(&rows, &Matrix3::identity(), 0.0).unwrap();
             let fit = if first.fixed.len() == 3 {
                 first
