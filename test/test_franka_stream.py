@@ -164,14 +164,20 @@ def recorded_between(recorder, start_ns, end_ns, timeout=60.0):
 @pytest.mark.parametrize("stamps,drop", [("clock", 0.0), ("regular", 0.0), ("clock", 0.05)],
                          ids=["clock-stamped", "regular-stamps", "5pc-dropped"])
 def test_the_scenario_keeps_the_limits_on_the_grid_and_the_fr3_accepts_it(op, recorder, stamps, drop):
-    # Back on the original wall, joined and at rest.
+    # Back on the original wall, joined and at rest (streamed on, so that
+    # the target has settled and is not joining again below).
     publish_wall(op, 1.0)
-    op.stream(0.5, lambda t: master_pose(0.0))
-    time.sleep(0.5)
+    op.stream(2.0, lambda t: master_pose(0.0))
     start = op.last_status()
     recorder.clear()
     op.clear()
     start_ns = op.node.get_clock().now().nanoseconds
+    # Still for 1 s more inside the recorded window: the grid starts at
+    # rest, as a robot's motion does, even when the recorder (the Python
+    # executor lags a 1 kHz stream) loses the first targets after the
+    # clear. (One CI run's 5 % grid began 12.7 mm/s into the circle; the
+    # simulated FR3 refused it at its second cycle.)
+    op.stream(1.0, lambda t: master_pose(0.0))
     scenario(op, stamps, drop, seed=25)
     # Up to the end of the scenario (the master still since 5 s).
     stream = recorded_between(recorder, start_ns, op.node.get_clock().now().nanoseconds)
@@ -203,6 +209,8 @@ def test_the_scenario_keeps_the_limits_on_the_grid_and_the_fr3_accepts_it(op, re
                    if z[1] != a[1] != b[1] and b[0] - a[0] > 1_500_000]
     assert not moving_gaps, f"targets lost while moving: gaps {moving_gaps[:5]} ns"
     grid = on_grid(stream)
+    moved = max(math.dist(grid[0][:3], p[:3]) for p in grid[:100])
+    assert moved < 1e-6, f"the grid does not start at rest: {moved:.2e} m in its first 100 cycles"
     worst = figures(grid)
     print(f"{stamps}, {drop:.0%} dropped: {n} targets, {len(grid)} grid cycles; {describe(worst)}; "
           f"lag behind the projection up to {max(lags) * 1e3:.1f} mm, {last.lag_distance:.1e} m at the end")
