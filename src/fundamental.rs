@@ -349,20 +349,13 @@ impl Translational {
     /// this one holds at `(R, t − R m + f)`, so at the same rotations.
     pub fn shifted(&self, m: &Vector3<f64>, f: &Vector3<f64>) -> Translational {
         let point = |p: &Point3<f64>, by: &Vector3<f64>| Point3::from(p.coords - by);
-        let line = |l: &Line, by: &Vector3<f64>| {
-            let p = l.point.coords - by;
-            let d = l.dir.into_inner();
-            Line {
-                point: Point3::from(p - d * d.dot(&p)),
-                dir: l.dir,
-            }
+        let line = |l: &Line, by: &Vector3<f64>| Line {
+            point: Point3::from(l.foot_from(by)),
+            dir: l.dir,
         };
-        let plane = |pl: &Plane, by: &Vector3<f64>| {
-            let n = pl.normal.into_inner();
-            Plane {
-                point: Point3::from(n * n.dot(&(pl.point.coords - by))),
-                normal: pl.normal,
-            }
+        let plane = |pl: &Plane, by: &Vector3<f64>| Plane {
+            point: Point3::from(pl.foot_from(by)),
+            normal: pl.normal,
         };
         match *self {
             Translational::PointPoint { pm, pf, r } => Translational::PointPoint {

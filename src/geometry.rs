@@ -97,6 +97,13 @@ impl Line {
         (p - self.point).cross(&self.dir).norm()
     }
 
+    /// The foot of the perpendicular from `o` to the line, as an offset
+    /// from `o`.
+    pub fn foot_from(&self, o: &Vector3<f64>) -> Vector3<f64> {
+        let (p, d) = (self.point.coords - o, self.dir.into_inner());
+        p - d * d.dot(&p)
+    }
+
     /// The line moved by `iso`.
     pub fn transformed(&self, iso: &Isometry3<f64>) -> Line {
         Line {
@@ -128,6 +135,13 @@ impl Plane {
             point: self.point + self.normal.into_inner() * offset,
             normal: self.normal,
         }
+    }
+
+    /// The foot of the perpendicular from `o` to the plane, as an offset
+    /// from `o`.
+    pub fn foot_from(&self, o: &Vector3<f64>) -> Vector3<f64> {
+        let n = self.normal.into_inner();
+        n * n.dot(&(self.point.coords - o))
     }
 
     /// The plane moved by `iso`.

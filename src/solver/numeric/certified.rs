@@ -365,12 +365,7 @@ fn pivot(trans: &[Translational]) -> Vector3<f64> {
     if let Some(pin) = pin {
         return pin;
     }
-    let foot_l = |l: &Line| {
-        let (p, d) = (l.point.coords, l.dir.into_inner());
-        p - d * d.dot(&p)
-    };
-    let foot_p =
-        |pl: &crate::geometry::Plane| pl.normal.into_inner() * pl.normal.dot(&pl.point.coords);
+    let origin = Vector3::zeros();
     // Sums and counts of the points, and of the lines' and planes' feet.
     let (mut sum, mut n) = ([Vector3::zeros(); 2], [0.0f64; 2]);
     for c in trans {
@@ -378,8 +373,8 @@ fn pivot(trans: &[Translational]) -> Vector3<f64> {
             Translational::PointPoint { pf, .. }
             | Translational::LinePoint { pf, .. }
             | Translational::PlanePoint { pf, .. } => (pf.coords, 0),
-            Translational::PointLine { lf, .. } => (foot_l(lf), 1),
-            Translational::PointPlane { pf, .. } => (foot_p(pf), 1),
+            Translational::PointLine { lf, .. } => (lf.foot_from(&origin), 1),
+            Translational::PointPlane { pf, .. } => (pf.foot_from(&origin), 1),
         };
         sum[i] += v;
         n[i] += 1.0;
