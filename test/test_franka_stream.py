@@ -147,6 +147,10 @@ def scenario(op, stamps, drop, seed):
         op.destroy(present)
 
 
+def stamp_ns(stamp):
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
 def recorded_between(recorder, start_ns, end_ns, timeout=60.0):
     """The recorded targets stamped from `start_ns` to `end_ns`, once one
     stamped later has come in (the Python executor lags a 1 kHz stream: what
@@ -180,7 +184,8 @@ def test_the_scenario_keeps_the_limits_on_the_grid_and_the_fr3_accepts_it(op, re
     op.stream(1.0, lambda t: master_pose(0.0))
     scenario(op, stamps, drop, seed=25)
     # Up to the end of the scenario (the master still since 5 s).
-    stream = recorded_between(recorder, start_ns, op.node.get_clock().now().nanoseconds)
+    end_ns = op.node.get_clock().now().nanoseconds
+    stream = recorded_between(recorder, start_ns, end_ns)
     with open(os.path.join(ROOT, "test", "out", f"stream_{stamps}_{int(drop * 100)}.json"), "w") as f:
         json.dump(stream, f)
     end = op.last_status()
@@ -190,14 +195,24 @@ def test_the_scenario_keeps_the_limits_on_the_grid_and_the_fr3_accepts_it(op, re
         lags = [m.lag_distance for _, m in op.statuses if m.state == GuidanceStatus.GUIDING]
         # The last status while the master still streamed (still since 5 s).
         last = [m for _, m in op.statuses if m.state == GuidanceStatus.GUIDING][-1]
+        # The statuses stamped inside the window, which begins and ends at
+        # rest (targets at rest are stamped with the node's clock, as the
+        # statuses are).
+        inside = [m for _, m in op.statuses if start_ns <= stamp_ns(m.header.stamp) <= end_ns]
     n = len({ns for ns, _ in stream})
     span_ms = (max(ns for ns, _ in stream) - min(ns for ns, _ in stream)) / 1e6
     # One target per loop tick (no task change, the master present or held:
-    # the target always goes out): as many targets as milliseconds their
-    # stamps span, but for ticks the loop missed on this loaded 2-core
-    # machine (its overruns; the motion itself must lose none, below).
-    print(f"{n} targets over {span_ms:.0f} ms of stamps; the loop: {ticks} ticks, {overruns} overruns")
-    assert n >= 0.9 * span_ms, f"{n} targets over {span_ms:.0f} ms"
+    # the target always goes out), and the reliable reader loses none: as
+    # many targets between two statuses as the loop counted ticks between
+    # them. (How many ticks a loaded machine's loop misses is its timing,
+    # printed; one CI run's loop made 6750 ticks over 7.5 s. The motion's
+    # stamps keep one period per target whatever the timing, below.)
+    a, b = stamp_ns(inside[0].header.stamp), stamp_ns(inside[-1].header.stamp)
+    published = inside[-1].ticks - inside[0].ticks
+    between = len({ns for ns, _ in stream if a <= ns <= b})
+    print(f"{n} targets over {span_ms:.0f} ms of stamps; the loop: {ticks} ticks, {overruns} overruns; "
+          f"{between} targets for {published} ticks between statuses {(b - a) / 1e6:.0f} ms apart")
+    assert published > 1000 and between >= published - 3, f"{between} targets for {published} ticks"
     for s in (GuidanceStatus.GUIDING, GuidanceStatus.CLUTCH_RELEASED, GuidanceStatus.STALE_INPUT,
               GuidanceStatus.JOINING):
         assert s in states, f"state {s} never seen: {states}"
