@@ -19,7 +19,7 @@ import subprocess
 import sys
 import time
 
-from pmf_helpers import ROOT
+from pmf_helpers import ROOT, abrupt_env
 
 LOAD_CLIENT = """
 import os, sys, rclpy
@@ -38,7 +38,12 @@ for i in range(int(sys.argv[1])):
     if not f.done() or f.result().code != Solve.Response.OK:
         lost += 1
         c.remove_pending_request(f)
-print('lost', lost)
+print('lost', lost, flush=True)
+# Without rclpy's teardown: Fast DDS's delete_participant can spin for good
+# on an in-flight discovery callback (one CI run's client, its 150 replies
+# all in, spun at 100 % for 15 minutes in DomainParticipant::set_listener;
+# eProsima/Fast-DDS#6513). The node sees the client vanish, as others do.
+os._exit(0)
 """
 
 # The baseline: an rclpy (Fast DDS) server answering every request at once.
@@ -61,7 +66,7 @@ def load(service, clients, calls, rounds):
     lost, t0 = 0, time.monotonic()
     for _ in range(rounds):
         procs = [subprocess.Popen([sys.executable, "-c", LOAD_CLIENT, str(calls), service], cwd=ROOT,
-                                  stdout=subprocess.PIPE, text=True) for _ in range(clients)]
+                                  stdout=subprocess.PIPE, text=True, env=abrupt_env()) for _ in range(clients)]
         for p in procs:
             out, _ = p.communicate(timeout=900)
             assert p.returncode == 0, out

@@ -269,7 +269,11 @@ while time.monotonic() < t_end:
         lat.append(time.monotonic() - t0)
     else:
         wrong += 1
-print(json.dumps({"ok": len(lat), "wrong": wrong, "lost": lost, "lat": lat}))
+print(json.dumps({"ok": len(lat), "wrong": wrong, "lost": lost, "lat": lat}), flush=True)
+# Without rclpy's teardown, which can spin for good in Fast DDS
+# (test_concurrency.py's LOAD_CLIENT).
+import os
+os._exit(0)
 '''
 
 
@@ -291,7 +295,7 @@ def test_loop_keeps_its_rate_under_solve_load(ros, op):
     with op.lock:
         quiet = loop_figures(list(op.statuses))
     # With load: two client processes calling solve as fast as they can.
-    env = dict(os.environ)
+    env = pmf_helpers.abrupt_env()
     procs = [subprocess.Popen([sys.executable, "-c", LOAD_CLIENT, str(i), str(seconds)], cwd=ROOT,
                               stdout=subprocess.PIPE, env=env) for i in range(2)]
     time.sleep(1.0)  # let them discover the service
