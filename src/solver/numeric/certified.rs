@@ -104,6 +104,13 @@ const BOX_RADIUS: f64 = 1e-2;
 /// first split (radius 0.39) and proved none to hold one root alone.
 const FIRST_ORDER_RADIUS: f64 = 0.3;
 
+/// Arcs a circle of translations starts as ([`Conditions::circle_region`]),
+/// arcs it tests at most, and how close to the circle's own width ε the
+/// arcs' balls are halved (radius `R h ≤ ARC_FINEST·ε`).
+const FIRST_ARCS: usize = 16;
+const ARC_BUDGET: usize = 1024;
+const ARC_FINEST: f64 = 0.25;
+
 /// Balls of translations a cell's region is described by at most.
 pub(super) const MAX_BALLS: usize = 4;
 
@@ -1053,8 +1060,9 @@ impl Conditions {
     /// What the widened rows and shells leave of the translations: none
     /// when the weighted least squares of the rows exceeds what widened rows
     /// allow or a shell misses the region the rows leave; else the ball the
-    /// rows leave, or the pieces of their tube the shells leave, each
-    /// within a ball; else nothing bounded.
+    /// rows leave, or the pieces of their tube the shells leave, or the
+    /// arcs of the ellipse a shell cuts from their slab
+    /// ([`Self::circle_region`]), each within a ball; else nothing bounded.
     fn region(&self) -> Region {
         let rows = &self.rows;
         if rows.is_empty() {
@@ -1063,19 +1071,14 @@ impl Conditions {
         if four_rows_miss(rows, self.bound) {
             return Region::Empty;
         }
-        // A solution t within the box makes each |a·t − b|/δ ≤ 1, so
-        // Σ (a·t − b)²/δ² ≤ m.
-        let allowed = rows.len() as f64 * (1.0 + ALLOWED_MARGIN);
+        let allowed = self.allowed();
         let Some(fit) = self.fit() else {
             return Region::Open;
         };
         if fit.value > allowed {
             return Region::Empty;
         }
-        // The rows leave t within ρ of the minimiser along the directions
-        // they fix, so within ρ + off of t̂; with one direction v unfixed,
-        // anywhere on t̂ + s v (|s| ≤ T).
-        let rho = ((allowed - fit.value).max(0.0) / fit.lowest).sqrt() + fit.off;
+        let rho = self.reach(&fit);
         let bounded = |parts: &Intervals| {
             parts.len() <= MAX_BALLS && parts.iter().all(|(lo, hi)| (hi - lo).is_finite())
         };
@@ -1107,6 +1110,11 @@ impl Conditions {
                     _ => false,
                 }
             }
+            1 if self.slab_excluded(&fit, rho) => true,
+            1 => match self.circle_region(&fit, rho) {
+                Some(region) => return region,
+                None => false,
+            },
             _ => self.slab_excluded(&fit, rho),
         };
         if empty {
@@ -1114,6 +1122,19 @@ impl Conditions {
         } else {
             Region::Open
         }
+    }
+
+    /// What the weighted rows' sum may reach: a solution t within the
+    /// box makes each |a·t − b|/δ ≤ 1, so Σ (a·t − b)²/δ² ≤ m.
+    fn allowed(&self) -> f64 {
+        self.rows.len() as f64 * (1.0 + ALLOWED_MARGIN)
+    }
+
+    /// How far from t̂ the rows leave t along the directions they fix:
+    /// within ρ of the minimiser, so within ρ + off of t̂ (with one
+    /// direction v unfixed, anywhere on t̂ + s v, |s| ≤ T).
+    fn reach(&self, fit: &Fit) -> f64 {
+        ((self.allowed() - fit.value).max(0.0) / fit.lowest).sqrt() + fit.off
     }
 
     /// The least squares of the rows within the directions they fix (`None`
@@ -1149,6 +1170,107 @@ impl Conditions {
                 .sum::<f64>()
                 .sqrt();
             s.axis.is_none() && seen - rho > s.r + s.delta
+        })
+    }
+
+    /// Where the rows fix one direction `n` (t within ρ of t̂ along it) and
+    /// a shell holds t: the slab and the shell leave t within ε of one
+    /// ellipse in the plane through t̂ across `n` ([`Conic::cut`]). Its
+    /// arcs are halved (at most [`ARC_BUDGET`] tests): an arc of
+    /// half-angle h about the point q goes when a row, a shell or the
+    /// bound misses the ball of radius `L h + ε` about q (L: the
+    /// ellipse's larger semi-axis, so its chords are no longer than `L h`),
+    /// down to arcs whose ball is within [`ARC_FINEST`] of ε. The arcs
+    /// left, joined, in at most [`MAX_BALLS`] balls; none left: empty.
+    /// `None` where this decides nothing (no shell cuts the slab in an
+    /// ellipse narrower than itself, the budget spent, more pieces than
+    /// balls).
+    fn circle_region(&self, fit: &Fit, rho: f64) -> Option<Region> {
+        let n = fit.fixed[0].normalize();
+        let beta = n.dot(&fit.t);
+        let (cut, conic) = self
+            .shells
+            .iter()
+            .enumerate()
+            .filter_map(|(i, (s, _))| Some((i, Conic::cut(s, &n, beta, rho)?)))
+            .min_by(|(_, a), (_, b)| (a.eps / a.lip).total_cmp(&(b.eps / b.lip)))?;
+        let Conic { eps, lip, .. } = conic;
+        if conic.empty {
+            return Some(Region::Empty);
+        }
+        if eps >= lip {
+            return None;
+        }
+        let at = |phi: f64| conic.at(phi);
+        let missed = |q: &Vector3<f64>, ball: f64| {
+            q.norm() - ball > self.bound
+                || self
+                    .rows
+                    .iter()
+                    .any(|row| (row.a.dot(q) - row.b).abs() > row.delta + row.a.norm() * ball)
+                || self.shells.iter().any(|(s, _)| {
+                    let d = s.perp(q - s.c).norm();
+                    d - ball > s.r + s.delta || d + ball < s.r - s.delta
+                })
+        };
+        // A ball within the bound and every shell but the one cut (the
+        // rows make the slab the ellipse is cut from): halving its arc
+        // would exclude no part of it.
+        let within = |q: &Vector3<f64>, ball: f64| {
+            q.norm() + ball <= self.bound
+                && self.shells.iter().enumerate().all(|(i, (s, _))| {
+                    let d = s.perp(q - s.c).norm();
+                    i == cut || (d + ball <= s.r + s.delta && d - ball >= s.r - s.delta)
+                })
+        };
+        // Arcs (centre angle, half-angle), depth first; the finest left.
+        let half0 = std::f64::consts::PI / FIRST_ARCS as f64;
+        let mut stack: ArrayVec<(f64, f64), 64> = (0..FIRST_ARCS)
+            .rev()
+            .map(|i| ((2 * i + 1) as f64 * half0, half0))
+            .collect();
+        let mut left: ArrayVec<(f64, f64), 16> = ArrayVec::new();
+        let mut tests = 0;
+        while let Some((phi, half)) = stack.pop() {
+            tests += 1;
+            if tests > ARC_BUDGET {
+                return None;
+            }
+            let (q, ball) = (at(phi), lip * half + eps);
+            if missed(&q, ball) {
+                continue;
+            }
+            if lip * half <= ARC_FINEST * eps || within(&q, ball) {
+                // Joined to the last arc left when they touch.
+                match left.last_mut() {
+                    Some((a, b)) if (*b - (phi - half)).abs() <= 1e-12 * half0 => *b = phi + half,
+                    _ => left.try_push((phi - half, phi + half)).ok()?,
+                }
+                continue;
+            }
+            // The lower half first off the stack: arcs leave in order.
+            stack.try_push((phi + 0.5 * half, 0.5 * half)).ok()?;
+            stack.try_push((phi - 0.5 * half, 0.5 * half)).ok()?;
+        }
+        // An arc through the angle 0 is one.
+        let turn = 2.0 * std::f64::consts::PI;
+        if let [(a, _), .., (_, b)] = left[..] {
+            if a.abs() <= 1e-12 * half0 && (b - turn).abs() <= 1e-12 * half0 {
+                let (last, _) = left.pop()?;
+                left[0].0 = last - turn;
+            }
+        }
+        if left.len() > MAX_BALLS {
+            return None;
+        }
+        let ball = |&(a, b): &(f64, f64)| {
+            let half = 0.5 * (b - a);
+            (at(a + half), lip * half.min(2.0) + eps)
+        };
+        Some(if left.is_empty() {
+            Region::Empty
+        } else {
+            Region::Balls(left.iter().map(ball).collect())
         })
     }
 
@@ -1238,6 +1360,93 @@ impl Conditions {
     }
 }
 
+/// An ellipse `centre + a cos φ + b sin φ` (`a ⊥ b`) that every
+/// translation a slab and a shell leave is within `eps` of, at the same
+/// angle; `lip`: the larger of `|a|`, `|b|`; `empty`: the slab misses the
+/// shell.
+struct Conic {
+    centre: Vector3<f64>,
+    a: Vector3<f64>,
+    b: Vector3<f64>,
+    eps: f64,
+    lip: f64,
+    empty: bool,
+}
+
+/// Cylinders are cut by a slab when their axis is at least this far
+/// (cosine) from the slab's plane: the ellipse's width ε grows as 1/cos.
+const CUT_COS: f64 = 0.1;
+
+impl Conic {
+    /// The ellipse where shell `s` cuts the slab `|n·t − β| ≤ ρ`.
+    ///
+    /// A sphere (centre c, radii r ± δ, its centre h from the plane): the
+    /// slab leaves the shell's points at radii from `lo` to `hi` about the
+    /// foot of c, within ρ across the plane, so within ρ + (hi − lo)/2 of
+    /// the circle of radius (lo + hi)/2.
+    ///
+    /// A cylinder (axis d at angle γ from `n`, through c): a point t of the
+    /// slab is within ρ of its projection t' on the plane, and
+    /// `|P_d(t' − c)|` is within r ± (δ + ρ); in the plane's frame `e₁`
+    /// (along d's part in it), `e₂`, from the axis's foot c₀, that
+    /// distance is `√(x² cos²γ + y²)`, so t' is within `(δ + ρ)/|cos γ|`
+    /// of the ellipse `c₀ + (r/|cos γ|) cos φ e₁ + r sin φ e₂` at its angle.
+    fn cut(s: &Shell, n: &Vector3<f64>, beta: f64, rho: f64) -> Option<Conic> {
+        let margin = |centre: &Vector3<f64>, r: f64| SLACK * (centre.norm() + r + 1.0);
+        match s.axis {
+            None => {
+                let h = beta - n.dot(&s.c);
+                let (near, far) = ((h.abs() - rho).max(0.0), h.abs() + rho);
+                let (inner, outer) = ((s.r - s.delta).max(0.0), s.r + s.delta);
+                let empty = outer < near;
+                let lo = (inner * inner - far * far).max(0.0).sqrt();
+                let hi = (outer * outer - near * near).max(0.0).sqrt();
+                let r = 0.5 * (lo + hi);
+                let centre = s.c + n * h;
+                let (u, v) = plane_basis(&nalgebra::Unit::new_unchecked(*n));
+                let eps = (rho + 0.5 * (hi - lo)) * (1.0 + SLACK) + margin(&centre, r);
+                Some(Conic {
+                    centre,
+                    a: u * r,
+                    b: v * r,
+                    eps,
+                    lip: r,
+                    empty,
+                })
+            }
+            Some(d) => {
+                let cos = n.dot(&d);
+                if cos.abs() < CUT_COS {
+                    return None;
+                }
+                let along = d - n * cos;
+                let e1 = if along.norm() > 1e-9 {
+                    along.normalize()
+                } else {
+                    plane_basis(&nalgebra::Unit::new_unchecked(*n)).0
+                };
+                let e2 = n.cross(&e1);
+                let centre = s.c + d * ((beta - n.dot(&s.c)) / cos);
+                let wide = s.r / cos.abs();
+                let eps =
+                    (rho + (s.delta + rho) / cos.abs()) * (1.0 + SLACK) + margin(&centre, wide);
+                Some(Conic {
+                    centre,
+                    a: e1 * wide,
+                    b: e2 * s.r,
+                    eps,
+                    lip: wide,
+                    empty: false,
+                })
+            }
+        }
+    }
+
+    fn at(&self, phi: f64) -> Vector3<f64> {
+        self.centre + self.a * phi.cos() + self.b * phi.sin()
+    }
+}
+
 /// Intervals of a parameter.
 type Intervals = ArrayVec<(f64, f64), 8>;
 
@@ -1320,8 +1529,9 @@ mod tests {
     /// Three cylinders about the axes x, y and z, of radius `r`, and the
     /// plane z = 0.5 (a point on them all is at `(±a, ±a, 0.5)` with
     /// `a² + 0.25 = r²`, `2a² = r²`): they meet for `r = √0.5` and nowhere
-    /// for `r = 0.6`, which no row shows (the cylinders' axes cross); the
-    /// boxes decide.
+    /// for `r = 0.6`, which no row shows (the cylinders' axes cross): the
+    /// boxes decide, and so does the circle the plane cuts from the z
+    /// cylinder ([`Conditions::circle_region`]).
     #[test]
     fn cylinders_about_crossing_axes_that_miss_are_excluded_by_boxes() {
         let about = |d: Vector3<f64>, r: f64| Translational::PointLine {
@@ -1349,7 +1559,9 @@ mod tests {
             0.0,
             &mut k,
         );
-        assert_eq!(k.region(), Region::Open);
+        // The plane cuts the z cylinder in a circle, which the ellipse's
+        // arcs exclude too.
+        assert_eq!(k.region(), Region::Empty);
         assert!(k.boxes_excluded(&mut boxes));
         conditions_into(
             &Sweep::within(Rotation3::identity(), 1e-9),
@@ -1650,5 +1862,159 @@ mod sweep_tests {
         );
         assert!(worst > 0.3, "the bound is never approached: {worst}");
         println!("sweep narrower on {narrower} of 400 cells, part narrower on {shrunk}; {points} points; largest share of the bound taken: {worst:.3}");
+    }
+}
+
+#[cfg(test)]
+mod conic_tests {
+    use super::*;
+    use crate::geometry::Plane;
+    use crate::solver::numeric::draws::{rng, unit, Rng8};
+    use rand::Rng;
+
+    /// The region a cell's conditions leave, and the ellipse's own.
+    fn regions(trans: &[Translational], w: f64) -> (Region, Option<Region>) {
+        let mut k = Conditions::default();
+        conditions_into(&Sweep::within(Rotation3::identity(), w), trans, 0.0, &mut k);
+        let fit = k.fit().expect("a fit");
+        let ellipse = (fit.fixed.len() == 1).then(|| k.circle_region(&fit, k.reach(&fit)));
+        (k.region(), ellipse.flatten())
+    }
+
+    /// A mobile point `pm` at `t` on the sphere about `t + pm + r·e`, or on
+    /// the cylinder of axis `d` through `t + pm + r·e` (`e ⊥ d`).
+    fn through(
+        t: &Vector3<f64>,
+        pm: Point3<f64>,
+        e: Vector3<f64>,
+        r: f64,
+        axis: Option<Vector3<f64>>,
+    ) -> Translational {
+        let at = pm + t;
+        match axis {
+            None => Translational::PointPoint {
+                pm,
+                pf: at + e * r,
+                r,
+            },
+            Some(d) => {
+                let across = (e - d * d.dot(&e)).normalize();
+                let lf = Line::new(at + across * r, d).unwrap();
+                Translational::PointLine { pm, lf, r }
+            }
+        }
+    }
+
+    /// Over 4 000 random sets that a translation t* holds (a plane through
+    /// it and one to four spheres and cylinders, some of whose axes lie
+    /// nearly in the plane, cells from 1e-9 to 0.1 wide), neither the
+    /// ellipse nor the region built on it is empty, and t* is inside one
+    /// of their balls; the ellipse decides (balls or empty) on most.
+    #[test]
+    fn an_ellipse_of_a_slab_and_a_shell_holds_every_translation_they_leave() {
+        let mut g = rng(31);
+        let mut decided = 0;
+        for case in 0..4000 {
+            let t: Vector3<f64> = Vector3::new(
+                g.gen_range(-2.0..2.0),
+                g.gen_range(-2.0..2.0),
+                g.gen_range(-2.0..2.0),
+            );
+            let pm = |g: &mut Rng8| Point3::from(unit(g).into_inner() * g.gen_range(0.0..1.5));
+            let n = unit(&mut g).into_inner();
+            let p0 = pm(&mut g);
+            let mut set = vec![Translational::PointPlane {
+                pm: p0,
+                pf: Plane::new(p0 + t, n).unwrap(),
+            }];
+            // At most one sphere: two would fix a second direction.
+            for i in 0..g.gen_range(2..=5) {
+                let axis = match g.gen_range(0..3) {
+                    0 if i == 0 => None,
+                    0 => Some(unit(&mut g).into_inner()),
+                    1 => Some(unit(&mut g).into_inner()),
+                    // Nearly in the plane.
+                    _ => Some(
+                        (unit(&mut g).into_inner().cross(&n) + n * g.gen_range(-0.05..0.05))
+                            .normalize(),
+                    ),
+                };
+                let r = if case % 7 == 0 {
+                    g.gen_range(1e-6..1e-3)
+                } else {
+                    g.gen_range(0.05..2.0)
+                };
+                set.push(through(&t, pm(&mut g), unit(&mut g).into_inner(), r, axis));
+            }
+            let w = 10f64.powf(g.gen_range(-9.0..-1.0));
+            let (region, ellipse) = regions(&set, w);
+            let holds = |r: &Region| match r {
+                Region::Empty => false,
+                Region::Open => true,
+                Region::Balls(balls) => balls
+                    .iter()
+                    .any(|(c, rho)| (c - t).norm() <= *rho * (1.0 + 1e-9)),
+            };
+            assert!(
+                holds(&region),
+                "case {case}: the region misses t*: {region:?}"
+            );
+            if let Some(e) = &ellipse {
+                assert!(holds(e), "case {case}: the ellipse misses t*: {e:?}");
+                decided += 1;
+            }
+        }
+        assert!(decided > 2000, "the ellipse decided {decided} of 4000");
+    }
+
+    /// The plane z = 0 cuts the unit sphere about the origin in the unit
+    /// circle, which the cylinder of radius 0.5 about the x axis crosses at
+    /// (±√0.75, ±0.5, 0); the cylinder about the y axis of radius ρ holds
+    /// those four points for ρ = √0.75 and misses them by a micrometre for
+    /// ρ = √0.75 + 1e-6: in a cell 1e-9 wide the region is empty (which
+    /// the boxes cannot show), else four balls about the points.
+    #[test]
+    fn a_circle_whose_crossings_miss_a_cylinder_by_a_micrometre_is_excluded() {
+        // The mobile point pm, at t + pm.
+        let (o, pm) = (Point3::origin(), Point3::new(0.3, -0.2, 0.1));
+        let about = |d: Vector3<f64>, r: f64| Translational::PointLine {
+            pm,
+            lf: Line::new(o, d).unwrap(),
+            r,
+        };
+        let set = |rho: f64| {
+            [
+                Translational::PointPlane {
+                    pm,
+                    pf: Plane::new(o, Vector3::z()).unwrap(),
+                },
+                Translational::PointPoint { pm, pf: o, r: 1.0 },
+                about(Vector3::x(), 0.5),
+                about(Vector3::y(), rho),
+            ]
+        };
+        let meet = 0.75f64.sqrt();
+        let (region, _) = regions(&set(meet + 1e-6), 1e-9);
+        assert_eq!(region, Region::Empty);
+        let mut k = Conditions::default();
+        conditions_into(
+            &Sweep::within(Rotation3::identity(), 1e-9),
+            &set(meet + 1e-6),
+            0.0,
+            &mut k,
+        );
+        assert!(!k.boxes_excluded(&mut Boxes::new(SEARCH_BOXES)));
+        let (region, _) = regions(&set(meet), 1e-9);
+        let Region::Balls(balls) = region else {
+            panic!("{region:?}")
+        };
+        assert_eq!(balls.len(), 4, "{balls:?}");
+        for (t, r) in balls {
+            let x = t + pm.coords;
+            assert!(
+                (x.x.abs() - meet).abs() < 1e-6 && (x.y.abs() - 0.5).abs() < 1e-6 && r < 1e-6,
+                "{x:?} {r}"
+            );
+        }
     }
 }
