@@ -141,12 +141,24 @@ def test_enabling_blends_the_wrench_in_without_a_kick(ros, op):
     op.stream(0.3, lambda t: held)
     op.clear()
     streamer = threading.Thread(target=op.stream, args=(2.0, lambda t: held))
+    streamer_start = time.monotonic()
     streamer.start()
     time.sleep(0.6)
     assert call(ros, cl, SetBool.Request(data=True)).success
+    enabled = time.monotonic()
     streamer.join()
+    # Held on until the ramp is surely over: the call can be answered late
+    # (a request resent by `call`). One CI run's last wrench was 7.28 N:
+    # the ramp not over yet, or the master already stale at the end.
+    more = enabled + 0.3 + 0.4 - time.monotonic()
+    if more > 0.0:
+        print(f"enabled {enabled - streamer_start:.2f} s into the stream: {more:.2f} s more")
+        op.stream(more, lambda t: held)
+    # Received while the master streamed (after it stops, the master goes
+    # stale and the wrench ramps down).
+    end = time.monotonic()
     with op.lock:
-        forces = [(t, m.wrench.force.x) for t, m in op.wrenches]
+        forces = [(t, m.wrench.force.x) for t, m in op.wrenches if t <= end]
     assert forces[0][1] == 0.0, "disabled at first"
     assert abs(forces[-1][1] - 8.0) < 1e-6, forces[-1]
     steps = [f1 - f0 for (_, f0), (_, f1) in zip(forces, forces[1:])]
