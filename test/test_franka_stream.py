@@ -30,7 +30,7 @@ import time
 
 import pytest
 from geometry_msgs.msg import PoseStamped
-from grid_check import FR3, NODE_DEFAULT, describe, figures, on_grid, over
+from grid_check import FR3, NODE_DEFAULT, describe, figures, on_grid, over, stamp_ns
 from pmf_msgs.msg import GuidanceStatus
 from pmf_operator import NOZZLE_DOWN_X, axis_quat, publish_wall, quat_mul
 from std_msgs.msg import Bool
@@ -147,10 +147,6 @@ def scenario(op, stamps, drop, seed):
         op.destroy(present)
 
 
-def stamp_ns(stamp):
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
-
-
 def recorded_between(recorder, start_ns, end_ns, timeout=60.0):
     """The recorded targets stamped from `start_ns` to `end_ns`, once one
     stamped later has come in (the Python executor lags a 1 kHz stream: what
@@ -198,7 +194,7 @@ def test_the_scenario_keeps_the_limits_on_the_grid_and_the_fr3_accepts_it(op, re
         # The statuses stamped inside the window, which begins and ends at
         # rest (targets at rest are stamped with the node's clock, as the
         # statuses are).
-        inside = [m for _, m in op.statuses if start_ns <= stamp_ns(m.header.stamp) <= end_ns]
+        inside = [m for _, m in op.statuses if start_ns <= stamp_ns(m) <= end_ns]
     n = len({ns for ns, _ in stream})
     span_ms = (max(ns for ns, _ in stream) - min(ns for ns, _ in stream)) / 1e6
     # One target per loop tick (no task change, the master present or held:
@@ -207,7 +203,7 @@ def test_the_scenario_keeps_the_limits_on_the_grid_and_the_fr3_accepts_it(op, re
     # them. (How many ticks a loaded machine's loop misses is its timing,
     # printed; one CI run's loop made 6750 ticks over 7.5 s. The motion's
     # stamps keep one period per target whatever the timing, below.)
-    a, b = stamp_ns(inside[0].header.stamp), stamp_ns(inside[-1].header.stamp)
+    a, b = stamp_ns(inside[0]), stamp_ns(inside[-1])
     published = inside[-1].ticks - inside[0].ticks
     between = len({ns for ns, _ in stream if a <= ns <= b})
     print(f"{n} targets over {span_ms:.0f} ms of stamps; the loop: {ticks} ticks, {overruns} overruns; "

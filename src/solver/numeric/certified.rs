@@ -965,10 +965,7 @@ impl Conditions {
                     let spread = (frame.transpose() * row.a).abs().dot(&h);
                     (row.a.dot(&c) - row.b).abs() > row.delta + spread
                 })
-                || self.shells.iter().any(|(s, _)| {
-                    let q = s.perp(c - s.c).norm();
-                    q - rho > s.r + s.delta || q + rho < s.r - s.delta
-                });
+                || self.shells.iter().any(|(s, _)| s.misses(&c, rho));
             if out {
                 continue;
             }
@@ -1184,7 +1181,8 @@ impl Conditions {
     /// left, joined, in at most [`MAX_BALLS`] balls; none left: empty.
     /// `None` where this decides nothing (no shell cuts the slab in an
     /// ellipse narrower than itself, the budget spent, more pieces than
-    /// balls).
+    /// balls). Asked once the slab meets every sphere
+    /// ([`Self::slab_excluded`]).
     fn circle_region(&self, fit: &Fit, rho: f64) -> Option<Region> {
         let n = fit.fixed[0].normalize();
         let beta = n.dot(&fit.t);
@@ -1195,9 +1193,6 @@ impl Conditions {
             .filter_map(|(i, (s, _))| Some((i, Conic::cut(s, &n, beta, rho)?)))
             .min_by(|(_, a), (_, b)| (a.eps / a.lip).total_cmp(&(b.eps / b.lip)))?;
         let Conic { eps, lip, .. } = conic;
-        if conic.empty {
-            return Some(Region::Empty);
-        }
         if eps >= lip {
             return None;
         }
@@ -1208,20 +1203,18 @@ impl Conditions {
                     .rows
                     .iter()
                     .any(|row| (row.a.dot(q) - row.b).abs() > row.delta + row.a.norm() * ball)
-                || self.shells.iter().any(|(s, _)| {
-                    let d = s.perp(q - s.c).norm();
-                    d - ball > s.r + s.delta || d + ball < s.r - s.delta
-                })
+                || self.shells.iter().any(|(s, _)| s.misses(q, ball))
         };
         // A ball within the bound and every shell but the one cut (the
         // rows make the slab the ellipse is cut from): halving its arc
         // would exclude no part of it.
         let within = |q: &Vector3<f64>, ball: f64| {
             q.norm() + ball <= self.bound
-                && self.shells.iter().enumerate().all(|(i, (s, _))| {
-                    let d = s.perp(q - s.c).norm();
-                    i == cut || (d + ball <= s.r + s.delta && d - ball >= s.r - s.delta)
-                })
+                && self
+                    .shells
+                    .iter()
+                    .enumerate()
+                    .all(|(i, (s, _))| i == cut || s.holds(q, ball))
         };
         // Arcs (centre angle, half-angle), depth first; the finest left.
         let half0 = std::f64::consts::PI / FIRST_ARCS as f64;
@@ -1276,10 +1269,7 @@ impl Conditions {
 
     /// A ball of radius ρ about t̂: each shell on its own.
     fn ball_excluded(&self, fit: &Fit, rho: f64) -> bool {
-        self.shells.iter().any(|(s, _)| {
-            let q = s.perp(fit.t - s.c).norm();
-            q - rho > s.r + s.delta || q + rho < s.r - s.delta
-        })
+        self.shells.iter().any(|(s, _)| s.misses(&fit.t, rho))
     }
 
     /// Where a ball that the weighted rows leave, of radius ρ about t̂
@@ -1362,15 +1352,13 @@ impl Conditions {
 
 /// An ellipse `centre + a cos φ + b sin φ` (`a ⊥ b`) that every
 /// translation a slab and a shell leave is within `eps` of, at the same
-/// angle; `lip`: the larger of `|a|`, `|b|`; `empty`: the slab misses the
-/// shell.
+/// angle; `lip`: the larger of `|a|`, `|b|`.
 struct Conic {
     centre: Vector3<f64>,
     a: Vector3<f64>,
     b: Vector3<f64>,
     eps: f64,
     lip: f64,
-    empty: bool,
 }
 
 /// Cylinders are cut by a slab when their axis is at least this far
@@ -1398,7 +1386,6 @@ impl Conic {
                 let h = beta - n.dot(&s.c);
                 let (near, far) = ((h.abs() - rho).max(0.0), h.abs() + rho);
                 let (inner, outer) = ((s.r - s.delta).max(0.0), s.r + s.delta);
-                let empty = outer < near;
                 let lo = (inner * inner - far * far).max(0.0).sqrt();
                 let hi = (outer * outer - near * near).max(0.0).sqrt();
                 let r = 0.5 * (lo + hi);
@@ -1411,7 +1398,6 @@ impl Conic {
                     b: v * r,
                     eps,
                     lip: r,
-                    empty,
                 })
             }
             Some(d) => {
@@ -1436,7 +1422,6 @@ impl Conic {
                     b: e2 * s.r,
                     eps,
                     lip: wide,
-                    empty: false,
                 })
             }
         }
@@ -1457,6 +1442,19 @@ impl Shell {
             Some(d) => x - d * d.dot(&x),
             None => x,
         }
+    }
+
+    /// Whether the widened shell misses the ball of radius `rho` about `c`.
+    fn misses(&self, c: &Vector3<f64>, rho: f64) -> bool {
+        let q = self.perp(c - self.c).norm();
+        q - rho > self.r + self.delta || q + rho < self.r - self.delta
+    }
+
+    /// Whether the widened shell holds the whole ball of radius `rho`
+    /// about `c`.
+    fn holds(&self, c: &Vector3<f64>, rho: f64) -> bool {
+        let q = self.perp(c - self.c).norm();
+        q + rho <= self.r + self.delta && q - rho >= self.r - self.delta
     }
 }
 
