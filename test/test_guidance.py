@@ -134,6 +134,28 @@ def test_enabling_blends_the_wrench_in_without_a_kick(ros, op):
     two received messages (best effort into Python drops many; the ramp's
     own rate, 40 N/s at most, is checked tick by tick in
     tests/guidance.rs), where before it jumped by the whole 8 N."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    def master_timeout(seconds):
+        value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=seconds)
+        r = call(ros, setter, SetParameters.Request(parameters=[Parameter(name="master_timeout_s", value=value)]))
+        assert r.results[0].successful, r.results[0].reason
+
+    # A Python publisher on a loaded machine stalls past the 0.1 s
+    # master_timeout_s now and then (113 ms seen): the master goes stale, the
+    # wrench ramps out and engages again, and the last wrench is mid-ramp.
+    # This test is about the engage ramp, so the watchdog (tested above)
+    # waits 1 s here.
+    setter = client(ros, SetParameters, "/pmf_node/set_parameters")
+    master_timeout(1.0)
+    try:
+        blends_in(ros, op)
+    finally:
+        master_timeout(0.1)
+
+
+def blends_in(ros, op):
     import threading
     cl = client(ros, SetBool, "/pmf_node/enable_guidance")
     assert call(ros, cl, SetBool.Request(data=False)).success
@@ -148,8 +170,7 @@ def test_enabling_blends_the_wrench_in_without_a_kick(ros, op):
     enabled = time.monotonic()
     streamer.join()
     # Held on until the ramp is surely over: the call can be answered late
-    # (a request resent by `call`). One CI run's last wrench was 7.28 N:
-    # the ramp not over yet, or the master already stale at the end.
+    # (a request resent by `call`).
     more = enabled + 0.3 + 0.4 - time.monotonic()
     if more > 0.0:
         print(f"enabled {enabled - streamer_start:.2f} s into the stream: {more:.2f} s more")
@@ -159,6 +180,8 @@ def test_enabling_blends_the_wrench_in_without_a_kick(ros, op):
     end = time.monotonic()
     with op.lock:
         forces = [(t, m.wrench.force.x) for t, m in op.wrenches if t <= end]
+        stale = [t - enabled for t, m in op.statuses if m.state == GuidanceStatus.STALE_INPUT and t <= end]
+    assert not stale, f"the master went stale {stale[:3]} s after enabling: the stream stalled over 1 s"
     assert forces[0][1] == 0.0, "disabled at first"
     assert abs(forces[-1][1] - 8.0) < 1e-6, forces[-1]
     steps = [f1 - f0 for (_, f0), (_, f1) in zip(forces, forces[1:])]
