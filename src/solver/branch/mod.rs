@@ -275,14 +275,15 @@ impl<'a> BranchCtx<'a> {
         sink: &mut Sink,
     ) {
         let (kinds, valid, failure) = self.structure(fam, trans);
-        match (!kinds.is_empty(), failure) {
-            (true, _) => {
-                for (component, &kind) in kinds.iter().enumerate() {
-                    let notes = Notes::from_slice(&self.b.log);
-                    sink.push(unverified(fam, trans, component, kind, redundant, notes));
-                    self.place_and_verify(valid.as_ref(), sink);
-                }
+        let pieces = |kinds: &[LocusKind], valid: Option<&Params>, sink: &mut Sink| {
+            for (component, &kind) in kinds.iter().enumerate() {
+                let notes = Notes::from_slice(&self.b.log);
+                sink.push(unverified(fam, trans, component, kind, redundant, notes));
+                self.place_and_verify(valid, sink);
             }
+        };
+        match (!kinds.is_empty(), failure) {
+            (true, _) => pieces(&kinds, valid.as_ref(), sink),
             (false, Some(TransFail::Inconsistent { which, .. }))
                 if self.certified(fam, trans, redundant, self.trans_sources(which), true, sink) => {
             }
@@ -301,15 +302,23 @@ impl<'a> BranchCtx<'a> {
                     .union(&self.rot_sources());
                 self.hand_over(None, Claim::Undecided, src, reason, sink);
             }
+            // No sample met a rotation where the loci meet: the certified
+            // search proves where they do, if it finishes (it cannot where
+            // they meet over a region: its roots are not isolated), before
+            // a descent looks for that region (six descents a branch: in
+            // one random set of three, 5.4 times the search's instructions).
             (false, None)
                 if self.certified(fam, trans, redundant, self.all_sources(), false, sink) => {}
-            (false, None) => self.hand_over(
-                None,
-                Claim::Undecided,
-                self.rot_sources(),
-                "no sampled rotation of the family admits a translation",
-                sink,
-            ),
+            (false, None) => match self.valid_by_descent(fam, trans) {
+                Some((kinds, valid)) => pieces(&kinds, Some(&valid), sink),
+                None => self.hand_over(
+                    None,
+                    Claim::Undecided,
+                    self.rot_sources(),
+                    "no sampled rotation of the family admits a translation",
+                    sink,
+                ),
+            },
         }
     }
 

@@ -54,8 +54,10 @@ fn all_loops(pieces: &Pieces) -> bool {
 
 impl BranchCtx<'_> {
     /// The generic structure of the translational intersection along
-    /// `fam`: the kind of each piece, the rotational parameters where the
-    /// loci were seen to meet, or the failure.
+    /// `fam`, sampled: the kind of each piece, the rotational parameters
+    /// where the loci were seen to meet, or the failure. No kind and no
+    /// failure: no sample met the region where the loci meet
+    /// ([`Self::valid_by_descent`] may still find it).
     pub(super) fn structure(
         &self,
         fam: &RotFamily,
@@ -85,21 +87,23 @@ impl BranchCtx<'_> {
             }
             failure
         };
-        if kinds.is_empty() && failure.is_none() {
-            // No sample met the region of the family where the loci meet:
-            // search for it on the branch's equations. What the descent
-            // finds is a structure of the family only where the loci still
-            // meet a little way off along every parameter: else the
-            // rotation is isolated (a condition on the rotation that held
-            // there), and the family is left to the numeric stage.
-            if let Some((p, pieces)) = self.find_valid_rotation(fam, trans) {
-                if spreads(fam, trans, &p) {
-                    kinds.extend(pieces.iter().map(Piece::kind));
-                    valid = Some(p);
-                }
-            }
-        }
         (kinds, valid, failure)
+    }
+
+    /// Where no sample met the region of `fam` where the loci meet: that
+    /// region, searched for by a descent on the branch's equations, as the
+    /// kind of each piece and the parameters of a rotation in it. What the
+    /// descent finds stands for the family only where the loci still meet
+    /// a little way off along every parameter ([`SPREAD_STEP`]): else the
+    /// rotation is isolated (a condition on the rotation that held there),
+    /// and the family is left to the caller.
+    pub(super) fn valid_by_descent(
+        &self,
+        fam: &RotFamily,
+        trans: &TransSet,
+    ) -> Option<(ArrayVec<LocusKind, 8>, Params)> {
+        let (p, pieces) = self.find_valid_rotation(fam, trans)?;
+        spreads(fam, trans, &p).then(|| (pieces.iter().map(Piece::kind).collect(), p))
     }
 
     /// A rotation of the 1-DOF family `fam` where the branch's equations
