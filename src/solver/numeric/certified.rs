@@ -42,9 +42,11 @@ const RESOLUTION: [f64; 2] = [1e-8, 1e-7];
 /// Most cell tests a search makes before it gives up (its budget), over
 /// one parameter and over two. Over the random sets of 2–6, of 7–12, the
 /// near-degenerate ones and the practical twins, no one-parameter search
-/// that finished took more than 4 864 (one over 3 000); the two-parameter
-/// budget binds (one finished at 11 846).
-const BUDGET: [usize; 2] = [8_000, 12_000];
+/// that finished took more than 4 864 (one over 3 000). Over two, 12 000
+/// left 8 of the 20 000 random sets of 2–6 incomplete with every root
+/// found proven alone; given 30 000, those finished in 12 504–23 082
+/// tests (about 60 ms at most) and one more ran out.
+const BUDGET: [usize; 2] = [8_000, 24_000];
 
 /// A search that has found this many roots and proven none alone gives
 /// up: they lie on a curve, or where the first-order test cannot separate
