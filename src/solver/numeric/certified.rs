@@ -58,8 +58,11 @@ const UNPROVEN_ROOTS: usize = 16;
 /// The first split of the whole turn.
 const FIRST_SPLIT: usize = 64;
 
-/// The first split of each side of a two-parameter box.
-const FIRST_SPLIT_2D: usize = 16;
+/// The first split of each side of a two-parameter box. Timing-suite
+/// instructions by split (with [`FIRST_ORDER_RADIUS`] 0.06): 12 3.286e9,
+/// 16 3.251e9, 20 3.198e9, 24 3.187e9 (one twin fewer complete), 32
+/// 3.241e9; every other tally the same.
+const FIRST_SPLIT_2D: usize = 20;
 
 /// Relative margin added to every widening: rounding of the evaluation.
 const SLACK: f64 = 1e-12;
@@ -104,8 +107,8 @@ const BOX_RADIUS: f64 = 1e-2;
 /// Cells wider than this (radians) skip the first-order test: over the
 /// random sets of 2–6 it excluded 53 of 9 498 two-parameter cells of the
 /// first split (radius 0.39) and proved none to hold one root alone; at
-/// 0.06 rather than 0.3 (the two-parameter cells of the second and third
-/// splits, 0.29 and 0.2, are halved instead) every oracle tally is the
+/// 0.06 rather than 0.3 (with 16 first cells a side, the two-parameter
+/// cells of the second and third splits, 0.29 and 0.2, are halved instead) every oracle tally is the
 /// same and the instructions 4 % fewer (at 0.03 one near-degenerate set
 /// was left incomplete).
 const FIRST_ORDER_RADIUS: f64 = 0.06;
