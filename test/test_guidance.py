@@ -137,17 +137,18 @@ def test_enabling_blends_the_wrench_in_without_a_kick(ros, op):
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import SetParameters
 
+    setter = client(ros, SetParameters, "/pmf_node/set_parameters")
+
     def master_timeout(seconds):
         value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=seconds)
         r = call(ros, setter, SetParameters.Request(parameters=[Parameter(name="master_timeout_s", value=value)]))
         assert r.results[0].successful, r.results[0].reason
 
     # A Python publisher on a loaded machine stalls past the 0.1 s
-    # master_timeout_s now and then (113 ms seen): the master goes stale, the
-    # wrench ramps out and engages again, and the last wrench is mid-ramp.
-    # This test is about the engage ramp, so the watchdog (tested above)
-    # waits 1 s here.
-    setter = client(ros, SetParameters, "/pmf_node/set_parameters")
+    # master_timeout_s (the node's default) now and then (113 ms seen): the
+    # master goes stale, the wrench ramps out and engages again, and the
+    # last wrench is mid-ramp. This test is about the engage ramp, so the
+    # watchdog (tested above) waits 1 s here.
     master_timeout(1.0)
     try:
         blends_in(ros, op)

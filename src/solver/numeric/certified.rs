@@ -104,13 +104,13 @@ const SEARCH_BOXES: usize = 16_384;
 /// faster).
 const BOX_RADIUS: f64 = 1e-2;
 
-/// Cells wider than this (radians) skip the first-order test: over the
-/// random sets of 2–6 it excluded 53 of 9 498 two-parameter cells of the
-/// first split (radius 0.39) and proved none to hold one root alone; at
-/// 0.06 rather than 0.3 (with 16 first cells a side, the two-parameter
-/// cells of the second and third splits, 0.29 and 0.2, are halved instead) every oracle tally is the
-/// same and the instructions 4 % fewer (at 0.03 one near-degenerate set
-/// was left incomplete).
+/// Cells wider than this (radians) skip the first-order test. At 0.3,
+/// over the random sets of 2–6, it excluded 53 of 9 498 two-parameter
+/// cells of a 16 × 16 first split (radius 0.39) and proved none to hold
+/// one root alone. At 0.06 the cells of the second and third splits
+/// (radius 0.29 and 0.2) are halved instead: every oracle tally the same,
+/// 4 % fewer instructions (at 0.03 one near-degenerate set was left
+/// incomplete).
 const FIRST_ORDER_RADIUS: f64 = 0.06;
 
 /// Arcs a circle of translations starts as ([`Conditions::circle_region`]),
