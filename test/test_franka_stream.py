@@ -147,6 +147,31 @@ def scenario(op, stamps, drop, seed):
         op.destroy(present)
 
 
+def settle_at_rest(op, timeout=20.0):
+    """Streams the master still at the circle's start until the target rests
+    on its projection: every status stamped in the last 0.2 s of a 0.3 s
+    stretch guiding, without lag. (A loop that runs behind, as on a loaded
+    machine without SCHED_FIFO, takes longer than its trajectory's time to
+    join; one CI run's window began while the target still moved, and the
+    motion's stamps, one period apart, trailed the clock by 0.5 s.)"""
+    op.stream(2.0, lambda t: master_pose(0.0))
+    t0 = time.monotonic()
+    while True:
+        from_ns = op.node.get_clock().now().nanoseconds + 100_000_000
+        op.stream(0.3, lambda t: master_pose(0.0))
+        with op.lock:
+            recent = [m for _, m in op.statuses if stamp_ns(m) >= from_ns]
+        if len(recent) >= 3 and all(at_rest(m) for m in recent):
+            return
+        assert time.monotonic() - t0 < timeout, (
+            f"the target is not at rest after {timeout} s: {[(m.state_text, m.lag_distance) for m in recent]}")
+
+
+def at_rest(status):
+    """The status says the target guides without lag behind the projection."""
+    return status.state == GuidanceStatus.GUIDING and status.lag_distance < 1e-9 and status.lag_angle < 1e-9
+
+
 def recorded_between(recorder, start_ns, end_ns, timeout=60.0):
     """The recorded targets stamped from `start_ns` to `end_ns`, once one
     stamped later has come in (the Python executor lags a 1 kHz stream: what
@@ -167,7 +192,7 @@ def test_the_scenario_keeps_the_limits_on_the_grid_and_the_fr3_accepts_it(op, re
     # Back on the original wall, joined and at rest (streamed on, so that
     # the target has settled and is not joining again below).
     publish_wall(op, 1.0)
-    op.stream(2.0, lambda t: master_pose(0.0))
+    settle_at_rest(op)
     start = op.last_status()
     recorder.clear()
     op.clear()
@@ -203,6 +228,9 @@ def test_the_scenario_keeps_the_limits_on_the_grid_and_the_fr3_accepts_it(op, re
     # them. (How many ticks a loaded machine's loop misses is its timing,
     # printed; one CI run's loop made 6750 ticks over 7.5 s. The motion's
     # stamps keep one period per target whatever the timing, below.)
+    assert at_rest(inside[0]) and at_rest(inside[-1]), (
+        f"the window does not begin and end at rest: {inside[0].state_text} {inside[0].lag_distance:.1e} m, "
+        f"{inside[-1].state_text} {inside[-1].lag_distance:.1e} m")
     a, b = stamp_ns(inside[0]), stamp_ns(inside[-1])
     published = inside[-1].ticks - inside[0].ticks
     between = len({ns for ns, _ in stream if a <= ns <= b})
