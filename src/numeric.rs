@@ -6,8 +6,10 @@
 //! `Fn(f64) -> f64` and allocates nothing.
 
 use arrayvec::ArrayVec;
+use std::f64::consts::{PI, TAU};
+use std::sync::OnceLock;
 
-use crate::tol::ROOT_WIDTH;
+use crate::tol::{ROOT_SAMPLES, ROOT_WIDTH};
 
 /// Free parameters of a solution (rotational first, then translational):
 /// at most six, stored inline.
@@ -21,6 +23,20 @@ pub const GOLDEN: f64 = 0.618_033_988_749_894_9;
 /// the deterministic spread samples and starts are drawn from.
 pub fn golden(k: usize, j: usize) -> f64 {
     ((k * (2 * j + 1)) as f64 * GOLDEN).fract()
+}
+
+/// The cosines and sines of the [`ROOT_SAMPLES`] angles −π + 2πi/n at
+/// which closed curves are sampled for their roots, computed once: each
+/// as [`f64::sin_cos`] gives it at its angle, so that a sample taken from
+/// the table is the one evaluated there.
+pub fn turn_samples() -> &'static [(f64, f64); ROOT_SAMPLES] {
+    static TABLE: OnceLock<[(f64, f64); ROOT_SAMPLES]> = OnceLock::new();
+    TABLE.get_or_init(|| {
+        std::array::from_fn(|i| {
+            let (s, c) = (-PI + TAU * i as f64 / ROOT_SAMPLES as f64).sin_cos();
+            (c, s)
+        })
+    })
 }
 
 /// Golden-section iterations: 60 shrink a bracket by 0.618⁶⁰ ≈ 3e-13 of

@@ -14,7 +14,7 @@ use super::curve::{loops_into, Quadric as Quad};
 use super::{Piece, Pieces, TransFail};
 use crate::fundamental::Locus;
 use crate::geometry::plane_basis;
-use crate::numeric::roots_from;
+use crate::numeric::{roots_from, turn_samples};
 use crate::tol::{ANGULAR_EPS, CONSISTENCY_EPS, LINEAR_EPS, ROOT_SAMPLES};
 
 type V = Vector3<f64>;
@@ -450,6 +450,14 @@ fn curve_pieces(curve: Piece, quads: &[QuadAt], out: &mut Pieces) -> Result<(), 
     let mut v = [0.0; ROOT_SAMPLES];
     match curve {
         Piece::Curve(ref c) => c.sampled(n, &V::zeros(), |i, p| v[i] = first.q.residual(&p)),
+        // A circle's or an ellipse's from the table of the angles' cosines
+        // and sines (their sines and cosines were a quarter of the work of
+        // a family whose loops are sampled at every rotation it tries).
+        _ if curve.conic_at(1.0, 0.0).is_some() => {
+            for (x, &(c, s)) in v.iter_mut().zip(turn_samples()) {
+                *x = first.q.residual(&curve.conic_at(c, s).expect("a conic"));
+            }
+        }
         _ => {
             for (i, x) in v.iter_mut().enumerate() {
                 *x = f(-PI + TAU * i as f64 / n as f64);

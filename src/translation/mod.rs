@@ -235,9 +235,22 @@ impl Piece {
             Piece::Cylinder { a, d, r, e1, e2 } => {
                 a + d * p[0] + (e1 * p[1].cos() + e2 * p[1].sin()) * r
             }
-            Piece::Circle { c, r, e1, e2 } => c + (e1 * p[0].cos() + e2 * p[0].sin()) * r,
-            Piece::Ellipse { c, a, b, e1, e2 } => c + e1 * (a * p[0].cos()) + e2 * (b * p[0].sin()),
+            Piece::Circle { .. } | Piece::Ellipse { .. } => {
+                let (s, c) = p[0].sin_cos();
+                self.conic_at(c, s).expect("a circle or an ellipse")
+            }
             Piece::Curve(ref curve) => curve.at(p[0]),
+        }
+    }
+
+    /// A circle's or an ellipse's translation at the angle whose cosine
+    /// and sine are `(c, s)` (the same arithmetic as [`Self::at`], so that
+    /// a table of them gives its samples exactly); `None` for other pieces.
+    pub(crate) fn conic_at(&self, cos: f64, sin: f64) -> Option<V> {
+        match *self {
+            Piece::Circle { c, r, e1, e2 } => Some(c + (e1 * cos + e2 * sin) * r),
+            Piece::Ellipse { c, a, b, e1, e2 } => Some(c + e1 * (a * cos) + e2 * (b * sin)),
+            _ => None,
         }
     }
 

@@ -176,3 +176,31 @@ fn an_ellipse_projection_is_the_nearest_point_with_its_parameter_in_range() {
         }
     }
 }
+
+#[test]
+fn a_conics_samples_from_the_table_are_its_points_at_the_sample_angles() {
+    // Bit for bit: the roots on a circle or an ellipse are sought from the
+    // same samples as when each was evaluated at its angle.
+    let circle = run(&[plane([0.3, -0.2, 1.0], 0.4), sphere([0.1, 0.2, 0.3], 1.3)]).unwrap();
+    let tilted = Locus::Cylinder {
+        a: V::new(0.2, -0.1, 0.0),
+        d: V::new(0.0, 0.6, 0.8),
+        r: 0.7,
+    };
+    let ellipse = run(&[plane([0.1, 0.0, 1.0], 0.2), tilted]).unwrap();
+    for piece in [circle[0], ellipse[0]] {
+        assert!(
+            matches!(piece, Piece::Circle { .. } | Piece::Ellipse { .. }),
+            "{piece:?}"
+        );
+        for (i, &(c, s)) in turn_samples().iter().enumerate() {
+            let phi = -PI + TAU * i as f64 / ROOT_SAMPLES as f64;
+            assert_eq!(
+                piece.conic_at(c, s),
+                Some(piece.at(&[phi])),
+                "{piece:?} at {phi}"
+            );
+        }
+    }
+    assert_eq!(Piece::Point(V::zeros()).conic_at(1.0, 0.0), None);
+}
