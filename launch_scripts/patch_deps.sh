@@ -31,6 +31,10 @@
 #  - a Reliable reader asks each Fast DDS writer it heard from (or matched)
 #    in the last 10 s for a HEARTBEAT every 50 ms: Fast DDS writers send
 #    one only every 3 s, so a lost request waited up to 3 s;
+#  - a KeepLast writer whose send window stays full (a reliable reader that
+#    stopped acknowledging: a frozen process, until its lease ends) drops
+#    its oldest sample for the new one, as DDS KEEP_LAST does; it refused
+#    the new one, so no reader of the topic got any more samples;
 #  - the local endpoints' SEDP data is written again 1 s, 3 s and 7 s after
 #    the start: a Fast DDS participant started in the same instant as two
 #    RustDDS ones sometimes acknowledged the first copies without adding

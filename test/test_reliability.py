@@ -4,6 +4,7 @@ printed and written to test/out/reliability.json (reports, not asserts,
 except the stated bounds)."""
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -350,6 +351,65 @@ def test_fixed_pose_stream_stopping_keeps_the_last_pose(ros, op):
     m.pose.position.x = 1.0
     op.fixed_pub.publish(m)
     time.sleep(0.3)
+
+
+# The node's writers' reliable send window (RustDDS's default resource
+# limit): unacknowledged samples before a writer must wait or give way.
+WINDOW = 8192
+
+
+def test_a_stopped_reliable_target_reader_does_not_stop_the_stream_for_the_others(ros, op, solve_client):
+    """A reliable /target_pose reader whose process stops (SIGSTOP: a frozen
+    rviz, a paused recorder) acknowledges nothing until its lease ends (20 s
+    for Fast DDS). Once it is a send window (8192 samples, 8 s at 1 kHz)
+    behind, the node's writer drops its oldest sample for each new one, as
+    DDS KEEP_LAST does: the other readers, reliable or best effort, go on
+    receiving every target. (Before, every new target was refused from then
+    on: no reader got one for the rest of the freeze.)"""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    code = ("import rclpy; from rclpy.qos import QoSProfile, ReliabilityPolicy; "
+            "from geometry_msgs.msg import PoseStamped; rclpy.init(); n = rclpy.create_node('frozen_reader'); "
+            "n.create_subscription(PoseStamped, 'target_pose', lambda m: None, "
+            "QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)); rclpy.spin(n)")
+    arrivals = []
+    healthy = op.node.create_subscription(PoseStamped, "target_pose", lambda m: arrivals.append(time.monotonic()),
+                                          QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+    frozen = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT)
+    try:
+        t0 = time.monotonic()
+        while op.node.count_subscribers("/target_pose") < 3:
+            assert time.monotonic() - t0 < 20, "the frozen reader never matched"
+            time.sleep(0.1)
+        op.stream(1.0, wobbly)
+        frozen.send_signal(signal.SIGSTOP)
+        stopped = time.monotonic()
+        op.clear()
+        # Every target from now on is one the stopped reader has not
+        # acknowledged: streamed until the reliable reader here has 1000
+        # more than the window, inside the lease (18 s at most).
+        def since_stop():
+            return sum(1 for t in arrivals if t >= stopped)
+
+        while since_stop() < WINDOW + 1000 and time.monotonic() - stopped < 18.0:
+            op.stream(0.5, wobbly)
+        end = time.monotonic()
+        with op.lock:
+            best_effort = [t for t, _ in op.targets]
+        for name, ts in (("reliable", arrivals), ("best effort", best_effort)):
+            ts = [t for t in ts if stopped <= t <= end]
+            # (To the end too: a stream that stops leaves its last gap open.)
+            gaps = [b - a for a, b in zip([stopped] + ts, ts + [end])]
+            record(f"frozen_reader_{name.replace(' ', '_')}_largest_gap_s", max(gaps))
+            print(f"{name} reader beside the stopped one: {len(ts)} targets in {end - stopped:.1f} s "
+                  f"(the window: {WINDOW}), largest gap {max(gaps):.3f} s")
+            assert max(gaps) < 1.0, (name, len(ts), max(gaps))
+        assert sum(1 for t in arrivals if stopped <= t <= end) >= WINDOW + 1000, "the window was not passed"
+    finally:
+        frozen.send_signal(signal.SIGCONT)
+        frozen.kill()
+        frozen.wait()
+        op.destroy(healthy)
+    still_serving(ros, solve_client)
 
 
 def test_client_disappearing_mid_request(ros, solve_client):

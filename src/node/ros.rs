@@ -40,8 +40,10 @@ pub fn reliable_qos() -> QosProfile {
 }
 
 /// Reliable QoS for what the guidance loop publishes (status, diagnostics,
-/// markers): a full send window drops the sample instead of blocking the
-/// loop.
+/// markers): a full send window (a reliable reader 8192 samples behind)
+/// gives way at once, without blocking the loop: the writer drops its
+/// oldest sample for the new one, as DDS KEEP_LAST does (the rustdds
+/// patch), so the other readers go on receiving.
 pub fn loop_reliable_qos() -> QosProfile {
     QosProfile::publisher_default()
         .reliability_reliable(WhenFull::Fail)
@@ -53,7 +55,7 @@ pub fn loop_reliable_qos() -> QosProfile {
 /// that a reliable reader with ROS 2's default QoS (MoveIt Servo, a
 /// Cartesian controller, rclpy's default) matches as well as a sensor-data
 /// one (REP 2003: producers publish reliable), depth 10; a full send
-/// window drops the sample instead of blocking the loop.
+/// window gives way at once ([`loop_reliable_qos`]).
 pub fn loop_stream_qos() -> QosProfile {
     loop_reliable_qos()
 }
