@@ -74,6 +74,34 @@ def op(ros, pmf_node):
     yield from connected_operator(pmf_node)
 
 
+def parameter(name, value):
+    """An rcl_interfaces Parameter typed by `value`: bool, int, float, str, or
+    a list of str."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+
+    if isinstance(value, bool):
+        v = ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=value)
+    elif isinstance(value, int):
+        v = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
+    elif isinstance(value, float):
+        v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+    elif isinstance(value, str):
+        v = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
+    else:
+        v = ParameterValue(type=ParameterType.PARAMETER_STRING_ARRAY, string_array_value=list(value))
+    return Parameter(name=name, value=v)
+
+
+def set_parameters(ros, *params):
+    """Sets `params` (Parameters) on /pmf_node at once through its
+    set_parameters service: their results, in order."""
+    from rcl_interfaces.srv import SetParameters
+
+    setter = client(ros, SetParameters, "/pmf_node/set_parameters")
+    assert setter.wait_for_service(timeout_sec=10), "no /pmf_node/set_parameters"
+    return call(ros, setter, SetParameters.Request(parameters=list(params))).results
+
+
 def connected_operator(node, streams=True):
     """An rclpy operator connected to `node`: the body of an operator fixture."""
     from pmf_operator import Operator

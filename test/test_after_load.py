@@ -17,12 +17,10 @@ import time
 import numpy as np
 import pytest
 import rclpy
-from conftest import call, client
+from conftest import call, parameter, set_parameters
 from pmf_helpers import ROOT, UNLIMITED, abrupt_env, load_yaml, task_msg
 from pmf_msgs.srv import SetTask, Solve
 from pmf_operator import wobbly
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
 from rclpy.qos import QoSProfile
 from test_large_replies import VANISHING_CLIENT
 
@@ -68,8 +66,6 @@ def answer_of(r):
                                          p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w)))
 
 
-def double(name, value):
-    return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))
 
 
 @pytest.fixture(scope="module")
@@ -97,12 +93,11 @@ def loaded(ros, op, pmf_node, fresh_answers):
             assert p.wait(timeout=120) == 0
     for _ in range(2):
         op.stream(1.0, wobbly, rate=10_000.0)
-    setter = client(ros, SetParameters, "/pmf_node/set_parameters")
-    bad = [double("max_force", -1.0), double("no_such_parameter", 1.0), double("loop_rate_hz", 10.0),
-           Parameter(name="max_force", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="x"))]
+    bad = [parameter("max_force", -1.0), parameter("no_such_parameter", 1.0), parameter("loop_rate_hz", 10.0),
+           parameter("max_force", "x")]
     for k in range(100):
-        r = call(ros, setter, SetParameters.Request(parameters=[bad[k % len(bad)]]))
-        assert not r.results[0].successful
+        [r] = set_parameters(ros, bad[k % len(bad)])
+        assert not r.successful
     solver = ros.create_client(Solve, "/pmf_node/solve", qos_profile=QoSProfile(depth=1000))
     assert solver.wait_for_service(timeout_sec=20)
     futures = [solver.call_async(Solve.Request(task=TWO_TASKS[k % 2])) for k in range(200)]
@@ -191,7 +186,6 @@ def test_force_limits_cut_and_restored_take_effect_at_once_after_load(ros, op, p
     the passivity the tank exists for, and `tank_energy` in the status
     shows it)."""
     call(ros, storm_client, SetTask.Request(task=TWO_TASKS[0]))
-    setter = client(ros, SetParameters, "/pmf_node/set_parameters")
     still = wobbly(0.0)
     stop = threading.Event()
 
@@ -208,9 +202,8 @@ def test_force_limits_cut_and_restored_take_effect_at_once_after_load(ros, op, p
         f0, m0 = force_torque(wrenches_after(op, t)[-1][1])
         assert abs(np.linalg.norm(f0) - 10.0) < 1e-9, f0  # saturated
         for limits, zero in (((0.0, 0.0), True), ((10.0, 1.0), False)):
-            r = call(ros, setter, SetParameters.Request(
-                parameters=[double("max_force", limits[0]), double("max_torque", limits[1])]))
-            assert all(x.successful for x in r.results)
+            r = set_parameters(ros, parameter("max_force", limits[0]), parameter("max_torque", limits[1]))
+            assert all(x.successful for x in r)
             answered = time.monotonic()
             time.sleep(0.3)
             # What left the node 20 ms or more after the answer (in flight

@@ -4,7 +4,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import call, client, running_node
+from conftest import call, client, parameter, running_node, set_parameters
 from geometry_msgs.msg import PoseStamped
 from pmf_helpers import UNLIMITED, load_yaml, pose_to_rt, residuals
 from pmf_msgs.msg import GuidanceStatus
@@ -134,15 +134,9 @@ def test_enabling_blends_the_wrench_in_without_a_kick(ros, op):
     two received messages (best effort into Python drops many; the ramp's
     own rate, 40 N/s at most, is checked tick by tick in
     tests/guidance.rs), where before it jumped by the whole 8 N."""
-    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-    from rcl_interfaces.srv import SetParameters
-
-    setter = client(ros, SetParameters, "/pmf_node/set_parameters")
-
     def master_timeout(seconds):
-        value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=seconds)
-        r = call(ros, setter, SetParameters.Request(parameters=[Parameter(name="master_timeout_s", value=value)]))
-        assert r.results[0].successful, r.results[0].reason
+        [r] = set_parameters(ros, parameter("master_timeout_s", float(seconds)))
+        assert r.successful, r.reason
 
     # A Python publisher on a loaded machine stalls past the 0.1 s
     # master_timeout_s (the node's default) now and then (113 ms seen): the

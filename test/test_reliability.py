@@ -11,14 +11,12 @@ import time
 
 import numpy as np
 import pytest
-from conftest import call, client, running_node
+from conftest import call, client, parameter, running_node, set_parameters
 from geometry_msgs.msg import PoseStamped
 import pmf_helpers
 from pmf_helpers import ROOT, Figures, NodeProcess, abrupt_env, load_yaml, pose_to_rt, residuals, task_msg
 from pmf_msgs.msg import GuidanceStatus
 from pmf_msgs.srv import SetTask, Solve
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
 from pmf_operator import Operator, wobbly
 
 record = Figures("reliability.json").record
@@ -86,11 +84,8 @@ def test_nan_and_non_unit_master_poses_are_dropped_counted_and_held(ros, op, sol
 
 
 def set_param(ros, name, value):
-    c = client(ros, SetParameters, "/pmf_node/set_parameters")
-    assert c.wait_for_service(timeout_sec=10)
-    p = Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))
-    r = call(ros, c, SetParameters.Request(parameters=[p]))
-    assert r.results[0].successful, r.results[0].reason
+    [r] = set_parameters(ros, parameter(name, value))
+    assert r.successful, r.reason
 
 
 def test_master_poses_in_the_wrong_frame_are_dropped(ros, op, solve_client):

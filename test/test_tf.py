@@ -14,13 +14,11 @@ import time
 import numpy as np
 import pytest
 import rclpy
-from conftest import call, client, running_node
+from conftest import call, client, parameter, running_node, set_parameters
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import TransformStamped
 from pmf_helpers import UNLIMITED, load_yaml, pose_to_rt, quat_to_matrix, residuals, task_msg, transform_to_rt
 from pmf_msgs.srv import SetTask
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
 from pmf_operator import axis_quat, quat_mul, wobbly
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from tf2_msgs.msg import TFMessage
@@ -263,10 +261,7 @@ def test_bad_transforms_are_dropped_counted_and_the_node_keeps_serving(ros, op, 
 
 
 def set_frames(ros, entries):
-    p = Parameter(name="fixed_object_frames",
-                  value=ParameterValue(type=ParameterType.PARAMETER_STRING_ARRAY, string_array_value=entries))
-    return call(ros, client(ros, SetParameters, "/pmf_node/set_parameters"),
-                SetParameters.Request(parameters=[p])).results[0]
+    return set_parameters(ros, parameter("fixed_object_frames", list(entries)))[0]
 
 
 def test_the_mapping_changes_at_run_time_and_a_bad_one_is_refused(ros, op, tf):
