@@ -453,7 +453,7 @@ fn curve_pieces(curve: Piece, quads: &[QuadAt], out: &mut Pieces) -> Result<(), 
         // A circle's or an ellipse's from the table of the angles' cosines
         // and sines (their sines and cosines were a quarter of the work of
         // a family whose loops are sampled at every rotation it tries).
-        _ if curve.conic_at(1.0, 0.0).is_some() => {
+        Piece::Circle { .. } | Piece::Ellipse { .. } => {
             for (x, &(c, s)) in v.iter_mut().zip(turn_samples()) {
                 *x = first.q.residual(&curve.conic_at(c, s).expect("a conic"));
             }
