@@ -66,8 +66,6 @@ def answer_of(r):
                                          p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w)))
 
 
-
-
 @pytest.fixture(scope="module")
 def storm_client(ros, pmf_node):
     """set_task with a reply history as deep as the storm: an rclpy client's
