@@ -21,9 +21,9 @@ communication-constraint checks (lost cycles) are left off for that reason.
 Like a libfranka motion generator, the replay commands the pose for the
 time that passed: when the simulator published states the client did not
 answer (it runs slower than real time here), the next command is the pose
-that many cycles on (the simulator differences it over the cycles it saw
-pass), so the poses the simulator judges are the stream's own, some
-skipped; the grid checker checks every one.
+that many cycles on, so the poses the simulator judges are the stream's
+own, some skipped; the grid checker checks every one. (The simulator
+extrapolates the unanswered cycles as the FCI does; see after_skip.)
 
 Usage: franka_replay.py STREAM.json RESULT.json, where STREAM.json is a list
 of [x, y, z, qx, qy, qz, qw] on the 1 ms grid. RESULT.json gets
@@ -139,9 +139,13 @@ def replay(poses):
     result.update({"cycles": k + 1 if result["ok"] else k, "commands": done, "skipped": skipped,
                    "tracking_m": worst_m, "tracking_rad": worst_rad})
     # A reflex within the simulator's differencing window (its jerk spans
-    # three steps) of unanswered states is the simulator's artefact: it
-    # differences over unequal intervals with one step, which no robot that
-    # gets every cycle does.
+    # three steps) of unanswered states is the client's timing, not the
+    # stream's: the simulator, as the FCI does, continues the last command
+    # through a missed cycle at frozen acceleration, and the client's next
+    # pose, back on the stream, then differences to 4 times the stream's
+    # jerk after one missed cycle, 10 times after two (computed for a stream
+    # at 500 m/s^3, session 36). A client without SCHED_FIFO on a loaded
+    # machine misses cycles; a real FR3 needs a real-time client.
     result["after_skip"] = not result["ok"] and any(k - 4 <= at <= k for at in skips_at)
     return result
 

@@ -281,9 +281,12 @@ def test_the_simulated_fr3_accepts_the_three_recorded_streams(pmf_node):
     assert len(GRIDS) == 3, f"recorded only {sorted(GRIDS)}"
     for (stamps, drop), grid in GRIDS.items():
         # A reflex right after states the client did not answer is the
-        # simulator's own (test/franka_replay.py): replayed again, at most
-        # twice, and said. Any other reflex fails at once.
-        for attempt in range(3):
+        # client's timing (test/franka_replay.py, after_skip): replayed
+        # again, at most seven times, and said. Any other reflex fails at
+        # once. (A CI machine without SCHED_FIFO for the client had three
+        # such reflexes in a row on one grid: a missed cycle while the
+        # stream is at its jerk limit is enough.)
+        for attempt in range(8):
             r = replay_to_fr3(grid, f"scenario_{stamps}_{int(drop * 100)}")
             if not r["after_skip"]:
                 break
