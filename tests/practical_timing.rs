@@ -3,7 +3,11 @@
 //! the median, 90th percentile and slowest solve of `PMF_CASES` (40)
 //! instances, each the mean of 5 solves; beside it the same instances'
 //! redundant twins (one or two extra constraints X* satisfies, fixed
-//! points moved 1e-11 m). Run with
+//! points moved 1e-11 m), the clean instances' largest DOF, and, over the
+//! rigid instances (DOF 0: there every extra is implied, so the twin is the
+//! same task), the median and 90th percentile of each twin's time over its
+//! clean instance's. (Where the clean task leaves freedom, the extras take
+//! it away: that twin is another, more constrained task.) Run with
 //! `cargo test --release --test practical_timing -- --ignored --nocapture`.
 mod common;
 use common::{practical, rng, rounded, with_extras};
@@ -40,17 +44,26 @@ fn practical_timing() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(40);
-    println!("          clean: p50 p90 max µs          redundant twin: p50 p90 max µs");
+    println!("          clean: p50 p90 max µs          redundant twin: p50 p90 max µs   dof  rigid twin/clean: p50 p90 (n)");
     let only: Option<usize> = std::env::var("PMF_K").ok().and_then(|v| v.parse().ok());
     for (k, (name, gen)) in practical::configurations().into_iter().enumerate() {
         if only.is_some_and(|o| o != k) {
             continue;
         }
         let (mut clean, mut twin) = (Vec::new(), Vec::new());
+        // The clean instances' largest DOF, and for the rigid ones (where
+        // every extra is implied: `with_extras`) each twin's time over its
+        // clean instance's.
+        let (mut dof, mut ratio) = (0, Vec::new());
         for seed in 0..n {
             let mut r = rng(100_000 * (k as u64 + 1) + seed);
             let (pb, x) = gen(&mut r);
-            clean.push((time(&pb), seed));
+            let t_clean = time(&pb);
+            clean.push((t_clean, seed));
+            let d = solve(&pb).map_or(0, |rep| {
+                rep.solutions.iter().map(|s| s.dof()).max().unwrap_or(0)
+            });
+            dof = dof.max(d);
             if std::env::var_os("PMF_CLEAN_ONLY").is_some() {
                 twin.push((0.0, seed));
                 continue;
@@ -59,6 +72,9 @@ fn practical_timing() {
             let rounded = rounded(&mut r, &extra, 1e-11);
             let t = time(&rounded);
             twin.push((t, seed));
+            if d == 0 {
+                ratio.push(t / t_clean);
+            }
             // PMF_SLOW=µs: why the twins slower than that took long.
             let slow: Option<f64> = std::env::var("PMF_SLOW").ok().and_then(|v| v.parse().ok());
             if slow.is_some_and(|s| t > s) {
@@ -67,7 +83,16 @@ fn practical_timing() {
                 }
             }
         }
-        println!("{k:2} {}   {}  {name}", summary(clean), summary(twin));
+        ratio.sort_by(f64::total_cmp);
+        let rigid = match ratio.len() {
+            0 => "           -".to_string(),
+            m => format!("{:>5.1} {:>5.1} ({m})", ratio[m / 2], ratio[m * 9 / 10]),
+        };
+        println!(
+            "{k:2} {}   {}  {dof:>3}  {rigid:>16}  {name}",
+            summary(clean),
+            summary(twin)
+        );
     }
 }
 
