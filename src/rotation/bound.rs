@@ -31,6 +31,12 @@
 //! contact falls on the wrong side of the first two are proven dead this
 //! way, where pairs and triples see nothing.
 //!
+//! Constraints on one mobile vector `u` depend only on where `R u` is: along
+//! the cone of one of them (the circle `R u` is on when that one holds
+//! exactly) the others' largest residual g bounds its minimum δ by samples
+//! as above, and r ≥ δ/2. Three cones on one vector that meet in pairs but
+//! not all three are proven dead this way, a one-parameter search.
+//!
 //! Any constraint, whatever its angle, is held exactly by the rotations
 //! R(s, t) = Rot(v, s) R_w Rot(u, t) (R_w takes u onto one vector w of its
 //! cone): a torus of them. Along it the others' largest residual changes
@@ -105,7 +111,11 @@ pub(crate) fn proves_miss_unless(
 /// A lower bound (radians) on the largest residual of `rot` at any
 /// rotation, which may stop early once it is at least `goal` or cannot
 /// reach it (the torus only with a finite goal, and not once `held` finds
-/// a rotation within `goal` of every constraint).
+/// a rotation within `goal` of every constraint). The cheap bounds come
+/// first: pairs and triples, every circle and every cone shared by one
+/// vector (a one-parameter search each), then `held`, then the tori. (A
+/// twin of the 3-2-1 contacts whose dead branches a circle decides paid a
+/// 40 µs descent for `held` and a torus before it.)
 fn bound_towards(rot: &[Tagged<Rotational>], goal: f64, held: impl FnOnce() -> bool) -> f64 {
     let mut bound = 0.0f64;
     for (k, a) in rot.iter().enumerate() {
@@ -125,19 +135,24 @@ fn bound_towards(rot: &[Tagged<Rotational>], goal: f64, held: impl FnOnce() -> b
             .filter(move |&(l, _)| l != k)
             .map(|(_, c)| &c.c)
     };
-    // Asked once, before the first torus.
-    let mut held = Some(held);
+    // Every circle and shared cone first (each a one-parameter search,
+    // microseconds), then, asked once, `held`, then the tori.
+    for (k, a) in rot.iter().enumerate() {
+        if bound >= goal {
+            return bound;
+        }
+        bound = bound
+            .max(circle_bound(&a.c, others(k), goal))
+            .max(shared_bound(&a.c, others(k), goal));
+    }
+    if bound >= goal || !goal.is_finite() || held() {
+        return bound;
+    }
     for (k, a) in rot.iter().enumerate() {
         if bound >= goal {
             break;
         }
-        bound = bound.max(circle_bound(&a.c, others(k), goal));
-        if bound < goal && goal.is_finite() {
-            if held.take().is_some_and(|held| held()) {
-                break;
-            }
-            bound = bound.max(cone_bound(&a.c, others(k), goal));
-        }
+        bound = bound.max(cone_bound(&a.c, others(k), goal));
     }
     bound
 }
@@ -354,6 +369,68 @@ fn first_order(pieces: &[Piece], h: f64, target: f64) -> f64 {
     best - remainder
 }
 
+/// Mobile vectors this near (radians) count as one for [`shared_bound`]
+/// (the angle between them is taken off its bound).
+const SHARED_ANGLE: f64 = 1e-6;
+
+/// The bound of the constraints on `a`'s own mobile vector `u` (or on one
+/// within [`SHARED_ANGLE`] of `u` or of `−u`) along `a`'s cone: the
+/// rotations that hold `a` exactly take `u` onto that circle, where those
+/// constraints' residuals depend only on the point of it. A rotation
+/// within `r` of `a` takes `u` within `r` of the circle, so their largest
+/// residual g there is at most `2r + ε` (ε the largest angle between
+/// their vectors and `±u`): `r ≥ (δ − ε)/2`, δ the proven minimum of g
+/// along the circle (g changes at most as fast as the point turns about
+/// the cone's axis). Three cones on one vector without a common point are
+/// proven dead this way in a one-parameter search, where the torus of one
+/// of them spends hundreds of microseconds. 0 without such a constraint.
+fn shared_bound<'a>(
+    a: &Rotational,
+    others: impl Iterator<Item = &'a Rotational>,
+    goal: f64,
+) -> f64 {
+    let (u, v) = (a.um.into_inner(), a.uf.into_inner());
+    let mut eps = 0.0f64;
+    // A constraint on −u holds the angle to −v: the same cone for u.
+    let shared: arrayvec::ArrayVec<(Vector3<f64>, f64), 16> = others
+        .filter_map(|c| {
+            let sign = if u.dot(&c.um) >= 0.0 { 1.0 } else { -1.0 };
+            let e = angle_between(&(u * sign), &c.um);
+            (e <= SHARED_ANGLE).then(|| {
+                eps = eps.max(e);
+                (c.uf.into_inner() * sign, c.alpha)
+            })
+        })
+        .take(16)
+        .collect();
+    if shared.is_empty() {
+        return 0.0;
+    }
+    let w = about(&crate::geometry::any_perpendicular(&a.uf), &v, a.alpha);
+    let g = |t: f64| {
+        let x = about(&v, &w, t);
+        shared
+            .iter()
+            .map(|(f, alpha)| (angle_between(&x, f) - alpha).abs())
+            .fold(0.0, f64::max)
+    };
+    along_circle(g, goal, eps)
+}
+
+/// `(δ − slack)/2`, δ the proven minimum over the turn of `g` (which
+/// changes at most as fast as its argument), refined no further than
+/// proving `goal` for that bound needs: the bound of [`circle_bound`] and
+/// [`shared_bound`] along their circles.
+fn along_circle(g: impl Fn(f64) -> f64, goal: f64, slack: f64) -> f64 {
+    let target = 2.0 * goal + slack + ROUNDING;
+    let g = |[t]: [f64; 1], h: f64| {
+        let m = g(t);
+        (m, m - h)
+    };
+    let (delta, _) = proven_minimum(g, CIRCLE_START, CIRCLE_BUDGET, target, true);
+    (delta - slack - ROUNDING).max(0.0) / 2.0
+}
+
 /// The bound of the others along the circle of rotations that fix pivot
 /// `a` exactly (0 when `a` is no pivot): (δ − α)/2, δ the proven minimum of
 /// their largest residual along it, refined no further than `goal` needs.
@@ -390,13 +467,7 @@ fn circle_bound<'a>(
             })
             .fold(0.0, f64::max)
     };
-    let target = 2.0 * goal + alpha + ROUNDING;
-    let g = |[t]: [f64; 1], h: f64| {
-        let m = g(t);
-        (m, m - h)
-    };
-    let (delta, _) = proven_minimum(g, CIRCLE_START, CIRCLE_BUDGET, target, true);
-    (delta - alpha - ROUNDING).max(0.0) / 2.0
+    along_circle(g, goal, alpha)
 }
 
 /// A lower bound on the minimum of a function over the `D`-torus
@@ -659,6 +730,74 @@ pub(crate) mod tests {
             bound <= delta / 2.0 && bound >= 0.2 * delta,
             "{bound} against {delta}"
         );
+    }
+
+    /// Three cones on one mobile vector that meet in pairs but not all
+    /// three (cones 1 and 2 meet at x and its mirror image in their axes'
+    /// plane, cone 3 passes 0.3 rad from x): proven dead along a cone, a
+    /// bound at most half the dense minimum of the others along it and at
+    /// most every sampled rotation's largest residual; the same with the
+    /// third on the opposite vector (its cone about −v); and no miss
+    /// where cone 3 passes through x.
+    #[test]
+    fn three_cones_on_one_vector_without_a_common_point_are_proven_dead_along_one() {
+        use rand::{Rng, SeedableRng};
+        let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+        let mut unit = || {
+            let x: [f64; 3] = std::array::from_fn(|_| g.gen_range(-1.0..1.0));
+            Vector3::from(x).normalize()
+        };
+        let u = unit();
+        let (v, x) = ([unit(), unit(), unit()], unit());
+        let alpha = v.map(|v| angle_between(&x, &v));
+        let missed = alpha[2] + 0.3;
+        let dead = [
+            tagged(u, v[0], alpha[0]),
+            tagged(u, v[1], alpha[1]),
+            tagged(u, v[2], missed),
+        ];
+        // Along cone 1 (the points x(t) at its angle about v[0]), densely.
+        let w = about(
+            &crate::geometry::any_perpendicular(&dead[0].c.uf),
+            &v[0],
+            alpha[0],
+        );
+        let others = |y: &Vector3<f64>| {
+            (angle_between(y, &v[1]) - alpha[1])
+                .abs()
+                .max((angle_between(y, &v[2]) - missed).abs())
+        };
+        let delta = (0..100_000)
+            .map(|i| others(&about(&v[0], &w, -PI + TAU * i as f64 / 100_000.0)))
+            .fold(f64::INFINITY, f64::min);
+        assert!(delta > 0.05, "{delta}");
+        let c: Vec<_> = dead.iter().map(|t| t.c).collect();
+        let pairs = [(0, 1), (0, 2), (1, 2)].map(|(i, j)| pair_bound(&c[i], &c[j]));
+        assert_eq!(pairs, [0.0; 3], "the pairs meet");
+        let bound = miss_bound(&dead);
+        assert!(
+            bound <= delta / 2.0 && bound >= 0.2 * delta,
+            "{bound} against {delta}"
+        );
+        assert!(proves_miss(&dead, 0.2 * delta));
+        // Every rotation misses a constraint by at least the bound.
+        let worst = |rot: &[Tagged<Rotational>], r: &Rotation3<f64>| {
+            rot.iter()
+                .map(|t| (angle_between(&(r * t.c.um.into_inner()), &t.c.uf) - t.c.alpha).abs())
+                .fold(0.0, f64::max)
+        };
+        let sampled = (0..20_000)
+            .map(|_| worst(&dead, &Rotation3::from_scaled_axis(unit() * 3.0)))
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            bound <= sampled,
+            "{bound} above a sampled rotation's {sampled}"
+        );
+        let opposite = [dead[0].clone(), dead[1].clone(), tagged(-u, -v[2], missed)];
+        assert!((miss_bound(&opposite) - bound).abs() < 1e-12);
+        let met = [dead[0].clone(), dead[1].clone(), tagged(u, v[2], alpha[2])];
+        assert!(miss_bound(&met) < 1e-12, "{}", miss_bound(&met));
+        assert!(!proves_miss(&met, 1e-9));
     }
 
     #[test]
