@@ -135,15 +135,22 @@ fn bound_towards(rot: &[Tagged<Rotational>], goal: f64, held: impl FnOnce() -> b
             .filter(move |&(l, _)| l != k)
             .map(|(_, c)| &c.c)
     };
-    // Every circle and shared cone first (each a one-parameter search,
-    // microseconds), then, asked once, `held`, then the tori.
+    // Every circle (a pivot's; a one-parameter search, microseconds), then
+    // the shared cones (along the first of the constraints on each
+    // vector), then, asked once, `held`, then the tori.
     for (k, a) in rot.iter().enumerate() {
         if bound >= goal {
             return bound;
         }
-        bound = bound
-            .max(circle_bound(&a.c, others(k), goal))
-            .max(shared_bound(&a.c, others(k), goal));
+        bound = bound.max(circle_bound(&a.c, others(k), goal));
+    }
+    for (k, a) in rot.iter().enumerate() {
+        if bound >= goal {
+            return bound;
+        }
+        if !rot[..k].iter().any(|b| shares(&a.c, &b.c).is_some()) {
+            bound = bound.max(shared_bound(&a.c, others(k), goal));
+        }
     }
     if bound >= goal || !goal.is_finite() || held() {
         return bound;
@@ -373,6 +380,14 @@ fn first_order(pieces: &[Piece], h: f64, target: f64) -> f64 {
 /// (the angle between them is taken off its bound).
 const SHARED_ANGLE: f64 = 1e-6;
 
+/// Whether `c`'s mobile vector is within [`SHARED_ANGLE`] of `a`'s or of
+/// its opposite: the sign (−1 for the opposite) and the angle.
+fn shares(a: &Rotational, c: &Rotational) -> Option<(f64, f64)> {
+    let sign = if a.um.dot(&c.um) >= 0.0 { 1.0 } else { -1.0 };
+    let e = angle_between(&(a.um.into_inner() * sign), &c.um);
+    (e <= SHARED_ANGLE).then_some((sign, e))
+}
+
 /// The bound of the constraints on `a`'s own mobile vector `u` (or on one
 /// within [`SHARED_ANGLE`] of `u` or of `−u`) along `a`'s cone: the
 /// rotations that hold `a` exactly take `u` onto that circle, where those
@@ -389,17 +404,14 @@ fn shared_bound<'a>(
     others: impl Iterator<Item = &'a Rotational>,
     goal: f64,
 ) -> f64 {
-    let (u, v) = (a.um.into_inner(), a.uf.into_inner());
+    let v = a.uf.into_inner();
     let mut eps = 0.0f64;
     // A constraint on −u holds the angle to −v: the same cone for u.
     let shared: arrayvec::ArrayVec<(Vector3<f64>, f64), 16> = others
         .filter_map(|c| {
-            let sign = if u.dot(&c.um) >= 0.0 { 1.0 } else { -1.0 };
-            let e = angle_between(&(u * sign), &c.um);
-            (e <= SHARED_ANGLE).then(|| {
-                eps = eps.max(e);
-                (c.uf.into_inner() * sign, c.alpha)
-            })
+            let (sign, e) = shares(a, c)?;
+            eps = eps.max(e);
+            Some((c.uf.into_inner() * sign, c.alpha))
         })
         .take(16)
         .collect();
