@@ -599,6 +599,17 @@ pub(crate) mod tests {
     use nalgebra::Vector3;
     use std::f64::consts::FRAC_PI_2;
 
+    /// Random unit vectors from a seeded generator (each from three draws
+    /// in [−1, 1), x first).
+    pub(crate) fn units(seed: u64) -> impl FnMut() -> Vector3<f64> {
+        use rand::{Rng, SeedableRng};
+        let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        move || {
+            let x: [f64; 3] = std::array::from_fn(|_| g.gen_range(-1.0..1.0));
+            Vector3::from(x).normalize()
+        }
+    }
+
     pub(crate) fn tagged(um: Vector3<f64>, uf: Vector3<f64>, alpha: f64) -> Tagged<Rotational> {
         let dir = |v: Vector3<f64>| nalgebra::Unit::new_normalize(v);
         Tagged {
@@ -659,12 +670,7 @@ pub(crate) mod tests {
         assert!(!proves_miss(&rot, 1e-2));
         // The same shape at random: three parallelisms and a cone, all held
         // by one rotation (the fixed vectors computed from it, so rounded).
-        use rand::{Rng, SeedableRng};
-        let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-        let mut unit = || {
-            let x: [f64; 3] = std::array::from_fn(|_| g.gen_range(-1.0..1.0));
-            Vector3::from(x).normalize()
-        };
+        let mut unit = units(11);
         for case in 0..150 {
             let r = Rotation3::from_scaled_axis(unit() * 2.5);
             let (a, b, c, d, e) = (unit(), unit(), unit(), unit(), unit());
@@ -753,12 +759,7 @@ pub(crate) mod tests {
     /// where cone 3 passes through x.
     #[test]
     fn three_cones_on_one_vector_without_a_common_point_are_proven_dead_along_one() {
-        use rand::{Rng, SeedableRng};
-        let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(17);
-        let mut unit = || {
-            let x: [f64; 3] = std::array::from_fn(|_| g.gen_range(-1.0..1.0));
-            Vector3::from(x).normalize()
-        };
+        let mut unit = units(17);
         let u = unit();
         let (v, x) = ([unit(), unit(), unit()], unit());
         let alpha = v.map(|v| angle_between(&x, &v));

@@ -562,13 +562,9 @@ mod tests {
     /// prove them where they did without it.
     #[test]
     fn a_witness_rotation_leaves_the_proof_of_a_miss_as_it_was() {
-        use crate::rotation::bound::{proves_miss, proves_miss_unless, tests::tagged};
-        use rand::{Rng, SeedableRng};
-        let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(23);
-        let mut unit = || {
-            let x: [f64; 3] = std::array::from_fn(|_| g.gen_range(-1.0..1.0));
-            Vector3::from(x).normalize()
-        };
+        use crate::rotation::bound::tests::{tagged, units};
+        use crate::rotation::bound::{proves_miss, proves_miss_unless};
+        let mut unit = units(23);
         let mut proven = 0;
         for case in 0..40 {
             let r = Rotation3::from_scaled_axis(unit() * 2.5);
@@ -603,17 +599,9 @@ mod tests {
     /// reversed (a mirrored frame, which only the determinant sees).
     #[test]
     fn the_miss_bound_is_below_what_the_rotation_search_reaches() {
-        use crate::rotation::bound::{miss_bound, proves_miss, tests::tagged};
-        use rand::{Rng, SeedableRng};
-        let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let mut unit = || {
-            Vector3::new(
-                g.gen_range(-1.0..1.0),
-                g.gen_range(-1.0..1.0),
-                g.gen_range(-1.0..1.0),
-            )
-            .normalize()
-        };
+        use crate::rotation::bound::tests::{tagged, units};
+        use crate::rotation::bound::{miss_bound, proves_miss};
+        let mut unit = units(7);
         let (mut proved, mut proved_three, mut proved_circle, mut proved_torus) = (0, 0, 0, 0);
         let mut proved_close = 0;
         for case in 0..4000 {
