@@ -31,11 +31,14 @@
 //! contact falls on the wrong side of the first two are proven dead this
 //! way, where pairs and triples see nothing.
 //!
-//! Constraints on one mobile vector `u` depend only on where `R u` is: along
-//! the cone of one of them (the circle `R u` is on when that one holds
-//! exactly) the others' largest residual g bounds its minimum δ by samples
-//! as above, and r ≥ δ/2. Three cones on one vector that meet in pairs but
-//! not all three are proven dead this way, a one-parameter search.
+//! Where a rotation takes one mobile vector `u` decides the constraints on
+//! `u`, and bounds those on any other vector from below (it lies on a
+//! circle about `R u`, whatever the turn about `u`): along the cone of one
+//! constraint on `u` (the circle `R u` is on when that one holds exactly)
+//! the largest of those bounds g has its minimum δ bounded by samples as
+//! above, and r ≥ δ/2. Three cones on one vector that meet in pairs but
+//! not all three are proven dead this way, a one-parameter search, and so
+//! are two that meet where a third vector cannot reach its cone.
 //!
 //! Any constraint, whatever its angle, is held exactly by the rotations
 //! R(s, t) = Rot(v, s) R_w Rot(u, t) (R_w takes u onto one vector w of its
@@ -112,7 +115,7 @@ pub(crate) fn proves_miss_unless(
 /// rotation, which may stop early once it is at least `goal` or cannot
 /// reach it (the torus only with a finite goal, and not once `held` finds
 /// a rotation within `goal` of every constraint). The cheap bounds come
-/// first: pairs and triples, every circle and every cone shared by one
+/// first: pairs and triples, every circle and one cone on each mobile
 /// vector (a one-parameter search each), then `held`, then the tori. (A
 /// twin of the 3-2-1 contacts whose dead branches a circle decides paid a
 /// 40 µs descent for `held` and a torus before it.)
@@ -136,8 +139,8 @@ fn bound_towards(rot: &[Tagged<Rotational>], goal: f64, held: impl FnOnce() -> b
             .map(|(_, c)| &c.c)
     };
     // Every circle (a pivot's; a one-parameter search, microseconds), then
-    // the shared cones (along the first of the constraints on each
-    // vector), then, asked once, `held`, then the tori.
+    // the cones (along the first of the constraints on each vector), then,
+    // asked once, `held`, then the tori.
     for (k, a) in rot.iter().enumerate() {
         if bound >= goal {
             return bound;
@@ -148,7 +151,7 @@ fn bound_towards(rot: &[Tagged<Rotational>], goal: f64, held: impl FnOnce() -> b
         if bound >= goal {
             return bound;
         }
-        if !rot[..k].iter().any(|b| shares(&a.c, &b.c).is_some()) {
+        if !rot[..k].iter().any(|b| shares(&a.c, &b.c)) {
             bound = bound.max(shared_bound(&a.c, others(k), goal));
         }
     }
@@ -376,57 +379,59 @@ fn first_order(pieces: &[Piece], h: f64, target: f64) -> f64 {
     best - remainder
 }
 
-/// Mobile vectors this near (radians) count as one for [`shared_bound`]
-/// (the angle between them is taken off its bound).
+/// Mobile vectors this near (radians) count as one for [`bound_towards`]:
+/// the cone of one of them is searched by [`shared_bound`], not each.
 const SHARED_ANGLE: f64 = 1e-6;
 
 /// Whether `c`'s mobile vector is within [`SHARED_ANGLE`] of `a`'s or of
-/// its opposite: the sign (−1 for the opposite) and the angle.
-fn shares(a: &Rotational, c: &Rotational) -> Option<(f64, f64)> {
+/// its opposite.
+fn shares(a: &Rotational, c: &Rotational) -> bool {
     let sign = if a.um.dot(&c.um) >= 0.0 { 1.0 } else { -1.0 };
-    let e = angle_between(&(a.um.into_inner() * sign), &c.um);
-    (e <= SHARED_ANGLE).then_some((sign, e))
+    angle_between(&(a.um.into_inner() * sign), &c.um) <= SHARED_ANGLE
 }
 
-/// The bound of the constraints on `a`'s own mobile vector `u` (or on one
-/// within [`SHARED_ANGLE`] of `u` or of `−u`) along `a`'s cone: the
-/// rotations that hold `a` exactly take `u` onto that circle, where those
-/// constraints' residuals depend only on the point of it. A rotation
-/// within `r` of `a` takes `u` within `r` of the circle, so their largest
-/// residual g there is at most `2r + ε` (ε the largest angle between
-/// their vectors and `±u`): `r ≥ (δ − ε)/2`, δ the proven minimum of g
-/// along the circle (g changes at most as fast as the point turns about
-/// the cone's axis). Three cones on one vector without a common point are
-/// proven dead this way in a one-parameter search, where the torus of one
-/// of them spends hundreds of microseconds. 0 without such a constraint.
+/// The bound of the others along `a`'s cone: the rotations that hold `a`
+/// exactly take its mobile vector `u` onto that circle. Where one takes
+/// `u` to `x`, another constraint's mobile vector, at the angle β from
+/// `u`, is on the circle of angle β about `x`, whose angles to its fixed
+/// vector `f` span `[|θ − β|, min(θ + β, 2π − θ − β)]` (θ = ∠(x, f)): the
+/// constraint misses by at least its angle's distance from that span,
+/// whatever the turn about `u` (exactly its residual when β is 0 or π: a
+/// constraint on `±u`). A rotation within `r` of every constraint takes
+/// `u` within `r` of the circle, and the turn that puts it there moves
+/// each residual by at most `r`: the largest of those distances g there
+/// is at most `2r`, so `r ≥ δ/2`, δ the proven minimum of g along the
+/// circle (g changes at most as fast as the point turns about the cone's
+/// axis). Three cones on one vector without a common point are proven dead
+/// this way in a one-parameter search, where the torus of one of them
+/// spends hundreds of microseconds, and so are two cones on one vector
+/// whose meeting points leave a third vector off its cone at every turn
+/// (a tetrahedron's redundant twin, 350 µs in a torus).
 fn shared_bound<'a>(
     a: &Rotational,
     others: impl Iterator<Item = &'a Rotational>,
     goal: f64,
 ) -> f64 {
-    let v = a.uf.into_inner();
-    let mut eps = 0.0f64;
-    // A constraint on −u holds the angle to −v: the same cone for u.
-    let shared: arrayvec::ArrayVec<(Vector3<f64>, f64), 16> = others
-        .filter_map(|c| {
-            let (sign, e) = shares(a, c)?;
-            eps = eps.max(e);
-            Some((c.uf.into_inner() * sign, c.alpha))
-        })
+    let (u, v) = (a.um.into_inner(), a.uf.into_inner());
+    let rest: arrayvec::ArrayVec<(f64, Vector3<f64>, f64), 16> = others
         .take(16)
+        .map(|c| (angle_between(&u, &c.um), c.uf.into_inner(), c.alpha))
         .collect();
-    if shared.is_empty() {
+    if rest.is_empty() {
         return 0.0;
     }
     let w = about(&crate::geometry::any_perpendicular(&a.uf), &v, a.alpha);
     let g = |t: f64| {
         let x = about(&v, &w, t);
-        shared
-            .iter()
-            .map(|(f, alpha)| (angle_between(&x, f) - alpha).abs())
+        rest.iter()
+            .map(|(beta, f, alpha)| {
+                let theta = angle_between(&x, f);
+                let (lo, hi) = ((theta - beta).abs(), (theta + beta).min(TAU - theta - beta));
+                (lo - alpha).max(alpha - hi).max(0.0)
+            })
             .fold(0.0, f64::max)
     };
-    along_circle(g, goal, eps)
+    along_circle(g, goal, 0.0)
 }
 
 /// `(δ − slack)/2`, δ the proven minimum over the turn of `g` (which
@@ -439,7 +444,7 @@ fn along_circle(g: impl Fn(f64) -> f64, goal: f64, slack: f64) -> f64 {
         let m = g(t);
         (m, m - h)
     };
-    let (delta, _) = proven_minimum(g, CIRCLE_START, CIRCLE_BUDGET, target, true);
+    let (delta, _) = proven_minimum(g, CIRCLE_START, CIRCLE_BUDGET, target, !goal.is_finite());
     (delta - slack - ROUNDING).max(0.0) / 2.0
 }
 
@@ -608,6 +613,21 @@ pub(crate) mod tests {
             let x: [f64; 3] = std::array::from_fn(|_| g.gen_range(-1.0..1.0));
             Vector3::from(x).normalize()
         }
+    }
+
+    /// The largest residual of `rot` at `r`.
+    fn worst(rot: &[Tagged<Rotational>], r: &Rotation3<f64>) -> f64 {
+        rot.iter()
+            .map(|t| (angle_between(&(r * t.c.um.into_inner()), &t.c.uf) - t.c.alpha).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// The least [`worst`] of `rot` over 20 000 rotations about axes from
+    /// `unit` by up to 3 rad.
+    fn least_sampled(rot: &[Tagged<Rotational>], unit: &mut impl FnMut() -> Vector3<f64>) -> f64 {
+        (0..20_000)
+            .map(|_| worst(rot, &Rotation3::from_scaled_axis(unit() * 3.0)))
+            .fold(f64::INFINITY, f64::min)
     }
 
     pub(crate) fn tagged(um: Vector3<f64>, uf: Vector3<f64>, alpha: f64) -> Tagged<Rotational> {
@@ -794,14 +814,7 @@ pub(crate) mod tests {
         );
         assert!(proves_miss(&dead, 0.2 * delta));
         // Every rotation misses a constraint by at least the bound.
-        let worst = |rot: &[Tagged<Rotational>], r: &Rotation3<f64>| {
-            rot.iter()
-                .map(|t| (angle_between(&(r * t.c.um.into_inner()), &t.c.uf) - t.c.alpha).abs())
-                .fold(0.0, f64::max)
-        };
-        let sampled = (0..20_000)
-            .map(|_| worst(&dead, &Rotation3::from_scaled_axis(unit() * 3.0)))
-            .fold(f64::INFINITY, f64::min);
+        let sampled = least_sampled(&dead, &mut unit);
         assert!(
             bound <= sampled,
             "{bound} above a sampled rotation's {sampled}"
@@ -811,6 +824,128 @@ pub(crate) mod tests {
         let met = [dead[0].clone(), dead[1].clone(), tagged(u, v[2], alpha[2])];
         assert!(miss_bound(&met) < 1e-12, "{}", miss_bound(&met));
         assert!(!proves_miss(&met, 1e-9));
+    }
+
+    /// Two cones on one vector meet at two points; at both, a third
+    /// vector's cone is out of reach at every turn about the first, though
+    /// each pair meets (a tetrahedron's redundant twin on its wrong side):
+    /// the cones' one-parameter search proves the miss without a torus.
+    #[test]
+    fn two_cones_meeting_where_a_third_vector_cannot_reach_its_cone_are_proven_dead() {
+        // The angles to f a vector at β from x reaches: [|θ − β|, min(θ + β, 2π − θ − β)].
+        let span = |x: &Vector3<f64>, f: &Vector3<f64>, beta: f64| {
+            let theta = angle_between(x, f);
+            ((theta - beta).abs(), (theta + beta).min(TAU - theta - beta))
+        };
+        let dir = nalgebra::Unit::new_normalize;
+        let mut proven = 0;
+        for seed in 0..40 {
+            let mut unit = units(seed);
+            let (u, v) = (unit(), unit());
+            let (f, x0) = ([unit(), unit(), unit()], unit());
+            let alpha = [angle_between(&x0, &f[0]), angle_between(&x0, &f[1])];
+            let beta = angle_between(&u, &v);
+            // The cones' second meeting point: x·f₀ = cos α₀, x·f₁ = cos α₁,
+            // |x| = 1, on the line x = base + s·along (s = x·(f₀ × f₁)).
+            let m = nalgebra::Matrix3::from_rows(&[
+                f[0].transpose(),
+                f[1].transpose(),
+                f[0].cross(&f[1]).transpose(),
+            ]);
+            let inv = m.try_inverse().unwrap();
+            let base = inv * Vector3::new(alpha[0].cos(), alpha[1].cos(), 0.0);
+            let along = inv * Vector3::z();
+            let s0 = (x0 - base).dot(&along) / along.norm_squared();
+            let x1 = base + along * (-2.0 * base.dot(&along) / along.norm_squared() - s0);
+            assert!((x1.norm() - 1.0).abs() < 1e-9, "{}", x1.norm());
+            // Each cone's reach along it, densely; the meeting points' spans.
+            let reach = |k: usize| {
+                let w = about(
+                    &crate::geometry::any_perpendicular(&dir(f[k])),
+                    &f[k],
+                    alpha[k],
+                );
+                (0..10_000)
+                    .map(|i| span(&about(&f[k], &w, TAU * i as f64 / 10_000.0), &f[2], beta))
+                    .fold((PI, 0.0f64), |(l, h), s| (l.min(s.0), h.max(s.1)))
+            };
+            let (r0, r1) = (reach(0), reach(1));
+            let (lo, hi) = (r0.0.max(r1.0) + 0.05, r0.1.min(r1.1) - 0.05);
+            let met = [span(&x0, &f[2], beta), span(&x1, &f[2], beta)];
+            let out = |a: f64| met.iter().all(|s| a < s.0 - 0.05 || a > s.1 + 0.05);
+            // All along cone 0, cone 1's residual or the distance from the
+            // span is above 0.05 (cones that meet nearly tangentially leave
+            // no such angle).
+            let w = about(
+                &crate::geometry::any_perpendicular(&dir(f[0])),
+                &f[0],
+                alpha[0],
+            );
+            let clear = |a: f64| {
+                (0..10_000).all(|i| {
+                    let x = about(&f[0], &w, TAU * i as f64 / 10_000.0);
+                    let (l, h) = span(&x, &f[2], beta);
+                    (angle_between(&x, &f[1]) - alpha[1])
+                        .abs()
+                        .max(l - a)
+                        .max(a - h)
+                        > 0.05
+                })
+            };
+            let Some(missed) = (0..200)
+                .map(|i| lo + (hi - lo) * i as f64 / 200.0)
+                .find(|&a| hi > lo && out(a) && clear(a))
+            else {
+                continue;
+            };
+            let dead = [
+                tagged(u, f[0], alpha[0]),
+                tagged(u, f[1], alpha[1]),
+                tagged(v, f[2], missed),
+            ];
+            let c: Vec<_> = dead.iter().map(|t| t.c).collect();
+            let pairs = [(0, 1), (0, 2), (1, 2)].map(|(i, j)| pair_bound(&c[i], &c[j]));
+            assert_eq!(pairs, [0.0; 3], "seed {seed}: the pairs meet");
+            // The dense minimum along cone 0 of what the search bounds: the
+            // proof of 0.4 of it needs no torus.
+            let delta = (0..10_000)
+                .map(|i| {
+                    let x = about(&f[0], &w, TAU * i as f64 / 10_000.0);
+                    let (l, h) = span(&x, &f[2], beta);
+                    let off = (l - missed).max(missed - h).max(0.0);
+                    (angle_between(&x, &f[1]) - alpha[1]).abs().max(off)
+                })
+                .fold(f64::INFINITY, f64::min);
+            let goal = 0.4 * delta;
+            assert!(
+                proves_miss_unless(&dead, goal, || true),
+                "seed {seed}: {delta}"
+            );
+            // Every rotation misses a constraint by at least that.
+            let sampled = least_sampled(&dead, &mut unit);
+            assert!(
+                goal <= sampled,
+                "seed {seed}: {goal} above a sampled {sampled}"
+            );
+            // The rotations that take u to either meeting point, at every
+            // turn about it: their best is at least δ.
+            let turned = |x: &Vector3<f64>, t: f64| {
+                let about_x = nalgebra::Unit::new_normalize(*x);
+                Rotation3::from_axis_angle(&about_x, t) * turning(&u, x)
+            };
+            let best = [x0, x1.normalize()]
+                .iter()
+                .flat_map(|x| (0..10_000).map(move |i| turned(x, TAU * i as f64 / 10_000.0)))
+                .map(|r| worst(&dead, &r))
+                .fold(f64::INFINITY, f64::min);
+            assert!(delta <= best + 1e-9, "seed {seed}: {delta} against {best}");
+            // Where v reaches its cone from a meeting point, nothing is proven.
+            let at = angle_between(&(turned(&x0, 1.0) * v), &f[2]);
+            let held = [dead[0].clone(), dead[1].clone(), tagged(v, f[2], at)];
+            assert!(!proves_miss_unless(&held, 1e-9, || true), "seed {seed}");
+            proven += 1;
+        }
+        assert!(proven >= 5, "{proven} sets built");
     }
 
     #[test]

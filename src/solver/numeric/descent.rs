@@ -79,14 +79,14 @@ pub(in crate::solver) fn branch_polish(
     }));
     let mut best = (f64::INFINITY, *start);
     for x in starts {
-        let quick = descend_with(&eval, x, QUICK_ITERATIONS, b.unit());
+        let quick = descend_with(&eval, x, QUICK_ITERATIONS, b.unit(), None);
         if quick.0 > GROSS {
             if quick.0 < best.0 {
                 best = quick;
             }
             continue;
         }
-        let polished = descend_with(&eval, quick.1, POLISH_ITERATIONS, b.unit());
+        let polished = descend_with(&eval, quick.1, POLISH_ITERATIONS, b.unit(), None);
         if polished.0 < best.0 {
             best = polished;
         }
@@ -102,6 +102,13 @@ pub(in crate::solver) fn branch_polish(
 /// suffice).
 const POSE_POLISH_ITERATIONS: usize = 12;
 
+/// Below this residual (metres or radians; the equations' root-sum-square,
+/// a tenth of [`POLISHED_RESIDUAL`]) a pose's polish stops at a step that
+/// stalls ([`STALLED_RATIO`]): one trilateration pose went from 4.1e-11 to
+/// 2.0e-12 in one step, then shaved 2.0e-12 to 1.676e-12 over five steps
+/// and eight damping tries, 127 evaluations of its equations where 26 did.
+const POSE_STALLED: f64 = 1e-11;
+
 /// Pose `x` polished on branch `b`'s equations (a short damped
 /// Gauss–Newton): where the configuration is ill-conditioned (near a
 /// degenerate one), a verified pose can still be far from the exact one,
@@ -111,7 +118,14 @@ pub(in crate::solver) fn polish_pose(b: &Branch, x: &Isometry3<f64>) -> Isometry
         let r = x.rotation.to_rotation_matrix();
         equations(b, &r, &x.translation.vector, out)
     };
-    descend_with(&eval, *x, POSE_POLISH_ITERATIONS, b.unit()).1
+    descend_with(
+        &eval,
+        *x,
+        POSE_POLISH_ITERATIONS,
+        b.unit(),
+        Some(POSE_STALLED),
+    )
+    .1
 }
 
 /// Most distinct poses [`branch_roots`] keeps.
@@ -190,7 +204,9 @@ pub(in crate::solver) fn branch_roots(
 /// residual reached, and where. Levenberg damping scaled by the trace of
 /// JᵀJ, robust where the equations leave directions free (rank-deficient
 /// JᵀJ). Stops after `iterations`, when no damped step improves, or at
-/// rounding. (It allocates its small matrices: it runs only on failure
+/// rounding ([`LM_FLOOR`], or, given `stall`, a step that lowers the
+/// squared residual by less than [`STALLED_RATIO`] once its root is below
+/// `stall`). (It allocates its small matrices: it runs only on failure
 /// paths.)
 fn levenberg_marquardt<X: Copy>(
     eval: &impl Fn(&X, &mut [f64; MAX_EQUATIONS]) -> usize,
@@ -198,7 +214,9 @@ fn levenberg_marquardt<X: Copy>(
     dim: usize,
     mut x: X,
     iterations: usize,
+    stall: Option<f64>,
 ) -> (f64, X) {
+    let stall = stall.map_or(0.0, |s| s * s);
     let mut r = [0.0; MAX_EQUATIONS];
     let mut rp = [0.0; MAX_EQUATIONS];
     let mut rm = [0.0; MAX_EQUATIONS];
@@ -206,6 +224,7 @@ fn levenberg_marquardt<X: Copy>(
     let cost = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>();
     let mut c0 = cost(&r[..n]);
     let mut lambda = LM_START;
+    let mut stalled = false;
     let mut j = DMatrix::<f64>::zeros(n, dim);
     for _ in 0..iterations {
         jacobian_into(eval, apply, &x, &mut j, (&mut rp, &mut rm));
@@ -219,13 +238,14 @@ fn levenberg_marquardt<X: Copy>(
             let c1 = cost(&rp[..n]);
             let better = c1 < c0;
             if better {
+                stalled = c0 < stall && c1 > STALLED_RATIO * c0;
                 x = y;
                 r[..n].copy_from_slice(&rp[..n]);
                 c0 = c1;
             }
             Some(better)
         });
-        if !improved || c0 < LM_FLOOR {
+        if !improved || stalled || c0 < LM_FLOOR {
             break;
         }
     }
@@ -287,6 +307,12 @@ const LM_GROW: f64 = 10.0;
 /// See [`LM_START`].
 const LM_MIN: f64 = 1e-12;
 
+/// A step of a descent given a `stall` bound that lowers the squared
+/// residual by less than this, once its root is below the bound, is the
+/// descent shaving rounding: it stops ([`polish_pose`]). Gauss–Newton cuts
+/// it by far more near a regular root, and by 16 a step near a double one.
+const STALLED_RATIO: f64 = 0.25;
+
 /// A squared residual this small is zero to the descent (it stops), and
 /// the floor of the diagonal the damping scales.
 const LM_FLOOR: f64 = 1e-30;
@@ -305,6 +331,7 @@ fn descend_with(
     x: Isometry3<f64>,
     iterations: usize,
     unit: f64,
+    stall: Option<f64>,
 ) -> (f64, Isometry3<f64>) {
     let apply = |x: &Isometry3<f64>, d: &[f64]| {
         let mut d = Vector6::from_column_slice(d);
@@ -313,7 +340,7 @@ fn descend_with(
         }
         moved(x, &d)
     };
-    levenberg_marquardt(eval, &apply, 6, x, iterations)
+    levenberg_marquardt(eval, &apply, 6, x, iterations, stall)
 }
 
 /// Starts of the search over rotations (3 parameters: cheap).
@@ -427,7 +454,7 @@ fn descend_rotation(
     iterations: usize,
 ) -> (f64, Rotation3<f64>) {
     let apply = |r: &Rotation3<f64>, d: &[f64]| Rotation3::new(Vector3::from_column_slice(d)) * r;
-    levenberg_marquardt(eval, &apply, 3, r, iterations)
+    levenberg_marquardt(eval, &apply, 3, r, iterations, None)
 }
 
 #[cfg(test)]
