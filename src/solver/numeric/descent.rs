@@ -13,7 +13,8 @@
 //! solve it decides never pays for them.
 
 use nalgebra::{
-    DMatrix, DVector, Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6,
+    Const, DimMin, Isometry3, Matrix3, Rotation3, SMatrix, SVector, Translation3, UnitQuaternion,
+    Vector3, Vector6,
 };
 
 use arrayvec::ArrayVec;
@@ -206,16 +207,17 @@ pub(in crate::solver) fn branch_roots(
 /// JᵀJ). Stops after `iterations`, when no damped step improves, or at
 /// rounding ([`LM_FLOOR`], or, given `stall`, a step that lowers the
 /// squared residual by less than [`STALLED_RATIO`] once its root is below
-/// `stall`). (It allocates its small matrices: it runs only on failure
-/// paths.)
-fn levenberg_marquardt<X: Copy>(
+/// `stall`). Fixed-size normal equations, no allocation.
+fn levenberg_marquardt<X: Copy, const D: usize>(
     eval: &impl Fn(&X, &mut [f64; MAX_EQUATIONS]) -> usize,
-    apply: &impl Fn(&X, &[f64]) -> X,
-    dim: usize,
+    apply: &impl Fn(&X, &SVector<f64, D>) -> X,
     mut x: X,
     iterations: usize,
     stall: Option<f64>,
-) -> (f64, X) {
+) -> (f64, X)
+where
+    Const<D>: DimMin<Const<D>, Output = Const<D>>,
+{
     let stall = stall.map_or(0.0, |s| s * s);
     let mut r = [0.0; MAX_EQUATIONS];
     let mut rp = [0.0; MAX_EQUATIONS];
@@ -225,15 +227,19 @@ fn levenberg_marquardt<X: Copy>(
     let mut c0 = cost(&r[..n]);
     let mut lambda = LM_START;
     let mut stalled = false;
-    let mut j = DMatrix::<f64>::zeros(n, dim);
+    // The Jacobian's rows.
+    let mut j = [SVector::<f64, D>::zeros(); MAX_EQUATIONS];
     for _ in 0..iterations {
-        jacobian_into(eval, apply, &x, &mut j, (&mut rp, &mut rm));
-        let jtj = j.transpose() * &j;
-        let jtr = j.transpose() * DVector::from_column_slice(&r[..n]);
-        let improved = damped(&mut lambda, jtj.trace() / dim as f64, |mu| {
-            let damped = &jtj + DMatrix::<f64>::identity(dim, dim) * mu;
-            let step = damped.lu().solve(&(-&jtr))?;
-            let y = apply(&x, step.as_slice());
+        jacobian_into(eval, apply, &x, &mut j[..n], (&mut rp, &mut rm));
+        let (mut jtj, mut jtr) = (SMatrix::<f64, D, D>::zeros(), SVector::<f64, D>::zeros());
+        for (row, ri) in j[..n].iter().zip(&r[..n]) {
+            jtj += row * row.transpose();
+            jtr += row * *ri;
+        }
+        let improved = damped(&mut lambda, jtj.trace() / D as f64, |mu| {
+            let damped = jtj + SMatrix::<f64, D, D>::identity() * mu;
+            let step = damped.lu().solve(&(-jtr))?;
+            let y = apply(&x, &step);
             eval(&y, &mut rp);
             let c1 = cost(&rp[..n]);
             let better = c1 < c0;
@@ -272,26 +278,26 @@ fn damped(lambda: &mut f64, scale: f64, mut step: impl FnMut(f64) -> Option<bool
     false
 }
 
-/// The Jacobian of the equations `eval` at `x` along the `j.ncols()`
-/// parameters of `apply`, by central differences, into `j` (`scratch`: two
-/// residual buffers).
-fn jacobian_into<X>(
+/// The Jacobian of the equations `eval` at `x` along the `D` parameters of
+/// `apply`, by central differences, into the rows `j` (one for each
+/// equation; `scratch`: two residual buffers).
+fn jacobian_into<X, const D: usize>(
     eval: &impl Fn(&X, &mut [f64; MAX_EQUATIONS]) -> usize,
-    apply: &impl Fn(&X, &[f64]) -> X,
+    apply: &impl Fn(&X, &SVector<f64, D>) -> X,
     x: &X,
-    j: &mut DMatrix<f64>,
+    j: &mut [SVector<f64, D>],
     scratch: (&mut [f64; MAX_EQUATIONS], &mut [f64; MAX_EQUATIONS]),
 ) {
     let (rp, rm) = scratch;
-    let mut d = vec![0.0; j.ncols()];
-    for a in 0..j.ncols() {
+    let mut d = SVector::<f64, D>::zeros();
+    for a in 0..D {
         d[a] = DIFF_STEP;
         eval(&apply(x, &d), rp);
         d[a] = -DIFF_STEP;
         eval(&apply(x, &d), rm);
         d[a] = 0.0;
-        for i in 0..j.nrows() {
-            j[(i, a)] = (rp[i] - rm[i]) / (2.0 * DIFF_STEP);
+        for (i, row) in j.iter_mut().enumerate() {
+            row[a] = (rp[i] - rm[i]) / (2.0 * DIFF_STEP);
         }
     }
 }
@@ -333,14 +339,14 @@ fn descend_with(
     unit: f64,
     stall: Option<f64>,
 ) -> (f64, Isometry3<f64>) {
-    let apply = |x: &Isometry3<f64>, d: &[f64]| {
-        let mut d = Vector6::from_column_slice(d);
+    let apply = |x: &Isometry3<f64>, d: &Vector6<f64>| {
+        let mut d = *d;
         for k in 0..3 {
             d[k] *= unit;
         }
         moved(x, &d)
     };
-    levenberg_marquardt(eval, &apply, 6, x, iterations, stall)
+    levenberg_marquardt(eval, &apply, x, iterations, stall)
 }
 
 /// Starts of the search over rotations (3 parameters: cheap).
@@ -453,8 +459,8 @@ fn descend_rotation(
     r: Rotation3<f64>,
     iterations: usize,
 ) -> (f64, Rotation3<f64>) {
-    let apply = |r: &Rotation3<f64>, d: &[f64]| Rotation3::new(Vector3::from_column_slice(d)) * r;
-    levenberg_marquardt(eval, &apply, 3, r, iterations, None)
+    let apply = |r: &Rotation3<f64>, d: &Vector3<f64>| Rotation3::new(*d) * r;
+    levenberg_marquardt(eval, &apply, r, iterations, None)
 }
 
 #[cfg(test)]
