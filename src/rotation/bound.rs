@@ -417,21 +417,24 @@ fn shared_bound<'a>(
         .take(16)
         .map(|c| (angle_between(&u, &c.um), c.uf.into_inner(), c.alpha))
         .collect();
-    if rest.is_empty() {
-        return 0.0;
-    }
     let w = about(&crate::geometry::any_perpendicular(&a.uf), &v, a.alpha);
     let g = |t: f64| {
         let x = about(&v, &w, t);
         rest.iter()
             .map(|(beta, f, alpha)| {
-                let theta = angle_between(&x, f);
-                let (lo, hi) = ((theta - beta).abs(), (theta + beta).min(TAU - theta - beta));
+                let (lo, hi) = span(&x, f, *beta);
                 (lo - alpha).max(alpha - hi).max(0.0)
             })
             .fold(0.0, f64::max)
     };
     along_circle(g, goal, 0.0)
+}
+
+/// The angles to unit `f` of the unit vectors at the angle β from unit
+/// `x`: `[|θ − β|, min(θ + β, 2π − θ − β)]`, θ = ∠(x, f).
+fn span(x: &Vector3<f64>, f: &Vector3<f64>, beta: f64) -> (f64, f64) {
+    let theta = angle_between(x, f);
+    ((theta - beta).abs(), (theta + beta).min(TAU - theta - beta))
 }
 
 /// `(δ − slack)/2`, δ the proven minimum over the turn of `g` (which
@@ -832,11 +835,6 @@ pub(crate) mod tests {
     /// the cones' one-parameter search proves the miss without a torus.
     #[test]
     fn two_cones_meeting_where_a_third_vector_cannot_reach_its_cone_are_proven_dead() {
-        // The angles to f a vector at β from x reaches: [|θ − β|, min(θ + β, 2π − θ − β)].
-        let span = |x: &Vector3<f64>, f: &Vector3<f64>, beta: f64| {
-            let theta = angle_between(x, f);
-            ((theta - beta).abs(), (theta + beta).min(TAU - theta - beta))
-        };
         let dir = nalgebra::Unit::new_normalize;
         let mut proven = 0;
         for seed in 0..40 {
@@ -858,40 +856,36 @@ pub(crate) mod tests {
             let s0 = (x0 - base).dot(&along) / along.norm_squared();
             let x1 = base + along * (-2.0 * base.dot(&along) / along.norm_squared() - s0);
             assert!((x1.norm() - 1.0).abs() < 1e-9, "{}", x1.norm());
-            // Each cone's reach along it, densely; the meeting points' spans.
-            let reach = |k: usize| {
-                let w = about(
+            // Point i of 10 000 along cone k.
+            let w = [0, 1].map(|k| {
+                about(
                     &crate::geometry::any_perpendicular(&dir(f[k])),
                     &f[k],
                     alpha[k],
-                );
+                )
+            });
+            let on_cone = |k: usize, i: usize| about(&f[k], &w[k], TAU * i as f64 / 10_000.0);
+            // Each cone's reach along it, densely; the meeting points' spans.
+            let reach = |k: usize| {
                 (0..10_000)
-                    .map(|i| span(&about(&f[k], &w, TAU * i as f64 / 10_000.0), &f[2], beta))
+                    .map(|i| span(&on_cone(k, i), &f[2], beta))
                     .fold((PI, 0.0f64), |(l, h), s| (l.min(s.0), h.max(s.1)))
             };
             let (r0, r1) = (reach(0), reach(1));
             let (lo, hi) = (r0.0.max(r1.0) + 0.05, r0.1.min(r1.1) - 0.05);
             let met = [span(&x0, &f[2], beta), span(&x1, &f[2], beta)];
             let out = |a: f64| met.iter().all(|s| a < s.0 - 0.05 || a > s.1 + 0.05);
-            // All along cone 0, cone 1's residual or the distance from the
-            // span is above 0.05 (cones that meet nearly tangentially leave
-            // no such angle).
-            let w = about(
-                &crate::geometry::any_perpendicular(&dir(f[0])),
-                &f[0],
-                alpha[0],
-            );
-            let clear = |a: f64| {
-                (0..10_000).all(|i| {
-                    let x = about(&f[0], &w, TAU * i as f64 / 10_000.0);
-                    let (l, h) = span(&x, &f[2], beta);
-                    (angle_between(&x, &f[1]) - alpha[1])
-                        .abs()
-                        .max(l - a)
-                        .max(a - h)
-                        > 0.05
-                })
+            // At point i of cone 0, the larger of cone 1's residual and the
+            // distance of angle `a` from the span there.
+            let along = |a: f64, i: usize| {
+                let x = on_cone(0, i);
+                let (l, h) = span(&x, &f[2], beta);
+                let off = (l - a).max(a - h).max(0.0);
+                (angle_between(&x, &f[1]) - alpha[1]).abs().max(off)
             };
+            // Above 0.05 all along cone 0 (cones that meet nearly
+            // tangentially leave no such angle).
+            let clear = |a: f64| (0..10_000).all(|i| along(a, i) > 0.05);
             let Some(missed) = (0..200)
                 .map(|i| lo + (hi - lo) * i as f64 / 200.0)
                 .find(|&a| hi > lo && out(a) && clear(a))
@@ -909,12 +903,7 @@ pub(crate) mod tests {
             // The dense minimum along cone 0 of what the search bounds: the
             // proof of 0.4 of it needs no torus.
             let delta = (0..10_000)
-                .map(|i| {
-                    let x = about(&f[0], &w, TAU * i as f64 / 10_000.0);
-                    let (l, h) = span(&x, &f[2], beta);
-                    let off = (l - missed).max(missed - h).max(0.0);
-                    (angle_between(&x, &f[1]) - alpha[1]).abs().max(off)
-                })
+                .map(|i| along(missed, i))
                 .fold(f64::INFINITY, f64::min);
             let goal = 0.4 * delta;
             assert!(
@@ -929,10 +918,8 @@ pub(crate) mod tests {
             );
             // The rotations that take u to either meeting point, at every
             // turn about it: their best is at least δ.
-            let turned = |x: &Vector3<f64>, t: f64| {
-                let about_x = nalgebra::Unit::new_normalize(*x);
-                Rotation3::from_axis_angle(&about_x, t) * turning(&u, x)
-            };
+            let turned =
+                |x: &Vector3<f64>, t: f64| Rotation3::from_axis_angle(&dir(*x), t) * turning(&u, x);
             let best = [x0, x1.normalize()]
                 .iter()
                 .flat_map(|x| (0..10_000).map(move |i| turned(x, TAU * i as f64 / 10_000.0)))
